@@ -1,0 +1,45 @@
+//! The command line, parsed by clap; no work is done here.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+use crate::model::Precision;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "fre",
+    version,
+    about = "Design-space explorer for the Flash-Reluctance Engine",
+    long_about = "Simulates Flash-Reluctance Engine designs from JSON scenario files (see scenarios/) \
+                  under the model contract MODEL.md, and writes tables, JSON/CSV and plots to results/."
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Simulate one design, print its summary table and write results/<name>/.
+    Run(RunArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// Scenario file. Default: scenarios/baseline.json, or its built-in copy when that file is
+    /// not in the current directory.
+    pub scenario: Option<PathBuf>,
+    /// Integration precision: f64 is the reference, f32 the GPU kernel's precision.
+    #[arg(long, value_enum, default_value = "f64")]
+    pub precision: Precision,
+    /// Output folder. Default: results/<scenario name>.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Override a parameter, e.g. --set kp=1.2 --set distribution=proportional (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Write every k-th step to trace.csv (the plot uses the same samples).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub trace_every: u32,
+}

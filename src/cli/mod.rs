@@ -1,0 +1,32 @@
+//! The `fre` command line: argument parsing ([`args`]) apart from the work of each command.
+
+pub mod args;
+pub mod run;
+
+use std::path::Path;
+
+use anyhow::Result;
+use clap::Parser;
+
+use crate::model::Scenario;
+
+/// The scenario `fre` uses when none is named.
+pub const DEFAULT_SCENARIO: &str = "scenarios/baseline.json";
+
+/// Parses the command line and runs the command. `main` prints the error once.
+pub fn main() -> Result<()> {
+    let cli = args::Cli::parse();
+    match &cli.command {
+        args::Command::Run(a) => run::run(a),
+    }
+}
+
+/// Loads `path`, or the default scenario (from disk when present, else the built-in copy).
+pub fn load_scenario(path: Option<&Path>, overrides: &[String]) -> Result<Scenario> {
+    let scenario = match path {
+        Some(p) => Scenario::load(p, overrides)?,
+        None if Path::new(DEFAULT_SCENARIO).exists() => Scenario::load(Path::new(DEFAULT_SCENARIO), overrides)?,
+        None => Scenario::builtin_baseline(overrides)?,
+    };
+    Ok(scenario)
+}

@@ -1,0 +1,60 @@
+//! `fre run`: one design, its table, and results/<name>/{summary.json, trace.csv, traces.png}.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+
+use super::args::RunArgs;
+use super::load_scenario;
+use crate::cpu::simulate_traced;
+use crate::model::classify;
+use crate::report::output_dir::StagedDir;
+use crate::report::run_files::{summary_json, trace_csv, RunMetrics, RunSummary};
+use crate::report::table::run_table;
+use crate::report::trace_plot::draw_traces;
+
+pub fn run(args: &RunArgs) -> Result<()> {
+    let scenario = load_scenario(args.scenario.as_deref(), &args.set)?;
+    for w in &scenario.warnings {
+        eprintln!("fre: warning: {w}");
+    }
+    let trace = simulate_traced(&scenario.params, args.precision, args.trace_every);
+    let record = &trace.record;
+    let regime = classify(record, &scenario.params, &scenario.regimes);
+    let metrics = RunMetrics::new(record, &trace, regime);
+    print!("{}", run_table(&scenario.name, args.precision.name(), &metrics));
+
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&scenario.name));
+    let staged = StagedDir::new(&out)?;
+    let summary = RunSummary {
+        scenario: &scenario.name,
+        description: &scenario.description,
+        origin: &scenario.origin,
+        backend: "cpu",
+        precision: args.precision.name(),
+        metrics: &metrics,
+        record,
+        params: &scenario.params,
+        regime_thresholds: &scenario.regimes,
+        notes: &scenario.notes,
+        warnings: &scenario.warnings,
+    };
+    staged.write("summary.json", summary_json(&summary)?.as_bytes())?;
+    staged.write("trace.csv", trace_csv(&trace).as_bytes())?;
+    let title = format!("fre run {} ({}, {})", scenario.name, args.precision.name(), regime);
+    draw_traces(&staged.file("traces.png"), &trace, scenario.params.omega_target, &title)?;
+    let dir = staged.commit()?;
+    println!("wrote {}", display_files(&dir, &["summary.json", "trace.csv", "traces.png"]));
+    Ok(())
+}
+
+fn display_files(dir: &Path, names: &[&str]) -> String {
+    names
+        .iter()
+        .map(|n| dir.join(n).display().to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}

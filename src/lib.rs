@@ -1,0 +1,13 @@
+//! fre: a design-space explorer for the Flash-Reluctance Engine.
+//!
+//! Architecture, top-down:
+//! - [`model`]: the engine model of `MODEL.md`: parameters and scenarios, one integration step,
+//!   the summary record, the regime classifier, the paper's closed-form results.
+//! - [`cpu`]: the reference backend (rayon; f64, and f32 to match the shader).
+//! - [`report`]: tables, JSON/CSV files and plots.
+//! - [`cli`]: the `fre` command line.
+
+pub mod cli;
+pub mod cpu;
+pub mod model;
+pub mod report;

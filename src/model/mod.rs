@@ -1,0 +1,19 @@
+//! The engine model of `MODEL.md`: parameters, one integration step, the summary record and the
+//! regime classifier. Everything here is backend-independent.
+
+pub mod analytic;
+pub mod engine;
+pub mod params;
+pub mod pulse;
+pub mod real;
+pub mod record;
+pub mod regime;
+pub mod scenario;
+pub mod validate;
+
+pub use params::{Distribution, Injection, Params, MAX_CHAMBERS};
+pub use real::{Precision, Real};
+pub use record::{RunStatus, SummaryRecord};
+pub use regime::{classify, Regime, RegimeThresholds};
+pub use scenario::{Scenario, ScenarioError};
+pub use validate::{validate, ParamError};

@@ -1,0 +1,215 @@
+//! What cannot be simulated is rejected before any step runs, with the field, its value and
+//! the reason; what can be simulated but is probably a mistake is returned as a warning.
+
+use super::params::{Params, MAX_CHAMBERS};
+
+/// A parameter set that cannot be simulated.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("parameter `{field}` = {value}: {reason}")]
+pub struct ParamError {
+    pub field: String,
+    pub value: String,
+    pub reason: String,
+}
+
+/// Absolute zero in °C: no temperature of the model may lie below it.
+const ABSOLUTE_ZERO_C: f64 = -273.15;
+
+/// Forward Euler on a linear decay ẋ = −x/τ is stable for dt/τ < 2 and free of sign flips for
+/// dt/τ < 1; the model's heat equations are such decays, so their stiffness must stay below 2.
+const EULER_STABILITY_LIMIT: f64 = 2.0;
+
+/// The fewest steps a run may have: each of the three energy windows and the final quarter
+/// must hold at least one step.
+pub const MIN_STEPS: u32 = 8;
+
+/// The most steps a run may have (the step index is a u32 on every backend).
+pub const MAX_STEPS: u32 = 1 << 30;
+
+fn invalid(field: &str, value: f64, reason: impl Into<String>) -> ParamError {
+    ParamError {
+        field: field.to_string(),
+        value: format!("{value}"),
+        reason: reason.into(),
+    }
+}
+
+/// Checks that `p` can be simulated. Returns the warnings for what is allowed but suspicious.
+pub fn validate(p: &Params) -> Result<Vec<String>, ParamError> {
+    for (field, value) in p.numeric_fields() {
+        if !value.is_finite() {
+            return Err(invalid(field, value, "must be finite"));
+        }
+    }
+    if p.n_chambers < 1 || p.n_chambers as usize > MAX_CHAMBERS {
+        return Err(invalid(
+            "n_chambers",
+            p.n_chambers as f64,
+            format!("must be in 1..={MAX_CHAMBERS}"),
+        ));
+    }
+
+    let positive = [
+        ("r_rotor", p.r_rotor),
+        ("theta_pw_deg", p.theta_pw_deg),
+        ("a_vane", p.a_vane),
+        ("v_ch", p.v_ch),
+        ("c_wall", p.c_wall),
+        ("c_core", p.c_core),
+        ("eta_th", p.eta_th),
+        ("p_max", p.p_max),
+        ("c_water", p.c_water),
+        ("inertia", p.inertia),
+        ("omega_target", p.omega_target),
+        ("dt", p.dt),
+        ("t_end", p.t_end),
+    ];
+    for (field, value) in positive {
+        if value <= 0.0 {
+            return Err(invalid(field, value, "must be > 0"));
+        }
+    }
+    let non_negative = [
+        ("m_inj", p.m_inj),
+        ("k_cw", p.k_cw),
+        ("k_cool", p.k_cool),
+        ("k_input", p.k_input),
+        ("h_vap", p.h_vap),
+        ("k_drag", p.k_drag),
+        ("k_bearing", p.k_bearing),
+        ("tau0", p.tau0),
+        ("k_load", p.k_load),
+        ("tau_em_max", p.tau_em_max),
+        ("kp", p.kp),
+        ("kd", p.kd),
+        ("kw", p.kw),
+        ("kd_filter_tau", p.kd_filter_tau),
+        ("omega0", p.omega0),
+    ];
+    for (field, value) in non_negative {
+        if value < 0.0 {
+            return Err(invalid(field, value, "must be ≥ 0"));
+        }
+    }
+    if let Some(cap) = p.tau_coil_max {
+        if cap <= 0.0 {
+            return Err(invalid(
+                "tau_coil_max",
+                cap,
+                "must be > 0 (leave it out for no per-coil cap)",
+            ));
+        }
+    }
+    if p.theta_pw_deg > 360.0 {
+        return Err(invalid(
+            "theta_pw_deg",
+            p.theta_pw_deg,
+            "an arc cannot exceed a full turn (360°)",
+        ));
+    }
+    if p.eta_th > 1.0 {
+        return Err(invalid(
+            "eta_th",
+            p.eta_th,
+            "an efficiency cannot exceed 1",
+        ));
+    }
+    let temperatures = [
+        ("t_source", p.t_source),
+        ("t_amb", p.t_amb),
+        ("t_inj", p.t_inj),
+        ("t_min", p.t_min),
+        ("t_wall0", p.t_wall_initial()),
+        ("t_core0", p.t_core_initial()),
+    ];
+    for (field, value) in temperatures {
+        if value < ABSOLUTE_ZERO_C {
+            return Err(invalid(field, value, "below absolute zero (−273.15 °C)"));
+        }
+    }
+
+    if p.dt > p.t_end {
+        return Err(invalid("dt", p.dt, format!("must not exceed t_end = {}", p.t_end)));
+    }
+    let steps = (p.t_end / p.dt).round();
+    if steps < MIN_STEPS as f64 {
+        return Err(invalid(
+            "dt",
+            p.dt,
+            format!("t_end/dt = {steps} steps; at least {MIN_STEPS} are needed for the report windows"),
+        ));
+    }
+    if steps > MAX_STEPS as f64 {
+        return Err(invalid(
+            "dt",
+            p.dt,
+            format!("t_end/dt = {steps} steps exceeds the limit of {MAX_STEPS}"),
+        ));
+    }
+
+    // Stiffness of the explicit heat equations. The wall's own decay rate includes the
+    // injection sink's dependence on T_i (∂Q̇_inj/∂T_i = m_inj·c_water under the paper's reading,
+    // times ω/θ_pw per event, bounded here at ω_target).
+    let n = p.n_chambers as f64;
+    let inj_rate = match p.injection {
+        super::params::Injection::Paper => p.m_inj * p.c_water,
+        super::params::Injection::PerEvent => {
+            p.m_inj * p.c_water * (2.0 * p.omega_target) / p.theta_pw()
+        }
+    };
+    let wall_stiffness = p.dt * (p.k_cw + p.k_cool + inj_rate) / p.c_wall;
+    if wall_stiffness >= EULER_STABILITY_LIMIT {
+        return Err(invalid(
+            "dt",
+            p.dt,
+            format!(
+                "forward Euler is unstable for the walls: dt·(k_cw + k_cool + ∂Q̇_inj/∂T)/c_wall = {wall_stiffness:.3} ≥ 2; lower dt or raise c_wall"
+            ),
+        ));
+    }
+    let core_stiffness = p.dt * (p.k_input + n * p.k_cw) / p.c_core;
+    if core_stiffness >= EULER_STABILITY_LIMIT {
+        return Err(invalid(
+            "dt",
+            p.dt,
+            format!(
+                "forward Euler is unstable for the core: dt·(k_input + N·k_cw)/c_core = {core_stiffness:.3} ≥ 2; lower dt or raise c_core"
+            ),
+        ));
+    }
+    // The rotor's own damping at twice the target speed.
+    let omega_ref = 2.0 * p.omega_target;
+    let rotor_stiffness =
+        p.dt * (2.0 * p.k_drag * omega_ref + p.k_bearing + p.k_load) / p.inertia;
+    if rotor_stiffness >= EULER_STABILITY_LIMIT {
+        return Err(invalid(
+            "dt",
+            p.dt,
+            format!(
+                "forward Euler is unstable for the rotor: dt·(2·k_drag·ω + k_bearing + k_load)/inertia = {rotor_stiffness:.3} ≥ 2 at ω = {omega_ref}; lower dt or raise inertia"
+            ),
+        ));
+    }
+
+    let mut warnings = Vec::new();
+    if p.t_min >= p.t_source {
+        warnings.push(format!(
+            "t_min = {} °C ≥ t_source = {} °C: no wall can stay hot enough to inject once it cools",
+            p.t_min, p.t_source
+        ));
+    }
+    if wall_stiffness >= 1.0 || core_stiffness >= 1.0 {
+        warnings.push(format!(
+            "dt = {} s is close to the Euler limit of the heat equations (stiffness {:.2} walls, {:.2} core): temperatures may ring",
+            p.dt, wall_stiffness, core_stiffness
+        ));
+    }
+    let arc_steps = p.theta_pw() / (p.omega_target * p.dt);
+    if arc_steps < 10.0 {
+        warnings.push(format!(
+            "dt = {} s resolves a pulse arc at ω_target with only {arc_steps:.1} steps",
+            p.dt
+        ));
+    }
+    Ok(warnings)
+}

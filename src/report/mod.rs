@@ -1,0 +1,32 @@
+//! What a run leaves behind: the printed table, JSON/CSV files and plots.
+//!
+//! Output folders are written whole or not at all: files go to a staging folder beside the
+//! target, which replaces the target only once every file is written.
+
+pub mod fonts;
+pub mod output_dir;
+pub mod run_files;
+pub mod table;
+pub mod trace_plot;
+
+/// Errors while writing results.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error("cannot write {path}: {source}")]
+    Io {
+        path: std::path::PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot draw {path}: {message}")]
+    Plot {
+        path: std::path::PathBuf,
+        message: String,
+    },
+    #[error("cannot encode {what} as JSON: {source}")]
+    Json {
+        what: &'static str,
+        #[source]
+        source: serde_json::Error,
+    },
+}

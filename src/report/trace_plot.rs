@@ -1,0 +1,189 @@
+//! `traces.png`: the time history of one run in four panels: speed with its target; the four
+//! torques over the whole run; the same torques over the last pulses, where their shapes are
+//! visible; every wall temperature and the core.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::fonts::{ensure_registered, FAMILY};
+use super::ReportError;
+use crate::cpu::{Trace, TraceSample};
+
+const WIDTH: u32 = 1600;
+const HEIGHT: u32 = 1800;
+const TITLE_SIZE: u32 = 30;
+const LABEL_SIZE: u32 = 22;
+const TICK_SIZE: u32 = 20;
+/// How much of the end of the run the zoomed torque panel shows, s.
+const ZOOM_SPAN: f64 = 0.25;
+
+fn plot_err(path: &Path) -> impl Fn(String) -> ReportError + '_ {
+    move |message| ReportError::Plot {
+        path: path.to_path_buf(),
+        message,
+    }
+}
+
+fn range_of(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        if v.is_finite() {
+            (lo.min(v), hi.max(v))
+        } else {
+            (lo, hi)
+        }
+    });
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.06).max(1e-6 * hi.abs().max(1.0));
+    (lo - pad, hi + pad)
+}
+
+type Series<'a> = (&'a str, RGBColor, fn(&TraceSample) -> f64);
+
+const TORQUES: [Series<'static>; 4] = [
+    ("τ_th thermal", RGBColor(220, 80, 20), |s| s.tau_th),
+    ("τ_EM electromagnetic", RGBColor(30, 90, 200), |s| s.tau_em),
+    ("τ_fr friction", RGBColor(120, 120, 120), |s| s.tau_fr),
+    ("τ_load load", RGBColor(20, 150, 60), |s| s.tau_load),
+];
+
+/// Draws `traces.png` for a run whose target speed is `omega_target`.
+pub fn draw_traces(path: &Path, trace: &Trace, omega_target: f64, title: &str) -> Result<(), ReportError> {
+    ensure_registered();
+    let err = plot_err(path);
+    let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let root = root
+        .titled(title, (FAMILY, TITLE_SIZE + 4))
+        .map_err(|e| err(e.to_string()))?;
+    let panels = root.split_evenly((4, 1));
+    let samples = &trace.samples;
+    let t_end = samples.last().map(|s| s.t).unwrap_or(1.0).max(1e-9);
+
+    // Speed.
+    {
+        let (lo, hi) = range_of(samples.iter().map(|s| s.omega).chain([omega_target, 0.0]));
+        let mut chart = ChartBuilder::on(&panels[0])
+            .caption("Rotor speed", (FAMILY, TITLE_SIZE))
+            .margin(12)
+            .x_label_area_size(50)
+            .y_label_area_size(90)
+            .build_cartesian_2d(0.0..t_end, lo..hi)
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc("time t (s)")
+            .y_desc("ω (rad/s)")
+            .axis_desc_style((FAMILY, LABEL_SIZE))
+            .label_style((FAMILY, TICK_SIZE))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        let blue = RGBColor(30, 90, 200);
+        chart
+            .draw_series(LineSeries::new(samples.iter().map(|s| (s.t, s.omega)), blue.stroke_width(2)))
+            .map_err(|e| err(e.to_string()))?
+            .label("ω rotor speed")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], blue.stroke_width(3)));
+        chart
+            .draw_series(LineSeries::new(
+                [(0.0, omega_target), (t_end, omega_target)],
+                BLACK.stroke_width(2),
+            ))
+            .map_err(|e| err(e.to_string()))?
+            .label("ω_target")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(3)));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FAMILY, LABEL_SIZE))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+    }
+
+    // Torques, whole run and zoomed on the end.
+    let zoom_from = (t_end - ZOOM_SPAN).max(0.0);
+    for (panel, (from, caption)) in panels[1..3].iter().zip([
+        (0.0, "Torques, whole run".to_string()),
+        (zoom_from, format!("Torques, last {ZOOM_SPAN} s (pulse shapes)")),
+    ]) {
+        let shown: Vec<&TraceSample> = samples.iter().filter(|s| s.t >= from).collect();
+        let (lo, hi) = range_of(shown.iter().flat_map(|s| TORQUES.iter().map(move |(_, _, f)| f(s))));
+        let mut chart = ChartBuilder::on(panel)
+            .caption(caption, (FAMILY, TITLE_SIZE))
+            .margin(12)
+            .x_label_area_size(50)
+            .y_label_area_size(90)
+            .build_cartesian_2d(from..t_end, lo..hi)
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc("time t (s)")
+            .y_desc("torque (N m)")
+            .axis_desc_style((FAMILY, LABEL_SIZE))
+            .label_style((FAMILY, TICK_SIZE))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        for (name, color, f) in TORQUES {
+            chart
+                .draw_series(LineSeries::new(shown.iter().map(|s| (s.t, f(s))), color.stroke_width(2)))
+                .map_err(|e| err(e.to_string()))?
+                .label(name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3)));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FAMILY, LABEL_SIZE))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+    }
+
+    // Temperatures.
+    {
+        let (lo, hi) = range_of(samples.iter().flat_map(|s| s.t_wall.iter().copied().chain([s.t_core])));
+        let mut chart = ChartBuilder::on(&panels[3])
+            .caption("Wall and core temperatures", (FAMILY, TITLE_SIZE))
+            .margin(12)
+            .x_label_area_size(50)
+            .y_label_area_size(90)
+            .build_cartesian_2d(0.0..t_end, lo..hi)
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc("time t (s)")
+            .y_desc("temperature (°C)")
+            .axis_desc_style((FAMILY, LABEL_SIZE))
+            .label_style((FAMILY, TICK_SIZE))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        for i in 0..trace.n_chambers {
+            let color = Palette99::pick(i).to_rgba();
+            chart
+                .draw_series(LineSeries::new(samples.iter().map(|s| (s.t, s.t_wall[i])), color.stroke_width(1)))
+                .map_err(|e| err(e.to_string()))?
+                .label(format!("T_{} wall", i + 1))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3)));
+        }
+        chart
+            .draw_series(LineSeries::new(samples.iter().map(|s| (s.t, s.t_core)), BLACK.stroke_width(3)))
+            .map_err(|e| err(e.to_string()))?
+            .label("T_core")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(3)));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FAMILY, LABEL_SIZE))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+    }
+    root.present().map_err(|e| err(e.to_string()))?;
+    Ok(())
+}
