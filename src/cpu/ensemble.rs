@@ -1,21 +1,41 @@
-//! Many independent instances in parallel on the CPU (rayon), one record each, in order.
+//! Many independent instances on the CPU: packed into SIMD vectors of one shape (chamber count
+//! and step grid), the vectors spread over the cores by rayon; records in input order.
 
 use rayon::prelude::*;
 
 use super::integrate::integrate;
-use crate::model::{Params, Precision, Real, SummaryRecord};
-
-/// Instances per rayon task: enough work per task (each instance is thousands of steps) that
-/// scheduling costs nothing, few enough that two cores stay balanced on small grids.
-const INSTANCES_PER_TASK: usize = 16;
+use crate::model::engine::Shape;
+use crate::model::lanes::{HasLanes, Lanes};
+use crate::model::{Params, Precision, SummaryRecord};
 
 /// Runs every parameter set to its horizon in precision `R`.
-pub fn run_ensemble_in<R: Real>(params: &[Params]) -> Vec<SummaryRecord> {
-    params
-        .par_iter()
-        .with_min_len(INSTANCES_PER_TASK)
-        .map(|p| integrate::<R>(p, 0, |_| {}))
-        .collect()
+pub fn run_ensemble_in<R: HasLanes>(params: &[Params]) -> Vec<SummaryRecord> {
+    let width = <R::Vector as Lanes>::WIDTH;
+    // Instances of one shape go together; a sweep over gains or temperatures is one group.
+    let mut order: Vec<usize> = (0..params.len()).collect();
+    order.sort_by_key(|&i| Shape::of(&params[i]));
+    let mut batches: Vec<Vec<usize>> = Vec::new();
+    for &i in &order {
+        match batches.last_mut() {
+            Some(b) if b.len() < width && Shape::of(&params[b[0]]) == Shape::of(&params[i]) => b.push(i),
+            _ => batches.push(vec![i]),
+        }
+    }
+    let results: Vec<(Vec<usize>, Vec<SummaryRecord>)> = batches
+        .into_par_iter()
+        .map(|batch| {
+            let lanes: Vec<Params> = batch.iter().map(|&i| params[i].clone()).collect();
+            let records = integrate::<R::Vector>(&lanes, 0, |_| {});
+            (batch, records)
+        })
+        .collect();
+    let mut out: Vec<Option<SummaryRecord>> = vec![None; params.len()];
+    for (batch, records) in results {
+        for (i, r) in batch.into_iter().zip(records) {
+            out[i] = Some(r);
+        }
+    }
+    out.into_iter().map(|r| r.expect("every instance belongs to one batch")).collect()
 }
 
 /// Runs every parameter set to its horizon in the chosen precision.
@@ -28,8 +48,5 @@ pub fn run_ensemble(params: &[Params], precision: Precision) -> Vec<SummaryRecor
 
 /// One instance, no trace.
 pub fn simulate(p: &Params, precision: Precision) -> SummaryRecord {
-    match precision {
-        Precision::F32 => integrate::<f32>(p, 0, |_| {}),
-        Precision::F64 => integrate::<f64>(p, 0, |_| {}),
-    }
+    run_ensemble(std::slice::from_ref(p), precision).remove(0)
 }

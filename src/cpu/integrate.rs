@@ -1,33 +1,38 @@
-//! The time loop of one instance: steps the contract's [`step`] to the horizon, stops an
-//! instance whose state goes non-finite, and hands start-of-step samples to an observer.
+//! The time loop of one vector of instances: steps the contract's [`step`] to the horizon,
+//! stops each lane whose state goes non-finite (its record is taken at that step, the other
+//! lanes go on), and hands start-of-step samples to an observer.
 
-use crate::model::engine::{step, Accumulators, Coeffs, State, StepTorques};
-use crate::model::{Params, Real, SummaryRecord};
+use crate::model::engine::{step, Accumulators, Coeffs, Scratch, State, StepTorques};
+use crate::model::lanes::Lanes;
+use crate::model::{Params, SummaryRecord};
 
 /// What the observer sees of step k: the state and sums at its start, and what it computed.
-pub struct StepView<'a, R> {
-    pub state: &'a State<R>,
-    pub sums: &'a Accumulators<R>,
-    pub torques: &'a StepTorques<R>,
-    pub dt: R,
+pub struct StepView<'a, V: Lanes> {
+    pub state: &'a State<V>,
+    pub sums: &'a Accumulators<V>,
+    pub torques: &'a StepTorques<V>,
+    pub dt: V,
 }
 
-/// Integrates one instance. `observe_every` = k > 0 calls `observe` on every k-th step
-/// (k = 0: never, the ensemble's path, which then copies nothing).
-pub fn integrate<R: Real>(
-    p: &Params,
+/// Integrates up to `V::WIDTH` instances of one shape side by side and returns their records in
+/// order. `observe_every` = k > 0 calls `observe` on every k-th step (k = 0: never, the
+/// ensemble's path, which then copies nothing).
+pub fn integrate<V: Lanes>(
+    params: &[Params],
     observe_every: u32,
-    mut observe: impl FnMut(StepView<'_, R>),
-) -> SummaryRecord {
-    let c = Coeffs::<R>::new(p);
-    let mut s = State::initial(p);
+    mut observe: impl FnMut(StepView<'_, V>),
+) -> Vec<SummaryRecord> {
+    let c = Coeffs::<V>::new(params);
+    let mut s = State::initial(params);
     let mut acc = Accumulators::new(&s);
-    let mut failed_at = None;
-    for k in 0..c.n_steps {
+    let mut scratch = Scratch::default();
+    let mut records: Vec<Option<SummaryRecord>> = vec![None; params.len()];
+    let mut running = params.len();
+    for k in 0..c.shape.n_steps {
         if observe_every > 0 && k % observe_every == 0 {
             let start = s.clone();
             let sums = acc.clone();
-            let torques = step(&c, &mut s, &mut acc);
+            let torques = step(&c, &mut s, &mut acc, &mut scratch);
             observe(StepView {
                 state: &start,
                 sums: &sums,
@@ -35,12 +40,30 @@ pub fn integrate<R: Real>(
                 dt: c.dt,
             });
         } else {
-            step(&c, &mut s, &mut acc);
+            step(&c, &mut s, &mut acc, &mut scratch);
         }
-        if !s.is_finite(c.n_chambers) {
-            failed_at = Some(k);
-            break;
+        let finite = s.finite(c.shape.n_chambers);
+        if !V::all(finite) {
+            for (lane, record) in records.iter_mut().enumerate() {
+                if record.is_none() && !V::any(finite & lane_mask::<V>(lane)) {
+                    *record = Some(SummaryRecord::from_lane(&params[lane], &c, &s, &acc, lane, Some(k)));
+                    running -= 1;
+                }
+            }
+            if running == 0 {
+                break;
+            }
         }
     }
-    SummaryRecord::from_run(p, &c, &s, &acc, failed_at)
+    records
+        .into_iter()
+        .enumerate()
+        .map(|(lane, r)| r.unwrap_or_else(|| SummaryRecord::from_lane(&params[lane], &c, &s, &acc, lane, None)))
+        .collect()
+}
+
+/// The mask with only `lane` set.
+fn lane_mask<V: Lanes>(lane: usize) -> V {
+    let flags: Vec<bool> = (0..V::WIDTH).map(|i| i == lane).collect();
+    V::mask_from(&flags)
 }

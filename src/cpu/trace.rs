@@ -3,6 +3,7 @@
 use serde::Serialize;
 
 use super::integrate::{integrate, StepView};
+use crate::model::lanes::{HasLanes, Lanes};
 use crate::model::{Params, Precision, Real, SummaryRecord};
 
 /// One row of the dense trace: the state at the start of a step and what the step computed.
@@ -37,31 +38,37 @@ pub struct Trace {
     pub record: SummaryRecord,
 }
 
-fn sample<R: Real>(v: StepView<'_, R>, n: usize) -> TraceSample {
+/// The traced instance runs alone in lane 0 of its precision's vector type: the same code, and
+/// so the same record, as in an ensemble.
+const LANE: usize = 0;
+
+fn sample<V: Lanes>(v: StepView<'_, V>, n: usize) -> TraceSample {
     let s = v.state;
+    let get = |x: V| x.lane(LANE).wide();
     let turn = std::f64::consts::TAU;
     TraceSample {
-        t: s.step as f64 * v.dt.wide(),
-        theta: s.revolutions as f64 * turn + s.theta.wide(),
-        omega: s.omega.wide(),
-        tau_th: v.torques.tau_th.wide(),
-        tau_em: v.torques.tau_em.wide(),
-        tau_fr: v.torques.tau_fr.wide(),
-        tau_load: v.torques.tau_load.wide(),
-        t_wall: s.t_wall[..n].iter().map(|t| t.wide()).collect(),
-        t_core: s.t_core.wide(),
-        e_th: v.sums.e_th.value().wide(),
-        e_em: v.sums.e_em.value().wide(),
-        e_fr: v.sums.e_fr.value().wide(),
-        e_load: v.sums.e_load.value().wide(),
+        t: s.step as f64 * get(v.dt),
+        theta: get(s.revolutions) * turn + get(s.theta),
+        omega: get(s.omega),
+        tau_th: get(v.torques.tau_th),
+        tau_em: get(v.torques.tau_em),
+        tau_fr: get(v.torques.tau_fr),
+        tau_load: get(v.torques.tau_load),
+        t_wall: s.t_wall[..n].iter().map(|&t| get(t)).collect(),
+        t_core: get(s.t_core),
+        e_th: get(v.sums.e_th.value()),
+        e_em: get(v.sums.e_em.value()),
+        e_fr: get(v.sums.e_fr.value()),
+        e_load: get(v.sums.e_load.value()),
     }
 }
 
-fn trace_in<R: Real>(p: &Params, every: u32) -> Trace {
+fn trace_in<R: HasLanes>(p: &Params, every: u32) -> Trace {
     let n = p.n_chambers as usize;
     let every = every.max(1);
     let mut samples = Vec::with_capacity((p.n_steps() / every) as usize + 1);
-    let record = integrate::<R>(p, every, |v| samples.push(sample(v, n)));
+    let record = integrate::<R::Vector>(std::slice::from_ref(p), every, |v| samples.push(sample(v, n)))
+        .remove(LANE);
     Trace {
         n_chambers: n,
         every,

@@ -1,214 +1,293 @@
-//! One forward-Euler step of one engine instance, exactly in the order of MODEL.md
-//! ("One step, in this order"), generic over the precision.
+//! One forward-Euler step of a vector of engine instances (one per SIMD lane), in the order of
+//! MODEL.md ("One step, in this order"), generic over the precision through [`Lanes`].
 //!
-//! The WGSL kernel (`shaders/engine.wgsl`) is a line-by-line transcription of [`step`]: keep the
-//! two in the same order of operations, so that CPU-f32 and the GPU round alike.
+//! The WGSL kernel (`shaders/engine.wgsl`) transcribes [`step`] for one instance per
+//! invocation: keep the two in the same order of operations, so that CPU-f32 and the GPU round
+//! alike. The contract's branches are lane masks here (`select`), plain `if`s there.
 
+use super::lanes::Lanes;
 use super::params::{Distribution, Injection, Params, MAX_CHAMBERS};
 use super::pulse::pulse;
-use super::real::{CompensatedSum, Real};
+use super::real::Real;
 
 /// Below this Σw (N m/s) the slope rule falls back to the proportional rule (MODEL.md step 6).
 pub const SLOPE_WEIGHT_EPS: f64 = 1e-9;
 /// Below this Στ_th (N m) the proportional rule falls back to an equal split (MODEL.md step 6).
 pub const PROPORTIONAL_EPS: f64 = 1e-12;
 
-/// The parameters of one instance, rounded to the integration precision, plus the few derived
-/// constants every backend computes on the host in f64 (so they round once, identically).
-#[derive(Clone, Debug)]
-pub struct Coeffs<R> {
+/// First step k whose start time k·dt lies at or after `num/den` of the horizon (n steps).
+pub fn window_start(n_steps: u32, num: u64, den: u64) -> u32 {
+    ((n_steps as u64 * num).div_ceil(den)) as u32
+}
+
+/// The integer shape every instance of one vector shares: the chamber count and the step grid.
+/// Everything else may differ from lane to lane.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Shape {
     pub n_chambers: usize,
-    /// 2π/N: chamber i's injection point is θ_0,i = i·delta_theta (i from 0).
-    pub delta_theta: R,
-    pub two_pi: R,
-    pub theta_pw: R,
-    pub r_rotor: R,
-    pub a_vane: R,
-    pub v_ch: R,
-    pub t_source: R,
-    pub t_amb: R,
-    pub t_inj: R,
-    pub t_min: R,
-    pub m_inj: R,
-    pub k_cw: R,
-    pub k_cool: R,
-    pub k_input: R,
-    pub c_wall: R,
-    pub c_core: R,
-    pub eta_th: R,
-    pub p_max: R,
-    pub c_water: R,
-    pub h_vap: R,
-    pub per_event_injection: bool,
-    pub inertia: R,
-    pub k_drag: R,
-    pub k_bearing: R,
-    pub tau0: R,
-    pub k_load: R,
-    pub tau_em_max: R,
-    pub kp: R,
-    pub kd: R,
-    pub kw: R,
-    pub tau_target: R,
-    pub omega_target: R,
-    pub slope_distribution: bool,
-    /// Per-coil cap; `None` means uncapped.
-    pub tau_coil_max: Option<R>,
-    /// α = dt/(kd_filter_tau + dt) of the derivative filter (1 for the paper's raw difference).
-    pub deriv_alpha: R,
-    pub dt: R,
     pub n_steps: u32,
+}
+
+impl Shape {
+    pub fn of(p: &Params) -> Self {
+        Shape {
+            n_chambers: p.n_chambers as usize,
+            n_steps: p.n_steps(),
+        }
+    }
+}
+
+/// The parameters of the instances of one vector, rounded to the lane precision, plus the
+/// derived constants every backend computes on the host in f64 (so they round once,
+/// identically; the hot loop multiplies by reciprocals instead of dividing).
+#[derive(Clone, Debug)]
+pub struct Coeffs<V> {
+    pub shape: Shape,
     /// First step of the window [T/4, 5T/8): ceil(n/4).
     pub window1_start: u32,
     /// First step of the window [5T/8, T]: ceil(5n/8).
     pub window2_start: u32,
     /// First step of the final quarter [3T/4, T]: ceil(3n/4).
     pub final_quarter_start: u32,
+    /// 2π/N: chamber i's injection point is θ_0,i = i·delta_theta (i from 0).
+    pub delta_theta: V,
+    pub two_pi: V,
+    pub theta_pw: V,
+    pub inv_theta_pw: V,
+    /// a_vane·r_rotor, m³: pressure to torque, eq. (17).
+    pub a_vane_r_rotor: V,
+    /// eta_th/v_ch, 1/m³: flash energy to pressure, eq. (15).
+    pub eta_th_over_v_ch: V,
+    pub t_source: V,
+    pub t_amb: V,
+    pub t_inj: V,
+    pub t_min: V,
+    pub m_inj: V,
+    pub k_cw: V,
+    pub k_cool: V,
+    pub k_input: V,
+    pub p_max: V,
+    pub c_water: V,
+    pub h_vap: V,
+    /// Lane mask: injection = "per_event".
+    pub per_event_injection: V,
+    pub k_drag: V,
+    pub k_bearing: V,
+    pub tau0: V,
+    pub k_load: V,
+    pub tau_em_max: V,
+    pub kp: V,
+    pub kd: V,
+    pub kw: V,
+    pub tau_target: V,
+    pub omega_target: V,
+    /// Lane mask: distribution = "slope".
+    pub slope_distribution: V,
+    /// Lane mask: a per-coil cap is set.
+    pub has_coil_cap: V,
+    /// The per-coil cap (+∞ in lanes without one).
+    pub tau_coil_max: V,
+    /// α = dt/(kd_filter_tau + dt) of the derivative filter (1 for the paper's raw difference).
+    pub deriv_alpha: V,
+    pub dt: V,
+    pub inv_dt: V,
+    pub half_dt: V,
+    pub inv_n_chambers: V,
+    pub dt_over_c_wall: V,
+    pub dt_over_c_core: V,
+    pub dt_over_inertia: V,
+    /// The slope rule's threshold on Σw, times dt (compared with ΣΔ_i = Σw·dt).
+    pub slope_eps_dt: V,
 }
 
-/// First step k whose start time k·dt lies at or after `num/den` of the horizon (n steps).
-pub fn window_start(n_steps: u32, num: u64, den: u64) -> u32 {
-    ((n_steps as u64 * num).div_ceil(den)) as u32
-}
-
-impl<R: Real> Coeffs<R> {
-    pub fn new(p: &Params) -> Self {
-        let n = p.n_steps();
-        let l = R::lit;
+impl<V: Lanes> Coeffs<V> {
+    /// Packs up to `V::WIDTH` parameter sets of one [`Shape`]; missing lanes repeat the last.
+    pub fn new(params: &[Params]) -> Self {
+        assert!(!params.is_empty() && params.len() <= V::WIDTH);
+        let shape = Shape::of(&params[0]);
+        assert!(params.iter().all(|p| Shape::of(p) == shape), "lanes of one vector must share a shape");
+        let lane = |i: usize| &params[i.min(params.len() - 1)];
+        let vec = |f: &dyn Fn(&Params) -> f64| {
+            let values: Vec<V::Scalar> = (0..V::WIDTH).map(|i| V::Scalar::lit(f(lane(i)))).collect();
+            V::from_lanes(&values)
+        };
+        let mask = |f: &dyn Fn(&Params) -> bool| {
+            let flags: Vec<bool> = (0..V::WIDTH).map(|i| f(lane(i))).collect();
+            V::mask_from(&flags)
+        };
+        let n = shape.n_steps;
         Coeffs {
-            n_chambers: p.n_chambers as usize,
-            delta_theta: l(std::f64::consts::TAU / p.n_chambers as f64),
-            two_pi: l(std::f64::consts::TAU),
-            theta_pw: l(p.theta_pw()),
-            r_rotor: l(p.r_rotor),
-            a_vane: l(p.a_vane),
-            v_ch: l(p.v_ch),
-            t_source: l(p.t_source),
-            t_amb: l(p.t_amb),
-            t_inj: l(p.t_inj),
-            t_min: l(p.t_min),
-            m_inj: l(p.m_inj),
-            k_cw: l(p.k_cw),
-            k_cool: l(p.k_cool),
-            k_input: l(p.k_input),
-            c_wall: l(p.c_wall),
-            c_core: l(p.c_core),
-            eta_th: l(p.eta_th),
-            p_max: l(p.p_max),
-            c_water: l(p.c_water),
-            h_vap: l(p.h_vap),
-            per_event_injection: p.injection == Injection::PerEvent,
-            inertia: l(p.inertia),
-            k_drag: l(p.k_drag),
-            k_bearing: l(p.k_bearing),
-            tau0: l(p.tau0),
-            k_load: l(p.k_load),
-            tau_em_max: l(p.tau_em_max),
-            kp: l(p.kp),
-            kd: l(p.kd),
-            kw: l(p.kw),
-            tau_target: l(p.tau_target),
-            omega_target: l(p.omega_target),
-            slope_distribution: p.distribution == Distribution::Slope,
-            tau_coil_max: p.tau_coil_max.map(l),
-            deriv_alpha: l(p.dt / (p.kd_filter_tau + p.dt)),
-            dt: l(p.dt),
-            n_steps: n,
+            shape,
             window1_start: window_start(n, 1, 4),
             window2_start: window_start(n, 5, 8),
             final_quarter_start: window_start(n, 3, 4),
+            delta_theta: vec(&|p| std::f64::consts::TAU / p.n_chambers as f64),
+            two_pi: V::lit(std::f64::consts::TAU),
+            theta_pw: vec(&|p| p.theta_pw()),
+            inv_theta_pw: vec(&|p| 1.0 / p.theta_pw()),
+            a_vane_r_rotor: vec(&|p| p.a_vane * p.r_rotor),
+            eta_th_over_v_ch: vec(&|p| p.eta_th / p.v_ch),
+            t_source: vec(&|p| p.t_source),
+            t_amb: vec(&|p| p.t_amb),
+            t_inj: vec(&|p| p.t_inj),
+            t_min: vec(&|p| p.t_min),
+            m_inj: vec(&|p| p.m_inj),
+            k_cw: vec(&|p| p.k_cw),
+            k_cool: vec(&|p| p.k_cool),
+            k_input: vec(&|p| p.k_input),
+            p_max: vec(&|p| p.p_max),
+            c_water: vec(&|p| p.c_water),
+            h_vap: vec(&|p| p.h_vap),
+            per_event_injection: mask(&|p| p.injection == Injection::PerEvent),
+            k_drag: vec(&|p| p.k_drag),
+            k_bearing: vec(&|p| p.k_bearing),
+            tau0: vec(&|p| p.tau0),
+            k_load: vec(&|p| p.k_load),
+            tau_em_max: vec(&|p| p.tau_em_max),
+            kp: vec(&|p| p.kp),
+            kd: vec(&|p| p.kd),
+            kw: vec(&|p| p.kw),
+            tau_target: vec(&|p| p.tau_target),
+            omega_target: vec(&|p| p.omega_target),
+            slope_distribution: mask(&|p| p.distribution == Distribution::Slope),
+            has_coil_cap: mask(&|p| p.tau_coil_max.is_some()),
+            tau_coil_max: vec(&|p| p.tau_coil_max.unwrap_or(f64::INFINITY)),
+            deriv_alpha: vec(&|p| p.dt / (p.kd_filter_tau + p.dt)),
+            dt: vec(&|p| p.dt),
+            inv_dt: vec(&|p| 1.0 / p.dt),
+            half_dt: vec(&|p| 0.5 * p.dt),
+            inv_n_chambers: vec(&|p| 1.0 / p.n_chambers as f64),
+            dt_over_c_wall: vec(&|p| p.dt / p.c_wall),
+            dt_over_c_core: vec(&|p| p.dt / p.c_core),
+            dt_over_inertia: vec(&|p| p.dt / p.inertia),
+            slope_eps_dt: vec(&|p| SLOPE_WEIGHT_EPS * p.dt),
         }
     }
 }
 
-/// The state of one instance between steps.
+/// The state of the instances between steps.
 #[derive(Clone, Debug)]
-pub struct State<R> {
-    /// Index k of the next step; step k covers [k·dt, (k+1)·dt).
+pub struct State<V> {
+    /// Index k of the next step; step k covers [k·dt, (k+1)·dt). Shared by all lanes.
     pub step: u32,
     /// Rotor angle θ, wrapped into [0, 2π).
-    pub theta: R,
-    /// Whole revolutions completed, so that θ keeps its precision in f32.
-    pub revolutions: u32,
-    pub omega: R,
-    pub t_wall: [R; MAX_CHAMBERS],
-    pub t_core: R,
-    pub tau_base_prev: R,
+    pub theta: V,
+    /// Whole revolutions completed (a float count, exact to 2^24 turns in f32), so that θ keeps
+    /// its precision.
+    pub revolutions: V,
+    pub omega: V,
+    pub t_wall: [V; MAX_CHAMBERS],
+    pub t_core: V,
+    pub tau_base_prev: V,
     /// The derivative d of step 5 from the previous step (the filter's memory).
-    pub deriv_prev: R,
-    pub tau_th_prev: [R; MAX_CHAMBERS],
+    pub deriv_prev: V,
+    pub tau_th_prev: [V; MAX_CHAMBERS],
 }
 
-impl<R: Real> State<R> {
-    pub fn initial(p: &Params) -> Self {
-        let mut t_wall = [R::zero(); MAX_CHAMBERS];
-        for t in t_wall.iter_mut().take(p.n_chambers as usize) {
-            *t = R::lit(p.t_wall_initial());
-        }
+impl<V: Lanes> State<V> {
+    /// The initial state of the lanes of `params` (missing lanes repeat the last).
+    pub fn initial(params: &[Params]) -> Self {
+        let lane = |i: usize| &params[i.min(params.len() - 1)];
+        let vec = |f: &dyn Fn(&Params) -> f64| {
+            let values: Vec<V::Scalar> = (0..V::WIDTH).map(|i| V::Scalar::lit(f(lane(i)))).collect();
+            V::from_lanes(&values)
+        };
+        let t_wall0 = vec(&|p| p.t_wall_initial());
         State {
             step: 0,
-            theta: R::zero(),
-            revolutions: 0,
-            omega: R::lit(p.omega0),
-            t_wall,
-            t_core: R::lit(p.t_core_initial()),
-            tau_base_prev: R::zero(),
-            deriv_prev: R::zero(),
-            tau_th_prev: [R::zero(); MAX_CHAMBERS],
+            theta: V::lit(0.0),
+            revolutions: V::lit(0.0),
+            omega: vec(&|p| p.omega0),
+            t_wall: [t_wall0; MAX_CHAMBERS],
+            t_core: vec(&|p| p.t_core_initial()),
+            tau_base_prev: V::lit(0.0),
+            deriv_prev: V::lit(0.0),
+            tau_th_prev: [V::lit(0.0); MAX_CHAMBERS],
         }
     }
 
-    /// Whether every state variable that feeds the next step is a finite number.
-    pub fn is_finite(&self, n_chambers: usize) -> bool {
-        self.omega.is_finite()
-            && self.theta.is_finite()
-            && self.t_core.is_finite()
-            && self.tau_base_prev.is_finite()
-            && self.deriv_prev.is_finite()
-            && self.t_wall[..n_chambers].iter().all(|t| t.is_finite())
+    /// Mask of the lanes whose every state variable that feeds the next step is finite.
+    pub fn finite(&self, n_chambers: usize) -> V {
+        let mut ok = self.omega.finite()
+            & self.theta.finite()
+            & self.t_core.finite()
+            & self.tau_base_prev.finite()
+            & self.deriv_prev.finite();
+        for t in &self.t_wall[..n_chambers] {
+            ok = ok & t.finite();
+        }
+        ok
     }
 }
 
-/// Running sums and extremes of one instance, from which the summary record is made.
-#[derive(Clone, Debug)]
-pub struct Accumulators<R> {
-    pub e_th: CompensatedSum<R>,
-    pub e_em: CompensatedSum<R>,
-    pub e_fr: CompensatedSum<R>,
-    pub e_load: CompensatedSum<R>,
-    pub e_th_window: [CompensatedSum<R>; 3],
-    pub e_em_window: [CompensatedSum<R>; 3],
-    pub e_coil: [CompensatedSum<R>; MAX_CHAMBERS],
-    /// Heat ledger, J: what the source delivered, what the walls lost to ambient and to the
-    /// injected water.
-    pub heat_input: CompensatedSum<R>,
-    pub heat_cool: CompensatedSum<R>,
-    pub heat_inj: CompensatedSum<R>,
-    // Final quarter [3T/4, T].
-    pub fq_steps: u32,
-    pub fq_speed_err_sq: CompensatedSum<R>,
-    pub fq_omega_sum: CompensatedSum<R>,
-    pub fq_omega_min: R,
-    pub fq_omega_max: R,
-    pub fq_wall_sum: CompensatedSum<R>,
-    pub fq_wall_min: R,
-    pub fq_in_arc: u32,
-    pub fq_dark: u32,
-    pub fq_em_saturated: u32,
-    pub fq_tau_th_sum: CompensatedSum<R>,
-    pub fq_tau_th_min: R,
-    pub fq_tau_th_max: R,
-    // Whole run.
-    pub omega_peak: R,
-    pub t_core_min: R,
-    /// Steps on which ω' = max(0, ·) clipped: the only steps where the work–energy balance
-    /// does not hold to rounding.
-    pub omega_clamp_steps: u32,
+/// A compensated (Kahan) running sum per lane.
+///
+/// Energies and window statistics add 10^4..10^6 small increments to a large total; in f32 a
+/// plain sum loses about log2(steps) bits. The compensation keeps the f32 totals within a few
+/// ulps of the exact sum. Kahan's form (four operations, no branch) suffices because each
+/// increment is small next to the running total.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CompensatedSum<V> {
+    sum: V,
+    carry: V,
 }
 
-impl<R: Real> Accumulators<R> {
-    pub fn new(state: &State<R>) -> Self {
+impl<V: Lanes> CompensatedSum<V> {
+    #[inline(always)]
+    pub fn add(&mut self, x: V) {
+        let y = x - self.carry;
+        let t = self.sum + y;
+        self.carry = (t - self.sum) - y;
+        self.sum = t;
+    }
+
+    #[inline(always)]
+    pub fn value(&self) -> V {
+        self.sum
+    }
+}
+
+/// Running sums and extremes of the instances, from which the summary records are made.
+#[derive(Clone, Debug)]
+pub struct Accumulators<V: Lanes> {
+    pub e_th: CompensatedSum<V>,
+    pub e_em: CompensatedSum<V>,
+    pub e_fr: CompensatedSum<V>,
+    pub e_load: CompensatedSum<V>,
+    pub e_th_window: [CompensatedSum<V>; 3],
+    pub e_em_window: [CompensatedSum<V>; 3],
+    pub e_coil: [CompensatedSum<V>; MAX_CHAMBERS],
+    /// Heat ledger, J: what the source delivered, what the walls lost to ambient and to the
+    /// injected water.
+    pub heat_input: CompensatedSum<V>,
+    pub heat_cool: CompensatedSum<V>,
+    pub heat_inj: CompensatedSum<V>,
+    // Final quarter [3T/4, T].
+    pub fq_steps: u32,
+    pub fq_speed_err_sq: CompensatedSum<V>,
+    pub fq_omega_sum: CompensatedSum<V>,
+    pub fq_omega_min: V,
+    pub fq_omega_max: V,
+    pub fq_wall_sum: CompensatedSum<V>,
+    pub fq_wall_min: V,
+    pub fq_in_arc: V::Count,
+    pub fq_dark: V::Count,
+    pub fq_em_saturated: V::Count,
+    pub fq_tau_th_sum: CompensatedSum<V>,
+    pub fq_tau_th_min: V,
+    pub fq_tau_th_max: V,
+    // Whole run.
+    pub omega_peak: V,
+    pub t_core_min: V,
+    /// Steps on which ω' = max(0, ·) clipped: the only steps where the work–energy balance
+    /// does not hold to rounding.
+    pub omega_clamp_steps: V::Count,
+}
+
+impl<V: Lanes> Accumulators<V> {
+    pub fn new(state: &State<V>) -> Self {
         let z = CompensatedSum::default();
+        let inf = V::lit(f64::INFINITY);
         Accumulators {
             e_th: z,
             e_em: z,
@@ -223,169 +302,180 @@ impl<R: Real> Accumulators<R> {
             fq_steps: 0,
             fq_speed_err_sq: z,
             fq_omega_sum: z,
-            fq_omega_min: R::infinity(),
-            fq_omega_max: R::neg_infinity(),
+            fq_omega_min: inf,
+            fq_omega_max: -inf,
             fq_wall_sum: z,
-            fq_wall_min: R::infinity(),
-            fq_in_arc: 0,
-            fq_dark: 0,
-            fq_em_saturated: 0,
+            fq_wall_min: inf,
+            fq_in_arc: Default::default(),
+            fq_dark: Default::default(),
+            fq_em_saturated: Default::default(),
             fq_tau_th_sum: z,
-            fq_tau_th_min: R::infinity(),
-            fq_tau_th_max: R::neg_infinity(),
+            fq_tau_th_min: inf,
+            fq_tau_th_max: -inf,
             omega_peak: state.omega,
             t_core_min: state.t_core,
-            omega_clamp_steps: 0,
+            omega_clamp_steps: Default::default(),
         }
     }
 }
 
-/// What one step computed, for the dense trace. Torques in N m, all at the step's start state.
+/// What one step computed, for the dense trace. Torques in N m, at the step's start state.
 #[derive(Clone, Copy, Debug)]
-pub struct StepTorques<R> {
-    pub tau_th: R,
+pub struct StepTorques<V> {
+    pub tau_th: V,
     /// The EM torque that acts on the rotor (after the per-coil cap, if any).
-    pub tau_em: R,
+    pub tau_em: V,
     /// The controller's clamped command τ_EM of step 5.
-    pub tau_em_cmd: R,
-    pub tau_fr: R,
-    pub tau_load: R,
+    pub tau_em_cmd: V,
+    pub tau_fr: V,
+    pub tau_load: V,
 }
 
-/// Advances `s` by one step and adds the step to `acc`. Statistics use the values at the start
-/// of the step (MODEL.md step 11).
-#[inline(always)]
-pub fn step<R: Real>(c: &Coeffs<R>, s: &mut State<R>, acc: &mut Accumulators<R>) -> StepTorques<R> {
-    let n = c.n_chambers;
-    let first = s.step == 0;
-    let zero = R::zero();
+/// Per-chamber values that live within one step. Kept outside [`step`] so that they are not
+/// zeroed on every step (for 32 chambers that would be kilobytes per step); every pass writes
+/// entries 0..N before it reads them.
+#[derive(Clone, Debug)]
+pub struct Scratch<V> {
+    tau_th_i: [V; MAX_CHAMBERS],
+    drop_i: [V; MAX_CHAMBERS],
+    tau_em_coil: [V; MAX_CHAMBERS],
+}
 
-    // 1–3: thermal torque per chamber.
-    let mut tau_th_i = [zero; MAX_CHAMBERS];
-    let mut active = [false; MAX_CHAMBERS];
-    let mut q_event = [zero; MAX_CHAMBERS];
-    let mut tau_th = zero;
-    let mut in_arc_count = 0u32;
-    let mut dark_count = 0u32;
-    for i in 0..n {
-        let theta0 = R::lit(i as f64) * c.delta_theta;
-        let mut dtheta = s.theta - theta0;
-        if dtheta < zero {
-            dtheta = dtheta + c.two_pi;
-        }
-        let in_arc = dtheta < c.theta_pw;
-        let hot = s.t_wall[i] > c.t_min;
-        in_arc_count += in_arc as u32;
-        dark_count += (in_arc && !hot) as u32;
-        if in_arc && hot {
-            let q = c.m_inj * (c.c_water * (s.t_wall[i] - c.t_inj) + c.h_vap);
-            let p_peak = (c.eta_th * q / c.v_ch).min(c.p_max);
-            let t = p_peak * pulse(dtheta / c.theta_pw) * c.a_vane * c.r_rotor;
-            active[i] = true;
-            q_event[i] = q;
-            tau_th_i[i] = t;
-            tau_th = tau_th + t;
+impl<V: Lanes> Default for Scratch<V> {
+    fn default() -> Self {
+        let z = V::lit(0.0);
+        Scratch {
+            tau_th_i: [z; MAX_CHAMBERS],
+            drop_i: [z; MAX_CHAMBERS],
+            tau_em_coil: [z; MAX_CHAMBERS],
         }
     }
+}
 
-    // 4: friction, load, base torque.
+/// Advances every lane by one step and adds the step to `acc`. Statistics use the values at the
+/// start of the step (MODEL.md step 11).
+///
+/// The contract's steps are fused into passes over the chambers where their data allow it (the
+/// wall update of step 10 reads only start-of-step values, so it runs in the first pass); the
+/// arithmetic is the contract's.
+#[inline(always)]
+pub fn step<V: Lanes>(
+    c: &Coeffs<V>,
+    s: &mut State<V>,
+    acc: &mut Accumulators<V>,
+    scratch: &mut Scratch<V>,
+) -> StepTorques<V> {
+    let n = c.shape.n_chambers;
+    let first = s.step == 0;
+    let in_final_quarter = s.step >= c.final_quarter_start;
+    let zero = V::lit(0.0);
     let omega = s.omega;
+
+    // Pass 1 over the chambers: steps 1–3 (thermal torque), the slope weights of step 6 (as
+    // torque drops Δ_i = max(τ_prev,i − τ_th,i, 0) = w_i·dt), step 7 (heat flows) and the wall
+    // update of step 10, with the start-of-step wall statistics of step 11.
+    let t_wall = &mut s.t_wall[..n];
+    let tau_th_prev = &mut s.tau_th_prev[..n];
+    let tau_th_i = &mut scratch.tau_th_i[..n];
+    let drop_i = &mut scratch.drop_i[..n];
+    let tau_em_coil = &mut scratch.tau_em_coil[..n];
+    let mut tau_th = zero;
+    let mut drop_sum = zero;
+    let mut q_cw_sum = zero;
+    let mut q_cool_sum = zero;
+    let mut q_inj_sum = zero;
+    let mut wall_sum = zero;
+    let mut wall_min = V::lit(f64::INFINITY);
+    for i in 0..n {
+        let t_i = t_wall[i];
+        let theta0 = V::lit(i as f64) * c.delta_theta;
+        let mut dtheta = s.theta - theta0;
+        dtheta = V::select(dtheta.lt(zero), dtheta + c.two_pi, dtheta);
+        let in_arc = dtheta.lt(c.theta_pw);
+        let active = in_arc & t_i.gt(c.t_min);
+        if in_final_quarter {
+            V::count(&mut acc.fq_in_arc, in_arc);
+            V::count(&mut acc.fq_dark, in_arc & t_i.le(c.t_min));
+        }
+        let mut tau = zero;
+        let mut q_inj = zero;
+        if V::any(active) {
+            let q = c.m_inj * (c.c_water * (t_i - c.t_inj) + c.h_vap);
+            let p_peak = (c.eta_th_over_v_ch * q).min(c.p_max);
+            tau = V::select(active, p_peak * pulse(dtheta * c.inv_theta_pw) * c.a_vane_r_rotor, zero);
+            let q_rate = V::select(c.per_event_injection, q * omega * c.inv_theta_pw, q);
+            q_inj = V::select(active, q_rate, zero);
+        }
+        tau_th_i[i] = tau;
+        tau_th = tau_th + tau;
+        let drop = if first { zero } else { (tau_th_prev[i] - tau).max(zero) };
+        drop_i[i] = drop;
+        drop_sum = drop_sum + drop;
+        tau_th_prev[i] = tau;
+
+        let q_cw = c.k_cw * (s.t_core - t_i).max(zero);
+        let q_cool = c.k_cool * (t_i - c.t_amb);
+        q_cw_sum = q_cw_sum + q_cw;
+        q_cool_sum = q_cool_sum + q_cool;
+        q_inj_sum = q_inj_sum + q_inj;
+        wall_sum = wall_sum + t_i;
+        wall_min = wall_min.min(t_i);
+        t_wall[i] = t_i + c.dt_over_c_wall * (q_cw - q_cool - q_inj);
+    }
+    let q_input = c.k_input * (c.t_source - s.t_core);
+
+    // Step 4: friction, load, base torque.
     let tau_fr = c.k_drag * omega * omega.abs() + c.k_bearing * omega;
     let tau_load = c.tau0 + c.k_load * omega;
     let tau_base = tau_th - tau_fr - tau_load;
 
-    // 5: controller with the (optionally filtered) backward difference.
-    let deriv_raw = if first {
-        zero
-    } else {
-        (tau_base - s.tau_base_prev) / c.dt
-    };
+    // Step 5: controller with the (optionally filtered) backward difference.
+    let deriv_raw = if first { zero } else { (tau_base - s.tau_base_prev) * c.inv_dt };
     let deriv = s.deriv_prev + c.deriv_alpha * (deriv_raw - s.deriv_prev);
-    let tau_em_raw = c.kp * (c.tau_target - tau_base) + c.kw * (c.omega_target - omega)
-        - c.kd * deriv;
-    let em_saturated = tau_em_raw >= c.tau_em_max;
+    let tau_em_raw = c.kp * (c.tau_target - tau_base) + c.kw * (c.omega_target - omega) - c.kd * deriv;
+    let em_saturated = tau_em_raw.ge(c.tau_em_max);
     let tau_em = tau_em_raw.max(zero).min(c.tau_em_max);
 
-    // 6: distribution over coils.
-    let mut weight = [zero; MAX_CHAMBERS];
-    let mut weight_sum = zero;
-    if !first {
-        for i in 0..n {
-            let w = (-(tau_th_i[i] - s.tau_th_prev[i]) / c.dt).max(zero);
-            weight[i] = w;
-            weight_sum = weight_sum + w;
-        }
-    }
-    let mut tau_em_coil = [zero; MAX_CHAMBERS];
-    if c.slope_distribution && weight_sum > R::lit(SLOPE_WEIGHT_EPS) {
-        for i in 0..n {
-            tau_em_coil[i] = tau_em * weight[i] / weight_sum;
-        }
-    } else if tau_th > R::lit(PROPORTIONAL_EPS) {
-        for i in 0..n {
-            tau_em_coil[i] = tau_em * tau_th_i[i] / tau_th;
-        }
-    } else {
-        let share = tau_em / R::lit(n as f64);
-        for t in tau_em_coil.iter_mut().take(n) {
-            *t = share;
-        }
-    }
-    let tau_em_acting = match c.tau_coil_max {
-        Some(cap) => {
-            let mut sum = zero;
-            for t in tau_em_coil.iter_mut().take(n) {
-                *t = t.min(cap);
-                sum = sum + *t;
-            }
-            sum
-        }
-        None => tau_em,
-    };
-
-    // 7: heat flows, W.
-    let mut q_cw_sum = zero;
-    let mut q_cool_sum = zero;
-    let mut q_inj_sum = zero;
-    let mut dt_wall = [zero; MAX_CHAMBERS];
+    // Step 6, pass 2: the share of each coil, τ_EM,i = scale·basis_i, and the per-coil cap.
+    // Σw > ε ⇔ ΣΔ > ε·dt, and w_i/Σw = Δ_i/ΣΔ: the 1/dt of the weights cancels. Unused
+    // branches may divide by zero in their lanes; the selects discard those lanes.
+    let use_slope = c.slope_distribution & drop_sum.gt(c.slope_eps_dt);
+    let use_proportional = tau_th.gt(V::lit(PROPORTIONAL_EPS));
+    let scale = V::select(
+        use_slope,
+        tau_em / drop_sum,
+        V::select(use_proportional, tau_em / tau_th, tau_em * c.inv_n_chambers),
+    );
+    let one = V::lit(1.0);
+    let mut coil_sum = zero;
     for i in 0..n {
-        let q_cw = c.k_cw * (s.t_core - s.t_wall[i]).max(zero);
-        let q_cool = c.k_cool * (s.t_wall[i] - c.t_amb);
-        let q_inj = if !active[i] {
-            zero
-        } else if c.per_event_injection {
-            q_event[i] * omega / c.theta_pw
-        } else {
-            q_event[i]
-        };
-        dt_wall[i] = c.dt * (q_cw - q_cool - q_inj) / c.c_wall;
-        q_cw_sum = q_cw_sum + q_cw;
-        q_cool_sum = q_cool_sum + q_cool;
-        q_inj_sum = q_inj_sum + q_inj;
+        let basis = V::select(use_slope, drop_i[i], V::select(use_proportional, tau_th_i[i], one));
+        let t = (scale * basis).min(c.tau_coil_max);
+        tau_em_coil[i] = t;
+        coil_sum = coil_sum + t;
     }
-    let q_input = c.k_input * (c.t_source - s.t_core);
+    let tau_em_acting = V::select(c.has_coil_cap, coil_sum, tau_em);
 
-    // 8: rotor.
+    // Step 8: rotor.
     let tau_net = tau_th + tau_em_acting - tau_fr - tau_load;
-    let mut omega_next = omega + c.dt * tau_net / c.inertia;
-    if omega_next < zero {
-        omega_next = zero;
-        acc.omega_clamp_steps += 1;
-    }
-    let dtheta_step = c.dt * (omega + omega_next) * R::lit(0.5);
+    let omega_free = omega + c.dt_over_inertia * tau_net;
+    let clamped = omega_free.lt(zero);
+    V::count(&mut acc.omega_clamp_steps, clamped);
+    let omega_next = V::select(clamped, zero, omega_free);
+    let dtheta_step = c.half_dt * (omega + omega_next);
     let mut theta_next = s.theta + dtheta_step;
-    if theta_next >= c.two_pi {
-        theta_next = theta_next - c.two_pi;
-        s.revolutions = s.revolutions.wrapping_add(1);
-        if theta_next >= c.two_pi {
-            // More than a turn in one step: only for absurd speeds, kept exact anyway.
-            let turns = (theta_next / c.two_pi).floor();
-            theta_next = theta_next - turns * c.two_pi;
-            s.revolutions = s.revolutions.wrapping_add(turns.to_u32().unwrap_or(0));
-        }
+    let wrapped = theta_next.ge(c.two_pi);
+    theta_next = V::select(wrapped, theta_next - c.two_pi, theta_next);
+    s.revolutions = s.revolutions + V::select(wrapped, one, zero);
+    let more = theta_next.ge(c.two_pi);
+    if V::any(more) {
+        // More than a turn in one step: only for absurd speeds, kept exact anyway.
+        let turns = (theta_next / c.two_pi).floor();
+        theta_next = V::select(more, theta_next - turns * c.two_pi, theta_next);
+        s.revolutions = s.revolutions + V::select(more, turns, zero);
     }
 
-    // 9: energies as angular integrals with the same Δθ.
+    // Step 9: energies as angular integrals with the same Δθ; pass 3 for the coils.
     let window = if s.step < c.window1_start {
         0
     } else if s.step < c.window2_start {
@@ -401,44 +491,31 @@ pub fn step<R: Real>(c: &Coeffs<R>, s: &mut State<R>, acc: &mut Accumulators<R>)
     acc.e_load.add(tau_load * dtheta_step);
     acc.e_th_window[window].add(e_th);
     acc.e_em_window[window].add(e_em);
-    for i in 0..n {
-        if tau_em_coil[i] != zero {
-            acc.e_coil[i].add(tau_em_coil[i] * dtheta_step);
-        }
+    for (e, &t) in acc.e_coil[..n].iter_mut().zip(tau_em_coil.iter()) {
+        e.add(t * dtheta_step);
     }
     acc.heat_input.add(q_input * c.dt);
     acc.heat_cool.add(q_cool_sum * c.dt);
     acc.heat_inj.add(q_inj_sum * c.dt);
 
-    // 11: statistics over the start-of-step values.
-    if s.step >= c.final_quarter_start {
+    // Step 11: statistics over the start-of-step values.
+    if in_final_quarter {
         let err = omega - c.omega_target;
         acc.fq_steps += 1;
         acc.fq_speed_err_sq.add(err * err);
         acc.fq_omega_sum.add(omega);
         acc.fq_omega_min = acc.fq_omega_min.min(omega);
         acc.fq_omega_max = acc.fq_omega_max.max(omega);
-        let mut wall_sum = zero;
-        for i in 0..n {
-            wall_sum = wall_sum + s.t_wall[i];
-            acc.fq_wall_min = acc.fq_wall_min.min(s.t_wall[i]);
-        }
-        acc.fq_wall_sum.add(wall_sum / R::lit(n as f64));
-        acc.fq_in_arc += in_arc_count;
-        acc.fq_dark += dark_count;
-        acc.fq_em_saturated += em_saturated as u32;
+        acc.fq_wall_sum.add(wall_sum * c.inv_n_chambers);
+        acc.fq_wall_min = acc.fq_wall_min.min(wall_min);
+        V::count(&mut acc.fq_em_saturated, em_saturated);
         acc.fq_tau_th_sum.add(tau_th);
         acc.fq_tau_th_min = acc.fq_tau_th_min.min(tau_th);
         acc.fq_tau_th_max = acc.fq_tau_th_max.max(tau_th);
     }
-    acc.t_core_min = acc.t_core_min.min(s.t_core);
 
-    // 10: temperatures, and the memory of this step for the next one.
-    for i in 0..n {
-        s.t_wall[i] = s.t_wall[i] + dt_wall[i];
-        s.tau_th_prev[i] = tau_th_i[i];
-    }
-    s.t_core = s.t_core + c.dt * (q_input - q_cw_sum) / c.c_core;
+    // Step 10 for the core, and the memory of this step for the next one.
+    s.t_core = s.t_core + c.dt_over_c_core * (q_input - q_cw_sum);
     s.omega = omega_next;
     s.theta = theta_next;
     s.tau_base_prev = tau_base;

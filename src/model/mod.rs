@@ -3,6 +3,7 @@
 
 pub mod analytic;
 pub mod engine;
+pub mod lanes;
 pub mod params;
 pub mod pulse;
 pub mod real;

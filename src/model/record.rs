@@ -3,7 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::engine::{Accumulators, Coeffs, State};
+use super::engine::{Accumulators, Coeffs, CompensatedSum, State};
+use super::lanes::Lanes;
 use super::params::Params;
 use super::real::Real;
 
@@ -13,7 +14,7 @@ use super::real::Real;
 pub enum RunStatus {
     Ok,
     /// Some state went NaN or infinite during step `step`; the instance stopped there and the
-    /// sums hold the steps before it.
+    /// sums hold the steps up to and including it.
     NonFinite { step: u32 },
 }
 
@@ -22,7 +23,7 @@ pub enum RunStatus {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SummaryRecord {
     pub status: RunStatus,
-    /// Steps integrated (n, or the failing step for a non-finite run).
+    /// Steps integrated (n, or up to and including the failing step of a non-finite run).
     pub steps_run: u32,
     pub e_th: f64,
     pub e_em: f64,
@@ -69,68 +70,69 @@ pub struct SummaryRecord {
 }
 
 impl SummaryRecord {
-    /// Builds the record from the final state and the sums. `failed_at` is the step at which
-    /// the state went non-finite, if it did.
-    pub fn from_run<R: Real>(
+    /// Builds the record of lane `lane` from the state and sums of its vector. `p` is that
+    /// lane's parameters; `failed_at` the step at which its state went non-finite, if it did.
+    pub fn from_lane<V: Lanes>(
         p: &Params,
-        c: &Coeffs<R>,
-        s: &State<R>,
-        acc: &Accumulators<R>,
+        c: &Coeffs<V>,
+        s: &State<V>,
+        acc: &Accumulators<V>,
+        lane: usize,
         failed_at: Option<u32>,
     ) -> Self {
-        let n = c.n_chambers;
-        let inertia = R::lit(p.inertia).wide();
-        let omega0 = R::lit(p.omega0).wide();
-        let omega_end = s.omega.wide();
+        let n = c.shape.n_chambers;
+        let get = |v: V| v.lane(lane).wide();
+        let sum = |v: &CompensatedSum<V>| v.value().lane(lane).wide();
+        let count = |v: V::Count| V::count_lane(v, lane) as f64;
+        let lit = |x: f64| V::Scalar::lit(x).wide();
+        let inertia = lit(p.inertia);
+        let omega0 = lit(p.omega0);
+        let omega_end = get(s.omega);
         let fq = acc.fq_steps.max(1) as f64;
-        let t_wall0 = R::lit(p.t_wall_initial()).wide();
-        let t_core0 = R::lit(p.t_core_initial()).wide();
-        let wall_change: f64 = s.t_wall[..n].iter().map(|t| t.wide() - t_wall0).sum();
-        let heat_stored = R::lit(p.c_wall).wide() * wall_change
-            + R::lit(p.c_core).wide() * (s.t_core.wide() - t_core0);
-        let coil: Vec<f64> = acc.e_coil[..n].iter().map(|e| e.value().wide()).collect();
-        let n_steps = c.n_steps as f64;
+        let t_wall0 = lit(p.t_wall_initial());
+        let t_core0 = lit(p.t_core_initial());
+        let wall_change: f64 = s.t_wall[..n].iter().map(|&t| get(t) - t_wall0).sum();
+        let heat_stored = lit(p.c_wall) * wall_change + lit(p.c_core) * (get(s.t_core) - t_core0);
+        let coil: Vec<f64> = acc.e_coil[..n].iter().map(sum).collect();
+        let in_arc = count(acc.fq_in_arc);
+        let n_steps = c.shape.n_steps as f64;
         SummaryRecord {
             status: match failed_at {
                 None => RunStatus::Ok,
                 Some(step) => RunStatus::NonFinite { step },
             },
-            steps_run: s.step,
-            e_th: acc.e_th.value().wide(),
-            e_em: acc.e_em.value().wide(),
-            e_fr: acc.e_fr.value().wide(),
-            e_load: acc.e_load.value().wide(),
+            steps_run: failed_at.map_or(s.step, |k| k + 1),
+            e_th: sum(&acc.e_th),
+            e_em: sum(&acc.e_em),
+            e_fr: sum(&acc.e_fr),
+            e_load: sum(&acc.e_load),
             ke_0: 0.5 * inertia * omega0 * omega0,
             ke_end: 0.5 * inertia * omega_end * omega_end,
-            e_th_window: acc.e_th_window.map(|e| e.value().wide()),
-            e_em_window: acc.e_em_window.map(|e| e.value().wide()),
-            heat_input: acc.heat_input.value().wide(),
-            heat_cool: acc.heat_cool.value().wide(),
-            heat_inj: acc.heat_inj.value().wide(),
+            e_th_window: acc.e_th_window.each_ref().map(sum),
+            e_em_window: acc.e_em_window.each_ref().map(sum),
+            heat_input: sum(&acc.heat_input),
+            heat_cool: sum(&acc.heat_cool),
+            heat_inj: sum(&acc.heat_inj),
             heat_stored,
             // (4/T)·Σ e²·dt = (4/n)·Σ e², eq. (39) on the step grid.
-            eps_omega: (4.0 / n_steps * acc.fq_speed_err_sq.value().wide()).sqrt(),
-            omega_mean: acc.fq_omega_sum.value().wide() / fq,
-            omega_min: acc.fq_omega_min.wide(),
-            omega_max: acc.fq_omega_max.wide(),
-            t_wall_mean: acc.fq_wall_sum.value().wide() / fq,
-            t_wall_min: acc.fq_wall_min.wide(),
-            dark_fraction: if acc.fq_in_arc == 0 {
-                0.0
-            } else {
-                acc.fq_dark as f64 / acc.fq_in_arc as f64
-            },
-            em_saturated_fraction: acc.fq_em_saturated as f64 / fq,
-            tau_th_max: acc.fq_tau_th_max.wide(),
-            tau_th_min: acc.fq_tau_th_min.wide(),
-            tau_th_mean: acc.fq_tau_th_sum.value().wide() / fq,
-            omega_peak: acc.omega_peak.wide(),
+            eps_omega: (4.0 / n_steps * sum(&acc.fq_speed_err_sq)).sqrt(),
+            omega_mean: sum(&acc.fq_omega_sum) / fq,
+            omega_min: get(acc.fq_omega_min),
+            omega_max: get(acc.fq_omega_max),
+            t_wall_mean: sum(&acc.fq_wall_sum) / fq,
+            t_wall_min: get(acc.fq_wall_min),
+            dark_fraction: if in_arc == 0.0 { 0.0 } else { count(acc.fq_dark) / in_arc },
+            em_saturated_fraction: count(acc.fq_em_saturated) / fq,
+            tau_th_max: get(acc.fq_tau_th_max),
+            tau_th_min: get(acc.fq_tau_th_min),
+            tau_th_mean: sum(&acc.fq_tau_th_sum) / fq,
+            omega_peak: get(acc.omega_peak),
             omega_final: omega_end,
-            t_core_final: s.t_core.wide(),
-            t_core_min: acc.t_core_min.wide(),
+            t_core_final: get(s.t_core),
+            t_core_min: get(acc.t_core_min),
             e_coil_max: coil.iter().copied().fold(f64::NEG_INFINITY, f64::max),
             e_coil_min: coil.iter().copied().fold(f64::INFINITY, f64::min),
-            omega_clamp_steps: acc.omega_clamp_steps,
+            omega_clamp_steps: count(acc.omega_clamp_steps) as u32,
         }
     }
 
