@@ -4,9 +4,11 @@
 //! - [`model`]: the engine model of `MODEL.md`: parameters and scenarios, one integration step,
 //!   the summary record, the regime classifier, the paper's closed-form results.
 //! - [`cpu`]: the reference backend (rayon; f64, and f32 to match the shader).
+//! - [`bench`]: throughput measurements behind `fre bench`.
 //! - [`report`]: tables, JSON/CSV files and plots.
 //! - [`cli`]: the `fre` command line.
 
+pub mod bench;
 pub mod cli;
 pub mod cpu;
 pub mod model;

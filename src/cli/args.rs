@@ -23,6 +23,24 @@ pub struct Cli {
 pub enum Command {
     /// Simulate one design, print its summary table and write results/<name>/.
     Run(RunArgs),
+    /// Time the backends on the baseline grid; write results/bench/bench.{json,png}.
+    Bench(BenchArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Instance counts to time.
+    #[arg(long, value_delimiter = ',', default_value = "1000,10000,100000,1000000")]
+    pub sizes: Vec<usize>,
+    /// Precisions of the CPU backend to time.
+    #[arg(long, value_delimiter = ',', value_enum, default_value = "f32,f64")]
+    pub cpu: Vec<Precision>,
+    /// Timed runs per point (the best is kept).
+    #[arg(long, default_value_t = 1)]
+    pub repeat: usize,
+    /// Output folder.
+    #[arg(long, default_value = "results/bench")]
+    pub out: PathBuf,
 }
 
 #[derive(Args, Debug)]

@@ -1,6 +1,7 @@
 //! The `fre` command line: argument parsing ([`args`]) apart from the work of each command.
 
 pub mod args;
+pub mod bench;
 pub mod run;
 
 use std::path::Path;
@@ -18,6 +19,7 @@ pub fn main() -> Result<()> {
     let cli = args::Cli::parse();
     match &cli.command {
         args::Command::Run(a) => run::run(a),
+        args::Command::Bench(a) => bench::bench(a),
     }
 }
 
@@ -25,7 +27,9 @@ pub fn main() -> Result<()> {
 pub fn load_scenario(path: Option<&Path>, overrides: &[String]) -> Result<Scenario> {
     let scenario = match path {
         Some(p) => Scenario::load(p, overrides)?,
-        None if Path::new(DEFAULT_SCENARIO).exists() => Scenario::load(Path::new(DEFAULT_SCENARIO), overrides)?,
+        None if Path::new(DEFAULT_SCENARIO).exists() => {
+            Scenario::load(Path::new(DEFAULT_SCENARIO), overrides)?
+        }
         None => Scenario::builtin_baseline(overrides)?,
     };
     Ok(scenario)

@@ -22,7 +22,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let record = &trace.record;
     let regime = classify(record, &scenario.params, &scenario.regimes);
     let metrics = RunMetrics::new(record, &trace, regime);
-    print!("{}", run_table(&scenario.name, args.precision.name(), &metrics));
+    print!(
+        "{}",
+        run_table(&scenario.name, args.precision.name(), &metrics)
+    );
 
     let out = args
         .out
@@ -44,10 +47,23 @@ pub fn run(args: &RunArgs) -> Result<()> {
     };
     staged.write("summary.json", summary_json(&summary)?.as_bytes())?;
     staged.write("trace.csv", trace_csv(&trace).as_bytes())?;
-    let title = format!("fre run {} ({}, {})", scenario.name, args.precision.name(), regime);
-    draw_traces(&staged.file("traces.png"), &trace, scenario.params.omega_target, &title)?;
+    let title = format!(
+        "fre run {} ({}, {})",
+        scenario.name,
+        args.precision.name(),
+        regime
+    );
+    draw_traces(
+        &staged.file("traces.png"),
+        &trace,
+        scenario.params.omega_target,
+        &title,
+    )?;
     let dir = staged.commit()?;
-    println!("wrote {}", display_files(&dir, &["summary.json", "trace.csv", "traces.png"]));
+    println!(
+        "wrote {}",
+        display_files(&dir, &["summary.json", "trace.csv", "traces.png"])
+    );
     Ok(())
 }
 

@@ -17,7 +17,9 @@ pub fn run_ensemble_in<R: HasLanes>(params: &[Params]) -> Vec<SummaryRecord> {
     let mut batches: Vec<Vec<usize>> = Vec::new();
     for &i in &order {
         match batches.last_mut() {
-            Some(b) if b.len() < width && Shape::of(&params[b[0]]) == Shape::of(&params[i]) => b.push(i),
+            Some(b) if b.len() < width && Shape::of(&params[b[0]]) == Shape::of(&params[i]) => {
+                b.push(i)
+            }
             _ => batches.push(vec![i]),
         }
     }
@@ -35,7 +37,9 @@ pub fn run_ensemble_in<R: HasLanes>(params: &[Params]) -> Vec<SummaryRecord> {
             out[i] = Some(r);
         }
     }
-    out.into_iter().map(|r| r.expect("every instance belongs to one batch")).collect()
+    out.into_iter()
+        .map(|r| r.expect("every instance belongs to one batch"))
+        .collect()
 }
 
 /// Runs every parameter set to its horizon in the chosen precision.

@@ -46,7 +46,14 @@ pub fn integrate<V: Lanes>(
         if !V::all(finite) {
             for (lane, record) in records.iter_mut().enumerate() {
                 if record.is_none() && !V::any(finite & lane_mask::<V>(lane)) {
-                    *record = Some(SummaryRecord::from_lane(&params[lane], &c, &s, &acc, lane, Some(k)));
+                    *record = Some(SummaryRecord::from_lane(
+                        &params[lane],
+                        &c,
+                        &s,
+                        &acc,
+                        lane,
+                        Some(k),
+                    ));
                     running -= 1;
                 }
             }
@@ -58,7 +65,9 @@ pub fn integrate<V: Lanes>(
     records
         .into_iter()
         .enumerate()
-        .map(|(lane, r)| r.unwrap_or_else(|| SummaryRecord::from_lane(&params[lane], &c, &s, &acc, lane, None)))
+        .map(|(lane, r)| {
+            r.unwrap_or_else(|| SummaryRecord::from_lane(&params[lane], &c, &s, &acc, lane, None))
+        })
         .collect()
 }
 

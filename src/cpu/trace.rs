@@ -67,8 +67,10 @@ fn trace_in<R: HasLanes>(p: &Params, every: u32) -> Trace {
     let n = p.n_chambers as usize;
     let every = every.max(1);
     let mut samples = Vec::with_capacity((p.n_steps() / every) as usize + 1);
-    let record = integrate::<R::Vector>(std::slice::from_ref(p), every, |v| samples.push(sample(v, n)))
-        .remove(LANE);
+    let record = integrate::<R::Vector>(std::slice::from_ref(p), every, |v| {
+        samples.push(sample(v, n))
+    })
+    .remove(LANE);
     Trace {
         n_chambers: n,
         every,

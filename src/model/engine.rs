@@ -105,10 +105,14 @@ impl<V: Lanes> Coeffs<V> {
     pub fn new(params: &[Params]) -> Self {
         assert!(!params.is_empty() && params.len() <= V::WIDTH);
         let shape = Shape::of(&params[0]);
-        assert!(params.iter().all(|p| Shape::of(p) == shape), "lanes of one vector must share a shape");
+        assert!(
+            params.iter().all(|p| Shape::of(p) == shape),
+            "lanes of one vector must share a shape"
+        );
         let lane = |i: usize| &params[i.min(params.len() - 1)];
         let vec = |f: &dyn Fn(&Params) -> f64| {
-            let values: Vec<V::Scalar> = (0..V::WIDTH).map(|i| V::Scalar::lit(f(lane(i)))).collect();
+            let values: Vec<V::Scalar> =
+                (0..V::WIDTH).map(|i| V::Scalar::lit(f(lane(i)))).collect();
             V::from_lanes(&values)
         };
         let mask = |f: &dyn Fn(&Params) -> bool| {
@@ -189,7 +193,8 @@ impl<V: Lanes> State<V> {
     pub fn initial(params: &[Params]) -> Self {
         let lane = |i: usize| &params[i.min(params.len() - 1)];
         let vec = |f: &dyn Fn(&Params) -> f64| {
-            let values: Vec<V::Scalar> = (0..V::WIDTH).map(|i| V::Scalar::lit(f(lane(i)))).collect();
+            let values: Vec<V::Scalar> =
+                (0..V::WIDTH).map(|i| V::Scalar::lit(f(lane(i)))).collect();
             V::from_lanes(&values)
         };
         let t_wall0 = vec(&|p| p.t_wall_initial());
@@ -266,6 +271,9 @@ pub struct Accumulators<V: Lanes> {
     pub fq_steps: u32,
     pub fq_speed_err_sq: CompensatedSum<V>,
     pub fq_omega_sum: CompensatedSum<V>,
+    /// Σ j·ω_j over the final quarter, j counted from its first step: with Σω it gives the
+    /// least-squares slope of ω(t), which tells a drift from an oscillation.
+    pub fq_omega_moment: CompensatedSum<V>,
     pub fq_omega_min: V,
     pub fq_omega_max: V,
     pub fq_wall_sum: CompensatedSum<V>,
@@ -302,6 +310,7 @@ impl<V: Lanes> Accumulators<V> {
             fq_steps: 0,
             fq_speed_err_sq: z,
             fq_omega_sum: z,
+            fq_omega_moment: z,
             fq_omega_min: inf,
             fq_omega_max: -inf,
             fq_wall_sum: z,
@@ -402,13 +411,21 @@ pub fn step<V: Lanes>(
         if V::any(active) {
             let q = c.m_inj * (c.c_water * (t_i - c.t_inj) + c.h_vap);
             let p_peak = (c.eta_th_over_v_ch * q).min(c.p_max);
-            tau = V::select(active, p_peak * pulse(dtheta * c.inv_theta_pw) * c.a_vane_r_rotor, zero);
+            tau = V::select(
+                active,
+                p_peak * pulse(dtheta * c.inv_theta_pw) * c.a_vane_r_rotor,
+                zero,
+            );
             let q_rate = V::select(c.per_event_injection, q * omega * c.inv_theta_pw, q);
             q_inj = V::select(active, q_rate, zero);
         }
         tau_th_i[i] = tau;
         tau_th = tau_th + tau;
-        let drop = if first { zero } else { (tau_th_prev[i] - tau).max(zero) };
+        let drop = if first {
+            zero
+        } else {
+            (tau_th_prev[i] - tau).max(zero)
+        };
         drop_i[i] = drop;
         drop_sum = drop_sum + drop;
         tau_th_prev[i] = tau;
@@ -430,9 +447,14 @@ pub fn step<V: Lanes>(
     let tau_base = tau_th - tau_fr - tau_load;
 
     // Step 5: controller with the (optionally filtered) backward difference.
-    let deriv_raw = if first { zero } else { (tau_base - s.tau_base_prev) * c.inv_dt };
+    let deriv_raw = if first {
+        zero
+    } else {
+        (tau_base - s.tau_base_prev) * c.inv_dt
+    };
     let deriv = s.deriv_prev + c.deriv_alpha * (deriv_raw - s.deriv_prev);
-    let tau_em_raw = c.kp * (c.tau_target - tau_base) + c.kw * (c.omega_target - omega) - c.kd * deriv;
+    let tau_em_raw =
+        c.kp * (c.tau_target - tau_base) + c.kw * (c.omega_target - omega) - c.kd * deriv;
     let em_saturated = tau_em_raw.ge(c.tau_em_max);
     let tau_em = tau_em_raw.max(zero).min(c.tau_em_max);
 
@@ -449,7 +471,11 @@ pub fn step<V: Lanes>(
     let one = V::lit(1.0);
     let mut coil_sum = zero;
     for i in 0..n {
-        let basis = V::select(use_slope, drop_i[i], V::select(use_proportional, tau_th_i[i], one));
+        let basis = V::select(
+            use_slope,
+            drop_i[i],
+            V::select(use_proportional, tau_th_i[i], one),
+        );
         let t = (scale * basis).min(c.tau_coil_max);
         tau_em_coil[i] = t;
         coil_sum = coil_sum + t;
@@ -501,9 +527,10 @@ pub fn step<V: Lanes>(
     // Step 11: statistics over the start-of-step values.
     if in_final_quarter {
         let err = omega - c.omega_target;
-        acc.fq_steps += 1;
         acc.fq_speed_err_sq.add(err * err);
         acc.fq_omega_sum.add(omega);
+        acc.fq_omega_moment.add(V::lit(acc.fq_steps as f64) * omega);
+        acc.fq_steps += 1;
         acc.fq_omega_min = acc.fq_omega_min.min(omega);
         acc.fq_omega_max = acc.fq_omega_max.max(omega);
         acc.fq_wall_sum.add(wall_sum * c.inv_n_chambers);

@@ -125,7 +125,11 @@ macro_rules! impl_lanes {
                 let zeros = <$vec>::splat(0.0);
                 let mut a = [0.0; $width];
                 for (i, f) in flags.iter().enumerate() {
-                    a[i] = if *f { ones.to_array()[i] } else { zeros.to_array()[i] };
+                    a[i] = if *f {
+                        ones.to_array()[i]
+                    } else {
+                        zeros.to_array()[i]
+                    };
                 }
                 <$vec>::new(a)
             }
@@ -152,7 +156,7 @@ macro_rules! impl_lanes {
             #[inline(always)]
             fn count(counter: &mut $count, mask: Self) {
                 // A true lane is all ones, i.e. −1 as an integer.
-                *counter = *counter - bytemuck::cast::<$vec, $count>(mask);
+                *counter -= bytemuck::cast::<$vec, $count>(mask);
             }
             fn count_lane(counter: $count, i: usize) -> u64 {
                 counter.to_array()[i] as u64

@@ -6,10 +6,10 @@ use super::lanes::Lanes;
 /// an erratum, see MODEL.md).
 pub const PULSE_PEAK_PHI: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
 
-/// ∫₀¹ f(φ) dφ in closed form: with ∫φe^(−2φ) and ∫φ²e^(−2φ) by parts this is 1 − 2e^(−2)
+/// ∫₀¹ f(φ) dφ in closed form: integrating φe^(−2φ) and φ²e^(−2φ) by parts gives 2e^(−2)
 /// ≈ 0.2707. It turns the pulse's peak pressure into the cycle-averaged thermal torque.
 pub fn pulse_arc_mean() -> f64 {
-    1.0 - 2.0 * (-2.0f64).exp()
+    2.0 * (-2.0f64).exp()
 }
 
 /// f(φ), eq. (16), in every lane. Meaningful for 0 ≤ φ < 1 (in the arc); the step masks the

@@ -15,7 +15,9 @@ pub enum RunStatus {
     Ok,
     /// Some state went NaN or infinite during step `step`; the instance stopped there and the
     /// sums hold the steps up to and including it.
-    NonFinite { step: u32 },
+    NonFinite {
+        step: u32,
+    },
 }
 
 /// The summary of one run. Energies in J (angular integrals, eqs. 30–33), speeds in rad/s,
@@ -44,6 +46,9 @@ pub struct SummaryRecord {
     /// RMS speed error over the final quarter, eq. (39).
     pub eps_omega: f64,
     pub omega_mean: f64,
+    /// Least-squares slope of ω(t) over the final quarter, rad/s²: a run still accelerating or
+    /// decelerating has a slope, a settled or oscillating one has none.
+    pub omega_slope: f64,
     pub omega_min: f64,
     pub omega_max: f64,
     /// Mean over chambers and final-quarter steps of the wall temperature.
@@ -117,11 +122,21 @@ impl SummaryRecord {
             // (4/T)·Σ e²·dt = (4/n)·Σ e², eq. (39) on the step grid.
             eps_omega: (4.0 / n_steps * sum(&acc.fq_speed_err_sq)).sqrt(),
             omega_mean: sum(&acc.fq_omega_sum) / fq,
+            omega_slope: least_squares_slope(
+                acc.fq_steps,
+                sum(&acc.fq_omega_sum),
+                sum(&acc.fq_omega_moment),
+                lit(p.dt),
+            ),
             omega_min: get(acc.fq_omega_min),
             omega_max: get(acc.fq_omega_max),
             t_wall_mean: sum(&acc.fq_wall_sum) / fq,
             t_wall_min: get(acc.fq_wall_min),
-            dark_fraction: if in_arc == 0.0 { 0.0 } else { count(acc.fq_dark) / in_arc },
+            dark_fraction: if in_arc == 0.0 {
+                0.0
+            } else {
+                count(acc.fq_dark) / in_arc
+            },
             em_saturated_fraction: count(acc.fq_em_saturated) / fq,
             tau_th_max: get(acc.fq_tau_th_max),
             tau_th_min: get(acc.fq_tau_th_min),
@@ -152,7 +167,10 @@ impl SummaryRecord {
 
     /// f_EM over report window `w` (0: [0, T/4), 1: [T/4, 5T/8), 2: [5T/8, T]).
     pub fn f_em_window(&self, w: usize) -> f64 {
-        ratio(self.e_em_window[w], self.e_th_window[w] + self.e_em_window[w])
+        ratio(
+            self.e_em_window[w],
+            self.e_th_window[w] + self.e_em_window[w],
+        )
     }
 
     /// Load efficiency η_load = E_load/(E_th + E_EM), eq. (37).
@@ -184,6 +202,24 @@ impl SummaryRecord {
         let scale = self.heat_input.abs() + self.heat_cool.abs() + self.heat_inj.abs();
         ratio(residual, scale.max(f64::MIN_POSITIVE))
     }
+}
+
+/// Slope of y over time from m samples y_j at t_j = j·dt, given Σy and Σj·y:
+/// (Σj·y − j̄·Σy)/(Σ(j − j̄)²·dt) with Σ(j − j̄)² = m(m² − 1)/12.
+fn least_squares_slope(m: u32, sum_y: f64, sum_jy: f64, dt: f64) -> f64 {
+    if m < 2 {
+        return 0.0;
+    }
+    let m = m as f64;
+    let j_mean = (m - 1.0) / 2.0;
+    (sum_jy - j_mean * sum_y) / (m * (m * m - 1.0) / 12.0 * dt)
+}
+
+/// Swing of ω over the final quarter once its linear trend is taken out, rad/s: the
+/// peak-to-peak range less what the slope alone explains over the window.
+pub fn detrended_swing(r: &SummaryRecord, t_end: f64) -> f64 {
+    let window = t_end / 4.0;
+    ((r.omega_max - r.omega_min) - r.omega_slope.abs() * window).max(0.0)
 }
 
 fn ratio(num: f64, den: f64) -> f64 {

@@ -11,7 +11,9 @@
 //! 3. **stall**: the rotor has (nearly) stopped with the chambers still hot: the largest ω of the
 //!    final quarter is below `stall_speed_fraction · ω_target` (Section 9.3).
 //! 4. **oscillatory**: ω still swings by more than `oscillation_p2p` peak-to-peak over the final
-//!    quarter (Section 9.2).
+//!    quarter once its linear trend is removed (Section 9.2). The trend is taken out so that a
+//!    run still creeping towards its settled speed is judged by where it settles, not called
+//!    an oscillation.
 //! 5. **overspeed**: settled above the band, mean ω > ω_target + `speed_band`: the thermal torque
 //!    alone exceeds the demand and the EM layer cannot brake.
 //! 6. **underspeed**: settled below the band, mean ω < ω_target − `speed_band`, chambers hot. The
@@ -23,7 +25,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::params::Params;
-use super::record::SummaryRecord;
+use super::record::{detrended_swing, SummaryRecord};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -75,8 +77,9 @@ pub struct RegimeThresholds {
     /// 25 rad/s: wider than the paper's 0.4 rad/s claim, which is checked separately, so that
     /// the proportional speed loop's small offset still counts as regulated).
     pub speed_band: f64,
-    /// Peak-to-peak ω over the final quarter above which a run is oscillatory, rad/s.
-    /// Default 2.0: well above the per-pulse ripple of a settled run.
+    /// Detrended peak-to-peak ω over the final quarter above which a run is oscillatory,
+    /// rad/s. Default 2.0: well above the per-pulse ripple of a settled run (~0.5 rad/s for the
+    /// baseline).
     pub oscillation_p2p: f64,
     /// A run whose largest final-quarter ω is below this fraction of ω_target has stalled, –.
     /// Default 0.1.
@@ -114,7 +117,7 @@ pub fn classify(r: &SummaryRecord, p: &Params, th: &RegimeThresholds) -> Regime 
     if r.omega_max < th.stall_speed_fraction * p.omega_target {
         return Regime::Stall;
     }
-    if r.omega_max - r.omega_min > th.oscillation_p2p {
+    if detrended_swing(r, p.t_end) > th.oscillation_p2p {
         return Regime::Oscillatory;
     }
     if r.omega_mean > p.omega_target + th.speed_band {

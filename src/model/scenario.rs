@@ -112,7 +112,11 @@ impl Scenario {
     }
 
     /// Parses scenario text that extends nothing (tests and tools).
-    pub fn from_json_str(text: &str, origin: &str, overrides: &[String]) -> Result<Scenario, ScenarioError> {
+    pub fn from_json_str(
+        text: &str,
+        origin: &str,
+        overrides: &[String],
+    ) -> Result<Scenario, ScenarioError> {
         let file = parse_file(text, origin)?;
         if file.extends.is_some() {
             return Err(ScenarioError::Schema {
@@ -123,9 +127,16 @@ impl Scenario {
         Self::resolve(Merged::from_file(file), origin.to_string(), overrides)
     }
 
-    fn resolve(mut m: Merged, origin: String, overrides: &[String]) -> Result<Scenario, ScenarioError> {
+    fn resolve(
+        mut m: Merged,
+        origin: String,
+        overrides: &[String],
+    ) -> Result<Scenario, ScenarioError> {
         if m.name.is_empty()
-            || !m.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+            || !m
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
         {
             return Err(ScenarioError::Schema {
                 origin,
@@ -229,8 +240,16 @@ fn load_merged(path: &Path, depth: usize) -> Result<Merged, ScenarioError> {
 
 fn parse_file(text: &str, origin: &str) -> Result<ScenarioFile, ScenarioError> {
     let value: Value = serde_json::from_str(text).map_err(|e| {
-        let line_text = text.lines().nth(e.line().saturating_sub(1)).unwrap_or("").trim().to_string();
-        let hint = if ["NaN", "Infinity", "inf"].iter().any(|w| line_text.contains(w)) {
+        let line_text = text
+            .lines()
+            .nth(e.line().saturating_sub(1))
+            .unwrap_or("")
+            .trim()
+            .to_string();
+        let hint = if ["NaN", "Infinity", "inf"]
+            .iter()
+            .any(|w| line_text.contains(w))
+        {
             " (JSON has no NaN or Infinity: every parameter must be a finite number)"
         } else {
             ""

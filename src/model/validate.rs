@@ -108,11 +108,7 @@ pub fn validate(p: &Params) -> Result<Vec<String>, ParamError> {
         ));
     }
     if p.eta_th > 1.0 {
-        return Err(invalid(
-            "eta_th",
-            p.eta_th,
-            "an efficiency cannot exceed 1",
-        ));
+        return Err(invalid("eta_th", p.eta_th, "an efficiency cannot exceed 1"));
     }
     let temperatures = [
         ("t_source", p.t_source),
@@ -129,14 +125,20 @@ pub fn validate(p: &Params) -> Result<Vec<String>, ParamError> {
     }
 
     if p.dt > p.t_end {
-        return Err(invalid("dt", p.dt, format!("must not exceed t_end = {}", p.t_end)));
+        return Err(invalid(
+            "dt",
+            p.dt,
+            format!("must not exceed t_end = {}", p.t_end),
+        ));
     }
     let steps = (p.t_end / p.dt).round();
     if steps < MIN_STEPS as f64 {
         return Err(invalid(
             "dt",
             p.dt,
-            format!("t_end/dt = {steps} steps; at least {MIN_STEPS} are needed for the report windows"),
+            format!(
+                "t_end/dt = {steps} steps; at least {MIN_STEPS} are needed for the report windows"
+            ),
         ));
     }
     if steps > MAX_STEPS as f64 {
@@ -179,8 +181,7 @@ pub fn validate(p: &Params) -> Result<Vec<String>, ParamError> {
     }
     // The rotor's own damping at twice the target speed.
     let omega_ref = 2.0 * p.omega_target;
-    let rotor_stiffness =
-        p.dt * (2.0 * p.k_drag * omega_ref + p.k_bearing + p.k_load) / p.inertia;
+    let rotor_stiffness = p.dt * (2.0 * p.k_drag * omega_ref + p.k_bearing + p.k_load) / p.inertia;
     if rotor_stiffness >= EULER_STABILITY_LIMIT {
         return Err(invalid(
             "dt",

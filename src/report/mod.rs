@@ -3,6 +3,7 @@
 //! Output folders are written whole or not at all: files go to a staging folder beside the
 //! target, which replaces the target only once every file is written.
 
+pub mod bench_plot;
 pub mod fonts;
 pub mod output_dir;
 pub mod run_files;

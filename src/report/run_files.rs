@@ -42,7 +42,11 @@ impl RunMetrics {
             f_em: record.f_em(),
             eta_load: record.eta_load(),
             eta_ke: record.eta_ke(),
-            t_wall_final: trace.samples.last().map(|s| s.t_wall.clone()).unwrap_or_default(),
+            t_wall_final: trace
+                .samples
+                .last()
+                .map(|s| s.t_wall.clone())
+                .unwrap_or_default(),
             t_core_final: record.t_core_final,
             ripple: record.ripple(),
             energy_residual: record.energy_residual(),
@@ -77,7 +81,8 @@ pub fn summary_json(summary: &RunSummary<'_>) -> Result<String, ReportError> {
 
 /// The dense trace as CSV: one row per traced step, SI units and °C, header names with units.
 pub fn trace_csv(trace: &Trace) -> String {
-    let mut out = String::from("t_s,theta_rad,omega_rad_s,tau_th_Nm,tau_em_Nm,tau_fr_Nm,tau_load_Nm");
+    let mut out =
+        String::from("t_s,theta_rad,omega_rad_s,tau_th_Nm,tau_em_Nm,tau_fr_Nm,tau_load_Nm");
     for i in 1..=trace.n_chambers {
         let _ = write!(out, ",t_wall_{i}_C");
     }
@@ -91,7 +96,11 @@ pub fn trace_csv(trace: &Trace) -> String {
         for t in &s.t_wall {
             let _ = write!(out, ",{t}");
         }
-        let _ = writeln!(out, ",{},{},{},{},{}", s.t_core, s.e_th, s.e_em, s.e_fr, s.e_load);
+        let _ = writeln!(
+            out,
+            ",{},{},{},{},{}",
+            s.t_core, s.e_th, s.e_em, s.e_fr, s.e_load
+        );
     }
     out
 }

@@ -9,24 +9,45 @@ pub fn run_table(name: &str, precision: &str, m: &RunMetrics) -> String {
     let (wall_lo, wall_hi) = m
         .t_wall_final
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &t| (lo.min(t), hi.max(t)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &t| {
+            (lo.min(t), hi.max(t))
+        });
     let rows: Vec<(&str, String)> = vec![
         ("final ω", format!("{:.3} rad/s", m.omega_final)),
-        ("ε_ω (final quarter RMS)", format!("{:.3} rad/s", m.eps_omega)),
+        (
+            "ε_ω (final quarter RMS)",
+            format!("{:.3} rad/s", m.eps_omega),
+        ),
         ("f_EM 0–T/4", format!("{:.3}", m.f_em_windows[0])),
         ("f_EM T/4–5T/8", format!("{:.3}", m.f_em_windows[1])),
         ("f_EM 5T/8–T", format!("{:.3}", m.f_em_windows[2])),
         ("f_EM overall", format!("{:.3}", m.f_em)),
         ("η_load", format!("{:.3}", m.eta_load)),
         ("η_KE", format!("{:.3}", m.eta_ke)),
-        ("final wall temperatures", format!("{wall_lo:.1} – {wall_hi:.1} °C")),
-        ("final core temperature", format!("{:.1} °C", m.t_core_final)),
-        ("torque ripple ρ (final quarter)", format!("{:.3}", m.ripple)),
-        ("energy-balance residual", format!("{:.2e}", m.energy_residual)),
+        (
+            "final wall temperatures",
+            format!("{wall_lo:.1} – {wall_hi:.1} °C"),
+        ),
+        (
+            "final core temperature",
+            format!("{:.1} °C", m.t_core_final),
+        ),
+        (
+            "torque ripple ρ (final quarter)",
+            format!("{:.3}", m.ripple),
+        ),
+        (
+            "energy-balance residual",
+            format!("{:.2e}", m.energy_residual),
+        ),
         ("heat-ledger residual", format!("{:.2e}", m.heat_residual)),
         ("regime", m.regime.to_string()),
     ];
-    let width = rows.iter().map(|(k, _)| k.chars().count()).max().unwrap_or(0);
+    let width = rows
+        .iter()
+        .map(|(k, _)| k.chars().count())
+        .max()
+        .unwrap_or(0);
     let mut out = format!("{name} ({precision})\n");
     for (k, v) in rows {
         let pad = width - k.chars().count();

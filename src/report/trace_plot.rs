@@ -50,7 +50,12 @@ const TORQUES: [Series<'static>; 4] = [
 ];
 
 /// Draws `traces.png` for a run whose target speed is `omega_target`.
-pub fn draw_traces(path: &Path, trace: &Trace, omega_target: f64, title: &str) -> Result<(), ReportError> {
+pub fn draw_traces(
+    path: &Path,
+    trace: &Trace,
+    omega_target: f64,
+    title: &str,
+) -> Result<(), ReportError> {
     ensure_registered();
     let err = plot_err(path);
     let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
@@ -82,10 +87,15 @@ pub fn draw_traces(path: &Path, trace: &Trace, omega_target: f64, title: &str) -
             .map_err(|e| err(e.to_string()))?;
         let blue = RGBColor(30, 90, 200);
         chart
-            .draw_series(LineSeries::new(samples.iter().map(|s| (s.t, s.omega)), blue.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                samples.iter().map(|s| (s.t, s.omega)),
+                blue.stroke_width(2),
+            ))
             .map_err(|e| err(e.to_string()))?
             .label("ω rotor speed")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], blue.stroke_width(3)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], blue.stroke_width(3))
+            });
         chart
             .draw_series(LineSeries::new(
                 [(0.0, omega_target), (t_end, omega_target)],
@@ -108,10 +118,17 @@ pub fn draw_traces(path: &Path, trace: &Trace, omega_target: f64, title: &str) -
     let zoom_from = (t_end - ZOOM_SPAN).max(0.0);
     for (panel, (from, caption)) in panels[1..3].iter().zip([
         (0.0, "Torques, whole run".to_string()),
-        (zoom_from, format!("Torques, last {ZOOM_SPAN} s (pulse shapes)")),
+        (
+            zoom_from,
+            format!("Torques, last {ZOOM_SPAN} s (pulse shapes)"),
+        ),
     ]) {
         let shown: Vec<&TraceSample> = samples.iter().filter(|s| s.t >= from).collect();
-        let (lo, hi) = range_of(shown.iter().flat_map(|s| TORQUES.iter().map(move |(_, _, f)| f(s))));
+        let (lo, hi) = range_of(
+            shown
+                .iter()
+                .flat_map(|s| TORQUES.iter().map(move |(_, _, f)| f(s))),
+        );
         let mut chart = ChartBuilder::on(panel)
             .caption(caption, (FAMILY, TITLE_SIZE))
             .margin(12)
@@ -129,10 +146,15 @@ pub fn draw_traces(path: &Path, trace: &Trace, omega_target: f64, title: &str) -
             .map_err(|e| err(e.to_string()))?;
         for (name, color, f) in TORQUES {
             chart
-                .draw_series(LineSeries::new(shown.iter().map(|s| (s.t, f(s))), color.stroke_width(2)))
+                .draw_series(LineSeries::new(
+                    shown.iter().map(|s| (s.t, f(s))),
+                    color.stroke_width(2),
+                ))
                 .map_err(|e| err(e.to_string()))?
                 .label(name)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
+                });
         }
         chart
             .configure_series_labels()
@@ -146,7 +168,11 @@ pub fn draw_traces(path: &Path, trace: &Trace, omega_target: f64, title: &str) -
 
     // Temperatures.
     {
-        let (lo, hi) = range_of(samples.iter().flat_map(|s| s.t_wall.iter().copied().chain([s.t_core])));
+        let (lo, hi) = range_of(
+            samples
+                .iter()
+                .flat_map(|s| s.t_wall.iter().copied().chain([s.t_core])),
+        );
         let mut chart = ChartBuilder::on(&panels[3])
             .caption("Wall and core temperatures", (FAMILY, TITLE_SIZE))
             .margin(12)
@@ -165,13 +191,21 @@ pub fn draw_traces(path: &Path, trace: &Trace, omega_target: f64, title: &str) -
         for i in 0..trace.n_chambers {
             let color = Palette99::pick(i).to_rgba();
             chart
-                .draw_series(LineSeries::new(samples.iter().map(|s| (s.t, s.t_wall[i])), color.stroke_width(1)))
+                .draw_series(LineSeries::new(
+                    samples.iter().map(|s| (s.t, s.t_wall[i])),
+                    color.stroke_width(1),
+                ))
                 .map_err(|e| err(e.to_string()))?
                 .label(format!("T_{} wall", i + 1))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
+                });
         }
         chart
-            .draw_series(LineSeries::new(samples.iter().map(|s| (s.t, s.t_core)), BLACK.stroke_width(3)))
+            .draw_series(LineSeries::new(
+                samples.iter().map(|s| (s.t, s.t_core)),
+                BLACK.stroke_width(3),
+            ))
             .map_err(|e| err(e.to_string()))?
             .label("T_core")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(3)));

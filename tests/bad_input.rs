@@ -1,0 +1,155 @@
+//! Bad scenarios through the real `fre` binary: a non-zero exit, a message that names the field
+//! (or the file and position), and nothing written.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::repo_path;
+
+struct Outcome {
+    code: Option<i32>,
+    stderr: String,
+    out_dir: PathBuf,
+}
+
+/// Runs `fre run <scenario> --out <fresh dir> <extra…>` from a scratch directory.
+fn fre_run(name: &str, scenario: Option<&str>, extra: &[&str]) -> Outcome {
+    let work = std::env::temp_dir().join(format!("fre-bad-input-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    std::fs::create_dir_all(&work).unwrap();
+    let out_dir = work.join("out");
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_fre"));
+    cmd.current_dir(&work).arg("run");
+    if let Some(s) = scenario {
+        let path = work.join("scenario.json");
+        std::fs::write(&path, s).unwrap();
+        cmd.arg(&path);
+    }
+    cmd.arg("--out").arg(&out_dir).args(extra);
+    let output = cmd.output().expect("fre runs");
+    Outcome {
+        code: output.status.code(),
+        stderr: String::from_utf8_lossy(&output.stderr).into_owned(),
+        out_dir,
+    }
+}
+
+/// A scenario that extends the shipped baseline with `base` overrides.
+fn variant(base: &str) -> String {
+    let baseline = repo_path("scenarios/baseline.json");
+    format!(
+        r#"{{ "name": "bad", "extends": {:?}, "base": {{ {base} }} }}"#,
+        baseline.display().to_string()
+    )
+}
+
+fn assert_rejected(o: &Outcome, needles: &[&str]) {
+    assert_ne!(o.code, Some(0), "must fail: {}", o.stderr);
+    assert!(o.code.is_some(), "must exit, not crash: {}", o.stderr);
+    for n in needles {
+        assert!(
+            o.stderr.contains(n),
+            "stderr should mention {n:?}: {}",
+            o.stderr
+        );
+    }
+    assert!(!o.stderr.contains("panicked"), "{}", o.stderr);
+    assert!(
+        !o.out_dir.exists(),
+        "nothing may be written: {}",
+        o.out_dir.display()
+    );
+    let leftovers: Vec<_> = std::fs::read_dir(o.out_dir.parent().unwrap())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains("partial"))
+        .collect();
+    assert!(leftovers.is_empty(), "no staging folder may be left behind");
+}
+
+#[test]
+fn unknown_field_is_named() {
+    let o = fre_run("unknown", Some(&variant(r#""k_pee": 1.0"#)), &[]);
+    assert_rejected(&o, &["k_pee", "unknown field"]);
+}
+
+#[test]
+fn missing_required_value_is_named() {
+    let s = r#"{ "name": "bad", "base": { "v_ch": 1e-3 } }"#;
+    let o = fre_run("missing", Some(s), &[]);
+    assert_rejected(&o, &["a_vane", "missing field"]);
+}
+
+#[test]
+fn nan_from_the_command_line_is_named() {
+    let o = fre_run("nan-set", None, &["--set", "kp=NaN"]);
+    assert_rejected(&o, &["kp", "must be finite"]);
+}
+
+#[test]
+fn nan_in_the_file_points_at_the_line() {
+    let s = "{\n  \"name\": \"bad\",\n  \"base\": {\n    \"kp\": NaN\n  }\n}\n";
+    let o = fre_run("nan-file", Some(s), &[]);
+    assert_rejected(&o, &["scenario.json:4:", "\"kp\": NaN", "no NaN"]);
+}
+
+#[test]
+fn negative_inertia_is_named() {
+    let o = fre_run("inertia", Some(&variant(r#""inertia": -0.8"#)), &[]);
+    assert_rejected(&o, &["inertia", "-0.8", "must be > 0"]);
+}
+
+#[test]
+fn a_dt_that_cannot_be_stable_is_refused() {
+    // dt = 0.1 s: dt·(k_input + N·k_cw)/c_core ≈ 0.2, but the walls: 0.1·(18 + 0.3 + 8.4)/40 ≈ 0.07;
+    // shrink c_wall so that the walls' explicit update is unstable.
+    let o = fre_run("dt", Some(&variant(r#""dt": 0.01, "c_wall": 0.1"#)), &[]);
+    assert_rejected(&o, &["dt", "unstable", "c_wall"]);
+}
+
+#[test]
+fn dt_longer_than_the_horizon_is_refused() {
+    let o = fre_run("dt-horizon", Some(&variant(r#""dt": 10.0"#)), &[]);
+    assert_rejected(&o, &["dt", "t_end"]);
+}
+
+#[test]
+fn too_many_chambers_is_refused() {
+    let o = fre_run("chambers", Some(&variant(r#""n_chambers": 33"#)), &[]);
+    assert_rejected(&o, &["n_chambers", "33", "1..=32"]);
+}
+
+#[test]
+fn wrong_type_is_named() {
+    let o = fre_run("type", Some(&variant(r#""kd": "fast""#)), &[]);
+    assert_rejected(&o, &["base.kd", "invalid type"]);
+}
+
+#[test]
+fn missing_file_names_the_path() {
+    let o = fre_run("nofile", None, &["/nonexistent/fre/scenario.json"]);
+    // `run` takes one positional scenario; pass it through the extra args.
+    assert_rejected(&o, &["/nonexistent/fre/scenario.json", "cannot read"]);
+}
+
+#[test]
+fn malformed_json_gives_path_and_position() {
+    let s = "{\n  \"name\": \"bad\",\n  \"base\": { \"kp\": 0.8,, }\n}\n";
+    let o = fre_run("malformed", Some(s), &[]);
+    assert_rejected(&o, &["scenario.json:3:", "malformed JSON"]);
+}
+
+#[test]
+fn a_good_scenario_writes_every_file() {
+    let o = fre_run("good", None, &["--set", "t_end=1"]);
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    for f in ["summary.json", "trace.csv", "traces.png"] {
+        let path: &Path = &o.out_dir.join(f);
+        assert!(
+            path.metadata().map(|m| m.len() > 100).unwrap_or(false),
+            "{f} missing or empty"
+        );
+    }
+}

@@ -1,0 +1,372 @@
+//! The model against what it must satisfy whatever the backend: the work–energy and heat
+//! balances, the pulse shape, the frozen-temperature closed forms (Proposition 4.1, stall
+//! condition 40), precision agreement and dt convergence.
+
+mod common;
+
+use common::{baseline, frozen, rel_diff, Backend};
+use fre::cpu::simulate_traced;
+use fre::model::analytic::{mean_thermal_torque, peak_pressure, thermal_equilibrium_speed};
+use fre::model::lanes::Lanes;
+use fre::model::pulse::{pulse, pulse_arc_mean, PULSE_PEAK_PHI};
+use fre::model::{classify, Params, Precision, Regime, RegimeThresholds, SummaryRecord};
+
+for_each_backend!(
+    energy_and_heat_balance_close_on_the_baseline,
+    |b: Backend| {
+        let r = b.run_one(&baseline());
+        assert_eq!(r.omega_clamp_steps, 0, "the baseline never clamps ω at 0");
+        println!(
+            "{b:?}: energy residual {:.2e}, heat residual {:.2e}",
+            r.energy_residual(),
+            r.heat_residual()
+        );
+        assert!(
+            r.energy_residual().abs() <= b.balance_tol(),
+            "energy residual {:.3e}",
+            r.energy_residual()
+        );
+        assert!(
+            r.heat_residual().abs() <= b.balance_tol(),
+            "heat residual {:.3e}",
+            r.heat_residual()
+        );
+        // The ledger is not trivially balanced: every term is large.
+        assert!(
+            r.heat_input > 1e4 && r.heat_inj > 1e4 && r.heat_cool > 1e2,
+            "{r:?}"
+        );
+        assert!(r.e_th > 100.0 && r.e_em > 100.0 && r.e_load > 100.0);
+    }
+);
+
+/// The kernel's pulse function, evaluated in the lane type the f64 backend uses.
+fn kernel_pulse(phi: f64) -> f64 {
+    pulse(wide::f64x4::splat(phi)).lane(0)
+}
+
+#[test]
+fn pulse_peaks_at_one_minus_inverse_sqrt2_with_arc_mean_0_2707() {
+    let n = 1_000_000;
+    let (mut best_phi, mut best) = (0.0, f64::NEG_INFINITY);
+    let mut sum = 0.0;
+    for i in 0..n {
+        let phi = (i as f64 + 0.5) / n as f64;
+        let f = kernel_pulse(phi);
+        sum += f;
+        if f > best {
+            best = f;
+            best_phi = phi;
+        }
+    }
+    let mean = sum / n as f64;
+    assert!(
+        (best_phi - 0.2929).abs() < 1e-4,
+        "numerical maximum at φ = {best_phi}"
+    );
+    assert!((best_phi - PULSE_PEAK_PHI).abs() < 1e-5);
+    assert!((mean - 0.2707).abs() < 1e-4, "arc mean {mean}");
+    assert!((mean - pulse_arc_mean()).abs() < 1e-9);
+}
+
+/// Frozen, uniform temperatures and no EM torque: the rotor coasts on thermal torque alone.
+fn thermal_only(mut p: Params) -> Params {
+    p = frozen(p);
+    p.kp = 0.0;
+    p.kd = 0.0;
+    p.kw = 0.0;
+    p
+}
+
+#[test]
+fn frozen_thermal_torque_is_periodic_in_theta_and_averages_to_the_closed_form() {
+    for precision in [Precision::F64, Precision::F32] {
+        let mut p = thermal_only(baseline());
+        p.omega0 = 15.0;
+        // A fine step, so that the angular quadrature of the pulse (left Riemann sum, error
+        // O(Δθ²) because f vanishes at both ends of the arc) is far below the tolerance.
+        p.dt = 2e-4;
+        p.t_end = 4.0;
+        let trace = simulate_traced(&p, precision, 1);
+        let t_wall = p.t_wall_initial();
+        let scale = peak_pressure(&p, t_wall) * p.a_vane * p.r_rotor;
+        let period = std::f64::consts::TAU / p.n_chambers as f64;
+        let tol = match precision {
+            Precision::F64 => 1e-9,
+            Precision::F32 => 2e-5,
+        };
+        // Periodic with period 2π/N: τ_th is the same function of θ mod 2π/N everywhere.
+        let mut worst = 0.0f64;
+        for s in &trace.samples {
+            let delta = s.theta.rem_euclid(period);
+            let phi = delta / p.theta_pw();
+            let expected = if phi < 1.0 {
+                scale * fre::model::pulse::pulse_f64(phi)
+            } else {
+                0.0
+            };
+            worst = worst.max((s.tau_th - expected).abs() / scale);
+        }
+        assert!(
+            worst < tol,
+            "{precision:?}: τ_th deviates from the periodic closed form by {worst:.2e}·P·a·r"
+        );
+
+        // Cycle average over whole periods: ∫τ dθ / Δθ.
+        let start = trace
+            .samples
+            .iter()
+            .position(|s| s.theta >= period)
+            .unwrap();
+        let periods =
+            ((trace.samples.last().unwrap().theta - trace.samples[start].theta) / period).floor();
+        let end_theta = trace.samples[start].theta + periods * period;
+        let mut integral = 0.0;
+        let mut theta_span = 0.0;
+        for w in trace.samples[start..].windows(2) {
+            if w[1].theta > end_theta {
+                break;
+            }
+            let dtheta = w[1].theta - w[0].theta;
+            integral += w[0].tau_th * dtheta;
+            theta_span += dtheta;
+        }
+        let simulated = integral / theta_span;
+        let analytic = scale * pulse_arc_mean() * (p.theta_pw() / period);
+        assert!((analytic - mean_thermal_torque(&p, t_wall)).abs() < 1e-12 * analytic);
+        let err = rel_diff(simulated, analytic);
+        println!("{precision:?}: cycle mean {simulated:.6} N m vs analytic {analytic:.6} N m ({err:.1e}), {periods} periods");
+        assert!(err < 2e-4, "cycle mean {simulated} vs {analytic}");
+    }
+}
+
+for_each_backend!(
+    proposition_4_1_equilibrium_speed_of_a_thermal_drive,
+    |b: Backend| {
+        let mut p = thermal_only(baseline());
+        p.t_end = 40.0;
+        p.omega0 = 10.0;
+        let tau_mean = mean_thermal_torque(&p, p.t_wall_initial());
+        let omega_star = thermal_equilibrium_speed(&p, tau_mean)
+            .expect("the baseline's thermal torque exceeds tau0");
+        let r = b.run_one(&p);
+        let err = rel_diff(r.omega_mean, omega_star);
+        println!(
+            "{b:?}: mean speed {:.4} rad/s, Proposition 4.1 root {omega_star:.4} rad/s ({:.2} %)",
+            r.omega_mean,
+            100.0 * err
+        );
+        assert_eq!(r.e_em, 0.0, "no EM torque with kp = kd = kw = 0");
+        assert!(
+            err < 0.01,
+            "mean speed {} vs root {omega_star}",
+            r.omega_mean
+        );
+        assert!(
+            r.omega_slope.abs() < 0.01,
+            "settled: slope {}",
+            r.omega_slope
+        );
+    }
+);
+
+for_each_backend!(stall_condition_40_with_frozen_temperatures, |b: Backend| {
+    let base = frozen(baseline());
+    let tau_mean = mean_thermal_torque(&base, base.t_wall_initial());
+    let capacity = tau_mean + base.tau_em_max;
+    let thresholds = RegimeThresholds::default();
+
+    // 5 % above the capacity of condition (40): a stall from any start.
+    let starts = [0.0, 5.0, 25.0, 50.0];
+    let above: Vec<Params> = starts
+        .iter()
+        .map(|&omega0| Params {
+            tau0: 1.05 * capacity,
+            omega0,
+            t_end: 30.0,
+            ..base.clone()
+        })
+        .collect();
+    for (p, r) in above.iter().zip(b.run(&above)) {
+        assert!(fre::model::analytic::stalls(p, tau_mean));
+        assert_eq!(
+            classify(&r, p, &thresholds),
+            Regime::Stall,
+            "tau0 {} from ω0 = {}: {r:?}",
+            p.tau0,
+            p.omega0
+        );
+        assert_eq!(r.omega_final, 0.0);
+    }
+
+    // 20 % below, started at ω_target: it keeps turning.
+    let below = Params {
+        tau0: 0.8 * capacity,
+        omega0: base.omega_target,
+        t_end: 30.0,
+        ..base.clone()
+    };
+    assert!(!fre::model::analytic::stalls(&below, tau_mean));
+    let r = b.run_one(&below);
+    let regime = classify(&r, &below, &thresholds);
+    println!(
+        "{b:?}: 20 % below the stall load: {regime}, mean ω {:.2} rad/s",
+        r.omega_mean
+    );
+    assert_ne!(regime, Regime::Stall);
+    assert!(r.omega_min > 0.2 * below.omega_target, "{r:?}");
+});
+
+/// The metrics of the engine-model issue that the thermal side and the load decide.
+fn smooth_metrics(r: &SummaryRecord) -> [(&'static str, f64); 6] {
+    [
+        ("t_wall_mean", r.t_wall_mean),
+        ("t_core_final", r.t_core_final),
+        ("t_wall_min", r.t_wall_min),
+        ("e_th", r.e_th),
+        ("e_load", r.e_load),
+        ("omega_final", r.omega_final),
+    ]
+}
+
+/// The EM-side metrics, which the discrete control loop makes sensitive to rounding.
+fn em_metrics(r: &SummaryRecord) -> [(&'static str, f64); 6] {
+    [
+        ("e_em", r.e_em),
+        ("eps_omega", r.eps_omega),
+        ("f_em", r.f_em()),
+        ("f_em_window_1", r.f_em_window(1)),
+        ("e_coil_max", r.e_coil_max),
+        ("e_coil_min", r.e_coil_min),
+    ]
+}
+
+/// omega0 moved by `ulps` units in the last place of f32.
+fn nudge_omega0(p: &Params, ulps: i32) -> Params {
+    let bits = (p.omega0 as f32).to_bits() as i64 + ulps as i64;
+    Params {
+        omega0: f32::from_bits(bits as u32) as f64,
+        ..p.clone()
+    }
+}
+
+#[test]
+fn f32_agrees_with_f64_on_the_baseline() {
+    let p = baseline();
+    let r64 = Backend::CpuF64.run_one(&p);
+    let r32 = Backend::CpuF32.run_one(&p);
+    for ((name, a), (_, b)) in smooth_metrics(&r64).into_iter().zip(smooth_metrics(&r32)) {
+        let d = rel_diff(a, b);
+        println!("{name:>14}: f64 {a:.6} f32 {b:.6} rel diff {d:.2e}");
+        assert!(d <= 1e-3, "{name}: {a} vs {b}");
+    }
+    // The model's own spread: the same f32 run with omega0 nudged by 1..=4 ulps either way.
+    let nudged: Vec<Params> = (1..=4)
+        .flat_map(|k| [nudge_omega0(&p, k), nudge_omega0(&p, -k)])
+        .collect();
+    let spread_runs = Backend::CpuF32.run(&nudged);
+    for (j, (name, a64)) in em_metrics(&r64).into_iter().enumerate() {
+        let a32 = em_metrics(&r32)[j].1;
+        let spread = spread_runs
+            .iter()
+            .map(|r| (em_metrics(r)[j].1 - a32).abs())
+            .fold(0.0, f64::max);
+        let allowed = (3.0 * spread).max(1e-3 * a64.abs());
+        let diff = (a64 - a32).abs();
+        println!("{name:>14}: f64 {a64:.6} f32 {a32:.6} |diff| {diff:.2e}, ulp-nudge spread {spread:.2e}, allowed {allowed:.2e}");
+        assert!(
+            diff <= allowed,
+            "{name}: |f64 − f32| = {diff:.3e} > {allowed:.3e}"
+        );
+    }
+}
+
+/// A named metric of a record.
+type Metric = (&'static str, fn(&SummaryRecord) -> f64);
+
+#[test]
+fn headline_metrics_converge_as_dt_halves() {
+    // Observed (f64, dt = 1 → 0.5 → 0.25 ms): the energy metrics converge at order ≈ 0.5–1.1
+    // (E_EM differences 1.91 then 1.35 J, E_load 0.73 then 0.40 J, E_th 0.059 then 0.027 J,
+    // mean ω 0.048 then 0.033 rad/s; a further halving to 0.125 ms gives order 1.5–1.8). Forward Euler
+    // is first order, but the arc gates and the EM clamp switch on the step grid, so each
+    // switching time carries an O(dt) error of pseudo-random phase: the temperatures and the
+    // final speed do not shrink monotonically but stay within a floor of ~0.02 °C and
+    // ~0.03 rad/s. The test asserts the shrinkage where it holds and the floor elsewhere.
+    let p = baseline();
+    let runs: Vec<Params> = [1e-3, 5e-4, 2.5e-4]
+        .iter()
+        .map(|&dt| Params { dt, ..p.clone() })
+        .collect();
+    let r = Backend::CpuF64.run(&runs);
+    let converging: [Metric; 5] = [
+        ("omega_mean", |r| r.omega_mean),
+        ("e_em", |r| r.e_em),
+        ("e_load", |r| r.e_load),
+        ("e_th", |r| r.e_th),
+        ("f_em", |r| r.f_em()),
+    ];
+    for (name, f) in converging {
+        let (d1, d2) = (f(&r[0]) - f(&r[1]), f(&r[1]) - f(&r[2]));
+        println!(
+            "{name:>12}: differences {d1:.3e}, {d2:.3e}, observed order {:.2}",
+            (d1 / d2).abs().log2()
+        );
+        assert!(d2.abs() < d1.abs(), "{name}: {d1} then {d2}");
+    }
+    let floors: [(Metric, f64); 4] = [
+        (("t_wall_mean", |r| r.t_wall_mean), 0.05),
+        (("t_core_final", |r| r.t_core_final), 0.05),
+        (("omega_final", |r| r.omega_final), 0.05),
+        (("eps_omega", |r| r.eps_omega), 0.01),
+    ];
+    for ((name, f), floor) in floors {
+        let (d1, d2) = (f(&r[0]) - f(&r[1]), f(&r[1]) - f(&r[2]));
+        println!("{name:>12}: differences {d1:.3e}, {d2:.3e} (floor {floor})");
+        assert!(d1.abs() < floor && d2.abs() < floor, "{name}: {d1}, {d2}");
+    }
+}
+
+#[test]
+fn a_non_finite_instance_is_flagged_and_leaves_its_neighbours_alone() {
+    let p = baseline();
+    let blow_up = Params {
+        t_source: 1e306,
+        ..p.clone()
+    };
+    for precision in [Precision::F32, Precision::F64] {
+        // Eight instances: with f32x8 and f64x4 packing the bad one shares a vector with
+        // healthy ones.
+        let mut batch = vec![p.clone(); 8];
+        batch[2] = blow_up.clone();
+        let records = fre::cpu::run_ensemble(&batch, precision);
+        let alone = fre::cpu::simulate(&p, precision);
+        for (i, r) in records.iter().enumerate() {
+            if i == 2 {
+                assert_eq!(
+                    r.status,
+                    fre::model::RunStatus::NonFinite { step: 0 },
+                    "{r:?}"
+                );
+                assert_eq!(
+                    classify(r, &blow_up, &RegimeThresholds::default()),
+                    Regime::Invalid
+                );
+            } else {
+                assert_eq!(r, &alone, "instance {i} was disturbed by its neighbour");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_traced_run_gives_the_ensembles_record() {
+    let p = baseline();
+    for precision in [Precision::F32, Precision::F64] {
+        let traced = simulate_traced(&p, precision, 7).record;
+        let mut batch = vec![p.clone(); 5];
+        batch[1].kp = 1.1;
+        let in_batch = fre::cpu::run_ensemble(&batch, precision).remove(0);
+        assert_eq!(traced, in_batch, "{precision:?}");
+    }
+}
