@@ -30,7 +30,11 @@ pub enum Command {
 #[derive(Args, Debug)]
 pub struct BenchArgs {
     /// Instance counts to time.
-    #[arg(long, value_delimiter = ',', default_value = "1000,10000,100000,1000000")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "1000,10000,100000,1000000"
+    )]
     pub sizes: Vec<usize>,
     /// Precisions of the CPU backend to time.
     #[arg(long, value_delimiter = ',', value_enum, default_value = "f32,f64")]

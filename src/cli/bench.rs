@@ -38,13 +38,24 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     let base = &scenario.params;
     let threads = rayon::current_num_threads();
     let cpu = cpu_model();
-    println!("baseline grid, {} s at dt = {} s ({} steps); CPU: {cpu}, {threads} threads", base.t_end, base.dt, base.n_steps());
-    println!("{:>10} {:>12} {:>10} {:>22}", "backend", "instances", "seconds", "instance-steps/s");
+    println!(
+        "baseline grid, {} s at dt = {} s ({} steps); CPU: {cpu}, {threads} threads",
+        base.t_end,
+        base.dt,
+        base.n_steps()
+    );
+    println!(
+        "{:>10} {:>12} {:>10} {:>22}",
+        "backend", "instances", "seconds", "instance-steps/s"
+    );
     let mut points = Vec::new();
     for &precision in &args.cpu {
         for &n in &args.sizes {
             let p = time_cpu(base, n, precision, args.repeat);
-            println!("{:>10} {:>12} {:>10.3} {:>22.4e}", p.backend, p.instances, p.seconds, p.instance_steps_per_second);
+            println!(
+                "{:>10} {:>12} {:>10.3} {:>22.4e}",
+                p.backend, p.instances, p.seconds, p.instance_steps_per_second
+            );
             points.push(p);
         }
     }
@@ -57,8 +68,18 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         cpu_threads: threads,
         points: &points,
     };
-    staged.write("bench.json", serde_json::to_string_pretty(&file)?.as_bytes())?;
-    draw_bench(&staged.file("bench.png"), &points, &format!("fre bench: baseline, {} steps ({cpu}, {threads} threads)", base.n_steps()))?;
+    staged.write(
+        "bench.json",
+        serde_json::to_string_pretty(&file)?.as_bytes(),
+    )?;
+    draw_bench(
+        &staged.file("bench.png"),
+        &points,
+        &format!(
+            "fre bench: baseline, {} steps ({cpu}, {threads} threads)",
+            base.n_steps()
+        ),
+    )?;
     let dir = staged.commit()?;
     println!("wrote {}", dir.display());
     Ok(())

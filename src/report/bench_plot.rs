@@ -17,11 +17,14 @@ pub fn draw_bench(path: &Path, points: &[BenchPoint], title: &str) -> Result<(),
     };
     let root = BitMapBackend::new(path, (1400, 900)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-    let (n_lo, n_hi) = points
-        .iter()
-        .fold((f64::INFINITY, 0.0f64), |(lo, hi), p| (lo.min(p.instances as f64), hi.max(p.instances as f64)));
+    let (n_lo, n_hi) = points.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), p| {
+        (lo.min(p.instances as f64), hi.max(p.instances as f64))
+    });
     let (r_lo, r_hi) = points.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), p| {
-        (lo.min(p.instance_steps_per_second), hi.max(p.instance_steps_per_second))
+        (
+            lo.min(p.instance_steps_per_second),
+            hi.max(p.instance_steps_per_second),
+        )
     });
     let mut chart = ChartBuilder::on(&root)
         .caption(title, (FAMILY, 30))
@@ -49,14 +52,23 @@ pub fn draw_bench(path: &Path, points: &[BenchPoint], title: &str) -> Result<(),
     }
     for (i, (name, pts)) in by_backend.into_iter().enumerate() {
         let color = Palette99::pick(i).to_rgba();
-        let series: Vec<(f64, f64)> = pts.iter().map(|p| (p.instances as f64, p.instance_steps_per_second)).collect();
+        let series: Vec<(f64, f64)> = pts
+            .iter()
+            .map(|p| (p.instances as f64, p.instance_steps_per_second))
+            .collect();
         chart
             .draw_series(LineSeries::new(series.clone(), color.stroke_width(3)))
             .map_err(|e| err(e.to_string()))?
             .label(name.to_string())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
+            });
         chart
-            .draw_series(series.into_iter().map(|xy| Circle::new(xy, 6, color.filled())))
+            .draw_series(
+                series
+                    .into_iter()
+                    .map(|xy| Circle::new(xy, 6, color.filled())),
+            )
             .map_err(|e| err(e.to_string()))?;
     }
     chart
