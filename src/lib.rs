@@ -4,12 +4,16 @@
 //! - [`model`]: the engine model of `MODEL.md`: parameters and scenarios, one integration step,
 //!   the summary record, the regime classifier, the paper's closed-form results.
 //! - [`cpu`]: the reference backend (rayon; f64, and f32 to match the shader).
+//! - [`backend`]: `--backend cpu|gpu|auto`, one interface over both.
 //! - [`bench`]: throughput measurements behind `fre bench`.
+//! - [`gpu`]: the WGSL kernel through wgpu (f32), the same records as the CPU backend.
 //! - [`report`]: tables, JSON/CSV files and plots.
 //! - [`cli`]: the `fre` command line.
 
+pub mod backend;
 pub mod bench;
 pub mod cli;
 pub mod cpu;
+pub mod gpu;
 pub mod model;
 pub mod report;

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
+use crate::backend::BackendChoice;
 use crate::model::Precision;
 
 #[derive(Parser, Debug)]
@@ -27,6 +28,14 @@ pub enum Command {
     Bench(BenchArgs),
 }
 
+/// Whether `fre bench` times the GPU.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum GpuBench {
+    Auto,
+    Yes,
+    No,
+}
+
 #[derive(Args, Debug)]
 pub struct BenchArgs {
     /// Instance counts to time.
@@ -36,9 +45,15 @@ pub struct BenchArgs {
         default_value = "1000,10000,100000,1000000"
     )]
     pub sizes: Vec<usize>,
-    /// Precisions of the CPU backend to time.
+    /// Precisions of the CPU backend to time (empty: none).
     #[arg(long, value_delimiter = ',', value_enum, default_value = "f32,f64")]
     pub cpu: Vec<Precision>,
+    /// Also time the GPU kernel: `auto` when an adapter is present, `yes`, or `no`.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub gpu: GpuBench,
+    /// GPU adapter to use (part of its name; default: $FRE_ADAPTER, else the most capable).
+    #[arg(long)]
+    pub adapter: Option<String>,
     /// Timed runs per point (the best is kept).
     #[arg(long, default_value_t = 1)]
     pub repeat: usize,
@@ -47,14 +62,29 @@ pub struct BenchArgs {
     pub out: PathBuf,
 }
 
+/// Which engine integrates, on every command that simulates.
+#[derive(Args, Debug, Clone)]
+pub struct EngineArgs {
+    /// cpu, gpu, or auto: the GPU when a hardware adapter is present and f64 is not asked for.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: BackendChoice,
+    /// f64 (the reference; CPU only) or f32 (the GPU kernel's precision). Default: f64 on the
+    /// CPU, f32 on the GPU.
+    #[arg(long, value_enum)]
+    pub precision: Option<Precision>,
+    /// GPU adapter to use: part of its name, case-insensitive (default: $FRE_ADAPTER, else the
+    /// most capable adapter).
+    #[arg(long)]
+    pub adapter: Option<String>,
+}
+
 #[derive(Args, Debug)]
 pub struct RunArgs {
     /// Scenario file. Default: scenarios/baseline.json, or its built-in copy when that file is
     /// not in the current directory.
     pub scenario: Option<PathBuf>,
-    /// Integration precision: f64 is the reference, f32 the GPU kernel's precision.
-    #[arg(long, value_enum, default_value = "f64")]
-    pub precision: Precision,
+    #[command(flatten)]
+    pub engine: EngineArgs,
     /// Output folder. Default: results/<scenario name>.
     #[arg(long)]
     pub out: Option<PathBuf>,

@@ -4,8 +4,10 @@
 use anyhow::Result;
 use serde::Serialize;
 
-use super::args::BenchArgs;
-use crate::bench::{time_cpu, BenchPoint};
+use super::args::{BenchArgs, GpuBench};
+use crate::backend::Backend;
+use crate::bench::{ops_per_instance_step, time_backend, BenchPoint};
+use crate::gpu::GpuBackend;
 use crate::model::Scenario;
 use crate::report::bench_plot::draw_bench;
 use crate::report::output_dir::StagedDir;
@@ -15,8 +17,10 @@ struct BenchFile<'a> {
     scenario: &'a str,
     horizon_s: f64,
     dt_s: f64,
+    ops_per_instance_step: f64,
     cpu_model: String,
     cpu_threads: usize,
+    gpu_adapter: Option<String>,
     points: &'a [BenchPoint],
 }
 
@@ -38,23 +42,50 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     let base = &scenario.params;
     let threads = rayon::current_num_threads();
     let cpu = cpu_model();
+    let ops = ops_per_instance_step(base);
+    let mut backends: Vec<Backend> = args.cpu.iter().map(|&p| Backend::Cpu(p)).collect();
+    if args.gpu != GpuBench::No {
+        match GpuBackend::new(args.adapter.as_deref()) {
+            Ok(gpu) => {
+                // The first dispatch compiles the kernel (seconds on a software adapter): do it
+                // before the clock starts.
+                let warm = crate::model::Params {
+                    t_end: 10.0 * base.dt,
+                    ..base.clone()
+                };
+                gpu.run(std::slice::from_ref(&warm))?;
+                backends.push(Backend::Gpu(Box::new(gpu)));
+            }
+            Err(e) if args.gpu == GpuBench::Auto => eprintln!("fre: no GPU timed: {e}"),
+            Err(e) => return Err(e.into()),
+        }
+    }
+    let gpu_adapter = backends.iter().find_map(|b| match b {
+        Backend::Gpu(g) => Some(g.adapter_name()),
+        Backend::Cpu(_) => None,
+    });
     println!(
-        "baseline grid, {} s at dt = {} s ({} steps); CPU: {cpu}, {threads} threads",
+        "baseline grid, {} s at dt = {} s ({} steps, ~{ops:.0} FLOP per instance-step); CPU: {cpu}, {threads} threads",
         base.t_end,
         base.dt,
         base.n_steps()
     );
     println!(
-        "{:>10} {:>12} {:>10} {:>22}",
-        "backend", "instances", "seconds", "instance-steps/s"
+        "{:>44} {:>10} {:>9} {:>18} {:>8} {:>10}",
+        "backend", "instances", "seconds", "instance-steps/s", "GFLOP/s", "peak MiB"
     );
     let mut points = Vec::new();
-    for &precision in &args.cpu {
+    for backend in &backends {
         for &n in &args.sizes {
-            let p = time_cpu(base, n, precision, args.repeat);
+            let p = time_backend(backend, base, n, args.repeat)?;
             println!(
-                "{:>10} {:>12} {:>10.3} {:>22.4e}",
-                p.backend, p.instances, p.seconds, p.instance_steps_per_second
+                "{:>44} {:>10} {:>9.3} {:>18.4e} {:>8.2} {:>10.0}",
+                p.backend,
+                p.instances,
+                p.seconds,
+                p.instance_steps_per_second,
+                p.gflops,
+                p.peak_rss_mib
             );
             points.push(p);
         }
@@ -64,8 +95,10 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         scenario: &scenario.name,
         horizon_s: base.t_end,
         dt_s: base.dt,
+        ops_per_instance_step: ops,
         cpu_model: cpu.clone(),
         cpu_threads: threads,
+        gpu_adapter,
         points: &points,
     };
     staged.write(

@@ -6,6 +6,7 @@ use anyhow::Result;
 
 use super::args::RunArgs;
 use super::load_scenario;
+use crate::backend::Backend;
 use crate::cpu::simulate_traced;
 use crate::model::classify;
 use crate::report::output_dir::StagedDir;
@@ -18,14 +19,24 @@ pub fn run(args: &RunArgs) -> Result<()> {
     for w in &scenario.warnings {
         eprintln!("fre: warning: {w}");
     }
-    let trace = simulate_traced(&scenario.params, args.precision, args.trace_every);
-    let record = &trace.record;
+    let e = &args.engine;
+    let backend = Backend::select(e.backend, e.precision, e.adapter.as_deref())?;
+    let backend_name = backend.describe();
+    eprintln!("fre: backend {backend_name}");
+    // The dense trace comes from the CPU backend in the same precision (the kernel returns
+    // summary records only); on the GPU the table and summary.json are the kernel's record.
+    let precision = backend.precision();
+    let trace = simulate_traced(&scenario.params, precision, args.trace_every);
+    let record = match &backend {
+        Backend::Cpu(_) => trace.record.clone(),
+        Backend::Gpu(_) => backend
+            .run(std::slice::from_ref(&scenario.params))?
+            .remove(0),
+    };
+    let record = &record;
     let regime = classify(record, &scenario.params, &scenario.regimes);
     let metrics = RunMetrics::new(record, &trace, regime);
-    print!(
-        "{}",
-        run_table(&scenario.name, args.precision.name(), &metrics)
-    );
+    print!("{}", run_table(&scenario.name, &backend_name, &metrics));
 
     let out = args
         .out
@@ -36,8 +47,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
         scenario: &scenario.name,
         description: &scenario.description,
         origin: &scenario.origin,
-        backend: "cpu",
-        precision: args.precision.name(),
+        backend: &backend_name,
+        precision: precision.name(),
         metrics: &metrics,
         record,
         params: &scenario.params,
@@ -50,7 +61,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let title = format!(
         "fre run {} ({}, {})",
         scenario.name,
-        args.precision.name(),
+        precision.name(),
         regime
     );
     draw_traces(

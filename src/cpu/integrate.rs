@@ -4,7 +4,8 @@
 
 use crate::model::engine::{step, Accumulators, Coeffs, Scratch, State, StepTorques};
 use crate::model::lanes::Lanes;
-use crate::model::{Params, SummaryRecord};
+use crate::model::record::RunTotals;
+use crate::model::{Params, Real, SummaryRecord};
 
 /// What the observer sees of step k: the state and sums at its start, and what it computed.
 pub struct StepView<'a, V: Lanes> {
@@ -46,14 +47,7 @@ pub fn integrate<V: Lanes>(
         if !V::all(finite) {
             for (lane, record) in records.iter_mut().enumerate() {
                 if record.is_none() && !V::any(finite & lane_mask::<V>(lane)) {
-                    *record = Some(SummaryRecord::from_lane(
-                        &params[lane],
-                        &c,
-                        &s,
-                        &acc,
-                        lane,
-                        Some(k),
-                    ));
+                    *record = Some(lane_record(&params[lane], &c, &s, &acc, lane, Some(k)));
                     running -= 1;
                 }
             }
@@ -65,10 +59,20 @@ pub fn integrate<V: Lanes>(
     records
         .into_iter()
         .enumerate()
-        .map(|(lane, r)| {
-            r.unwrap_or_else(|| SummaryRecord::from_lane(&params[lane], &c, &s, &acc, lane, None))
-        })
+        .map(|(lane, r)| r.unwrap_or_else(|| lane_record(&params[lane], &c, &s, &acc, lane, None)))
         .collect()
+}
+
+fn lane_record<V: Lanes>(
+    p: &Params,
+    c: &Coeffs<V>,
+    s: &State<V>,
+    acc: &Accumulators<V>,
+    lane: usize,
+    failed_at: Option<u32>,
+) -> SummaryRecord {
+    let totals = RunTotals::from_lane(c, s, acc, lane, failed_at);
+    SummaryRecord::from_totals(p, V::Scalar::PRECISION, &totals)
 }
 
 /// The mask with only `lane` set.

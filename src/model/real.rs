@@ -12,6 +12,7 @@ use std::fmt::Debug;
 pub trait Real: Float + Debug + Default + Send + Sync + 'static {
     /// Human name, for tables and file names ("f32" / "f64").
     const NAME: &'static str;
+    const PRECISION: Precision;
     /// Rounds an `f64` literal or parameter to this precision.
     fn lit(x: f64) -> Self;
     /// Widens to `f64` for the host-side record.
@@ -20,6 +21,7 @@ pub trait Real: Float + Debug + Default + Send + Sync + 'static {
 
 impl Real for f64 {
     const NAME: &'static str = "f64";
+    const PRECISION: Precision = Precision::F64;
     #[inline(always)]
     fn lit(x: f64) -> Self {
         x
@@ -32,6 +34,7 @@ impl Real for f64 {
 
 impl Real for f32 {
     const NAME: &'static str = "f32";
+    const PRECISION: Precision = Precision::F32;
     #[inline(always)]
     fn lit(x: f64) -> Self {
         x as f32

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::engine::{Accumulators, Coeffs, CompensatedSum, State};
 use super::lanes::Lanes;
 use super::params::Params;
-use super::real::Real;
+use super::real::{Precision, Real};
 
 /// Whether the instance integrated to the end.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -74,11 +74,50 @@ pub struct SummaryRecord {
     pub omega_clamp_steps: u32,
 }
 
-impl SummaryRecord {
-    /// Builds the record of lane `lane` from the state and sums of its vector. `p` is that
-    /// lane's parameters; `failed_at` the step at which its state went non-finite, if it did.
+/// The raw end-of-run values of one instance, widened to f64: what every backend hands to
+/// [`SummaryRecord::from_totals`]. Sums are the compensated sums' values.
+#[derive(Clone, Debug, Default)]
+pub struct RunTotals {
+    /// Steps integrated.
+    pub steps_run: u32,
+    /// The step at which the state went non-finite, if it did.
+    pub failed_at: Option<u32>,
+    pub e_th: f64,
+    pub e_em: f64,
+    pub e_fr: f64,
+    pub e_load: f64,
+    pub e_th_window: [f64; 3],
+    pub e_em_window: [f64; 3],
+    pub e_coil: Vec<f64>,
+    pub heat_input: f64,
+    pub heat_cool: f64,
+    pub heat_inj: f64,
+    pub fq_steps: u32,
+    pub fq_speed_err_sq: f64,
+    pub fq_omega_sum: f64,
+    pub fq_omega_moment: f64,
+    pub fq_omega_min: f64,
+    pub fq_omega_max: f64,
+    pub fq_wall_sum: f64,
+    pub fq_wall_min: f64,
+    pub fq_in_arc: u64,
+    pub fq_dark: u64,
+    pub fq_em_saturated: u64,
+    pub fq_tau_th_sum: f64,
+    pub fq_tau_th_min: f64,
+    pub fq_tau_th_max: f64,
+    pub omega_peak: f64,
+    pub t_core_min: f64,
+    pub omega_clamp_steps: u64,
+    /// Final state.
+    pub omega: f64,
+    pub t_core: f64,
+    pub t_wall: Vec<f64>,
+}
+
+impl RunTotals {
+    /// The totals of lane `lane` of a CPU vector.
     pub fn from_lane<V: Lanes>(
-        p: &Params,
         c: &Coeffs<V>,
         s: &State<V>,
         acc: &Accumulators<V>,
@@ -88,66 +127,106 @@ impl SummaryRecord {
         let n = c.shape.n_chambers;
         let get = |v: V| v.lane(lane).wide();
         let sum = |v: &CompensatedSum<V>| v.value().lane(lane).wide();
-        let count = |v: V::Count| V::count_lane(v, lane) as f64;
-        let lit = |x: f64| V::Scalar::lit(x).wide();
-        let inertia = lit(p.inertia);
-        let omega0 = lit(p.omega0);
-        let omega_end = get(s.omega);
-        let fq = acc.fq_steps.max(1) as f64;
-        let t_wall0 = lit(p.t_wall_initial());
-        let t_core0 = lit(p.t_core_initial());
-        let wall_change: f64 = s.t_wall[..n].iter().map(|&t| get(t) - t_wall0).sum();
-        let heat_stored = lit(p.c_wall) * wall_change + lit(p.c_core) * (get(s.t_core) - t_core0);
-        let coil: Vec<f64> = acc.e_coil[..n].iter().map(sum).collect();
-        let in_arc = count(acc.fq_in_arc);
-        let n_steps = c.shape.n_steps as f64;
-        SummaryRecord {
-            status: match failed_at {
-                None => RunStatus::Ok,
-                Some(step) => RunStatus::NonFinite { step },
-            },
+        let count = |v: V::Count| V::count_lane(v, lane);
+        RunTotals {
             steps_run: failed_at.map_or(s.step, |k| k + 1),
+            failed_at,
             e_th: sum(&acc.e_th),
             e_em: sum(&acc.e_em),
             e_fr: sum(&acc.e_fr),
             e_load: sum(&acc.e_load),
-            ke_0: 0.5 * inertia * omega0 * omega0,
-            ke_end: 0.5 * inertia * omega_end * omega_end,
             e_th_window: acc.e_th_window.each_ref().map(sum),
             e_em_window: acc.e_em_window.each_ref().map(sum),
+            e_coil: acc.e_coil[..n].iter().map(sum).collect(),
             heat_input: sum(&acc.heat_input),
             heat_cool: sum(&acc.heat_cool),
             heat_inj: sum(&acc.heat_inj),
+            fq_steps: acc.fq_steps,
+            fq_speed_err_sq: sum(&acc.fq_speed_err_sq),
+            fq_omega_sum: sum(&acc.fq_omega_sum),
+            fq_omega_moment: sum(&acc.fq_omega_moment),
+            fq_omega_min: get(acc.fq_omega_min),
+            fq_omega_max: get(acc.fq_omega_max),
+            fq_wall_sum: sum(&acc.fq_wall_sum),
+            fq_wall_min: get(acc.fq_wall_min),
+            fq_in_arc: count(acc.fq_in_arc),
+            fq_dark: count(acc.fq_dark),
+            fq_em_saturated: count(acc.fq_em_saturated),
+            fq_tau_th_sum: sum(&acc.fq_tau_th_sum),
+            fq_tau_th_min: get(acc.fq_tau_th_min),
+            fq_tau_th_max: get(acc.fq_tau_th_max),
+            omega_peak: get(acc.omega_peak),
+            t_core_min: get(acc.t_core_min),
+            omega_clamp_steps: count(acc.omega_clamp_steps),
+            omega: get(s.omega),
+            t_core: get(s.t_core),
+            t_wall: s.t_wall[..n].iter().map(|&t| get(t)).collect(),
+        }
+    }
+}
+
+impl SummaryRecord {
+    /// Builds the record of one instance with parameters `p`, integrated in `precision`.
+    pub fn from_totals(p: &Params, precision: Precision, t: &RunTotals) -> Self {
+        // Parameters as the backend saw them: rounded to its precision.
+        let lit = |x: f64| match precision {
+            Precision::F32 => x as f32 as f64,
+            Precision::F64 => x,
+        };
+        let inertia = lit(p.inertia);
+        let omega0 = lit(p.omega0);
+        let fq = t.fq_steps.max(1) as f64;
+        let t_wall0 = lit(p.t_wall_initial());
+        let t_core0 = lit(p.t_core_initial());
+        let wall_change: f64 = t.t_wall.iter().map(|&w| w - t_wall0).sum();
+        let heat_stored = lit(p.c_wall) * wall_change + lit(p.c_core) * (t.t_core - t_core0);
+        SummaryRecord {
+            status: match t.failed_at {
+                None => RunStatus::Ok,
+                Some(step) => RunStatus::NonFinite { step },
+            },
+            steps_run: t.steps_run,
+            e_th: t.e_th,
+            e_em: t.e_em,
+            e_fr: t.e_fr,
+            e_load: t.e_load,
+            ke_0: 0.5 * inertia * omega0 * omega0,
+            ke_end: 0.5 * inertia * t.omega * t.omega,
+            e_th_window: t.e_th_window,
+            e_em_window: t.e_em_window,
+            heat_input: t.heat_input,
+            heat_cool: t.heat_cool,
+            heat_inj: t.heat_inj,
             heat_stored,
             // (4/T)·Σ e²·dt = (4/n)·Σ e², eq. (39) on the step grid.
-            eps_omega: (4.0 / n_steps * sum(&acc.fq_speed_err_sq)).sqrt(),
-            omega_mean: sum(&acc.fq_omega_sum) / fq,
+            eps_omega: (4.0 / p.n_steps() as f64 * t.fq_speed_err_sq).sqrt(),
+            omega_mean: t.fq_omega_sum / fq,
             omega_slope: least_squares_slope(
-                acc.fq_steps,
-                sum(&acc.fq_omega_sum),
-                sum(&acc.fq_omega_moment),
+                t.fq_steps,
+                t.fq_omega_sum,
+                t.fq_omega_moment,
                 lit(p.dt),
             ),
-            omega_min: get(acc.fq_omega_min),
-            omega_max: get(acc.fq_omega_max),
-            t_wall_mean: sum(&acc.fq_wall_sum) / fq,
-            t_wall_min: get(acc.fq_wall_min),
-            dark_fraction: if in_arc == 0.0 {
+            omega_min: t.fq_omega_min,
+            omega_max: t.fq_omega_max,
+            t_wall_mean: t.fq_wall_sum / fq,
+            t_wall_min: t.fq_wall_min,
+            dark_fraction: if t.fq_in_arc == 0 {
                 0.0
             } else {
-                count(acc.fq_dark) / in_arc
+                t.fq_dark as f64 / t.fq_in_arc as f64
             },
-            em_saturated_fraction: count(acc.fq_em_saturated) / fq,
-            tau_th_max: get(acc.fq_tau_th_max),
-            tau_th_min: get(acc.fq_tau_th_min),
-            tau_th_mean: sum(&acc.fq_tau_th_sum) / fq,
-            omega_peak: get(acc.omega_peak),
-            omega_final: omega_end,
-            t_core_final: get(s.t_core),
-            t_core_min: get(acc.t_core_min),
-            e_coil_max: coil.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            e_coil_min: coil.iter().copied().fold(f64::INFINITY, f64::min),
-            omega_clamp_steps: count(acc.omega_clamp_steps) as u32,
+            em_saturated_fraction: t.fq_em_saturated as f64 / fq,
+            tau_th_max: t.fq_tau_th_max,
+            tau_th_min: t.fq_tau_th_min,
+            tau_th_mean: t.fq_tau_th_sum / fq,
+            omega_peak: t.omega_peak,
+            omega_final: t.omega,
+            t_core_final: t.t_core,
+            t_core_min: t.t_core_min,
+            e_coil_max: t.e_coil.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            e_coil_min: t.e_coil.iter().copied().fold(f64::INFINITY, f64::min),
+            omega_clamp_steps: t.omega_clamp_steps as u32,
         }
     }
 

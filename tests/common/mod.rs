@@ -3,8 +3,10 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use fre::cpu::run_ensemble;
+use fre::gpu::GpuBackend;
 use fre::model::{Params, Precision, Scenario, SummaryRecord};
 
 pub fn repo_path(rel: &str) -> PathBuf {
@@ -28,18 +30,48 @@ pub fn frozen(mut p: Params) -> Params {
     p
 }
 
+/// The GPU backend shared by every test of one test binary: building the pipeline costs
+/// seconds on a software adapter. `None` when this machine has no adapter.
+pub fn gpu() -> Option<&'static GpuBackend> {
+    static GPU: OnceLock<Option<GpuBackend>> = OnceLock::new();
+    GPU.get_or_init(|| match GpuBackend::new(None) {
+        Ok(g) => {
+            eprintln!("GPU tests run on {}", g.adapter_name());
+            Some(g)
+        }
+        Err(e) => {
+            // In CI the GPU tests must run (on lavapipe): a missing adapter is a failure there.
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "CI is set but no GPU adapter is available: {e}"
+            );
+            eprintln!("skipping GPU tests: {e}");
+            None
+        }
+    })
+    .as_ref()
+}
+
 /// A backend the model tests run on, with the tolerances its precision allows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Backend {
     CpuF64,
     CpuF32,
+    /// The WGSL kernel (f32).
+    Gpu,
 }
 
 impl Backend {
+    /// Whether this backend can run here (the GPU needs an adapter; see [`gpu`]).
+    pub fn available(self) -> bool {
+        self != Backend::Gpu || gpu().is_some()
+    }
+
     pub fn run(self, params: &[Params]) -> Vec<SummaryRecord> {
         match self {
             Backend::CpuF64 => run_ensemble(params, Precision::F64),
             Backend::CpuF32 => run_ensemble(params, Precision::F32),
+            Backend::Gpu => gpu().expect("GPU adapter").run(params).expect("GPU run"),
         }
     }
 
@@ -52,21 +84,13 @@ impl Backend {
     pub fn balance_tol(self) -> f64 {
         match self {
             Backend::CpuF64 => 1e-9,
-            Backend::CpuF32 => 1e-4,
-        }
-    }
-
-    /// Relative tolerance for comparisons with closed-form results, beyond the discretisation
-    /// error the test itself allows for.
-    pub fn rounding_tol(self) -> f64 {
-        match self {
-            Backend::CpuF64 => 1e-12,
-            Backend::CpuF32 => 1e-5,
+            Backend::CpuF32 | Backend::Gpu => 1e-4,
         }
     }
 }
 
-/// Defines `mod $name` with one `#[test]` per backend, each calling `$body(backend)`.
+/// Defines `mod $name` with one `#[test]` per backend, each calling `$body(backend)`. The GPU
+/// test returns early (and says so) on a machine without an adapter, unless `CI` is set.
 #[macro_export]
 macro_rules! for_each_backend {
     ($name:ident, $body:expr) => {
@@ -80,6 +104,12 @@ macro_rules! for_each_backend {
             #[test]
             fn cpu_f32() {
                 ($body)($crate::common::Backend::CpuF32)
+            }
+            #[test]
+            fn gpu() {
+                if $crate::common::Backend::Gpu.available() {
+                    ($body)($crate::common::Backend::Gpu)
+                }
             }
         }
     };

@@ -1,0 +1,356 @@
+// The engine-model step of MODEL.md for one instance per invocation, in f32.
+//
+// A transcription of `step` in src/model/engine.rs: the same passes over the chambers, the same
+// operations in the same order, the CPU's lane masks written here as plain `if`s. Keep the two
+// in step. The structs mirror src/gpu/layout.rs; tests/gpu_layout.rs checks every offset.
+//
+// One dispatch advances every instance of a chunk by at most `chunk.step_count` steps, with the
+// state and the sums kept in registers across those steps and in storage between dispatches.
+
+struct Params {
+    delta_theta: f32,
+    two_pi: f32,
+    theta_pw: f32,
+    inv_theta_pw: f32,
+    a_vane_r_rotor: f32,
+    eta_th_over_v_ch: f32,
+    t_source: f32,
+    t_amb: f32,
+    t_inj: f32,
+    t_min: f32,
+    m_inj: f32,
+    k_cw: f32,
+    k_cool: f32,
+    k_input: f32,
+    p_max: f32,
+    c_water: f32,
+    h_vap: f32,
+    k_drag: f32,
+    k_bearing: f32,
+    tau0: f32,
+    k_load: f32,
+    tau_em_max: f32,
+    kp: f32,
+    kd: f32,
+    kw: f32,
+    tau_target: f32,
+    omega_target: f32,
+    tau_coil_max: f32,
+    deriv_alpha: f32,
+    dt: f32,
+    inv_dt: f32,
+    half_dt: f32,
+    inv_n_chambers: f32,
+    dt_over_c_wall: f32,
+    dt_over_c_core: f32,
+    dt_over_inertia: f32,
+    slope_eps_dt: f32,
+    proportional_eps: f32,
+    flags: u32,
+    n_chambers: u32,
+    n_steps: u32,
+    window1_start: u32,
+    window2_start: u32,
+    final_quarter_start: u32,
+    _pad: array<u32, 4>,
+}
+
+struct State {
+    step: u32,
+    status: u32,
+    failed_step: u32,
+    theta: f32,
+    revolutions: f32,
+    omega: f32,
+    t_core: f32,
+    tau_base_prev: f32,
+    deriv_prev: f32,
+    _pad: array<u32, 3>,
+    t_wall: array<f32, 32>,
+    tau_th_prev: array<f32, 32>,
+}
+
+struct Kahan {
+    sum: f32,
+    carry: f32,
+}
+
+struct Accum {
+    e_th: Kahan,
+    e_em: Kahan,
+    e_fr: Kahan,
+    e_load: Kahan,
+    e_th_window: array<Kahan, 3>,
+    e_em_window: array<Kahan, 3>,
+    heat_input: Kahan,
+    heat_cool: Kahan,
+    heat_inj: Kahan,
+    fq_speed_err_sq: Kahan,
+    fq_omega_sum: Kahan,
+    fq_omega_moment: Kahan,
+    fq_wall_sum: Kahan,
+    fq_tau_th_sum: Kahan,
+    fq_omega_min: f32,
+    fq_omega_max: f32,
+    fq_wall_min: f32,
+    fq_tau_th_min: f32,
+    fq_tau_th_max: f32,
+    omega_peak: f32,
+    t_core_min: f32,
+    fq_steps: u32,
+    fq_in_arc: u32,
+    fq_dark: u32,
+    fq_em_saturated: u32,
+    omega_clamp_steps: u32,
+    e_coil: array<Kahan, 32>,
+}
+
+struct Chunk {
+    first_step: u32,
+    step_count: u32,
+    instance_count: u32,
+    _pad: u32,
+}
+
+const MAX_CHAMBERS: u32 = 32u;
+const FLAG_PER_EVENT: u32 = 1u;
+const FLAG_SLOPE: u32 = 2u;
+const FLAG_COIL_CAP: u32 = 4u;
+const STATUS_RUNNING: u32 = 0u;
+const STATUS_DONE: u32 = 1u;
+const STATUS_NON_FINITE: u32 = 2u;
+
+@group(0) @binding(0) var<storage, read> params: array<Params>;
+@group(0) @binding(1) var<storage, read_write> states: array<State>;
+@group(0) @binding(2) var<storage, read_write> accums: array<Accum>;
+@group(0) @binding(3) var<uniform> chunk: Chunk;
+
+fn kahan_add(k: Kahan, x: f32) -> Kahan {
+    let y = x - k.carry;
+    let t = k.sum + y;
+    return Kahan(t, (t - k.sum) - y);
+}
+
+// WGSL has no isfinite(); test the exponent bits, which no compiler may assume away.
+fn finite(x: f32) -> bool {
+    return (bitcast<u32>(x) & 0x7f800000u) != 0x7f800000u;
+}
+
+fn pulse(phi: f32) -> f32 {
+    return 4.0 * phi * (1.0 - phi) * exp(-2.0 * phi);
+}
+
+// Per-chamber values that live within one step.
+var<private> tau_th_i: array<f32, 32>;
+var<private> drop_i: array<f32, 32>;
+var<private> tau_em_coil: array<f32, 32>;
+
+fn engine_step(p: Params, s: ptr<function, State>, a: ptr<function, Accum>) {
+    let n = p.n_chambers;
+    let first = (*s).step == 0u;
+    let in_final_quarter = (*s).step >= p.final_quarter_start;
+    let omega = (*s).omega;
+
+    // Pass 1: thermal torque, slope weights as torque drops, heat flows, wall update.
+    var tau_th = 0.0;
+    var drop_sum = 0.0;
+    var q_cw_sum = 0.0;
+    var q_cool_sum = 0.0;
+    var q_inj_sum = 0.0;
+    var wall_sum = 0.0;
+    var wall_min = bitcast<f32>(0x7f800000u);
+    for (var i = 0u; i < n; i++) {
+        let t_i = (*s).t_wall[i];
+        let theta0 = f32(i) * p.delta_theta;
+        var dtheta = (*s).theta - theta0;
+        if (dtheta < 0.0) {
+            dtheta = dtheta + p.two_pi;
+        }
+        let in_arc = dtheta < p.theta_pw;
+        let firing = in_arc && t_i > p.t_min;
+        if (in_final_quarter) {
+            (*a).fq_in_arc += select(0u, 1u, in_arc);
+            (*a).fq_dark += select(0u, 1u, in_arc && t_i <= p.t_min);
+        }
+        var tau = 0.0;
+        var q_inj = 0.0;
+        if (firing) {
+            let q = p.m_inj * (p.c_water * (t_i - p.t_inj) + p.h_vap);
+            let p_peak = min(p.eta_th_over_v_ch * q, p.p_max);
+            tau = p_peak * pulse(dtheta * p.inv_theta_pw) * p.a_vane_r_rotor;
+            if ((p.flags & FLAG_PER_EVENT) != 0u) {
+                q_inj = q * omega * p.inv_theta_pw;
+            } else {
+                q_inj = q;
+            }
+        }
+        tau_th_i[i] = tau;
+        tau_th = tau_th + tau;
+        var drop = 0.0;
+        if (!first) {
+            drop = max((*s).tau_th_prev[i] - tau, 0.0);
+        }
+        drop_i[i] = drop;
+        drop_sum = drop_sum + drop;
+        (*s).tau_th_prev[i] = tau;
+
+        let q_cw = p.k_cw * max((*s).t_core - t_i, 0.0);
+        let q_cool = p.k_cool * (t_i - p.t_amb);
+        q_cw_sum = q_cw_sum + q_cw;
+        q_cool_sum = q_cool_sum + q_cool;
+        q_inj_sum = q_inj_sum + q_inj;
+        wall_sum = wall_sum + t_i;
+        wall_min = min(wall_min, t_i);
+        (*s).t_wall[i] = t_i + p.dt_over_c_wall * (q_cw - q_cool - q_inj);
+    }
+    let q_input = p.k_input * (p.t_source - (*s).t_core);
+
+    // Step 4: friction, load, base torque.
+    let tau_fr = p.k_drag * omega * abs(omega) + p.k_bearing * omega;
+    let tau_load = p.tau0 + p.k_load * omega;
+    let tau_base = tau_th - tau_fr - tau_load;
+
+    // Step 5: controller.
+    var deriv_raw = 0.0;
+    if (!first) {
+        deriv_raw = (tau_base - (*s).tau_base_prev) * p.inv_dt;
+    }
+    let deriv = (*s).deriv_prev + p.deriv_alpha * (deriv_raw - (*s).deriv_prev);
+    let tau_em_raw = p.kp * (p.tau_target - tau_base) + p.kw * (p.omega_target - omega) - p.kd * deriv;
+    let em_saturated = tau_em_raw >= p.tau_em_max;
+    let tau_em = min(max(tau_em_raw, 0.0), p.tau_em_max);
+
+    // Step 6, pass 2: coil shares and the per-coil cap.
+    let use_slope = (p.flags & FLAG_SLOPE) != 0u && drop_sum > p.slope_eps_dt;
+    let use_proportional = tau_th > p.proportional_eps;
+    var scale: f32;
+    if (use_slope) {
+        scale = tau_em / drop_sum;
+    } else if (use_proportional) {
+        scale = tau_em / tau_th;
+    } else {
+        scale = tau_em * p.inv_n_chambers;
+    }
+    var coil_sum = 0.0;
+    for (var i = 0u; i < n; i++) {
+        var basis = 1.0;
+        if (use_slope) {
+            basis = drop_i[i];
+        } else if (use_proportional) {
+            basis = tau_th_i[i];
+        }
+        let t = min(scale * basis, p.tau_coil_max);
+        tau_em_coil[i] = t;
+        coil_sum = coil_sum + t;
+    }
+    var tau_em_acting = tau_em;
+    if ((p.flags & FLAG_COIL_CAP) != 0u) {
+        tau_em_acting = coil_sum;
+    }
+
+    // Step 8: rotor.
+    let tau_net = tau_th + tau_em_acting - tau_fr - tau_load;
+    var omega_next = omega + p.dt_over_inertia * tau_net;
+    if (omega_next < 0.0) {
+        omega_next = 0.0;
+        (*a).omega_clamp_steps += 1u;
+    }
+    let dtheta_step = p.half_dt * (omega + omega_next);
+    var theta_next = (*s).theta + dtheta_step;
+    if (theta_next >= p.two_pi) {
+        theta_next = theta_next - p.two_pi;
+        (*s).revolutions = (*s).revolutions + 1.0;
+        if (theta_next >= p.two_pi) {
+            let turns = floor(theta_next / p.two_pi);
+            theta_next = theta_next - turns * p.two_pi;
+            (*s).revolutions = (*s).revolutions + turns;
+        }
+    }
+
+    // Step 9: energies as angular integrals; pass 3 for the coils.
+    var win = 2u;
+    if ((*s).step < p.window1_start) {
+        win = 0u;
+    } else if ((*s).step < p.window2_start) {
+        win = 1u;
+    }
+    let e_th = tau_th * dtheta_step;
+    let e_em = tau_em_acting * dtheta_step;
+    (*a).e_th = kahan_add((*a).e_th, e_th);
+    (*a).e_em = kahan_add((*a).e_em, e_em);
+    (*a).e_fr = kahan_add((*a).e_fr, tau_fr * dtheta_step);
+    (*a).e_load = kahan_add((*a).e_load, tau_load * dtheta_step);
+    (*a).e_th_window[win] = kahan_add((*a).e_th_window[win], e_th);
+    (*a).e_em_window[win] = kahan_add((*a).e_em_window[win], e_em);
+    for (var i = 0u; i < n; i++) {
+        (*a).e_coil[i] = kahan_add((*a).e_coil[i], tau_em_coil[i] * dtheta_step);
+    }
+    (*a).heat_input = kahan_add((*a).heat_input, q_input * p.dt);
+    (*a).heat_cool = kahan_add((*a).heat_cool, q_cool_sum * p.dt);
+    (*a).heat_inj = kahan_add((*a).heat_inj, q_inj_sum * p.dt);
+
+    // Step 11: statistics over the start-of-step values.
+    if (in_final_quarter) {
+        let err = omega - p.omega_target;
+        (*a).fq_speed_err_sq = kahan_add((*a).fq_speed_err_sq, err * err);
+        (*a).fq_omega_sum = kahan_add((*a).fq_omega_sum, omega);
+        (*a).fq_omega_moment = kahan_add((*a).fq_omega_moment, f32((*a).fq_steps) * omega);
+        (*a).fq_steps += 1u;
+        (*a).fq_omega_min = min((*a).fq_omega_min, omega);
+        (*a).fq_omega_max = max((*a).fq_omega_max, omega);
+        (*a).fq_wall_sum = kahan_add((*a).fq_wall_sum, wall_sum * p.inv_n_chambers);
+        (*a).fq_wall_min = min((*a).fq_wall_min, wall_min);
+        (*a).fq_em_saturated += select(0u, 1u, em_saturated);
+        (*a).fq_tau_th_sum = kahan_add((*a).fq_tau_th_sum, tau_th);
+        (*a).fq_tau_th_min = min((*a).fq_tau_th_min, tau_th);
+        (*a).fq_tau_th_max = max((*a).fq_tau_th_max, tau_th);
+    }
+
+    // Step 10 for the core, and the memory of this step for the next one.
+    (*s).t_core = (*s).t_core + p.dt_over_c_core * (q_input - q_cw_sum);
+    (*s).omega = omega_next;
+    (*s).theta = theta_next;
+    (*s).tau_base_prev = tau_base;
+    (*s).deriv_prev = deriv;
+    (*s).step += 1u;
+    (*a).omega_peak = max((*a).omega_peak, omega_next);
+    (*a).t_core_min = min((*a).t_core_min, (*s).t_core);
+}
+
+fn state_finite(s: State, n: u32) -> bool {
+    var ok = finite(s.omega) && finite(s.theta) && finite(s.t_core) && finite(s.tau_base_prev)
+        && finite(s.deriv_prev);
+    for (var i = 0u; i < n; i++) {
+        ok = ok && finite(s.t_wall[i]);
+    }
+    return ok;
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let index = gid.x;
+    if (index >= chunk.instance_count) {
+        return;
+    }
+    var s = states[index];
+    if (s.status != STATUS_RUNNING) {
+        return;
+    }
+    let p = params[index];
+    var a = accums[index];
+    let end = min(chunk.first_step + chunk.step_count, p.n_steps);
+    while (s.step < end) {
+        let k = s.step;
+        engine_step(p, &s, &a);
+        if (!state_finite(s, p.n_chambers)) {
+            s.status = STATUS_NON_FINITE;
+            s.failed_step = k;
+            break;
+        }
+    }
+    if (s.status == STATUS_RUNNING && s.step >= p.n_steps) {
+        s.status = STATUS_DONE;
+    }
+    states[index] = s;
+    accums[index] = a;
+}

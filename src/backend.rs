@@ -1,0 +1,87 @@
+//! Which engine integrates an ensemble: the CPU backend (f32 or f64) or the GPU kernel (f32),
+//! chosen with `--backend cpu|gpu|auto`.
+//!
+//! `auto` takes the GPU when the machine has a hardware adapter (discrete, integrated or
+//! virtual) and f64 was not asked for; otherwise the CPU. Without `--precision`, the CPU runs
+//! f64 (the reference) and the GPU f32 (its only precision). A software adapter (Mesa's llvmpipe) is never
+//! chosen automatically: on the 2-core development machine it integrates the baseline at about
+//! 3e6 instance-steps/s against the CPU backend's 5e7 (see README, Throughput), so it is worth
+//! running only to test the kernel (`--backend gpu`).
+
+use crate::cpu::run_ensemble;
+use crate::gpu::{context::list_adapters_typed, GpuBackend, GpuError};
+use crate::model::{Params, Precision, SummaryRecord};
+
+/// The `--backend` choice.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum BackendChoice {
+    Cpu,
+    Gpu,
+    Auto,
+}
+
+/// An engine ready to run ensembles.
+pub enum Backend {
+    Cpu(Precision),
+    Gpu(Box<GpuBackend>),
+}
+
+impl Backend {
+    /// Resolves `--backend` and `--precision`. `gpu` with f64 is refused: the kernel is f32.
+    pub fn select(
+        choice: BackendChoice,
+        precision: Option<Precision>,
+        adapter: Option<&str>,
+    ) -> Result<Backend, GpuError> {
+        let cpu_precision = precision.unwrap_or(Precision::F64);
+        match choice {
+            BackendChoice::Cpu => Ok(Backend::Cpu(cpu_precision)),
+            BackendChoice::Gpu => {
+                if precision == Some(Precision::F64) {
+                    return Err(GpuError::Validation {
+                        context: "--backend gpu --precision f64".into(),
+                        message:
+                            "the GPU kernel integrates in f32; use --precision f32 or --backend cpu"
+                                .into(),
+                    });
+                }
+                Ok(Backend::Gpu(Box::new(GpuBackend::new(adapter)?)))
+            }
+            BackendChoice::Auto => {
+                let hardware = list_adapters_typed()
+                    .iter()
+                    .any(|(_, t)| *t != wgpu::DeviceType::Cpu);
+                if precision != Some(Precision::F64) && (hardware || adapter.is_some()) {
+                    if let Ok(gpu) = GpuBackend::new(adapter) {
+                        return Ok(Backend::Gpu(Box::new(gpu)));
+                    }
+                }
+                Ok(Backend::Cpu(cpu_precision))
+            }
+        }
+    }
+
+    /// "cpu-f64", or "gpu (adapter name)".
+    pub fn describe(&self) -> String {
+        match self {
+            Backend::Cpu(p) => format!("cpu-{}", p.name()),
+            Backend::Gpu(g) => format!("gpu-f32 on {}", g.adapter_name()),
+        }
+    }
+
+    /// The precision records are computed in.
+    pub fn precision(&self) -> Precision {
+        match self {
+            Backend::Cpu(p) => *p,
+            Backend::Gpu(_) => Precision::F32,
+        }
+    }
+
+    /// Runs every parameter set to its horizon; records in input order.
+    pub fn run(&self, params: &[Params]) -> Result<Vec<SummaryRecord>, GpuError> {
+        match self {
+            Backend::Cpu(p) => Ok(run_ensemble(params, *p)),
+            Backend::Gpu(g) => g.run(params),
+        }
+    }
+}

@@ -1,0 +1,326 @@
+//! The GPU backend against the CPU backend: chunking changes nothing, and the kernel agrees
+//! with CPU-f32 and CPU-f64 on the baseline and on 20 random scenarios away from regime
+//! boundaries. On a machine without an adapter these tests say so and pass, unless `CI` is set
+//! (CI runs them on lavapipe).
+
+mod common;
+
+use std::process::Command;
+
+use common::{baseline, gpu, rel_diff, Backend};
+use fre::gpu::Chunking;
+use fre::model::{classify, Params, Precision, RegimeThresholds, SummaryRecord};
+
+#[test]
+fn chunking_does_not_change_a_bit() {
+    let Some(gpu) = gpu() else { return };
+    let base = baseline();
+    let params: Vec<Params> = (0..10)
+        .map(|i| Params {
+            kp: 0.4 + 0.1 * i as f64,
+            t_end: 0.5,
+            n_chambers: if i == 7 { 5 } else { 6 },
+            ..base.clone()
+        })
+        .collect();
+    let whole = gpu
+        .run_chunked(
+            &params,
+            Chunking {
+                instances: Some(params.len()),
+                steps: Some(500),
+            },
+        )
+        .unwrap();
+    let tiny = gpu
+        .run_chunked(
+            &params,
+            Chunking {
+                instances: Some(3),
+                steps: Some(7),
+            },
+        )
+        .unwrap();
+    assert_eq!(whole, tiny);
+    assert!(whole.iter().all(|r| r.steps_run == 500));
+}
+
+/// The metrics that must agree within 1e-3 relative: temperatures, E_th, E_load.
+fn smooth(r: &SummaryRecord) -> [(&'static str, f64); 5] {
+    [
+        ("t_wall_mean", r.t_wall_mean),
+        ("t_core_final", r.t_core_final),
+        ("t_core_min", r.t_core_min),
+        ("e_th", r.e_th),
+        ("e_load", r.e_load),
+    ]
+}
+
+/// The EM-side metrics, held to the rounding-spread rule; with them two point samples of
+/// rippling signals: the final ω (one sample of a speed that swings ~0.5 rad/s with every
+/// pulse) and the coldest wall of the final quarter. On the baseline the final ω also meets
+/// 1e-3 (checked separately); across random scenarios it differs by up to ~2e-3, within the
+/// spread.
+fn em_side(r: &SummaryRecord) -> [(&'static str, f64); 7] {
+    [
+        ("omega_final", r.omega_final),
+        ("t_wall_min", r.t_wall_min),
+        ("e_em", r.e_em),
+        ("eps_omega", r.eps_omega),
+        ("f_em", r.f_em()),
+        ("e_coil_max", r.e_coil_max),
+        ("e_coil_min", r.e_coil_min),
+    ]
+}
+
+/// `x` moved by `ulps` units in the last place of f32.
+fn nudge(x: f64, ulps: i32) -> f64 {
+    f32::from_bits(((x as f32).to_bits() as i64 + ulps as i64) as u32) as f64
+}
+
+/// The perturbations that measure the model's own rounding spread. omega0 nudged by a few ulps
+/// perturbs the initial state once; but this model is dissipative, so such a perturbation
+/// decays, while the two backends differ at every step (their exp and division round
+/// differently). a_vane nudged by a few ulps perturbs every thermal-torque evaluation by the
+/// same relative amount, which is the per-step perturbation the backends really apply. The
+/// spread is the larger of the two.
+fn nudged(p: &Params) -> Vec<Params> {
+    let mut out = Vec::new();
+    for k in [1, -1, 2, -2, 3, -3, 4, -4, 6, -6, 8, -8] {
+        out.push(Params {
+            omega0: nudge(p.omega0, k),
+            ..p.clone()
+        });
+        out.push(Params {
+            a_vane: nudge(p.a_vane, k),
+            ..p.clone()
+        });
+    }
+    out
+}
+
+const NUDGES: usize = 24;
+
+/// Largest relative differences seen, per metric, over all compared scenarios.
+#[derive(Default)]
+struct Worst(std::collections::BTreeMap<&'static str, f64>);
+
+impl Worst {
+    fn note(&mut self, name: &'static str, d: f64) {
+        let e = self.0.entry(name).or_insert(0.0);
+        *e = e.max(d);
+    }
+}
+
+/// Compares the GPU record of each scenario with CPU-f32 and CPU-f64.
+fn compare(scenarios: &[Params], worst_f32: &mut Worst, worst_f64: &mut Worst) {
+    let thresholds = RegimeThresholds::default();
+    let on_gpu = Backend::Gpu.run(scenarios);
+    let on_f32 = Backend::CpuF32.run(scenarios);
+    let on_f64 = Backend::CpuF64.run(scenarios);
+    // The model's own spread (see `nudged`), in f32 on both f32 backends.
+    let nudges: Vec<Params> = scenarios.iter().flat_map(nudged).collect();
+    let spread_gpu = Backend::Gpu.run(&nudges);
+    let spread_cpu = Backend::CpuF32.run(&nudges);
+    for (i, p) in scenarios.iter().enumerate() {
+        let g = &on_gpu[i];
+        let regime = classify(g, p, &thresholds);
+        for (other, worst) in [(&on_f32[i], &mut *worst_f32), (&on_f64[i], &mut *worst_f64)] {
+            assert_eq!(
+                classify(other, p, &thresholds),
+                regime,
+                "scenario {i}: regime differs"
+            );
+            for ((name, a), (_, b)) in smooth(g).into_iter().zip(smooth(other)) {
+                let d = rel_diff(a, b);
+                worst.note(name, d);
+                assert!(
+                    d <= 1e-3,
+                    "scenario {i} {name}: gpu {a} vs cpu {b} ({regime})"
+                );
+            }
+            for (j, (name, a)) in em_side(g).into_iter().enumerate() {
+                let b = em_side(other)[j].1;
+                let range = NUDGES * i..NUDGES * (i + 1);
+                let cpu_f32 = em_side(&on_f32[i])[j].1;
+                let spread = spread_gpu[range.clone()]
+                    .iter()
+                    .map(|r| (em_side(r)[j].1 - a).abs())
+                    .chain(
+                        spread_cpu[range]
+                            .iter()
+                            .map(|r| (em_side(r)[j].1 - cpu_f32).abs()),
+                    )
+                    .fold(0.0, f64::max);
+                let allowed = (3.0 * spread).max(1e-3 * b.abs());
+                worst.note(name, rel_diff(a, b));
+                assert!(
+                    (a - b).abs() <= allowed,
+                    "scenario {i} {name}: gpu {a} vs cpu {b}, ulp-nudge spread {spread:.3e} ({regime})"
+                );
+            }
+        }
+    }
+}
+
+/// 20 scenarios drawn around the baseline, away from regime boundaries: kept only when (a) the
+/// regime does not change under ±2 % of load and source temperature and (b) the model is well
+/// conditioned there: on the f64 reference, perturbing omega0 and t_source by 2e-7 relative (a
+/// couple of f32 ulps) moves no compared metric by more than 2e-4 (an amplification of at most
+/// 1000). Near a boundary (a wall
+/// hovering at t_min, a crawling stall) a one-ulp change flips gates and the metrics move by
+/// percents whatever the backend; those scenarios test the model's sensitivity, not the kernel.
+fn random_scenarios() -> Vec<Params> {
+    let base = baseline();
+    let thresholds = RegimeThresholds::default();
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut uniform = move |lo: f64, hi: f64| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        lo + (hi - lo) * ((state >> 11) as f64 / (1u64 << 53) as f64)
+    };
+    let mut kept = Vec::new();
+    let mut tried = 0;
+    while kept.len() < 20 {
+        tried += 1;
+        assert!(
+            tried < 2000,
+            "only {} well-conditioned scenarios in {tried} draws",
+            kept.len()
+        );
+        let p = Params {
+            kp: uniform(0.3, 1.6),
+            kd: uniform(0.05, 0.35),
+            kw: uniform(0.2, 1.0),
+            t_source: uniform(380.0, 700.0),
+            tau0: uniform(0.5, 6.0),
+            n_chambers: uniform(3.0, 9.0).floor() as u32,
+            ..base.clone()
+        };
+        let scaled = |tau0: f64, t_source: f64, omega0: f64| Params {
+            tau0: p.tau0 * tau0,
+            t_source: p.t_source * t_source,
+            omega0: p.omega0 * omega0,
+            ..p.clone()
+        };
+        let probes = [
+            scaled(1.0, 1.0, 1.0),
+            scaled(0.98, 1.0, 1.0),
+            scaled(1.02, 1.0, 1.0),
+            scaled(1.0, 0.98, 1.0),
+            scaled(1.0, 1.02, 1.0),
+            scaled(1.0, 1.0, 1.0 + 2e-7),
+            scaled(1.0, 1.0 + 2e-7, 1.0),
+        ];
+        let records = fre::cpu::run_ensemble(&probes, Precision::F64);
+        let regimes: Vec<_> = records
+            .iter()
+            .zip(&probes)
+            .map(|(r, q)| classify(r, q, &thresholds))
+            .collect();
+        let same_regime = regimes.iter().all(|r| *r == regimes[0]);
+        let metrics = |r: &SummaryRecord| {
+            let mut m: Vec<f64> = smooth(r).iter().map(|x| x.1).collect();
+            m.extend(em_side(r).iter().map(|x| x.1));
+            m
+        };
+        let reference = metrics(&records[0]);
+        let well_conditioned = records[5..].iter().all(|r| {
+            metrics(r)
+                .iter()
+                .zip(&reference)
+                .all(|(a, b)| rel_diff(*a, *b) <= 2e-4)
+        });
+        if same_regime && well_conditioned {
+            kept.push(p);
+        }
+    }
+    println!("kept {} of {tried} random scenarios", kept.len());
+    kept
+}
+
+#[test]
+fn gpu_agrees_with_cpu_f32_and_f64() {
+    if gpu().is_none() {
+        return;
+    }
+    let mut scenarios = vec![baseline()];
+    scenarios.extend(random_scenarios());
+    // On the baseline the final speed meets 1e-3 outright.
+    let on_baseline = Backend::Gpu.run_one(&scenarios[0]);
+    for other in [Backend::CpuF32, Backend::CpuF64] {
+        let d = rel_diff(
+            on_baseline.omega_final,
+            other.run_one(&scenarios[0]).omega_final,
+        );
+        assert!(
+            d <= 1e-3,
+            "baseline final ω: gpu vs {other:?} differ by {d:.2e}"
+        );
+    }
+    let (mut w32, mut w64) = (Worst::default(), Worst::default());
+    compare(&scenarios, &mut w32, &mut w64);
+    let thresholds = RegimeThresholds::default();
+    let regimes: Vec<String> = Backend::CpuF64
+        .run(&scenarios)
+        .iter()
+        .zip(&scenarios)
+        .map(|(r, p)| classify(r, p, &thresholds).to_string())
+        .collect();
+    println!(
+        "{} scenarios, regimes: {}",
+        scenarios.len(),
+        regimes.join(", ")
+    );
+    for (name, d) in &w32.0 {
+        println!(
+            "largest relative difference gpu vs cpu-f32 {name:>12}: {d:.2e}; vs cpu-f64: {:.2e}",
+            w64.0[name]
+        );
+    }
+}
+
+#[test]
+fn an_unknown_adapter_is_an_error_that_lists_the_adapters() {
+    if gpu().is_none() {
+        return;
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_fre"))
+        .args([
+            "run",
+            "--backend",
+            "gpu",
+            "--adapter",
+            "no-such-adapter-xyz",
+            "--out",
+        ])
+        .arg(std::env::temp_dir().join("fre-no-adapter"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_ne!(out.status.code(), Some(0));
+    assert!(
+        stderr.contains("no-such-adapter-xyz") && stderr.contains("available"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn no_adapter_at_all_says_what_to_install() {
+    // Point the Vulkan loader at no driver: the machine then has no adapter.
+    let out = Command::new(env!("CARGO_BIN_EXE_fre"))
+        .args(["run", "--backend", "gpu", "--out"])
+        .arg(std::env::temp_dir().join("fre-no-driver"))
+        .env("VK_ICD_FILENAMES", "/nonexistent.json")
+        .env("VK_DRIVER_FILES", "/nonexistent.json")
+        .env("WGPU_BACKEND", "vulkan")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_ne!(out.status.code(), Some(0), "{stderr}");
+    assert!(
+        stderr.contains("no GPU adapter") && stderr.contains("mesa-vulkan-drivers"),
+        "{stderr}"
+    );
+}
