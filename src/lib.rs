@@ -7,13 +7,17 @@
 //! - [`backend`]: `--backend cpu|gpu|auto`, one interface over both.
 //! - [`bench`]: throughput measurements behind `fre bench`.
 //! - [`gpu`]: the WGSL kernel through wgpu (f32), the same records as the CPU backend.
+//! - [`explore`]: sweep grids, their chunked runs and the boundary searches.
+//! - [`analysis`]: Pareto fronts and knees, bisection.
 //! - [`report`]: tables, JSON/CSV files and plots.
 //! - [`cli`]: the `fre` command line.
 
+pub mod analysis;
 pub mod backend;
 pub mod bench;
 pub mod cli;
 pub mod cpu;
+pub mod explore;
 pub mod gpu;
 pub mod model;
 pub mod report;

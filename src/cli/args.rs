@@ -24,8 +24,32 @@ pub struct Cli {
 pub enum Command {
     /// Simulate one design, print its summary table and write results/<name>/.
     Run(RunArgs),
+    /// Run a scenario's sweep grid; write records, the Pareto front, regime maps and
+    /// boundaries to results/<name>/.
+    Sweep(SweepArgs),
     /// Time the backends on the baseline grid; write results/bench/bench.{json,png}.
     Bench(BenchArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// Scenario file with a `sweep` section (see scenarios/gains.json).
+    pub scenario: PathBuf,
+    #[command(flatten)]
+    pub engine: EngineArgs,
+    /// Where the regime map and the boundaries cut the other axes, e.g. kp=0.8,kd=0.2 (nearest
+    /// grid values; default: the scenario's `slice`, else each axis's middle value).
+    #[arg(long)]
+    pub slice: Option<String>,
+    /// Output folder. Default: results/<scenario name>.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Override a base parameter (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Whether `fre bench` times the GPU.
@@ -51,6 +75,10 @@ pub struct BenchArgs {
     /// Also time the GPU kernel: `auto` when an adapter is present, `yes`, or `no`.
     #[arg(long, value_enum, default_value = "auto")]
     pub gpu: GpuBench,
+    /// Instance counts for the GPU (default: --sizes). A software adapter is ~20× slower than
+    /// the CPU backend, so timing it at 10^6 instances takes an hour.
+    #[arg(long, value_delimiter = ',')]
+    pub gpu_sizes: Option<Vec<usize>>,
     /// GPU adapter to use (part of its name; default: $FRE_ADAPTER, else the most capable).
     #[arg(long)]
     pub adapter: Option<String>,

@@ -76,7 +76,11 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     );
     let mut points = Vec::new();
     for backend in &backends {
-        for &n in &args.sizes {
+        let sizes = match (backend, &args.gpu_sizes) {
+            (Backend::Gpu(_), Some(gpu_sizes)) => gpu_sizes,
+            _ => &args.sizes,
+        };
+        for &n in sizes {
             let p = time_backend(backend, base, n, args.repeat)?;
             println!(
                 "{:>44} {:>10} {:>9.3} {:>18.4e} {:>8.2} {:>10.0}",

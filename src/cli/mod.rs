@@ -3,6 +3,7 @@
 pub mod args;
 pub mod bench;
 pub mod run;
+pub mod sweep;
 
 use std::path::Path;
 
@@ -19,6 +20,7 @@ pub fn main() -> Result<()> {
     let cli = args::Cli::parse();
     match &cli.command {
         args::Command::Run(a) => run::run(a),
+        args::Command::Sweep(a) => sweep::sweep(a),
         args::Command::Bench(a) => bench::bench(a),
     }
 }

@@ -48,3 +48,55 @@ pub fn stalls(p: &Params, tau_th_mean: f64) -> bool {
 pub fn demand_torque(p: &Params, omega: f64) -> f64 {
     p.k_drag * omega * omega.abs() + p.k_bearing * omega + p.tau0 + p.k_load * omega
 }
+
+/// Settled wall and core temperatures of a turning rotor (Section 9.1), °C: the heat balances
+/// (4)–(6) with their time derivatives zero and the injection sink averaged over a revolution.
+/// Every chamber spends θ_pw/2π of the time in its arc; there it draws Q_i (paper reading: m_inj
+/// as kg/s) or Q_i·ω/θ_pw at ω = ω_target (per event). Q_i is linear in T_i, so the balance
+/// is linear: T_w·(k_cw + k_cool + g − N·k_cw²/K) = k_cw·k_input·T_s/K + k_cool·T_amb − q0 with
+/// K = k_input + N·k_cw, g + q0/T_w the averaged sink. Chambers that would settle at or below
+/// t_min stop injecting; this estimate does not model that gate (it marks the collapse side).
+pub fn equilibrium_temperatures(p: &Params) -> (f64, f64) {
+    let (g, q0) = injection_sink(p);
+    let n = p.n_chambers as f64;
+    let k = p.k_input + n * p.k_cw;
+    let t_wall = (p.k_cw * p.k_input * p.t_source / k + p.k_cool * p.t_amb - q0)
+        / (p.k_cw + p.k_cool + g - n * p.k_cw * p.k_cw / k);
+    let t_core = (p.k_input * p.t_source + n * p.k_cw * t_wall) / k;
+    (t_wall, t_core)
+}
+
+/// The revolution-averaged injection sink of one chamber as g·T_w + q0 (W).
+fn injection_sink(p: &Params) -> (f64, f64) {
+    let in_arc = p.theta_pw() / std::f64::consts::TAU;
+    let rate = match p.injection {
+        super::params::Injection::Paper => in_arc,
+        super::params::Injection::PerEvent => p.omega_target / std::f64::consts::TAU,
+    };
+    let g = rate * p.m_inj * p.c_water;
+    let q0 = rate * p.m_inj * (p.h_vap - p.c_water * p.t_inj);
+    (g, q0)
+}
+
+/// The source temperature at which the settled walls reach t_min: below it the chambers go dark
+/// (thermal collapse, Section 9.4), °C.
+pub fn collapse_source_temperature(p: &Params) -> f64 {
+    let (g, q0) = injection_sink(p);
+    let n = p.n_chambers as f64;
+    let k = p.k_input + n * p.k_cw;
+    (p.t_min * (p.k_cw + p.k_cool + g - n * p.k_cw * p.k_cw / k) - p.k_cool * p.t_amb + q0) * k
+        / (p.k_cw * p.k_input)
+}
+
+/// Stall condition (40) at the settled wall temperature: the constant load above which even
+/// full EM assist cannot turn the rotor, τ0* = τ̄_th(T_w,eq) + τ_EM^max, N m.
+pub fn stall_load(p: &Params) -> f64 {
+    mean_thermal_torque(p, equilibrium_temperatures(p).0) + p.tau_em_max
+}
+
+/// Section 9.1's first steady-state condition solved for the load: the largest τ0 at which
+/// thermal torque plus full EM assist still meets the demand at ω_target, N m.
+pub fn steady_state_load(p: &Params) -> f64 {
+    let demand_without_tau0 = demand_torque(p, p.omega_target) - p.tau0;
+    stall_load(p) - demand_without_tau0
+}

@@ -243,6 +243,85 @@ impl Params {
         (self.t_end / self.dt).round() as u32
     }
 
+    /// Sets the numeric parameter `name` to `value` (a sweep axis). `n_chambers` takes an
+    /// integral value; `t_wall0`, `t_core0` and `tau_coil_max` become set. Err names what is
+    /// wrong; the result still has to pass `validate`.
+    pub fn set_numeric(&mut self, name: &str, value: f64) -> Result<(), String> {
+        let slot: &mut f64 = match name {
+            "n_chambers" => {
+                if value.fract() != 0.0 || !(0.0..=u32::MAX as f64).contains(&value) {
+                    return Err(format!("n_chambers must be a whole number, not {value}"));
+                }
+                self.n_chambers = value as u32;
+                return Ok(());
+            }
+            "t_wall0" => self.t_wall0.insert(value),
+            "t_core0" => self.t_core0.insert(value),
+            "tau_coil_max" => self.tau_coil_max.insert(value),
+            "r_rotor" => &mut self.r_rotor,
+            "theta_pw_deg" => &mut self.theta_pw_deg,
+            "a_vane" => &mut self.a_vane,
+            "v_ch" => &mut self.v_ch,
+            "t_source" => &mut self.t_source,
+            "t_amb" => &mut self.t_amb,
+            "t_inj" => &mut self.t_inj,
+            "t_min" => &mut self.t_min,
+            "m_inj" => &mut self.m_inj,
+            "k_cw" => &mut self.k_cw,
+            "k_cool" => &mut self.k_cool,
+            "k_input" => &mut self.k_input,
+            "c_wall" => &mut self.c_wall,
+            "c_core" => &mut self.c_core,
+            "eta_th" => &mut self.eta_th,
+            "p_max" => &mut self.p_max,
+            "c_water" => &mut self.c_water,
+            "h_vap" => &mut self.h_vap,
+            "inertia" => &mut self.inertia,
+            "k_drag" => &mut self.k_drag,
+            "k_bearing" => &mut self.k_bearing,
+            "tau0" => &mut self.tau0,
+            "k_load" => &mut self.k_load,
+            "tau_em_max" => &mut self.tau_em_max,
+            "kp" => &mut self.kp,
+            "kd" => &mut self.kd,
+            "kw" => &mut self.kw,
+            "tau_target" => &mut self.tau_target,
+            "omega_target" => &mut self.omega_target,
+            "kd_filter_tau" => &mut self.kd_filter_tau,
+            "omega0" => &mut self.omega0,
+            "dt" => &mut self.dt,
+            "t_end" => &mut self.t_end,
+            _ => return Err(format!("`{name}` is not a numeric parameter")),
+        };
+        *slot = value;
+        Ok(())
+    }
+
+    /// The unit of a numeric parameter, for axis labels and CSV headers.
+    pub fn unit_of(name: &str) -> &'static str {
+        match name {
+            "n_chambers" | "eta_th" | "kp" => "–",
+            "r_rotor" => "m",
+            "theta_pw_deg" => "deg",
+            "a_vane" => "m²",
+            "v_ch" => "m³",
+            "t_source" | "t_amb" | "t_inj" | "t_min" | "t_wall0" | "t_core0" => "°C",
+            "m_inj" => "kg",
+            "k_cw" | "k_cool" | "k_input" => "W/K",
+            "c_wall" | "c_core" => "J/K",
+            "p_max" => "Pa",
+            "c_water" => "J/(kg K)",
+            "h_vap" => "J/kg",
+            "inertia" => "kg m²",
+            "k_drag" => "N m s²",
+            "k_bearing" | "k_load" | "kw" => "N m s",
+            "tau0" | "tau_em_max" | "tau_target" | "tau_coil_max" => "N m",
+            "kd" | "kd_filter_tau" | "dt" | "t_end" => "s",
+            "omega_target" | "omega0" => "rad/s",
+            _ => "",
+        }
+    }
+
     /// Every numeric parameter by its scenario name, for overrides, sweeps and error messages.
     pub fn numeric_fields(&self) -> Vec<(&'static str, f64)> {
         let mut v = vec![

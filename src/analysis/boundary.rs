@@ -1,0 +1,128 @@
+//! Regime boundaries: located between neighbouring grid cells of different regime, then refined
+//! by bisection, every bracket's midpoint of one iteration evaluated in one batched ensemble.
+
+use serde::Serialize;
+
+/// An interval of one parameter on whose ends a predicate differs.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Bracket {
+    pub lo: f64,
+    pub hi: f64,
+    /// The predicate's value at `lo` (the value at `hi` is its negation).
+    pub at_lo: bool,
+}
+
+impl Bracket {
+    pub fn width(&self) -> f64 {
+        (self.hi - self.lo).abs()
+    }
+
+    pub fn mid(&self) -> f64 {
+        0.5 * (self.lo + self.hi)
+    }
+}
+
+/// Halves every bracket until each is at most `tol` wide. `eval` receives (bracket index,
+/// midpoint) for every open bracket of one iteration and returns the predicate at each.
+/// Returns the number of iterations (batches).
+pub fn bisect_batched<E>(
+    brackets: &mut [Bracket],
+    tol: f64,
+    mut eval: impl FnMut(&[(usize, f64)]) -> Result<Vec<bool>, E>,
+) -> Result<usize, E> {
+    let mut iterations = 0;
+    loop {
+        let open: Vec<(usize, f64)> = (0..brackets.len())
+            .filter(|&i| brackets[i].width() > tol)
+            .map(|i| (i, brackets[i].mid()))
+            .collect();
+        if open.is_empty() {
+            return Ok(iterations);
+        }
+        let results = eval(&open)?;
+        for (&(i, m), r) in open.iter().zip(results) {
+            let b = &mut brackets[i];
+            if r == b.at_lo {
+                b.lo = m;
+            } else {
+                b.hi = m;
+            }
+        }
+        iterations += 1;
+    }
+}
+
+/// The first place along `values` (increasing) where `flags` changes from `from` to `!from`:
+/// the bracketing pair of values.
+pub fn first_transition(values: &[f64], flags: &[bool], from: bool) -> Option<Bracket> {
+    values
+        .windows(2)
+        .zip(flags.windows(2))
+        .find(|(_, f)| f[0] == from && f[1] != from)
+        .map(|(v, _)| Bracket {
+            lo: v[0],
+            hi: v[1],
+            at_lo: from,
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bisection_finds_a_synthetic_boundary_in_batches() {
+        // Three independent thresholds, refined together.
+        let truth = [0.3, 7.77, -2.5];
+        let mut brackets = [
+            Bracket {
+                lo: 0.0,
+                hi: 1.0,
+                at_lo: false,
+            },
+            Bracket {
+                lo: 5.0,
+                hi: 10.0,
+                at_lo: false,
+            },
+            Bracket {
+                lo: -5.0,
+                hi: 0.0,
+                at_lo: false,
+            },
+        ];
+        let mut batches = Vec::new();
+        let iterations = bisect_batched(&mut brackets, 1e-6, |open| {
+            batches.push(open.len());
+            Ok::<_, ()>(open.iter().map(|&(i, x)| x >= truth[i]).collect())
+        })
+        .unwrap();
+        for (b, t) in brackets.iter().zip(truth) {
+            assert!(b.lo <= t && t <= b.hi && b.width() <= 1e-6, "{b:?} vs {t}");
+        }
+        // log2(5/1e-6) ≈ 22.3: the widest bracket needs 23 halvings; each batch evaluates
+        // every bracket still open.
+        assert_eq!(iterations, 23);
+        assert_eq!(batches[0], 3);
+    }
+
+    #[test]
+    fn first_transition_brackets_the_change() {
+        let v = [1.0, 2.0, 3.0, 4.0];
+        assert_eq!(
+            first_transition(&v, &[false, false, true, true], false),
+            Some(Bracket {
+                lo: 2.0,
+                hi: 3.0,
+                at_lo: false
+            })
+        );
+        assert_eq!(first_transition(&v, &[true, true, true, true], false), None);
+        assert_eq!(
+            first_transition(&v, &[true, false, true, false], true)
+                .unwrap()
+                .lo,
+            1.0
+        );
+    }
+}

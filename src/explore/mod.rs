@@ -1,0 +1,6 @@
+//! Exploration: sweep grids over any parameters, run chunk by chunk on either backend, and the
+//! boundary searches that refine them with extra batched runs.
+
+pub mod boundaries;
+pub mod run;
+pub mod sweep;

@@ -1,0 +1,147 @@
+//! Sweeps on the model: boundaries refined by bisection, a corner grid of the regime map, and
+//! a four-axis grid run on every backend.
+
+mod common;
+
+use common::{gpu, scenario, Backend};
+use fre::backend::Backend as Engine;
+use fre::explore::boundaries::find_boundaries;
+use fre::explore::run::run_sweep;
+use fre::explore::sweep::Sweep;
+use fre::model::{classify, Precision, Regime};
+
+fn engine(b: Backend) -> Engine {
+    match b {
+        Backend::CpuF64 => Engine::Cpu(Precision::F64),
+        Backend::CpuF32 => Engine::Cpu(Precision::F32),
+        Backend::Gpu => Engine::Gpu(Box::new(fre::gpu::GpuBackend::new(None).expect("adapter"))),
+    }
+}
+
+fn regimes_of(sweep: &Sweep, thresholds: &fre::model::RegimeThresholds, e: &Engine) -> Vec<Regime> {
+    run_sweep(sweep, thresholds, e, false, |_| Ok(()))
+        .unwrap()
+        .regimes
+}
+
+for_each_backend!(
+    the_refined_stall_boundary_lies_between_its_cells_and_splits_the_regimes,
+    |b: Backend| {
+        let sc = scenario("scenarios/load_sweep.json");
+        let sweep = Sweep::from_scenario(&sc).unwrap();
+        let e = engine(b);
+        let regimes = regimes_of(&sweep, &sc.regimes, &e);
+        let bounds = find_boundaries(&sweep, &regimes, &sc.regimes, &e, &[0]).unwrap();
+        assert_eq!(bounds.stall.len(), 1, "one stall boundary along tau0");
+        let p = &bounds.stall[0];
+        println!(
+            "{b:?}: stall between {} and {} N m, refined {:.4} (analytic {:.3})",
+            p.grid_lo, p.grid_hi, p.refined, p.analytic
+        );
+        assert!(p.grid_lo < p.refined && p.refined < p.grid_hi);
+        assert!(p.refined_hi - p.refined_lo <= sweep.tolerance("tau0"));
+        // A run just on each side lands in the two regimes.
+        let sides: Vec<_> = [p.refined_lo, p.refined_hi]
+            .iter()
+            .map(|&tau0| sweep.with_values(&[tau0]))
+            .collect();
+        let records = b.run(&sides);
+        assert_ne!(classify(&records[0], &sides[0], &sc.regimes), Regime::Stall);
+        assert_eq!(classify(&records[1], &sides[1], &sc.regimes), Regime::Stall);
+    }
+);
+
+for_each_backend!(
+    corners_of_the_regime_map_land_where_they_must,
+    |b: Backend| {
+        let sc = scenario("tests/scenarios/corner_grid.json");
+        let sweep = Sweep::from_scenario(&sc).unwrap();
+        let regimes = regimes_of(&sweep, &sc.regimes, &engine(b));
+        let at = |ts: usize, tau: usize| regimes[sweep.index_of(&[ts, tau])];
+        for ts in 0..3 {
+            println!(
+                "{b:?}: t_source = {}: {:?}",
+                sweep.axes[0].values[ts],
+                (0..3).map(|t| at(ts, t).name()).collect::<Vec<_>>()
+            );
+        }
+        // Cold source and heavy load: collapse or stall. Hot and light: steady or overspeed.
+        assert!(
+            matches!(at(0, 2), Regime::ThermalCollapse | Regime::Stall),
+            "{}",
+            at(0, 2)
+        );
+        assert!(
+            matches!(at(2, 0), Regime::Steady | Regime::Overspeed),
+            "{}",
+            at(2, 0)
+        );
+        // The hot source at a load beyond every stall condition stalls; the cold one collapses.
+        assert_eq!(at(2, 2), Regime::Stall);
+        assert_eq!(at(0, 0), Regime::ThermalCollapse);
+    }
+);
+
+/// Whether a regime differing between backends at grid point `i` is a boundary case: the
+/// reference grid has the other regime at `i`'s neighbour along some axis.
+fn next_to(sweep: &Sweep, reference: &[Regime], i: usize, other: Regime) -> bool {
+    let idx = sweep.indices(i);
+    (0..idx.len()).any(|k| {
+        [-1i64, 1].iter().any(|d| {
+            let j = idx[k] as i64 + d;
+            if j < 0 || j >= sweep.axes[k].values.len() as i64 {
+                return false;
+            }
+            let mut n = idx.clone();
+            n[k] = j as usize;
+            reference[sweep.index_of(&n)] == other
+        })
+    })
+}
+
+#[test]
+fn four_axis_grid_gives_the_same_regimes_on_every_backend() {
+    let sc = scenario("tests/scenarios/four_axis.json");
+    let sweep = Sweep::from_scenario(&sc).unwrap();
+    let reference = regimes_of(&sweep, &sc.regimes, &Engine::Cpu(Precision::F64));
+    let mut others = vec![(
+        "cpu-f32",
+        regimes_of(&sweep, &sc.regimes, &Engine::Cpu(Precision::F32)),
+    )];
+    if gpu().is_some() {
+        others.push((
+            "gpu",
+            regimes_of(&sweep, &sc.regimes, &engine(Backend::Gpu)),
+        ));
+    }
+    let count = |r: &[Regime], x: Regime| r.iter().filter(|&&y| y == x).count();
+    for (name, regimes) in &others {
+        for x in Regime::ALL {
+            let (a, b) = (count(&reference, x), count(regimes, x));
+            println!("{name}: {x}: cpu-f64 {a}, {name} {b}");
+            assert!(
+                a.abs_diff(b) as f64 <= 0.01 * sweep.len() as f64,
+                "{x}: {a} vs {b} of {}",
+                sweep.len()
+            );
+        }
+        let differing: Vec<usize> = (0..sweep.len())
+            .filter(|&i| regimes[i] != reference[i])
+            .collect();
+        println!(
+            "{name}: {} of {} instances differ in regime",
+            differing.len(),
+            sweep.len()
+        );
+        for &i in &differing {
+            assert!(
+                next_to(&sweep, &reference, i, regimes[i]),
+                "{name}: {} is {} here but {} on cpu-f64, and no neighbouring cell is {}",
+                sweep.describe(i),
+                regimes[i],
+                reference[i],
+                regimes[i]
+            );
+        }
+    }
+}
