@@ -6,6 +6,8 @@
 //
 // One dispatch advances every instance of a chunk by at most `chunk.step_count` steps, with the
 // state and the sums kept in registers across those steps and in storage between dispatches.
+// The CPU sums with Kahan compensation; this kernel with block partials (see SplitSum): the
+// two round differently, both within a few ulps of the exact sums.
 
 struct Params {
     delta_theta: f32,
@@ -70,26 +72,30 @@ struct State {
     tau_th_prev: array<f32, 32>,
 }
 
-struct Kahan {
-    sum: f32,
-    carry: f32,
+// A running sum kept as the total of completed blocks of FOLD_STEPS steps plus the partial sum
+// of the current block. (A SplitSum sum does not survive here: Mesa's NIR optimiser treats
+// float algebra as inexact and folds (t − s) − y to zero; block partials need no exact
+// rounding to keep f32 sums accurate over 10^5+ steps.)
+struct SplitSum {
+    total: f32,
+    partial: f32,
 }
 
 struct Accum {
-    e_th: Kahan,
-    e_em: Kahan,
-    e_fr: Kahan,
-    e_load: Kahan,
-    e_th_window: array<Kahan, 3>,
-    e_em_window: array<Kahan, 3>,
-    heat_input: Kahan,
-    heat_cool: Kahan,
-    heat_inj: Kahan,
-    fq_speed_err_sq: Kahan,
-    fq_omega_sum: Kahan,
-    fq_omega_moment: Kahan,
-    fq_wall_sum: Kahan,
-    fq_tau_th_sum: Kahan,
+    e_th: SplitSum,
+    e_em: SplitSum,
+    e_fr: SplitSum,
+    e_load: SplitSum,
+    e_th_window: array<SplitSum, 3>,
+    e_em_window: array<SplitSum, 3>,
+    heat_input: SplitSum,
+    heat_cool: SplitSum,
+    heat_inj: SplitSum,
+    fq_speed_err_sq: SplitSum,
+    fq_omega_sum: SplitSum,
+    fq_omega_moment: SplitSum,
+    fq_wall_sum: SplitSum,
+    fq_tau_th_sum: SplitSum,
     fq_omega_min: f32,
     fq_omega_max: f32,
     fq_wall_min: f32,
@@ -102,7 +108,7 @@ struct Accum {
     fq_dark: u32,
     fq_em_saturated: u32,
     omega_clamp_steps: u32,
-    e_coil: array<Kahan, 32>,
+    e_coil: array<SplitSum, 32>,
 }
 
 struct Chunk {
@@ -125,10 +131,40 @@ const STATUS_NON_FINITE: u32 = 2u;
 @group(0) @binding(2) var<storage, read_write> accums: array<Accum>;
 @group(0) @binding(3) var<uniform> chunk: Chunk;
 
-fn kahan_add(k: Kahan, x: f32) -> Kahan {
-    let y = x - k.carry;
-    let t = k.sum + y;
-    return Kahan(t, (t - k.sum) - y);
+// Steps per block of the split sums: small enough that a block's partial sum of same-sign
+// increments stays within a few ulps, large enough that the totals take few additions.
+const FOLD_STEPS: u32 = 256u;
+
+fn sum_add(k: SplitSum, x: f32) -> SplitSum {
+    return SplitSum(k.total, k.partial + x);
+}
+
+fn fold(k: SplitSum) -> SplitSum {
+    return SplitSum(k.total + k.partial, 0.0);
+}
+
+// Moves every block partial into its total; at fixed steps, so that the chunking of dispatches
+// cannot change a bit.
+fn fold_all(a: ptr<function, Accum>, n: u32) {
+    (*a).e_th = fold((*a).e_th);
+    (*a).e_em = fold((*a).e_em);
+    (*a).e_fr = fold((*a).e_fr);
+    (*a).e_load = fold((*a).e_load);
+    for (var w = 0u; w < 3u; w++) {
+        (*a).e_th_window[w] = fold((*a).e_th_window[w]);
+        (*a).e_em_window[w] = fold((*a).e_em_window[w]);
+    }
+    (*a).heat_input = fold((*a).heat_input);
+    (*a).heat_cool = fold((*a).heat_cool);
+    (*a).heat_inj = fold((*a).heat_inj);
+    (*a).fq_speed_err_sq = fold((*a).fq_speed_err_sq);
+    (*a).fq_omega_sum = fold((*a).fq_omega_sum);
+    (*a).fq_omega_moment = fold((*a).fq_omega_moment);
+    (*a).fq_wall_sum = fold((*a).fq_wall_sum);
+    (*a).fq_tau_th_sum = fold((*a).fq_tau_th_sum);
+    for (var i = 0u; i < n; i++) {
+        (*a).e_coil[i] = fold((*a).e_coil[i]);
+    }
 }
 
 // WGSL has no isfinite(); test the exponent bits, which no compiler may assume away.
@@ -276,32 +312,32 @@ fn engine_step(p: Params, s: ptr<function, State>, a: ptr<function, Accum>) {
     }
     let e_th = tau_th * dtheta_step;
     let e_em = tau_em_acting * dtheta_step;
-    (*a).e_th = kahan_add((*a).e_th, e_th);
-    (*a).e_em = kahan_add((*a).e_em, e_em);
-    (*a).e_fr = kahan_add((*a).e_fr, tau_fr * dtheta_step);
-    (*a).e_load = kahan_add((*a).e_load, tau_load * dtheta_step);
-    (*a).e_th_window[win] = kahan_add((*a).e_th_window[win], e_th);
-    (*a).e_em_window[win] = kahan_add((*a).e_em_window[win], e_em);
+    (*a).e_th = sum_add((*a).e_th, e_th);
+    (*a).e_em = sum_add((*a).e_em, e_em);
+    (*a).e_fr = sum_add((*a).e_fr, tau_fr * dtheta_step);
+    (*a).e_load = sum_add((*a).e_load, tau_load * dtheta_step);
+    (*a).e_th_window[win] = sum_add((*a).e_th_window[win], e_th);
+    (*a).e_em_window[win] = sum_add((*a).e_em_window[win], e_em);
     for (var i = 0u; i < n; i++) {
-        (*a).e_coil[i] = kahan_add((*a).e_coil[i], tau_em_coil[i] * dtheta_step);
+        (*a).e_coil[i] = sum_add((*a).e_coil[i], tau_em_coil[i] * dtheta_step);
     }
-    (*a).heat_input = kahan_add((*a).heat_input, q_input * p.dt);
-    (*a).heat_cool = kahan_add((*a).heat_cool, q_cool_sum * p.dt);
-    (*a).heat_inj = kahan_add((*a).heat_inj, q_inj_sum * p.dt);
+    (*a).heat_input = sum_add((*a).heat_input, q_input * p.dt);
+    (*a).heat_cool = sum_add((*a).heat_cool, q_cool_sum * p.dt);
+    (*a).heat_inj = sum_add((*a).heat_inj, q_inj_sum * p.dt);
 
     // Step 11: statistics over the start-of-step values.
     if (in_final_quarter) {
         let err = omega - p.omega_target;
-        (*a).fq_speed_err_sq = kahan_add((*a).fq_speed_err_sq, err * err);
-        (*a).fq_omega_sum = kahan_add((*a).fq_omega_sum, omega);
-        (*a).fq_omega_moment = kahan_add((*a).fq_omega_moment, f32((*a).fq_steps) * omega);
+        (*a).fq_speed_err_sq = sum_add((*a).fq_speed_err_sq, err * err);
+        (*a).fq_omega_sum = sum_add((*a).fq_omega_sum, omega);
+        (*a).fq_omega_moment = sum_add((*a).fq_omega_moment, f32((*a).fq_steps) * omega);
         (*a).fq_steps += 1u;
         (*a).fq_omega_min = min((*a).fq_omega_min, omega);
         (*a).fq_omega_max = max((*a).fq_omega_max, omega);
-        (*a).fq_wall_sum = kahan_add((*a).fq_wall_sum, wall_sum * p.inv_n_chambers);
+        (*a).fq_wall_sum = sum_add((*a).fq_wall_sum, wall_sum * p.inv_n_chambers);
         (*a).fq_wall_min = min((*a).fq_wall_min, wall_min);
         (*a).fq_em_saturated += select(0u, 1u, em_saturated);
-        (*a).fq_tau_th_sum = kahan_add((*a).fq_tau_th_sum, tau_th);
+        (*a).fq_tau_th_sum = sum_add((*a).fq_tau_th_sum, tau_th);
         (*a).fq_tau_th_min = min((*a).fq_tau_th_min, tau_th);
         (*a).fq_tau_th_max = max((*a).fq_tau_th_max, tau_th);
     }
@@ -342,6 +378,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     while (s.step < end) {
         let k = s.step;
         engine_step(p, &s, &a);
+        if (s.step % FOLD_STEPS == 0u || s.step == p.n_steps) {
+            fold_all(&a, p.n_chambers);
+        }
         if (!state_finite(s, p.n_chambers)) {
             s.status = STATUS_NON_FINITE;
             s.failed_step = k;

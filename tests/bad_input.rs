@@ -153,3 +153,64 @@ fn a_good_scenario_writes_every_file() {
         );
     }
 }
+
+fn fre_sweep(name: &str, scenario: &str) -> Outcome {
+    let work = std::env::temp_dir().join(format!("fre-bad-sweep-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    std::fs::create_dir_all(&work).unwrap();
+    let path = work.join("scenario.json");
+    std::fs::write(&path, scenario).unwrap();
+    let out_dir = work.join("out");
+    let output = Command::new(env!("CARGO_BIN_EXE_fre"))
+        .arg("sweep")
+        .arg(&path)
+        .arg("--quiet")
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .expect("fre runs");
+    Outcome {
+        code: output.status.code(),
+        stderr: String::from_utf8_lossy(&output.stderr).into_owned(),
+        out_dir,
+    }
+}
+
+fn sweep_variant(sweep: &str) -> String {
+    let baseline = repo_path("scenarios/baseline.json");
+    format!(
+        r#"{{ "name": "bad", "extends": {:?}, "base": {{}}, "sweep": {sweep} }}"#,
+        baseline.display().to_string()
+    )
+}
+
+#[test]
+fn a_sweep_over_an_unknown_parameter_is_named() {
+    let o = fre_sweep(
+        "unknown-axis",
+        &sweep_variant(r#"{ "axes": [ { "param": "k_pee", "values": [1, 2] } ] }"#),
+    );
+    assert_rejected(&o, &["k_pee", "axis 0"]);
+}
+
+#[test]
+fn a_sweep_axis_needs_exactly_one_range() {
+    let o = fre_sweep(
+        "two-ranges",
+        &sweep_variant(
+            r#"{ "axes": [ { "param": "kp", "values": [1], "log": { "from": 1, "to": 2, "count": 3 } } ] }"#,
+        ),
+    );
+    assert_rejected(&o, &["kp", "exactly one"]);
+}
+
+#[test]
+fn a_sweep_reaching_an_invalid_point_names_it() {
+    let o = fre_sweep(
+        "bad-point",
+        &sweep_variant(
+            r#"{ "axes": [ { "param": "inertia", "linear": { "from": -0.4, "to": 0.8, "step": 0.4 } } ] }"#,
+        ),
+    );
+    assert_rejected(&o, &["inertia = -0.4", "must be > 0"]);
+}

@@ -4,7 +4,7 @@
 use std::mem::size_of;
 
 use fre::gpu::engine::ENGINE_WGSL;
-use fre::gpu::layout::{GpuAccum, GpuChunk, GpuParams, GpuState, Kahan};
+use fre::gpu::layout::{GpuAccum, GpuChunk, GpuParams, GpuState, SplitSum};
 use fre::gpu::WORKGROUP_SIZE;
 
 fn module() -> naga::Module {
@@ -58,7 +58,12 @@ fn shader_validates_and_its_structs_match_the_rust_mirrors() {
         GpuParams::FIELD_OFFSETS,
     );
     assert_struct(&m, "State", size_of::<GpuState>(), GpuState::FIELD_OFFSETS);
-    assert_struct(&m, "Kahan", size_of::<Kahan>(), Kahan::FIELD_OFFSETS);
+    assert_struct(
+        &m,
+        "SplitSum",
+        size_of::<SplitSum>(),
+        SplitSum::FIELD_OFFSETS,
+    );
     assert_struct(&m, "Accum", size_of::<GpuAccum>(), GpuAccum::FIELD_OFFSETS);
     assert_struct(&m, "Chunk", size_of::<GpuChunk>(), GpuChunk::FIELD_OFFSETS);
 }

@@ -370,3 +370,21 @@ fn a_traced_run_gives_the_ensembles_record() {
         assert_eq!(traced, in_batch, "{precision:?}");
     }
 }
+
+for_each_backend!(balances_hold_over_80_000_steps, |b: Backend| {
+    // Ten times the paper's horizon. Measured with plain f32 sums instead of the compensated
+    // ones: energy residual 1.3e-4 and heat residual 3.8e-4 here (4.7e-4 and 4.9e-3 at 800 s),
+    // past the 1e-4 bound; with them 1.7e-6 and 4.8e-6 (3.0e-6 and 8.6e-6 at 800 s).
+    let p = Params {
+        t_end: 80.0,
+        ..baseline()
+    };
+    let r = b.run_one(&p);
+    println!(
+        "{b:?}: 80 s: energy residual {:.2e}, heat residual {:.2e}",
+        r.energy_residual(),
+        r.heat_residual()
+    );
+    assert!(r.energy_residual().abs() <= b.balance_tol());
+    assert!(r.heat_residual().abs() <= b.balance_tol());
+});

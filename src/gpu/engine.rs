@@ -23,14 +23,14 @@ pub const WORKGROUP_SIZE: u32 = 64;
 pub const INSTANCE_STEPS_PER_DISPATCH: u64 = 1 << 27;
 /// Upper bound on the loop iterations one invocation may run in one dispatch. Mesa's llvmpipe
 /// (the lavapipe Vulkan driver CI runs on) silently leaves a shader's loops after 65 535
-/// iterations in total, to guard against infinite loops; one step runs about 5·N + 2 (the
+/// iterations in total, to guard against infinite loops; one step runs at most 5·N + 3 (the
 /// chamber passes and the finiteness check), so the steps per dispatch are capped to stay
 /// under it, with a margin.
 pub const MAX_LOOP_ITERATIONS_PER_DISPATCH: u32 = 60_000;
 
 /// Steps one dispatch may take for instances of `n_chambers` chambers.
 pub fn max_steps_per_dispatch(n_chambers: u32) -> u32 {
-    MAX_LOOP_ITERATIONS_PER_DISPATCH / (5 * n_chambers + 2)
+    MAX_LOOP_ITERATIONS_PER_DISPATCH / (5 * n_chambers + 3)
 }
 
 /// Upper bound on the instances resident at once, so that host memory for the read-back stays

@@ -261,34 +261,35 @@ impl GpuState {
     }
 }
 
-/// A compensated (Kahan) sum: the running total and its lost low-order part.
+/// A running sum as the total of completed blocks of steps plus the current block's partial
+/// (the shader's `SplitSum`, which says why it is not a SplitSum sum).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct Kahan {
-    pub sum: f32,
-    pub carry: f32,
+pub struct SplitSum {
+    pub total: f32,
+    pub partial: f32,
 }
 
-field_offsets!(Kahan { sum, carry });
+field_offsets!(SplitSum { total, partial });
 
 /// One instance's running sums and extremes: the GPU side of the summary record.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct GpuAccum {
-    pub e_th: Kahan,
-    pub e_em: Kahan,
-    pub e_fr: Kahan,
-    pub e_load: Kahan,
-    pub e_th_window: [Kahan; 3],
-    pub e_em_window: [Kahan; 3],
-    pub heat_input: Kahan,
-    pub heat_cool: Kahan,
-    pub heat_inj: Kahan,
-    pub fq_speed_err_sq: Kahan,
-    pub fq_omega_sum: Kahan,
-    pub fq_omega_moment: Kahan,
-    pub fq_wall_sum: Kahan,
-    pub fq_tau_th_sum: Kahan,
+    pub e_th: SplitSum,
+    pub e_em: SplitSum,
+    pub e_fr: SplitSum,
+    pub e_load: SplitSum,
+    pub e_th_window: [SplitSum; 3],
+    pub e_em_window: [SplitSum; 3],
+    pub heat_input: SplitSum,
+    pub heat_cool: SplitSum,
+    pub heat_inj: SplitSum,
+    pub fq_speed_err_sq: SplitSum,
+    pub fq_omega_sum: SplitSum,
+    pub fq_omega_moment: SplitSum,
+    pub fq_wall_sum: SplitSum,
+    pub fq_tau_th_sum: SplitSum,
     pub fq_omega_min: f32,
     pub fq_omega_max: f32,
     pub fq_wall_min: f32,
@@ -301,7 +302,7 @@ pub struct GpuAccum {
     pub fq_dark: u32,
     pub fq_em_saturated: u32,
     pub omega_clamp_steps: u32,
-    pub e_coil: [Kahan; MAX_CHAMBERS],
+    pub e_coil: [SplitSum; MAX_CHAMBERS],
 }
 
 field_offsets!(GpuAccum {
@@ -336,7 +337,7 @@ field_offsets!(GpuAccum {
 
 impl GpuAccum {
     pub fn initial(state: &GpuState) -> Self {
-        let z = Kahan::default();
+        let z = SplitSum::default();
         GpuAccum {
             e_th: z,
             e_em: z,
@@ -371,7 +372,7 @@ impl GpuAccum {
     /// The totals of one instance, for `SummaryRecord::from_totals`.
     pub fn totals(&self, state: &GpuState, n_chambers: usize) -> RunTotals {
         let w = |x: f32| x as f64;
-        let k = |x: &Kahan| x.sum as f64;
+        let k = |x: &SplitSum| x.total as f64 + x.partial as f64;
         let failed_at = (state.status == STATUS_NON_FINITE).then_some(state.failed_step);
         RunTotals {
             steps_run: failed_at.map_or(state.step, |s| s + 1),
