@@ -27,8 +27,22 @@ pub enum Command {
     /// Run a scenario's sweep grid; write records, the Pareto front, regime maps and
     /// boundaries to results/<name>/.
     Sweep(SweepArgs),
+    /// Evaluate the paper's Section 10 claims on the baseline; write
+    /// results/reproduction/REPORT.md.
+    Reproduce(ReproduceArgs),
     /// Time the backends on the baseline grid; write results/bench/bench.{json,png}.
     Bench(BenchArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct ReproduceArgs {
+    /// Baseline scenario (default: scenarios/baseline.json, or its built-in copy).
+    pub scenario: Option<PathBuf>,
+    #[command(flatten)]
+    pub engine: EngineArgs,
+    /// Output folder.
+    #[arg(long, default_value = "results/reproduction")]
+    pub out: PathBuf,
 }
 
 #[derive(Args, Debug)]

@@ -2,6 +2,7 @@
 
 pub mod args;
 pub mod bench;
+pub mod reproduce;
 pub mod run;
 pub mod sweep;
 
@@ -21,6 +22,7 @@ pub fn main() -> Result<()> {
     match &cli.command {
         args::Command::Run(a) => run::run(a),
         args::Command::Sweep(a) => sweep::sweep(a),
+        args::Command::Reproduce(a) => reproduce::reproduce(a),
         args::Command::Bench(a) => bench::bench(a),
     }
 }

@@ -2,5 +2,6 @@
 //! boundary searches that refine them with extra batched runs.
 
 pub mod boundaries;
+pub mod reproduce;
 pub mod run;
 pub mod sweep;

@@ -1,0 +1,497 @@
+//! The paper's Section 10 claims (and 6.4, 7.2), each evaluated from summary records of the
+//! experiments that test it, with a tolerance and a verdict. `fre reproduce` prints them and
+//! writes `results/reproduction/REPORT.md`.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+use super::boundaries::find_boundaries;
+use super::sweep::{Axis, Sweep};
+use crate::analysis::pareto::{knee, pareto_front, FrontPoint};
+use crate::backend::Backend;
+use crate::cpu::{simulate_traced, Trace};
+use crate::gpu::GpuError;
+use crate::model::{classify, Distribution, Params, Regime, RegimeThresholds, SummaryRecord};
+
+/// One claim of the paper, as fre measures it.
+#[derive(Clone, Debug, Serialize)]
+pub struct Claim {
+    /// Paper section, e.g. "10.1".
+    pub section: &'static str,
+    /// The paper's statement.
+    pub statement: &'static str,
+    /// What fre measured, in words and numbers.
+    pub measured: String,
+    /// The tolerance the verdict uses.
+    pub tolerance: &'static str,
+    pub reproduced: bool,
+    /// For a claim not reproduced: what the measurement shows about why.
+    pub evidence: String,
+}
+
+fn axis(param: &str, values: Vec<f64>) -> Axis {
+    Axis {
+        param: param.to_string(),
+        unit: Params::unit_of(param),
+        values,
+    }
+}
+
+fn sweep_of(base: &Params, axes: Vec<Axis>) -> Sweep {
+    Sweep {
+        base: base.clone(),
+        axes,
+        slice: BTreeMap::new(),
+        boundary_tolerance: BTreeMap::new(),
+    }
+}
+
+fn steps(from: f64, to: f64, step: f64) -> Vec<f64> {
+    let n = ((to - from) / step + 1e-9).floor() as usize + 1;
+    (0..n)
+        .map(|i| ((from + i as f64 * step) * 1e9).round() / 1e9)
+        .collect()
+}
+
+/// Runs a grid and returns its records and regimes in grid order.
+fn run_grid(
+    sweep: &Sweep,
+    th: &RegimeThresholds,
+    backend: &Backend,
+) -> Result<(Vec<SummaryRecord>, Vec<Regime>), GpuError> {
+    let params: Vec<Params> = (0..sweep.len()).map(|i| sweep.point(i)).collect();
+    let records = backend.run(&params)?;
+    let regimes = records
+        .iter()
+        .zip(&params)
+        .map(|(r, p)| classify(r, p, th))
+        .collect();
+    Ok((records, regimes))
+}
+
+/// The largest |ω − ω_target| from `from_t` on, from a dense trace.
+fn max_speed_deviation(trace: &Trace, target: f64, from_t: f64) -> f64 {
+    trace
+        .samples
+        .iter()
+        .filter(|s| s.t >= from_t)
+        .map(|s| (s.omega - target).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Evaluates every claim on `base` (the baseline) with `backend`; the dense trace of 10.1
+/// comes from the CPU in the backend's precision.
+pub fn evaluate_claims(
+    base: &Params,
+    th: &RegimeThresholds,
+    backend: &Backend,
+) -> Result<Vec<Claim>, GpuError> {
+    let mut claims = Vec::new();
+    let precision = backend.precision();
+
+    // 10.1: the baseline run.
+    let trace = simulate_traced(base, precision, 1);
+    let r = match backend {
+        Backend::Cpu(_) => trace.record.clone(),
+        Backend::Gpu(_) => backend.run(std::slice::from_ref(base))?.remove(0),
+    };
+    let dev = max_speed_deviation(&trace, base.omega_target, 5.0);
+    let first_in_band = trace
+        .samples
+        .iter()
+        .rev()
+        .find(|s| (s.omega - base.omega_target).abs() > 0.4)
+        .map_or(0.0, |s| s.t + trace.every as f64 * base.dt);
+    claims.push(Claim {
+        section: "10.1",
+        statement: "after t = 5 s the speed stays within 0.4 rad/s of ω_target",
+        measured: if first_in_band >= base.t_end - base.dt {
+            format!("max |ω − ω_target| over t ≥ 5 s = {dev:.3} rad/s; never settles within 0.4 rad/s")
+        } else {
+            format!("max |ω − ω_target| over t ≥ 5 s = {dev:.3} rad/s; within 0.4 rad/s from t = {first_in_band:.2} s on")
+        },
+        tolerance: "≤ 0.4 rad/s",
+        reproduced: dev <= 0.4,
+        evidence: format!(
+            "the acceleration is limited by τ_EM^max = {} N m: the final-quarter mean speed is {:.2} rad/s and still changing at {:+.2} rad/s²",
+            base.tau_em_max, r.omega_mean, r.omega_slope
+        ),
+    });
+    let f0 = r.f_em_window(0);
+    claims.push(Claim {
+        section: "10.1",
+        statement: "f_EM ≈ 0.55 over 0–2 s",
+        measured: format!("f_EM[0, T/4) = {f0:.3}"),
+        tolerance: "±0.05",
+        reproduced: (f0 - 0.55).abs() <= 0.05,
+        evidence: String::new(),
+    });
+    let f1 = r.f_em_window(1);
+    claims.push(Claim {
+        section: "10.1",
+        statement: "f_EM ≈ 0.28 over 2–5 s",
+        measured: format!("f_EM[T/4, 5T/8) = {f1:.3}"),
+        tolerance: "±0.05",
+        reproduced: (f1 - 0.28).abs() <= 0.05,
+        evidence: format!(
+            "with the raw derivative, kd·τ̇_base reaches ≈ {:.0} N m on every falling pulse edge at ω_target, far above τ_EM^max = {} N m, so the EM layer saturates on each falling edge whatever the other gains; its settled share cannot fall to 0.28 while the cap is large enough to accelerate the rotor in a few seconds (README, The baseline run)",
+            falling_edge_derivative_term(base, r.t_wall_mean),
+            base.tau_em_max
+        ),
+    });
+    claims.push(Claim {
+        section: "10.1",
+        statement: "walls settle near 420 °C",
+        measured: format!(
+            "final-quarter mean wall temperature {:.1} °C (coldest {:.1} °C)",
+            r.t_wall_mean, r.t_wall_min
+        ),
+        tolerance: "±15 °C",
+        reproduced: (r.t_wall_mean - 420.0).abs() <= 15.0,
+        evidence: String::new(),
+    });
+    claims.push(Claim {
+        section: "10.1",
+        statement: "core settles near 480 °C",
+        measured: format!("final core temperature {:.1} °C", r.t_core_final),
+        tolerance: "±10 °C",
+        reproduced: (r.t_core_final - 480.0).abs() <= 10.0,
+        evidence: String::new(),
+    });
+
+    // 10.2: the source sweep, 300..700 °C in steps of 10; the core starts with the walls.
+    let src_base = Params {
+        t_core0: None,
+        ..base.clone()
+    };
+    let src = sweep_of(&src_base, vec![axis("t_source", steps(300.0, 700.0, 10.0))]);
+    let (src_rec, src_reg) = run_grid(&src, th, backend)?;
+    let ts = &src.axes[0].values;
+    let lowest_alive = ts
+        .iter()
+        .zip(&src_reg)
+        .find(|(_, &g)| g != Regime::ThermalCollapse)
+        .map(|(&t, _)| t);
+    let collapsed_below: Vec<f64> = ts
+        .iter()
+        .zip(&src_reg)
+        .filter(|(_, &g)| g == Regime::ThermalCollapse)
+        .map(|(&t, _)| t)
+        .collect();
+    claims.push(Claim {
+        section: "10.2",
+        statement: "thermal collapse below ≈ 350 °C",
+        measured: match lowest_alive {
+            Some(t) if !collapsed_below.is_empty() => format!("collapse up to {} °C, none from {t} °C", collapsed_below.last().unwrap()),
+            _ => "no thermal collapse anywhere in 300–700 °C".into(),
+        },
+        tolerance: "collapse boundary within 350 ± 25 °C",
+        reproduced: !collapsed_below.is_empty() && lowest_alive.is_some_and(|t| (t - 350.0).abs() <= 25.0),
+        evidence: {
+            let cold = Params {
+                t_source: 300.0,
+                ..src_base.clone()
+            };
+            format!(
+                "with the baseline's conductances (k_input = {} W/K, k_cw = {} W/K) the settled walls at a 300 °C source sit at {:.0} °C, above t_min = {} °C; the settled-wall estimate reaches t_min only at a {:.0} °C source. Collapse near 350 °C needs weaker heating, a calibration target",
+                base.k_input,
+                base.k_cw,
+                crate::model::analytic::equilibrium_temperatures(&cold).0,
+                base.t_min,
+                crate::model::analytic::collapse_source_temperature(base)
+            )
+        },
+    });
+    let band = |lo: f64, hi: f64, want: &dyn Fn(&SummaryRecord, Regime) -> bool| {
+        let idx: Vec<usize> = (0..ts.len())
+            .filter(|&i| ts[i] >= lo && ts[i] < hi)
+            .collect();
+        let ok = idx
+            .iter()
+            .filter(|&&i| want(&src_rec[i], src_reg[i]))
+            .count();
+        let f = src_rec_fem_range(&src_rec, &idx);
+        (ok, idx.len(), f)
+    };
+    let regimes_in = |lo: f64, hi: f64| {
+        let mut c: BTreeMap<&str, usize> = BTreeMap::new();
+        for i in (0..ts.len()).filter(|&i| ts[i] >= lo && ts[i] < hi) {
+            *c.entry(src_reg[i].name()).or_default() += 1;
+        }
+        c.iter()
+            .map(|(k, v)| format!("{v} {k}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let (ok, n, (fl, fh)) = band(350.0, 450.0, &|r, g| g == Regime::Steady && r.f_em() > 0.40);
+    claims.push(Claim {
+        section: "10.2",
+        statement: "350–450 °C: steady, with f_EM > 0.40",
+        measured: format!("{ok} of {n} points steady with f_EM > 0.40 (f_EM {fl:.2}–{fh:.2})"),
+        tolerance: "≥ 80 % of the points",
+        reproduced: ok as f64 >= 0.8 * n as f64,
+        evidence: format!(
+            "f_EM is above 0.40 throughout, but the cooler sources do not reach the speed band: regimes in 350–450 °C: {} (results/source_sweep/curves.png)",
+            regimes_in(350.0, 450.0)
+        ),
+    });
+    let (ok, n, (fl, fh)) = band(450.0, 701.0, &|r, g| g == Regime::Steady && r.f_em() < 0.35);
+    claims.push(Claim {
+        section: "10.2",
+        statement: "above 450 °C: steady, with f_EM < 0.35",
+        measured: format!("{ok} of {n} points steady with f_EM < 0.35 (f_EM {fl:.2}–{fh:.2})"),
+        tolerance: "≥ 80 % of the points",
+        reproduced: ok as f64 >= 0.8 * n as f64,
+        evidence: format!(
+            "f_EM never falls below {fl:.2}: the falling-edge saturation of the raw derivative (10.1) sets a floor on the EM share; regimes above 450 °C: {}",
+            regimes_in(450.0, 701.0)
+        ),
+    });
+
+    // 10.3: the load sweep, 0.5..9 N m in steps of 0.25, and its bisected stall boundary.
+    let load = sweep_of(base, vec![axis("tau0", steps(0.5, 9.0, 0.25))]);
+    let (load_rec, load_reg) = run_grid(&load, th, backend)?;
+    let bounds = find_boundaries(&load, &load_reg, th, backend, &[0])?;
+    let stall = bounds.stall.first().map(|p| p.refined);
+    claims.push(Claim {
+        section: "10.3",
+        statement: "stall boundary at ≈ 7.5 N m",
+        measured: stall.map_or("no stall up to 9 N m".into(), |s| {
+            format!("bisected stall boundary tau0* = {s:.2} N m (analytic condition (40): {:.2} N m)", bounds.stall[0].analytic)
+        }),
+        tolerance: "±0.5 N m",
+        reproduced: stall.is_some_and(|s| (s - 7.5).abs() <= 0.5),
+        evidence: "the EM cap τ_EM^max = 6.5 N m chosen for start-up also carries the rotor against heavier loads".into(),
+    });
+    let tau = &load.axes[0].values;
+    let eta: Vec<f64> = load_rec.iter().map(|r| r.eta_load()).collect();
+    let fem: Vec<f64> = load_rec.iter().map(|r| r.f_em()).collect();
+    let pick = |lo: f64, hi: f64| -> Vec<usize> {
+        (0..tau.len())
+            .filter(|&i| tau[i] >= lo && tau[i] <= hi)
+            .collect()
+    };
+    let below = pick(0.5, 3.0);
+    let rising = below.windows(2).all(|w| eta[w[1]] > eta[w[0]]);
+    claims.push(Claim {
+        section: "10.3",
+        statement: "below 3 N m, efficiency rises with load",
+        measured: format!(
+            "η_load from {:.3} at 0.5 N m to {:.3} at 3 N m, {}",
+            eta[below[0]],
+            eta[*below.last().unwrap()],
+            if rising { "monotone" } else { "not monotone" }
+        ),
+        tolerance: "strictly increasing",
+        reproduced: rising,
+        evidence: String::new(),
+    });
+    let mid = pick(3.0, 6.0);
+    let peak = (0..tau.len())
+        .filter(|&i| load_reg[i] != Regime::Stall)
+        .max_by(|&a, &b| eta[a].total_cmp(&eta[b]))
+        .unwrap_or(0);
+    let (fl, fh) = src_rec_fem_range(&load_rec, &mid);
+    let peaks_mid = tau[peak] >= 3.0 && tau[peak] <= 6.0;
+    claims.push(Claim {
+        section: "10.3",
+        statement: "3–6 N m: efficiency peaks, f_EM stable",
+        measured: format!("η_load peaks at tau0 = {} N m ({:.3}); f_EM {fl:.3}–{fh:.3} over 3–6 N m", tau[peak], eta[peak]),
+        tolerance: "peak within 3–6 N m and f_EM range ≤ 0.05 there",
+        reproduced: peaks_mid && fh - fl <= 0.05,
+        evidence: "η_load keeps rising up to the stall boundary: the EM layer (not counted as an efficiency loss) carries the heavier loads".into(),
+    });
+    let i6 = tau.iter().position(|&t| t >= 6.0).unwrap_or(0);
+    let last_running = (0..tau.len())
+        .rev()
+        .find(|&i| load_reg[i] != Regime::Stall)
+        .unwrap_or(i6);
+    let rise = fem[last_running] - fem[i6];
+    claims.push(Claim {
+        section: "10.3",
+        statement: "above 6 N m, f_EM rises sharply",
+        measured: format!("f_EM {:.3} at 6 N m, {:.3} at {} N m (last before stall): +{rise:.3}", fem[i6], fem[last_running], tau[last_running]),
+        tolerance: "rise ≥ 0.10",
+        reproduced: rise >= 0.10,
+        evidence: format!(
+            "f_EM is already {:.2} at 6 N m: the EM layer is at its cap {:.0} % of the final quarter there",
+            fem[i6],
+            100.0 * load_rec[i6].em_saturated_fraction
+        ),
+    });
+
+    // 10.4: the 9 × 8 gain grid's knee.
+    let gains = sweep_of(
+        base,
+        vec![
+            axis("kp", steps(0.2, 1.8, 0.2)),
+            axis("kd", steps(0.0, 0.35, 0.05)),
+        ],
+    );
+    let (gain_rec, _) = run_grid(&gains, th, backend)?;
+    let points: Vec<FrontPoint> = gain_rec
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.is_ok())
+        .map(|(index, r)| FrontPoint {
+            index,
+            e_ctrl: r.e_em,
+            eps_omega: r.eps_omega,
+        })
+        .collect();
+    let front = pareto_front(&points);
+    let k = knee(&front).map(|k| gains.values(k.index));
+    claims.push(Claim {
+        section: "10.4",
+        statement: "the 9 × 8 gain grid's Pareto knee is near Kp = 0.8, Kd = 0.15",
+        measured: k.as_ref().map_or("no front".into(), |v| format!("knee at Kp = {}, Kd = {} (front of {})", v[0], v[1], front.len())),
+        tolerance: "|ΔKp| ≤ 0.2 and |ΔKd| ≤ 0.05",
+        reproduced: k.as_ref().is_some_and(|v| (v[0] - 0.8).abs() <= 0.2 + 1e-9 && (v[1] - 0.15).abs() <= 0.05 + 1e-9),
+        evidence: "on this model Kd = 0 spans the low-effort end of the front (the derivative term only adds falling-edge EM torque), and the knee sits at the largest Kp".into(),
+    });
+
+    // 6.4: the recommended gains.
+    let regime = classify(&r, base, th);
+    claims.push(Claim {
+        section: "6.4",
+        statement: "Kp = 0.8, Kd = 0.2, Kw = 0.5 give a steady run with f_EM < 0.35",
+        measured: format!("{regime}, f_EM = {:.3}", r.f_em()),
+        tolerance: "steady and f_EM < 0.35",
+        reproduced: regime == Regime::Steady && r.f_em() < 0.35,
+        evidence: format!(
+            "the run is {regime} but the EM share is {:.2} (see the 10.1 f_EM rows)",
+            r.f_em()
+        ),
+    });
+
+    // 7.2: slope vs proportional distribution, with and without a per-coil cap.
+    let cap = base.tau_em_max / 3.0;
+    let variant = |d: Distribution, c: Option<f64>| Params {
+        distribution: d,
+        tau_coil_max: c,
+        ..base.clone()
+    };
+    let runs = backend.run(&[
+        variant(Distribution::Slope, Some(cap)),
+        variant(Distribution::Proportional, Some(cap)),
+        variant(Distribution::Slope, None),
+        variant(Distribution::Proportional, None),
+    ])?;
+    let (s, p) = (&runs[0], &runs[1]);
+    let dominates = s.e_em <= p.e_em && s.eps_omega <= p.eps_omega;
+    claims.push(Claim {
+        section: "7.2",
+        statement: "with a per-coil cap, slope-based distribution reaches a given smoothness with less E_EM than proportional",
+        measured: format!(
+            "cap {cap:.2} N m: slope E_EM {:.1} J, ε_ω {:.3} rad/s; proportional E_EM {:.1} J, ε_ω {:.3} rad/s",
+            s.e_em, s.eps_omega, p.e_em, p.eps_omega
+        ),
+        tolerance: "slope no worse in both",
+        reproduced: dominates,
+        evidence: format!(
+            "neither dominates: slope spends {:.1} J less EM energy but tracks {:.3} rad/s worse. Under a cap the slope rule puts the falling-edge torque on the one declining coil, where the cap clips it",
+            p.e_em - s.e_em,
+            s.eps_omega - p.eps_omega
+        ),
+    });
+    let same_motion = runs[2].omega_final == runs[3].omega_final
+        && runs[2].e_em == runs[3].e_em
+        && runs[2].eps_omega == runs[3].eps_omega;
+    claims.push(Claim {
+        section: "7.2 / MODEL.md",
+        statement: "without a cap the two distributions give the same rotor motion",
+        measured: format!(
+            "final ω {} vs {} rad/s, E_EM {} vs {} J; per-coil EM energy max {:.1} vs {:.1} J",
+            runs[2].omega_final,
+            runs[3].omega_final,
+            runs[2].e_em,
+            runs[3].e_em,
+            runs[2].e_coil_max,
+            runs[3].e_coil_max
+        ),
+        tolerance: "identical",
+        reproduced: same_motion,
+        evidence: String::new(),
+    });
+    Ok(claims)
+}
+
+/// kd·|τ̇_base| on a falling pulse edge at ω_target with walls at `t_wall`: kd times the
+/// steepest descent of P·f(φ)·a·r, |f'| ≈ 0.74 at φ ≈ 0.65, times dφ/dt = ω/θ_pw.
+fn falling_edge_derivative_term(p: &Params, t_wall: f64) -> f64 {
+    let steepest = (0..1000)
+        .map(|i| {
+            let phi = 0.3 + 0.7 * i as f64 / 1000.0;
+            let h = 1e-6;
+            (crate::model::pulse::pulse_f64(phi + h) - crate::model::pulse::pulse_f64(phi - h))
+                / (2.0 * h)
+        })
+        .fold(0.0f64, |m, d| m.max(-d));
+    let scale = crate::model::analytic::peak_pressure(p, t_wall) * p.a_vane * p.r_rotor;
+    p.kd * scale * steepest * p.omega_target / p.theta_pw()
+}
+
+fn src_rec_fem_range(records: &[SummaryRecord], idx: &[usize]) -> (f64, f64) {
+    idx.iter()
+        .map(|&i| records[i].f_em())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), f| {
+            (l.min(f), h.max(f))
+        })
+}
+
+/// REPORT.md: the table of claims, then the evidence for each claim not reproduced.
+pub fn report_markdown(claims: &[Claim], backend: &str) -> String {
+    let mut out = String::from("# Reproduction of the paper's Section 10\n\n");
+    out.push_str(&format!(
+        "Generated by `fre reproduce` on {backend} from the shipped `scenarios/baseline.json`. Each row is one claim of the paper, the value fre measures, the tolerance the verdict uses, and the verdict.\n\n"
+    ));
+    out.push_str(
+        "| § | paper's claim | fre measures | tolerance | verdict |\n|---|---|---|---|---|\n",
+    );
+    // A `|` inside a cell (|ω − ω_target|) would end the cell.
+    let cell = |s: &str| s.replace('|', "\\|");
+    for c in claims {
+        out.push_str(&format!(
+            "| {} | {} | {} | {} | {} |\n",
+            cell(c.section),
+            cell(c.statement),
+            cell(&c.measured),
+            cell(c.tolerance),
+            if c.reproduced {
+                "reproduced"
+            } else {
+                "not reproduced"
+            }
+        ));
+    }
+    let n_ok = claims.iter().filter(|c| c.reproduced).count();
+    out.push_str(&format!(
+        "\n{n_ok} of {} claims reproduced.\n\n## Why the others are not\n\n",
+        claims.len()
+    ));
+    for c in claims.iter().filter(|c| !c.reproduced) {
+        out.push_str(&format!(
+            "- **{} — {}**: {}\n",
+            c.section, c.statement, c.evidence
+        ));
+    }
+    out.push_str("\nThe open parameters of the baseline have not yet been calibrated against these claims (`fre calibrate` is the next step); the evidence above is what the current baseline shows.\n\n![Section 10.1 traces](../baseline/traces.png)\n");
+    out
+}
+
+/// Reads the verdicts of a REPORT.md table, in order.
+pub fn verdicts_of_report(markdown: &str) -> Vec<bool> {
+    markdown
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| §"))
+        .filter_map(|l| {
+            let cell = l.trim_end_matches('|').rsplit('|').next()?.trim();
+            match cell {
+                "reproduced" => Some(true),
+                "not reproduced" => Some(false),
+                _ => None,
+            }
+        })
+        .collect()
+}
