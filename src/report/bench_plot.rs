@@ -6,6 +6,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::fonts::{ensure_registered, FAMILY};
+use super::style::swatch;
 use super::ReportError;
 use crate::bench::BenchPoint;
 
@@ -60,9 +61,7 @@ pub fn draw_bench(path: &Path, points: &[BenchPoint], title: &str) -> Result<(),
             .draw_series(LineSeries::new(series.clone(), color.stroke_width(3)))
             .map_err(|e| err(e.to_string()))?
             .label(name.to_string())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
-            });
+            .legend(swatch(color, 3));
         chart
             .draw_series(
                 series

@@ -7,6 +7,7 @@ pub mod bench_plot;
 pub mod fonts;
 pub mod output_dir;
 pub mod run_files;
+pub mod style;
 pub mod sweep_files;
 pub mod sweep_plots;
 pub mod table;

@@ -6,6 +6,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::fonts::{ensure_registered, FAMILY};
+use super::style::{axes, chart, legend, swatch, Chart2d};
 use super::ReportError;
 use crate::analysis::pareto::FrontPoint;
 use crate::explore::boundaries::Boundaries;
@@ -13,9 +14,7 @@ use crate::explore::run::CurvePoint;
 use crate::explore::sweep::Sweep;
 use crate::model::Regime;
 
-const TITLE: u32 = 30;
-const LABEL: u32 = 24;
-const TICK: u32 = 20;
+use super::style::{LABEL_SIZE as LABEL, TICK_SIZE as TICK, TITLE_SIZE as TITLE};
 
 /// One colour per regime, the same in every map and legend.
 pub fn regime_color(r: Regime) -> RGBColor {
@@ -88,21 +87,13 @@ pub fn draw_pareto(
     let axis = &sweep.axes[color_axis];
     let (c0, c1) = span(axis.values.iter().copied());
     let (chart_area, legend_area) = area.split_horizontally(1240);
-    let mut chart = ChartBuilder::on(&chart_area)
-        .caption(title, (FAMILY, TITLE))
-        .margin(20)
-        .x_label_area_size(60)
-        .y_label_area_size(100)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| err(e.to_string()))?;
-    chart
-        .configure_mesh()
-        .x_desc("control effort E_ctrl = E_EM (J)")
-        .y_desc("tracking error ε_ω (rad/s)")
-        .axis_desc_style((FAMILY, LABEL))
-        .label_style((FAMILY, TICK))
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
+    let mut chart = chart(&chart_area, Some(title), x0..x1, y0..y1).map_err(&err)?;
+    axes(
+        &mut chart,
+        "control effort E_ctrl = E_EM (J)",
+        "tracking error ε_ω (rad/s)",
+    )
+    .map_err(&err)?;
     chart
         .draw_series(
             objectives
@@ -123,7 +114,7 @@ pub fn draw_pareto(
         ))
         .map_err(|e| err(e.to_string()))?
         .label("Pareto front")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(3)));
+        .legend(swatch(BLACK, 3));
     if let Some(k) = knee {
         let label = format!(
             "knee: {}",
@@ -152,14 +143,7 @@ pub fn draw_pareto(
             )])
             .map_err(|e| err(e.to_string()))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .label_font((FAMILY, LABEL))
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
+    legend(&mut chart, SeriesLabelPosition::UpperRight).map_err(&err)?;
     draw_colorbar(&legend_area, &axis.label(), c0, c1).map_err(|e| err(e.to_string()))?;
     area.present().map_err(|e| err(e.to_string()))?;
     Ok(())
@@ -237,13 +221,13 @@ pub fn draw_regime_map(
     let (xs, ys) = (&sweep.axes[x_axis], &sweep.axes[y_axis]);
     let (xe, ye) = (edges(&xs.values), edges(&ys.values));
     let (chart_area, legend_area) = area.split_horizontally(1200);
-    let mut chart = ChartBuilder::on(&chart_area)
-        .caption(title, (FAMILY, TITLE))
-        .margin(20)
-        .x_label_area_size(60)
-        .y_label_area_size(100)
-        .build_cartesian_2d(xe[0]..xe[xe.len() - 1], ye[0]..ye[ye.len() - 1])
-        .map_err(|e| err(e.to_string()))?;
+    let mut chart = chart(
+        &chart_area,
+        Some(title),
+        xe[0]..xe[xe.len() - 1],
+        ye[0]..ye[ye.len() - 1],
+    )
+    .map_err(&err)?;
     chart
         .configure_mesh()
         .disable_mesh()
@@ -272,14 +256,7 @@ pub fn draw_regime_map(
     if let Some(b) = boundaries {
         // White reads on every regime colour of the map.
         draw_boundary_lines(&mut chart, b, &xs.param, &ys.param, false, WHITE).map_err(&err)?;
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font((FAMILY, TICK))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight).map_err(&err)?;
     }
     // Legend: one swatch per regime present.
     for (k, r) in present.iter().enumerate() {
@@ -298,16 +275,10 @@ pub fn draw_regime_map(
     Ok(())
 }
 
-type Chart2d<'a> = ChartContext<
-    'a,
-    BitMapBackend<'a>,
-    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
->;
-
 /// The stall boundary as τ0 over t_source and the collapse boundary as t_source over τ0, both
 /// placed on (x, y) = (x_param, y_param) when those are t_source and tau0 in either order.
 fn draw_boundary_lines(
-    chart: &mut Chart2d<'_>,
+    chart: &mut Chart2d<'_, '_>,
     b: &Boundaries,
     x_param: &str,
     y_param: &str,
@@ -347,9 +318,7 @@ fn draw_boundary_lines(
             .draw_series(LineSeries::new(pts.clone(), color.stroke_width(4)))
             .map_err(|e| e.to_string())?
             .label(name)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(4))
-            });
+            .legend(swatch(color, 4));
         chart
             .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
             .map_err(|e| e.to_string())?;
@@ -394,9 +363,7 @@ fn draw_boundary_lines(
                 .draw_series(DashedLineSeries::new(pts, 12, 8, color.stroke_width(3)))
                 .map_err(|e| e.to_string())?
                 .label(name)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
-                });
+                .legend(swatch(color, 3));
         }
     }
     Ok(())
@@ -422,21 +389,8 @@ pub fn draw_boundaries(path: &Path, b: &Boundaries, title: &str) -> Result<(), R
         .chain(b.collapse.iter().filter_map(|p| p.across));
     let (x0, x1) = span(ts);
     let (y0, y1) = span(tau);
-    let mut chart = ChartBuilder::on(&area)
-        .caption(title, (FAMILY, TITLE))
-        .margin(20)
-        .x_label_area_size(60)
-        .y_label_area_size(100)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| err(e.to_string()))?;
-    chart
-        .configure_mesh()
-        .x_desc("t_source (°C)")
-        .y_desc("tau0 (N m)")
-        .axis_desc_style((FAMILY, LABEL))
-        .label_style((FAMILY, TICK))
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
+    let mut chart = chart(&area, Some(title), x0..x1, y0..y1).map_err(&err)?;
+    axes(&mut chart, "t_source (°C)", "tau0 (N m)").map_err(&err)?;
     draw_boundary_lines(
         &mut chart,
         b,
@@ -446,14 +400,7 @@ pub fn draw_boundaries(path: &Path, b: &Boundaries, title: &str) -> Result<(), R
         RGBColor(20, 30, 120),
     )
     .map_err(&err)?;
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .label_font((FAMILY, TICK))
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft).map_err(&err)?;
     area.present().map_err(|e| err(e.to_string()))?;
     Ok(())
 }
@@ -476,20 +423,8 @@ pub fn draw_curves(
     let (x0, x1) = span(curve.iter().map(|c| c.value));
     // Fractions.
     {
-        let mut chart = ChartBuilder::on(&panels[0])
-            .margin(20)
-            .x_label_area_size(60)
-            .y_label_area_size(100)
-            .build_cartesian_2d(x0..x1, 0.0..1.05)
-            .map_err(|e| err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .x_desc(axis_label)
-            .y_desc("fraction (–)")
-            .axis_desc_style((FAMILY, LABEL))
-            .label_style((FAMILY, TICK))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+        let mut chart = chart(&panels[0], None, x0..x1, 0.0..1.05).map_err(&err)?;
+        axes(&mut chart, axis_label, "fraction (–)").map_err(&err)?;
         let f_em_color = RGBColor(30, 90, 200);
         let eta_color = RGBColor(20, 150, 60);
         chart
@@ -499,9 +434,7 @@ pub fn draw_curves(
             ))
             .map_err(|e| err(e.to_string()))?
             .label("f_EM")
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], f_em_color.stroke_width(3))
-            });
+            .legend(swatch(f_em_color, 3));
         chart
             .draw_series(LineSeries::new(
                 curve.iter().map(|c| (c.value, c.eta_load)),
@@ -509,9 +442,7 @@ pub fn draw_curves(
             ))
             .map_err(|e| err(e.to_string()))?
             .label("η_load")
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], eta_color.stroke_width(3))
-            });
+            .legend(swatch(eta_color, 3));
         for (level, name) in [
             (0.35, "f_EM = 0.35 (paper: thermally dominant below)"),
             (0.40, "f_EM = 0.40 (paper: EM carries too much above)"),
@@ -530,9 +461,7 @@ pub fn draw_curves(
                 ))
                 .map_err(|e| err(e.to_string()))?
                 .label(name)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(2))
-                });
+                .legend(swatch(c, 2));
         }
         if let Some(s) = stall_at {
             chart
@@ -546,32 +475,18 @@ pub fn draw_curves(
                     PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(3))
                 });
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font((FAMILY, TICK))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+        legend(&mut chart, SeriesLabelPosition::UpperLeft).map_err(&err)?;
     }
     // Speed error, points coloured by regime.
     {
         let (y0, y1) = span(curve.iter().map(|c| c.speed_error).chain([0.0]));
-        let mut chart = ChartBuilder::on(&panels[1])
-            .margin(20)
-            .x_label_area_size(60)
-            .y_label_area_size(100)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .x_desc(axis_label)
-            .y_desc("final-quarter mean ω − ω_target (rad/s)")
-            .axis_desc_style((FAMILY, LABEL))
-            .label_style((FAMILY, TICK))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+        let mut chart = chart(&panels[1], None, x0..x1, y0..y1).map_err(&err)?;
+        axes(
+            &mut chart,
+            axis_label,
+            "final-quarter mean ω − ω_target (rad/s)",
+        )
+        .map_err(&err)?;
         chart
             .draw_series(LineSeries::new(
                 curve.iter().map(|c| (c.value, c.speed_error)),
@@ -599,14 +514,7 @@ pub fn draw_curves(
                 .draw_series(LineSeries::new([(s, y0), (s, y1)], BLACK.stroke_width(3)))
                 .map_err(|e| err(e.to_string()))?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font((FAMILY, TICK))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+        legend(&mut chart, SeriesLabelPosition::LowerLeft).map_err(&err)?;
     }
     area.present().map_err(|e| err(e.to_string()))?;
     Ok(())

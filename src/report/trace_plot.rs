@@ -7,14 +7,12 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::fonts::{ensure_registered, FAMILY};
+use super::style::{axes, chart, legend, swatch, TITLE_SIZE};
 use super::ReportError;
 use crate::cpu::{Trace, TraceSample};
 
 const WIDTH: u32 = 1600;
 const HEIGHT: u32 = 1800;
-const TITLE_SIZE: u32 = 30;
-const LABEL_SIZE: u32 = 22;
-const TICK_SIZE: u32 = 20;
 /// How much of the end of the run the zoomed torque panel shows, s.
 const ZOOM_SPAN: f64 = 0.25;
 
@@ -70,21 +68,8 @@ pub fn draw_traces(
     // Speed.
     {
         let (lo, hi) = range_of(samples.iter().map(|s| s.omega).chain([omega_target, 0.0]));
-        let mut chart = ChartBuilder::on(&panels[0])
-            .caption("Rotor speed", (FAMILY, TITLE_SIZE))
-            .margin(12)
-            .x_label_area_size(50)
-            .y_label_area_size(90)
-            .build_cartesian_2d(0.0..t_end, lo..hi)
-            .map_err(|e| err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .x_desc("time t (s)")
-            .y_desc("ω (rad/s)")
-            .axis_desc_style((FAMILY, LABEL_SIZE))
-            .label_style((FAMILY, TICK_SIZE))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+        let mut chart = chart(&panels[0], Some("Rotor speed"), 0.0..t_end, lo..hi).map_err(&err)?;
+        axes(&mut chart, "time t (s)", "ω (rad/s)").map_err(&err)?;
         let blue = RGBColor(30, 90, 200);
         chart
             .draw_series(LineSeries::new(
@@ -93,9 +78,7 @@ pub fn draw_traces(
             ))
             .map_err(|e| err(e.to_string()))?
             .label("ω rotor speed")
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], blue.stroke_width(3))
-            });
+            .legend(swatch(blue, 3));
         chart
             .draw_series(LineSeries::new(
                 [(0.0, omega_target), (t_end, omega_target)],
@@ -103,15 +86,8 @@ pub fn draw_traces(
             ))
             .map_err(|e| err(e.to_string()))?
             .label("ω_target")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(3)));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FAMILY, LABEL_SIZE))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+            .legend(swatch(BLACK, 3));
+        legend(&mut chart, SeriesLabelPosition::LowerRight).map_err(&err)?;
     }
 
     // Torques, whole run and zoomed on the end.
@@ -129,21 +105,8 @@ pub fn draw_traces(
                 .iter()
                 .flat_map(|s| TORQUES.iter().map(move |(_, _, f)| f(s))),
         );
-        let mut chart = ChartBuilder::on(panel)
-            .caption(caption, (FAMILY, TITLE_SIZE))
-            .margin(12)
-            .x_label_area_size(50)
-            .y_label_area_size(90)
-            .build_cartesian_2d(from..t_end, lo..hi)
-            .map_err(|e| err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .x_desc("time t (s)")
-            .y_desc("torque (N m)")
-            .axis_desc_style((FAMILY, LABEL_SIZE))
-            .label_style((FAMILY, TICK_SIZE))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+        let mut chart = chart(panel, Some(&caption), from..t_end, lo..hi).map_err(&err)?;
+        axes(&mut chart, "time t (s)", "torque (N m)").map_err(&err)?;
         for (name, color, f) in TORQUES {
             chart
                 .draw_series(LineSeries::new(
@@ -152,18 +115,9 @@ pub fn draw_traces(
                 ))
                 .map_err(|e| err(e.to_string()))?
                 .label(name)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
-                });
+                .legend(swatch(color, 3));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FAMILY, LABEL_SIZE))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight).map_err(&err)?;
     }
 
     // Temperatures.
@@ -173,21 +127,14 @@ pub fn draw_traces(
                 .iter()
                 .flat_map(|s| s.t_wall.iter().copied().chain([s.t_core])),
         );
-        let mut chart = ChartBuilder::on(&panels[3])
-            .caption("Wall and core temperatures", (FAMILY, TITLE_SIZE))
-            .margin(12)
-            .x_label_area_size(50)
-            .y_label_area_size(90)
-            .build_cartesian_2d(0.0..t_end, lo..hi)
-            .map_err(|e| err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .x_desc("time t (s)")
-            .y_desc("temperature (°C)")
-            .axis_desc_style((FAMILY, LABEL_SIZE))
-            .label_style((FAMILY, TICK_SIZE))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+        let mut chart = chart(
+            &panels[3],
+            Some("Wall and core temperatures"),
+            0.0..t_end,
+            lo..hi,
+        )
+        .map_err(&err)?;
+        axes(&mut chart, "time t (s)", "temperature (°C)").map_err(&err)?;
         for i in 0..trace.n_chambers {
             let color = Palette99::pick(i).to_rgba();
             chart
@@ -197,9 +144,7 @@ pub fn draw_traces(
                 ))
                 .map_err(|e| err(e.to_string()))?
                 .label(format!("T_{} wall", i + 1))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
-                });
+                .legend(swatch(color, 3));
         }
         chart
             .draw_series(LineSeries::new(
@@ -208,15 +153,8 @@ pub fn draw_traces(
             ))
             .map_err(|e| err(e.to_string()))?
             .label("T_core")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(3)));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FAMILY, LABEL_SIZE))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+            .legend(swatch(BLACK, 3));
+        legend(&mut chart, SeriesLabelPosition::LowerRight).map_err(&err)?;
     }
     root.present().map_err(|e| err(e.to_string()))?;
     Ok(())

@@ -1,0 +1,72 @@
+//! The look every plot shares: one way to build a chart, draw its axes and place its legend, so
+//! that the figures read alike and the plotting files hold only what each figure shows.
+
+use std::ops::Range;
+
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::fonts::FAMILY;
+
+/// Font sizes, px, at the plots' 1400–1600 px widths: legible without a magnifier.
+pub const TITLE_SIZE: u32 = 30;
+pub const LABEL_SIZE: u32 = 22;
+pub const TICK_SIZE: u32 = 20;
+
+/// A chart with f64 axes on a bitmap.
+pub type Chart2d<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A chart on `area` with our margins and label areas, and an optional caption.
+pub fn chart<'a, 'b>(
+    area: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+    caption: Option<&str>,
+    x: Range<f64>,
+    y: Range<f64>,
+) -> Result<Chart2d<'a, 'b>, String> {
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .margin(16)
+        .x_label_area_size(56)
+        .y_label_area_size(96);
+    if let Some(c) = caption {
+        builder.caption(c, (FAMILY, TITLE_SIZE));
+    }
+    builder.build_cartesian_2d(x, y).map_err(|e| e.to_string())
+}
+
+/// Axes with their descriptions (units in brackets) and the grid.
+pub fn axes(chart: &mut Chart2d<'_, '_>, x_desc: &str, y_desc: &str) -> Result<(), String> {
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .axis_desc_style((FAMILY, LABEL_SIZE))
+        .label_style((FAMILY, TICK_SIZE))
+        .draw()
+        .map_err(|e| e.to_string())
+}
+
+/// The legend of the labelled series, boxed, at `position`.
+pub fn legend<'a, 'b: 'a>(
+    chart: &mut Chart2d<'a, 'b>,
+    position: SeriesLabelPosition,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.88))
+        .border_style(BLACK)
+        .label_font((FAMILY, LABEL_SIZE))
+        .draw()
+        .map_err(|e| e.to_string())
+}
+
+/// A legend swatch: a short thick line in `color`.
+pub fn swatch<C: Color + Copy>(
+    color: C,
+    width: u32,
+) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(width))
+}
