@@ -20,6 +20,20 @@ pub fn window_start(n_steps: u32, num: u64, den: u64) -> u32 {
     ((n_steps as u64 * num).div_ceil(den)) as u32
 }
 
+/// The parameters of lane `i` of a vector packed from `params`: lanes beyond the last
+/// instance repeat it (their results are discarded).
+fn lane_params(params: &[Params], i: usize) -> &Params {
+    &params[i.min(params.len() - 1)]
+}
+
+/// `f` of every lane's parameters, rounded to the lane precision.
+fn per_lane<V: Lanes>(params: &[Params], f: &dyn Fn(&Params) -> f64) -> V {
+    let values: Vec<V::Scalar> = (0..V::WIDTH)
+        .map(|i| V::Scalar::lit(f(lane_params(params, i))))
+        .collect();
+    V::from_lanes(&values)
+}
+
 /// The integer shape every instance of one vector shares: the chamber count and the step grid.
 /// Everything else may differ from lane to lane.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -109,14 +123,9 @@ impl<V: Lanes> Coeffs<V> {
             params.iter().all(|p| Shape::of(p) == shape),
             "lanes of one vector must share a shape"
         );
-        let lane = |i: usize| &params[i.min(params.len() - 1)];
-        let vec = |f: &dyn Fn(&Params) -> f64| {
-            let values: Vec<V::Scalar> =
-                (0..V::WIDTH).map(|i| V::Scalar::lit(f(lane(i)))).collect();
-            V::from_lanes(&values)
-        };
+        let vec = |f: &dyn Fn(&Params) -> f64| per_lane::<V>(params, f);
         let mask = |f: &dyn Fn(&Params) -> bool| {
-            let flags: Vec<bool> = (0..V::WIDTH).map(|i| f(lane(i))).collect();
+            let flags: Vec<bool> = (0..V::WIDTH).map(|i| f(lane_params(params, i))).collect();
             V::mask_from(&flags)
         };
         let n = shape.n_steps;
@@ -191,12 +200,7 @@ pub struct State<V> {
 impl<V: Lanes> State<V> {
     /// The initial state of the lanes of `params` (missing lanes repeat the last).
     pub fn initial(params: &[Params]) -> Self {
-        let lane = |i: usize| &params[i.min(params.len() - 1)];
-        let vec = |f: &dyn Fn(&Params) -> f64| {
-            let values: Vec<V::Scalar> =
-                (0..V::WIDTH).map(|i| V::Scalar::lit(f(lane(i)))).collect();
-            V::from_lanes(&values)
-        };
+        let vec = |f: &dyn Fn(&Params) -> f64| per_lane::<V>(params, f);
         let t_wall0 = vec(&|p| p.t_wall_initial());
         State {
             step: 0,
