@@ -324,3 +324,57 @@ fn no_adapter_at_all_says_what_to_install() {
         "{stderr}"
     );
 }
+
+#[test]
+fn gpu_agrees_across_the_kernels_options() {
+    if gpu().is_none() {
+        return;
+    }
+    // Every branch of the kernel: both injection readings, both distributions, the per-coil
+    // cap, a kd filter, and the chamber counts at both ends of 1..=32.
+    let b = baseline();
+    let variants = vec![
+        // Per event, with 1/20 of the water in 1/20 of the volume: the same flash pressure, and
+        // about the paper reading's heat draw at 25 rad/s (walls stay hot, away from t_min).
+        Params {
+            injection: fre::model::Injection::PerEvent,
+            m_inj: b.m_inj / 20.0,
+            v_ch: b.v_ch / 20.0,
+            ..b.clone()
+        },
+        Params {
+            distribution: fre::model::Distribution::Proportional,
+            ..b.clone()
+        },
+        Params {
+            tau_coil_max: Some(2.0),
+            ..b.clone()
+        },
+        Params {
+            tau_coil_max: Some(2.0),
+            distribution: fre::model::Distribution::Proportional,
+            ..b.clone()
+        },
+        Params {
+            kd_filter_tau: 0.02,
+            ..b.clone()
+        },
+        // 32 chambers with 9° arcs: a finer step, so that each arc still spans ~20 steps.
+        Params {
+            n_chambers: 32,
+            theta_pw_deg: 9.0,
+            dt: 2.5e-4,
+            ..b.clone()
+        },
+        Params {
+            n_chambers: 1,
+            theta_pw_deg: 300.0,
+            ..b.clone()
+        },
+    ];
+    let (mut w32, mut w64) = (Worst::default(), Worst::default());
+    compare(&variants, &mut w32, &mut w64);
+    for (name, d) in &w32.0 {
+        println!("options: largest relative difference gpu vs cpu-f32 {name:>12}: {d:.2e}; vs cpu-f64: {:.2e}", w64.0[name]);
+    }
+}
