@@ -1,5 +1,6 @@
 //! The CPU reference backend: the contract's step in f64 (reference) or f32 (the shader's
-//! precision), one instance per rayon task.
+//! precision), 4 (f64) or 8 (f32) instances per SIMD vector, the vectors spread over the cores
+//! by rayon.
 
 pub mod ensemble;
 pub mod integrate;
