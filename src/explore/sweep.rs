@@ -249,8 +249,7 @@ impl Sweep {
         Ok(sweep)
     }
 
-    /// Validates every grid point (cheap next to integrating it). Points that differ only in
-    /// parameters `validate` does not couple are checked once per distinct value set.
+    /// Validates every grid point (cheap next to integrating it).
     fn check_points(&self, origin: &str) -> Result<(), SweepError> {
         for i in 0..self.len() {
             let p = self.point(i);

@@ -152,11 +152,3 @@ pub fn list_adapters_typed() -> Vec<(String, wgpu::DeviceType)> {
         })
         .collect()
 }
-
-/// Names of every adapter this machine offers, for `fre` messages and the benchmark.
-pub fn list_adapters() -> Vec<String> {
-    list_adapters_typed()
-        .into_iter()
-        .map(|(name, _)| name)
-        .collect()
-}

@@ -6,7 +6,7 @@ pub mod engine;
 pub mod error;
 pub mod layout;
 
-pub use context::{list_adapters, GpuContext, ADAPTER_ENV};
+pub use context::{list_adapters_typed, GpuContext, ADAPTER_ENV};
 pub use engine::{Chunking, EngineKernel, WORKGROUP_SIZE};
 pub use error::GpuError;
 

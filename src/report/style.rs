@@ -63,6 +63,26 @@ pub fn legend<'a, 'b: 'a>(
         .map_err(|e| e.to_string())
 }
 
+/// The range of the finite `values`, widened by `pad_fraction` of its span on each side (at
+/// least `min_pad_rel`·max(|hi|, 1), so that a constant series still gets an axis); (0, 1)
+/// when there is nothing finite.
+pub fn padded_range(
+    values: impl Iterator<Item = f64>,
+    pad_fraction: f64,
+    min_pad_rel: f64,
+) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+            (l.min(v), h.max(v))
+        });
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * pad_fraction).max(min_pad_rel * hi.abs().max(1.0));
+    (lo - pad, hi + pad)
+}
+
 /// A legend swatch: a short thick line in `color`.
 pub fn swatch<C: Color + Copy>(
     color: C,

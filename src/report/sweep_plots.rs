@@ -6,7 +6,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::fonts::{ensure_registered, FAMILY};
-use super::style::{axes, chart, legend, swatch, Chart2d};
+use super::style::{axes, chart, legend, padded_range, swatch, Chart2d};
 use super::ReportError;
 use crate::analysis::pareto::FrontPoint;
 use crate::explore::boundaries::Boundaries;
@@ -37,16 +37,7 @@ fn perr(path: &Path) -> impl Fn(String) -> ReportError + '_ {
 }
 
 fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = values
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-            (l.min(v), h.max(v))
-        });
-    if !lo.is_finite() {
-        return (0.0, 1.0);
-    }
-    let pad = ((hi - lo) * 0.05).max(1e-9 * hi.abs().max(1.0));
-    (lo - pad, hi + pad)
+    padded_range(values, 0.05, 1e-9)
 }
 
 /// Blue → red colour ramp for a value in [0, 1].

@@ -7,7 +7,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::fonts::{ensure_registered, FAMILY};
-use super::style::{axes, chart, legend, swatch, TITLE_SIZE};
+use super::style::{axes, chart, legend, padded_range, swatch, TITLE_SIZE};
 use super::ReportError;
 use crate::cpu::{Trace, TraceSample};
 
@@ -24,18 +24,7 @@ fn plot_err(path: &Path) -> impl Fn(String) -> ReportError + '_ {
 }
 
 fn range_of(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-        if v.is_finite() {
-            (lo.min(v), hi.max(v))
-        } else {
-            (lo, hi)
-        }
-    });
-    if !lo.is_finite() {
-        return (0.0, 1.0);
-    }
-    let pad = ((hi - lo) * 0.06).max(1e-6 * hi.abs().max(1.0));
-    (lo - pad, hi + pad)
+    padded_range(values, 0.06, 1e-6)
 }
 
 type Series<'a> = (&'a str, RGBColor, fn(&TraceSample) -> f64);
