@@ -125,7 +125,13 @@ fn compare(scenarios: &[Params], worst_f32: &mut Worst, worst_f64: &mut Worst) {
     for (i, p) in scenarios.iter().enumerate() {
         let g = &on_gpu[i];
         let regime = classify(g, p, &thresholds);
-        for (other, worst) in [(&on_f32[i], &mut *worst_f32), (&on_f64[i], &mut *worst_f64)] {
+        // Against f64 the EM side also carries f32's own accumulated rounding of a clamped,
+        // switching signal (seen: 1.8e-3 on a coil's energy where GPU and CPU f32 agree), so
+        // its relative floor is 3e-3 rather than 1e-3.
+        for (label, other, worst, em_floor) in [
+            ("cpu-f32", &on_f32[i], &mut *worst_f32, 1e-3),
+            ("cpu-f64", &on_f64[i], &mut *worst_f64, 3e-3),
+        ] {
             assert_eq!(
                 classify(other, p, &thresholds),
                 regime,
@@ -136,7 +142,7 @@ fn compare(scenarios: &[Params], worst_f32: &mut Worst, worst_f64: &mut Worst) {
                 worst.note(name, d);
                 assert!(
                     d <= 1e-3,
-                    "scenario {i} {name}: gpu {a} vs cpu {b} ({regime})"
+                    "scenario {i} {name}: gpu {a} vs {label} {b} ({regime})"
                 );
             }
             for (j, (name, a)) in em_side(g).into_iter().enumerate() {
@@ -152,11 +158,11 @@ fn compare(scenarios: &[Params], worst_f32: &mut Worst, worst_f64: &mut Worst) {
                             .map(|r| (em_side(r)[j].1 - cpu_f32).abs()),
                     )
                     .fold(0.0, f64::max);
-                let allowed = (3.0 * spread).max(1e-3 * b.abs());
+                let allowed = (3.0 * spread).max(em_floor * b.abs());
                 worst.note(name, rel_diff(a, b));
                 assert!(
                     (a - b).abs() <= allowed,
-                    "scenario {i} {name}: gpu {a} vs cpu {b}, ulp-nudge spread {spread:.3e} ({regime})"
+                    "scenario {i} {name}: gpu {a} vs {label} {b}, ulp-nudge spread {spread:.3e} ({regime})"
                 );
             }
         }

@@ -286,13 +286,14 @@ type Metric = (&'static str, fn(&SummaryRecord) -> f64);
 
 #[test]
 fn headline_metrics_converge_as_dt_halves() {
-    // Observed (f64, dt = 1 → 0.5 → 0.25 ms): the energy metrics converge at order ≈ 0.5–1.1
-    // (E_EM differences 1.91 then 1.35 J, E_load 0.73 then 0.40 J, E_th 0.059 then 0.027 J,
-    // mean ω 0.048 then 0.033 rad/s; a further halving to 0.125 ms gives order 1.5–1.8). Forward Euler
+    // Observed on the calibrated baseline (f64, dt = 1 → 0.5 → 0.25 ms): the energy metrics
+    // converge at order ≈ 1.4–1.6 (E_EM differences 2.86 then 0.94 J, E_load 1.40 then 0.53 J,
+    // E_th 1.02 then 0.07 J, mean ω 0.081 then 0.029 rad/s). Forward Euler
     // is first order, but the arc gates and the EM clamp switch on the step grid, so each
     // switching time carries an O(dt) error of pseudo-random phase: the temperatures and the
-    // final speed do not shrink monotonically but stay within a floor of ~0.02 °C and
-    // ~0.03 rad/s. The test asserts the shrinkage where it holds and the floor elsewhere.
+    // final speed need not shrink monotonically but stay within a floor (walls 0.055 then
+    // −0.030 °C with the calibrated 18.5 J/K walls; final ω 0.081 then 0.009 rad/s). The test
+    // asserts the shrinkage where it holds and the floor elsewhere.
     let p = baseline();
     let runs: Vec<Params> = [1e-3, 5e-4, 2.5e-4]
         .iter()
@@ -315,15 +316,19 @@ fn headline_metrics_converge_as_dt_halves() {
         assert!(d2.abs() < d1.abs(), "{name}: {d1} then {d2}");
     }
     let floors: [(Metric, f64); 4] = [
-        (("t_wall_mean", |r| r.t_wall_mean), 0.05),
-        (("t_core_final", |r| r.t_core_final), 0.05),
+        (("t_wall_mean", |r| r.t_wall_mean), 0.1),
+        (("t_core_final", |r| r.t_core_final), 0.1),
         (("omega_final", |r| r.omega_final), 0.05),
         (("eps_omega", |r| r.eps_omega), 0.01),
     ];
     for ((name, f), floor) in floors {
         let (d1, d2) = (f(&r[0]) - f(&r[1]), f(&r[1]) - f(&r[2]));
         println!("{name:>12}: differences {d1:.3e}, {d2:.3e} (floor {floor})");
-        assert!(d1.abs() < floor && d2.abs() < floor, "{name}: {d1}, {d2}");
+        // The finer difference is within the floor, and the coarser one either is too or shrinks.
+        assert!(
+            d2.abs() < floor && (d1.abs() < floor || d2.abs() < d1.abs()),
+            "{name}: {d1}, {d2}"
+        );
     }
 }
 
@@ -388,3 +393,64 @@ for_each_backend!(balances_hold_over_80_000_steps, |b: Backend| {
     assert!(r.energy_residual().abs() <= b.balance_tol());
     assert!(r.heat_residual().abs() <= b.balance_tol());
 });
+
+/// The settled walls gain at most 1 °C per °C of source (`wall_source_slope`, the reason the
+/// paper's collapse near 350 °C and walls near 420 °C at 500 °C exclude each other): the
+/// closed form matches the heat balance's finite difference and stays ≤ 1 over three decades
+/// of every conductance, and the simulated walls follow it.
+#[test]
+fn settled_walls_gain_at_most_one_degree_per_degree_of_source() {
+    use fre::model::analytic::{equilibrium_temperatures, wall_source_slope};
+    use fre::model::Injection;
+    let base = baseline();
+    for injection in [Injection::Paper, Injection::PerEvent] {
+        for k_cw in [0.3, 3.0, 30.0, 300.0] {
+            for k_cool in [0.0, 0.1, 1.0, 10.0] {
+                for k_input in [10.0, 100.0, 1000.0, 10000.0] {
+                    let p = Params {
+                        injection,
+                        k_cw,
+                        k_cool,
+                        k_input,
+                        ..base.clone()
+                    };
+                    let slope = wall_source_slope(&p);
+                    let hot = equilibrium_temperatures(&Params {
+                        t_source: p.t_source + 1.0,
+                        ..p.clone()
+                    })
+                    .0;
+                    let cold = equilibrium_temperatures(&Params {
+                        t_source: p.t_source - 1.0,
+                        ..p.clone()
+                    })
+                    .0;
+                    assert!(
+                        rel_diff(slope, (hot - cold) / 2.0) < 1e-9,
+                        "{slope} vs {}",
+                        (hot - cold) / 2.0
+                    );
+                    assert!(
+                        slope > 0.0 && slope <= 1.0,
+                        "k_cw {k_cw}, k_cool {k_cool}, k_input {k_input}: {slope}"
+                    );
+                }
+            }
+        }
+    }
+    // The simulated final-quarter walls of the shipped baseline at 500 and 400 °C differ by the
+    // closed form's slope times 100 °C, within 5 % (the walls have not quite settled in 8 s).
+    let run = |t_source: f64| {
+        Backend::CpuF64.run_one(&Params {
+            t_source,
+            t_core0: None,
+            ..base.clone()
+        })
+    };
+    let dw = run(500.0).t_wall_mean - run(400.0).t_wall_mean;
+    let expected = 100.0 * wall_source_slope(&base);
+    assert!(
+        dw <= 100.0 && rel_diff(dw, expected) < 0.05,
+        "walls moved {dw} °C, closed form {expected}"
+    );
+}

@@ -1,33 +1,59 @@
-//! `fre reproduce` on the shipped baseline gives the verdicts that the committed
-//! results/reproduction/REPORT.md shows.
+//! `fre reproduce` on the shipped scenarios gives the verdicts that the committed
+//! results/reproduction/REPORT.md and the README show: the paper's model on
+//! scenarios/baseline.json, then the amended model on scenarios/amended.json.
 
 mod common;
 
 use common::{repo_path, scenario};
 use fre::backend::Backend;
-use fre::explore::reproduce::{evaluate_claims, verdicts_of_report};
+use fre::explore::reproduce::{evaluate_claims, Claim};
 use fre::model::Precision;
+use fre::report::reproduction::{verdicts_of_report, README_BEGIN, README_END};
 
-#[test]
-fn the_committed_report_matches_a_fresh_run() {
-    let sc = scenario("scenarios/baseline.json");
-    let claims = evaluate_claims(&sc.params, &sc.regimes, &Backend::Cpu(Precision::F64)).unwrap();
-    let report = std::fs::read_to_string(repo_path("results/reproduction/REPORT.md"))
-        .expect("committed REPORT.md");
-    let committed = verdicts_of_report(&report);
-    let fresh: Vec<bool> = claims.iter().map(|c| c.reproduced).collect();
-    assert_eq!(
-        committed.len(),
-        claims.len(),
-        "REPORT.md has {} rows, the claims are {}",
-        committed.len(),
-        claims.len()
-    );
-    for ((c, &was), &now) in claims.iter().zip(&committed).zip(&fresh) {
-        assert_eq!(
-            was, now,
-            "{} {}: REPORT.md says {was}, a fresh run {now} ({})",
-            c.section, c.statement, c.measured
+fn fresh_claims() -> Vec<Claim> {
+    let mut claims = Vec::new();
+    for path in ["scenarios/baseline.json", "scenarios/amended.json"] {
+        let sc = scenario(path);
+        claims.extend(
+            evaluate_claims(&sc.params, &sc.regimes, &Backend::Cpu(Precision::F64)).unwrap(),
         );
     }
+    claims
+}
+
+fn assert_same(what: &str, committed: &[bool], fresh: &[Claim]) {
+    assert_eq!(
+        committed.len(),
+        fresh.len(),
+        "{what} has {} verdicts, the claims are {}",
+        committed.len(),
+        fresh.len()
+    );
+    for (c, &was) in fresh.iter().zip(committed) {
+        assert_eq!(
+            was, c.reproduced,
+            "{} {}: {what} says {was}, a fresh run {} ({})",
+            c.section, c.statement, c.reproduced, c.measured
+        );
+    }
+}
+
+#[test]
+fn the_committed_report_and_readme_match_a_fresh_run() {
+    let fresh = fresh_claims();
+    let report = std::fs::read_to_string(repo_path("results/reproduction/REPORT.md"))
+        .expect("committed REPORT.md");
+    assert_same("REPORT.md", &verdicts_of_report(&report), &fresh);
+    let readme = std::fs::read_to_string(repo_path("README.md")).unwrap();
+    let start = readme
+        .find(README_BEGIN)
+        .expect("README's reproduction section");
+    let end = readme
+        .find(README_END)
+        .expect("README's reproduction section end");
+    assert_same(
+        "README.md",
+        &verdicts_of_report(&readme[start..end]),
+        &fresh,
+    );
 }

@@ -32,6 +32,34 @@ pub enum Command {
     Reproduce(ReproduceArgs),
     /// Time the backends on the baseline grid; write results/bench/bench.{json,png}.
     Bench(BenchArgs),
+    /// Search the baseline's open parameters against the paper's claims; write
+    /// results/calibration/<model>/ and, with --write-baseline, the fits into scenarios/.
+    Calibrate(CalibrateArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct CalibrateArgs {
+    /// Calibration file: the baseline, the open parameters' ranges, the search plan.
+    #[arg(default_value = "scenarios/calibration.json")]
+    pub file: PathBuf,
+    #[command(flatten)]
+    pub engine: EngineArgs,
+    /// Calibrate only this model of the file (`paper` or `amended`; default: every model).
+    #[arg(long)]
+    pub model: Option<String>,
+    /// Override the first stage's candidate count (a quick look; the file's plan is the shipped one).
+    #[arg(long)]
+    pub candidates: Option<usize>,
+    /// Write the paper model's fit into the baseline scenario and the amended model's into
+    /// scenarios/amended.json, each value's note naming its range.
+    #[arg(long)]
+    pub write_baseline: bool,
+    /// Output folder.
+    #[arg(long, default_value = "results/calibration")]
+    pub out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 #[derive(Args, Debug)]
@@ -43,6 +71,16 @@ pub struct ReproduceArgs {
     /// Output folder.
     #[arg(long, default_value = "results/reproduction")]
     pub out: PathBuf,
+    /// Where `fre calibrate` wrote its fits (cited as evidence).
+    #[arg(long, default_value = "results/calibration")]
+    pub calibration: PathBuf,
+    /// Only the paper's model, not the amended scenario beside the baseline.
+    #[arg(long)]
+    pub paper_only: bool,
+    /// README whose reproduction section (between its markers) is rewritten; skipped when the
+    /// file or its markers are absent.
+    #[arg(long, default_value = "README.md")]
+    pub readme: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]

@@ -2,6 +2,7 @@
 
 pub mod args;
 pub mod bench;
+pub mod calibrate;
 pub mod reproduce;
 pub mod run;
 pub mod sweep;
@@ -24,6 +25,7 @@ pub fn main() -> Result<()> {
         args::Command::Sweep(a) => sweep::sweep(a),
         args::Command::Reproduce(a) => reproduce::reproduce(a),
         args::Command::Bench(a) => bench::bench(a),
+        args::Command::Calibrate(a) => calibrate::calibrate(a),
     }
 }
 

@@ -1,42 +1,131 @@
-//! `fre reproduce`: every Section 10 claim on the baseline, printed and written to
-//! results/reproduction/{REPORT.md, claims.json}.
+//! `fre reproduce`: every Section 10 claim (with 6.4 and 7.2) on the baseline, and on the
+//! amended model's scenario where `fre calibrate` wrote one; printed, written to
+//! results/reproduction/{REPORT.md, claims.json, traces*.png}, and the README's reproduction
+//! section rewritten.
 
-use anyhow::Result;
+use std::path::Path;
+
+use anyhow::{Context, Result};
 
 use super::args::ReproduceArgs;
+use super::calibrate::AMENDED_SCENARIO;
 use super::load_scenario;
 use crate::backend::Backend;
-use crate::explore::reproduce::{evaluate_claims, report_markdown};
+use crate::cpu::simulate_traced;
+use crate::explore::reproduce::evaluate_claims;
+use crate::model::Scenario;
 use crate::report::output_dir::StagedDir;
+use crate::report::reproduction::{
+    claims_table, replace_readme_section, report_markdown, ModelReport,
+};
+use crate::report::trace_plot::draw_traces;
+
+fn read_json(path: &Path) -> Option<serde_json::Value> {
+    serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
+}
 
 pub fn reproduce(args: &ReproduceArgs) -> Result<()> {
-    let scenario = load_scenario(args.scenario.as_deref(), &[])?;
+    let baseline = load_scenario(args.scenario.as_deref(), &[])?;
     let e = &args.engine;
     let backend = Backend::select(e.backend, e.precision, e.adapter.as_deref())?;
     let name = backend.describe();
-    let claims = evaluate_claims(&scenario.params, &scenario.regimes, &backend)?;
-    for c in &claims {
-        println!(
-            "{:<15} {:<16} {} — {}",
-            c.section,
-            if c.reproduced {
-                "reproduced"
-            } else {
-                "NOT reproduced"
-            },
-            c.statement,
-            c.measured
-        );
+    let amended_path = Path::new(&baseline.origin).with_file_name(AMENDED_SCENARIO);
+    let mut scenarios: Vec<(&'static str, &'static str, Scenario)> =
+        vec![("paper", "The paper's model", baseline.clone())];
+    if !args.paper_only && amended_path.exists() {
+        scenarios.push((
+            "amended",
+            "The amended model",
+            Scenario::load(&amended_path, &[])?,
+        ));
     }
-    let n_ok = claims.iter().filter(|c| c.reproduced).count();
-    println!("{n_ok} of {} claims reproduced on {name}", claims.len());
     let staged = StagedDir::new(&args.out)?;
-    staged.write("REPORT.md", report_markdown(&claims, &name).as_bytes())?;
+    let mut models = Vec::new();
+    for (model, title, sc) in scenarios {
+        let claims = evaluate_claims(&sc.params, &sc.regimes, &backend)?;
+        println!("{title} ({}):", sc.origin);
+        for c in &claims {
+            println!(
+                "  {:<15} {:<16} {} — {}",
+                c.section,
+                if c.reproduced {
+                    "reproduced"
+                } else {
+                    "NOT reproduced"
+                },
+                c.statement,
+                c.measured
+            );
+        }
+        let n_ok = claims.iter().filter(|c| c.reproduced).count();
+        println!("  {n_ok} of {} claims reproduced on {name}", claims.len());
+        let traces = if model == "paper" {
+            "traces.png".to_string()
+        } else {
+            format!("traces_{model}.png")
+        };
+        let trace = simulate_traced(&sc.params, backend.precision(), 1);
+        draw_traces(
+            &staged.file(&traces),
+            &trace,
+            sc.params.omega_target,
+            &format!(
+                "Section 10.1 baseline, {} ({})",
+                title.to_lowercase(),
+                sc.origin
+            ),
+        )?;
+        let calibration = args.calibration.join(model);
+        models.push(ModelReport {
+            model,
+            title,
+            scenario: sc.origin.clone(),
+            claims,
+            traces,
+            best: read_json(&calibration.join("best.json")),
+            tallies: read_json(&calibration.join("claims.json")),
+        });
+    }
+    let report = report_markdown(&models, &name);
+    staged.write("REPORT.md", report.as_bytes())?;
+    let claims: Vec<_> = models.iter().map(|m| (m.model, &m.claims)).collect();
     staged.write(
         "claims.json",
         serde_json::to_string_pretty(&claims)?.as_bytes(),
     )?;
     let dir = staged.commit()?;
     println!("wrote {}/REPORT.md", dir.display());
+    if let Some(readme) = &args.readme {
+        update_readme(readme, &models, &dir)?;
+    }
+    Ok(())
+}
+
+/// Rewrites the README's reproduction section: the paper model's table, both fits side by
+/// side, and the traces.
+fn update_readme(readme: &Path, models: &[ModelReport], dir: &Path) -> Result<()> {
+    let Ok(text) = std::fs::read_to_string(readme) else {
+        return Ok(());
+    };
+    let mut section = String::new();
+    for m in models {
+        section.push_str(&format!("**{}** (`{}`):\n\n", m.title, m.scenario));
+        section.push_str(&claims_table(&m.claims));
+        section.push('\n');
+    }
+    for m in models {
+        section.push_str(&format!(
+            "![Section 10.1 traces, {}]({}/{})\n\n",
+            m.title.to_lowercase(),
+            dir.display(),
+            m.traces
+        ));
+    }
+    let Some(updated) = replace_readme_section(&text, &section) else {
+        return Ok(());
+    };
+    std::fs::write(readme, updated)
+        .with_context(|| format!("cannot write {}", readme.display()))?;
+    println!("updated the reproduction section of {}", readme.display());
     Ok(())
 }

@@ -2,6 +2,7 @@
 //! boundary searches that refine them with extra batched runs.
 
 pub mod boundaries;
+pub mod calibrate;
 pub mod reproduce;
 pub mod run;
 pub mod sweep;

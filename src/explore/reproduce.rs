@@ -7,6 +7,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use super::boundaries::find_boundaries;
+use super::calibrate::experiments::COIL_CAP_FRACTION;
 use super::sweep::{Axis, Sweep};
 use crate::analysis::pareto::{knee, pareto_front, FrontPoint};
 use crate::backend::Backend;
@@ -17,6 +18,8 @@ use crate::model::{classify, Distribution, Params, Regime, RegimeThresholds, Sum
 /// One claim of the paper, as fre measures it.
 #[derive(Clone, Debug, Serialize)]
 pub struct Claim {
+    /// Short name, shared with the calibration's loss (`loss::CLAIMS`).
+    pub id: &'static str,
     /// Paper section, e.g. "10.1".
     pub section: &'static str,
     /// The paper's statement.
@@ -104,6 +107,7 @@ pub fn evaluate_claims(
         .find(|s| (s.omega - base.omega_target).abs() > 0.4)
         .map_or(0.0, |s| s.t + trace.every as f64 * base.dt);
     claims.push(Claim {
+        id: "speed_band",
         section: "10.1",
         statement: "after t = 5 s the speed stays within 0.4 rad/s of ω_target",
         measured: if first_in_band >= base.t_end - base.dt {
@@ -114,33 +118,42 @@ pub fn evaluate_claims(
         tolerance: "≤ 0.4 rad/s",
         reproduced: dev <= 0.4,
         evidence: format!(
-            "the acceleration is limited by τ_EM^max = {} N m: the final-quarter mean speed is {:.2} rad/s and still changing at {:+.2} rad/s²",
-            base.tau_em_max, r.omega_mean, r.omega_slope
+            "over the final quarter ω spans {:.2}–{:.2} rad/s around a mean of {:.2} rad/s (slope {:+.2} rad/s²)",
+            r.omega_min, r.omega_max, r.omega_mean, r.omega_slope
         ),
     });
     let f0 = r.f_em_window(0);
     claims.push(Claim {
+        id: "f_em_start",
         section: "10.1",
         statement: "f_EM ≈ 0.55 over 0–2 s",
         measured: format!("f_EM[0, T/4) = {f0:.3}"),
         tolerance: "±0.05",
         reproduced: (f0 - 0.55).abs() <= 0.05,
-        evidence: String::new(),
+        evidence: format!(
+            "f_EM[0, T/4) = {f0:.3}: the rotor starts at ω0 = {} rad/s with walls at {:.0} °C and τ_EM^max = {} N m",
+            base.omega0,
+            base.t_wall_initial(),
+            base.tau_em_max
+        ),
     });
     let f1 = r.f_em_window(1);
     claims.push(Claim {
+        id: "f_em_middle",
         section: "10.1",
         statement: "f_EM ≈ 0.28 over 2–5 s",
         measured: format!("f_EM[T/4, 5T/8) = {f1:.3}"),
         tolerance: "±0.05",
         reproduced: (f1 - 0.28).abs() <= 0.05,
         evidence: format!(
-            "with the raw derivative, kd·τ̇_base reaches ≈ {:.0} N m on every falling pulse edge at ω_target, far above τ_EM^max = {} N m, so the EM layer saturates on each falling edge whatever the other gains; its settled share cannot fall to 0.28 while the cap is large enough to accelerate the rotor in a few seconds (README, The baseline run)",
+            "f_EM[T/4, 5T/8) = {f1:.3}; with {} the derivative term kd·τ̇_base reaches ≈ {:.0} N m on a falling pulse edge at ω_target against τ_EM^max = {} N m, so the EM layer works on every edge",
+            if base.kd_filter_tau > 0.0 { format!("the derivative filtered over {:.3} s", base.kd_filter_tau) } else { "the raw derivative".to_string() },
             falling_edge_derivative_term(base, r.t_wall_mean),
             base.tau_em_max
         ),
     });
     claims.push(Claim {
+        id: "walls",
         section: "10.1",
         statement: "walls settle near 420 °C",
         measured: format!(
@@ -149,15 +162,25 @@ pub fn evaluate_claims(
         ),
         tolerance: "±15 °C",
         reproduced: (r.t_wall_mean - 420.0).abs() <= 15.0,
-        evidence: String::new(),
+        evidence: format!(
+            "final-quarter walls {:.1}–{:.1} °C (settled-wall estimate {:.1} °C)",
+            r.t_wall_min,
+            r.t_wall_mean,
+            crate::model::analytic::equilibrium_temperatures(base).0
+        ),
     });
     claims.push(Claim {
+        id: "core",
         section: "10.1",
         statement: "core settles near 480 °C",
         measured: format!("final core temperature {:.1} °C", r.t_core_final),
         tolerance: "±10 °C",
         reproduced: (r.t_core_final - 480.0).abs() <= 10.0,
-        evidence: String::new(),
+        evidence: format!(
+            "final core {:.1} °C (settled estimate {:.1} °C)",
+            r.t_core_final,
+            crate::model::analytic::equilibrium_temperatures(base).1
+        ),
     });
 
     // 10.2: the source sweep, 300..700 °C in steps of 10; the core starts with the walls.
@@ -180,6 +203,7 @@ pub fn evaluate_claims(
         .map(|(&t, _)| t)
         .collect();
     claims.push(Claim {
+        id: "collapse",
         section: "10.2",
         statement: "thermal collapse below ≈ 350 °C",
         measured: match lowest_alive {
@@ -194,12 +218,13 @@ pub fn evaluate_claims(
                 ..src_base.clone()
             };
             format!(
-                "with the baseline's conductances (k_input = {} W/K, k_cw = {} W/K) the settled walls at a 300 °C source sit at {:.0} °C, above t_min = {} °C; the settled-wall estimate reaches t_min only at a {:.0} °C source. Collapse near 350 °C needs weaker heating, a calibration target",
+                "with k_input = {} W/K and k_cw = {} W/K the settled walls at a 300 °C source sit at {:.0} °C against t_min = {} °C; the settled-wall estimate reaches t_min at a {:.0} °C source. In the settled heat balance the walls gain at most 1 °C per °C of source (dT_w/dT_s = {:.2} here, ≤ 1 for every parameter set: `analytic::wall_source_slope`), so walls at ≥ 405 °C with a 500 °C source stay above t_min = 200 °C for every source above 295 °C: collapse near 350 °C and walls near 420 °C exclude each other whatever the open values",
                 base.k_input,
                 base.k_cw,
                 crate::model::analytic::equilibrium_temperatures(&cold).0,
                 base.t_min,
-                crate::model::analytic::collapse_source_temperature(base)
+                crate::model::analytic::collapse_source_temperature(base),
+                crate::model::analytic::wall_source_slope(base)
             )
         },
     });
@@ -226,25 +251,27 @@ pub fn evaluate_claims(
     };
     let (ok, n, (fl, fh)) = band(350.0, 450.0, &|r, g| g == Regime::Steady && r.f_em() > 0.40);
     claims.push(Claim {
+        id: "source_mid",
         section: "10.2",
         statement: "350–450 °C: steady, with f_EM > 0.40",
         measured: format!("{ok} of {n} points steady with f_EM > 0.40 (f_EM {fl:.2}–{fh:.2})"),
         tolerance: "≥ 80 % of the points",
         reproduced: ok as f64 >= 0.8 * n as f64,
         evidence: format!(
-            "f_EM is above 0.40 throughout, but the cooler sources do not reach the speed band: regimes in 350–450 °C: {} (results/source_sweep/curves.png)",
+            "regimes in 350–450 °C: {}; f_EM {fl:.2}–{fh:.2}",
             regimes_in(350.0, 450.0)
         ),
     });
     let (ok, n, (fl, fh)) = band(450.0, 701.0, &|r, g| g == Regime::Steady && r.f_em() < 0.35);
     claims.push(Claim {
+        id: "source_high",
         section: "10.2",
         statement: "above 450 °C: steady, with f_EM < 0.35",
         measured: format!("{ok} of {n} points steady with f_EM < 0.35 (f_EM {fl:.2}–{fh:.2})"),
         tolerance: "≥ 80 % of the points",
         reproduced: ok as f64 >= 0.8 * n as f64,
         evidence: format!(
-            "f_EM never falls below {fl:.2}: the falling-edge saturation of the raw derivative (10.1) sets a floor on the EM share; regimes above 450 °C: {}",
+            "regimes from 450 °C up: {}; f_EM {fl:.2}–{fh:.2}",
             regimes_in(450.0, 701.0)
         ),
     });
@@ -255,6 +282,7 @@ pub fn evaluate_claims(
     let bounds = find_boundaries(&load, &load_reg, th, backend, &[0])?;
     let stall = bounds.stall.first().map(|p| p.refined);
     claims.push(Claim {
+        id: "stall",
         section: "10.3",
         statement: "stall boundary at ≈ 7.5 N m",
         measured: stall.map_or("no stall up to 9 N m".into(), |s| {
@@ -262,7 +290,11 @@ pub fn evaluate_claims(
         }),
         tolerance: "±0.5 N m",
         reproduced: stall.is_some_and(|s| (s - 7.5).abs() <= 0.5),
-        evidence: "the EM cap τ_EM^max = 6.5 N m chosen for start-up also carries the rotor against heavier loads".into(),
+        evidence: format!(
+            "τ_EM^max = {} N m; the analytic condition (40), τ̄_th + τ_EM^max < τ0 at the settled walls, puts the boundary at {:.2} N m",
+            base.tau_em_max,
+            bounds.stall.first().map_or(crate::model::analytic::stall_load(base), |b| b.analytic)
+        ),
     });
     let tau = &load.axes[0].values;
     let eta: Vec<f64> = load_rec.iter().map(|r| r.eta_load()).collect();
@@ -275,6 +307,7 @@ pub fn evaluate_claims(
     let below = pick(0.5, 3.0);
     let rising = below.windows(2).all(|w| eta[w[1]] > eta[w[0]]);
     claims.push(Claim {
+        id: "eta_rising",
         section: "10.3",
         statement: "below 3 N m, efficiency rises with load",
         measured: format!(
@@ -285,7 +318,14 @@ pub fn evaluate_claims(
         ),
         tolerance: "strictly increasing",
         reproduced: rising,
-        evidence: String::new(),
+        evidence: format!(
+            "η_load by load over 0.5–3 N m: {}",
+            below
+                .iter()
+                .map(|&i| format!("{:.3}", eta[i]))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
     });
     let mid = pick(3.0, 6.0);
     let peak = (0..tau.len())
@@ -295,12 +335,17 @@ pub fn evaluate_claims(
     let (fl, fh) = src_rec_fem_range(&load_rec, &mid);
     let peaks_mid = tau[peak] >= 3.0 && tau[peak] <= 6.0;
     claims.push(Claim {
+        id: "eta_peak",
         section: "10.3",
         statement: "3–6 N m: efficiency peaks, f_EM stable",
         measured: format!("η_load peaks at tau0 = {} N m ({:.3}); f_EM {fl:.3}–{fh:.3} over 3–6 N m", tau[peak], eta[peak]),
         tolerance: "peak within 3–6 N m and f_EM range ≤ 0.05 there",
         reproduced: peaks_mid && fh - fl <= 0.05,
-        evidence: "η_load keeps rising up to the stall boundary: the EM layer (not counted as an efficiency loss) carries the heavier loads".into(),
+        evidence: format!(
+            "η_load peaks at {} N m; the EM layer, whose energy counts in the denominator of η_load, is at its cap {:.0} % of the final quarter at 6 N m",
+            tau[peak],
+            100.0 * load_rec[tau.iter().position(|&t| t >= 6.0).unwrap_or(0)].em_saturated_fraction
+        ),
     });
     let i6 = tau.iter().position(|&t| t >= 6.0).unwrap_or(0);
     let last_running = (0..tau.len())
@@ -309,6 +354,7 @@ pub fn evaluate_claims(
         .unwrap_or(i6);
     let rise = fem[last_running] - fem[i6];
     claims.push(Claim {
+        id: "f_em_rise",
         section: "10.3",
         statement: "above 6 N m, f_EM rises sharply",
         measured: format!("f_EM {:.3} at 6 N m, {:.3} at {} N m (last before stall): +{rise:.3}", fem[i6], fem[last_running], tau[last_running]),
@@ -343,30 +389,44 @@ pub fn evaluate_claims(
     let front = pareto_front(&points);
     let k = knee(&front).map(|k| gains.values(k.index));
     claims.push(Claim {
+        id: "knee",
         section: "10.4",
         statement: "the 9 × 8 gain grid's Pareto knee is near Kp = 0.8, Kd = 0.15",
-        measured: k.as_ref().map_or("no front".into(), |v| format!("knee at Kp = {}, Kd = {} (front of {})", v[0], v[1], front.len())),
+        measured: k.as_ref().map_or("no front".into(), |v| {
+            format!(
+                "knee at Kp = {}, Kd = {} (front of {})",
+                v[0],
+                v[1],
+                front.len()
+            )
+        }),
         tolerance: "|ΔKp| ≤ 0.2 and |ΔKd| ≤ 0.05",
-        reproduced: k.as_ref().is_some_and(|v| (v[0] - 0.8).abs() <= 0.2 + 1e-9 && (v[1] - 0.15).abs() <= 0.05 + 1e-9),
-        evidence: "on this model Kd = 0 spans the low-effort end of the front (the derivative term only adds falling-edge EM torque), and the knee sits at the largest Kp".into(),
+        reproduced: k.as_ref().is_some_and(|v| {
+            (v[0] - 0.8).abs() <= 0.2 + 1e-9 && (v[1] - 0.15).abs() <= 0.05 + 1e-9
+        }),
+        evidence: format!(
+            "the front runs from Kp = {}, Kd = {} (least E_EM) to Kp = {}, Kd = {} (least ε_ω)",
+            front.first().map_or(f64::NAN, |p| gains.values(p.index)[0]),
+            front.first().map_or(f64::NAN, |p| gains.values(p.index)[1]),
+            front.last().map_or(f64::NAN, |p| gains.values(p.index)[0]),
+            front.last().map_or(f64::NAN, |p| gains.values(p.index)[1]),
+        ),
     });
 
     // 6.4: the recommended gains.
     let regime = classify(&r, base, th);
     claims.push(Claim {
+        id: "recommended",
         section: "6.4",
         statement: "Kp = 0.8, Kd = 0.2, Kw = 0.5 give a steady run with f_EM < 0.35",
         measured: format!("{regime}, f_EM = {:.3}", r.f_em()),
         tolerance: "steady and f_EM < 0.35",
         reproduced: regime == Regime::Steady && r.f_em() < 0.35,
-        evidence: format!(
-            "the run is {regime} but the EM share is {:.2} (see the 10.1 f_EM rows)",
-            r.f_em()
-        ),
+        evidence: format!("the run is {regime} with an EM share of {:.2}", r.f_em()),
     });
 
     // 7.2: slope vs proportional distribution, with and without a per-coil cap.
-    let cap = base.tau_em_max / 3.0;
+    let cap = base.tau_em_max * COIL_CAP_FRACTION;
     let variant = |d: Distribution, c: Option<f64>| Params {
         distribution: d,
         tau_coil_max: c,
@@ -381,6 +441,7 @@ pub fn evaluate_claims(
     let (s, p) = (&runs[0], &runs[1]);
     let dominates = s.e_em <= p.e_em && s.eps_omega <= p.eps_omega;
     claims.push(Claim {
+        id: "capped_slope",
         section: "7.2",
         statement: "with a per-coil cap, slope-based distribution reaches a given smoothness with less E_EM than proportional",
         measured: format!(
@@ -390,8 +451,8 @@ pub fn evaluate_claims(
         tolerance: "slope no worse in both",
         reproduced: dominates,
         evidence: format!(
-            "neither dominates: slope spends {:.1} J less EM energy but tracks {:.3} rad/s worse. Under a cap the slope rule puts the falling-edge torque on the one declining coil, where the cap clips it",
-            p.e_em - s.e_em,
+            "slope − proportional: E_EM {:+.1} J, ε_ω {:+.3} rad/s; under a cap the slope rule puts the falling-edge torque on the one declining coil, where the cap clips it",
+            s.e_em - p.e_em,
             s.eps_omega - p.eps_omega
         ),
     });
@@ -399,6 +460,7 @@ pub fn evaluate_claims(
         && runs[2].e_em == runs[3].e_em
         && runs[2].eps_omega == runs[3].eps_omega;
     claims.push(Claim {
+        id: "uncapped_same",
         section: "7.2 / MODEL.md",
         statement: "without a cap the two distributions give the same rotor motion",
         measured: format!(
@@ -412,7 +474,7 @@ pub fn evaluate_claims(
         ),
         tolerance: "identical",
         reproduced: same_motion,
-        evidence: String::new(),
+        evidence: "the two distributions differ in the run's records".into(),
     });
     Ok(claims)
 }
@@ -438,60 +500,4 @@ fn src_rec_fem_range(records: &[SummaryRecord], idx: &[usize]) -> (f64, f64) {
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), f| {
             (l.min(f), h.max(f))
         })
-}
-
-/// REPORT.md: the table of claims, then the evidence for each claim not reproduced.
-pub fn report_markdown(claims: &[Claim], backend: &str) -> String {
-    let mut out = String::from("# Reproduction of the paper's Section 10\n\n");
-    out.push_str(&format!(
-        "Generated by `fre reproduce` on {backend} from the shipped `scenarios/baseline.json`. Each row is one claim of the paper, the value fre measures, the tolerance the verdict uses, and the verdict.\n\n"
-    ));
-    out.push_str(
-        "| § | paper's claim | fre measures | tolerance | verdict |\n|---|---|---|---|---|\n",
-    );
-    // A `|` inside a cell (|ω − ω_target|) would end the cell.
-    let cell = |s: &str| s.replace('|', "\\|");
-    for c in claims {
-        out.push_str(&format!(
-            "| {} | {} | {} | {} | {} |\n",
-            cell(c.section),
-            cell(c.statement),
-            cell(&c.measured),
-            cell(c.tolerance),
-            if c.reproduced {
-                "reproduced"
-            } else {
-                "not reproduced"
-            }
-        ));
-    }
-    let n_ok = claims.iter().filter(|c| c.reproduced).count();
-    out.push_str(&format!(
-        "\n{n_ok} of {} claims reproduced.\n\n## Why the others are not\n\n",
-        claims.len()
-    ));
-    for c in claims.iter().filter(|c| !c.reproduced) {
-        out.push_str(&format!(
-            "- **{} — {}**: {}\n",
-            c.section, c.statement, c.evidence
-        ));
-    }
-    out.push_str("\nThe open parameters of the baseline have not yet been calibrated against these claims (`fre calibrate` is the next step); the evidence above is what the current baseline shows.\n\n![Section 10.1 traces](../baseline/traces.png)\n");
-    out
-}
-
-/// Reads the verdicts of a REPORT.md table, in order.
-pub fn verdicts_of_report(markdown: &str) -> Vec<bool> {
-    markdown
-        .lines()
-        .filter(|l| l.starts_with("| ") && !l.starts_with("| §"))
-        .filter_map(|l| {
-            let cell = l.trim_end_matches('|').rsplit('|').next()?.trim();
-            match cell {
-                "reproduced" => Some(true),
-                "not reproduced" => Some(false),
-                _ => None,
-            }
-        })
-        .collect()
 }

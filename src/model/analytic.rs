@@ -66,6 +66,17 @@ pub fn equilibrium_temperatures(p: &Params) -> (f64, f64) {
     (t_wall, t_core)
 }
 
+/// How many °C the settled walls gain per °C of source, dT_w/dT_s of
+/// [`equilibrium_temperatures`]: k_cw·k_input / (k_input·(k_cw + k_cool + g) + N·k_cw·(k_cool + g)),
+/// which is at most 1 for any non-negative conductances and sink slope g (the denominator is
+/// k_input·k_cw plus non-negative terms). So a drop of ΔT in the source cools the settled
+/// walls by at most ΔT.
+pub fn wall_source_slope(p: &Params) -> f64 {
+    let (g, _) = injection_sink(p);
+    let n = p.n_chambers as f64;
+    p.k_cw * p.k_input / (p.k_input * (p.k_cw + p.k_cool + g) + n * p.k_cw * (p.k_cool + g))
+}
+
 /// The revolution-averaged injection sink of one chamber as g·T_w + q0 (W).
 fn injection_sink(p: &Params) -> (f64, f64) {
     let in_arc = p.theta_pw() / std::f64::consts::TAU;

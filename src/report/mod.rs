@@ -4,8 +4,10 @@
 //! target, which replaces the target only once every file is written.
 
 pub mod bench_plot;
+pub mod calibration_files;
 pub mod fonts;
 pub mod output_dir;
+pub mod reproduction;
 pub mod run_files;
 pub mod style;
 pub mod sweep_files;

@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Regenerates everything under results/ that the README shows, from the shipped scenarios, on
+# the CPU backend (f64; calibration in f32). Run from the repository root. About 25 minutes on a
+# 2-core machine, 20 of them the calibration; pass --no-calibrate to keep the committed
+# calibration and scenarios (then about 3 minutes).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release --quiet
+fre=./target/release/fre
+if [[ "${1:-}" != "--no-calibrate" ]]; then
+  # Rewrites scenarios/baseline.json and scenarios/amended.json with the best fits.
+  "$fre" calibrate scenarios/calibration.json --backend cpu --write-baseline --quiet
+fi
+"$fre" run --backend cpu
+for s in gains source_sweep load_sweep regime_map design_space; do
+  "$fre" sweep "scenarios/$s.json" --backend cpu --quiet
+done
+"$fre" reproduce --backend cpu

@@ -1,0 +1,247 @@
+//! `fre calibrate [FILE]`: searches the open parameters of the paper's model (and of the
+//! amended model) against the paper's claims; writes `results/calibration/<model>/`, and with
+//! `--write-baseline` the best fits back into `scenarios/`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde_json::{Map, Value};
+
+use super::args::CalibrateArgs;
+use crate::backend::Backend;
+use crate::explore::calibrate::config::{Calibration, ModelSpace};
+use crate::explore::calibrate::evidence::{
+    conflicting_pair, most_met_together, score_front, tally,
+};
+use crate::explore::calibrate::loss::CLAIMS;
+use crate::explore::calibrate::{calibrate as run_calibration, Fit};
+use crate::model::Scenario;
+use crate::report::calibration_files::{best_fit, candidates_csv, front_csv, ClaimsFile};
+use crate::report::output_dir::StagedDir;
+
+/// How the baseline's description credits the calibration (replaced on every rewrite).
+const CALIBRATED_SENTENCE: &str = "Values the paper leaves open were calibrated by `fre calibrate`";
+
+/// The scenario the amended model's fit is written to, beside the baseline.
+pub const AMENDED_SCENARIO: &str = "amended.json";
+
+pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
+    let mut cal = Calibration::load(&args.file)?;
+    if let Some(n) = args.candidates {
+        cal.search.candidates = n;
+        cal.search
+            .check()
+            .map_err(|m| anyhow::anyhow!("--candidates: {m}"))?;
+    }
+    let e = &args.engine;
+    // As every command: f64 on the CPU unless asked (the precision `fre reproduce` judges in,
+    // so a knee or a threshold does not move between the fit and its verdict), f32 on the GPU.
+    let backend = Backend::select(e.backend, e.precision, e.adapter.as_deref())?;
+    let name = backend.describe();
+    let spaces: Vec<&ModelSpace> = cal
+        .models
+        .iter()
+        .filter(|m| args.model.as_deref().is_none_or(|w| w == m.model))
+        .collect();
+    if spaces.is_empty() {
+        bail!(
+            "--model {}: the calibration file has {}",
+            args.model.as_deref().unwrap_or(""),
+            cal.models
+                .iter()
+                .map(|m| m.model)
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    if !cal.held.is_empty() {
+        println!(
+            "held at the baseline's values (open, but no range): {}",
+            cal.held.join(", ")
+        );
+    }
+    let mut fits = Vec::new();
+    for space in spaces {
+        println!(
+            "calibrating the {} model: {} parameters, {} candidates × {} runs on {name}",
+            space.model,
+            space.ranges.len(),
+            cal.search.total(),
+            crate::explore::calibrate::experiments::RUNS_PER_CANDIDATE
+        );
+        let bar = progress_bar(cal.search.total(), args.quiet);
+        let fit = run_calibration(&cal, space, &backend, |done, _| {
+            bar.set_position(done as u64)
+        })?;
+        bar.finish_and_clear();
+        print_fit(&fit);
+        write_fit(&fit, &args.out, &name)?;
+        fits.push(fit);
+    }
+    if args.write_baseline {
+        for fit in &fits {
+            let path = write_scenario(&cal, fit)?;
+            println!("wrote the {} model's fit to {}", fit.model, path.display());
+        }
+    }
+    Ok(())
+}
+
+fn progress_bar(total: usize, quiet: bool) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(
+        Some(total as u64),
+        if quiet {
+            ProgressDrawTarget::hidden()
+        } else {
+            ProgressDrawTarget::stderr()
+        },
+    );
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:40} {human_pos}/{human_len} candidates, {eta} left",
+        )
+        .expect("static template"),
+    );
+    bar
+}
+
+fn print_fit(fit: &Fit) {
+    let m = fit.best_measures();
+    let scores = m.scores();
+    println!(
+        "  best of {} candidates ({} invalid, {} runs, {:.0} s): loss {:.3}, {} of {} claims met",
+        fit.evaluated.len(),
+        fit.invalid(),
+        fit.runs,
+        fit.wall_s,
+        m.loss(),
+        scores.iter().filter(|&&s| s == 0.0).count(),
+        scores.len()
+    );
+    for ((name, r), v) in fit.space.ranges.iter().zip(fit.values(fit.best)) {
+        println!("    {name:<14} {v:<12.5} (searched {} – {})", r.min, r.max);
+    }
+    for ((id, section, _), s) in CLAIMS.iter().zip(scores) {
+        println!(
+            "    {section:<5} {id:<14} {}",
+            if s == 0.0 {
+                "met".into()
+            } else {
+                format!("score {s:.2}")
+            }
+        );
+    }
+}
+
+fn write_fit(fit: &Fit, out: &Path, backend: &str) -> Result<()> {
+    let tallies = tally(fit);
+    let front = conflicting_pair(&tallies).map(|(a, b)| score_front(fit, a, b));
+    let staged = StagedDir::new(&out.join(fit.model))?;
+    let best = best_fit(fit, backend, most_met_together(fit));
+    staged.write("best.json", serde_json::to_string_pretty(&best)?.as_bytes())?;
+    let claims = ClaimsFile {
+        tallies: &tallies,
+        front: front.as_ref(),
+    };
+    staged.write(
+        "claims.json",
+        serde_json::to_string_pretty(&claims)?.as_bytes(),
+    )?;
+    if let Some(f) = &front {
+        staged.write("front.csv", front_csv(f).as_bytes())?;
+    }
+    staged.write("candidates.csv", candidates_csv(fit).as_bytes())?;
+    let dir = staged.commit()?;
+    println!("  wrote {}/", dir.display());
+    Ok(())
+}
+
+/// Writes the paper model's fit into the baseline itself, the amended model's into
+/// `amended.json` beside it (which extends the baseline); notes record each value's range.
+fn write_scenario(cal: &Calibration, fit: &Fit) -> Result<PathBuf> {
+    let path = if fit.model == "paper" {
+        cal.baseline_path.clone()
+    } else {
+        cal.baseline_path.with_file_name(AMENDED_SCENARIO)
+    };
+    let mut doc: Map<String, Value> = if fit.model == "paper" {
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?
+    } else {
+        let mut m = Map::new();
+        m.insert("name".into(), "amended".into());
+        m.insert("description".into(), Value::String(format!(
+            "The baseline with the amended model ({}), its open values calibrated by `fre calibrate` ({} candidates).",
+            fit.space.description, fit.evaluated.len()
+        )));
+        m.insert(
+            "extends".into(),
+            Value::String(
+                cal.baseline_path
+                    .file_name()
+                    .unwrap()
+                    .to_string_lossy()
+                    .into_owned(),
+            ),
+        );
+        m.insert("base".into(), Value::Object(Map::new()));
+        m.insert("notes".into(), Value::Object(Map::new()));
+        m
+    };
+    if fit.model == "paper" {
+        // The description's last sentence says where the open values came from.
+        let description = doc["description"].as_str().unwrap_or("").to_string();
+        let head = description
+            .find(CALIBRATED_SENTENCE)
+            .map_or(description.as_str(), |i| &description[..i])
+            .trim_end();
+        doc["description"] = Value::String(format!(
+            "{head} {CALIBRATED_SENTENCE} (scenarios/calibration.json, {} candidates; see notes).",
+            fit.evaluated.len()
+        ));
+    }
+    let calibration_file = Path::new(&cal.origin)
+        .file_name()
+        .map_or(cal.origin.clone(), |f| f.to_string_lossy().into_owned());
+    for ((name, r), v) in fit.space.ranges.iter().zip(fit.values(fit.best)) {
+        // Every digit: the knee of the gain grid and the regime thresholds can move with the
+        // fourth significant digit, and the scenario must give the verdicts the fit had.
+        doc["base"][name] = serde_json::json!(v);
+        let scale = if r.scale == crate::explore::calibrate::config::Scale::Log {
+            ", log"
+        } else {
+            ""
+        };
+        let prefix = if crate::explore::calibrate::config::MODEL_OPTIONS.contains(&name.as_str()) {
+            "amended model"
+        } else {
+            "open"
+        };
+        doc["notes"][name] = Value::String(format!(
+            "{prefix}. Calibrated by `fre calibrate` (scenarios/{calibration_file}, {} model: {} candidates, best loss {:.3}) over {} – {}{scale}. {}",
+            fit.model,
+            fit.evaluated.len(),
+            fit.evaluated[fit.best].loss,
+            r.min,
+            r.max,
+            r.why
+        ));
+    }
+    let text = serde_json::to_string_pretty(&doc)? + "\n";
+    // Written beside and renamed, so a failure leaves the old file; checked before it replaces it.
+    let staging = path.with_extension("json.partial");
+    std::fs::write(&staging, &text)
+        .with_context(|| format!("cannot write {}", staging.display()))?;
+    if let Err(e) = Scenario::load(&staging, &[]) {
+        let _ = std::fs::remove_file(&staging);
+        bail!(
+            "the fit does not make a valid scenario, {} left as it was: {e}",
+            path.display()
+        );
+    }
+    std::fs::rename(&staging, &path)
+        .with_context(|| format!("cannot replace {}", path.display()))?;
+    Ok(path)
+}

@@ -1,0 +1,390 @@
+//! The calibration loss: each claim of the paper measured on a candidate's records
+//! ([`ClaimMeasures`]), turned into a score that is zero when the claim holds within the
+//! tolerance `fre reproduce` uses and grows with the miss, in units of that tolerance
+//! ([`score`]). The loss is the sum of the scores, each capped at [`SCORE_CAP`] so that one
+//! claim the model cannot reach does not drown the others.
+//!
+//! | claim | measure | score |
+//! |---|---|---|
+//! | 10.1 speed | max \|ω − ω_target\| over the final quarter | (dev − 0.4)⁺ / 0.4 |
+//! | 10.1 f_EM 0–2 s | f_EM[0, T/4) | (\|f − 0.55\| − 0.05)⁺ / 0.05 |
+//! | 10.1 f_EM 2–5 s | f_EM[T/4, 5T/8) | (\|f − 0.28\| − 0.05)⁺ / 0.05 |
+//! | 10.1 walls | final-quarter mean wall temperature | (\|T − 420\| − 15)⁺ / 15 |
+//! | 10.1 core | final core temperature | (\|T − 480\| − 10)⁺ / 10 |
+//! | 10.2 collapse | lowest source that does not collapse | (\|T − 350\| − 25)⁺ / 25 |
+//! | 10.2 350–450 | share of points steady with f_EM > 0.40 | (0.8 − share)⁺ / 0.2 |
+//! | 10.2 > 450 | share of points steady with f_EM < 0.35 | (0.8 − share)⁺ / 0.2 |
+//! | 10.3 stall | stall boundary (midpoint of the bracketing loads) | (\|τ − 7.5\| − 0.5)⁺ / 0.5 |
+//! | 10.3 < 3 N m | summed decreases of η_load over 0.5–3 N m | Σ / 0.01 |
+//! | 10.3 3–6 N m | distance of the η_load peak from [3, 6]; f_EM range over 3–6 | d / 0.5 + (range − 0.05)⁺ / 0.05 |
+//! | 10.3 > 6 N m | f_EM rise from 6 N m to the last running load | (0.10 − rise)⁺ / 0.05 |
+//! | 10.4 knee | knee's (Kp, Kd) | (\|ΔKp\| − 0.2)⁺ / 0.2 + (\|ΔKd\| − 0.05)⁺ / 0.05 |
+//! | 6.4 | baseline regime and f_EM | [not steady] + (f − 0.35)⁺ / 0.05 |
+//! | 7.2 cap | slope's E_EM and ε_ω relative to proportional's | (E_s/E_p − 1)⁺ / 0.02 + (ε_s/ε_p − 1)⁺ / 0.02 |
+//!
+//! The contract's "without a cap the two distributions give the same motion" holds for every
+//! parameter set (MODEL.md), so it is not part of the loss; `fre reproduce` checks it.
+//!
+//! The 10.1 speed claim is about t ≥ 5 s; the records carry the speed range of the final
+//! quarter (t ≥ 6 s), so the loss measures that and `fre reproduce` checks the whole claim on
+//! a dense trace.
+
+use serde::Serialize;
+
+use super::experiments::{gain_grid, CandidateRuns, LOADS, SOURCE_TEMPERATURES};
+use crate::analysis::pareto::{knee, pareto_front, FrontPoint};
+use crate::model::analytic::collapse_source_temperature;
+use crate::model::{classify, Regime, RegimeThresholds, SummaryRecord};
+
+/// A claim missed by more than this many tolerances counts as this many.
+pub const SCORE_CAP: f64 = 4.0;
+
+/// Added to the loss for each claim with a non-zero score.
+pub const UNMET_PENALTY: f64 = 0.5;
+
+/// Values compared exactly (grid values, counts) get this much slack against rounding.
+const EPS: f64 = 1e-9;
+
+/// Every claim of the loss, in [`ClaimMeasures::scores`] order: (short id, section, statement).
+pub const CLAIMS: [(&str, &str, &str); 15] = [
+    (
+        "speed_band",
+        "10.1",
+        "speed within 0.4 rad/s of ω_target late in the run",
+    ),
+    ("f_em_start", "10.1", "f_EM ≈ 0.55 over 0–2 s"),
+    ("f_em_middle", "10.1", "f_EM ≈ 0.28 over 2–5 s"),
+    ("walls", "10.1", "walls settle near 420 °C"),
+    ("core", "10.1", "core settles near 480 °C"),
+    ("collapse", "10.2", "thermal collapse below ≈ 350 °C"),
+    ("source_mid", "10.2", "350–450 °C: steady, with f_EM > 0.40"),
+    (
+        "source_high",
+        "10.2",
+        "above 450 °C: steady, with f_EM < 0.35",
+    ),
+    ("stall", "10.3", "stall boundary at ≈ 7.5 N m"),
+    (
+        "eta_rising",
+        "10.3",
+        "below 3 N m, efficiency rises with load",
+    ),
+    ("eta_peak", "10.3", "3–6 N m: efficiency peaks, f_EM stable"),
+    ("f_em_rise", "10.3", "above 6 N m, f_EM rises sharply"),
+    (
+        "knee",
+        "10.4",
+        "the gain grid's Pareto knee near Kp = 0.8, Kd = 0.15",
+    ),
+    (
+        "recommended",
+        "6.4",
+        "recommended gains: steady with f_EM < 0.35",
+    ),
+    (
+        "capped_slope",
+        "7.2",
+        "with a per-coil cap, slope beats proportional",
+    ),
+];
+
+/// What one candidate's records say about each claim, in the claims' own units.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ClaimMeasures {
+    /// max |ω − ω_target| over the final quarter, rad/s.
+    pub speed_deviation: f64,
+    pub f_em_start: f64,
+    pub f_em_middle: f64,
+    /// °C.
+    pub t_wall_mean: f64,
+    pub t_core_final: f64,
+    /// Lowest swept source temperature that does not collapse, °C; below the grid, the
+    /// analytic collapse source (MODEL.md, settled walls at t_min) when that is lower.
+    pub lowest_alive_source: f64,
+    /// Shares of the 350–450 °C and ≥ 450 °C points meeting their claims, 0..1.
+    pub source_mid_share: f64,
+    pub source_high_share: f64,
+    /// Midpoint between the last running load and the first stalled one, N m (9.25 when
+    /// nothing stalls up to 9 N m, 0.25 when 0.5 N m already stalls).
+    pub stall_boundary: f64,
+    /// Sum of the decreases of η_load between neighbouring loads over 0.5–3 N m.
+    pub eta_decrease_below_3: f64,
+    /// Load of the η_load peak among running loads, N m.
+    pub eta_peak_load: f64,
+    /// max − min of f_EM over the 3–6 N m loads.
+    pub f_em_range_3_6: f64,
+    /// f_EM at the last running load minus f_EM at 6 N m.
+    pub f_em_rise_above_6: f64,
+    /// The gain grid's knee; NaN when the front is empty.
+    pub knee_kp: f64,
+    pub knee_kd: f64,
+    pub baseline_steady: bool,
+    pub baseline_f_em: f64,
+    /// E_EM and ε_ω of the capped slope run relative to the capped proportional run, minus 1.
+    pub capped_e_em_excess: f64,
+    pub capped_eps_excess: f64,
+}
+
+/// Measures every claim on one candidate's runs.
+pub fn measure(runs: &CandidateRuns, th: &RegimeThresholds) -> ClaimMeasures {
+    let b = runs.baseline;
+    let p = runs.baseline_params;
+    let target = p.omega_target;
+
+    let (src_rec, src_par) = runs.source;
+    let src_reg: Vec<Regime> = src_rec
+        .iter()
+        .zip(src_par)
+        .map(|(r, q)| classify(r, q, th))
+        .collect();
+    let lowest_alive_source = match src_reg.iter().position(|&g| g != Regime::ThermalCollapse) {
+        Some(0) => SOURCE_TEMPERATURES[0].min(collapse_source_temperature(&src_par[0])),
+        Some(i) => SOURCE_TEMPERATURES[i],
+        None => SOURCE_TEMPERATURES[SOURCE_TEMPERATURES.len() - 1] + 25.0,
+    };
+    let share = |lo: f64, hi: f64, ok: &dyn Fn(&SummaryRecord, Regime) -> bool| {
+        let idx: Vec<usize> = (0..SOURCE_TEMPERATURES.len())
+            .filter(|&i| SOURCE_TEMPERATURES[i] >= lo && SOURCE_TEMPERATURES[i] < hi)
+            .collect();
+        idx.iter().filter(|&&i| ok(&src_rec[i], src_reg[i])).count() as f64 / idx.len() as f64
+    };
+    let source_mid_share = share(350.0, 450.0, &|r, g| g == Regime::Steady && r.f_em() > 0.40);
+    let source_high_share = share(450.0, 701.0, &|r, g| g == Regime::Steady && r.f_em() < 0.35);
+
+    let (load_rec, load_par) = runs.load;
+    let stalled: Vec<bool> = load_rec
+        .iter()
+        .zip(load_par)
+        .map(|(r, q)| classify(r, q, th) == Regime::Stall)
+        .collect();
+    let stall_boundary = match stalled.iter().position(|&s| s) {
+        Some(0) => LOADS[0] / 2.0,
+        Some(i) => 0.5 * (LOADS[i - 1] + LOADS[i]),
+        None => LOADS[LOADS.len() - 1] + 0.25,
+    };
+    let eta: Vec<f64> = load_rec.iter().map(|r| r.eta_load()).collect();
+    let fem: Vec<f64> = load_rec.iter().map(|r| r.f_em()).collect();
+    let in_range =
+        |lo: f64, hi: f64| (0..LOADS.len()).filter(move |&i| LOADS[i] >= lo && LOADS[i] <= hi);
+    let below: Vec<usize> = in_range(0.5, 3.0).collect();
+    let eta_decrease_below_3 = below
+        .windows(2)
+        .map(|w| (eta[w[0]] - eta[w[1]]).max(0.0))
+        .sum();
+    let peak = (0..LOADS.len())
+        .filter(|&i| !stalled[i])
+        .max_by(|&a, &b| eta[a].total_cmp(&eta[b]));
+    let eta_peak_load = peak.map_or(0.0, |i| LOADS[i]);
+    let (lo, hi) = in_range(3.0, 6.0).fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), i| {
+        (l.min(fem[i]), h.max(fem[i]))
+    });
+    let i6 = LOADS.iter().position(|&t| t >= 6.0).unwrap();
+    let last_running = (0..LOADS.len()).rev().find(|&i| !stalled[i]).unwrap_or(i6);
+    let f_em_rise_above_6 = fem[last_running] - fem[i6];
+
+    let grid = gain_grid();
+    let points: Vec<FrontPoint> = runs
+        .gains
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.is_ok())
+        .map(|(index, r)| FrontPoint {
+            index,
+            e_ctrl: r.e_em,
+            eps_omega: r.eps_omega,
+        })
+        .collect();
+    let (knee_kp, knee_kd) =
+        knee(&pareto_front(&points)).map_or((f64::NAN, f64::NAN), |k| grid[k.index]);
+
+    let (s, q) = (runs.capped_slope, runs.capped_proportional);
+    ClaimMeasures {
+        speed_deviation: (b.omega_min - target)
+            .abs()
+            .max((b.omega_max - target).abs()),
+        f_em_start: b.f_em_window(0),
+        f_em_middle: b.f_em_window(1),
+        t_wall_mean: b.t_wall_mean,
+        t_core_final: b.t_core_final,
+        lowest_alive_source,
+        source_mid_share,
+        source_high_share,
+        stall_boundary,
+        eta_decrease_below_3,
+        eta_peak_load,
+        f_em_range_3_6: hi - lo,
+        f_em_rise_above_6,
+        knee_kp,
+        knee_kd,
+        baseline_steady: classify(b, p, th) == Regime::Steady,
+        baseline_f_em: b.f_em(),
+        capped_e_em_excess: s.e_em / q.e_em - 1.0,
+        capped_eps_excess: s.eps_omega / q.eps_omega - 1.0,
+    }
+}
+
+/// `(x − limit)⁺ / scale`: how far past an upper limit, in units of `scale`.
+fn above(x: f64, limit: f64, scale: f64) -> f64 {
+    let miss = x - limit;
+    // `f64::max` would turn a NaN (a failed run's measure) into 0, a met claim.
+    if miss.is_nan() {
+        f64::NAN
+    } else if miss <= EPS {
+        0.0
+    } else {
+        miss / scale
+    }
+}
+
+/// How far outside `target ± tol`, in tolerances.
+fn outside(x: f64, target: f64, tol: f64) -> f64 {
+    above((x - target).abs(), tol, tol)
+}
+
+impl ClaimMeasures {
+    /// The score of every claim, in [`CLAIMS`] order: 0 when it holds, else the miss in
+    /// tolerances. A NaN measure (a failed run) scores [`SCORE_CAP`].
+    pub fn scores(&self) -> [f64; 15] {
+        let m = self;
+        let peak_distance = (3.0 - m.eta_peak_load).max(m.eta_peak_load - 6.0).max(0.0);
+        let raw = [
+            above(m.speed_deviation, 0.4, 0.4),
+            outside(m.f_em_start, 0.55, 0.05),
+            outside(m.f_em_middle, 0.28, 0.05),
+            outside(m.t_wall_mean, 420.0, 15.0),
+            outside(m.t_core_final, 480.0, 10.0),
+            outside(m.lowest_alive_source, 350.0, 25.0),
+            above(0.8, m.source_mid_share, 0.2),
+            above(0.8, m.source_high_share, 0.2),
+            outside(m.stall_boundary, 7.5, 0.5),
+            m.eta_decrease_below_3 / 0.01,
+            above(peak_distance, 0.0, 0.5) + above(m.f_em_range_3_6, 0.05, 0.05),
+            above(0.10, m.f_em_rise_above_6, 0.05),
+            above((m.knee_kp - 0.8).abs(), 0.2, 0.2) + above((m.knee_kd - 0.15).abs(), 0.05, 0.05),
+            f64::from(u8::from(!m.baseline_steady)) + above(m.baseline_f_em, 0.35, 0.05),
+            above(m.capped_e_em_excess, 0.0, 0.02) + above(m.capped_eps_excess, 0.0, 0.02),
+        ];
+        raw.map(|s| if s.is_nan() { SCORE_CAP } else { s })
+    }
+
+    /// Σ min(score, SCORE_CAP) + UNMET_PENALTY per missed claim.
+    pub fn loss(&self) -> f64 {
+        self.scores()
+            .iter()
+            .map(|&s| s.min(SCORE_CAP) + if s > 0.0 { UNMET_PENALTY } else { 0.0 })
+            .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A synthetic candidate that meets every claim at its stated value.
+    fn perfect() -> ClaimMeasures {
+        ClaimMeasures {
+            speed_deviation: 0.2,
+            f_em_start: 0.55,
+            f_em_middle: 0.28,
+            t_wall_mean: 420.0,
+            t_core_final: 480.0,
+            lowest_alive_source: 350.0,
+            source_mid_share: 1.0,
+            source_high_share: 1.0,
+            stall_boundary: 7.5,
+            eta_decrease_below_3: 0.0,
+            eta_peak_load: 4.5,
+            f_em_range_3_6: 0.01,
+            f_em_rise_above_6: 0.2,
+            knee_kp: 0.8,
+            knee_kd: 0.15,
+            baseline_steady: true,
+            baseline_f_em: 0.28,
+            capped_e_em_excess: -0.05,
+            capped_eps_excess: -0.01,
+        }
+    }
+
+    #[test]
+    fn a_candidate_meeting_every_claim_scores_zero() {
+        assert_eq!(perfect().scores(), [0.0; 15]);
+        assert_eq!(perfect().loss(), 0.0);
+        // At the edge of every tolerance it still scores zero.
+        let edge = ClaimMeasures {
+            speed_deviation: 0.4,
+            f_em_start: 0.60,
+            f_em_middle: 0.23,
+            t_wall_mean: 435.0,
+            t_core_final: 470.0,
+            lowest_alive_source: 375.0,
+            source_mid_share: 0.8,
+            stall_boundary: 7.0,
+            eta_peak_load: 6.0,
+            f_em_range_3_6: 0.05,
+            f_em_rise_above_6: 0.10,
+            knee_kp: 1.0,
+            knee_kd: 0.2,
+            baseline_f_em: 0.35,
+            capped_e_em_excess: 0.0,
+            ..perfect()
+        };
+        assert_eq!(edge.loss(), 0.0, "{:?}", edge.scores());
+    }
+
+    /// Missing one claim by more and more raises exactly that claim's score, steadily, and the
+    /// loss with it up to the cap.
+    #[test]
+    fn the_loss_grows_as_a_claim_is_missed() {
+        type Miss = fn(&mut ClaimMeasures, f64);
+        let misses: [(usize, Miss); 15] = [
+            (0, |m, d| m.speed_deviation = 0.4 + d),
+            (1, |m, d| m.f_em_start = 0.60 + d),
+            (2, |m, d| m.f_em_middle = 0.23 - d),
+            (3, |m, d| m.t_wall_mean = 435.0 + 100.0 * d),
+            (4, |m, d| m.t_core_final = 470.0 - 100.0 * d),
+            (5, |m, d| m.lowest_alive_source = 325.0 - 100.0 * d),
+            (6, |m, d| m.source_mid_share = 0.8 - d),
+            (7, |m, d| m.source_high_share = 0.8 - d),
+            (8, |m, d| m.stall_boundary = 8.0 + 5.0 * d),
+            (9, |m, d| m.eta_decrease_below_3 = 0.1 * d),
+            (10, |m, d| m.f_em_range_3_6 = 0.05 + d),
+            (11, |m, d| m.f_em_rise_above_6 = 0.1 - d),
+            (12, |m, d| m.knee_kd = 0.2 + d),
+            (13, |m, d| m.baseline_f_em = 0.35 + d),
+            (14, |m, d| m.capped_eps_excess = d),
+        ];
+        for (claim, miss) in misses {
+            let mut last = 0.0;
+            for step in 1..=8 {
+                let mut m = perfect();
+                miss(&mut m, 0.02 * step as f64);
+                let scores = m.scores();
+                for (i, s) in scores.iter().enumerate() {
+                    if i == claim {
+                        assert!(*s > last, "{}: {s} after {last}", CLAIMS[claim].0);
+                    } else {
+                        assert_eq!(*s, 0.0, "{} moved {}", CLAIMS[claim].0, CLAIMS[i].0);
+                    }
+                }
+                assert_eq!(m.loss(), scores[claim].min(SCORE_CAP) + UNMET_PENALTY);
+                last = scores[claim];
+            }
+        }
+        // A regime miss and a failed run count too.
+        let unsteady = ClaimMeasures {
+            baseline_steady: false,
+            ..perfect()
+        };
+        assert_eq!(unsteady.scores()[13], 1.0);
+        let failed = ClaimMeasures {
+            knee_kp: f64::NAN,
+            ..perfect()
+        };
+        assert_eq!(failed.loss(), SCORE_CAP + UNMET_PENALTY);
+        let far = ClaimMeasures {
+            t_wall_mean: 1000.0,
+            ..perfect()
+        };
+        assert_eq!(far.loss(), SCORE_CAP + UNMET_PENALTY);
+    }
+}

@@ -1,0 +1,137 @@
+//! `fre calibrate`: finds the baseline's open parameters (those the paper leaves open) by
+//! scoring thousands of candidates against the paper's claims, every candidate's experiments
+//! run as one batched ensemble.
+//!
+//! - [`config`]: the calibration file, its ranges and search plan.
+//! - [`experiments`]: the runs one candidate needs (baseline, source and load sweeps, gain
+//!   grid, capped distributions).
+//! - [`loss`]: each claim measured on those records and scored.
+//! - [`search`]: a Sobol first stage, then refinement around the best.
+
+pub mod config;
+pub mod evidence;
+pub mod experiments;
+pub mod loss;
+pub mod search;
+
+use std::time::Instant;
+
+use self::config::{Calibration, ModelSpace};
+use self::experiments::{experiment_params, CandidateRuns, RUNS_PER_CANDIDATE};
+use self::loss::{measure, ClaimMeasures};
+use self::search::{best_index, search, Evaluated};
+use crate::backend::Backend;
+use crate::gpu::GpuError;
+use crate::model::{validate, Params};
+
+/// Candidates integrated together: ~100 runs each, so a batch is ~50 000 instances.
+pub const CANDIDATES_PER_BATCH: usize = 500;
+
+/// One model's calibration: every candidate, its measures, and the best.
+pub struct Fit {
+    pub model: &'static str,
+    pub space: ModelSpace,
+    pub evaluated: Vec<Evaluated>,
+    /// Parallel to `evaluated`; None where the candidate failed validation (a range corner
+    /// that cannot be integrated stably) and was not run.
+    pub measures: Vec<Option<ClaimMeasures>>,
+    pub best: usize,
+    pub best_params: Params,
+    pub runs: usize,
+    pub wall_s: f64,
+}
+
+impl Fit {
+    pub fn best_measures(&self) -> &ClaimMeasures {
+        self.measures[self.best]
+            .as_ref()
+            .expect("the best candidate was run")
+    }
+
+    /// Searched parameter values of candidate `i`.
+    pub fn values(&self, i: usize) -> Vec<f64> {
+        self.space
+            .ranges
+            .iter()
+            .zip(&self.evaluated[i].unit)
+            .map(|((_, r), &u)| r.at(u))
+            .collect()
+    }
+
+    pub fn invalid(&self) -> usize {
+        self.measures.iter().filter(|m| m.is_none()).count()
+    }
+}
+
+/// Measures a batch of candidates: every valid candidate's experiments in one ensemble.
+pub fn measure_candidates(
+    candidates: &[Params],
+    cal: &Calibration,
+    backend: &Backend,
+) -> Result<Vec<Option<ClaimMeasures>>, GpuError> {
+    let runnable: Vec<Option<Vec<Params>>> = candidates
+        .iter()
+        .map(|c| {
+            let runs = experiment_params(c);
+            runs.iter().all(|p| validate(p).is_ok()).then_some(runs)
+        })
+        .collect();
+    let flat: Vec<Params> = runnable.iter().flatten().flatten().cloned().collect();
+    let records = backend.run(&flat)?;
+    let mut next = 0;
+    Ok(runnable
+        .iter()
+        .map(|runs| {
+            let runs = runs.as_ref()?;
+            let span = next..next + RUNS_PER_CANDIDATE;
+            next += RUNS_PER_CANDIDATE;
+            let split = CandidateRuns::split(&records[span], runs);
+            Some(measure(&split, &cal.baseline.regimes))
+        })
+        .collect())
+}
+
+/// Calibrates one model space; `progress(done, total)` after each batch.
+pub fn calibrate(
+    cal: &Calibration,
+    space: &ModelSpace,
+    backend: &Backend,
+    progress: impl FnMut(usize, usize),
+) -> Result<Fit, GpuError> {
+    let start = Instant::now();
+    let base = &cal.baseline.params;
+    let mut measures: Vec<Option<ClaimMeasures>> = Vec::new();
+    let evaluated = search(
+        space.ranges.len(),
+        &cal.search,
+        CANDIDATES_PER_BATCH,
+        |batch| {
+            let params: Vec<Params> = batch.iter().map(|u| space.candidate(base, u)).collect();
+            let m = measure_candidates(&params, cal, backend)?;
+            let losses = m
+                .iter()
+                .map(|m| m.as_ref().map_or(f64::INFINITY, |m| m.loss()))
+                .collect();
+            measures.extend(m);
+            Ok(losses)
+        },
+        progress,
+    )?;
+    let best = best_index(&evaluated).ok_or_else(|| GpuError::Validation {
+        context: format!("calibration of the {} model", space.model),
+        message: "no candidate in the ranges could be integrated (every one failed validation)"
+            .into(),
+    })?;
+    let best_params = space.candidate(base, &evaluated[best].unit);
+    let runs = measures.iter().flatten().count() * RUNS_PER_CANDIDATE;
+    Ok(Fit {
+        model: space.model,
+        space: space.clone(),
+        evaluated,
+        measures,
+        best,
+        best_params,
+        runs,
+        wall_s: start.elapsed().as_secs_f64(),
+    })
+}

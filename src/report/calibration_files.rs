@@ -1,0 +1,143 @@
+//! The files of `fre calibrate`, per model under `results/calibration/<model>/`: `best.json`
+//! (the best candidate, its claims' measures and scores), `claims.json` (each claim across all
+//! candidates), `front.csv` (two conflicting claims' score front) and `candidates.csv` (every
+//! candidate, git-ignored).
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use serde::Serialize;
+
+use crate::explore::calibrate::config::{Range, Scale};
+use crate::explore::calibrate::evidence::{ClaimTally, ScoreFront};
+use crate::explore::calibrate::loss::{ClaimMeasures, CLAIMS};
+use crate::explore::calibrate::Fit;
+
+#[derive(Serialize)]
+pub struct ClaimScore {
+    pub id: &'static str,
+    pub section: &'static str,
+    pub statement: &'static str,
+    pub score: f64,
+    pub met: bool,
+}
+
+#[derive(Serialize)]
+pub struct SearchedParam<'a> {
+    pub value: f64,
+    pub min: f64,
+    pub max: f64,
+    pub scale: Scale,
+    pub why: &'a str,
+}
+
+/// `best.json`.
+#[derive(Serialize)]
+pub struct BestFit<'a> {
+    pub model: &'a str,
+    pub description: &'a str,
+    pub backend: &'a str,
+    pub loss: f64,
+    pub claims_met: usize,
+    pub claims: Vec<ClaimScore>,
+    pub measures: &'a ClaimMeasures,
+    pub params: BTreeMap<&'a str, SearchedParam<'a>>,
+    pub candidates: usize,
+    pub invalid_candidates: usize,
+    pub runs: usize,
+    pub wall_s: f64,
+    pub most_claims_met_by_one_candidate: usize,
+}
+
+pub fn best_fit<'a>(fit: &'a Fit, backend: &'a str, most_met: usize) -> BestFit<'a> {
+    let m = fit.best_measures();
+    let scores = m.scores();
+    let values = fit.values(fit.best);
+    BestFit {
+        model: fit.model,
+        description: &fit.space.description,
+        backend,
+        loss: m.loss(),
+        claims_met: scores.iter().filter(|&&s| s == 0.0).count(),
+        claims: CLAIMS
+            .iter()
+            .zip(scores)
+            .map(|(&(id, section, statement), score)| ClaimScore {
+                id,
+                section,
+                statement,
+                score,
+                met: score == 0.0,
+            })
+            .collect(),
+        measures: m,
+        params: fit
+            .space
+            .ranges
+            .iter()
+            .zip(values)
+            .map(|((name, r), value): (&(String, Range), f64)| {
+                (
+                    name.as_str(),
+                    SearchedParam {
+                        value,
+                        min: r.min,
+                        max: r.max,
+                        scale: r.scale,
+                        why: &r.why,
+                    },
+                )
+            })
+            .collect(),
+        candidates: fit.evaluated.len(),
+        invalid_candidates: fit.invalid(),
+        runs: fit.runs,
+        wall_s: fit.wall_s,
+        most_claims_met_by_one_candidate: most_met,
+    }
+}
+
+/// `claims.json`: the tallies and the score front.
+#[derive(Serialize)]
+pub struct ClaimsFile<'a> {
+    pub tallies: &'a [ClaimTally],
+    pub front: Option<&'a ScoreFront>,
+}
+
+/// `candidates.csv`: stage, loss, searched values, then every claim's score.
+pub fn candidates_csv(fit: &Fit) -> String {
+    let mut out = String::from("candidate,stage,loss");
+    for (name, _) in &fit.space.ranges {
+        let _ = write!(out, ",{name}");
+    }
+    for (id, _, _) in CLAIMS {
+        let _ = write!(out, ",score_{id}");
+    }
+    out.push('\n');
+    for (i, e) in fit.evaluated.iter().enumerate() {
+        let _ = write!(out, "{i},{},{}", e.stage, e.loss);
+        for v in fit.values(i) {
+            let _ = write!(out, ",{v}");
+        }
+        match &fit.measures[i] {
+            Some(m) => m.scores().iter().for_each(|s| {
+                let _ = write!(out, ",{s}");
+            }),
+            None => out.push_str(&",".repeat(CLAIMS.len())),
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// `front.csv`.
+pub fn front_csv(front: &ScoreFront) -> String {
+    let mut out = format!(
+        "candidate,score_{},score_{}\n",
+        front.claims[0], front.claims[1]
+    );
+    for (a, b, i) in &front.points {
+        let _ = writeln!(out, "{i},{a},{b}");
+    }
+    out
+}

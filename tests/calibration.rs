@@ -1,0 +1,199 @@
+//! `fre calibrate`: the calibration file's checks, and a small calibration end to end through
+//! the real binary (its best candidate really is the lowest loss, and `--write-baseline`
+//! writes scenarios that load and hold the best values).
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::repo_path;
+use fre::explore::calibrate::config::Calibration;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("fre-calibration-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(
+        repo_path("scenarios/baseline.json"),
+        dir.join("baseline.json"),
+    )
+    .unwrap();
+    dir
+}
+
+/// A calibration file over two open parameters (plus the amended model's filter).
+fn calibration_text(ranges: &str, candidates: usize) -> String {
+    format!(
+        r#"{{
+  "name": "tiny",
+  "baseline": "baseline.json",
+  "search": {{ "candidates": {candidates}, "rounds": 1, "per_round": 4, "elites": 2, "shrink": 0.3 }},
+  "ranges": {{ {ranges} }},
+  "amended": {{ "description": "filtered derivative", "ranges": {{ "kd_filter_tau": {{ "min": 0.01, "max": 0.3, "scale": "log" }} }} }}
+}}"#
+    )
+}
+
+const TWO_RANGES: &str = r#""a_vane": { "min": 5e-5, "max": 1e-4, "scale": "log" }, "tau_em_max": { "min": 4, "max": 9 }"#;
+
+fn load(dir: &Path, text: &str) -> Result<Calibration, String> {
+    let path = dir.join("calibration.json");
+    std::fs::write(&path, text).unwrap();
+    Calibration::load(&path).map_err(|e| e.to_string())
+}
+
+#[test]
+fn bad_calibration_files_are_refused_with_the_field_named() {
+    let dir = scratch("bad");
+    let cases = [
+        (
+            calibration_text(TWO_RANGES, 8).replace("\"rounds\"", "\"rouns\""),
+            "rouns",
+        ),
+        (
+            calibration_text(r#""inertia": { "min": 0.5, "max": 1 }"#, 8),
+            "ranges.inertia",
+        ),
+        (
+            calibration_text(r#""a_vane": { "min": 1e-4, "max": 5e-5 }"#, 8),
+            "min < max",
+        ),
+        (
+            calibration_text(r#""k_cw": { "min": 0, "max": 5, "scale": "log" }"#, 8),
+            "log range",
+        ),
+        (
+            calibration_text(r#""a_vain": { "min": 1, "max": 2 }"#, 8),
+            "a_vain",
+        ),
+        (calibration_text(TWO_RANGES, 0), "candidates"),
+        (
+            calibration_text(r#""kd_filter_tau": { "min": 0.01, "max": 0.1 }"#, 8),
+            "kd_filter_tau",
+        ),
+    ];
+    for (text, needle) in cases {
+        let err = load(&dir, &text).expect_err(needle);
+        assert!(err.contains(needle), "{needle:?} not in {err:?}");
+    }
+    let ok = load(&dir, &calibration_text(TWO_RANGES, 8)).unwrap();
+    assert_eq!(ok.models.len(), 2);
+    assert_eq!(ok.models[1].ranges.len(), 3);
+    // Every other open parameter is reported as held.
+    assert!(ok.held.contains(&"k_cw".to_string()) && !ok.held.contains(&"a_vane".to_string()));
+}
+
+#[test]
+fn a_small_calibration_end_to_end() {
+    let dir = scratch("e2e");
+    std::fs::write(
+        dir.join("calibration.json"),
+        calibration_text(TWO_RANGES, 8),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let output = Command::new(env!("CARGO_BIN_EXE_fre"))
+        .current_dir(&dir)
+        .args([
+            "calibrate",
+            "calibration.json",
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--write-baseline",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    for model in ["paper", "amended"] {
+        let best: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(model).join("best.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(best["candidates"], 12);
+        let csv = std::fs::read_to_string(out.join(model).join("candidates.csv")).unwrap();
+        let losses: Vec<f64> = csv
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(2).unwrap().parse().unwrap())
+            .collect();
+        assert_eq!(losses.len(), 12);
+        let lowest = losses.iter().cloned().fold(f64::INFINITY, f64::min);
+        assert_eq!(best["loss"].as_f64().unwrap(), lowest);
+        // The per-claim scores add up to the loss (each capped at 4, plus 0.5 per missed claim).
+        let sum: f64 = best["claims"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c["score"].as_f64().unwrap())
+            .map(|s| s.min(4.0) + if s > 0.0 { 0.5 } else { 0.0 })
+            .sum();
+        assert!((sum - lowest).abs() < 1e-9, "{sum} vs {lowest}");
+        let a = best["params"]["a_vane"]["value"].as_f64().unwrap();
+        assert!((5e-5..=1e-4).contains(&a), "{a}");
+    }
+    // The written scenarios load, carry the best values to four digits, and keep the notes.
+    let baseline = fre::model::Scenario::load(&dir.join("baseline.json"), &[]).unwrap();
+    let best: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("paper/best.json")).unwrap())
+            .unwrap();
+    let want = best["params"]["tau_em_max"]["value"].as_f64().unwrap();
+    assert!((baseline.params.tau_em_max - want).abs() <= 1e-3 * want);
+    assert!(baseline.notes["tau_em_max"].starts_with("open. Calibrated"));
+    assert_eq!(baseline.notes["kp"], "paper 10.1");
+    let amended = fre::model::Scenario::load(&dir.join("amended.json"), &[]).unwrap();
+    assert!(amended.params.kd_filter_tau >= 0.01 && amended.params.kd_filter_tau <= 0.3);
+    assert_eq!(baseline.params.kd_filter_tau, 0.0);
+}
+
+/// One candidate's claim measures on `backend`, through the same experiments and measure the
+/// calibration uses.
+fn measures_on(backend: common::Backend) -> fre::explore::calibrate::loss::ClaimMeasures {
+    use fre::explore::calibrate::experiments::{experiment_params, CandidateRuns};
+    let sc = common::scenario("scenarios/baseline.json");
+    let params = experiment_params(&sc.params);
+    let records = backend.run(&params);
+    fre::explore::calibrate::loss::measure(&CandidateRuns::split(&records, &params), &sc.regimes)
+}
+
+// The calibration runs on any backend: the continuous measures of the shipped baseline agree
+// with the f64 reference to f32 accuracy (the discrete ones, a knee or a regime share, may step
+// where a run sits on a threshold, so they are not compared).
+for_each_backend!(
+    claim_measures_agree_across_backends,
+    |backend: common::Backend| {
+        let reference = measures_on(common::Backend::CpuF64);
+        let m = measures_on(backend);
+        let pairs = [
+            // The EM side is a clamped, switching signal: f32 rounding moves it by up to ~2e-3
+            // (tests/gpu_backend.rs), so its shares get 5e-3.
+            ("f_em_start", m.f_em_start, reference.f_em_start, 5e-3),
+            ("f_em_middle", m.f_em_middle, reference.f_em_middle, 5e-3),
+            // f32 temperatures near 400 °C, stepped by ~1e-3 °C a step, drift ~0.1 °C over 8000 steps.
+            ("t_wall_mean", m.t_wall_mean, reference.t_wall_mean, 5e-4),
+            ("t_core_final", m.t_core_final, reference.t_core_final, 5e-4),
+            (
+                "baseline_f_em",
+                m.baseline_f_em,
+                reference.baseline_f_em,
+                5e-3,
+            ),
+            (
+                "speed_deviation",
+                m.speed_deviation,
+                reference.speed_deviation,
+                2e-2,
+            ),
+        ];
+        for (name, got, want, tol) in pairs {
+            assert!(
+                common::rel_diff(got, want) <= tol,
+                "{backend:?} {name}: {got} vs f64 {want} (rel tol {tol})"
+            );
+        }
+    }
+);
