@@ -9,6 +9,8 @@
 
 use serde::Serialize;
 
+use crate::model::SummaryRecord;
+
 /// A candidate: its two objectives and its index in the sweep.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct FrontPoint {
@@ -17,6 +19,22 @@ pub struct FrontPoint {
     pub e_ctrl: f64,
     /// ε_ω, rad/s.
     pub eps_omega: f64,
+}
+
+impl FrontPoint {
+    /// The objectives of every record that ran to the end, indexed from `first_index`.
+    pub fn of_records(records: &[SummaryRecord], first_index: usize) -> Vec<FrontPoint> {
+        records
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.is_ok())
+            .map(|(k, r)| FrontPoint {
+                index: first_index + k,
+                e_ctrl: r.e_em,
+                eps_omega: r.eps_omega,
+            })
+            .collect()
+    }
 }
 
 /// The non-dominated subset of `points`, sorted by increasing E_ctrl (then ε_ω, then index).

@@ -12,12 +12,13 @@ use super::args::CalibrateArgs;
 use crate::backend::Backend;
 use crate::explore::calibrate::config::{Calibration, ModelSpace};
 use crate::explore::calibrate::evidence::{
-    conflicting_pair, most_met_together, score_front, tally,
+    conflicting_pair, most_met_together, pair_scores, score_front, tally,
 };
 use crate::explore::calibrate::loss::CLAIMS;
 use crate::explore::calibrate::{calibrate as run_calibration, Fit};
 use crate::model::Scenario;
 use crate::report::calibration_files::{best_fit, candidates_csv, front_csv, ClaimsFile};
+use crate::report::calibration_plot::draw_score_front;
 use crate::report::output_dir::StagedDir;
 
 /// How the baseline's description credits the calibration (replaced on every rewrite).
@@ -82,7 +83,11 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
     if args.write_baseline {
         for fit in &fits {
             let path = write_scenario(&cal, fit)?;
-            println!("wrote the {} model's fit to {}", fit.model, path.display());
+            println!(
+                "wrote the {} model's fit to {}",
+                fit.space.model,
+                path.display()
+            );
         }
     }
     Ok(())
@@ -136,8 +141,27 @@ fn print_fit(fit: &Fit) {
 
 fn write_fit(fit: &Fit, out: &Path, backend: &str) -> Result<()> {
     let tallies = tally(fit);
-    let front = conflicting_pair(&tallies).map(|(a, b)| score_front(fit, a, b));
-    let staged = StagedDir::new(&out.join(fit.model))?;
+    let pair = conflicting_pair(&tallies);
+    let front = pair.map(|(a, b)| score_front(fit, a, b));
+    let staged = StagedDir::new(&out.join(fit.space.model))?;
+    if let (Some((a, b)), Some(f)) = (pair, &front) {
+        let scores: Vec<(f64, f64)> = pair_scores(fit, a, b)
+            .iter()
+            .map(|&(x, y, _)| (x, y))
+            .collect();
+        draw_score_front(
+            &staged.file("front.png"),
+            &scores,
+            f,
+            &format!(
+                "{} model: {} vs {} over {} candidates",
+                fit.space.model,
+                f.claims[0],
+                f.claims[1],
+                scores.len()
+            ),
+        )?;
+    }
     let best = best_fit(fit, backend, most_met_together(fit));
     staged.write("best.json", serde_json::to_string_pretty(&best)?.as_bytes())?;
     let claims = ClaimsFile {
@@ -160,12 +184,12 @@ fn write_fit(fit: &Fit, out: &Path, backend: &str) -> Result<()> {
 /// Writes the paper model's fit into the baseline itself, the amended model's into
 /// `amended.json` beside it (which extends the baseline); notes record each value's range.
 fn write_scenario(cal: &Calibration, fit: &Fit) -> Result<PathBuf> {
-    let path = if fit.model == "paper" {
+    let path = if fit.space.model == "paper" {
         cal.baseline_path.clone()
     } else {
         cal.baseline_path.with_file_name(AMENDED_SCENARIO)
     };
-    let mut doc: Map<String, Value> = if fit.model == "paper" {
+    let mut doc: Map<String, Value> = if fit.space.model == "paper" {
         let text = std::fs::read_to_string(&path)
             .with_context(|| format!("cannot read {}", path.display()))?;
         serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?
@@ -190,7 +214,7 @@ fn write_scenario(cal: &Calibration, fit: &Fit) -> Result<PathBuf> {
         m.insert("notes".into(), Value::Object(Map::new()));
         m
     };
-    if fit.model == "paper" {
+    if fit.space.model == "paper" {
         // The description's last sentence says where the open values came from.
         let description = doc["description"].as_str().unwrap_or("").to_string();
         let head = description
@@ -221,7 +245,7 @@ fn write_scenario(cal: &Calibration, fit: &Fit) -> Result<PathBuf> {
         };
         doc["notes"][name] = Value::String(format!(
             "{prefix}. Calibrated by `fre calibrate` (scenarios/{calibration_file}, {} model: {} candidates, best loss {:.3}) over {} – {}{scale}. {}",
-            fit.model,
+            fit.space.model,
             fit.evaluated.len(),
             fit.evaluated[fit.best].loss,
             r.min,

@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use super::boundaries::find_boundaries;
-use super::calibrate::experiments::COIL_CAP_FRACTION;
+use super::calibrate::experiments::{gain_axes, COIL_CAP_FRACTION};
 use super::sweep::{Axis, Sweep};
 use crate::analysis::pareto::{knee, pareto_front, FrontPoint};
 use crate::backend::Backend;
@@ -368,25 +368,10 @@ pub fn evaluate_claims(
     });
 
     // 10.4: the 9 × 8 gain grid's knee.
-    let gains = sweep_of(
-        base,
-        vec![
-            axis("kp", steps(0.2, 1.8, 0.2)),
-            axis("kd", steps(0.0, 0.35, 0.05)),
-        ],
-    );
+    let (kp_values, kd_values) = gain_axes();
+    let gains = sweep_of(base, vec![axis("kp", kp_values), axis("kd", kd_values)]);
     let (gain_rec, _) = run_grid(&gains, th, backend)?;
-    let points: Vec<FrontPoint> = gain_rec
-        .iter()
-        .enumerate()
-        .filter(|(_, r)| r.is_ok())
-        .map(|(index, r)| FrontPoint {
-            index,
-            e_ctrl: r.e_em,
-            eps_omega: r.eps_omega,
-        })
-        .collect();
-    let front = pareto_front(&points);
+    let front = pareto_front(&FrontPoint::of_records(&gain_rec, 0));
     let k = knee(&front).map(|k| gains.values(k.index));
     claims.push(Claim {
         id: "knee",

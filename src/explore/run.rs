@@ -95,17 +95,7 @@ pub fn run_sweep(
             .zip(&params)
             .map(|(r, p)| classify(r, p, thresholds))
             .collect();
-        let points: Vec<FrontPoint> = records
-            .iter()
-            .enumerate()
-            .filter(|(_, r)| r.is_ok())
-            .map(|(k, r)| FrontPoint {
-                index: start + k,
-                e_ctrl: r.e_em,
-                eps_omega: r.eps_omega,
-            })
-            .collect();
-        front.add(&points);
+        front.add(&FrontPoint::of_records(&records, start));
         objectives.extend(records.iter().map(|r| (r.e_em as f32, r.eps_omega as f32)));
         if one_axis {
             curve.extend(

@@ -54,7 +54,7 @@ pub fn best_fit<'a>(fit: &'a Fit, backend: &'a str, most_met: usize) -> BestFit<
     let scores = m.scores();
     let values = fit.values(fit.best);
     BestFit {
-        model: fit.model,
+        model: fit.space.model,
         description: &fit.space.description,
         backend,
         loss: m.loss(),

@@ -5,6 +5,7 @@
 
 pub mod bench_plot;
 pub mod calibration_files;
+pub mod calibration_plot;
 pub mod fonts;
 pub mod output_dir;
 pub mod reproduction;

@@ -147,9 +147,11 @@ pub fn report_markdown(models: &[ModelReport], backend: &str) -> String {
                     .unwrap_or_default();
                 let _ = writeln!(
                     out,
-                    "\nThe calibration's front of the {a} and {b} scores (0 = met; results/calibration/{}/front.csv): {}.",
+                    "\nThe calibration's front of the {a} and {b} scores (0 = met; results/calibration/{}/front.csv): {}.\n\n![{a} vs {b} scores of every candidate, {} model](../calibration/{}/front.png)",
                     m.model,
-                    pts.join(", ")
+                    pts.join(", "),
+                    m.model,
+                    m.model
                 );
             }
         }
@@ -199,7 +201,7 @@ fn side_by_side(models: &[ModelReport]) -> String {
             m.claims.len()
         );
     }
-    out.push_str("\n\nThe calibrated values (a value outside a model's ranges is held at the baseline's):\n\n| parameter | searched range |");
+    out.push_str("\n\nThe calibrated values (— : not searched in that model; the paper's model keeps kd_filter_tau = 0, the raw derivative):\n\n| parameter | searched range |");
     for m in models {
         let _ = write!(out, " {} |", m.title);
     }

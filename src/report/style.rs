@@ -2,17 +2,39 @@
 //! that the figures read alike and the plotting files hold only what each figure shows.
 
 use std::ops::Range;
+use std::path::Path;
 
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::fonts::FAMILY;
+use super::fonts::{ensure_registered, FAMILY};
+use super::ReportError;
 
 /// Font sizes, px, at the plots' 1400–1600 px widths: legible without a magnifier.
 pub const TITLE_SIZE: u32 = 30;
 pub const LABEL_SIZE: u32 = 22;
 pub const TICK_SIZE: u32 = 20;
+
+/// Turns a plotting library message into the error that names the file being drawn.
+pub fn plot_err(path: &Path) -> impl Fn(String) -> ReportError + '_ {
+    move |message| ReportError::Plot {
+        path: path.to_path_buf(),
+        message,
+    }
+}
+
+/// A white bitmap of `size` px at `path`, with the shipped font registered.
+pub fn canvas(
+    path: &Path,
+    size: (u32, u32),
+) -> Result<DrawingArea<BitMapBackend<'_>, Shift>, ReportError> {
+    ensure_registered();
+    let area = BitMapBackend::new(path, size).into_drawing_area();
+    area.fill(&WHITE)
+        .map_err(|e| plot_err(path)(e.to_string()))?;
+    Ok(area)
+}
 
 /// A chart with f64 axes on a bitmap.
 pub type Chart2d<'a, 'b> =

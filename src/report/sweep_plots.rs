@@ -5,8 +5,8 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::fonts::{ensure_registered, FAMILY};
-use super::style::{axes, chart, legend, padded_range, swatch, Chart2d};
+use super::fonts::FAMILY;
+use super::style::{axes, canvas, chart, legend, padded_range, plot_err, swatch, Chart2d};
 use super::ReportError;
 use crate::analysis::pareto::FrontPoint;
 use crate::explore::boundaries::Boundaries;
@@ -29,13 +29,6 @@ pub fn regime_color(r: Regime) -> RGBColor {
     }
 }
 
-fn perr(path: &Path) -> impl Fn(String) -> ReportError + '_ {
-    move |message| ReportError::Plot {
-        path: path.to_path_buf(),
-        message,
-    }
-}
-
 fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
     padded_range(values, 0.05, 1e-9)
 }
@@ -50,16 +43,6 @@ fn ramp(t: f64) -> RGBColor {
     )
 }
 
-fn root(
-    path: &Path,
-    size: (u32, u32),
-) -> Result<DrawingArea<BitMapBackend<'_>, Shift>, ReportError> {
-    ensure_registered();
-    let area = BitMapBackend::new(path, size).into_drawing_area();
-    area.fill(&WHITE).map_err(|e| perr(path)(e.to_string()))?;
-    Ok(area)
-}
-
 /// Every run as a point coloured by axis `color_axis`, the front as a line, the knee marked
 /// and labelled with its axis values.
 pub fn draw_pareto(
@@ -71,8 +54,8 @@ pub fn draw_pareto(
     color_axis: usize,
     title: &str,
 ) -> Result<(), ReportError> {
-    let err = perr(path);
-    let area = root(path, (1500, 1000))?;
+    let err = plot_err(path);
+    let area = canvas(path, (1500, 1000))?;
     let (x0, x1) = span(objectives.iter().map(|o| o.0 as f64));
     let (y0, y1) = span(objectives.iter().map(|o| o.1 as f64));
     let axis = &sweep.axes[color_axis];
@@ -207,8 +190,8 @@ pub fn draw_regime_map(
     title: &str,
 ) -> Result<(), ReportError> {
     let (x_axis, y_axis, slice) = (view.x_axis, view.y_axis, view.slice);
-    let err = perr(path);
-    let area = root(path, (1500, 1100))?;
+    let err = plot_err(path);
+    let area = canvas(path, (1500, 1100))?;
     let (xs, ys) = (&sweep.axes[x_axis], &sweep.axes[y_axis]);
     let (xe, ye) = (edges(&xs.values), edges(&ys.values));
     let (chart_area, legend_area) = area.split_horizontally(1200);
@@ -362,8 +345,8 @@ fn draw_boundary_lines(
 
 /// Simulated and analytic boundaries together in the (t_source, tau0) plane.
 pub fn draw_boundaries(path: &Path, b: &Boundaries, title: &str) -> Result<(), ReportError> {
-    let err = perr(path);
-    let area = root(path, (1400, 1000))?;
+    let err = plot_err(path);
+    let area = canvas(path, (1400, 1000))?;
     let ts = b
         .stall
         .iter()
@@ -405,8 +388,8 @@ pub fn draw_curves(
     stall_at: Option<f64>,
     title: &str,
 ) -> Result<(), ReportError> {
-    let err = perr(path);
-    let area = root(path, (1400, 1200))?;
+    let err = plot_err(path);
+    let area = canvas(path, (1400, 1200))?;
     let area = area
         .titled(title, (FAMILY, TITLE))
         .map_err(|e| err(e.to_string()))?;

@@ -7,7 +7,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::fonts::{ensure_registered, FAMILY};
-use super::style::{axes, chart, legend, padded_range, swatch, TITLE_SIZE};
+use super::style::{axes, chart, legend, padded_range, plot_err, swatch, TITLE_SIZE};
 use super::ReportError;
 use crate::cpu::{Trace, TraceSample};
 
@@ -15,13 +15,6 @@ const WIDTH: u32 = 1600;
 const HEIGHT: u32 = 1800;
 /// How much of the end of the run the zoomed torque panel shows, s.
 const ZOOM_SPAN: f64 = 0.25;
-
-fn plot_err(path: &Path) -> impl Fn(String) -> ReportError + '_ {
-    move |message| ReportError::Plot {
-        path: path.to_path_buf(),
-        message,
-    }
-}
 
 fn range_of(values: impl Iterator<Item = f64>) -> (f64, f64) {
     padded_range(values, 0.06, 1e-6)

@@ -109,17 +109,21 @@ pub fn conflicting_pair(tallies: &[ClaimTally]) -> Option<(usize, usize)> {
     })
 }
 
-/// The front of claims `a` and `b`'s scores (each capped) over every candidate.
-pub fn score_front(fit: &Fit, a: usize, b: usize) -> ScoreFront {
-    let mut pts: Vec<(f64, f64, usize)> = fit
-        .measures
+/// Every run candidate's scores on claims `a` and `b`, each capped: (a, b, candidate index).
+pub fn pair_scores(fit: &Fit, a: usize, b: usize) -> Vec<(f64, f64, usize)> {
+    fit.measures
         .iter()
         .enumerate()
         .filter_map(|(i, m)| {
             let s = m.as_ref()?.scores();
             Some((s[a].min(SCORE_CAP), s[b].min(SCORE_CAP), i))
         })
-        .collect();
+        .collect()
+}
+
+/// The front of claims `a` and `b`'s scores (each capped) over every candidate.
+pub fn score_front(fit: &Fit, a: usize, b: usize) -> ScoreFront {
+    let mut pts = pair_scores(fit, a, b);
     pts.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.total_cmp(&y.1)));
     let mut front: Vec<(f64, f64, usize)> = Vec::new();
     for p in pts {

@@ -17,15 +17,20 @@ pub const SOURCE_TEMPERATURES: [f64; 12] = [
 pub const LOADS: [f64; 15] = [
     0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 6.5, 7.0, 7.5, 8.0, 8.5, 9.0,
 ];
-/// 10.4: the paper's gain grid, Kp 0.2..1.8 (9 values) × Kd 0..0.35 (8 values).
+/// 10.4: the paper's gain axes, Kp 0.2..1.8 by 0.2 (9 values) and Kd 0..0.35 by 0.05 (8).
+pub fn gain_axes() -> (Vec<f64>, Vec<f64>) {
+    (
+        (0..9).map(|i| round9(0.2 + 0.2 * i as f64)).collect(),
+        (0..8).map(|j| round9(0.05 * j as f64)).collect(),
+    )
+}
+
+/// The 9 × 8 grid of [`gain_axes`], Kd varying fastest (the order of a sweep's grid).
 pub fn gain_grid() -> Vec<(f64, f64)> {
-    let mut grid = Vec::with_capacity(72);
-    for i in 0..9 {
-        for j in 0..8 {
-            grid.push((round9(0.2 + 0.2 * i as f64), round9(0.05 * j as f64)));
-        }
-    }
-    grid
+    let (kp, kd) = gain_axes();
+    kp.iter()
+        .flat_map(|&p| kd.iter().map(move |&d| (p, d)))
+        .collect()
 }
 
 fn round9(x: f64) -> f64 {

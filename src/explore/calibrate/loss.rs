@@ -183,19 +183,8 @@ pub fn measure(runs: &CandidateRuns, th: &RegimeThresholds) -> ClaimMeasures {
     let f_em_rise_above_6 = fem[last_running] - fem[i6];
 
     let grid = gain_grid();
-    let points: Vec<FrontPoint> = runs
-        .gains
-        .iter()
-        .enumerate()
-        .filter(|(_, r)| r.is_ok())
-        .map(|(index, r)| FrontPoint {
-            index,
-            e_ctrl: r.e_em,
-            eps_omega: r.eps_omega,
-        })
-        .collect();
-    let (knee_kp, knee_kd) =
-        knee(&pareto_front(&points)).map_or((f64::NAN, f64::NAN), |k| grid[k.index]);
+    let front = pareto_front(&FrontPoint::of_records(runs.gains, 0));
+    let (knee_kp, knee_kd) = knee(&front).map_or((f64::NAN, f64::NAN), |k| grid[k.index]);
 
     let (s, q) = (runs.capped_slope, runs.capped_proportional);
     ClaimMeasures {

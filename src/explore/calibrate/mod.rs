@@ -22,14 +22,13 @@ use self::loss::{measure, ClaimMeasures};
 use self::search::{best_index, search, Evaluated};
 use crate::backend::Backend;
 use crate::gpu::GpuError;
-use crate::model::{validate, Params};
+use crate::model::{validate, Params, RegimeThresholds};
 
 /// Candidates integrated together: ~100 runs each, so a batch is ~50 000 instances.
 pub const CANDIDATES_PER_BATCH: usize = 500;
 
 /// One model's calibration: every candidate, its measures, and the best.
 pub struct Fit {
-    pub model: &'static str,
     pub space: ModelSpace,
     pub evaluated: Vec<Evaluated>,
     /// Parallel to `evaluated`; None where the candidate failed validation (a range corner
@@ -66,7 +65,7 @@ impl Fit {
 /// Measures a batch of candidates: every valid candidate's experiments in one ensemble.
 pub fn measure_candidates(
     candidates: &[Params],
-    cal: &Calibration,
+    thresholds: &RegimeThresholds,
     backend: &Backend,
 ) -> Result<Vec<Option<ClaimMeasures>>, GpuError> {
     let runnable: Vec<Option<Vec<Params>>> = candidates
@@ -86,7 +85,7 @@ pub fn measure_candidates(
             let span = next..next + RUNS_PER_CANDIDATE;
             next += RUNS_PER_CANDIDATE;
             let split = CandidateRuns::split(&records[span], runs);
-            Some(measure(&split, &cal.baseline.regimes))
+            Some(measure(&split, thresholds))
         })
         .collect())
 }
@@ -107,7 +106,7 @@ pub fn calibrate(
         CANDIDATES_PER_BATCH,
         |batch| {
             let params: Vec<Params> = batch.iter().map(|u| space.candidate(base, u)).collect();
-            let m = measure_candidates(&params, cal, backend)?;
+            let m = measure_candidates(&params, &cal.baseline.regimes, backend)?;
             let losses = m
                 .iter()
                 .map(|m| m.as_ref().map_or(f64::INFINITY, |m| m.loss()))
@@ -125,7 +124,6 @@ pub fn calibrate(
     let best_params = space.candidate(base, &evaluated[best].unit);
     let runs = measures.iter().flatten().count() * RUNS_PER_CANDIDATE;
     Ok(Fit {
-        model: space.model,
         space: space.clone(),
         evaluated,
         measures,
