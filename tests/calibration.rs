@@ -197,3 +197,77 @@ for_each_backend!(
         }
     }
 );
+
+/// Where the calibration and `fre reproduce` run the same experiment (the 10.1 run, the gain
+/// grid, the capped distributions), the loss's "met" (score 0) is `fre reproduce`'s verdict,
+/// on both shipped fits.
+#[test]
+fn the_loss_and_the_report_agree_where_they_run_the_same_experiment() {
+    use fre::explore::calibrate::experiments::{experiment_params, CandidateRuns};
+    use fre::explore::calibrate::loss::{measure, CLAIMS};
+    use fre::explore::reproduce::evaluate_claims;
+    let same = [
+        "f_em_start",
+        "f_em_middle",
+        "walls",
+        "core",
+        "knee",
+        "recommended",
+        "capped_slope",
+    ];
+    for path in ["scenarios/baseline.json", "scenarios/amended.json"] {
+        let sc = common::scenario(path);
+        let params = experiment_params(&sc.params);
+        let records = common::Backend::CpuF64.run(&params);
+        let scores = measure(&CandidateRuns::split(&records, &params), &sc.regimes).scores();
+        let claims = evaluate_claims(
+            &sc.params,
+            &sc.regimes,
+            &fre::backend::Backend::Cpu(fre::model::Precision::F64),
+        )
+        .unwrap();
+        for id in same {
+            let i = CLAIMS.iter().position(|c| c.0 == id).unwrap();
+            let verdict = claims.iter().find(|c| c.id == id).unwrap().reproduced;
+            assert_eq!(
+                scores[i] == 0.0,
+                verdict,
+                "{path} {id}: score {} but verdict {verdict}",
+                scores[i]
+            );
+        }
+    }
+}
+
+/// The boundary measures read the grid as documented: the stall boundary is the midpoint
+/// between the last running and the first stalled load, the collapse measure the lowest source
+/// that does not collapse. Shown by editing one real candidate's records.
+#[test]
+fn boundary_measures_follow_the_grid() {
+    use fre::explore::calibrate::experiments::{
+        experiment_params, CandidateRuns, LOADS, SOURCE_TEMPERATURES,
+    };
+    use fre::explore::calibrate::loss::measure;
+    let sc = common::scenario("scenarios/baseline.json");
+    let params = experiment_params(&sc.params);
+    let mut records = common::Backend::CpuF64.run(&params);
+    let load0 = 1 + SOURCE_TEMPERATURES.len();
+    // Stall from 7.0 N m on: a rotor that never turns.
+    let first_stalled = LOADS.iter().position(|&t| t == 7.0).unwrap();
+    for r in &mut records[load0 + first_stalled..load0 + LOADS.len()] {
+        r.omega_max = 0.0;
+    }
+    // Collapse up to 325 °C: walls below t_min.
+    for r in &mut records[1..4] {
+        r.t_wall_mean = sc.params.t_min - 10.0;
+    }
+    let m = measure(&CandidateRuns::split(&records, &params), &sc.regimes);
+    assert_eq!(m.stall_boundary, 6.75);
+    assert_eq!(m.lowest_alive_source, 350.0);
+    assert_eq!(m.scores()[5], 0.0, "collapse boundary at 350 °C meets 10.2");
+    assert_eq!(
+        m.scores()[8],
+        (0.75 - 0.5) / 0.5,
+        "6.75 N m misses 7.5 ± 0.5 by half a tolerance"
+    );
+}
