@@ -5,7 +5,6 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::{Map, Value};
 
 use super::args::CalibrateArgs;
@@ -20,6 +19,7 @@ use crate::model::Scenario;
 use crate::report::calibration_files::{best_fit, candidates_csv, front_csv, ClaimsFile};
 use crate::report::calibration_plot::draw_score_front;
 use crate::report::output_dir::StagedDir;
+use crate::report::progress::progress_bar;
 
 /// How the baseline's description credits the calibration (replaced on every rewrite).
 const CALIBRATED_SENTENCE: &str = "Values the paper leaves open were calibrated by `fre calibrate`";
@@ -71,7 +71,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
             cal.search.total(),
             crate::explore::calibrate::experiments::RUNS_PER_CANDIDATE
         );
-        let bar = progress_bar(cal.search.total(), args.quiet);
+        let bar = progress_bar(cal.search.total(), "candidates", !args.quiet);
         let fit = run_calibration(&cal, space, &backend, |done, _| {
             bar.set_position(done as u64)
         })?;
@@ -91,24 +91,6 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
         }
     }
     Ok(())
-}
-
-fn progress_bar(total: usize, quiet: bool) -> ProgressBar {
-    let bar = ProgressBar::with_draw_target(
-        Some(total as u64),
-        if quiet {
-            ProgressDrawTarget::hidden()
-        } else {
-            ProgressDrawTarget::stderr()
-        },
-    );
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {bar:40} {human_pos}/{human_len} candidates, {eta} left",
-        )
-        .expect("static template"),
-    );
-    bar
 }
 
 fn print_fit(fit: &Fit) {

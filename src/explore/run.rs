@@ -5,13 +5,12 @@
 
 use std::time::Instant;
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-
 use super::sweep::Sweep;
 use crate::analysis::pareto::{FrontPoint, RunningFront};
 use crate::backend::Backend;
 use crate::gpu::GpuError;
 use crate::model::{classify, Params, Regime, RegimeThresholds, SummaryRecord};
+use crate::report::progress::progress_bar;
 
 /// Instances per chunk: large enough to keep every core (or a GPU) busy, small enough that a
 /// chunk's records stay a few tens of MB.
@@ -65,20 +64,7 @@ pub fn run_sweep(
     mut sink: impl FnMut(Chunk<'_>) -> anyhow::Result<()>,
 ) -> Result<SweepOutcome, RunError> {
     let n = sweep.len();
-    let bar = ProgressBar::with_draw_target(
-        Some(n as u64),
-        if show_progress {
-            ProgressDrawTarget::stderr()
-        } else {
-            ProgressDrawTarget::hidden()
-        },
-    );
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {bar:40} {human_pos}/{human_len} instances, {per_sec}, {eta} left",
-        )
-        .expect("static template"),
-    );
+    let bar = progress_bar(n, "instances", show_progress);
     let t0 = Instant::now();
     let mut regimes = Vec::with_capacity(n);
     let mut objectives = Vec::with_capacity(n);

@@ -8,6 +8,7 @@ pub mod calibration_files;
 pub mod calibration_plot;
 pub mod fonts;
 pub mod output_dir;
+pub mod progress;
 pub mod reproduction;
 pub mod run_files;
 pub mod style;
