@@ -20,6 +20,7 @@ use crate::report::calibration_files::{best_fit, candidates_csv, front_csv, Clai
 use crate::report::calibration_plot::draw_score_front;
 use crate::report::output_dir::StagedDir;
 use crate::report::progress::progress_bar;
+use crate::report::reproduction::significant4;
 
 /// How the baseline's description credits the calibration (replaced on every rewrite).
 const CALIBRATED_SENTENCE: &str = "Values the paper leaves open were calibrated by `fre calibrate`";
@@ -107,7 +108,11 @@ fn print_fit(fit: &Fit) {
         scores.len()
     );
     for ((name, r), v) in fit.space.ranges.iter().zip(fit.values(fit.best)) {
-        println!("    {name:<14} {v:<12.5} (searched {} – {})", r.min, r.max);
+        let shown = format!("{}", significant4(v));
+        println!(
+            "    {name:<14} {shown:<12} (searched {} – {})",
+            r.min, r.max
+        );
     }
     for ((id, section, _), s) in CLAIMS.iter().zip(scores) {
         println!(
