@@ -163,7 +163,7 @@ pub fn evaluate_claims(
         tolerance: "±15 °C",
         reproduced: (r.t_wall_mean - 420.0).abs() <= 15.0,
         evidence: format!(
-            "final-quarter walls {:.1}–{:.1} °C (settled-wall estimate {:.1} °C)",
+            "final-quarter walls: coldest {:.1} °C, mean {:.1} °C (settled-wall estimate {:.1} °C)",
             r.t_wall_min,
             r.t_wall_mean,
             crate::model::analytic::equilibrium_temperatures(base).0
@@ -217,14 +217,19 @@ pub fn evaluate_claims(
                 t_source: 300.0,
                 ..src_base.clone()
             };
+            // The coldest walls the 10.1 claim allows (420 − 15 °C).
+            let walls_low = 420.0 - 15.0;
             format!(
-                "with k_input = {} W/K and k_cw = {} W/K the settled walls at a 300 °C source sit at {:.0} °C against t_min = {} °C; the settled-wall estimate reaches t_min at a {:.0} °C source. In the settled heat balance the walls gain at most 1 °C per °C of source (dT_w/dT_s = {:.2} here, ≤ 1 for every parameter set: `analytic::wall_source_slope`), so walls at ≥ 405 °C with a 500 °C source stay above t_min = 200 °C for every source above 295 °C: collapse near 350 °C and walls near 420 °C exclude each other whatever the open values",
+                "with k_input = {} W/K and k_cw = {} W/K the settled walls at a 300 °C source sit at {:.0} °C against t_min = {} °C; the settled-wall estimate reaches t_min at a {:.0} °C source. In the settled heat balance the walls gain at most 1 °C per °C of source (dT_w/dT_s = {:.2} here, ≤ 1 for every parameter set: `analytic::wall_source_slope`), so walls at ≥ {walls_low} °C with a {} °C source stay above t_min = {} °C for every source above {:.0} °C: collapse near 350 °C and walls near 420 °C exclude each other whatever the open values",
                 base.k_input,
                 base.k_cw,
                 crate::model::analytic::equilibrium_temperatures(&cold).0,
                 base.t_min,
                 crate::model::analytic::collapse_source_temperature(base),
-                crate::model::analytic::wall_source_slope(base)
+                crate::model::analytic::wall_source_slope(base),
+                base.t_source,
+                base.t_min,
+                base.t_source - (walls_low - base.t_min)
             )
         },
     });
