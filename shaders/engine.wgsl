@@ -96,6 +96,8 @@ struct Accum {
     fq_omega_moment: SplitSum,
     fq_wall_sum: SplitSum,
     fq_tau_th_sum: SplitSum,
+    fq_e_load: SplitSum,
+    fq_e_input: SplitSum,
     fq_omega_min: f32,
     fq_omega_max: f32,
     fq_wall_min: f32,
@@ -108,6 +110,9 @@ struct Accum {
     fq_dark: u32,
     fq_em_saturated: u32,
     omega_clamp_steps: u32,
+    fq_omega_start: f32,
+    late_speed_dev_max: f32,
+    _pad: array<u32, 2>,
     e_coil: array<SplitSum, 32>,
 }
 
@@ -162,6 +167,8 @@ fn fold_all(a: ptr<function, Accum>, n: u32) {
     (*a).fq_omega_moment = fold((*a).fq_omega_moment);
     (*a).fq_wall_sum = fold((*a).fq_wall_sum);
     (*a).fq_tau_th_sum = fold((*a).fq_tau_th_sum);
+    (*a).fq_e_load = fold((*a).fq_e_load);
+    (*a).fq_e_input = fold((*a).fq_e_input);
     for (var i = 0u; i < n; i++) {
         (*a).e_coil[i] = fold((*a).e_coil[i]);
     }
@@ -324,9 +331,17 @@ fn engine_step(p: Params, s: ptr<function, State>, a: ptr<function, Accum>) {
     (*a).heat_input = sum_add((*a).heat_input, q_input * p.dt);
     (*a).heat_cool = sum_add((*a).heat_cool, q_cool_sum * p.dt);
     (*a).heat_inj = sum_add((*a).heat_inj, q_inj_sum * p.dt);
+    if ((*s).step >= p.window2_start) {
+        (*a).late_speed_dev_max = max((*a).late_speed_dev_max, abs(omega - p.omega_target));
+    }
 
     // Step 11: statistics over the start-of-step values.
     if (in_final_quarter) {
+        if ((*a).fq_steps == 0u) {
+            (*a).fq_omega_start = omega;
+        }
+        (*a).fq_e_load = sum_add((*a).fq_e_load, tau_load * dtheta_step);
+        (*a).fq_e_input = sum_add((*a).fq_e_input, e_th + e_em);
         let err = omega - p.omega_target;
         (*a).fq_speed_err_sq = sum_add((*a).fq_speed_err_sq, err * err);
         (*a).fq_omega_sum = sum_add((*a).fq_omega_sum, omega);

@@ -155,6 +155,10 @@ fn a_good_scenario_writes_every_file() {
 }
 
 fn fre_sweep(name: &str, scenario: &str) -> Outcome {
+    fre_sweep_with(name, scenario, &[])
+}
+
+fn fre_sweep_with(name: &str, scenario: &str, extra: &[&str]) -> Outcome {
     let work = std::env::temp_dir().join(format!("fre-bad-sweep-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&work);
     std::fs::create_dir_all(&work).unwrap();
@@ -167,6 +171,7 @@ fn fre_sweep(name: &str, scenario: &str) -> Outcome {
         .arg("--quiet")
         .arg("--out")
         .arg(&out_dir)
+        .args(extra)
         .output()
         .expect("fre runs");
     Outcome {
@@ -213,4 +218,52 @@ fn a_sweep_reaching_an_invalid_point_names_it() {
         ),
     );
     assert_rejected(&o, &["inertia = -0.4", "must be > 0"]);
+}
+
+const TWO_AXES: &str =
+    r#""axes": [ { "param": "kp", "values": [0.4, 0.8] }, { "param": "tau0", "values": [1, 2] } ]"#;
+
+#[test]
+fn an_unknown_feasible_regime_is_named() {
+    let o = fre_sweep(
+        "feasible-name",
+        &sweep_variant(&format!(
+            r#"{{ {TWO_AXES}, "feasible": ["steady", "stedy"] }}"#
+        )),
+    );
+    assert_rejected(&o, &["feasible", "`stedy` is not a regime", "transient"]);
+    let o = fre_sweep(
+        "feasible-empty",
+        &sweep_variant(&format!(r#"{{ {TWO_AXES}, "feasible": [] }}"#)),
+    );
+    assert_rejected(&o, &["feasible", "at least one regime"]);
+    let o = fre_sweep_with(
+        "feasible-flag",
+        &sweep_variant(&format!("{{ {TWO_AXES} }}")),
+        &["--feasible", "steady,wobbly"],
+    );
+    assert_rejected(&o, &["--feasible", "`wobbly` is not a regime"]);
+}
+
+#[test]
+fn bad_condition_axes_are_named() {
+    let o = fre_sweep(
+        "conditions-unknown",
+        &sweep_variant(&format!(r#"{{ {TWO_AXES}, "conditions": ["t_source"] }}"#)),
+    );
+    assert_rejected(&o, &["conditions", "`t_source` is not a sweep axis"]);
+    let o = fre_sweep(
+        "conditions-all",
+        &sweep_variant(&format!(
+            r#"{{ {TWO_AXES}, "conditions": ["kp", "tau0"] }}"#
+        )),
+    );
+    assert_rejected(&o, &["conditions", "at least one must be a design axis"]);
+    let o = fre_sweep(
+        "share-tolerance",
+        &sweep_variant(&format!(
+            r#"{{ {TWO_AXES}, "conditions": ["tau0"], "robust_share_tolerance": 1.5 }}"#
+        )),
+    );
+    assert_rejected(&o, &["robust_share_tolerance", "must lie in [0, 1]"]);
 }

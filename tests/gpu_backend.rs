@@ -45,14 +45,16 @@ fn chunking_does_not_change_a_bit() {
     assert!(whole.iter().all(|r| r.steps_run == 500));
 }
 
-/// The metrics that must agree within 1e-3 relative: temperatures, E_th, E_load.
-fn smooth(r: &SummaryRecord) -> [(&'static str, f64); 5] {
+/// The metrics that must agree within 1e-3 relative: temperatures, E_th, E_load (whole run
+/// and final quarter).
+fn smooth(r: &SummaryRecord) -> [(&'static str, f64); 6] {
     [
         ("t_wall_mean", r.t_wall_mean),
         ("t_core_final", r.t_core_final),
         ("t_core_min", r.t_core_min),
         ("e_th", r.e_th),
         ("e_load", r.e_load),
+        ("e_load_fq", r.e_load_fq),
     ]
 }
 
@@ -60,11 +62,20 @@ fn smooth(r: &SummaryRecord) -> [(&'static str, f64); 5] {
 /// rippling signals: the final ω (one sample of a speed that swings ~0.5 rad/s with every
 /// pulse) and the coldest wall of the final quarter. On the baseline the final ω also meets
 /// 1e-3 (checked separately); across random scenarios it differs by up to ~2e-3, within the
-/// spread.
-fn em_side(r: &SummaryRecord) -> [(&'static str, f64); 7] {
+/// spread. The end-state walls, the late speed deviation and the final quarter's starting
+/// kinetic energy are point samples (or extremes) of rippling signals too, and the final
+/// quarter's energy input carries E_EM.
+fn em_side(r: &SummaryRecord) -> [(&'static str, f64); 14] {
     [
         ("omega_final", r.omega_final),
         ("t_wall_min", r.t_wall_min),
+        ("t_wall_final_min", r.t_wall_final_min),
+        ("t_wall_final_max", r.t_wall_final_max),
+        ("t_wall_final_mean", r.t_wall_final_mean),
+        ("late_speed_dev_max", r.late_speed_dev_max),
+        ("ke_fq_start", r.ke_fq_start),
+        ("e_input_fq", r.e_input_fq),
+        ("eta_settled", r.eta_settled()),
         ("e_em", r.e_em),
         ("eps_omega", r.eps_omega),
         ("f_em", r.f_em()),

@@ -6,9 +6,9 @@ mod common;
 use common::{gpu, scenario, Backend};
 use fre::backend::Backend as Engine;
 use fre::explore::boundaries::find_boundaries;
-use fre::explore::run::run_sweep;
+use fre::explore::run::{run_sweep, SweepOutcome};
 use fre::explore::sweep::Sweep;
-use fre::model::{classify, Precision, Regime};
+use fre::model::{predicates, Precision, Regime};
 
 fn engine(b: Backend) -> Engine {
     match b {
@@ -18,36 +18,47 @@ fn engine(b: Backend) -> Engine {
     }
 }
 
+fn outcome_of(
+    sweep: &Sweep,
+    thresholds: &fre::model::RegimeThresholds,
+    e: &Engine,
+) -> SweepOutcome {
+    run_sweep(sweep, thresholds, e, |_| Ok(())).unwrap()
+}
+
 fn regimes_of(sweep: &Sweep, thresholds: &fre::model::RegimeThresholds, e: &Engine) -> Vec<Regime> {
-    run_sweep(sweep, thresholds, e, false, |_| Ok(()))
-        .unwrap()
-        .regimes
+    outcome_of(sweep, thresholds, e).regimes
 }
 
 for_each_backend!(
-    the_refined_stall_boundary_lies_between_its_cells_and_splits_the_regimes,
+    the_refined_stall_boundary_lies_between_its_cells_and_splits_the_predicate,
     |b: Backend| {
         let sc = scenario("scenarios/load_sweep.json");
         let sweep = Sweep::from_scenario(&sc).unwrap();
         let e = engine(b);
-        let regimes = regimes_of(&sweep, &sc.regimes, &e);
-        let bounds = find_boundaries(&sweep, &regimes, &sc.regimes, &e, &[0]).unwrap();
-        assert_eq!(bounds.stall.len(), 1, "one stall boundary along tau0");
-        let p = &bounds.stall[0];
+        let outcome = outcome_of(&sweep, &sc.regimes, &e);
+        let bounds = find_boundaries(&sweep, &outcome.predicates, &sc.regimes, &e, &[0]).unwrap();
+        assert_eq!(
+            bounds.stall.points.len(),
+            1,
+            "one stall crossing along tau0"
+        );
+        let p = &bounds.stall.points[0];
+        assert!(p.entering, "stalled above the boundary");
         println!(
             "{b:?}: stall between {} and {} N m, refined {:.4} (analytic {:.3})",
             p.grid_lo, p.grid_hi, p.refined, p.analytic
         );
         assert!(p.grid_lo < p.refined && p.refined < p.grid_hi);
         assert!(p.refined_hi - p.refined_lo <= sweep.tolerance("tau0"));
-        // A run just on each side lands in the two regimes.
+        // A run just on each side has the predicate on its side.
         let sides: Vec<_> = [p.refined_lo, p.refined_hi]
             .iter()
             .map(|&tau0| sweep.with_values(&[tau0]))
             .collect();
         let records = b.run(&sides);
-        assert_ne!(classify(&records[0], &sides[0], &sc.regimes), Regime::Stall);
-        assert_eq!(classify(&records[1], &sides[1], &sc.regimes), Regime::Stall);
+        assert!(!predicates(&records[0], &sides[0], &sc.regimes).stalled);
+        assert!(predicates(&records[1], &sides[1], &sc.regimes).stalled);
     }
 );
 

@@ -52,18 +52,19 @@ pub fn bisect_batched<E>(
     }
 }
 
-/// The first place along `values` (increasing) where `flags` changes from `from` to `!from`:
-/// the bracketing pair of values.
-pub fn first_transition(values: &[f64], flags: &[bool], from: bool) -> Option<Bracket> {
+/// Every place along `values` (increasing) where `flags` changes, from the low end: the
+/// bracketing pairs of neighbouring values, each with the flag at its low end.
+pub fn transitions(values: &[f64], flags: &[bool]) -> Vec<Bracket> {
     values
         .windows(2)
         .zip(flags.windows(2))
-        .find(|(_, f)| f[0] == from && f[1] != from)
-        .map(|(v, _)| Bracket {
+        .filter(|(_, f)| f[0] != f[1])
+        .map(|(v, f)| Bracket {
             lo: v[0],
             hi: v[1],
-            at_lo: from,
+            at_lo: f[0],
         })
+        .collect()
 }
 
 #[cfg(test)]
@@ -107,22 +108,36 @@ mod tests {
     }
 
     #[test]
-    fn first_transition_brackets_the_change() {
+    fn transitions_bracket_every_change() {
         let v = [1.0, 2.0, 3.0, 4.0];
+        let b = |lo: f64, hi: f64, at_lo: bool| Bracket { lo, hi, at_lo };
         assert_eq!(
-            first_transition(&v, &[false, false, true, true], false),
-            Some(Bracket {
-                lo: 2.0,
-                hi: 3.0,
-                at_lo: false
-            })
+            transitions(&v, &[false, false, true, true]),
+            vec![b(2.0, 3.0, false)]
         );
-        assert_eq!(first_transition(&v, &[true, true, true, true], false), None);
+        assert_eq!(transitions(&v, &[true, true, true, true]), vec![]);
         assert_eq!(
-            first_transition(&v, &[true, false, true, false], true)
-                .unwrap()
-                .lo,
-            1.0
+            transitions(&v, &[true, false, true, false]),
+            vec![b(1.0, 2.0, true), b(2.0, 3.0, false), b(3.0, 4.0, true)]
         );
+    }
+
+    #[test]
+    fn a_refined_boundary_is_the_midpoint_of_its_final_bracket() {
+        // The threshold sits at 0.7; the reported boundary is the bracket's midpoint, so it
+        // is within half the final width of the truth, not at one end of the bracket.
+        let truth = 0.7;
+        let mut brackets = [Bracket {
+            lo: 0.0,
+            hi: 1.0,
+            at_lo: false,
+        }];
+        bisect_batched(&mut brackets, 1e-3, |open| {
+            Ok::<_, ()>(open.iter().map(|&(_, x)| x >= truth).collect())
+        })
+        .unwrap();
+        let b = brackets[0];
+        assert!(b.width() <= 1e-3);
+        assert!((b.mid() - truth).abs() <= 0.5 * b.width() + 1e-15, "{b:?}");
     }
 }

@@ -93,6 +93,10 @@ pub struct SweepArgs {
     /// grid values; default: the scenario's `slice`, else each axis's middle value).
     #[arg(long)]
     pub slice: Option<String>,
+    /// The regimes that count as feasible for fronts and knees, comma-separated, e.g.
+    /// steady,oscillatory (default: the scenario's `sweep.feasible`, else steady).
+    #[arg(long)]
+    pub feasible: Option<String>,
     /// Output folder. Default: results/<scenario name>.
     #[arg(long)]
     pub out: Option<PathBuf>,

@@ -78,7 +78,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
         })?;
         bar.finish_and_clear();
         print_fit(&fit);
-        write_fit(&fit, &args.out, &name)?;
+        write_fit(&fit, &args.out, &name, &cal.priorities)?;
         fits.push(fit);
     }
     if args.write_baseline {
@@ -126,7 +126,7 @@ fn print_fit(fit: &Fit) {
     }
 }
 
-fn write_fit(fit: &Fit, out: &Path, backend: &str) -> Result<()> {
+fn write_fit(fit: &Fit, out: &Path, backend: &str, priorities: &[u32; 15]) -> Result<()> {
     let tallies = tally(fit);
     let pair = conflicting_pair(&tallies);
     let front = pair.map(|(a, b)| score_front(fit, a, b));
@@ -149,7 +149,7 @@ fn write_fit(fit: &Fit, out: &Path, backend: &str) -> Result<()> {
             ),
         )?;
     }
-    let best = best_fit(fit, backend, most_met_together(fit));
+    let best = best_fit(fit, backend, most_met_together(fit), priorities);
     staged.write("best.json", serde_json::to_string_pretty(&best)?.as_bytes())?;
     let claims = ClaimsFile {
         tallies: &tallies,

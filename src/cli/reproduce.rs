@@ -12,7 +12,7 @@ use super::calibrate::AMENDED_SCENARIO;
 use super::load_scenario;
 use crate::backend::Backend;
 use crate::cpu::simulate_traced;
-use crate::explore::reproduce::evaluate_claims;
+use crate::explore::reproduce::{evaluate_claims, jitter_10_1};
 use crate::model::Scenario;
 use crate::report::output_dir::StagedDir;
 use crate::report::reproduction::{
@@ -76,14 +76,32 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<()> {
             ),
         )?;
         let calibration = args.calibration.join(model);
+        let best = read_json(&calibration.join("best.json"));
+        // The calibrated values, jittered together by ±2 %, and k_drag alone by ±5 %.
+        let calibrated: Vec<String> = best
+            .as_ref()
+            .and_then(|b| b["params"].as_object())
+            .map(|o| o.keys().cloned().collect())
+            .unwrap_or_default();
+        let mut robustness = Vec::new();
+        if !calibrated.is_empty() {
+            for (what, names, rel, draws) in [
+                ("every calibrated value", calibrated.clone(), 0.02, 64),
+                ("k_drag alone", vec!["k_drag".to_string()], 0.05, 32),
+            ] {
+                let r = jitter_10_1(&sc.params, &names, rel, draws, &backend)?;
+                robustness.push((what.to_string(), r));
+            }
+        }
         models.push(ModelReport {
             model,
             title,
             scenario: sc.origin.clone(),
             claims,
             traces,
-            best: read_json(&calibration.join("best.json")),
+            best,
             tallies: read_json(&calibration.join("claims.json")),
+            robustness,
         });
     }
     let report = report_markdown(&models, &name);

@@ -35,7 +35,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     };
     let record = &record;
     let regime = classify(record, &scenario.params, &scenario.regimes);
-    let metrics = RunMetrics::new(record, &trace, regime);
+    let metrics = RunMetrics::new(record, regime, scenario.params.t_end);
     print!("{}", run_table(&scenario.name, &backend_name, &metrics));
 
     let out = args

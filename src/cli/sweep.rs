@@ -1,54 +1,25 @@
-//! `fre sweep SCENARIO`: the grid of the scenario's `sweep` section on any backend, streamed
-//! to `records.csv`, then the Pareto front and knee, the regime map, the boundaries and (for
-//! one-axis sweeps) the curves, all under `results/<name>/`.
+//! `fre sweep SCENARIO`: parses the arguments, runs the study of the scenario's `sweep` section
+//! (`explore::study`) with the records streamed to `records.csv` and a progress bar, has
+//! `report::sweep_products` write the rest under `results/<name>/`, and prints the short
+//! report.
 
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
-use serde::Serialize;
 
 use super::args::SweepArgs;
 use super::load_scenario;
-use crate::analysis::pareto::{knee, FrontPoint};
 use crate::backend::Backend;
-use crate::explore::boundaries::{find_boundaries, Boundaries};
-use crate::explore::run::run_sweep;
-use crate::explore::sweep::{Axis, Sweep};
+use crate::explore::boundaries::BoundaryPoint;
+use crate::explore::study::{run_study, Study};
+use crate::explore::sweep::{parse_feasible, Sweep};
 use crate::model::Regime;
 use crate::report::output_dir::StagedDir;
-use crate::report::sweep_files::{boundaries_csv, pareto_csv, records_header, write_record_rows};
-use crate::report::sweep_plots::{
-    draw_boundaries, draw_curves, draw_pareto, draw_regime_map, MapView,
-};
-
-#[derive(Serialize)]
-struct KneeSummary<'a> {
-    index: usize,
-    values: BTreeMap<&'a str, f64>,
-    e_ctrl: f64,
-    eps_omega: f64,
-}
-
-#[derive(Serialize)]
-struct SweepSummary<'a> {
-    scenario: &'a str,
-    description: &'a str,
-    origin: &'a str,
-    backend: String,
-    instances: usize,
-    axes: &'a [Axis],
-    seconds: f64,
-    instances_per_second: f64,
-    regime_counts: BTreeMap<&'static str, usize>,
-    pareto_front_size: usize,
-    knee: Option<KneeSummary<'a>>,
-    map_axes: Option<(&'a str, &'a str)>,
-    slice: BTreeMap<&'a str, f64>,
-    boundaries: &'a Boundaries,
-    files: Vec<&'static str>,
-}
+use crate::report::progress::progress_bar;
+use crate::report::sweep_files::{records_header, write_record_rows};
+use crate::report::sweep_products::{write_products, StudyInfo};
 
 /// Parses `kp=0.8,kd=0.2` into axis indices (nearest grid value), starting from `defaults`.
 fn parse_slice(
@@ -83,27 +54,22 @@ fn parse_slice(
     Ok(idx)
 }
 
-/// The two axes a regime map shows: t_source × tau0 when both are swept, else the first two.
-fn map_axes(sweep: &Sweep) -> Option<(usize, usize)> {
-    match (sweep.axis_of("t_source"), sweep.axis_of("tau0")) {
-        (Some(x), Some(y)) => Some((x, y)),
-        _ if sweep.axes.len() >= 2 => Some((0, 1)),
-        _ => None,
-    }
-}
-
 pub fn sweep(args: &SweepArgs) -> Result<()> {
     let scenario = load_scenario(Some(&args.scenario), &args.set)?;
     for w in &scenario.warnings {
         eprintln!("fre: warning: {w}");
     }
-    let sweep = Sweep::from_scenario(&scenario)?;
+    let mut sweep = Sweep::from_scenario(&scenario)?;
+    if let Some(text) = &args.feasible {
+        let names: Vec<&str> = text.split(',').filter(|s| !s.trim().is_empty()).collect();
+        sweep.feasible = parse_feasible(&names).map_err(|m| anyhow::anyhow!("--feasible: {m}"))?;
+    }
     let slice = parse_slice(&sweep, args.slice.as_deref(), &sweep.slice)?;
     let e = &args.engine;
     let backend = Backend::select(e.backend, e.precision, e.adapter.as_deref())?;
     let backend_name = backend.describe();
     eprintln!(
-        "fre: sweep {} ({} instances over {}) on {backend_name}",
+        "fre: sweep {} ({} instances over {}, t = {} s) on {backend_name}",
         scenario.name,
         sweep.len(),
         sweep
@@ -111,7 +77,8 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
             .iter()
             .map(|a| format!("{} × {}", a.param, a.values.len()))
             .collect::<Vec<_>>()
-            .join(", ")
+            .join(", "),
+        sweep.base.t_end
     );
     let out = args
         .out
@@ -119,237 +86,164 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         .unwrap_or_else(|| PathBuf::from("results").join(&scenario.name));
     let staged = StagedDir::new(&out)?;
 
-    // Run, streaming the records to disk chunk by chunk.
+    // Run and analyse, streaming the records to disk chunk by chunk.
     let records_path = staged.file("records.csv");
     let mut writer = std::io::BufWriter::new(
         std::fs::File::create(&records_path)
             .with_context(|| format!("cannot create {}", records_path.display()))?,
     );
     writer.write_all(records_header(&sweep).as_bytes())?;
-    let outcome = run_sweep(&sweep, &scenario.regimes, &backend, !args.quiet, |chunk| {
+    let bar = progress_bar(sweep.len(), "instances", !args.quiet);
+    let study = run_study(&sweep, &scenario.regimes, &backend, &slice, |chunk| {
+        bar.set_position((chunk.start + chunk.records.len()) as u64);
         write_record_rows(
             &mut writer,
             &sweep,
             chunk.start,
             chunk.records,
-            chunk.regimes,
+            chunk.predicates,
         )
         .with_context(|| format!("cannot write {}", records_path.display()))
     })?;
+    bar.finish_and_clear();
     writer.flush()?;
     drop(writer);
-
-    // Analysis.
-    let mut counts: BTreeMap<&'static str, usize> = BTreeMap::new();
-    for r in &outcome.regimes {
-        *counts.entry(r.name()).or_default() += 1;
-    }
-    let front: &[FrontPoint] = &outcome.front;
-    let knee_point = knee(front);
-    let boundaries = find_boundaries(
+    let files = write_products(
+        &staged,
         &sweep,
-        &outcome.regimes,
-        &scenario.regimes,
-        &backend,
-        &slice,
-    )?;
-    let mut files = vec!["records.csv", "summary.json", "pareto.csv", "pareto.png"];
-
-    staged.write(
-        "pareto.csv",
-        pareto_csv(&sweep, front, knee_point).as_bytes(),
-    )?;
-    let color_axis = sweep.axis_of("kd").unwrap_or(0);
-    draw_pareto(
-        &staged.file("pareto.png"),
-        &sweep,
-        &outcome.objectives,
-        front,
-        knee_point,
-        color_axis,
-        &format!(
-            "{}: effort vs accuracy, {} runs, front of {}",
-            scenario.name,
-            sweep.len(),
-            front.len()
-        ),
-    )?;
-    let slice_text = |skip: &[usize]| {
-        sweep
-            .axes
-            .iter()
-            .enumerate()
-            .filter(|(k, _)| !skip.contains(k))
-            .map(|(k, a)| format!("{} = {}", a.param, a.values[slice[k]]))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let map = map_axes(&sweep);
-    if let Some((x, y)) = map {
-        let at = slice_text(&[x, y]);
-        let title = if at.is_empty() {
-            format!("{}: regimes", scenario.name)
-        } else {
-            format!("{}: regimes at {at}", scenario.name)
-        };
-        let view = MapView {
-            x_axis: x,
-            y_axis: y,
+        &study,
+        &StudyInfo {
+            name: &scenario.name,
+            description: &scenario.description,
+            origin: &scenario.origin,
+            backend: &backend_name,
             slice: &slice,
-        };
-        draw_regime_map(
-            &staged.file("regimes.png"),
-            &sweep,
-            &outcome.regimes,
-            &view,
-            Some(&boundaries),
-            &title,
-        )?;
-        files.push("regimes.png");
-    }
-    if !boundaries.stall.is_empty() || !boundaries.collapse.is_empty() {
-        staged.write("boundaries.csv", boundaries_csv(&boundaries).as_bytes())?;
-        staged.write(
-            "boundaries.json",
-            serde_json::to_string_pretty(&boundaries)?.as_bytes(),
-        )?;
-        files.extend(["boundaries.csv", "boundaries.json"]);
-        if boundaries.stall.iter().any(|p| p.across.is_some())
-            || boundaries.collapse.iter().any(|p| p.across.is_some())
-        {
-            draw_boundaries(
-                &staged.file("boundaries.png"),
-                &boundaries,
-                &format!("{}: simulated and analytic boundaries", scenario.name),
-            )?;
-            files.push("boundaries.png");
-        }
-    }
-    if sweep.axes.len() == 1 {
-        let stall_at = boundaries.stall.first().map(|p| p.refined);
-        draw_curves(
-            &staged.file("curves.png"),
-            &sweep.axes[0].label(),
-            &outcome.curve,
-            stall_at,
-            &format!(
-                "{}: EM fraction, load efficiency and speed error",
-                scenario.name
-            ),
-        )?;
-        files.push("curves.png");
-    }
-
-    let knee_summary = knee_point.map(|k| KneeSummary {
-        index: k.index,
-        values: sweep
-            .axes
-            .iter()
-            .map(|a| a.param.as_str())
-            .zip(sweep.values(k.index))
-            .collect(),
-        e_ctrl: k.e_ctrl,
-        eps_omega: k.eps_omega,
-    });
-    let summary = SweepSummary {
-        scenario: &scenario.name,
-        description: &scenario.description,
-        origin: &scenario.origin,
-        backend: backend_name.clone(),
-        instances: sweep.len(),
-        axes: &sweep.axes,
-        seconds: outcome.seconds,
-        instances_per_second: sweep.len() as f64 / outcome.seconds.max(1e-9),
-        regime_counts: counts.clone(),
-        pareto_front_size: front.len(),
-        knee: knee_summary,
-        map_axes: map.map(|(x, y)| (sweep.axes[x].param.as_str(), sweep.axes[y].param.as_str())),
-        slice: sweep
-            .axes
-            .iter()
-            .zip(&slice)
-            .map(|(a, &j)| (a.param.as_str(), a.values[j]))
-            .collect(),
-        boundaries: &boundaries,
-        files: files.clone(),
-    };
-    staged.write(
-        "summary.json",
-        serde_json::to_string_pretty(&summary)?.as_bytes(),
+        },
     )?;
     let dir = staged.commit()?;
+    print_report(&scenario.name, &backend_name, &sweep, &study, &slice);
+    println!("wrote {}/{{{}}}", dir.display(), files.join(", "));
+    Ok(())
+}
 
-    // The short report.
+/// The short report on stdout.
+fn print_report(name: &str, backend: &str, sweep: &Sweep, study: &Study, slice: &[usize]) {
+    let out = &study.outcome;
     println!(
-        "{}: {} instances on {backend_name} in {:.1} s",
-        scenario.name,
+        "{name}: {} instances on {backend} in {:.1} s (t = {} s; {:.1} % settled)",
         sweep.len(),
-        outcome.seconds
+        out.seconds,
+        sweep.base.t_end,
+        100.0 * study.settled_share
     );
     for r in Regime::ALL {
-        if let Some(c) = counts.get(r.name()) {
+        if let Some(c) = study.counts.get(&r) {
             println!("  {:<17} {c}", r.name());
         }
     }
-    if let Some(k) = knee_point {
-        println!(
-            "  knee: {} (E_ctrl {:.1} J, ε_ω {:.3} rad/s), front of {}",
+    let feasible = sweep
+        .feasible
+        .iter()
+        .map(|r| r.name())
+        .collect::<Vec<_>>()
+        .join(", ");
+    match study.knee {
+        Some(k) => println!(
+            "  knee of the feasible front ({feasible}): {} (E_ctrl {:.1} J, ε_ω {:.3} rad/s), front of {}",
             sweep.describe(k.index),
             k.e_ctrl,
             k.eps_omega,
-            front.len()
+            out.front.len()
+        ),
+        None => println!("  {}", study.no_knee_reason(sweep).unwrap_or_default()),
+    }
+    if let Some(k) = study.knee_unfiltered {
+        if Some(k.index) != study.knee.map(|k| k.index) {
+            println!(
+                "  (the front of every run, infeasible included, would put the knee at {}: {})",
+                sweep.describe(k.index),
+                out.regimes[k.index]
+            );
+        }
+    }
+    if let Some(r) = &study.robust {
+        let design = sweep.design_axes();
+        println!(
+            "  envelope: {} of {} conditions have a feasible design; {} of {} designs are feasible somewhere",
+            r.envelope,
+            r.conditions,
+            r.scores.len(),
+            r.designs
         );
+        match r.knee_score() {
+            Some(s) => println!(
+                "  robust knee: {} (feasible at {} of {} envelope conditions, {:.0} %; worst ε_ω {:.3} rad/s, mean E_ctrl {:.1} J; best share {:.0} %)",
+                sweep.describe_axes(sweep.cell_index(s.design, 0), &design),
+                s.feasible_conditions,
+                r.envelope,
+                100.0 * s.share,
+                s.worst_eps_omega,
+                s.mean_e_ctrl,
+                100.0 * r.best_share
+            ),
+            None => println!("  robust knee: none (no design is feasible anywhere)"),
+        }
     }
     // Many columns: show the one at the slice; boundaries.csv has them all.
-    let pick = |points: &[crate::explore::boundaries::BoundaryPoint],
-                across: Option<usize>|
-     -> Vec<usize> {
+    let pick = |points: Vec<&BoundaryPoint>, across: Option<usize>| -> Vec<BoundaryPoint> {
         if points.len() <= 3 {
-            return (0..points.len()).collect();
+            return points.into_iter().cloned().collect();
         }
-        let target = across.map(|a| sweep.axes[a].values[slice[a]]);
-        (0..points.len())
-            .min_by(|&i, &j| {
-                let d = |k: usize| (points[k].across.unwrap_or(0.0) - target.unwrap_or(0.0)).abs();
-                d(i).total_cmp(&d(j))
-            })
+        let target = across.map_or(0.0, |a| sweep.axes[a].values[slice[a]]);
+        let d = |p: &BoundaryPoint| (p.across.unwrap_or(0.0) - target).abs();
+        points
             .into_iter()
+            .min_by(|a, b| d(a).total_cmp(&d(b)))
+            .into_iter()
+            .cloned()
             .collect()
     };
-    for p in pick(&boundaries.stall, sweep.axis_of("t_source"))
-        .into_iter()
-        .map(|i| &boundaries.stall[i])
-    {
+    let b = &study.boundaries;
+    let ts = sweep.axis_of("t_source");
+    let tau = sweep.axis_of("tau0");
+    for (label, boundary, across, unit, analytic) in [
+        ("stall boundary tau0*", &b.stall, ts, "N m", "analytic (40)"),
+        (
+            "underspeed onset tau0",
+            &b.underspeed,
+            ts,
+            "N m",
+            "steady-state 9.1",
+        ),
+        (
+            "collapse boundary t_source*",
+            &b.collapse,
+            tau,
+            "°C",
+            "analytic",
+        ),
+    ] {
+        for p in pick(boundary.first_crossings().collect(), across) {
+            let at = match (p.across, across) {
+                (Some(v), Some(a)) => format!(" at {} = {v}", sweep.axes[a].param),
+                _ => String::new(),
+            };
+            let extra = if p.crossings > 1 {
+                format!(" (crosses {} times in this column)", p.crossings)
+            } else {
+                String::new()
+            };
+            println!(
+                "  {label}{at} = {:.3} {unit} ({analytic}: {:.3}){extra}",
+                p.refined, p.analytic
+            );
+        }
+    }
+    let points: usize = b.each().iter().map(|(_, x)| x.points.len()).sum();
+    if points > 3 {
         println!(
-            "  stall boundary{}: tau0* = {:.3} N m (analytic (40): {:.3}, steady-state 9.1: {:.3})",
-            p.across
-                .map_or(String::new(), |v| format!(" at t_source = {v}")),
-            p.refined,
-            p.analytic,
-            p.analytic_steady_state.unwrap_or(f64::NAN)
+            "  ({points} boundary crossings in boundaries.csv; {} refinement runs in {} batches)",
+            b.refinement_runs, b.refinement_batches
         );
     }
-    for p in pick(&boundaries.collapse, sweep.axis_of("tau0"))
-        .into_iter()
-        .map(|i| &boundaries.collapse[i])
-    {
-        println!(
-            "  collapse boundary{}: t_source* = {:.2} °C (analytic: {:.2})",
-            p.across
-                .map_or(String::new(), |v| format!(" at tau0 = {v}")),
-            p.refined,
-            p.analytic
-        );
-    }
-    if boundaries.stall.len() + boundaries.collapse.len() > 2 {
-        println!(
-            "  ({} stall and {} collapse boundary points in boundaries.csv; {} refinement runs in {} batches)",
-            boundaries.stall.len(),
-            boundaries.collapse.len(),
-            boundaries.refinement_runs,
-            boundaries.refinement_batches
-        );
-    }
-    println!("wrote {}/{{{}}}", dir.display(), files.join(", "));
-    Ok(())
 }

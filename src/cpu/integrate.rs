@@ -16,8 +16,9 @@ pub struct StepView<'a, V: Lanes> {
 }
 
 /// Integrates up to `V::WIDTH` instances of one shape side by side and returns their records in
-/// order. `observe_every` = k > 0 calls `observe` on every k-th step (k = 0: never, the
-/// ensemble's path, which then copies nothing).
+/// order. `observe_every` = k > 0 calls `observe` on every k-th step and once more on the end
+/// state (t = T, or where every lane stopped), whose torques are those the next step would
+/// compute there (k = 0: never, the ensemble's path, which then copies nothing).
 pub fn integrate<V: Lanes>(
     params: &[Params],
     observe_every: u32,
@@ -55,6 +56,17 @@ pub fn integrate<V: Lanes>(
                 break;
             }
         }
+    }
+    if observe_every > 0 {
+        // The end state's row: a step on a copy gives its torques and changes nothing kept.
+        let (mut probe, mut probe_acc) = (s.clone(), acc.clone());
+        let torques = step(&c, &mut probe, &mut probe_acc, &mut scratch);
+        observe(StepView {
+            state: &s,
+            sums: &acc,
+            torques: &torques,
+            dt: c.dt,
+        });
     }
     records
         .into_iter()

@@ -1,27 +1,42 @@
-//! The stall boundary τ0*(T_source) and the thermal-collapse boundary T_source*(τ0) of a sweep:
-//! bracketed between grid cells of different regime, refined by batched bisection, and set
-//! beside the analytic conditions evaluated from the same parameters.
+//! The boundaries of a sweep, each on its own predicate (`model::regime`'s `Predicates`, not the
+//! regime, whose priority would hide one predicate behind another): bracketed between grid cells
+//! where the predicate differs, refined by batched bisection, and set beside the analytic
+//! conditions evaluated from the same parameters.
 //!
-//! The stall boundary is searched along `tau0` (increasing) at every value of `t_source` (or
-//! once, when `t_source` is not swept): the first step from not-stalled to stalled. The collapse
-//! boundary is searched along `t_source` (increasing) at every value of `tau0`: the first step
-//! from collapsed to not collapsed. Other axes stay at the slice.
+//! - **stall** (`stalled`), searched along `tau0` at every value of `t_source` (or once, when
+//!   `t_source` is not swept), beside condition (40);
+//! - **underspeed** (`below_band`: the run settles below ω_target − speed_band), along `tau0`
+//!   like stall, beside the steady-state condition of Section 9.1; the speed term of the
+//!   governor is proportional, so the simulated onset sits below 9.1's load, where the EM layer
+//!   would have to be at its cap exactly at ω_target;
+//! - **collapse** (`collapsed`), along `t_source` at every value of `tau0`, beside the settled
+//!   walls reaching t_min.
+//!
+//! Other axes stay at the slice. Where a predicate changes more than once along a column, every
+//! crossing is located and refined, not only the first: `crossing` numbers them from the low
+//! end and `entering` says in which direction the predicate changes.
 
 use serde::Serialize;
 
 use super::sweep::Sweep;
-use crate::analysis::boundary::{bisect_batched, first_transition, Bracket};
+use crate::analysis::boundary::{bisect_batched, transitions, Bracket};
 use crate::backend::Backend;
 use crate::gpu::GpuError;
 use crate::model::analytic::{collapse_source_temperature, stall_load, steady_state_load};
-use crate::model::{classify, Regime, RegimeThresholds};
+use crate::model::{predicates, Params, Predicates, RegimeThresholds};
 
-/// One located and refined boundary point.
+/// One located and refined boundary crossing.
 #[derive(Clone, Debug, Serialize)]
 pub struct BoundaryPoint {
-    /// The value of the other axis (t_source for the stall boundary, tau0 for collapse), or
+    /// The value of the other axis (t_source for stall and underspeed, tau0 for collapse), or
     /// `None` when that axis is not swept.
     pub across: Option<f64>,
+    /// Which crossing of its column this is, from the low end of the searched axis (0 = first).
+    pub crossing: usize,
+    /// Crossings in this column.
+    pub crossings: usize,
+    /// Whether the predicate holds above the crossing (the searched value increasing).
+    pub entering: bool,
     /// The bracketing grid values.
     pub grid_lo: f64,
     pub grid_hi: f64,
@@ -29,19 +44,45 @@ pub struct BoundaryPoint {
     pub refined_lo: f64,
     pub refined_hi: f64,
     pub refined: f64,
-    /// The analytic boundary from the same parameters (stall: condition (40) at the settled
-    /// wall temperature; collapse: settled walls at t_min).
+    /// The analytic boundary from the same parameters: (40) for stall, 9.1 for underspeed,
+    /// settled walls at t_min for collapse.
     pub analytic: f64,
-    /// Stall only: Section 9.1's steady-state condition (full EM assist meets the demand at
-    /// ω_target), the load above which the target speed is out of reach.
-    pub analytic_steady_state: Option<f64>,
 }
 
-/// Both boundaries of a sweep, with the refinement settings.
+/// The analytic conditions along the map's columns, whether or not the simulated predicate
+/// crosses there: what the regime map draws as dashed lines.
+#[derive(Clone, Debug, Serialize)]
+pub struct AnalyticPoint {
+    /// The value of the other axis (as in [`BoundaryPoint::across`]).
+    pub across: Option<f64>,
+    pub value: f64,
+}
+
+/// One boundary: its refined crossings and its analytic counterpart.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Boundary {
+    pub points: Vec<BoundaryPoint>,
+    pub analytic: Vec<AnalyticPoint>,
+}
+
+impl Boundary {
+    /// The first crossing of each column (at most one point per `across` value).
+    pub fn first_crossings(&self) -> impl Iterator<Item = &BoundaryPoint> {
+        self.points.iter().filter(|p| p.crossing == 0)
+    }
+
+    /// Whether some column crosses more than once.
+    pub fn has_extra_crossings(&self) -> bool {
+        self.points.iter().any(|p| p.crossings > 1)
+    }
+}
+
+/// The boundaries of a sweep, with the refinement settings.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct Boundaries {
-    pub stall: Vec<BoundaryPoint>,
-    pub collapse: Vec<BoundaryPoint>,
+    pub stall: Boundary,
+    pub underspeed: Boundary,
+    pub collapse: Boundary,
     pub tolerance_tau0: f64,
     pub tolerance_t_source: f64,
     /// Batched ensembles run by the refinement.
@@ -49,20 +90,59 @@ pub struct Boundaries {
     pub refinement_runs: usize,
 }
 
-/// One boundary search: the predicate, the searched axis and the axis it is drawn across.
-struct Search {
-    along: usize,
-    across: Option<usize>,
-    is_side: fn(Regime) -> bool,
-    /// The predicate's value on the low side of the transition.
-    from: bool,
+impl Boundaries {
+    /// (name, boundary) of each, in the order the files list them.
+    pub fn each(&self) -> [(&'static str, &Boundary); 3] {
+        [
+            ("stall_tau0", &self.stall),
+            ("underspeed_tau0", &self.underspeed),
+            ("collapse_t_source", &self.collapse),
+        ]
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.each().iter().all(|(_, b)| b.points.is_empty())
+    }
 }
 
-/// Finds both boundaries from the grid's regimes and refines them on `backend`. `slice` gives
+/// Which boundary a search is for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    Stall,
+    Underspeed,
+    Collapse,
+}
+
+impl Kind {
+    fn holds(self, p: &Predicates) -> bool {
+        match self {
+            Kind::Stall => p.stalled,
+            Kind::Underspeed => p.below_band,
+            Kind::Collapse => p.collapsed,
+        }
+    }
+
+    fn analytic(self, p: &Params) -> f64 {
+        match self {
+            Kind::Stall => stall_load(p),
+            Kind::Underspeed => steady_state_load(p),
+            Kind::Collapse => collapse_source_temperature(p),
+        }
+    }
+}
+
+/// One boundary search: the predicate, the searched axis and the axis it is drawn across.
+struct Search {
+    kind: Kind,
+    along: usize,
+    across: Option<usize>,
+}
+
+/// Finds every boundary from the grid's predicates and refines it on `backend`. `slice` gives
 /// the index of every axis (the searched axes' entries are ignored).
 pub fn find_boundaries(
     sweep: &Sweep,
-    regimes: &[Regime],
+    preds: &[Predicates],
     thresholds: &RegimeThresholds,
     backend: &Backend,
     slice: &[usize],
@@ -74,56 +154,62 @@ pub fn find_boundaries(
         tolerance_t_source: t_source.map_or(0.0, |_| sweep.tolerance("t_source")),
         ..Default::default()
     };
-    let searches = [
-        tau0.map(|along| {
-            (
-                Search {
-                    along,
-                    across: t_source,
-                    is_side: |r| r == Regime::Stall,
-                    from: false,
-                },
-                true,
-            )
-        }),
-        t_source.map(|along| {
-            (
-                Search {
-                    along,
-                    across: tau0,
-                    is_side: |r| r == Regime::ThermalCollapse,
-                    from: true,
-                },
-                false,
-            )
-        }),
-    ];
-    for (search, stall) in searches.into_iter().flatten() {
-        let points = refine(
-            sweep, regimes, thresholds, backend, slice, &search, &mut out,
-        )?;
-        if stall {
-            out.stall = points;
-        } else {
-            out.collapse = points;
+    let mut searches = Vec::new();
+    if let Some(along) = tau0 {
+        for kind in [Kind::Stall, Kind::Underspeed] {
+            searches.push(Search {
+                kind,
+                along,
+                across: t_source,
+            });
+        }
+    }
+    if let Some(along) = t_source {
+        searches.push(Search {
+            kind: Kind::Collapse,
+            along,
+            across: tau0,
+        });
+    }
+    for search in searches {
+        let boundary = refine(sweep, preds, thresholds, backend, slice, &search, &mut out)?;
+        match search.kind {
+            Kind::Stall => out.stall = boundary,
+            Kind::Underspeed => out.underspeed = boundary,
+            Kind::Collapse => out.collapse = boundary,
         }
     }
     Ok(out)
 }
 
+/// The axis values of grid point `idx`.
+fn values_at(sweep: &Sweep, idx: &[usize]) -> Vec<f64> {
+    idx.iter()
+        .zip(&sweep.axes)
+        .map(|(&j, a)| a.values[j])
+        .collect()
+}
+
 fn refine(
     sweep: &Sweep,
-    regimes: &[Regime],
+    preds: &[Predicates],
     thresholds: &RegimeThresholds,
     backend: &Backend,
     slice: &[usize],
     search: &Search,
     out: &mut Boundaries,
-) -> Result<Vec<BoundaryPoint>, GpuError> {
+) -> Result<Boundary, GpuError> {
     let along = &sweep.axes[search.along];
     let columns = search.across.map_or(1, |a| sweep.axes[a].values.len());
-    // Bracket every column from the grid's own regimes.
-    let mut found: Vec<(Vec<usize>, Bracket)> = Vec::new();
+    // Bracket every crossing of every column from the grid's own predicates.
+    struct Found {
+        idx: Vec<usize>,
+        crossing: usize,
+        crossings: usize,
+    }
+    let mut found: Vec<Found> = Vec::new();
+    let mut brackets: Vec<Bracket> = Vec::new();
+    let mut analytic = Vec::new();
     for col in 0..columns {
         let mut idx = slice.to_vec();
         if let Some(a) = search.across {
@@ -132,26 +218,33 @@ fn refine(
         let flags: Vec<bool> = (0..along.values.len())
             .map(|j| {
                 idx[search.along] = j;
-                (search.is_side)(regimes[sweep.index_of(&idx)])
+                search.kind.holds(&preds[sweep.index_of(&idx)])
             })
             .collect();
-        if let Some(b) = first_transition(&along.values, &flags, search.from) {
-            found.push((idx.clone(), b));
+        idx[search.along] = 0;
+        let values = values_at(sweep, &idx);
+        analytic.push(AnalyticPoint {
+            across: search.across.map(|a| values[a]),
+            value: search.kind.analytic(&sweep.with_values(&values)),
+        });
+        let crossings = transitions(&along.values, &flags);
+        let count = crossings.len();
+        for (k, b) in crossings.into_iter().enumerate() {
+            found.push(Found {
+                idx: idx.clone(),
+                crossing: k,
+                crossings: count,
+            });
+            brackets.push(b);
         }
     }
-    let mut brackets: Vec<Bracket> = found.iter().map(|(_, b)| *b).collect();
     let grid: Vec<Bracket> = brackets.clone();
     let tol = sweep.tolerance(&along.param);
     let batches = bisect_batched(&mut brackets, tol, |open| {
         let params: Vec<_> = open
             .iter()
             .map(|&(i, mid)| {
-                let mut values: Vec<f64> = found[i]
-                    .0
-                    .iter()
-                    .zip(&sweep.axes)
-                    .map(|(&j, a)| a.values[j])
-                    .collect();
+                let mut values = values_at(sweep, &found[i].idx);
                 values[search.along] = mid;
                 sweep.with_values(&values)
             })
@@ -162,36 +255,30 @@ fn refine(
             records
                 .iter()
                 .zip(&params)
-                .map(|(r, p)| (search.is_side)(classify(r, p, thresholds)))
+                .map(|(r, p)| search.kind.holds(&predicates(r, p, thresholds)))
                 .collect(),
         )
     })?;
     out.refinement_batches += batches;
-    Ok(found
+    let points = found
         .iter()
         .zip(brackets.iter().zip(&grid))
-        .map(|((idx, _), (b, g))| {
-            let values: Vec<f64> = idx
-                .iter()
-                .zip(&sweep.axes)
-                .map(|(&j, a)| a.values[j])
-                .collect();
-            let p = sweep.with_values(&values);
-            let is_stall = along.param == "tau0";
+        .map(|(f, (b, g))| {
+            let mut values = values_at(sweep, &f.idx);
+            values[search.along] = b.mid();
             BoundaryPoint {
                 across: search.across.map(|a| values[a]),
+                crossing: f.crossing,
+                crossings: f.crossings,
+                entering: !b.at_lo,
                 grid_lo: g.lo,
                 grid_hi: g.hi,
                 refined_lo: b.lo,
                 refined_hi: b.hi,
                 refined: b.mid(),
-                analytic: if is_stall {
-                    stall_load(&p)
-                } else {
-                    collapse_source_temperature(&p)
-                },
-                analytic_steady_state: is_stall.then(|| steady_state_load(&p)),
+                analytic: search.kind.analytic(&sweep.with_values(&values)),
             }
         })
-        .collect())
+        .collect();
+    Ok(Boundary { points, analytic })
 }

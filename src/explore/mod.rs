@@ -1,8 +1,10 @@
 //! Exploration: sweep grids over any parameters, run chunk by chunk on either backend, and the
-//! boundary searches that refine them with extra batched runs.
+//! boundary searches that refine them with extra batched runs, and the study pipeline that ties a
+//! sweep to its analyses (`study`).
 
 pub mod boundaries;
 pub mod calibrate;
 pub mod reproduce;
 pub mod run;
+pub mod study;
 pub mod sweep;

@@ -1,7 +1,9 @@
-//! Runs a sweep's grid chunk by chunk on a backend, with a progress bar, handing each chunk's
-//! records to a sink (the streaming CSV writer) and keeping only what the analysis needs: one
-//! regime byte and one (E_ctrl, ε_ω) pair per instance, the running Pareto front, and for
-//! one-axis sweeps the curve metrics. Memory is bounded by the chunk plus ~9 bytes per instance.
+//! Runs a sweep's grid chunk by chunk on a backend, handing each chunk's records to a sink (the
+//! streaming CSV writer, and whatever progress display the caller keeps) and keeping only what
+//! the analysis needs: per instance its regime, its predicates and its (E_ctrl, ε_ω) pair; the
+//! running Pareto fronts (over the feasible runs, and over every run for comparison); and for
+//! one-axis sweeps the curve metrics. Memory is bounded by the chunk plus ~25 bytes per
+//! instance.
 
 use std::time::Instant;
 
@@ -9,8 +11,7 @@ use super::sweep::Sweep;
 use crate::analysis::pareto::{FrontPoint, RunningFront};
 use crate::backend::Backend;
 use crate::gpu::GpuError;
-use crate::model::{classify, Params, Regime, RegimeThresholds, SummaryRecord};
-use crate::report::progress::progress_bar;
+use crate::model::{predicates, Params, Predicates, Regime, RegimeThresholds, SummaryRecord};
 
 /// Instances per chunk: large enough to keep every core (or a GPU) busy, small enough that a
 /// chunk's records stay a few tens of MB.
@@ -22,6 +23,8 @@ pub struct CurvePoint {
     pub value: f64,
     pub f_em: f64,
     pub eta_load: f64,
+    /// Settled efficiency over the final quarter, net of the flywheel's energy change.
+    pub eta_settled: f64,
     /// Final-quarter mean speed minus ω_target, rad/s.
     pub speed_error: f64,
     pub regime: Regime,
@@ -30,9 +33,13 @@ pub struct CurvePoint {
 /// What a sweep leaves for the analysis.
 pub struct SweepOutcome {
     pub regimes: Vec<Regime>,
-    /// (E_ctrl, ε_ω) of every instance, f32 (for the scatter of every run).
-    pub objectives: Vec<(f32, f32)>,
+    pub predicates: Vec<Predicates>,
+    /// (E_ctrl, ε_ω) of every instance (non-finite for a failed run).
+    pub objectives: Vec<(f64, f64)>,
+    /// The Pareto front of the feasible runs (`Sweep::feasible`).
     pub front: Vec<FrontPoint>,
+    /// The Pareto front of every run that ran to the end, feasible or not: for comparison only.
+    pub front_unfiltered: Vec<FrontPoint>,
     pub curve: Vec<CurvePoint>,
     pub seconds: f64,
 }
@@ -43,6 +50,7 @@ pub struct Chunk<'a> {
     pub start: usize,
     pub params: &'a [Params],
     pub records: &'a [SummaryRecord],
+    pub predicates: &'a [Predicates],
     pub regimes: &'a [Regime],
 }
 
@@ -60,15 +68,15 @@ pub fn run_sweep(
     sweep: &Sweep,
     thresholds: &RegimeThresholds,
     backend: &Backend,
-    show_progress: bool,
     mut sink: impl FnMut(Chunk<'_>) -> anyhow::Result<()>,
 ) -> Result<SweepOutcome, RunError> {
     let n = sweep.len();
-    let bar = progress_bar(n, "instances", show_progress);
     let t0 = Instant::now();
     let mut regimes = Vec::with_capacity(n);
+    let mut preds = Vec::with_capacity(n);
     let mut objectives = Vec::with_capacity(n);
     let mut front = RunningFront::default();
+    let mut front_unfiltered = RunningFront::default();
     let mut curve = Vec::new();
     let one_axis = sweep.axes.len() == 1;
     let mut start = 0;
@@ -76,13 +84,27 @@ pub fn run_sweep(
         let end = (start + SWEEP_CHUNK).min(n);
         let params: Vec<Params> = (start..end).map(|i| sweep.point(i)).collect();
         let records = backend.run(&params)?;
-        let chunk_regimes: Vec<Regime> = records
+        let chunk_preds: Vec<Predicates> = records
             .iter()
             .zip(&params)
-            .map(|(r, p)| classify(r, p, thresholds))
+            .map(|(r, p)| predicates(r, p, thresholds))
             .collect();
-        front.add(&FrontPoint::of_records(&records, start));
-        objectives.extend(records.iter().map(|r| (r.e_em as f32, r.eps_omega as f32)));
+        let chunk_regimes: Vec<Regime> = chunk_preds.iter().map(Predicates::regime).collect();
+        let points = FrontPoint::of_records(&records, start);
+        let feasible: Vec<FrontPoint> = points
+            .iter()
+            .filter(|q| sweep.is_feasible(chunk_regimes[q.index - start]))
+            .copied()
+            .collect();
+        front.add(&feasible);
+        front_unfiltered.add(&points);
+        objectives.extend(records.iter().map(|r| {
+            if r.is_ok() {
+                (r.e_em, r.eps_omega)
+            } else {
+                (f64::NAN, f64::NAN)
+            }
+        }));
         if one_axis {
             curve.extend(
                 records
@@ -94,6 +116,7 @@ pub fn run_sweep(
                         value: sweep.values(start + k)[0],
                         f_em: r.f_em(),
                         eta_load: r.eta_load(),
+                        eta_settled: r.eta_settled(),
                         speed_error: r.omega_mean - p.omega_target,
                         regime,
                     }),
@@ -103,17 +126,19 @@ pub fn run_sweep(
             start,
             params: &params,
             records: &records,
+            predicates: &chunk_preds,
             regimes: &chunk_regimes,
         })?;
         regimes.extend(chunk_regimes);
-        bar.set_position(end as u64);
+        preds.extend(chunk_preds);
         start = end;
     }
-    bar.finish_and_clear();
     Ok(SweepOutcome {
         regimes,
+        predicates: preds,
         objectives,
         front: front.front().to_vec(),
+        front_unfiltered: front_unfiltered.front().to_vec(),
         curve,
         seconds: t0.elapsed().as_secs_f64(),
     })

@@ -9,9 +9,23 @@
 //!     { "param": "t_source", "values": [350, 450, 550] }
 //!   ],
 //!   "slice": { "kp": 0.8 },
-//!   "boundary_tolerance": { "tau0": 0.01, "t_source": 0.5 }
+//!   "boundary_tolerance": { "tau0": 0.01, "t_source": 0.5 },
+//!   "feasible": ["steady"],
+//!   "conditions": ["t_source", "tau0"],
+//!   "robust_share_tolerance": 0.1
 //! }
 //! ```
+//!
+//! - `feasible`: the regimes a run must land in to count as a design that works; fronts and
+//!   knees are taken over feasible runs only. Default `["steady"]`: a run that misses its
+//!   speed band, swings, stalls, collapses or has not settled by the horizon is not an answer.
+//! - `conditions`: the axes that are operating conditions the design must survive (source
+//!   temperature, load), not choices. The other axes are the design. With conditions swept,
+//!   `fre sweep` also gives the knee per condition, the operating envelope and the robust
+//!   front (`crate::analysis::robust`).
+//! - `robust_share_tolerance`: the robust knee is chosen among the designs whose feasible share
+//!   of the envelope is within this of the best share. Default 0.1 (ten percentage points):
+//!   near-best coverage, without letting one lucky extra condition decide the gains.
 //!
 //! Instance `i` of the grid is the point whose axis indices are the mixed-radix digits of `i`,
 //! the last axis varying fastest.
@@ -21,7 +35,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::model::validate::validate;
-use crate::model::{Params, Scenario};
+use crate::model::{Params, Regime, Scenario};
 
 /// Sweep errors name the axis (and for a bad grid point, its values).
 #[derive(Debug, thiserror::Error)]
@@ -84,6 +98,38 @@ struct SweepSpec {
     slice: BTreeMap<String, f64>,
     #[serde(default)]
     boundary_tolerance: BTreeMap<String, f64>,
+    #[serde(default)]
+    feasible: Option<Vec<String>>,
+    #[serde(default)]
+    conditions: Vec<String>,
+    #[serde(default)]
+    robust_share_tolerance: Option<f64>,
+}
+
+/// The regimes that count as feasible when a scenario does not say.
+pub const DEFAULT_FEASIBLE: [Regime; 1] = [Regime::Steady];
+/// The robust knee's share tolerance when a scenario does not say.
+pub const DEFAULT_ROBUST_SHARE_TOLERANCE: f64 = 0.1;
+
+/// Parses regime names (`feasible`, `--feasible`): every name must be a regime, at least one.
+pub fn parse_feasible<S: AsRef<str>>(names: &[S]) -> Result<Vec<Regime>, String> {
+    if names.is_empty() {
+        return Err("give at least one regime".into());
+    }
+    let mut out = Vec::new();
+    for n in names {
+        let n = n.as_ref().trim();
+        let r = Regime::from_name(n).ok_or_else(|| {
+            format!(
+                "`{n}` is not a regime (one of {})",
+                Regime::ALL.map(|r| r.name()).join(", ")
+            )
+        })?;
+        if !out.contains(&r) {
+            out.push(r);
+        }
+    }
+    Ok(out)
 }
 
 /// One axis: a parameter and its values, in order.
@@ -122,6 +168,12 @@ pub struct Sweep {
     /// Bisection tolerance per parameter for boundary refinement (defaults: tau0 0.01 N m,
     /// t_source 0.5 °C; other parameters 1e-3 of their axis span).
     pub boundary_tolerance: BTreeMap<String, f64>,
+    /// The regimes that count as feasible (module docs).
+    pub feasible: Vec<Regime>,
+    /// Indices of the axes that are operating conditions, in axis order; the rest are design.
+    pub conditions: Vec<usize>,
+    /// The robust knee's share tolerance (module docs).
+    pub robust_share_tolerance: f64,
 }
 
 /// Rounds away the float noise of `from + i·step` (0.1·3 = 0.30000000000000004) so that axis
@@ -239,14 +291,103 @@ impl Sweep {
                 });
             }
         }
+        let spec_err = |message: String| SweepError::Spec {
+            origin: origin.clone(),
+            message,
+        };
+        let feasible = match &spec.feasible {
+            None => DEFAULT_FEASIBLE.to_vec(),
+            Some(names) => parse_feasible(names).map_err(|m| spec_err(format!("feasible: {m}")))?,
+        };
+        let mut conditions = Vec::new();
+        for name in &spec.conditions {
+            let k = axes
+                .iter()
+                .position(|a| &a.param == name)
+                .ok_or_else(|| spec_err(format!("conditions: `{name}` is not a sweep axis")))?;
+            if conditions.contains(&k) {
+                return Err(spec_err(format!("conditions: `{name}` is named twice")));
+            }
+            conditions.push(k);
+        }
+        conditions.sort_unstable();
+        if !conditions.is_empty() && conditions.len() == axes.len() {
+            return Err(spec_err(
+                "conditions: every axis is a condition; at least one must be a design axis".into(),
+            ));
+        }
+        let robust_share_tolerance = spec
+            .robust_share_tolerance
+            .unwrap_or(DEFAULT_ROBUST_SHARE_TOLERANCE);
+        if !(0.0..=1.0).contains(&robust_share_tolerance) {
+            return Err(spec_err(format!(
+                "robust_share_tolerance: {robust_share_tolerance} must lie in [0, 1] (a share)"
+            )));
+        }
         let sweep = Sweep {
             base: scenario.params.clone(),
             axes,
             slice: spec.slice,
             boundary_tolerance: spec.boundary_tolerance,
+            feasible,
+            conditions,
+            robust_share_tolerance,
         };
         sweep.check_points(&origin)?;
         Ok(sweep)
+    }
+
+    /// A sweep over `axes` of `base` with every other setting at its default.
+    pub fn new(base: Params, axes: Vec<Axis>) -> Sweep {
+        Sweep {
+            base,
+            axes,
+            slice: BTreeMap::new(),
+            boundary_tolerance: BTreeMap::new(),
+            feasible: DEFAULT_FEASIBLE.to_vec(),
+            conditions: Vec::new(),
+            robust_share_tolerance: DEFAULT_ROBUST_SHARE_TOLERANCE,
+        }
+    }
+
+    /// Whether a run of regime `r` is feasible in this sweep.
+    pub fn is_feasible(&self, r: Regime) -> bool {
+        self.feasible.contains(&r)
+    }
+
+    /// Indices of the design axes (those not conditions), in axis order.
+    pub fn design_axes(&self) -> Vec<usize> {
+        (0..self.axes.len())
+            .filter(|k| !self.conditions.contains(k))
+            .collect()
+    }
+
+    /// The number of points of the sub-grid of axes `axes` (1 for none).
+    pub fn count_over(&self, axes: &[usize]) -> usize {
+        axes.iter().map(|&k| self.axes[k].values.len()).product()
+    }
+
+    /// The grid index of design point `d` (mixed radix over the design axes, last fastest) at
+    /// condition point `c` (likewise over the condition axes).
+    pub fn cell_index(&self, d: usize, c: usize) -> usize {
+        let mut idx = vec![0; self.axes.len()];
+        for (axes, mut i) in [(self.design_axes(), d), (self.conditions.clone(), c)] {
+            for &k in axes.iter().rev() {
+                let n = self.axes[k].values.len();
+                idx[k] = i % n;
+                i /= n;
+            }
+        }
+        self.index_of(&idx)
+    }
+
+    /// "kp = 0.8, kd = 0.15": the values of axes `axes` at grid point `i`.
+    pub fn describe_axes(&self, i: usize, axes: &[usize]) -> String {
+        let values = self.values(i);
+        axes.iter()
+            .map(|&k| format!("{} = {}", self.axes[k].param, values[k]))
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 
     /// Validates every grid point (cheap next to integrating it).

@@ -290,6 +290,8 @@ pub struct GpuAccum {
     pub fq_omega_moment: SplitSum,
     pub fq_wall_sum: SplitSum,
     pub fq_tau_th_sum: SplitSum,
+    pub fq_e_load: SplitSum,
+    pub fq_e_input: SplitSum,
     pub fq_omega_min: f32,
     pub fq_omega_max: f32,
     pub fq_wall_min: f32,
@@ -302,6 +304,10 @@ pub struct GpuAccum {
     pub fq_dark: u32,
     pub fq_em_saturated: u32,
     pub omega_clamp_steps: u32,
+    pub fq_omega_start: f32,
+    pub late_speed_dev_max: f32,
+    /// Padding to a 16-byte boundary before the coil sums.
+    pub _pad: [u32; 2],
     pub e_coil: [SplitSum; MAX_CHAMBERS],
 }
 
@@ -320,6 +326,8 @@ field_offsets!(GpuAccum {
     fq_omega_moment,
     fq_wall_sum,
     fq_tau_th_sum,
+    fq_e_load,
+    fq_e_input,
     fq_omega_min,
     fq_omega_max,
     fq_wall_min,
@@ -332,6 +340,9 @@ field_offsets!(GpuAccum {
     fq_dark,
     fq_em_saturated,
     omega_clamp_steps,
+    fq_omega_start,
+    late_speed_dev_max,
+    _pad,
     e_coil,
 });
 
@@ -353,6 +364,8 @@ impl GpuAccum {
             fq_omega_moment: z,
             fq_wall_sum: z,
             fq_tau_th_sum: z,
+            fq_e_load: z,
+            fq_e_input: z,
             fq_omega_min: f32::INFINITY,
             fq_omega_max: f32::NEG_INFINITY,
             fq_wall_min: f32::INFINITY,
@@ -365,6 +378,9 @@ impl GpuAccum {
             fq_dark: 0,
             fq_em_saturated: 0,
             omega_clamp_steps: 0,
+            fq_omega_start: 0.0,
+            late_speed_dev_max: 0.0,
+            _pad: [0; 2],
             e_coil: [z; MAX_CHAMBERS],
         }
     }
@@ -401,6 +417,10 @@ impl GpuAccum {
             fq_tau_th_sum: k(&self.fq_tau_th_sum),
             fq_tau_th_min: w(self.fq_tau_th_min),
             fq_tau_th_max: w(self.fq_tau_th_max),
+            fq_e_load: k(&self.fq_e_load),
+            fq_e_input: k(&self.fq_e_input),
+            fq_omega_start: w(self.fq_omega_start),
+            late_speed_dev_max: w(self.late_speed_dev_max),
             omega_peak: w(self.omega_peak),
             t_core_min: w(self.t_core_min),
             omega_clamp_steps: self.omega_clamp_steps as u64,

@@ -288,6 +288,14 @@ pub struct Accumulators<V: Lanes> {
     pub fq_tau_th_sum: CompensatedSum<V>,
     pub fq_tau_th_min: V,
     pub fq_tau_th_max: V,
+    /// E_load and E_th + E_EM over the final quarter, J, and ω at its first step: with the
+    /// end-state ω they give the settled efficiency net of the flywheel's energy change.
+    pub fq_e_load: CompensatedSum<V>,
+    pub fq_e_input: CompensatedSum<V>,
+    pub fq_omega_start: V,
+    /// max |ω − ω_target| over the start-of-step speeds of [5T/8, T] (the record adds the end
+    /// state): the measure of the 10.1 claim "within 0.4 rad/s after 5 s".
+    pub late_speed_dev_max: V,
     // Whole run.
     pub omega_peak: V,
     pub t_core_min: V,
@@ -325,6 +333,10 @@ impl<V: Lanes> Accumulators<V> {
             fq_tau_th_sum: z,
             fq_tau_th_min: inf,
             fq_tau_th_max: -inf,
+            fq_e_load: z,
+            fq_e_input: z,
+            fq_omega_start: V::lit(0.0),
+            late_speed_dev_max: V::lit(0.0),
             omega_peak: state.omega,
             t_core_min: state.t_core,
             omega_clamp_steps: Default::default(),
@@ -527,9 +539,17 @@ pub fn step<V: Lanes>(
     acc.heat_input.add(q_input * c.dt);
     acc.heat_cool.add(q_cool_sum * c.dt);
     acc.heat_inj.add(q_inj_sum * c.dt);
+    if s.step >= c.window2_start {
+        acc.late_speed_dev_max = acc.late_speed_dev_max.max((omega - c.omega_target).abs());
+    }
 
     // Step 11: statistics over the start-of-step values.
     if in_final_quarter {
+        if acc.fq_steps == 0 {
+            acc.fq_omega_start = omega;
+        }
+        acc.fq_e_load.add(tau_load * dtheta_step);
+        acc.fq_e_input.add(e_th + e_em);
         let err = omega - c.omega_target;
         acc.fq_speed_err_sq.add(err * err);
         acc.fq_omega_sum.add(omega);

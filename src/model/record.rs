@@ -72,6 +72,17 @@ pub struct SummaryRecord {
     pub e_coil_min: f64,
     /// Steps on which the ω ≥ 0 clamp acted.
     pub omega_clamp_steps: u32,
+    /// max |ω − ω_target| over the window [5T/8, T]: the start-of-step speeds of its steps and
+    /// the end-state speed (for the paper's 8 s, "after t = 5 s").
+    pub late_speed_dev_max: f64,
+    /// Coldest, hottest and mean wall temperature of the end state (after the last step), °C.
+    pub t_wall_final_min: f64,
+    pub t_wall_final_max: f64,
+    pub t_wall_final_mean: f64,
+    /// E_load and E_th + E_EM over the final quarter, J, and the kinetic energy at its start.
+    pub e_load_fq: f64,
+    pub e_input_fq: f64,
+    pub ke_fq_start: f64,
 }
 
 /// The raw end-of-run values of one instance, widened to f64: what every backend hands to
@@ -106,6 +117,10 @@ pub struct RunTotals {
     pub fq_tau_th_sum: f64,
     pub fq_tau_th_min: f64,
     pub fq_tau_th_max: f64,
+    pub fq_e_load: f64,
+    pub fq_e_input: f64,
+    pub fq_omega_start: f64,
+    pub late_speed_dev_max: f64,
     pub omega_peak: f64,
     pub t_core_min: f64,
     pub omega_clamp_steps: u64,
@@ -155,6 +170,10 @@ impl RunTotals {
             fq_tau_th_sum: sum(&acc.fq_tau_th_sum),
             fq_tau_th_min: get(acc.fq_tau_th_min),
             fq_tau_th_max: get(acc.fq_tau_th_max),
+            fq_e_load: sum(&acc.fq_e_load),
+            fq_e_input: sum(&acc.fq_e_input),
+            fq_omega_start: get(acc.fq_omega_start),
+            late_speed_dev_max: get(acc.late_speed_dev_max),
             omega_peak: get(acc.omega_peak),
             t_core_min: get(acc.t_core_min),
             omega_clamp_steps: count(acc.omega_clamp_steps),
@@ -227,6 +246,16 @@ impl SummaryRecord {
             e_coil_max: t.e_coil.iter().copied().fold(f64::NEG_INFINITY, f64::max),
             e_coil_min: t.e_coil.iter().copied().fold(f64::INFINITY, f64::min),
             omega_clamp_steps: t.omega_clamp_steps as u32,
+            // The end state belongs to the window too (MODEL.md "What one run reports").
+            late_speed_dev_max: t
+                .late_speed_dev_max
+                .max((t.omega - lit(p.omega_target)).abs()),
+            t_wall_final_min: t.t_wall.iter().copied().fold(f64::INFINITY, f64::min),
+            t_wall_final_max: t.t_wall.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            t_wall_final_mean: t.t_wall.iter().sum::<f64>() / t.t_wall.len().max(1) as f64,
+            e_load_fq: t.fq_e_load,
+            e_input_fq: t.fq_e_input,
+            ke_fq_start: 0.5 * inertia * t.fq_omega_start * t.fq_omega_start,
         }
     }
 
@@ -255,6 +284,20 @@ impl SummaryRecord {
     /// Load efficiency η_load = E_load/(E_th + E_EM), eq. (37).
     pub fn eta_load(&self) -> f64 {
         ratio(self.e_load, self.e_input())
+    }
+
+    /// Settled load efficiency over the final quarter, net of the flywheel:
+    /// η_settled = E_load/(E_th + E_EM − ΔKE) over [3T/4, T]. Eq. (37) counts only the work put
+    /// in, so a rotor that slows (ΔKE < 0) delivers its kinetic energy to the load on top and
+    /// η_load can pass 1 near stall; here the energy the flywheel gives back counts as input and
+    /// the energy it stores as not delivered. By the work–energy balance (34) the denominator is
+    /// E_load + E_fr, so 0 ≤ η_settled ≤ 1 wherever the balance holds (every step but ω-clamp
+    /// steps). 0 when nothing was put in.
+    pub fn eta_settled(&self) -> f64 {
+        ratio(
+            self.e_load_fq,
+            self.e_input_fq - (self.ke_end - self.ke_fq_start),
+        )
     }
 
     /// Kinetic efficiency η_KE = ½Iω_end²/(E_th + E_EM), eq. (36).

@@ -1,26 +1,34 @@
 //! The host-side regime classifier (MODEL.md "Regimes"): one function of the summary record,
 //! shared by every backend, with thresholds a scenario may override under `"regimes"`.
 //!
-//! Rules, checked in this order (the first that holds names the regime):
+//! The classifier first evaluates one **predicate** per failure or behaviour, each from its
+//! own threshold and each its own column in `records.csv`, so that a boundary can be searched
+//! on the predicate that defines it and a run that is, say, both stalled and collapsed shows as
+//! both. The regime is then a fixed priority over the predicates: the first that holds names it.
 //!
-//! 1. **invalid**: the run went non-finite.
-//! 2. **thermal_collapse**: the thermal side has failed: over the final quarter, more than
-//!    `collapse_dark_fraction` of the in-arc chamber time was dark, or the mean wall temperature
-//!    is at or below `t_min + collapse_wall_margin`. Checked before stall because a collapse
-//!    usually ends in a stall (Section 9.4); the cause is what a designer needs to see.
-//! 3. **stall**: the rotor has (nearly) stopped with the chambers still hot: the largest ω of the
-//!    final quarter is below `stall_speed_fraction · ω_target` (Section 9.3).
-//! 4. **oscillatory**: ω still swings by more than `oscillation_p2p` peak-to-peak over the final
-//!    quarter once its linear trend is removed (Section 9.2). The trend is taken out so that a
-//!    run still creeping towards its settled speed is judged by where it settles, not called
-//!    an oscillation.
-//! 5. **overspeed**: settled above the band, mean ω > ω_target + `speed_band`: the thermal torque
-//!    alone exceeds the demand and the EM layer cannot brake.
-//! 6. **underspeed**: settled below the band, mean ω < ω_target − `speed_band`, chambers hot. The
-//!    usual cause is an EM layer at its cap (the record's `em_saturated_fraction` says how
-//!    often); a proportional-only speed loop with too little `kw` can also settle low without
-//!    saturating, and that is underspeed too: the design misses its target either way.
-//! 7. **steady**: otherwise, settled within the band (Section 9.1).
+//! 1. **invalid** (`non_finite`): the run went non-finite.
+//! 2. **thermal_collapse** (`collapsed`): the thermal side has failed: over the final quarter,
+//!    more than `collapse_dark_fraction` of the in-arc chamber time was dark, or the mean wall
+//!    temperature is at or below `t_min + collapse_wall_margin`. Before stall because a
+//!    collapse usually ends in a stall (Section 9.4); the cause is what a designer needs to see.
+//! 3. **stall** (`stalled`): the rotor has (nearly) stopped: the largest ω of the final quarter
+//!    is below `stall_speed_fraction · ω_target` (Section 9.3).
+//! 4. **transient** (`transient`): the run is still converging at the horizon, so its settled
+//!    behaviour cannot be judged from it: over the final quarter ω has a least-squares trend
+//!    steeper than `transient_slope`, and that trend accounts for at least
+//!    `transient_trend_share` of the peak-to-peak range (|slope|·T/4 ≥ share·(ω_max − ω_min)).
+//!    The second condition keeps an oscillation, whose fitted slope over a partial cycle is not
+//!    a drift, out of this class. Run such a design longer before judging it.
+//! 5. **oscillatory** (`oscillating`): ω still swings by more than `oscillation_p2p`
+//!    peak-to-peak over the final quarter once its linear trend is removed (Section 9.2).
+//! 6. **overspeed** (`above_band`): settled above the band, mean ω > ω_target + `speed_band`:
+//!    the thermal torque alone exceeds the demand and the EM layer cannot brake.
+//! 7. **underspeed** (`below_band`): settled below the band, mean ω < ω_target − `speed_band`.
+//!    The usual cause is an EM layer at its cap (the record's `em_saturated_fraction` says how
+//!    often); the speed term is proportional, so under a torque deficit the governor also
+//!    droops below the target without saturating (MODEL.md errata), and that is underspeed too:
+//!    the design misses its target either way.
+//! 8. **steady**: none of the above, settled within the band (Section 9.1).
 
 use serde::{Deserialize, Serialize};
 
@@ -36,12 +44,14 @@ pub enum Regime {
     ThermalCollapse,
     Overspeed,
     Underspeed,
+    Transient,
     Invalid,
 }
 
 impl Regime {
-    pub const ALL: [Regime; 7] = [
+    pub const ALL: [Regime; 8] = [
         Regime::Steady,
+        Regime::Transient,
         Regime::Oscillatory,
         Regime::Stall,
         Regime::ThermalCollapse,
@@ -49,6 +59,11 @@ impl Regime {
         Regime::Underspeed,
         Regime::Invalid,
     ];
+
+    /// The regime named `name` (as [`Regime::name`] writes it).
+    pub fn from_name(name: &str) -> Option<Regime> {
+        Regime::ALL.into_iter().find(|r| r.name() == name)
+    }
 
     pub fn name(self) -> &'static str {
         match self {
@@ -58,6 +73,7 @@ impl Regime {
             Regime::ThermalCollapse => "thermal_collapse",
             Regime::Overspeed => "overspeed",
             Regime::Underspeed => "underspeed",
+            Regime::Transient => "transient",
             Regime::Invalid => "invalid",
         }
     }
@@ -90,6 +106,13 @@ pub struct RegimeThresholds {
     /// The thermal side has collapsed when the final-quarter mean wall temperature is at or
     /// below t_min plus this margin, °C. Default 0.
     pub collapse_wall_margin: f64,
+    /// A final-quarter trend of ω steeper than this is still converging, rad/s². Default 0.1:
+    /// over the paper's 2 s final quarter that is a drift of 0.2 rad/s, half the paper's
+    /// 0.4 rad/s band, and over a 30 s run's 7.5 s quarter it is 0.75 rad/s.
+    pub transient_slope: f64,
+    /// ... and that trend must account for at least this share of the final quarter's
+    /// peak-to-peak ω, –. Default 0.5.
+    pub transient_trend_share: f64,
 }
 
 impl Default for RegimeThresholds {
@@ -100,31 +123,85 @@ impl Default for RegimeThresholds {
             stall_speed_fraction: 0.1,
             collapse_dark_fraction: 0.5,
             collapse_wall_margin: 0.0,
+            transient_slope: 0.1,
+            transient_trend_share: 0.5,
         }
+    }
+}
+
+/// The predicates of one run, each from its own threshold (rules in the module docs). They can
+/// hold together: a run may be both stalled and collapsed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct Predicates {
+    pub non_finite: bool,
+    pub collapsed: bool,
+    pub stalled: bool,
+    pub transient: bool,
+    pub oscillating: bool,
+    pub above_band: bool,
+    pub below_band: bool,
+}
+
+impl Predicates {
+    /// (column name, value) of every predicate, in priority order.
+    pub fn columns(&self) -> [(&'static str, bool); 7] {
+        [
+            ("non_finite", self.non_finite),
+            ("collapsed", self.collapsed),
+            ("stalled", self.stalled),
+            ("transient", self.transient),
+            ("oscillating", self.oscillating),
+            ("above_band", self.above_band),
+            ("below_band", self.below_band),
+        ]
+    }
+
+    /// The regime: the first predicate that holds, in the documented priority.
+    pub fn regime(&self) -> Regime {
+        if self.non_finite {
+            Regime::Invalid
+        } else if self.collapsed {
+            Regime::ThermalCollapse
+        } else if self.stalled {
+            Regime::Stall
+        } else if self.transient {
+            Regime::Transient
+        } else if self.oscillating {
+            Regime::Oscillatory
+        } else if self.above_band {
+            Regime::Overspeed
+        } else if self.below_band {
+            Regime::Underspeed
+        } else {
+            Regime::Steady
+        }
+    }
+}
+
+/// Evaluates every predicate of one run from its record.
+pub fn predicates(r: &SummaryRecord, p: &Params, th: &RegimeThresholds) -> Predicates {
+    if !r.is_ok() {
+        return Predicates {
+            non_finite: true,
+            ..Default::default()
+        };
+    }
+    let quarter = p.t_end / 4.0;
+    let drift = r.omega_slope.abs() * quarter;
+    Predicates {
+        non_finite: false,
+        collapsed: r.dark_fraction > th.collapse_dark_fraction
+            || r.t_wall_mean <= p.t_min + th.collapse_wall_margin,
+        stalled: r.omega_max < th.stall_speed_fraction * p.omega_target,
+        transient: r.omega_slope.abs() > th.transient_slope
+            && drift >= th.transient_trend_share * (r.omega_max - r.omega_min),
+        oscillating: detrended_swing(r, p.t_end) > th.oscillation_p2p,
+        above_band: r.omega_mean > p.omega_target + th.speed_band,
+        below_band: r.omega_mean < p.omega_target - th.speed_band,
     }
 }
 
 /// Names the regime of one run from its record (rules in the module docs).
 pub fn classify(r: &SummaryRecord, p: &Params, th: &RegimeThresholds) -> Regime {
-    if !r.is_ok() {
-        return Regime::Invalid;
-    }
-    if r.dark_fraction > th.collapse_dark_fraction
-        || r.t_wall_mean <= p.t_min + th.collapse_wall_margin
-    {
-        return Regime::ThermalCollapse;
-    }
-    if r.omega_max < th.stall_speed_fraction * p.omega_target {
-        return Regime::Stall;
-    }
-    if detrended_swing(r, p.t_end) > th.oscillation_p2p {
-        return Regime::Oscillatory;
-    }
-    if r.omega_mean > p.omega_target + th.speed_band {
-        return Regime::Overspeed;
-    }
-    if r.omega_mean < p.omega_target - th.speed_band {
-        return Regime::Underspeed;
-    }
-    Regime::Steady
+    predicates(r, p, th).regime()
 }

@@ -31,17 +31,34 @@ pub struct SearchedParam<'a> {
     pub why: &'a str,
 }
 
+/// One candidate as `best.json` describes it.
+#[derive(Serialize)]
+pub struct CandidateSummary<'a> {
+    pub candidate: usize,
+    pub loss: f64,
+    pub priority_loss: f64,
+    pub claims_met: usize,
+    pub claims: Vec<ClaimScore>,
+    pub measures: &'a ClaimMeasures,
+    pub params: BTreeMap<&'a str, SearchedParam<'a>>,
+}
+
 /// `best.json`.
 #[derive(Serialize)]
 pub struct BestFit<'a> {
     pub model: &'a str,
     pub description: &'a str,
     pub backend: &'a str,
+    /// Each claim's priority (1 first), by claim id.
+    pub priorities: BTreeMap<&'static str, u32>,
     pub loss: f64,
+    pub priority_loss: f64,
     pub claims_met: usize,
     pub claims: Vec<ClaimScore>,
     pub measures: &'a ClaimMeasures,
     pub params: BTreeMap<&'a str, SearchedParam<'a>>,
+    /// The candidate that meets the most claims regardless of priority.
+    pub best_by_count: CandidateSummary<'a>,
     pub candidates: usize,
     pub invalid_candidates: usize,
     pub runs: usize,
@@ -49,46 +66,75 @@ pub struct BestFit<'a> {
     pub most_claims_met_by_one_candidate: usize,
 }
 
-pub fn best_fit<'a>(fit: &'a Fit, backend: &'a str, most_met: usize) -> BestFit<'a> {
+fn claim_scores(m: &ClaimMeasures) -> Vec<ClaimScore> {
+    CLAIMS
+        .iter()
+        .zip(m.scores())
+        .map(|(&(id, section, statement), score)| ClaimScore {
+            id,
+            section,
+            statement,
+            score,
+            met: score == 0.0,
+        })
+        .collect()
+}
+
+fn searched<'a>(fit: &'a Fit, i: usize) -> BTreeMap<&'a str, SearchedParam<'a>> {
+    fit.space
+        .ranges
+        .iter()
+        .zip(fit.values(i))
+        .map(|((name, r), value): (&(String, Range), f64)| {
+            (
+                name.as_str(),
+                SearchedParam {
+                    value,
+                    min: r.min,
+                    max: r.max,
+                    scale: r.scale,
+                    why: &r.why,
+                },
+            )
+        })
+        .collect()
+}
+
+pub fn best_fit<'a>(
+    fit: &'a Fit,
+    backend: &'a str,
+    most_met: usize,
+    priorities: &[u32; 15],
+) -> BestFit<'a> {
     let m = fit.best_measures();
-    let scores = m.scores();
-    let values = fit.values(fit.best);
+    let c = fit.best_by_count;
+    let mc = fit.measures[c]
+        .as_ref()
+        .expect("the best-by-count candidate ran");
     BestFit {
         model: fit.space.model,
         description: &fit.space.description,
         backend,
+        priorities: CLAIMS
+            .iter()
+            .map(|c| c.0)
+            .zip(priorities.iter().copied())
+            .collect(),
         loss: m.loss(),
-        claims_met: scores.iter().filter(|&&s| s == 0.0).count(),
-        claims: CLAIMS
-            .iter()
-            .zip(scores)
-            .map(|(&(id, section, statement), score)| ClaimScore {
-                id,
-                section,
-                statement,
-                score,
-                met: score == 0.0,
-            })
-            .collect(),
+        priority_loss: m.priority_loss(priorities),
+        claims_met: m.met_count(),
+        claims: claim_scores(m),
         measures: m,
-        params: fit
-            .space
-            .ranges
-            .iter()
-            .zip(values)
-            .map(|((name, r), value): (&(String, Range), f64)| {
-                (
-                    name.as_str(),
-                    SearchedParam {
-                        value,
-                        min: r.min,
-                        max: r.max,
-                        scale: r.scale,
-                        why: &r.why,
-                    },
-                )
-            })
-            .collect(),
+        params: searched(fit, fit.best),
+        best_by_count: CandidateSummary {
+            candidate: c,
+            loss: mc.loss(),
+            priority_loss: mc.priority_loss(priorities),
+            claims_met: mc.met_count(),
+            claims: claim_scores(mc),
+            measures: mc,
+            params: searched(fit, c),
+        },
         candidates: fit.evaluated.len(),
         invalid_candidates: fit.invalid(),
         runs: fit.runs,

@@ -14,6 +14,7 @@ pub mod run_files;
 pub mod style;
 pub mod sweep_files;
 pub mod sweep_plots;
+pub mod sweep_products;
 pub mod table;
 pub mod trace_plot;
 

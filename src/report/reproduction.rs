@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 
 use serde_json::Value;
 
-use crate::explore::reproduce::Claim;
+use crate::explore::reproduce::{Claim, Robustness};
 
 /// Four significant digits, as the scenario files carry the calibrated values.
 pub fn significant4(x: f64) -> f64 {
@@ -27,6 +27,8 @@ pub struct ModelReport {
     /// `results/calibration/<model>/best.json` and `claims.json`, when present.
     pub best: Option<Value>,
     pub tallies: Option<Value>,
+    /// The 10.1 group under jitters of the calibrated values: (what was jittered, result).
+    pub robustness: Vec<(String, Robustness)>,
 }
 
 /// A `|` inside a cell (|ω − ω_target|) would end the cell.
@@ -109,6 +111,8 @@ pub fn report_markdown(models: &[ModelReport], backend: &str) -> String {
     if models.len() > 1 {
         out.push_str(&side_by_side(models));
     }
+    out.push_str(&trade_off(models));
+    out.push_str(&robustness(models));
     out.push_str("## Why the others are not\n\n");
     out.push_str("Each claim's evidence: what the run shows, then what the calibration's candidates show (a claim no candidate meets together with another cannot be met with it anywhere in the searched ranges).\n\n");
     for m in models {
@@ -165,6 +169,115 @@ pub fn report_markdown(models: &[ModelReport], backend: &str) -> String {
             m.traces
         );
     }
+    out
+}
+
+/// What the calibration's priorities trade: per model, the shipped fit (best by priority: the
+/// 10.1 group first) beside the candidate that meets the most claims, claim by claim, as the
+/// calibration scored them on its own grids.
+fn trade_off(models: &[ModelReport]) -> String {
+    let mut out = String::new();
+    for m in models {
+        let Some(best) = &m.best else { continue };
+        let count = &best["best_by_count"];
+        let (Some(a), Some(b)) = (best["claims"].as_array(), count["claims"].as_array()) else {
+            continue;
+        };
+        if out.is_empty() {
+            out.push_str("## What the priorities trade\n\nThe calibration ranks the claims (`priorities` in scenarios/calibration.json: the Section 10.1 group first, every other claim second) and ships the best candidate by that order. Beside it, the candidate that meets the most claims whatever their rank. Verdicts as the calibration scores them, on its own coarser grids (results/calibration/<model>/best.json).\n\n");
+        }
+        let met = |c: &Value| {
+            if c["met"].as_bool() == Some(true) {
+                "met"
+            } else {
+                "missed"
+            }
+        };
+        let _ = writeln!(
+            out,
+            "### {}\n\n| § | claim | priority | shipped fit (10.1 first) | most claims met |\n|---|---|---|---|---|",
+            m.title
+        );
+        for (x, y) in a.iter().zip(b) {
+            let id = x["id"].as_str().unwrap_or("?");
+            let _ = writeln!(
+                out,
+                "| {} | {} | {} | {} | {} |",
+                cell(x["section"].as_str().unwrap_or("")),
+                cell(x["statement"].as_str().unwrap_or("")),
+                best["priorities"][id],
+                met(x),
+                met(y)
+            );
+        }
+        let _ = writeln!(
+            out,
+            "| | claims met | | {} of {} | {} of {} |
+",
+            best["claims_met"],
+            a.len(),
+            count["claims_met"],
+            b.len()
+        );
+        let gives_up: Vec<&str> = a
+            .iter()
+            .zip(b)
+            .filter(|(x, y)| met(x) == "missed" && met(y) == "met")
+            .filter_map(|(x, _)| x["id"].as_str())
+            .collect();
+        let keeps: Vec<&str> = a
+            .iter()
+            .zip(b)
+            .filter(|(x, y)| met(x) == "met" && met(y) == "missed")
+            .filter_map(|(x, _)| x["id"].as_str())
+            .collect();
+        let list = |v: &[&str]| {
+            if v.is_empty() {
+                "nothing".to_string()
+            } else {
+                v.join(", ")
+            }
+        };
+        let _ = writeln!(
+            out,
+            "The shipped fit gives up {} to keep {}.\n",
+            list(&gives_up),
+            list(&keeps)
+        );
+    }
+    out
+}
+
+/// How each fit's 10.1 group holds when its calibrated values are jittered.
+fn robustness(models: &[ModelReport]) -> String {
+    if models.iter().all(|m| m.robustness.is_empty()) {
+        return String::new();
+    }
+    let mut out = String::from("## How robust each fit is
+
+The 10.1 group (speed within 0.4 rad/s after 5 s, walls 420 ± 15 °C, core 480 ± 10 °C) re-run with the fit's calibrated values jittered: each multiplied by (1 + u), u uniform in [−rel, rel], independently per draw (a scrambled Sobol sequence, reproducible).
+
+| model | jittered | ± | draws | 10.1 group met | max \\|ω − ω_target\\| after 5 s | walls | core |\n|---|---|---|---|---|---|---|---|\n");
+    for m in models {
+        for (what, r) in &m.robustness {
+            let _ = writeln!(
+                out,
+                "| {} | {what} | {:.0} % | {} | {} ({:.0} %) | {:.3}–{:.3} rad/s | {:.1}–{:.1} °C | {:.1}–{:.1} °C |",
+                m.title,
+                100.0 * r.rel,
+                r.draws,
+                r.met,
+                100.0 * r.met as f64 / r.draws.max(1) as f64,
+                r.deviation.0,
+                r.deviation.1,
+                r.walls.0,
+                r.walls.1,
+                r.core.0,
+                r.core.1
+            );
+        }
+    }
+    out.push('\n');
     out
 }
 

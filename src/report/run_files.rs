@@ -21,8 +21,13 @@ pub struct RunMetrics {
     pub f_em: f64,
     pub eta_load: f64,
     pub eta_ke: f64,
-    /// Wall temperatures at the last traced step, °C.
-    pub t_wall_final: Vec<f64>,
+    /// Settled load efficiency over the final quarter, net of the flywheel's energy change.
+    pub eta_settled: f64,
+    /// max |ω − ω_target| over [5T/8, T], rad/s.
+    pub late_speed_dev_max: f64,
+    /// Coldest and hottest wall of the end state, °C.
+    pub t_wall_final_min: f64,
+    pub t_wall_final_max: f64,
     pub t_core_final: f64,
     /// Torque ripple over the final quarter, eq. (19).
     pub ripple: f64,
@@ -31,10 +36,12 @@ pub struct RunMetrics {
     /// Relative heat-ledger residual.
     pub heat_residual: f64,
     pub regime: Regime,
+    /// The horizon t_end, s.
+    pub horizon: f64,
 }
 
 impl RunMetrics {
-    pub fn new(record: &SummaryRecord, trace: &Trace, regime: Regime) -> Self {
+    pub fn new(record: &SummaryRecord, regime: Regime, horizon: f64) -> Self {
         RunMetrics {
             omega_final: record.omega_final,
             eps_omega: record.eps_omega,
@@ -42,16 +49,16 @@ impl RunMetrics {
             f_em: record.f_em(),
             eta_load: record.eta_load(),
             eta_ke: record.eta_ke(),
-            t_wall_final: trace
-                .samples
-                .last()
-                .map(|s| s.t_wall.clone())
-                .unwrap_or_default(),
+            eta_settled: record.eta_settled(),
+            late_speed_dev_max: record.late_speed_dev_max,
+            t_wall_final_min: record.t_wall_final_min,
+            t_wall_final_max: record.t_wall_final_max,
             t_core_final: record.t_core_final,
             ripple: record.ripple(),
             energy_residual: record.energy_residual(),
             heat_residual: record.heat_residual(),
             regime,
+            horizon,
         }
     }
 }

@@ -36,17 +36,43 @@ pub fn canvas(
     Ok(area)
 }
 
-/// A chart with f64 axes on a bitmap.
-pub type Chart2d<'a, 'b> =
-    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+/// A figure that can be drawn on any plotters backend, so that one drawing gives both the PNG
+/// (for the README) and the SVG (for a user's report).
+pub trait Figure {
+    /// Size in px (the SVG's user units).
+    fn size(&self) -> (u32, u32);
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+/// Writes `fig` to `png` and, beside it, to the same name with `.svg`.
+pub fn save(fig: &impl Figure, png: &Path) -> Result<(), ReportError> {
+    ensure_registered();
+    let err = plot_err(png);
+    {
+        let area = BitMapBackend::new(png, fig.size()).into_drawing_area();
+        area.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        fig.draw(&area).map_err(&err)?;
+        area.present().map_err(|e| err(e.to_string()))?;
+    }
+    let svg = png.with_extension("svg");
+    let area = SVGBackend::new(&svg, fig.size()).into_drawing_area();
+    area.fill(&WHITE)
+        .map_err(|e| plot_err(&svg)(e.to_string()))?;
+    fig.draw(&area).map_err(plot_err(&svg))?;
+    area.present().map_err(|e| plot_err(&svg)(e.to_string()))?;
+    Ok(())
+}
+
+/// A chart with f64 axes on backend `DB`.
+pub type Chart2d<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// A chart on `area` with our margins and label areas, and an optional caption.
-pub fn chart<'a, 'b>(
-    area: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+pub fn chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
     caption: Option<&str>,
     x: Range<f64>,
     y: Range<f64>,
-) -> Result<Chart2d<'a, 'b>, String> {
+) -> Result<Chart2d<'a, DB>, String> {
     let mut builder = ChartBuilder::on(area);
     builder
         .margin(16)
@@ -59,7 +85,11 @@ pub fn chart<'a, 'b>(
 }
 
 /// Axes with their descriptions (units in brackets) and the grid.
-pub fn axes(chart: &mut Chart2d<'_, '_>, x_desc: &str, y_desc: &str) -> Result<(), String> {
+pub fn axes<DB: DrawingBackend>(
+    chart: &mut Chart2d<'_, DB>,
+    x_desc: &str,
+    y_desc: &str,
+) -> Result<(), String> {
     chart
         .configure_mesh()
         .x_desc(x_desc)
@@ -71,8 +101,8 @@ pub fn axes(chart: &mut Chart2d<'_, '_>, x_desc: &str, y_desc: &str) -> Result<(
 }
 
 /// The legend of the labelled series, boxed, at `position`.
-pub fn legend<'a, 'b: 'a>(
-    chart: &mut Chart2d<'a, 'b>,
+pub fn legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart2d<'a, DB>,
     position: SeriesLabelPosition,
 ) -> Result<(), String> {
     chart

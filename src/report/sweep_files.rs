@@ -1,16 +1,17 @@
 //! The files of `fre sweep`: `records.csv` (streamed chunk by chunk), `pareto.csv`,
-//! `boundaries.csv`.
+//! `boundaries.csv`, and with condition axes `knees_by_condition.csv` and `robust_front.csv`.
 
 use std::fmt::Write as _;
 use std::io::Write;
 
 use crate::analysis::pareto::FrontPoint;
+use crate::analysis::robust::Robust;
 use crate::explore::boundaries::Boundaries;
 use crate::explore::sweep::Sweep;
-use crate::model::{Regime, SummaryRecord};
+use crate::model::{Predicates, Regime, SummaryRecord};
 
 /// The record's columns after the axis values: (header, value).
-fn record_columns(r: &SummaryRecord) -> [(&'static str, f64); 44] {
+fn record_columns(r: &SummaryRecord) -> [(&'static str, f64); 52] {
     let status = if r.is_ok() { 0.0 } else { 1.0 };
     [
         ("non_finite", status),
@@ -50,6 +51,13 @@ fn record_columns(r: &SummaryRecord) -> [(&'static str, f64); 44] {
         ("e_coil_max_J", r.e_coil_max),
         ("e_coil_min_J", r.e_coil_min),
         ("omega_clamp_steps", r.omega_clamp_steps as f64),
+        ("late_speed_dev_max_rad_s", r.late_speed_dev_max),
+        ("t_wall_final_min_C", r.t_wall_final_min),
+        ("t_wall_final_max_C", r.t_wall_final_max),
+        ("t_wall_final_mean_C", r.t_wall_final_mean),
+        ("e_load_fq_J", r.e_load_fq),
+        ("e_input_fq_J", r.e_input_fq),
+        ("ke_fq_start_J", r.ke_fq_start),
         ("f_em", r.f_em()),
         ("f_em_w0", r.f_em_window(0)),
         ("f_em_w1", r.f_em_window(1)),
@@ -57,10 +65,12 @@ fn record_columns(r: &SummaryRecord) -> [(&'static str, f64); 44] {
         ("eta_load", r.eta_load()),
         ("eta_ke", r.eta_ke()),
         ("ripple", r.ripple()),
+        ("eta_settled", r.eta_settled()),
     ]
 }
 
-/// The header line of `records.csv`.
+/// The header line of `records.csv`: the index, the axes, the record's columns, the predicates
+/// (0/1) and the regime.
 pub fn records_header(sweep: &Sweep) -> String {
     let mut h = String::from("index");
     for a in &sweep.axes {
@@ -74,6 +84,9 @@ pub fn records_header(sweep: &Sweep) -> String {
     for (name, _) in record_columns(&dummy) {
         let _ = write!(h, ",{name}");
     }
+    for (name, _) in Predicates::default().columns() {
+        let _ = write!(h, ",{name}");
+    }
     h.push_str(",regime\n");
     h
 }
@@ -84,10 +97,10 @@ pub fn write_record_rows(
     sweep: &Sweep,
     start: usize,
     records: &[SummaryRecord],
-    regimes: &[Regime],
+    predicates: &[Predicates],
 ) -> std::io::Result<()> {
     let mut line = String::with_capacity(1024);
-    for (k, (r, regime)) in records.iter().zip(regimes).enumerate() {
+    for (k, (r, p)) in records.iter().zip(predicates).enumerate() {
         line.clear();
         let i = start + k;
         let _ = write!(line, "{i}");
@@ -97,47 +110,131 @@ pub fn write_record_rows(
         for (_, v) in record_columns(r) {
             let _ = write!(line, ",{v}");
         }
-        let _ = writeln!(line, ",{regime}");
+        for (_, b) in p.columns() {
+            let _ = write!(line, ",{}", b as u8);
+        }
+        let _ = writeln!(line, ",{}", p.regime());
         out.write_all(line.as_bytes())?;
     }
     Ok(())
 }
 
-/// `pareto.csv`: the front in order of increasing effort, with each point's axis values.
-pub fn pareto_csv(sweep: &Sweep, front: &[FrontPoint], knee: Option<FrontPoint>) -> String {
+/// `pareto.csv`: the front in order of increasing effort, with each point's axis values and
+/// regime.
+pub fn pareto_csv(
+    sweep: &Sweep,
+    front: &[FrontPoint],
+    knee: Option<FrontPoint>,
+    regimes: &[Regime],
+) -> String {
     let mut out = String::from("index");
     for a in &sweep.axes {
         let _ = write!(out, ",{}", a.param);
     }
-    out.push_str(",e_ctrl_J,eps_omega_rad_s,knee\n");
+    out.push_str(",e_ctrl_J,eps_omega_rad_s,regime,knee\n");
     for p in front {
         let _ = write!(out, "{}", p.index);
         for v in sweep.values(p.index) {
             let _ = write!(out, ",{v}");
         }
         let is_knee = knee.is_some_and(|k| k.index == p.index);
-        let _ = writeln!(out, ",{},{},{}", p.e_ctrl, p.eps_omega, is_knee as u8);
+        let _ = writeln!(
+            out,
+            ",{},{},{},{}",
+            p.e_ctrl, p.eps_omega, regimes[p.index], is_knee as u8
+        );
     }
     out
 }
 
-/// `boundaries.csv`: one row per boundary point of either boundary.
+/// `boundaries.csv`: one row per crossing of every boundary.
 pub fn boundaries_csv(b: &Boundaries) -> String {
     let mut out = String::from(
-        "boundary,across,grid_lo,grid_hi,refined_lo,refined_hi,refined,analytic,analytic_steady_state\n",
+        "boundary,across,crossing,crossings,entering,grid_lo,grid_hi,refined_lo,refined_hi,refined,analytic\n",
     );
-    for (name, points) in [("stall_tau0", &b.stall), ("collapse_t_source", &b.collapse)] {
-        for p in points {
+    for (name, boundary) in b.each() {
+        for p in &boundary.points {
             let across = p.across.map_or(String::new(), |v| v.to_string());
-            let steady = p
-                .analytic_steady_state
-                .map_or(String::new(), |v| v.to_string());
             let _ = writeln!(
                 out,
-                "{name},{across},{},{},{},{},{},{},{steady}",
-                p.grid_lo, p.grid_hi, p.refined_lo, p.refined_hi, p.refined, p.analytic
+                "{name},{across},{},{},{},{},{},{},{},{},{}",
+                p.crossing,
+                p.crossings,
+                p.entering as u8,
+                p.grid_lo,
+                p.grid_hi,
+                p.refined_lo,
+                p.refined_hi,
+                p.refined,
+                p.analytic
             );
         }
+    }
+    out
+}
+
+/// `knees_by_condition.csv`: per condition point, its values, how many designs are feasible
+/// there, and the knee of their front (its design values and objectives; empty when none).
+pub fn knees_by_condition_csv(sweep: &Sweep, r: &Robust) -> String {
+    let design = sweep.design_axes();
+    let mut out = String::from("condition");
+    for &k in &sweep.conditions {
+        let _ = write!(out, ",{}", sweep.axes[k].param);
+    }
+    out.push_str(",feasible_designs,front_size");
+    for &k in &design {
+        let _ = write!(out, ",knee_{}", sweep.axes[k].param);
+    }
+    out.push_str(",knee_index,knee_e_ctrl_J,knee_eps_omega_rad_s\n");
+    for c in &r.per_condition {
+        let values = sweep.values(sweep.cell_index(0, c.condition));
+        let _ = write!(out, "{}", c.condition);
+        for &k in &sweep.conditions {
+            let _ = write!(out, ",{}", values[k]);
+        }
+        let _ = write!(out, ",{},{}", c.feasible_designs, c.front_size);
+        match c.knee {
+            Some(p) => {
+                let kv = sweep.values(p.index);
+                for &k in &design {
+                    let _ = write!(out, ",{}", kv[k]);
+                }
+                let _ = writeln!(out, ",{},{},{}", p.index, p.e_ctrl, p.eps_omega);
+            }
+            None => {
+                out.push_str(&",".repeat(design.len() + 3));
+                out.push('\n');
+            }
+        }
+    }
+    out
+}
+
+/// `robust_front.csv`: the designs of the robust front with their three scores, by decreasing
+/// share; `knee` marks the robust knee.
+pub fn robust_front_csv(sweep: &Sweep, r: &Robust) -> String {
+    let design = sweep.design_axes();
+    let mut out = String::from("design");
+    for &k in &design {
+        let _ = write!(out, ",{}", sweep.axes[k].param);
+    }
+    out.push_str(",feasible_conditions,share,worst_eps_omega_rad_s,mean_e_ctrl_J,knee\n");
+    for &f in &r.front {
+        let s = &r.scores[f];
+        let values = sweep.values(sweep.cell_index(s.design, 0));
+        let _ = write!(out, "{}", s.design);
+        for &k in &design {
+            let _ = write!(out, ",{}", values[k]);
+        }
+        let _ = writeln!(
+            out,
+            ",{},{},{},{},{}",
+            s.feasible_conditions,
+            s.share,
+            s.worst_eps_omega,
+            s.mean_e_ctrl,
+            (r.knee == Some(f)) as u8
+        );
     }
     out
 }

@@ -6,12 +6,7 @@ use super::run_files::RunMetrics;
 
 /// Formats the headline metrics as an aligned two-column table.
 pub fn run_table(name: &str, precision: &str, m: &RunMetrics) -> String {
-    let (wall_lo, wall_hi) = m
-        .t_wall_final
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &t| {
-            (lo.min(t), hi.max(t))
-        });
+    let (wall_lo, wall_hi) = (m.t_wall_final_min, m.t_wall_final_max);
     let rows: Vec<(&str, String)> = vec![
         ("final ω", format!("{:.3} rad/s", m.omega_final)),
         (
@@ -24,6 +19,14 @@ pub fn run_table(name: &str, precision: &str, m: &RunMetrics) -> String {
         ("f_EM overall", format!("{:.3}", m.f_em)),
         ("η_load", format!("{:.3}", m.eta_load)),
         ("η_KE", format!("{:.3}", m.eta_ke)),
+        (
+            "η_settled (final quarter, net of ΔKE)",
+            format!("{:.3}", m.eta_settled),
+        ),
+        (
+            "max |ω − ω_target| over 5T/8–T",
+            format!("{:.3} rad/s", m.late_speed_dev_max),
+        ),
         (
             "final wall temperatures",
             format!("{wall_lo:.1} – {wall_hi:.1} °C"),
@@ -48,7 +51,7 @@ pub fn run_table(name: &str, precision: &str, m: &RunMetrics) -> String {
         .map(|(k, _)| k.chars().count())
         .max()
         .unwrap_or(0);
-    let mut out = format!("{name} ({precision})\n");
+    let mut out = format!("{name} ({precision}, horizon {} s)\n", m.horizon);
     for (k, v) in rows {
         let pad = width - k.chars().count();
         let _ = writeln!(out, "  {k}{}  {v}", " ".repeat(pad));

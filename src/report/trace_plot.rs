@@ -40,7 +40,10 @@ pub fn draw_traces(
     let err = plot_err(path);
     let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    // A top margin first: `titled` puts the caption's top at the area's edge, where the
+    // ascenders were cut off.
     let root = root
+        .margin(16, 0, 0, 0)
         .titled(title, (FAMILY, TITLE_SIZE + 4))
         .map_err(|e| err(e.to_string()))?;
     let panels = root.split_evenly((4, 1));

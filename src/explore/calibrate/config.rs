@@ -20,6 +20,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use super::loss::{CLAIMS, DEFAULT_PRIORITY};
 use super::search::{SearchPlan, MAX_DIMENSIONS};
 use crate::model::{Params, Scenario, ScenarioError};
 
@@ -100,6 +101,9 @@ struct CalibrationFile {
     ranges: BTreeMap<String, Range>,
     #[serde(default)]
     amended: Option<AmendedFile>,
+    /// Claim id → priority (1 first); unnamed claims get `DEFAULT_PRIORITY`.
+    #[serde(default)]
+    priorities: BTreeMap<String, u32>,
 }
 
 /// One model to calibrate: the paper's, or the amended one.
@@ -124,6 +128,8 @@ pub struct Calibration {
     pub models: Vec<ModelSpace>,
     /// Open parameters of the baseline that no range names: held at the baseline's value.
     pub held: Vec<String>,
+    /// Each claim's priority, in `loss::CLAIMS` order (1 is first).
+    pub priorities: [u32; 15],
 }
 
 impl Calibration {
@@ -227,6 +233,23 @@ impl Calibration {
                 message: format!("{} ranges: at most {MAX_DIMENSIONS}", m.ranges.len()),
             });
         }
+        let mut priorities = [DEFAULT_PRIORITY; 15];
+        for (id, &p) in &file.priorities {
+            let schema = |message: String| CalibrationError::Schema {
+                origin: origin.clone(),
+                message: format!("priorities.{id}: {message}"),
+            };
+            let k = CLAIMS.iter().position(|c| c.0 == id).ok_or_else(|| {
+                schema(format!(
+                    "not a claim of the loss (one of {})",
+                    CLAIMS.map(|c| c.0).join(", ")
+                ))
+            })?;
+            if !(1..=3).contains(&p) {
+                return Err(schema(format!("{p}: a priority is 1, 2 or 3 (1 first)")));
+            }
+            priorities[k] = p;
+        }
         let held = baseline
             .notes
             .keys()
@@ -242,6 +265,7 @@ impl Calibration {
             search: file.search,
             models,
             held,
+            priorities,
         })
     }
 }

@@ -82,7 +82,7 @@ pub struct CandidateRuns<'a> {
     pub source: (&'a [SummaryRecord], &'a [Params]),
     pub load: (&'a [SummaryRecord], &'a [Params]),
     /// Parallel to [`gain_grid`].
-    pub gains: &'a [SummaryRecord],
+    pub gains: (&'a [SummaryRecord], &'a [Params]),
     pub capped_slope: &'a SummaryRecord,
     pub capped_proportional: &'a SummaryRecord,
 }
@@ -101,7 +101,7 @@ impl<'a> CandidateRuns<'a> {
             baseline_params: &params[0],
             source: (&records[s0..l0], &params[s0..l0]),
             load: (&records[l0..g0], &params[l0..g0]),
-            gains: &records[g0..c0],
+            gains: (&records[g0..c0], &params[g0..c0]),
             capped_slope: &records[c0],
             capped_proportional: &records[c0 + 1],
         }

@@ -6,7 +6,7 @@
 //!
 //! | claim | measure | score |
 //! |---|---|---|
-//! | 10.1 speed | max \|ω − ω_target\| over the final quarter | (dev − 0.4)⁺ / 0.4 |
+//! | 10.1 speed | max \|ω − ω_target\| over [5T/8, T] (the record's `late_speed_dev_max`) | (dev − 0.4)⁺ / 0.4 |
 //! | 10.1 f_EM 0–2 s | f_EM[0, T/4) | (\|f − 0.55\| − 0.05)⁺ / 0.05 |
 //! | 10.1 f_EM 2–5 s | f_EM[T/4, 5T/8) | (\|f − 0.28\| − 0.05)⁺ / 0.05 |
 //! | 10.1 walls | final-quarter mean wall temperature | (\|T − 420\| − 15)⁺ / 15 |
@@ -14,33 +14,40 @@
 //! | 10.2 collapse | lowest source that does not collapse | (\|T − 350\| − 25)⁺ / 25 |
 //! | 10.2 350–450 | share of points steady with f_EM > 0.40 | (0.8 − share)⁺ / 0.2 |
 //! | 10.2 > 450 | share of points steady with f_EM < 0.35 | (0.8 − share)⁺ / 0.2 |
-//! | 10.3 stall | stall boundary (midpoint of the bracketing loads) | (\|τ − 7.5\| − 0.5)⁺ / 0.5 |
-//! | 10.3 < 3 N m | summed decreases of η_load over 0.5–3 N m | Σ / 0.01 |
-//! | 10.3 3–6 N m | distance of the η_load peak from [3, 6]; f_EM range over 3–6 | d / 0.5 + (range − 0.05)⁺ / 0.05 |
+//! | 10.3 stall | stall boundary (midpoint of the loads bracketing the first `stalled` one) | (\|τ − 7.5\| − 0.5)⁺ / 0.5 |
+//! | 10.3 < 3 N m | summed decreases of η_settled over 0.5–3 N m | Σ / 0.01 |
+//! | 10.3 3–6 N m | distance of the η_settled peak from [3, 6]; f_EM range over 3–6 | d / 0.5 + (range − 0.05)⁺ / 0.05 |
 //! | 10.3 > 6 N m | f_EM rise from 6 N m to the last running load | (0.10 − rise)⁺ / 0.05 |
-//! | 10.4 knee | knee's (Kp, Kd) | (\|ΔKp\| − 0.2)⁺ / 0.2 + (\|ΔKd\| − 0.05)⁺ / 0.05 |
+//! | 10.4 knee | knee's (Kp, Kd) on the front of the steady gain pairs (NaN, a miss, when none is steady) | (\|ΔKp\| − 0.2)⁺ / 0.2 + (\|ΔKd\| − 0.05)⁺ / 0.05 |
 //! | 6.4 | baseline regime and f_EM | [not steady] + (f − 0.35)⁺ / 0.05 |
 //! | 7.2 cap | slope's E_EM and ε_ω relative to proportional's | (E_s/E_p − 1)⁺ / 0.02 + (ε_s/ε_p − 1)⁺ / 0.02 |
 //!
 //! The contract's "without a cap the two distributions give the same motion" holds for every
 //! parameter set (MODEL.md), so it is not part of the loss; `fre reproduce` checks it.
 //!
-//! The 10.1 speed claim is about t ≥ 5 s; the records carry the speed range of the final
-//! quarter (t ≥ 6 s), so the loss measures that and `fre reproduce` checks the whole claim on
-//! a dense trace.
+//! The efficiency claims use η_settled (final quarter, net of the flywheel's energy change),
+//! not eq. (37), which passes 1 near stall where the slowing rotor feeds the load.
 
 use serde::Serialize;
 
 use super::experiments::{gain_grid, CandidateRuns, LOADS, SOURCE_TEMPERATURES};
 use crate::analysis::pareto::{knee, pareto_front, FrontPoint};
 use crate::model::analytic::collapse_source_temperature;
-use crate::model::{classify, Regime, RegimeThresholds, SummaryRecord};
+use crate::model::{classify, predicates, Regime, RegimeThresholds, SummaryRecord};
 
 /// A claim missed by more than this many tolerances counts as this many.
 pub const SCORE_CAP: f64 = 4.0;
 
 /// Added to the loss for each claim with a non-zero score.
 pub const UNMET_PENALTY: f64 = 0.5;
+
+/// Weight between neighbouring priority levels of [`ClaimMeasures::priority_loss`]: more than
+/// the most the claims of one level can add up to (15 × (SCORE_CAP + UNMET_PENALTY) = 67.5),
+/// so that the search orders candidates by the higher level first, exactly.
+pub const PRIORITY_BASE: f64 = 100.0;
+
+/// The priority of a claim the calibration file does not rank.
+pub const DEFAULT_PRIORITY: u32 = 2;
 
 /// Values compared exactly (grid values, counts) get this much slack against rounding.
 const EPS: f64 = 1e-9;
@@ -91,7 +98,7 @@ pub const CLAIMS: [(&str, &str, &str); 15] = [
 /// What one candidate's records say about each claim, in the claims' own units.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ClaimMeasures {
-    /// max |ω − ω_target| over the final quarter, rad/s.
+    /// max |ω − ω_target| over [5T/8, T], rad/s.
     pub speed_deviation: f64,
     pub f_em_start: f64,
     pub f_em_middle: f64,
@@ -107,15 +114,15 @@ pub struct ClaimMeasures {
     /// Midpoint between the last running load and the first stalled one, N m (9.25 when
     /// nothing stalls up to 9 N m, 0.25 when 0.5 N m already stalls).
     pub stall_boundary: f64,
-    /// Sum of the decreases of η_load between neighbouring loads over 0.5–3 N m.
+    /// Sum of the decreases of η_settled between neighbouring loads over 0.5–3 N m.
     pub eta_decrease_below_3: f64,
-    /// Load of the η_load peak among running loads, N m.
+    /// Load of the η_settled peak among loads that do not stall, N m.
     pub eta_peak_load: f64,
     /// max − min of f_EM over the 3–6 N m loads.
     pub f_em_range_3_6: f64,
     /// f_EM at the last running load minus f_EM at 6 N m.
     pub f_em_rise_above_6: f64,
-    /// The gain grid's knee; NaN when the front is empty.
+    /// The knee of the gain grid's feasible (steady) front; NaN when no gain pair is steady.
     pub knee_kp: f64,
     pub knee_kd: f64,
     pub baseline_steady: bool,
@@ -129,7 +136,6 @@ pub struct ClaimMeasures {
 pub fn measure(runs: &CandidateRuns, th: &RegimeThresholds) -> ClaimMeasures {
     let b = runs.baseline;
     let p = runs.baseline_params;
-    let target = p.omega_target;
 
     let (src_rec, src_par) = runs.source;
     let src_reg: Vec<Regime> = src_rec
@@ -155,14 +161,14 @@ pub fn measure(runs: &CandidateRuns, th: &RegimeThresholds) -> ClaimMeasures {
     let stalled: Vec<bool> = load_rec
         .iter()
         .zip(load_par)
-        .map(|(r, q)| classify(r, q, th) == Regime::Stall)
+        .map(|(r, q)| predicates(r, q, th).stalled)
         .collect();
     let stall_boundary = match stalled.iter().position(|&s| s) {
         Some(0) => LOADS[0] / 2.0,
         Some(i) => 0.5 * (LOADS[i - 1] + LOADS[i]),
         None => LOADS[LOADS.len() - 1] + 0.25,
     };
-    let eta: Vec<f64> = load_rec.iter().map(|r| r.eta_load()).collect();
+    let eta: Vec<f64> = load_rec.iter().map(|r| r.eta_settled()).collect();
     let fem: Vec<f64> = load_rec.iter().map(|r| r.f_em()).collect();
     let in_range =
         |lo: f64, hi: f64| (0..LOADS.len()).filter(move |&i| LOADS[i] >= lo && LOADS[i] <= hi);
@@ -183,14 +189,17 @@ pub fn measure(runs: &CandidateRuns, th: &RegimeThresholds) -> ClaimMeasures {
     let f_em_rise_above_6 = fem[last_running] - fem[i6];
 
     let grid = gain_grid();
-    let front = pareto_front(&FrontPoint::of_records(runs.gains, 0));
+    let (gain_rec, gain_par) = runs.gains;
+    let steady: Vec<FrontPoint> = FrontPoint::of_records(gain_rec, 0)
+        .into_iter()
+        .filter(|q| classify(&gain_rec[q.index], &gain_par[q.index], th) == Regime::Steady)
+        .collect();
+    let front = pareto_front(&steady);
     let (knee_kp, knee_kd) = knee(&front).map_or((f64::NAN, f64::NAN), |k| grid[k.index]);
 
     let (s, q) = (runs.capped_slope, runs.capped_proportional);
     ClaimMeasures {
-        speed_deviation: (b.omega_min - target)
-            .abs()
-            .max((b.omega_max - target).abs()),
+        speed_deviation: b.late_speed_dev_max,
         f_em_start: b.f_em_window(0),
         f_em_middle: b.f_em_window(1),
         t_wall_mean: b.t_wall_mean,
@@ -258,12 +267,42 @@ impl ClaimMeasures {
 
     /// Σ min(score, SCORE_CAP) + UNMET_PENALTY per missed claim.
     pub fn loss(&self) -> f64 {
+        self.scores().iter().map(|&s| capped(s)).sum()
+    }
+
+    /// The loss with each claim weighted by its priority (1 is first):
+    /// Σ PRIORITY_BASE^(p_max − p) · (min(score, SCORE_CAP) + UNMET_PENALTY if missed). With
+    /// the weights [`PRIORITY_BASE`] apart, a candidate that meets every claim of the first
+    /// level beats every candidate that misses one of them, whatever the other levels say.
+    pub fn priority_loss(&self, priorities: &[u32; 15]) -> f64 {
+        let top = priorities.iter().copied().max().unwrap_or(1);
         self.scores()
             .iter()
-            .map(|&s| s.min(SCORE_CAP) + if s > 0.0 { UNMET_PENALTY } else { 0.0 })
+            .zip(priorities)
+            .map(|(&s, &p)| PRIORITY_BASE.powi((top - p) as i32) * capped(s))
             .sum()
     }
+
+    /// Whether every claim of priority `level` is met.
+    pub fn meets_level(&self, priorities: &[u32; 15], level: u32) -> bool {
+        self.scores()
+            .iter()
+            .zip(priorities)
+            .all(|(&s, &p)| p != level || s == 0.0)
+    }
+
+    /// How many claims are met (score 0).
+    pub fn met_count(&self) -> usize {
+        self.scores().iter().filter(|&&s| s == 0.0).count()
+    }
 }
+
+/// One claim's part of the loss: its score capped, plus the penalty when it is missed.
+fn capped(s: f64) -> f64 {
+    s.min(SCORE_CAP) + if s > 0.0 { UNMET_PENALTY } else { 0.0 }
+}
+
+impl ClaimMeasures {}
 
 #[cfg(test)]
 mod tests {
@@ -375,5 +414,47 @@ mod tests {
             ..perfect()
         };
         assert_eq!(far.loss(), SCORE_CAP + UNMET_PENALTY);
+    }
+
+    #[test]
+    fn the_first_priority_level_decides_before_the_others() {
+        // Walls (claim 3) first; everything else second.
+        let mut priorities = [DEFAULT_PRIORITY; 15];
+        priorities[3] = 1;
+        // Misses the walls by a hair, meets the rest.
+        let first_missed = ClaimMeasures {
+            t_wall_mean: 436.0,
+            ..perfect()
+        };
+        // Meets the walls, misses every other claim it can by far.
+        let rest_missed = ClaimMeasures {
+            speed_deviation: 9.0,
+            f_em_start: 0.0,
+            f_em_middle: 0.9,
+            t_core_final: 0.0,
+            lowest_alive_source: 0.0,
+            source_mid_share: 0.0,
+            source_high_share: 0.0,
+            stall_boundary: 0.0,
+            eta_decrease_below_3: 1.0,
+            eta_peak_load: 9.0,
+            f_em_range_3_6: 1.0,
+            f_em_rise_above_6: -1.0,
+            knee_kp: f64::NAN,
+            baseline_steady: false,
+            capped_e_em_excess: 1.0,
+            ..perfect()
+        };
+        assert!(rest_missed.loss() > first_missed.loss());
+        assert!(
+            rest_missed.priority_loss(&priorities) < first_missed.priority_loss(&priorities),
+            "{} vs {}",
+            rest_missed.priority_loss(&priorities),
+            first_missed.priority_loss(&priorities)
+        );
+        assert!(rest_missed.meets_level(&priorities, 1));
+        assert!(!first_missed.meets_level(&priorities, 1));
+        // With one level the priority loss is the loss.
+        assert_eq!(first_missed.priority_loss(&[1; 15]), first_missed.loss());
     }
 }

@@ -34,8 +34,12 @@ pub struct Fit {
     /// Parallel to `evaluated`; None where the candidate failed validation (a range corner
     /// that cannot be integrated stably) and was not run.
     pub measures: Vec<Option<ClaimMeasures>>,
+    /// The best candidate by the priority loss (the calibration's answer).
     pub best: usize,
     pub best_params: Params,
+    /// The candidate that meets the most claims, whatever their priority (ties: the lower
+    /// plain loss): what the priorities trade away, for the report.
+    pub best_by_count: usize,
     pub runs: usize,
     pub wall_s: f64,
 }
@@ -109,7 +113,10 @@ pub fn calibrate(
             let m = measure_candidates(&params, &cal.baseline.regimes, backend)?;
             let losses = m
                 .iter()
-                .map(|m| m.as_ref().map_or(f64::INFINITY, |m| m.loss()))
+                .map(|m| {
+                    m.as_ref()
+                        .map_or(f64::INFINITY, |m| m.priority_loss(&cal.priorities))
+                })
                 .collect();
             measures.extend(m);
             Ok(losses)
@@ -122,6 +129,10 @@ pub fn calibrate(
             .into(),
     })?;
     let best_params = space.candidate(base, &evaluated[best].unit);
+    let best_by_count = (0..measures.len())
+        .filter_map(|i| measures[i].as_ref().map(|m| (i, m.met_count(), m.loss())))
+        .max_by(|a, b| a.1.cmp(&b.1).then(b.2.total_cmp(&a.2)))
+        .map_or(best, |(i, _, _)| i);
     let runs = measures.iter().flatten().count() * RUNS_PER_CANDIDATE;
     Ok(Fit {
         space: space.clone(),
@@ -129,6 +140,7 @@ pub fn calibrate(
         measures,
         best,
         best_params,
+        best_by_count,
         runs,
         wall_s: start.elapsed().as_secs_f64(),
     })

@@ -1,0 +1,102 @@
+//! One study: a sweep's grid run on a backend (`run::run_sweep`), then every analysis of its
+//! records: the feasible Pareto front and knee (beside the unfiltered front's, for comparison),
+//! the regime counts and the share of settled runs, the boundaries, and, when the sweep names
+//! operating conditions, the knee per condition, the envelope and the robust front. The CLI
+//! only parses, calls [`run_study`] and prints; `report` writes the products.
+
+use std::collections::BTreeMap;
+
+use super::boundaries::{find_boundaries, Boundaries};
+use super::run::{run_sweep, Chunk, RunError, SweepOutcome};
+use super::sweep::Sweep;
+use crate::analysis::pareto::{knee, FrontPoint};
+use crate::analysis::robust::{analyse, Cells, Robust};
+use crate::backend::Backend;
+use crate::model::{Regime, RegimeThresholds};
+
+/// What a study found.
+pub struct Study {
+    pub outcome: SweepOutcome,
+    /// The knee of the feasible front; `None` when no run is feasible.
+    pub knee: Option<FrontPoint>,
+    /// The knee of the front of every run, feasible or not.
+    pub knee_unfiltered: Option<FrontPoint>,
+    pub counts: BTreeMap<Regime, usize>,
+    /// Runs that are feasible.
+    pub feasible_runs: usize,
+    /// Share of the grid's runs that settled by the horizon (ran to the end, not transient).
+    pub settled_share: f64,
+    pub boundaries: Boundaries,
+    /// With condition axes: the per-condition knees, envelope and robust front.
+    pub robust: Option<Robust>,
+}
+
+impl Study {
+    /// Why there is no knee, in words, when there is none.
+    pub fn no_knee_reason(&self, sweep: &Sweep) -> Option<String> {
+        self.knee.is_none().then(|| {
+            format!(
+                "no knee: none of the {} runs is feasible (feasible regimes: {})",
+                sweep.len(),
+                sweep
+                    .feasible
+                    .iter()
+                    .map(|r| r.name())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })
+    }
+}
+
+/// Runs the study of `sweep`. `sink` sees every chunk as it completes (the records writer and
+/// any progress display); `slice` is the index of every axis for the boundaries.
+pub fn run_study(
+    sweep: &Sweep,
+    thresholds: &RegimeThresholds,
+    backend: &Backend,
+    slice: &[usize],
+    sink: impl FnMut(Chunk<'_>) -> anyhow::Result<()>,
+) -> Result<Study, RunError> {
+    let outcome = run_sweep(sweep, thresholds, backend, sink)?;
+    let mut counts = BTreeMap::new();
+    for &r in &outcome.regimes {
+        *counts.entry(r).or_default() += 1;
+    }
+    let feasible_runs = outcome
+        .regimes
+        .iter()
+        .filter(|&&r| sweep.is_feasible(r))
+        .count();
+    let settled = outcome
+        .predicates
+        .iter()
+        .filter(|p| !p.non_finite && !p.transient)
+        .count();
+    let boundaries = find_boundaries(sweep, &outcome.predicates, thresholds, backend, slice)?;
+    let robust = (!sweep.conditions.is_empty()).then(|| {
+        let design_axes = sweep.design_axes();
+        let index = |d: usize, c: usize| sweep.cell_index(d, c);
+        let feasible = |i: usize| sweep.is_feasible(outcome.regimes[i]);
+        analyse(
+            &Cells {
+                designs: sweep.count_over(&design_axes),
+                conditions: sweep.count_over(&sweep.conditions),
+                index: &index,
+                feasible: &feasible,
+                objectives: &outcome.objectives,
+            },
+            sweep.robust_share_tolerance,
+        )
+    });
+    Ok(Study {
+        knee: knee(&outcome.front),
+        knee_unfiltered: knee(&outcome.front_unfiltered),
+        counts,
+        feasible_runs,
+        settled_share: settled as f64 / sweep.len().max(1) as f64,
+        boundaries,
+        robust,
+        outcome,
+    })
+}

@@ -1,0 +1,329 @@
+//! Every product of one study (`explore::study`) into its staged results folder: the front,
+//! the regime map, the boundaries, the curves of a one-axis sweep, the condition products
+//! (knees per condition, envelope, robust front) and `summary.json`. Figures go out as PNG and
+//! SVG.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+use super::output_dir::StagedDir;
+use super::style::save;
+use super::sweep_files::{boundaries_csv, knees_by_condition_csv, pareto_csv, robust_front_csv};
+use super::sweep_plots::{
+    BoundariesFigure, CurvesFigure, EnvelopeFigure, KneeMapFigure, MapView, ParetoFigure,
+    RegimeMapFigure, RobustParetoFigure,
+};
+use super::ReportError;
+use crate::analysis::pareto::FrontPoint;
+use crate::explore::boundaries::Boundaries;
+use crate::explore::study::Study;
+use crate::explore::sweep::{Axis, Sweep};
+
+/// What a study is called and ran on, for titles and `summary.json`.
+pub struct StudyInfo<'a> {
+    pub name: &'a str,
+    pub description: &'a str,
+    pub origin: &'a str,
+    pub backend: &'a str,
+    /// The index of every axis where the map and the boundaries cut the others.
+    pub slice: &'a [usize],
+}
+
+/// The two axes a regime map shows: t_source × tau0 when both are swept, else the first two.
+pub fn map_axes(sweep: &Sweep) -> Option<(usize, usize)> {
+    match (sweep.axis_of("t_source"), sweep.axis_of("tau0")) {
+        (Some(x), Some(y)) => Some((x, y)),
+        _ if sweep.axes.len() >= 2 => Some((0, 1)),
+        _ => None,
+    }
+}
+
+/// A knee as `summary.json` gives it.
+#[derive(Serialize)]
+pub struct KneeSummary<'a> {
+    pub index: usize,
+    pub values: BTreeMap<&'a str, f64>,
+    pub regime: &'static str,
+    pub e_ctrl: f64,
+    pub eps_omega: f64,
+}
+
+fn knee_summary<'a>(sweep: &'a Sweep, study: &Study, k: FrontPoint) -> KneeSummary<'a> {
+    KneeSummary {
+        index: k.index,
+        values: sweep
+            .axes
+            .iter()
+            .map(|a| a.param.as_str())
+            .zip(sweep.values(k.index))
+            .collect(),
+        regime: study.outcome.regimes[k.index].name(),
+        e_ctrl: k.e_ctrl,
+        eps_omega: k.eps_omega,
+    }
+}
+
+/// The robust answer as `summary.json` gives it.
+#[derive(Serialize)]
+struct RobustSummary<'a> {
+    conditions: Vec<&'a str>,
+    condition_points: usize,
+    envelope: usize,
+    designs: usize,
+    designs_feasible_somewhere: usize,
+    best_share: f64,
+    share_tolerance: f64,
+    robust_front_size: usize,
+    knee: Option<RobustKnee<'a>>,
+}
+
+#[derive(Serialize)]
+struct RobustKnee<'a> {
+    design: usize,
+    values: BTreeMap<&'a str, f64>,
+    share: f64,
+    feasible_conditions: usize,
+    worst_eps_omega: f64,
+    mean_e_ctrl: f64,
+}
+
+#[derive(Serialize)]
+struct SweepSummary<'a> {
+    scenario: &'a str,
+    description: &'a str,
+    origin: &'a str,
+    backend: &'a str,
+    /// t_end of the base parameters, s (an axis may override it).
+    horizon_s: f64,
+    instances: usize,
+    axes: &'a [Axis],
+    seconds: f64,
+    instances_per_second: f64,
+    regime_counts: BTreeMap<&'static str, usize>,
+    /// Share of runs that ran to the end and settled (not transient) by the horizon.
+    settled_share: f64,
+    feasible_regimes: Vec<&'static str>,
+    feasible_runs: usize,
+    pareto_front_size: usize,
+    knee: Option<KneeSummary<'a>>,
+    /// Why there is no knee, when there is none.
+    no_knee: Option<String>,
+    /// The knee of the front of every run, infeasible ones included, for comparison.
+    knee_unfiltered: Option<KneeSummary<'a>>,
+    robust: Option<RobustSummary<'a>>,
+    map_axes: Option<(&'a str, &'a str)>,
+    slice: BTreeMap<&'a str, f64>,
+    boundaries: &'a Boundaries,
+    files: Vec<String>,
+}
+
+/// Writes every product of `study` into `staged` and returns the names written.
+pub fn write_products(
+    staged: &StagedDir,
+    sweep: &Sweep,
+    study: &Study,
+    info: &StudyInfo<'_>,
+) -> Result<Vec<String>, ReportError> {
+    let mut files: Vec<String> = vec!["records.csv".into(), "summary.json".into()];
+    let figure = |files: &mut Vec<String>, stem: &str| {
+        files.push(format!("{stem}.png"));
+        files.push(format!("{stem}.svg"));
+        staged.file(&format!("{stem}.png"))
+    };
+    let out = &study.outcome;
+    let name = info.name;
+    staged.write(
+        "pareto.csv",
+        pareto_csv(sweep, &out.front, study.knee, &out.regimes).as_bytes(),
+    )?;
+    files.push("pareto.csv".into());
+    save(
+        &ParetoFigure {
+            sweep,
+            objectives: &out.objectives,
+            regimes: &out.regimes,
+            front: &out.front,
+            front_unfiltered: &out.front_unfiltered,
+            knee: study.knee,
+            color_axis: sweep.axis_of("kd").unwrap_or(0),
+            title: format!(
+                "{name}: effort vs accuracy, {} runs ({} feasible), front of {}",
+                sweep.len(),
+                study.feasible_runs,
+                out.front.len()
+            ),
+        },
+        &figure(&mut files, "pareto"),
+    )?;
+    let at = |skip: &[usize]| {
+        sweep
+            .axes
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| !skip.contains(k))
+            .map(|(k, a)| format!("{} = {}", a.param, a.values[info.slice[k]]))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let map = map_axes(sweep);
+    if let Some((x, y)) = map {
+        let cut = at(&[x, y]);
+        let title = if cut.is_empty() {
+            format!("{name}: regimes at t = {} s", sweep.base.t_end)
+        } else {
+            format!("{name}: regimes at {cut}, t = {} s", sweep.base.t_end)
+        };
+        save(
+            &RegimeMapFigure {
+                sweep,
+                regimes: &out.regimes,
+                predicates: &out.predicates,
+                view: MapView {
+                    x_axis: x,
+                    y_axis: y,
+                    slice: info.slice,
+                },
+                boundaries: Some(&study.boundaries),
+                title,
+            },
+            &figure(&mut files, "regimes"),
+        )?;
+    }
+    let b = &study.boundaries;
+    if !b.is_empty() {
+        staged.write("boundaries.csv", boundaries_csv(b).as_bytes())?;
+        staged.write("boundaries.json", json("boundaries", b)?.as_bytes())?;
+        files.extend(["boundaries.csv".into(), "boundaries.json".into()]);
+        if b.each()
+            .iter()
+            .any(|(_, x)| x.points.iter().any(|p| p.across.is_some()))
+        {
+            save(
+                &BoundariesFigure {
+                    boundaries: b,
+                    title: format!("{name}: simulated and analytic boundaries"),
+                },
+                &figure(&mut files, "boundaries"),
+            )?;
+        }
+    }
+    if sweep.axes.len() == 1 {
+        save(
+            &CurvesFigure {
+                axis_label: sweep.axes[0].label(),
+                curve: &out.curve,
+                stall_at: b.stall.first_crossings().next().map(|p| p.refined),
+                title: format!(
+                    "{name}: EM fraction, efficiencies and speed error (t = {} s)",
+                    sweep.base.t_end
+                ),
+            },
+            &figure(&mut files, "curves"),
+        )?;
+    }
+    if let Some(r) = &study.robust {
+        staged.write(
+            "knees_by_condition.csv",
+            knees_by_condition_csv(sweep, r).as_bytes(),
+        )?;
+        staged.write("robust_front.csv", robust_front_csv(sweep, r).as_bytes())?;
+        files.extend(["knees_by_condition.csv".into(), "robust_front.csv".into()]);
+        save(
+            &KneeMapFigure {
+                sweep,
+                robust: r,
+                title: format!("{name}: the knee of the feasible designs at each condition"),
+            },
+            &figure(&mut files, "knee_map"),
+        )?;
+        save(
+            &EnvelopeFigure {
+                sweep,
+                robust: r,
+                title: format!(
+                    "{name}: feasible designs per condition ({} of {} conditions in the envelope)",
+                    r.envelope, r.conditions
+                ),
+            },
+            &figure(&mut files, "envelope"),
+        )?;
+        save(
+            &RobustParetoFigure {
+                sweep,
+                robust: r,
+                title: format!(
+                    "{name}: robust front of {} designs feasible somewhere",
+                    r.scores.len()
+                ),
+            },
+            &figure(&mut files, "robust_pareto"),
+        )?;
+    }
+
+    let summary = SweepSummary {
+        scenario: name,
+        description: info.description,
+        origin: info.origin,
+        backend: info.backend,
+        horizon_s: sweep.base.t_end,
+        instances: sweep.len(),
+        axes: &sweep.axes,
+        seconds: out.seconds,
+        instances_per_second: sweep.len() as f64 / out.seconds.max(1e-9),
+        regime_counts: study.counts.iter().map(|(r, &n)| (r.name(), n)).collect(),
+        settled_share: study.settled_share,
+        feasible_regimes: sweep.feasible.iter().map(|r| r.name()).collect(),
+        feasible_runs: study.feasible_runs,
+        pareto_front_size: out.front.len(),
+        knee: study.knee.map(|k| knee_summary(sweep, study, k)),
+        no_knee: study.no_knee_reason(sweep),
+        knee_unfiltered: study.knee_unfiltered.map(|k| knee_summary(sweep, study, k)),
+        robust: study.robust.as_ref().map(|r| {
+            let design = sweep.design_axes();
+            RobustSummary {
+                conditions: sweep
+                    .conditions
+                    .iter()
+                    .map(|&k| sweep.axes[k].param.as_str())
+                    .collect(),
+                condition_points: r.conditions,
+                envelope: r.envelope,
+                designs: r.designs,
+                designs_feasible_somewhere: r.scores.len(),
+                best_share: r.best_share,
+                share_tolerance: r.share_tolerance,
+                robust_front_size: r.front.len(),
+                knee: r.knee_score().map(|s| {
+                    let values = sweep.values(sweep.cell_index(s.design, 0));
+                    RobustKnee {
+                        design: s.design,
+                        values: design
+                            .iter()
+                            .map(|&k| (sweep.axes[k].param.as_str(), values[k]))
+                            .collect(),
+                        share: s.share,
+                        feasible_conditions: s.feasible_conditions,
+                        worst_eps_omega: s.worst_eps_omega,
+                        mean_e_ctrl: s.mean_e_ctrl,
+                    }
+                }),
+            }
+        }),
+        map_axes: map.map(|(x, y)| (sweep.axes[x].param.as_str(), sweep.axes[y].param.as_str())),
+        slice: sweep
+            .axes
+            .iter()
+            .zip(info.slice)
+            .map(|(a, &j)| (a.param.as_str(), a.values[j]))
+            .collect(),
+        boundaries: b,
+        files: files.clone(),
+    };
+    staged.write("summary.json", json("summary", &summary)?.as_bytes())?;
+    Ok(files)
+}
+
+fn json(what: &'static str, value: &impl Serialize) -> Result<String, ReportError> {
+    serde_json::to_string_pretty(value).map_err(|source| ReportError::Json { what, source })
+}
