@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{baseline, frozen, rel_diff, Backend};
+use common::{baseline, frozen, rel_diff, scenario, Backend};
 use fre::cpu::simulate_traced;
 use fre::model::analytic::{mean_thermal_torque, peak_pressure, thermal_equilibrium_speed};
 use fre::model::lanes::Lanes;
@@ -379,10 +379,11 @@ fn a_traced_run_gives_the_ensembles_record() {
 for_each_backend!(balances_hold_over_80_000_steps, |b: Backend| {
     // Ten times the paper's horizon. Measured with plain f32 sums instead of the compensated
     // ones: energy residual 1.3e-4 and heat residual 3.8e-4 here (4.7e-4 and 4.9e-3 at 800 s),
-    // past the 1e-4 bound; with them 1.7e-6 and 4.8e-6 (3.0e-6 and 8.6e-6 at 800 s).
+    // past the 1e-4 bound; with them 1.7e-6 and 4.8e-6 (3.0e-6 and 8.6e-6 at 800 s). On a
+    // frozen parameter set (tests/scenarios/balance_80s.json says why not the baseline's).
     let p = Params {
         t_end: 80.0,
-        ..baseline()
+        ..scenario("tests/scenarios/balance_80s.json").params
     };
     let r = b.run_one(&p);
     println!(
@@ -439,11 +440,13 @@ fn settled_walls_gain_at_most_one_degree_per_degree_of_source() {
         }
     }
     // The simulated final-quarter walls of the shipped baseline at 500 and 400 °C differ by the
-    // closed form's slope times 100 °C, within 5 % (the walls have not quite settled in 8 s).
+    // closed form's slope times 100 °C, within 5 %, once settled: the closed form is the settled
+    // heat balance, and at 400 °C this baseline's walls take longer than 8 s to get there.
     let run = |t_source: f64| {
         Backend::CpuF64.run_one(&Params {
             t_source,
             t_core0: None,
+            t_end: 30.0,
             ..base.clone()
         })
     };

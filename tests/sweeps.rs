@@ -87,7 +87,7 @@ for_each_backend!(
             "{}",
             at(2, 0)
         );
-        // The hot source at a load beyond every stall condition stalls; the cold one collapses.
+        // The hot source at a load beyond every stall condition (25 N m) stalls; the cold one collapses.
         assert_eq!(at(2, 2), Regime::Stall);
         assert_eq!(at(0, 0), Regime::ThermalCollapse);
     }

@@ -12,6 +12,9 @@
 //!   strictly better in one); exact duplicates all stay.
 //! - **Robust knee**: among the designs whose share is within `share_tolerance` of the best
 //!   share, the knee (`pareto::knee`) of the (mean E_ctrl, worst ε_ω) front.
+//! - **What one design costs**: at the conditions where the robust knee is feasible, its
+//!   E_ctrl and ε_ω against those of each condition's own knee (the design a designer would
+//!   pick knowing the condition exactly).
 
 use serde::Serialize;
 
@@ -53,6 +56,19 @@ pub struct DesignScore {
     pub mean_e_ctrl: f64,
 }
 
+/// The robust knee against the per-condition knees, over the conditions where it is feasible.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct KneeCost {
+    pub conditions: usize,
+    /// At how many of them the robust knee is that condition's knee.
+    pub same_design: usize,
+    /// Mean of (robust knee − condition's knee) in E_ctrl, J, and in ε_ω, rad/s.
+    pub mean_extra_e_ctrl: f64,
+    pub mean_extra_eps_omega: f64,
+    /// The largest extra ε_ω, rad/s.
+    pub max_extra_eps_omega: f64,
+}
+
 /// Everything the robust analysis finds.
 #[derive(Clone, Debug, Serialize)]
 pub struct Robust {
@@ -69,6 +85,7 @@ pub struct Robust {
     pub share_tolerance: f64,
     /// The robust knee: a position in `scores`.
     pub knee: Option<usize>,
+    pub knee_cost: Option<KneeCost>,
 }
 
 impl Robust {
@@ -114,7 +131,6 @@ pub fn robust_front(scores: &[DesignScore]) -> Vec<usize> {
 /// Runs the whole analysis over `cells`.
 pub fn analyse(cells: &Cells<'_>, share_tolerance: f64) -> Robust {
     let mut per_condition = Vec::with_capacity(cells.conditions);
-    let mut in_envelope = vec![false; cells.conditions];
     for c in 0..cells.conditions {
         let points: Vec<FrontPoint> = (0..cells.designs)
             .map(|d| (cells.index)(d, c))
@@ -125,7 +141,6 @@ pub fn analyse(cells: &Cells<'_>, share_tolerance: f64) -> Robust {
                 eps_omega: cells.objectives[i].1,
             })
             .collect();
-        in_envelope[c] = !points.is_empty();
         let front = pareto_front(&points);
         per_condition.push(ConditionKnee {
             condition: c,
@@ -134,7 +149,10 @@ pub fn analyse(cells: &Cells<'_>, share_tolerance: f64) -> Robust {
             knee: knee(&front),
         });
     }
-    let envelope = in_envelope.iter().filter(|&&e| e).count();
+    let envelope = per_condition
+        .iter()
+        .filter(|k: &&ConditionKnee| k.feasible_designs > 0)
+        .count();
     let mut scores = Vec::new();
     for d in 0..cells.designs {
         let (mut n, mut worst, mut sum_e) = (0usize, f64::NEG_INFINITY, 0.0);
@@ -170,6 +188,29 @@ pub fn analyse(cells: &Cells<'_>, share_tolerance: f64) -> Robust {
         })
         .collect();
     let knee = knee(&pareto_front(&near_best)).map(|p| p.index);
+    let knee_cost = knee.map(|k| {
+        let d = scores[k].design;
+        let (mut n, mut same, mut de, mut deps, mut max_eps) = (0, 0, 0.0, 0.0, f64::NEG_INFINITY);
+        for ck in &per_condition {
+            let i = (cells.index)(d, ck.condition);
+            let (Some(best), true) = (ck.knee, (cells.feasible)(i)) else {
+                continue;
+            };
+            n += 1;
+            same += (best.index == i) as usize;
+            de += cells.objectives[i].0 - best.e_ctrl;
+            let e = cells.objectives[i].1 - best.eps_omega;
+            deps += e;
+            max_eps = f64::max(max_eps, e);
+        }
+        KneeCost {
+            conditions: n,
+            same_design: same,
+            mean_extra_e_ctrl: de / n.max(1) as f64,
+            mean_extra_eps_omega: deps / n.max(1) as f64,
+            max_extra_eps_omega: max_eps,
+        }
+    });
     Robust {
         per_condition,
         envelope,
@@ -180,6 +221,7 @@ pub fn analyse(cells: &Cells<'_>, share_tolerance: f64) -> Robust {
         best_share,
         share_tolerance,
         knee,
+        knee_cost,
     }
 }
 

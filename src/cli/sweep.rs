@@ -188,6 +188,12 @@ fn print_report(name: &str, backend: &str, sweep: &Sweep, study: &Study, slice: 
             ),
             None => println!("  robust knee: none (no design is feasible anywhere)"),
         }
+        if let Some(c) = r.knee_cost {
+            println!(
+                "  against each condition's own knee, where it is feasible ({} conditions, the same design at {}): {:+.1} J E_ctrl and {:+.3} rad/s ε_ω on average, at most {:+.3} rad/s",
+                c.conditions, c.same_design, c.mean_extra_e_ctrl, c.mean_extra_eps_omega, c.max_extra_eps_omega
+            );
+        }
     }
     // Many columns: show the one at the slice; boundaries.csv has them all.
     let pick = |points: Vec<&BoundaryPoint>, across: Option<usize>| -> Vec<BoundaryPoint> {

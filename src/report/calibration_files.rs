@@ -51,12 +51,9 @@ pub struct BestFit<'a> {
     pub backend: &'a str,
     /// Each claim's priority (1 first), by claim id.
     pub priorities: BTreeMap<&'static str, u32>,
-    pub loss: f64,
-    pub priority_loss: f64,
-    pub claims_met: usize,
-    pub claims: Vec<ClaimScore>,
-    pub measures: &'a ClaimMeasures,
-    pub params: BTreeMap<&'a str, SearchedParam<'a>>,
+    /// The fit: the best candidate by the priority loss.
+    #[serde(flatten)]
+    pub best: CandidateSummary<'a>,
     /// The candidate that meets the most claims regardless of priority.
     pub best_by_count: CandidateSummary<'a>,
     pub candidates: usize,
@@ -100,17 +97,25 @@ fn searched<'a>(fit: &'a Fit, i: usize) -> BTreeMap<&'a str, SearchedParam<'a>> 
         .collect()
 }
 
+fn summary<'a>(fit: &'a Fit, i: usize, priorities: &[u32; 15]) -> CandidateSummary<'a> {
+    let m = fit.measures[i].as_ref().expect("a reported candidate ran");
+    CandidateSummary {
+        candidate: i,
+        loss: m.loss(),
+        priority_loss: m.priority_loss(priorities),
+        claims_met: m.met_count(),
+        claims: claim_scores(m),
+        measures: m,
+        params: searched(fit, i),
+    }
+}
+
 pub fn best_fit<'a>(
     fit: &'a Fit,
     backend: &'a str,
     most_met: usize,
     priorities: &[u32; 15],
 ) -> BestFit<'a> {
-    let m = fit.best_measures();
-    let c = fit.best_by_count;
-    let mc = fit.measures[c]
-        .as_ref()
-        .expect("the best-by-count candidate ran");
     BestFit {
         model: fit.space.model,
         description: &fit.space.description,
@@ -120,21 +125,8 @@ pub fn best_fit<'a>(
             .map(|c| c.0)
             .zip(priorities.iter().copied())
             .collect(),
-        loss: m.loss(),
-        priority_loss: m.priority_loss(priorities),
-        claims_met: m.met_count(),
-        claims: claim_scores(m),
-        measures: m,
-        params: searched(fit, fit.best),
-        best_by_count: CandidateSummary {
-            candidate: c,
-            loss: mc.loss(),
-            priority_loss: mc.priority_loss(priorities),
-            claims_met: mc.met_count(),
-            claims: claim_scores(mc),
-            measures: mc,
-            params: searched(fit, c),
-        },
+        best: summary(fit, fit.best, priorities),
+        best_by_count: summary(fit, fit.best_by_count, priorities),
         candidates: fit.evaluated.len(),
         invalid_candidates: fit.invalid(),
         runs: fit.runs,

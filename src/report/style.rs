@@ -24,18 +24,6 @@ pub fn plot_err(path: &Path) -> impl Fn(String) -> ReportError + '_ {
     }
 }
 
-/// A white bitmap of `size` px at `path`, with the shipped font registered.
-pub fn canvas(
-    path: &Path,
-    size: (u32, u32),
-) -> Result<DrawingArea<BitMapBackend<'_>, Shift>, ReportError> {
-    ensure_registered();
-    let area = BitMapBackend::new(path, size).into_drawing_area();
-    area.fill(&WHITE)
-        .map_err(|e| plot_err(path)(e.to_string()))?;
-    Ok(area)
-}
-
 /// A figure that can be drawn on any plotters backend, so that one drawing gives both the PNG
 /// (for the README) and the SVG (for a user's report).
 pub trait Figure {

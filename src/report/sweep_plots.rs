@@ -177,23 +177,11 @@ impl Figure for ParetoFigure<'_> {
             .label("Pareto front of the feasible runs")
             .legend(swatch(BLACK, 3));
         if let Some(k) = self.knee {
-            let label = format!("knee: {}", sweep.describe(k.index));
-            chart
-                .draw_series([Circle::new(
-                    (k.e_ctrl, k.eps_omega),
-                    11,
-                    RED.stroke_width(4),
-                )])
-                .map_err(e)?
-                .label(label.clone())
-                .legend(|(x, y)| Circle::new((x + 12, y), 7, RED.stroke_width(3)));
-            chart
-                .draw_series([Text::new(
-                    label,
-                    (k.e_ctrl, k.eps_omega),
-                    (FAMILY, LABEL).into_font().color(&RED),
-                )])
-                .map_err(e)?;
+            mark_knee(
+                &mut chart,
+                (k.e_ctrl, k.eps_omega),
+                format!("knee: {}", sweep.describe(k.index)),
+            )?;
         } else {
             chart
                 .draw_series([Text::new(
@@ -211,6 +199,27 @@ impl Figure for ParetoFigure<'_> {
             c1,
         )
     }
+}
+
+/// A knee: a red ring at `at`, labelled beside it and in the legend.
+fn mark_knee<DB: DrawingBackend>(
+    chart: &mut Chart2d<'_, DB>,
+    at: (f64, f64),
+    label: String,
+) -> Result<(), String> {
+    chart
+        .draw_series([Circle::new(at, 11, RED.stroke_width(4))])
+        .map_err(e)?
+        .label(label.clone())
+        .legend(|(x, y)| Circle::new((x + 12, y), 7, RED.stroke_width(3)));
+    chart
+        .draw_series([Text::new(
+            label,
+            at,
+            (FAMILY, LABEL).into_font().color(&RED),
+        )])
+        .map_err(e)?;
+    Ok(())
 }
 
 /// Cell edges for grid values (midpoints between neighbours, half a step beyond the ends).
@@ -411,7 +420,11 @@ fn draw_boundary_lines<DB: DrawingBackend>(
     analytic: bool,
     collapse_color: RGBColor,
 ) -> Result<(), String> {
-    let place = placer(x_param, y_param);
+    // Only points inside the axes: a line beyond them would be drawn along the edge.
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    let inside = move |p: (f64, f64)| xr.contains(&p.0) && yr.contains(&p.1);
+    let placed = placer(x_param, y_param);
+    let place = move |t_source: f64, tau0: f64| placed(t_source, tau0).filter(|&p| inside(p));
     // (t_source, tau0) of a point of a boundary searched along tau0 or along t_source.
     let along_tau0 = |across: Option<f64>, v: f64| place(across?, v);
     let along_ts = |across: Option<f64>, v: f64| place(v, across?);
@@ -561,7 +574,8 @@ impl Figure for CurvesFigure<'_> {
                 + 0.05;
             let mut chart = chart(&panels[0], None, x0..x1, 0.0..hi)?;
             axes(&mut chart, axis_label, "fraction (–)")?;
-            let lines: [(&str, RGBColor, fn(&CurvePoint) -> f64); 3] = [
+            type Line<'s> = (&'s str, RGBColor, fn(&CurvePoint) -> f64);
+            let lines: [Line<'_>; 3] = [
                 ("f_EM", RGBColor(30, 90, 200), |c| c.f_em),
                 ("η_load, eq. (37)", RGBColor(20, 150, 60), |c| c.eta_load),
                 (
@@ -730,7 +744,7 @@ fn condition_heatmap<DB: DrawingBackend>(
                     Text::new(
                         text(v),
                         (xe[i], 0.5 * (ye[j] + ye[j + 1])),
-                        (FAMILY, 13).into_font().color(&WHITE),
+                        (FAMILY, 18).into_font().color(&WHITE),
                     )
                 })
             }))
@@ -851,22 +865,7 @@ impl Figure for RobustParetoFigure<'_> {
                     .describe_axes(self.sweep.cell_index(s.design, 0), &design_axes),
                 100.0 * s.share
             );
-            chart
-                .draw_series([Circle::new(
-                    (s.mean_e_ctrl, s.worst_eps_omega),
-                    13,
-                    RED.stroke_width(4),
-                )])
-                .map_err(e)?
-                .label(label.clone())
-                .legend(|(x, y)| Circle::new((x + 12, y), 7, RED.stroke_width(3)));
-            chart
-                .draw_series([Text::new(
-                    label,
-                    (s.mean_e_ctrl, s.worst_eps_omega),
-                    (FAMILY, LABEL).into_font().color(&RED),
-                )])
-                .map_err(e)?;
+            mark_knee(&mut chart, (s.mean_e_ctrl, s.worst_eps_omega), label)?;
         }
         legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         draw_colorbar(&legend_area, "share of the envelope", 0.0, 1.0)

@@ -76,6 +76,8 @@ struct RobustSummary<'a> {
     share_tolerance: f64,
     robust_front_size: usize,
     knee: Option<RobustKnee<'a>>,
+    /// The robust knee against each condition's own knee, where it is feasible.
+    knee_cost: Option<crate::analysis::robust::KneeCost>,
 }
 
 #[derive(Serialize)]
@@ -308,6 +310,7 @@ pub fn write_products(
                         mean_e_ctrl: s.mean_e_ctrl,
                     }
                 }),
+                knee_cost: r.knee_cost,
             }
         }),
         map_axes: map.map(|(x, y)| (sweep.axes[x].param.as_str(), sweep.axes[y].param.as_str())),

@@ -41,10 +41,11 @@ pub const SCORE_CAP: f64 = 4.0;
 /// Added to the loss for each claim with a non-zero score.
 pub const UNMET_PENALTY: f64 = 0.5;
 
-/// Weight between neighbouring priority levels of [`ClaimMeasures::priority_loss`]: more than
-/// the most the claims of one level can add up to (15 × (SCORE_CAP + UNMET_PENALTY) = 67.5),
-/// so that the search orders candidates by the higher level first, exactly.
-pub const PRIORITY_BASE: f64 = 100.0;
+/// Weight between neighbouring priority levels of [`ClaimMeasures::priority_loss`]. A missed
+/// claim adds at least UNMET_PENALTY = 0.5 at its level, and the claims of one level add at
+/// most 15 × (SCORE_CAP + UNMET_PENALTY) = 67.5, so any weight above 135 orders candidates by
+/// the higher level first, exactly; 1000 leaves room.
+pub const PRIORITY_BASE: f64 = 1000.0;
 
 /// The priority of a claim the calibration file does not rank.
 pub const DEFAULT_PRIORITY: u32 = 2;
