@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Regenerates everything under results/ that the README shows, from the shipped scenarios, on
-# the CPU backend in f64. Run from the repository root. About 12 minutes on a 2-core machine,
-# 11 of them the calibration; pass --no-calibrate to keep the committed calibration and
-# scenarios (then about 30 s).
+# the CPU backend in f64. Run from the repository root. About 20 minutes on a 2-core machine,
+# 18 of them the calibration; pass --no-calibrate to keep the committed calibration and
+# scenarios (then about 2 minutes, most of it the 117 810-instance design space at 20 s).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet

@@ -72,12 +72,36 @@ fn bad_calibration_files_are_refused_with_the_field_named() {
             calibration_text(r#""kd_filter_tau": { "min": 0.01, "max": 0.1 }"#, 8),
             "kd_filter_tau",
         ),
+        (
+            calibration_text(TWO_RANGES, 8).replace(
+                "\"search\"",
+                r#""priorities": { "speed_bond": 1 }, "search""#,
+            ),
+            "priorities.speed_bond: not a claim of the loss",
+        ),
+        (
+            calibration_text(TWO_RANGES, 8)
+                .replace("\"search\"", r#""priorities": { "walls": 0 }, "search""#),
+            "priorities.walls: 0: a priority is 1, 2 or 3",
+        ),
     ];
     for (text, needle) in cases {
         let err = load(&dir, &text).expect_err(needle);
         assert!(err.contains(needle), "{needle:?} not in {err:?}");
     }
     let ok = load(&dir, &calibration_text(TWO_RANGES, 8)).unwrap();
+    assert_eq!(
+        ok.priorities, [2; 15],
+        "unranked claims share the default rank"
+    );
+    let ranked = load(
+        &dir,
+        &calibration_text(TWO_RANGES, 8)
+            .replace("\"search\"", r#""priorities": { "walls": 1 }, "search""#),
+    )
+    .unwrap();
+    assert_eq!(ranked.priorities[3], 1);
+    assert_eq!(ranked.priorities.iter().filter(|&&p| p == 1).count(), 1);
     assert_eq!(ok.models.len(), 2);
     assert_eq!(ok.models[1].ranges.len(), 3);
     // Every other open parameter is reported as held.

@@ -45,16 +45,14 @@ fn chunking_does_not_change_a_bit() {
     assert!(whole.iter().all(|r| r.steps_run == 500));
 }
 
-/// The metrics that must agree within 1e-3 relative: temperatures, E_th, E_load (whole run
-/// and final quarter).
-fn smooth(r: &SummaryRecord) -> [(&'static str, f64); 6] {
+/// The metrics that must agree within 1e-3 relative: temperatures, E_th, E_load.
+fn smooth(r: &SummaryRecord) -> [(&'static str, f64); 5] {
     [
         ("t_wall_mean", r.t_wall_mean),
         ("t_core_final", r.t_core_final),
         ("t_core_min", r.t_core_min),
         ("e_th", r.e_th),
         ("e_load", r.e_load),
-        ("e_load_fq", r.e_load_fq),
     ]
 }
 
@@ -64,8 +62,9 @@ fn smooth(r: &SummaryRecord) -> [(&'static str, f64); 6] {
 /// 1e-3 (checked separately); across random scenarios it differs by up to ~2e-3, within the
 /// spread. The end-state walls, the late speed deviation and the final quarter's starting
 /// kinetic energy are point samples (or extremes) of rippling signals too, and the final
-/// quarter's energy input carries E_EM.
-fn em_side(r: &SummaryRecord) -> [(&'static str, f64); 14] {
+/// quarter's energies carry E_EM (its input) or follow the speed the EM layer sets (its load
+/// work, 1.5e-3 apart on a saturated underspeed run, where the whole run's E_load is not).
+fn em_side(r: &SummaryRecord) -> [(&'static str, f64); 15] {
     [
         ("omega_final", r.omega_final),
         ("t_wall_min", r.t_wall_min),
@@ -75,6 +74,7 @@ fn em_side(r: &SummaryRecord) -> [(&'static str, f64); 14] {
         ("late_speed_dev_max", r.late_speed_dev_max),
         ("ke_fq_start", r.ke_fq_start),
         ("e_input_fq", r.e_input_fq),
+        ("e_load_fq", r.e_load_fq),
         ("eta_settled", r.eta_settled()),
         ("e_em", r.e_em),
         ("eps_omega", r.eps_omega),

@@ -147,9 +147,16 @@ fn print_report(name: &str, backend: &str, sweep: &Sweep, study: &Study, slice: 
         .map(|r| r.name())
         .collect::<Vec<_>>()
         .join(", ");
+    // With condition axes the front over every cell mixes conditions; the robust knee below is
+    // the design answer.
+    let mixed = if sweep.conditions.is_empty() {
+        ""
+    } else {
+        ", over every cell, conditions mixed"
+    };
     match study.knee {
         Some(k) => println!(
-            "  knee of the feasible front ({feasible}): {} (E_ctrl {:.1} J, ε_ω {:.3} rad/s), front of {}",
+            "  knee of the feasible front ({feasible}{mixed}): {} (E_ctrl {:.1} J, ε_ω {:.3} rad/s), front of {}",
             sweep.describe(k.index),
             k.e_ctrl,
             k.eps_omega,

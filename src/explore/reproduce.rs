@@ -443,7 +443,7 @@ pub fn evaluate_claims(
         id: "f_em_rise",
         section: "10.3",
         statement: "above 6 N m, f_EM rises sharply",
-        measured: format!("f_EM {:.3} at 6 N m, {:.3} at {} N m (last before stall): +{rise:.3}", fem[i6], fem[last_running], tau[last_running]),
+        measured: format!("f_EM {:.3} at 6 N m, {:.3} at {} N m (the last load that does not stall): +{rise:.3}", fem[i6], fem[last_running], tau[last_running]),
         tolerance: "rise ≥ 0.10",
         reproduced: rise >= 0.10,
         evidence: format!(

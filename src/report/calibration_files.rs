@@ -142,9 +142,10 @@ pub struct ClaimsFile<'a> {
     pub front: Option<&'a ScoreFront>,
 }
 
-/// `candidates.csv`: stage, loss, searched values, then every claim's score.
+/// `candidates.csv`: stage, the search's objective (the priority loss), searched values, then
+/// every claim's score.
 pub fn candidates_csv(fit: &Fit) -> String {
-    let mut out = String::from("candidate,stage,loss");
+    let mut out = String::from("candidate,stage,priority_loss");
     for (name, _) in &fit.space.ranges {
         let _ = write!(out, ",{name}");
     }

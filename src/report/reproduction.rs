@@ -233,17 +233,27 @@ fn trade_off(models: &[ModelReport]) -> String {
             .collect();
         let list = |v: &[&str]| {
             if v.is_empty() {
-                "nothing".to_string()
+                "no claim".to_string()
             } else {
                 v.join(", ")
             }
         };
-        let _ = writeln!(
-            out,
-            "The shipped fit gives up {} to keep {}.\n",
-            list(&gives_up),
-            list(&keeps)
-        );
+        let loss = |b: &Value| b["loss"].as_f64().unwrap_or(f64::NAN);
+        if gives_up.is_empty() && keeps.is_empty() {
+            let _ = writeln!(
+                out,
+                "Both meet the same claims: no candidate of the search meets more, so ranking 10.1 first costs no claim here.\n"
+            );
+        } else {
+            let _ = writeln!(
+                out,
+                "Against the candidate that meets the most claims, the shipped fit gives up {} and gains {}; its loss is {:.2} against {:.2} (the loss also weighs how far each missed claim is missed, so fewer claims met can still score better).\n",
+                list(&gives_up),
+                list(&keeps),
+                loss(best),
+                loss(count)
+            );
+        }
     }
     out
 }

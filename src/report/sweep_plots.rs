@@ -338,7 +338,9 @@ impl Figure for RegimeMapFigure<'_> {
         chart.draw_series(halves).map_err(e)?;
         if let Some(b) = self.boundaries {
             draw_boundary_lines(&mut chart, b, &xs.param, &ys.param, true, WHITE)?;
-            legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+            // Mid-right: on a T_source × tau0 map the boundaries and the analytic lines run
+            // along the top (stall), the left (collapse) and the bottom (underspeed onset).
+            legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
         }
         // Legend: one swatch per regime present, the split swatch, the settled share.
         let mut y = 110;
