@@ -57,3 +57,30 @@ fn the_committed_report_and_readme_match_a_fresh_run() {
         &fresh,
     );
 }
+
+#[test]
+fn the_shipped_baseline_reproduces_the_10_1_speed_walls_and_core() {
+    let sc = scenario("scenarios/baseline.json");
+    let claims = evaluate_claims(&sc.params, &sc.regimes, &Backend::Cpu(Precision::F64)).unwrap();
+    for id in ["speed_band", "walls", "core"] {
+        let c = claims.iter().find(|c| c.id == id).unwrap();
+        assert!(
+            c.reproduced,
+            "{} {}: {}",
+            c.section, c.statement, c.measured
+        );
+    }
+    // And the committed report reads so, in the paper model's table (the first one).
+    let report = std::fs::read_to_string(repo_path("results/reproduction/REPORT.md")).unwrap();
+    for statement in [
+        "after t = 5 s the speed stays within 0.4 rad/s of ω_target",
+        "walls settle near 420 °C",
+        "core settles near 480 °C",
+    ] {
+        let row = report
+            .lines()
+            .find(|l| l.starts_with("| 10.1 |") && l.contains(statement))
+            .unwrap_or_else(|| panic!("no 10.1 row for {statement:?}"));
+        assert!(row.trim_end().ends_with("| reproduced |"), "{row}");
+    }
+}
