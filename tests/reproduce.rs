@@ -58,6 +58,41 @@ fn the_committed_report_and_readme_match_a_fresh_run() {
     );
 }
 
+/// The committed REPORT.md's claim rows, as (section, statement, measured) cells, in order.
+fn report_rows(markdown: &str) -> Vec<[String; 3]> {
+    markdown
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| §"))
+        .filter(|l| {
+            l.trim_end().ends_with("| reproduced |") || l.trim_end().ends_with("| not reproduced |")
+        })
+        .map(|l| {
+            // Cells are split on unescaped `|` (the report escapes `|ω − ω_target|` as `\|`).
+            let cells: Vec<String> = l
+                .replace("\\|", "\u{1}")
+                .split('|')
+                .map(|c| c.trim().replace('\u{1}', "|"))
+                .collect();
+            [cells[1].clone(), cells[2].clone(), cells[3].clone()]
+        })
+        .collect()
+}
+
+#[test]
+fn the_committed_report_shows_the_values_a_fresh_run_measures() {
+    let fresh = fresh_claims();
+    let report = std::fs::read_to_string(repo_path("results/reproduction/REPORT.md")).unwrap();
+    let rows = report_rows(&report);
+    assert_eq!(rows.len(), fresh.len());
+    // The measured text carries every value at the precision the report prints it: equal text
+    // is agreement within that precision.
+    for (row, c) in rows.iter().zip(&fresh) {
+        assert_eq!(row[0], c.section);
+        assert_eq!(row[1], c.statement);
+        assert_eq!(row[2], c.measured, "{} {}", c.section, c.statement);
+    }
+}
+
 #[test]
 fn the_shipped_baseline_reproduces_the_10_1_speed_walls_and_core() {
     let sc = scenario("scenarios/baseline.json");
