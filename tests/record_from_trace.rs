@@ -215,3 +215,250 @@ fn every_traced_field_of_the_record_follows_from_the_trace() {
         }
     }
 }
+
+/// MODEL.md step 6's split of the command over the coils, from one trace row's chamber
+/// torques and the previous row's: the expected τ_EM,i before any cap.
+fn expected_shares(p: &Params, cmd: f64, tau: &[f64], prev: Option<&[f64]>) -> Vec<f64> {
+    let n = tau.len();
+    let total: f64 = tau.iter().sum();
+    let proportional = || -> Vec<f64> {
+        if total > 1e-12 {
+            tau.iter().map(|t| cmd * t / total).collect()
+        } else {
+            vec![cmd / n as f64; n]
+        }
+    };
+    if p.distribution == Distribution::Proportional {
+        return proportional();
+    }
+    // Falling-edge weights w_i = max(−(τ_i − τ_i,prev)/dt, 0), 0 on the first step.
+    let w: Vec<f64> = match prev {
+        None => vec![0.0; n],
+        Some(prev) => tau
+            .iter()
+            .zip(prev)
+            .map(|(t, q)| ((q - t) / p.dt).max(0.0))
+            .collect(),
+    };
+    let sum_w: f64 = w.iter().sum();
+    if sum_w > 1e-9 {
+        w.iter().map(|x| cmd * x / sum_w).collect()
+    } else {
+        proportional()
+    }
+}
+
+/// Whether chamber `i` is in its arc at unwrapped angle `theta`.
+fn in_arc(p: &Params, theta: f64, i: usize) -> bool {
+    let two_pi = std::f64::consts::TAU;
+    let theta0 = i as f64 * two_pi / p.n_chambers as f64;
+    (theta - theta0).rem_euclid(two_pi) < p.theta_pw()
+}
+
+#[test]
+fn every_row_keeps_the_torque_bounds_and_the_coils_get_their_own_share() {
+    let mut rules_differ = 0usize;
+    let mut rows_seen = 0usize;
+    for (name, p) in configurations() {
+        let trace = simulate_traced(&p, Precision::F64, 1);
+        let n = p.n_steps() as usize;
+        let cap = p.tau_coil_max.unwrap_or(f64::INFINITY);
+        for k in 0..n {
+            let s = &trace.samples[k];
+            // 0 ≤ τ_EM ≤ τ_EM^max, for the command and for the torque that acts.
+            assert!(
+                (0.0..=p.tau_em_max).contains(&s.tau_em_cmd),
+                "{name} row {k}"
+            );
+            assert!(
+                s.tau_em >= 0.0 && s.tau_em <= p.tau_em_max + 1e-12,
+                "{name} row {k}"
+            );
+            let prev = (k > 0).then(|| trace.samples[k - 1].tau_th_i.as_slice());
+            let want = expected_shares(&p, s.tau_em_cmd, &s.tau_th_i, prev);
+            for (i, (&got, &w)) in s.tau_em_coil.iter().zip(&want).enumerate() {
+                assert!(
+                    got <= cap,
+                    "{name} row {k} coil {i}: {got} over the cap {cap}"
+                );
+                let w = w.min(cap);
+                assert!(
+                    (got - w).abs() <= 1e-12 * (1.0 + w.abs()),
+                    "{name} row {k} coil {i}: {got}, MODEL.md step 6 gives {w}"
+                );
+            }
+            let coil_sum: f64 = s.tau_em_coil.iter().sum();
+            if p.tau_coil_max.is_some() {
+                assert!((s.tau_em - coil_sum).abs() <= 1e-12 * (1.0 + coil_sum));
+            } else {
+                assert_eq!(
+                    s.tau_em, s.tau_em_cmd,
+                    "{name} row {k}: no cap, the command acts"
+                );
+                assert!((coil_sum - s.tau_em_cmd).abs() <= 1e-12 * (1.0 + coil_sum));
+            }
+            // How often the slope and proportional rules split differently: the test above
+            // tells them apart only on such rows.
+            if p.distribution == Distribution::Slope && p.tau_coil_max.is_none() {
+                let other = expected_shares(
+                    &Params {
+                        distribution: Distribution::Proportional,
+                        ..p.clone()
+                    },
+                    s.tau_em_cmd,
+                    &s.tau_th_i,
+                    prev,
+                );
+                rows_seen += 1;
+                if want
+                    .iter()
+                    .zip(&other)
+                    .any(|(a, b)| (a - b).abs() > 1e-6 * (1.0 + a.abs()))
+                {
+                    rules_differ += 1;
+                }
+            }
+        }
+    }
+    // Measured: 1 390 of 40 000 rows (the rest carry no command or one active chamber, where
+    // the rules agree); each is an exact check of the split, so 100 is plenty to tell them apart.
+    assert!(
+        rules_differ >= 100,
+        "the slope and proportional rules differ on only {rules_differ} of {rows_seen} rows"
+    );
+}
+
+#[test]
+fn per_coil_energies_fractions_and_heat_ledger_follow_from_the_trace() {
+    let b = baseline();
+    let mut cases = configurations();
+    // A cold source, where chambers go dark in their arcs.
+    cases.push((
+        "cold source",
+        Params {
+            t_source: 240.0,
+            t_core0: None,
+            ..b.clone()
+        },
+    ));
+    for (precision, rel) in [(Precision::F64, 1e-9), (Precision::F32, 3e-5)] {
+        for (name, p) in &cases {
+            let trace = simulate_traced(p, precision, 1);
+            let r = &trace.record;
+            let n = p.n_steps() as usize;
+            let rows = &trace.samples;
+            let nc = p.n_chambers as usize;
+            // Per-coil energies: Σ τ_EM,i·Δθ with the step's Δθ from the unwrapped angle.
+            let mut e_coil = vec![0.0; nc];
+            for k in 0..n {
+                let dtheta = rows[k + 1].theta - rows[k].theta;
+                for (e, t) in e_coil.iter_mut().zip(&rows[k].tau_em_coil) {
+                    *e += t * dtheta;
+                }
+            }
+            let emax = e_coil.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let emin = e_coil.iter().copied().fold(f64::INFINITY, f64::min);
+            let scale = r.e_em.abs().max(1.0);
+            assert!(
+                (r.e_coil_max - emax).abs() <= rel * scale,
+                "{name}: {} vs {emax}",
+                r.e_coil_max
+            );
+            assert!(
+                (r.e_coil_min - emin).abs() <= rel * scale,
+                "{name}: {} vs {emin}",
+                r.e_coil_min
+            );
+            // Final quarter: saturated steps (the command at its cap) and dark in-arc time.
+            let fq = window_start(n as u32, 3, 4) as usize;
+            let quarter = &rows[fq..n];
+            let saturated = quarter
+                .iter()
+                .filter(|s| s.tau_em_cmd >= p.tau_em_max)
+                .count();
+            assert_eq!(
+                r.em_saturated_fraction,
+                saturated as f64 / quarter.len() as f64,
+                "{name} ({precision:?})"
+            );
+            let (mut arc, mut dark) = (0usize, 0usize);
+            for s in quarter {
+                for i in 0..nc {
+                    if in_arc(p, s.theta, i) {
+                        arc += 1;
+                        dark += (s.t_wall[i] <= p.t_min) as usize;
+                    }
+                }
+            }
+            let dark_fraction = if arc == 0 {
+                0.0
+            } else {
+                dark as f64 / arc as f64
+            };
+            assert!(
+                (r.dark_fraction - dark_fraction).abs() <= 2e-3,
+                "{name}: dark {} vs {dark_fraction}",
+                r.dark_fraction
+            );
+            // The heat ledger's flows, each summed over the steps from its own formula.
+            let (mut input, mut cool, mut inj) = (0.0, 0.0, 0.0);
+            for s in &rows[..n] {
+                input += p.k_input * (p.t_source - s.t_core) * p.dt;
+                for i in 0..nc {
+                    let t = s.t_wall[i];
+                    cool += p.k_cool * (t - p.t_amb) * p.dt;
+                    if in_arc(p, s.theta, i) && t > p.t_min {
+                        let q = p.m_inj * (p.c_water * (t - p.t_inj) + p.h_vap);
+                        let rate = match p.injection {
+                            Injection::Paper => q,
+                            Injection::PerEvent => q * s.omega / p.theta_pw(),
+                        };
+                        inj += rate * p.dt;
+                    }
+                }
+            }
+            let flows = r.heat_input.abs() + r.heat_cool.abs() + r.heat_inj.abs();
+            for (what, record, trace) in [
+                ("heat input", r.heat_input, input),
+                ("cooling", r.heat_cool, cool),
+                ("injection", r.heat_inj, inj),
+            ] {
+                assert!(
+                    (record - trace).abs() <= 1e-4 * flows.max(1.0),
+                    "{name} ({precision:?}): {what}: record {record} vs trace {trace}"
+                );
+            }
+            if *name == "cold source" {
+                assert!(
+                    r.dark_fraction > 0.05,
+                    "the cold case goes dark: {}",
+                    r.dark_fraction
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn without_a_cap_the_distributions_move_the_rotor_alike_and_split_the_energy_differently() {
+    let slope = baseline();
+    let proportional = Params {
+        distribution: Distribution::Proportional,
+        ..slope.clone()
+    };
+    let (a, b) = (
+        simulate_traced(&slope, Precision::F64, 1),
+        simulate_traced(&proportional, Precision::F64, 1),
+    );
+    assert_eq!(a.record.omega_final, b.record.omega_final);
+    assert_eq!(a.record.e_em, b.record.e_em);
+    assert_eq!(a.record.eps_omega, b.record.eps_omega);
+    // The same total, split differently: the largest coil energy differs.
+    let d = (a.record.e_coil_max - b.record.e_coil_max).abs();
+    assert!(
+        d > 1e-3,
+        "per-coil energy max {} vs {}",
+        a.record.e_coil_max,
+        b.record.e_coil_max
+    );
+}

@@ -12,6 +12,8 @@ pub struct StepView<'a, V: Lanes> {
     pub state: &'a State<V>,
     pub sums: &'a Accumulators<V>,
     pub torques: &'a StepTorques<V>,
+    /// The step's per-chamber and per-coil torques (entries 0..N).
+    pub scratch: &'a Scratch<V>,
     pub dt: V,
 }
 
@@ -39,6 +41,7 @@ pub fn integrate<V: Lanes>(
                 state: &start,
                 sums: &sums,
                 torques: &torques,
+                scratch: &scratch,
                 dt: c.dt,
             });
         } else {
@@ -65,6 +68,7 @@ pub fn integrate<V: Lanes>(
             state: &s,
             sums: &acc,
             torques: &torques,
+            scratch: &scratch,
             dt: c.dt,
         });
     }

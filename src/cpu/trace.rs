@@ -17,6 +17,11 @@ pub struct TraceSample {
     pub tau_th: f64,
     /// EM torque acting on the rotor.
     pub tau_em: f64,
+    /// The controller's clamped command τ_EM of step 5 (before any per-coil cap).
+    pub tau_em_cmd: f64,
+    /// Each chamber's thermal torque τ_th,i and each coil's EM torque τ_EM,i (after the cap).
+    pub tau_th_i: Vec<f64>,
+    pub tau_em_coil: Vec<f64>,
     pub tau_fr: f64,
     pub tau_load: f64,
     /// Wall temperatures T_1..T_N, °C.
@@ -52,6 +57,12 @@ fn sample<V: Lanes>(v: StepView<'_, V>, n: usize) -> TraceSample {
         omega: get(s.omega),
         tau_th: get(v.torques.tau_th),
         tau_em: get(v.torques.tau_em),
+        tau_em_cmd: get(v.torques.tau_em_cmd),
+        tau_th_i: v.scratch.tau_th_i()[..n].iter().map(|&t| get(t)).collect(),
+        tau_em_coil: v.scratch.tau_em_coil()[..n]
+            .iter()
+            .map(|&t| get(t))
+            .collect(),
         tau_fr: get(v.torques.tau_fr),
         tau_load: get(v.torques.tau_load),
         t_wall: s.t_wall[..n].iter().map(|&t| get(t)).collect(),

@@ -366,6 +366,18 @@ pub struct Scratch<V> {
     tau_em_coil: [V; MAX_CHAMBERS],
 }
 
+impl<V> Scratch<V> {
+    /// The thermal torque τ_th,i of each chamber in the last step (entries 0..N).
+    pub fn tau_th_i(&self) -> &[V] {
+        &self.tau_th_i
+    }
+
+    /// The EM torque τ_EM,i of each coil in the last step, after the per-coil cap (0..N).
+    pub fn tau_em_coil(&self) -> &[V] {
+        &self.tau_em_coil
+    }
+}
+
 impl<V: Lanes> Default for Scratch<V> {
     fn default() -> Self {
         let z = V::lit(0.0);
