@@ -217,21 +217,27 @@ for_each_backend!(stall_condition_40_with_frozen_temperatures, |b: Backend| {
     assert!(r.omega_min > 0.2 * below.omega_target, "{r:?}");
 });
 
-/// The metrics of the engine-model issue that the thermal side and the load decide.
+/// The metrics of the engine-model issue that the thermal side and the load decide: means and
+/// integrals, stable under rounding, held to a fixed 1e-3.
 fn smooth_metrics(r: &SummaryRecord) -> [(&'static str, f64); 6] {
     [
         ("t_wall_mean", r.t_wall_mean),
         ("t_core_final", r.t_core_final),
-        ("t_wall_min", r.t_wall_min),
         ("e_th", r.e_th),
         ("e_load", r.e_load),
-        ("omega_final", r.omega_final),
+        ("omega_mean", r.omega_mean),
+        ("e_load_fq", r.e_load_fq),
     ]
 }
 
-/// The EM-side metrics, which the discrete control loop makes sensitive to rounding.
-fn em_metrics(r: &SummaryRecord) -> [(&'static str, f64); 6] {
+/// The EM-side metrics, which the discrete control loop makes sensitive to rounding, and the
+/// point samples and extremes of rippling signals (the final ω, the coldest wall): held to the
+/// model's own rounding spread, not to a fixed bound that one sample meets by luck.
+fn em_metrics(r: &SummaryRecord) -> [(&'static str, f64); 9] {
     [
+        ("omega_final", r.omega_final),
+        ("t_wall_min", r.t_wall_min),
+        ("late_speed_dev_max", r.late_speed_dev_max),
         ("e_em", r.e_em),
         ("eps_omega", r.eps_omega),
         ("f_em", r.f_em()),
