@@ -63,6 +63,13 @@ fn configurations() -> Vec<(&'static str, Params)> {
                 ..b.clone()
             },
         ),
+        (
+            "stalling load",
+            Params {
+                tau0: 25.0,
+                ..b.clone()
+            },
+        ),
     ]
 }
 
@@ -211,6 +218,42 @@ fn every_traced_field_of_the_record_follows_from_the_trace() {
                 r.ke_end,
                 half_i * end.omega.powi(2),
                 10.0 * rel,
+            );
+            close(
+                name,
+                "KE at the start",
+                r.ke_0,
+                half_i * rows[0].omega.powi(2),
+                10.0 * rel,
+            );
+            assert_eq!(r.steps_run as usize, n, "{name}");
+            let mean_end = end.t_wall.iter().sum::<f64>() / end.t_wall.len() as f64;
+            close(name, "mean end wall", r.t_wall_final_mean, mean_end, rel);
+            // Heat stored: the walls' and the core's change of temperature times their capacity.
+            let walls_change: f64 = end
+                .t_wall
+                .iter()
+                .zip(&rows[0].t_wall)
+                .map(|(a, b)| a - b)
+                .sum();
+            let stored = p.c_wall * walls_change + p.c_core * (end.t_core - rows[0].t_core);
+            let flows = r.heat_input.abs() + r.heat_cool.abs();
+            assert!(
+                (r.heat_stored - stored).abs() <= 1e-4 * flows.max(1.0),
+                "{name}: heat stored {} vs {stored}",
+                r.heat_stored
+            );
+            // ω-clamp steps: those whose free update ω + dt·τ_net/I would go below zero.
+            let clamps = rows[..n]
+                .iter()
+                .filter(|s| {
+                    let net = s.tau_th + s.tau_em - s.tau_fr - s.tau_load;
+                    s.omega + p.dt * net / p.inertia < 0.0
+                })
+                .count();
+            assert_eq!(
+                r.omega_clamp_steps as usize, clamps,
+                "{name} ({precision:?})"
             );
         }
     }
