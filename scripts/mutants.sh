@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# Mutation testing (cargo-mutants, from crates.io) of the code whose bugs the suite exists to
+# catch: the regime predicates and their priority, the summary record, the analysis (fronts,
+# knees, robust scores, bisection) and the boundary search. Not part of CI: every mutant
+# rebuilds the crate in release and reruns the tests that exercise these files, about a
+# minute each on the 2-core machine (the default set has ~370 mutants), so the run is bounded
+# by a time budget: FRE_MUTANTS_MINUTES, default 60. Mutants not reached by then are counted
+# as such.
+#
+#   scripts/mutants.sh                              # the default file set
+#   scripts/mutants.sh src/analysis/boundary.rs     # the files a change touched
+#   scripts/mutants.sh --summary                    # rewrite SUMMARY.md from the last run
+#
+# A mutant is detected when the tests fail on it ("caught") or hang past cargo-mutants' test
+# timeout ("timed out": for example a bisection that never narrows); "missed" means the
+# tests pass with the mutant in place.
+#
+# Builds in target/mutants (its own target folder: the first run compiles the dependencies
+# once) and writes results/mutants/SUMMARY.md (the caught/missed table and every missed
+# mutant) beside cargo-mutants' own lists under results/mutants/mutants.out/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=results/mutants
+summary() {
+  # shellcheck disable=SC1091
+  . "$out/run.env"
+  count() { [ -f "$out/mutants.out/$1.txt" ] && wc -l < "$out/mutants.out/$1.txt" || echo 0; }
+  local caught missed timeouts unviable tested
+  caught=$(count caught); missed=$(count missed); timeouts=$(count timeout); unviable=$(count unviable)
+  tested=$((caught + missed + timeouts))
+  {
+    echo "# Mutation testing"
+    echo
+    echo "\`scripts/mutants.sh $files\` with cargo-mutants $version, $day, $minutes min of a $budget min budget$( [ "$status" -eq 124 ] && echo ', stopped by the budget')."
+    echo
+    echo "| files | mutants | caught | timed out | missed | unviable (did not build) | not reached |"
+    echo "|---|---|---|---|---|---|---|"
+    echo "| $files | $total | $caught | $timeouts | $missed | $unviable | $((total - tested - unviable)) |"
+    echo
+    if [ "$tested" -gt 0 ]; then
+      echo "Detected (caught or timed out): $((caught + timeouts)) of $tested mutants built and tested ($(( 100 * (caught + timeouts) / tested )) %)."
+      echo
+    fi
+    echo "## Missed mutants"
+    echo
+    if [ "$missed" -gt 0 ]; then sed 's/^/- /' "$out/mutants.out/missed.txt"; else echo "none"; fi
+  } > "$out/SUMMARY.md"
+  cat "$out/SUMMARY.md"
+}
+if [ "${1:-}" = "--summary" ]; then
+  summary
+  exit 0
+fi
+command -v cargo-mutants >/dev/null 2>&1 || cargo install cargo-mutants --locked
+files=("$@")
+[ ${#files[@]} -gt 0 ] || files=(src/model/regime.rs src/model/record.rs 'src/analysis/*.rs' src/explore/boundaries.rs)
+args=()
+for f in "${files[@]}"; do args+=(--file "$f"); done
+mkdir -p "$out"
+budget=${FRE_MUTANTS_MINUTES:-60}
+total=$(cargo mutants "${args[@]}" --list 2>/dev/null | wc -l)
+start=$(date +%s)
+set +e
+CARGO_TARGET_DIR="$PWD/target/mutants" timeout "${budget}m" cargo mutants "${args[@]}" \
+  --profile release --jobs 1 --output "$out" \
+  -- --lib --test answers --test record_from_trace --test regimes --test sweeps
+status=$?
+set -e
+cat > "$out/run.env" <<ENV
+files='${files[*]}'
+version='$(cargo mutants --version | cut -d' ' -f2)'
+day='$(date -u +%Y-%m-%d)'
+minutes=$(( ($(date +%s) - start + 59) / 60 ))
+budget=$budget
+status=$status
+total=$total
+ENV
+summary
