@@ -141,12 +141,7 @@ fn print_report(name: &str, backend: &str, sweep: &Sweep, study: &Study, slice: 
             println!("  {:<17} {c}", r.name());
         }
     }
-    let feasible = sweep
-        .feasible
-        .iter()
-        .map(|r| r.name())
-        .collect::<Vec<_>>()
-        .join(", ");
+    let feasible = sweep.feasible_names().join(", ");
     // With condition axes the front over every cell mixes conditions; the robust knee below is
     // the design answer.
     let mixed = if sweep.conditions.is_empty() {

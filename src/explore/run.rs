@@ -45,13 +45,12 @@ pub struct SweepOutcome {
 }
 
 /// What the sink sees of one chunk: where it starts in the grid, its parameters, records and
-/// regimes.
+/// predicates (the regime of each is `Predicates::regime`).
 pub struct Chunk<'a> {
     pub start: usize,
     pub params: &'a [Params],
     pub records: &'a [SummaryRecord],
     pub predicates: &'a [Predicates],
-    pub regimes: &'a [Regime],
 }
 
 /// Errors of a sweep run: the backend's, or the sink's (writing records).
@@ -127,7 +126,6 @@ pub fn run_sweep(
             params: &params,
             records: &records,
             predicates: &chunk_preds,
-            regimes: &chunk_regimes,
         })?;
         regimes.extend(chunk_regimes);
         preds.extend(chunk_preds);

@@ -38,12 +38,7 @@ impl Study {
             format!(
                 "no knee: none of the {} runs is feasible (feasible regimes: {})",
                 sweep.len(),
-                sweep
-                    .feasible
-                    .iter()
-                    .map(|r| r.name())
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                sweep.feasible_names().join(", ")
             )
         })
     }

@@ -350,6 +350,11 @@ impl Sweep {
         }
     }
 
+    /// The names of the feasible regimes, in order.
+    pub fn feasible_names(&self) -> Vec<&'static str> {
+        self.feasible.iter().map(|r| r.name()).collect()
+    }
+
     /// Whether a run of regime `r` is feasible in this sweep.
     pub fn is_feasible(&self, r: Regime) -> bool {
         self.feasible.contains(&r)

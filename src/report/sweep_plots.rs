@@ -142,12 +142,7 @@ impl Figure for ParetoFigure<'_> {
             .map_err(e)?
             .label(format!(
                 "infeasible run (regime not {})",
-                sweep
-                    .feasible
-                    .iter()
-                    .map(|r| r.name())
-                    .collect::<Vec<_>>()
-                    .join(" or ")
+                sweep.feasible_names().join(" or ")
             ))
             .legend(|(x, y)| Circle::new((x + 12, y), 5, GREY.filled()));
         chart

@@ -275,7 +275,7 @@ pub fn write_products(
         instances_per_second: sweep.len() as f64 / out.seconds.max(1e-9),
         regime_counts: study.counts.iter().map(|(r, &n)| (r.name(), n)).collect(),
         settled_share: study.settled_share,
-        feasible_regimes: sweep.feasible.iter().map(|r| r.name()).collect(),
+        feasible_regimes: sweep.feasible_names(),
         feasible_runs: study.feasible_runs,
         pareto_front_size: out.front.len(),
         knee: study.knee.map(|k| knee_summary(sweep, study, k)),
