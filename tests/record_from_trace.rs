@@ -105,19 +105,7 @@ fn every_traced_field_of_the_record_follows_from_the_trace() {
             close(name, "E_EM", r.e_em, end.e_em, rel);
             close(name, "E_fr", r.e_fr, end.e_fr, rel);
             close(name, "E_load", r.e_load, end.e_load, rel);
-            let bounds = [0, w1, w2, n];
-            for w in 0..3 {
-                let (a, b) = (&rows[bounds[w]], &rows[bounds[w + 1]]);
-                let scale = r.e_th.abs() + r.e_em.abs();
-                let near = |what: &str, x: f64, y: f64| {
-                    assert!(
-                        (x - y).abs() <= rel * scale + 1e-9,
-                        "{name}: {what} window {w}: record {x} vs trace {y}"
-                    )
-                };
-                near("E_th", r.e_th_window[w], b.e_th - a.e_th);
-                near("E_EM", r.e_em_window[w], b.e_em - a.e_em);
-            }
+            // Partial energies, held to the precision's tolerance of the run's whole input.
             let scale = r.e_th.abs() + r.e_em.abs();
             let near = |what: &str, x: f64, y: f64| {
                 assert!(
@@ -125,6 +113,20 @@ fn every_traced_field_of_the_record_follows_from_the_trace() {
                     "{name}: {what}: record {x} vs trace {y}"
                 )
             };
+            let bounds = [0, w1, w2, n];
+            for w in 0..3 {
+                let (a, b) = (&rows[bounds[w]], &rows[bounds[w + 1]]);
+                near(
+                    &format!("E_th window {w}"),
+                    r.e_th_window[w],
+                    b.e_th - a.e_th,
+                );
+                near(
+                    &format!("E_EM window {w}"),
+                    r.e_em_window[w],
+                    b.e_em - a.e_em,
+                );
+            }
             near(
                 "E_load over the final quarter",
                 r.e_load_fq,
