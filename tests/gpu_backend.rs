@@ -7,9 +7,10 @@ mod common;
 
 use std::process::Command;
 
-use common::{baseline, gpu, rel_diff, Backend};
+use common::{assert_columns_agree, baseline, gpu, nudged, rel_diff, spread_of, Backend, NUDGES};
 use fre::gpu::Chunking;
-use fre::model::{classify, Params, Precision, RegimeThresholds, SummaryRecord};
+use fre::model::columns::{Column, Sensitivity, COLUMNS};
+use fre::model::{classify, Params, Precision, RegimeThresholds};
 
 #[test]
 fn chunking_does_not_change_a_bit() {
@@ -45,73 +46,6 @@ fn chunking_does_not_change_a_bit() {
     assert!(whole.iter().all(|r| r.steps_run == 500));
 }
 
-/// The metrics that must agree within 1e-3 relative: temperatures, E_th, E_load.
-fn smooth(r: &SummaryRecord) -> [(&'static str, f64); 5] {
-    [
-        ("t_wall_mean", r.t_wall_mean),
-        ("t_core_final", r.t_core_final),
-        ("t_core_min", r.t_core_min),
-        ("e_th", r.e_th),
-        ("e_load", r.e_load),
-    ]
-}
-
-/// The EM-side metrics, held to the rounding-spread rule; with them two point samples of
-/// rippling signals: the final ω (one sample of a speed that swings ~0.5 rad/s with every
-/// pulse) and the coldest wall of the final quarter. On the baseline the final ω also meets
-/// 1e-3 (checked separately); across random scenarios it differs by up to ~2e-3, within the
-/// spread. The end-state walls, the late speed deviation and the final quarter's starting
-/// kinetic energy are point samples (or extremes) of rippling signals too, and the final
-/// quarter's energies carry E_EM (its input) or follow the speed the EM layer sets (its load
-/// work, 1.5e-3 apart on a saturated underspeed run, where the whole run's E_load is not).
-fn em_side(r: &SummaryRecord) -> [(&'static str, f64); 15] {
-    [
-        ("omega_final", r.omega_final),
-        ("t_wall_min", r.t_wall_min),
-        ("t_wall_final_min", r.t_wall_final_min),
-        ("t_wall_final_max", r.t_wall_final_max),
-        ("t_wall_final_mean", r.t_wall_final_mean),
-        ("late_speed_dev_max", r.late_speed_dev_max),
-        ("ke_fq_start", r.ke_fq_start),
-        ("e_input_fq", r.e_input_fq),
-        ("e_load_fq", r.e_load_fq),
-        ("eta_settled", r.eta_settled()),
-        ("e_em", r.e_em),
-        ("eps_omega", r.eps_omega),
-        ("f_em", r.f_em()),
-        ("e_coil_max", r.e_coil_max),
-        ("e_coil_min", r.e_coil_min),
-    ]
-}
-
-/// `x` moved by `ulps` units in the last place of f32.
-fn nudge(x: f64, ulps: i32) -> f64 {
-    f32::from_bits(((x as f32).to_bits() as i64 + ulps as i64) as u32) as f64
-}
-
-/// The perturbations that measure the model's own rounding spread. omega0 nudged by a few ulps
-/// perturbs the initial state once; but this model is dissipative, so such a perturbation
-/// decays, while the two backends differ at every step (their exp and division round
-/// differently). a_vane nudged by a few ulps perturbs every thermal-torque evaluation by the
-/// same relative amount, which is the per-step perturbation the backends really apply. The
-/// spread is the larger of the two.
-fn nudged(p: &Params) -> Vec<Params> {
-    let mut out = Vec::new();
-    for k in [1, -1, 2, -2, 3, -3, 4, -4, 6, -6, 8, -8] {
-        out.push(Params {
-            omega0: nudge(p.omega0, k),
-            ..p.clone()
-        });
-        out.push(Params {
-            a_vane: nudge(p.a_vane, k),
-            ..p.clone()
-        });
-    }
-    out
-}
-
-const NUDGES: usize = 24;
-
 /// Largest relative differences seen, per metric, over all compared scenarios.
 #[derive(Default)]
 struct Worst(std::collections::BTreeMap<&'static str, f64>);
@@ -136,10 +70,19 @@ fn compare(scenarios: &[Params], worst_f32: &mut Worst, worst_f64: &mut Worst) {
     for (i, p) in scenarios.iter().enumerate() {
         let g = &on_gpu[i];
         let regime = classify(g, p, &thresholds);
+        let range = NUDGES * i..NUDGES * (i + 1);
+        // The spread of either f32 backend around its own unnudged run, the larger.
+        let spread = |c: &Column| {
+            spread_of(c, g, &spread_gpu[range.clone()]).max(spread_of(
+                c,
+                &on_f32[i],
+                &spread_cpu[range.clone()],
+            ))
+        };
         // Against f64 the EM side also carries f32's own accumulated rounding of a clamped,
         // switching signal (seen: 1.8e-3 on a coil's energy where GPU and CPU f32 agree), so
         // its relative floor is 3e-3 rather than 1e-3.
-        for (label, other, worst, em_floor) in [
+        for (label, other, worst, floor) in [
             ("cpu-f32", &on_f32[i], &mut *worst_f32, 1e-3),
             ("cpu-f64", &on_f64[i], &mut *worst_f64, 3e-3),
         ] {
@@ -148,34 +91,14 @@ fn compare(scenarios: &[Params], worst_f32: &mut Worst, worst_f64: &mut Worst) {
                 regime,
                 "scenario {i}: regime differs"
             );
-            for ((name, a), (_, b)) in smooth(g).into_iter().zip(smooth(other)) {
-                let d = rel_diff(a, b);
-                worst.note(name, d);
-                assert!(
-                    d <= 1e-3,
-                    "scenario {i} {name}: gpu {a} vs {label} {b} ({regime})"
-                );
-            }
-            for (j, (name, a)) in em_side(g).into_iter().enumerate() {
-                let b = em_side(other)[j].1;
-                let range = NUDGES * i..NUDGES * (i + 1);
-                let cpu_f32 = em_side(&on_f32[i])[j].1;
-                let spread = spread_gpu[range.clone()]
-                    .iter()
-                    .map(|r| (em_side(r)[j].1 - a).abs())
-                    .chain(
-                        spread_cpu[range]
-                            .iter()
-                            .map(|r| (em_side(r)[j].1 - cpu_f32).abs()),
-                    )
-                    .fold(0.0, f64::max);
-                let allowed = (3.0 * spread).max(em_floor * b.abs());
-                worst.note(name, rel_diff(a, b));
-                assert!(
-                    (a - b).abs() <= allowed,
-                    "scenario {i} {name}: gpu {a} vs {label} {b}, ulp-nudge spread {spread:.3e} ({regime})"
-                );
-            }
+            assert_columns_agree(
+                &format!("scenario {i} ({regime}), gpu vs {label}"),
+                g,
+                other,
+                spread,
+                floor,
+                |name, d| worst.note(name, d),
+            );
         }
     }
 }
@@ -237,17 +160,13 @@ fn random_scenarios() -> Vec<Params> {
             .map(|(r, q)| classify(r, q, &thresholds))
             .collect();
         let same_regime = regimes.iter().all(|r| *r == regimes[0]);
-        let metrics = |r: &SummaryRecord| {
-            let mut m: Vec<f64> = smooth(r).iter().map(|x| x.1).collect();
-            m.extend(em_side(r).iter().map(|x| x.1));
-            m
-        };
-        let reference = metrics(&records[0]);
+        // Judged on the smooth columns: the rippling ones are held to the spread measured
+        // around each scenario, which is what an ill-conditioned one widens.
         let well_conditioned = records[5..].iter().all(|r| {
-            metrics(r)
+            COLUMNS
                 .iter()
-                .zip(&reference)
-                .all(|(a, b)| rel_diff(*a, *b) <= 2e-4)
+                .filter(|c| c.sensitivity == Sensitivity::Smooth)
+                .all(|c| rel_diff((c.value)(r), (c.value)(&records[0])) <= 2e-4)
         });
         if same_regime && well_conditioned {
             kept.push(p);

@@ -4,7 +4,9 @@
 
 mod common;
 
-use common::{baseline, frozen, rel_diff, scenario, Backend};
+use common::{
+    assert_columns_agree, baseline, frozen, nudged, rel_diff, scenario, spread_of, Backend,
+};
 use fre::cpu::simulate_traced;
 use fre::model::analytic::{mean_thermal_torque, peak_pressure, thermal_equilibrium_speed};
 use fre::model::lanes::Lanes;
@@ -217,74 +219,25 @@ for_each_backend!(stall_condition_40_with_frozen_temperatures, |b: Backend| {
     assert!(r.omega_min > 0.2 * below.omega_target, "{r:?}");
 });
 
-/// The metrics of the engine-model issue that the thermal side and the load decide: means and
-/// integrals, stable under rounding, held to a fixed 1e-3.
-fn smooth_metrics(r: &SummaryRecord) -> [(&'static str, f64); 6] {
-    [
-        ("t_wall_mean", r.t_wall_mean),
-        ("t_core_final", r.t_core_final),
-        ("e_th", r.e_th),
-        ("e_load", r.e_load),
-        ("omega_mean", r.omega_mean),
-        ("e_load_fq", r.e_load_fq),
-    ]
-}
-
-/// The EM-side metrics, which the discrete control loop makes sensitive to rounding, and the
-/// point samples and extremes of rippling signals (the final ω, the coldest wall): held to the
-/// model's own rounding spread, not to a fixed bound that one sample meets by luck.
-fn em_metrics(r: &SummaryRecord) -> [(&'static str, f64); 9] {
-    [
-        ("omega_final", r.omega_final),
-        ("t_wall_min", r.t_wall_min),
-        ("late_speed_dev_max", r.late_speed_dev_max),
-        ("e_em", r.e_em),
-        ("eps_omega", r.eps_omega),
-        ("f_em", r.f_em()),
-        ("f_em_window_1", r.f_em_window(1)),
-        ("e_coil_max", r.e_coil_max),
-        ("e_coil_min", r.e_coil_min),
-    ]
-}
-
-/// omega0 moved by `ulps` units in the last place of f32.
-fn nudge_omega0(p: &Params, ulps: i32) -> Params {
-    let bits = (p.omega0 as f32).to_bits() as i64 + ulps as i64;
-    Params {
-        omega0: f32::from_bits(bits as u32) as f64,
-        ..p.clone()
-    }
-}
-
+/// Every column of the record, f32 against f64 by the column's sensitivity: means and
+/// integrals of the thermal side to a fixed 1e-3; the EM side, which the discrete control loop
+/// makes sensitive to rounding, and the point samples and extremes of rippling signals (the
+/// final ω, the coldest wall) to the model's own rounding spread, not to a fixed bound that one
+/// sample meets by luck.
 #[test]
 fn f32_agrees_with_f64_on_the_baseline() {
     let p = baseline();
     let r64 = Backend::CpuF64.run_one(&p);
     let r32 = Backend::CpuF32.run_one(&p);
-    for ((name, a), (_, b)) in smooth_metrics(&r64).into_iter().zip(smooth_metrics(&r32)) {
-        let d = rel_diff(a, b);
-        println!("{name:>14}: f64 {a:.6} f32 {b:.6} rel diff {d:.2e}");
-        assert!(d <= 1e-3, "{name}: {a} vs {b}");
-    }
-    // The model's own spread: the same f32 run with omega0 nudged by 1..=4 ulps either way.
-    let nudged: Vec<Params> = (1..=4)
-        .flat_map(|k| [nudge_omega0(&p, k), nudge_omega0(&p, -k)])
-        .collect();
-    let spread_runs = Backend::CpuF32.run(&nudged);
-    for (j, (name, a64)) in em_metrics(&r64).into_iter().enumerate() {
-        let a32 = em_metrics(&r32)[j].1;
-        let spread = spread_runs
-            .iter()
-            .map(|r| (em_metrics(r)[j].1 - a32).abs())
-            .fold(0.0, f64::max);
-        let allowed = (3.0 * spread).max(1e-3 * a64.abs());
-        let diff = (a64 - a32).abs();
-        println!("{name:>14}: f64 {a64:.6} f32 {a32:.6} |diff| {diff:.2e}, ulp-nudge spread {spread:.2e}, allowed {allowed:.2e}");
-        assert!(
-            diff <= allowed,
-            "{name}: |f64 − f32| = {diff:.3e} > {allowed:.3e}"
-        );
-    }
+    let spread_runs = Backend::CpuF32.run(&nudged(&p));
+    assert_columns_agree(
+        "baseline, f32 vs f64",
+        &r32,
+        &r64,
+        |c| spread_of(c, &r32, &spread_runs),
+        1e-3,
+        |name, d| println!("{name:>22}: rel diff {d:.2e}"),
+    );
 }
 
 /// A named metric of a record.

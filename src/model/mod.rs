@@ -2,6 +2,7 @@
 //! regime classifier. Everything here is backend-independent.
 
 pub mod analytic;
+pub mod columns;
 pub mod engine;
 pub mod lanes;
 pub mod params;

@@ -8,66 +8,8 @@ use crate::analysis::pareto::FrontPoint;
 use crate::analysis::robust::Robust;
 use crate::explore::boundaries::Boundaries;
 use crate::explore::sweep::Sweep;
+use crate::model::columns::COLUMNS;
 use crate::model::{Predicates, Regime, SummaryRecord};
-
-/// The record's columns after the axis values: (header, value).
-fn record_columns(r: &SummaryRecord) -> [(&'static str, f64); 52] {
-    let status = if r.is_ok() { 0.0 } else { 1.0 };
-    [
-        ("non_finite", status),
-        ("steps_run", r.steps_run as f64),
-        ("e_th_J", r.e_th),
-        ("e_em_J", r.e_em),
-        ("e_fr_J", r.e_fr),
-        ("e_load_J", r.e_load),
-        ("ke_0_J", r.ke_0),
-        ("ke_end_J", r.ke_end),
-        ("e_th_w0_J", r.e_th_window[0]),
-        ("e_th_w1_J", r.e_th_window[1]),
-        ("e_th_w2_J", r.e_th_window[2]),
-        ("e_em_w0_J", r.e_em_window[0]),
-        ("e_em_w1_J", r.e_em_window[1]),
-        ("e_em_w2_J", r.e_em_window[2]),
-        ("heat_input_J", r.heat_input),
-        ("heat_cool_J", r.heat_cool),
-        ("heat_inj_J", r.heat_inj),
-        ("heat_stored_J", r.heat_stored),
-        ("eps_omega_rad_s", r.eps_omega),
-        ("omega_mean_rad_s", r.omega_mean),
-        ("omega_slope_rad_s2", r.omega_slope),
-        ("omega_min_rad_s", r.omega_min),
-        ("omega_max_rad_s", r.omega_max),
-        ("t_wall_mean_C", r.t_wall_mean),
-        ("t_wall_min_C", r.t_wall_min),
-        ("dark_fraction", r.dark_fraction),
-        ("em_saturated_fraction", r.em_saturated_fraction),
-        ("tau_th_max_Nm", r.tau_th_max),
-        ("tau_th_min_Nm", r.tau_th_min),
-        ("tau_th_mean_Nm", r.tau_th_mean),
-        ("omega_peak_rad_s", r.omega_peak),
-        ("omega_final_rad_s", r.omega_final),
-        ("t_core_final_C", r.t_core_final),
-        ("t_core_min_C", r.t_core_min),
-        ("e_coil_max_J", r.e_coil_max),
-        ("e_coil_min_J", r.e_coil_min),
-        ("omega_clamp_steps", r.omega_clamp_steps as f64),
-        ("late_speed_dev_max_rad_s", r.late_speed_dev_max),
-        ("t_wall_final_min_C", r.t_wall_final_min),
-        ("t_wall_final_max_C", r.t_wall_final_max),
-        ("t_wall_final_mean_C", r.t_wall_final_mean),
-        ("e_load_fq_J", r.e_load_fq),
-        ("e_input_fq_J", r.e_input_fq),
-        ("ke_fq_start_J", r.ke_fq_start),
-        ("f_em", r.f_em()),
-        ("f_em_w0", r.f_em_window(0)),
-        ("f_em_w1", r.f_em_window(1)),
-        ("f_em_w2", r.f_em_window(2)),
-        ("eta_load", r.eta_load()),
-        ("eta_ke", r.eta_ke()),
-        ("ripple", r.ripple()),
-        ("eta_settled", r.eta_settled()),
-    ]
-}
 
 /// The header line of `records.csv`: the index, the axes, the record's columns, the predicates
 /// (0/1) and the regime.
@@ -76,13 +18,8 @@ pub fn records_header(sweep: &Sweep) -> String {
     for a in &sweep.axes {
         let _ = write!(h, ",{}", a.param);
     }
-    let dummy = SummaryRecord::from_totals(
-        &sweep.base,
-        crate::model::Precision::F64,
-        &Default::default(),
-    );
-    for (name, _) in record_columns(&dummy) {
-        let _ = write!(h, ",{name}");
+    for c in COLUMNS {
+        let _ = write!(h, ",{}", c.header());
     }
     for (name, _) in Predicates::default().columns() {
         let _ = write!(h, ",{name}");
@@ -107,8 +44,8 @@ pub fn write_record_rows(
         for v in sweep.values(i) {
             let _ = write!(line, ",{v}");
         }
-        for (_, v) in record_columns(r) {
-            let _ = write!(line, ",{v}");
+        for c in COLUMNS {
+            let _ = write!(line, ",{}", (c.value)(r));
         }
         for (_, b) in p.columns() {
             let _ = write!(line, ",{}", b as u8);

@@ -7,6 +7,7 @@ use std::sync::OnceLock;
 
 use fre::cpu::run_ensemble;
 use fre::gpu::GpuBackend;
+use fre::model::columns::{Column, Sensitivity, COLUMNS};
 use fre::model::{Params, Precision, Scenario, SummaryRecord};
 
 pub fn repo_path(rel: &str) -> PathBuf {
@@ -118,3 +119,71 @@ macro_rules! for_each_backend {
 pub fn rel_diff(a: f64, b: f64) -> f64 {
     (a - b).abs() / a.abs().max(b.abs()).max(f64::MIN_POSITIVE)
 }
+
+/// Holds record `a` to record `b` (the same scenario on another backend or precision) on every
+/// column of the record's table, by the column's sensitivity: `Exact` columns equal, `Smooth`
+/// ones within 1e-3 relative, `Rippling` ones within the larger of 3× `spread(column)` (the
+/// model's own rounding spread, measured by the caller) and `floor` relative. `note` sees each
+/// column's relative difference. Panics naming the column, the values and the allowance.
+pub fn assert_columns_agree(
+    label: &str,
+    a: &SummaryRecord,
+    b: &SummaryRecord,
+    spread: impl Fn(&Column) -> f64,
+    floor: f64,
+    mut note: impl FnMut(&'static str, f64),
+) {
+    for c in COLUMNS {
+        let (x, y) = ((c.value)(a), (c.value)(b));
+        note(c.name, rel_diff(x, y));
+        let allowed = match c.sensitivity {
+            Sensitivity::Exact => 0.0,
+            Sensitivity::Smooth => 1e-3 * x.abs().max(y.abs()),
+            Sensitivity::Rippling => (3.0 * spread(c)).max(floor * y.abs()),
+        };
+        assert!(
+            (x - y).abs() <= allowed,
+            "{label}: {} ({:?}): {x} vs {y}, allowed {allowed:.3e}",
+            c.name,
+            c.sensitivity
+        );
+    }
+}
+
+/// The rounding spread of column `c` around `centre`: the largest distance of a nudged run's
+/// value (see the callers' nudges) from the unnudged one.
+pub fn spread_of(c: &Column, centre: &SummaryRecord, nudged: &[SummaryRecord]) -> f64 {
+    let y = (c.value)(centre);
+    nudged
+        .iter()
+        .map(|r| ((c.value)(r) - y).abs())
+        .fold(0.0, f64::max)
+}
+
+/// `x` moved by `ulps` units in the last place of f32.
+pub fn nudge(x: f64, ulps: i32) -> f64 {
+    f32::from_bits(((x as f32).to_bits() as i64 + ulps as i64) as u32) as f64
+}
+
+/// The `NUDGES` perturbations that measure the model's own rounding spread. omega0 nudged by a few ulps
+/// perturbs the initial state once; but this model is dissipative, so such a perturbation
+/// decays, while the two backends differ at every step (their exp and division round
+/// differently). a_vane nudged by a few ulps perturbs every thermal-torque evaluation by the
+/// same relative amount, which is the per-step perturbation the backends really apply. The
+/// spread is the larger of the two.
+pub fn nudged(p: &Params) -> Vec<Params> {
+    let mut out = Vec::new();
+    for k in [1, -1, 2, -2, 3, -3, 4, -4, 6, -6, 8, -8] {
+        out.push(Params {
+            omega0: nudge(p.omega0, k),
+            ..p.clone()
+        });
+        out.push(Params {
+            a_vane: nudge(p.a_vane, k),
+            ..p.clone()
+        });
+    }
+    out
+}
+
+pub const NUDGES: usize = 24;
