@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Mutation testing (cargo-mutants, from crates.io) of the code whose bugs the suite exists to
-# catch: the regime predicates and their priority, the summary record, the analysis (fronts,
-# knees, robust scores, bisection) and the boundary search. Not part of CI: every mutant
-# rebuilds the crate in release and reruns the tests that exercise these files, about a
-# minute each on the 2-core machine (the default set has ~370 mutants), so the run is bounded
-# by a time budget: FRE_MUTANTS_MINUTES, default 60. Mutants not reached by then are counted
-# as such.
+# catch: the regime predicates and their priority, the summary record and its column table,
+# the analysis (fronts, knees, robust scores, bisection) and the boundary search. cargo-mutants
+# tests the mutants in a shuffled order, so a run the budget stops is a random sample of the
+# set. Not part of CI: every mutant
+# rebuilds the crate (the `mutants` profile: release with incremental rebuilds, ~10-20 s on
+# the 2-core machine instead of release's ~65 s) and reruns the tests that exercise these
+# files, so the run is bounded by a time budget: FRE_MUTANTS_MINUTES, default 60. Mutants not
+# reached by then are counted as such.
 #
 #   scripts/mutants.sh                              # the default file set
 #   scripts/mutants.sh src/analysis/boundary.rs     # the files a change touched
@@ -53,7 +55,7 @@ if [ "${1:-}" = "--summary" ]; then
 fi
 command -v cargo-mutants >/dev/null 2>&1 || cargo install cargo-mutants --locked
 files=("$@")
-[ ${#files[@]} -gt 0 ] || files=(src/model/regime.rs src/model/record.rs 'src/analysis/*.rs' src/explore/boundaries.rs)
+[ ${#files[@]} -gt 0 ] || files=(src/model/regime.rs src/model/record.rs src/model/columns.rs 'src/analysis/*.rs' src/explore/boundaries.rs)
 args=()
 for f in "${files[@]}"; do args+=(--file "$f"); done
 mkdir -p "$out"
@@ -61,9 +63,14 @@ budget=${FRE_MUTANTS_MINUTES:-60}
 total=$(cargo mutants "${args[@]}" --list 2>/dev/null | wc -l)
 start=$(date +%s)
 set +e
+# The test targets go to both the build and the test invocation (--cargo-arg), so a mutant
+# builds only the binaries it runs.
+tests=()
+for t in --lib --test=answers --test=record_from_trace --test=regimes --test=sweeps; do
+  tests+=("--cargo-arg=$t")
+done
 CARGO_TARGET_DIR="$PWD/target/mutants" timeout "${budget}m" cargo mutants "${args[@]}" \
-  --profile release --jobs 1 --output "$out" \
-  -- --lib --test answers --test record_from_trace --test regimes --test sweeps
+  --profile mutants --jobs 1 --output "$out" "${tests[@]}"
 status=$?
 set -e
 cat > "$out/run.env" <<ENV
