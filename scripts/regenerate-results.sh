@@ -15,4 +15,4 @@ fi
 for s in gains source_sweep load_sweep regime_map design_space; do
   "$fre" sweep "scenarios/$s.json" --backend cpu --quiet
 done
-"$fre" reproduce --backend cpu
+"$fre" reproduce --backend cpu --update-readme README.md

@@ -267,3 +267,72 @@ fn bad_condition_axes_are_named() {
     );
     assert_rejected(&o, &["robust_share_tolerance", "must lie in [0, 1]"]);
 }
+
+#[test]
+fn an_axis_too_long_to_make_is_refused_before_it_is_made() {
+    // 1e12 values: materialised, 8 TB; the check comes first and names the axis.
+    let o = fre_sweep(
+        "huge-axis",
+        &sweep_variant(
+            r#"{ "axes": [ { "param": "tau0", "linear": { "from": 5, "to": 1e9, "step": 0.001 } } ] }"#,
+        ),
+    );
+    assert_rejected(
+        &o,
+        &[
+            "sweep axis 0 (`tau0`)",
+            "1.0000e12 values",
+            "at most 10000000",
+        ],
+    );
+}
+
+#[test]
+fn a_grid_beyond_the_memory_limit_is_named_with_its_size_and_the_limit() {
+    // 5e9 points of ~144 bytes each: beyond any machine's default limit.
+    let o = fre_sweep(
+        "huge-grid",
+        &sweep_variant(
+            r#"{ "axes": [ { "param": "tau0", "linear": { "from": 5, "to": 10, "count": 5000000 } },
+                           { "param": "kp", "linear": { "from": 0.1, "to": 2, "count": 1000 } } ] }"#,
+        ),
+    );
+    assert_rejected(
+        &o,
+        &[
+            "tau0 × 5000000, kp × 1000",
+            "5.0000e9 points",
+            "FRE_MEMORY_LIMIT",
+        ],
+    );
+}
+
+/// `fre sweep` on a four-point grid with `FRE_MEMORY_LIMIT` set to `limit`.
+fn tiny_sweep_with_limit(name: &str, limit: &str) -> Outcome {
+    let work = std::env::temp_dir().join(format!("fre-limit-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    std::fs::create_dir_all(&work).unwrap();
+    let out_dir = work.join("out");
+    let output = Command::new(env!("CARGO_BIN_EXE_fre"))
+        .arg("sweep")
+        .arg(repo_path("tests/scenarios/tiny_gains.json"))
+        .args(["--quiet", "--out"])
+        .arg(&out_dir)
+        .env("FRE_MEMORY_LIMIT", limit)
+        .output()
+        .expect("fre runs");
+    Outcome {
+        code: output.status.code(),
+        stderr: String::from_utf8_lossy(&output.stderr).into_owned(),
+        out_dir,
+    }
+}
+
+#[test]
+fn the_memory_limit_comes_from_the_environment_and_a_bad_value_is_named() {
+    let o = tiny_sweep_with_limit("bad", "lots");
+    assert_rejected(&o, &["FRE_MEMORY_LIMIT=lots", "not a size"]);
+    // 100 bytes: less than four points need.
+    let o = tiny_sweep_with_limit("small", "100");
+    assert_rejected(&o, &["4.0000e0 points", "FRE_MEMORY_LIMIT=100"]);
+}

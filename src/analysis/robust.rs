@@ -266,5 +266,9 @@ mod tests {
         assert!(!dominates(&a, &a));
         assert!(dominates(&score(1, 0.6, 1.0, 1.0), &a));
         assert!(!dominates(&score(1, 0.6, 1.1, 1.0), &a));
+        // Each objective alone is enough when the others tie.
+        assert!(dominates(&score(1, 0.5, 0.9, 1.0), &a));
+        assert!(dominates(&score(1, 0.5, 1.0, 0.9), &a));
+        assert!(!dominates(&score(1, 0.5, 0.9, 1.1), &a));
     }
 }

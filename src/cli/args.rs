@@ -77,10 +77,11 @@ pub struct ReproduceArgs {
     /// Only the paper's model, not the amended scenario beside the baseline.
     #[arg(long)]
     pub paper_only: bool,
-    /// README whose reproduction section (between its markers) is rewritten; skipped when the
-    /// file or its markers are absent.
-    #[arg(long, default_value = "README.md")]
-    pub readme: Option<PathBuf>,
+    /// Also rewrite the reproduction section (between its markers) of this README, with image
+    /// links relative to it; --out must then lie in the README's folder. Off unless asked:
+    /// fre edits no file it was not told to (scripts/regenerate-results.sh asks).
+    #[arg(long, value_name = "README")]
+    pub update_readme: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]

@@ -10,7 +10,7 @@ use crate::bench::{ops_per_instance_step, time_backend, BenchPoint};
 use crate::gpu::GpuBackend;
 use crate::model::Scenario;
 use crate::report::bench_plot::draw_bench;
-use crate::report::output_dir::StagedDir;
+use crate::report::output_dir::{check_writable, StagedDir};
 
 #[derive(Serialize)]
 struct BenchFile<'a> {
@@ -38,6 +38,7 @@ fn cpu_model() -> String {
 }
 
 pub fn bench(args: &BenchArgs) -> Result<()> {
+    check_writable(&args.out)?;
     let scenario = Scenario::builtin_baseline(&[])?;
     let base = &scenario.params;
     let threads = rayon::current_num_threads();

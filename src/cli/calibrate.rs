@@ -18,7 +18,7 @@ use crate::explore::calibrate::{calibrate as run_calibration, Fit};
 use crate::model::Scenario;
 use crate::report::calibration_files::{best_fit, candidates_csv, front_csv, ClaimsFile};
 use crate::report::calibration_plot::draw_score_front;
-use crate::report::output_dir::StagedDir;
+use crate::report::output_dir::{check_writable, StagedDir};
 use crate::report::progress::progress_bar;
 use crate::report::reproduction::significant4;
 
@@ -62,6 +62,10 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
             "held at the baseline's values (open, but no range): {}",
             cal.held.join(", ")
         );
+    }
+    // Refused before hours of work, not after: an output folder fre may not write.
+    for space in &spaces {
+        check_writable(&args.out.join(space.model))?;
     }
     let mut fits = Vec::new();
     for space in spaces {

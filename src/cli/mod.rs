@@ -20,6 +20,14 @@ pub const DEFAULT_SCENARIO: &str = "scenarios/baseline.json";
 /// Parses the command line and runs the command. `main` prints the error once.
 pub fn main() -> Result<()> {
     let cli = args::Cli::parse();
+    // SIGINT (Ctrl-C) and SIGTERM (a batch system's time limit) end the process without running
+    // destructors: remove the unfinished staging folders first, so that nothing half-written
+    // is left, and say that the output folder is as it was.
+    let _ = ctrlc::set_handler(|| {
+        crate::report::output_dir::remove_unfinished();
+        eprintln!("fre: interrupted; nothing was written (an earlier output folder is unchanged)");
+        std::process::exit(130);
+    });
     match &cli.command {
         args::Command::Run(a) => run::run(a),
         args::Command::Sweep(a) => sweep::sweep(a),

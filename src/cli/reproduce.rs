@@ -3,9 +3,9 @@
 //! results/reproduction/{REPORT.md, claims.json, traces*.png}, and the README's reproduction
 //! section rewritten.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 
 use super::args::ReproduceArgs;
 use super::calibrate::AMENDED_SCENARIO;
@@ -39,6 +39,10 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<()> {
             Scenario::load(&amended_path, &[])?,
         ));
     }
+    let link = match &args.update_readme {
+        Some(readme) => Some(readme_link(readme, &args.out)?),
+        None => None,
+    };
     let staged = StagedDir::new(&args.out)?;
     let mut models = Vec::new();
     for (model, title, sc) in scenarios {
@@ -113,18 +117,46 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<()> {
     )?;
     let dir = staged.commit()?;
     println!("wrote {}/REPORT.md", dir.display());
-    if let Some(readme) = &args.readme {
-        update_readme(readme, &models, &dir)?;
+    if let (Some(readme), Some(rel)) = (&args.update_readme, &link) {
+        update_readme(readme, &models, rel)?;
     }
     Ok(())
 }
 
 /// Rewrites the README's reproduction section: the paper model's table, both fits side by
 /// side, and the traces.
-fn update_readme(readme: &Path, models: &[ModelReport], dir: &Path) -> Result<()> {
-    let Ok(text) = std::fs::read_to_string(readme) else {
-        return Ok(());
-    };
+/// The folder `out` as the README at `readme` links to it: relative to the README, so that the
+/// links hold wherever the repository is cloned. Err when the README cannot be read, has no
+/// markers, or `out` lies outside its folder. Checked before any work.
+fn readme_link(readme: &Path, out: &Path) -> Result<PathBuf> {
+    let text = std::fs::read_to_string(readme)
+        .with_context(|| format!("--update-readme: cannot read {}", readme.display()))?;
+    if replace_readme_section(&text, "").is_none() {
+        bail!(
+            "--update-readme {}: the README has no reproduction section markers",
+            readme.display()
+        );
+    }
+    let base = std::path::absolute(readme)?
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+    let images = std::path::absolute(out)?;
+    match images.strip_prefix(&base) {
+        Ok(rel) => Ok(rel.to_path_buf()),
+        Err(_) => bail!(
+            "--update-readme {}: --out {} lies outside the README's folder, so the README's \
+             links would not resolve; write the results under {} or leave the README alone",
+            readme.display(),
+            out.display(),
+            base.display()
+        ),
+    }
+}
+
+fn update_readme(readme: &Path, models: &[ModelReport], rel: &Path) -> Result<()> {
+    let text = std::fs::read_to_string(readme)
+        .with_context(|| format!("--update-readme: cannot read {}", readme.display()))?;
     let mut section = String::new();
     for m in models {
         section.push_str(&format!("**{}** (`{}`):\n\n", m.title, m.scenario));
@@ -135,12 +167,15 @@ fn update_readme(readme: &Path, models: &[ModelReport], dir: &Path) -> Result<()
         section.push_str(&format!(
             "![Section 10.1 traces, {}]({}/{})\n\n",
             m.title.to_lowercase(),
-            dir.display(),
+            rel.display(),
             m.traces
         ));
     }
     let Some(updated) = replace_readme_section(&text, &section) else {
-        return Ok(());
+        bail!(
+            "--update-readme {}: the README has no reproduction section markers",
+            readme.display()
+        );
     };
     std::fs::write(readme, updated)
         .with_context(|| format!("cannot write {}", readme.display()))?;

@@ -8,8 +8,10 @@ use super::args::RunArgs;
 use super::load_scenario;
 use crate::backend::Backend;
 use crate::cpu::simulate_traced;
+use crate::cpu::trace::{bounded_every, MAX_TRACE_ROWS};
 use crate::model::classify;
 use crate::report::output_dir::StagedDir;
+use crate::report::provenance::Provenance;
 use crate::report::run_files::{summary_json, trace_csv, RunMetrics, RunSummary};
 use crate::report::table::run_table;
 use crate::report::trace_plot::draw_traces;
@@ -26,7 +28,20 @@ pub fn run(args: &RunArgs) -> Result<()> {
     // The dense trace comes from the CPU backend in the same precision (the kernel returns
     // summary records only); on the GPU the table and summary.json are the kernel's record.
     let precision = backend.precision();
-    let trace = simulate_traced(&scenario.params, precision, args.trace_every);
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&scenario.name));
+    let staged = StagedDir::new(&out)?;
+    let every = bounded_every(&scenario.params, args.trace_every);
+    if every != args.trace_every {
+        eprintln!(
+            "fre: note: {} steps; trace.csv keeps one step in {every} ({} rows at most)",
+            scenario.params.n_steps(),
+            MAX_TRACE_ROWS
+        );
+    }
+    let trace = simulate_traced(&scenario.params, precision, every);
     let record = match &backend {
         Backend::Cpu(_) => trace.record.clone(),
         Backend::Gpu(_) => backend
@@ -38,20 +53,14 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let metrics = RunMetrics::new(record, regime, scenario.params.t_end);
     print!("{}", run_table(&scenario.name, &backend_name, &metrics));
 
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("results").join(&scenario.name));
-    let staged = StagedDir::new(&out)?;
     let summary = RunSummary {
         scenario: &scenario.name,
         description: &scenario.description,
-        origin: &scenario.origin,
         backend: &backend_name,
         precision: precision.name(),
         metrics: &metrics,
         record,
-        params: &scenario.params,
+        provenance: Provenance::of(&scenario),
         regime_thresholds: &scenario.regimes,
         notes: &scenario.notes,
         warnings: &scenario.warnings,

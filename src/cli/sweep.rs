@@ -18,6 +18,7 @@ use crate::explore::sweep::{parse_feasible, Sweep};
 use crate::model::Regime;
 use crate::report::output_dir::StagedDir;
 use crate::report::progress::progress_bar;
+use crate::report::provenance::Provenance;
 use crate::report::sweep_files::{records_header, write_record_rows};
 use crate::report::sweep_products::{write_products, StudyInfo};
 
@@ -118,6 +119,7 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
             origin: &scenario.origin,
             backend: &backend_name,
             slice: &slice,
+            provenance: Provenance::of(&scenario),
         },
     )?;
     let dir = staged.commit()?;

@@ -90,6 +90,16 @@ fn trace_in<R: HasLanes>(p: &Params, every: u32) -> Trace {
     }
 }
 
+/// The most rows a dense trace keeps (about 60 MB of CSV at six chambers): a longer run keeps
+/// every k-th step, the smallest k that fits (see [`bounded_every`]).
+pub const MAX_TRACE_ROWS: u32 = 200_000;
+
+/// The stride of a trace of `p` asked to keep every `every`-th step: `every`, or the smallest
+/// larger stride that keeps the trace within [`MAX_TRACE_ROWS`].
+pub fn bounded_every(p: &Params, every: u32) -> u32 {
+    every.max(1).max(p.n_steps().div_ceil(MAX_TRACE_ROWS))
+}
+
 /// Runs one instance and keeps every `every`-th step (`every` ≥ 1).
 pub fn simulate_traced(p: &Params, precision: Precision, every: u32) -> Trace {
     match precision {

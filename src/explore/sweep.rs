@@ -34,6 +34,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+use super::limits::{human_bytes, memory_limit, BYTES_PER_INSTANCE, MAX_AXIS_VALUES};
 use crate::model::validate::validate;
 use crate::model::{Params, Regime, Scenario};
 
@@ -51,6 +52,11 @@ pub enum SweepError {
         param: String,
         message: String,
     },
+    /// The grid's bookkeeping would not fit the memory a study may use.
+    #[error("{origin}: {message}")]
+    TooLarge { origin: String, message: String },
+    #[error("{origin}: {message}")]
+    Environment { origin: String, message: String },
     #[error("{origin}: the grid point {point} cannot be simulated: {message}")]
     Point {
         origin: String,
@@ -187,6 +193,12 @@ fn tidy(x: f64) -> f64 {
     }
 }
 
+fn too_many(n: f64) -> String {
+    format!(
+        "{n:.4e} values; an axis may have at most {MAX_AXIS_VALUES} (checked before any is made)"
+    )
+}
+
 fn axis_values(a: &AxisSpec) -> Result<Vec<f64>, String> {
     let given = [a.values.is_some(), a.linear.is_some(), a.log.is_some()];
     if given.iter().filter(|g| **g).count() != 1 {
@@ -206,12 +218,20 @@ fn axis_values(a: &AxisSpec) -> Result<Vec<f64>, String> {
                         l.from, l.to
                     ));
                 }
-                let n = ((l.to - l.from) / step + 1e-9).floor() as usize + 1;
-                (0..n).map(|i| tidy(l.from + i as f64 * step)).collect()
+                let n = ((l.to - l.from) / step + 1e-9).floor() + 1.0;
+                if n.is_nan() || n > MAX_AXIS_VALUES as f64 {
+                    return Err(too_many(n));
+                }
+                (0..n as usize)
+                    .map(|i| tidy(l.from + i as f64 * step))
+                    .collect()
             }
             (None, Some(count)) => {
                 if count < 2 {
                     return Err("linear count must be ≥ 2".into());
+                }
+                if count as u64 > MAX_AXIS_VALUES {
+                    return Err(too_many(count as f64));
                 }
                 (0..count)
                     .map(|i| tidy(l.from + (l.to - l.from) * i as f64 / (count - 1) as f64))
@@ -230,6 +250,9 @@ fn axis_values(a: &AxisSpec) -> Result<Vec<f64>, String> {
         if l.count < 2 {
             return Err("log count must be ≥ 2".into());
         }
+        if l.count as u64 > MAX_AXIS_VALUES {
+            return Err(too_many(l.count as f64));
+        }
         let (a0, a1) = (l.from.ln(), l.to.ln());
         (0..l.count)
             .map(|i| tidy((a0 + (a1 - a0) * i as f64 / (l.count - 1) as f64).exp()))
@@ -242,6 +265,35 @@ fn axis_values(a: &AxisSpec) -> Result<Vec<f64>, String> {
         return Err(format!("value {bad} is not finite"));
     }
     Ok(values)
+}
+
+/// Refuses a grid whose bookkeeping would not fit the memory a study may use
+/// (`explore::limits`), before its points are validated or run.
+fn check_size(origin: &str, axes: &[Axis]) -> Result<(), SweepError> {
+    let points: f64 = axes.iter().map(|a| a.values.len() as f64).product();
+    let limit = memory_limit().map_err(|message| SweepError::Environment {
+        origin: origin.to_string(),
+        message,
+    })?;
+    let need = points * BYTES_PER_INSTANCE as f64;
+    if need > limit.bytes as f64 || points > usize::MAX as f64 {
+        let shape = axes
+            .iter()
+            .map(|a| format!("{} × {}", a.param, a.values.len()))
+            .collect::<Vec<_>>()
+            .join(", ");
+        return Err(SweepError::TooLarge {
+            origin: origin.to_string(),
+            message: format!(
+                "the grid {shape} has {points:.4e} points; a sweep keeps {BYTES_PER_INSTANCE} \
+                 bytes per point, {} in all, more than the {} it may use ({})",
+                human_bytes(need.min(u64::MAX as f64) as u64),
+                human_bytes(limit.bytes),
+                limit.source
+            ),
+        });
+    }
+    Ok(())
 }
 
 impl Sweep {
@@ -324,6 +376,7 @@ impl Sweep {
                 "robust_share_tolerance: {robust_share_tolerance} must lie in [0, 1] (a share)"
             )));
         }
+        check_size(&origin, &axes)?;
         let sweep = Sweep {
             base: scenario.params.clone(),
             axes,

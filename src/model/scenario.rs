@@ -95,6 +95,8 @@ pub struct Scenario {
     pub base_json: Map<String, Value>,
     /// Allowed but suspicious settings (see `validate`).
     pub warnings: Vec<String>,
+    /// The `--set name=value` overrides applied over the file, as given.
+    pub overrides: Vec<String>,
 }
 
 impl Scenario {
@@ -171,6 +173,7 @@ impl Scenario {
             sweep: m.sweep,
             base_json: m.base,
             warnings,
+            overrides: overrides.to_vec(),
         })
     }
 }

@@ -9,6 +9,7 @@ pub mod calibration_plot;
 pub mod fonts;
 pub mod output_dir;
 pub mod progress;
+pub mod provenance;
 pub mod reproduction;
 pub mod run_files;
 pub mod style;
@@ -26,6 +27,17 @@ pub enum ReportError {
         path: std::path::PathBuf,
         #[source]
         source: std::io::Error,
+    },
+    #[error("{path} is not a folder: give --out a folder (new, empty, or one fre wrote)")]
+    NotAFolder { path: std::path::PathBuf },
+    #[error(
+        "{path} exists and holds files fre did not write (such as `{example}`), and fre never \
+         deletes those: give --out a new or empty folder, or one fre wrote (it lists its files \
+         in .fre-files)"
+    )]
+    Foreign {
+        path: std::path::PathBuf,
+        example: String,
     },
     #[error("cannot draw {path}: {message}")]
     Plot {

@@ -5,9 +5,11 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 
+use super::provenance::Provenance;
+
 use super::ReportError;
 use crate::cpu::Trace;
-use crate::model::{Params, Regime, RegimeThresholds, SummaryRecord};
+use crate::model::{Regime, RegimeThresholds, SummaryRecord};
 
 /// The headline metrics of one run, as the table prints them and `summary.json` stores them.
 #[derive(Clone, Debug, Serialize)]
@@ -68,12 +70,11 @@ impl RunMetrics {
 pub struct RunSummary<'a> {
     pub scenario: &'a str,
     pub description: &'a str,
-    pub origin: &'a str,
     pub backend: &'a str,
     pub precision: &'a str,
     pub metrics: &'a RunMetrics,
     pub record: &'a SummaryRecord,
-    pub params: &'a Params,
+    pub provenance: Provenance<'a>,
     pub regime_thresholds: &'a RegimeThresholds,
     pub notes: &'a BTreeMap<String, String>,
     pub warnings: &'a [String],

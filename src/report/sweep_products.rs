@@ -8,6 +8,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use super::output_dir::StagedDir;
+use super::provenance::Provenance;
 use super::style::save;
 use super::sweep_files::{boundaries_csv, knees_by_condition_csv, pareto_csv, robust_front_csv};
 use super::sweep_plots::{
@@ -28,6 +29,7 @@ pub struct StudyInfo<'a> {
     pub backend: &'a str,
     /// The index of every axis where the map and the boundaries cut the others.
     pub slice: &'a [usize],
+    pub provenance: Provenance<'a>,
 }
 
 /// The two axes a regime map shows: t_source × tau0 when both are swept, else the first two.
@@ -118,6 +120,7 @@ struct SweepSummary<'a> {
     slice: BTreeMap<&'a str, f64>,
     boundaries: &'a Boundaries,
     files: Vec<String>,
+    provenance: &'a Provenance<'a>,
 }
 
 /// Writes every product of `study` into `staged` and returns the names written.
@@ -322,6 +325,7 @@ pub fn write_products(
             .collect(),
         boundaries: b,
         files: files.clone(),
+        provenance: &info.provenance,
     };
     staged.write("summary.json", json("summary", &summary)?.as_bytes())?;
     Ok(files)

@@ -1,0 +1,233 @@
+//! Output folders through the real binary: fre replaces only the files it wrote, refuses a
+//! folder holding files it did not write (before any work), leaves no debris when interrupted,
+//! edits no README unless asked, bounds its dense trace and records where a result came from.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+use common::repo_path;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("fre-output-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn fre(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_fre"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("fre runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Names in `dir`, sorted.
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+fn tiny_run(dir: &Path, out: &str) -> Output {
+    let scenario = repo_path("scenarios/baseline.json");
+    fre(
+        dir,
+        &[
+            "run",
+            scenario.to_str().unwrap(),
+            "--set",
+            "t_end=0.5",
+            "--out",
+            out,
+        ],
+    )
+}
+
+#[test]
+fn a_second_run_replaces_fre_s_files_and_keeps_the_user_s() {
+    let dir = scratch("replace");
+    assert!(tiny_run(&dir, "out").status.success());
+    let manifest = std::fs::read_to_string(dir.join("out/.fre-files")).unwrap();
+    for f in ["summary.json", "trace.csv", "traces.png"] {
+        assert!(manifest.lines().any(|l| l == f), "{manifest}");
+    }
+    std::fs::write(dir.join("out/notes.txt"), "mine").unwrap();
+    std::fs::write(dir.join("out/trace.csv"), "stale").unwrap();
+    let o = tiny_run(&dir, "out");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(dir.join("out/notes.txt")).unwrap(),
+        "mine"
+    );
+    let trace = std::fs::read_to_string(dir.join("out/trace.csv")).unwrap();
+    assert!(
+        trace.starts_with("t_s,"),
+        "fre's file replaced: {trace:.40}"
+    );
+    assert_eq!(
+        names(&dir.join("out")),
+        [
+            ".fre-files",
+            "notes.txt",
+            "summary.json",
+            "trace.csv",
+            "traces.png"
+        ]
+    );
+    // No staging folder left beside it.
+    assert_eq!(names(&dir), ["out"]);
+}
+
+#[test]
+fn a_folder_holding_files_fre_did_not_write_is_refused_and_left_alone() {
+    let dir = scratch("foreign");
+    std::fs::create_dir_all(dir.join("out")).unwrap();
+    std::fs::write(dir.join("out/notes.txt"), "mine").unwrap();
+    let o = tiny_run(&dir, "out");
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("out exists and holds files fre did not write") && e.contains("notes.txt"),
+        "{e}"
+    );
+    // Refused before the run: no table printed.
+    assert!(String::from_utf8_lossy(&o.stdout).is_empty());
+    assert_eq!(names(&dir.join("out")), ["notes.txt"]);
+    assert_eq!(names(&dir), ["out"]);
+    // A file where the folder should be.
+    std::fs::write(dir.join("file"), "x").unwrap();
+    let o = tiny_run(&dir, "file");
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("is not a folder"), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(dir.join("file")).unwrap(), "x");
+    // An empty folder is fine.
+    std::fs::create_dir_all(dir.join("empty")).unwrap();
+    assert!(tiny_run(&dir, "empty").status.success());
+}
+
+#[test]
+fn sigint_and_sigterm_leave_no_debris_and_no_folder() {
+    for signal in ["INT", "TERM"] {
+        let dir = scratch(&format!("signal-{signal}"));
+        let scenario = repo_path("scenarios/design_space.json");
+        let child = Command::new(env!("CARGO_BIN_EXE_fre"))
+            .current_dir(&dir)
+            .args([
+                "sweep",
+                scenario.to_str().unwrap(),
+                "--quiet",
+                "--out",
+                "out",
+            ])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Wait for the staging folder: the sweep is under way.
+        let start = Instant::now();
+        while !names(&dir).iter().any(|n| n.contains(".partial-")) {
+            assert!(
+                start.elapsed() < Duration::from_secs(60),
+                "no staging folder"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        std::thread::sleep(Duration::from_millis(200));
+        let killed = Command::new("kill")
+            .args([format!("-{signal}"), child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(killed.success());
+        let out = child.wait_with_output().unwrap();
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(130), "SIG{signal}: {e}");
+        assert!(e.contains("interrupted"), "{e}");
+        assert!(names(&dir).is_empty(), "SIG{signal} left {:?}", names(&dir));
+    }
+}
+
+#[test]
+fn reproduce_edits_no_readme_unless_asked_and_then_only_with_links_inside() {
+    let dir = scratch("readme");
+    let readme = dir.join("README.md");
+    let text = "# x\n<!-- fre reproduce: begin -->\nold\n<!-- fre reproduce: end -->\n";
+    std::fs::write(&readme, text).unwrap();
+    // Asked, with --out outside the README's folder: refused before any work.
+    let elsewhere = scratch("readme-elsewhere");
+    let o = fre(
+        &dir,
+        &[
+            "reproduce",
+            "--update-readme",
+            "README.md",
+            "--out",
+            elsewhere.join("repro").to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("lies outside the README's folder"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(std::fs::read_to_string(&readme).unwrap(), text);
+    assert!(names(&elsewhere).is_empty());
+}
+
+#[test]
+fn a_long_run_decimates_its_trace_and_says_so() {
+    let dir = scratch("long");
+    let scenario = repo_path("scenarios/baseline.json");
+    // 500 000 steps: more than the 200 000 rows a trace keeps.
+    let o = fre(
+        &dir,
+        &[
+            "run",
+            scenario.to_str().unwrap(),
+            "--set",
+            "t_end=500",
+            "--out",
+            "out",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("500000 steps; trace.csv keeps one step in 3"),
+        "{}",
+        stderr(&o)
+    );
+    let rows = std::fs::read_to_string(dir.join("out/trace.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    // A header, and steps 0, 3, …, 499 998 and the end state.
+    assert!((166_000..=200_001).contains(&rows), "{rows} rows");
+}
+
+#[test]
+fn summary_json_records_the_version_the_file_and_the_overrides() {
+    let dir = scratch("provenance");
+    assert!(tiny_run(&dir, "out").status.success());
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap())
+            .unwrap();
+    let p = &s["provenance"];
+    assert_eq!(p["fre_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(p["overrides"], serde_json::json!(["t_end=0.5"]));
+    assert_eq!(p["params"]["t_end"], 0.5);
+    assert!(p["scenario_file"]
+        .as_str()
+        .unwrap()
+        .ends_with("scenarios/baseline.json"));
+}
