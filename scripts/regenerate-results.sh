@@ -11,6 +11,7 @@ if [[ "${1:-}" != "--no-calibrate" ]]; then
   # Rewrites scenarios/baseline.json and scenarios/amended.json with the best fits.
   "$fre" calibrate scenarios/calibration.json --backend cpu --write-baseline --quiet
 fi
+"$fre" params --update-readme README.md
 "$fre" run --backend cpu
 for s in gains source_sweep load_sweep regime_map design_space; do
   "$fre" sweep "scenarios/$s.json" --backend cpu --quiet

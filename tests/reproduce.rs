@@ -8,7 +8,8 @@ use common::{repo_path, scenario};
 use fre::backend::Backend;
 use fre::explore::reproduce::{evaluate_claims, Claim};
 use fre::model::Precision;
-use fre::report::reproduction::{verdicts_of_report, README_BEGIN, README_END};
+use fre::report::readme::REPRODUCTION;
+use fre::report::reproduction::verdicts_of_report;
 
 fn fresh_claims() -> Vec<Claim> {
     let mut claims = Vec::new();
@@ -45,17 +46,10 @@ fn the_committed_report_and_readme_match_a_fresh_run() {
         .expect("committed REPORT.md");
     assert_same("REPORT.md", &verdicts_of_report(&report), &fresh);
     let readme = std::fs::read_to_string(repo_path("README.md")).unwrap();
-    let start = readme
-        .find(README_BEGIN)
+    let section = REPRODUCTION
+        .current(&readme)
         .expect("README's reproduction section");
-    let end = readme
-        .find(README_END)
-        .expect("README's reproduction section end");
-    assert_same(
-        "README.md",
-        &verdicts_of_report(&readme[start..end]),
-        &fresh,
-    );
+    assert_same("README.md", &verdicts_of_report(section), &fresh);
 }
 
 /// The committed REPORT.md's claim rows, as (section, statement, measured) cells, in order.

@@ -35,6 +35,21 @@ pub enum Command {
     /// Search the baseline's open parameters against the paper's claims; write
     /// results/calibration/<model>/ and, with --write-baseline, the fits into scenarios/.
     Calibrate(CalibrateArgs),
+    /// Print the parameter table: name, unit, default (paper, open or fre's), range, meaning.
+    Params(ParamsArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct ParamsArgs {
+    /// As JSON, for machines.
+    #[arg(long, conflicts_with = "markdown")]
+    pub json: bool,
+    /// As a Markdown table.
+    #[arg(long)]
+    pub markdown: bool,
+    /// Rewrite this README's parameter reference (between its markers) instead of printing.
+    #[arg(long, value_name = "README", conflicts_with_all = ["json", "markdown"])]
+    pub update_readme: Option<std::path::PathBuf>,
 }
 
 #[derive(Args, Debug)]

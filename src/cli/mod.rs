@@ -3,6 +3,7 @@
 pub mod args;
 pub mod bench;
 pub mod calibrate;
+pub mod params;
 pub mod reproduce;
 pub mod run;
 pub mod sweep;
@@ -34,6 +35,7 @@ pub fn main() -> Result<()> {
         args::Command::Reproduce(a) => reproduce::reproduce(a),
         args::Command::Bench(a) => bench::bench(a),
         args::Command::Calibrate(a) => calibrate::calibrate(a),
+        args::Command::Params(a) => params::params(a),
     }
 }
 

@@ -15,9 +15,8 @@ use crate::cpu::simulate_traced;
 use crate::explore::reproduce::{evaluate_claims, jitter_10_1};
 use crate::model::Scenario;
 use crate::report::output_dir::StagedDir;
-use crate::report::reproduction::{
-    claims_table, replace_readme_section, report_markdown, ModelReport,
-};
+use crate::report::readme::REPRODUCTION;
+use crate::report::reproduction::{claims_table, report_markdown, ModelReport};
 use crate::report::trace_plot::draw_traces;
 
 fn read_json(path: &Path) -> Option<serde_json::Value> {
@@ -131,7 +130,7 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<()> {
 fn readme_link(readme: &Path, out: &Path) -> Result<PathBuf> {
     let text = std::fs::read_to_string(readme)
         .with_context(|| format!("--update-readme: cannot read {}", readme.display()))?;
-    if replace_readme_section(&text, "").is_none() {
+    if REPRODUCTION.current(&text).is_none() {
         bail!(
             "--update-readme {}: the README has no reproduction section markers",
             readme.display()
@@ -171,7 +170,7 @@ fn update_readme(readme: &Path, models: &[ModelReport], rel: &Path) -> Result<()
             m.traces
         ));
     }
-    let Some(updated) = replace_readme_section(&text, &section) else {
+    let Some(updated) = REPRODUCTION.replace(&text, &section) else {
         bail!(
             "--update-readme {}: the README has no reproduction section markers",
             readme.display()

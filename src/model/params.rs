@@ -1,7 +1,10 @@
 //! The parameters of one engine instance, named as in the model contract (`MODEL.md`) and in
 //! scenario files.
 //!
-//! Where the paper gives a value (Section 10.1 and eqs. 14–15), it is the serde default here.
+//! One table ([`PARAMS`], written by the `params!` rows below) gives each parameter its type,
+//! unit, bound, default with provenance and meaning; the struct, its deserialisation, set-by-
+//! name, the units and `validate`'s per-field checks are generated from it, and `fre params`
+//! prints it. Where the paper gives a value (Section 10.1 and eqs. 14–15), it is the default.
 //! Every value the paper leaves open has **no default**: a scenario must give it, so that each
 //! calibration choice lives in a scenario file with its provenance (see `scenarios/baseline.json`)
 //! and never as an unexplained literal in code.
@@ -33,193 +36,355 @@ pub enum Distribution {
     Proportional,
 }
 
-fn d_n_chambers() -> u32 {
-    6
-}
-fn d_r_rotor() -> f64 {
-    0.15
-}
-fn d_theta_pw_deg() -> f64 {
-    40.0
-}
-fn d_t_source() -> f64 {
-    500.0
-}
-fn d_t_min() -> f64 {
-    200.0
-}
-fn d_m_inj() -> f64 {
-    0.002
-}
-fn d_eta_th() -> f64 {
-    0.25
-}
-fn d_p_max() -> f64 {
-    8.0e6
-}
-fn d_c_water() -> f64 {
-    4186.0
-}
-fn d_h_vap() -> f64 {
-    2.257e6
-}
-fn d_injection() -> Injection {
-    Injection::Paper
-}
-fn d_inertia() -> f64 {
-    0.8
-}
-fn d_tau0() -> f64 {
-    2.0
-}
-fn d_k_load() -> f64 {
-    0.08
-}
-fn d_kp() -> f64 {
-    0.8
-}
-fn d_kd() -> f64 {
-    0.2
-}
-fn d_kw() -> f64 {
-    0.5
-}
-fn d_omega_target() -> f64 {
-    25.0
-}
-fn d_distribution() -> Distribution {
-    Distribution::Slope
-}
-fn d_dt() -> f64 {
-    1.0e-3
-}
-fn d_t_end() -> f64 {
-    8.0
+/// Where a parameter's default comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Provenance {
+    /// Section 10.1 or eqs. (14–15) of the paper.
+    Paper,
+    /// The paper leaves it open: a scenario must give it (see `scenarios/baseline.json`).
+    Open,
+    /// A choice of fre's where the paper is silent (MODEL.md "Errata and decisions").
+    Fre,
 }
 
-/// Every parameter of one engine instance. Units are SI except temperatures (°C) and the pulse
-/// width (degrees). "Default: paper" marks values from Section 10.1 / eqs. (14–15); "required"
-/// marks values the paper leaves open.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Params {
+/// The values a parameter may take, checked by `validate` (which adds the cross-field checks).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Bound {
+    /// Any finite value.
+    Finite,
+    /// > 0.
+    Positive,
+    /// ≥ 0.
+    NonNegative,
+    /// A temperature: ≥ −273.15 °C.
+    Temperature,
+    /// In (0, max]; `why` says what exceeding it would mean.
+    UpTo { max: f64, why: &'static str },
+    /// A whole number in 1..=MAX_CHAMBERS.
+    Chambers,
+    /// Not a number: one of the variant names.
+    Choice(&'static [&'static str]),
+}
+
+/// Absolute zero in °C: no temperature of the model may lie below it.
+pub const ABSOLUTE_ZERO_C: f64 = -273.15;
+
+impl Bound {
+    /// Whether `value` is allowed; Err is the reason, as `validate` reports it.
+    pub fn check(&self, value: f64) -> Result<(), String> {
+        if !value.is_finite() {
+            return Err("must be finite".into());
+        }
+        match *self {
+            Bound::Finite | Bound::Choice(_) => Ok(()),
+            Bound::Positive if value <= 0.0 => Err("must be > 0".into()),
+            Bound::NonNegative if value < 0.0 => Err("must be ≥ 0".into()),
+            Bound::Temperature if value < ABSOLUTE_ZERO_C => {
+                Err("below absolute zero (−273.15 °C)".into())
+            }
+            Bound::UpTo { .. } if value <= 0.0 => Err("must be > 0".into()),
+            Bound::UpTo { max, why } if value > max => Err(why.into()),
+            Bound::Chambers if !(1.0..=MAX_CHAMBERS as f64).contains(&value) => {
+                Err(format!("must be in 1..={MAX_CHAMBERS}"))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// "> 0", "[−273.15, ∞) °C", "1..=32": the range as `fre params` prints it.
+    pub fn describe(&self) -> String {
+        match *self {
+            Bound::Finite => "any finite".into(),
+            Bound::Positive => "> 0".into(),
+            Bound::NonNegative => "≥ 0".into(),
+            Bound::Temperature => "≥ −273.15".into(),
+            Bound::UpTo { max, .. } => format!("(0, {max}]"),
+            Bound::Chambers => format!("1..={MAX_CHAMBERS}"),
+            Bound::Choice(names) => names.join(" | "),
+        }
+    }
+}
+
+/// How a field's type reads and writes as a number (sweep axes, overrides, validation).
+pub trait ParamValue {
+    /// The value as a number; `None` for an unset option or a choice.
+    fn number(&self) -> Option<f64>;
+    /// Sets the value from a number; Err names what is wrong.
+    fn set_number(&mut self, name: &str, value: f64) -> Result<(), String>;
+    /// The value as `fre params` prints a default.
+    fn shown(&self) -> String;
+}
+
+impl ParamValue for f64 {
+    fn number(&self) -> Option<f64> {
+        Some(*self)
+    }
+    fn set_number(&mut self, _: &str, value: f64) -> Result<(), String> {
+        *self = value;
+        Ok(())
+    }
+    fn shown(&self) -> String {
+        format!("{self}")
+    }
+}
+
+impl ParamValue for u32 {
+    fn number(&self) -> Option<f64> {
+        Some(*self as f64)
+    }
+    fn set_number(&mut self, name: &str, value: f64) -> Result<(), String> {
+        if value.fract() != 0.0 || !(0.0..=u32::MAX as f64).contains(&value) {
+            return Err(format!("{name} must be a whole number, not {value}"));
+        }
+        *self = value as u32;
+        Ok(())
+    }
+    fn shown(&self) -> String {
+        format!("{self}")
+    }
+}
+
+impl ParamValue for Option<f64> {
+    fn number(&self) -> Option<f64> {
+        *self
+    }
+    fn set_number(&mut self, _: &str, value: f64) -> Result<(), String> {
+        *self = Some(value);
+        Ok(())
+    }
+    fn shown(&self) -> String {
+        self.map_or_else(|| "unset".into(), |v| format!("{v}"))
+    }
+}
+
+macro_rules! choice_value {
+    ($t:ty) => {
+        impl ParamValue for $t {
+            fn number(&self) -> Option<f64> {
+                None
+            }
+            fn set_number(&mut self, name: &str, _: f64) -> Result<(), String> {
+                Err(format!("`{name}` is not a numeric parameter"))
+            }
+            fn shown(&self) -> String {
+                serde_json::to_value(self)
+                    .ok()
+                    .and_then(|v| v.as_str().map(String::from))
+                    .unwrap_or_default()
+            }
+        }
+    };
+}
+choice_value!(Injection);
+choice_value!(Distribution);
+
+/// One row of the parameter table.
+#[derive(Clone, Copy)]
+pub struct ParamSpec {
+    pub name: &'static str,
+    /// "kg m²", "°C"; "–" for a dimensionless number, "" for a choice.
+    pub unit: &'static str,
+    pub bound: Bound,
+    pub provenance: Provenance,
+    /// The default as `fre params` prints it: the value, or the rule that gives it
+    /// ("0.8·t_source"); "required" for an open parameter.
+    pub default: fn() -> String,
+    /// Sets the parameter to its default; false (and nothing changed) for an open one.
+    pub reset: fn(&mut Params) -> bool,
+    /// One line: what the parameter is.
+    pub meaning: &'static str,
+    /// The value as a number (`None`: unset, or a choice).
+    pub get: fn(&Params) -> Option<f64>,
+    /// The value in effect, rules applied (t_wall0 unset is 0.8·t_source).
+    pub effective: fn(&Params) -> Option<f64>,
+    pub set: fn(&mut Params, f64) -> Result<(), String>,
+}
+
+impl std::fmt::Debug for ParamSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ParamSpec")
+            .field("name", &self.name)
+            .finish()
+    }
+}
+
+/// The row of `name`, if it is a parameter.
+pub fn param_spec(name: &str) -> Option<&'static ParamSpec> {
+    PARAMS.iter().find(|s| s.name == name)
+}
+
+/// Defines [`Params`], its deserialisation with the table's defaults, and [`PARAMS`], from one
+/// row per parameter: `name: type [unit, bound] provenance = default => "meaning";`. An open
+/// row has no default (a scenario must give it); a default that is a rule of other parameters
+/// adds `, rule "text", effective |p| value` (the text for `fre params`, the value in effect).
+/// The default is an expression of the field's
+/// type (`open` rows have none: a scenario must give them).
+macro_rules! params {
+    ($(
+        $(#[doc = $doc:literal])*
+        $name:ident : $ty:ty [$unit:literal, $bound:expr]
+            $prov:ident $(= $default:expr)? $(, rule $rule:literal $(, effective $eff:expr)?)?
+            => $meaning:literal;
+    )*) => {
+        /// Every parameter of one engine instance, one row of the table below each. Units are
+        /// SI except temperatures (°C) and the pulse width (degrees).
+        #[derive(Clone, Debug, PartialEq, Serialize)]
+        pub struct Params {
+            $(
+                #[doc = $meaning]
+                $(#[doc = $doc])*
+                pub $name: $ty,
+            )*
+        }
+
+        /// What a scenario's `base` may hold: every field optional, so that a missing one
+        /// takes the table's default or, where the paper leaves it open, is an error naming it.
+        #[derive(Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct RawParams {
+            $(
+                #[serde(default)]
+                $name: Option<$ty>,
+            )*
+        }
+
+        impl<'de> Deserialize<'de> for Params {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                let raw = RawParams::deserialize(d)?;
+                Ok(Params {
+                    $(
+                        $name: match raw.$name {
+                            Some(v) => v,
+                            None => params!(@default $prov $($default)?)
+                                .ok_or_else(|| serde::de::Error::missing_field(stringify!($name)))?,
+                        },
+                    )*
+                })
+            }
+        }
+
+        /// The parameter table: the one place a parameter's unit, bound, default and meaning
+        /// are written. `fre params`, set-by-name, sweep axis units and `validate`'s per-field
+        /// checks all read it.
+        pub const PARAMS: &[ParamSpec] = &[$(
+            ParamSpec {
+                name: stringify!($name),
+                unit: $unit,
+                bound: $bound,
+                provenance: Provenance::$prov,
+                default: || params!(@shown $ty, $prov $($default)? $(, $rule)?),
+                reset: |p: &mut Params| {
+                    let d: Option<$ty> = params!(@default $prov $($default)?);
+                    d.map(|v| p.$name = v).is_some()
+                },
+                meaning: $meaning,
+                get: |p: &Params| ParamValue::number(&p.$name),
+                effective: params!(@effective $name $($($eff)?)?),
+                set: |p: &mut Params, v: f64| ParamValue::set_number(&mut p.$name, stringify!($name), v),
+            },
+        )*];
+    };
+    (@default Open) => { None };
+    (@default $prov:ident $default:expr) => { Some($default) };
+    (@shown $ty:ty, Open) => { String::from("required") };
+    (@shown $ty:ty, $prov:ident $default:expr) => { ParamValue::shown(&{ let v: $ty = $default; v }) };
+    (@shown $ty:ty, $prov:ident $default:expr, $rule:literal) => { String::from($rule) };
+    (@effective $name:ident) => { |p: &Params| ParamValue::number(&p.$name) };
+    (@effective $name:ident $eff:expr) => { $eff };
+}
+
+params! {
     // ---- geometry ----
-    /// Number of chambers (and coils), N. Range 1..=32. Default: paper, 6.
-    #[serde(default = "d_n_chambers")]
-    pub n_chambers: u32,
-    /// Rotor radius at which steam pressure acts, m. > 0. Default: paper, 0.15.
-    #[serde(default = "d_r_rotor")]
-    pub r_rotor: f64,
-    /// Expansion arc θ_pw, degrees. (0, 360]. Default: paper, 40.
-    #[serde(default = "d_theta_pw_deg")]
-    pub theta_pw_deg: f64,
-    /// Effective vane area A_vane, m². > 0. Required.
-    pub a_vane: f64,
-    /// Chamber volume V_ch, m³. > 0. Required.
-    pub v_ch: f64,
-
+    n_chambers: u32 ["–", Bound::Chambers] Paper = 6
+        => "Number of chambers (and coils), N.";
+    r_rotor: f64 ["m", Bound::Positive] Paper = 0.15
+        => "Rotor radius at which steam pressure acts.";
+    theta_pw_deg: f64 ["deg", Bound::UpTo { max: 360.0, why: "an arc cannot exceed a full turn (360°)" }]
+        Paper = 40.0
+        => "Expansion arc θ_pw.";
+    a_vane: f64 ["m²", Bound::Positive] Open
+        => "Effective vane area A_vane.";
+    v_ch: f64 ["m³", Bound::Positive] Open
+        => "Chamber volume V_ch.";
     // ---- thermal ----
-    /// Source temperature, °C. Default: paper, 500.
-    #[serde(default = "d_t_source")]
-    pub t_source: f64,
-    /// Ambient temperature for wall cooling, °C. Required.
-    pub t_amb: f64,
-    /// Temperature of the injected water, °C. Required.
-    pub t_inj: f64,
-    /// Minimum wall temperature for flash injection, °C. Default: paper, 200.
-    #[serde(default = "d_t_min")]
-    pub t_min: f64,
-    /// Injected water per event, kg (a flow in kg/s under `injection = "paper"`). ≥ 0.
-    /// Default: paper, 0.002.
-    #[serde(default = "d_m_inj")]
-    pub m_inj: f64,
-    /// Core-to-wall conductance per chamber, W/K. ≥ 0. Required.
-    pub k_cw: f64,
-    /// Wall-to-ambient conductance per chamber, W/K. ≥ 0. Required.
-    pub k_cool: f64,
-    /// Source-to-core conductance, W/K. ≥ 0. Required.
-    pub k_input: f64,
-    /// Heat capacity of one chamber wall, J/K. > 0. Required.
-    pub c_wall: f64,
-    /// Heat capacity of the shared core, J/K. > 0. Required.
-    pub c_core: f64,
-    /// Volumetric efficiency of the flash, eq. (15). (0, 1]. Default: paper, 0.25.
-    #[serde(default = "d_eta_th")]
-    pub eta_th: f64,
-    /// Chamber pressure cap, Pa. > 0. Default: paper, 8e6.
-    #[serde(default = "d_p_max")]
-    pub p_max: f64,
-    /// Specific heat of water, J/(kg K). > 0. Default: paper, 4186.
-    #[serde(default = "d_c_water")]
-    pub c_water: f64,
-    /// Enthalpy of vaporisation, J/kg. ≥ 0. Default: paper, 2.257e6.
-    #[serde(default = "d_h_vap")]
-    pub h_vap: f64,
-    /// Reading of eq. (3). Default: `paper` (MODEL.md).
-    #[serde(default = "d_injection")]
-    pub injection: Injection,
-
+    t_source: f64 ["°C", Bound::Temperature] Paper = 500.0
+        => "Source temperature.";
+    t_amb: f64 ["°C", Bound::Temperature] Open
+        => "Ambient temperature for wall cooling.";
+    t_inj: f64 ["°C", Bound::Temperature] Open
+        => "Temperature of the injected water.";
+    t_min: f64 ["°C", Bound::Temperature] Paper = 200.0
+        => "Minimum wall temperature for flash injection.";
+    m_inj: f64 ["kg", Bound::NonNegative] Paper = 0.002
+        => "Injected water per event (a flow in kg/s under injection = paper).";
+    k_cw: f64 ["W/K", Bound::NonNegative] Open
+        => "Core-to-wall conductance per chamber.";
+    k_cool: f64 ["W/K", Bound::NonNegative] Open
+        => "Wall-to-ambient conductance per chamber.";
+    k_input: f64 ["W/K", Bound::NonNegative] Open
+        => "Source-to-core conductance.";
+    c_wall: f64 ["J/K", Bound::Positive] Open
+        => "Heat capacity of one chamber wall.";
+    c_core: f64 ["J/K", Bound::Positive] Open
+        => "Heat capacity of the shared core.";
+    eta_th: f64 ["–", Bound::UpTo { max: 1.0, why: "an efficiency cannot exceed 1" }]
+        Paper = 0.25
+        => "Volumetric efficiency of the flash, eq. (15).";
+    p_max: f64 ["Pa", Bound::Positive] Paper = 8.0e6
+        => "Chamber pressure cap.";
+    c_water: f64 ["J/(kg K)", Bound::Positive] Paper = 4186.0
+        => "Specific heat of water.";
+    h_vap: f64 ["J/kg", Bound::NonNegative] Paper = 2.257e6
+        => "Enthalpy of vaporisation.";
+    injection: Injection ["", Bound::Choice(&["paper", "per_event"])]
+        Fre = Injection::Paper
+        => "Reading of eq. (3)'s heat sink (MODEL.md): a flow while in the arc, or once per arc.";
     // ---- mechanical ----
-    /// Rotor moment of inertia, kg m². > 0. Default: paper, 0.8.
-    #[serde(default = "d_inertia")]
-    pub inertia: f64,
-    /// Aerodynamic drag coefficient, N m s². ≥ 0. Required.
-    pub k_drag: f64,
-    /// Bearing friction coefficient, N m s. ≥ 0. Required.
-    pub k_bearing: f64,
-    /// Constant load torque τ0, N m. ≥ 0. Default: paper, 2.
-    #[serde(default = "d_tau0")]
-    pub tau0: f64,
-    /// Speed-proportional load coefficient, N m s. ≥ 0. Default: paper, 0.08.
-    #[serde(default = "d_k_load")]
-    pub k_load: f64,
-
+    inertia: f64 ["kg m²", Bound::Positive] Paper = 0.8
+        => "Rotor moment of inertia.";
+    k_drag: f64 ["N m s²", Bound::NonNegative] Open
+        => "Aerodynamic drag coefficient.";
+    k_bearing: f64 ["N m s", Bound::NonNegative] Open
+        => "Bearing friction coefficient.";
+    tau0: f64 ["N m", Bound::NonNegative] Paper = 2.0
+        => "Constant load torque τ0.";
+    k_load: f64 ["N m s", Bound::NonNegative] Paper = 0.08
+        => "Speed-proportional load coefficient.";
     // ---- control ----
-    /// EM torque cap τ_EM^max, N m. ≥ 0. Required.
-    pub tau_em_max: f64,
-    /// Proportional gain on the torque error, –. ≥ 0. Default: paper, 0.8.
-    #[serde(default = "d_kp")]
-    pub kp: f64,
-    /// Derivative gain on τ̇_base, s. ≥ 0. Default: paper, 0.2.
-    #[serde(default = "d_kd")]
-    pub kd: f64,
-    /// Speed gain, N m s. ≥ 0. Default: paper, 0.5.
-    #[serde(default = "d_kw")]
-    pub kw: f64,
-    /// Torque target τ_target of eq. (22), N m. Any finite value. Required.
-    pub tau_target: f64,
-    /// Speed target ω_target, rad/s. > 0. Default: paper, 25.
-    #[serde(default = "d_omega_target")]
-    pub omega_target: f64,
-    /// Coil distribution rule. Default: `slope` (the paper's Section 7.2 strategy).
-    #[serde(default = "d_distribution")]
-    pub distribution: Distribution,
-    /// Per-coil torque cap, N m. > 0 when present; absent (the default) means no cap.
-    #[serde(default)]
-    pub tau_coil_max: Option<f64>,
-    /// Time constant of the derivative filter, s. ≥ 0. Default 0: the paper's raw difference.
-    #[serde(default)]
-    pub kd_filter_tau: f64,
-
+    tau_em_max: f64 ["N m", Bound::NonNegative] Open
+        => "EM torque cap τ_EM^max.";
+    kp: f64 ["–", Bound::NonNegative] Paper = 0.8
+        => "Proportional gain on the torque error.";
+    kd: f64 ["s", Bound::NonNegative] Paper = 0.2
+        => "Derivative gain on τ̇_base.";
+    kw: f64 ["N m s", Bound::NonNegative] Paper = 0.5
+        => "Speed gain.";
+    tau_target: f64 ["N m", Bound::Finite] Open
+        => "Torque target τ_target of eq. (22).";
+    omega_target: f64 ["rad/s", Bound::Positive] Paper = 25.0
+        => "Speed target ω_target.";
+    distribution: Distribution ["", Bound::Choice(&["slope", "proportional"])]
+        Paper = Distribution::Slope
+        => "Coil distribution rule: slope-based (Section 7.2) or proportional (eq. 27).";
+    tau_coil_max: Option<f64> ["N m", Bound::Positive] Fre = None, rule "none: no per-coil cap"
+        => "Per-coil torque cap (leave it out for none).";
+    kd_filter_tau: f64 ["s", Bound::NonNegative] Fre = 0.0
+        => "Time constant of the derivative filter (0: the paper's raw difference).";
     // ---- initial state ----
-    /// Initial speed ("a small seed velocity"), rad/s. ≥ 0. Required.
-    pub omega0: f64,
-    /// Initial wall temperature, °C. Default: paper, 0.8·t_source.
-    #[serde(default)]
-    pub t_wall0: Option<f64>,
-    /// Initial core temperature, °C. Default: the initial wall temperature (the paper states
-    /// only the walls' start; one uniform initial temperature is its most direct reading).
-    #[serde(default)]
-    pub t_core0: Option<f64>,
-
+    omega0: f64 ["rad/s", Bound::NonNegative] Open
+        => "Initial speed (\"a small seed velocity\").";
+    t_wall0: Option<f64> ["°C", Bound::Temperature] Paper = None, rule "0.8·t_source", effective |p: &Params| Some(p.t_wall_initial())
+        => "Initial wall temperature.";
+    /// The paper states only the walls' start; one uniform initial temperature is its most
+    /// direct reading.
+    t_core0: Option<f64> ["°C", Bound::Temperature] Fre = None, rule "t_wall0", effective |p: &Params| Some(p.t_core_initial())
+        => "Initial core temperature.";
     // ---- numerics ----
-    /// Time step, s. 0 < dt ≤ t_end, and small enough for forward Euler (see `validate`).
-    /// Default: paper, 1e-3.
-    #[serde(default = "d_dt")]
-    pub dt: f64,
-    /// Horizon T, s. > 0. Default: paper, 8.
-    #[serde(default = "d_t_end")]
-    pub t_end: f64,
+    dt: f64 ["s", Bound::Positive] Paper = 1.0e-3
+        => "Time step (small enough for forward Euler: see validate).";
+    t_end: f64 ["s", Bound::Positive] Paper = 8.0
+        => "Horizon T.";
 }
 
 impl Params {
@@ -247,124 +412,23 @@ impl Params {
     /// integral value; `t_wall0`, `t_core0` and `tau_coil_max` become set. Err names what is
     /// wrong; the result still has to pass `validate`.
     pub fn set_numeric(&mut self, name: &str, value: f64) -> Result<(), String> {
-        let slot: &mut f64 = match name {
-            "n_chambers" => {
-                if value.fract() != 0.0 || !(0.0..=u32::MAX as f64).contains(&value) {
-                    return Err(format!("n_chambers must be a whole number, not {value}"));
-                }
-                self.n_chambers = value as u32;
-                return Ok(());
-            }
-            "t_wall0" => self.t_wall0.insert(value),
-            "t_core0" => self.t_core0.insert(value),
-            "tau_coil_max" => self.tau_coil_max.insert(value),
-            "r_rotor" => &mut self.r_rotor,
-            "theta_pw_deg" => &mut self.theta_pw_deg,
-            "a_vane" => &mut self.a_vane,
-            "v_ch" => &mut self.v_ch,
-            "t_source" => &mut self.t_source,
-            "t_amb" => &mut self.t_amb,
-            "t_inj" => &mut self.t_inj,
-            "t_min" => &mut self.t_min,
-            "m_inj" => &mut self.m_inj,
-            "k_cw" => &mut self.k_cw,
-            "k_cool" => &mut self.k_cool,
-            "k_input" => &mut self.k_input,
-            "c_wall" => &mut self.c_wall,
-            "c_core" => &mut self.c_core,
-            "eta_th" => &mut self.eta_th,
-            "p_max" => &mut self.p_max,
-            "c_water" => &mut self.c_water,
-            "h_vap" => &mut self.h_vap,
-            "inertia" => &mut self.inertia,
-            "k_drag" => &mut self.k_drag,
-            "k_bearing" => &mut self.k_bearing,
-            "tau0" => &mut self.tau0,
-            "k_load" => &mut self.k_load,
-            "tau_em_max" => &mut self.tau_em_max,
-            "kp" => &mut self.kp,
-            "kd" => &mut self.kd,
-            "kw" => &mut self.kw,
-            "tau_target" => &mut self.tau_target,
-            "omega_target" => &mut self.omega_target,
-            "kd_filter_tau" => &mut self.kd_filter_tau,
-            "omega0" => &mut self.omega0,
-            "dt" => &mut self.dt,
-            "t_end" => &mut self.t_end,
-            _ => return Err(format!("`{name}` is not a numeric parameter")),
-        };
-        *slot = value;
-        Ok(())
+        match param_spec(name) {
+            Some(spec) => (spec.set)(self, value),
+            None => Err(format!("`{name}` is not a numeric parameter")),
+        }
     }
 
-    /// The unit of a numeric parameter, for axis labels and CSV headers.
+    /// The unit of a parameter, for axis labels and CSV headers ("" for an unknown name).
     pub fn unit_of(name: &str) -> &'static str {
-        match name {
-            "n_chambers" | "eta_th" | "kp" => "–",
-            "r_rotor" => "m",
-            "theta_pw_deg" => "deg",
-            "a_vane" => "m²",
-            "v_ch" => "m³",
-            "t_source" | "t_amb" | "t_inj" | "t_min" | "t_wall0" | "t_core0" => "°C",
-            "m_inj" => "kg",
-            "k_cw" | "k_cool" | "k_input" => "W/K",
-            "c_wall" | "c_core" => "J/K",
-            "p_max" => "Pa",
-            "c_water" => "J/(kg K)",
-            "h_vap" => "J/kg",
-            "inertia" => "kg m²",
-            "k_drag" => "N m s²",
-            "k_bearing" | "k_load" | "kw" => "N m s",
-            "tau0" | "tau_em_max" | "tau_target" | "tau_coil_max" => "N m",
-            "kd" | "kd_filter_tau" | "dt" | "t_end" => "s",
-            "omega_target" | "omega0" => "rad/s",
-            _ => "",
-        }
+        param_spec(name).map_or("", |s| s.unit)
     }
 
-    /// Every numeric parameter by its scenario name, for overrides, sweeps and error messages.
+    /// Every numeric parameter in effect, by its scenario name (rules applied; an unset
+    /// per-coil cap left out), for overrides, sweeps and error messages.
     pub fn numeric_fields(&self) -> Vec<(&'static str, f64)> {
-        let mut v = vec![
-            ("n_chambers", self.n_chambers as f64),
-            ("r_rotor", self.r_rotor),
-            ("theta_pw_deg", self.theta_pw_deg),
-            ("a_vane", self.a_vane),
-            ("v_ch", self.v_ch),
-            ("t_source", self.t_source),
-            ("t_amb", self.t_amb),
-            ("t_inj", self.t_inj),
-            ("t_min", self.t_min),
-            ("m_inj", self.m_inj),
-            ("k_cw", self.k_cw),
-            ("k_cool", self.k_cool),
-            ("k_input", self.k_input),
-            ("c_wall", self.c_wall),
-            ("c_core", self.c_core),
-            ("eta_th", self.eta_th),
-            ("p_max", self.p_max),
-            ("c_water", self.c_water),
-            ("h_vap", self.h_vap),
-            ("inertia", self.inertia),
-            ("k_drag", self.k_drag),
-            ("k_bearing", self.k_bearing),
-            ("tau0", self.tau0),
-            ("k_load", self.k_load),
-            ("tau_em_max", self.tau_em_max),
-            ("kp", self.kp),
-            ("kd", self.kd),
-            ("kw", self.kw),
-            ("tau_target", self.tau_target),
-            ("omega_target", self.omega_target),
-            ("kd_filter_tau", self.kd_filter_tau),
-            ("omega0", self.omega0),
-            ("t_wall0", self.t_wall_initial()),
-            ("t_core0", self.t_core_initial()),
-            ("dt", self.dt),
-            ("t_end", self.t_end),
-        ];
-        if let Some(cap) = self.tau_coil_max {
-            v.push(("tau_coil_max", cap));
-        }
-        v
+        PARAMS
+            .iter()
+            .filter_map(|s| (s.effective)(self).map(|v| (s.name, v)))
+            .collect()
     }
 }

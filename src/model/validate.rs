@@ -1,7 +1,7 @@
 //! What cannot be simulated is rejected before any step runs, with the field, its value and
 //! the reason; what can be simulated but is probably a mistake is returned as a warning.
 
-use super::params::{Params, MAX_CHAMBERS};
+use super::params::{Params, PARAMS};
 
 /// A parameter set that cannot be simulated.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -11,9 +11,6 @@ pub struct ParamError {
     pub value: String,
     pub reason: String,
 }
-
-/// Absolute zero in °C: no temperature of the model may lie below it.
-const ABSOLUTE_ZERO_C: f64 = -273.15;
 
 /// Forward Euler on a linear decay ẋ = −x/τ is stable for dt/τ < 2 and free of sign flips for
 /// dt/τ < 1; the model's heat equations are such decays, so their stiffness must stay below 2.
@@ -35,92 +32,16 @@ fn invalid(field: &str, value: f64, reason: impl Into<String>) -> ParamError {
 }
 
 /// Checks that `p` can be simulated. Returns the warnings for what is allowed but suspicious.
+///
+/// Each field is first held to its own bound from the parameter table (`PARAMS`); the checks
+/// that relate fields (steps against t_end, Euler stability, t_min against t_source) follow,
+/// written here once.
 pub fn validate(p: &Params) -> Result<Vec<String>, ParamError> {
-    for (field, value) in p.numeric_fields() {
-        if !value.is_finite() {
-            return Err(invalid(field, value, "must be finite"));
-        }
-    }
-    if p.n_chambers < 1 || p.n_chambers as usize > MAX_CHAMBERS {
-        return Err(invalid(
-            "n_chambers",
-            p.n_chambers as f64,
-            format!("must be in 1..={MAX_CHAMBERS}"),
-        ));
-    }
-
-    let positive = [
-        ("r_rotor", p.r_rotor),
-        ("theta_pw_deg", p.theta_pw_deg),
-        ("a_vane", p.a_vane),
-        ("v_ch", p.v_ch),
-        ("c_wall", p.c_wall),
-        ("c_core", p.c_core),
-        ("eta_th", p.eta_th),
-        ("p_max", p.p_max),
-        ("c_water", p.c_water),
-        ("inertia", p.inertia),
-        ("omega_target", p.omega_target),
-        ("dt", p.dt),
-        ("t_end", p.t_end),
-    ];
-    for (field, value) in positive {
-        if value <= 0.0 {
-            return Err(invalid(field, value, "must be > 0"));
-        }
-    }
-    let non_negative = [
-        ("m_inj", p.m_inj),
-        ("k_cw", p.k_cw),
-        ("k_cool", p.k_cool),
-        ("k_input", p.k_input),
-        ("h_vap", p.h_vap),
-        ("k_drag", p.k_drag),
-        ("k_bearing", p.k_bearing),
-        ("tau0", p.tau0),
-        ("k_load", p.k_load),
-        ("tau_em_max", p.tau_em_max),
-        ("kp", p.kp),
-        ("kd", p.kd),
-        ("kw", p.kw),
-        ("kd_filter_tau", p.kd_filter_tau),
-        ("omega0", p.omega0),
-    ];
-    for (field, value) in non_negative {
-        if value < 0.0 {
-            return Err(invalid(field, value, "must be ≥ 0"));
-        }
-    }
-    if let Some(cap) = p.tau_coil_max {
-        if cap <= 0.0 {
-            return Err(invalid(
-                "tau_coil_max",
-                cap,
-                "must be > 0 (leave it out for no per-coil cap)",
-            ));
-        }
-    }
-    if p.theta_pw_deg > 360.0 {
-        return Err(invalid(
-            "theta_pw_deg",
-            p.theta_pw_deg,
-            "an arc cannot exceed a full turn (360°)",
-        ));
-    }
-    if p.eta_th > 1.0 {
-        return Err(invalid("eta_th", p.eta_th, "an efficiency cannot exceed 1"));
-    }
-    let temperatures = [
-        ("t_source", p.t_source),
-        ("t_amb", p.t_amb),
-        ("t_inj", p.t_inj),
-        ("t_min", p.t_min),
-        ("t_wall0", p.t_wall_initial()),
-        ("t_core0", p.t_core_initial()),
-    ];
-    for (field, value) in temperatures {
-        if value < ABSOLUTE_ZERO_C {
-            return Err(invalid(field, value, "below absolute zero (−273.15 °C)"));
+    for spec in PARAMS {
+        if let Some(value) = (spec.effective)(p) {
+            spec.bound
+                .check(value)
+                .map_err(|reason| invalid(spec.name, value, reason))?;
         }
     }
 

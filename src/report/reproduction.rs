@@ -389,19 +389,3 @@ pub fn verdicts_of_report(markdown: &str) -> Vec<bool> {
         })
         .collect()
 }
-
-/// Markers of the README section `fre reproduce` rewrites.
-pub const README_BEGIN: &str = "<!-- fre reproduce: begin -->";
-pub const README_END: &str = "<!-- fre reproduce: end -->";
-
-/// `readme` with the text between the markers replaced by `section`; None without markers.
-pub fn replace_readme_section(readme: &str, section: &str) -> Option<String> {
-    let start = readme.find(README_BEGIN)? + README_BEGIN.len();
-    let end = readme[start..].find(README_END)? + start;
-    Some(format!(
-        "{}\n{}\n{}",
-        &readme[..start],
-        section.trim_end(),
-        &readme[end..]
-    ))
-}
