@@ -68,8 +68,8 @@ struct State {
     tau_base_prev: f32,
     deriv_prev: f32,
     _pad: array<u32, 3>,
-    t_wall: array<f32, 32>,
-    tau_th_prev: array<f32, 32>,
+    t_wall: array<f32, MAX_CHAMBERS>,
+    tau_th_prev: array<f32, MAX_CHAMBERS>,
 }
 
 // A running sum kept as the total of completed blocks of FOLD_STEPS steps plus the partial sum
@@ -113,7 +113,7 @@ struct Accum {
     fq_omega_start: f32,
     late_speed_dev_max: f32,
     _pad: array<u32, 2>,
-    e_coil: array<SplitSum, 32>,
+    e_coil: array<SplitSum, MAX_CHAMBERS>,
 }
 
 struct Chunk {
@@ -123,13 +123,9 @@ struct Chunk {
     _pad: u32,
 }
 
-const MAX_CHAMBERS: u32 = 32u;
-const FLAG_PER_EVENT: u32 = 1u;
-const FLAG_SLOPE: u32 = 2u;
-const FLAG_COIL_CAP: u32 = 4u;
-const STATUS_RUNNING: u32 = 0u;
-const STATUS_DONE: u32 = 1u;
-const STATUS_NON_FINITE: u32 = 2u;
+// MAX_CHAMBERS, WORKGROUP_SIZE and the FLAG_* and STATUS_* constants are not declared here:
+// the host prepends them from its own definitions (gpu::layout::wgsl_prelude), so each is
+// written once.
 
 @group(0) @binding(0) var<storage, read> params: array<Params>;
 @group(0) @binding(1) var<storage, read_write> states: array<State>;
@@ -184,9 +180,9 @@ fn pulse(phi: f32) -> f32 {
 }
 
 // Per-chamber values that live within one step.
-var<private> tau_th_i: array<f32, 32>;
-var<private> drop_i: array<f32, 32>;
-var<private> tau_em_coil: array<f32, 32>;
+var<private> tau_th_i: array<f32, MAX_CHAMBERS>;
+var<private> drop_i: array<f32, MAX_CHAMBERS>;
+var<private> tau_em_coil: array<f32, MAX_CHAMBERS>;
 
 fn engine_step(p: Params, s: ptr<function, State>, a: ptr<function, Accum>) {
     let n = p.n_chambers;
@@ -377,7 +373,7 @@ fn state_finite(s: State, n: u32) -> bool {
     return ok;
 }
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP_SIZE)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let index = gid.x;
     if (index >= chunk.instance_count) {

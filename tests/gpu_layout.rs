@@ -1,15 +1,20 @@
-//! The shader and its Rust mirrors agree: naga parses and validates `shaders/engine.wgsl`, and
-//! every struct that crosses to the GPU has the same size and field offsets on both sides.
+//! The shader and its Rust mirrors agree: naga parses and validates the shader as compiled (the
+//! host's generated prelude and `shaders/engine.wgsl`), every struct that crosses to the GPU has
+//! the same size and field offsets on both sides, and the shared constants have the host's
+//! values and are declared in the prelude only.
 
 use std::mem::size_of;
 
-use fre::gpu::engine::ENGINE_WGSL;
-use fre::gpu::layout::{GpuAccum, GpuChunk, GpuParams, GpuState, SplitSum};
+use fre::gpu::engine::{engine_source, ENGINE_WGSL};
+use fre::gpu::layout::{
+    wgsl_prelude, GpuAccum, GpuChunk, GpuParams, GpuState, SplitSum, SHARED_CONSTANTS,
+};
 use fre::gpu::WORKGROUP_SIZE;
 
 fn module() -> naga::Module {
-    let module = naga::front::wgsl::parse_str(ENGINE_WGSL)
-        .unwrap_or_else(|e| panic!("{}", e.emit_to_string(ENGINE_WGSL)));
+    let source = engine_source();
+    let module = naga::front::wgsl::parse_str(&source)
+        .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));
     naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
         naga::valid::Capabilities::all(),
@@ -77,4 +82,34 @@ fn workgroup_size_is_the_one_the_host_dispatches_with() {
         .find(|e| e.name == "main")
         .expect("entry point main");
     assert_eq!(main.workgroup_size, [WORKGROUP_SIZE, 1, 1]);
+}
+
+/// The value naga sees for the module-scope constant `name`.
+fn constant(m: &naga::Module, name: &str) -> u32 {
+    let (_, c) = m
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("constant {name} not in the shader"));
+    match m.global_expressions[c.init] {
+        naga::Expression::Literal(naga::Literal::U32(v)) => v,
+        ref e => panic!("{name}: not a u32 literal: {e:?}"),
+    }
+}
+
+#[test]
+fn the_shared_constants_have_the_host_s_values_and_live_in_the_prelude_only() {
+    let m = module();
+    assert!(SHARED_CONSTANTS.iter().any(|(n, _)| *n == "MAX_CHAMBERS"));
+    for (name, value) in SHARED_CONSTANTS {
+        assert_eq!(constant(&m, name), value, "{name}");
+        let declaration = format!("const {name}:");
+        assert!(wgsl_prelude().contains(&declaration), "{name}");
+        assert!(
+            !ENGINE_WGSL.contains(&declaration),
+            "engine.wgsl declares {name} itself: it must come from the prelude"
+        );
+    }
+    // The per-chamber arrays are sized by the constant.
+    assert!(!ENGINE_WGSL.contains("array<f32, 32>"));
 }

@@ -15,7 +15,12 @@ use crate::model::{Params, Precision, SummaryRecord};
 
 /// The kernel's source, beside this file's name in `shaders/`.
 pub const ENGINE_WGSL: &str = include_str!("../../shaders/engine.wgsl");
-/// Invocations per workgroup: the shader's `@workgroup_size` (a test checks they agree).
+
+/// The shader as compiled: the host's constants (`wgsl_prelude`) and then `engine.wgsl`.
+pub fn engine_source() -> String {
+    format!("{}{ENGINE_WGSL}", super::layout::wgsl_prelude())
+}
+/// Invocations per workgroup: the shader's `@workgroup_size`, which the prelude gives it.
 pub const WORKGROUP_SIZE: u32 = 64;
 /// Upper bound on the instance-steps of one dispatch. At ~10^10 instance-steps/s (a data-centre
 /// GPU) a dispatch lasts ~10 ms; on a software rasteriser ~1 s; either way far from the 2 s
@@ -71,7 +76,7 @@ impl EngineKernel {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("engine.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(ENGINE_WGSL.into()),
+            source: wgpu::ShaderSource::Wgsl(engine_source().into()),
         });
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("engine bind group layout"),
