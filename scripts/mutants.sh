@@ -66,7 +66,7 @@ set +e
 # The test targets go to both the build and the test invocation (--cargo-arg), so a mutant
 # builds only the binaries it runs.
 tests=()
-for t in --lib --test=answers --test=record_from_trace --test=regimes --test=sweeps; do
+for t in --lib --test=answers --test=model_invariants --test=record_from_trace --test=regimes --test=sweeps; do
   tests+=("--cargo-arg=$t")
 done
 CARGO_TARGET_DIR="$PWD/target/mutants" timeout "${budget}m" cargo mutants "${args[@]}" \

@@ -14,7 +14,7 @@ use fre::backend::Backend as Engine;
 use fre::cpu::{run_ensemble, simulate_traced};
 use fre::explore::study::run_study;
 use fre::explore::sweep::Sweep;
-use fre::model::{predicates, Params, Precision, Regime, RegimeThresholds};
+use fre::model::{analytic, predicates, Params, Precision, Regime, RegimeThresholds};
 
 const F64: Engine = Engine::Cpu(Precision::F64);
 
@@ -234,6 +234,33 @@ fn the_robust_front_equals_a_brute_force_recomputation_from_the_records() {
     let k = robust.knee_score().expect("a robust knee");
     assert!(k.share >= robust.best_share - robust.share_tolerance);
     assert!(front.contains(&k.design) || robust.scores.iter().any(|o| o.share > k.share));
+    // Its cost against each condition's own knee, from the records: over the conditions with
+    // a knee where the robust knee is feasible.
+    let cost = robust.knee_cost.expect("a knee has a cost");
+    let (mut n, mut same, mut de, mut deps, mut worst) = (0, 0, 0.0, 0.0, f64::NEG_INFINITY);
+    for c in &robust.per_condition {
+        let i = sweep.cell_index(k.design, c.condition);
+        let Some(best) = c.knee else { continue };
+        if !feasible[i] {
+            continue;
+        }
+        n += 1;
+        same += (best.index == i) as usize;
+        de += records[i].e_em - records[best.index].e_em;
+        let e = records[i].eps_omega - records[best.index].eps_omega;
+        deps += e;
+        worst = worst.max(e);
+    }
+    assert!(
+        n > 1 && same < n,
+        "a knee that differs somewhere: {n} conditions, {same} same"
+    );
+    assert_eq!(cost.conditions, n);
+    assert_eq!(cost.same_design, same);
+    let near = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + b.abs());
+    assert!(near(cost.mean_extra_e_ctrl, de / n as f64), "{cost:?}");
+    assert!(near(cost.mean_extra_eps_omega, deps / n as f64), "{cost:?}");
+    assert!(near(cost.max_extra_eps_omega, worst), "{cost:?}");
 }
 
 #[test]
@@ -386,7 +413,67 @@ fn boundaries_lie_between_cells_whose_own_predicate_differs() {
                 assert_eq!(side(p.refined_hi), flags[j + 1], "{name} at {x}");
             }
         }
+        // The analytic counterpart, one per column, from the paper's closed form at the column.
+        type Closed = fn(&Params) -> f64;
+        let closed: Closed = match name {
+            "stall" => analytic::stall_load,
+            "underspeed" => analytic::steady_state_load,
+            _ => analytic::collapse_source_temperature,
+        };
+        assert_eq!(boundary.analytic.len(), sweep.axes[across].values.len());
+        for a in &boundary.analytic {
+            let mut values = sweep.values(0);
+            values[across] = a.across.unwrap();
+            let want = closed(&sweep.with_values(&values));
+            assert!(
+                (a.value - want).abs() <= 1e-9 * want.abs(),
+                "{name}: {a:?} vs {want}"
+            );
+        }
+        for p in &boundary.points {
+            let mut values = sweep.values(0);
+            values[across] = p.across.unwrap();
+            assert_eq!(p.analytic, closed(&sweep.with_values(&values)), "{name}");
+        }
+        // First crossings: one per column that crosses; extra crossings flagged where a column
+        // crosses more than once.
+        let first: Vec<_> = boundary.first_crossings().collect();
+        assert!(first.iter().all(|p| p.crossing == 0));
+        let columns: std::collections::BTreeSet<u64> = boundary
+            .points
+            .iter()
+            .map(|p| p.across.unwrap().to_bits())
+            .collect();
+        assert_eq!(first.len(), columns.len(), "{name}");
+        assert_eq!(
+            boundary.has_extra_crossings(),
+            boundary.points.iter().any(|p| p.crossings > 1),
+            "{name}"
+        );
     }
+    // The products' view: names in file order, tolerances and the refinement's cost.
+    let names: Vec<&str> = b.each().iter().map(|(n, _)| *n).collect();
+    assert_eq!(
+        names,
+        ["stall_tau0", "underspeed_tau0", "collapse_t_source"]
+    );
+    for ((_, got), want) in b.each().iter().zip([&b.stall, &b.underspeed, &b.collapse]) {
+        assert!(std::ptr::eq(*got, want));
+    }
+    assert!(!b.is_empty());
+    assert_eq!(b.tolerance_tau0, sweep.tolerance("tau0"));
+    assert_eq!(b.tolerance_t_source, sweep.tolerance("t_source"));
+    // Each batch bisects every open bracket once: at least one run per batch, at most all.
+    let brackets: usize = [&b.stall, &b.underspeed, &b.collapse]
+        .iter()
+        .map(|x| x.points.len())
+        .sum();
+    assert!(b.refinement_batches > 0, "{b:?}");
+    assert!(b.refinement_runs >= b.refinement_batches, "{b:?}");
+    assert!(
+        b.refinement_runs <= b.refinement_batches * brackets,
+        "{b:?}"
+    );
 }
 
 #[test]

@@ -312,6 +312,8 @@ fn a_non_finite_instance_is_flagged_and_leaves_its_neighbours_alone() {
                     fre::model::RunStatus::NonFinite { step: 0 },
                     "{r:?}"
                 );
+                // The sums hold the steps up to and including the failing one.
+                assert_eq!(r.steps_run, 1, "{r:?}");
                 assert_eq!(
                     classify(r, &blow_up, &RegimeThresholds::default()),
                     Regime::Invalid

@@ -123,3 +123,25 @@ columns! {
     "ripple" "" Rippling derived => |r| r.ripple();
     "eta_settled" "" Rippling derived => |r| r.eta_settled();
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn headers_are_the_names_with_their_unit_and_all_distinct() {
+        assert_eq!(column("e_th").unwrap().header(), "e_th_J");
+        assert_eq!(column("eps_omega").unwrap().header(), "eps_omega_rad_s");
+        assert_eq!(
+            column("omega_slope").unwrap().header(),
+            "omega_slope_rad_s2"
+        );
+        assert_eq!(column("t_wall_min").unwrap().header(), "t_wall_min_C");
+        assert_eq!(column("tau_th_max").unwrap().header(), "tau_th_max_Nm");
+        assert_eq!(column("dark_fraction").unwrap().header(), "dark_fraction");
+        let headers: std::collections::BTreeSet<String> =
+            COLUMNS.iter().map(Column::header).collect();
+        assert_eq!(headers.len(), COLUMNS.len(), "two columns share a header");
+        assert!(column("no_such_column").is_none());
+    }
+}
