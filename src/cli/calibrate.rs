@@ -13,6 +13,7 @@ use crate::explore::calibrate::config::{Calibration, ModelSpace};
 use crate::explore::calibrate::evidence::{
     conflicting_pair, most_met_together, pair_scores, score_front, tally,
 };
+use crate::explore::calibrate::fitted::{fitted_scenario, scenario_path};
 use crate::explore::calibrate::loss::CLAIMS;
 use crate::explore::calibrate::{calibrate as run_calibration, Fit};
 use crate::model::Scenario;
@@ -21,12 +22,6 @@ use crate::report::calibration_plot::draw_score_front;
 use crate::report::output_dir::{check_writable, StagedDir};
 use crate::report::progress::progress_bar;
 use crate::report::reproduction::significant4;
-
-/// How the baseline's description credits the calibration (replaced on every rewrite).
-const CALIBRATED_SENTENCE: &str = "Values the paper leaves open were calibrated by `fre calibrate`";
-
-/// The scenario the amended model's fit is written to, beside the baseline.
-pub const AMENDED_SCENARIO: &str = "amended.json";
 
 pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
     let mut cal = Calibration::load(&args.file)?;
@@ -173,77 +168,18 @@ fn write_fit(fit: &Fit, out: &Path, backend: &str, priorities: &[u32; 15]) -> Re
 }
 
 /// Writes the paper model's fit into the baseline itself, the amended model's into
-/// `amended.json` beside it (which extends the baseline); notes record each value's range.
+/// `amended.json` beside it (which extends the baseline); the document comes from
+/// [`fitted_scenario`].
 fn write_scenario(cal: &Calibration, fit: &Fit) -> Result<PathBuf> {
-    let path = if fit.space.model == "paper" {
-        cal.baseline_path.clone()
-    } else {
-        cal.baseline_path.with_file_name(AMENDED_SCENARIO)
-    };
-    let mut doc: Map<String, Value> = if fit.space.model == "paper" {
+    let path = scenario_path(cal, fit);
+    let existing: Option<Map<String, Value>> = if fit.space.model == "paper" {
         let text = std::fs::read_to_string(&path)
             .with_context(|| format!("cannot read {}", path.display()))?;
-        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?
+        Some(serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?)
     } else {
-        let mut m = Map::new();
-        m.insert("name".into(), "amended".into());
-        m.insert("description".into(), Value::String(format!(
-            "The baseline with the amended model ({}), its open values calibrated by `fre calibrate` ({} candidates).",
-            fit.space.description, fit.evaluated.len()
-        )));
-        m.insert(
-            "extends".into(),
-            Value::String(
-                cal.baseline_path
-                    .file_name()
-                    .unwrap()
-                    .to_string_lossy()
-                    .into_owned(),
-            ),
-        );
-        m.insert("base".into(), Value::Object(Map::new()));
-        m.insert("notes".into(), Value::Object(Map::new()));
-        m
+        None
     };
-    if fit.space.model == "paper" {
-        // The description's last sentence says where the open values came from.
-        let description = doc["description"].as_str().unwrap_or("").to_string();
-        let head = description
-            .find(CALIBRATED_SENTENCE)
-            .map_or(description.as_str(), |i| &description[..i])
-            .trim_end();
-        doc["description"] = Value::String(format!(
-            "{head} {CALIBRATED_SENTENCE} (scenarios/calibration.json, {} candidates; see notes).",
-            fit.evaluated.len()
-        ));
-    }
-    let calibration_file = Path::new(&cal.origin)
-        .file_name()
-        .map_or(cal.origin.clone(), |f| f.to_string_lossy().into_owned());
-    for ((name, r), v) in fit.space.ranges.iter().zip(fit.values(fit.best)) {
-        // Every digit: the knee of the gain grid and the regime thresholds can move with the
-        // fourth significant digit, and the scenario must give the verdicts the fit had.
-        doc["base"][name] = serde_json::json!(v);
-        let scale = if r.scale == crate::explore::calibrate::config::Scale::Log {
-            ", log"
-        } else {
-            ""
-        };
-        let prefix = if crate::explore::calibrate::config::MODEL_OPTIONS.contains(&name.as_str()) {
-            "amended model"
-        } else {
-            "open"
-        };
-        doc["notes"][name] = Value::String(format!(
-            "{prefix}. Calibrated by `fre calibrate` (scenarios/{calibration_file}, {} model: {} candidates, best loss {:.3}) over {} – {}{scale}. {}",
-            fit.space.model,
-            fit.evaluated.len(),
-            fit.evaluated[fit.best].loss,
-            r.min,
-            r.max,
-            r.why
-        ));
-    }
+    let doc = fitted_scenario(cal, fit, existing);
     let text = serde_json::to_string_pretty(&doc)? + "\n";
     // Written beside and renamed, so a failure leaves the old file; checked before it replaces it.
     let staging = path.with_extension("json.partial");

@@ -8,10 +8,10 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 
 use super::args::ReproduceArgs;
-use super::calibrate::AMENDED_SCENARIO;
 use super::load_scenario;
 use crate::backend::Backend;
 use crate::cpu::simulate_traced;
+use crate::explore::calibrate::fitted::AMENDED_SCENARIO;
 use crate::explore::reproduce::{evaluate_claims, jitter_10_1};
 use crate::model::Scenario;
 use crate::report::output_dir::StagedDir;

@@ -11,6 +11,7 @@
 pub mod config;
 pub mod evidence;
 pub mod experiments;
+pub mod fitted;
 pub mod loss;
 pub mod search;
 
