@@ -351,3 +351,76 @@ fn ratio(num: f64, den: f64) -> f64 {
         num / den
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A record with distinct, easily checked values in every field the derived metrics read.
+    fn record() -> SummaryRecord {
+        let p: Params = serde_json::from_str(include_str!("../../scenarios/baseline.json"))
+            .map(|v: serde_json::Value| serde_json::from_value(v["base"].clone()).unwrap())
+            .unwrap();
+        let mut r = SummaryRecord::from_totals(&p, Precision::F64, &RunTotals::default());
+        r.e_th = 300.0;
+        r.e_em = 100.0;
+        r.e_load = 120.0;
+        r.e_fr = 50.0;
+        r.ke_0 = 10.0;
+        r.ke_end = 250.0;
+        r.e_th_window = [30.0, 120.0, 150.0];
+        r.e_em_window = [10.0, 40.0, 50.0];
+        r.e_load_fq = 40.0;
+        r.e_input_fq = 70.0;
+        r.ke_fq_start = 245.0;
+        r.tau_th_max = 3.0;
+        r.tau_th_min = 1.0;
+        r.tau_th_mean = 2.0;
+        r.heat_input = 1000.0;
+        r.heat_stored = 100.0;
+        r.heat_cool = 500.0;
+        r.heat_inj = 390.0;
+        r
+    }
+
+    #[test]
+    fn derived_metrics_follow_their_equations() {
+        let r = record();
+        assert_eq!(r.e_input(), 400.0);
+        assert_eq!(r.f_em(), 0.25); // eq. (38)
+        assert_eq!(r.f_em_window(0), 0.25);
+        assert_eq!(r.f_em_window(1), 0.25);
+        assert_eq!(r.f_em_window(2), 0.25);
+        assert_eq!(r.eta_load(), 0.3); // eq. (37)
+        assert_eq!(r.eta_ke(), 0.625); // eq. (36)
+        assert_eq!(r.ripple(), 1.0); // eq. (19)
+                                     // 40 / (70 − (250 − 245)).
+        assert_eq!(r.eta_settled(), 40.0 / 65.0);
+        // (400 − 240 − 50 − 120) / 400.
+        assert_eq!(r.energy_residual(), -10.0 / 400.0);
+        // (1000 − 100 − 500 − 390) / 1890.
+        assert_eq!(r.heat_residual(), 10.0 / 1890.0);
+        // Windows with different shares tell the windows apart.
+        let mut w = r.clone();
+        w.e_em_window = [30.0, 0.0, 150.0];
+        assert_eq!(
+            [w.f_em_window(0), w.f_em_window(1), w.f_em_window(2)],
+            [0.5, 0.0, 0.5]
+        );
+        // Nothing put in: the ratios are 0, not NaN.
+        let mut z = r.clone();
+        (z.e_th, z.e_em, z.e_th_window, z.e_em_window) = (0.0, 0.0, [0.0; 3], [0.0; 3]);
+        assert_eq!((z.f_em(), z.eta_load(), z.f_em_window(1)), (0.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn the_slope_of_a_line_is_its_slope() {
+        // y_j = 2 + 3·(j·dt): Σy and Σj·y over m samples.
+        let (m, dt) = (100u32, 0.01);
+        let ys: Vec<f64> = (0..m).map(|j| 2.0 + 3.0 * j as f64 * dt).collect();
+        let sum_y: f64 = ys.iter().sum();
+        let sum_jy: f64 = ys.iter().enumerate().map(|(j, y)| j as f64 * y).sum();
+        assert!((least_squares_slope(m, sum_y, sum_jy, dt) - 3.0).abs() < 1e-9);
+        assert_eq!(least_squares_slope(1, 5.0, 0.0, dt), 0.0);
+    }
+}
