@@ -11,6 +11,34 @@
 //! - [`analysis`]: Pareto fronts and knees, bisection.
 //! - [`report`]: tables, JSON/CSV files and plots.
 //! - [`cli`]: the `fre` command line.
+//!
+//! # Using fre from Rust
+//!
+//! The types a program needs are re-exported here: a [`Scenario`] gives the [`Params`] of a
+//! design, a [`Backend`] runs an ensemble of them into one [`SummaryRecord`] each, and
+//! [`classify`] names each run's regime. A [`Sweep`] over a scenario's grid, run by
+//! [`run_study`], gives the fronts, knees, maps and boundaries of `fre sweep`.
+//!
+//! ```
+//! use fre::{classify, Backend, Params, Precision, Regime, Scenario};
+//!
+//! // The paper's Section 10.1 design (the built-in copy of scenarios/baseline.json), 1 s.
+//! let scenario = Scenario::builtin_baseline(&["t_end=1".to_string()])?;
+//! // Four proportional gains, one instance each, integrated together on the CPU in f64.
+//! let designs: Vec<Params> = [0.4, 0.8, 1.2, 1.6]
+//!     .iter()
+//!     .map(|&kp| Params { kp, ..scenario.params.clone() })
+//!     .collect();
+//! let records = Backend::Cpu(Precision::F64).run(&designs)?;
+//! assert_eq!(records.len(), 4);
+//! for (p, r) in designs.iter().zip(&records) {
+//!     assert!(r.is_ok() && r.steps_run == 1000);
+//!     // The work–energy balance of eq. (34) closes to rounding.
+//!     assert!(r.energy_residual().abs() < 1e-9);
+//!     assert_ne!(classify(r, p, &scenario.regimes), Regime::Invalid);
+//! }
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod analysis;
 pub mod backend;
@@ -21,3 +49,8 @@ pub mod explore;
 pub mod gpu;
 pub mod model;
 pub mod report;
+
+pub use backend::Backend;
+pub use explore::study::{run_study, Study};
+pub use explore::sweep::Sweep;
+pub use model::{classify, Params, Precision, Regime, Scenario, SummaryRecord};
