@@ -336,3 +336,27 @@ fn the_memory_limit_comes_from_the_environment_and_a_bad_value_is_named() {
     let o = tiny_sweep_with_limit("small", "100");
     assert_rejected(&o, &["4.0000e0 points", "FRE_MEMORY_LIMIT=100"]);
 }
+
+#[test]
+fn a_bench_size_beyond_memory_or_of_zero_is_refused_before_any_work() {
+    for (size, needle) in [
+        ("10000000000", "--sizes: 10000000000 instances hold"),
+        ("0", "--sizes: 0 instances"),
+    ] {
+        let work = std::env::temp_dir().join(format!("fre-bench-{}-{size}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&work);
+        std::fs::create_dir_all(&work).unwrap();
+        let out_dir = work.join("out");
+        let output = Command::new(env!("CARGO_BIN_EXE_fre"))
+            .args(["bench", "--gpu", "no", "--sizes", size, "--out"])
+            .arg(&out_dir)
+            .output()
+            .expect("fre runs");
+        let o = Outcome {
+            code: output.status.code(),
+            stderr: String::from_utf8_lossy(&output.stderr).into_owned(),
+            out_dir,
+        };
+        assert_rejected(&o, &[needle]);
+    }
+}

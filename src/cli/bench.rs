@@ -7,6 +7,7 @@ use serde::Serialize;
 use super::args::{BenchArgs, GpuBench};
 use crate::backend::Backend;
 use crate::bench::{ops_per_instance_step, time_backend, BenchPoint};
+use crate::explore::limits::{human_bytes, memory_limit};
 use crate::gpu::GpuBackend;
 use crate::model::Scenario;
 use crate::report::bench_plot::draw_bench;
@@ -39,6 +40,7 @@ fn cpu_model() -> String {
 
 pub fn bench(args: &BenchArgs) -> Result<()> {
     check_writable(&args.out)?;
+    check_sizes(args)?;
     let scenario = Scenario::builtin_baseline(&[])?;
     let base = &scenario.params;
     let threads = rayon::current_num_threads();
@@ -120,5 +122,33 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     )?;
     let dir = staged.commit()?;
     println!("wrote {}", dir.display());
+    Ok(())
+}
+
+/// Refuses, before anything is allocated, an instance count of 0 or one whose parameters and
+/// records would not fit the memory fre may use (`explore::limits`).
+fn check_sizes(args: &BenchArgs) -> Result<()> {
+    let limit = memory_limit().map_err(anyhow::Error::msg)?;
+    let per = (std::mem::size_of::<crate::model::Params>()
+        + std::mem::size_of::<crate::model::SummaryRecord>()) as f64;
+    for (flag, sizes) in [
+        ("--sizes", Some(&args.sizes)),
+        ("--gpu-sizes", args.gpu_sizes.as_ref()),
+    ] {
+        for &n in sizes.into_iter().flatten() {
+            if n == 0 {
+                anyhow::bail!("{flag}: 0 instances; give counts of at least 1");
+            }
+            let need = n as f64 * per;
+            if need > limit.bytes as f64 {
+                anyhow::bail!(
+                    "{flag}: {n} instances hold {} of parameters and records, more than the {} fre may use ({})",
+                    human_bytes(need.min(u64::MAX as f64) as u64),
+                    human_bytes(limit.bytes),
+                    limit.source
+                );
+            }
+        }
+    }
     Ok(())
 }
