@@ -461,6 +461,7 @@ fn boundaries_lie_between_cells_whose_own_predicate_differs() {
         assert!(std::ptr::eq(*got, want));
     }
     assert!(!b.is_empty());
+    assert!(fre::explore::boundaries::Boundaries::default().is_empty());
     assert_eq!(b.tolerance_tau0, sweep.tolerance("tau0"));
     assert_eq!(b.tolerance_t_source, sweep.tolerance("t_source"));
     // Each batch bisects every open bracket once: at least one run per batch, at most all.
