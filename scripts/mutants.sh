@@ -15,10 +15,11 @@
 #
 # A mutant is detected when the tests fail on it ("caught") or hang past cargo-mutants' test
 # timeout ("timed out": for example a bisection that never narrows); "missed" means the
-# tests pass with the mutant in place. --iterate (cargo-mutants' own) skips the mutants the
-# earlier runs caught, timed out on or could not build, and tests the rest, the missed ones
-# again (against today's tests) and those not reached, within a new budget; the table counts
-# all runs together.
+# tests pass with the mutant in place. --iterate (cargo-mutants' own, plus the earlier
+# timeouts, which are detected already and would each cost a full test timeout again) skips
+# the mutants the earlier runs detected or could not build, and tests the rest, the missed
+# ones again (against today's tests) and those not reached, within a new budget; the table
+# counts all runs together.
 #
 # Builds in target/mutants (its own target folder: the first run compiles the dependencies
 # once) and writes results/mutants/SUMMARY.md (the caught/missed tables and every missed
@@ -26,7 +27,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=results/mutants
-count() { [ -f "$1/$2.txt" ] && wc -l < "$1/$2.txt" || echo 0; }
+count() { { cat "$1/$2.txt" "$1/../$2.earlier.txt" 2>/dev/null || true; } | sort -u | grep -c . || true; }
 # One run's table: its folder, a heading.
 table() {
   local dir=$1 caught missed timeouts unviable tested
@@ -76,12 +77,26 @@ if [ "${1:-}" = "--iterate" ]; then
   earlier=$(. "$out/run.env"; echo "$minutes")
   # shellcheck disable=SC1091
   earlier_budget=$(. "$out/run.env"; echo "$budget")
+  # What the earlier runs detected or could not build, kept for the table (the timeouts are
+  # also excluded below).
+  for kind in caught timeout unviable; do
+    { cat "$out/mutants.out/$kind.txt" "$out/$kind.earlier.txt" 2>/dev/null || true; } | sort -u > "$out/$kind.earlier.tmp"
+    mv "$out/$kind.earlier.tmp" "$out/$kind.earlier.txt"
+  done
+else
+  rm -f "$out"/*.earlier.txt
 fi
 files=("$@")
 [ ${#files[@]} -gt 0 ] || files=(src/model/regime.rs src/model/record.rs src/model/columns.rs 'src/analysis/*.rs' src/explore/boundaries.rs)
 args=()
 for f in "${files[@]}"; do args+=(--file "$f"); done
 mkdir -p "$out"
+excludes=()
+if [ -f "$out/timeout.earlier.txt" ]; then
+  while IFS= read -r name; do
+    excludes+=(-E "^$(printf '%s' "$name" | sed 's/[][\.*^$(){}?+|/]/\\&/g')\$")
+  done < "$out/timeout.earlier.txt"
+fi
 budget=${FRE_MUTANTS_MINUTES:-60}
 total=$(cargo mutants "${args[@]}" --list 2>/dev/null | wc -l)
 start=$(date +%s)
@@ -93,7 +108,7 @@ for t in --lib --test=answers --test=model_invariants --test=record_from_trace -
 done
 set +e
 CARGO_TARGET_DIR="$PWD/target/mutants" timeout "${budget}m" cargo mutants "${args[@]}" \
-  --profile mutants --jobs 1 --output "$out" "${iterate[@]}" "${tests[@]}"
+  --profile mutants --jobs 1 --output "$out" "${iterate[@]}" "${excludes[@]}" "${tests[@]}"
 status=$?
 set -e
 cat > "$out/run.env" <<ENV

@@ -375,7 +375,7 @@ mod tests {
         r.ke_fq_start = 245.0;
         r.tau_th_max = 3.0;
         r.tau_th_min = 1.0;
-        r.tau_th_mean = 2.0;
+        r.tau_th_mean = 4.0;
         r.heat_input = 1000.0;
         r.heat_stored = 100.0;
         r.heat_cool = 500.0;
@@ -393,7 +393,7 @@ mod tests {
         assert_eq!(r.f_em_window(2), 0.25);
         assert_eq!(r.eta_load(), 0.3); // eq. (37)
         assert_eq!(r.eta_ke(), 0.625); // eq. (36)
-        assert_eq!(r.ripple(), 1.0); // eq. (19)
+        assert_eq!(r.ripple(), 0.5); // eq. (19)
                                      // 40 / (70 − (250 − 245)).
         assert_eq!(r.eta_settled(), 40.0 / 65.0);
         // (400 − 240 − 50 − 120) / 400.
