@@ -422,5 +422,20 @@ mod tests {
         let sum_jy: f64 = ys.iter().enumerate().map(|(j, y)| j as f64 * y).sum();
         assert!((least_squares_slope(m, sum_y, sum_jy, dt) - 3.0).abs() < 1e-9);
         assert_eq!(least_squares_slope(1, 5.0, 0.0, dt), 0.0);
+        // Two samples are enough for a slope.
+        assert!((least_squares_slope(2, 2.0 + 2.03, 2.03, dt) - 3.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_detrended_swing_takes_the_trend_out_of_the_range() {
+        let mut r = record();
+        (r.omega_min, r.omega_max, r.omega_slope) = (24.0, 26.0, 0.1);
+        // t_end = 8 s: a 2 s quarter, so the trend explains 0.2 of the 2 rad/s range.
+        assert!((detrended_swing(&r, 8.0) - 1.8).abs() < 1e-12);
+        r.omega_slope = -0.1;
+        assert!((detrended_swing(&r, 8.0) - 1.8).abs() < 1e-12);
+        // A trend larger than the range leaves no swing.
+        r.omega_slope = 5.0;
+        assert_eq!(detrended_swing(&r, 8.0), 0.0);
     }
 }

@@ -205,3 +205,79 @@ pub fn predicates(r: &SummaryRecord, p: &Params, th: &RegimeThresholds) -> Predi
 pub fn classify(r: &SummaryRecord, p: &Params, th: &RegimeThresholds) -> Regime {
     predicates(r, p, th).regime()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::record::RunTotals;
+    use crate::model::Precision;
+
+    #[test]
+    fn a_regime_prints_as_its_name_and_parses_back() {
+        for r in Regime::ALL {
+            assert_eq!(r.to_string(), r.name());
+            assert_eq!(Regime::from_name(r.name()), Some(r));
+        }
+        assert_eq!(Regime::ThermalCollapse.to_string(), "thermal_collapse");
+        assert_eq!(Regime::from_name("wobbly"), None);
+    }
+
+    #[test]
+    fn each_column_is_its_own_predicate_in_priority_order() {
+        let names: Vec<&str> = Predicates::default().columns().map(|c| c.0).to_vec();
+        assert_eq!(
+            names,
+            [
+                "non_finite",
+                "collapsed",
+                "stalled",
+                "transient",
+                "oscillating",
+                "above_band",
+                "below_band"
+            ]
+        );
+        let setters: [fn(&mut Predicates); 7] = [
+            |p| p.non_finite = true,
+            |p| p.collapsed = true,
+            |p| p.stalled = true,
+            |p| p.transient = true,
+            |p| p.oscillating = true,
+            |p| p.above_band = true,
+            |p| p.below_band = true,
+        ];
+        for (k, set) in setters.iter().enumerate() {
+            let mut p = Predicates::default();
+            set(&mut p);
+            let on: Vec<bool> = p.columns().map(|c| c.1).to_vec();
+            let want: Vec<bool> = (0..7).map(|j| j == k).collect();
+            assert_eq!(on, want, "{}", names[k]);
+        }
+    }
+
+    #[test]
+    fn the_trend_is_the_slope_over_the_final_quarter() {
+        let p: Params = serde_json::from_value(
+            serde_json::from_str::<serde_json::Value>(include_str!(
+                "../../scenarios/baseline.json"
+            ))
+            .unwrap()["base"]
+                .clone(),
+        )
+        .unwrap();
+        let th = RegimeThresholds::default();
+        let mut r = SummaryRecord::from_totals(&p, Precision::F64, &RunTotals::default());
+        (r.omega_mean, r.omega_min, r.omega_max) = (25.0, 24.8, 25.3);
+        r.t_wall_mean = p.t_min + 100.0;
+        // t_end = 8 s: the final quarter is 2 s, so 0.2 rad/s² is a 0.4 rad/s trend, beyond
+        // half of the 0.5 rad/s range: still moving.
+        r.omega_slope = 0.2;
+        assert!(predicates(&r, &p, &th).transient);
+        // 0.1 rad/s² is not beyond the slope threshold.
+        r.omega_slope = 0.1;
+        assert!(!predicates(&r, &p, &th).transient);
+        // A steep slope on a wide swing: the trend (0.3 × 2) is under half of 2 rad/s.
+        (r.omega_slope, r.omega_min, r.omega_max) = (0.3, 24.0, 26.0);
+        assert!(!predicates(&r, &p, &th).transient);
+    }
+}
