@@ -280,4 +280,34 @@ mod tests {
         (r.omega_slope, r.omega_min, r.omega_max) = (0.3, 24.0, 26.0);
         assert!(!predicates(&r, &p, &th).transient);
     }
+
+    #[test]
+    fn collapse_holds_beyond_the_dark_share_or_within_the_wall_margin() {
+        let p: Params = serde_json::from_value(
+            serde_json::from_str::<serde_json::Value>(include_str!(
+                "../../scenarios/baseline.json"
+            ))
+            .unwrap()["base"]
+                .clone(),
+        )
+        .unwrap();
+        // A wall margin of 5 °C (the default is 0), so that "within it" means something.
+        let th = RegimeThresholds {
+            collapse_wall_margin: 5.0,
+            ..RegimeThresholds::default()
+        };
+        let mut r = SummaryRecord::from_totals(&p, Precision::F64, &RunTotals::default());
+        r.t_wall_mean = p.t_min + 2.0 * th.collapse_wall_margin + 1.0;
+        // Exactly the threshold share is not "more than" it.
+        r.dark_fraction = th.collapse_dark_fraction;
+        assert!(!predicates(&r, &p, &th).collapsed);
+        r.dark_fraction = th.collapse_dark_fraction + 1e-9;
+        assert!(predicates(&r, &p, &th).collapsed);
+        // Walls within the margin above t_min collapse, dark or not.
+        r.dark_fraction = 0.0;
+        r.t_wall_mean = p.t_min + 0.5 * th.collapse_wall_margin;
+        assert!(predicates(&r, &p, &th).collapsed);
+        r.t_wall_mean = p.t_min + 1.5 * th.collapse_wall_margin;
+        assert!(!predicates(&r, &p, &th).collapsed);
+    }
 }
