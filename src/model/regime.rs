@@ -273,9 +273,18 @@ mod tests {
         // half of the 0.5 rad/s range: still moving.
         r.omega_slope = 0.2;
         assert!(predicates(&r, &p, &th).transient);
-        // 0.1 rad/s² is not beyond the slope threshold.
-        r.omega_slope = 0.1;
+        // Exactly the 0.1 rad/s² threshold is not beyond it, even with a trend (0.2 rad/s)
+        // beyond half of a 0.3 rad/s range.
+        (r.omega_slope, r.omega_min, r.omega_max) = (th.transient_slope, 24.9, 25.2);
         assert!(!predicates(&r, &p, &th).transient);
+        r.omega_slope = th.transient_slope + 1e-9;
+        assert!(predicates(&r, &p, &th).transient);
+        // A stall: the peak of the final quarter under a tenth of ω_target, and only under it.
+        r.omega_max = 0.09 * p.omega_target;
+        assert!(predicates(&r, &p, &th).stalled);
+        r.omega_max = th.stall_speed_fraction * p.omega_target;
+        assert!(!predicates(&r, &p, &th).stalled);
+        (r.omega_min, r.omega_max) = (24.8, 25.3);
         // A steep slope on a wide swing: the trend (0.3 × 2) is under half of 2 rad/s.
         (r.omega_slope, r.omega_min, r.omega_max) = (0.3, 24.0, 26.0);
         assert!(!predicates(&r, &p, &th).transient);
