@@ -255,18 +255,19 @@ mod tests {
         }
     }
 
+    /// The shipped baseline and an empty record of it, for predicates on constructed values.
+    fn baseline_record() -> (Params, SummaryRecord) {
+        let file: serde_json::Value =
+            serde_json::from_str(include_str!("../../scenarios/baseline.json")).unwrap();
+        let p: Params = serde_json::from_value(file["base"].clone()).unwrap();
+        let r = SummaryRecord::from_totals(&p, Precision::F64, &RunTotals::default());
+        (p, r)
+    }
+
     #[test]
     fn the_trend_is_the_slope_over_the_final_quarter() {
-        let p: Params = serde_json::from_value(
-            serde_json::from_str::<serde_json::Value>(include_str!(
-                "../../scenarios/baseline.json"
-            ))
-            .unwrap()["base"]
-                .clone(),
-        )
-        .unwrap();
+        let (p, mut r) = baseline_record();
         let th = RegimeThresholds::default();
-        let mut r = SummaryRecord::from_totals(&p, Precision::F64, &RunTotals::default());
         (r.omega_mean, r.omega_min, r.omega_max) = (25.0, 24.8, 25.3);
         r.t_wall_mean = p.t_min + 100.0;
         // t_end = 8 s: the final quarter is 2 s, so 0.2 rad/s² is a 0.4 rad/s trend, beyond
@@ -292,20 +293,12 @@ mod tests {
 
     #[test]
     fn collapse_holds_beyond_the_dark_share_or_within_the_wall_margin() {
-        let p: Params = serde_json::from_value(
-            serde_json::from_str::<serde_json::Value>(include_str!(
-                "../../scenarios/baseline.json"
-            ))
-            .unwrap()["base"]
-                .clone(),
-        )
-        .unwrap();
+        let (p, mut r) = baseline_record();
         // A wall margin of 5 °C (the default is 0), so that "within it" means something.
         let th = RegimeThresholds {
             collapse_wall_margin: 5.0,
             ..RegimeThresholds::default()
         };
-        let mut r = SummaryRecord::from_totals(&p, Precision::F64, &RunTotals::default());
         r.t_wall_mean = p.t_min + 2.0 * th.collapse_wall_margin + 1.0;
         // Exactly the threshold share is not "more than" it.
         r.dark_fraction = th.collapse_dark_fraction;
