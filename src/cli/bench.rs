@@ -7,7 +7,7 @@ use serde::Serialize;
 use super::args::{BenchArgs, GpuBench};
 use crate::backend::Backend;
 use crate::bench::{ops_per_instance_step, time_backend, BenchPoint};
-use crate::explore::limits::{human_bytes, memory_limit};
+use crate::explore::limits::memory_limit;
 use crate::gpu::GpuBackend;
 use crate::model::Scenario;
 use crate::report::bench_plot::draw_bench;
@@ -139,14 +139,8 @@ fn check_sizes(args: &BenchArgs) -> Result<()> {
             if n == 0 {
                 anyhow::bail!("{flag}: 0 instances; give counts of at least 1");
             }
-            let need = n as f64 * per;
-            if need > limit.bytes as f64 {
-                anyhow::bail!(
-                    "{flag}: {n} instances hold {} of parameters and records, more than the {} fre may use ({})",
-                    human_bytes(need.min(u64::MAX as f64) as u64),
-                    human_bytes(limit.bytes),
-                    limit.source
-                );
+            if let Some(why) = limit.exceeded_by(n as f64 * per) {
+                anyhow::bail!("{flag}: {n} instances hold parameters and records of {why}");
             }
         }
     }

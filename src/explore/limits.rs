@@ -27,6 +27,21 @@ pub struct MemoryLimit {
     pub source: String,
 }
 
+impl MemoryLimit {
+    /// `None` when `bytes` fit; else why not: "6.0 TiB, more than the 11.3 GiB fre may use
+    /// (half of the 22.6 GiB available; …)", for the caller to put after what needs them.
+    pub fn exceeded_by(&self, bytes: f64) -> Option<String> {
+        (bytes > self.bytes as f64).then(|| {
+            format!(
+                "{}, more than the {} fre may use ({})",
+                human_bytes(bytes.min(u64::MAX as f64) as u64),
+                human_bytes(self.bytes),
+                self.source
+            )
+        })
+    }
+}
+
 /// The memory a study may use: [`MEMORY_LIMIT_VAR`] when set, else half of the memory this
 /// machine has available now (`/proc/meminfo`), else 4 GiB. Err names the variable and why
 /// its value is not a size.

@@ -34,7 +34,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use super::limits::{human_bytes, memory_limit, BYTES_PER_INSTANCE, MAX_AXIS_VALUES};
+use super::limits::{memory_limit, BYTES_PER_INSTANCE, MAX_AXIS_VALUES};
 use crate::model::validate::validate;
 use crate::model::{Params, Regime, Scenario};
 
@@ -276,7 +276,8 @@ fn check_size(origin: &str, axes: &[Axis]) -> Result<(), SweepError> {
         message,
     })?;
     let need = points * BYTES_PER_INSTANCE as f64;
-    if need > limit.bytes as f64 || points > usize::MAX as f64 {
+    // Beyond usize::MAX points the need exceeds any u64 limit, so this check covers that too.
+    if let Some(why) = limit.exceeded_by(need) {
         let shape = axes
             .iter()
             .map(|a| format!("{} × {}", a.param, a.values.len()))
@@ -286,10 +287,7 @@ fn check_size(origin: &str, axes: &[Axis]) -> Result<(), SweepError> {
             origin: origin.to_string(),
             message: format!(
                 "the grid {shape} has {points:.4e} points; a sweep keeps {BYTES_PER_INSTANCE} \
-                 bytes per point, {} in all, more than the {} it may use ({})",
-                human_bytes(need.min(u64::MAX as f64) as u64),
-                human_bytes(limit.bytes),
-                limit.source
+                 bytes per point, {why}"
             ),
         });
     }
