@@ -159,19 +159,30 @@ fn fre_sweep(name: &str, scenario: &str) -> Outcome {
 }
 
 fn fre_sweep_with(name: &str, scenario: &str, extra: &[&str]) -> Outcome {
-    let work = std::env::temp_dir().join(format!("fre-bad-sweep-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&work);
-    std::fs::create_dir_all(&work).unwrap();
+    let work = scratch(&format!("sweep-{name}"));
     let path = work.join("scenario.json");
     std::fs::write(&path, scenario).unwrap();
+    let mut args = vec!["sweep", path.to_str().unwrap(), "--quiet"];
+    args.extend(extra);
+    fre_out(&work, &args, &[])
+}
+
+/// A fresh scratch folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let work = std::env::temp_dir().join(format!("fre-bad-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    std::fs::create_dir_all(&work).unwrap();
+    work
+}
+
+/// Runs `fre <args…> --out <work>/out` with the environment `env` added.
+fn fre_out(work: &Path, args: &[&str], env: &[(&str, &str)]) -> Outcome {
     let out_dir = work.join("out");
     let output = Command::new(env!("CARGO_BIN_EXE_fre"))
-        .arg("sweep")
-        .arg(&path)
-        .arg("--quiet")
+        .args(args)
         .arg("--out")
         .arg(&out_dir)
-        .args(extra)
+        .envs(env.iter().copied())
         .output()
         .expect("fre runs");
     Outcome {
@@ -309,23 +320,12 @@ fn a_grid_beyond_the_memory_limit_is_named_with_its_size_and_the_limit() {
 
 /// `fre sweep` on a four-point grid with `FRE_MEMORY_LIMIT` set to `limit`.
 fn tiny_sweep_with_limit(name: &str, limit: &str) -> Outcome {
-    let work = std::env::temp_dir().join(format!("fre-limit-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&work);
-    std::fs::create_dir_all(&work).unwrap();
-    let out_dir = work.join("out");
-    let output = Command::new(env!("CARGO_BIN_EXE_fre"))
-        .arg("sweep")
-        .arg(repo_path("tests/scenarios/tiny_gains.json"))
-        .args(["--quiet", "--out"])
-        .arg(&out_dir)
-        .env("FRE_MEMORY_LIMIT", limit)
-        .output()
-        .expect("fre runs");
-    Outcome {
-        code: output.status.code(),
-        stderr: String::from_utf8_lossy(&output.stderr).into_owned(),
-        out_dir,
-    }
+    let scenario = repo_path("tests/scenarios/tiny_gains.json");
+    fre_out(
+        &scratch(&format!("limit-{name}")),
+        &["sweep", scenario.to_str().unwrap(), "--quiet"],
+        &[("FRE_MEMORY_LIMIT", limit)],
+    )
 }
 
 #[test]
@@ -343,20 +343,11 @@ fn a_bench_size_beyond_memory_or_of_zero_is_refused_before_any_work() {
         ("10000000000", "--sizes: 10000000000 instances hold"),
         ("0", "--sizes: 0 instances"),
     ] {
-        let work = std::env::temp_dir().join(format!("fre-bench-{}-{size}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&work);
-        std::fs::create_dir_all(&work).unwrap();
-        let out_dir = work.join("out");
-        let output = Command::new(env!("CARGO_BIN_EXE_fre"))
-            .args(["bench", "--gpu", "no", "--sizes", size, "--out"])
-            .arg(&out_dir)
-            .output()
-            .expect("fre runs");
-        let o = Outcome {
-            code: output.status.code(),
-            stderr: String::from_utf8_lossy(&output.stderr).into_owned(),
-            out_dir,
-        };
+        let o = fre_out(
+            &scratch(&format!("bench-{size}")),
+            &["bench", "--gpu", "no", "--sizes", size],
+            &[],
+        );
         assert_rejected(&o, &[needle]);
     }
 }
