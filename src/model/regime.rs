@@ -292,6 +292,29 @@ mod tests {
     }
 
     #[test]
+    fn the_band_and_the_swing_hold_only_beyond_their_thresholds() {
+        let (p, mut r) = baseline_record();
+        let th = RegimeThresholds::default();
+        r.t_wall_mean = p.t_min + 100.0;
+        (r.omega_slope, r.omega_min) = (0.0, 24.0);
+        r.omega_max = r.omega_min + th.oscillation_p2p;
+        for mean in [
+            p.omega_target + th.speed_band,
+            p.omega_target - th.speed_band,
+        ] {
+            r.omega_mean = mean;
+            let q = predicates(&r, &p, &th);
+            assert!(!q.above_band && !q.below_band && !q.oscillating, "{q:?}");
+        }
+        r.omega_max += 1e-6;
+        r.omega_mean = p.omega_target + th.speed_band + 1e-9;
+        let q = predicates(&r, &p, &th);
+        assert!(q.above_band && q.oscillating, "{q:?}");
+        r.omega_mean = p.omega_target - th.speed_band - 1e-9;
+        assert!(predicates(&r, &p, &th).below_band);
+    }
+
+    #[test]
     fn collapse_holds_beyond_the_dark_share_or_within_the_wall_margin() {
         let (p, mut r) = baseline_record();
         // A wall margin of 5 °C (the default is 0), so that "within it" means something.
