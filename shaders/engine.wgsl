@@ -2,130 +2,20 @@
 //
 // A transcription of `step` in src/model/engine.rs: the same passes over the chambers, the same
 // operations in the same order, the CPU's lane masks written here as plain `if`s. Keep the two
-// in step. The structs mirror src/gpu/layout.rs; tests/gpu_layout.rs checks every offset.
+// in step. The structs come from src/gpu/layout.rs; tests/gpu_layout.rs checks every offset.
 //
 // One dispatch advances every instance of a chunk by at most `chunk.step_count` steps, with the
 // state and the sums kept in registers across those steps and in storage between dispatches.
 // The CPU sums with Kahan compensation; this kernel with block partials (see SplitSum): the
 // two round differently, both within a few ulps of the exact sums.
 
-struct Params {
-    delta_theta: f32,
-    two_pi: f32,
-    theta_pw: f32,
-    inv_theta_pw: f32,
-    a_vane_r_rotor: f32,
-    eta_th_over_v_ch: f32,
-    t_source: f32,
-    t_amb: f32,
-    t_inj: f32,
-    t_min: f32,
-    m_inj: f32,
-    k_cw: f32,
-    k_cool: f32,
-    k_input: f32,
-    p_max: f32,
-    c_water: f32,
-    h_vap: f32,
-    k_drag: f32,
-    k_bearing: f32,
-    tau0: f32,
-    k_load: f32,
-    tau_em_max: f32,
-    kp: f32,
-    kd: f32,
-    kw: f32,
-    tau_target: f32,
-    omega_target: f32,
-    tau_coil_max: f32,
-    deriv_alpha: f32,
-    dt: f32,
-    inv_dt: f32,
-    half_dt: f32,
-    inv_n_chambers: f32,
-    dt_over_c_wall: f32,
-    dt_over_c_core: f32,
-    dt_over_inertia: f32,
-    slope_eps_dt: f32,
-    proportional_eps: f32,
-    flags: u32,
-    n_chambers: u32,
-    n_steps: u32,
-    window1_start: u32,
-    window2_start: u32,
-    final_quarter_start: u32,
-    _pad: array<u32, 4>,
-}
-
-struct State {
-    step: u32,
-    status: u32,
-    failed_step: u32,
-    theta: f32,
-    revolutions: f32,
-    omega: f32,
-    t_core: f32,
-    tau_base_prev: f32,
-    deriv_prev: f32,
-    _pad: array<u32, 3>,
-    t_wall: array<f32, MAX_CHAMBERS>,
-    tau_th_prev: array<f32, MAX_CHAMBERS>,
-}
-
-// A running sum kept as the total of completed blocks of FOLD_STEPS steps plus the partial sum
-// of the current block. (A SplitSum sum does not survive here: Mesa's NIR optimiser treats
-// float algebra as inexact and folds (t − s) − y to zero; block partials need no exact
-// rounding to keep f32 sums accurate over 10^5+ steps.)
-struct SplitSum {
-    total: f32,
-    partial: f32,
-}
-
-struct Accum {
-    e_th: SplitSum,
-    e_em: SplitSum,
-    e_fr: SplitSum,
-    e_load: SplitSum,
-    e_th_window: array<SplitSum, 3>,
-    e_em_window: array<SplitSum, 3>,
-    heat_input: SplitSum,
-    heat_cool: SplitSum,
-    heat_inj: SplitSum,
-    fq_speed_err_sq: SplitSum,
-    fq_omega_sum: SplitSum,
-    fq_omega_moment: SplitSum,
-    fq_wall_sum: SplitSum,
-    fq_tau_th_sum: SplitSum,
-    fq_e_load: SplitSum,
-    fq_e_input: SplitSum,
-    fq_omega_min: f32,
-    fq_omega_max: f32,
-    fq_wall_min: f32,
-    fq_tau_th_min: f32,
-    fq_tau_th_max: f32,
-    omega_peak: f32,
-    t_core_min: f32,
-    fq_steps: u32,
-    fq_in_arc: u32,
-    fq_dark: u32,
-    fq_em_saturated: u32,
-    omega_clamp_steps: u32,
-    fq_omega_start: f32,
-    late_speed_dev_max: f32,
-    _pad: array<u32, 2>,
-    e_coil: array<SplitSum, MAX_CHAMBERS>,
-}
-
-struct Chunk {
-    first_step: u32,
-    step_count: u32,
-    instance_count: u32,
-    _pad: u32,
-}
-
-// MAX_CHAMBERS, WORKGROUP_SIZE and the FLAG_* and STATUS_* constants are not declared here:
-// the host prepends them from its own definitions (gpu::layout::wgsl_prelude), so each is
-// written once.
+// The structs (Params, State, SplitSum, Accum, Chunk), `fold_all`, MAX_CHAMBERS, WINDOWS,
+// WORKGROUP_SIZE and the FLAG_* and STATUS_* constants are not declared here: the host
+// generates them from its own definitions (gpu::layout::wgsl_prelude) and prepends them, so
+// each is written once. A SplitSum is a running sum kept as the total of completed blocks of
+// FOLD_STEPS steps plus the partial sum of the current block. (A compensated sum does not
+// survive here: Mesa's NIR optimiser treats float algebra as inexact and folds (t − s) − y to
+// zero; block partials need no exact rounding to keep f32 sums accurate over 10^5+ steps.)
 
 @group(0) @binding(0) var<storage, read> params: array<Params>;
 @group(0) @binding(1) var<storage, read_write> states: array<State>;
@@ -142,32 +32,6 @@ fn sum_add(k: SplitSum, x: f32) -> SplitSum {
 
 fn fold(k: SplitSum) -> SplitSum {
     return SplitSum(k.total + k.partial, 0.0);
-}
-
-// Moves every block partial into its total; at fixed steps, so that the chunking of dispatches
-// cannot change a bit.
-fn fold_all(a: ptr<function, Accum>, n: u32) {
-    (*a).e_th = fold((*a).e_th);
-    (*a).e_em = fold((*a).e_em);
-    (*a).e_fr = fold((*a).e_fr);
-    (*a).e_load = fold((*a).e_load);
-    for (var w = 0u; w < 3u; w++) {
-        (*a).e_th_window[w] = fold((*a).e_th_window[w]);
-        (*a).e_em_window[w] = fold((*a).e_em_window[w]);
-    }
-    (*a).heat_input = fold((*a).heat_input);
-    (*a).heat_cool = fold((*a).heat_cool);
-    (*a).heat_inj = fold((*a).heat_inj);
-    (*a).fq_speed_err_sq = fold((*a).fq_speed_err_sq);
-    (*a).fq_omega_sum = fold((*a).fq_omega_sum);
-    (*a).fq_omega_moment = fold((*a).fq_omega_moment);
-    (*a).fq_wall_sum = fold((*a).fq_wall_sum);
-    (*a).fq_tau_th_sum = fold((*a).fq_tau_th_sum);
-    (*a).fq_e_load = fold((*a).fq_e_load);
-    (*a).fq_e_input = fold((*a).fq_e_input);
-    for (var i = 0u; i < n; i++) {
-        (*a).e_coil[i] = fold((*a).e_coil[i]);
-    }
 }
 
 // WGSL has no isfinite(); test the exponent bits, which no compiler may assume away.

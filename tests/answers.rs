@@ -578,7 +578,7 @@ fn the_settled_efficiency_stays_within_0_and_1_where_eq_37_does_not() {
 fn the_late_speed_deviation_is_the_max_over_the_trace_from_5t_8() {
     let p = baseline();
     let trace = simulate_traced(&p, Precision::F64, 1);
-    let from = fre::model::engine::window_start(p.n_steps(), 5, 8) as f64 * p.dt;
+    let from = fre::model::coefficients::window_start(p.n_steps(), 5, 8) as f64 * p.dt;
     let by_trace = trace
         .samples
         .iter()

@@ -1,15 +1,18 @@
-//! The shader and its Rust mirrors agree: naga parses and validates the shader as compiled (the
+//! The shader and its Rust structs agree: naga parses and validates the shader as compiled (the
 //! host's generated prelude and `shaders/engine.wgsl`), every struct that crosses to the GPU has
-//! the same size and field offsets on both sides, and the shared constants have the host's
-//! values and are declared in the prelude only.
+//! the same size and field offsets on both sides (WGSL's layout rules equal `repr(C)` for the
+//! generated members), and the shared constants and structs have the host's values and are
+//! declared in the prelude only.
 
 use std::mem::size_of;
 
 use fre::gpu::engine::{engine_source, ENGINE_WGSL};
 use fre::gpu::layout::{
-    wgsl_prelude, GpuAccum, GpuChunk, GpuParams, GpuState, SplitSum, SHARED_CONSTANTS,
+    wgsl_prelude, GpuAccum, GpuChunk, GpuParams, GpuState, GpuStruct, SplitSum, SHARED_CONSTANTS,
 };
 use fre::gpu::WORKGROUP_SIZE;
+use fre::model::accumulators::{Kind, ACCUMULATORS};
+use fre::model::coefficients::COEFFICIENT_NAMES;
 
 fn module() -> naga::Module {
     let source = engine_source();
@@ -24,17 +27,14 @@ fn module() -> naga::Module {
     module
 }
 
-fn assert_struct(
-    module: &naga::Module,
-    name: &str,
-    rust_size: usize,
-    rust_fields: &[(&str, usize)],
-) {
+/// The WGSL struct `S::WGSL_NAME` has the members, offsets and size of the Rust struct `S`.
+fn assert_struct<S: GpuStruct>(module: &naga::Module) {
+    let name = S::WGSL_NAME;
     let ty = module
         .types
         .iter()
         .find(|(_, t)| t.name.as_deref() == Some(name))
-        .unwrap_or_else(|| panic!("struct {name} not in engine.wgsl"))
+        .unwrap_or_else(|| panic!("struct {name} not in the shader"))
         .1;
     let naga::TypeInner::Struct { members, span } = &ty.inner else {
         panic!("{name} is not a struct");
@@ -43,34 +43,53 @@ fn assert_struct(
         .iter()
         .map(|m| (m.name.as_deref().unwrap_or("?"), m.offset as usize))
         .collect();
+    let fields = S::fields();
+    let rust: Vec<(&str, usize)> = fields.iter().map(|f| (f.name.as_str(), f.offset)).collect();
     assert_eq!(
-        wgsl, rust_fields,
+        wgsl, rust,
         "{name}: fields and offsets differ between WGSL and Rust"
     );
     assert_eq!(
-        *span as usize, rust_size,
-        "{name}: WGSL size {span} vs Rust size_of {rust_size}"
+        *span as usize,
+        size_of::<S>(),
+        "{name}: WGSL size {span} vs Rust size_of {}",
+        size_of::<S>()
+    );
+    let declaration = format!("struct {name} {{");
+    assert!(wgsl_prelude().contains(&declaration), "{name}");
+    assert!(
+        !ENGINE_WGSL.contains(&declaration),
+        "engine.wgsl declares {name} itself: it must come from the prelude"
     );
 }
 
 #[test]
-fn shader_validates_and_its_structs_match_the_rust_mirrors() {
+fn shader_validates_and_its_structs_match_the_rust_structs() {
     let m = module();
-    assert_struct(
-        &m,
-        "Params",
-        size_of::<GpuParams>(),
-        GpuParams::FIELD_OFFSETS,
-    );
-    assert_struct(&m, "State", size_of::<GpuState>(), GpuState::FIELD_OFFSETS);
-    assert_struct(
-        &m,
-        "SplitSum",
-        size_of::<SplitSum>(),
-        SplitSum::FIELD_OFFSETS,
-    );
-    assert_struct(&m, "Accum", size_of::<GpuAccum>(), GpuAccum::FIELD_OFFSETS);
-    assert_struct(&m, "Chunk", size_of::<GpuChunk>(), GpuChunk::FIELD_OFFSETS);
+    assert_struct::<GpuParams>(&m);
+    assert_struct::<GpuState>(&m);
+    assert_struct::<SplitSum>(&m);
+    assert_struct::<GpuAccum>(&m);
+    assert_struct::<GpuChunk>(&m);
+}
+
+#[test]
+fn params_hold_every_coefficient_and_accum_every_row_of_the_table() {
+    let params: Vec<String> = GpuParams::fields().into_iter().map(|f| f.name).collect();
+    assert_eq!(&params[..COEFFICIENT_NAMES.len()], COEFFICIENT_NAMES);
+    let accum: Vec<String> = GpuAccum::fields().into_iter().map(|f| f.name).collect();
+    let rows: Vec<&str> = ACCUMULATORS.iter().map(|r| r.name).collect();
+    assert_eq!(accum, rows);
+    // The fold moves every sum row, and only those.
+    let prelude = wgsl_prelude();
+    let fold = &prelude[prelude.find("fn fold_all").expect("fold_all")..];
+    let fold = &fold[..fold.find("\n}\n").unwrap()];
+    for row in ACCUMULATORS {
+        let folded = fold.contains(&format!("(*a).{} = fold(", row.name))
+            || fold.contains(&format!("(*a).{}[", row.name));
+        assert_eq!(folded, row.kind.is_sum(), "{}", row.name);
+    }
+    assert!(ACCUMULATORS.iter().any(|r| r.kind == Kind::PerChamber));
 }
 
 #[test]

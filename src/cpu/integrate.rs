@@ -2,7 +2,8 @@
 //! stops each lane whose state goes non-finite (its record is taken at that step, the other
 //! lanes go on), and hands start-of-step samples to an observer.
 
-use crate::model::engine::{step, Accumulators, Coeffs, Scratch, State, StepTorques};
+use crate::model::accumulators::Accumulators;
+use crate::model::engine::{step, Coeffs, Scratch, State, StepTorques};
 use crate::model::lanes::Lanes;
 use crate::model::record::RunTotals;
 use crate::model::{Params, Real, SummaryRecord};

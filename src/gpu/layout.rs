@@ -1,25 +1,122 @@
-//! The structs that cross to the shader, as `#[repr(C)]` + `bytemuck::Pod` mirrors of the
-//! declarations in `shaders/engine.wgsl`. This file is their one Rust definition; a test
-//! (`tests/gpu_layout.rs`) reflects the shader with naga and checks every size and field offset
-//! against these, so a field added on one side only fails the tests.
+//! The structs that cross to the shader, as `#[repr(C)]` + `bytemuck::Pod` structs, and the
+//! WGSL declarations of the same structs and constants, generated from them
+//! ([`wgsl_prelude`], prepended to `shaders/engine.wgsl`, which holds the step alone). Each
+//! struct is written once, here, by [`gpu_struct!`]; the coefficients come from
+//! `model::coefficients` and the sums from `model::accumulators`' table.
 //!
 //! All members are 4-byte scalars (f32/u32) or arrays and structs of them, so WGSL's storage
-//! layout (alignment 4, no implicit padding) equals `repr(C)`; explicit `_pad` fields round the
-//! structs to 16-byte multiples, which keeps array strides the same under any layout rule.
+//! layout (alignment 4, no implicit padding) equals `repr(C)`; a test (`tests/gpu_layout.rs`)
+//! reflects the compiled shader with naga and checks every size and field offset against the
+//! Rust structs, so a member whose WGSL layout differs (a vec3, a bool) fails the tests.
 
 use bytemuck::{Pod, Zeroable};
 
-use crate::model::engine::{window_start, PROPORTIONAL_EPS, SLOPE_WEIGHT_EPS};
-use crate::model::params::{Distribution, Injection, Params, MAX_CHAMBERS};
-use crate::model::record::RunTotals;
+use crate::model::accumulators::{
+    initial_value, kind, with_accumulator_table, Accumulated, Kind, RowKind, ACCUMULATORS, WINDOWS,
+};
+use crate::model::coefficients::{
+    Coefficients, Switches, Windows, COEFFICIENT_COUNT, COEFFICIENT_NAMES,
+};
+use crate::model::params::{Params, MAX_CHAMBERS};
 
-/// Lists a struct's fields with their offsets, for the layout test.
-macro_rules! field_offsets {
-    ($ty:ty { $($field:ident),* $(,)? }) => {
-        impl $ty {
-            /// (name, byte offset) of every field, in declaration order.
-            pub const FIELD_OFFSETS: &'static [(&'static str, usize)] =
-                &[$((stringify!($field), std::mem::offset_of!($ty, $field))),*];
+/// A WGSL type a Rust GPU field maps to.
+pub trait WgslType {
+    /// The type as WGSL writes it.
+    fn wgsl() -> String;
+}
+
+impl WgslType for f32 {
+    fn wgsl() -> String {
+        "f32".into()
+    }
+}
+
+impl WgslType for u32 {
+    fn wgsl() -> String {
+        "u32".into()
+    }
+}
+
+impl<T: WgslType, const N: usize> WgslType for [T; N] {
+    fn wgsl() -> String {
+        format!("array<{}, {N}>", T::wgsl())
+    }
+}
+
+/// One member of a GPU struct as WGSL sees it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct GpuField {
+    pub name: String,
+    pub wgsl_type: String,
+    /// Byte offset in the Rust struct.
+    pub offset: usize,
+}
+
+/// A struct shared with the shader.
+pub trait GpuStruct: Pod {
+    /// Its name in WGSL.
+    const WGSL_NAME: &'static str;
+    /// Its members in order, flattened where a Rust array stands for named WGSL members.
+    fn fields() -> Vec<GpuField>;
+
+    /// The WGSL declaration.
+    fn wgsl_declaration() -> String {
+        let mut out = format!("struct {} {{\n", Self::WGSL_NAME);
+        for f in Self::fields() {
+            out.push_str(&format!("    {}: {},\n", f.name, f.wgsl_type));
+        }
+        out.push_str("}\n");
+        out
+    }
+}
+
+/// Declares a `#[repr(C)]` Pod struct and its [`GpuStruct`] description. A field written
+/// `name: [f32; N] as NAMES` is one WGSL f32 member per entry of `NAMES`.
+macro_rules! gpu_struct {
+    (
+        $(#[$meta:meta])*
+        pub struct $rust:ident as $wgsl:literal {
+            $($(#[$fmeta:meta])* $field:ident: $ty:ty $(as $names:expr)?,)*
+        }
+    ) => {
+        $(#[$meta])*
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, Pod, Zeroable)]
+        pub struct $rust {
+            $($(#[$fmeta])* pub $field: $ty,)*
+        }
+
+        impl WgslType for $rust {
+            fn wgsl() -> String {
+                $wgsl.into()
+            }
+        }
+
+        impl GpuStruct for $rust {
+            const WGSL_NAME: &'static str = $wgsl;
+            fn fields() -> Vec<GpuField> {
+                let mut fields = Vec::new();
+                $(gpu_struct!(
+                    @field fields, std::mem::offset_of!($rust, $field), $field, $ty $(, $names)?
+                );)*
+                fields
+            }
+        }
+    };
+    (@field $out:ident, $offset:expr, $field:ident, $ty:ty) => {
+        $out.push(GpuField {
+            name: stringify!($field).into(),
+            wgsl_type: <$ty as WgslType>::wgsl(),
+            offset: $offset,
+        });
+    };
+    (@field $out:ident, $offset:expr, $field:ident, $ty:ty, $names:expr) => {
+        for (i, name) in $names.iter().enumerate() {
+            $out.push(GpuField {
+                name: name.to_string(),
+                wgsl_type: f32::wgsl(),
+                offset: $offset + 4 * i,
+            });
         }
     };
 }
@@ -50,8 +147,9 @@ const _: () = assert!(
 );
 
 /// The constants the shader shares with the host: [`wgsl_prelude`] declares them for WGSL.
-pub const SHARED_CONSTANTS: [(&str, u32); 8] = [
+pub const SHARED_CONSTANTS: [(&str, u32); 9] = [
     ("MAX_CHAMBERS", MAX_CHAMBERS as u32),
+    ("WINDOWS", WINDOWS as u32),
     ("WORKGROUP_SIZE", super::engine::WORKGROUP_SIZE),
     ("FLAG_PER_EVENT", FLAG_PER_EVENT),
     ("FLAG_SLOPE", FLAG_SLOPE),
@@ -61,217 +159,73 @@ pub const SHARED_CONSTANTS: [(&str, u32); 8] = [
     ("STATUS_NON_FINITE", STATUS_NON_FINITE),
 ];
 
-/// [`SHARED_CONSTANTS`] as WGSL declarations. They are prepended to `shaders/engine.wgsl`,
-/// which declares none of them, so each is written once: in Rust.
-pub fn wgsl_prelude() -> String {
-    let mut out = String::from("// Generated by fre (gpu::layout::wgsl_prelude).\n");
-    for (name, value) in SHARED_CONSTANTS {
-        out.push_str(&format!("const {name}: u32 = {value}u;\n"));
+/// Words of padding that round `GpuParams` up to a 16-byte multiple (1 to 4).
+const PARAMS_PAD_WORDS: usize = 4 - (COEFFICIENT_COUNT + 6) % 4;
+
+gpu_struct! {
+    /// One instance's parameters: the same coefficients, rounded once from f64, as the CPU's
+    /// `Coeffs`.
+    pub struct GpuParams as "Params" {
+        /// The coefficients in `COEFFICIENT_NAMES` order, one named WGSL member each.
+        k: [f32; COEFFICIENT_COUNT] as COEFFICIENT_NAMES,
+        flags: u32,
+        n_chambers: u32,
+        n_steps: u32,
+        window1_start: u32,
+        window2_start: u32,
+        final_quarter_start: u32,
+        _pad: [u32; PARAMS_PAD_WORDS],
     }
-    out
 }
-
-/// One instance's parameters: the same values, rounded once from f64, as the CPU's `Coeffs`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuParams {
-    pub delta_theta: f32,
-    pub two_pi: f32,
-    pub theta_pw: f32,
-    pub inv_theta_pw: f32,
-    pub a_vane_r_rotor: f32,
-    pub eta_th_over_v_ch: f32,
-    pub t_source: f32,
-    pub t_amb: f32,
-    pub t_inj: f32,
-    pub t_min: f32,
-    pub m_inj: f32,
-    pub k_cw: f32,
-    pub k_cool: f32,
-    pub k_input: f32,
-    pub p_max: f32,
-    pub c_water: f32,
-    pub h_vap: f32,
-    pub k_drag: f32,
-    pub k_bearing: f32,
-    pub tau0: f32,
-    pub k_load: f32,
-    pub tau_em_max: f32,
-    pub kp: f32,
-    pub kd: f32,
-    pub kw: f32,
-    pub tau_target: f32,
-    pub omega_target: f32,
-    /// +∞ when there is no per-coil cap.
-    pub tau_coil_max: f32,
-    pub deriv_alpha: f32,
-    pub dt: f32,
-    pub inv_dt: f32,
-    pub half_dt: f32,
-    pub inv_n_chambers: f32,
-    pub dt_over_c_wall: f32,
-    pub dt_over_c_core: f32,
-    pub dt_over_inertia: f32,
-    pub slope_eps_dt: f32,
-    pub proportional_eps: f32,
-    pub flags: u32,
-    pub n_chambers: u32,
-    pub n_steps: u32,
-    pub window1_start: u32,
-    pub window2_start: u32,
-    pub final_quarter_start: u32,
-    /// Padding to 48 words (192 bytes).
-    pub _pad: [u32; 4],
-}
-
-field_offsets!(GpuParams {
-    delta_theta,
-    two_pi,
-    theta_pw,
-    inv_theta_pw,
-    a_vane_r_rotor,
-    eta_th_over_v_ch,
-    t_source,
-    t_amb,
-    t_inj,
-    t_min,
-    m_inj,
-    k_cw,
-    k_cool,
-    k_input,
-    p_max,
-    c_water,
-    h_vap,
-    k_drag,
-    k_bearing,
-    tau0,
-    k_load,
-    tau_em_max,
-    kp,
-    kd,
-    kw,
-    tau_target,
-    omega_target,
-    tau_coil_max,
-    deriv_alpha,
-    dt,
-    inv_dt,
-    half_dt,
-    inv_n_chambers,
-    dt_over_c_wall,
-    dt_over_c_core,
-    dt_over_inertia,
-    slope_eps_dt,
-    proportional_eps,
-    flags,
-    n_chambers,
-    n_steps,
-    window1_start,
-    window2_start,
-    final_quarter_start,
-    _pad,
-});
 
 impl GpuParams {
-    /// Rounds `p` to f32 exactly as the CPU's `Coeffs::new` does (same f64 expressions).
+    /// The coefficients of `p` cast to f32 (the CPU-f32 lanes round the same f64 values), the
+    /// switches as flag bits.
     pub fn new(p: &Params) -> Self {
-        let f = |x: f64| x as f32;
-        let n = p.n_steps();
+        let switches = Switches::of(p);
         let mut flags = 0;
-        if p.injection == Injection::PerEvent {
+        if switches.per_event_injection {
             flags |= FLAG_PER_EVENT;
         }
-        if p.distribution == Distribution::Slope {
+        if switches.slope_distribution {
             flags |= FLAG_SLOPE;
         }
-        if p.tau_coil_max.is_some() {
+        if switches.has_coil_cap {
             flags |= FLAG_COIL_CAP;
         }
+        let n = p.n_steps();
+        let w = Windows::of(n);
         GpuParams {
-            delta_theta: f(std::f64::consts::TAU / p.n_chambers as f64),
-            two_pi: f(std::f64::consts::TAU),
-            theta_pw: f(p.theta_pw()),
-            inv_theta_pw: f(1.0 / p.theta_pw()),
-            a_vane_r_rotor: f(p.a_vane * p.r_rotor),
-            eta_th_over_v_ch: f(p.eta_th / p.v_ch),
-            t_source: f(p.t_source),
-            t_amb: f(p.t_amb),
-            t_inj: f(p.t_inj),
-            t_min: f(p.t_min),
-            m_inj: f(p.m_inj),
-            k_cw: f(p.k_cw),
-            k_cool: f(p.k_cool),
-            k_input: f(p.k_input),
-            p_max: f(p.p_max),
-            c_water: f(p.c_water),
-            h_vap: f(p.h_vap),
-            k_drag: f(p.k_drag),
-            k_bearing: f(p.k_bearing),
-            tau0: f(p.tau0),
-            k_load: f(p.k_load),
-            tau_em_max: f(p.tau_em_max),
-            kp: f(p.kp),
-            kd: f(p.kd),
-            kw: f(p.kw),
-            tau_target: f(p.tau_target),
-            omega_target: f(p.omega_target),
-            tau_coil_max: f(p.tau_coil_max.unwrap_or(f64::INFINITY)),
-            deriv_alpha: f(p.dt / (p.kd_filter_tau + p.dt)),
-            dt: f(p.dt),
-            inv_dt: f(1.0 / p.dt),
-            half_dt: f(0.5 * p.dt),
-            inv_n_chambers: f(1.0 / p.n_chambers as f64),
-            dt_over_c_wall: f(p.dt / p.c_wall),
-            dt_over_c_core: f(p.dt / p.c_core),
-            dt_over_inertia: f(p.dt / p.inertia),
-            slope_eps_dt: f(SLOPE_WEIGHT_EPS * p.dt),
-            proportional_eps: f(PROPORTIONAL_EPS),
+            k: Coefficients::of(p).map(|x| x as f32).to_array(),
             flags,
             n_chambers: p.n_chambers,
             n_steps: n,
-            window1_start: window_start(n, 1, 4),
-            window2_start: window_start(n, 5, 8),
-            final_quarter_start: window_start(n, 3, 4),
-            _pad: [0; 4],
+            window1_start: w.window1_start,
+            window2_start: w.window2_start,
+            final_quarter_start: w.final_quarter_start,
+            _pad: [0; PARAMS_PAD_WORDS],
         }
     }
 }
 
-/// One instance's state between dispatches.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuState {
-    /// Index of the next step.
-    pub step: u32,
-    /// `STATUS_RUNNING`, `STATUS_DONE` or `STATUS_NON_FINITE`.
-    pub status: u32,
-    pub failed_step: u32,
-    pub theta: f32,
-    pub revolutions: f32,
-    pub omega: f32,
-    pub t_core: f32,
-    pub tau_base_prev: f32,
-    pub deriv_prev: f32,
-    /// Padding to a 16-byte boundary before the arrays.
-    pub _pad: [u32; 3],
-    pub t_wall: [f32; MAX_CHAMBERS],
-    pub tau_th_prev: [f32; MAX_CHAMBERS],
+gpu_struct! {
+    /// One instance's state between dispatches.
+    pub struct GpuState as "State" {
+        /// Index of the next step.
+        step: u32,
+        /// `STATUS_RUNNING`, `STATUS_DONE` or `STATUS_NON_FINITE`.
+        status: u32,
+        failed_step: u32,
+        theta: f32,
+        revolutions: f32,
+        omega: f32,
+        t_core: f32,
+        tau_base_prev: f32,
+        deriv_prev: f32,
+        t_wall: [f32; MAX_CHAMBERS],
+        tau_th_prev: [f32; MAX_CHAMBERS],
+    }
 }
-
-field_offsets!(GpuState {
-    step,
-    status,
-    failed_step,
-    theta,
-    revolutions,
-    omega,
-    t_core,
-    tau_base_prev,
-    deriv_prev,
-    _pad,
-    t_wall,
-    tau_th_prev,
-});
 
 impl GpuState {
     pub fn initial(p: &Params) -> Self {
@@ -287,196 +241,169 @@ impl GpuState {
             t_core: p.t_core_initial() as f32,
             tau_base_prev: 0.0,
             deriv_prev: 0.0,
-            _pad: [0; 3],
             t_wall,
             tau_th_prev: [0.0; MAX_CHAMBERS],
         }
     }
 }
 
-/// A running sum as the total of completed blocks of steps plus the current block's partial
-/// (the shader's `SplitSum`, which says why it is not a SplitSum sum).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct SplitSum {
-    pub total: f32,
-    pub partial: f32,
+gpu_struct! {
+    /// A running sum as the total of completed blocks of steps plus the current block's partial
+    /// (see `sum_add` and `fold` in the shader for why not a compensated sum).
+    pub struct SplitSum as "SplitSum" {
+        total: f32,
+        partial: f32,
+    }
 }
 
-field_offsets!(SplitSum { total, partial });
+impl SplitSum {
+    const ZERO: SplitSum = SplitSum {
+        total: 0.0,
+        partial: 0.0,
+    };
 
-/// One instance's running sums and extremes: the GPU side of the summary record.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuAccum {
-    pub e_th: SplitSum,
-    pub e_em: SplitSum,
-    pub e_fr: SplitSum,
-    pub e_load: SplitSum,
-    pub e_th_window: [SplitSum; 3],
-    pub e_em_window: [SplitSum; 3],
-    pub heat_input: SplitSum,
-    pub heat_cool: SplitSum,
-    pub heat_inj: SplitSum,
-    pub fq_speed_err_sq: SplitSum,
-    pub fq_omega_sum: SplitSum,
-    pub fq_omega_moment: SplitSum,
-    pub fq_wall_sum: SplitSum,
-    pub fq_tau_th_sum: SplitSum,
-    pub fq_e_load: SplitSum,
-    pub fq_e_input: SplitSum,
-    pub fq_omega_min: f32,
-    pub fq_omega_max: f32,
-    pub fq_wall_min: f32,
-    pub fq_tau_th_min: f32,
-    pub fq_tau_th_max: f32,
-    pub omega_peak: f32,
-    pub t_core_min: f32,
-    pub fq_steps: u32,
-    pub fq_in_arc: u32,
-    pub fq_dark: u32,
-    pub fq_em_saturated: u32,
-    pub omega_clamp_steps: u32,
-    pub fq_omega_start: f32,
-    pub late_speed_dev_max: f32,
-    /// Padding to a 16-byte boundary before the coil sums.
-    pub _pad: [u32; 2],
-    pub e_coil: [SplitSum; MAX_CHAMBERS],
+    fn value(&self) -> f64 {
+        self.total as f64 + self.partial as f64
+    }
 }
 
-field_offsets!(GpuAccum {
-    e_th,
-    e_em,
-    e_fr,
-    e_load,
-    e_th_window,
-    e_em_window,
-    heat_input,
-    heat_cool,
-    heat_inj,
-    fq_speed_err_sq,
-    fq_omega_sum,
-    fq_omega_moment,
-    fq_wall_sum,
-    fq_tau_th_sum,
-    fq_e_load,
-    fq_e_input,
-    fq_omega_min,
-    fq_omega_max,
-    fq_wall_min,
-    fq_tau_th_min,
-    fq_tau_th_max,
-    omega_peak,
-    t_core_min,
-    fq_steps,
-    fq_in_arc,
-    fq_dark,
-    fq_em_saturated,
-    omega_clamp_steps,
-    fq_omega_start,
-    late_speed_dev_max,
-    _pad,
-    e_coil,
-});
+/// A kind's GPU type.
+pub trait GpuRow: RowKind {
+    type Gpu: Pod + WgslType;
+}
+
+macro_rules! gpu_rows {
+    ($($kind:ident: $gpu:ty;)*) => {$(
+        impl GpuRow for kind::$kind {
+            type Gpu = $gpu;
+        }
+    )*};
+}
+
+gpu_rows! {
+    sum: SplitSum;
+    windows: [SplitSum; WINDOWS];
+    per_chamber: [SplitSum; MAX_CHAMBERS];
+    min: f32;
+    max: f32;
+    first: f32;
+    count: u32;
+    steps: u32;
+}
+
+/// Expands the accumulator table into `GpuAccum`, its initial value and its totals.
+macro_rules! gpu_accumulators {
+    ($($(#[$meta:meta])* $name:ident: $kind:ident $(($($init:tt)*))?;)*) => {
+        gpu_struct! {
+            /// One instance's running sums and extremes: the GPU side of `Accumulators`.
+            pub struct GpuAccum as "Accum" {
+                $($(#[$meta])* $name: <kind::$kind as GpuRow>::Gpu,)*
+            }
+        }
+
+        impl GpuAccum {
+            /// The sums and extremes before the first step from `state`.
+            pub fn initial(state: &GpuState) -> Self {
+                GpuAccum {
+                    $($name: gpu_accumulators!(@init state, $kind $(($($init)*))?),)*
+                }
+            }
+
+            /// One instance's values, widened to f64; per-chamber rows keep `n_chambers`.
+            pub fn accumulated(&self, n_chambers: usize) -> Accumulated {
+                Accumulated {
+                    $($name: gpu_accumulators!(@wide self.$name, n_chambers, $kind $(($($init)*))?),)*
+                }
+            }
+        }
+    };
+    (@init $state:ident, sum) => { SplitSum::ZERO };
+    (@init $state:ident, windows) => { [SplitSum::ZERO; WINDOWS] };
+    (@init $state:ident, per_chamber) => { [SplitSum::ZERO; MAX_CHAMBERS] };
+    (@init $state:ident, count) => { 0 };
+    (@init $state:ident, steps) => { 0 };
+    (@init $state:ident, $other:ident $init:tt) => {
+        initial_value!($state, (|x: f64| x as f32), $init)
+    };
+    (@wide $e:expr, $n:ident, sum) => { $e.value() };
+    (@wide $e:expr, $n:ident, windows) => { $e.each_ref().map(SplitSum::value) };
+    (@wide $e:expr, $n:ident, per_chamber) => { $e[..$n].iter().map(SplitSum::value).collect() };
+    (@wide $e:expr, $n:ident, count) => { $e as u64 };
+    (@wide $e:expr, $n:ident, steps) => { $e };
+    (@wide $e:expr, $n:ident, $other:ident $init:tt) => { $e as f64 };
+}
+
+with_accumulator_table!(gpu_accumulators);
 
 impl GpuAccum {
-    pub fn initial(state: &GpuState) -> Self {
-        let z = SplitSum::default();
-        GpuAccum {
-            e_th: z,
-            e_em: z,
-            e_fr: z,
-            e_load: z,
-            e_th_window: [z; 3],
-            e_em_window: [z; 3],
-            heat_input: z,
-            heat_cool: z,
-            heat_inj: z,
-            fq_speed_err_sq: z,
-            fq_omega_sum: z,
-            fq_omega_moment: z,
-            fq_wall_sum: z,
-            fq_tau_th_sum: z,
-            fq_e_load: z,
-            fq_e_input: z,
-            fq_omega_min: f32::INFINITY,
-            fq_omega_max: f32::NEG_INFINITY,
-            fq_wall_min: f32::INFINITY,
-            fq_tau_th_min: f32::INFINITY,
-            fq_tau_th_max: f32::NEG_INFINITY,
-            omega_peak: state.omega,
-            t_core_min: state.t_core,
-            fq_steps: 0,
-            fq_in_arc: 0,
-            fq_dark: 0,
-            fq_em_saturated: 0,
-            omega_clamp_steps: 0,
-            fq_omega_start: 0.0,
-            late_speed_dev_max: 0.0,
-            _pad: [0; 2],
-            e_coil: [z; MAX_CHAMBERS],
-        }
-    }
-
     /// The totals of one instance, for `SummaryRecord::from_totals`.
-    pub fn totals(&self, state: &GpuState, n_chambers: usize) -> RunTotals {
-        let w = |x: f32| x as f64;
-        let k = |x: &SplitSum| x.total as f64 + x.partial as f64;
+    pub fn totals(&self, state: &GpuState, n_chambers: usize) -> crate::model::record::RunTotals {
         let failed_at = (state.status == STATUS_NON_FINITE).then_some(state.failed_step);
-        RunTotals {
+        crate::model::record::RunTotals {
             steps_run: failed_at.map_or(state.step, |s| s + 1),
             failed_at,
-            e_th: k(&self.e_th),
-            e_em: k(&self.e_em),
-            e_fr: k(&self.e_fr),
-            e_load: k(&self.e_load),
-            e_th_window: self.e_th_window.each_ref().map(k),
-            e_em_window: self.e_em_window.each_ref().map(k),
-            e_coil: self.e_coil[..n_chambers].iter().map(k).collect(),
-            heat_input: k(&self.heat_input),
-            heat_cool: k(&self.heat_cool),
-            heat_inj: k(&self.heat_inj),
-            fq_steps: self.fq_steps,
-            fq_speed_err_sq: k(&self.fq_speed_err_sq),
-            fq_omega_sum: k(&self.fq_omega_sum),
-            fq_omega_moment: k(&self.fq_omega_moment),
-            fq_omega_min: w(self.fq_omega_min),
-            fq_omega_max: w(self.fq_omega_max),
-            fq_wall_sum: k(&self.fq_wall_sum),
-            fq_wall_min: w(self.fq_wall_min),
-            fq_in_arc: self.fq_in_arc as u64,
-            fq_dark: self.fq_dark as u64,
-            fq_em_saturated: self.fq_em_saturated as u64,
-            fq_tau_th_sum: k(&self.fq_tau_th_sum),
-            fq_tau_th_min: w(self.fq_tau_th_min),
-            fq_tau_th_max: w(self.fq_tau_th_max),
-            fq_e_load: k(&self.fq_e_load),
-            fq_e_input: k(&self.fq_e_input),
-            fq_omega_start: w(self.fq_omega_start),
-            late_speed_dev_max: w(self.late_speed_dev_max),
-            omega_peak: w(self.omega_peak),
-            t_core_min: w(self.t_core_min),
-            omega_clamp_steps: self.omega_clamp_steps as u64,
-            omega: w(state.omega),
-            t_core: w(state.t_core),
-            t_wall: state.t_wall[..n_chambers].iter().map(|&t| w(t)).collect(),
+            acc: self.accumulated(n_chambers),
+            omega: state.omega as f64,
+            t_core: state.t_core as f64,
+            t_wall: state.t_wall[..n_chambers]
+                .iter()
+                .map(|&t| t as f64)
+                .collect(),
         }
     }
 }
 
-/// The uniform of one dispatch: which steps and how many instances it covers.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuChunk {
-    pub first_step: u32,
-    pub step_count: u32,
-    pub instance_count: u32,
-    pub _pad: u32,
+gpu_struct! {
+    /// The uniform of one dispatch: which steps and how many instances it covers.
+    pub struct GpuChunk as "Chunk" {
+        first_step: u32,
+        step_count: u32,
+        instance_count: u32,
+        _pad: u32,
+    }
 }
 
-field_offsets!(GpuChunk {
-    first_step,
-    step_count,
-    instance_count,
-    _pad
-});
+/// WGSL's `fold_all`: moves the block partial of every sum row of the accumulator table into
+/// its total (the shader calls it at fixed steps, so that the chunking of dispatches cannot
+/// change a bit).
+fn wgsl_fold_all() -> String {
+    let mut out = String::from("fn fold_all(a: ptr<function, Accum>, n: u32) {\n");
+    for row in ACCUMULATORS {
+        let name = row.name;
+        let line = match row.kind {
+            Kind::Sum => format!("    (*a).{name} = fold((*a).{name});\n"),
+            Kind::Windows => format!(
+                "    for (var w = 0u; w < WINDOWS; w++) {{ (*a).{name}[w] = fold((*a).{name}[w]); }}\n"
+            ),
+            Kind::PerChamber => format!(
+                "    for (var i = 0u; i < n; i++) {{ (*a).{name}[i] = fold((*a).{name}[i]); }}\n"
+            ),
+            Kind::Min | Kind::Max | Kind::First | Kind::Count | Kind::Steps => continue,
+        };
+        out.push_str(&line);
+    }
+    out.push_str("}\n");
+    out
+}
+
+/// Everything the shader shares with the host, as WGSL: [`SHARED_CONSTANTS`], the structs and
+/// the accumulators' fold. Prepended to `shaders/engine.wgsl`, which declares none of them.
+pub fn wgsl_prelude() -> String {
+    let mut out = String::from("// Generated by fre (gpu::layout::wgsl_prelude).\n");
+    for (name, value) in SHARED_CONSTANTS {
+        out.push_str(&format!("const {name}: u32 = {value}u;\n"));
+    }
+    for declaration in [
+        GpuParams::wgsl_declaration(),
+        GpuState::wgsl_declaration(),
+        SplitSum::wgsl_declaration(),
+        GpuAccum::wgsl_declaration(),
+        GpuChunk::wgsl_declaration(),
+        wgsl_fold_all(),
+    ] {
+        out.push('\n');
+        out.push_str(&declaration);
+    }
+    out.push_str("\n// End of the generated prelude.\n\n");
+    out
+}

@@ -5,20 +5,12 @@
 //! invocation: keep the two in the same order of operations, so that CPU-f32 and the GPU round
 //! alike. The contract's branches are lane masks here (`select`), plain `if`s there.
 
+use super::accumulators::Accumulators;
+use super::coefficients::{Coefficients, Switches, Windows};
 use super::lanes::Lanes;
-use super::params::{Distribution, Injection, Params, MAX_CHAMBERS};
+use super::params::{Params, MAX_CHAMBERS};
 use super::pulse::pulse;
 use super::real::Real;
-
-/// Below this Σw (N m/s) the slope rule falls back to the proportional rule (MODEL.md step 6).
-pub const SLOPE_WEIGHT_EPS: f64 = 1e-9;
-/// Below this Στ_th (N m) the proportional rule falls back to an equal split (MODEL.md step 6).
-pub const PROPORTIONAL_EPS: f64 = 1e-12;
-
-/// First step k whose start time k·dt lies at or after `num/den` of the horizon (n steps).
-pub fn window_start(n_steps: u32, num: u64, den: u64) -> u32 {
-    ((n_steps as u64 * num).div_ceil(den)) as u32
-}
 
 /// The parameters of lane `i` of a vector packed from `params`: lanes beyond the last
 /// instance repeat it (their results are discarded).
@@ -51,67 +43,27 @@ impl Shape {
     }
 }
 
-/// The parameters of the instances of one vector, rounded to the lane precision, plus the
-/// derived constants every backend computes on the host in f64 (so they round once,
-/// identically; the hot loop multiplies by reciprocals instead of dividing).
+/// The parameters of the instances of one vector: the [`Coefficients`] every backend derives
+/// on the host in f64, rounded to the lane precision, with the lanes' switches as masks and
+/// the shape and windows they share. Derefs to the coefficients, so the step reads `c.kp`.
 #[derive(Clone, Debug)]
 pub struct Coeffs<V> {
     pub shape: Shape,
-    /// First step of the window [T/4, 5T/8): ceil(n/4).
-    pub window1_start: u32,
-    /// First step of the window [5T/8, T]: ceil(5n/8).
-    pub window2_start: u32,
-    /// First step of the final quarter [3T/4, T]: ceil(3n/4).
-    pub final_quarter_start: u32,
-    /// 2π/N: chamber i's injection point is θ_0,i = i·delta_theta (i from 0).
-    pub delta_theta: V,
-    pub two_pi: V,
-    pub theta_pw: V,
-    pub inv_theta_pw: V,
-    /// a_vane·r_rotor, m³: pressure to torque, eq. (17).
-    pub a_vane_r_rotor: V,
-    /// eta_th/v_ch, 1/m³: flash energy to pressure, eq. (15).
-    pub eta_th_over_v_ch: V,
-    pub t_source: V,
-    pub t_amb: V,
-    pub t_inj: V,
-    pub t_min: V,
-    pub m_inj: V,
-    pub k_cw: V,
-    pub k_cool: V,
-    pub k_input: V,
-    pub p_max: V,
-    pub c_water: V,
-    pub h_vap: V,
+    pub windows: Windows,
+    pub k: Coefficients<V>,
     /// Lane mask: injection = "per_event".
     pub per_event_injection: V,
-    pub k_drag: V,
-    pub k_bearing: V,
-    pub tau0: V,
-    pub k_load: V,
-    pub tau_em_max: V,
-    pub kp: V,
-    pub kd: V,
-    pub kw: V,
-    pub tau_target: V,
-    pub omega_target: V,
     /// Lane mask: distribution = "slope".
     pub slope_distribution: V,
     /// Lane mask: a per-coil cap is set.
     pub has_coil_cap: V,
-    /// The per-coil cap (+∞ in lanes without one).
-    pub tau_coil_max: V,
-    /// α = dt/(kd_filter_tau + dt) of the derivative filter (1 for the paper's raw difference).
-    pub deriv_alpha: V,
-    pub dt: V,
-    pub inv_dt: V,
-    pub half_dt: V,
-    pub inv_n_chambers: V,
-    pub dt_over_c_wall: V,
-    pub dt_over_c_core: V,
-    pub dt_over_inertia: V,
-    /// The slope rule's threshold on Σw, times dt (compared with ΣΔ_i = Σw·dt).
-    pub slope_eps_dt: V,
+}
+
+impl<V> std::ops::Deref for Coeffs<V> {
+    type Target = Coefficients<V>;
+    fn deref(&self) -> &Coefficients<V> {
+        &self.k
+    }
 }
 
 impl<V: Lanes> Coeffs<V> {
@@ -123,57 +75,22 @@ impl<V: Lanes> Coeffs<V> {
             params.iter().all(|p| Shape::of(p) == shape),
             "lanes of one vector must share a shape"
         );
-        let vec = |f: &dyn Fn(&Params) -> f64| per_lane::<V>(params, f);
-        let mask = |f: &dyn Fn(&Params) -> bool| {
-            let flags: Vec<bool> = (0..V::WIDTH).map(|i| f(lane_params(params, i))).collect();
-            V::mask_from(&flags)
-        };
-        let n = shape.n_steps;
+        let lanes: Vec<&Params> = (0..V::WIDTH).map(|i| lane_params(params, i)).collect();
+        let sets: Vec<Coefficients<f64>> = lanes.iter().map(|p| Coefficients::of(p)).collect();
+        let k = Coefficients::gather(&sets, |xs| {
+            let rounded: Vec<V::Scalar> = xs.iter().map(|&x| V::Scalar::lit(x)).collect();
+            V::from_lanes(&rounded)
+        });
+        let switches: Vec<Switches> = lanes.iter().map(|p| Switches::of(p)).collect();
+        let mask =
+            |f: fn(&Switches) -> bool| V::mask_from(&switches.iter().map(f).collect::<Vec<bool>>());
         Coeffs {
             shape,
-            window1_start: window_start(n, 1, 4),
-            window2_start: window_start(n, 5, 8),
-            final_quarter_start: window_start(n, 3, 4),
-            delta_theta: vec(&|p| std::f64::consts::TAU / p.n_chambers as f64),
-            two_pi: V::lit(std::f64::consts::TAU),
-            theta_pw: vec(&|p| p.theta_pw()),
-            inv_theta_pw: vec(&|p| 1.0 / p.theta_pw()),
-            a_vane_r_rotor: vec(&|p| p.a_vane * p.r_rotor),
-            eta_th_over_v_ch: vec(&|p| p.eta_th / p.v_ch),
-            t_source: vec(&|p| p.t_source),
-            t_amb: vec(&|p| p.t_amb),
-            t_inj: vec(&|p| p.t_inj),
-            t_min: vec(&|p| p.t_min),
-            m_inj: vec(&|p| p.m_inj),
-            k_cw: vec(&|p| p.k_cw),
-            k_cool: vec(&|p| p.k_cool),
-            k_input: vec(&|p| p.k_input),
-            p_max: vec(&|p| p.p_max),
-            c_water: vec(&|p| p.c_water),
-            h_vap: vec(&|p| p.h_vap),
-            per_event_injection: mask(&|p| p.injection == Injection::PerEvent),
-            k_drag: vec(&|p| p.k_drag),
-            k_bearing: vec(&|p| p.k_bearing),
-            tau0: vec(&|p| p.tau0),
-            k_load: vec(&|p| p.k_load),
-            tau_em_max: vec(&|p| p.tau_em_max),
-            kp: vec(&|p| p.kp),
-            kd: vec(&|p| p.kd),
-            kw: vec(&|p| p.kw),
-            tau_target: vec(&|p| p.tau_target),
-            omega_target: vec(&|p| p.omega_target),
-            slope_distribution: mask(&|p| p.distribution == Distribution::Slope),
-            has_coil_cap: mask(&|p| p.tau_coil_max.is_some()),
-            tau_coil_max: vec(&|p| p.tau_coil_max.unwrap_or(f64::INFINITY)),
-            deriv_alpha: vec(&|p| p.dt / (p.kd_filter_tau + p.dt)),
-            dt: vec(&|p| p.dt),
-            inv_dt: vec(&|p| 1.0 / p.dt),
-            half_dt: vec(&|p| 0.5 * p.dt),
-            inv_n_chambers: vec(&|p| 1.0 / p.n_chambers as f64),
-            dt_over_c_wall: vec(&|p| p.dt / p.c_wall),
-            dt_over_c_core: vec(&|p| p.dt / p.c_core),
-            dt_over_inertia: vec(&|p| p.dt / p.inertia),
-            slope_eps_dt: vec(&|p| SLOPE_WEIGHT_EPS * p.dt),
+            windows: Windows::of(shape.n_steps),
+            k,
+            per_event_injection: mask(|s| s.per_event_injection),
+            slope_distribution: mask(|s| s.slope_distribution),
+            has_coil_cap: mask(|s| s.has_coil_cap),
         }
     }
 }
@@ -226,121 +143,6 @@ impl<V: Lanes> State<V> {
             ok = ok & t.finite();
         }
         ok
-    }
-}
-
-/// A compensated (Kahan) running sum per lane.
-///
-/// Energies and window statistics add 10^4..10^6 small increments to a large total; in f32 a
-/// plain sum loses about log2(steps) bits. The compensation keeps the f32 totals within a few
-/// ulps of the exact sum. Kahan's form (four operations, no branch) suffices because each
-/// increment is small next to the running total.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct CompensatedSum<V> {
-    sum: V,
-    carry: V,
-}
-
-impl<V: Lanes> CompensatedSum<V> {
-    #[inline(always)]
-    pub fn add(&mut self, x: V) {
-        let y = x - self.carry;
-        let t = self.sum + y;
-        self.carry = (t - self.sum) - y;
-        self.sum = t;
-    }
-
-    #[inline(always)]
-    pub fn value(&self) -> V {
-        self.sum
-    }
-}
-
-/// Running sums and extremes of the instances, from which the summary records are made.
-#[derive(Clone, Debug)]
-pub struct Accumulators<V: Lanes> {
-    pub e_th: CompensatedSum<V>,
-    pub e_em: CompensatedSum<V>,
-    pub e_fr: CompensatedSum<V>,
-    pub e_load: CompensatedSum<V>,
-    pub e_th_window: [CompensatedSum<V>; 3],
-    pub e_em_window: [CompensatedSum<V>; 3],
-    pub e_coil: [CompensatedSum<V>; MAX_CHAMBERS],
-    /// Heat ledger, J: what the source delivered, what the walls lost to ambient and to the
-    /// injected water.
-    pub heat_input: CompensatedSum<V>,
-    pub heat_cool: CompensatedSum<V>,
-    pub heat_inj: CompensatedSum<V>,
-    // Final quarter [3T/4, T].
-    pub fq_steps: u32,
-    pub fq_speed_err_sq: CompensatedSum<V>,
-    pub fq_omega_sum: CompensatedSum<V>,
-    /// Σ j·ω_j over the final quarter, j counted from its first step: with Σω it gives the
-    /// least-squares slope of ω(t), which tells a drift from an oscillation.
-    pub fq_omega_moment: CompensatedSum<V>,
-    pub fq_omega_min: V,
-    pub fq_omega_max: V,
-    pub fq_wall_sum: CompensatedSum<V>,
-    pub fq_wall_min: V,
-    pub fq_in_arc: V::Count,
-    pub fq_dark: V::Count,
-    pub fq_em_saturated: V::Count,
-    pub fq_tau_th_sum: CompensatedSum<V>,
-    pub fq_tau_th_min: V,
-    pub fq_tau_th_max: V,
-    /// E_load and E_th + E_EM over the final quarter, J, and ω at its first step: with the
-    /// end-state ω they give the settled efficiency net of the flywheel's energy change.
-    pub fq_e_load: CompensatedSum<V>,
-    pub fq_e_input: CompensatedSum<V>,
-    pub fq_omega_start: V,
-    /// max |ω − ω_target| over the start-of-step speeds of [5T/8, T] (the record adds the end
-    /// state): the measure of the 10.1 claim "within 0.4 rad/s after 5 s".
-    pub late_speed_dev_max: V,
-    // Whole run.
-    pub omega_peak: V,
-    pub t_core_min: V,
-    /// Steps on which ω' = max(0, ·) clipped: the only steps where the work–energy balance
-    /// does not hold to rounding.
-    pub omega_clamp_steps: V::Count,
-}
-
-impl<V: Lanes> Accumulators<V> {
-    pub fn new(state: &State<V>) -> Self {
-        let z = CompensatedSum::default();
-        let inf = V::lit(f64::INFINITY);
-        Accumulators {
-            e_th: z,
-            e_em: z,
-            e_fr: z,
-            e_load: z,
-            e_th_window: [z; 3],
-            e_em_window: [z; 3],
-            e_coil: [z; MAX_CHAMBERS],
-            heat_input: z,
-            heat_cool: z,
-            heat_inj: z,
-            fq_steps: 0,
-            fq_speed_err_sq: z,
-            fq_omega_sum: z,
-            fq_omega_moment: z,
-            fq_omega_min: inf,
-            fq_omega_max: -inf,
-            fq_wall_sum: z,
-            fq_wall_min: inf,
-            fq_in_arc: Default::default(),
-            fq_dark: Default::default(),
-            fq_em_saturated: Default::default(),
-            fq_tau_th_sum: z,
-            fq_tau_th_min: inf,
-            fq_tau_th_max: -inf,
-            fq_e_load: z,
-            fq_e_input: z,
-            fq_omega_start: V::lit(0.0),
-            late_speed_dev_max: V::lit(0.0),
-            omega_peak: state.omega,
-            t_core_min: state.t_core,
-            omega_clamp_steps: Default::default(),
-        }
     }
 }
 
@@ -404,7 +206,7 @@ pub fn step<V: Lanes>(
 ) -> StepTorques<V> {
     let n = c.shape.n_chambers;
     let first = s.step == 0;
-    let in_final_quarter = s.step >= c.final_quarter_start;
+    let in_final_quarter = s.step >= c.windows.final_quarter_start;
     let zero = V::lit(0.0);
     let omega = s.omega;
 
@@ -490,7 +292,7 @@ pub fn step<V: Lanes>(
     // Σw > ε ⇔ ΣΔ > ε·dt, and w_i/Σw = Δ_i/ΣΔ: the 1/dt of the weights cancels. Unused
     // branches may divide by zero in their lanes; the selects discard those lanes.
     let use_slope = c.slope_distribution & drop_sum.gt(c.slope_eps_dt);
-    let use_proportional = tau_th.gt(V::lit(PROPORTIONAL_EPS));
+    let use_proportional = tau_th.gt(c.proportional_eps);
     let scale = V::select(
         use_slope,
         tau_em / drop_sum,
@@ -530,9 +332,9 @@ pub fn step<V: Lanes>(
     }
 
     // Step 9: energies as angular integrals with the same Δθ; pass 3 for the coils.
-    let window = if s.step < c.window1_start {
+    let window = if s.step < c.windows.window1_start {
         0
-    } else if s.step < c.window2_start {
+    } else if s.step < c.windows.window2_start {
         1
     } else {
         2
@@ -551,7 +353,7 @@ pub fn step<V: Lanes>(
     acc.heat_input.add(q_input * c.dt);
     acc.heat_cool.add(q_cool_sum * c.dt);
     acc.heat_inj.add(q_inj_sum * c.dt);
-    if s.step >= c.window2_start {
+    if s.step >= c.windows.window2_start {
         acc.late_speed_dev_max = acc.late_speed_dev_max.max((omega - c.omega_target).abs());
     }
 

@@ -1,7 +1,9 @@
 //! The engine model of `MODEL.md`: parameters, one integration step, the summary record and the
 //! regime classifier. Everything here is backend-independent.
 
+pub mod accumulators;
 pub mod analytic;
+pub mod coefficients;
 pub mod columns;
 pub mod engine;
 pub mod lanes;

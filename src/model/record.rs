@@ -3,7 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::engine::{Accumulators, Coeffs, CompensatedSum, State};
+use super::accumulators::{Accumulated, Accumulators};
+use super::engine::{Coeffs, State};
 use super::lanes::Lanes;
 use super::params::Params;
 use super::real::{Precision, Real};
@@ -93,37 +94,8 @@ pub struct RunTotals {
     pub steps_run: u32,
     /// The step at which the state went non-finite, if it did.
     pub failed_at: Option<u32>,
-    pub e_th: f64,
-    pub e_em: f64,
-    pub e_fr: f64,
-    pub e_load: f64,
-    pub e_th_window: [f64; 3],
-    pub e_em_window: [f64; 3],
-    pub e_coil: Vec<f64>,
-    pub heat_input: f64,
-    pub heat_cool: f64,
-    pub heat_inj: f64,
-    pub fq_steps: u32,
-    pub fq_speed_err_sq: f64,
-    pub fq_omega_sum: f64,
-    pub fq_omega_moment: f64,
-    pub fq_omega_min: f64,
-    pub fq_omega_max: f64,
-    pub fq_wall_sum: f64,
-    pub fq_wall_min: f64,
-    pub fq_in_arc: u64,
-    pub fq_dark: u64,
-    pub fq_em_saturated: u64,
-    pub fq_tau_th_sum: f64,
-    pub fq_tau_th_min: f64,
-    pub fq_tau_th_max: f64,
-    pub fq_e_load: f64,
-    pub fq_e_input: f64,
-    pub fq_omega_start: f64,
-    pub late_speed_dev_max: f64,
-    pub omega_peak: f64,
-    pub t_core_min: f64,
-    pub omega_clamp_steps: u64,
+    /// The rows of the accumulator table.
+    pub acc: Accumulated,
     /// Final state.
     pub omega: f64,
     pub t_core: f64,
@@ -141,42 +113,10 @@ impl RunTotals {
     ) -> Self {
         let n = c.shape.n_chambers;
         let get = |v: V| v.lane(lane).wide();
-        let sum = |v: &CompensatedSum<V>| v.value().lane(lane).wide();
-        let count = |v: V::Count| V::count_lane(v, lane);
         RunTotals {
             steps_run: failed_at.map_or(s.step, |k| k + 1),
             failed_at,
-            e_th: sum(&acc.e_th),
-            e_em: sum(&acc.e_em),
-            e_fr: sum(&acc.e_fr),
-            e_load: sum(&acc.e_load),
-            e_th_window: acc.e_th_window.each_ref().map(sum),
-            e_em_window: acc.e_em_window.each_ref().map(sum),
-            e_coil: acc.e_coil[..n].iter().map(sum).collect(),
-            heat_input: sum(&acc.heat_input),
-            heat_cool: sum(&acc.heat_cool),
-            heat_inj: sum(&acc.heat_inj),
-            fq_steps: acc.fq_steps,
-            fq_speed_err_sq: sum(&acc.fq_speed_err_sq),
-            fq_omega_sum: sum(&acc.fq_omega_sum),
-            fq_omega_moment: sum(&acc.fq_omega_moment),
-            fq_omega_min: get(acc.fq_omega_min),
-            fq_omega_max: get(acc.fq_omega_max),
-            fq_wall_sum: sum(&acc.fq_wall_sum),
-            fq_wall_min: get(acc.fq_wall_min),
-            fq_in_arc: count(acc.fq_in_arc),
-            fq_dark: count(acc.fq_dark),
-            fq_em_saturated: count(acc.fq_em_saturated),
-            fq_tau_th_sum: sum(&acc.fq_tau_th_sum),
-            fq_tau_th_min: get(acc.fq_tau_th_min),
-            fq_tau_th_max: get(acc.fq_tau_th_max),
-            fq_e_load: sum(&acc.fq_e_load),
-            fq_e_input: sum(&acc.fq_e_input),
-            fq_omega_start: get(acc.fq_omega_start),
-            late_speed_dev_max: get(acc.late_speed_dev_max),
-            omega_peak: get(acc.omega_peak),
-            t_core_min: get(acc.t_core_min),
-            omega_clamp_steps: count(acc.omega_clamp_steps),
+            acc: acc.lane(lane, n),
             omega: get(s.omega),
             t_core: get(s.t_core),
             t_wall: s.t_wall[..n].iter().map(|&t| get(t)).collect(),
@@ -192,9 +132,10 @@ impl SummaryRecord {
             Precision::F32 => x as f32 as f64,
             Precision::F64 => x,
         };
+        let a = &t.acc;
         let inertia = lit(p.inertia);
         let omega0 = lit(p.omega0);
-        let fq = t.fq_steps.max(1) as f64;
+        let fq = a.fq_steps.max(1) as f64;
         let t_wall0 = lit(p.t_wall_initial());
         let t_core0 = lit(p.t_core_initial());
         let wall_change: f64 = t.t_wall.iter().map(|&w| w - t_wall0).sum();
@@ -205,57 +146,57 @@ impl SummaryRecord {
                 Some(step) => RunStatus::NonFinite { step },
             },
             steps_run: t.steps_run,
-            e_th: t.e_th,
-            e_em: t.e_em,
-            e_fr: t.e_fr,
-            e_load: t.e_load,
+            e_th: a.e_th,
+            e_em: a.e_em,
+            e_fr: a.e_fr,
+            e_load: a.e_load,
             ke_0: 0.5 * inertia * omega0 * omega0,
             ke_end: 0.5 * inertia * t.omega * t.omega,
-            e_th_window: t.e_th_window,
-            e_em_window: t.e_em_window,
-            heat_input: t.heat_input,
-            heat_cool: t.heat_cool,
-            heat_inj: t.heat_inj,
+            e_th_window: a.e_th_window,
+            e_em_window: a.e_em_window,
+            heat_input: a.heat_input,
+            heat_cool: a.heat_cool,
+            heat_inj: a.heat_inj,
             heat_stored,
             // (4/T)·Σ e²·dt = (4/n)·Σ e², eq. (39) on the step grid.
-            eps_omega: (4.0 / p.n_steps() as f64 * t.fq_speed_err_sq).sqrt(),
-            omega_mean: t.fq_omega_sum / fq,
+            eps_omega: (4.0 / p.n_steps() as f64 * a.fq_speed_err_sq).sqrt(),
+            omega_mean: a.fq_omega_sum / fq,
             omega_slope: least_squares_slope(
-                t.fq_steps,
-                t.fq_omega_sum,
-                t.fq_omega_moment,
+                a.fq_steps,
+                a.fq_omega_sum,
+                a.fq_omega_moment,
                 lit(p.dt),
             ),
-            omega_min: t.fq_omega_min,
-            omega_max: t.fq_omega_max,
-            t_wall_mean: t.fq_wall_sum / fq,
-            t_wall_min: t.fq_wall_min,
-            dark_fraction: if t.fq_in_arc == 0 {
+            omega_min: a.fq_omega_min,
+            omega_max: a.fq_omega_max,
+            t_wall_mean: a.fq_wall_sum / fq,
+            t_wall_min: a.fq_wall_min,
+            dark_fraction: if a.fq_in_arc == 0 {
                 0.0
             } else {
-                t.fq_dark as f64 / t.fq_in_arc as f64
+                a.fq_dark as f64 / a.fq_in_arc as f64
             },
-            em_saturated_fraction: t.fq_em_saturated as f64 / fq,
-            tau_th_max: t.fq_tau_th_max,
-            tau_th_min: t.fq_tau_th_min,
-            tau_th_mean: t.fq_tau_th_sum / fq,
-            omega_peak: t.omega_peak,
+            em_saturated_fraction: a.fq_em_saturated as f64 / fq,
+            tau_th_max: a.fq_tau_th_max,
+            tau_th_min: a.fq_tau_th_min,
+            tau_th_mean: a.fq_tau_th_sum / fq,
+            omega_peak: a.omega_peak,
             omega_final: t.omega,
             t_core_final: t.t_core,
-            t_core_min: t.t_core_min,
-            e_coil_max: t.e_coil.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            e_coil_min: t.e_coil.iter().copied().fold(f64::INFINITY, f64::min),
-            omega_clamp_steps: t.omega_clamp_steps as u32,
+            t_core_min: a.t_core_min,
+            e_coil_max: a.e_coil.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            e_coil_min: a.e_coil.iter().copied().fold(f64::INFINITY, f64::min),
+            omega_clamp_steps: a.omega_clamp_steps as u32,
             // The end state belongs to the window too (MODEL.md "What one run reports").
-            late_speed_dev_max: t
+            late_speed_dev_max: a
                 .late_speed_dev_max
                 .max((t.omega - lit(p.omega_target)).abs()),
             t_wall_final_min: t.t_wall.iter().copied().fold(f64::INFINITY, f64::min),
             t_wall_final_max: t.t_wall.iter().copied().fold(f64::NEG_INFINITY, f64::max),
             t_wall_final_mean: t.t_wall.iter().sum::<f64>() / t.t_wall.len().max(1) as f64,
-            e_load_fq: t.fq_e_load,
-            e_input_fq: t.fq_e_input,
-            ke_fq_start: 0.5 * inertia * t.fq_omega_start * t.fq_omega_start,
+            e_load_fq: a.fq_e_load,
+            e_input_fq: a.fq_e_input,
+            ke_fq_start: 0.5 * inertia * a.fq_omega_start * a.fq_omega_start,
         }
     }
 
