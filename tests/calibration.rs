@@ -91,7 +91,8 @@ fn bad_calibration_files_are_refused_with_the_field_named() {
     }
     let ok = load(&dir, &calibration_text(TWO_RANGES, 8)).unwrap();
     assert_eq!(
-        ok.priorities, [2; 15],
+        ok.priorities,
+        vec![2; 15],
         "unranked claims share the default rank"
     );
     let ranked = load(
@@ -228,7 +229,7 @@ for_each_backend!(
 #[test]
 fn the_loss_and_the_report_agree_where_they_run_the_same_experiment() {
     use fre::explore::calibrate::experiments::{experiment_params, CandidateRuns};
-    use fre::explore::calibrate::loss::{measure, CLAIMS};
+    use fre::explore::calibrate::loss::{measure, LOSS_CLAIMS};
     use fre::explore::reproduce::evaluate_claims;
     let same = [
         "f_em_start",
@@ -251,7 +252,7 @@ fn the_loss_and_the_report_agree_where_they_run_the_same_experiment() {
         )
         .unwrap();
         for id in same {
-            let i = CLAIMS.iter().position(|c| c.0 == id).unwrap();
+            let i = LOSS_CLAIMS.iter().position(|c| c.id == id).unwrap();
             let verdict = claims.iter().find(|c| c.id == id).unwrap().reproduced;
             assert_eq!(
                 scores[i] == 0.0,

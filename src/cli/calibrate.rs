@@ -14,7 +14,7 @@ use crate::explore::calibrate::evidence::{
     conflicting_pair, most_met_together, pair_scores, score_front, tally,
 };
 use crate::explore::calibrate::fitted::{fitted_scenario, scenario_path};
-use crate::explore::calibrate::loss::CLAIMS;
+use crate::explore::calibrate::loss::LOSS_CLAIMS;
 use crate::explore::calibrate::{calibrate as run_calibration, Fit};
 use crate::model::Scenario;
 use crate::report::calibration_files::{best_fit, candidates_csv, front_csv, ClaimsFile};
@@ -113,7 +113,8 @@ fn print_fit(fit: &Fit) {
             r.min, r.max
         );
     }
-    for ((id, section, _), s) in CLAIMS.iter().zip(scores) {
+    for (c, s) in LOSS_CLAIMS.iter().zip(scores) {
+        let (id, section) = (c.id, c.section);
         println!(
             "    {section:<5} {id:<14} {}",
             if s == 0.0 {
@@ -125,7 +126,7 @@ fn print_fit(fit: &Fit) {
     }
 }
 
-fn write_fit(fit: &Fit, out: &Path, backend: &str, priorities: &[u32; 15]) -> Result<()> {
+fn write_fit(fit: &Fit, out: &Path, backend: &str, priorities: &[u32]) -> Result<()> {
     let tallies = tally(fit);
     let pair = conflicting_pair(&tallies);
     let front = pair.map(|(a, b)| score_front(fit, a, b));

@@ -4,6 +4,7 @@
 
 pub mod boundaries;
 pub mod calibrate;
+pub mod claims;
 pub mod limits;
 pub mod reproduce;
 pub mod run;

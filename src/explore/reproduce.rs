@@ -8,6 +8,7 @@ use serde::Serialize;
 
 use super::boundaries::find_boundaries;
 use super::calibrate::experiments::{gain_axes, COIL_CAP_FRACTION};
+use super::claims::{claim, truth};
 use super::sweep::{Axis, Sweep};
 use crate::analysis::pareto::{knee, pareto_front, FrontPoint};
 use crate::backend::Backend;
@@ -17,10 +18,10 @@ use crate::model::{
     classify, predicates, Distribution, Params, Predicates, Regime, RegimeThresholds, SummaryRecord,
 };
 
-/// One claim of the paper, as fre measures it.
+/// One claim of the paper, as fre measures it: the claims table's row with the measurement.
 #[derive(Clone, Debug, Serialize)]
 pub struct Claim {
-    /// Short name, shared with the calibration's loss (`loss::CLAIMS`).
+    /// Short name, the claims table's (`explore::claims`).
     pub id: &'static str,
     /// Paper section, e.g. "10.1".
     pub section: &'static str,
@@ -28,11 +29,27 @@ pub struct Claim {
     pub statement: &'static str,
     /// What fre measured, in words and numbers.
     pub measured: String,
-    /// The tolerance the verdict uses.
-    pub tolerance: &'static str,
+    /// The tolerance the verdict uses: the table's target in words.
+    pub tolerance: String,
     pub reproduced: bool,
     /// For a claim not reproduced: what the measurement shows about why.
     pub evidence: String,
+}
+
+impl Claim {
+    /// The verdict on claim `id` of the table from its measured `values` (one per part).
+    fn judged(id: &'static str, values: &[f64], measured: String, evidence: String) -> Self {
+        let spec = claim(id);
+        Claim {
+            id,
+            section: spec.section,
+            statement: spec.statement,
+            measured,
+            tolerance: spec.tolerance(),
+            reproduced: spec.met(values),
+            evidence,
+        }
+    }
 }
 
 fn axis(param: &str, values: Vec<f64>) -> Axis {
@@ -176,82 +193,67 @@ pub fn evaluate_claims(
         .rev()
         .find(|s| (s.omega - base.omega_target).abs() > SPEED_DEVIATION)
         .map_or(0.0, |s| s.t + trace.every as f64 * base.dt);
-    claims.push(Claim {
-        id: "speed_band",
-        section: "10.1",
-        statement: "after t = 5 s the speed stays within 0.4 rad/s of ω_target",
-        measured: if first_in_band >= base.t_end - base.dt {
+    claims.push(Claim::judged(
+        "speed_band",
+        &[dev],
+        if first_in_band >= base.t_end - base.dt {
             format!("max |ω − ω_target| over [5T/8, T] = {dev:.3} rad/s; never settles within 0.4 rad/s")
         } else {
             format!("max |ω − ω_target| over [5T/8, T] = {dev:.3} rad/s; within 0.4 rad/s from t = {first_in_band:.2} s on")
         },
-        tolerance: "≤ 0.4 rad/s",
-        reproduced: dev <= SPEED_DEVIATION,
-        evidence: format!(
+        format!(
             "over the final quarter ω spans {:.2}–{:.2} rad/s around a mean of {:.2} rad/s (slope {:+.2} rad/s²)",
             r.omega_min, r.omega_max, r.omega_mean, r.omega_slope
         ),
-    });
+    ));
     let f0 = r.f_em_window(0);
-    claims.push(Claim {
-        id: "f_em_start",
-        section: "10.1",
-        statement: "f_EM ≈ 0.55 over 0–2 s",
-        measured: format!("f_EM[0, T/4) = {f0:.3}"),
-        tolerance: "±0.05",
-        reproduced: (f0 - 0.55).abs() <= 0.05,
-        evidence: format!(
+    claims.push(Claim::judged(
+        "f_em_start",
+        &[f0],
+        format!("f_EM[0, T/4) = {f0:.3}"),
+        format!(
             "f_EM[0, T/4) = {f0:.3}: the rotor starts at ω0 = {} rad/s with walls at {:.0} °C and τ_EM^max = {} N m",
             base.omega0,
             base.t_wall_initial(),
             base.tau_em_max
         ),
-    });
+    ));
     let f1 = r.f_em_window(1);
-    claims.push(Claim {
-        id: "f_em_middle",
-        section: "10.1",
-        statement: "f_EM ≈ 0.28 over 2–5 s",
-        measured: format!("f_EM[T/4, 5T/8) = {f1:.3}"),
-        tolerance: "±0.05",
-        reproduced: (f1 - 0.28).abs() <= 0.05,
-        evidence: format!(
+    claims.push(Claim::judged(
+        "f_em_middle",
+        &[f1],
+        format!("f_EM[T/4, 5T/8) = {f1:.3}"),
+        format!(
             "f_EM[T/4, 5T/8) = {f1:.3}; with {} the derivative term kd·τ̇_base reaches ≈ {:.0} N m on a falling pulse edge at ω_target against τ_EM^max = {} N m, so the EM layer works on every edge",
             if base.kd_filter_tau > 0.0 { format!("the derivative filtered over {:.3} s", base.kd_filter_tau) } else { "the raw derivative".to_string() },
             falling_edge_derivative_term(base, r.t_wall_mean),
             base.tau_em_max
         ),
-    });
-    claims.push(Claim {
-        id: "walls",
-        section: "10.1",
-        statement: "walls settle near 420 °C",
-        measured: format!(
+    ));
+    claims.push(Claim::judged(
+        "walls",
+        &[r.t_wall_mean],
+        format!(
             "final-quarter mean wall temperature {:.1} °C (coldest {:.1} °C)",
             r.t_wall_mean, r.t_wall_min
         ),
-        tolerance: "±15 °C",
-        reproduced: (r.t_wall_mean - WALLS.0).abs() <= WALLS.1,
-        evidence: format!(
+        format!(
             "final-quarter walls: coldest {:.1} °C, mean {:.1} °C (settled-wall estimate {:.1} °C)",
             r.t_wall_min,
             r.t_wall_mean,
             crate::model::analytic::equilibrium_temperatures(base).0
         ),
-    });
-    claims.push(Claim {
-        id: "core",
-        section: "10.1",
-        statement: "core settles near 480 °C",
-        measured: format!("final core temperature {:.1} °C", r.t_core_final),
-        tolerance: "±10 °C",
-        reproduced: (r.t_core_final - CORE.0).abs() <= CORE.1,
-        evidence: format!(
+    ));
+    claims.push(Claim::judged(
+        "core",
+        &[r.t_core_final],
+        format!("final core temperature {:.1} °C", r.t_core_final),
+        format!(
             "final core {:.1} °C (settled estimate {:.1} °C)",
             r.t_core_final,
             crate::model::analytic::equilibrium_temperatures(base).1
         ),
-    });
+    ));
 
     // 10.2: the source sweep, 300..700 °C in steps of 10; the core starts with the walls.
     let src_base = Params {
@@ -276,17 +278,14 @@ pub fn evaluate_claims(
         .filter(|(_, &g)| g == Regime::ThermalCollapse)
         .map(|(&t, _)| t)
         .collect();
-    claims.push(Claim {
-        id: "collapse",
-        section: "10.2",
-        statement: "thermal collapse below ≈ 350 °C",
-        measured: match lowest_alive {
+    claims.push(Claim::judged(
+        "collapse",
+        &[if collapsed_below.is_empty() { f64::NAN } else { lowest_alive.unwrap_or(f64::NAN) }],
+        match lowest_alive {
             Some(t) if !collapsed_below.is_empty() => format!("collapse up to {} °C, none from {t} °C", collapsed_below.last().unwrap()),
             _ => "no thermal collapse anywhere in 300–700 °C".into(),
         },
-        tolerance: "collapse boundary within 350 ± 25 °C",
-        reproduced: !collapsed_below.is_empty() && lowest_alive.is_some_and(|t| (t - 350.0).abs() <= 25.0),
-        evidence: {
+        {
             let cold = Params {
                 t_source: 300.0,
                 ..src_base.clone()
@@ -306,7 +305,7 @@ pub fn evaluate_claims(
                 base.t_source - (walls_low - base.t_min)
             )
         },
-    });
+    ));
     let band = |lo: f64, hi: f64, want: &dyn Fn(&SummaryRecord, Regime) -> bool| {
         let idx: Vec<usize> = (0..ts.len())
             .filter(|&i| ts[i] >= lo && ts[i] < hi)
@@ -329,31 +328,25 @@ pub fn evaluate_claims(
             .join(", ")
     };
     let (ok, n, (fl, fh)) = band(350.0, 450.0, &|r, g| g == Regime::Steady && r.f_em() > 0.40);
-    claims.push(Claim {
-        id: "source_mid",
-        section: "10.2",
-        statement: "350–450 °C: steady, with f_EM > 0.40",
-        measured: format!("{ok} of {n} points steady with f_EM > 0.40 (f_EM {fl:.2}–{fh:.2})"),
-        tolerance: "≥ 80 % of the points",
-        reproduced: ok as f64 >= 0.8 * n as f64,
-        evidence: format!(
+    claims.push(Claim::judged(
+        "source_mid",
+        &[ok as f64 / n as f64],
+        format!("{ok} of {n} points steady with f_EM > 0.40 (f_EM {fl:.2}–{fh:.2})"),
+        format!(
             "regimes in 350–450 °C: {}; f_EM {fl:.2}–{fh:.2}",
             regimes_in(350.0, 450.0)
         ),
-    });
+    ));
     let (ok, n, (fl, fh)) = band(450.0, 701.0, &|r, g| g == Regime::Steady && r.f_em() < 0.35);
-    claims.push(Claim {
-        id: "source_high",
-        section: "10.2",
-        statement: "above 450 °C: steady, with f_EM < 0.35",
-        measured: format!("{ok} of {n} points steady with f_EM < 0.35 (f_EM {fl:.2}–{fh:.2})"),
-        tolerance: "≥ 80 % of the points",
-        reproduced: ok as f64 >= 0.8 * n as f64,
-        evidence: format!(
+    claims.push(Claim::judged(
+        "source_high",
+        &[ok as f64 / n as f64],
+        format!("{ok} of {n} points steady with f_EM < 0.35 (f_EM {fl:.2}–{fh:.2})"),
+        format!(
             "regimes from 450 °C up: {}; f_EM {fl:.2}–{fh:.2}",
             regimes_in(450.0, 701.0)
         ),
-    });
+    ));
 
     // 10.3: the load sweep, 0.5..9 N m in steps of 0.25, and its bisected stall boundary.
     let load = sweep_of(base, vec![axis("tau0", steps(0.5, 9.0, 0.25))]);
@@ -365,21 +358,18 @@ pub fn evaluate_claims(
     let bounds = find_boundaries(&load, &load_pred, th, backend, &[0])?;
     let first_stall = bounds.stall.first_crossings().next();
     let stall = first_stall.map(|p| p.refined);
-    claims.push(Claim {
-        id: "stall",
-        section: "10.3",
-        statement: "stall boundary at ≈ 7.5 N m",
-        measured: stall.map_or("no stall up to 9 N m".into(), |s| {
+    claims.push(Claim::judged(
+        "stall",
+        &[stall.unwrap_or(f64::NAN)],
+        stall.map_or("no stall up to 9 N m".into(), |s| {
             format!("bisected stall boundary tau0* = {s:.2} N m (analytic condition (40): {:.2} N m)", first_stall.map_or(f64::NAN, |p| p.analytic))
         }),
-        tolerance: "±0.5 N m",
-        reproduced: stall.is_some_and(|s| (s - 7.5).abs() <= 0.5),
-        evidence: format!(
+        format!(
             "τ_EM^max = {} N m; the analytic condition (40), τ̄_th + τ_EM^max < τ0 at the settled walls, puts the boundary at {:.2} N m",
             base.tau_em_max,
             first_stall.map_or(crate::model::analytic::stall_load(base), |b| b.analytic)
         ),
-    });
+    ));
     let tau = &load.axes[0].values;
     // Efficiency net of the flywheel (η_settled): eq. (37) passes 1 near stall.
     let eta: Vec<f64> = load_rec.iter().map(|r| r.eta_settled()).collect();
@@ -391,20 +381,21 @@ pub fn evaluate_claims(
             .collect()
     };
     let below = pick(0.5, 3.0);
-    let rising = below.windows(2).all(|w| eta[w[1]] > eta[w[0]]);
-    claims.push(Claim {
-        id: "eta_rising",
-        section: "10.3",
-        statement: "below 3 N m, efficiency rises with load",
-        measured: format!(
+    let decrease: f64 = below
+        .windows(2)
+        .map(|w| (eta[w[0]] - eta[w[1]]).max(0.0))
+        .sum();
+    let rising = decrease == 0.0;
+    claims.push(Claim::judged(
+        "eta_rising",
+        &[decrease],
+        format!(
             "η_settled from {:.3} at 0.5 N m to {:.3} at 3 N m, {}",
             eta[below[0]],
             eta[*below.last().unwrap()],
             if rising { "monotone" } else { "not monotone" }
         ),
-        tolerance: "strictly increasing",
-        reproduced: rising,
-        evidence: format!(
+        format!(
             "η_settled by load over 0.5–3 N m: {}",
             below
                 .iter()
@@ -412,46 +403,39 @@ pub fn evaluate_claims(
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
-    });
+    ));
     let mid = pick(3.0, 6.0);
     let peak = (0..tau.len())
         .filter(|&i| !load_pred[i].stalled)
         .max_by(|&a, &b| eta[a].total_cmp(&eta[b]))
         .unwrap_or(0);
     let (fl, fh) = src_rec_fem_range(&load_rec, &mid);
-    let peaks_mid = tau[peak] >= 3.0 && tau[peak] <= 6.0;
-    claims.push(Claim {
-        id: "eta_peak",
-        section: "10.3",
-        statement: "3–6 N m: efficiency peaks, f_EM stable",
-        measured: format!("η_settled peaks at tau0 = {} N m ({:.3}; eq. (37) there: {:.3}); f_EM {fl:.3}–{fh:.3} over 3–6 N m", tau[peak], eta[peak], eta37[peak]),
-        tolerance: "peak within 3–6 N m and f_EM range ≤ 0.05 there",
-        reproduced: peaks_mid && fh - fl <= 0.05,
-        evidence: format!(
+    claims.push(Claim::judged(
+        "eta_peak",
+        &[tau[peak], fh - fl],
+        format!("η_settled peaks at tau0 = {} N m ({:.3}; eq. (37) there: {:.3}); f_EM {fl:.3}–{fh:.3} over 3–6 N m", tau[peak], eta[peak], eta37[peak]),
+        format!(
             "η_settled peaks at {} N m; the EM layer, whose energy counts in its denominator, is at its cap {:.0} % of the final quarter at 6 N m",
             tau[peak],
             100.0 * load_rec[tau.iter().position(|&t| t >= 6.0).unwrap_or(0)].em_saturated_fraction
         ),
-    });
+    ));
     let i6 = tau.iter().position(|&t| t >= 6.0).unwrap_or(0);
     let last_running = (0..tau.len())
         .rev()
         .find(|&i| !load_pred[i].stalled)
         .unwrap_or(i6);
     let rise = fem[last_running] - fem[i6];
-    claims.push(Claim {
-        id: "f_em_rise",
-        section: "10.3",
-        statement: "above 6 N m, f_EM rises sharply",
-        measured: format!("f_EM {:.3} at 6 N m, {:.3} at {} N m (the last load that does not stall): +{rise:.3}", fem[i6], fem[last_running], tau[last_running]),
-        tolerance: "rise ≥ 0.10",
-        reproduced: rise >= 0.10,
-        evidence: format!(
+    claims.push(Claim::judged(
+        "f_em_rise",
+        &[rise],
+        format!("f_EM {:.3} at 6 N m, {:.3} at {} N m (the last load that does not stall): +{rise:.3}", fem[i6], fem[last_running], tau[last_running]),
+        format!(
             "f_EM is already {:.2} at 6 N m: the EM layer is at its cap {:.0} % of the final quarter there",
             fem[i6],
             100.0 * load_rec[i6].em_saturated_fraction
         ),
-    });
+    ));
 
     // 10.4: the 9 × 8 gain grid's knee, on the front of the feasible (steady) gain pairs; the
     // front of every pair is shown beside it where its knee differs.
@@ -479,11 +463,10 @@ pub fn evaluate_claims(
         }
         _ => String::new(),
     };
-    claims.push(Claim {
-        id: "knee",
-        section: "10.4",
-        statement: "the 9 × 8 gain grid's Pareto knee is near Kp = 0.8, Kd = 0.15",
-        measured: match &k {
+    claims.push(Claim::judged(
+        "knee",
+        &k.as_ref().map_or([f64::NAN; 2], |v| [v[0], v[1]]),
+        match &k {
             None => format!(
                 "no steady gain pair, so no feasible front{unfiltered_note}"
             ),
@@ -495,11 +478,7 @@ pub fn evaluate_claims(
                 steady.len()
             ),
         },
-        tolerance: "|ΔKp| ≤ 0.2 and |ΔKd| ≤ 0.05",
-        reproduced: k.as_ref().is_some_and(|v| {
-            (v[0] - 0.8).abs() <= 0.2 + 1e-9 && (v[1] - 0.15).abs() <= 0.05 + 1e-9
-        }),
-        evidence: format!(
+        format!(
             "the steady front runs from Kp = {}, Kd = {} (least E_EM) to Kp = {}, Kd = {} (least ε_ω); regimes of the 72 pairs: {}",
             front.first().map_or(f64::NAN, |p| gains.values(p.index)[0]),
             front.first().map_or(f64::NAN, |p| gains.values(p.index)[1]),
@@ -507,21 +486,18 @@ pub fn evaluate_claims(
             front.last().map_or(f64::NAN, |p| gains.values(p.index)[1]),
             regime_counts(&gain_runs.regimes)
         ),
-    });
+    ));
 
     controller_claims(base, th, backend, &mut claims)?;
 
     // 6.4: the recommended gains.
     let regime = classify(&r, base, th);
-    claims.push(Claim {
-        id: "recommended",
-        section: "6.4",
-        statement: "Kp = 0.8, Kd = 0.2, Kw = 0.5 give a steady run with f_EM < 0.35",
-        measured: format!("{regime}, f_EM = {:.3}", r.f_em()),
-        tolerance: "steady and f_EM < 0.35",
-        reproduced: regime == Regime::Steady && r.f_em() < 0.35,
-        evidence: format!("the run is {regime} with an EM share of {:.2}", r.f_em()),
-    });
+    claims.push(Claim::judged(
+        "recommended",
+        &[truth(regime == Regime::Steady), r.f_em()],
+        format!("{regime}, f_EM = {:.3}", r.f_em()),
+        format!("the run is {regime} with an EM share of {:.2}", r.f_em()),
+    ));
 
     // 7.2: slope vs proportional distribution, with and without a per-coil cap.
     let cap = base.tau_em_max * COIL_CAP_FRACTION;
@@ -537,31 +513,26 @@ pub fn evaluate_claims(
         variant(Distribution::Proportional, None),
     ])?;
     let (s, p) = (&runs[0], &runs[1]);
-    let dominates = s.e_em <= p.e_em && s.eps_omega <= p.eps_omega;
-    claims.push(Claim {
-        id: "capped_slope",
-        section: "7.2",
-        statement: "with a per-coil cap, slope-based distribution reaches a given smoothness with less E_EM than proportional",
-        measured: format!(
+    claims.push(Claim::judged(
+        "capped_slope",
+        &[s.e_em / p.e_em - 1.0, s.eps_omega / p.eps_omega - 1.0],
+        format!(
             "cap {cap:.2} N m: slope E_EM {:.1} J, ε_ω {:.3} rad/s; proportional E_EM {:.1} J, ε_ω {:.3} rad/s",
             s.e_em, s.eps_omega, p.e_em, p.eps_omega
         ),
-        tolerance: "slope no worse in both",
-        reproduced: dominates,
-        evidence: format!(
+        format!(
             "slope − proportional: E_EM {:+.1} J, ε_ω {:+.3} rad/s; under a cap the slope rule puts the falling-edge torque on the one declining coil, where the cap clips it",
             s.e_em - p.e_em,
             s.eps_omega - p.eps_omega
         ),
-    });
+    ));
     let same_motion = runs[2].omega_final == runs[3].omega_final
         && runs[2].e_em == runs[3].e_em
         && runs[2].eps_omega == runs[3].eps_omega;
-    claims.push(Claim {
-        id: "uncapped_same",
-        section: "7.2 / MODEL.md",
-        statement: "without a cap the two distributions give the same rotor motion",
-        measured: format!(
+    claims.push(Claim::judged(
+        "uncapped_same",
+        &[truth(same_motion)],
+        format!(
             "final ω {} vs {} rad/s, E_EM {} vs {} J; per-coil EM energy max {:.1} vs {:.1} J",
             runs[2].omega_final,
             runs[3].omega_final,
@@ -570,10 +541,8 @@ pub fn evaluate_claims(
             runs[2].e_coil_max,
             runs[3].e_coil_max
         ),
-        tolerance: "identical",
-        reproduced: same_motion,
-        evidence: "the two distributions differ in the run's records".into(),
-    });
+        "the two distributions differ in the run's records".into(),
+    ));
     Ok(claims)
 }
 
@@ -605,11 +574,10 @@ fn controller_claims(
     let at_base = kps.iter().position(|&k| (k - base.kp).abs() < 1e-9);
     let last = kps.len() - 1;
     let grows = at_base.is_some_and(|b| swings[last] > swings[b]);
-    claims.push(Claim {
-        id: "kp_oscillation",
-        section: "6.4",
-        statement: "Kp too large causes oscillation",
-        measured: format!(
+    claims.push(Claim::judged(
+        "kp_oscillation",
+        &[truth(!oscillating_kp.is_empty()), truth(grows)],
+        format!(
             "detrended final-quarter swing of ω {:.2} rad/s at Kp = {}, {:.2} rad/s at Kp = {}; oscillatory above Kp = {}: {}",
             at_base.map_or(f64::NAN, |b| swings[b]),
             base.kp,
@@ -618,15 +586,13 @@ fn controller_claims(
             base.kp,
             if oscillating_kp.is_empty() { "none".to_string() } else { format!("Kp = {}", oscillating_kp.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", ")) }
         ),
-        tolerance: "an oscillatory run at some Kp above the recommended, swing growing with Kp",
-        reproduced: !oscillating_kp.is_empty() && grows,
-        evidence: format!(
+        format!(
             "regimes along Kp 0.4..4 (Kd = {}, Kω = {}): {}",
             base.kd,
             base.kw,
             regime_counts(&kp_runs.regimes)
         ),
-    });
+    ));
 
     // 6.4, Kd: the rise time (first t with ω ≥ ω_target − speed_band) along Kd, from traces.
     let kd_values = [0.0, 0.1, 0.2, 0.4, 0.8, 1.6];
@@ -651,11 +617,10 @@ fn controller_claims(
             "never".into()
         }
     };
-    claims.push(Claim {
-        id: "kd_sluggish",
-        section: "6.4",
-        statement: "Kd too large makes the response sluggish",
-        measured: format!(
+    claims.push(Claim::judged(
+        "kd_sluggish",
+        &[truth(rise_max >= 1.1 * rise_base)],
+        format!(
             "rise time to ω_target − {} rad/s: {} at Kd = {}, {} at Kd = {}",
             th.speed_band,
             show(rise_base),
@@ -663,14 +628,12 @@ fn controller_claims(
             show(rise_max),
             kd_values[kd_values.len() - 1]
         ),
-        tolerance: "rise time at Kd = 1.6 at least 10 % longer than at the recommended Kd",
-        reproduced: rise_max >= 1.1 * rise_base,
-        evidence: format!(
+        format!(
             "rise times along Kd {}: {}",
             kd_values.map(|k| k.to_string()).join(", "),
             rise.iter().map(|&t| show(t)).collect::<Vec<_>>().join(", ")
         ),
-    });
+    ));
 
     // 9.2: Kp × Kd, oscillation where Kd is small relative to Kp.
     let osc_sweep = sweep_of(
@@ -696,11 +659,10 @@ fn controller_claims(
         .map(|&i| ratio(i))
         .fold(f64::NEG_INFINITY, f64::max);
     let min_calm_ratio = calm.iter().map(|&i| ratio(i)).fold(f64::INFINITY, f64::min);
-    claims.push(Claim {
-        id: "kd_small_oscillation",
-        section: "9.2",
-        statement: "Kd small relative to Kp gives sustained oscillation",
-        measured: if osc.is_empty() {
+    claims.push(Claim::judged(
+        "kd_small_oscillation",
+        &[truth(!osc.is_empty()), truth(max_osc_ratio < min_calm_ratio)],
+        if osc.is_empty() {
             "no oscillatory run on Kp 0.8..3.2 × Kd 0..0.4".into()
         } else {
             format!(
@@ -711,13 +673,11 @@ fn controller_claims(
                 min_calm_ratio
             )
         },
-        tolerance: "oscillatory runs exist, all at smaller Kd/Kp than every run that does not oscillate",
-        reproduced: !osc.is_empty() && max_osc_ratio < min_calm_ratio,
-        evidence: format!(
+        format!(
             "regimes on Kp 0.8..3.2 × Kd 0..0.4: {}",
             regime_counts(&osc_runs.regimes)
         ),
-    });
+    ));
 
     // Proposition 6.2: the settled offset |ω* − ω_target| along Kω, on long runs.
     let long = Params {
@@ -734,11 +694,10 @@ fn controller_claims(
     let kws = &kw_sweep.axes[0].values;
     let falling = offsets.windows(2).all(|w| w[1] <= w[0] + 0.01);
     let n = offsets.len() - 1;
-    claims.push(Claim {
-        id: "kw_droop",
-        section: "Prop. 6.2",
-        statement: "ω* approaches ω_target as Kω grows",
-        measured: format!(
+    claims.push(Claim::judged(
+        "kw_droop",
+        &[truth(falling), truth(offsets[n] <= 0.5 * offsets[0])],
+        format!(
             "settled offset |mean ω − ω_target| over the final quarter of {} s runs: {:.3} rad/s at Kω = {}, {:.3} rad/s at Kω = {}{}",
             SETTLED_HORIZON,
             offsets[0],
@@ -747,15 +706,13 @@ fn controller_claims(
             kws[n],
             if falling { ", non-increasing" } else { ", not monotone" }
         ),
-        tolerance: "non-increasing in Kω (0.01 rad/s slack) and at most half the smallest Kω's offset at the largest",
-        reproduced: falling && offsets[n] <= 0.5 * offsets[0],
-        evidence: format!(
+        format!(
             "offsets along Kω {}: {} rad/s; regimes: {}",
             kws.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", "),
             offsets.iter().map(|o| format!("{o:.3}")).collect::<Vec<_>>().join(", "),
             regime_counts(&kw_runs.regimes)
         ),
-    });
+    ));
     Ok(())
 }
 

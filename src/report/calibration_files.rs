@@ -10,7 +10,7 @@ use serde::Serialize;
 
 use crate::explore::calibrate::config::{Range, Scale};
 use crate::explore::calibrate::evidence::{ClaimTally, ScoreFront};
-use crate::explore::calibrate::loss::{ClaimMeasures, CLAIMS};
+use crate::explore::calibrate::loss::{ClaimMeasures, LOSS_CLAIMS};
 use crate::explore::calibrate::Fit;
 
 #[derive(Serialize)]
@@ -64,13 +64,13 @@ pub struct BestFit<'a> {
 }
 
 fn claim_scores(m: &ClaimMeasures) -> Vec<ClaimScore> {
-    CLAIMS
+    LOSS_CLAIMS
         .iter()
         .zip(m.scores())
-        .map(|(&(id, section, statement), score)| ClaimScore {
-            id,
-            section,
-            statement,
+        .map(|(c, score)| ClaimScore {
+            id: c.id,
+            section: c.section,
+            statement: c.statement,
             score,
             met: score == 0.0,
         })
@@ -97,7 +97,7 @@ fn searched<'a>(fit: &'a Fit, i: usize) -> BTreeMap<&'a str, SearchedParam<'a>> 
         .collect()
 }
 
-fn summary<'a>(fit: &'a Fit, i: usize, priorities: &[u32; 15]) -> CandidateSummary<'a> {
+fn summary<'a>(fit: &'a Fit, i: usize, priorities: &[u32]) -> CandidateSummary<'a> {
     let m = fit.measures[i].as_ref().expect("a reported candidate ran");
     CandidateSummary {
         candidate: i,
@@ -114,15 +114,15 @@ pub fn best_fit<'a>(
     fit: &'a Fit,
     backend: &'a str,
     most_met: usize,
-    priorities: &[u32; 15],
+    priorities: &[u32],
 ) -> BestFit<'a> {
     BestFit {
         model: fit.space.model,
         description: &fit.space.description,
         backend,
-        priorities: CLAIMS
+        priorities: LOSS_CLAIMS
             .iter()
-            .map(|c| c.0)
+            .map(|c| c.id)
             .zip(priorities.iter().copied())
             .collect(),
         best: summary(fit, fit.best, priorities),
@@ -149,8 +149,8 @@ pub fn candidates_csv(fit: &Fit) -> String {
     for (name, _) in &fit.space.ranges {
         let _ = write!(out, ",{name}");
     }
-    for (id, _, _) in CLAIMS {
-        let _ = write!(out, ",score_{id}");
+    for c in LOSS_CLAIMS.iter() {
+        let _ = write!(out, ",score_{}", c.id);
     }
     out.push('\n');
     for (i, e) in fit.evaluated.iter().enumerate() {
@@ -162,7 +162,7 @@ pub fn candidates_csv(fit: &Fit) -> String {
             Some(m) => m.scores().iter().for_each(|s| {
                 let _ = write!(out, ",{s}");
             }),
-            None => out.push_str(&",".repeat(CLAIMS.len())),
+            None => out.push_str(&",".repeat(LOSS_CLAIMS.len())),
         }
         out.push('\n');
     }

@@ -56,7 +56,7 @@ pub fn claims_table(claims: &[Claim]) -> String {
             cell(c.section),
             cell(c.statement),
             cell(&c.measured),
-            cell(c.tolerance),
+            cell(&c.tolerance),
             verdict(c.reproduced)
         );
     }
@@ -113,6 +113,9 @@ pub fn report_markdown(models: &[ModelReport], backend: &str) -> String {
     }
     out.push_str(&trade_off(models));
     out.push_str(&robustness(models));
+    out.push_str("## Claims and targets\n\nThe claims table (`explore::claims`), from which every verdict above and every calibration score is read: a claim is met when each of its parts meets its target; the calibration scores a miss by the formula, in tolerances of x, the measured value (x is 1 or 0 for a property that holds or not).\n\n");
+    out.push_str(&crate::explore::claims::markdown_table());
+    out.push('\n');
     out.push_str("## Why the others are not\n\n");
     out.push_str("Each claim's evidence: what the run shows, then what the calibration's candidates show (a claim no candidate meets together with another cannot be met with it anywhere in the searched ranges).\n\n");
     for m in models {

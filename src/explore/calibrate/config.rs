@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::loss::{CLAIMS, DEFAULT_PRIORITY};
+use super::loss::{DEFAULT_PRIORITY, LOSS_CLAIMS};
 use super::search::{SearchPlan, MAX_DIMENSIONS};
 use crate::model::{Params, Scenario, ScenarioError};
 
@@ -128,8 +128,8 @@ pub struct Calibration {
     pub models: Vec<ModelSpace>,
     /// Open parameters of the baseline that no range names: held at the baseline's value.
     pub held: Vec<String>,
-    /// Each claim's priority, in `loss::CLAIMS` order (1 is first).
-    pub priorities: [u32; 15],
+    /// Each loss claim's priority, in `loss::LOSS_CLAIMS` order (1 is first).
+    pub priorities: Vec<u32>,
 }
 
 impl Calibration {
@@ -233,16 +233,20 @@ impl Calibration {
                 message: format!("{} ranges: at most {MAX_DIMENSIONS}", m.ranges.len()),
             });
         }
-        let mut priorities = [DEFAULT_PRIORITY; 15];
+        let mut priorities = vec![DEFAULT_PRIORITY; LOSS_CLAIMS.len()];
         for (id, &p) in &file.priorities {
             let schema = |message: String| CalibrationError::Schema {
                 origin: origin.clone(),
                 message: format!("priorities.{id}: {message}"),
             };
-            let k = CLAIMS.iter().position(|c| c.0 == id).ok_or_else(|| {
+            let k = LOSS_CLAIMS.iter().position(|c| c.id == id).ok_or_else(|| {
                 schema(format!(
                     "not a claim of the loss (one of {})",
-                    CLAIMS.map(|c| c.0).join(", ")
+                    LOSS_CLAIMS
+                        .iter()
+                        .map(|c| c.id)
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ))
             })?;
             if !(1..=3).contains(&p) {

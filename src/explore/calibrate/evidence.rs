@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 
-use super::loss::{CLAIMS, SCORE_CAP};
+use super::loss::{LOSS_CLAIMS, SCORE_CAP};
 use super::Fit;
 
 /// One claim across every candidate of a fit.
@@ -31,11 +31,11 @@ pub struct ScoreFront {
     pub points: Vec<(f64, f64, usize)>,
 }
 
-fn met_matrix(fit: &Fit) -> Vec<[bool; 15]> {
+fn met_matrix(fit: &Fit) -> Vec<Vec<bool>> {
     fit.measures
         .iter()
         .flatten()
-        .map(|m| m.scores().map(|s| s == 0.0))
+        .map(|m| m.scores().iter().map(|&s| s == 0.0).collect())
         .collect()
 }
 
@@ -50,18 +50,18 @@ pub fn tally(fit: &Fit) -> Vec<ClaimTally> {
             .map(|m| m.scores()[c])
             .fold(f64::INFINITY, f64::min)
     };
-    (0..CLAIMS.len())
+    (0..LOSS_CLAIMS.len())
         .map(|c| {
             let met_by = met.iter().filter(|m| m[c]).count();
-            let never_met_with = (0..CLAIMS.len())
+            let never_met_with = (0..LOSS_CLAIMS.len())
                 .filter(|&d| d != c)
                 .filter(|&d| met.iter().any(|m| m[d]) && !met.iter().any(|m| m[c] && m[d]))
-                .map(|d| CLAIMS[d].0)
+                .map(|d| LOSS_CLAIMS[d].id)
                 .collect();
             ClaimTally {
-                id: CLAIMS[c].0,
-                section: CLAIMS[c].1,
-                statement: CLAIMS[c].2,
+                id: LOSS_CLAIMS[c].id,
+                section: LOSS_CLAIMS[c].section,
+                statement: LOSS_CLAIMS[c].statement,
                 best_fit_score: best[c],
                 met_by,
                 lowest_score: lowest(c),
@@ -132,7 +132,7 @@ pub fn score_front(fit: &Fit, a: usize, b: usize) -> ScoreFront {
         }
     }
     ScoreFront {
-        claims: [CLAIMS[a].0, CLAIMS[b].0],
+        claims: [LOSS_CLAIMS[a].id, LOSS_CLAIMS[b].id],
         points: front,
     }
 }

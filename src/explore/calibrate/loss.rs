@@ -4,26 +4,13 @@
 //! ([`score`]). The loss is the sum of the scores, each capped at [`SCORE_CAP`] so that one
 //! claim the model cannot reach does not drown the others.
 //!
-//! | claim | measure | score |
-//! |---|---|---|
-//! | 10.1 speed | max \|ω − ω_target\| over [5T/8, T] (the record's `late_speed_dev_max`) | (dev − 0.4)⁺ / 0.4 |
-//! | 10.1 f_EM 0–2 s | f_EM[0, T/4) | (\|f − 0.55\| − 0.05)⁺ / 0.05 |
-//! | 10.1 f_EM 2–5 s | f_EM[T/4, 5T/8) | (\|f − 0.28\| − 0.05)⁺ / 0.05 |
-//! | 10.1 walls | final-quarter mean wall temperature | (\|T − 420\| − 15)⁺ / 15 |
-//! | 10.1 core | final core temperature | (\|T − 480\| − 10)⁺ / 10 |
-//! | 10.2 collapse | lowest source that does not collapse | (\|T − 350\| − 25)⁺ / 25 |
-//! | 10.2 350–450 | share of points steady with f_EM > 0.40 | (0.8 − share)⁺ / 0.2 |
-//! | 10.2 > 450 | share of points steady with f_EM < 0.35 | (0.8 − share)⁺ / 0.2 |
-//! | 10.3 stall | stall boundary (midpoint of the loads bracketing the first `stalled` one) | (\|τ − 7.5\| − 0.5)⁺ / 0.5 |
-//! | 10.3 < 3 N m | summed decreases of η_settled over 0.5–3 N m | Σ / 0.01 |
-//! | 10.3 3–6 N m | distance of the η_settled peak from [3, 6]; f_EM range over 3–6 | d / 0.5 + (range − 0.05)⁺ / 0.05 |
-//! | 10.3 > 6 N m | f_EM rise from 6 N m to the last running load | (0.10 − rise)⁺ / 0.05 |
-//! | 10.4 knee | knee's (Kp, Kd) on the front of the steady gain pairs (NaN, a miss, when none is steady) | (\|ΔKp\| − 0.2)⁺ / 0.2 + (\|ΔKd\| − 0.05)⁺ / 0.05 |
-//! | 6.4 | baseline regime and f_EM | [not steady] + (f − 0.35)⁺ / 0.05 |
-//! | 7.2 cap | slope's E_EM and ε_ω relative to proportional's | (E_s/E_p − 1)⁺ / 0.02 + (ε_s/ε_p − 1)⁺ / 0.02 |
+//! Each claim's target and score formula live in the claims table (`explore::claims`, printed
+//! in REPORT.md's "Claims and targets"); here is how each is measured on the calibration's
+//! grids ([`ClaimMeasures::parts`]).
 //!
-//! The contract's "without a cap the two distributions give the same motion" holds for every
-//! parameter set (MODEL.md), so it is not part of the loss; `fre reproduce` checks it.
+//! The claims the table marks `not_in_loss` (the contract's "without a cap the two
+//! distributions give the same motion", which holds for every parameter set, and the
+//! qualitative controller claims) are checked by `fre reproduce` only.
 //!
 //! The efficiency claims use η_settled (final quarter, net of the flywheel's energy change),
 //! not eq. (37), which passes 1 near stall where the slowing rotor feeds the load.
@@ -32,8 +19,13 @@ use serde::Serialize;
 
 use super::experiments::{gain_grid, CandidateRuns, LOADS, SOURCE_TEMPERATURES};
 use crate::analysis::pareto::{knee, pareto_front, FrontPoint};
+use crate::explore::claims::{loss_claims, truth, ClaimSpec};
 use crate::model::analytic::collapse_source_temperature;
 use crate::model::{classify, predicates, Regime, RegimeThresholds, SummaryRecord};
+
+/// The claims of the loss, in its order: the claims table's rows without `not_in_loss`.
+pub static LOSS_CLAIMS: std::sync::LazyLock<Vec<&'static ClaimSpec>> =
+    std::sync::LazyLock::new(|| loss_claims().collect());
 
 /// A claim missed by more than this many tolerances counts as this many.
 pub const SCORE_CAP: f64 = 4.0;
@@ -49,52 +41,6 @@ pub const PRIORITY_BASE: f64 = 1000.0;
 
 /// The priority of a claim the calibration file does not rank.
 pub const DEFAULT_PRIORITY: u32 = 2;
-
-/// Values compared exactly (grid values, counts) get this much slack against rounding.
-const EPS: f64 = 1e-9;
-
-/// Every claim of the loss, in [`ClaimMeasures::scores`] order: (short id, section, statement).
-pub const CLAIMS: [(&str, &str, &str); 15] = [
-    (
-        "speed_band",
-        "10.1",
-        "speed within 0.4 rad/s of ω_target late in the run",
-    ),
-    ("f_em_start", "10.1", "f_EM ≈ 0.55 over 0–2 s"),
-    ("f_em_middle", "10.1", "f_EM ≈ 0.28 over 2–5 s"),
-    ("walls", "10.1", "walls settle near 420 °C"),
-    ("core", "10.1", "core settles near 480 °C"),
-    ("collapse", "10.2", "thermal collapse below ≈ 350 °C"),
-    ("source_mid", "10.2", "350–450 °C: steady, with f_EM > 0.40"),
-    (
-        "source_high",
-        "10.2",
-        "above 450 °C: steady, with f_EM < 0.35",
-    ),
-    ("stall", "10.3", "stall boundary at ≈ 7.5 N m"),
-    (
-        "eta_rising",
-        "10.3",
-        "below 3 N m, efficiency rises with load",
-    ),
-    ("eta_peak", "10.3", "3–6 N m: efficiency peaks, f_EM stable"),
-    ("f_em_rise", "10.3", "above 6 N m, f_EM rises sharply"),
-    (
-        "knee",
-        "10.4",
-        "the gain grid's Pareto knee near Kp = 0.8, Kd = 0.15",
-    ),
-    (
-        "recommended",
-        "6.4",
-        "recommended gains: steady with f_EM < 0.35",
-    ),
-    (
-        "capped_slope",
-        "7.2",
-        "with a per-coil cap, slope beats proportional",
-    ),
-];
 
 /// What one candidate's records say about each claim, in the claims' own units.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -222,48 +168,37 @@ pub fn measure(runs: &CandidateRuns, th: &RegimeThresholds) -> ClaimMeasures {
     }
 }
 
-/// `(x − limit)⁺ / scale`: how far past an upper limit, in units of `scale`.
-fn above(x: f64, limit: f64, scale: f64) -> f64 {
-    let miss = x - limit;
-    // `f64::max` would turn a NaN (a failed run's measure) into 0, a met claim.
-    if miss.is_nan() {
-        f64::NAN
-    } else if miss <= EPS {
-        0.0
-    } else {
-        miss / scale
-    }
-}
-
-/// How far outside `target ± tol`, in tolerances.
-fn outside(x: f64, target: f64, tol: f64) -> f64 {
-    above((x - target).abs(), tol, tol)
-}
-
 impl ClaimMeasures {
-    /// The score of every claim, in [`CLAIMS`] order: 0 when it holds, else the miss in
-    /// tolerances. A NaN measure (a failed run) scores [`SCORE_CAP`].
-    pub fn scores(&self) -> [f64; 15] {
+    /// The measured value of each part of loss claim `c`, in the order of its parts.
+    pub fn parts(&self, c: &ClaimSpec) -> Vec<f64> {
         let m = self;
-        let peak_distance = (3.0 - m.eta_peak_load).max(m.eta_peak_load - 6.0).max(0.0);
-        let raw = [
-            above(m.speed_deviation, 0.4, 0.4),
-            outside(m.f_em_start, 0.55, 0.05),
-            outside(m.f_em_middle, 0.28, 0.05),
-            outside(m.t_wall_mean, 420.0, 15.0),
-            outside(m.t_core_final, 480.0, 10.0),
-            outside(m.lowest_alive_source, 350.0, 25.0),
-            above(0.8, m.source_mid_share, 0.2),
-            above(0.8, m.source_high_share, 0.2),
-            outside(m.stall_boundary, 7.5, 0.5),
-            m.eta_decrease_below_3 / 0.01,
-            above(peak_distance, 0.0, 0.5) + above(m.f_em_range_3_6, 0.05, 0.05),
-            above(0.10, m.f_em_rise_above_6, 0.05),
-            above((m.knee_kp - 0.8).abs(), 0.2, 0.2) + above((m.knee_kd - 0.15).abs(), 0.05, 0.05),
-            f64::from(u8::from(!m.baseline_steady)) + above(m.baseline_f_em, 0.35, 0.05),
-            above(m.capped_e_em_excess, 0.0, 0.02) + above(m.capped_eps_excess, 0.0, 0.02),
-        ];
-        raw.map(|s| if s.is_nan() { SCORE_CAP } else { s })
+        match c.id {
+            "speed_band" => vec![m.speed_deviation],
+            "f_em_start" => vec![m.f_em_start],
+            "f_em_middle" => vec![m.f_em_middle],
+            "walls" => vec![m.t_wall_mean],
+            "core" => vec![m.t_core_final],
+            "collapse" => vec![m.lowest_alive_source],
+            "source_mid" => vec![m.source_mid_share],
+            "source_high" => vec![m.source_high_share],
+            "stall" => vec![m.stall_boundary],
+            "eta_rising" => vec![m.eta_decrease_below_3],
+            "eta_peak" => vec![m.eta_peak_load, m.f_em_range_3_6],
+            "f_em_rise" => vec![m.f_em_rise_above_6],
+            "knee" => vec![m.knee_kp, m.knee_kd],
+            "recommended" => vec![truth(m.baseline_steady), m.baseline_f_em],
+            "capped_slope" => vec![m.capped_e_em_excess, m.capped_eps_excess],
+            other => unreachable!("claim {other} is not measured by the loss"),
+        }
+    }
+
+    /// The score of every loss claim, in `loss_claims()` order: 0 when it holds, else the miss
+    /// in tolerances. A NaN measure (a failed run) scores [`SCORE_CAP`].
+    pub fn scores(&self) -> Vec<f64> {
+        loss_claims()
+            .map(|c| c.score(&self.parts(c)))
+            .map(|s| if s.is_nan() { SCORE_CAP } else { s })
+            .collect()
     }
 
     /// Σ min(score, SCORE_CAP) + UNMET_PENALTY per missed claim.
@@ -275,7 +210,7 @@ impl ClaimMeasures {
     /// Σ PRIORITY_BASE^(p_max − p) · (min(score, SCORE_CAP) + UNMET_PENALTY if missed). With
     /// the weights [`PRIORITY_BASE`] apart, a candidate that meets every claim of the first
     /// level beats every candidate that misses one of them, whatever the other levels say.
-    pub fn priority_loss(&self, priorities: &[u32; 15]) -> f64 {
+    pub fn priority_loss(&self, priorities: &[u32]) -> f64 {
         let top = priorities.iter().copied().max().unwrap_or(1);
         self.scores()
             .iter()
@@ -285,7 +220,7 @@ impl ClaimMeasures {
     }
 
     /// Whether every claim of priority `level` is met.
-    pub fn meets_level(&self, priorities: &[u32; 15], level: u32) -> bool {
+    pub fn meets_level(&self, priorities: &[u32], level: u32) -> bool {
         self.scores()
             .iter()
             .zip(priorities)
@@ -303,11 +238,14 @@ fn capped(s: f64) -> f64 {
     s.min(SCORE_CAP) + if s > 0.0 { UNMET_PENALTY } else { 0.0 }
 }
 
-impl ClaimMeasures {}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The loss claims' ids, in the loss's order.
+    fn ids() -> Vec<&'static str> {
+        loss_claims().map(|c| c.id).collect()
+    }
 
     /// A synthetic candidate that meets every claim at its stated value.
     fn perfect() -> ClaimMeasures {
@@ -336,7 +274,7 @@ mod tests {
 
     #[test]
     fn a_candidate_meeting_every_claim_scores_zero() {
-        assert_eq!(perfect().scores(), [0.0; 15]);
+        assert_eq!(perfect().scores(), vec![0.0; loss_claims().count()]);
         assert_eq!(perfect().loss(), 0.0);
         // At the edge of every tolerance it still scores zero.
         let edge = ClaimMeasures {
@@ -390,9 +328,9 @@ mod tests {
                 let scores = m.scores();
                 for (i, s) in scores.iter().enumerate() {
                     if i == claim {
-                        assert!(*s > last, "{}: {s} after {last}", CLAIMS[claim].0);
+                        assert!(*s > last, "{}: {s} after {last}", ids()[claim]);
                     } else {
-                        assert_eq!(*s, 0.0, "{} moved {}", CLAIMS[claim].0, CLAIMS[i].0);
+                        assert_eq!(*s, 0.0, "{} moved {}", ids()[claim], ids()[i]);
                     }
                 }
                 assert_eq!(m.loss(), scores[claim].min(SCORE_CAP) + UNMET_PENALTY);
@@ -420,7 +358,7 @@ mod tests {
     #[test]
     fn the_first_priority_level_decides_before_the_others() {
         // Walls (claim 3) first; everything else second.
-        let mut priorities = [DEFAULT_PRIORITY; 15];
+        let mut priorities = vec![DEFAULT_PRIORITY; loss_claims().count()];
         priorities[3] = 1;
         // Misses the walls by a hair, meets the rest.
         let first_missed = ClaimMeasures {
@@ -456,6 +394,9 @@ mod tests {
         assert!(rest_missed.meets_level(&priorities, 1));
         assert!(!first_missed.meets_level(&priorities, 1));
         // With one level the priority loss is the loss.
-        assert_eq!(first_missed.priority_loss(&[1; 15]), first_missed.loss());
+        assert_eq!(
+            first_missed.priority_loss(&vec![1; loss_claims().count()]),
+            first_missed.loss()
+        );
     }
 }
