@@ -75,8 +75,14 @@ fn set_by_name_unit_and_bound_behave_as_each_row_says() {
             for n in names {
                 let mut json = scenario("scenarios/baseline.json").base_json;
                 json.insert(spec.name.into(), (*n).into());
-                assert!(params_from_json(&json, "t").is_ok(), "{} = {n}", spec.name);
+                let parsed = params_from_json(&json, "t")
+                    .unwrap_or_else(|e| panic!("{} = {n}: {e}", spec.name));
+                // And writes back as the same name.
+                let written = serde_json::to_value(&parsed).unwrap();
+                assert_eq!(written[spec.name], *n, "{}", spec.name);
             }
+            // The default is one of the names.
+            assert!(names.contains(&(spec.default)().as_str()), "{}", spec.name);
             let mut json = scenario("scenarios/baseline.json").base_json;
             json.insert(spec.name.into(), "no_such_choice".into());
             let e = params_from_json(&json, "t").unwrap_err().to_string();

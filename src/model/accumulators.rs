@@ -213,6 +213,19 @@ macro_rules! cpu_accumulators {
         pub struct Accumulated {
             $($(#[$meta])* pub $name: <kind::$kind as RowKind>::Accumulated,)*
         }
+
+        impl Accumulated {
+            /// A copy with row `name` moved by one unit in every entry (`None`: no such row):
+            /// for the test that every row reaches the record.
+            pub fn nudged(&self, name: &str) -> Option<Self> {
+                let mut out = self.clone();
+                match name {
+                    $(stringify!($name) => Nudge::nudge(&mut out.$name),)*
+                    _ => return None,
+                }
+                Some(out)
+            }
+        }
     };
     (@init $state:ident, sum) => { CompensatedSum::default() };
     (@init $state:ident, windows) => { [CompensatedSum::default(); WINDOWS] };
@@ -235,6 +248,41 @@ macro_rules! cpu_accumulators {
 }
 
 with_accumulator_table!(cpu_accumulators);
+
+/// Moves a value by one unit in every entry (`Accumulated::nudged`).
+pub trait Nudge {
+    fn nudge(&mut self);
+}
+
+impl Nudge for f64 {
+    fn nudge(&mut self) {
+        *self += 1.0;
+    }
+}
+
+impl Nudge for u64 {
+    fn nudge(&mut self) {
+        *self += 1;
+    }
+}
+
+impl Nudge for u32 {
+    fn nudge(&mut self) {
+        *self += 1;
+    }
+}
+
+impl<const N: usize> Nudge for [f64; N] {
+    fn nudge(&mut self) {
+        self.iter_mut().for_each(Nudge::nudge);
+    }
+}
+
+impl Nudge for Vec<f64> {
+    fn nudge(&mut self) {
+        self.iter_mut().for_each(Nudge::nudge);
+    }
+}
 
 /// A compensated (Kahan) running sum per lane.
 ///
@@ -285,6 +333,49 @@ mod tests {
         assert_eq!(a.omega_peak, p.omega0);
         assert_eq!(a.t_core_min, p.t_core_initial());
         assert_eq!((a.fq_steps, a.fq_in_arc, a.omega_clamp_steps), (0, 0, 0));
+    }
+
+    /// Every row reaches the record: moving it moves some column of `records.csv`.
+    #[test]
+    fn every_row_reaches_a_column_of_the_record() {
+        use crate::model::columns::COLUMNS;
+        use crate::model::record::{RunTotals, SummaryRecord};
+        use crate::model::Precision;
+        let file: serde_json::Value =
+            serde_json::from_str(include_str!("../../scenarios/baseline.json")).unwrap();
+        let p: Params = serde_json::from_value(file["base"].clone()).unwrap();
+        let n = p.n_chambers as usize;
+        // Every row non-zero, so that a ratio's numerator and denominator both count.
+        let mut acc = Accumulated {
+            e_coil: vec![0.0; n],
+            ..Accumulated::default()
+        };
+        for row in ACCUMULATORS {
+            acc = acc.nudged(row.name).unwrap();
+            acc = acc.nudged(row.name).unwrap();
+        }
+        let totals = |acc: &Accumulated| RunTotals {
+            steps_run: p.n_steps(),
+            failed_at: None,
+            acc: acc.clone(),
+            omega: p.omega_target,
+            t_core: p.t_core_initial(),
+            t_wall: vec![p.t_wall_initial(); n],
+        };
+        let columns = |acc: &Accumulated| {
+            let r = SummaryRecord::from_totals(&p, Precision::F64, &totals(acc));
+            COLUMNS.iter().map(|c| (c.value)(&r)).collect::<Vec<f64>>()
+        };
+        let before = columns(&acc);
+        for row in ACCUMULATORS {
+            let after = columns(&acc.nudged(row.name).unwrap());
+            assert!(
+                before.iter().zip(&after).any(|(a, b)| a != b),
+                "{}: no column of the record moves with it",
+                row.name
+            );
+        }
+        assert!(acc.nudged("no_such_row").is_none());
     }
 
     #[test]

@@ -15,25 +15,52 @@ use serde::{Deserialize, Serialize};
 /// every backend.
 pub const MAX_CHAMBERS: usize = 32;
 
-/// Reading of the injection heat sink, eq. (3); see MODEL.md "Errata and decisions".
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Injection {
-    /// The paper's continuous-time reading: `m_inj` acts as a mass flow (kg/s) while the chamber
-    /// is in its arc, so Q̇_inj = Q_i.
-    Paper,
-    /// Each full arc removes Q_i once: Q̇_inj = Q_i·ω/θ_pw while in the arc.
-    PerEvent,
+/// Declares a parameter's choice enum with the name each variant has in scenario files, so that
+/// serde, `fre params`' range and validation read the names from one place.
+macro_rules! choice_enum {
+    (
+        $(#[$meta:meta])*
+        pub enum $name:ident { $($(#[$vmeta:meta])* $variant:ident = $text:literal,)* }
+    ) => {
+        $(#[$meta])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+        pub enum $name {
+            $($(#[$vmeta])* #[serde(rename = $text)] $variant,)*
+        }
+
+        impl $name {
+            /// Every variant's name in scenario files, in declaration order.
+            pub const NAMES: &'static [&'static str] = &[$($text),*];
+
+            /// This variant's name in scenario files.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $($name::$variant => $text,)*
+                }
+            }
+        }
+    };
 }
 
-/// How the total EM torque is split over the coils (Section 7).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Distribution {
-    /// Slope-based predictive distribution, eqs. (28–29), falling back to `Proportional`.
-    Slope,
-    /// Magnitude-proportional distribution, eq. (27), falling back to an equal split.
-    Proportional,
+choice_enum! {
+    /// Reading of the injection heat sink, eq. (3); see MODEL.md "Errata and decisions".
+    pub enum Injection {
+        /// The paper's continuous-time reading: `m_inj` acts as a mass flow (kg/s) while the
+        /// chamber is in its arc, so Q̇_inj = Q_i.
+        Paper = "paper",
+        /// Each full arc removes Q_i once: Q̇_inj = Q_i·ω/θ_pw while in the arc.
+        PerEvent = "per_event",
+    }
+}
+
+choice_enum! {
+    /// How the total EM torque is split over the coils (Section 7).
+    pub enum Distribution {
+        /// Slope-based predictive distribution, eqs. (28–29), falling back to `Proportional`.
+        Slope = "slope",
+        /// Magnitude-proportional distribution, eq. (27), falling back to an equal split.
+        Proportional = "proportional",
+    }
 }
 
 /// Where a parameter's default comes from.
@@ -63,7 +90,7 @@ pub enum Bound {
     UpTo { max: f64, why: &'static str },
     /// A whole number in 1..=MAX_CHAMBERS.
     Chambers,
-    /// Not a number: one of the variant names.
+    /// Not a number: one of the variant names (the enum's `NAMES`).
     Choice(&'static [&'static str]),
 }
 
@@ -168,10 +195,7 @@ macro_rules! choice_value {
                 Err(format!("`{name}` is not a numeric parameter"))
             }
             fn shown(&self) -> String {
-                serde_json::to_value(self)
-                    .ok()
-                    .and_then(|v| v.as_str().map(String::from))
-                    .unwrap_or_default()
+                self.name().into()
             }
         }
     };
@@ -337,7 +361,7 @@ params! {
         => "Specific heat of water.";
     h_vap: f64 ["J/kg", Bound::NonNegative] Paper = 2.257e6
         => "Enthalpy of vaporisation.";
-    injection: Injection ["", Bound::Choice(&["paper", "per_event"])]
+    injection: Injection ["", Bound::Choice(Injection::NAMES)]
         Fre = Injection::Paper
         => "Reading of eq. (3)'s heat sink (MODEL.md): a flow while in the arc, or once per arc.";
     // ---- mechanical ----
@@ -364,7 +388,7 @@ params! {
         => "Torque target τ_target of eq. (22).";
     omega_target: f64 ["rad/s", Bound::Positive] Paper = 25.0
         => "Speed target ω_target.";
-    distribution: Distribution ["", Bound::Choice(&["slope", "proportional"])]
+    distribution: Distribution ["", Bound::Choice(Distribution::NAMES)]
         Paper = Distribution::Slope
         => "Coil distribution rule: slope-based (Section 7.2) or proportional (eq. 27).";
     tau_coil_max: Option<f64> ["N m", Bound::Positive] Fre = None, rule "none: no per-coil cap"
