@@ -15,14 +15,19 @@ use crate::model::{Params, Precision, SummaryRecord};
 /// The `--backend` choice.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum BackendChoice {
+    /// The CPU backend (rayon, SIMD lanes).
     Cpu,
+    /// The GPU backend (WGSL through wgpu, f32).
     Gpu,
+    /// The GPU where an adapter is found, else the CPU.
     Auto,
 }
 
 /// An engine ready to run ensembles.
 pub enum Backend {
+    /// The CPU backend in the given precision.
     Cpu(Precision),
+    /// The GPU backend, its pipeline built once.
     Gpu(Box<GpuBackend>),
 }
 

@@ -40,14 +40,26 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+#![warn(missing_docs)]
+
+// The documented surface is the re-exports below and the modules they come from (`model`'s
+// parameters, scenarios, records and regimes, `backend`, `explore`'s sweeps and studies). The
+// rest is public so that the `fre` binary, the integration tests and the benchmarks reach it,
+// and hidden from the documentation: internals, free to change.
+#[doc(hidden)]
 pub mod analysis;
 pub mod backend;
+#[doc(hidden)]
 pub mod bench;
+#[doc(hidden)]
 pub mod cli;
+#[doc(hidden)]
 pub mod cpu;
 pub mod explore;
+#[doc(hidden)]
 pub mod gpu;
 pub mod model;
+#[doc(hidden)]
 pub mod report;
 
 pub use backend::Backend;

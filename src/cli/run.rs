@@ -1,4 +1,4 @@
-//! `fre run`: one design, its table, and results/<name>/{summary.json, trace.csv, traces.png}.
+//! `fre run`: one design, its table, and `results/<name>/{summary.json, trace.csv, traces.png}`.
 
 use std::path::{Path, PathBuf};
 

@@ -2,11 +2,17 @@
 //! boundary searches that refine them with extra batched runs, and the study pipeline that ties a
 //! sweep to its analyses (`study`).
 
+#[doc(hidden)]
 pub mod boundaries;
+#[doc(hidden)]
 pub mod calibrate;
+#[doc(hidden)]
 pub mod claims;
+#[doc(hidden)]
 pub mod limits;
+#[doc(hidden)]
 pub mod reproduce;
+#[doc(hidden)]
 pub mod run;
 pub mod study;
 pub mod sweep;

@@ -16,16 +16,19 @@ use crate::model::{Regime, RegimeThresholds};
 
 /// What a study found.
 pub struct Study {
+    /// The sweep's records, predicates, regimes, objectives and fronts.
     pub outcome: SweepOutcome,
     /// The knee of the feasible front; `None` when no run is feasible.
     pub knee: Option<FrontPoint>,
     /// The knee of the front of every run, feasible or not.
     pub knee_unfiltered: Option<FrontPoint>,
+    /// Runs per regime.
     pub counts: BTreeMap<Regime, usize>,
     /// Runs that are feasible.
     pub feasible_runs: usize,
     /// Share of the grid's runs that settled by the horizon (ran to the end, not transient).
     pub settled_share: f64,
+    /// The stall, underspeed and collapse boundaries, bisected on their predicates.
     pub boundaries: Boundaries,
     /// With condition axes: the per-condition knees, envelope and robust front.
     pub robust: Option<Robust>,

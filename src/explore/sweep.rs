@@ -42,25 +42,55 @@ use crate::model::{Params, Regime, Scenario};
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
     #[error("{origin}: the scenario has no `sweep` section")]
-    Missing { origin: String },
-    #[error("{origin}: sweep: {message}")]
-    Spec { origin: String, message: String },
-    #[error("{origin}: sweep axis {axis} (`{param}`): {message}")]
-    Axis {
+    /// The scenario has no `sweep` section.
+    Missing {
+        /// The scenario's file, for messages.
         origin: String,
+    },
+    #[error("{origin}: sweep: {message}")]
+    /// The `sweep` section is malformed.
+    Spec {
+        /// The scenario's file, for messages.
+        origin: String,
+        /// What is wrong.
+        message: String,
+    },
+    #[error("{origin}: sweep axis {axis} (`{param}`): {message}")]
+    /// One axis is malformed.
+    Axis {
+        /// The scenario's file, for messages.
+        origin: String,
+        /// The axis's position in the `axes` list (from 0).
         axis: usize,
+        /// The parameter the axis sweeps.
         param: String,
+        /// What is wrong with it.
         message: String,
     },
     /// The grid's bookkeeping would not fit the memory a study may use.
     #[error("{origin}: {message}")]
-    TooLarge { origin: String, message: String },
-    #[error("{origin}: {message}")]
-    Environment { origin: String, message: String },
-    #[error("{origin}: the grid point {point} cannot be simulated: {message}")]
-    Point {
+    TooLarge {
+        /// The scenario's file, for messages.
         origin: String,
+        /// What is wrong.
+        message: String,
+    },
+    #[error("{origin}: {message}")]
+    /// The environment (`FRE_MEMORY_LIMIT`) is malformed.
+    Environment {
+        /// The variable, for messages.
+        origin: String,
+        /// What is wrong.
+        message: String,
+    },
+    #[error("{origin}: the grid point {point} cannot be simulated: {message}")]
+    /// A grid point's parameters do not validate.
+    Point {
+        /// The scenario's file, for messages.
+        origin: String,
+        /// The point's axis values, as `kp = 0.8, kd = 0.2`.
         point: String,
+        /// Why it cannot be simulated.
         message: String,
     },
 }
@@ -141,8 +171,11 @@ pub fn parse_feasible<S: AsRef<str>>(names: &[S]) -> Result<Vec<Regime>, String>
 /// One axis: a parameter and its values, in order.
 #[derive(Clone, Debug, Serialize)]
 pub struct Axis {
+    /// The parameter the axis sweeps (a numeric field of `Params`).
     pub param: String,
+    /// Its unit, from the parameter table.
     pub unit: &'static str,
+    /// The values, in grid order.
     pub values: Vec<f64>,
 }
 
@@ -167,7 +200,9 @@ impl Axis {
 /// A resolved sweep: the base parameters and the axes of the grid.
 #[derive(Clone, Debug)]
 pub struct Sweep {
+    /// The parameters every grid point starts from.
     pub base: Params,
+    /// The axes; the first varies slowest in the grid's order.
     pub axes: Vec<Axis>,
     /// Default slice for maps of more than two axes: parameter → value (nearest grid value).
     pub slice: BTreeMap<String, f64>,
@@ -466,6 +501,7 @@ impl Sweep {
         self.axes.iter().map(|a| a.values.len()).product()
     }
 
+    /// Whether the grid has no point.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }

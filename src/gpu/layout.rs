@@ -1,7 +1,7 @@
 //! The structs that cross to the shader, as `#[repr(C)]` + `bytemuck::Pod` structs, and the
 //! WGSL declarations of the same structs and constants, generated from them
 //! ([`wgsl_prelude`], prepended to `shaders/engine.wgsl`, which holds the step alone). Each
-//! struct is written once, here, by [`gpu_struct!`]; the coefficients come from
+//! struct is written once, here, by `gpu_struct!`; the coefficients come from
 //! `model::coefficients` and the sums from `model::accumulators`' table.
 //!
 //! All members are 4-byte scalars (f32/u32) or arrays and structs of them, so WGSL's storage

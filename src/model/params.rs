@@ -87,7 +87,12 @@ pub enum Bound {
     /// A temperature: ≥ −273.15 °C.
     Temperature,
     /// In (0, max]; `why` says what exceeding it would mean.
-    UpTo { max: f64, why: &'static str },
+    UpTo {
+        /// The largest value allowed.
+        max: f64,
+        /// What exceeding it would mean.
+        why: &'static str,
+    },
     /// A whole number in 1..=MAX_CHAMBERS.
     Chambers,
     /// Not a number: one of the variant names (the enum's `NAMES`).
@@ -206,10 +211,13 @@ choice_value!(Distribution);
 /// One row of the parameter table.
 #[derive(Clone, Copy)]
 pub struct ParamSpec {
+    /// The field's name in scenario files and `--set`.
     pub name: &'static str,
     /// "kg m²", "°C"; "–" for a dimensionless number, "" for a choice.
     pub unit: &'static str,
+    /// The values `validate` accepts.
     pub bound: Bound,
+    /// Where the default comes from.
     pub provenance: Provenance,
     /// The default as `fre params` prints it: the value, or the rule that gives it
     /// ("0.8·t_source"); "required" for an open parameter.
@@ -222,6 +230,7 @@ pub struct ParamSpec {
     pub get: fn(&Params) -> Option<f64>,
     /// The value in effect, rules applied (t_wall0 unset is 0.8·t_source).
     pub effective: fn(&Params) -> Option<f64>,
+    /// Sets the parameter from a number (Err for a choice, or a non-whole chamber count).
     pub set: fn(&mut Params, f64) -> Result<(), String>,
 }
 

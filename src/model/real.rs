@@ -12,6 +12,7 @@ use std::fmt::Debug;
 pub trait Real: Float + Debug + Default + Send + Sync + 'static {
     /// Human name, for tables and file names ("f32" / "f64").
     const NAME: &'static str;
+    /// The [`Precision`] this float is.
     const PRECISION: Precision;
     /// Rounds an `f64` literal or parameter to this precision.
     fn lit(x: f64) -> Self;
@@ -51,11 +52,14 @@ impl Real for f32 {
 )]
 #[serde(rename_all = "lowercase")]
 pub enum Precision {
+    /// Single precision: the GPU kernel's, and CPU-f32 to match it.
     F32,
+    /// Double precision: the reference.
     F64,
 }
 
 impl Precision {
+    /// "f32" or "f64".
     pub fn name(self) -> &'static str {
         match self {
             Precision::F32 => f32::NAME,

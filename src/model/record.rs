@@ -13,10 +13,12 @@ use super::real::{Precision, Real};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(tag = "status", rename_all = "snake_case")]
 pub enum RunStatus {
+    /// The run reached the horizon.
     Ok,
     /// Some state went NaN or infinite during step `step`; the instance stopped there and the
     /// sums hold the steps up to and including it.
     NonFinite {
+        /// The failing step.
         step: u32,
     },
 }
@@ -25,14 +27,21 @@ pub enum RunStatus {
 /// temperatures in °C, torques in N m. "Final quarter" is [3T/4, T].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SummaryRecord {
+    /// Whether the run reached the horizon.
     pub status: RunStatus,
     /// Steps integrated (n, or up to and including the failing step of a non-finite run).
     pub steps_run: u32,
+    /// E_th, the thermal work on the rotor, eq. (30).
     pub e_th: f64,
+    /// E_EM, the EM work on the rotor, eq. (31).
     pub e_em: f64,
+    /// E_fr, the work lost to friction, eq. (32).
     pub e_fr: f64,
+    /// E_load, the work delivered to the load, eq. (33).
     pub e_load: f64,
+    /// Kinetic energy ½Iω0² at the start.
     pub ke_0: f64,
+    /// Kinetic energy ½Iω² at the end.
     pub ke_end: f64,
     /// E_th over [0, T/4), [T/4, 5T/8), [5T/8, T].
     pub e_th_window: [f64; 3],
@@ -41,35 +50,49 @@ pub struct SummaryRecord {
     /// Heat ledger, J: delivered by the source, lost to ambient, taken by the injected water,
     /// and the change of heat stored in walls and core.
     pub heat_input: f64,
+    /// Lost by the walls to ambient.
     pub heat_cool: f64,
+    /// Taken by the injected water.
     pub heat_inj: f64,
+    /// Change of the heat stored in walls and core.
     pub heat_stored: f64,
     /// RMS speed error over the final quarter, eq. (39).
     pub eps_omega: f64,
+    /// Mean ω over the final quarter.
     pub omega_mean: f64,
     /// Least-squares slope of ω(t) over the final quarter, rad/s²: a run still accelerating or
     /// decelerating has a slope, a settled or oscillating one has none.
     pub omega_slope: f64,
+    /// Smallest and largest ω over the final quarter.
     pub omega_min: f64,
+    /// See `omega_min`.
     pub omega_max: f64,
     /// Mean over chambers and final-quarter steps of the wall temperature.
     pub t_wall_mean: f64,
+    /// Coldest wall temperature over chambers and final-quarter steps.
     pub t_wall_min: f64,
     /// Fraction of final-quarter in-arc chamber-steps in which the chamber was dark
     /// (in its arc but not above t_min). 0 when no chamber was in its arc.
     pub dark_fraction: f64,
     /// Fraction of final-quarter steps with the EM command at its cap τ_EM^max.
     pub em_saturated_fraction: f64,
+    /// Largest, smallest and mean total thermal torque τ_th over the final quarter.
     pub tau_th_max: f64,
+    /// See `tau_th_max`.
     pub tau_th_min: f64,
+    /// See `tau_th_max`.
     pub tau_th_mean: f64,
     /// Peak ω over the whole run.
     pub omega_peak: f64,
+    /// ω of the end state.
     pub omega_final: f64,
+    /// Core temperature of the end state.
     pub t_core_final: f64,
+    /// Coldest core temperature over the run.
     pub t_core_min: f64,
     /// Largest and smallest per-coil EM energy, J.
     pub e_coil_max: f64,
+    /// See `e_coil_max`.
     pub e_coil_min: f64,
     /// Steps on which the ω ≥ 0 clamp acted.
     pub omega_clamp_steps: u32,
@@ -78,11 +101,15 @@ pub struct SummaryRecord {
     pub late_speed_dev_max: f64,
     /// Coldest, hottest and mean wall temperature of the end state (after the last step), °C.
     pub t_wall_final_min: f64,
+    /// See `t_wall_final_min`.
     pub t_wall_final_max: f64,
+    /// See `t_wall_final_min`.
     pub t_wall_final_mean: f64,
     /// E_load and E_th + E_EM over the final quarter, J, and the kinetic energy at its start.
     pub e_load_fq: f64,
+    /// See `e_load_fq`.
     pub e_input_fq: f64,
+    /// See `e_load_fq`.
     pub ke_fq_start: f64,
 }
 
@@ -98,7 +125,9 @@ pub struct RunTotals {
     pub acc: Accumulated,
     /// Final state.
     pub omega: f64,
+    /// Core temperature of the final state.
     pub t_core: f64,
+    /// Wall temperature of each chamber in the final state.
     pub t_wall: Vec<f64>,
 }
 
@@ -200,6 +229,7 @@ impl SummaryRecord {
         }
     }
 
+    /// Whether the run reached the horizon without going non-finite.
     pub fn is_ok(&self) -> bool {
         self.status == RunStatus::Ok
     }

@@ -37,18 +37,28 @@ use super::record::{detrended_swing, SummaryRecord};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
+/// What a run settled into (module docs: the predicates and their priority).
 pub enum Regime {
+    /// Settled within the speed band.
     Steady,
+    /// Still swinging by more than `oscillation_p2p` once its trend is removed.
     Oscillatory,
+    /// The rotor has (nearly) stopped.
     Stall,
+    /// The thermal side has failed: chambers dark, or walls at t_min.
     ThermalCollapse,
+    /// Settled above the speed band.
     Overspeed,
+    /// Settled below the speed band.
     Underspeed,
+    /// Still converging at the horizon.
     Transient,
+    /// The run went non-finite.
     Invalid,
 }
 
 impl Regime {
+    /// Every regime, in the order maps and reports list them.
     pub const ALL: [Regime; 8] = [
         Regime::Steady,
         Regime::Transient,
@@ -65,6 +75,7 @@ impl Regime {
         Regime::ALL.into_iter().find(|r| r.name() == name)
     }
 
+    /// The regime's name in records, scenarios and plots ("thermal_collapse").
     pub fn name(self) -> &'static str {
         match self {
             Regime::Steady => "steady",
@@ -133,12 +144,19 @@ impl Default for RegimeThresholds {
 /// hold together: a run may be both stalled and collapsed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct Predicates {
+    /// The run went non-finite.
     pub non_finite: bool,
+    /// Chambers mostly dark, or walls at or below t_min + margin, over the final quarter.
     pub collapsed: bool,
+    /// The final quarter's largest ω is below `stall_speed_fraction · ω_target`.
     pub stalled: bool,
+    /// ω still trends over the final quarter, and the trend explains its range.
     pub transient: bool,
+    /// ω swings by more than `oscillation_p2p` once its trend is removed.
     pub oscillating: bool,
+    /// Mean ω above ω_target + `speed_band`.
     pub above_band: bool,
+    /// Mean ω below ω_target − `speed_band`.
     pub below_band: bool,
 }
 

@@ -29,34 +29,64 @@ pub const BUILTIN_BASELINE_ORIGIN: &str = "built-in scenarios/baseline.json";
 const MAX_EXTENDS_DEPTH: usize = 16;
 
 #[derive(Debug, thiserror::Error)]
+/// Why a scenario cannot be loaded; each variant names the file and the field.
 pub enum ScenarioError {
     #[error("cannot read scenario file {path}: {source}")]
+    /// The file cannot be read.
     Io {
+        /// The path asked for.
         path: PathBuf,
         #[source]
+        /// The operating system's reason.
         source: std::io::Error,
     },
     #[error("{origin}:{line}:{column}: malformed JSON: {message}{hint}\n    {line_text}")]
+    /// The file is not JSON.
     Json {
+        /// The file, for messages.
         origin: String,
+        /// Where the parser stopped (from 1).
         line: usize,
+        /// The column (from 1).
         column: usize,
+        /// The parser's message.
         message: String,
+        /// The offending line, shown under the message.
         line_text: String,
+        /// A likely cause, when one is recognised ("a trailing comma?").
         hint: &'static str,
     },
     #[error("{origin}: {message}")]
-    Schema { origin: String, message: String },
+    /// The document does not have the scenario's shape.
+    Schema {
+        /// The scenario's file, for messages.
+        origin: String,
+        /// What is wrong.
+        message: String,
+    },
     #[error("{origin}: {source}")]
+    /// A parameter does not validate.
     Param {
+        /// The file, for messages.
         origin: String,
         #[source]
+        /// Which parameter, and why.
         source: ParamError,
     },
     #[error("--set {arg}: {reason}")]
-    Override { arg: String, reason: String },
+    /// A `--set name=value` override is malformed or names no parameter.
+    Override {
+        /// The argument as given.
+        arg: String,
+        /// Why it is refused.
+        reason: String,
+    },
     #[error("{origin}: `extends` chain deeper than {MAX_EXTENDS_DEPTH} files (a cycle?)")]
-    ExtendsTooDeep { origin: String },
+    /// `extends` chains too deep: probably a cycle.
+    ExtendsTooDeep {
+        /// The scenario's file, for messages.
+        origin: String,
+    },
 }
 
 /// The raw file, before `extends` is resolved.
@@ -81,13 +111,17 @@ struct ScenarioFile {
 /// A resolved, validated scenario.
 #[derive(Clone, Debug)]
 pub struct Scenario {
+    /// The scenario's name: names its folder under `results/`.
     pub name: String,
+    /// One paragraph on what it studies.
     pub description: String,
     /// Where it came from (a path, or the built-in baseline), for messages and summaries.
     pub origin: String,
+    /// The parameters, `extends` and overrides applied, validated.
     pub params: Params,
     /// Provenance of parameter values, keyed by parameter name.
     pub notes: BTreeMap<String, String>,
+    /// The regime classifier's thresholds.
     pub regimes: RegimeThresholds,
     /// The sweep section, interpreted by the exploration commands.
     pub sweep: Option<Value>,

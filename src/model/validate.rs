@@ -7,8 +7,11 @@ use super::params::{Params, PARAMS};
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("parameter `{field}` = {value}: {reason}")]
 pub struct ParamError {
+    /// The parameter's name.
     pub field: String,
+    /// The offending value, as written.
     pub value: String,
+    /// Why it is refused.
     pub reason: String,
 }
 

@@ -1,7 +1,7 @@
 //! The calibration loss: each claim of the paper measured on a candidate's records
 //! ([`ClaimMeasures`]), turned into a score that is zero when the claim holds within the
 //! tolerance `fre reproduce` uses and grows with the miss, in units of that tolerance
-//! ([`score`]). The loss is the sum of the scores, each capped at [`SCORE_CAP`] so that one
+//! ([`ClaimMeasures::scores`]). The loss is the sum of the scores, each capped at [`SCORE_CAP`] so that one
 //! claim the model cannot reach does not drown the others.
 //!
 //! Each claim's target and score formula live in the claims table (`explore::claims`, printed
