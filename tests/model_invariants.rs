@@ -291,39 +291,42 @@ fn headline_metrics_converge_as_dt_halves() {
     }
 }
 
-#[test]
-fn a_non_finite_instance_is_flagged_and_leaves_its_neighbours_alone() {
-    let p = baseline();
-    let blow_up = Params {
-        t_source: 1e306,
-        ..p.clone()
-    };
-    for precision in [Precision::F32, Precision::F64] {
-        // Eight instances: with f32x8 and f64x4 packing the bad one shares a vector with
-        // healthy ones.
+for_each_backend!(
+    a_non_finite_instance_is_flagged_and_leaves_its_neighbours_alone,
+    |b: Backend| {
+        let p = baseline();
+        let blow_up = Params {
+            t_source: 1e306,
+            ..p.clone()
+        };
+        // Eight instances: with f32x8 and f64x4 packing the bad one shares a vector with healthy
+        // ones; on the GPU, a workgroup.
         let mut batch = vec![p.clone(); 8];
         batch[2] = blow_up.clone();
-        let records = fre::cpu::run_ensemble(&batch, precision);
-        let alone = fre::cpu::simulate(&p, precision);
+        let records = b.run(&batch);
+        let alone = b.run(std::slice::from_ref(&p)).remove(0);
         for (i, r) in records.iter().enumerate() {
             if i == 2 {
                 assert_eq!(
                     r.status,
                     fre::model::RunStatus::NonFinite { step: 0 },
-                    "{r:?}"
+                    "{b:?}: {r:?}"
                 );
                 // The sums hold the steps up to and including the failing one.
-                assert_eq!(r.steps_run, 1, "{r:?}");
+                assert_eq!(r.steps_run, 1, "{b:?}: {r:?}");
                 assert_eq!(
                     classify(r, &blow_up, &RegimeThresholds::default()),
                     Regime::Invalid
                 );
             } else {
-                assert_eq!(r, &alone, "instance {i} was disturbed by its neighbour");
+                assert_eq!(
+                    r, &alone,
+                    "{b:?}: instance {i} was disturbed by its neighbour"
+                );
             }
         }
     }
-}
+);
 
 #[test]
 fn a_traced_run_gives_the_ensembles_record() {

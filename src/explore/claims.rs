@@ -557,6 +557,7 @@ mod tests {
         let zero = Target::Zero { scale: 0.01 };
         assert_eq!(zero.score(0.0), 0.0);
         assert!(zero.score(1e-12) > 0.0);
+        assert!((zero.score(0.02) - 2.0).abs() < 1e-12);
         assert_eq!(
             (Target::Holds.score(1.0), Target::Holds.score(0.0)),
             (0.0, 1.0)

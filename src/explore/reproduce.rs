@@ -318,14 +318,11 @@ pub fn evaluate_claims(
         (ok, idx.len(), f)
     };
     let regimes_in = |lo: f64, hi: f64| {
-        let mut c: BTreeMap<&str, usize> = BTreeMap::new();
-        for i in (0..ts.len()).filter(|&i| ts[i] >= lo && ts[i] < hi) {
-            *c.entry(src_reg[i].name()).or_default() += 1;
-        }
-        c.iter()
-            .map(|(k, v)| format!("{v} {k}"))
-            .collect::<Vec<_>>()
-            .join(", ")
+        let band: Vec<Regime> = (0..ts.len())
+            .filter(|&i| ts[i] >= lo && ts[i] < hi)
+            .map(|i| src_reg[i])
+            .collect();
+        regime_counts(&band)
     };
     let (ok, n, (fl, fh)) = band(350.0, 450.0, &|r, g| g == Regime::Steady && r.f_em() > 0.40);
     claims.push(Claim::judged(

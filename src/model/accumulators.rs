@@ -315,13 +315,12 @@ impl<V: Lanes> CompensatedSum<V> {
 mod tests {
     use super::*;
     use crate::model::lanes::HasLanes;
-    use crate::model::Params;
 
     #[test]
     fn every_row_starts_where_its_kind_says() {
-        let file: serde_json::Value =
-            serde_json::from_str(include_str!("../../scenarios/baseline.json")).unwrap();
-        let p: Params = serde_json::from_value(file["base"].clone()).unwrap();
+        let p = crate::model::Scenario::builtin_baseline(&[])
+            .unwrap()
+            .params;
         let s = State::<<f64 as HasLanes>::Vector>::initial(std::slice::from_ref(&p));
         let a = Accumulators::new(&s).lane(0, p.n_chambers as usize);
         assert_eq!(a.e_th, 0.0);
@@ -341,9 +340,9 @@ mod tests {
         use crate::model::columns::COLUMNS;
         use crate::model::record::{RunTotals, SummaryRecord};
         use crate::model::Precision;
-        let file: serde_json::Value =
-            serde_json::from_str(include_str!("../../scenarios/baseline.json")).unwrap();
-        let p: Params = serde_json::from_value(file["base"].clone()).unwrap();
+        let p = crate::model::Scenario::builtin_baseline(&[])
+            .unwrap()
+            .params;
         let n = p.n_chambers as usize;
         // Every row non-zero, so that a ratio's numerator and denominator both count.
         let mut acc = Accumulated {

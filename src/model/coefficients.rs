@@ -164,9 +164,9 @@ mod tests {
 
     #[test]
     fn the_table_evaluates_each_expression_and_keeps_declaration_order() {
-        let file: serde_json::Value =
-            serde_json::from_str(include_str!("../../scenarios/baseline.json")).unwrap();
-        let p: Params = serde_json::from_value(file["base"].clone()).unwrap();
+        let p = crate::model::Scenario::builtin_baseline(&[])
+            .unwrap()
+            .params;
         let k = Coefficients::of(&p);
         assert_eq!(k.inv_dt, 1.0 / p.dt);
         assert_eq!(k.dt_over_inertia, p.dt / p.inertia);

@@ -329,9 +329,9 @@ mod tests {
 
     /// A record with distinct, easily checked values in every field the derived metrics read.
     fn record() -> SummaryRecord {
-        let p: Params = serde_json::from_str(include_str!("../../scenarios/baseline.json"))
-            .map(|v: serde_json::Value| serde_json::from_value(v["base"].clone()).unwrap())
-            .unwrap();
+        let p = crate::model::Scenario::builtin_baseline(&[])
+            .unwrap()
+            .params;
         let mut r = SummaryRecord::from_totals(&p, Precision::F64, &RunTotals::default());
         r.e_th = 300.0;
         r.e_em = 100.0;

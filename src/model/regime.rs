@@ -275,9 +275,9 @@ mod tests {
 
     /// The shipped baseline and an empty record of it, for predicates on constructed values.
     fn baseline_record() -> (Params, SummaryRecord) {
-        let file: serde_json::Value =
-            serde_json::from_str(include_str!("../../scenarios/baseline.json")).unwrap();
-        let p: Params = serde_json::from_value(file["base"].clone()).unwrap();
+        let p = crate::model::Scenario::builtin_baseline(&[])
+            .unwrap()
+            .params;
         let r = SummaryRecord::from_totals(&p, Precision::F64, &RunTotals::default());
         (p, r)
     }
