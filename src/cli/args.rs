@@ -119,9 +119,33 @@ pub struct SweepArgs {
     /// Override a base parameter (repeatable).
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
+    /// The records' format: csv (records.csv, the default: any tool reads it), parquet
+    /// (records.parquet: typed, compressed, for large studies and DataFrame readers) or both.
+    #[arg(long, value_enum, default_value = "csv")]
+    pub format: RecordsFormat,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// The format of a sweep's records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum RecordsFormat {
+    Csv,
+    Parquet,
+    Both,
+}
+
+impl RecordsFormat {
+    /// Whether `records.csv` is written.
+    pub fn csv(self) -> bool {
+        self != RecordsFormat::Parquet
+    }
+
+    /// Whether `records.parquet` is written.
+    pub fn parquet(self) -> bool {
+        self != RecordsFormat::Csv
+    }
 }
 
 /// Whether `fre bench` times the GPU.

@@ -20,7 +20,16 @@ pub const DEFAULT_SCENARIO: &str = "scenarios/baseline.json";
 
 /// Parses the command line and runs the command. `main` prints the error once.
 pub fn main() -> Result<()> {
-    let cli = args::Cli::parse();
+    let cli = match args::Cli::try_parse() {
+        Ok(cli) => cli,
+        // --help and --version print and succeed.
+        Err(e) if !e.use_stderr() => e.exit(),
+        // A bad flag or value: clap's message names it; the status is 1, as for every error.
+        Err(e) => {
+            let _ = e.print();
+            std::process::exit(1);
+        }
+    };
     // SIGINT (Ctrl-C) and SIGTERM (a batch system's time limit) end the process without running
     // destructors: remove the unfinished staging folders first, so that nothing half-written
     // is left, and say that the output folder is as it was.

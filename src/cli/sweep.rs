@@ -19,6 +19,7 @@ use crate::model::Regime;
 use crate::report::output_dir::StagedDir;
 use crate::report::progress::progress_bar;
 use crate::report::provenance::Provenance;
+use crate::report::records_parquet::ParquetRecords;
 use crate::report::sweep_files::{records_header, write_record_rows};
 use crate::report::sweep_products::{write_products, StudyInfo};
 
@@ -88,27 +89,53 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
     let staged = StagedDir::new(&out)?;
 
     // Run and analyse, streaming the records to disk chunk by chunk.
+    let provenance = Provenance::of(&scenario);
     let records_path = staged.file("records.csv");
-    let mut writer = std::io::BufWriter::new(
-        std::fs::File::create(&records_path)
-            .with_context(|| format!("cannot create {}", records_path.display()))?,
-    );
-    writer.write_all(records_header(&sweep).as_bytes())?;
+    let mut csv = if args.format.csv() {
+        let mut w = std::io::BufWriter::new(
+            std::fs::File::create(&records_path)
+                .with_context(|| format!("cannot create {}", records_path.display()))?,
+        );
+        w.write_all(records_header(&sweep).as_bytes())?;
+        Some(w)
+    } else {
+        None
+    };
+    let mut parquet = if args.format.parquet() {
+        Some(ParquetRecords::create(
+            &staged.file("records.parquet"),
+            &sweep,
+            &provenance,
+        )?)
+    } else {
+        None
+    };
     let bar = progress_bar(sweep.len(), "instances", !args.quiet);
     let study = run_study(&sweep, &scenario.regimes, &backend, &slice, |chunk| {
         bar.set_position((chunk.start + chunk.records.len()) as u64);
-        write_record_rows(
-            &mut writer,
-            &sweep,
-            chunk.start,
-            chunk.records,
-            chunk.predicates,
-        )
-        .with_context(|| format!("cannot write {}", records_path.display()))
+        if let Some(w) = &mut csv {
+            write_record_rows(w, &sweep, chunk.start, chunk.records, chunk.predicates)
+                .with_context(|| format!("cannot write {}", records_path.display()))?;
+        }
+        if let Some(p) = &mut parquet {
+            p.write_chunk(&sweep, chunk.start, chunk.records, chunk.predicates)?;
+        }
+        Ok(())
     })?;
     bar.finish_and_clear();
-    writer.flush()?;
-    drop(writer);
+    if let Some(mut w) = csv {
+        w.flush()?;
+    }
+    if let Some(p) = parquet {
+        p.finish()?;
+    }
+    let records: Vec<&str> = [
+        (args.format.csv(), "records.csv"),
+        (args.format.parquet(), "records.parquet"),
+    ]
+    .into_iter()
+    .filter_map(|(on, name)| on.then_some(name))
+    .collect();
     let files = write_products(
         &staged,
         &sweep,
@@ -119,7 +146,8 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
             origin: &scenario.origin,
             backend: &backend_name,
             slice: &slice,
-            provenance: Provenance::of(&scenario),
+            provenance,
+            records: &records,
         },
     )?;
     let dir = staged.commit()?;

@@ -12,6 +12,7 @@ pub mod params_table;
 pub mod progress;
 pub mod provenance;
 pub mod readme;
+pub mod records_parquet;
 pub mod reproduction;
 pub mod run_files;
 pub mod style;

@@ -30,6 +30,8 @@ pub struct StudyInfo<'a> {
     /// The index of every axis where the map and the boundaries cut the others.
     pub slice: &'a [usize],
     pub provenance: Provenance<'a>,
+    /// The records' files already written (`records.csv`, `records.parquet`).
+    pub records: &'a [&'a str],
 }
 
 /// The two axes a regime map shows: t_source × tau0 when both are swept, else the first two.
@@ -130,7 +132,8 @@ pub fn write_products(
     study: &Study,
     info: &StudyInfo<'_>,
 ) -> Result<Vec<String>, ReportError> {
-    let mut files: Vec<String> = vec!["records.csv".into(), "summary.json".into()];
+    let mut files: Vec<String> = info.records.iter().map(|f| f.to_string()).collect();
+    files.push("summary.json".into());
     let figure = |files: &mut Vec<String>, stem: &str| {
         files.push(format!("{stem}.png"));
         files.push(format!("{stem}.svg"));

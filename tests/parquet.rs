@@ -1,0 +1,187 @@
+//! `fre sweep --format both` writes `records.parquet` with the rows of `records.csv`, read back
+//! by an independent reader: pyarrow (from PyPI; `.ci/run` installs it). Every value equals the
+//! CSV's (the CSV prints f64 in the shortest form that round-trips), the columns are typed
+//! (u64 index, f64 values, boolean predicates, a dictionary-encoded string regime), each chunk
+//! is a row group, and the metadata carries the provenance and the units. Without python3 and
+//! pyarrow the test says it is skipped, except in CI, where it must run.
+
+mod common;
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use common::repo_path;
+
+/// The check, in Python: reads both files, compares them value by value, and prints one line
+/// of facts for the Rust side to assert on.
+const CHECK: &str = r#"
+import csv, json, sys
+import pyarrow.parquet as pq
+folder = sys.argv[1]
+f = pq.ParquetFile(folder + "/records.parquet")
+t = f.read()
+with open(folder + "/records.csv") as h:
+    rows = list(csv.reader(h))
+header, rows = rows[0], rows[1:]
+assert t.num_rows == len(rows), (t.num_rows, len(rows))
+names = t.schema.names
+# The CSV's columns in its order, less the record's 0/1 non_finite (the predicate's name).
+expected = [n for i, n in enumerate(header) if not (n == "non_finite" and i < header.index("regime") - 7)]
+assert names == expected, (names, expected)
+for name in names:
+    column = t.column(name).to_pylist()
+    at = len(header) - 1 - header[::-1].index(name)
+    for row, value in zip(rows, column):
+        text = row[at]
+        if name == "regime":
+            ok = value == text
+        elif isinstance(value, bool):
+            ok = value == (text == "1")
+        elif name == "index":
+            ok = value == int(text)
+        else:
+            ok = value == float(text) or (value != value and text == "NaN")
+        assert ok, (name, value, text)
+md = f.schema_arrow.metadata
+prov = json.loads(md[b"fre.provenance"])
+units = json.loads(md[b"fre.units"])
+regime = f.metadata.row_group(0).column(len(names) - 1)
+print(json.dumps({
+    "types": {n: str(t.schema.field(n).type) for n in ["index", "kp", "e_th_J", "stalled", "regime"]},
+    "row_groups": f.metadata.num_row_groups,
+    "regime_encodings": list(regime.encodings),
+    "overrides": prov["overrides"],
+    "kp": prov["params"]["kp"],
+    "unit_e_th": units["e_th_J"],
+}))
+"#;
+
+fn python_with_pyarrow() -> Option<&'static str> {
+    let ok = Command::new("python3")
+        .args(["-c", "import pyarrow"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI is set but python3 with pyarrow is missing (.ci/run installs it)"
+        );
+        eprintln!("skipping the Parquet reader test: no python3 with pyarrow");
+        return None;
+    }
+    Some("python3")
+}
+
+#[test]
+fn records_parquet_holds_the_csv_rows_typed_for_an_independent_reader() {
+    let Some(python) = python_with_pyarrow() else {
+        return;
+    };
+    let work: PathBuf = std::env::temp_dir().join(format!("fre-parquet-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    std::fs::create_dir_all(&work).unwrap();
+    let out = work.join("out");
+    let run = Command::new(env!("CARGO_BIN_EXE_fre"))
+        .current_dir(&work)
+        .args([
+            "sweep",
+            repo_path("tests/scenarios/tiny_gains.json")
+                .to_str()
+                .unwrap(),
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--format",
+            "both",
+            "--set",
+            "t_end=0.5",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let check = Command::new(python)
+        .args(["-c", CHECK])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        check.status.success(),
+        "the pyarrow check failed: {}",
+        String::from_utf8_lossy(&check.stderr)
+    );
+    let facts: serde_json::Value =
+        serde_json::from_slice(&check.stdout).expect("the check prints JSON");
+    let types = &facts["types"];
+    assert_eq!(types["index"], "uint64");
+    assert_eq!(types["kp"], "double");
+    assert_eq!(types["e_th_J"], "double");
+    assert_eq!(types["stalled"], "bool");
+    assert_eq!(types["regime"], "string");
+    assert!(
+        facts["regime_encodings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|e| e == "RLE_DICTIONARY"),
+        "{facts}"
+    );
+    assert!(facts["row_groups"].as_u64().unwrap() >= 1);
+    assert_eq!(facts["overrides"], serde_json::json!(["t_end=0.5"]));
+    assert_eq!(facts["unit_e_th"], "J");
+    // The manifest lists the file, so a later run may replace it.
+    let manifest = std::fs::read_to_string(out.join(".fre-files")).unwrap();
+    assert!(
+        manifest.lines().any(|l| l == "records.parquet"),
+        "{manifest}"
+    );
+    let _ = std::fs::remove_dir_all(&work);
+}
+
+#[test]
+fn parquet_alone_writes_no_csv() {
+    let work: PathBuf =
+        std::env::temp_dir().join(format!("fre-parquet-only-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    std::fs::create_dir_all(&work).unwrap();
+    let out = work.join("out");
+    let run = Command::new(env!("CARGO_BIN_EXE_fre"))
+        .current_dir(&work)
+        .args([
+            "sweep",
+            repo_path("tests/scenarios/tiny_gains.json")
+                .to_str()
+                .unwrap(),
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--format",
+            "parquet",
+            "--set",
+            "t_end=0.5",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(out.join("records.parquet").is_file());
+    assert!(!out.join("records.csv").exists());
+    let bad = Command::new(env!("CARGO_BIN_EXE_fre"))
+        .current_dir(&work)
+        .args(["sweep", "x.json", "--format", "feather"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--format"));
+    let _ = std::fs::remove_dir_all(&work);
+}
