@@ -72,12 +72,11 @@ fn python_with_pyarrow() -> Option<&'static str> {
     Some("python3")
 }
 
-#[test]
-fn records_parquet_holds_the_csv_rows_typed_for_an_independent_reader() {
-    let Some(python) = python_with_pyarrow() else {
-        return;
-    };
-    let work: PathBuf = std::env::temp_dir().join(format!("fre-parquet-{}", std::process::id()));
+/// Runs `fre sweep` on the tiny gain grid (0.5 s) with `--format format` into a fresh scratch
+/// folder; returns the output folder, after asserting success.
+fn sweep_into(name: &str, format: &str) -> PathBuf {
+    let work: PathBuf =
+        std::env::temp_dir().join(format!("fre-parquet-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&work);
     std::fs::create_dir_all(&work).unwrap();
     let out = work.join("out");
@@ -92,7 +91,7 @@ fn records_parquet_holds_the_csv_rows_typed_for_an_independent_reader() {
             "cpu",
             "--quiet",
             "--format",
-            "both",
+            format,
             "--set",
             "t_end=0.5",
             "--out",
@@ -105,6 +104,15 @@ fn records_parquet_holds_the_csv_rows_typed_for_an_independent_reader() {
         "{}",
         String::from_utf8_lossy(&run.stderr)
     );
+    out
+}
+
+#[test]
+fn records_parquet_holds_the_csv_rows_typed_for_an_independent_reader() {
+    let Some(python) = python_with_pyarrow() else {
+        return;
+    };
+    let out = sweep_into("both", "both");
     let check = Command::new(python)
         .args(["-c", CHECK])
         .arg(&out)
@@ -140,48 +148,20 @@ fn records_parquet_holds_the_csv_rows_typed_for_an_independent_reader() {
         manifest.lines().any(|l| l == "records.parquet"),
         "{manifest}"
     );
-    let _ = std::fs::remove_dir_all(&work);
+    let _ = std::fs::remove_dir_all(out.parent().unwrap());
 }
 
 #[test]
 fn parquet_alone_writes_no_csv() {
-    let work: PathBuf =
-        std::env::temp_dir().join(format!("fre-parquet-only-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&work);
-    std::fs::create_dir_all(&work).unwrap();
-    let out = work.join("out");
-    let run = Command::new(env!("CARGO_BIN_EXE_fre"))
-        .current_dir(&work)
-        .args([
-            "sweep",
-            repo_path("tests/scenarios/tiny_gains.json")
-                .to_str()
-                .unwrap(),
-            "--backend",
-            "cpu",
-            "--quiet",
-            "--format",
-            "parquet",
-            "--set",
-            "t_end=0.5",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    let out = sweep_into("only", "parquet");
     assert!(out.join("records.parquet").is_file());
     assert!(!out.join("records.csv").exists());
     let bad = Command::new(env!("CARGO_BIN_EXE_fre"))
-        .current_dir(&work)
+        .current_dir(out.parent().unwrap())
         .args(["sweep", "x.json", "--format", "feather"])
         .output()
         .unwrap();
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--format"));
-    let _ = std::fs::remove_dir_all(&work);
+    let _ = std::fs::remove_dir_all(out.parent().unwrap());
 }

@@ -125,28 +125,19 @@ impl ParquetRecords {
         records: &[SummaryRecord],
         predicates: &[Predicates],
     ) -> Result<()> {
-        self.write_row_group(sweep, start, records, predicates)
-            .with_context(|| format!("cannot write {}", self.path))
-    }
-
-    fn write_row_group(
-        &mut self,
-        sweep: &Sweep,
-        start: usize,
-        records: &[SummaryRecord],
-        predicates: &[Predicates],
-    ) -> Result<()> {
+        let path = self.path.clone();
+        let failed = |e: parquet::errors::ParquetError| anyhow::anyhow!("cannot write {path}: {e}");
         let rows = start..start + records.len();
         let n_axes = sweep.axes.len();
         let columns: Vec<&Column> = record_columns().collect();
         let n_predicates = Predicates::default().columns().len();
-        let mut group = self.writer.next_row_group()?;
+        let mut group = self.writer.next_row_group().map_err(&failed)?;
         let mut k = 0;
-        while let Some(mut col) = group.next_column()? {
+        while let Some(mut col) = group.next_column().map_err(&failed)? {
             match col.untyped() {
                 ColumnWriter::Int64ColumnWriter(w) => {
                     let index: Vec<i64> = rows.clone().map(|i| i as i64).collect();
-                    w.write_batch(&index, None, None)?;
+                    w.write_batch(&index, None, None).map_err(&failed)?;
                 }
                 ColumnWriter::DoubleColumnWriter(w) => {
                     let values: Vec<f64> = if k <= n_axes {
@@ -155,12 +146,12 @@ impl ParquetRecords {
                         let c = columns[k - 1 - n_axes];
                         records.iter().map(|r| (c.value)(r)).collect()
                     };
-                    w.write_batch(&values, None, None)?;
+                    w.write_batch(&values, None, None).map_err(&failed)?;
                 }
                 ColumnWriter::BoolColumnWriter(w) => {
                     let p = k - 1 - n_axes - columns.len();
                     let values: Vec<bool> = predicates.iter().map(|q| q.columns()[p].1).collect();
-                    w.write_batch(&values, None, None)?;
+                    w.write_batch(&values, None, None).map_err(&failed)?;
                 }
                 ColumnWriter::ByteArrayColumnWriter(w) => {
                     debug_assert_eq!(k, 1 + n_axes + columns.len() + n_predicates);
@@ -168,14 +159,14 @@ impl ParquetRecords {
                         .iter()
                         .map(|q| ByteArray::from(q.regime().name()))
                         .collect();
-                    w.write_batch(&values, None, None)?;
+                    w.write_batch(&values, None, None).map_err(&failed)?;
                 }
                 _ => unreachable!("the schema has no other column type"),
             }
-            col.close()?;
+            col.close().map_err(&failed)?;
             k += 1;
         }
-        group.close()?;
+        group.close().map_err(&failed)?;
         Ok(())
     }
 
