@@ -232,4 +232,33 @@ fn summary_json_records_the_version_the_file_and_the_overrides() {
         .as_str()
         .unwrap()
         .ends_with("scenarios/baseline.json"));
+    // The grid's hash is that of the parameters the run resolved to.
+    let params: fre::Params = serde_json::from_value(p["params"].clone()).unwrap();
+    assert_eq!(
+        p["grid_hash"],
+        fre::report::provenance::grid_hash(&params).as_str()
+    );
+    // Started, then finished, both RFC 3339 UTC (equal-length text orders as time does).
+    let (started, finished) = (
+        p["started_utc"].as_str().unwrap(),
+        p["finished_utc"].as_str().unwrap(),
+    );
+    for t in [started, finished] {
+        assert!(
+            t.len() == 20 && t.ends_with('Z') && t.as_bytes()[10] == b'T',
+            "{t}"
+        );
+    }
+    assert!(started <= finished, "{started} after {finished}");
+    // Built in a git checkout, the commit is the checkout's.
+    let head = std::process::Command::new("git")
+        .args(["rev-parse", "--short=12", "HEAD"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
+    if let (Some(head), Some(built)) = (head, p["git_commit"].as_str()) {
+        assert_eq!(built, head);
+    }
 }

@@ -18,6 +18,7 @@ use crate::report::trace_plot::draw_traces;
 
 pub fn run(args: &RunArgs) -> Result<()> {
     let scenario = load_scenario(args.scenario.as_deref(), &args.set)?;
+    let mut provenance = Provenance::of(&scenario, &scenario.params);
     for w in &scenario.warnings {
         eprintln!("fre: warning: {w}");
     }
@@ -53,6 +54,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let metrics = RunMetrics::new(record, regime, scenario.params.t_end);
     print!("{}", run_table(&scenario.name, &backend_name, &metrics));
 
+    provenance.finish();
     let summary = RunSummary {
         scenario: &scenario.name,
         description: &scenario.description,
@@ -60,7 +62,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         precision: precision.name(),
         metrics: &metrics,
         record,
-        provenance: Provenance::of(&scenario),
+        provenance,
         regime_thresholds: &scenario.regimes,
         notes: &scenario.notes,
         warnings: &scenario.warnings,

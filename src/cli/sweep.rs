@@ -89,7 +89,7 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
     let staged = StagedDir::new(&out)?;
 
     // Run and analyse, streaming the records to disk chunk by chunk.
-    let provenance = Provenance::of(&scenario);
+    let mut provenance = Provenance::of(&scenario, &(&sweep.base, &sweep.axes));
     let records_path = staged.file("records.csv");
     let mut csv = if args.format.csv() {
         let mut w = std::io::BufWriter::new(
@@ -136,6 +136,7 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
     .into_iter()
     .filter_map(|(on, name)| on.then_some(name))
     .collect();
+    provenance.finish();
     let files = write_products(
         &staged,
         &sweep,

@@ -170,9 +170,13 @@ impl ParquetRecords {
         Ok(())
     }
 
-    /// Writes the footer.
-    pub fn finish(self) -> Result<()> {
+    /// Writes the footer, with the time the records were complete.
+    pub fn finish(mut self) -> Result<()> {
         let path = self.path;
+        self.writer.append_key_value_metadata(KeyValue::new(
+            "fre.finished_utc".into(),
+            super::provenance::utc(std::time::SystemTime::now()),
+        ));
         self.writer
             .close()
             .with_context(|| format!("cannot write {path}"))?;
