@@ -18,6 +18,7 @@ use crate::model::coefficients::{
     Coefficients, Switches, Windows, COEFFICIENT_COUNT, COEFFICIENT_NAMES,
 };
 use crate::model::params::{Params, MAX_CHAMBERS};
+use crate::model::record::RunTotals;
 
 /// A WGSL type a Rust GPU field maps to.
 pub trait WgslType {
@@ -337,19 +338,19 @@ with_accumulator_table!(gpu_accumulators);
 
 impl GpuAccum {
     /// The totals of one instance, for `SummaryRecord::from_totals`.
-    pub fn totals(&self, state: &GpuState, n_chambers: usize) -> crate::model::record::RunTotals {
+    pub fn totals(&self, state: &GpuState, n_chambers: usize) -> RunTotals {
         let failed_at = (state.status == STATUS_NON_FINITE).then_some(state.failed_step);
-        crate::model::record::RunTotals {
-            steps_run: failed_at.map_or(state.step, |s| s + 1),
+        RunTotals::at_end(
+            state.step,
             failed_at,
-            acc: self.accumulated(n_chambers),
-            omega: state.omega as f64,
-            t_core: state.t_core as f64,
-            t_wall: state.t_wall[..n_chambers]
+            self.accumulated(n_chambers),
+            state.omega as f64,
+            state.t_core as f64,
+            state.t_wall[..n_chambers]
                 .iter()
                 .map(|&t| t as f64)
                 .collect(),
-        }
+        )
     }
 }
 

@@ -132,6 +132,28 @@ pub struct RunTotals {
 }
 
 impl RunTotals {
+    /// The totals of a run whose next step is `next_step`, or that went non-finite during step
+    /// `failed_at` (and stopped there): every backend's end state goes through here, so the
+    /// steps a record counts are defined once.
+    pub fn at_end(
+        next_step: u32,
+        failed_at: Option<u32>,
+        acc: Accumulated,
+        omega: f64,
+        t_core: f64,
+        t_wall: Vec<f64>,
+    ) -> Self {
+        RunTotals {
+            // A failed run's sums hold the failing step too.
+            steps_run: failed_at.map_or(next_step, |k| k + 1),
+            failed_at,
+            acc,
+            omega,
+            t_core,
+            t_wall,
+        }
+    }
+
     /// The totals of lane `lane` of a CPU vector.
     pub fn from_lane<V: Lanes>(
         c: &Coeffs<V>,
@@ -142,14 +164,14 @@ impl RunTotals {
     ) -> Self {
         let n = c.shape.n_chambers;
         let get = |v: V| v.lane(lane).wide();
-        RunTotals {
-            steps_run: failed_at.map_or(s.step, |k| k + 1),
+        RunTotals::at_end(
+            s.step,
             failed_at,
-            acc: acc.lane(lane, n),
-            omega: get(s.omega),
-            t_core: get(s.t_core),
-            t_wall: s.t_wall[..n].iter().map(|&t| get(t)).collect(),
-        }
+            acc.lane(lane, n),
+            get(s.omega),
+            get(s.t_core),
+            s.t_wall[..n].iter().map(|&t| get(t)).collect(),
+        )
     }
 }
 

@@ -130,6 +130,8 @@ impl ParquetRecords {
         let rows = start..start + records.len();
         let n_axes = sweep.axes.len();
         let columns: Vec<&Column> = record_columns().collect();
+        // Each row's axis values, derived once for all the axis columns.
+        let points: Vec<Vec<f64>> = rows.clone().map(|i| sweep.values(i)).collect();
         let n_predicates = Predicates::default().columns().len();
         let mut group = self.writer.next_row_group().map_err(&failed)?;
         let mut k = 0;
@@ -141,7 +143,7 @@ impl ParquetRecords {
                 }
                 ColumnWriter::DoubleColumnWriter(w) => {
                     let values: Vec<f64> = if k <= n_axes {
-                        rows.clone().map(|i| sweep.values(i)[k - 1]).collect()
+                        points.iter().map(|v| v[k - 1]).collect()
                     } else {
                         let c = columns[k - 1 - n_axes];
                         records.iter().map(|r| (c.value)(r)).collect()

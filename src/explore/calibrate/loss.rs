@@ -192,10 +192,11 @@ impl ClaimMeasures {
         }
     }
 
-    /// The score of every loss claim, in `loss_claims()` order: 0 when it holds, else the miss
+    /// The score of every loss claim, in [`LOSS_CLAIMS`] order: 0 when it holds, else the miss
     /// in tolerances. A NaN measure (a failed run) scores [`SCORE_CAP`].
     pub fn scores(&self) -> Vec<f64> {
-        loss_claims()
+        LOSS_CLAIMS
+            .iter()
             .map(|c| c.score(&self.parts(c)))
             .map(|s| if s.is_nan() { SCORE_CAP } else { s })
             .collect()
