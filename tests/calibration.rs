@@ -193,27 +193,19 @@ for_each_backend!(
     |backend: common::Backend| {
         let reference = measures_on(common::Backend::CpuF64);
         let m = measures_on(backend);
+        // (claim, part, rel tol)
         let pairs = [
             // The EM side is a clamped, switching signal: f32 rounding moves it by up to ~2e-3
             // (tests/gpu_backend.rs), so its shares get 5e-3.
-            ("f_em_start", m.f_em_start, reference.f_em_start, 5e-3),
-            ("f_em_middle", m.f_em_middle, reference.f_em_middle, 5e-3),
+            ("f_em_start", 0, 5e-3),
+            ("f_em_middle", 0, 5e-3),
             // f32 temperatures near 400 °C, stepped by ~1e-3 °C a step, drift ~0.1 °C over 8000 steps.
-            ("t_wall_mean", m.t_wall_mean, reference.t_wall_mean, 5e-4),
-            ("t_core_final", m.t_core_final, reference.t_core_final, 5e-4),
-            (
-                "baseline_f_em",
-                m.baseline_f_em,
-                reference.baseline_f_em,
-                5e-3,
-            ),
-            (
-                "speed_deviation",
-                m.speed_deviation,
-                reference.speed_deviation,
-                2e-2,
-            ),
-        ];
+            ("walls", 0, 5e-4),
+            ("core", 0, 5e-4),
+            ("recommended", 1, 5e-3),
+            ("speed_band", 0, 2e-2),
+        ]
+        .map(|(id, part, tol)| (id, m.of(id)[part], reference.of(id)[part], tol));
         for (name, got, want, tol) in pairs {
             assert!(
                 common::rel_diff(got, want) <= tol,
@@ -225,7 +217,8 @@ for_each_backend!(
 
 /// Where the calibration and `fre reproduce` run the same experiment (the 10.1 run, the gain
 /// grid, the capped distributions), the loss's "met" (score 0) is `fre reproduce`'s verdict,
-/// on both shipped fits.
+/// on both shipped fits. Both take the measure from the claims table, so what this still checks
+/// is that the calibration's `experiment_params` builds those experiments as the report does.
 #[test]
 fn the_loss_and_the_report_agree_where_they_run_the_same_experiment() {
     use fre::explore::calibrate::experiments::{experiment_params, CandidateRuns};
@@ -287,12 +280,59 @@ fn boundary_measures_follow_the_grid() {
         r.t_wall_mean = sc.params.t_min - 10.0;
     }
     let m = measure(&CandidateRuns::split(&records, &params), &sc.regimes);
-    assert_eq!(m.stall_boundary, 6.75);
-    assert_eq!(m.lowest_alive_source, 350.0);
+    assert_eq!(m.of("stall"), [6.75]);
+    assert_eq!(m.of("collapse"), [350.0]);
     assert_eq!(m.scores()[5], 0.0, "collapse boundary at 350 °C meets 10.2");
     assert_eq!(
         m.scores()[8],
         (0.75 - 0.5) / 0.5,
         "6.75 N m misses 7.5 ± 0.5 by half a tolerance"
     );
+}
+
+/// Off the grid the two pipelines read a boundary differently, as `OffGrid` documents: the
+/// calibration extends it (9.25 N m when nothing stalls up to 9 N m, 0.25 N m when the first
+/// load stalls, 25 °C past the hottest source when every source collapses), the report leaves
+/// it unknown (NaN, not met).
+#[test]
+fn a_boundary_off_the_grid_is_extended_or_unknown() {
+    use fre::explore::calibrate::experiments::{
+        experiment_params, CandidateRuns, LOADS, SOURCE_TEMPERATURES,
+    };
+    use fre::explore::claim_records::OffGrid;
+    use fre::explore::claims::claim;
+    let sc = common::scenario("scenarios/baseline.json");
+    let params = experiment_params(&sc.params);
+    let base = common::Backend::CpuF64.run(&params);
+    let load0 = 1 + SOURCE_TEMPERATURES.len();
+    let loads = load0..load0 + LOADS.len();
+    let stall = claim("stall");
+    let collapse = claim("collapse");
+    let read = |records: &[fre::SummaryRecord], off: OffGrid| {
+        let mut e = CandidateRuns::split(records, &params).claim_records(&sc.regimes);
+        e.off_grid = off;
+        (stall.measured(&e)[0], collapse.measured(&e)[0])
+    };
+    // Nothing stalls: the loads all run at the target.
+    let mut running = base.clone();
+    for r in &mut running[loads.clone()] {
+        r.omega_max = sc.params.omega_target;
+    }
+    assert_eq!(read(&running, OffGrid::Extended).0, 9.25);
+    assert!(read(&running, OffGrid::Unknown).0.is_nan());
+    // Every load stalls.
+    let mut stalled = base.clone();
+    for r in &mut stalled[loads] {
+        r.omega_max = 0.0;
+    }
+    assert_eq!(read(&stalled, OffGrid::Extended).0, 0.25);
+    assert!(read(&stalled, OffGrid::Unknown).0.is_nan());
+    // Every source collapses.
+    let mut cold = base.clone();
+    for r in &mut cold[1..load0] {
+        r.t_wall_mean = sc.params.t_min - 10.0;
+    }
+    assert_eq!(read(&cold, OffGrid::Extended).1, 725.0);
+    assert!(read(&cold, OffGrid::Unknown).1.is_nan());
+    assert!(!collapse.met(&[f64::NAN]));
 }

@@ -2,24 +2,15 @@
 //! amended model) against the paper's claims; writes `results/calibration/<model>/`, and with
 //! `--write-baseline` the best fits back into `scenarios/`.
 
-use std::path::{Path, PathBuf};
-
-use anyhow::{bail, Context, Result};
-use serde_json::{Map, Value};
+use anyhow::{bail, Result};
 
 use super::args::CalibrateArgs;
 use crate::backend::Backend;
 use crate::explore::calibrate::config::{Calibration, ModelSpace};
-use crate::explore::calibrate::evidence::{
-    conflicting_pair, most_met_together, pair_scores, score_front, tally,
-};
-use crate::explore::calibrate::fitted::{fitted_scenario, scenario_path};
 use crate::explore::calibrate::loss::LOSS_CLAIMS;
 use crate::explore::calibrate::{calibrate as run_calibration, Fit};
-use crate::model::Scenario;
-use crate::report::calibration_files::{best_fit, candidates_csv, front_csv, ClaimsFile};
-use crate::report::calibration_plot::draw_score_front;
-use crate::report::output_dir::{check_writable, StagedDir};
+use crate::report::calibration_files::{write_fit, write_scenario};
+use crate::report::output_dir::check_writable;
 use crate::report::progress::progress_bar;
 use crate::report::reproduction::significant4;
 
@@ -77,7 +68,8 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
         })?;
         bar.finish_and_clear();
         print_fit(&fit);
-        write_fit(&fit, &args.out, &name, &cal.priorities)?;
+        let dir = write_fit(&fit, &args.out, &name, &cal.priorities)?;
+        println!("  wrote {}/", dir.display());
         fits.push(fit);
     }
     if args.write_baseline {
@@ -124,76 +116,4 @@ fn print_fit(fit: &Fit) {
             }
         );
     }
-}
-
-fn write_fit(fit: &Fit, out: &Path, backend: &str, priorities: &[u32]) -> Result<()> {
-    let tallies = tally(fit);
-    let pair = conflicting_pair(&tallies);
-    let front = pair.map(|(a, b)| score_front(fit, a, b));
-    let staged = StagedDir::new(&out.join(fit.space.model))?;
-    if let (Some((a, b)), Some(f)) = (pair, &front) {
-        let scores: Vec<(f64, f64)> = pair_scores(fit, a, b)
-            .iter()
-            .map(|&(x, y, _)| (x, y))
-            .collect();
-        draw_score_front(
-            &staged.file("front.png"),
-            &scores,
-            f,
-            &format!(
-                "{} model: {} vs {} over {} candidates",
-                fit.space.model,
-                f.claims[0],
-                f.claims[1],
-                scores.len()
-            ),
-        )?;
-    }
-    let best = best_fit(fit, backend, most_met_together(fit), priorities);
-    staged.write("best.json", serde_json::to_string_pretty(&best)?.as_bytes())?;
-    let claims = ClaimsFile {
-        tallies: &tallies,
-        front: front.as_ref(),
-    };
-    staged.write(
-        "claims.json",
-        serde_json::to_string_pretty(&claims)?.as_bytes(),
-    )?;
-    if let Some(f) = &front {
-        staged.write("front.csv", front_csv(f).as_bytes())?;
-    }
-    staged.write("candidates.csv", candidates_csv(fit).as_bytes())?;
-    let dir = staged.commit()?;
-    println!("  wrote {}/", dir.display());
-    Ok(())
-}
-
-/// Writes the paper model's fit into the baseline itself, the amended model's into
-/// `amended.json` beside it (which extends the baseline); the document comes from
-/// [`fitted_scenario`].
-fn write_scenario(cal: &Calibration, fit: &Fit) -> Result<PathBuf> {
-    let path = scenario_path(cal, fit);
-    let existing: Option<Map<String, Value>> = if fit.space.model == "paper" {
-        let text = std::fs::read_to_string(&path)
-            .with_context(|| format!("cannot read {}", path.display()))?;
-        Some(serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?)
-    } else {
-        None
-    };
-    let doc = fitted_scenario(cal, fit, existing);
-    let text = serde_json::to_string_pretty(&doc)? + "\n";
-    // Written beside and renamed, so a failure leaves the old file; checked before it replaces it.
-    let staging = path.with_extension("json.partial");
-    std::fs::write(&staging, &text)
-        .with_context(|| format!("cannot write {}", staging.display()))?;
-    if let Err(e) = Scenario::load(&staging, &[]) {
-        let _ = std::fs::remove_file(&staging);
-        bail!(
-            "the fit does not make a valid scenario, {} left as it was: {e}",
-            path.display()
-        );
-    }
-    std::fs::rename(&staging, &path)
-        .with_context(|| format!("cannot replace {}", path.display()))?;
-    Ok(path)
 }

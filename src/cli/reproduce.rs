@@ -92,7 +92,7 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<()> {
                 ("every calibrated value", calibrated.clone(), 0.02, 64),
                 ("k_drag alone", vec!["k_drag".to_string()], 0.05, 32),
             ] {
-                let r = jitter_10_1(&sc.params, &names, rel, draws, &backend)?;
+                let r = jitter_10_1(&sc.params, &sc.regimes, &names, rel, draws, &backend)?;
                 robustness.push((what.to_string(), r));
             }
         }

@@ -1,18 +1,24 @@
-//! The paper's claims as one table: each claim's id, section, statement and target, written
-//! once. A target is one or more parts, each a measured value and what it must be.
+//! The paper's claims as one table: each claim's id, section, statement, target and measure,
+//! written once. A target is one or more parts, each a measured value and what it must be; the
+//! measure reads those values from the experiments' records ([`ClaimRecords`]).
 //!
 //! - `fre reproduce` measures each claim on the report's grids and calls it met when every part
 //!   scores 0 ([`ClaimSpec::met`]); REPORT.md's rows take their statement and tolerance from
 //!   here.
-//! - The calibration loss measures the claims marked `in_loss` on the calibration's grids and
-//!   scores each by its distance from the target in tolerances ([`ClaimSpec::score`]); the
-//!   table of targets and scores in REPORT.md is generated from this one
-//!   ([`markdown_table`]).
+//! - The calibration loss measures the claims not marked `not_in_loss` on the calibration's
+//!   grids and scores each by its distance from the target in tolerances
+//!   ([`ClaimSpec::score`]); the table of targets and scores in REPORT.md is generated from
+//!   this one ([`markdown_table`]).
 //!
-//! Both read the verdict and the score from the same targets, so the two cannot disagree on
-//! what a claim asks for.
+//! Both take the measure, the verdict and the score from the same row, so the two cannot
+//! disagree on what a claim asks for or how it is read; they differ only in the grids they run
+//! and in how a boundary off the grid is read (`claim_records::OffGrid`).
 
 use std::fmt::Write;
+
+pub use super::claim_records::truth;
+use super::claim_records::{ClaimRecords, Run};
+use crate::model::{Regime, SummaryRecord};
 
 /// Slack for values compared exactly (grid values, counts) against rounding.
 const EPS: f64 = 1e-9;
@@ -73,6 +79,18 @@ impl Target {
         }
     }
 
+    /// The values that meet the target, [lo, hi] (a bound may be infinite).
+    pub fn accepted(&self) -> (f64, f64) {
+        match *self {
+            Target::Near { value, tol } => (value - tol, value + tol),
+            Target::AtMost { limit, .. } => (f64::NEG_INFINITY, limit),
+            Target::AtLeast { limit, .. } => (limit, f64::INFINITY),
+            Target::Between { lo, hi, .. } => (lo, hi),
+            Target::Zero { .. } => (0.0, 0.0),
+            Target::Holds => (1.0, 1.0),
+        }
+    }
+
     /// The target in words, after the measured value's name.
     fn describe(&self, unit: &str) -> String {
         let unit = if unit.is_empty() {
@@ -114,6 +132,16 @@ pub struct Part {
     pub target: Target,
 }
 
+/// How a claim is measured.
+#[derive(Clone, Copy, Debug)]
+pub enum Measure {
+    /// From the design's own run alone (10.1's group, 6.4's recommended gains): a jittered or
+    /// single run can be judged without the scans.
+    Run(fn(&Run) -> Vec<f64>),
+    /// From the experiments' scans and runs.
+    Records(fn(&ClaimRecords) -> Vec<f64>),
+}
+
 /// One claim of the paper.
 #[derive(Clone, Copy, Debug)]
 pub struct ClaimSpec {
@@ -125,6 +153,9 @@ pub struct ClaimSpec {
     pub statement: &'static str,
     /// Every part must meet its target.
     pub parts: &'static [Part],
+    /// How each part's value is read from the experiments' records: `fre reproduce`'s verdict
+    /// and the calibration's score both call it ([`ClaimSpec::measured`]).
+    pub measure: Measure,
     /// `None`: part of the calibration loss. `Some(why)`: measured by `fre reproduce` only.
     pub not_in_loss: Option<&'static str>,
 }
@@ -143,6 +174,24 @@ impl ClaimSpec {
     /// Whether every part meets its target.
     pub fn met(&self, x: &[f64]) -> bool {
         self.score(x) == 0.0
+    }
+
+    /// The claim's measured parts on `records`, one value per part.
+    pub fn measured(&self, records: &ClaimRecords) -> Vec<f64> {
+        let x = match self.measure {
+            Measure::Run(f) => f(&records.baseline),
+            Measure::Records(f) => f(records),
+        };
+        assert_eq!(x.len(), self.parts.len(), "{}: one value per part", self.id);
+        x
+    }
+
+    /// The claim's measured parts on one run alone; `None` for a claim that needs the scans.
+    pub fn measured_on_run(&self, run: &Run) -> Option<Vec<f64>> {
+        match self.measure {
+            Measure::Run(f) => Some(f(run)),
+            Measure::Records(_) => None,
+        }
     }
 
     /// The tolerance as REPORT.md prints it: every part and its target.
@@ -179,9 +228,9 @@ const fn holds(what: &'static str) -> Part {
     part(what, "", Target::Holds)
 }
 
-/// Measured as 1 when `b` holds, 0 when it does not (a [`Target::Holds`] part).
-pub fn truth(b: bool) -> f64 {
-    f64::from(u8::from(b))
+/// A share of points, from (met, points).
+fn share((met, points): (usize, usize)) -> f64 {
+    met as f64 / points as f64
 }
 
 /// Why the controller claims are not part of the loss.
@@ -202,6 +251,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
                 scale: 0.4,
             },
         )],
+        measure: Measure::Run(|b| vec![b.record.late_speed_dev_max]),
         not_in_loss: None,
     },
     ClaimSpec {
@@ -216,6 +266,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
                 tol: 0.05,
             },
         )],
+        measure: Measure::Run(|b| vec![b.record.f_em_window(0)]),
         not_in_loss: None,
     },
     ClaimSpec {
@@ -230,6 +281,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
                 tol: 0.05,
             },
         )],
+        measure: Measure::Run(|b| vec![b.record.f_em_window(1)]),
         not_in_loss: None,
     },
     ClaimSpec {
@@ -244,6 +296,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
                 tol: 15.0,
             },
         )],
+        measure: Measure::Run(|b| vec![b.record.t_wall_mean]),
         not_in_loss: None,
     },
     ClaimSpec {
@@ -258,6 +311,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
                 tol: 10.0,
             },
         )],
+        measure: Measure::Run(|b| vec![b.record.t_core_final]),
         not_in_loss: None,
     },
     ClaimSpec {
@@ -272,6 +326,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
                 tol: 25.0,
             },
         )],
+        measure: Measure::Records(|e| vec![e.lowest_alive_source()]),
         not_in_loss: None,
     },
     ClaimSpec {
@@ -286,6 +341,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
                 scale: 0.2,
             },
         )],
+        measure: Measure::Records(|e| vec![share(e.source_share(350.0, 450.0, |r, g| g == Regime::Steady && r.f_em() > 0.40))]),
         not_in_loss: None,
     },
     ClaimSpec {
@@ -300,6 +356,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
                 scale: 0.2,
             },
         )],
+        measure: Measure::Records(|e| vec![share(e.source_share(450.0, 701.0, |r, g| g == Regime::Steady && r.f_em() < 0.35))]),
         not_in_loss: None,
     },
     ClaimSpec {
@@ -314,6 +371,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
                 tol: 0.5,
             },
         )],
+        measure: Measure::Records(|e| vec![e.stall_boundary()]),
         not_in_loss: None,
     },
     ClaimSpec {
@@ -325,6 +383,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
             "",
             Target::Zero { scale: 0.01 },
         )],
+        measure: Measure::Records(|e| vec![e.eta_decrease_below_3()]),
         not_in_loss: None,
     },
     ClaimSpec {
@@ -350,6 +409,10 @@ pub const CLAIMS: &[ClaimSpec] = &[
                 },
             ),
         ],
+        measure: Measure::Records(|e| {
+            let (lo, hi) = e.load.range(&e.load.within(3.0, 6.0), SummaryRecord::f_em);
+            vec![e.eta_peak().map_or(0.0, |i| e.load.at[i]), hi - lo]
+        }),
         not_in_loss: None,
     },
     ClaimSpec {
@@ -364,6 +427,10 @@ pub const CLAIMS: &[ClaimSpec] = &[
                 scale: 0.05,
             },
         )],
+        measure: Measure::Records(|e| {
+            let f_em = |i: usize| e.load.records[i].f_em();
+            vec![f_em(e.last_running_load()) - f_em(e.load_6())]
+        }),
         not_in_loss: None,
     },
     ClaimSpec {
@@ -388,6 +455,10 @@ pub const CLAIMS: &[ClaimSpec] = &[
                 },
             ),
         ],
+        measure: Measure::Records(|e| match e.gain_front().2 {
+            Some(k) => vec![e.gains.at[k.index].0, e.gains.at[k.index].1],
+            None => vec![f64::NAN; 2],
+        }),
         not_in_loss: None,
     },
     ClaimSpec {
@@ -405,6 +476,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
                 },
             ),
         ],
+        measure: Measure::Run(|b| vec![truth(b.regime() == Regime::Steady), b.record.f_em()]),
         not_in_loss: None,
     },
     ClaimSpec {
@@ -429,6 +501,10 @@ pub const CLAIMS: &[ClaimSpec] = &[
                 },
             ),
         ],
+        measure: Measure::Records(|e| {
+            let [s, p] = e.capped;
+            vec![s.e_em / p.e_em - 1.0, s.eps_omega / p.eps_omega - 1.0]
+        }),
         not_in_loss: None,
     },
     ClaimSpec {
@@ -436,6 +512,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         section: "7.2 / MODEL.md",
         statement: "without a cap the two distributions give the same rotor motion",
         parts: &[holds("final ω, E_EM and ε_ω identical")],
+        measure: Measure::Records(|e| e.uncapped_same()),
         not_in_loss: Some("it holds for every parameter set by the contract (MODEL.md)"),
     },
     ClaimSpec {
@@ -446,6 +523,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
             holds("an oscillatory run at some Kp above the recommended"),
             holds("the detrended swing at the largest Kp exceeds the recommended Kp's"),
         ],
+        measure: Measure::Records(|e| e.kp_oscillation()),
         not_in_loss: Some(CONTROLLER_ONLY),
     },
     ClaimSpec {
@@ -455,6 +533,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         parts: &[holds(
             "rise time at Kd = 1.6 at least 10 % longer than at the recommended Kd",
         )],
+        measure: Measure::Records(|e| e.kd_sluggish()),
         not_in_loss: Some(CONTROLLER_ONLY),
     },
     ClaimSpec {
@@ -465,6 +544,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
             holds("oscillatory runs exist"),
             holds("all at smaller Kd/Kp than every run that does not oscillate"),
         ],
+        measure: Measure::Records(|e| e.kd_small_oscillation()),
         not_in_loss: Some(CONTROLLER_ONLY),
     },
     ClaimSpec {
@@ -475,6 +555,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
             holds("settled offset non-increasing in Kω (0.01 rad/s slack)"),
             holds("at most half the smallest Kω's offset at the largest"),
         ],
+        measure: Measure::Records(|e| e.kw_droop()),
         not_in_loss: Some(CONTROLLER_ONLY),
     },
 ];

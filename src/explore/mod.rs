@@ -7,6 +7,8 @@ pub mod boundaries;
 #[doc(hidden)]
 pub mod calibrate;
 #[doc(hidden)]
+pub mod claim_records;
+#[doc(hidden)]
 pub mod claims;
 #[doc(hidden)]
 pub mod limits;

@@ -8,10 +8,21 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 
-use crate::explore::calibrate::config::{Range, Scale};
-use crate::explore::calibrate::evidence::{ClaimTally, ScoreFront};
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use serde_json::{Map, Value};
+
+use super::calibration_plot::draw_score_front;
+use super::output_dir::StagedDir;
+use crate::explore::calibrate::config::{Calibration, Range, Scale};
+use crate::explore::calibrate::evidence::{
+    conflicting_pair, most_met_together, pair_scores, score_front, tally, ClaimTally, ScoreFront,
+};
+use crate::explore::calibrate::fitted::{fitted_scenario, scenario_path};
 use crate::explore::calibrate::loss::{ClaimMeasures, LOSS_CLAIMS};
 use crate::explore::calibrate::Fit;
+use crate::model::Scenario;
 
 #[derive(Serialize)]
 pub struct ClaimScore {
@@ -179,4 +190,76 @@ pub fn front_csv(front: &ScoreFront) -> String {
         let _ = writeln!(out, "{i},{a},{b}");
     }
     out
+}
+
+/// Writes `best.json`, `claims.json`, `candidates.csv` and, where two claims conflict,
+/// `front.csv` and `front.png` into `out/<model>/`; returns that folder.
+pub fn write_fit(fit: &Fit, out: &Path, backend: &str, priorities: &[u32]) -> Result<PathBuf> {
+    let tallies = tally(fit);
+    let pair = conflicting_pair(&tallies);
+    let front = pair.map(|(a, b)| score_front(fit, a, b));
+    let staged = StagedDir::new(&out.join(fit.space.model))?;
+    if let (Some((a, b)), Some(f)) = (pair, &front) {
+        let scores: Vec<(f64, f64)> = pair_scores(fit, a, b)
+            .iter()
+            .map(|&(x, y, _)| (x, y))
+            .collect();
+        draw_score_front(
+            &staged.file("front.png"),
+            &scores,
+            f,
+            &format!(
+                "{} model: {} vs {} over {} candidates",
+                fit.space.model,
+                f.claims[0],
+                f.claims[1],
+                scores.len()
+            ),
+        )?;
+    }
+    let best = best_fit(fit, backend, most_met_together(fit), priorities);
+    staged.write("best.json", serde_json::to_string_pretty(&best)?.as_bytes())?;
+    let claims = ClaimsFile {
+        tallies: &tallies,
+        front: front.as_ref(),
+    };
+    staged.write(
+        "claims.json",
+        serde_json::to_string_pretty(&claims)?.as_bytes(),
+    )?;
+    if let Some(f) = &front {
+        staged.write("front.csv", front_csv(f).as_bytes())?;
+    }
+    staged.write("candidates.csv", candidates_csv(fit).as_bytes())?;
+    Ok(staged.commit()?)
+}
+
+/// Writes the paper model's fit into the baseline itself, the amended model's into
+/// `amended.json` beside it (which extends the baseline); the document comes from
+/// [`fitted_scenario`].
+pub fn write_scenario(cal: &Calibration, fit: &Fit) -> Result<PathBuf> {
+    let path = scenario_path(cal, fit);
+    let existing: Option<Map<String, Value>> = if fit.space.model == "paper" {
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        Some(serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?)
+    } else {
+        None
+    };
+    let doc = fitted_scenario(cal, fit, existing);
+    let text = serde_json::to_string_pretty(&doc)? + "\n";
+    // Written beside and renamed, so a failure leaves the old file; checked before it replaces it.
+    let staging = path.with_extension("json.partial");
+    std::fs::write(&staging, &text)
+        .with_context(|| format!("cannot write {}", staging.display()))?;
+    if let Err(e) = Scenario::load(&staging, &[]) {
+        let _ = std::fs::remove_file(&staging);
+        bail!(
+            "the fit does not make a valid scenario, {} left as it was: {e}",
+            path.display()
+        );
+    }
+    std::fs::rename(&staging, &path)
+        .with_context(|| format!("cannot replace {}", path.display()))?;
+    Ok(path)
 }

@@ -13,12 +13,14 @@ pub mod progress;
 pub mod provenance;
 pub mod readme;
 pub mod records_parquet;
+pub mod records_writer;
 pub mod reproduction;
 pub mod run_files;
 pub mod style;
 pub mod sweep_files;
 pub mod sweep_plots;
 pub mod sweep_products;
+pub mod sweep_text;
 pub mod table;
 pub mod trace_plot;
 

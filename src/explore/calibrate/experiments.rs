@@ -4,10 +4,11 @@
 //! other candidate's of the batch; [`CandidateRuns`] hands each experiment's records back.
 //!
 //! The grids are coarser than `fre reproduce`'s (25 °C instead of 10 °C, 0.5 N m instead of
-//! 0.25 N m, no bisection) so that a candidate costs ~100 runs; the claims are measured on them
-//! the same way.
+//! 0.25 N m, no bisection) so that a candidate costs ~100 runs; the claims table's measures read
+//! them ([`CandidateRuns::claim_records`]).
 
-use crate::model::{Distribution, Params, SummaryRecord};
+use crate::explore::claim_records::{ClaimRecords, OffGrid, Run, Scan};
+use crate::model::{Distribution, Params, RegimeThresholds, SummaryRecord};
 
 /// 10.2: source temperatures, °C. 350–450 holds four points, 450–700 five.
 pub const SOURCE_TEMPERATURES: [f64; 12] = [
@@ -104,6 +105,24 @@ impl<'a> CandidateRuns<'a> {
             gains: (&records[g0..c0], &params[g0..c0]),
             capped_slope: &records[c0],
             capped_proportional: &records[c0 + 1],
+        }
+    }
+
+    /// The records as the claims table measures them: no bisection, no controller sweeps, and
+    /// boundaries off the coarse grids extended ([`OffGrid::Extended`]).
+    pub fn claim_records(&self, th: &RegimeThresholds) -> ClaimRecords<'a> {
+        let (source, source_params) = self.source;
+        let (load, load_params) = self.load;
+        let (gains, gain_params) = self.gains;
+        ClaimRecords {
+            baseline: Run::new(self.baseline, self.baseline_params, th),
+            source: Scan::new(SOURCE_TEMPERATURES.to_vec(), source, source_params, th),
+            load: Scan::new(LOADS.to_vec(), load, load_params, th),
+            stall_bisected: None,
+            gains: Scan::new(gain_grid(), gains, gain_params, th),
+            capped: [self.capped_slope, self.capped_proportional],
+            off_grid: OffGrid::Extended,
+            controller: None,
         }
     }
 }
