@@ -351,3 +351,42 @@ fn a_bench_size_beyond_memory_or_of_zero_is_refused_before_any_work() {
         assert_rejected(&o, &[needle]);
     }
 }
+
+/// `--adapter-index` past the adapters present is an error that lists them (or says there is
+/// no adapter); it never panics.
+#[test]
+fn an_adapter_index_past_the_adapters_is_refused() {
+    let o = fre_run(
+        "adapter-index",
+        None,
+        &[
+            "--backend",
+            "gpu",
+            "--adapter-index",
+            "99",
+            "--set",
+            "t_end=0.01",
+        ],
+    );
+    assert_eq!(o.code, Some(1), "{}", o.stderr);
+    assert!(
+        o.stderr.contains("\"#99\"") || o.stderr.contains("no GPU adapter"),
+        "{}",
+        o.stderr
+    );
+    assert!(!o.stderr.contains("panicked"));
+    let both = fre_run(
+        "adapter-both",
+        None,
+        &[
+            "--backend",
+            "gpu",
+            "--adapter",
+            "llvmpipe",
+            "--adapter-index",
+            "0",
+        ],
+    );
+    assert_eq!(both.code, Some(1), "{}", both.stderr);
+    assert!(both.stderr.contains("--adapter-index"), "{}", both.stderr);
+}

@@ -15,11 +15,14 @@ use common::repo_path;
 /// The check, in Python: reads both files, compares them value by value, and prints one line
 /// of facts for the Rust side to assert on.
 const CHECK: &str = r#"
-import csv, json, sys
+import csv, glob, json, sys
+import pyarrow as pa
 import pyarrow.parquet as pq
-folder = sys.argv[1]
-f = pq.ParquetFile(folder + "/records.parquet")
-t = f.read()
+# argv: the folder with records.csv, then the Parquet files (one, or a folder of shard parts
+# read as one table).
+folder, files = sys.argv[1], sys.argv[2:]
+f = pq.ParquetFile(files[0])
+t = pa.concat_tables([pq.read_table(x) for x in files]).sort_by("index")
 with open(folder + "/records.csv") as h:
     rows = list(csv.reader(h))
 header, rows = rows[0], rows[1:]
@@ -47,7 +50,7 @@ prov = json.loads(md[b"fre.provenance"])
 units = json.loads(md[b"fre.units"])
 regime = f.metadata.row_group(0).column(len(names) - 1)
 print(json.dumps({
-    "types": {n: str(t.schema.field(n).type) for n in ["index", "kp", "e_th_J", "stalled", "regime"]},
+    "types": {n: str(t.schema.field(n).type) for n in ["index", names[1], "e_th_J", "stalled", "regime"]},
     "row_groups": f.metadata.num_row_groups,
     "regime_encodings": list(regime.encodings),
     "overrides": prov["overrides"],
@@ -116,6 +119,7 @@ fn records_parquet_holds_the_csv_rows_typed_for_an_independent_reader() {
     let check = Command::new(python)
         .args(["-c", CHECK])
         .arg(&out)
+        .arg(out.join("records.parquet"))
         .output()
         .unwrap();
     assert!(
@@ -164,4 +168,61 @@ fn parquet_alone_writes_no_csv() {
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--format"));
     let _ = std::fs::remove_dir_all(out.parent().unwrap());
+}
+
+/// The Parquet parts of a sharded sweep (`fre sweep --shard I/N --format parquet`) read as one
+/// table by pyarrow hold the rows of the merged `records.csv`.
+#[test]
+fn the_shards_parquet_parts_read_as_one_table_equal_to_the_merged_records() {
+    let Some(python) = python_with_pyarrow() else {
+        return;
+    };
+    let work = std::env::temp_dir().join(format!("fre-parquet-{}-shards", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    let grid = repo_path("tests/scenarios/shard_grid.json");
+    let fre = |args: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_fre"))
+            .args(args)
+            .env_remove("SLURM_ARRAY_TASK_ID")
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let dir = work.display().to_string();
+    for i in 0..3 {
+        let shard = format!("{i}/3");
+        fre(&[
+            "sweep",
+            grid.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--format",
+            "parquet",
+            "--shard",
+            &shard,
+            "--out",
+            &dir,
+        ]);
+    }
+    fre(&["merge", &dir, "--backend", "cpu", "--quiet"]);
+    let mut parts: Vec<PathBuf> = std::fs::read_dir(&work)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "parquet"))
+        .collect();
+    parts.sort();
+    assert_eq!(parts.len(), 3, "one Parquet part per shard");
+    let check = Command::new(python)
+        .args(["-c", CHECK])
+        .arg(work.join("merged"))
+        .args(&parts)
+        .output()
+        .unwrap();
+    assert!(
+        check.status.success(),
+        "the pyarrow check of the parts failed: {}",
+        String::from_utf8_lossy(&check.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&work);
 }

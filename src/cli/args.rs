@@ -37,6 +37,28 @@ pub enum Command {
     Calibrate(CalibrateArgs),
     /// Print the parameter table: name, unit, default (paper, open or fre's), range, meaning.
     Params(ParamsArgs),
+    /// Check a folder of sweep shards (fre sweep --shard) and build the sweep's products from
+    /// them, as one unsharded sweep would.
+    Merge(MergeArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct MergeArgs {
+    /// The folder the shards wrote (their --out).
+    pub dir: PathBuf,
+    /// Engine for the boundary bisection's extra runs (use the shards' backend for products
+    /// identical to an unsharded sweep's).
+    #[command(flatten)]
+    pub engine: EngineArgs,
+    /// Output folder for the products. Default: DIR/merged.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// The records' format, as for fre sweep.
+    #[arg(long, value_enum, default_value = "csv")]
+    pub format: RecordsFormat,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 #[derive(Args, Debug)]
@@ -126,6 +148,15 @@ pub struct SweepArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Run only shard I of N: the grid indices [⌊I·T/N⌋, ⌊(I+1)·T/N⌋), written as a part and a
+    /// manifest into --out for `fre merge`. Without it, a Slurm, Kubernetes, AWS Batch or GCP
+    /// Batch array task's variables give the shard.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// The shard count, where the batch system gives only the index (a Kubernetes Indexed
+    /// Job's JOB_COMPLETION_INDEX); also $FRE_SHARD_COUNT.
+    #[arg(long, value_name = "N")]
+    pub shard_count: Option<u64>,
 }
 
 /// The format of a sweep's records.
@@ -198,8 +229,22 @@ pub struct EngineArgs {
     pub precision: Option<Precision>,
     /// GPU adapter to use: part of its name, case-insensitive (default: $FRE_ADAPTER, else the
     /// most capable adapter).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "adapter_index")]
     pub adapter: Option<String>,
+    /// GPU adapter to use by position: 0 is the most capable, then the others in preference
+    /// order (discrete GPUs first). One process per GPU on a multi-GPU node passes
+    /// $SLURM_LOCALID or GNU parallel's {%} minus one.
+    #[arg(long, value_name = "N")]
+    pub adapter_index: Option<usize>,
+}
+
+impl EngineArgs {
+    /// The adapter asked for: a name fragment, or `#N` for `--adapter-index N`.
+    pub fn adapter(&self) -> Option<String> {
+        self.adapter
+            .clone()
+            .or_else(|| self.adapter_index.map(|n| format!("#{n}")))
+    }
 }
 
 #[derive(Args, Debug)]

@@ -25,7 +25,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
     let e = &args.engine;
     // As every command: f64 on the CPU unless asked (the precision `fre reproduce` judges in,
     // so a knee or a threshold does not move between the fit and its verdict), f32 on the GPU.
-    let backend = Backend::select(e.backend, e.precision, e.adapter.as_deref())?;
+    let backend = Backend::select(e.backend, e.precision, e.adapter().as_deref())?;
     let name = backend.describe();
     let spaces: Vec<&ModelSpace> = cal
         .models

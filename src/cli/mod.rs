@@ -3,6 +3,7 @@
 pub mod args;
 pub mod bench;
 pub mod calibrate;
+pub mod merge;
 pub mod params;
 pub mod reproduce;
 pub mod run;
@@ -45,6 +46,7 @@ pub fn main() -> Result<()> {
         args::Command::Bench(a) => bench::bench(a),
         args::Command::Calibrate(a) => calibrate::calibrate(a),
         args::Command::Params(a) => params::params(a),
+        args::Command::Merge(a) => merge::merge(a),
     }
 }
 

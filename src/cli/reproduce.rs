@@ -26,7 +26,7 @@ fn read_json(path: &Path) -> Option<serde_json::Value> {
 pub fn reproduce(args: &ReproduceArgs) -> Result<()> {
     let baseline = load_scenario(args.scenario.as_deref(), &[])?;
     let e = &args.engine;
-    let backend = Backend::select(e.backend, e.precision, e.adapter.as_deref())?;
+    let backend = Backend::select(e.backend, e.precision, e.adapter().as_deref())?;
     let name = backend.describe();
     let amended_path = Path::new(&baseline.origin).with_file_name(AMENDED_SCENARIO);
     let mut scenarios: Vec<(&'static str, &'static str, Scenario)> =

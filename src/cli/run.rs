@@ -23,7 +23,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         eprintln!("fre: warning: {w}");
     }
     let e = &args.engine;
-    let backend = Backend::select(e.backend, e.precision, e.adapter.as_deref())?;
+    let backend = Backend::select(e.backend, e.precision, e.adapter().as_deref())?;
     let backend_name = backend.describe();
     eprintln!("fre: backend {backend_name}");
     // The dense trace comes from the CPU backend in the same precision (the kernel returns

@@ -1,22 +1,29 @@
 //! `fre sweep SCENARIO`: parses the arguments, runs the study of the scenario's `sweep` section
 //! (`explore::study`) with the records streamed to `report::records_writer` and a progress bar,
 //! has `report::sweep_products` write the rest under `results/<name>/`, and prints
-//! `report::sweep_text`'s short report.
+//! `report::sweep_text`'s short report. With `--shard I/N` (or a batch system's array
+//! variables) it runs one shard's index range and writes its part and manifest instead
+//! (`report::shard_files`); `fre merge` ends such a sweep.
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 
-use super::args::SweepArgs;
+use super::args::{RecordsFormat, SweepArgs};
 use super::load_scenario;
 use crate::backend::Backend;
-use crate::explore::study::run_study;
+use crate::explore::run::run_range;
+use crate::explore::shard::Shard;
+use crate::explore::study::{run_study, Study};
 use crate::explore::sweep::{parse_feasible, Sweep};
+use crate::model::Scenario;
 use crate::report::output_dir::StagedDir;
 use crate::report::progress::progress_bar;
-use crate::report::provenance::Provenance;
+use crate::report::provenance::{utc, Provenance};
+use crate::report::records_parquet::ParquetRecords;
 use crate::report::records_writer::RecordsWriter;
+use crate::report::shard_files::{parquet_part_name, sweep_hash, Manifest, PartWriter};
 use crate::report::sweep_products::{write_products, StudyInfo};
 use crate::report::sweep_text::sweep_summary;
 
@@ -53,22 +60,59 @@ fn parse_slice(
     Ok(idx)
 }
 
-pub fn sweep(args: &SweepArgs) -> Result<()> {
-    let scenario = load_scenario(Some(&args.scenario), &args.set)?;
+/// A sweep as its command line describes it: the scenario, its grid and the slice.
+pub struct Prepared {
+    pub scenario: Scenario,
+    pub sweep: Sweep,
+    pub slice: Vec<usize>,
+}
+
+/// Loads the scenario with its `--set` overrides and builds its sweep, with `--feasible` and
+/// `--slice` applied: what `fre sweep` and `fre merge` (from a shard's manifest) both run.
+pub fn prepare(
+    scenario: &Path,
+    set: &[String],
+    feasible: Option<&str>,
+    slice: Option<&str>,
+) -> Result<Prepared> {
+    let scenario = load_scenario(Some(scenario), set)?;
     for w in &scenario.warnings {
         eprintln!("fre: warning: {w}");
     }
     let mut sweep = Sweep::from_scenario(&scenario)?;
-    if let Some(text) = &args.feasible {
+    if let Some(text) = feasible {
         let names: Vec<&str> = text.split(',').filter(|s| !s.trim().is_empty()).collect();
         sweep.feasible = parse_feasible(&names).map_err(|m| anyhow::anyhow!("--feasible: {m}"))?;
     }
-    let slice = parse_slice(&sweep, args.slice.as_deref(), &sweep.slice)?;
+    let slice = parse_slice(&sweep, slice, &sweep.slice)?;
+    Ok(Prepared {
+        scenario,
+        sweep,
+        slice,
+    })
+}
+
+pub fn sweep(args: &SweepArgs) -> Result<()> {
+    let shard = match &args.shard {
+        Some(text) => Some(Shard::parse(text).map_err(|m| anyhow::anyhow!("--shard {m}"))?),
+        None => Shard::from_env(|v| std::env::var(v).ok(), args.shard_count)
+            .map_err(|m| anyhow::anyhow!("{m}"))?,
+    };
+    if args.shard_count.is_some() && args.shard.is_some() {
+        bail!("--shard-count: give the count in --shard I/N, or --shard-count with the batch system's index, not both");
+    }
+    let run = prepare(
+        &args.scenario,
+        &args.set,
+        args.feasible.as_deref(),
+        args.slice.as_deref(),
+    )?;
+    let (scenario, sweep) = (&run.scenario, &run.sweep);
     let e = &args.engine;
-    let backend = Backend::select(e.backend, e.precision, e.adapter.as_deref())?;
+    let backend = Backend::select(e.backend, e.precision, e.adapter().as_deref())?;
     let backend_name = backend.describe();
     eprintln!(
-        "fre: sweep {} ({} instances over {}, t = {} s) on {backend_name}",
+        "fre: sweep {} ({} instances over {}, t = {} s) on {backend_name}{}",
         scenario.name,
         sweep.len(),
         sweep
@@ -77,41 +121,68 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
             .map(|a| format!("{} × {}", a.param, a.values.len()))
             .collect::<Vec<_>>()
             .join(", "),
-        sweep.base.t_end
+        sweep.base.t_end,
+        shard.map_or(String::new(), |s| format!(
+            ", shard {} of {}",
+            s.index, s.count
+        ))
     );
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&scenario.name));
-    let staged = StagedDir::new(&out)?;
-
+    if let Some(shard) = shard {
+        return run_shard(args, &run, &backend, shard, &out);
+    }
     // Run and analyse, streaming the records to disk chunk by chunk.
-    let mut provenance = Provenance::of(&scenario, &(&sweep.base, &sweep.axes));
-    let mut records = RecordsWriter::create(
-        &staged,
-        &sweep,
-        &provenance,
-        args.format.csv(),
-        args.format.parquet(),
-    )?;
+    let (staged, provenance, mut records) = open_output(&run, &out, args.format)?;
     let bar = progress_bar(sweep.len(), "instances", !args.quiet);
-    let study = run_study(&sweep, &scenario.regimes, &backend, &slice, |chunk| {
+    let study = run_study(sweep, &scenario.regimes, &backend, &run.slice, |chunk| {
         bar.set_position((chunk.start + chunk.records.len()) as u64);
-        records.write(&sweep, &chunk)
+        records.write(sweep, &chunk)
     })?;
     bar.finish_and_clear();
+    finish(&run, &backend_name, staged, provenance, records, &study)
+}
+
+/// The staged output folder of a whole sweep (or a merge), its provenance and its records
+/// files, opened before the first record arrives.
+pub fn open_output<'a>(
+    run: &'a Prepared,
+    out: &Path,
+    format: RecordsFormat,
+) -> Result<(StagedDir, Provenance<'a>, RecordsWriter)> {
+    let staged = StagedDir::new(out)?;
+    let sweep = &run.sweep;
+    let provenance = Provenance::of(&run.scenario, &(&sweep.base, &sweep.axes));
+    let records =
+        RecordsWriter::create(&staged, sweep, &provenance, format.csv(), format.parquet())?;
+    Ok((staged, provenance, records))
+}
+
+/// Writes a finished study's products beside its records, commits the folder and prints the
+/// short report: the end of `fre sweep` and of `fre merge`.
+pub fn finish(
+    run: &Prepared,
+    backend_name: &str,
+    staged: StagedDir,
+    mut provenance: Provenance,
+    records: RecordsWriter,
+    study: &Study,
+) -> Result<()> {
+    let (scenario, sweep) = (&run.scenario, &run.sweep);
     let records = records.finish()?;
     provenance.finish();
     let files = write_products(
         &staged,
-        &sweep,
-        &study,
+        sweep,
+        study,
         &StudyInfo {
             name: &scenario.name,
             description: &scenario.description,
             origin: &scenario.origin,
-            backend: &backend_name,
-            slice: &slice,
+            backend: backend_name,
+            slice: &run.slice,
             provenance,
             records: &records,
         },
@@ -119,8 +190,90 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
     let dir = staged.commit()?;
     print!(
         "{}",
-        sweep_summary(&scenario.name, &backend_name, &sweep, &study, &slice)
+        sweep_summary(&scenario.name, backend_name, sweep, study, &run.slice)
     );
     println!("wrote {}/{{{}}}", dir.display(), files.join(", "));
+    Ok(())
+}
+
+/// Runs one shard's index range and writes its part and manifest into the shared `out`.
+fn run_shard(
+    args: &SweepArgs,
+    run: &Prepared,
+    backend: &Backend,
+    shard: Shard,
+    out: &Path,
+) -> Result<()> {
+    let sweep = &run.sweep;
+    let total = sweep.len() as u64;
+    let range = shard.range(total);
+    let started = utc(std::time::SystemTime::now());
+    let t0 = std::time::Instant::now();
+    let mut part = PartWriter::create(out, shard)?;
+    let provenance = Provenance::of(&run.scenario, &(&sweep.base, &sweep.axes));
+    let mut parquet = if args.format.parquet() {
+        Some(ParquetRecords::create(
+            &part.staged(&parquet_part_name(shard)),
+            sweep,
+            &provenance,
+        )?)
+    } else {
+        None
+    };
+    let bar = progress_bar((range.end - range.start) as usize, "instances", !args.quiet);
+    run_range(
+        sweep,
+        range.start as usize..range.end as usize,
+        &run.scenario.regimes,
+        backend,
+        |chunk| {
+            bar.set_position((chunk.start + chunk.records.len()) as u64 - range.start);
+            if let Some(p) = &mut parquet {
+                p.write_chunk(sweep, chunk.start, chunk.records, chunk.predicates)?;
+            }
+            part.write(chunk.records)
+        },
+    )?;
+    bar.finish_and_clear();
+    let with_parquet = parquet.is_some();
+    if let Some(p) = parquet {
+        p.finish()?;
+    }
+    let scenario = args.scenario.display().to_string();
+    let seconds = t0.elapsed().as_secs_f64();
+    let manifest = part.finish(
+        Manifest {
+            fre_version: env!("CARGO_PKG_VERSION").into(),
+            grid_hash: sweep_hash(sweep, &run.scenario.regimes, &run.slice),
+            shard,
+            start: range.start,
+            end: range.end,
+            total,
+            rows: 0,
+            checksum: String::new(),
+            part: String::new(),
+            parquet: None,
+            seconds,
+            scenario_abs: std::fs::canonicalize(&args.scenario)
+                .map_or(scenario.clone(), |p| p.display().to_string()),
+            scenario,
+            set: args.set.clone(),
+            feasible: args.feasible.clone(),
+            slice: args.slice.clone(),
+            backend: backend.describe(),
+            started_utc: started,
+            finished_utc: utc(std::time::SystemTime::now()),
+        },
+        with_parquet,
+    )?;
+    println!(
+        "shard {} of {}: grid indices {}..{} of {total} written to {}; once every shard is done: fre merge {}",
+        shard.index,
+        shard.count,
+        range.start,
+        range.end,
+        manifest.display(),
+        out.display()
+    );
     Ok(())
 }

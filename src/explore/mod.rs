@@ -16,5 +16,7 @@ pub mod limits;
 pub mod reproduce;
 #[doc(hidden)]
 pub mod run;
+#[doc(hidden)]
+pub mod shard;
 pub mod study;
 pub mod sweep;

@@ -62,53 +62,84 @@ pub enum RunError {
     Sink(#[from] anyhow::Error),
 }
 
-/// Runs every grid point of `sweep`.
-pub fn run_sweep(
-    sweep: &Sweep,
-    thresholds: &RegimeThresholds,
-    backend: &Backend,
-    mut sink: impl FnMut(Chunk<'_>) -> anyhow::Result<()>,
-) -> Result<SweepOutcome, RunError> {
-    let n = sweep.len();
-    let t0 = Instant::now();
-    let mut regimes = Vec::with_capacity(n);
-    let mut preds = Vec::with_capacity(n);
-    let mut objectives = Vec::with_capacity(n);
-    let mut front = RunningFront::default();
-    let mut front_unfiltered = RunningFront::default();
-    let mut curve = Vec::new();
-    let one_axis = sweep.axes.len() == 1;
-    let mut start = 0;
-    while start < n {
-        let end = (start + SWEEP_CHUNK).min(n);
-        let params: Vec<Params> = (start..end).map(|i| sweep.point(i)).collect();
-        let records = backend.run(&params)?;
-        let chunk_preds: Vec<Predicates> = records
+/// What a sweep keeps of its records while they stream, chunk by chunk in grid order: a run
+/// of the grid ([`run_sweep`]) and a merge of its shards' records (`fre merge`) both feed it,
+/// so the two leave the same [`SweepOutcome`].
+pub struct OutcomeBuilder<'a> {
+    sweep: &'a Sweep,
+    thresholds: &'a RegimeThresholds,
+    next: usize,
+    regimes: Vec<Regime>,
+    preds: Vec<Predicates>,
+    objectives: Vec<(f64, f64)>,
+    front: RunningFront,
+    front_unfiltered: RunningFront,
+    curve: Vec<CurvePoint>,
+}
+
+impl<'a> OutcomeBuilder<'a> {
+    pub fn new(sweep: &'a Sweep, thresholds: &'a RegimeThresholds) -> Self {
+        OutcomeBuilder {
+            sweep,
+            thresholds,
+            next: 0,
+            regimes: Vec::new(),
+            preds: Vec::new(),
+            objectives: Vec::new(),
+            front: RunningFront::default(),
+            front_unfiltered: RunningFront::default(),
+            curve: Vec::new(),
+        }
+    }
+
+    /// The grid index the next chunk must start at.
+    pub fn next_index(&self) -> usize {
+        self.next
+    }
+
+    /// Adds the records of the grid points `next_index()..` (with their parameters); returns
+    /// their predicates.
+    pub fn add(&mut self, params: &[Params], records: &[SummaryRecord]) -> Vec<Predicates> {
+        let predicates: Vec<Predicates> = records
             .iter()
-            .zip(&params)
-            .map(|(r, p)| predicates(r, p, thresholds))
+            .zip(params)
+            .map(|(r, p)| predicates(r, p, self.thresholds))
             .collect();
-        let chunk_regimes: Vec<Regime> = chunk_preds.iter().map(Predicates::regime).collect();
-        let points = FrontPoint::of_records(&records, start);
+        self.push(&Chunk {
+            start: self.next,
+            params,
+            records,
+            predicates: &predicates,
+        });
+        predicates
+    }
+
+    /// Adds one chunk, which must start at `next_index()`.
+    pub fn push(&mut self, chunk: &Chunk<'_>) {
+        let (sweep, start) = (self.sweep, self.next);
+        assert_eq!(chunk.start, start, "chunks come in grid order");
+        let (params, records) = (chunk.params, chunk.records);
+        let chunk_regimes: Vec<Regime> = chunk.predicates.iter().map(Predicates::regime).collect();
+        let points = FrontPoint::of_records(records, start);
         let feasible: Vec<FrontPoint> = points
             .iter()
             .filter(|q| sweep.is_feasible(chunk_regimes[q.index - start]))
             .copied()
             .collect();
-        front.add(&feasible);
-        front_unfiltered.add(&points);
-        objectives.extend(records.iter().map(|r| {
+        self.front.add(&feasible);
+        self.front_unfiltered.add(&points);
+        self.objectives.extend(records.iter().map(|r| {
             if r.is_ok() {
                 (r.e_em, r.eps_omega)
             } else {
                 (f64::NAN, f64::NAN)
             }
         }));
-        if one_axis {
-            curve.extend(
+        if sweep.axes.len() == 1 {
+            self.curve.extend(
                 records
                     .iter()
-                    .zip(&params)
+                    .zip(params)
                     .zip(&chunk_regimes)
                     .enumerate()
                     .map(|(k, ((r, p), &regime))| CurvePoint {
@@ -121,23 +152,68 @@ pub fn run_sweep(
                     }),
             );
         }
+        self.regimes.extend(chunk_regimes);
+        self.preds.extend_from_slice(chunk.predicates);
+        self.next += records.len();
+    }
+
+    /// The outcome; `seconds` is the wall time it took.
+    pub fn finish(self, seconds: f64) -> SweepOutcome {
+        SweepOutcome {
+            regimes: self.regimes,
+            predicates: self.preds,
+            objectives: self.objectives,
+            front: self.front.front().to_vec(),
+            front_unfiltered: self.front_unfiltered.front().to_vec(),
+            curve: self.curve,
+            seconds,
+        }
+    }
+}
+
+/// Runs the grid points `range` of `sweep` chunk by chunk, handing each chunk to `sink`
+/// (records written, progress shown) as it completes. A shard runs its part of the grid this
+/// way; [`run_sweep`] runs the whole grid and analyses it on the way.
+pub fn run_range(
+    sweep: &Sweep,
+    range: std::ops::Range<usize>,
+    thresholds: &RegimeThresholds,
+    backend: &Backend,
+    mut sink: impl FnMut(Chunk<'_>) -> anyhow::Result<()>,
+) -> Result<(), RunError> {
+    let mut start = range.start;
+    while start < range.end {
+        let end = (start + SWEEP_CHUNK).min(range.end);
+        let params: Vec<Params> = (start..end).map(|i| sweep.point(i)).collect();
+        let records = backend.run(&params)?;
+        let predicates: Vec<Predicates> = records
+            .iter()
+            .zip(&params)
+            .map(|(r, p)| predicates(r, p, thresholds))
+            .collect();
         sink(Chunk {
             start,
             params: &params,
             records: &records,
-            predicates: &chunk_preds,
+            predicates: &predicates,
         })?;
-        regimes.extend(chunk_regimes);
-        preds.extend(chunk_preds);
         start = end;
     }
-    Ok(SweepOutcome {
-        regimes,
-        predicates: preds,
-        objectives,
-        front: front.front().to_vec(),
-        front_unfiltered: front_unfiltered.front().to_vec(),
-        curve,
-        seconds: t0.elapsed().as_secs_f64(),
-    })
+    Ok(())
+}
+
+/// Runs every grid point of `sweep`.
+pub fn run_sweep(
+    sweep: &Sweep,
+    thresholds: &RegimeThresholds,
+    backend: &Backend,
+    mut sink: impl FnMut(Chunk<'_>) -> anyhow::Result<()>,
+) -> Result<SweepOutcome, RunError> {
+    let t0 = Instant::now();
+    let mut outcome = OutcomeBuilder::new(sweep, thresholds);
+    run_range(sweep, 0..sweep.len(), thresholds, backend, |chunk| {
+        outcome.push(&chunk);
+        sink(chunk)
+    })?;
+    Ok(outcome.finish(t0.elapsed().as_secs_f64()))
 }

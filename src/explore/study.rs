@@ -12,6 +12,7 @@ use super::sweep::Sweep;
 use crate::analysis::pareto::{knee, FrontPoint};
 use crate::analysis::robust::{analyse, Cells, Robust};
 use crate::backend::Backend;
+use crate::gpu::GpuError;
 use crate::model::{Regime, RegimeThresholds};
 
 /// What a study found.
@@ -57,6 +58,19 @@ pub fn run_study(
     sink: impl FnMut(Chunk<'_>) -> anyhow::Result<()>,
 ) -> Result<Study, RunError> {
     let outcome = run_sweep(sweep, thresholds, backend, sink)?;
+    Ok(analyse_outcome(sweep, thresholds, backend, slice, outcome)?)
+}
+
+/// Every analysis of a sweep's outcome: what [`run_study`] does once the grid has run, and
+/// what `fre merge` does once its shards' records are read back. The boundary bisection runs
+/// its extra instances on `backend`.
+pub fn analyse_outcome(
+    sweep: &Sweep,
+    thresholds: &RegimeThresholds,
+    backend: &Backend,
+    slice: &[usize],
+    outcome: SweepOutcome,
+) -> Result<Study, GpuError> {
     let mut counts = BTreeMap::new();
     for &r in &outcome.regimes {
         *counts.entry(r).or_default() += 1;

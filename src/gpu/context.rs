@@ -45,8 +45,9 @@ pub fn describe(info: &wgpu::AdapterInfo) -> String {
 }
 
 impl GpuContext {
-    /// Opens a device on the adapter whose name contains `wanted` (case-insensitive), or on the
-    /// most capable adapter when `wanted` and `FRE_ADAPTER` are both unset.
+    /// Opens a device on the adapter whose name contains `wanted` (case-insensitive), on the
+    /// N-th adapter in preference order when `wanted` is `#N`, or on the most capable adapter
+    /// when `wanted` and `FRE_ADAPTER` are both unset.
     pub fn new(wanted: Option<&str>) -> Result<Self, GpuError> {
         pollster::block_on(Self::new_async(wanted))
     }
@@ -61,7 +62,29 @@ impl GpuContext {
         }
         let env = std::env::var(ADAPTER_ENV).ok().filter(|s| !s.is_empty());
         let wanted = wanted.map(str::to_string).or(env);
+        let index = wanted
+            .as_deref()
+            .and_then(|w| w.strip_prefix('#'))
+            .and_then(|n| n.parse::<usize>().ok());
         let adapter = match &wanted {
+            // "#N": the N-th adapter in preference order (discrete GPUs first, each kind in the
+            // system's order): one process per GPU on a multi-GPU node (`--adapter-index`).
+            Some(name) if index.is_some() => {
+                let n = index.unwrap_or(0);
+                adapters.sort_by_key(|a| preference(a.get_info().device_type));
+                if n >= adapters.len() {
+                    return Err(GpuError::AdapterNotFound {
+                        wanted: name.clone(),
+                        available: adapters
+                            .iter()
+                            .enumerate()
+                            .map(|(i, a)| format!("#{i} {}", describe(&a.get_info())))
+                            .collect::<Vec<_>>()
+                            .join("; "),
+                    });
+                }
+                adapters.swap_remove(n)
+            }
             Some(name) => {
                 let needle = name.to_lowercase();
                 let available = adapters

@@ -64,14 +64,15 @@ pub enum ScenarioError {
         /// What is wrong.
         message: String,
     },
-    #[error("{origin}: {source}")]
+    // The parameter's error is part of this message, not a source: `fre: error: {e:#}` would
+    // print it twice.
+    #[error("{origin}: {param}")]
     /// A parameter does not validate.
     Param {
         /// The file, for messages.
         origin: String,
-        #[source]
         /// Which parameter, and why.
-        source: ParamError,
+        param: ParamError,
     },
     #[error("--set {arg}: {reason}")]
     /// A `--set name=value` override is malformed or names no parameter.
@@ -186,9 +187,9 @@ impl Scenario {
             apply_override(&mut m.base, arg)?;
         }
         let params = params_from_json(&m.base, &origin)?;
-        let warnings = validate(&params).map_err(|source| ScenarioError::Param {
+        let warnings = validate(&params).map_err(|param| ScenarioError::Param {
             origin: origin.clone(),
-            source,
+            param,
         })?;
         let regimes: RegimeThresholds =
             serde_path_to_error::deserialize(Value::Object(m.regimes.clone())).map_err(|e| {
@@ -326,7 +327,7 @@ fn apply_override(base: &mut Map<String, Value>, arg: &str) -> Result<(), Scenar
         if !x.is_finite() {
             return Err(ScenarioError::Param {
                 origin: format!("--set {arg}"),
-                source: ParamError {
+                param: ParamError {
                     field: name.to_string(),
                     value: raw.to_string(),
                     reason: "must be finite".into(),

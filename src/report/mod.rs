@@ -16,6 +16,7 @@ pub mod records_parquet;
 pub mod records_writer;
 pub mod reproduction;
 pub mod run_files;
+pub mod shard_files;
 pub mod style;
 pub mod sweep_files;
 pub mod sweep_plots;

@@ -44,6 +44,13 @@ pub fn remove_unfinished() {
     }
 }
 
+/// Adds `dir` to the staging folders an interrupt removes (a shard's staging folder).
+pub fn remember_unfinished(dir: &Path) {
+    if let Ok(mut list) = UNFINISHED.lock() {
+        list.push(dir.to_path_buf());
+    }
+}
+
 /// The names in `dir`'s manifest; `None` when it has none.
 fn manifest_of(dir: &Path) -> Result<Option<BTreeSet<String>>, ReportError> {
     let path = dir.join(MANIFEST);
@@ -110,9 +117,7 @@ impl StagedDir {
             std::fs::remove_dir_all(&staging).map_err(io_err(&staging))?;
         }
         std::fs::create_dir_all(&staging).map_err(io_err(&staging))?;
-        if let Ok(mut list) = UNFINISHED.lock() {
-            list.push(staging.clone());
-        }
+        remember_unfinished(&staging);
         Ok(StagedDir {
             target: target.to_path_buf(),
             staging,

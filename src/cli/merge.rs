@@ -1,0 +1,94 @@
+//! `fre merge DIR`: checks that DIR holds exactly shards 0..N−1 of one sweep with intact parts
+//! (`report::shard_files::check_shards`), rebuilds the sweep from their manifest, reads the
+//! records back in grid order into the same analysis a whole sweep runs, and writes every
+//! product of `fre sweep` (records, front and knee, maps, boundaries with their bisection runs,
+//! summary) to `--out`, default `DIR/merged`.
+
+use std::path::Path;
+
+use anyhow::{bail, Result};
+
+use super::args::MergeArgs;
+use super::sweep::{finish, open_output, prepare};
+use crate::backend::Backend;
+use crate::explore::run::{OutcomeBuilder, SWEEP_CHUNK};
+use crate::explore::study::analyse_outcome;
+use crate::model::Params;
+use crate::report::progress::progress_bar;
+use crate::report::shard_files::{check_shards, read_part, sweep_hash};
+
+pub fn merge(args: &MergeArgs) -> Result<()> {
+    let dir = &args.dir;
+    let manifests = check_shards(dir)?;
+    let m = &manifests[0];
+    let scenario_file = if Path::new(&m.scenario).exists() {
+        &m.scenario
+    } else {
+        &m.scenario_abs
+    };
+    let run = prepare(
+        Path::new(scenario_file),
+        &m.set,
+        m.feasible.as_deref(),
+        m.slice.as_deref(),
+    )?;
+    let (scenario, sweep) = (&run.scenario, &run.sweep);
+    let hash = sweep_hash(sweep, &scenario.regimes, &run.slice);
+    if hash != m.grid_hash || sweep.len() as u64 != m.total {
+        bail!(
+            "{}: the shards ran grid {} ({} points), but {} with {:?} now gives grid {hash} ({} \
+             points): the scenario or fre changed since; rerun the shards",
+            dir.display(),
+            m.grid_hash,
+            m.total,
+            scenario_file,
+            m.set,
+            sweep.len()
+        );
+    }
+    let e = &args.engine;
+    let backend = Backend::select(e.backend, e.precision, e.adapter().as_deref())?;
+    let backend_name = backend.describe();
+    if backend_name != m.backend {
+        eprintln!(
+            "fre: warning: the shards ran on {}, the merge's boundary bisection runs on \
+             {backend_name}",
+            m.backend
+        );
+    }
+    eprintln!(
+        "fre: merge {} shards of {} ({} instances)",
+        manifests.len(),
+        scenario.name,
+        sweep.len()
+    );
+    let out = args.out.clone().unwrap_or_else(|| dir.join("merged"));
+    let (staged, provenance, mut records) = open_output(&run, &out, args.format)?;
+    let mut outcome = OutcomeBuilder::new(sweep, &scenario.regimes);
+    let bar = progress_bar(sweep.len(), "instances", !args.quiet);
+    for m in &manifests {
+        read_part(dir, m, SWEEP_CHUNK, |chunk| {
+            let start = outcome.next_index();
+            let params: Vec<Params> = (start..start + chunk.len())
+                .map(|i| sweep.point(i))
+                .collect();
+            let predicates = outcome.add(&params, chunk);
+            records.write(
+                sweep,
+                &crate::explore::run::Chunk {
+                    start,
+                    params: &params,
+                    records: chunk,
+                    predicates: &predicates,
+                },
+            )?;
+            bar.set_position(outcome.next_index() as u64);
+            Ok(())
+        })?;
+    }
+    bar.finish_and_clear();
+    // The compute time is the shards'; the merge only reads.
+    let outcome = outcome.finish(manifests.iter().map(|m| m.seconds).sum());
+    let study = analyse_outcome(sweep, &scenario.regimes, &backend, &run.slice, outcome)?;
+    finish(&run, &backend_name, staged, provenance, records, &study)
+}

@@ -1,0 +1,384 @@
+//! The files of a sharded sweep in its shared output folder, and their check before a merge.
+//!
+//! Shard I of N writes `part-IIIII-of-NNNNN.jsonl` (its records, one JSON object per line in
+//! grid order: exact, since f64s round-trip through JSON) and then
+//! `part-IIIII-of-NNNNN.manifest.json` ([`Manifest`]: the grid hash, the shard, its index
+//! range, its row count and the part's checksum). Both are written into a hidden staging folder
+//! of the shard's own and renamed into place, the manifest last, so a shard that is retried or
+//! preempted leaves either its complete pair or nothing new. With `--format parquet|both` the
+//! shard also writes `part-IIIII-of-NNNNN.parquet`, the records with typed columns: a folder
+//! of such parts reads as one table in pyarrow, pandas, polars or DuckDB
+//! (`read_parquet('DIR/part-*.parquet')`). `fre merge` reads the manifests
+//! ([`check_shards`]) and refuses any set that is not exactly shards 0..N−1 of one grid with
+//! intact parts.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+
+use super::output_dir::remember_unfinished;
+use super::provenance::{fnv1a_update, grid_hash};
+use crate::explore::shard::{array_list, Shard};
+use crate::explore::sweep::Sweep;
+use crate::model::columns::COLUMNS;
+use crate::model::{RegimeThresholds, SummaryRecord};
+
+/// A shard's manifest: what `fre merge` needs to check the part and rebuild the sweep.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    pub fre_version: String,
+    /// The hash of everything the products depend on: the resolved base parameters, the axes,
+    /// the feasible regimes, the slice, the regime thresholds, fre's version and the record's
+    /// columns. Every shard of one sweep has the same.
+    pub grid_hash: String,
+    pub shard: Shard,
+    /// Grid indices [start, end) and the grid's size.
+    pub start: u64,
+    pub end: u64,
+    pub total: u64,
+    pub rows: u64,
+    /// FNV-1a 64 of the part file's bytes, hex.
+    pub checksum: String,
+    pub part: String,
+    /// With `--format parquet|both`: the records again as a Parquet part (typed columns, as
+    /// `records.parquet`), which pandas, polars and DuckDB read as one dataset with the other
+    /// shards' (`part-*.parquet`), and its checksum.
+    #[serde(default)]
+    pub parquet: Option<(String, String)>,
+    /// The shard's run time, s (the merged summary's `seconds` is their sum: the compute time).
+    pub seconds: f64,
+    /// How the shards were run, to rebuild the same sweep: the scenario file as given (read
+    /// when it exists from where `fre merge` runs, so the products name it the same way) and
+    /// its absolute path, the `--set` overrides, `--feasible` and `--slice`.
+    pub scenario: String,
+    pub scenario_abs: String,
+    pub set: Vec<String>,
+    pub feasible: Option<String>,
+    pub slice: Option<String>,
+    pub backend: String,
+    pub started_utc: String,
+    pub finished_utc: String,
+}
+
+/// The grid hash of a sharded sweep ([`Manifest::grid_hash`]).
+pub fn sweep_hash(sweep: &Sweep, thresholds: &RegimeThresholds, slice: &[usize]) -> String {
+    let columns: Vec<&str> = COLUMNS.iter().map(|c| c.name).collect();
+    grid_hash(&(
+        (&sweep.base, &sweep.axes),
+        sweep.feasible_names(),
+        (&sweep.conditions, sweep.robust_share_tolerance),
+        slice,
+        thresholds,
+        env!("CARGO_PKG_VERSION"),
+        columns,
+    ))
+}
+
+/// The part file's name for `shard`.
+pub fn part_name(shard: Shard) -> String {
+    format!("part-{:05}-of-{:05}.jsonl", shard.index, shard.count)
+}
+
+/// The manifest's name for `shard`.
+pub fn manifest_name(shard: Shard) -> String {
+    format!(
+        "part-{:05}-of-{:05}.manifest.json",
+        shard.index, shard.count
+    )
+}
+
+/// The Parquet part's name for `shard`.
+pub fn parquet_part_name(shard: Shard) -> String {
+    format!("part-{:05}-of-{:05}.parquet", shard.index, shard.count)
+}
+
+/// Whether `name` in `dir` is fre's: a part, a manifest, a shard's staging folder, or a folder
+/// fre wrote (`fre merge`'s `merged/`, which carries its `.fre-files`).
+fn is_shard_file(dir: &Path, name: &str) -> bool {
+    (name.starts_with("part-")
+        && [".jsonl", ".manifest.json", ".parquet"]
+            .iter()
+            .any(|e| name.ends_with(e)))
+        || name.starts_with(".shard-")
+        || dir.join(name).join(super::output_dir::MANIFEST).is_file()
+}
+
+/// FNV-1a 64 of a file's bytes, hex.
+fn file_checksum(path: &Path) -> Result<String> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    Ok(format!(
+        "{:016x}",
+        fnv1a_update(super::provenance::FNV_OFFSET, &bytes)
+    ))
+}
+
+/// Whether shards may write into `dir`: it does not exist, or holds only shard files.
+pub fn check_shard_folder(dir: &Path) -> Result<()> {
+    if !dir.exists() {
+        return Ok(());
+    }
+    if !dir.is_dir() {
+        bail!(
+            "{} is not a folder: give --out a folder for the shards",
+            dir.display()
+        );
+    }
+    for e in std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))? {
+        let name = e?.file_name().to_string_lossy().into_owned();
+        if !is_shard_file(dir, &name) {
+            bail!(
+                "{} holds `{name}`, which no shard of fre wrote, and fre never deletes or \
+                 edits such files: give the shards a new folder, or one only shards wrote",
+                dir.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// A shard's part being written: records go to a staging folder until [`PartWriter::finish`].
+pub struct PartWriter {
+    dir: PathBuf,
+    staging: PathBuf,
+    shard: Shard,
+    out: BufWriter<File>,
+    hash: u64,
+    rows: u64,
+}
+
+impl PartWriter {
+    pub fn create(dir: &Path, shard: Shard) -> Result<Self> {
+        check_shard_folder(dir)?;
+        let staging = dir.join(format!(
+            ".shard-{:05}-of-{:05}.partial-{}",
+            shard.index,
+            shard.count,
+            std::process::id()
+        ));
+        std::fs::create_dir_all(&staging)
+            .with_context(|| format!("cannot create {}", staging.display()))?;
+        remember_unfinished(&staging);
+        let path = staging.join(part_name(shard));
+        let out = BufWriter::new(
+            File::create(&path).with_context(|| format!("cannot create {}", path.display()))?,
+        );
+        Ok(PartWriter {
+            dir: dir.to_path_buf(),
+            staging,
+            shard,
+            out,
+            hash: super::provenance::FNV_OFFSET,
+            rows: 0,
+        })
+    }
+
+    /// Where a further file of this shard is written until [`PartWriter::finish`].
+    pub fn staged(&self, name: &str) -> PathBuf {
+        self.staging.join(name)
+    }
+
+    /// Appends records, in grid order.
+    pub fn write(&mut self, records: &[SummaryRecord]) -> Result<()> {
+        for r in records {
+            let mut line = serde_json::to_vec(r)?;
+            line.push(b'\n');
+            self.hash = fnv1a_update(self.hash, &line);
+            self.out
+                .write_all(&line)
+                .with_context(|| format!("cannot write {}", part_name(self.shard)))?;
+            self.rows += 1;
+        }
+        Ok(())
+    }
+
+    /// Renames the part (and the Parquet part, when `parquet`, written at
+    /// [`staged`](Self::staged)`(parquet_part_name)`) into place, then writes the manifest
+    /// (filled in with the row count and checksums) and renames it in last.
+    pub fn finish(mut self, mut manifest: Manifest, parquet: bool) -> Result<PathBuf> {
+        self.out.flush()?;
+        manifest.rows = self.rows;
+        manifest.checksum = format!("{:016x}", self.hash);
+        manifest.part = part_name(self.shard);
+        let mut names = vec![part_name(self.shard)];
+        if parquet {
+            let name = parquet_part_name(self.shard);
+            manifest.parquet = Some((name.clone(), file_checksum(&self.staged(&name))?));
+            names.push(name);
+        }
+        for name in names {
+            let part = self.dir.join(&name);
+            std::fs::rename(self.staging.join(&name), &part)
+                .with_context(|| format!("cannot write {}", part.display()))?;
+        }
+        let staged = self.staging.join(manifest_name(self.shard));
+        std::fs::write(&staged, serde_json::to_string_pretty(&manifest)? + "\n")
+            .with_context(|| format!("cannot write {}", staged.display()))?;
+        let path = self.dir.join(manifest_name(self.shard));
+        std::fs::rename(&staged, &path)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        let _ = std::fs::remove_dir(&self.staging);
+        Ok(path)
+    }
+}
+
+/// The manifests of a complete, consistent shard set, in shard order.
+pub fn check_shards(dir: &Path) -> Result<Vec<Manifest>> {
+    let mut manifests: Vec<(String, Manifest)> = Vec::new();
+    let entries =
+        std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))?;
+    for e in entries {
+        let name = e?.file_name().to_string_lossy().into_owned();
+        if !name.ends_with(".manifest.json") {
+            continue;
+        }
+        let path = dir.join(&name);
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let m: Manifest = serde_json::from_str(&text)
+            .with_context(|| format!("{}: not a shard manifest of fre", path.display()))?;
+        manifests.push((name, m));
+    }
+    manifests.sort_by(|a, b| a.0.cmp(&b.0));
+    let Some((first_name, first)) = manifests.first().cloned() else {
+        bail!(
+            "{}: no shard manifests (part-*.manifest.json) to merge",
+            dir.display()
+        );
+    };
+    for (name, m) in &manifests {
+        if m.grid_hash != first.grid_hash || m.total != first.total {
+            bail!(
+                "{name} is a shard of another sweep (grid hash {}, {} points) than {first_name} \
+                 (grid hash {}, {} points): one folder holds one sweep's shards",
+                m.grid_hash,
+                m.total,
+                first.grid_hash,
+                first.total
+            );
+        }
+        if m.shard.count != first.shard.count {
+            bail!(
+                "{name} is shard {} of {}, but {first_name} is of {}: the shards of one merge \
+                 share one count",
+                m.shard.index,
+                m.shard.count,
+                first.shard.count
+            );
+        }
+    }
+    let count = first.shard.count;
+    let mut by_index: BTreeMap<u64, Vec<&str>> = BTreeMap::new();
+    for (name, m) in &manifests {
+        by_index.entry(m.shard.index).or_default().push(name);
+    }
+    if let Some((i, names)) = by_index.iter().find(|(_, n)| n.len() > 1) {
+        bail!("shard {i} appears twice: {}", names.join(" and "));
+    }
+    let missing: Vec<u64> = (0..count).filter(|i| !by_index.contains_key(i)).collect();
+    if !missing.is_empty() {
+        bail!(
+            "{} of {count} shards are missing; rerun them with --array={}",
+            missing.len(),
+            array_list(&missing)
+        );
+    }
+    let manifests: Vec<Manifest> = manifests.into_iter().map(|(_, m)| m).collect();
+    for m in &manifests {
+        let want = m.shard.range(m.total);
+        if (m.start, m.end) != (want.start, want.end) || m.rows != m.end - m.start {
+            bail!(
+                "{}: shard {} of {} covers [{}, {}) with {} rows, but its range is [{}, {})",
+                manifest_name(m.shard),
+                m.shard.index,
+                count,
+                m.start,
+                m.end,
+                m.rows,
+                want.start,
+                want.end
+            );
+        }
+        if let Some((name, checksum)) = &m.parquet {
+            let path = dir.join(name);
+            if !path.is_file() || &file_checksum(&path)? != checksum {
+                bail!(
+                    "{name}: the Parquet part is missing or corrupted (its manifest says checksum \
+                     {checksum}): rerun shard {} with --array={}",
+                    m.shard.index,
+                    m.shard.index
+                );
+            }
+        }
+        let (rows, hash) = scan_part(&dir.join(&m.part), |_| Ok(()))?;
+        if rows != m.rows || format!("{hash:016x}") != m.checksum {
+            bail!(
+                "{}: the part is corrupted or incomplete ({rows} rows, checksum {hash:016x}; \
+                 its manifest says {} rows, checksum {}): rerun shard {} with --array={}",
+                m.part,
+                m.rows,
+                m.checksum,
+                m.shard.index,
+                m.shard.index
+            );
+        }
+    }
+    Ok(manifests)
+}
+
+/// Reads a part line by line, handing each record to `each`; returns (rows, checksum).
+fn scan_part(path: &Path, mut each: impl FnMut(SummaryRecord) -> Result<()>) -> Result<(u64, u64)> {
+    let file = File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut reader = BufReader::new(file);
+    let (mut rows, mut hash) = (0u64, super::provenance::FNV_OFFSET);
+    let mut line = Vec::new();
+    loop {
+        line.clear();
+        let n = reader
+            .read_until(b'\n', &mut line)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        if n == 0 {
+            break;
+        }
+        hash = fnv1a_update(hash, &line);
+        rows += 1;
+        match serde_json::from_slice::<SummaryRecord>(&line) {
+            Ok(r) => each(r)?,
+            // The checksum names a corrupted part; parsing goes on to count what is there.
+            Err(_) => continue,
+        }
+    }
+    Ok((rows, hash))
+}
+
+/// Reads a checked part's records, handing them to `each` in chunks of at most `chunk`.
+pub fn read_part(
+    dir: &Path,
+    m: &Manifest,
+    chunk: usize,
+    mut each: impl FnMut(&[SummaryRecord]) -> Result<()>,
+) -> Result<()> {
+    let mut buf = Vec::with_capacity(chunk.min(m.rows as usize));
+    let path = dir.join(&m.part);
+    let mut delivered = 0u64;
+    let (_, hash) = scan_part(&path, |r| {
+        buf.push(r);
+        if buf.len() == chunk {
+            each(&buf)?;
+            delivered += buf.len() as u64;
+            buf.clear();
+        }
+        Ok(())
+    })?;
+    if !buf.is_empty() {
+        each(&buf)?;
+        delivered += buf.len() as u64;
+    }
+    if delivered != m.rows || format!("{hash:016x}") != m.checksum {
+        bail!("{}: changed while it was merged", path.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,224 @@
+//! Random scenario files with random sweep sections: every one ends in a result or a clear
+//! error, never a panic or an abort. 10⁴ documents go through the scenario parser, the
+//! parameter checks and the sweep builder in process (with its size and memory checks), and
+//! 300 of them through the real `fre sweep` binary, whose exit status must be 0 or 1.
+
+use std::process::Command;
+
+use fre::explore::sweep::Sweep;
+use fre::model::Scenario;
+
+/// xorshift64*: reproducible draws without a dependency.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+    fn pick<'a, T>(&mut self, xs: &'a [T]) -> &'a T {
+        &xs[self.below(xs.len())]
+    }
+    /// A value near `typical` (×0.8..1.2) three times in four, else a wild one.
+    fn near(&mut self, typical: f64) -> String {
+        if self.below(10) == 0 {
+            return self.value();
+        }
+        if typical.fract() == 0.0 && typical >= 1.0 {
+            // An integer parameter (n_chambers) or a whole-valued one.
+            return format!("{}", typical as u64 + self.below(3) as u64);
+        }
+        let f = 0.8 + 0.4 * (self.next() % 1000) as f64 / 1000.0;
+        format!("{:e}", typical * f)
+    }
+    /// A JSON value a field might be given: mostly numbers across many scales, sometimes the
+    /// wrong type.
+    fn value(&mut self) -> String {
+        match self.below(12) {
+            0 => "null".into(),
+            1 => "\"x\"".into(),
+            2 => "[1, 2]".into(),
+            3 => "true".into(),
+            4 => "{}".into(),
+            5 => "1e400".into(),
+            6 => "-0.0".into(),
+            _ => {
+                let mantissa = (self.next() % 2000) as f64 / 100.0 - 5.0;
+                let exp = self.below(25) as i32 - 12;
+                format!("{:e}", mantissa * 10f64.powi(exp))
+            }
+        }
+    }
+}
+
+/// One random scenario document: a base with random overrides of real (and unknown) fields,
+/// and usually a sweep with random axes (linear, values, log, misspelt), conditions, feasible
+/// regimes and slices.
+fn document(rng: &mut Rng, fields: &[(&str, f64)]) -> String {
+    let names: Vec<&str> = fields.iter().map(|f| f.0).collect();
+    let names = names.as_slice();
+    let mut base = Vec::new();
+    for _ in 0..rng.below(6) {
+        let &(name, typical) = rng.pick(fields);
+        let name = if rng.below(10) == 0 {
+            "no_such_param"
+        } else {
+            name
+        };
+        base.push(format!("\"{name}\": {}", rng.near(typical)));
+    }
+    // Most extend the shipped baseline, so that their grids can be valid.
+    let extends = if rng.below(10) == 0 {
+        String::new()
+    } else {
+        format!(
+            "\"extends\": {:?}, ",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/baseline.json")
+        )
+    };
+    let mut doc = format!(
+        "{{{extends}\"name\": \"{}\", \"base\": {{{}}}",
+        if rng.below(20) == 0 {
+            rng.pick(&["", "bad name", "a/b"])
+        } else {
+            "fuzz"
+        },
+        base.join(", ")
+    );
+    if rng.below(5) != 0 {
+        let mut axes = Vec::new();
+        for _ in 0..rng.below(4) + usize::from(rng.below(8) != 0) {
+            let &(param, typical) = rng.pick(fields);
+            let param = if rng.below(8) == 0 { "nope" } else { param };
+            let spec = match rng.below(9) {
+                6..=8 => format!("\"values\": [{}, {}]", rng.near(typical), rng.near(typical)),
+                5 => format!("\"values\": [{}, {}]", rng.near(typical), rng.near(typical)),
+                0 => format!(
+                    "\"linear\": {{\"from\": {}, \"to\": {}, \"step\": {}}}",
+                    rng.value(),
+                    rng.value(),
+                    rng.value()
+                ),
+                1 => format!("\"values\": [{}, {}]", rng.value(), rng.value()),
+                2 => "\"values\": []".into(),
+                3 => format!(
+                    "\"log\": {{\"from\": {}, \"to\": {}, \"count\": {}}}",
+                    rng.value(),
+                    rng.value(),
+                    rng.value()
+                ),
+                _ => format!(
+                    "\"linear\": {{\"from\": 1, \"to\": {}, \"step\": 1}}",
+                    rng.value()
+                ),
+            };
+            axes.push(format!("{{\"param\": \"{param}\", {spec}}}"));
+        }
+        let mut sweep = vec![format!("\"axes\": [{}]", axes.join(", "))];
+        if rng.below(3) == 0 {
+            sweep.push(format!(
+                "\"feasible\": [\"{}\"]",
+                rng.pick(&["steady", "oscillatory", "bogus"])
+            ));
+        }
+        if rng.below(4) == 0 {
+            sweep.push(format!("\"conditions\": [\"{}\"]", rng.pick(names)));
+        }
+        if rng.below(4) == 0 {
+            let &(name, typical) = rng.pick(fields);
+            sweep.push(format!("\"slice\": {{\"{name}\": {}}}", rng.near(typical)));
+        }
+        doc += &format!(", \"sweep\": {{{}}}", sweep.join(", "));
+    }
+    doc + "}"
+}
+
+/// Every numeric parameter with its baseline value.
+fn names() -> Vec<(&'static str, f64)> {
+    Scenario::builtin_baseline(&[])
+        .unwrap()
+        .params
+        .numeric_fields()
+}
+
+#[test]
+fn ten_thousand_random_scenarios_end_in_a_result_or_an_error() {
+    let names = names();
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let (mut parsed, mut swept) = (0, 0);
+    let work = std::env::temp_dir().join(format!("fre-fuzz-lib-{}", std::process::id()));
+    std::fs::create_dir_all(&work).unwrap();
+    let path = work.join("s.json");
+    for i in 0..10_000 {
+        let doc = document(&mut rng, &names);
+        std::fs::write(&path, &doc).unwrap();
+        let outcome = std::panic::catch_unwind(|| {
+            let sc = Scenario::load(&path, &[]).ok()?;
+            let sweep = Sweep::from_scenario(&sc).ok()?;
+            Some(sweep.len())
+        });
+        match outcome {
+            Err(_) => panic!("document {i} panicked: {doc}"),
+            Ok(Some(_)) => swept += 1,
+            Ok(None) => parsed += 1,
+        }
+    }
+    let _ = std::fs::remove_dir_all(&work);
+    // Both paths are exercised: some documents make sweeps, most are refused.
+    eprintln!("{swept} of 10000 documents made a sweep, {parsed} were refused");
+    assert!(
+        swept > 100 && parsed > 1000,
+        "swept {swept}, refused {parsed}"
+    );
+}
+
+#[test]
+fn random_scenario_files_through_the_binary_exit_with_0_or_1() {
+    let names = names();
+    let mut rng = Rng(0xd1b5_4a32_d192_ed03);
+    let work = std::env::temp_dir().join(format!("fre-fuzz-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    std::fs::create_dir_all(&work).unwrap();
+    let mut statuses = [0usize; 2];
+    for i in 0..300 {
+        let doc = document(&mut rng, &names);
+        let path = work.join("s.json");
+        std::fs::write(&path, &doc).unwrap();
+        // A short horizon and a small memory limit keep every accepted grid quick.
+        let o = Command::new(env!("CARGO_BIN_EXE_fre"))
+            .current_dir(&work)
+            .args([
+                "sweep",
+                "s.json",
+                "--backend",
+                "cpu",
+                "--quiet",
+                "--set",
+                "t_end=0.02",
+            ])
+            .args(["--out", "out"])
+            .env("FRE_MEMORY_LIMIT", "64M")
+            .env_remove("SLURM_ARRAY_TASK_ID")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        let code = o.status.code();
+        assert!(
+            matches!(code, Some(0) | Some(1)) && !err.contains("panicked"),
+            "document {i} ended with {code:?}: {err}\n{doc}"
+        );
+        statuses[code.unwrap() as usize] += 1;
+        let _ = std::fs::remove_dir_all(work.join("out"));
+    }
+    eprintln!("exit status 0: {}, 1: {}", statuses[0], statuses[1]);
+    assert!(
+        statuses[0] > 0 && statuses[1] > 0,
+        "both ends reached: {statuses:?}"
+    );
+    let _ = std::fs::remove_dir_all(&work);
+}

@@ -1,0 +1,310 @@
+//! Sharded sweeps through the real binary: shards 0..N−1, from `--shard` and from each batch
+//! system's variables, merge to exactly the unsharded sweep's records and products; `fre
+//! merge` refuses a missing, duplicated, foreign or corrupted shard, each with its own message
+//! and without writing anything.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use common::repo_path;
+use fre::explore::shard::SHARD_ENV;
+
+const GRID: &str = "tests/scenarios/shard_grid.json";
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("fre-shards-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// Runs fre in the repository with `env` set and every other shard variable removed.
+fn fre(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_fre"));
+    c.current_dir(repo_path("")).args(args);
+    for (_, index, count) in SHARD_ENV {
+        c.env_remove(index).env_remove(count);
+    }
+    for v in [
+        "SLURM_ARRAY_TASK_MIN",
+        "SLURM_ARRAY_TASK_MAX",
+        "SLURM_ARRAY_TASK_STEP",
+    ] {
+        c.env_remove(v);
+    }
+    c.envs(env.iter().copied());
+    c.output().expect("fre runs")
+}
+
+fn ok(o: &Output) -> String {
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "fre failed: {err}");
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn refused(o: &Output) -> String {
+    assert_eq!(o.status.code(), Some(1), "expected a refusal");
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn sweep_into(out: &Path, extra: &[&str], env: &[(&str, &str)]) -> Output {
+    let out = out.display().to_string();
+    let mut args = vec!["sweep", GRID, "--backend", "cpu", "--quiet", "--out", &out];
+    args.extend_from_slice(extra);
+    fre(&args, env)
+}
+
+fn merge(dir: &Path) -> Output {
+    fre(
+        &[
+            "merge",
+            &dir.display().to_string(),
+            "--backend",
+            "cpu",
+            "--quiet",
+        ],
+        &[],
+    )
+}
+
+/// Every product of a sweep folder by name; `summary.json` without its timings (the merged
+/// summary's run time is the shards' compute time).
+fn products(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let e = e.unwrap();
+        let name = e.file_name().to_string_lossy().into_owned();
+        let mut bytes = std::fs::read(e.path()).unwrap();
+        if name == "summary.json" {
+            let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+            let o = v.as_object_mut().unwrap();
+            for k in ["seconds", "instances_per_second"] {
+                assert!(o.remove(k).is_some(), "summary.json has {k}");
+            }
+            let p = o["provenance"].as_object_mut().unwrap();
+            p.remove("started_utc");
+            p.remove("finished_utc");
+            bytes = serde_json::to_vec_pretty(&v).unwrap();
+        }
+        out.insert(name, bytes);
+    }
+    out
+}
+
+fn unsharded() -> BTreeMap<String, Vec<u8>> {
+    let dir = scratch("whole");
+    ok(&sweep_into(&dir, &["--format", "both"], &[]));
+    let p = products(&dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    p
+}
+
+fn assert_same(want: &BTreeMap<String, Vec<u8>>, got: &BTreeMap<String, Vec<u8>>, what: &str) {
+    assert_eq!(
+        want.keys().collect::<Vec<_>>(),
+        got.keys().collect::<Vec<_>>(),
+        "{what}: the same products"
+    );
+    for (name, bytes) in want {
+        // records.parquet carries its finishing time in its metadata; its rows are compared
+        // through records.csv, which is written from the same chunks.
+        if name == "records.parquet" {
+            continue;
+        }
+        assert!(
+            bytes == &got[name],
+            "{what}: {name} differs from the unsharded sweep's"
+        );
+    }
+}
+
+#[test]
+fn shards_merge_to_the_unsharded_sweep_bit_for_bit() {
+    let whole = unsharded();
+    assert!(
+        whole.contains_key("boundaries.csv"),
+        "the grid crosses a boundary"
+    );
+    for n in [1u64, 3, 7] {
+        let dir = scratch(&format!("n{n}"));
+        for i in 0..n {
+            let text = ok(&sweep_into(&dir, &["--shard", &format!("{i}/{n}")], &[]));
+            assert!(text.contains(&format!("shard {i} of {n}")), "{text}");
+        }
+        let merged = dir.join("merged");
+        let out = merged.display().to_string();
+        ok(&fre(
+            &[
+                "merge",
+                &dir.display().to_string(),
+                "--backend",
+                "cpu",
+                "--quiet",
+                "--format",
+                "both",
+                "--out",
+                &out,
+            ],
+            &[],
+        ));
+        assert_same(&whole, &products(&merged), &format!("N = {n}"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+#[test]
+fn each_batch_systems_variables_give_the_shard() {
+    let whole = unsharded();
+    type Vars = fn(&str) -> Vec<(&'static str, String)>;
+    let engines: [(&str, Vars); 4] = [
+        ("slurm", |i| {
+            vec![
+                ("SLURM_ARRAY_TASK_ID", i.into()),
+                ("SLURM_ARRAY_TASK_COUNT", "3".into()),
+                ("SLURM_ARRAY_TASK_MIN", "0".into()),
+                ("SLURM_ARRAY_TASK_MAX", "2".into()),
+                ("SLURM_ARRAY_TASK_STEP", "1".into()),
+            ]
+        }),
+        ("kubernetes", |i| {
+            vec![
+                ("JOB_COMPLETION_INDEX", i.into()),
+                ("FRE_SHARD_COUNT", "3".into()),
+            ]
+        }),
+        ("aws", |i| {
+            vec![
+                ("AWS_BATCH_JOB_ARRAY_INDEX", i.into()),
+                ("AWS_BATCH_JOB_ARRAY_SIZE", "3".into()),
+            ]
+        }),
+        ("gcp", |i| {
+            vec![
+                ("BATCH_TASK_INDEX", i.into()),
+                ("BATCH_TASK_COUNT", "3".into()),
+            ]
+        }),
+    ];
+    for (name, vars) in engines {
+        let dir = scratch(name);
+        for i in 0..3 {
+            let v = vars(&i.to_string());
+            let env: Vec<(&str, &str)> = v.iter().map(|(k, x)| (*k, x.as_str())).collect();
+            let text = ok(&sweep_into(&dir, &[], &env));
+            assert!(text.contains(&format!("shard {i} of 3")), "{name}: {text}");
+        }
+        ok(&merge(&dir));
+        let got = products(&dir.join("merged"));
+        assert!(
+            got["records.csv"] == whole["records.csv"],
+            "{name}: records differ"
+        );
+        assert!(
+            got["boundaries.csv"] == whole["boundaries.csv"],
+            "{name}: boundaries differ"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    // A Kubernetes index without a count, and a Slurm array with a step, are refused.
+    let dir = scratch("bad-env");
+    let e = refused(&sweep_into(&dir, &[], &[("JOB_COMPLETION_INDEX", "1")]));
+    assert!(e.contains("--shard-count"), "{e}");
+    let e = refused(&sweep_into(
+        &dir,
+        &[],
+        &[
+            ("SLURM_ARRAY_TASK_ID", "2"),
+            ("SLURM_ARRAY_TASK_COUNT", "2"),
+            ("SLURM_ARRAY_TASK_MIN", "0"),
+            ("SLURM_ARRAY_TASK_MAX", "2"),
+            ("SLURM_ARRAY_TASK_STEP", "2"),
+        ],
+    ));
+    assert!(e.contains("--array=0-1"), "{e}");
+    assert!(!dir.exists(), "nothing written");
+}
+
+/// Three complete shards in a fresh folder.
+fn three_shards(name: &str) -> PathBuf {
+    let dir = scratch(name);
+    for i in 0..3 {
+        ok(&sweep_into(&dir, &["--shard", &format!("{i}/3")], &[]));
+    }
+    dir
+}
+
+#[test]
+fn merge_refuses_an_incomplete_or_inconsistent_shard_set_and_writes_nothing() {
+    let manifest = |dir: &Path, i: u64| dir.join(format!("part-{i:05}-of-00003.manifest.json"));
+
+    // A missing shard: named as a ready --array list.
+    let dir = three_shards("missing");
+    std::fs::remove_file(manifest(&dir, 1)).unwrap();
+    let e = refused(&merge(&dir));
+    assert!(
+        e.contains("1 of 3 shards are missing") && e.contains("--array=1"),
+        "{e}"
+    );
+    assert!(!dir.join("merged").exists());
+
+    // A duplicated shard.
+    let dir = three_shards("duplicate");
+    std::fs::copy(
+        manifest(&dir, 2),
+        dir.join("part-00002-of-00003.again.manifest.json"),
+    )
+    .unwrap();
+    let e = refused(&merge(&dir));
+    assert!(e.contains("shard 2 appears twice"), "{e}");
+    assert!(!dir.join("merged").exists());
+
+    // A shard of another grid (another horizon) in the folder.
+    let dir = three_shards("foreign");
+    ok(&sweep_into(
+        &dir,
+        &["--shard", "1/3", "--set", "t_end=3"],
+        &[],
+    ));
+    let e = refused(&merge(&dir));
+    assert!(e.contains("a shard of another sweep"), "{e}");
+    assert!(!dir.join("merged").exists());
+
+    // A corrupted part: one digit changed.
+    let dir = three_shards("corrupted");
+    let part = dir.join("part-00000-of-00003.jsonl");
+    let mut bytes = std::fs::read(&part).unwrap();
+    let at = bytes.iter().position(|b| b.is_ascii_digit()).unwrap();
+    bytes[at] = if bytes[at] == b'7' { b'8' } else { b'7' };
+    std::fs::write(&part, bytes).unwrap();
+    let e = refused(&merge(&dir));
+    assert!(
+        e.contains("corrupted or incomplete") && e.contains("--array=0"),
+        "{e}"
+    );
+    assert!(!dir.join("merged").exists());
+
+    for name in ["missing", "duplicate", "foreign", "corrupted"] {
+        let _ = std::fs::remove_dir_all(scratch(name));
+    }
+}
+
+#[test]
+fn a_shard_refuses_a_folder_with_a_file_it_did_not_write() {
+    let dir = scratch("notes");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("notes.txt"), "mine").unwrap();
+    let e = refused(&sweep_into(&dir, &["--shard", "0/2"], &[]));
+    assert!(e.contains("notes.txt"), "{e}");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        1,
+        "nothing else written"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,0 +1,115 @@
+//! A real Slurm job array: `sbatch --array=0-3 --wait` runs four shards of a sweep, each
+//! reading its shard from Slurm's variables, and `fre merge` builds products equal to the
+//! unsharded sweep's. Needs a Slurm cluster (`.ci/run` starts a one-node one with
+//! `scripts/slurm/test-cluster.sh start`); without one it says it is skipped, except under `CI`,
+//! where that fails.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+use common::repo_path;
+
+const GRID: &str = "tests/scenarios/shard_grid.json";
+
+fn cluster_up() -> bool {
+    Command::new("sinfo")
+        .args(["-h", "-o", "%T"])
+        .output()
+        .is_ok_and(|o| o.status.success() && String::from_utf8_lossy(&o.stdout).contains("idle"))
+}
+
+fn fre(args: &[&str]) -> std::process::Output {
+    let o = Command::new(env!("CARGO_BIN_EXE_fre"))
+        .current_dir(repo_path(""))
+        .args(args)
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .env_remove("SLURM_ARRAY_TASK_COUNT")
+        .output()
+        .expect("fre runs");
+    assert!(
+        o.status.success(),
+        "fre {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+fn read(dir: &Path, name: &str) -> Vec<u8> {
+    std::fs::read(dir.join(name)).unwrap_or_else(|e| panic!("{}/{name}: {e}", dir.display()))
+}
+
+#[test]
+fn a_slurm_job_array_runs_the_shards_and_merge_rebuilds_the_sweep() {
+    if !cluster_up() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI is set but no Slurm cluster answers (sinfo): .ci/run starts one"
+        );
+        eprintln!("skipped: no Slurm cluster answers (scripts/slurm/test-cluster.sh start)");
+        return;
+    }
+    let scratch = std::env::temp_dir().join(format!("fre-slurm-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&scratch);
+    std::fs::create_dir_all(scratch.join("logs")).unwrap();
+    let shards = scratch.join("shards");
+    let command = format!(
+        "{} sweep {GRID} --backend cpu --quiet --out {}",
+        env!("CARGO_BIN_EXE_fre"),
+        shards.display()
+    );
+    let o = Command::new("sbatch")
+        .current_dir(repo_path(""))
+        .args([
+            "--parsable",
+            "--wait",
+            "--array=0-3",
+            "--job-name=fre-shards",
+        ])
+        .arg(format!("--output={}/logs/%a.out", scratch.display()))
+        .arg(format!("--wrap={command}"))
+        .output()
+        .expect("sbatch runs");
+    let logs: String = (0..4)
+        .map(|i| std::fs::read_to_string(scratch.join(format!("logs/{i}.out"))).unwrap_or_default())
+        .collect();
+    assert!(
+        o.status.success(),
+        "sbatch: {}\n{logs}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    for i in 0..4 {
+        assert!(
+            logs.contains(&format!("shard {i} of 4")),
+            "task {i}: {logs}"
+        );
+    }
+    let merged = scratch.join("merged");
+    fre(&[
+        "merge",
+        &shards.display().to_string(),
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--out",
+        &merged.display().to_string(),
+    ]);
+    let whole = scratch.join("whole");
+    fre(&[
+        "sweep",
+        GRID,
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--out",
+        &whole.display().to_string(),
+    ]);
+    for name in ["records.csv", "pareto.csv", "boundaries.csv"] {
+        assert!(
+            read(&merged, name) == read(&whole, name),
+            "{name}: the merged shards differ from the unsharded sweep"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&scratch);
+}
