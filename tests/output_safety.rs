@@ -1,5 +1,6 @@
 //! Output folders through the real binary: fre replaces only the files it wrote, refuses a
-//! folder holding files it did not write (before any work), leaves no debris when interrupted,
+//! folder holding files it did not write (before any work), leaves no debris when interrupted
+//! (only the sweep's journal, to resume from),
 //! edits no README unless asked, bounds its dense trace and records where a result came from.
 
 mod common;
@@ -117,7 +118,7 @@ fn a_folder_holding_files_fre_did_not_write_is_refused_and_left_alone() {
 }
 
 #[test]
-fn sigint_and_sigterm_leave_no_debris_and_no_folder() {
+fn sigint_and_sigterm_leave_no_debris_and_no_folder_only_the_journal() {
     for signal in ["INT", "TERM"] {
         let dir = scratch(&format!("signal-{signal}"));
         let scenario = repo_path("scenarios/design_space.json");
@@ -155,7 +156,13 @@ fn sigint_and_sigterm_leave_no_debris_and_no_folder() {
         let e = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(130), "SIG{signal}: {e}");
         assert!(e.contains("interrupted"), "{e}");
-        assert!(names(&dir).is_empty(), "SIG{signal} left {:?}", names(&dir));
+        // No output folder and no hidden staging folder: only the visible journal, which
+        // holds nothing but journal files, and the note says how to resume from it.
+        assert_eq!(names(&dir), ["out.journal"], "SIG{signal}");
+        assert!(e.contains("--resume"), "{e}");
+        assert!(names(&dir.join("out.journal"))
+            .iter()
+            .all(|n| n == "journal.json" || (n.starts_with("chunk-") && n.ends_with(".jsonl"))));
     }
 }
 

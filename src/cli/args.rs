@@ -157,6 +157,10 @@ pub struct SweepArgs {
     /// Job's JOB_COMPLETION_INDEX); also $FRE_SHARD_COUNT.
     #[arg(long, value_name = "N")]
     pub shard_count: Option<u64>,
+    /// Continue an interrupted sweep from its journal (<out>.journal/): only the chunks not
+    /// journaled are computed.
+    #[arg(long, conflicts_with = "shard")]
+    pub resume: bool,
 }
 
 /// The format of a sweep's records.

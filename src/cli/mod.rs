@@ -37,6 +37,9 @@ pub fn main() -> Result<()> {
     let _ = ctrlc::set_handler(|| {
         crate::report::output_dir::remove_unfinished();
         eprintln!("fre: interrupted; nothing was written (an earlier output folder is unchanged)");
+        if let Some(note) = crate::report::output_dir::interrupt_note() {
+            eprintln!("fre: {note}");
+        }
         std::process::exit(130);
     });
     match &cli.command {

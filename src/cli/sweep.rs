@@ -13,12 +13,13 @@ use anyhow::{bail, Context, Result};
 use super::args::{RecordsFormat, SweepArgs};
 use super::load_scenario;
 use crate::backend::Backend;
-use crate::explore::run::run_range;
+use crate::explore::run::{run_range, SWEEP_CHUNK};
 use crate::explore::shard::Shard;
-use crate::explore::study::{run_study, Study};
+use crate::explore::study::{run_study_resuming, Study};
 use crate::explore::sweep::{parse_feasible, Sweep};
 use crate::model::Scenario;
-use crate::report::output_dir::StagedDir;
+use crate::report::journal::{Journal, JournalHeader};
+use crate::report::output_dir::{set_interrupt_note, StagedDir};
 use crate::report::progress::progress_bar;
 use crate::report::provenance::{utc, Provenance};
 use crate::report::records_parquet::ParquetRecords;
@@ -134,15 +135,64 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
     if let Some(shard) = shard {
         return run_shard(args, &run, &backend, shard, &out);
     }
-    // Run and analyse, streaming the records to disk chunk by chunk.
+    // Run and analyse, streaming the records to disk chunk by chunk and journaling each chunk,
+    // so that an interrupted sweep resumes where it stopped.
+    // The output folder is checked (and staged) first: a folder fre may not write is refused
+    // before the journal is touched.
     let (staged, provenance, mut records) = open_output(&run, &out, args.format)?;
+    let chunk = sweep_chunk()?;
+    let journal = Journal::open(
+        &out,
+        JournalHeader {
+            grid_hash: sweep_hash(sweep, &scenario.regimes, &run.slice),
+            chunk,
+            total: sweep.len(),
+        },
+        args.resume,
+    )?;
+    if args.resume {
+        eprintln!(
+            "fre: resuming from {}: {} chunks of {chunk} journaled",
+            journal.dir().display(),
+            journal.completed()
+        );
+    }
+    set_interrupt_note(format!(
+        "the completed chunks are journaled in {}; continue with the same command and --resume",
+        journal.dir().display()
+    ));
     let bar = progress_bar(sweep.len(), "instances", !args.quiet);
-    let study = run_study(sweep, &scenario.regimes, &backend, &run.slice, |chunk| {
-        bar.set_position((chunk.start + chunk.records.len()) as u64);
-        records.write(sweep, &chunk)
-    })?;
+    let study = run_study_resuming(
+        sweep,
+        chunk,
+        &scenario.regimes,
+        &backend,
+        &run.slice,
+        |start, len| journal.get(start, len),
+        |c| {
+            bar.set_position((c.start + c.records.len()) as u64);
+            journal.put(c.start, c.records)?;
+            records.write(sweep, &c)
+        },
+    )?;
     bar.finish_and_clear();
-    finish(&run, &backend_name, staged, provenance, records, &study)
+    finish(&run, &backend_name, staged, provenance, records, &study)?;
+    journal.remove()
+}
+
+/// The environment variable that sets a sweep's chunk size (instances run, written and
+/// journaled together); the default is `explore::run::SWEEP_CHUNK`.
+pub const SWEEP_CHUNK_VAR: &str = "FRE_SWEEP_CHUNK";
+
+/// The chunk size: [`SWEEP_CHUNK_VAR`] when set, else the default.
+fn sweep_chunk() -> Result<usize> {
+    match std::env::var(SWEEP_CHUNK_VAR) {
+        Err(_) => Ok(SWEEP_CHUNK),
+        Ok(text) => match text.trim().parse::<usize>() {
+            Ok(n) if n >= 1 => Ok(n),
+            _ => bail!("{SWEEP_CHUNK_VAR}={text}: not a whole number of instances ≥ 1"),
+        },
+    }
 }
 
 /// The staged output folder of a whole sweep (or a merge), its provenance and its records

@@ -179,13 +179,42 @@ pub fn run_range(
     range: std::ops::Range<usize>,
     thresholds: &RegimeThresholds,
     backend: &Backend,
+    sink: impl FnMut(Chunk<'_>) -> anyhow::Result<()>,
+) -> Result<(), RunError> {
+    run_chunks(
+        sweep,
+        range,
+        SWEEP_CHUNK,
+        thresholds,
+        backend,
+        |_, _| Ok(None),
+        sink,
+    )
+}
+
+/// Records of a chunk already computed (a journal's), by its start and length; `None` to run it.
+pub trait Journaled: FnMut(usize, usize) -> anyhow::Result<Option<Vec<SummaryRecord>>> {}
+impl<F: FnMut(usize, usize) -> anyhow::Result<Option<Vec<SummaryRecord>>>> Journaled for F {}
+
+/// The chunk loop: chunks of `chunk` instances from `range.start`, each taken from `journaled`
+/// when it has them, else run on `backend`, then handed to `sink`.
+fn run_chunks(
+    sweep: &Sweep,
+    range: std::ops::Range<usize>,
+    chunk: usize,
+    thresholds: &RegimeThresholds,
+    backend: &Backend,
+    mut journaled: impl Journaled,
     mut sink: impl FnMut(Chunk<'_>) -> anyhow::Result<()>,
 ) -> Result<(), RunError> {
     let mut start = range.start;
     while start < range.end {
-        let end = (start + SWEEP_CHUNK).min(range.end);
+        let end = (start + chunk.max(1)).min(range.end);
         let params: Vec<Params> = (start..end).map(|i| sweep.point(i)).collect();
-        let records = backend.run(&params)?;
+        let records = match journaled(start, end - start)? {
+            Some(records) => records,
+            None => backend.run(&params)?,
+        };
         let predicates: Vec<Predicates> = records
             .iter()
             .zip(&params)
@@ -207,13 +236,41 @@ pub fn run_sweep(
     sweep: &Sweep,
     thresholds: &RegimeThresholds,
     backend: &Backend,
+    sink: impl FnMut(Chunk<'_>) -> anyhow::Result<()>,
+) -> Result<SweepOutcome, RunError> {
+    run_sweep_resuming(
+        sweep,
+        SWEEP_CHUNK,
+        thresholds,
+        backend,
+        |_, _| Ok(None),
+        sink,
+    )
+}
+
+/// As [`run_sweep`] in chunks of `chunk`, taking the chunks `journaled` has from it instead of
+/// running them (`fre sweep --resume`).
+pub fn run_sweep_resuming(
+    sweep: &Sweep,
+    chunk: usize,
+    thresholds: &RegimeThresholds,
+    backend: &Backend,
+    journaled: impl Journaled,
     mut sink: impl FnMut(Chunk<'_>) -> anyhow::Result<()>,
 ) -> Result<SweepOutcome, RunError> {
     let t0 = Instant::now();
     let mut outcome = OutcomeBuilder::new(sweep, thresholds);
-    run_range(sweep, 0..sweep.len(), thresholds, backend, |chunk| {
-        outcome.push(&chunk);
-        sink(chunk)
-    })?;
+    run_chunks(
+        sweep,
+        0..sweep.len(),
+        chunk,
+        thresholds,
+        backend,
+        journaled,
+        |c| {
+            outcome.push(&c);
+            sink(c)
+        },
+    )?;
     Ok(outcome.finish(t0.elapsed().as_secs_f64()))
 }

@@ -7,7 +7,7 @@
 use std::collections::BTreeMap;
 
 use super::boundaries::{find_boundaries, Boundaries};
-use super::run::{run_sweep, Chunk, RunError, SweepOutcome};
+use super::run::{run_sweep, run_sweep_resuming, Chunk, Journaled, RunError, SweepOutcome};
 use super::sweep::Sweep;
 use crate::analysis::pareto::{knee, FrontPoint};
 use crate::analysis::robust::{analyse, Cells, Robust};
@@ -58,6 +58,21 @@ pub fn run_study(
     sink: impl FnMut(Chunk<'_>) -> anyhow::Result<()>,
 ) -> Result<Study, RunError> {
     let outcome = run_sweep(sweep, thresholds, backend, sink)?;
+    Ok(analyse_outcome(sweep, thresholds, backend, slice, outcome)?)
+}
+
+/// As [`run_study`] in chunks of `chunk`, taking the chunks `journaled` has instead of running
+/// them: a sweep resumed from its journal.
+pub fn run_study_resuming(
+    sweep: &Sweep,
+    chunk: usize,
+    thresholds: &RegimeThresholds,
+    backend: &Backend,
+    slice: &[usize],
+    journaled: impl Journaled,
+    sink: impl FnMut(Chunk<'_>) -> anyhow::Result<()>,
+) -> Result<Study, RunError> {
+    let outcome = run_sweep_resuming(sweep, chunk, thresholds, backend, journaled, sink)?;
     Ok(analyse_outcome(sweep, thresholds, backend, slice, outcome)?)
 }
 

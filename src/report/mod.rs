@@ -7,6 +7,7 @@ pub mod bench_plot;
 pub mod calibration_files;
 pub mod calibration_plot;
 pub mod fonts;
+pub mod journal;
 pub mod output_dir;
 pub mod params_table;
 pub mod progress;

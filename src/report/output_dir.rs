@@ -44,6 +44,21 @@ pub fn remove_unfinished() {
     }
 }
 
+/// What an interrupt should tell the user beside the cleanup: how to resume a journaled sweep.
+static INTERRUPT_NOTE: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
+
+/// Sets what an interrupt says (see [`interrupt_note`]).
+pub fn set_interrupt_note(note: String) {
+    if let Ok(mut n) = INTERRUPT_NOTE.lock() {
+        *n = Some(note);
+    }
+}
+
+/// What an interrupt says, when a command set it.
+pub fn interrupt_note() -> Option<String> {
+    INTERRUPT_NOTE.lock().ok().and_then(|n| n.clone())
+}
+
 /// Adds `dir` to the staging folders an interrupt removes (a shard's staging folder).
 pub fn remember_unfinished(dir: &Path) {
     if let Ok(mut list) = UNFINISHED.lock() {
@@ -99,6 +114,31 @@ pub fn check_writable(target: &Path) -> Result<(), ReportError> {
     }
 }
 
+/// Removes the staging folders of `name` left by fre processes that no longer run (a
+/// `kill -9`, a node lost mid-run): fre's own, recognised by name and by a process id that
+/// `/proc` no longer lists. Where there is no `/proc` nothing is removed.
+fn remove_stale_staging(parent: &Path, name: &str) {
+    let prefix = format!(".{name}.partial-");
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let file = e.file_name().to_string_lossy().into_owned();
+        let Some(pid) = file
+            .strip_prefix(&prefix)
+            .and_then(|p| p.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
+}
+
 impl StagedDir {
     pub fn new(target: &Path) -> Result<Self, ReportError> {
         check_writable(target)?;
@@ -111,6 +151,7 @@ impl StagedDir {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "out".into());
+        remove_stale_staging(parent, &name);
         let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
         // A staging folder of this name is this process's own (the name carries its id).
         if staging.exists() {

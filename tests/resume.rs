@@ -1,0 +1,173 @@
+//! An interrupted sweep resumes from its journal: after SIGINT, SIGTERM or `kill -9` (once at
+//! least one chunk is journaled), `fre sweep … --resume` computes only the missing chunks and
+//! ends with records equal to an uninterrupted run's; a journal of another grid is refused.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use common::repo_path;
+
+const GRID: &str = "tests/scenarios/shard_grid.json";
+/// Long runs in chunks of two instances: ten chunks that take long enough to interrupt.
+const ARGS: &[&str] = &["--backend", "cpu", "--quiet", "--set", "t_end=1500"];
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("fre-resume-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn command(out: &Path, extra: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_fre"));
+    c.current_dir(repo_path(""))
+        .args(["sweep", GRID])
+        .args(ARGS)
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .env("FRE_SWEEP_CHUNK", "2")
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    c
+}
+
+fn journaled(journal: &Path) -> usize {
+    std::fs::read_dir(journal).map_or(0, |d| {
+        d.filter(|e| {
+            let n = e
+                .as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .into_owned();
+            n.starts_with("chunk-") && n.ends_with(".jsonl")
+        })
+        .count()
+    })
+}
+
+/// Starts the sweep, waits until `chunks` chunks are journaled, sends `signal`, and returns
+/// what the process said.
+fn interrupt(out: &Path, signal: &str, chunks: usize) -> Output {
+    let journal = out.with_file_name(format!(
+        "{}.journal",
+        out.file_name().unwrap().to_string_lossy()
+    ));
+    let child = command(out, &[]).spawn().unwrap();
+    let t0 = Instant::now();
+    while journaled(&journal) < chunks {
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "no chunk journaled"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let status = Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    child.wait_with_output().unwrap()
+}
+
+fn run(c: &mut Command) -> Output {
+    let o = c.output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+#[test]
+fn an_interrupted_sweep_resumes_to_the_uninterrupted_records() {
+    let work = scratch("signals");
+    let whole = work.join("whole");
+    run(&mut command(&whole, &[]));
+    let want = std::fs::read(whole.join("records.csv")).unwrap();
+    assert!(
+        !work.join("whole.journal").exists(),
+        "a finished sweep removes its journal"
+    );
+    for (signal, code) in [("-INT", Some(130)), ("-TERM", Some(130)), ("-KILL", None)] {
+        let out = work.join(format!("cut{signal}"));
+        let o = interrupt(&out, signal, 1);
+        assert_eq!(
+            o.status.code(),
+            code,
+            "{signal}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let journal = work.join(format!("cut{signal}.journal"));
+        let done = journaled(&journal);
+        assert!(
+            (1..10).contains(&done),
+            "{signal}: {done} of 10 chunks journaled"
+        );
+        if code.is_some() {
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(
+                err.contains("--resume"),
+                "{signal}: the note says how to resume: {err}"
+            );
+        }
+        // No output folder and no hidden staging folder is left; the journal is.
+        assert!(!out.exists(), "{signal}");
+        let hidden: Vec<String> = std::fs::read_dir(&work)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with('.'))
+            .collect();
+        assert!(
+            hidden.is_empty() || code.is_none(),
+            "{signal}: hidden debris {hidden:?}"
+        );
+        let o = run(&mut command(&out, &["--resume"]));
+        let err = String::from_utf8_lossy(&o.stderr);
+        // A killed run's staging folder is removed by the next run into the same folder.
+        let hidden = std::fs::read_dir(&work)
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .file_name()
+                    .to_string_lossy()
+                    .starts_with('.')
+            })
+            .count();
+        assert_eq!(hidden, 0, "{signal}: hidden debris after the resume");
+        assert!(
+            err.contains(&format!("{done} chunks of 2 journaled")),
+            "{err}"
+        );
+        assert!(
+            std::fs::read(out.join("records.csv")).unwrap() == want,
+            "{signal}: the resumed records differ from the uninterrupted run's"
+        );
+        assert!(
+            !journal.exists(),
+            "{signal}: the journal is removed once the sweep is done"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&work);
+}
+
+#[test]
+fn resume_refuses_a_journal_of_another_grid_or_none() {
+    let work = scratch("refuse");
+    let out = work.join("out");
+    let o = command(&out, &["--resume"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no journal"));
+    interrupt(&out, "-INT", 1);
+    let o = command(&out, &["--resume", "--set", "kp=0.9"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("the journal of another sweep"), "{err}");
+    assert!(!out.exists());
+    let _ = std::fs::remove_dir_all(&work);
+}
