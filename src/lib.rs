@@ -41,26 +41,39 @@
 //! ```
 
 #![warn(missing_docs)]
+// Some internal items are the integration tests' vocabulary (a claim's measures edited one by
+// one, a record's column by name): unused in a normal build, where the internals are private.
+// The test build (`internals`) makes them public and still reports what nothing uses.
+#![cfg_attr(not(feature = "internals"), allow(dead_code, unused_imports))]
+
+/// Declares internal modules: private in a normal build, public (and hidden from the
+/// documentation) with the `internals` feature, which only the integration tests turn on
+/// (Cargo.toml), since Rust has no visibility for "this crate and its tests".
+macro_rules! internal {
+    ($(mod $name:ident;)*) => {$(
+        #[cfg(feature = "internals")]
+        #[doc(hidden)]
+        pub mod $name;
+        #[cfg(not(feature = "internals"))]
+        pub(crate) mod $name;
+    )*};
+}
 
 // The documented surface is the re-exports below and the modules they come from (`model`'s
-// parameters, scenarios, records and regimes, `backend`, `explore`'s sweeps and studies). The
-// rest is public so that the `fre` binary, the integration tests and the benchmarks reach it,
-// and hidden from the documentation: internals, free to change.
-#[doc(hidden)]
-pub mod analysis;
+// parameters, scenarios, records and regimes, `backend`, `explore`'s sweeps and studies), and
+// `cli::main` for the `fre` binary. The rest is internal.
+internal! {
+    mod analysis;
+    mod bench;
+    mod cpu;
+    mod gpu;
+    mod report;
+}
 pub mod backend;
 #[doc(hidden)]
-pub mod bench;
-#[doc(hidden)]
 pub mod cli;
-#[doc(hidden)]
-pub mod cpu;
 pub mod explore;
-#[doc(hidden)]
-pub mod gpu;
 pub mod model;
-#[doc(hidden)]
-pub mod report;
 
 pub use backend::Backend;
 pub use explore::study::{run_study, Study};

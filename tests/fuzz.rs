@@ -1,11 +1,11 @@
 //! Random scenario files with random sweep sections: every one ends in a result or a clear
-//! error, never a panic or an abort. 10⁴ documents go through the scenario parser, the
-//! parameter checks and the sweep builder in process (with its size and memory checks), and
-//! 300 of them through the real `fre sweep` binary, whose exit status must be 0 or 1.
+//! error, never a panic or an abort. 10⁴ documents go through the whole `fre sweep` command
+//! line in process (parsing, checks, the run and its products: `Ok` is exit status 0, `Err`
+//! is 1), and 300 more through the real binary, whose exit status must be 0 or 1 (an abort
+//! would end the process with another).
 
 use std::process::Command;
 
-use fre::explore::sweep::Sweep;
 use fre::model::Scenario;
 
 /// xorshift64*: reproducible draws without a dependency.
@@ -146,35 +146,46 @@ fn names() -> Vec<(&'static str, f64)> {
         .numeric_fields()
 }
 
+/// 10⁴ random scenario files through the whole `fre sweep` command line in process
+/// (`cli::run_args`: `Ok` is exit status 0, `Err` is 1): each ends in a result or an error,
+/// never a panic.
 #[test]
-fn ten_thousand_random_scenarios_end_in_a_result_or_an_error() {
+fn ten_thousand_random_scenario_files_end_in_a_result_or_an_error() {
     let names = names();
     let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
-    let (mut parsed, mut swept) = (0, 0);
+    let (mut ok, mut refused) = (0, 0);
     let work = std::env::temp_dir().join(format!("fre-fuzz-lib-{}", std::process::id()));
     std::fs::create_dir_all(&work).unwrap();
     let path = work.join("s.json");
+    let out = work.join("out");
+    // A small memory limit keeps every accepted grid quick (this test binary's own variable).
+    std::env::set_var("FRE_MEMORY_LIMIT", "64M");
     for i in 0..10_000 {
         let doc = document(&mut rng, &names);
         std::fs::write(&path, &doc).unwrap();
-        let outcome = std::panic::catch_unwind(|| {
-            let sc = Scenario::load(&path, &[]).ok()?;
-            let sweep = Sweep::from_scenario(&sc).ok()?;
-            Some(sweep.len())
-        });
-        match outcome {
+        let args = [
+            "fre",
+            "sweep",
+            path.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--set",
+            "t_end=0.02",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        match std::panic::catch_unwind(|| fre::cli::run_args(args)) {
             Err(_) => panic!("document {i} panicked: {doc}"),
-            Ok(Some(_)) => swept += 1,
-            Ok(None) => parsed += 1,
+            Ok(Ok(())) => ok += 1,
+            Ok(Err(_)) => refused += 1,
         }
+        let _ = std::fs::remove_dir_all(&out);
     }
     let _ = std::fs::remove_dir_all(&work);
-    // Both paths are exercised: some documents make sweeps, most are refused.
-    eprintln!("{swept} of 10000 documents made a sweep, {parsed} were refused");
-    assert!(
-        swept > 100 && parsed > 1000,
-        "swept {swept}, refused {parsed}"
-    );
+    // Both ends are reached: some documents make sweeps, most are refused.
+    eprintln!("{ok} of 10000 documents ran as sweeps, {refused} were refused");
+    assert!(ok > 100 && refused > 1000, "ran {ok}, refused {refused}");
 }
 
 #[test]

@@ -46,6 +46,11 @@ for name in names:
             ok = value == float(text) or (value != value and text == "NaN")
         assert ok, (name, value, text)
 md = f.schema_arrow.metadata
+if len(files) > 1:
+    # A shard's part names its place in the sweep.
+    for i, x in enumerate(files):
+        shard = json.loads(pq.ParquetFile(x).metadata.metadata[b"fre.shard"])
+        assert shard["shard"] == {"index": i, "count": len(files)}, shard
 prov = json.loads(md[b"fre.provenance"])
 units = json.loads(md[b"fre.units"])
 regime = f.metadata.row_group(0).column(len(names) - 1)

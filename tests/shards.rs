@@ -93,9 +93,10 @@ fn products(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     out
 }
 
-fn unsharded() -> BTreeMap<String, Vec<u8>> {
-    let dir = scratch("whole");
-    ok(&sweep_into(&dir, &["--format", "both"], &[]));
+/// The unsharded sweep's products, with the records in `format`.
+fn unsharded(format: &str) -> BTreeMap<String, Vec<u8>> {
+    let dir = scratch(&format!("whole-{format}"));
+    ok(&sweep_into(&dir, &["--format", format], &[]));
     let p = products(&dir);
     let _ = std::fs::remove_dir_all(&dir);
     p
@@ -122,7 +123,7 @@ fn assert_same(want: &BTreeMap<String, Vec<u8>>, got: &BTreeMap<String, Vec<u8>>
 
 #[test]
 fn shards_merge_to_the_unsharded_sweep_bit_for_bit() {
-    let whole = unsharded();
+    let whole = unsharded("both");
     assert!(
         whole.contains_key("boundaries.csv"),
         "the grid crosses a boundary"
@@ -156,56 +157,58 @@ fn shards_merge_to_the_unsharded_sweep_bit_for_bit() {
 
 #[test]
 fn each_batch_systems_variables_give_the_shard() {
-    let whole = unsharded();
-    type Vars = fn(&str) -> Vec<(&'static str, String)>;
+    let whole = unsharded("csv");
+    type Vars = fn(&str, &str) -> Vec<(&'static str, String)>;
     let engines: [(&str, Vars); 4] = [
-        ("slurm", |i| {
+        ("slurm", |i, n| {
+            let last = (n.parse::<u64>().unwrap() - 1).to_string();
             vec![
                 ("SLURM_ARRAY_TASK_ID", i.into()),
-                ("SLURM_ARRAY_TASK_COUNT", "3".into()),
+                ("SLURM_ARRAY_TASK_COUNT", n.into()),
                 ("SLURM_ARRAY_TASK_MIN", "0".into()),
-                ("SLURM_ARRAY_TASK_MAX", "2".into()),
+                ("SLURM_ARRAY_TASK_MAX", last),
                 ("SLURM_ARRAY_TASK_STEP", "1".into()),
             ]
         }),
-        ("kubernetes", |i| {
+        ("kubernetes", |i, n| {
             vec![
                 ("JOB_COMPLETION_INDEX", i.into()),
-                ("FRE_SHARD_COUNT", "3".into()),
+                ("FRE_SHARD_COUNT", n.into()),
             ]
         }),
-        ("aws", |i| {
+        ("aws", |i, n| {
             vec![
                 ("AWS_BATCH_JOB_ARRAY_INDEX", i.into()),
-                ("AWS_BATCH_JOB_ARRAY_SIZE", "3".into()),
+                ("AWS_BATCH_JOB_ARRAY_SIZE", n.into()),
             ]
         }),
-        ("gcp", |i| {
+        ("gcp", |i, n| {
             vec![
                 ("BATCH_TASK_INDEX", i.into()),
-                ("BATCH_TASK_COUNT", "3".into()),
+                ("BATCH_TASK_COUNT", n.into()),
             ]
         }),
     ];
     for (name, vars) in engines {
-        let dir = scratch(name);
-        for i in 0..3 {
-            let v = vars(&i.to_string());
-            let env: Vec<(&str, &str)> = v.iter().map(|(k, x)| (*k, x.as_str())).collect();
-            let text = ok(&sweep_into(&dir, &[], &env));
-            assert!(text.contains(&format!("shard {i} of 3")), "{name}: {text}");
+        for n in [1, 3, 7] {
+            let dir = scratch(&format!("{name}-{n}"));
+            for i in 0..n {
+                let v = vars(&i.to_string(), &n.to_string());
+                let env: Vec<(&str, &str)> = v.iter().map(|(k, x)| (*k, x.as_str())).collect();
+                let text = ok(&sweep_into(&dir, &[], &env));
+                assert!(
+                    text.contains(&format!("shard {i} of {n}")),
+                    "{name}: {text}"
+                );
+            }
+            ok(&merge(&dir));
+            assert_same(
+                &whole,
+                &products(&dir.join("merged")),
+                &format!("{name}, N = {n}"),
+            );
+            let _ = std::fs::remove_dir_all(&dir);
         }
-        ok(&merge(&dir));
-        let got = products(&dir.join("merged"));
-        assert!(
-            got["records.csv"] == whole["records.csv"],
-            "{name}: records differ"
-        );
-        assert!(
-            got["boundaries.csv"] == whole["boundaries.csv"],
-            "{name}: boundaries differ"
-        );
-        let _ = std::fs::remove_dir_all(&dir);
     }
     // A Kubernetes index without a count, and a Slurm array with a step, are refused.
     let dir = scratch("bad-env");

@@ -1,13 +1,13 @@
 //! The `fre` command line: argument parsing ([`args`]) apart from the work of each command.
 
-pub mod args;
-pub mod bench;
-pub mod calibrate;
-pub mod merge;
-pub mod params;
-pub mod reproduce;
-pub mod run;
-pub mod sweep;
+mod args;
+mod bench;
+mod calibrate;
+mod merge;
+mod params;
+mod reproduce;
+mod run;
+mod sweep;
 
 use std::path::Path;
 
@@ -42,6 +42,22 @@ pub fn main() -> Result<()> {
         }
         std::process::exit(130);
     });
+    run(&cli)
+}
+
+/// Runs the command line `args` (the program name first) in this process, as `fre` would:
+/// `Ok` where `fre` exits with 0, `Err` where it exits with 1 (a usage error included). The
+/// fuzz test drives the whole command line through it.
+pub fn run_args<I, T>(args: I) -> Result<()>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = args::Cli::try_parse_from(args)?;
+    run(&cli)
+}
+
+fn run(cli: &args::Cli) -> Result<()> {
     match &cli.command {
         args::Command::Run(a) => run::run(a),
         args::Command::Sweep(a) => sweep::sweep(a),

@@ -286,7 +286,19 @@ fn run_shard(
     )?;
     bar.finish_and_clear();
     let with_parquet = parquet.is_some();
-    if let Some(p) = parquet {
+    if let Some(mut p) = parquet {
+        // The shard's place in its sweep, as its manifest gives it.
+        p.add_metadata(
+            "fre.shard",
+            serde_json::json!({
+                "shard": shard,
+                "start": range.start,
+                "end": range.end,
+                "total": total,
+                "grid_hash": sweep_hash(sweep, &run.scenario.regimes, &run.slice),
+            })
+            .to_string(),
+        );
         p.finish()?;
     }
     let scenario = args.scenario.display().to_string();

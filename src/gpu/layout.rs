@@ -197,7 +197,7 @@ impl GpuParams {
         let n = p.n_steps();
         let w = Windows::of(n);
         GpuParams {
-            k: Coefficients::of(p).map(|x| x as f32).to_array(),
+            k: Coefficients::of(p).map(|x| x as f32).values(),
             flags,
             n_chambers: p.n_chambers,
             n_steps: n,

@@ -3,7 +3,7 @@
 //! loop multiplies by reciprocals instead of dividing).
 //!
 //! The CPU's `Coeffs<V>` holds them splatted per lane (`Coefficients<V>`), the GPU's `GpuParams`
-//! holds them cast to f32 (`Coefficients::to_array`), and the WGSL `struct Params` is generated
+//! holds them cast to f32 (`Coefficients::values`), and the WGSL `struct Params` is generated
 //! from [`COEFFICIENT_NAMES`] (`gpu::layout::wgsl_prelude`). A new coefficient is one row here
 //! plus its use in each step.
 
@@ -53,7 +53,7 @@ macro_rules! coefficients {
             }
 
             /// The fields in declaration order (the layout of the GPU's `Params`).
-            pub fn to_array(&self) -> [T; COEFFICIENT_COUNT] {
+            pub fn values(&self) -> [T; COEFFICIENT_COUNT] {
                 [$(self.$name),*]
             }
         }
@@ -171,7 +171,7 @@ mod tests {
         assert_eq!(k.inv_dt, 1.0 / p.dt);
         assert_eq!(k.dt_over_inertia, p.dt / p.inertia);
         assert_eq!(k.delta_theta, std::f64::consts::TAU / p.n_chambers as f64);
-        let array = k.to_array();
+        let array = k.values();
         assert_eq!(array.len(), COEFFICIENT_NAMES.len());
         let kp_at = COEFFICIENT_NAMES.iter().position(|n| *n == "kp").unwrap();
         assert_eq!(array[kp_at], p.kp);

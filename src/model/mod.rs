@@ -1,21 +1,17 @@
 //! The engine model of `MODEL.md`: parameters, one integration step, the summary record and the
 //! regime classifier. Everything here is backend-independent.
 
-#[doc(hidden)]
-pub mod accumulators;
-#[doc(hidden)]
-pub mod analytic;
-#[doc(hidden)]
-pub mod coefficients;
-#[doc(hidden)]
-pub mod columns;
-#[doc(hidden)]
-pub mod engine;
-#[doc(hidden)]
-pub mod lanes;
+internal! {
+    mod accumulators;
+    mod analytic;
+    mod coefficients;
+    mod columns;
+    mod engine;
+    mod lanes;
+    mod pulse;
+}
+
 pub mod params;
-#[doc(hidden)]
-pub mod pulse;
 pub mod real;
 pub mod record;
 pub mod regime;

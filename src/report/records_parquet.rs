@@ -172,6 +172,12 @@ impl ParquetRecords {
         Ok(())
     }
 
+    /// Adds `key` = `value` to the file's metadata (a shard's place in its sweep).
+    pub fn add_metadata(&mut self, key: &str, value: String) {
+        self.writer
+            .append_key_value_metadata(KeyValue::new(key.into(), value));
+    }
+
     /// Writes the footer, with the time the records were complete.
     pub fn finish(mut self) -> Result<()> {
         let path = self.path;
