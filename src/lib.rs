@@ -42,38 +42,59 @@
 
 #![warn(missing_docs)]
 // Some internal items are the integration tests' vocabulary (a claim's measures edited one by
-// one, a record's column by name): unused in a normal build, where the internals are private.
-// The test build (`internals`) makes them public and still reports what nothing uses.
-#![cfg_attr(not(feature = "internals"), allow(dead_code, unused_imports))]
+// one, a record's column by name): unused where the internals are private (a normal build, the
+// unit tests). The integration tests' build (`internals`) makes them public.
+#![cfg_attr(
+    any(not(feature = "internals"), test),
+    allow(dead_code, unused_imports)
+)]
 
-/// Declares internal modules: private in a normal build, public (and hidden from the
-/// documentation) with the `internals` feature, which only the integration tests turn on
-/// (Cargo.toml), since Rust has no visibility for "this crate and its tests".
-macro_rules! internal {
-    ($(mod $name:ident;)*) => {$(
-        #[cfg(feature = "internals")]
-        #[doc(hidden)]
-        pub mod $name;
-        #[cfg(not(feature = "internals"))]
-        pub(crate) mod $name;
-    )*};
-}
+// Internal modules are declared twice: private in a normal build (and in the crate's own unit
+// tests), public and hidden from the documentation with the `internals` feature, which only
+// the integration tests turn on (Cargo.toml), since Rust has no visibility for "this crate and
+// its tests". The public declaration carries `cfg_attr(test, mutants::skip)`, which rustc never
+// expands (that declaration is off under `test`), so that cargo-mutants, which walks the
+// module tree by syntax, reads each file once; plain declarations rather than a macro, so that
+// it finds them at all.
 
 // The documented surface is the re-exports below and the modules they come from (`model`'s
 // parameters, scenarios, records and regimes, `backend`, `explore`'s sweeps and studies), and
 // `cli::main` for the `fre` binary. The rest is internal.
-internal! {
-    mod analysis;
-    mod bench;
-    mod cpu;
-    mod gpu;
-    mod report;
-}
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod analysis;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod analysis;
 pub mod backend;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod bench;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod bench;
 #[doc(hidden)]
 pub mod cli;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod cpu;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod cpu;
 pub mod explore;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod gpu;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod gpu;
 pub mod model;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod report;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod report;
 
 pub use backend::Backend;
 pub use explore::study::{run_study, Study};

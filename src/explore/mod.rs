@@ -2,16 +2,54 @@
 //! boundary searches that refine them with extra batched runs, and the study pipeline that ties a
 //! sweep to its analyses (`study`).
 
-internal! {
-    mod boundaries;
-    mod calibrate;
-    mod claim_records;
-    mod claims;
-    mod limits;
-    mod reproduce;
-    mod run;
-    mod shard;
-}
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod boundaries;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod boundaries;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod calibrate;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod calibrate;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod claim_records;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod claim_records;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod claims;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod claims;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod limits;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod limits;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod reproduce;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod reproduce;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod run;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod run;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod shard;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod shard;
 
 pub mod study;
 pub mod sweep;

@@ -1,15 +1,48 @@
 //! The engine model of `MODEL.md`: parameters, one integration step, the summary record and the
 //! regime classifier. Everything here is backend-independent.
 
-internal! {
-    mod accumulators;
-    mod analytic;
-    mod coefficients;
-    mod columns;
-    mod engine;
-    mod lanes;
-    mod pulse;
-}
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod accumulators;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod accumulators;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod analytic;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod analytic;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod coefficients;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod coefficients;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod columns;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod columns;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod engine;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod engine;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod lanes;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod lanes;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod pulse;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod pulse;
 
 pub mod params;
 pub mod real;
