@@ -171,3 +171,28 @@ fn resume_refuses_a_journal_of_another_grid_or_none() {
     assert!(!out.exists());
     let _ = std::fs::remove_dir_all(&work);
 }
+
+/// A journal folder holding a file the journal does not write is refused, with or without
+/// --resume, and the file is left as it was: fre never deletes a file it did not write.
+#[test]
+fn a_journal_folder_with_a_foreign_file_is_refused_and_left_alone() {
+    let work = scratch("foreign");
+    let out = work.join("out");
+    let journal = work.join("out.journal");
+    std::fs::create_dir_all(&journal).unwrap();
+    std::fs::write(journal.join("journal.json"), "{}").unwrap();
+    // Named like a chunk file in part, so that only the whole rule tells it apart.
+    std::fs::write(journal.join("mine.jsonl"), "mine").unwrap();
+    for extra in [&[][..], &["--resume"][..]] {
+        let o = command(&out, extra).output().unwrap();
+        assert_eq!(o.status.code(), Some(1), "{extra:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("mine.jsonl"), "{extra:?}: {err}");
+        assert_eq!(
+            std::fs::read_to_string(journal.join("mine.jsonl")).unwrap(),
+            "mine"
+        );
+        assert!(!out.exists());
+    }
+    let _ = std::fs::remove_dir_all(&work);
+}
