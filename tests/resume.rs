@@ -91,9 +91,15 @@ fn an_interrupted_sweep_resumes_to_the_uninterrupted_records() {
         !work.join("whole.journal").exists(),
         "a finished sweep removes its journal"
     );
-    for (signal, code) in [("-INT", Some(130)), ("-TERM", Some(130)), ("-KILL", None)] {
+    // Interrupted after 1, 2 and 3 journaled chunks, so that the count the resume reports is
+    // checked against more than one value.
+    for (signal, code, after) in [
+        ("-INT", Some(130), 1),
+        ("-TERM", Some(130), 2),
+        ("-KILL", None, 3),
+    ] {
         let out = work.join(format!("cut{signal}"));
-        let o = interrupt(&out, signal, 1);
+        let o = interrupt(&out, signal, after);
         assert_eq!(
             o.status.code(),
             code,
@@ -194,5 +200,39 @@ fn a_journal_folder_with_a_foreign_file_is_refused_and_left_alone() {
         );
         assert!(!out.exists());
     }
+    let _ = std::fs::remove_dir_all(&work);
+}
+
+/// `--resume` takes the journaled chunks' records rather than computing them again: a value
+/// edited in the second journaled chunk reaches the resumed records (and nothing else moves).
+#[test]
+fn resume_reads_the_journaled_chunks_instead_of_recomputing_them() {
+    let work = scratch("reads");
+    let out = work.join("out");
+    let o = interrupt(&out, "-INT", 2);
+    assert_eq!(o.status.code(), Some(130));
+    let chunk = work.join("out.journal/chunk-0000001.jsonl");
+    let text = std::fs::read_to_string(&chunk).unwrap();
+    let mut first: serde_json::Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+    first["e_th"] = serde_json::json!(123456.5);
+    let rest: Vec<&str> = text.lines().skip(1).collect();
+    std::fs::write(&chunk, format!("{first}\n{}\n", rest.join("\n"))).unwrap();
+    let o = run(&mut command(&out, &["--resume"]));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let done: usize = err
+        .split("journaled")
+        .next()
+        .and_then(|s| s.split(": ").last())
+        .and_then(|s| s.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("the resume says how many chunks it found: {err}"));
+    assert!(done >= 2, "{err}");
+    let csv = std::fs::read_to_string(out.join("records.csv")).unwrap();
+    // Row of grid index 2: the first record of chunk 1 (chunks of two).
+    let row = csv.lines().find(|l| l.starts_with("2,")).unwrap();
+    assert!(
+        row.contains(",123456.5,"),
+        "the journaled value is used: {row}"
+    );
     let _ = std::fs::remove_dir_all(&work);
 }
