@@ -15,7 +15,8 @@ use crate::explore::run::{OutcomeBuilder, SWEEP_CHUNK};
 use crate::explore::study::analyse_outcome;
 use crate::model::Params;
 use crate::report::progress::progress_bar;
-use crate::report::shard_files::{check_shards, read_part, sweep_hash};
+use crate::report::provenance::sweep_hash;
+use crate::report::shard_files::{check_shards, read_part};
 
 pub fn merge(args: &MergeArgs) -> Result<()> {
     let dir = &args.dir;

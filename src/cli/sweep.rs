@@ -21,10 +21,10 @@ use crate::model::Scenario;
 use crate::report::journal::{Journal, JournalHeader};
 use crate::report::output_dir::{set_interrupt_note, StagedDir};
 use crate::report::progress::progress_bar;
-use crate::report::provenance::{utc, Provenance};
+use crate::report::provenance::{sweep_hash, utc, Provenance};
 use crate::report::records_parquet::ParquetRecords;
 use crate::report::records_writer::RecordsWriter;
-use crate::report::shard_files::{parquet_part_name, sweep_hash, Manifest, PartWriter};
+use crate::report::shard_files::{parquet_part_name, Manifest, PartWriter};
 use crate::report::sweep_products::{write_products, StudyInfo};
 use crate::report::sweep_text::sweep_summary;
 
@@ -257,6 +257,7 @@ fn run_shard(
     let sweep = &run.sweep;
     let total = sweep.len() as u64;
     let range = shard.range(total);
+    let grid_hash = sweep_hash(sweep, &run.scenario.regimes, &run.slice);
     let started = utc(std::time::SystemTime::now());
     let t0 = std::time::Instant::now();
     let mut part = PartWriter::create(out, shard)?;
@@ -295,7 +296,7 @@ fn run_shard(
                 "start": range.start,
                 "end": range.end,
                 "total": total,
-                "grid_hash": sweep_hash(sweep, &run.scenario.regimes, &run.slice),
+                "grid_hash": grid_hash,
             })
             .to_string(),
         );
@@ -306,7 +307,7 @@ fn run_shard(
     let manifest = part.finish(
         Manifest {
             fre_version: env!("CARGO_PKG_VERSION").into(),
-            grid_hash: sweep_hash(sweep, &run.scenario.regimes, &run.slice),
+            grid_hash,
             shard,
             start: range.start,
             end: range.end,

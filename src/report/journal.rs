@@ -119,6 +119,11 @@ impl Journal {
         Ok(Journal { dir, header })
     }
 
+    /// The file of the chunk that starts at grid index `start`.
+    fn chunk_path(&self, start: usize) -> PathBuf {
+        self.dir.join(chunk_name(start / self.header.chunk))
+    }
+
     pub fn dir(&self) -> &Path {
         &self.dir
     }
@@ -132,7 +137,7 @@ impl Journal {
 
     /// The records of the chunk starting at grid index `start`, if it is journaled.
     pub fn get(&self, start: usize, len: usize) -> Result<Option<Vec<SummaryRecord>>> {
-        let path = self.dir.join(chunk_name(start / self.header.chunk));
+        let path = self.chunk_path(start);
         if !path.is_file() {
             return Ok(None);
         }
@@ -159,7 +164,7 @@ impl Journal {
 
     /// Journals the chunk starting at `start` (unless it is already).
     pub fn put(&self, start: usize, records: &[SummaryRecord]) -> Result<()> {
-        let path = self.dir.join(chunk_name(start / self.header.chunk));
+        let path = self.chunk_path(start);
         if path.is_file() {
             return Ok(());
         }

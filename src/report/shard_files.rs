@@ -21,11 +21,9 @@ use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 
 use super::output_dir::remember_unfinished;
-use super::provenance::{fnv1a_update, grid_hash};
+use super::provenance::fnv1a_update;
 use crate::explore::shard::{array_list, Shard};
-use crate::explore::sweep::Sweep;
-use crate::model::columns::COLUMNS;
-use crate::model::{RegimeThresholds, SummaryRecord};
+use crate::model::SummaryRecord;
 
 /// A shard's manifest: what `fre merge` needs to check the part and rebuild the sweep.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -62,20 +60,6 @@ pub struct Manifest {
     pub backend: String,
     pub started_utc: String,
     pub finished_utc: String,
-}
-
-/// The grid hash of a sharded sweep ([`Manifest::grid_hash`]).
-pub fn sweep_hash(sweep: &Sweep, thresholds: &RegimeThresholds, slice: &[usize]) -> String {
-    let columns: Vec<&str> = COLUMNS.iter().map(|c| c.name).collect();
-    grid_hash(&(
-        (&sweep.base, &sweep.axes),
-        sweep.feasible_names(),
-        (&sweep.conditions, sweep.robust_share_tolerance),
-        slice,
-        thresholds,
-        env!("CARGO_PKG_VERSION"),
-        columns,
-    ))
 }
 
 /// The part file's name for `shard`.

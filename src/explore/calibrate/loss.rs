@@ -83,20 +83,12 @@ impl ClaimMeasures {
 
     /// The measured parts of loss claim `id`.
     pub fn of(&self, id: &str) -> &[f64] {
-        let i = LOSS_CLAIMS
-            .iter()
-            .position(|c| c.id == id)
-            .unwrap_or_else(|| panic!("{id} is not a loss claim"));
-        &self.parts[i]
+        &self.parts[loss_index(id)]
     }
 
     /// Part `part` of loss claim `id`, mutable (tests edit one measure).
     pub fn part_mut(&mut self, id: &str, part: usize) -> &mut f64 {
-        let i = LOSS_CLAIMS
-            .iter()
-            .position(|c| c.id == id)
-            .unwrap_or_else(|| panic!("{id} is not a loss claim"));
-        &mut self.parts[i][part]
+        &mut self.parts[loss_index(id)][part]
     }
 
     /// The score of every loss claim, in [`LOSS_CLAIMS`] order: 0 when it holds, else the miss
@@ -140,6 +132,15 @@ impl ClaimMeasures {
     pub fn met_count(&self) -> usize {
         self.scores().iter().filter(|&&s| s == 0.0).count()
     }
+}
+
+/// The position of loss claim `id` in [`LOSS_CLAIMS`]; panics on another id (ids are written
+/// in code, so an unknown one is a bug).
+fn loss_index(id: &str) -> usize {
+    LOSS_CLAIMS
+        .iter()
+        .position(|c| c.id == id)
+        .unwrap_or_else(|| panic!("{id} is not a loss claim"))
 }
 
 /// One claim's part of the loss: its score capped, plus the penalty when it is missed.
