@@ -6,8 +6,9 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::backend::Backend;
+use crate::cpu::{run_ensemble_on, SimdPath};
 use crate::gpu::GpuError;
-use crate::model::Params;
+use crate::model::{Params, Precision};
 
 /// Floating-point operations of one instance-step of the kernel, counted from the step
 /// (`src/model/engine.rs`, the same in `shaders/engine.wgsl`) for N chambers: per chamber about
@@ -26,6 +27,8 @@ pub fn ops_per_instance_step(p: &Params) -> f64 {
 #[derive(Clone, Debug, Serialize)]
 pub struct BenchPoint {
     pub backend: String,
+    /// The CPU backend's SIMD path (`cpu::SimdPath::name`); none for the GPU.
+    pub simd: Option<&'static str>,
     pub instances: usize,
     pub steps: u32,
     pub seconds: f64,
@@ -36,16 +39,44 @@ pub struct BenchPoint {
     pub peak_rss_mib: f64,
 }
 
-/// `n` distinct copies of `base`: the gains spread over the paper's grid, so that no two
-/// instances are identical (identical lanes could flatter a SIMD backend).
+/// Instance i's gains (kp, kd) in the benchmark grid: spread over the paper's grid, so that
+/// no two of the first 97·89 instances are identical (identical lanes could flatter a SIMD
+/// backend). The grid of n instances is the first n of any larger one.
+pub fn bench_gains(i: usize) -> (f64, f64) {
+    (
+        0.2 + 1.6 * ((i % 97) as f64 / 96.0),
+        0.35 * ((i / 97 % 89) as f64 / 88.0),
+    )
+}
+
+/// `n` copies of `base` with the gains of [`bench_gains`].
 pub fn bench_grid(base: &Params, n: usize) -> Vec<Params> {
     (0..n)
-        .map(|i| Params {
-            kp: 0.2 + 1.6 * ((i % 97) as f64 / 96.0),
-            kd: 0.35 * ((i / 97 % 89) as f64 / 88.0),
-            ..base.clone()
+        .map(|i| {
+            let (kp, kd) = bench_gains(i);
+            Params {
+                kp,
+                kd,
+                ..base.clone()
+            }
         })
         .collect()
+}
+
+/// The benchmark grid of `n` instances as the peers read it (`benches/peers/model.py`): the
+/// base parameters and the per-instance gains.
+#[derive(Serialize)]
+pub struct GridFile<'a> {
+    pub base: &'a Params,
+    pub kp: Vec<f64>,
+    pub kd: Vec<f64>,
+}
+
+impl<'a> GridFile<'a> {
+    pub fn of(base: &'a Params, n: usize) -> Self {
+        let (kp, kd) = (0..n).map(bench_gains).unzip();
+        GridFile { base, kp, kd }
+    }
 }
 
 /// The process's peak resident set (VmHWM), MiB.
@@ -61,9 +92,37 @@ pub fn peak_rss_mib() -> f64 {
         .map_or(0.0, |kb| kb / 1024.0)
 }
 
-/// Times `backend` on `n` instances; the best of `repeat` runs.
+/// What a benchmark times: a backend, the CPU one on a chosen SIMD path.
+pub enum Timed<'a> {
+    Backend(&'a Backend),
+    Cpu(Precision, SimdPath),
+}
+
+impl Timed<'_> {
+    fn label(&self) -> String {
+        match self {
+            Timed::Backend(b) => b.describe(),
+            Timed::Cpu(p, _) => format!("cpu-{}", p.name()),
+        }
+    }
+    fn simd(&self) -> Option<&'static str> {
+        match self {
+            Timed::Backend(Backend::Cpu(_)) => Some(SimdPath::current().name()),
+            Timed::Backend(Backend::Gpu(_)) => None,
+            Timed::Cpu(_, path) => Some(path.name()),
+        }
+    }
+    fn run(&self, grid: &[Params]) -> Result<Vec<crate::model::SummaryRecord>, GpuError> {
+        match self {
+            Timed::Backend(b) => b.run(grid),
+            Timed::Cpu(p, path) => Ok(run_ensemble_on(grid, *p, *path)),
+        }
+    }
+}
+
+/// Times `what` on `n` instances; the best of `repeat` runs.
 pub fn time_backend(
-    backend: &Backend,
+    what: &Timed<'_>,
     base: &Params,
     n: usize,
     repeat: usize,
@@ -73,13 +132,14 @@ pub fn time_backend(
     let mut best = f64::INFINITY;
     for _ in 0..repeat.max(1) {
         let t0 = Instant::now();
-        let records = backend.run(&grid)?;
+        let records = what.run(&grid)?;
         best = best.min(t0.elapsed().as_secs_f64());
         assert_eq!(records.len(), n);
     }
     let rate = n as f64 * steps as f64 / best;
     Ok(BenchPoint {
-        backend: backend.describe(),
+        backend: what.label(),
+        simd: what.simd(),
         instances: n,
         steps,
         seconds: best,

@@ -203,6 +203,11 @@ pub struct BenchArgs {
     /// Precisions of the CPU backend to time (empty: none).
     #[arg(long, value_delimiter = ',', value_enum, default_value = "f32,f64")]
     pub cpu: Vec<Precision>,
+    /// SIMD paths of the CPU backend to time: `auto` (the one this process runs: $FRE_SIMD,
+    /// else the widest present), `all` (every path this processor has), or names
+    /// (avx512, avx2, sse2 or neon).
+    #[arg(long, value_delimiter = ',', default_value = "auto")]
+    pub simd: Vec<String>,
     /// Also time the GPU kernel: `auto` when an adapter is present, `yes`, or `no`.
     #[arg(long, value_enum, default_value = "auto")]
     pub gpu: GpuBench,
@@ -216,6 +221,10 @@ pub struct BenchArgs {
     /// Timed runs per point (the best is kept).
     #[arg(long, default_value_t = 1)]
     pub repeat: usize,
+    /// Also write the grid of the largest size to this file (JSON: the base parameters and
+    /// each instance's kp and kd), for the peers of `benches/peers/`.
+    #[arg(long)]
+    pub write_grid: Option<PathBuf>,
     /// Output folder.
     #[arg(long, default_value = "results/bench")]
     pub out: PathBuf,

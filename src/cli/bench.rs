@@ -6,7 +6,8 @@ use serde::Serialize;
 
 use super::args::{BenchArgs, GpuBench};
 use crate::backend::Backend;
-use crate::bench::{ops_per_instance_step, time_backend, BenchPoint};
+use crate::bench::{ops_per_instance_step, time_backend, BenchPoint, GridFile, Timed};
+use crate::cpu::SimdPath;
 use crate::explore::limits::memory_limit;
 use crate::gpu::GpuBackend;
 use crate::model::Scenario;
@@ -21,6 +22,8 @@ struct BenchFile<'a> {
     ops_per_instance_step: f64,
     cpu_model: String,
     cpu_threads: usize,
+    /// The SIMD paths this processor has, widest first.
+    cpu_simd_available: Vec<&'static str>,
     gpu_adapter: Option<String>,
     points: &'a [BenchPoint],
 }
@@ -46,7 +49,19 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     let threads = rayon::current_num_threads();
     let cpu = cpu_model();
     let ops = ops_per_instance_step(base);
-    let mut backends: Vec<Backend> = args.cpu.iter().map(|&p| Backend::Cpu(p)).collect();
+    let paths = simd_paths(&args.simd)?;
+    if let Some(path) = &args.write_grid {
+        let n = args.sizes.iter().copied().max().unwrap_or(0);
+        let text = serde_json::to_string(&GridFile::of(base, n))?;
+        // create_new: a file already there is the user's, never overwritten.
+        std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(path)
+            .and_then(|mut f| std::io::Write::write_all(&mut f, text.as_bytes()))
+            .map_err(|e| anyhow::anyhow!("--write-grid {}: {e}", path.display()))?;
+    }
+    let mut backends: Vec<Backend> = Vec::new();
     if args.gpu != GpuBench::No {
         match GpuBackend::new(args.adapter.as_deref()) {
             Ok(gpu) => {
@@ -63,6 +78,11 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
             Err(e) => return Err(e.into()),
         }
     }
+    let mut timed: Vec<Timed<'_>> = Vec::new();
+    for &p in &args.cpu {
+        timed.extend(paths.iter().map(|&path| Timed::Cpu(p, path)));
+    }
+    timed.extend(backends.iter().map(Timed::Backend));
     let gpu_adapter = backends.iter().find_map(|b| match b {
         Backend::Gpu(g) => Some(g.adapter_name()),
         Backend::Cpu(_) => None,
@@ -74,20 +94,21 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         base.n_steps()
     );
     println!(
-        "{:>44} {:>10} {:>9} {:>18} {:>8} {:>10}",
-        "backend", "instances", "seconds", "instance-steps/s", "GFLOP/s", "peak MiB"
+        "{:>44} {:>7} {:>10} {:>9} {:>18} {:>8} {:>10}",
+        "backend", "simd", "instances", "seconds", "instance-steps/s", "GFLOP/s", "peak MiB"
     );
     let mut points = Vec::new();
-    for backend in &backends {
-        let sizes = match (backend, &args.gpu_sizes) {
-            (Backend::Gpu(_), Some(gpu_sizes)) => gpu_sizes,
+    for what in &timed {
+        let sizes = match (what, &args.gpu_sizes) {
+            (Timed::Backend(Backend::Gpu(_)), Some(gpu_sizes)) => gpu_sizes,
             _ => &args.sizes,
         };
         for &n in sizes {
-            let p = time_backend(backend, base, n, args.repeat)?;
+            let p = time_backend(what, base, n, args.repeat)?;
             println!(
-                "{:>44} {:>10} {:>9.3} {:>18.4e} {:>8.2} {:>10.0}",
+                "{:>44} {:>7} {:>10} {:>9.3} {:>18.4e} {:>8.2} {:>10.0}",
                 p.backend,
+                p.simd.unwrap_or("-"),
                 p.instances,
                 p.seconds,
                 p.instance_steps_per_second,
@@ -105,6 +126,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         ops_per_instance_step: ops,
         cpu_model: cpu.clone(),
         cpu_threads: threads,
+        cpu_simd_available: SimdPath::available().iter().map(|p| p.name()).collect(),
         gpu_adapter,
         points: &points,
     };
@@ -123,6 +145,20 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     let dir = staged.commit()?;
     println!("wrote {}", dir.display());
     Ok(())
+}
+
+/// The paths `--simd` names: `auto`, `all`, or path names, each available here.
+fn simd_paths(names: &[String]) -> Result<Vec<SimdPath>> {
+    let mut paths = Vec::new();
+    for name in names {
+        match name.as_str() {
+            "auto" => paths.push(SimdPath::current()),
+            "all" => paths.extend(SimdPath::available()),
+            other => paths.push(SimdPath::parse(other, "--simd")?),
+        }
+    }
+    paths.dedup();
+    Ok(paths)
 }
 
 /// Refuses, before anything is allocated, an instance count of 0 or one whose parameters and

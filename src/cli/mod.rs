@@ -58,6 +58,8 @@ where
 }
 
 fn run(cli: &args::Cli) -> Result<()> {
+    // A bad FRE_SIMD is refused before any work, whatever the command.
+    crate::cpu::SimdPath::from_env()?;
     match &cli.command {
         args::Command::Run(a) => run::run(a),
         args::Command::Sweep(a) => sweep::sweep(a),

@@ -1,16 +1,21 @@
-//! Many independent instances on the CPU: packed into SIMD vectors of one shape (chamber count
-//! and step grid), the vectors spread over the cores by rayon; records in input order.
+//! Many independent instances on the CPU: packed into batches of one shape (chamber count and
+//! step grid) as wide as the SIMD path's, the batches spread over the cores by rayon; records
+//! in input order.
 
 use rayon::prelude::*;
 
-use super::integrate::integrate;
+use super::simd::SimdPath;
 use crate::model::engine::Shape;
-use crate::model::lanes::{HasLanes, Lanes};
 use crate::model::{Params, Precision, SummaryRecord};
 
-/// Runs every parameter set to its horizon in precision `R`.
-pub fn run_ensemble_in<R: HasLanes>(params: &[Params]) -> Vec<SummaryRecord> {
-    let width = <R::Vector as Lanes>::WIDTH;
+/// Runs every parameter set to its horizon in `precision` on SIMD path `path` (which must be
+/// available: [`SimdPath::available`]).
+pub fn run_ensemble_on(
+    params: &[Params],
+    precision: Precision,
+    path: SimdPath,
+) -> Vec<SummaryRecord> {
+    let width = path.lanes(precision);
     // Instances of one shape go together; a sweep over gains or temperatures is one group.
     let mut order: Vec<usize> = (0..params.len()).collect();
     order.sort_by_key(|&i| Shape::of(&params[i]));
@@ -27,7 +32,7 @@ pub fn run_ensemble_in<R: HasLanes>(params: &[Params]) -> Vec<SummaryRecord> {
         .into_par_iter()
         .map(|batch| {
             let lanes: Vec<Params> = batch.iter().map(|&i| params[i].clone()).collect();
-            let records = integrate::<R::Vector>(&lanes, 0, |_| {});
+            let records = path.run_batch(precision, &lanes);
             (batch, records)
         })
         .collect();
@@ -42,12 +47,10 @@ pub fn run_ensemble_in<R: HasLanes>(params: &[Params]) -> Vec<SummaryRecord> {
         .collect()
 }
 
-/// Runs every parameter set to its horizon in the chosen precision.
+/// Runs every parameter set to its horizon in the chosen precision, on this process's SIMD
+/// path ([`SimdPath::current`]).
 pub fn run_ensemble(params: &[Params], precision: Precision) -> Vec<SummaryRecord> {
-    match precision {
-        Precision::F32 => run_ensemble_in::<f32>(params),
-        Precision::F64 => run_ensemble_in::<f64>(params),
-    }
+    run_ensemble_on(params, precision, SimdPath::current())
 }
 
 /// One instance, no trace.

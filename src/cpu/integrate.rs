@@ -22,6 +22,10 @@ pub struct StepView<'a, V: Lanes> {
 /// order. `observe_every` = k > 0 calls `observe` on every k-th step and once more on the end
 /// state (t = T, or where every lane stopped), whose torques are those the next step would
 /// compute there (k = 0: never, the ensemble's path, which then copies nothing).
+///
+/// Always inlined: each SIMD path's `#[target_feature]` entry compiles its own copy of the loop
+/// with its instructions (`cpu::simd`).
+#[inline(always)]
 pub fn integrate<V: Lanes>(
     params: &[Params],
     observe_every: u32,

@@ -57,6 +57,8 @@ pub struct Coeffs<V> {
     pub slope_distribution: V,
     /// Lane mask: a per-coil cap is set.
     pub has_coil_cap: V,
+    /// Chamber i's injection point θ_0,i = i·Δθ, in the lane precision (entries 0..N).
+    pub theta0: [V; MAX_CHAMBERS],
 }
 
 impl<V> std::ops::Deref for Coeffs<V> {
@@ -81,6 +83,7 @@ impl<V: Lanes> Coeffs<V> {
             let rounded: Vec<V::Scalar> = xs.iter().map(|&x| V::Scalar::lit(x)).collect();
             V::from_lanes(&rounded)
         });
+        let theta0 = std::array::from_fn(|i| V::lit(i as f64) * k.delta_theta);
         let switches: Vec<Switches> = lanes.iter().map(|p| Switches::of(p)).collect();
         let mask =
             |f: fn(&Switches) -> bool| V::mask_from(&switches.iter().map(f).collect::<Vec<bool>>());
@@ -91,6 +94,7 @@ impl<V: Lanes> Coeffs<V> {
             per_event_injection: mask(|s| s.per_event_injection),
             slope_distribution: mask(|s| s.slope_distribution),
             has_coil_cap: mask(|s| s.has_coil_cap),
+            theta0,
         }
     }
 }
@@ -133,6 +137,7 @@ impl<V: Lanes> State<V> {
     }
 
     /// Mask of the lanes whose every state variable that feeds the next step is finite.
+    #[inline(always)]
     pub fn finite(&self, n_chambers: usize) -> V {
         let mut ok = self.omega.finite()
             & self.theta.finite()
@@ -166,6 +171,9 @@ pub struct Scratch<V> {
     tau_th_i: [V; MAX_CHAMBERS],
     drop_i: [V; MAX_CHAMBERS],
     tau_em_coil: [V; MAX_CHAMBERS],
+    dtheta_i: [V; MAX_CHAMBERS],
+    active_i: [V; MAX_CHAMBERS],
+    p_peak_i: [V; MAX_CHAMBERS],
 }
 
 impl<V> Scratch<V> {
@@ -187,6 +195,9 @@ impl<V: Lanes> Default for Scratch<V> {
             tau_th_i: [z; MAX_CHAMBERS],
             drop_i: [z; MAX_CHAMBERS],
             tau_em_coil: [z; MAX_CHAMBERS],
+            dtheta_i: [z; MAX_CHAMBERS],
+            active_i: [z; MAX_CHAMBERS],
+            p_peak_i: [z; MAX_CHAMBERS],
         }
     }
 }
@@ -218,17 +229,22 @@ pub fn step<V: Lanes>(
     let tau_th_i = &mut scratch.tau_th_i[..n];
     let drop_i = &mut scratch.drop_i[..n];
     let tau_em_coil = &mut scratch.tau_em_coil[..n];
-    let mut tau_th = zero;
-    let mut drop_sum = zero;
+    let dtheta_i = &mut scratch.dtheta_i[..n];
+    let active_i = &mut scratch.active_i[..n];
+    let p_peak_i = &mut scratch.p_peak_i[..n];
+    let one = V::lit(1.0);
     let mut q_cw_sum = zero;
     let mut q_cool_sum = zero;
     let mut q_inj_sum = zero;
     let mut wall_sum = zero;
     let mut wall_min = V::lit(f64::INFINITY);
+    // The arc offset of the one chamber of each lane in its arc (0 where none is), and how many
+    // are: the pulse is evaluated once per lane below, not once per chamber.
+    let mut dtheta_active = zero;
+    let mut n_active = zero;
     for i in 0..n {
         let t_i = t_wall[i];
-        let theta0 = V::lit(i as f64) * c.delta_theta;
-        let mut dtheta = s.theta - theta0;
+        let mut dtheta = s.theta - c.theta0[i];
         dtheta = V::select(dtheta.lt(zero), dtheta + c.two_pi, dtheta);
         let in_arc = dtheta.lt(c.theta_pw);
         let active = in_arc & t_i.gt(c.t_min);
@@ -236,19 +252,40 @@ pub fn step<V: Lanes>(
             V::count(&mut acc.fq_in_arc, in_arc);
             V::count(&mut acc.fq_dark, in_arc & t_i.le(c.t_min));
         }
-        let mut tau = zero;
-        let mut q_inj = zero;
-        if V::any(active) {
-            let q = c.m_inj * (c.c_water * (t_i - c.t_inj) + c.h_vap);
-            let p_peak = (c.eta_th_over_v_ch * q).min(c.p_max);
-            tau = V::select(
-                active,
-                p_peak * pulse(dtheta * c.inv_theta_pw) * c.a_vane_r_rotor,
-                zero,
-            );
-            let q_rate = V::select(c.per_event_injection, q * omega * c.inv_theta_pw, q);
-            q_inj = V::select(active, q_rate, zero);
-        }
+        let q = c.m_inj * (c.c_water * (t_i - c.t_inj) + c.h_vap);
+        p_peak_i[i] = (c.eta_th_over_v_ch * q).min(c.p_max);
+        let q_rate = V::select(c.per_event_injection, q * omega * c.inv_theta_pw, q);
+        let q_inj = V::select(active, q_rate, zero);
+        dtheta_i[i] = dtheta;
+        active_i[i] = active;
+        dtheta_active = dtheta_active + V::select(active, dtheta, zero);
+        n_active = n_active + V::select(active, one, zero);
+
+        let q_cw = c.k_cw * (s.t_core - t_i).max(zero);
+        let q_cool = c.k_cool * (t_i - c.t_amb);
+        q_cw_sum = q_cw_sum + q_cw;
+        q_cool_sum = q_cool_sum + q_cool;
+        q_inj_sum = q_inj_sum + q_inj;
+        wall_sum = wall_sum + t_i;
+        wall_min = wall_min.min(t_i);
+        t_wall[i] = t_i + c.dt_over_c_wall * (q_cw - q_cool - q_inj);
+    }
+
+    // Steps 2–3 and the slope weights of step 6. Arcs no wider than the chamber spacing never
+    // overlap, so a lane has at most one chamber in its arc and one pulse serves it: its
+    // dtheta_active is that chamber's dtheta exactly (the other terms are zeros), so the torque
+    // has the same bits as a pulse per chamber. Overlapping arcs take the pulse per chamber.
+    let one_pulse = V::all(n_active.le(one));
+    let pulse_one = pulse(dtheta_active * c.inv_theta_pw);
+    let mut tau_th = zero;
+    let mut drop_sum = zero;
+    for i in 0..n {
+        let f = if one_pulse {
+            pulse_one
+        } else {
+            pulse(dtheta_i[i] * c.inv_theta_pw)
+        };
+        let tau = V::select(active_i[i], p_peak_i[i] * f * c.a_vane_r_rotor, zero);
         tau_th_i[i] = tau;
         tau_th = tau_th + tau;
         let drop = if first {
@@ -259,15 +296,6 @@ pub fn step<V: Lanes>(
         drop_i[i] = drop;
         drop_sum = drop_sum + drop;
         tau_th_prev[i] = tau;
-
-        let q_cw = c.k_cw * (s.t_core - t_i).max(zero);
-        let q_cool = c.k_cool * (t_i - c.t_amb);
-        q_cw_sum = q_cw_sum + q_cw;
-        q_cool_sum = q_cool_sum + q_cool;
-        q_inj_sum = q_inj_sum + q_inj;
-        wall_sum = wall_sum + t_i;
-        wall_min = wall_min.min(t_i);
-        t_wall[i] = t_i + c.dt_over_c_wall * (q_cw - q_cool - q_inj);
     }
     let q_input = c.k_input * (c.t_source - s.t_core);
 
@@ -298,7 +326,6 @@ pub fn step<V: Lanes>(
         tau_em / drop_sum,
         V::select(use_proportional, tau_em / tau_th, tau_em * c.inv_n_chambers),
     );
-    let one = V::lit(1.0);
     let mut coil_sum = zero;
     for i in 0..n {
         let basis = V::select(

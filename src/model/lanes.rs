@@ -1,14 +1,21 @@
 //! Several engine instances in one SIMD vector, one per lane.
 //!
-//! The step of the contract is written once, over [`Lanes`]: f32 instances run eight to an
-//! `f32x8`, f64 instances four to an `f64x4` (crate `wide`). Branches of the contract become
-//! lane masks and selects. A single instance (the dense trace) runs in lane 0 of the same
-//! vector type, so a traced run and the same instance in an ensemble give identical records.
+//! The step of the contract is written once, over [`Lanes`]. Branches of the contract become
+//! lane masks and selects. This file holds the trait, the portable vectors of crate `wide`
+//! (`f32x8`, `f64x4`: SSE2 on any x86-64, NEON on aarch64, chosen when fre is compiled) and
+//! [`Pair`], two vectors stepped side by side. The vectors that need a processor feature
+//! (AVX2, AVX-512) live in `cpu::simd`, which picks one at run time.
+//!
+//! Every implementation does the same IEEE operations lane by lane, with no fused
+//! multiply-add (the one transcendental, e^x, is [`super::exp::exp`], built from these
+//! operations): every path gives the same bits, so a traced run (portable vectors, lane 0) and
+//! the same instance in an ensemble on any path give identical records.
 
-use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Sub};
+use std::ops::{Add, BitAnd, BitOr, Div, Mul, Sub};
 
-use wide::{f32x8, f64x4, i32x8, i64x4};
+use wide::{f32x8, f64x4, i32x8, i64x4, u32x8, u64x4};
 
+use super::exp::ExpConstants;
 use super::real::Real;
 
 /// A vector of instances' values of one quantity, with lane masks of the same type.
@@ -22,13 +29,12 @@ pub trait Lanes:
     + Sub<Output = Self>
     + Mul<Output = Self>
     + Div<Output = Self>
-    + Neg<Output = Self>
     + BitAnd<Output = Self>
     + BitOr<Output = Self>
     + 'static
 {
     /// The precision of one lane.
-    type Scalar: Real;
+    type Scalar: Real + ExpConstants;
     /// Per-lane integer counters (step counts), wide enough for any run.
     type Count: Copy + Default + Send + Sync + std::fmt::Debug;
     /// Number of lanes.
@@ -60,8 +66,10 @@ pub trait Lanes:
     fn min(self, rhs: Self) -> Self;
     fn max(self, rhs: Self) -> Self;
     fn abs(self) -> Self;
-    fn exp(self) -> Self;
     fn floor(self) -> Self;
+    /// 2^n for lanes holding whole numbers n in the normal exponent range (−126..=127 in f32,
+    /// −1022..=1023 in f64): the exponent field written directly.
+    fn pow2n(self) -> Self;
 
     /// Adds 1 to the counter of every lane where `mask` holds.
     fn count(counter: &mut Self::Count, mask: Self);
@@ -69,7 +77,7 @@ pub trait Lanes:
 }
 
 macro_rules! impl_lanes {
-    ($vec:ty, $scalar:ty, $count:ty, $width:expr) => {
+    ($vec:ty, $scalar:ty, $count:ty, $bits:ty, $width:expr) => {
         impl Lanes for $vec {
             type Scalar = $scalar;
             type Count = $count;
@@ -146,12 +154,14 @@ macro_rules! impl_lanes {
                 <$vec>::abs(self)
             }
             #[inline(always)]
-            fn exp(self) -> Self {
-                <$vec>::exp(self)
-            }
-            #[inline(always)]
             fn floor(self) -> Self {
                 <$vec>::floor(self)
+            }
+            #[inline(always)]
+            fn pow2n(self) -> Self {
+                let (magic, shift) = <$scalar as ExpConstants>::POW2N;
+                let biased: $bits = bytemuck::cast(self + <$vec>::splat(magic));
+                bytemuck::cast(biased << shift)
             }
             #[inline(always)]
             fn count(counter: &mut $count, mask: Self) {
@@ -165,10 +175,11 @@ macro_rules! impl_lanes {
     };
 }
 
-impl_lanes!(f32x8, f32, i32x8, 8);
-impl_lanes!(f64x4, f64, i64x4, 4);
+impl_lanes!(f32x8, f32, i32x8, u32x8, 8);
+impl_lanes!(f64x4, f64, i64x4, u64x4, 4);
 
-/// The vector type a precision runs in.
+/// The portable vector type a precision runs in (the dense trace's, and the ensemble's where
+/// no wider path is chosen).
 pub trait HasLanes: Real {
     type Vector: Lanes<Scalar = Self>;
 }
@@ -177,4 +188,98 @@ impl HasLanes for f32 {
 }
 impl HasLanes for f64 {
     type Vector = f64x4;
+}
+
+/// Two vectors of instances stepped side by side, the lanes of the first then the second.
+/// One step is a chain of dependent operations (the speed feeds the next step's angle); two
+/// independent chains in flight let the processor overlap them (about 10 % on the 2-core
+/// development machine). Lanes stay independent, so the bits do not change.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Pair<V>(pub V, pub V);
+
+macro_rules! pair_op {
+    ($op:ident, $f:ident) => {
+        impl<V: $op<Output = V>> $op for Pair<V> {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, r: Self) -> Self {
+                Pair(self.0.$f(r.0), self.1.$f(r.1))
+            }
+        }
+    };
+}
+pair_op!(Add, add);
+pair_op!(Sub, sub);
+pair_op!(Mul, mul);
+pair_op!(Div, div);
+pair_op!(BitAnd, bitand);
+pair_op!(BitOr, bitor);
+
+/// A method of [`Lanes`] applied to both halves.
+macro_rules! both {
+    ($($f:ident),*) => {$(
+        #[inline(always)]
+        fn $f(self) -> Self {
+            Pair(self.0.$f(), self.1.$f())
+        }
+    )*};
+    (binary $($f:ident),*) => {$(
+        #[inline(always)]
+        fn $f(self, r: Self) -> Self {
+            Pair(self.0.$f(r.0), self.1.$f(r.1))
+        }
+    )*};
+}
+
+impl<V: Lanes> Lanes for Pair<V> {
+    type Scalar = V::Scalar;
+    type Count = (V::Count, V::Count);
+    const WIDTH: usize = 2 * V::WIDTH;
+
+    #[inline(always)]
+    fn splat(x: Self::Scalar) -> Self {
+        Pair(V::splat(x), V::splat(x))
+    }
+    fn from_lanes(values: &[Self::Scalar]) -> Self {
+        let (a, b) = values.split_at(V::WIDTH);
+        Pair(V::from_lanes(a), V::from_lanes(b))
+    }
+    #[inline(always)]
+    fn lane(self, i: usize) -> Self::Scalar {
+        if i < V::WIDTH {
+            self.0.lane(i)
+        } else {
+            self.1.lane(i - V::WIDTH)
+        }
+    }
+    both!(binary lt, le, gt, ge, min, max);
+    both!(finite, abs, floor, pow2n);
+    #[inline(always)]
+    fn select(m: Self, a: Self, b: Self) -> Self {
+        Pair(V::select(m.0, a.0, b.0), V::select(m.1, a.1, b.1))
+    }
+    #[inline(always)]
+    fn any(m: Self) -> bool {
+        V::any(m.0 | m.1)
+    }
+    #[inline(always)]
+    fn all(m: Self) -> bool {
+        V::all(m.0 & m.1)
+    }
+    fn mask_from(flags: &[bool]) -> Self {
+        let (a, b) = flags.split_at(V::WIDTH);
+        Pair(V::mask_from(a), V::mask_from(b))
+    }
+    #[inline(always)]
+    fn count(c: &mut Self::Count, m: Self) {
+        V::count(&mut c.0, m.0);
+        V::count(&mut c.1, m.1);
+    }
+    fn count_lane(c: Self::Count, i: usize) -> u64 {
+        if i < V::WIDTH {
+            V::count_lane(c.0, i)
+        } else {
+            V::count_lane(c.1, i - V::WIDTH)
+        }
+    }
 }

@@ -34,6 +34,12 @@ pub(crate) mod engine;
 #[cfg(all(feature = "internals", not(test)))]
 #[cfg_attr(test, mutants::skip)]
 #[doc(hidden)]
+pub mod exp;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod exp;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
 pub mod lanes;
 #[cfg(any(not(feature = "internals"), test))]
 pub(crate) mod lanes;

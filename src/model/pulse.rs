@@ -1,5 +1,6 @@
 //! The flash-steam pulse shape, eq. (16): f(φ) = 4φ(1−φ)e^(−2φ) on the arc φ ∈ [0, 1].
 
+use super::exp::exp;
 use super::lanes::Lanes;
 
 /// Phase of the pulse maximum, φ* = 1 − 1/√2 (Proposition 5.3's own proof; the text's 0.22 is
@@ -16,7 +17,7 @@ pub fn pulse_arc_mean() -> f64 {
 /// lanes outside it.
 #[inline(always)]
 pub fn pulse<V: Lanes>(phi: V) -> V {
-    V::lit(4.0) * phi * (V::lit(1.0) - phi) * (V::lit(-2.0) * phi).exp()
+    V::lit(4.0) * phi * (V::lit(1.0) - phi) * exp(V::lit(-2.0) * phi)
 }
 
 /// f(φ) for one f64 value: the closed-form results and tests.

@@ -23,6 +23,9 @@ pub struct Provenance<'a> {
     /// FNV-1a (64 bits, hex) of the grid as JSON: the base parameters and every axis's values.
     /// Two results with the same hash ran the same instances.
     pub grid_hash: String,
+    /// The SIMD path the CPU backend ran on (`avx512`, `avx2`, `sse2`, `neon`): every path
+    /// gives the same bits, so this says only how fast it could have been.
+    pub cpu_simd: &'static str,
     /// When the command started and when it wrote this, UTC (RFC 3339).
     pub started_utc: String,
     pub finished_utc: Option<String>,
@@ -39,6 +42,7 @@ impl<'a> Provenance<'a> {
             overrides: &scenario.overrides,
             params: &scenario.params,
             grid_hash: grid_hash(grid),
+            cpu_simd: crate::cpu::SimdPath::current().name(),
             started_utc: utc(SystemTime::now()),
             finished_utc: None,
         }

@@ -1,0 +1,162 @@
+//! The CPU backend's SIMD paths (`fre::cpu::simd`): every path this processor has gives the
+//! portable path's records bit for bit, over designs that take every branch of the step, and
+//! the dispatch picks the widest path the processor reports.
+//!
+//! Bit for bit is stronger than the f32/f64 tolerance rules of the model tests: every path does
+//! the same IEEE operations lane by lane, with no fused multiply-add, so any difference at all
+//! is a bug in a path.
+
+use fre::cpu::{run_ensemble_on, SimdPath};
+use fre::model::{Params, Precision, Scenario};
+
+/// The baseline with `overrides` (`--set` syntax) over a 2 s horizon.
+fn design(overrides: &[&str]) -> Params {
+    let mut all: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    all.push("t_end=2".into());
+    Scenario::builtin_baseline(&all)
+        .unwrap_or_else(|e| panic!("{overrides:?}: {e}"))
+        .params
+}
+
+/// Designs of several shapes, each with enough gain variants to fill a batch of every path
+/// (32 f32 lanes on AVX-512) and leave a partial one, taking the step's branches: one, six and
+/// 32 chambers; arcs that overlap (the pulse per chamber) and that do not (one pulse per
+/// lane); slope and proportional distribution; a per-coil cap; per-event injection; dark
+/// chambers; a stalled, clamped rotor; and one instance that goes non-finite among healthy ones.
+fn designs() -> Vec<Params> {
+    let variants: [&[&str]; 9] = [
+        &[],
+        &["n_chambers=1"],
+        &["n_chambers=32", "theta_pw_deg=20"],
+        &["theta_pw_deg=100"],
+        &["distribution=proportional", "tau_coil_max=0.4"],
+        &["injection=per_event"],
+        &["t_min=480"],
+        &["tau0=40"],
+        &["kd_filter_tau=0.01", "omega0=40"],
+    ];
+    let mut out = Vec::new();
+    for v in variants {
+        let base = design(v);
+        for i in 0..37 {
+            out.push(Params {
+                kp: 0.2 + 0.045 * i as f64,
+                kd: 0.35 * (i % 5) as f64 / 4.0,
+                ..base.clone()
+            });
+        }
+    }
+    out[40].t_source = 1e306;
+    out
+}
+
+#[test]
+fn every_available_path_gives_the_portable_records_bit_for_bit() {
+    let designs = designs();
+    for precision in [Precision::F32, Precision::F64] {
+        let reference = run_ensemble_on(&designs, precision, SimdPath::Portable);
+        assert!(
+            reference[40].status != fre::model::RunStatus::Ok,
+            "the blow-up instance must fail: {:?}",
+            reference[40]
+        );
+        for path in SimdPath::available() {
+            let got = run_ensemble_on(&designs, precision, path);
+            for (i, (g, r)) in got.iter().zip(&reference).enumerate() {
+                // Debug text compares NaN fields too (a NaN is not == itself).
+                assert_eq!(
+                    format!("{g:?}"),
+                    format!("{r:?}"),
+                    "{} {precision:?}, design {i}",
+                    path.name()
+                );
+            }
+            eprintln!(
+                "{} {precision:?}: {} records identical",
+                path.name(),
+                got.len()
+            );
+        }
+    }
+}
+
+/// The processor's feature flags as the kernel reports them (x86-64 Linux).
+fn cpu_flags() -> Option<Vec<String>> {
+    let info = std::fs::read_to_string("/proc/cpuinfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("flags"))?;
+    Some(
+        line.split(':')
+            .nth(1)?
+            .split_whitespace()
+            .map(String::from)
+            .collect(),
+    )
+}
+
+#[test]
+fn the_dispatch_picks_the_widest_path_the_processor_reports() {
+    let widest = SimdPath::widest();
+    match (cfg!(target_arch = "x86_64"), cpu_flags()) {
+        (true, Some(flags)) => {
+            let has = |f: &str| flags.iter().any(|x| x == f);
+            let expected = if has("avx512f") {
+                SimdPath::Avx512
+            } else if has("avx2") && has("fma") {
+                SimdPath::Avx2
+            } else {
+                SimdPath::Portable
+            };
+            assert_eq!(widest, expected, "cpuinfo flags say {}", expected.name());
+        }
+        _ => assert_eq!(widest, SimdPath::Portable),
+    }
+    assert_eq!(SimdPath::available()[0], widest);
+    assert!(SimdPath::available().contains(&SimdPath::Portable));
+    if std::env::var_os(fre::cpu::simd::SIMD_ENV).is_none() {
+        assert_eq!(SimdPath::current(), widest);
+    }
+}
+
+/// `fre bench` names the path it ran, and FRE_SIMD chooses it.
+#[test]
+fn fre_bench_names_the_path_and_fre_simd_chooses_it() {
+    let out = std::env::temp_dir().join(format!("fre-simd-bench-{}", std::process::id()));
+    for (env, want) in [
+        (None, SimdPath::widest().name()),
+        (Some("sse2"), SimdPath::Portable.name()),
+    ] {
+        if env == Some("sse2") && !cfg!(target_arch = "x86_64") {
+            continue;
+        }
+        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_fre"));
+        cmd.args([
+            "bench", "--sizes", "40", "--cpu", "f64", "--gpu", "no", "--out",
+        ])
+        .arg(&out)
+        .env_remove(fre::cpu::simd::SIMD_ENV);
+        if let Some(v) = env {
+            cmd.env(fre::cpu::simd::SIMD_ENV, v);
+        }
+        let run = cmd.output().unwrap();
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let json: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("bench.json")).unwrap()).unwrap();
+        assert_eq!(json["points"][0]["simd"], want, "{env:?}: {json}");
+        std::fs::remove_dir_all(&out).unwrap();
+    }
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_fre"))
+        .args(["run"])
+        .env(fre::cpu::simd::SIMD_ENV, "avx9")
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        stderr.contains("FRE_SIMD=avx9: not a SIMD path"),
+        "{stderr}"
+    );
+}
