@@ -6,20 +6,25 @@
 //
 // One dispatch advances every instance of a chunk by at most `chunk.step_count` steps, with the
 // state and the sums kept in registers across those steps and in storage between dispatches.
+// The kernel is compiled for one chamber count, N_CHAMBERS, with every per-chamber array that
+// long; storage holds the instances as a structure of arrays (word w of instance i at
+// w·instance_count + i), read and written by the generated load_* and store_* functions, so
+// that neighbouring invocations touch neighbouring words.
 // The CPU sums with Kahan compensation; this kernel with block partials (see SplitSum): the
 // two round differently, both within a few ulps of the exact sums.
 
-// The structs (Params, State, SplitSum, Accum, Chunk), `fold_all`, MAX_CHAMBERS, WINDOWS,
-// WORKGROUP_SIZE and the FLAG_* and STATUS_* constants are not declared here: the host
+// The structs (Params, State, SplitSum, Accum, Chunk), `fold_all`, the load_* and store_*
+// functions, MAX_CHAMBERS, N_CHAMBERS, WINDOWS, WORKGROUP_SIZE and the FLAG_* and STATUS_*
+// constants are not declared here: the host
 // generates them from its own definitions (gpu::layout::wgsl_prelude) and prepends them, so
 // each is written once. A SplitSum is a running sum kept as the total of completed blocks of
 // FOLD_STEPS steps plus the partial sum of the current block. (A compensated sum does not
 // survive here: Mesa's NIR optimiser treats float algebra as inexact and folds (t − s) − y to
 // zero; block partials need no exact rounding to keep f32 sums accurate over 10^5+ steps.)
 
-@group(0) @binding(0) var<storage, read> params: array<Params>;
-@group(0) @binding(1) var<storage, read_write> states: array<State>;
-@group(0) @binding(2) var<storage, read_write> accums: array<Accum>;
+@group(0) @binding(0) var<storage, read> params_words: array<u32>;
+@group(0) @binding(1) var<storage, read_write> state_words: array<u32>;
+@group(0) @binding(2) var<storage, read_write> accum_words: array<u32>;
 @group(0) @binding(3) var<uniform> chunk: Chunk;
 
 // Steps per block of the split sums: small enough that a block's partial sum of same-sign
@@ -44,12 +49,12 @@ fn pulse(phi: f32) -> f32 {
 }
 
 // Per-chamber values that live within one step.
-var<private> tau_th_i: array<f32, MAX_CHAMBERS>;
-var<private> drop_i: array<f32, MAX_CHAMBERS>;
-var<private> tau_em_coil: array<f32, MAX_CHAMBERS>;
+var<private> tau_th_i: array<f32, N_CHAMBERS>;
+var<private> drop_i: array<f32, N_CHAMBERS>;
+var<private> tau_em_coil: array<f32, N_CHAMBERS>;
 
 fn engine_step(p: Params, s: ptr<function, State>, a: ptr<function, Accum>) {
-    let n = p.n_chambers;
+    let n = N_CHAMBERS;
     let first = (*s).step == 0u;
     let in_final_quarter = (*s).step >= p.final_quarter_start;
     let omega = (*s).omega;
@@ -243,20 +248,20 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (index >= chunk.instance_count) {
         return;
     }
-    var s = states[index];
+    var s = load_state(index);
     if (s.status != STATUS_RUNNING) {
         return;
     }
-    let p = params[index];
-    var a = accums[index];
+    let p = load_params(index);
+    var a = load_accum(index);
     let end = min(chunk.first_step + chunk.step_count, p.n_steps);
     while (s.step < end) {
         let k = s.step;
         engine_step(p, &s, &a);
         if (s.step % FOLD_STEPS == 0u || s.step == p.n_steps) {
-            fold_all(&a, p.n_chambers);
+            fold_all(&a, N_CHAMBERS);
         }
-        if (!state_finite(s, p.n_chambers)) {
+        if (!state_finite(s, N_CHAMBERS)) {
             s.status = STATUS_NON_FINITE;
             s.failed_step = k;
             break;
@@ -265,6 +270,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (s.status == STATUS_RUNNING && s.step >= p.n_steps) {
         s.status = STATUS_DONE;
     }
-    states[index] = s;
-    accums[index] = a;
+    store_state(index, s);
+    store_accum(index, a);
 }

@@ -217,6 +217,42 @@ fn gpu_agrees_with_cpu_f32_and_f64() {
     }
 }
 
+/// One kernel per chamber count: a batch mixing 1, 6 and 32 chambers (interleaved, so the
+/// host's grouping must put each record back in place) agrees with the CPU backend under the
+/// rule of `compare`, and each count's pipeline is compiled once and cached.
+#[test]
+fn the_per_n_kernels_agree_with_the_cpu_for_1_6_and_32_chambers() {
+    let Some(gpu) = gpu() else { return };
+    let b = baseline();
+    let one = Params {
+        n_chambers: 1,
+        theta_pw_deg: 300.0,
+        ..b.clone()
+    };
+    let many = Params {
+        n_chambers: 32,
+        theta_pw_deg: 9.0,
+        dt: 2.5e-4,
+        ..b.clone()
+    };
+    let batch = vec![many.clone(), b.clone(), one.clone(), b.clone(), many, one];
+    let (mut w32, mut w64) = (Worst::default(), Worst::default());
+    compare(&batch, &mut w32, &mut w64);
+    let compiled = gpu.compiled_chamber_counts();
+    for n in [1, 6, 32] {
+        assert!(
+            compiled.contains(&n),
+            "no kernel for {n} chambers: {compiled:?}"
+        );
+    }
+    // Running again compiles nothing new.
+    Backend::Gpu.run(&batch);
+    assert_eq!(gpu.compiled_chamber_counts(), compiled);
+    for (name, d) in &w32.0 {
+        println!("per-N: largest relative difference gpu vs cpu-f32 {name:>12}: {d:.2e}");
+    }
+}
+
 #[test]
 fn an_unknown_adapter_is_an_error_that_lists_the_adapters() {
     if gpu().is_none() {

@@ -25,6 +25,8 @@ struct BenchFile<'a> {
     /// The SIMD paths this processor has, widest first.
     cpu_simd_available: Vec<&'static str>,
     gpu_adapter: Option<String>,
+    /// Invocations per workgroup of the GPU kernels (`FRE_GPU_WORKGROUP`, else the default).
+    gpu_workgroup_size: Option<u32>,
     points: &'a [BenchPoint],
 }
 
@@ -87,6 +89,10 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         Backend::Gpu(g) => Some(g.adapter_name()),
         Backend::Cpu(_) => None,
     });
+    let gpu_workgroup_size = backends.iter().find_map(|b| match b {
+        Backend::Gpu(g) => Some(g.workgroup_size()),
+        Backend::Cpu(_) => None,
+    });
     println!(
         "baseline grid, {} s at dt = {} s ({} steps, ~{ops:.0} FLOP per instance-step); CPU: {cpu}, {threads} threads",
         base.t_end,
@@ -128,6 +134,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         cpu_threads: threads,
         cpu_simd_available: SimdPath::available().iter().map(|p| p.name()).collect(),
         gpu_adapter,
+        gpu_workgroup_size,
         points: &points,
     };
     staged.write(

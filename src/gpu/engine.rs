@@ -1,27 +1,60 @@
-//! Host side of `shaders/engine.wgsl`: the pipeline (built once), the buffers of one chunk of
-//! instances (reused chunk after chunk), and the dispatch loop over chunks of steps.
+//! Host side of `shaders/engine.wgsl`: one pipeline per chamber count (built on first use and
+//! cached), the structure-of-arrays buffers of one chunk of instances, and the dispatch loop
+//! over chunks of steps.
 //!
 //! Chunking never changes a result: the state and the sums cross dispatches through storage
 //! buffers bit for bit, and every instance takes the same steps whatever the chunking
 //! (`tests/gpu_backend.rs` forces tiny chunks and compares with one chunk).
 
+use std::collections::BTreeMap;
 use std::mem::size_of;
 use std::num::NonZeroU64;
+use std::sync::Mutex;
 
 use super::context::GpuContext;
 use super::error::GpuError;
-use super::layout::{GpuAccum, GpuChunk, GpuParams, GpuState};
+use super::layout::{from_soa, to_soa, GpuAccum, GpuChunk, GpuParams, GpuState};
 use crate::model::{Params, Precision, SummaryRecord};
 
 /// The kernel's source, beside this file's name in `shaders/`.
 pub const ENGINE_WGSL: &str = include_str!("../../shaders/engine.wgsl");
 
-/// The shader as compiled: the host's constants (`wgsl_prelude`) and then `engine.wgsl`.
-pub fn engine_source() -> String {
-    format!("{}{ENGINE_WGSL}", super::layout::wgsl_prelude())
+/// The shader as compiled for `n_chambers` chambers and `workgroup_size` invocations per
+/// workgroup: the host's constants and accessors (`wgsl_prelude`), then `engine.wgsl`.
+pub fn engine_source(n_chambers: u32, workgroup_size: u32) -> String {
+    format!(
+        "{}{ENGINE_WGSL}",
+        super::layout::wgsl_prelude(n_chambers, workgroup_size)
+    )
 }
-/// Invocations per workgroup: the shader's `@workgroup_size`, which the prelude gives it.
+
+/// Invocations per workgroup where the adapter allows it: 64 is a multiple of every vendor's
+/// SIMD width (32 on NVIDIA, 32 or 64 on AMD, 8–32 on Intel), small enough that a few
+/// thousand instances still fill a data-centre GPU's ~100 multiprocessors, and the size
+/// DiffEqGPU's ensemble kernels launch with. `FRE_GPU_WORKGROUP` overrides it
+/// (`scripts/gpu-bench.sh` times each size).
 pub const WORKGROUP_SIZE: u32 = 64;
+
+/// The environment variable that sets the workgroup size (a power of two the adapter allows).
+pub const WORKGROUP_ENV: &str = "FRE_GPU_WORKGROUP";
+
+/// The workgroup size for this adapter: `FRE_GPU_WORKGROUP` when set (refused unless a power of
+/// two within the adapter's limits), else [`WORKGROUP_SIZE`] capped by the limits.
+pub fn workgroup_size(limits: &wgpu::Limits) -> Result<u32, GpuError> {
+    let most = limits
+        .max_compute_workgroup_size_x
+        .min(limits.max_compute_invocations_per_workgroup);
+    match std::env::var(WORKGROUP_ENV) {
+        Ok(v) if !v.is_empty() => match v.parse::<u32>() {
+            Ok(w) if w.is_power_of_two() && w <= most => Ok(w),
+            _ => Err(GpuError::Validation {
+                context: format!("{WORKGROUP_ENV}={v}"),
+                message: format!("give a power of two from 1 to {most} (this adapter's limit)"),
+            }),
+        },
+        _ => Ok(WORKGROUP_SIZE.min(most)),
+    }
+}
 /// Upper bound on the instance-steps of one dispatch. At ~10^10 instance-steps/s (a data-centre
 /// GPU) a dispatch lasts ~10 ms; on a software rasteriser ~1 s; either way far from the 2 s
 /// watchdog a desktop display driver puts on a single submission.
@@ -51,10 +84,13 @@ pub struct Chunking {
     pub steps: Option<u32>,
 }
 
-/// The compute pipeline of the engine kernel.
+/// The engine kernel: one compute pipeline per chamber count, compiled on first use.
 pub struct EngineKernel {
-    pipeline: wgpu::ComputePipeline,
+    pipelines: Mutex<BTreeMap<u32, wgpu::ComputePipeline>>,
     layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
+    /// Invocations per workgroup, the same for every pipeline ([`workgroup_size`]).
+    pub workgroup_size: u32,
 }
 
 fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
@@ -71,13 +107,11 @@ fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
 }
 
 impl EngineKernel {
+    /// The bind group layout and the workgroup size; the default kernel (the paper's six
+    /// chambers) is compiled at once, so that a broken shader fails here.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
         let device = &ctx.device;
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("engine.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(engine_source().into()),
-        });
+        let workgroup_size = workgroup_size(&ctx.limits)?;
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("engine bind group layout"),
             entries: &[
@@ -101,9 +135,35 @@ impl EngineKernel {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
+        let kernel = EngineKernel {
+            pipelines: Mutex::new(BTreeMap::new()),
+            layout,
+            pipeline_layout,
+            workgroup_size,
+        };
+        kernel.pipeline(ctx, 6)?;
+        Ok(kernel)
+    }
+
+    /// The pipeline of the kernel for `n_chambers` chambers, compiled on first use.
+    fn pipeline(
+        &self,
+        ctx: &GpuContext,
+        n_chambers: u32,
+    ) -> Result<wgpu::ComputePipeline, GpuError> {
+        let mut cache = self.pipelines.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(p) = cache.get(&n_chambers) {
+            return Ok(p.clone());
+        }
+        let device = &ctx.device;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("engine.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(engine_source(n_chambers, self.workgroup_size).into()),
+        });
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("engine pipeline"),
-            layout: Some(&pipeline_layout),
+            layout: Some(&self.pipeline_layout),
             module: &module,
             entry_point: Some("main"),
             compilation_options: Default::default(),
@@ -111,11 +171,18 @@ impl EngineKernel {
         });
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(GpuError::Validation {
-                context: "the engine kernel".into(),
+                context: format!("the engine kernel for {n_chambers} chambers"),
                 message: e.to_string(),
             });
         }
-        Ok(EngineKernel { pipeline, layout })
+        cache.insert(n_chambers, pipeline.clone());
+        Ok(pipeline)
+    }
+
+    /// The chamber counts whose kernels are compiled so far.
+    pub fn compiled(&self) -> Vec<u32> {
+        let cache = self.pipelines.lock().unwrap_or_else(|e| e.into_inner());
+        cache.keys().copied().collect()
     }
 
     /// Runs `params` (any shapes, any count) to their horizons; records in input order.
@@ -125,17 +192,35 @@ impl EngineKernel {
         params: &[Params],
         chunking: Chunking,
     ) -> Result<Vec<SummaryRecord>, GpuError> {
-        let per_chunk = instances_per_chunk(ctx, chunking)?;
-        let mut records = Vec::with_capacity(params.len());
-        for (index, chunk) in params.chunks(per_chunk.max(1)).enumerate() {
-            records.extend(self.run_chunk(ctx, chunk, chunking, index)?);
+        let per_chunk = instances_per_chunk(ctx, chunking, self.workgroup_size)?;
+        // Each chamber count runs on its own kernel: group the instances by it, in order.
+        let mut groups: BTreeMap<u32, Vec<usize>> = BTreeMap::new();
+        for (i, p) in params.iter().enumerate() {
+            groups.entry(p.n_chambers).or_default().push(i);
         }
-        Ok(records)
+        let mut records: Vec<Option<SummaryRecord>> = vec![None; params.len()];
+        let mut index = 0;
+        for (n_chambers, members) in groups {
+            let pipeline = self.pipeline(ctx, n_chambers)?;
+            for chunk in members.chunks(per_chunk.max(1)) {
+                let group: Vec<Params> = chunk.iter().map(|&i| params[i].clone()).collect();
+                let done = self.run_chunk(ctx, &pipeline, &group, chunking, index)?;
+                for (&i, r) in chunk.iter().zip(done) {
+                    records[i] = Some(r);
+                }
+                index += 1;
+            }
+        }
+        Ok(records
+            .into_iter()
+            .map(|r| r.expect("every instance belongs to one group"))
+            .collect())
     }
 
     fn run_chunk(
         &self,
         ctx: &GpuContext,
+        pipeline: &wgpu::ComputePipeline,
         params: &[Params],
         chunking: Chunking,
         chunk_index: usize,
@@ -163,11 +248,21 @@ impl EngineKernel {
         let params_buf = storage_buffer(
             ctx,
             "engine params",
-            bytemuck::cast_slice(&gpu_params),
+            bytemuck::cast_slice(&to_soa(&gpu_params)),
             false,
         );
-        let state_buf = storage_buffer(ctx, "engine states", bytemuck::cast_slice(&states), true);
-        let accum_buf = storage_buffer(ctx, "engine accums", bytemuck::cast_slice(&accums), true);
+        let state_buf = storage_buffer(
+            ctx,
+            "engine states",
+            bytemuck::cast_slice(&to_soa(&states)),
+            true,
+        );
+        let accum_buf = storage_buffer(
+            ctx,
+            "engine accums",
+            bytemuck::cast_slice(&to_soa(&accums)),
+            true,
+        );
         let align = ctx
             .limits
             .min_uniform_buffer_offset_alignment
@@ -222,7 +317,7 @@ impl EngineKernel {
 
         // One compute pass per submission keeps every submission short (see
         // INSTANCE_STEPS_PER_DISPATCH); the dispatches of a chunk follow one another.
-        let workgroups = (params.len() as u32).div_ceil(WORKGROUP_SIZE);
+        let workgroups = (params.len() as u32).div_ceil(self.workgroup_size);
         for d in 0..dispatches {
             let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("engine steps"),
@@ -232,7 +327,7 @@ impl EngineKernel {
                     label: Some("engine pass"),
                     timestamp_writes: None,
                 });
-                pass.set_pipeline(&self.pipeline);
+                pass.set_pipeline(pipeline);
                 pass.set_bind_group(0, Some(&bind_group), &[(d as u64 * align) as u32]);
                 pass.dispatch_workgroups(workgroups, 1, 1);
             }
@@ -262,8 +357,10 @@ impl EngineKernel {
             });
         }
 
-        let states: Vec<GpuState> = read_back(ctx, &state_read, &context)?;
-        let accums: Vec<GpuAccum> = read_back(ctx, &accum_read, &context)?;
+        let states: Vec<GpuState> =
+            from_soa(&read_back::<u32>(ctx, &state_read, &context)?, params.len());
+        let accums: Vec<GpuAccum> =
+            from_soa(&read_back::<u32>(ctx, &accum_read, &context)?, params.len());
         Ok(params
             .iter()
             .zip(states.iter().zip(&accums))
@@ -275,7 +372,11 @@ impl EngineKernel {
 }
 
 /// The most instances one chunk may hold on this adapter.
-fn instances_per_chunk(ctx: &GpuContext, chunking: Chunking) -> Result<usize, GpuError> {
+fn instances_per_chunk(
+    ctx: &GpuContext,
+    chunking: Chunking,
+    workgroup_size: u32,
+) -> Result<usize, GpuError> {
     let largest = size_of::<GpuAccum>()
         .max(size_of::<GpuState>())
         .max(size_of::<GpuParams>()) as u64;
@@ -292,7 +393,7 @@ fn instances_per_chunk(ctx: &GpuContext, chunking: Chunking) -> Result<usize, Gp
     }
     let by_buffer = (limit / largest) as usize;
     let by_dispatch =
-        ctx.limits.max_compute_workgroups_per_dimension as usize * WORKGROUP_SIZE as usize;
+        ctx.limits.max_compute_workgroups_per_dimension as usize * workgroup_size as usize;
     let fit = by_buffer.min(by_dispatch).min(MAX_INSTANCES_PER_CHUNK);
     Ok(chunking.instances.map_or(fit, |n| n.clamp(1, fit)))
 }

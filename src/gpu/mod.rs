@@ -7,7 +7,7 @@ pub mod error;
 pub mod layout;
 
 pub use context::{list_adapters_typed, GpuContext, ADAPTER_ENV};
-pub use engine::{Chunking, EngineKernel, WORKGROUP_SIZE};
+pub use engine::{Chunking, EngineKernel, WORKGROUP_ENV, WORKGROUP_SIZE};
 pub use error::GpuError;
 
 use crate::model::{Params, SummaryRecord};
@@ -29,6 +29,16 @@ impl GpuBackend {
 
     pub fn adapter_name(&self) -> String {
         self.ctx.adapter_name()
+    }
+
+    /// Invocations per workgroup of this backend's kernels.
+    pub fn workgroup_size(&self) -> u32 {
+        self.kernel.workgroup_size
+    }
+
+    /// The chamber counts whose kernels are compiled so far (one pipeline each, cached).
+    pub fn compiled_chamber_counts(&self) -> Vec<u32> {
+        self.kernel.compiled()
     }
 
     /// Runs every parameter set to its horizon; records in input order.
