@@ -148,3 +148,49 @@ pub fn time_backend(
         peak_rss_mib: peak_rss_mib(),
     })
 }
+
+/// One sweep timed end to end: the whole `fre sweep` pipeline (records streamed to disk, the
+/// Pareto front, the regime maps and the bisected boundaries) on a grid of `instances`.
+#[derive(Clone, Debug, Serialize)]
+pub struct ScalingPoint {
+    pub instances: usize,
+    pub steps: u32,
+    pub seconds: f64,
+    pub instance_steps_per_second: f64,
+    /// The process's peak resident memory during this sweep alone, MiB (Linux: the peak is
+    /// reset before it starts; 0 elsewhere).
+    pub peak_rss_mib: f64,
+}
+
+/// Resets the process's peak resident set to its current size (Linux ≥ 4.0), so that the next
+/// [`peak_rss_mib`] measures what follows. Whether it could.
+pub fn reset_peak_rss() -> bool {
+    std::fs::write("/proc/self/clear_refs", "5").is_ok()
+}
+
+/// The scenario text of a sweep of `n` instances on the baseline: kp over 100 values, kd over
+/// n/100 (n a multiple of 100, at least 200), both spanning the paper's gain grid.
+pub fn scaling_scenario(n: usize, overrides: &[String]) -> Result<String, String> {
+    if n < 200 || n % 100 != 0 {
+        return Err(format!("{n}: give a multiple of 100, at least 200"));
+    }
+    let set: serde_json::Map<String, serde_json::Value> = overrides
+        .iter()
+        .map(|o| {
+            let (k, v) = o.split_once('=').unwrap_or((o, ""));
+            let value = serde_json::from_str(v).unwrap_or(serde_json::Value::String(v.into()));
+            (k.to_string(), value)
+        })
+        .collect();
+    let scenario = serde_json::json!({
+        "name": format!("scaling_{n}"),
+        "description": "fre bench --scaling: a gain sweep on the baseline",
+        "extends": "baseline.json",
+        "base": set,
+        "sweep": { "axes": [
+            { "param": "kp", "linear": { "from": 0.2, "to": 1.8, "count": 100 } },
+            { "param": "kd", "linear": { "from": 0.0, "to": 0.35, "count": n / 100 } }
+        ]}
+    });
+    Ok(serde_json::to_string_pretty(&scenario).expect("JSON"))
+}

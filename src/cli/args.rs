@@ -221,6 +221,15 @@ pub struct BenchArgs {
     /// Timed runs per point (the best is kept).
     #[arg(long, default_value_t = 1)]
     pub repeat: usize,
+    /// Also time whole sweeps (`fre sweep`'s pipeline: records streamed to disk, fronts, maps,
+    /// boundaries) of these instance counts, multiples of 100, for wall time and peak memory,
+    /// e.g. 10000,100000,1000000.
+    #[arg(long, value_delimiter = ',')]
+    pub scaling: Vec<usize>,
+    /// Override a parameter of the baseline the grid is built on, e.g. --set n_chambers=32
+    /// --set theta_pw_deg=9 (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
     /// Also write the grid of the largest size to this file (JSON: the base parameters and
     /// each instance's kp and kd), for the peers of `benches/peers/`.
     #[arg(long)]

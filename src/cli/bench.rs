@@ -6,10 +6,14 @@ use serde::Serialize;
 
 use super::args::{BenchArgs, GpuBench};
 use crate::backend::Backend;
-use crate::bench::{ops_per_instance_step, time_backend, BenchPoint, GridFile, Timed};
+use crate::bench::{
+    ops_per_instance_step, peak_rss_mib, reset_peak_rss, scaling_scenario, time_backend,
+    BenchPoint, GridFile, ScalingPoint, Timed,
+};
 use crate::cpu::SimdPath;
 use crate::explore::limits::memory_limit;
 use crate::gpu::GpuBackend;
+use crate::model::scenario::BUILTIN_BASELINE;
 use crate::model::Scenario;
 use crate::report::bench_plot::draw_bench;
 use crate::report::output_dir::{check_writable, StagedDir};
@@ -17,6 +21,9 @@ use crate::report::output_dir::{check_writable, StagedDir};
 #[derive(Serialize)]
 struct BenchFile<'a> {
     scenario: &'a str,
+    /// The `--set` overrides of the baseline.
+    overrides: &'a [String],
+    n_chambers: u32,
     horizon_s: f64,
     dt_s: f64,
     ops_per_instance_step: f64,
@@ -28,6 +35,8 @@ struct BenchFile<'a> {
     /// Invocations per workgroup of the GPU kernels (`FRE_GPU_WORKGROUP`, else the default).
     gpu_workgroup_size: Option<u32>,
     points: &'a [BenchPoint],
+    /// Whole sweeps (`--scaling`), CPU backend in f64 (a sweep's default).
+    scaling: &'a [ScalingPoint],
 }
 
 /// The processor's name, for the record of where a benchmark ran.
@@ -46,7 +55,7 @@ fn cpu_model() -> String {
 pub fn bench(args: &BenchArgs) -> Result<()> {
     check_writable(&args.out)?;
     check_sizes(args)?;
-    let scenario = Scenario::builtin_baseline(&[])?;
+    let scenario = Scenario::builtin_baseline(&args.set)?;
     let base = &scenario.params;
     let threads = rayon::current_num_threads();
     let cpu = cpu_model();
@@ -94,7 +103,8 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         Backend::Cpu(_) => None,
     });
     println!(
-        "baseline grid, {} s at dt = {} s ({} steps, ~{ops:.0} FLOP per instance-step); CPU: {cpu}, {threads} threads",
+        "baseline grid{}, {} s at dt = {} s ({} steps, ~{ops:.0} FLOP per instance-step); CPU: {cpu}, {threads} threads",
+        if args.set.is_empty() { String::new() } else { format!(" with {}", args.set.join(", ")) },
         base.t_end,
         base.dt,
         base.n_steps()
@@ -124,9 +134,12 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
             points.push(p);
         }
     }
+    let scaling = time_sweeps(args, base.n_steps())?;
     let staged = StagedDir::new(&args.out)?;
     let file = BenchFile {
         scenario: &scenario.name,
+        overrides: &args.set,
+        n_chambers: base.n_chambers,
         horizon_s: base.t_end,
         dt_s: base.dt,
         ops_per_instance_step: ops,
@@ -136,6 +149,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         gpu_adapter,
         gpu_workgroup_size,
         points: &points,
+        scaling: &scaling,
     };
     staged.write(
         "bench.json",
@@ -152,6 +166,63 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     let dir = staged.commit()?;
     println!("wrote {}", dir.display());
     Ok(())
+}
+
+/// Runs `fre sweep` in this process on a gain grid of each `--scaling` size, in a folder of its
+/// own under the temporary directory (removed afterwards: fre wrote everything in it), and
+/// times it end to end.
+fn time_sweeps(args: &BenchArgs, steps: u32) -> Result<Vec<ScalingPoint>> {
+    if args.scaling.is_empty() {
+        return Ok(Vec::new());
+    }
+    let texts = args
+        .scaling
+        .iter()
+        .map(|&n| scaling_scenario(n, &args.set).map_err(|e| anyhow::anyhow!("--scaling {e}")))
+        .collect::<Result<Vec<_>>>()?;
+    let dir = std::env::temp_dir().join(format!("fre-bench-scaling-{}", std::process::id()));
+    std::fs::create_dir(&dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+    let result = (|| -> Result<Vec<ScalingPoint>> {
+        std::fs::write(dir.join("baseline.json"), BUILTIN_BASELINE)?;
+        println!(
+            "\n{:>10} {:>9} {:>18} {:>10}   whole sweeps (fre sweep, cpu-f64)",
+            "instances", "seconds", "instance-steps/s", "peak MiB"
+        );
+        let mut points = Vec::new();
+        for (&n, text) in args.scaling.iter().zip(&texts) {
+            let scenario = dir.join(format!("scaling_{n}.json"));
+            std::fs::write(&scenario, text)?;
+            let out = dir.join(format!("out_{n}"));
+            reset_peak_rss();
+            let t0 = std::time::Instant::now();
+            super::run_args([
+                "fre".as_ref(),
+                "sweep".as_ref(),
+                scenario.as_os_str(),
+                "--backend".as_ref(),
+                "cpu".as_ref(),
+                "--quiet".as_ref(),
+                "--out".as_ref(),
+                out.as_os_str(),
+            ])?;
+            let seconds = t0.elapsed().as_secs_f64();
+            let p = ScalingPoint {
+                instances: n,
+                steps,
+                seconds,
+                instance_steps_per_second: n as f64 * steps as f64 / seconds,
+                peak_rss_mib: peak_rss_mib(),
+            };
+            println!(
+                "{:>10} {:>9.3} {:>18.4e} {:>10.0}",
+                p.instances, p.seconds, p.instance_steps_per_second, p.peak_rss_mib
+            );
+            points.push(p);
+        }
+        Ok(points)
+    })();
+    std::fs::remove_dir_all(&dir)?;
+    result
 }
 
 /// The paths `--simd` names: `auto`, `all`, or path names, each available here.
