@@ -5,8 +5,8 @@
 //! virtual) and f64 was not asked for; otherwise the CPU. Without `--precision`, the CPU runs
 //! f64 (the reference) and the GPU f32 (its only precision). A software adapter (Mesa's llvmpipe) is never
 //! chosen automatically: on the 2-core development machine it integrates the baseline at about
-//! 3e6 instance-steps/s against the CPU backend's 5e7 (see README, Throughput), so it is worth
-//! running only to test the kernel (`--backend gpu`).
+//! 5e7 instance-steps/s against the CPU backend's 1.4e8 in f32 (see README, Throughput), so it
+//! is worth running only to test the kernel (`--backend gpu`).
 
 use crate::cpu::run_ensemble;
 use crate::gpu::{context::list_adapters_typed, GpuBackend, GpuError};

@@ -352,6 +352,46 @@ fn a_bench_size_beyond_memory_or_of_zero_is_refused_before_any_work() {
     }
 }
 
+/// The bench's new flags and variables: a bad SIMD path, a scaling size the grid cannot have,
+/// a bad workgroup size, and a --write-grid file that exists (the user's, never overwritten).
+#[test]
+fn bad_bench_flags_are_refused_with_the_flag_named() {
+    let work = scratch("bench-flags");
+    let kept = work.join("mine.json");
+    std::fs::write(&kept, "not fre's").unwrap();
+    let kept_arg = kept.to_str().unwrap();
+    for (args, env, needle) in [
+        (
+            vec!["--simd", "avx9"],
+            vec![],
+            "--simd=avx9: not a SIMD path",
+        ),
+        (
+            vec!["--scaling", "150"],
+            vec![],
+            "--scaling 150: give a multiple of 100",
+        ),
+        (vec!["--write-grid", kept_arg], vec![], "--write-grid"),
+        (vec!["--set", "n_chambers=0"], vec![], "n_chambers"),
+        (
+            vec!["--gpu", "yes"],
+            vec![("FRE_GPU_WORKGROUP", "48")],
+            "48",
+        ),
+    ] {
+        let mut all = vec!["bench", "--sizes", "16", "--cpu", "f64"];
+        if !args.contains(&"--gpu") {
+            all.extend(["--gpu", "no"]);
+        }
+        all.extend(args.iter().copied());
+        let o = fre_out(&work, &all, &env);
+        if env.is_empty() || !o.stderr.contains("no GPU adapter") {
+            assert_rejected(&o, &[needle]);
+        }
+    }
+    assert_eq!(std::fs::read_to_string(&kept).unwrap(), "not fre's");
+}
+
 /// `--adapter-index` past the adapters present is an error that lists them (or says there is
 /// no adapter); it never panics.
 #[test]

@@ -211,8 +211,8 @@ pub struct BenchArgs {
     /// Also time the GPU kernel: `auto` when an adapter is present, `yes`, or `no`.
     #[arg(long, value_enum, default_value = "auto")]
     pub gpu: GpuBench,
-    /// Instance counts for the GPU (default: --sizes). A software adapter is ~20× slower than
-    /// the CPU backend, so timing it at 10^6 instances takes an hour.
+    /// Instance counts for the GPU (default: --sizes). A software adapter is ~3× slower than
+    /// the CPU backend at six chambers and ~20× at 32.
     #[arg(long, value_delimiter = ',')]
     pub gpu_sizes: Option<Vec<usize>>,
     /// GPU adapter to use (part of its name; default: $FRE_ADAPTER, else the most capable).

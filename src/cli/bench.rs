@@ -61,6 +61,12 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     let cpu = cpu_model();
     let ops = ops_per_instance_step(base);
     let paths = simd_paths(&args.simd)?;
+    // The sweeps' scenarios, checked before anything is timed.
+    let scaling_texts = args
+        .scaling
+        .iter()
+        .map(|&n| scaling_scenario(n, &args.set).map_err(|e| anyhow::anyhow!("--scaling {e}")))
+        .collect::<Result<Vec<_>>>()?;
     if let Some(path) = &args.write_grid {
         let n = args.sizes.iter().copied().max().unwrap_or(0);
         let text = serde_json::to_string(&GridFile::of(base, n))?;
@@ -134,7 +140,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
             points.push(p);
         }
     }
-    let scaling = time_sweeps(args, base.n_steps())?;
+    let scaling = time_sweeps(&args.scaling, &scaling_texts, base.n_steps())?;
     let staged = StagedDir::new(&args.out)?;
     let file = BenchFile {
         scenario: &scenario.name,
@@ -168,18 +174,13 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     Ok(())
 }
 
-/// Runs `fre sweep` in this process on a gain grid of each `--scaling` size, in a folder of its
-/// own under the temporary directory (removed afterwards: fre wrote everything in it), and
-/// times it end to end.
-fn time_sweeps(args: &BenchArgs, steps: u32) -> Result<Vec<ScalingPoint>> {
-    if args.scaling.is_empty() {
+/// Runs `fre sweep` in this process on each of `texts`, the gain grids of the `--scaling`
+/// `sizes`, in a folder of its own under the temporary directory (removed afterwards: fre
+/// wrote everything in it), and times each end to end.
+fn time_sweeps(sizes: &[usize], texts: &[String], steps: u32) -> Result<Vec<ScalingPoint>> {
+    if sizes.is_empty() {
         return Ok(Vec::new());
     }
-    let texts = args
-        .scaling
-        .iter()
-        .map(|&n| scaling_scenario(n, &args.set).map_err(|e| anyhow::anyhow!("--scaling {e}")))
-        .collect::<Result<Vec<_>>>()?;
     let dir = std::env::temp_dir().join(format!("fre-bench-scaling-{}", std::process::id()));
     std::fs::create_dir(&dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
     let result = (|| -> Result<Vec<ScalingPoint>> {
@@ -189,7 +190,7 @@ fn time_sweeps(args: &BenchArgs, steps: u32) -> Result<Vec<ScalingPoint>> {
             "instances", "seconds", "instance-steps/s", "peak MiB"
         );
         let mut points = Vec::new();
-        for (&n, text) in args.scaling.iter().zip(&texts) {
+        for (&n, text) in sizes.iter().zip(texts) {
             let scenario = dir.join(format!("scaling_{n}.json"));
             std::fs::write(&scenario, text)?;
             let out = dir.join(format!("out_{n}"));
