@@ -171,7 +171,7 @@ pub fn reset_peak_rss() -> bool {
 /// The scenario text of a sweep of `n` instances on the baseline: kp over 100 values, kd over
 /// n/100 (n a multiple of 100, at least 200), both spanning the paper's gain grid.
 pub fn scaling_scenario(n: usize, overrides: &[String]) -> Result<String, String> {
-    if n < 200 || n % 100 != 0 {
+    if n < 200 || !n.is_multiple_of(100) {
         return Err(format!("{n}: give a multiple of 100, at least 200"));
     }
     let set: serde_json::Map<String, serde_json::Value> = overrides
