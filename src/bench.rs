@@ -81,7 +81,13 @@ impl<'a> GridFile<'a> {
 
 /// The process's peak resident set (VmHWM), MiB.
 pub fn peak_rss_mib() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
+    peak_rss_mib_of("/proc/self/status").unwrap_or(0.0)
+}
+
+/// The peak resident set (VmHWM, MiB) in a Linux `/proc/<pid>/status` file; `None` where the
+/// file cannot be read (the process has exited, or this is not Linux).
+pub fn peak_rss_mib_of(status: &str) -> Option<f64> {
+    std::fs::read_to_string(status)
         .ok()
         .and_then(|s| {
             s.lines()
@@ -89,7 +95,7 @@ pub fn peak_rss_mib() -> f64 {
                 .and_then(|l| l.split_whitespace().nth(1))
                 .and_then(|kb| kb.parse::<f64>().ok())
         })
-        .map_or(0.0, |kb| kb / 1024.0)
+        .map(|kb| kb / 1024.0)
 }
 
 /// What a benchmark times: a backend, the CPU one on a chosen SIMD path.
@@ -157,15 +163,9 @@ pub struct ScalingPoint {
     pub steps: u32,
     pub seconds: f64,
     pub instance_steps_per_second: f64,
-    /// The process's peak resident memory during this sweep alone, MiB (Linux: the peak is
-    /// reset before it starts; 0 elsewhere).
+    /// Peak resident memory of the sweep's process, MiB (Linux, sampled every 20 ms; 0
+    /// elsewhere).
     pub peak_rss_mib: f64,
-}
-
-/// Resets the process's peak resident set to its current size (Linux ≥ 4.0), so that the next
-/// [`peak_rss_mib`] measures what follows. Whether it could.
-pub fn reset_peak_rss() -> bool {
-    std::fs::write("/proc/self/clear_refs", "5").is_ok()
 }
 
 /// The scenario text of a sweep of `n` instances on the baseline: kp over 100 values, kd over

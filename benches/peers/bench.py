@@ -1,12 +1,13 @@
 """fre against its peers, on the same grid, in the same run:
 
     python3 benches/peers/bench.py [--fre target/release/fre] [--sizes 10000,100000]
-                                   [--numpy-max 10000] [--out results/bench/peers.json]
+                                   [--numpy-max 10000] [--out results/peers/peers.json]
 
 Runs `fre bench` on the baseline grid (cpu-f32 and cpu-f64 on the SIMD path this process picks),
 which also writes the grid (`--write-grid`), then the Numba and NumPy peers on the same
 instances, and prints one table of instance-steps per second with each rate's ratio to Numba's,
-and the load average before and after. NumPy is timed only up to --numpy-max instances (it
+and the load average before and after; writes the figures as JSON (--out) and the table as
+Markdown beside it (.md). NumPy is timed only up to --numpy-max instances (it
 takes minutes beyond)."""
 
 import argparse
@@ -30,7 +31,7 @@ def main():
     ap.add_argument("--sizes", default="10000,100000")
     ap.add_argument("--numpy-max", type=int, default=10000)
     ap.add_argument("--repeat", type=int, default=2)
-    ap.add_argument("--out", default="results/bench/peers.json")
+    ap.add_argument("--out", default="results/peers/peers.json")
     a = ap.parse_args()
     sizes = [int(s) for s in a.sizes.split(",")]
     load_before = os.getloadavg()
@@ -60,18 +61,23 @@ def main():
                 print(f"{name}: {n} instances in {best:.3f} s", flush=True)
     load_after = os.getloadavg()
     numba = {r["instances"]: r["rate"] for r in rows if r["implementation"] == "numba f64"}
-    print(f"\nbaseline grid, {fre['points'][0]['steps']} steps; CPU: {fre['cpu_model']}, "
-          f"{fre['cpu_threads']} threads; load average {load_before[0]:.2f} before, "
-          f"{load_after[0]:.2f} after\n")
-    print("| implementation | " + " | ".join(f"{n} instances" for n in sizes) + " |")
-    print("|---|" + "---|" * len(sizes))
+    lines = [
+        f"baseline grid, {fre['points'][0]['steps']} steps; CPU: {fre['cpu_model']}, "
+        f"{fre['cpu_threads']} threads; load average {load_before[0]:.2f} before, "
+        f"{load_after[0]:.2f} after; instance-steps/s",
+        "",
+        "| implementation | " + " | ".join(f"{n:,} instances" for n in sizes) + " |",
+        "|---|" + "---|" * len(sizes),
+    ]
     for impl in dict.fromkeys(r["implementation"] for r in rows):
         cells = []
         for n in sizes:
             r = next((r for r in rows if r["implementation"] == impl and r["instances"] == n), None)
             cells.append("–" if r is None else f'{r["rate"]:.3g} ({r["rate"] / numba[n]:.2f}× Numba)')
-        print(f"| {impl} | " + " | ".join(cells) + " |")
+        lines.append(f"| {impl} | " + " | ".join(cells) + " |")
+    print("\n" + "\n".join(lines))
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(a.out).with_suffix(".md").write_text("\n".join(lines) + "\n")
     Path(a.out).write_text(json.dumps({
         "cpu_model": fre["cpu_model"], "cpu_threads": fre["cpu_threads"],
         "steps": fre["points"][0]["steps"], "load_average_before": load_before[0],

@@ -7,7 +7,7 @@ use serde::Serialize;
 use super::args::{BenchArgs, GpuBench};
 use crate::backend::Backend;
 use crate::bench::{
-    ops_per_instance_step, peak_rss_mib, reset_peak_rss, scaling_scenario, time_backend,
+    ops_per_instance_step, peak_rss_mib_of, scaling_scenario, time_backend,
     BenchPoint, GridFile, ScalingPoint, Timed,
 };
 use crate::cpu::SimdPath;
@@ -174,9 +174,10 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     Ok(())
 }
 
-/// Runs `fre sweep` in this process on each of `texts`, the gain grids of the `--scaling`
-/// `sizes`, in a folder of its own under the temporary directory (removed afterwards: fre
-/// wrote everything in it), and times each end to end.
+/// Runs `fre sweep` on each of `texts`, the gain grids of the `--scaling` `sizes`, each in a
+/// child process of this binary (so that its peak memory is its own), in a folder of its own
+/// under the temporary directory (removed afterwards: fre wrote everything in it), and times
+/// each end to end.
 fn time_sweeps(sizes: &[usize], texts: &[String], steps: u32) -> Result<Vec<ScalingPoint>> {
     if sizes.is_empty() {
         return Ok(Vec::new());
@@ -193,26 +194,13 @@ fn time_sweeps(sizes: &[usize], texts: &[String], steps: u32) -> Result<Vec<Scal
         for (&n, text) in sizes.iter().zip(texts) {
             let scenario = dir.join(format!("scaling_{n}.json"));
             std::fs::write(&scenario, text)?;
-            let out = dir.join(format!("out_{n}"));
-            reset_peak_rss();
-            let t0 = std::time::Instant::now();
-            super::run_args([
-                "fre".as_ref(),
-                "sweep".as_ref(),
-                scenario.as_os_str(),
-                "--backend".as_ref(),
-                "cpu".as_ref(),
-                "--quiet".as_ref(),
-                "--out".as_ref(),
-                out.as_os_str(),
-            ])?;
-            let seconds = t0.elapsed().as_secs_f64();
+            let (seconds, peak) = time_child_sweep(&scenario, &dir.join(format!("out_{n}")))?;
             let p = ScalingPoint {
                 instances: n,
                 steps,
                 seconds,
                 instance_steps_per_second: n as f64 * steps as f64 / seconds,
-                peak_rss_mib: peak_rss_mib(),
+                peak_rss_mib: peak,
             };
             println!(
                 "{:>10} {:>9.3} {:>18.4e} {:>10.0}",
@@ -224,6 +212,34 @@ fn time_sweeps(sizes: &[usize], texts: &[String], steps: u32) -> Result<Vec<Scal
     })();
     std::fs::remove_dir_all(&dir)?;
     result
+}
+
+/// `fre sweep SCENARIO --backend cpu --quiet --out OUT` in a child process: its wall time and
+/// its peak resident memory, sampled every 20 ms while it runs.
+fn time_child_sweep(scenario: &std::path::Path, out: &std::path::Path) -> Result<(f64, f64)> {
+    let t0 = std::time::Instant::now();
+    let mut child = std::process::Command::new(std::env::current_exe()?)
+        .arg("sweep")
+        .arg(scenario)
+        .args(["--backend", "cpu", "--quiet", "--out"])
+        .arg(out)
+        .stdout(std::process::Stdio::null())
+        .spawn()?;
+    let status_file = format!("/proc/{}/status", child.id());
+    let mut peak = 0.0f64;
+    let status = loop {
+        if let Some(mib) = peak_rss_mib_of(&status_file) {
+            peak = peak.max(mib);
+        }
+        if let Some(status) = child.try_wait()? {
+            break status;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    if !status.success() {
+        anyhow::bail!("--scaling: fre sweep {} failed ({status})", scenario.display());
+    }
+    Ok((t0.elapsed().as_secs_f64(), peak))
 }
 
 /// The paths `--simd` names: `auto`, `all`, or path names, each available here.
