@@ -7,8 +7,8 @@ use serde::Serialize;
 use super::args::{BenchArgs, GpuBench};
 use crate::backend::Backend;
 use crate::bench::{
-    ops_per_instance_step, peak_rss_mib_of, scaling_scenario, time_backend,
-    BenchPoint, GridFile, ScalingPoint, Timed,
+    ops_per_instance_step, peak_rss_mib_of, scaling_scenario, time_backend, BenchPoint, GridFile,
+    ScalingPoint, Timed,
 };
 use crate::cpu::SimdPath;
 use crate::explore::limits::memory_limit;
@@ -237,7 +237,10 @@ fn time_child_sweep(scenario: &std::path::Path, out: &std::path::Path) -> Result
         std::thread::sleep(std::time::Duration::from_millis(20));
     };
     if !status.success() {
-        anyhow::bail!("--scaling: fre sweep {} failed ({status})", scenario.display());
+        anyhow::bail!(
+            "--scaling: fre sweep {} failed ({status})",
+            scenario.display()
+        );
     }
     Ok((t0.elapsed().as_secs_f64(), peak))
 }

@@ -20,40 +20,26 @@ macro_rules! avx2_lanes {
         $div:ident, $and:ident, $or:ident, $cmp:ident, $blendv:ident, $movemask:ident,
         $min:ident, $max:ident, $round:ident, $to_int:ident, $from_int:ident, $slli:ident
     ) => {
-        #[derive(Clone, Copy, Debug)]
-        #[repr(transparent)]
-        pub struct $name($reg);
-
-        impl Default for $name {
+        // SAFETY (every `unsafe` here): only reached on a processor with AVX2 (`SimdPath`).
+        hardware_vector!($name, $reg, $add, $sub, $mul, $div);
+        impl BitAnd for $name {
+            type Output = Self;
             #[inline(always)]
-            fn default() -> Self {
-                Self::splat(0.0)
+            fn bitand(self, r: Self) -> Self {
+                $name(unsafe { $and(self.0, r.0) })
             }
         }
-
-        macro_rules! op {
-            ($op:ident, $f:ident, $intr:ident) => {
-                impl $op for $name {
-                    type Output = Self;
-                    #[inline(always)]
-                    fn $f(self, r: Self) -> Self {
-                        // SAFETY: only reached on a processor with AVX2 (see `SimdPath`).
-                        $name(unsafe { $intr(self.0, r.0) })
-                    }
-                }
-            };
+        impl BitOr for $name {
+            type Output = Self;
+            #[inline(always)]
+            fn bitor(self, r: Self) -> Self {
+                $name(unsafe { $or(self.0, r.0) })
+            }
         }
-        op!(Add, add, $add);
-        op!(Sub, sub, $sub);
-        op!(Mul, mul, $mul);
-        op!(Div, div, $div);
-        op!(BitAnd, bitand, $and);
-        op!(BitOr, bitor, $or);
 
         impl $name {
             #[inline(always)]
             fn cmp<const OP: i32>(self, r: Self) -> Self {
-                // SAFETY: as above.
                 $name(unsafe { $cmp::<OP>(self.0, r.0) })
             }
             #[inline(always)]
@@ -62,26 +48,15 @@ macro_rules! avx2_lanes {
             }
         }
 
-        // SAFETY (every `unsafe` below): only reached on a processor with AVX2.
         impl Lanes for $name {
             type Scalar = $scalar;
             type Count = $count;
             const WIDTH: usize = $width;
 
-            #[inline(always)]
-            fn splat(x: $scalar) -> Self {
-                $name(unsafe { $set1(x) })
-            }
-            fn from_lanes(values: &[$scalar]) -> Self {
-                assert_eq!(values.len(), $width);
-                $name(unsafe { $loadu(values.as_ptr()) })
-            }
-            #[inline(always)]
-            fn lane(self, i: usize) -> $scalar {
-                let mut a = [0.0; $width];
-                unsafe { $storeu(a.as_mut_ptr(), self.0) };
-                a[i]
-            }
+            shared_lane_methods!(
+                $name, $scalar, $reg, $count, $width, $shift, $set1, $loadu, $storeu, $round,
+                $to_int, $from_int, $slli
+            );
             #[inline(always)]
             fn lt(self, r: Self) -> Self {
                 self.cmp::<_CMP_LT_OQ>(r)
@@ -115,13 +90,6 @@ macro_rules! avx2_lanes {
                 // x − x is +0 for a finite x and NaN for ±∞ and NaN.
                 (self - self).cmp::<_CMP_EQ_OQ>(Self::splat(0.0))
             }
-            fn mask_from(flags: &[bool]) -> Self {
-                let lanes: Vec<$scalar> = flags
-                    .iter()
-                    .map(|&f| if f { <$scalar>::from_bits(!0) } else { 0.0 })
-                    .collect();
-                Self::from_lanes(&lanes)
-            }
             #[inline(always)]
             fn min(self, r: Self) -> Self {
                 // The instruction returns its second operand when either is NaN: a NaN `r`
@@ -131,29 +99,6 @@ macro_rules! avx2_lanes {
             #[inline(always)]
             fn max(self, r: Self) -> Self {
                 Self::select(r.is_nan(), self, $name(unsafe { $max(self.0, r.0) }))
-            }
-            #[inline(always)]
-            fn abs(self) -> Self {
-                self & Self::splat(<$scalar>::from_bits(!0 >> 1))
-            }
-            #[inline(always)]
-            fn floor(self) -> Self {
-                $name(unsafe { $round::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(self.0) })
-            }
-            #[inline(always)]
-            fn pow2n(self) -> Self {
-                let (magic, _) = <$scalar as crate::model::exp::ExpConstants>::POW2N;
-                let biased = unsafe { $to_int((self + Self::splat(magic)).0) };
-                $name(unsafe { $from_int($slli::<$shift>(biased)) })
-            }
-            #[inline(always)]
-            fn count(counter: &mut $count, mask: Self) {
-                // A true lane is all ones, i.e. −1 as an integer.
-                // SAFETY: both are 32 bytes of plain lanes.
-                *counter -= unsafe { std::mem::transmute::<$reg, $count>(mask.0) };
-            }
-            fn count_lane(counter: $count, i: usize) -> u64 {
-                counter.to_array()[i] as u64
             }
         }
     };

@@ -19,35 +19,8 @@ macro_rules! avx512_lanes {
         $round:ident, $to_int:ident, $from_int:ident, $slli:ident, $test:ident,
         $maskz_set1:ident
     ) => {
-        #[derive(Clone, Copy, Debug)]
-        #[repr(transparent)]
-        pub struct $name($reg);
-
-        impl Default for $name {
-            #[inline(always)]
-            fn default() -> Self {
-                Self::splat(0.0)
-            }
-        }
-
-        macro_rules! op {
-            ($op:ident, $f:ident, $intr:ident) => {
-                impl $op for $name {
-                    type Output = Self;
-                    #[inline(always)]
-                    fn $f(self, r: Self) -> Self {
-                        // SAFETY: only reached on a processor with AVX-512F (see `SimdPath`).
-                        $name(unsafe { $intr(self.0, r.0) })
-                    }
-                }
-            };
-        }
-        op!(Add, add, $add);
-        op!(Sub, sub, $sub);
-        op!(Mul, mul, $mul);
-        op!(Div, div, $div);
-
-        // SAFETY (every `unsafe` below): only reached on a processor with AVX-512F.
+        // SAFETY (every `unsafe` here): only reached on a processor with AVX-512F (`SimdPath`).
+        hardware_vector!($name, $reg, $add, $sub, $mul, $div);
         impl BitAnd for $name {
             type Output = Self;
             #[inline(always)]
@@ -85,20 +58,10 @@ macro_rules! avx512_lanes {
             type Count = $count;
             const WIDTH: usize = $width;
 
-            #[inline(always)]
-            fn splat(x: $scalar) -> Self {
-                $name(unsafe { $set1(x) })
-            }
-            fn from_lanes(values: &[$scalar]) -> Self {
-                assert_eq!(values.len(), $width);
-                $name(unsafe { $loadu(values.as_ptr()) })
-            }
-            #[inline(always)]
-            fn lane(self, i: usize) -> $scalar {
-                let mut a = [0.0; $width];
-                unsafe { $storeu(a.as_mut_ptr(), self.0) };
-                a[i]
-            }
+            shared_lane_methods!(
+                $name, $scalar, $reg, $count, $width, $shift, $set1, $loadu, $storeu, $round,
+                $to_int, $from_int, $slli
+            );
             #[inline(always)]
             fn lt(self, r: Self) -> Self {
                 Self::widen(self.cmp::<_CMP_LT_OQ>(r))
@@ -132,13 +95,6 @@ macro_rules! avx512_lanes {
                 // x − x is +0 for a finite x and NaN for ±∞ and NaN.
                 Self::widen((self - self).cmp::<_CMP_EQ_OQ>(Self::splat(0.0)))
             }
-            fn mask_from(flags: &[bool]) -> Self {
-                let lanes: Vec<$scalar> = flags
-                    .iter()
-                    .map(|&f| if f { <$scalar>::from_bits(!0) } else { 0.0 })
-                    .collect();
-                Self::from_lanes(&lanes)
-            }
             #[inline(always)]
             fn min(self, r: Self) -> Self {
                 // As in `avx2.rs`: a NaN `r` gives `self`.
@@ -149,29 +105,6 @@ macro_rules! avx512_lanes {
             fn max(self, r: Self) -> Self {
                 let nan = r.cmp::<_CMP_UNORD_Q>(r);
                 $name(unsafe { $blend(nan, $max(self.0, r.0), self.0) })
-            }
-            #[inline(always)]
-            fn abs(self) -> Self {
-                self & Self::splat(<$scalar>::from_bits(!0 >> 1))
-            }
-            #[inline(always)]
-            fn floor(self) -> Self {
-                $name(unsafe { $round::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(self.0) })
-            }
-            #[inline(always)]
-            fn pow2n(self) -> Self {
-                let (magic, _) = <$scalar as crate::model::exp::ExpConstants>::POW2N;
-                let biased = unsafe { $to_int((self + Self::splat(magic)).0) };
-                $name(unsafe { $from_int($slli::<$shift>(biased)) })
-            }
-            #[inline(always)]
-            fn count(counter: &mut $count, mask: Self) {
-                // A true lane is all ones, i.e. −1 as an integer.
-                // SAFETY: both are 64 bytes of plain lanes.
-                *counter -= unsafe { std::mem::transmute::<$reg, $count>(mask.0) };
-            }
-            fn count_lane(counter: $count, i: usize) -> u64 {
-                counter.to_array()[i] as u64
             }
         }
     };

@@ -5,6 +5,99 @@
 //! Every path does the same IEEE operations lane by lane (see `model::lanes`), so every path
 //! gives the same bits; only the lane count and the speed differ.
 
+/// A hardware vector type and its arithmetic, as AVX2 and AVX-512 write them alike: the
+/// newtype over the register, `Default` (zero) and `+ − × ÷` as single intrinsics. Every
+/// `unsafe` in these macros and their users is sound for one reason: the types are only used
+/// on a processor with the instructions, inside the path's `#[target_feature]` entry or after
+/// `SimdPath::is_available` said so.
+#[cfg(target_arch = "x86_64")]
+macro_rules! hardware_vector {
+    ($name:ident, $reg:ty, $add:ident, $sub:ident, $mul:ident, $div:ident) => {
+        #[derive(Clone, Copy, Debug)]
+        #[repr(transparent)]
+        pub struct $name($reg);
+
+        impl Default for $name {
+            #[inline(always)]
+            fn default() -> Self {
+                Self::splat(0.0)
+            }
+        }
+
+        macro_rules! op {
+            ($op:ident, $f:ident, $intr:ident) => {
+                impl $op for $name {
+                    type Output = Self;
+                    #[inline(always)]
+                    fn $f(self, r: Self) -> Self {
+                        $name(unsafe { $intr(self.0, r.0) })
+                    }
+                }
+            };
+        }
+        op!(Add, add, $add);
+        op!(Sub, sub, $sub);
+        op!(Mul, mul, $mul);
+        op!(Div, div, $div);
+    };
+}
+
+/// The [`Lanes`] methods AVX2 and AVX-512 write alike (inside their `impl Lanes`): loads,
+/// stores, splats, masks built from flags, `abs` and `floor`, `pow2n` through the integer
+/// shift, and the counters (a true lane is all ones, i.e. −1 as an integer).
+#[cfg(target_arch = "x86_64")]
+macro_rules! shared_lane_methods {
+    (
+        $name:ident, $scalar:ty, $reg:ty, $count:ty, $width:expr, $shift:expr, $set1:ident,
+        $loadu:ident, $storeu:ident, $round:ident, $to_int:ident, $from_int:ident,
+        $slli:ident
+    ) => {
+        #[inline(always)]
+        fn splat(x: $scalar) -> Self {
+            $name(unsafe { $set1(x) })
+        }
+        fn from_lanes(values: &[$scalar]) -> Self {
+            assert_eq!(values.len(), $width);
+            $name(unsafe { $loadu(values.as_ptr()) })
+        }
+        #[inline(always)]
+        fn lane(self, i: usize) -> $scalar {
+            let mut a = [0.0; $width];
+            unsafe { $storeu(a.as_mut_ptr(), self.0) };
+            a[i]
+        }
+        fn mask_from(flags: &[bool]) -> Self {
+            let lanes: Vec<$scalar> = flags
+                .iter()
+                .map(|&f| if f { <$scalar>::from_bits(!0) } else { 0.0 })
+                .collect();
+            Self::from_lanes(&lanes)
+        }
+        #[inline(always)]
+        fn abs(self) -> Self {
+            self & Self::splat(<$scalar>::from_bits(!0 >> 1))
+        }
+        #[inline(always)]
+        fn floor(self) -> Self {
+            $name(unsafe { $round::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(self.0) })
+        }
+        #[inline(always)]
+        fn pow2n(self) -> Self {
+            let (magic, _) = <$scalar as crate::model::exp::ExpConstants>::POW2N;
+            let biased = unsafe { $to_int((self + Self::splat(magic)).0) };
+            $name(unsafe { $from_int($slli::<$shift>(biased)) })
+        }
+        #[inline(always)]
+        fn count(counter: &mut $count, mask: Self) {
+            // Both are plain lanes of the same size.
+            *counter -= unsafe { std::mem::transmute::<$reg, $count>(mask.0) };
+        }
+        fn count_lane(counter: $count, i: usize) -> u64 {
+            counter.to_array()[i] as u64
+        }
+    };
+}
+
 #[cfg(target_arch = "x86_64")]
 mod avx2;
 #[cfg(target_arch = "x86_64")]
