@@ -373,13 +373,17 @@ fn bad_bench_flags_are_refused_with_the_flag_named() {
         ),
         (vec!["--write-grid", kept_arg], vec![], "--write-grid"),
         (vec!["--set", "n_chambers=0"], vec![], "n_chambers"),
+        (vec!["--cpu"], vec![], "nothing to time"),
         (
             vec!["--gpu", "yes"],
             vec![("FRE_GPU_WORKGROUP", "48")],
             "48",
         ),
     ] {
-        let mut all = vec!["bench", "--sizes", "16", "--cpu", "f64"];
+        let mut all = vec!["bench", "--sizes", "16"];
+        if !args.contains(&"--cpu") {
+            all.extend(["--cpu", "f64"]);
+        }
         if !args.contains(&"--gpu") {
             all.extend(["--gpu", "no"]);
         }

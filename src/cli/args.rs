@@ -200,8 +200,9 @@ pub struct BenchArgs {
         default_value = "1000,10000,100000,1000000"
     )]
     pub sizes: Vec<usize>,
-    /// Precisions of the CPU backend to time (empty: none).
-    #[arg(long, value_delimiter = ',', value_enum, default_value = "f32,f64")]
+    /// Precisions of the CPU backend to time (`--cpu` with no value: none, e.g. to time the
+    /// GPU alone).
+    #[arg(long, value_delimiter = ',', value_enum, default_value = "f32,f64", num_args = 0..)]
     pub cpu: Vec<Precision>,
     /// SIMD paths of the CPU backend to time: `auto` (the one this process runs: $FRE_SIMD,
     /// else the widest present), `all` (every path this processor has), or names

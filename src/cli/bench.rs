@@ -100,6 +100,11 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         timed.extend(paths.iter().map(|&path| Timed::Cpu(p, path)));
     }
     timed.extend(backends.iter().map(Timed::Backend));
+    if timed.is_empty() {
+        anyhow::bail!(
+            "nothing to time: --cpu names no precision and no GPU is timed (--gpu yes, or auto with an adapter present)"
+        );
+    }
     let gpu_adapter = backends.iter().find_map(|b| match b {
         Backend::Gpu(g) => Some(g.adapter_name()),
         Backend::Cpu(_) => None,
