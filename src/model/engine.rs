@@ -3,7 +3,10 @@
 //!
 //! The WGSL kernel (`shaders/engine.wgsl`) transcribes [`step`] for one instance per
 //! invocation: keep the two in the same order of operations, so that CPU-f32 and the GPU round
-//! alike. The contract's branches are lane masks here (`select`), plain `if`s there.
+//! alike. The contract's branches are lane masks here (`select`), plain `if`s there. One
+//! difference of form, not of value: where arcs cannot overlap, this step evaluates the pulse
+//! once per lane for the one chamber in its arc, the kernel once per chamber in its arc; each
+//! chamber's torque is the same expression of the same operands either way.
 
 use super::accumulators::Accumulators;
 use super::coefficients::{Coefficients, Switches, Windows};
