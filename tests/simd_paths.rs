@@ -117,12 +117,16 @@ fn the_dispatch_picks_the_widest_path_the_processor_reports() {
     }
 }
 
-/// `fre bench` names the path it ran, and FRE_SIMD chooses it.
+/// `fre bench` names the path it ran, and FRE_SIMD chooses it (unset, empty or `auto`: the
+/// widest).
 #[test]
 fn fre_bench_names_the_path_and_fre_simd_chooses_it() {
     let out = std::env::temp_dir().join(format!("fre-simd-bench-{}", std::process::id()));
     for (env, want) in [
         (None, SimdPath::widest().name()),
+        // Empty and `auto` are the default, not path names.
+        (Some(""), SimdPath::widest().name()),
+        (Some("auto"), SimdPath::widest().name()),
         (Some("sse2"), SimdPath::Portable.name()),
     ] {
         if env == Some("sse2") && !cfg!(target_arch = "x86_64") {
