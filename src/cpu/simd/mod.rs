@@ -216,17 +216,22 @@ impl SimdPath {
         })
     }
 
-    /// Instances per batch: two vectors side by side ([`Pair`]).
+    /// Instances per batch: the lanes of the path's vector type, two vectors side by side
+    /// ([`Pair`]). Only the speed depends on it: a batch of fewer instances gives the same
+    /// records.
     pub fn lanes(self, precision: Precision) -> usize {
-        let vector_bits = match self {
-            SimdPath::Avx512 => 512,
-            SimdPath::Avx2 | SimdPath::Portable => 256,
-        };
-        let lane_bits = match precision {
-            Precision::F32 => 32,
-            Precision::F64 => 64,
-        };
-        2 * vector_bits / lane_bits
+        match (self, precision) {
+            #[cfg(target_arch = "x86_64")]
+            (SimdPath::Avx512, Precision::F32) => <Pair<avx512::F32x16> as Lanes>::WIDTH,
+            #[cfg(target_arch = "x86_64")]
+            (SimdPath::Avx512, Precision::F64) => <Pair<avx512::F64x8> as Lanes>::WIDTH,
+            #[cfg(target_arch = "x86_64")]
+            (SimdPath::Avx2, Precision::F32) => <Pair<avx2::F32x8> as Lanes>::WIDTH,
+            #[cfg(target_arch = "x86_64")]
+            (SimdPath::Avx2, Precision::F64) => <Pair<avx2::F64x4> as Lanes>::WIDTH,
+            (_, Precision::F32) => <Pair<wide::f32x8> as Lanes>::WIDTH,
+            (_, Precision::F64) => <Pair<wide::f64x4> as Lanes>::WIDTH,
+        }
     }
 
     /// Integrates one batch of at most [`lanes`](Self::lanes) instances of one shape.
