@@ -70,7 +70,7 @@ impl Backend {
     pub fn describe(&self) -> String {
         match self {
             Backend::Cpu(p) => format!("cpu-{}", p.name()),
-            Backend::Gpu(g) => format!("gpu-f32 on {}", g.adapter_name()),
+            Backend::Gpu(g) => g.describe(),
         }
     }
 

@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use crate::backend::Backend;
 use crate::cpu::{run_ensemble_on, SimdPath};
-use crate::gpu::GpuError;
+use crate::gpu::{GpuBackend, GpuError};
 use crate::model::{Params, Precision};
 
 /// Floating-point operations of one instance-step of the kernel, counted from the step
@@ -98,30 +98,29 @@ pub fn peak_rss_mib_of(status: &str) -> Option<f64> {
         .map(|kb| kb / 1024.0)
 }
 
-/// What a benchmark times: a backend, the CPU one on a chosen SIMD path.
+/// What a benchmark times: the CPU backend in a precision on a SIMD path, or the GPU kernel.
 pub enum Timed<'a> {
-    Backend(&'a Backend),
     Cpu(Precision, SimdPath),
+    Gpu(&'a GpuBackend),
 }
 
 impl Timed<'_> {
     fn label(&self) -> String {
         match self {
-            Timed::Backend(b) => b.describe(),
-            Timed::Cpu(p, _) => format!("cpu-{}", p.name()),
+            Timed::Cpu(p, _) => Backend::Cpu(*p).describe(),
+            Timed::Gpu(g) => g.describe(),
         }
     }
     fn simd(&self) -> Option<&'static str> {
         match self {
-            Timed::Backend(Backend::Cpu(_)) => Some(SimdPath::current().name()),
-            Timed::Backend(Backend::Gpu(_)) => None,
             Timed::Cpu(_, path) => Some(path.name()),
+            Timed::Gpu(_) => None,
         }
     }
     fn run(&self, grid: &[Params]) -> Result<Vec<crate::model::SummaryRecord>, GpuError> {
         match self {
-            Timed::Backend(b) => b.run(grid),
             Timed::Cpu(p, path) => Ok(run_ensemble_on(grid, *p, *path)),
+            Timed::Gpu(g) => g.run(grid),
         }
     }
 }
@@ -169,24 +168,17 @@ pub struct ScalingPoint {
 }
 
 /// The scenario text of a sweep of `n` instances on the baseline: kp over 100 values, kd over
-/// n/100 (n a multiple of 100, at least 200), both spanning the paper's gain grid.
-pub fn scaling_scenario(n: usize, overrides: &[String]) -> Result<String, String> {
+/// n/100 (n a multiple of 100, at least 200), both spanning the paper's gain grid. Overrides of
+/// the base go to the sweep as `--set`.
+pub fn scaling_scenario(n: usize) -> Result<String, String> {
     if n < 200 || !n.is_multiple_of(100) {
         return Err(format!("{n}: give a multiple of 100, at least 200"));
     }
-    let set: serde_json::Map<String, serde_json::Value> = overrides
-        .iter()
-        .map(|o| {
-            let (k, v) = o.split_once('=').unwrap_or((o, ""));
-            let value = serde_json::from_str(v).unwrap_or(serde_json::Value::String(v.into()));
-            (k.to_string(), value)
-        })
-        .collect();
     let scenario = serde_json::json!({
         "name": format!("scaling_{n}"),
         "description": "fre bench --scaling: a gain sweep on the baseline",
         "extends": "baseline.json",
-        "base": set,
+        "base": {},
         "sweep": { "axes": [
             { "param": "kp", "linear": { "from": 0.2, "to": 1.8, "count": 100 } },
             { "param": "kd", "linear": { "from": 0.0, "to": 0.35, "count": n / 100 } }

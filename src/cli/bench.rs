@@ -5,7 +5,6 @@ use anyhow::Result;
 use serde::Serialize;
 
 use super::args::{BenchArgs, GpuBench};
-use crate::backend::Backend;
 use crate::bench::{
     ops_per_instance_step, peak_rss_mib_of, scaling_scenario, time_backend, BenchPoint, GridFile,
     ScalingPoint, Timed,
@@ -65,7 +64,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     let scaling_texts = args
         .scaling
         .iter()
-        .map(|&n| scaling_scenario(n, &args.set).map_err(|e| anyhow::anyhow!("--scaling {e}")))
+        .map(|&n| scaling_scenario(n).map_err(|e| anyhow::anyhow!("--scaling {e}")))
         .collect::<Result<Vec<_>>>()?;
     if let Some(path) = &args.write_grid {
         let n = args.sizes.iter().copied().max().unwrap_or(0);
@@ -78,18 +77,18 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
             .and_then(|mut f| std::io::Write::write_all(&mut f, text.as_bytes()))
             .map_err(|e| anyhow::anyhow!("--write-grid {}: {e}", path.display()))?;
     }
-    let mut backends: Vec<Backend> = Vec::new();
+    let mut gpu = None;
     if args.gpu != GpuBench::No {
         match GpuBackend::new(args.adapter.as_deref()) {
-            Ok(gpu) => {
+            Ok(g) => {
                 // The first dispatch compiles the kernel (seconds on a software adapter): do it
                 // before the clock starts.
                 let warm = crate::model::Params {
                     t_end: 10.0 * base.dt,
                     ..base.clone()
                 };
-                gpu.run(std::slice::from_ref(&warm))?;
-                backends.push(Backend::Gpu(Box::new(gpu)));
+                g.run(std::slice::from_ref(&warm))?;
+                gpu = Some(g);
             }
             Err(e) if args.gpu == GpuBench::Auto => eprintln!("fre: no GPU timed: {e}"),
             Err(e) => return Err(e.into()),
@@ -99,20 +98,12 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     for &p in &args.cpu {
         timed.extend(paths.iter().map(|&path| Timed::Cpu(p, path)));
     }
-    timed.extend(backends.iter().map(Timed::Backend));
+    timed.extend(gpu.as_ref().map(Timed::Gpu));
     if timed.is_empty() {
         anyhow::bail!(
             "nothing to time: --cpu names no precision and no GPU is timed (--gpu yes, or auto with an adapter present)"
         );
     }
-    let gpu_adapter = backends.iter().find_map(|b| match b {
-        Backend::Gpu(g) => Some(g.adapter_name()),
-        Backend::Cpu(_) => None,
-    });
-    let gpu_workgroup_size = backends.iter().find_map(|b| match b {
-        Backend::Gpu(g) => Some(g.workgroup_size()),
-        Backend::Cpu(_) => None,
-    });
     println!(
         "baseline grid{}, {} s at dt = {} s ({} steps, ~{ops:.0} FLOP per instance-step); CPU: {cpu}, {threads} threads",
         if args.set.is_empty() { String::new() } else { format!(" with {}", args.set.join(", ")) },
@@ -127,7 +118,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     let mut points = Vec::new();
     for what in &timed {
         let sizes = match (what, &args.gpu_sizes) {
-            (Timed::Backend(Backend::Gpu(_)), Some(gpu_sizes)) => gpu_sizes,
+            (Timed::Gpu(_), Some(gpu_sizes)) => gpu_sizes,
             _ => &args.sizes,
         };
         for &n in sizes {
@@ -145,7 +136,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
             points.push(p);
         }
     }
-    let scaling = time_sweeps(&args.scaling, &scaling_texts, base.n_steps())?;
+    let scaling = time_sweeps(&args.scaling, &scaling_texts, &args.set, base.n_steps())?;
     let staged = StagedDir::new(&args.out)?;
     let file = BenchFile {
         scenario: &scenario.name,
@@ -157,8 +148,8 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         cpu_model: cpu.clone(),
         cpu_threads: threads,
         cpu_simd_available: SimdPath::available().iter().map(|p| p.name()).collect(),
-        gpu_adapter,
-        gpu_workgroup_size,
+        gpu_adapter: gpu.as_ref().map(GpuBackend::adapter_name),
+        gpu_workgroup_size: gpu.as_ref().map(GpuBackend::workgroup_size),
         points: &points,
         scaling: &scaling,
     };
@@ -179,11 +170,16 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     Ok(())
 }
 
-/// Runs `fre sweep` on each of `texts`, the gain grids of the `--scaling` `sizes`, each in a
-/// child process of this binary (so that its peak memory is its own), in a folder of its own
+/// Runs `fre sweep` (with the `--set` `overrides`) on each of `texts`, the gain grids of the
+/// `--scaling` `sizes`, each in a child process of this binary (so that its peak memory is its own), in a folder of its own
 /// under the temporary directory (removed afterwards: fre wrote everything in it), and times
 /// each end to end.
-fn time_sweeps(sizes: &[usize], texts: &[String], steps: u32) -> Result<Vec<ScalingPoint>> {
+fn time_sweeps(
+    sizes: &[usize],
+    texts: &[String],
+    overrides: &[String],
+    steps: u32,
+) -> Result<Vec<ScalingPoint>> {
     if sizes.is_empty() {
         return Ok(Vec::new());
     }
@@ -199,7 +195,8 @@ fn time_sweeps(sizes: &[usize], texts: &[String], steps: u32) -> Result<Vec<Scal
         for (&n, text) in sizes.iter().zip(texts) {
             let scenario = dir.join(format!("scaling_{n}.json"));
             std::fs::write(&scenario, text)?;
-            let (seconds, peak) = time_child_sweep(&scenario, &dir.join(format!("out_{n}")))?;
+            let out = dir.join(format!("out_{n}"));
+            let (seconds, peak) = time_child_sweep(&scenario, overrides, &out)?;
             let p = ScalingPoint {
                 instances: n,
                 steps,
@@ -219,13 +216,18 @@ fn time_sweeps(sizes: &[usize], texts: &[String], steps: u32) -> Result<Vec<Scal
     result
 }
 
-/// `fre sweep SCENARIO --backend cpu --quiet --out OUT` in a child process: its wall time and
-/// its peak resident memory, sampled every 20 ms while it runs.
-fn time_child_sweep(scenario: &std::path::Path, out: &std::path::Path) -> Result<(f64, f64)> {
+/// `fre sweep SCENARIO [--set O]… --backend cpu --quiet --out OUT` in a child process: its
+/// wall time and its peak resident memory, sampled every 20 ms while it runs.
+fn time_child_sweep(
+    scenario: &std::path::Path,
+    overrides: &[String],
+    out: &std::path::Path,
+) -> Result<(f64, f64)> {
     let t0 = std::time::Instant::now();
     let mut child = std::process::Command::new(std::env::current_exe()?)
         .arg("sweep")
         .arg(scenario)
+        .args(overrides.iter().flat_map(|o| ["--set", o.as_str()]))
         .args(["--backend", "cpu", "--quiet", "--out"])
         .arg(out)
         .stdout(std::process::Stdio::null())

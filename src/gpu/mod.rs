@@ -31,6 +31,11 @@ impl GpuBackend {
         self.ctx.adapter_name()
     }
 
+    /// "gpu-f32 on <adapter>", as `fre bench` and the products name it.
+    pub fn describe(&self) -> String {
+        format!("gpu-f32 on {}", self.adapter_name())
+    }
+
     /// Invocations per workgroup of this backend's kernels.
     pub fn workgroup_size(&self) -> u32 {
         self.kernel.workgroup_size
