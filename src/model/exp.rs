@@ -11,9 +11,11 @@ use super::real::Real;
 
 /// The constants of [`exp`] in one precision.
 pub trait ExpConstants: Real {
-    /// `(2^m + bias, m)` for m mantissa bits: adding it to a whole number n puts n + bias in
-    /// the low mantissa bits, and shifting those left by m makes them the exponent of 2^n.
-    const POW2N: (Self, u32);
+    /// m, the mantissa bits: shifting a number's low m bits left by m makes them its exponent.
+    const MANTISSA_BITS: u32;
+    /// 2^m + bias: adding it to a whole number n puts n + bias in the low mantissa bits, which
+    /// [`Lanes::pow2n`] shifts into the exponent of 2^n.
+    const POW2N_MAGIC: Self;
     /// ln 2 = LN2_HI + LN2_LO, LN2_HI with enough trailing zero bits that r·LN2_HI is exact
     /// for every r that [`R_RANGE`](Self::R_RANGE) allows.
     const LN2_HI: f64;
@@ -26,7 +28,8 @@ pub trait ExpConstants: Real {
 }
 
 impl ExpConstants for f32 {
-    const POW2N: (f32, u32) = (8_388_608.0 + 127.0, 23);
+    const MANTISSA_BITS: u32 = f32::MANTISSA_DIGITS - 1;
+    const POW2N_MAGIC: f32 = 8_388_608.0 + 127.0;
     const LN2_HI: f64 = 0.693_359_375;
     const LN2_LO: f64 = -2.121_944_400_546_906e-4;
     const R_RANGE: (f64, f64) = (-126.0, 127.0);
@@ -34,7 +37,8 @@ impl ExpConstants for f32 {
 }
 
 impl ExpConstants for f64 {
-    const POW2N: (f64, u32) = (4_503_599_627_370_496.0 + 1023.0, 52);
+    const MANTISSA_BITS: u32 = f64::MANTISSA_DIGITS - 1;
+    const POW2N_MAGIC: f64 = 4_503_599_627_370_496.0 + 1023.0;
     const LN2_HI: f64 = 0.693_145_751_953_125;
     const LN2_LO: f64 = 1.428_606_820_309_417_3e-6;
     const R_RANGE: (f64, f64) = (-1022.0, 1023.0);

@@ -159,9 +159,9 @@ macro_rules! impl_lanes {
             }
             #[inline(always)]
             fn pow2n(self) -> Self {
-                let (magic, shift) = <$scalar as ExpConstants>::POW2N;
-                let biased: $bits = bytemuck::cast(self + <$vec>::splat(magic));
-                bytemuck::cast(biased << shift)
+                let magic = <$vec>::splat(<$scalar as ExpConstants>::POW2N_MAGIC);
+                let biased: $bits = bytemuck::cast(self + magic);
+                bytemuck::cast(biased << <$scalar as ExpConstants>::MANTISSA_BITS)
             }
             #[inline(always)]
             fn count(counter: &mut $count, mask: Self) {

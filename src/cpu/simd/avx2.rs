@@ -15,7 +15,7 @@ use crate::model::{Params, SummaryRecord};
 
 macro_rules! avx2_lanes {
     (
-        $name:ident, $scalar:ty, $reg:ty, $count:ty, $width:expr, $all:expr, $shift:expr,
+        $name:ident, $scalar:ty, $reg:ty, $count:ty,
         $set1:ident, $loadu:ident, $storeu:ident, $add:ident, $sub:ident, $mul:ident,
         $div:ident, $and:ident, $or:ident, $cmp:ident, $blendv:ident, $movemask:ident,
         $min:ident, $max:ident, $round:ident, $to_int:ident, $from_int:ident, $slli:ident
@@ -51,11 +51,9 @@ macro_rules! avx2_lanes {
         impl Lanes for $name {
             type Scalar = $scalar;
             type Count = $count;
-            const WIDTH: usize = $width;
-
             shared_lane_methods!(
-                $name, $scalar, $reg, $count, $width, $shift, $set1, $loadu, $storeu, $round,
-                $to_int, $from_int, $slli
+                $name, $scalar, $reg, $set1, $loadu, $storeu, $round, $to_int, $from_int, $slli,
+                i32
             );
             #[inline(always)]
             fn lt(self, r: Self) -> Self {
@@ -83,7 +81,8 @@ macro_rules! avx2_lanes {
             }
             #[inline(always)]
             fn all(mask: Self) -> bool {
-                unsafe { $movemask(mask.0) == $all }
+                // One bit per lane.
+                unsafe { $movemask(mask.0) == (1 << <$name as Lanes>::WIDTH) - 1 }
             }
             #[inline(always)]
             fn finite(self) -> Self {
@@ -109,9 +108,6 @@ avx2_lanes!(
     f32,
     __m256,
     wide::i32x8,
-    8,
-    0xFF,
-    23,
     _mm256_set1_ps,
     _mm256_loadu_ps,
     _mm256_storeu_ps,
@@ -136,9 +132,6 @@ avx2_lanes!(
     f64,
     __m256d,
     wide::i64x4,
-    4,
-    0xF,
-    52,
     _mm256_set1_pd,
     _mm256_loadu_pd,
     _mm256_storeu_pd,

@@ -13,7 +13,7 @@ use crate::model::{Params, SummaryRecord};
 
 macro_rules! avx512_lanes {
     (
-        $name:ident, $scalar:ty, $reg:ty, $count:ty, $width:expr, $all:expr, $shift:expr,
+        $name:ident, $scalar:ty, $reg:ty, $count:ty,
         $kmask:ty, $set1:ident, $loadu:ident, $storeu:ident, $add:ident, $sub:ident,
         $mul:ident, $div:ident, $cmp:ident, $blend:ident, $min:ident, $max:ident,
         $round:ident, $to_int:ident, $from_int:ident, $slli:ident, $test:ident,
@@ -56,11 +56,9 @@ macro_rules! avx512_lanes {
         impl Lanes for $name {
             type Scalar = $scalar;
             type Count = $count;
-            const WIDTH: usize = $width;
-
             shared_lane_methods!(
-                $name, $scalar, $reg, $count, $width, $shift, $set1, $loadu, $storeu, $round,
-                $to_int, $from_int, $slli
+                $name, $scalar, $reg, $set1, $loadu, $storeu, $round, $to_int, $from_int, $slli,
+                u32
             );
             #[inline(always)]
             fn lt(self, r: Self) -> Self {
@@ -88,7 +86,8 @@ macro_rules! avx512_lanes {
             }
             #[inline(always)]
             fn all(mask: Self) -> bool {
-                mask.k() == $all
+                // One bit per lane, every bit of the k-mask.
+                mask.k() == <$kmask>::MAX
             }
             #[inline(always)]
             fn finite(self) -> Self {
@@ -115,9 +114,6 @@ avx512_lanes!(
     f32,
     __m512,
     wide::i32x16,
-    16,
-    0xFFFF,
-    23,
     __mmask16,
     _mm512_set1_ps,
     _mm512_loadu_ps,
@@ -142,9 +138,6 @@ avx512_lanes!(
     f64,
     __m512d,
     wide::i64x8,
-    8,
-    0xFF,
-    52,
     __mmask8,
     _mm512_set1_pd,
     _mm512_loadu_pd,

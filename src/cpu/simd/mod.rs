@@ -44,25 +44,27 @@ macro_rules! hardware_vector {
 
 /// The [`Lanes`] methods AVX2 and AVX-512 write alike (inside their `impl Lanes`): loads,
 /// stores, splats, masks built from flags, `abs` and `floor`, `pow2n` through the integer
-/// shift, and the counters (a true lane is all ones, i.e. −1 as an integer).
+/// shift, and the counters (a true lane is all ones, i.e. −1 as an integer). The lane count is
+/// the register's size over the lane's.
 #[cfg(target_arch = "x86_64")]
 macro_rules! shared_lane_methods {
     (
-        $name:ident, $scalar:ty, $reg:ty, $count:ty, $width:expr, $shift:expr, $set1:ident,
-        $loadu:ident, $storeu:ident, $round:ident, $to_int:ident, $from_int:ident,
-        $slli:ident
+        $name:ident, $scalar:ty, $reg:ty, $set1:ident, $loadu:ident, $storeu:ident,
+        $round:ident, $to_int:ident, $from_int:ident, $slli:ident, $shift_ty:ty
     ) => {
+        const WIDTH: usize = std::mem::size_of::<$reg>() / std::mem::size_of::<$scalar>();
+
         #[inline(always)]
         fn splat(x: $scalar) -> Self {
             $name(unsafe { $set1(x) })
         }
         fn from_lanes(values: &[$scalar]) -> Self {
-            assert_eq!(values.len(), $width);
+            assert_eq!(values.len(), <$name as Lanes>::WIDTH);
             $name(unsafe { $loadu(values.as_ptr()) })
         }
         #[inline(always)]
         fn lane(self, i: usize) -> $scalar {
-            let mut a = [0.0; $width];
+            let mut a = [0.0; <$name as Lanes>::WIDTH];
             unsafe { $storeu(a.as_mut_ptr(), self.0) };
             a[i]
         }
@@ -83,16 +85,18 @@ macro_rules! shared_lane_methods {
         }
         #[inline(always)]
         fn pow2n(self) -> Self {
-            let (magic, _) = <$scalar as crate::model::exp::ExpConstants>::POW2N;
-            let biased = unsafe { $to_int((self + Self::splat(magic)).0) };
-            $name(unsafe { $from_int($slli::<$shift>(biased)) })
+            use crate::model::exp::ExpConstants;
+            let magic = Self::splat(<$scalar as ExpConstants>::POW2N_MAGIC);
+            let biased = unsafe { $to_int((self + magic).0) };
+            const SHIFT: $shift_ty = <$scalar as ExpConstants>::MANTISSA_BITS as $shift_ty;
+            $name(unsafe { $from_int($slli::<SHIFT>(biased)) })
         }
         #[inline(always)]
-        fn count(counter: &mut $count, mask: Self) {
+        fn count(counter: &mut Self::Count, mask: Self) {
             // Both are plain lanes of the same size.
-            *counter -= unsafe { std::mem::transmute::<$reg, $count>(mask.0) };
+            *counter -= unsafe { std::mem::transmute::<$reg, Self::Count>(mask.0) };
         }
-        fn count_lane(counter: $count, i: usize) -> u64 {
+        fn count_lane(counter: Self::Count, i: usize) -> u64 {
             counter.to_array()[i] as u64
         }
     };
