@@ -5,6 +5,7 @@
 use rayon::prelude::*;
 
 use super::simd::SimdPath;
+use crate::model::batches::{batches_by, in_input_order};
 use crate::model::engine::Shape;
 use crate::model::{Params, Precision, SummaryRecord};
 
@@ -15,19 +16,7 @@ pub fn run_ensemble_on(
     precision: Precision,
     path: SimdPath,
 ) -> Vec<SummaryRecord> {
-    let width = path.lanes(precision);
-    // Instances of one shape go together; a sweep over gains or temperatures is one group.
-    let mut order: Vec<usize> = (0..params.len()).collect();
-    order.sort_by_key(|&i| Shape::of(&params[i]));
-    let mut batches: Vec<Vec<usize>> = Vec::new();
-    for &i in &order {
-        match batches.last_mut() {
-            Some(b) if b.len() < width && Shape::of(&params[b[0]]) == Shape::of(&params[i]) => {
-                b.push(i)
-            }
-            _ => batches.push(vec![i]),
-        }
-    }
+    let batches = batches_by(params, Shape::of, path.lanes(precision));
     let results: Vec<(Vec<usize>, Vec<SummaryRecord>)> = batches
         .into_par_iter()
         .map(|batch| {
@@ -36,15 +25,7 @@ pub fn run_ensemble_on(
             (batch, records)
         })
         .collect();
-    let mut out: Vec<Option<SummaryRecord>> = vec![None; params.len()];
-    for (batch, records) in results {
-        for (i, r) in batch.into_iter().zip(records) {
-            out[i] = Some(r);
-        }
-    }
-    out.into_iter()
-        .map(|r| r.expect("every instance belongs to one batch"))
-        .collect()
+    in_input_order(params.len(), results)
 }
 
 /// Runs every parameter set to its horizon in the chosen precision, on this process's SIMD

@@ -14,6 +14,7 @@ use std::sync::Mutex;
 use super::context::GpuContext;
 use super::error::GpuError;
 use super::layout::{from_soa, to_soa, GpuAccum, GpuChunk, GpuParams, GpuState};
+use crate::model::batches::{batches_by, in_input_order};
 use crate::model::{Params, Precision, SummaryRecord};
 
 /// The kernel's source, beside this file's name in `shaders/`.
@@ -193,28 +194,16 @@ impl EngineKernel {
         chunking: Chunking,
     ) -> Result<Vec<SummaryRecord>, GpuError> {
         let per_chunk = instances_per_chunk(ctx, chunking, self.workgroup_size)?;
-        // Each chamber count runs on its own kernel: group the instances by it, in order.
-        let mut groups: BTreeMap<u32, Vec<usize>> = BTreeMap::new();
-        for (i, p) in params.iter().enumerate() {
-            groups.entry(p.n_chambers).or_default().push(i);
+        // Each chamber count runs on its own kernel: batches of one count, in order.
+        let batches = batches_by(params, |p| p.n_chambers, per_chunk);
+        let mut done = Vec::with_capacity(batches.len());
+        for (index, batch) in batches.into_iter().enumerate() {
+            let group: Vec<Params> = batch.iter().map(|&i| params[i].clone()).collect();
+            let pipeline = self.pipeline(ctx, group[0].n_chambers)?;
+            let records = self.run_chunk(ctx, &pipeline, &group, chunking, index)?;
+            done.push((batch, records));
         }
-        let mut records: Vec<Option<SummaryRecord>> = vec![None; params.len()];
-        let mut index = 0;
-        for (n_chambers, members) in groups {
-            let pipeline = self.pipeline(ctx, n_chambers)?;
-            for chunk in members.chunks(per_chunk.max(1)) {
-                let group: Vec<Params> = chunk.iter().map(|&i| params[i].clone()).collect();
-                let done = self.run_chunk(ctx, &pipeline, &group, chunking, index)?;
-                for (&i, r) in chunk.iter().zip(done) {
-                    records[i] = Some(r);
-                }
-                index += 1;
-            }
-        }
-        Ok(records
-            .into_iter()
-            .map(|r| r.expect("every instance belongs to one group"))
-            .collect())
+        Ok(in_input_order(params.len(), done))
     }
 
     fn run_chunk(

@@ -16,6 +16,12 @@ pub(crate) mod analytic;
 #[cfg(all(feature = "internals", not(test)))]
 #[cfg_attr(test, mutants::skip)]
 #[doc(hidden)]
+pub mod batches;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod batches;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
 pub mod coefficients;
 #[cfg(any(not(feature = "internals"), test))]
 pub(crate) mod coefficients;
