@@ -4,9 +4,10 @@
 //! The WGSL kernel (`shaders/engine.wgsl`) transcribes [`step`] for one instance per
 //! invocation: keep the two in the same order of operations, so that CPU-f32 and the GPU round
 //! alike. The contract's branches are lane masks here (`select`), plain `if`s there. One
-//! difference of form, not of value: where arcs cannot overlap, this step evaluates the pulse
-//! once per lane for the one chamber in its arc, the kernel once per chamber in its arc; each
-//! chamber's torque is the same expression of the same operands either way.
+//! difference of form, not of value: where arcs cannot overlap, this step evaluates the flash
+//! energy, the peak pressure and the pulse once per lane, for the one chamber in its arc, the
+//! kernel once per chamber in its arc; each chamber's torque and injected heat are the same
+//! expressions of the same operands either way.
 
 use super::accumulators::Accumulators;
 use super::coefficients::{Coefficients, Switches, Windows};
@@ -140,17 +141,23 @@ impl<V: Lanes> State<V> {
     }
 
     /// Mask of the lanes whose every state variable that feeds the next step is finite.
+    ///
+    /// x − x is +0 for a finite x and NaN for ±∞ and NaN, and a sum of +0s is +0 while a NaN
+    /// term makes it NaN: one comparison at the end, instead of a comparison and a mask
+    /// operation per variable (this runs on every step).
     #[inline(always)]
+    #[allow(clippy::eq_op)] // x − x is the test, not a slip.
     pub fn finite(&self, n_chambers: usize) -> V {
-        let mut ok = self.omega.finite()
-            & self.theta.finite()
-            & self.t_core.finite()
-            & self.tau_base_prev.finite()
-            & self.deriv_prev.finite();
-        for t in &self.t_wall[..n_chambers] {
-            ok = ok & t.finite();
+        let zero = |x: V| x - x;
+        let mut z = zero(self.omega)
+            + zero(self.theta)
+            + zero(self.t_core)
+            + zero(self.tau_base_prev)
+            + zero(self.deriv_prev);
+        for &t in &self.t_wall[..n_chambers] {
+            z = z + zero(t);
         }
-        ok
+        z.finite()
     }
 }
 
@@ -176,6 +183,7 @@ pub struct Scratch<V> {
     tau_em_coil: [V; MAX_CHAMBERS],
     dtheta_i: [V; MAX_CHAMBERS],
     active_i: [V; MAX_CHAMBERS],
+    q_rate_i: [V; MAX_CHAMBERS],
     p_peak_i: [V; MAX_CHAMBERS],
 }
 
@@ -200,6 +208,7 @@ impl<V: Lanes> Default for Scratch<V> {
             tau_em_coil: [z; MAX_CHAMBERS],
             dtheta_i: [z; MAX_CHAMBERS],
             active_i: [z; MAX_CHAMBERS],
+            q_rate_i: [z; MAX_CHAMBERS],
             p_peak_i: [z; MAX_CHAMBERS],
         }
     }
@@ -224,9 +233,8 @@ pub fn step<V: Lanes>(
     let zero = V::lit(0.0);
     let omega = s.omega;
 
-    // Pass 1 over the chambers: steps 1–3 (thermal torque), the slope weights of step 6 (as
-    // torque drops Δ_i = max(τ_prev,i − τ_th,i, 0) = w_i·dt), step 7 (heat flows) and the wall
-    // update of step 10, with the start-of-step wall statistics of step 11.
+    // Pass 1 over the chambers: which chamber of each lane is in its arc (step 1), with the
+    // start-of-step counts of step 11.
     let t_wall = &mut s.t_wall[..n];
     let tau_th_prev = &mut s.tau_th_prev[..n];
     let tau_th_i = &mut scratch.tau_th_i[..n];
@@ -234,17 +242,20 @@ pub fn step<V: Lanes>(
     let tau_em_coil = &mut scratch.tau_em_coil[..n];
     let dtheta_i = &mut scratch.dtheta_i[..n];
     let active_i = &mut scratch.active_i[..n];
+    let q_rate_i = &mut scratch.q_rate_i[..n];
     let p_peak_i = &mut scratch.p_peak_i[..n];
     let one = V::lit(1.0);
-    let mut q_cw_sum = zero;
-    let mut q_cool_sum = zero;
-    let mut q_inj_sum = zero;
+    // The arc offset and the wall temperature of the chamber of each lane in its arc (0 and
+    // the first wall's where none is), and how many are.
+    let mut dtheta_active = zero;
+    let mut t_active = t_wall[0];
+    let mut n_active = zero;
+    // The final quarter's start-of-step statistics (step 11): chambers in their arc, dark
+    // chambers (counted here and added to the sums once per step), the walls' sum and minimum.
+    let mut in_arc_count = V::Count::default();
+    let mut dark_count = V::Count::default();
     let mut wall_sum = zero;
     let mut wall_min = V::lit(f64::INFINITY);
-    // The arc offset of the one chamber of each lane in its arc (0 where none is), and how many
-    // are: the pulse is evaluated once per lane below, not once per chamber.
-    let mut dtheta_active = zero;
-    let mut n_active = zero;
     for i in 0..n {
         let t_i = t_wall[i];
         let mut dtheta = s.theta - c.theta0[i];
@@ -252,43 +263,61 @@ pub fn step<V: Lanes>(
         let in_arc = dtheta.lt(c.theta_pw);
         let active = in_arc & t_i.gt(c.t_min);
         if in_final_quarter {
-            V::count(&mut acc.fq_in_arc, in_arc);
-            V::count(&mut acc.fq_dark, in_arc & t_i.le(c.t_min));
+            V::count(&mut in_arc_count, in_arc);
+            V::count(&mut dark_count, in_arc & t_i.le(c.t_min));
+            wall_sum = wall_sum + t_i;
+            wall_min = wall_min.min(t_i);
         }
-        let q = c.m_inj * (c.c_water * (t_i - c.t_inj) + c.h_vap);
-        p_peak_i[i] = (c.eta_th_over_v_ch * q).min(c.p_max);
-        let q_rate = V::select(c.per_event_injection, q * omega * c.inv_theta_pw, q);
-        let q_inj = V::select(active, q_rate, zero);
         dtheta_i[i] = dtheta;
         active_i[i] = active;
-        dtheta_active = dtheta_active + V::select(active, dtheta, zero);
+        dtheta_active = V::select(active, dtheta, dtheta_active);
+        t_active = V::select(active, t_i, t_active);
         n_active = n_active + V::select(active, one, zero);
-
-        let q_cw = c.k_cw * (s.t_core - t_i).max(zero);
-        let q_cool = c.k_cool * (t_i - c.t_amb);
-        q_cw_sum = q_cw_sum + q_cw;
-        q_cool_sum = q_cool_sum + q_cool;
-        q_inj_sum = q_inj_sum + q_inj;
-        wall_sum = wall_sum + t_i;
-        wall_min = wall_min.min(t_i);
-        t_wall[i] = t_i + c.dt_over_c_wall * (q_cw - q_cool - q_inj);
+    }
+    if in_final_quarter {
+        V::add_counts(&mut acc.fq_in_arc, in_arc_count);
+        V::add_counts(&mut acc.fq_dark, dark_count);
     }
 
-    // Steps 2–3 and the slope weights of step 6. Arcs no wider than the chamber spacing never
-    // overlap, so a lane has at most one chamber in its arc and one pulse serves it: its
-    // dtheta_active is that chamber's dtheta exactly (the other terms are zeros), so the torque
-    // has the same bits as a pulse per chamber. Overlapping arcs take the pulse per chamber.
+    // Steps 2–3 (flash energy, peak pressure, pulse) and the injected heat of step 7. Arcs no
+    // wider than the chamber spacing never overlap, so a lane has at most one chamber in its
+    // arc: its energy, pressure and pulse are computed once, from that chamber's wall
+    // temperature and arc offset, and are the same bits as per chamber. Overlapping arcs take
+    // them per chamber.
     let one_pulse = V::all(n_active.le(one));
-    let pulse_one = pulse(dtheta_active * c.inv_theta_pw);
+    let q_of = |t: V| c.m_inj * (c.c_water * (t - c.t_inj) + c.h_vap);
+    let q_rate_of = |q: V| V::select(c.per_event_injection, q * omega * c.inv_theta_pw, q);
+    let p_peak_of = |q: V| (c.eta_th_over_v_ch * q).min(c.p_max);
+    let (q_rate_one, tau_one) = if one_pulse {
+        let q = q_of(t_active);
+        let f = pulse(dtheta_active * c.inv_theta_pw);
+        (q_rate_of(q), p_peak_of(q) * f * c.a_vane_r_rotor)
+    } else {
+        for i in 0..n {
+            let q = q_of(t_wall[i]);
+            q_rate_i[i] = q_rate_of(q);
+            p_peak_i[i] = p_peak_of(q);
+        }
+        (zero, zero)
+    };
+
+    // Pass 2: the thermal torque of each chamber and the slope weights of step 6 (as torque
+    // drops Δ_i = max(τ_prev,i − τ_th,i, 0) = w_i·dt), step 7 (heat flows) and the wall update
+    // of step 10.
     let mut tau_th = zero;
     let mut drop_sum = zero;
+    let mut q_cw_sum = zero;
+    let mut q_cool_sum = zero;
+    let mut q_inj_sum = zero;
     for i in 0..n {
-        let f = if one_pulse {
-            pulse_one
+        let t_i = t_wall[i];
+        let (q_rate, tau_active) = if one_pulse {
+            (q_rate_one, tau_one)
         } else {
-            pulse(dtheta_i[i] * c.inv_theta_pw)
+            let f = pulse(dtheta_i[i] * c.inv_theta_pw);
+            (q_rate_i[i], p_peak_i[i] * f * c.a_vane_r_rotor)
         };
-        let tau = V::select(active_i[i], p_peak_i[i] * f * c.a_vane_r_rotor, zero);
+        let tau = V::select(active_i[i], tau_active, zero);
         tau_th_i[i] = tau;
         tau_th = tau_th + tau;
         let drop = if first {
@@ -299,6 +328,14 @@ pub fn step<V: Lanes>(
         drop_i[i] = drop;
         drop_sum = drop_sum + drop;
         tau_th_prev[i] = tau;
+
+        let q_inj = V::select(active_i[i], q_rate, zero);
+        let q_cw = c.k_cw * (s.t_core - t_i).max(zero);
+        let q_cool = c.k_cool * (t_i - c.t_amb);
+        q_cw_sum = q_cw_sum + q_cw;
+        q_cool_sum = q_cool_sum + q_cool;
+        q_inj_sum = q_inj_sum + q_inj;
+        t_wall[i] = t_i + c.dt_over_c_wall * (q_cw - q_cool - q_inj);
     }
     let q_input = c.k_input * (c.t_source - s.t_core);
 
@@ -425,5 +462,64 @@ pub fn step<V: Lanes>(
         tau_em_cmd: tau_em,
         tau_fr,
         tau_load,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::lanes::HasLanes;
+
+    /// `State::finite` clears exactly the lane whose state variable is NaN or ±∞, for each
+    /// variable that feeds the next step, keeps the largest finite values finite, and ignores
+    /// walls past the chamber count.
+    #[test]
+    fn finite_marks_exactly_the_lanes_with_a_non_finite_variable() {
+        type V = <f32 as HasLanes>::Vector;
+        let p = crate::model::Scenario::builtin_baseline(&[])
+            .unwrap()
+            .params;
+        let n = p.n_chambers as usize;
+        let fresh = || State::<V>::initial(std::slice::from_ref(&p));
+        let with_lane = |v: V, lane: usize, x: f32| {
+            let mut a: Vec<f32> = (0..V::WIDTH).map(|i| v.lane(i)).collect();
+            a[lane] = x;
+            V::from_lanes(&a)
+        };
+        let flags = |m: V| {
+            (0..V::WIDTH)
+                .map(|i| m.lane(i).is_nan())
+                .collect::<Vec<_>>()
+        };
+        type Field = fn(&mut State<V>) -> &mut V;
+        let setters: Vec<(&str, Field)> = vec![
+            ("omega", |s| &mut s.omega),
+            ("theta", |s| &mut s.theta),
+            ("t_core", |s| &mut s.t_core),
+            ("tau_base_prev", |s| &mut s.tau_base_prev),
+            ("deriv_prev", |s| &mut s.deriv_prev),
+            ("t_wall[0]", |s| &mut s.t_wall[0]),
+            ("t_wall[N-1]", |s| &mut s.t_wall[5]),
+        ];
+        assert_eq!(n, 6, "the baseline has six chambers");
+        // A true lane is all ones: NaN as a float.
+        assert_eq!(flags(fresh().finite(n)), vec![true; V::WIDTH]);
+        for (name, field) in &setters {
+            for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+                let lane = 3;
+                let mut s = fresh();
+                let v = field(&mut s);
+                *v = with_lane(*v, lane, bad);
+                let expected: Vec<bool> = (0..V::WIDTH).map(|i| i != lane).collect();
+                assert_eq!(flags(s.finite(n)), expected, "{name} = {bad}");
+            }
+            let mut s = fresh();
+            let v = field(&mut s);
+            *v = with_lane(*v, 1, -f32::MAX);
+            assert_eq!(flags(s.finite(n)), vec![true; V::WIDTH], "{name} = -MAX");
+        }
+        let mut s = fresh();
+        s.t_wall[n] = V::lit(f64::NAN);
+        assert_eq!(flags(s.finite(n)), vec![true; V::WIDTH], "a wall past N");
     }
 }

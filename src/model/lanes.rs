@@ -73,6 +73,8 @@ pub trait Lanes:
 
     /// Adds 1 to the counter of every lane where `mask` holds.
     fn count(counter: &mut Self::Count, mask: Self);
+    /// Adds the counts of `more` to `counter`, lane by lane.
+    fn add_counts(counter: &mut Self::Count, more: Self::Count);
     fn count_lane(counter: Self::Count, i: usize) -> u64;
 }
 
@@ -167,6 +169,10 @@ macro_rules! impl_lanes {
             fn count(counter: &mut $count, mask: Self) {
                 // A true lane is all ones, i.e. −1 as an integer.
                 *counter -= bytemuck::cast::<$vec, $count>(mask);
+            }
+            #[inline(always)]
+            fn add_counts(counter: &mut $count, more: $count) {
+                *counter += more;
             }
             fn count_lane(counter: $count, i: usize) -> u64 {
                 counter.to_array()[i] as u64
@@ -274,6 +280,11 @@ impl<V: Lanes> Lanes for Pair<V> {
     fn count(c: &mut Self::Count, m: Self) {
         V::count(&mut c.0, m.0);
         V::count(&mut c.1, m.1);
+    }
+    #[inline(always)]
+    fn add_counts(c: &mut Self::Count, more: Self::Count) {
+        V::add_counts(&mut c.0, more.0);
+        V::add_counts(&mut c.1, more.1);
     }
     fn count_lane(c: Self::Count, i: usize) -> u64 {
         if i < V::WIDTH {

@@ -96,6 +96,10 @@ macro_rules! shared_lane_methods {
             // Both are plain lanes of the same size.
             *counter -= unsafe { std::mem::transmute::<$reg, Self::Count>(mask.0) };
         }
+        #[inline(always)]
+        fn add_counts(counter: &mut Self::Count, more: Self::Count) {
+            *counter += more;
+        }
         fn count_lane(counter: Self::Count, i: usize) -> u64 {
             counter.to_array()[i] as u64
         }
