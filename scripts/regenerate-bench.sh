@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates the README's Throughput figures (about 15 minutes on the 2-core development
+# Regenerates the README's Throughput figures (about 20 minutes on the 2-core development
 # machine; run it on an idle machine, one step after the other):
 #   results/bench/        fre bench: the baseline grid at 10^3..10^6 instances on the SIMD path
 #                         this process picks, lavapipe (or the GPU present) at 10^3 and 10^4, and
@@ -12,6 +12,6 @@ cd "$(dirname "$0")/.."
 cargo build --release --quiet
 fre=./target/release/fre
 "$fre" bench --sizes 1000,10000,100000,1000000 --gpu auto --gpu-sizes 1000,10000 \
-    --scaling 10000,100000,1000000 --repeat 1 --out results/bench
+    --scaling 10000,100000,1000000 --repeat 2 --out results/bench
 "$fre" bench --sizes 10000,100000 --simd all --gpu no --repeat 2 --out results/bench-simd
 python3 benches/peers/bench.py --fre "$fre" --sizes 10000,100000 --out results/peers/peers.json
