@@ -18,7 +18,8 @@ macro_rules! avx2_lanes {
         $name:ident, $scalar:ty, $reg:ty, $count:ty,
         $set1:ident, $loadu:ident, $storeu:ident, $add:ident, $sub:ident, $mul:ident,
         $div:ident, $and:ident, $or:ident, $cmp:ident, $blendv:ident, $movemask:ident,
-        $min:ident, $max:ident, $round:ident, $to_int:ident, $from_int:ident, $slli:ident
+        $min:ident, $max:ident, $round:ident, $to_int:ident, $from_int:ident, $slli:ident,
+        $cmpgt_int:ident
     ) => {
         // SAFETY (every `unsafe` here): only reached on a processor with AVX2 (`SimdPath`).
         hardware_vector!($name, $reg, $add, $sub, $mul, $div);
@@ -44,7 +45,11 @@ macro_rules! avx2_lanes {
             }
             #[inline(always)]
             fn is_nan(self) -> Self {
-                self.cmp::<_CMP_UNORD_Q>(self)
+                // |x|'s bits above +∞'s, as integers: the same mask as an unordered compare,
+                // but LLVM folds it where x is a constant (`max(zero)` then needs no mask),
+                // which it does not do for the compare intrinsic.
+                let inf = <$name as Lanes>::splat(<$scalar>::INFINITY);
+                $name(unsafe { $from_int($cmpgt_int($to_int(self.abs().0), $to_int(inf.0))) })
             }
         }
 
@@ -130,7 +135,8 @@ avx2_lanes!(
     _mm256_round_ps,
     _mm256_castps_si256,
     _mm256_castsi256_ps,
-    _mm256_slli_epi32
+    _mm256_slli_epi32,
+    _mm256_cmpgt_epi32
 );
 avx2_lanes!(
     F64x4,
@@ -154,7 +160,8 @@ avx2_lanes!(
     _mm256_round_pd,
     _mm256_castpd_si256,
     _mm256_castsi256_pd,
-    _mm256_slli_epi64
+    _mm256_slli_epi64,
+    _mm256_cmpgt_epi64
 );
 
 /// One f32 batch (up to 16 instances: two vectors side by side).
