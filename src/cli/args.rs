@@ -212,7 +212,7 @@ pub struct BenchArgs {
     /// Also time the GPU kernel: `auto` when an adapter is present, `yes`, or `no`.
     #[arg(long, value_enum, default_value = "auto")]
     pub gpu: GpuBench,
-    /// Instance counts for the GPU (default: --sizes). A software adapter is ~3× slower than
+    /// Instance counts for the GPU (default: --sizes). A software adapter is 3–4× slower than
     /// the CPU backend at six chambers and ~20× at 32.
     #[arg(long, value_delimiter = ',')]
     pub gpu_sizes: Option<Vec<usize>>,
