@@ -15,7 +15,7 @@ use common::{nudged, spread_of};
 use fre::bench::{bench_grid, GridFile};
 use fre::cpu::run_ensemble;
 use fre::model::columns::{Sensitivity, COLUMNS};
-use fre::model::{Precision, Scenario, SummaryRecord};
+use fre::model::{Params, Precision, Scenario, SummaryRecord};
 
 /// Instances in the test grid: every gain pair differs.
 const INSTANCES: usize = 48;
@@ -49,7 +49,8 @@ fn run_peer(peer: &str, grid: &Path, dir: &Path) -> (Vec<String>, Vec<Vec<f64>>)
     (header, rows)
 }
 
-fn agree(peer: &str) {
+/// Holds `peer`'s records to fre's on the bench grid (kp × kd) around `base`.
+fn agree(peer: &str, base: Params) {
     let module = if peer == "numba" { "numba" } else { "numpy" };
     if !python_has(module) {
         assert!(
@@ -59,8 +60,11 @@ fn agree(peer: &str) {
         eprintln!("skipped: python3 cannot import {module}");
         return;
     }
-    let base = Scenario::builtin_baseline(&[]).unwrap().params;
-    let dir = std::env::temp_dir().join(format!("fre-peers-{peer}-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!(
+        "fre-peers-{peer}-{}-{}",
+        std::process::id(),
+        base.theta_pw_deg
+    ));
     std::fs::create_dir_all(&dir).unwrap();
     let grid_file = dir.join("grid.json");
     std::fs::write(
@@ -116,12 +120,31 @@ fn agree(peer: &str) {
     );
 }
 
+fn baseline() -> Params {
+    Scenario::builtin_baseline(&[]).unwrap().params
+}
+
+/// The baseline with arcs of 90° over six chambers 60° apart: two chambers are in their arc at
+/// once for half of each turn, so fre takes its per-chamber path (pulse, pressure and injected
+/// heat per chamber) instead of the one-chamber path, which the baseline's arcs never leave.
+fn overlapping_arcs() -> Params {
+    let mut p = baseline();
+    p.theta_pw_deg = 90.0;
+    assert!(p.theta_pw() > std::f64::consts::TAU / p.n_chambers as f64);
+    p
+}
+
 #[test]
 fn the_numba_peer_agrees_with_fre() {
-    agree("numba");
+    agree("numba", baseline());
 }
 
 #[test]
 fn the_numpy_peer_agrees_with_fre() {
-    agree("numpy");
+    agree("numpy", baseline());
+}
+
+#[test]
+fn the_numba_peer_agrees_with_fre_where_arcs_overlap() {
+    agree("numba", overlapping_arcs());
 }
