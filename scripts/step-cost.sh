@@ -18,13 +18,9 @@ fre=./target/release/fre
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 for precision in f32 f64; do
-    # One batch: the lanes of the path's batch (16 f32 or 8 f64 on AVX2, 32/16 on AVX-512).
-    simd=$("$fre" bench --sizes 1 --cpu "$precision" --gpu no --out "$tmp/probe" "$@" 2>/dev/null |
-        awk '/cpu-/{print $2}')
-    case "$simd/$precision" in
-        avx512/f32) lanes=32 ;; avx512/f64) lanes=16 ;;
-        */f32) lanes=16 ;; */f64) lanes=8 ;;
-    esac
+    # One batch: as many instances as the path steps side by side, which fre bench records.
+    "$fre" bench --sizes 1 --cpu "$precision" --gpu no --out "$tmp/probe" "$@" >/dev/null 2>&1
+    read -r simd lanes < <(python3 -c "import json; p = json.load(open('$tmp/probe/bench.json'))['points'][0]; print(p['simd'], p['batch_lanes'])")
     # The portable path's loop is inlined into run_batch (which then holds only that batch).
     entry=$([ "$simd" = sse2 ] || [ "$simd" = neon ] && echo "SimdPath::run_batch" ||
         echo "$simd::integrate_$precision")

@@ -29,6 +29,10 @@ pub struct BenchPoint {
     pub backend: String,
     /// The CPU backend's SIMD path (`cpu::SimdPath::name`); none for the GPU.
     pub simd: Option<&'static str>,
+    /// The instances one batch of that path steps side by side (`cpu::SimdPath::lanes`): one
+    /// batch runs a whole time loop, so this is the smallest ensemble that fills one. None for
+    /// the GPU.
+    pub batch_lanes: Option<usize>,
     pub instances: usize,
     pub steps: u32,
     pub seconds: f64,
@@ -117,6 +121,12 @@ impl Timed<'_> {
             Timed::Gpu(_) => None,
         }
     }
+    fn batch_lanes(&self) -> Option<usize> {
+        match self {
+            Timed::Cpu(p, path) => Some(path.lanes(*p)),
+            Timed::Gpu(_) => None,
+        }
+    }
     fn run(&self, grid: &[Params]) -> Result<Vec<crate::model::SummaryRecord>, GpuError> {
         match self {
             Timed::Cpu(p, path) => Ok(run_ensemble_on(grid, *p, *path)),
@@ -145,6 +155,7 @@ pub fn time_backend(
     Ok(BenchPoint {
         backend: what.label(),
         simd: what.simd(),
+        batch_lanes: what.batch_lanes(),
         instances: n,
         steps,
         seconds: best,

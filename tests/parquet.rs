@@ -70,11 +70,7 @@ fn python_with_pyarrow() -> Option<&'static str> {
         .output()
         .is_ok_and(|o| o.status.success());
     if !ok {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI is set but python3 with pyarrow is missing (.ci/run installs it)"
-        );
-        eprintln!("skipping the Parquet reader test: no python3 with pyarrow");
+        common::skip_unless_ci("python3 with pyarrow is missing", ".ci/run installs it");
         return None;
     }
     Some("python3")

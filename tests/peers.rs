@@ -53,11 +53,10 @@ fn run_peer(peer: &str, grid: &Path, dir: &Path) -> (Vec<String>, Vec<Vec<f64>>)
 fn agree(peer: &str, base: Params) {
     let module = if peer == "numba" { "numba" } else { "numpy" };
     if !python_has(module) {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI is set but python3 cannot import {module}: .ci/run installs it"
+        common::skip_unless_ci(
+            &format!("python3 cannot import {module}"),
+            ".ci/run installs it",
         );
-        eprintln!("skipped: python3 cannot import {module}");
         return;
     }
     let dir = std::env::temp_dir().join(format!(

@@ -5,6 +5,15 @@
 //! Bit for bit is stronger than the f32/f64 tolerance rules of the model tests: every path does
 //! the same IEEE operations lane by lane, with no fused multiply-add, so any difference at all
 //! is a bug in a path.
+//!
+//! A processor without AVX-512 runs that path too, under emulation: the last test boots a
+//! guest whose emulated processor has it (`emulated`) and runs the other tests there.
+
+mod common;
+mod emulated;
+
+use std::path::PathBuf;
+use std::time::Duration;
 
 use fre::cpu::{run_ensemble_on, SimdPath};
 use fre::model::{Params, Precision, Scenario};
@@ -117,17 +126,17 @@ fn the_dispatch_picks_the_widest_path_the_processor_reports() {
     }
 }
 
-/// `fre bench` names the path it ran, and FRE_SIMD chooses it (unset, empty or `auto`: the
-/// widest).
+/// `fre bench` names the path it ran and its batch width, and FRE_SIMD chooses it (unset,
+/// empty or `auto`: the widest).
 #[test]
 fn fre_bench_names_the_path_and_fre_simd_chooses_it() {
     let out = std::env::temp_dir().join(format!("fre-simd-bench-{}", std::process::id()));
     for (env, want) in [
-        (None, SimdPath::widest().name()),
+        (None, SimdPath::widest()),
         // Empty and `auto` are the default, not path names.
-        (Some(""), SimdPath::widest().name()),
-        (Some("auto"), SimdPath::widest().name()),
-        (Some("sse2"), SimdPath::Portable.name()),
+        (Some(""), SimdPath::widest()),
+        (Some("auto"), SimdPath::widest()),
+        (Some("sse2"), SimdPath::Portable),
     ] {
         if env == Some("sse2") && !cfg!(target_arch = "x86_64") {
             continue;
@@ -149,7 +158,12 @@ fn fre_bench_names_the_path_and_fre_simd_chooses_it() {
         );
         let json: serde_json::Value =
             serde_json::from_slice(&std::fs::read(out.join("bench.json")).unwrap()).unwrap();
-        assert_eq!(json["points"][0]["simd"], want, "{env:?}: {json}");
+        assert_eq!(json["points"][0]["simd"], want.name(), "{env:?}: {json}");
+        assert_eq!(
+            json["points"][0]["batch_lanes"],
+            want.lanes(Precision::F64),
+            "{env:?}: {json}"
+        );
         std::fs::remove_dir_all(&out).unwrap();
     }
     let bad = std::process::Command::new(env!("CARGO_BIN_EXE_fre"))
@@ -163,4 +177,71 @@ fn fre_bench_names_the_path_and_fre_simd_chooses_it() {
         stderr.contains("FRE_SIMD=avx9: not a SIMD path"),
         "{stderr}"
     );
+}
+
+/// The AVX-512 path where this processor lacks it: the tests above, run again in a guest whose
+/// emulated processor has AVX-512F (`emulated`, Bochs), must pick AVX-512 there and find its
+/// records, f32 and f64, bit for bit the portable path's. Skipped, and says so, where the
+/// processor has AVX-512 (the tests above ran it) or the emulator is missing, except under
+/// `CI`, where `.ci/run` installs it and a missing piece fails the test.
+#[test]
+fn the_avx512_path_under_emulation_gives_the_portable_records_bit_for_bit() {
+    if !cfg!(target_arch = "x86_64") {
+        eprintln!("skipped: AVX-512 is an x86-64 path");
+        return;
+    }
+    if SimdPath::available().contains(&SimdPath::Avx512) {
+        eprintln!("skipped: this processor has AVX-512, which the tests above ran directly");
+        return;
+    }
+    if let Err(emulated::Unavailable::Missing(what)) = emulated::check() {
+        common::skip_unless_ci(
+            &format!("{what} is missing"),
+            ".ci/run installs it: scripts/emulation/install.sh",
+        );
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("fre-emulated-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // This test binary, and fre at the path the bench test calls it by.
+    let fre = PathBuf::from(env!("CARGO_BIN_EXE_fre"));
+    let binaries = [
+        (
+            std::env::current_exe().unwrap(),
+            PathBuf::from("/simd_paths"),
+        ),
+        (fre.clone(), fre),
+    ];
+    let run = emulated::run_in_guest(
+        &dir,
+        &binaries,
+        &[],
+        "/simd_paths --skip under_emulation --test-threads=1 --nocapture 2>&1",
+        Duration::from_secs(1200),
+    );
+    eprintln!("the guest ran for {:.0} s", run.seconds);
+    let console = &run.console;
+    assert!(
+        run.cpu_flags().contains(&"avx512f"),
+        "the guest's processor lacks avx512f: {:?}\n{console}",
+        run.cpu_flags()
+    );
+    for precision in [Precision::F32, Precision::F64] {
+        let line = format!(
+            "avx512 {precision:?}: {} records identical",
+            designs().len()
+        );
+        assert!(
+            console.contains(&line),
+            "no '{line}' in the guest's console:\n{console}"
+        );
+    }
+    let picked = "test the_dispatch_picks_the_widest_path_the_processor_reports ... ok";
+    assert!(console.contains(picked), "{console}");
+    assert_eq!(
+        run.exit_code,
+        Some(0),
+        "the guest's tests failed:\n{console}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -43,11 +43,10 @@ fn read(dir: &Path, name: &str) -> Vec<u8> {
 #[test]
 fn a_slurm_job_array_runs_the_shards_and_merge_rebuilds_the_sweep() {
     if !cluster_up() {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI is set but no Slurm cluster answers (sinfo): .ci/run starts one"
+        common::skip_unless_ci(
+            "no Slurm cluster answers (sinfo)",
+            ".ci/run starts one: scripts/slurm/test-cluster.sh start",
         );
-        eprintln!("skipped: no Slurm cluster answers (scripts/slurm/test-cluster.sh start)");
         return;
     }
     let scratch = std::env::temp_dir().join(format!("fre-slurm-{}", std::process::id()));

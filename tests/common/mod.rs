@@ -10,6 +10,16 @@ use fre::gpu::GpuBackend;
 use fre::model::columns::{Column, Sensitivity, COLUMNS};
 use fre::model::{Params, Precision, Scenario, SummaryRecord};
 
+/// A test that needs `what`, which this machine lacks: says it is skipped, or fails under `CI`,
+/// where `.ci/run` provides everything (`how` says what provides `what`).
+pub fn skip_unless_ci(what: &str, how: &str) {
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "CI is set but {what}: {how}"
+    );
+    eprintln!("skipped: {what} ({how})");
+}
+
 pub fn repo_path(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
@@ -42,11 +52,10 @@ pub fn gpu() -> Option<&'static GpuBackend> {
         }
         Err(e) => {
             // In CI the GPU tests must run (on lavapipe): a missing adapter is a failure there.
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "CI is set but no GPU adapter is available: {e}"
+            skip_unless_ci(
+                &format!("no GPU adapter is available: {e}"),
+                ".ci/run installs lavapipe",
             );
-            eprintln!("skipping GPU tests: {e}");
             None
         }
     })
