@@ -102,6 +102,18 @@ pub fn peak_rss_mib_of(status: &str) -> Option<f64> {
         .map(|kb| kb / 1024.0)
 }
 
+/// The 1-, 5- and 15-minute load averages (Linux `/proc/loadavg`; `None` elsewhere): a
+/// benchmark timed while other work ran reads low, so its record says how busy the machine was.
+pub fn load_average() -> Option<[f64; 3]> {
+    load_average_of(&std::fs::read_to_string("/proc/loadavg").ok()?)
+}
+
+/// The three load averages at the start of a `/proc/loadavg` line ("0.52 0.58 0.59 1/312 4021").
+pub fn load_average_of(line: &str) -> Option<[f64; 3]> {
+    let mut fields = line.split_whitespace().map(|f| f.parse::<f64>().ok());
+    Some([fields.next()??, fields.next()??, fields.next()??])
+}
+
 /// What a benchmark times: the CPU backend in a precision on a SIMD path, or the GPU kernel.
 pub enum Timed<'a> {
     Cpu(Precision, SimdPath),
@@ -196,4 +208,20 @@ pub fn scaling_scenario(n: usize) -> Result<String, String> {
         ]}
     });
     Ok(serde_json::to_string_pretty(&scenario).expect("JSON"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_load_averages_are_the_first_three_fields_of_proc_loadavg() {
+        assert_eq!(
+            load_average_of("0.52 0.58 0.59 1/312 4021\n"),
+            Some([0.52, 0.58, 0.59])
+        );
+        assert_eq!(load_average_of("0.52 0.58"), None);
+        assert_eq!(load_average_of("0.52 x 0.59 1/312 4021"), None);
+        assert_eq!(load_average_of(""), None);
+    }
 }

@@ -232,19 +232,66 @@ fn summary_json_records_the_version_the_file_and_the_overrides() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap())
             .unwrap();
     let p = &s["provenance"];
-    assert_eq!(p["fre_version"], env!("CARGO_PKG_VERSION"));
-    assert_eq!(p["overrides"], serde_json::json!(["t_end=0.5"]));
-    assert_eq!(p["params"]["t_end"], 0.5);
     assert!(p["scenario_file"]
         .as_str()
         .unwrap()
         .ends_with("scenarios/baseline.json"));
     // The grid's hash is that of the parameters the run resolved to.
-    let params: fre::Params = serde_json::from_value(p["params"].clone()).unwrap();
+    let params = check_provenance(p);
     assert_eq!(
         p["grid_hash"],
         fre::report::provenance::grid_hash(&params).as_str()
     );
+}
+
+/// `fre bench`'s file records the same provenance, its grid hash that of the parameters and
+/// the sizes, and the load averages around the timings.
+#[test]
+fn bench_json_records_the_build_the_overrides_and_the_load() {
+    let dir = scratch("bench-provenance");
+    let o = fre(
+        &dir,
+        &[
+            "bench",
+            "--sizes",
+            "40",
+            "--cpu",
+            "f64",
+            "--gpu",
+            "no",
+            "--set",
+            "t_end=0.5",
+            "--out",
+            "out",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let b: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/bench.json")).unwrap())
+            .unwrap();
+    let params = check_provenance(&b["provenance"]);
+    assert_eq!(
+        b["provenance"]["grid_hash"],
+        fre::report::provenance::grid_hash(&(&params, [40])).as_str()
+    );
+    assert_eq!(b["points"][0]["steps"], 500, "t_end = 0.5 s at dt = 1 ms");
+    for key in ["load_average_before", "load_average_after"] {
+        let load: Vec<f64> = serde_json::from_value(b[key].clone()).unwrap();
+        assert!(
+            load.len() == 3 && load.iter().all(|x| x.is_finite() && *x >= 0.0),
+            "{key}: {load:?}"
+        );
+    }
+}
+
+/// The provenance object that `fre run` and `fre bench` write with `--set t_end=0.5` on the
+/// baseline: fre's version and commit, the override and what it resolved to, and start and
+/// finish times. Returns the recorded parameters.
+fn check_provenance(p: &serde_json::Value) -> fre::Params {
+    assert_eq!(p["fre_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(p["overrides"], serde_json::json!(["t_end=0.5"]));
+    assert_eq!(p["params"]["t_end"], 0.5);
+    assert_eq!(p["cpu_simd"], fre::cpu::SimdPath::current().name());
     // Started, then finished, both RFC 3339 UTC (equal-length text orders as time does).
     let (started, finished) = (
         p["started_utc"].as_str().unwrap(),
@@ -268,4 +315,5 @@ fn summary_json_records_the_version_the_file_and_the_overrides() {
     if let (Some(head), Some(built)) = (head, p["git_commit"].as_str()) {
         assert_eq!(built, head);
     }
+    serde_json::from_value(p["params"].clone()).unwrap()
 }

@@ -6,8 +6,8 @@ use serde::Serialize;
 
 use super::args::{BenchArgs, GpuBench};
 use crate::bench::{
-    ops_per_instance_step, peak_rss_mib_of, scaling_scenario, time_backend, BenchPoint, GridFile,
-    ScalingPoint, Timed,
+    load_average, ops_per_instance_step, peak_rss_mib_of, scaling_scenario, time_backend,
+    BenchPoint, GridFile, ScalingPoint, Timed,
 };
 use crate::cpu::SimdPath;
 use crate::explore::limits::memory_limit;
@@ -16,12 +16,19 @@ use crate::model::scenario::BUILTIN_BASELINE;
 use crate::model::Scenario;
 use crate::report::bench_plot::draw_bench;
 use crate::report::output_dir::{check_writable, StagedDir};
+use crate::report::provenance::Provenance;
 
 #[derive(Serialize)]
 struct BenchFile<'a> {
     scenario: &'a str,
-    /// The `--set` overrides of the baseline.
-    overrides: &'a [String],
+    /// fre's version and commit, the baseline's `--set` overrides and the parameters they
+    /// resolved to, and when the benchmark started and finished. Its grid hash is of those
+    /// parameters and `--sizes`: each instance's gains follow from its index (`bench_gains`).
+    provenance: Provenance<'a>,
+    /// The 1-, 5- and 15-minute load averages before the first timing and after the last
+    /// (Linux): a machine that was busy reads slow.
+    load_average_before: Option<[f64; 3]>,
+    load_average_after: Option<[f64; 3]>,
     n_chambers: u32,
     horizon_s: f64,
     dt_s: f64,
@@ -55,6 +62,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     check_writable(&args.out)?;
     check_sizes(args)?;
     let scenario = Scenario::builtin_baseline(&args.set)?;
+    let mut provenance = Provenance::of(&scenario, &(&scenario.params, &args.sizes));
     let base = &scenario.params;
     let threads = rayon::current_num_threads();
     let cpu = cpu_model();
@@ -104,12 +112,14 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
             "nothing to time: --cpu names no precision and no GPU is timed (--gpu yes, or auto with an adapter present)"
         );
     }
+    let load_before = load_average();
     println!(
-        "baseline grid{}, {} s at dt = {} s ({} steps, ~{ops:.0} FLOP per instance-step); CPU: {cpu}, {threads} threads",
+        "baseline grid{}, {} s at dt = {} s ({} steps, ~{ops:.0} FLOP per instance-step); CPU: {cpu}, {threads} threads{}",
         if args.set.is_empty() { String::new() } else { format!(" with {}", args.set.join(", ")) },
         base.t_end,
         base.dt,
-        base.n_steps()
+        base.n_steps(),
+        describe_load(load_before)
     );
     println!(
         "{:>44} {:>7} {:>10} {:>9} {:>18} {:>8} {:>10}",
@@ -137,10 +147,15 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         }
     }
     let scaling = time_sweeps(&args.scaling, &scaling_texts, &args.set, base.n_steps())?;
+    let load_after = load_average();
+    println!("after the timings{}", describe_load(load_after));
     let staged = StagedDir::new(&args.out)?;
+    provenance.finish();
     let file = BenchFile {
         scenario: &scenario.name,
-        overrides: &args.set,
+        provenance,
+        load_average_before: load_before,
+        load_average_after: load_after,
         n_chambers: base.n_chambers,
         horizon_s: base.t_end,
         dt_s: base.dt,
@@ -168,6 +183,13 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     let dir = staged.commit()?;
     println!("wrote {}", dir.display());
     Ok(())
+}
+
+/// "; load average 0.52 0.58 0.59 (1, 5, 15 min)", or nothing where it is unknown.
+fn describe_load(load: Option<[f64; 3]>) -> String {
+    load.map_or(String::new(), |[a, b, c]| {
+        format!("; load average {a:.2} {b:.2} {c:.2} (1, 5, 15 min)")
+    })
 }
 
 /// Runs `fre sweep` (with the `--set` `overrides`) on each of `texts`, the gain grids of the

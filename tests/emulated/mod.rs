@@ -160,6 +160,15 @@ pub fn run_in_guest(
     let mut libs = libraries(Path::new(BUSYBOX));
     place(&root, Path::new(BUSYBOX), Path::new(BUSYBOX), false);
     for (host, guest) in binaries {
+        // /tmp is the initramfs's own folder, writable and not a mount: a binary built under
+        // the host's /tmp (a clone there) stays visible at its host path.
+        assert!(
+            !["/proc", "/sys", "/dev"]
+                .iter()
+                .any(|m| guest.starts_with(m)),
+            "{}: a mount hides this guest path",
+            guest.display()
+        );
         place(&root, host, guest, true);
         libs.extend(libraries(host));
     }
@@ -171,8 +180,7 @@ pub fn run_in_guest(
     let mut init = String::from(
         "#!/bin/busybox sh\n\
          /bin/busybox --install -s /bin\n\
-         mount -t proc proc /proc; mount -t sysfs sys /sys\n\
-         mount -t devtmpfs dev /dev; mount -t tmpfs tmp /tmp\n\
+         mount -t proc proc /proc; mount -t sysfs sys /sys; mount -t devtmpfs dev /dev\n\
          echo \"guest-flags: $(grep -m1 '^flags' /proc/cpuinfo | cut -d: -f2)\"\n",
     );
     for (k, v) in env {
