@@ -20,7 +20,7 @@ for n in ${CHAMBERS:-6 32}; do
   set_args=()
   if [[ "$n" != 6 ]]; then set_args=(--set "n_chambers=$n" --set "theta_pw_deg=9"); fi
   for wg in ${WORKGROUPS:-32 64 128 256}; do
-    FRE_GPU_WORKGROUP="$wg" "${FRE:-./target/release/fre}" bench --gpu yes "${set_args[@]}" \
+    FRE_GPU_WORKGROUP="$wg" "${FRE:-${CARGO_TARGET_DIR:-target}/release/fre}" bench --gpu yes "${set_args[@]}" \
         --cpu f32 --sizes "${CPU_SIZES:-1000,10000,100000}" --gpu-sizes "$sizes" \
         --repeat "${REPEAT:-2}" --out "$out/n$n-wg$wg"
   done
@@ -53,7 +53,7 @@ PY
 # 2-core CPU in f64), timed; CALIBRATE=0 skips it. Writes results/bench-gpu/calibration/.
 if [[ "${CALIBRATE:-1}" != "0" ]]; then
   start=$(date +%s)
-  "${FRE:-./target/release/fre}" calibrate --backend gpu --model paper --quiet \
+  "${FRE:-${CARGO_TARGET_DIR:-target}/release/fre}" calibrate --backend gpu --model paper --quiet \
       --out "$out/calibration" | grep -E "calibrating|best of"
   echo "calibration wall time: $(( $(date +%s) - start )) s"
 fi

@@ -10,7 +10,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
-fre=./target/release/fre
+fre=${CARGO_TARGET_DIR:-target}/release/fre  # where cargo build put it
 "$fre" bench --sizes 1000,10000,100000,1000000 --gpu auto --gpu-sizes 1000,10000 \
     --scaling 10000,100000,1000000 --repeat 2 --out results/bench
 "$fre" bench --sizes 10000,100000 --simd all --gpu no --repeat 2 --out results/bench-simd

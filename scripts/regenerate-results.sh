@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
-fre=./target/release/fre
+fre=${CARGO_TARGET_DIR:-target}/release/fre  # where cargo build put it
 if [[ "${1:-}" != "--no-calibrate" ]]; then
   # Rewrites scenarios/baseline.json and scenarios/amended.json with the best fits.
   "$fre" calibrate scenarios/calibration.json --backend cpu --write-baseline --quiet

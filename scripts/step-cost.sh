@@ -14,7 +14,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v valgrind >/dev/null || { echo "step-cost.sh: needs valgrind (apt-get install valgrind)" >&2; exit 1; }
 cargo build --release --quiet
-fre=./target/release/fre
+fre=${CARGO_TARGET_DIR:-target}/release/fre  # where cargo build put it
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 for precision in f32 f64; do
