@@ -20,7 +20,8 @@ for tool in aarch64-linux-gnu-gcc qemu-aarch64 sha256sum python3; do
 done
 export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER=aarch64-linux-gnu-gcc
 export CC_aarch64_unknown_linux_gnu=aarch64-linux-gnu-gcc
-arm_dir=${CARGO_TARGET_DIR:-target}/$target/release
+fre=${CARGO_TARGET_DIR:-target}/release/fre  # where cargo build puts them
+arm_fre=${CARGO_TARGET_DIR:-target}/$target/release/fre
 cargo build --release --quiet
 cargo build --release --quiet --target "$target"
 # The test binary's path, from cargo's JSON messages.
@@ -39,7 +40,7 @@ echo "== the SIMD tests on aarch64"
 emulate "$tests" --skip fre_bench_names_the_path --test-threads=2 --nocapture 2>&1 |
     grep -E "records identical|^test |test result|panicked"
 echo "== fre bench names the path taken"
-emulate "$arm_dir/fre" bench --sizes 40 --cpu f64 --gpu no --out "$tmp/bench" >/dev/null
+emulate "$arm_fre" bench --sizes 40 --cpu f64 --gpu no --out "$tmp/bench" >/dev/null
 python3 -c "import json, sys
 p = json.load(open('$tmp/bench/bench.json'))['points'][0]
 print(f\"path {p['simd']}, {p['batch_lanes']} f64 lanes per batch\")
@@ -50,8 +51,8 @@ status=0
 for scenario in gains regime_map; do
     for precision in f32 f64; do
         run=(sweep "scenarios/$scenario.json" --backend cpu --precision "$precision" --quiet)
-        "${CARGO_TARGET_DIR:-target}/release/fre" "${run[@]}" --out "$tmp/host-$scenario-$precision" >/dev/null
-        emulate "$arm_dir/fre" "${run[@]}" --out "$tmp/arm-$scenario-$precision" >/dev/null
+        "$fre" "${run[@]}" --out "$tmp/host-$scenario-$precision" >/dev/null
+        emulate "$arm_fre" "${run[@]}" --out "$tmp/arm-$scenario-$precision" >/dev/null
         host=$(sha256sum <"$tmp/host-$scenario-$precision/records.csv" | cut -c1-16)
         arm=$(sha256sum <"$tmp/arm-$scenario-$precision/records.csv" | cut -c1-16)
         verdict=identical

@@ -194,7 +194,7 @@ fn the_avx512_path_under_emulation_gives_the_portable_records_bit_for_bit() {
         eprintln!("skipped: this processor has AVX-512, which the tests above ran directly");
         return;
     }
-    if let Err(emulated::Unavailable::Missing(what)) = emulated::check() {
+    if let Err(what) = emulated::check() {
         common::skip_unless_ci(
             &format!("{what} is missing"),
             ".ci/run installs it: scripts/emulation/install.sh",
@@ -215,7 +215,6 @@ fn the_avx512_path_under_emulation_gives_the_portable_records_bit_for_bit() {
     let run = emulated::run_in_guest(
         &dir,
         &binaries,
-        &[],
         "/simd_paths --skip under_emulation --test-threads=1 --nocapture 2>&1",
         Duration::from_secs(1200),
     );
@@ -239,7 +238,7 @@ fn the_avx512_path_under_emulation_gives_the_portable_records_bit_for_bit() {
     let picked = "test the_dispatch_picks_the_widest_path_the_processor_reports ... ok";
     assert!(console.contains(picked), "{console}");
     assert_eq!(
-        run.exit_code,
+        run.exit_code(),
         Some(0),
         "the guest's tests failed:\n{console}"
     );

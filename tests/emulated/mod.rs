@@ -49,20 +49,19 @@ const SECTORS: u64 = 63;
 const KERNEL_ARGS: &str =
     "console=ttyS0,115200 quiet loglevel=3 mitigations=off nokaslr clearcpuid=xsaves,xsavec";
 
-/// Why the guest cannot be run here.
-pub enum Unavailable {
-    /// A tool or file is missing (its name).
-    Missing(String),
-}
-
-/// What the guest printed on its console, and how its command exited.
+/// What the guest printed on its console, and how long it ran.
 pub struct GuestRun {
     pub console: String,
-    pub exit_code: Option<i32>,
     pub seconds: f64,
 }
 
 impl GuestRun {
+    /// The exit status of the guest's command, as its `/init` reports it.
+    pub fn exit_code(&self) -> Option<i32> {
+        self.marked("guest-exit:")
+            .and_then(|c| c.trim().parse().ok())
+    }
+
     /// The guest processor's feature flags, as its kernel reports them.
     pub fn cpu_flags(&self) -> Vec<&str> {
         self.marked("guest-flags:")
@@ -92,19 +91,19 @@ fn kernel() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from(KERNEL))
 }
 
-/// What is missing to run a guest, if anything.
-pub fn check() -> Result<(), Unavailable> {
+/// What is missing to run a guest (a tool or file, named), if anything.
+pub fn check() -> Result<(), String> {
     if let Some(tool) = TOOLS.iter().find(|t| !on_path(t)) {
-        return Err(Unavailable::Missing(format!("the program {tool}")));
+        return Err(format!("the program {tool}"));
     }
     for file in [BIOS, VGA_BIOS, BUSYBOX] {
         if !Path::new(file).is_file() {
-            return Err(Unavailable::Missing(file.into()));
+            return Err(file.into());
         }
     }
     let k = kernel();
     if !k.is_file() {
-        return Err(Unavailable::Missing(format!("the kernel {}", k.display())));
+        return Err(format!("the kernel {}", k.display()));
     }
     Ok(())
 }
@@ -144,12 +143,11 @@ fn place(root: &Path, host: &Path, guest: &Path, strip: bool) {
 }
 
 /// Boots the guest with `binaries` (host path, guest path) in it and runs `command` (a shell
-/// line, in `/`) with `env`, then returns its console. `dir` is an empty folder for the disk,
+/// line, in `/`), then returns its console. `dir` is an empty folder for the disk,
 /// the initramfs and the console file. Panics when the guest does not power off by `timeout`.
 pub fn run_in_guest(
     dir: &Path,
     binaries: &[(PathBuf, PathBuf)],
-    env: &[(&str, &str)],
     command: &str,
     timeout: Duration,
 ) -> GuestRun {
@@ -183,9 +181,6 @@ pub fn run_in_guest(
          mount -t proc proc /proc; mount -t sysfs sys /sys; mount -t devtmpfs dev /dev\n\
          echo \"guest-flags: $(grep -m1 '^flags' /proc/cpuinfo | cut -d: -f2)\"\n",
     );
-    for (k, v) in env {
-        writeln!(init, "export {k}='{v}'").unwrap();
-    }
     // The console drains to the serial port after a write returns: the pause keeps the last
     // lines from being cut off by the power-off.
     writeln!(
@@ -287,14 +282,8 @@ pub fn run_in_guest(
         }
         std::thread::sleep(Duration::from_millis(500));
     }
-    let console = std::fs::read_to_string(&console).unwrap_or_default();
-    let run = GuestRun {
-        exit_code: None,
-        console,
+    GuestRun {
+        console: std::fs::read_to_string(&console).unwrap_or_default(),
         seconds: start.elapsed().as_secs_f64(),
-    };
-    let exit_code = run
-        .marked("guest-exit:")
-        .and_then(|c| c.trim().parse().ok());
-    GuestRun { exit_code, ..run }
+    }
 }
