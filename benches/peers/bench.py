@@ -6,9 +6,9 @@
 Runs `fre bench` on the baseline grid (cpu-f32 and cpu-f64 on the SIMD path this process picks),
 which also writes the grid (`--write-grid`), then the Numba and NumPy peers on the same
 instances, and prints one table of instance-steps per second with each rate's ratio to Numba's,
-and the load average before and after; writes the figures as JSON (--out) and the table as
-Markdown beside it (.md). NumPy is timed only up to --numpy-max instances (it
-takes minutes beyond)."""
+and the load average before and after; writes the figures as JSON (--out: with fre's provenance
+and the peers' versions) and the table as Markdown beside it (.md). NumPy is timed only up to
+--numpy-max instances (it takes minutes beyond)."""
 
 import argparse
 import json
@@ -23,6 +23,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from model import load_grid  # noqa: E402
 from run import peer, timed  # noqa: E402
+
+
+def peer_versions():
+    """The Python, NumPy and Numba the peers ran on."""
+    import numba
+    import numpy
+    return {"python": sys.version.split()[0], "numpy": numpy.__version__,
+            "numba": numba.__version__}
 
 
 def main():
@@ -62,7 +70,8 @@ def main():
     load_after = os.getloadavg()
     numba = {r["instances"]: r["rate"] for r in rows if r["implementation"] == "numba f64"}
     lines = [
-        f"baseline grid, {fre['points'][0]['steps']} steps; CPU: {fre['cpu_model']}, "
+        f"baseline grid, {fre['points'][0]['steps']} steps; fre at {fre['provenance'].get('git_commit') or 'an unknown commit'}; "
+        f"CPU: {fre['cpu_model']}, "
         f"{fre['cpu_threads']} threads; load average {load_before[0]:.2f} before, "
         f"{load_after[0]:.2f} after; instance-steps/s",
         "",
@@ -83,6 +92,9 @@ def main():
         "steps": fre["points"][0]["steps"], "load_average_before": load_before[0],
         "load_average_after": load_after[0], "measured_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "rows": rows,
+        # Where fre's figures came from (its build, commit and SIMD path), and the peers' stack.
+        "fre_provenance": fre["provenance"],
+        "peer_versions": peer_versions(),
     }, indent=2))
     print(f"\nwrote {a.out}")
 
