@@ -118,6 +118,8 @@ fn a_small_calibration_end_to_end() {
     )
     .unwrap();
     let out = dir.join("out");
+    // Loaded before the run, which rewrites the baseline (--write-baseline).
+    let cal = load(&dir, &calibration_text(TWO_RANGES, 8)).unwrap();
     let output = Command::new(env!("CARGO_BIN_EXE_fre"))
         .current_dir(&dir)
         .args([
@@ -160,6 +162,24 @@ fn a_small_calibration_end_to_end() {
         assert!((sum - lowest).abs() < 1e-9, "{sum} vs {lowest}");
         let a = best["params"]["a_vane"]["value"].as_f64().unwrap();
         assert!((5e-5..=1e-4).contains(&a), "{a}");
+        // Where the fit came from: the build, the files, and a hash of the baseline it
+        // started from, this model's ranges and the search plan.
+        assert!(best["calibration_file"]
+            .as_str()
+            .unwrap()
+            .ends_with("calibration.json"));
+        let p = &best["provenance"];
+        assert!(p["scenario_file"]
+            .as_str()
+            .unwrap()
+            .ends_with("baseline.json"));
+        let params = common::check_provenance(p, &[]);
+        assert_eq!(params, cal.baseline.params);
+        let space = cal.models.iter().find(|m| m.model == model).unwrap();
+        assert_eq!(
+            p["grid_hash"],
+            fre::report::provenance::grid_hash(&(&params, &space.ranges, &cal.search)).as_str()
+        );
     }
     // The written scenarios load, carry the best values to four digits, and keep the notes.
     let baseline = fre::model::Scenario::load(&dir.join("baseline.json"), &[]).unwrap();

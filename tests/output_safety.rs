@@ -284,36 +284,40 @@ fn bench_json_records_the_build_the_overrides_and_the_load() {
     }
 }
 
-/// The provenance object that `fre run` and `fre bench` write with `--set t_end=0.5` on the
-/// baseline: fre's version and commit, the override and what it resolved to, and start and
-/// finish times. Returns the recorded parameters.
-fn check_provenance(p: &serde_json::Value) -> fre::Params {
-    assert_eq!(p["fre_version"], env!("CARGO_PKG_VERSION"));
-    assert_eq!(p["overrides"], serde_json::json!(["t_end=0.5"]));
-    assert_eq!(p["params"]["t_end"], 0.5);
-    assert_eq!(p["cpu_simd"], fre::cpu::SimdPath::current().name());
-    // Started, then finished, both RFC 3339 UTC (equal-length text orders as time does).
-    let (started, finished) = (
-        p["started_utc"].as_str().unwrap(),
-        p["finished_utc"].as_str().unwrap(),
+/// `fre reproduce` writes the same provenance beside its report, its grid hash that of each
+/// model's parameters.
+#[test]
+fn reproduce_records_where_its_verdicts_came_from() {
+    let dir = scratch("reproduce-provenance");
+    let scenario = repo_path("scenarios/baseline.json");
+    let o = fre(
+        &dir,
+        &[
+            "reproduce",
+            scenario.to_str().unwrap(),
+            "--paper-only",
+            "--out",
+            "out",
+        ],
     );
-    for t in [started, finished] {
-        assert!(
-            t.len() == 20 && t.ends_with('Z') && t.as_bytes()[10] == b'T',
-            "{t}"
-        );
-    }
-    assert!(started <= finished, "{started} after {finished}");
-    // Built in a git checkout, the commit is the checkout's.
-    let head = std::process::Command::new("git")
-        .args(["rev-parse", "--short=12", "HEAD"])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
-    if let (Some(head), Some(built)) = (head, p["git_commit"].as_str()) {
-        assert_eq!(built, head);
-    }
-    serde_json::from_value(p["params"].clone()).unwrap()
+    assert!(o.status.success(), "{}", stderr(&o));
+    let p: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/provenance.json")).unwrap())
+            .unwrap();
+    assert_eq!(p["scenario_file"], scenario.to_str().unwrap());
+    let params = common::check_provenance(&p, &[]);
+    assert_eq!(params, common::baseline());
+    assert_eq!(
+        p["grid_hash"],
+        fre::report::provenance::grid_hash(&[("paper", &params)]).as_str()
+    );
+}
+
+/// The provenance object that `fre run` and `fre bench` write with `--set t_end=0.5` on the
+/// baseline ([`common::check_provenance`]), with the override and what it resolved to.
+/// Returns the recorded parameters.
+fn check_provenance(p: &serde_json::Value) -> fre::Params {
+    let params = common::check_provenance(p, &["t_end=0.5"]);
+    assert_eq!(p["params"]["t_end"], 0.5);
+    params
 }

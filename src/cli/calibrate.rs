@@ -12,6 +12,7 @@ use crate::explore::calibrate::{calibrate as run_calibration, Fit};
 use crate::report::calibration_files::{write_fit, write_scenario};
 use crate::report::output_dir::check_writable;
 use crate::report::progress::progress_bar;
+use crate::report::provenance::Provenance;
 use crate::report::reproduction::significant4;
 
 pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
@@ -62,13 +63,19 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
             cal.search.total(),
             crate::explore::calibrate::experiments::RUNS_PER_CANDIDATE
         );
+        // What the fit depends on: the baseline it starts from, the ranges and the plan.
+        let mut provenance = Provenance::of(
+            &cal.baseline,
+            &(&cal.baseline.params, &space.ranges, &cal.search),
+        );
         let bar = progress_bar(cal.search.total(), "candidates", !args.quiet);
         let fit = run_calibration(&cal, space, &backend, |done, _| {
             bar.set_position(done as u64)
         })?;
         bar.finish_and_clear();
         print_fit(&fit);
-        let dir = write_fit(&fit, &args.out, &name, &cal.priorities)?;
+        provenance.finish();
+        let dir = write_fit(&fit, &args.out, &name, &cal, &provenance)?;
         println!("  wrote {}/", dir.display());
         fits.push(fit);
     }

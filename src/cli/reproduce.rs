@@ -1,7 +1,7 @@
 //! `fre reproduce`: every Section 10 claim (with 6.4 and 7.2) on the baseline, and on the
 //! amended model's scenario where `fre calibrate` wrote one; printed, written to
-//! results/reproduction/{REPORT.md, claims.json, traces*.png}, and the README's reproduction
-//! section rewritten.
+//! results/reproduction/{REPORT.md, claims.json, provenance.json, traces*.png}, and the
+//! README's reproduction section rewritten.
 
 use std::path::{Path, PathBuf};
 
@@ -15,6 +15,7 @@ use crate::explore::calibrate::fitted::AMENDED_SCENARIO;
 use crate::explore::reproduce::{evaluate_claims, jitter_10_1};
 use crate::model::Scenario;
 use crate::report::output_dir::StagedDir;
+use crate::report::provenance::Provenance;
 use crate::report::readme::REPRODUCTION;
 use crate::report::reproduction::{claims_table, report_markdown, ModelReport};
 use crate::report::trace_plot::draw_traces;
@@ -42,6 +43,12 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<()> {
         Some(readme) => Some(readme_link(readme, &args.out)?),
         None => None,
     };
+    // The claims depend on every model's parameters (the amended scenario extends the baseline).
+    let grid: Vec<_> = scenarios
+        .iter()
+        .map(|(m, _, sc)| (*m, &sc.params))
+        .collect();
+    let mut provenance = Provenance::of(&baseline, &grid);
     let staged = StagedDir::new(&args.out)?;
     let mut models = Vec::new();
     for (model, title, sc) in scenarios {
@@ -113,6 +120,11 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<()> {
     staged.write(
         "claims.json",
         serde_json::to_string_pretty(&claims)?.as_bytes(),
+    )?;
+    provenance.finish();
+    staged.write(
+        "provenance.json",
+        serde_json::to_string_pretty(&provenance)?.as_bytes(),
     )?;
     let dir = staged.commit()?;
     println!("wrote {}/REPORT.md", dir.display());

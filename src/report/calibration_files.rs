@@ -1,5 +1,6 @@
 //! The files of `fre calibrate`, per model under `results/calibration/<model>/`: `best.json`
-//! (the best candidate, its claims' measures and scores), `claims.json` (each claim across all
+//! (the best candidate, its claims' measures and scores, and where the fit came from),
+//! `claims.json` (each claim across all
 //! candidates), `front.csv` (two conflicting claims' score front) and `candidates.csv` (every
 //! candidate, git-ignored).
 
@@ -15,6 +16,7 @@ use serde_json::{Map, Value};
 
 use super::calibration_plot::draw_score_front;
 use super::output_dir::StagedDir;
+use super::provenance::Provenance;
 use crate::explore::calibrate::config::{Calibration, Range, Scale};
 use crate::explore::calibrate::evidence::{
     conflicting_pair, most_met_together, pair_scores, score_front, tally, ClaimTally, ScoreFront,
@@ -60,6 +62,8 @@ pub struct BestFit<'a> {
     pub model: &'a str,
     pub description: &'a str,
     pub backend: &'a str,
+    /// The calibration file the fit searched by (its ranges, plan and priorities).
+    pub calibration_file: &'a str,
     /// Each claim's priority (1 first), by claim id.
     pub priorities: BTreeMap<&'static str, u32>,
     /// The fit: the best candidate by the priority loss.
@@ -72,6 +76,9 @@ pub struct BestFit<'a> {
     pub runs: usize,
     pub wall_s: f64,
     pub most_claims_met_by_one_candidate: usize,
+    /// fre's build, the baseline the search started from, the hash of what was searched
+    /// (the baseline, the ranges and the plan), and when.
+    pub provenance: &'a Provenance<'a>,
 }
 
 fn claim_scores(m: &ClaimMeasures) -> Vec<ClaimScore> {
@@ -125,12 +132,15 @@ pub fn best_fit<'a>(
     fit: &'a Fit,
     backend: &'a str,
     most_met: usize,
-    priorities: &[u32],
+    cal: &'a Calibration,
+    provenance: &'a Provenance<'a>,
 ) -> BestFit<'a> {
+    let priorities = &cal.priorities;
     BestFit {
         model: fit.space.model,
         description: &fit.space.description,
         backend,
+        calibration_file: &cal.origin,
         priorities: LOSS_CLAIMS
             .iter()
             .map(|c| c.id)
@@ -143,6 +153,7 @@ pub fn best_fit<'a>(
         runs: fit.runs,
         wall_s: fit.wall_s,
         most_claims_met_by_one_candidate: most_met,
+        provenance,
     }
 }
 
@@ -194,7 +205,13 @@ pub fn front_csv(front: &ScoreFront) -> String {
 
 /// Writes `best.json`, `claims.json`, `candidates.csv` and, where two claims conflict,
 /// `front.csv` and `front.png` into `out/<model>/`; returns that folder.
-pub fn write_fit(fit: &Fit, out: &Path, backend: &str, priorities: &[u32]) -> Result<PathBuf> {
+pub fn write_fit(
+    fit: &Fit,
+    out: &Path,
+    backend: &str,
+    cal: &Calibration,
+    provenance: &Provenance,
+) -> Result<PathBuf> {
     let tallies = tally(fit);
     let pair = conflicting_pair(&tallies);
     let front = pair.map(|(a, b)| score_front(fit, a, b));
@@ -217,7 +234,7 @@ pub fn write_fit(fit: &Fit, out: &Path, backend: &str, priorities: &[u32]) -> Re
             ),
         )?;
     }
-    let best = best_fit(fit, backend, most_met_together(fit), priorities);
+    let best = best_fit(fit, backend, most_met_together(fit), cal, provenance);
     staged.write("best.json", serde_json::to_string_pretty(&best)?.as_bytes())?;
     let claims = ClaimsFile {
         tallies: &tallies,

@@ -196,3 +196,42 @@ pub fn nudged(p: &Params) -> Vec<Params> {
 }
 
 pub const NUDGES: usize = 24;
+
+/// The provenance object every result file of fre carries (`summary.json`, `bench.json`,
+/// `best.json`, the reproduction's `provenance.json`): fre's version and commit, the
+/// `overrides`, the SIMD path, a 64-bit grid hash, and start and finish times. Returns the
+/// recorded parameters.
+pub fn check_provenance(p: &serde_json::Value, overrides: &[&str]) -> Params {
+    assert_eq!(p["fre_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(p["overrides"], serde_json::json!(overrides));
+    let hash = p["grid_hash"].as_str().unwrap_or_default();
+    assert!(
+        hash.len() == 16 && hash.bytes().all(|b| b.is_ascii_hexdigit()),
+        "grid_hash {hash:?}"
+    );
+    assert_eq!(p["cpu_simd"], fre::cpu::SimdPath::current().name());
+    // Started, then finished, both RFC 3339 UTC (equal-length text orders as time does).
+    let (started, finished) = (
+        p["started_utc"].as_str().unwrap(),
+        p["finished_utc"].as_str().unwrap(),
+    );
+    for t in [started, finished] {
+        assert!(
+            t.len() == 20 && t.ends_with('Z') && t.as_bytes()[10] == b'T',
+            "{t}"
+        );
+    }
+    assert!(started <= finished, "{started} after {finished}");
+    // Built in a git checkout, the commit is the checkout's.
+    let head = std::process::Command::new("git")
+        .args(["rev-parse", "--short=12", "HEAD"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
+    if let (Some(head), Some(built)) = (head, p["git_commit"].as_str()) {
+        assert_eq!(built, head);
+    }
+    serde_json::from_value(p["params"].clone()).unwrap()
+}
