@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Regenerates everything under results/ that the README shows, from the shipped scenarios, on
-# the CPU backend in f64. Run from the repository root. About 20 minutes on a 2-core machine,
-# 18 of them the calibration; pass --no-calibrate to keep the committed calibration and
-# scenarios (then about 2 minutes, most of it the 117 810-instance design space at 20 s).
+# the CPU backend in f64. Run from the repository root. 4 minutes on the 2-core machine with
+# AVX-512, 3 of them the calibration (its two searches took 6 minutes on the AMD machine
+# without AVX-512); pass --no-calibrate to keep the committed calibration and scenarios (then
+# about a minute, most of it the 117 810-instance design space at 20 s).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet

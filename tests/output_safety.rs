@@ -26,6 +26,12 @@ fn fre(dir: &Path, args: &[&str]) -> Output {
         .expect("fre runs")
 }
 
+/// The JSON file at `path`, parsed.
+fn json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -228,9 +234,7 @@ fn a_long_run_decimates_its_trace_and_says_so() {
 fn summary_json_records_the_version_the_file_and_the_overrides() {
     let dir = scratch("provenance");
     assert!(tiny_run(&dir, "out").status.success());
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap())
-            .unwrap();
+    let s = json(&dir.join("out/summary.json"));
     let p = &s["provenance"];
     assert!(p["scenario_file"]
         .as_str()
@@ -266,9 +270,7 @@ fn bench_json_records_the_build_the_overrides_and_the_load() {
         ],
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    let b: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("out/bench.json")).unwrap())
-            .unwrap();
+    let b = json(&dir.join("out/bench.json"));
     let params = check_provenance(&b["provenance"]);
     assert_eq!(
         b["provenance"]["grid_hash"],
@@ -301,9 +303,7 @@ fn reproduce_records_where_its_verdicts_came_from() {
         ],
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    let p: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("out/provenance.json")).unwrap())
-            .unwrap();
+    let p = json(&dir.join("out/provenance.json"));
     assert_eq!(p["scenario_file"], scenario.to_str().unwrap());
     let params = common::check_provenance(&p, &[]);
     assert_eq!(params, common::baseline());
