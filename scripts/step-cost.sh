@@ -21,7 +21,7 @@ for precision in f32 f64; do
     # One batch: as many instances as the path steps side by side, which fre bench records.
     # Probed under valgrind, whose processor (no AVX-512) picks the path the count will run.
     valgrind --tool=none -q "$fre" bench --sizes 1 --cpu "$precision" --gpu no \
-        --out "$tmp/probe" "$@" >/dev/null 2>&1
+        --out "$tmp/probe" "$@" >"$tmp/probe.log" 2>&1 || { cat "$tmp/probe.log" >&2; exit 1; }
     read -r simd lanes < <(python3 -c "import json; p = json.load(open('$tmp/probe/bench.json'))['points'][0]; print(p['simd'], p['batch_lanes'])")
     # The portable path's loop is inlined into run_batch (which then holds only that batch).
     entry=$([ "$simd" = sse2 ] || [ "$simd" = neon ] && echo "SimdPath::run_batch" ||
