@@ -69,11 +69,11 @@ def main():
                 print(f"{name}: {n} instances in {best:.3f} s", flush=True)
     load_after = os.getloadavg()
     numba = {r["instances"]: r["rate"] for r in rows if r["implementation"] == "numba f64"}
+    commit = fre["provenance"].get("git_commit") or "an unknown commit"
     lines = [
-        f"baseline grid, {fre['points'][0]['steps']} steps; fre at {fre['provenance'].get('git_commit') or 'an unknown commit'}; "
-        f"CPU: {fre['cpu_model']}, "
-        f"{fre['cpu_threads']} threads; load average {load_before[0]:.2f} before, "
-        f"{load_after[0]:.2f} after; instance-steps/s",
+        f"baseline grid, {fre['points'][0]['steps']} steps; fre at {commit}; "
+        f"CPU: {fre['cpu_model']}, {fre['cpu_threads']} threads; "
+        f"load average {load_before[0]:.2f} before, {load_after[0]:.2f} after; instance-steps/s",
         "",
         "| implementation | " + " | ".join(f"{n:,} instances" for n in sizes) + " |",
         "|---|" + "---|" * len(sizes),

@@ -1,8 +1,7 @@
 //! The files of `fre calibrate`, per model under `results/calibration/<model>/`: `best.json`
 //! (the best candidate, its claims' measures and scores, and where the fit came from),
-//! `claims.json` (each claim across all
-//! candidates), `front.csv` (two conflicting claims' score front) and `candidates.csv` (every
-//! candidate, git-ignored).
+//! `claims.json` (each claim across all candidates), `front.csv` (two conflicting claims' score
+//! front) and `candidates.csv` (every candidate, git-ignored).
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
