@@ -74,6 +74,14 @@ impl Backend {
         }
     }
 
+    /// `cpu` or `gpu`: which engine's bits the records are (a study's identity names it).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Backend::Cpu(_) => "cpu",
+            Backend::Gpu(_) => "gpu",
+        }
+    }
+
     /// The precision records are computed in.
     pub fn precision(&self) -> Precision {
         match self {

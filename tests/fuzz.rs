@@ -2,8 +2,11 @@
 //! error, never a panic or an abort. 10⁴ documents go through the whole `fre sweep` command
 //! line in process (parsing, checks, the run and its products: `Ok` is exit status 0, `Err`
 //! is 1), and 300 more through the real binary, whose exit status must be 0 or 1 (an abort
-//! would end the process with another).
+//! would end the process with another). Then random states of the folders around an output
+//! folder (symlinks, fre's debris from killed runs, hostile `.fre-files`, the user's files)
+//! under random commands: none of the user's files changes.
 
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use fre::model::Scenario;
@@ -232,4 +235,193 @@ fn random_scenario_files_through_the_binary_exit_with_0_or_1() {
         "both ends reached: {statuses:?}"
     );
     let _ = std::fs::remove_dir_all(&work);
+}
+
+/// The contents of a file the random folder states give the user: every such file must be
+/// there, byte for byte, after any command.
+const USER: &str = "USER: ";
+
+/// One random state of the folders around an output folder `out` in `w`: what `out` is (absent,
+/// empty, a folder fre wrote, one with the user's files, a symlink to a folder, to a file or to
+/// nothing, a file), its `.fre-files` (fre's own, or naming files outside it, subfolders,
+/// symlinks, `.`), fre's debris from killed runs beside it (staging folders of dead and live
+/// processes, of this machine and another, journals, with and without a chunk), a journal that
+/// is a symlink, and the user's files everywhere.
+fn folder_state(rng: &mut Rng, w: &Path, dead_tag: &str) {
+    let user = |path: &Path, what: &str| {
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(path, format!("{USER}{what}")).unwrap();
+    };
+    user(&w.join("victim.txt"), "outside");
+    user(&w.join("keep/inner.txt"), "in a folder of the user's");
+    let real = w.join("real");
+    match rng.below(9) {
+        0 => {}
+        1 => std::fs::create_dir_all(w.join("out")).unwrap(),
+        2 | 3 => {
+            // A folder fre wrote (or one that says so).
+            let dir = w.join("out");
+            std::fs::create_dir_all(&dir).unwrap();
+            let mut listed = vec!["summary.json", "records.csv", "pareto.png"];
+            listed.truncate(1 + rng.below(3));
+            for f in &listed {
+                std::fs::write(dir.join(f), "fre's").unwrap();
+            }
+            let hostile = [
+                "../victim.txt",
+                "/etc/hostname",
+                "keep",
+                "sub/x",
+                ".",
+                "..",
+                "alias",
+                "subdir",
+            ];
+            let mut manifest = listed.join("\n");
+            if rng.below(2) == 0 {
+                manifest = format!("{manifest}\n{}", rng.pick(&hostile));
+                std::os::unix::fs::symlink("../victim.txt", dir.join("alias")).unwrap();
+                std::fs::create_dir_all(dir.join("subdir")).unwrap();
+                user(&dir.join("subdir/x"), "in a subfolder");
+            }
+            std::fs::write(dir.join(".fre-files"), manifest + "\n").unwrap();
+            if rng.below(2) == 0 {
+                user(&dir.join("notes.txt"), "beside fre's files");
+            }
+            if rng.below(3) == 0 {
+                // A user's file under a name fre writes, not in the list.
+                user(&dir.join("pareto.csv"), "named like a product");
+            }
+        }
+        4 => {
+            std::fs::create_dir_all(w.join("out")).unwrap();
+            user(&w.join("out/notes.txt"), "in a folder fre did not write");
+        }
+        5 => {
+            std::fs::create_dir_all(&real).unwrap();
+            if rng.below(2) == 0 {
+                user(&real.join("notes.txt"), "behind a symlink");
+            }
+            std::os::unix::fs::symlink("real", w.join("out")).unwrap();
+        }
+        6 => std::os::unix::fs::symlink("victim.txt", w.join("out")).unwrap(),
+        7 => std::os::unix::fs::symlink("nowhere", w.join("out")).unwrap(),
+        _ => user(&w.join("out"), "a file where the folder would be"),
+    }
+    // Debris beside it.
+    if rng.below(2) == 0 {
+        let tag = rng.pick(&[dead_tag, "0bad0bad-1"]).to_string();
+        let d = w.join(format!(".out.partial-{tag}"));
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::write(d.join("records.csv"), "half").unwrap();
+    }
+    match rng.below(5) {
+        0 => {
+            let j = w.join("out.journal");
+            std::fs::create_dir_all(&j).unwrap();
+            std::fs::write(j.join("journal.json"), "{}").unwrap();
+            std::fs::write(j.join("chunk-0000000.jsonl"), "{}\n").unwrap();
+        }
+        1 => {
+            std::fs::create_dir_all(w.join("jt")).unwrap();
+            user(&w.join("jt/mine.txt"), "behind a journal symlink");
+            std::os::unix::fs::symlink("jt", w.join("out.journal")).unwrap();
+        }
+        2 => {
+            let j = w.join("out.journal");
+            std::fs::create_dir_all(&j).unwrap();
+            user(&j.join("mine.jsonl"), "in a journal folder");
+        }
+        _ => {}
+    }
+}
+
+/// The user's files and every symlink under `w`, with their contents.
+fn users_files(w: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![w.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).into_iter().flatten().flatten() {
+            let p = e.path();
+            let m = std::fs::symlink_metadata(&p).unwrap();
+            if m.file_type().is_symlink() {
+                out.push((
+                    p.clone(),
+                    std::fs::read_link(&p)
+                        .unwrap()
+                        .into_os_string()
+                        .into_encoded_bytes(),
+                ));
+            } else if m.is_dir() {
+                stack.push(p);
+            } else {
+                let bytes = std::fs::read(&p).unwrap();
+                if bytes.starts_with(USER.as_bytes()) {
+                    out.push((p, bytes));
+                }
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// Random output-folder states × random commands (sweep, resume, run, a shard, merge), in
+/// process: every command ends with exit status 0 or 1 (`Ok` or `Err`), never a panic, and
+/// every file of the user's and every symlink is there afterwards, byte for byte.
+#[test]
+fn random_output_folder_states_never_lose_a_user_s_file() {
+    let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+    let root = std::env::temp_dir().join(format!("fre-fuzz-folders-{}", std::process::id()));
+    let tag = fre::report::debris::owner_tag();
+    let dead_tag = format!("{}-4194305", tag.split_once('-').unwrap().0);
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/scenarios/tiny_gains.json"
+    );
+    let (mut ok, mut refused) = (0, 0);
+    for i in 0..400 {
+        let w = root.join(format!("s{i}"));
+        let _ = std::fs::remove_dir_all(&w);
+        std::fs::create_dir_all(&w).unwrap();
+        folder_state(&mut rng, &w, &dead_tag);
+        let before = users_files(&w);
+        let out = w.join("out").display().to_string();
+        let mut args: Vec<String> = ["fre", "sweep", scenario, "--backend", "cpu", "--quiet"]
+            .map(String::from)
+            .to_vec();
+        match rng.below(6) {
+            0 => args.extend(["--resume".into()]),
+            1 => {
+                args = ["fre", "run", "--backend", "cpu", "--set", "t_end=0.05"]
+                    .map(String::from)
+                    .to_vec()
+            }
+            2 => args.extend(["--shard".into(), format!("{}/2", rng.below(2))]),
+            3 => {
+                args = ["fre", "merge", "--quiet", "--backend", "cpu", &out]
+                    .map(String::from)
+                    .to_vec()
+            }
+            _ => {}
+        }
+        if args[1] != "merge" {
+            args.extend(["--out".into(), out.clone()]);
+        }
+        let result = std::panic::catch_unwind(|| fre::cli::run_args(&args));
+        match result {
+            Err(_) => panic!("state {i}: {args:?} panicked"),
+            Ok(Ok(())) => ok += 1,
+            Ok(Err(_)) => refused += 1,
+        }
+        assert_eq!(
+            users_files(&w),
+            before,
+            "state {i}: {args:?} changed a user's file"
+        );
+        let _ = std::fs::remove_dir_all(&w);
+    }
+    let _ = std::fs::remove_dir_all(&root);
+    eprintln!("{ok} commands ran, {refused} were refused");
+    assert!(ok > 40 && refused > 40, "ran {ok}, refused {refused}");
 }

@@ -204,7 +204,9 @@ fn a_journal_folder_with_a_foreign_file_is_refused_and_left_alone() {
 }
 
 /// `--resume` takes the journaled chunks' records rather than computing them again: a value
-/// edited in the second journaled chunk reaches the resumed records (and nothing else moves).
+/// edited in the second journaled chunk, the chunk sealed again with the edit's checksum (as
+/// fre would have sealed those records), reaches the resumed records (and nothing else moves).
+/// Without the new seal the chunk is computed again (`tests/user_data.rs`).
 #[test]
 fn resume_reads_the_journaled_chunks_instead_of_recomputing_them() {
     let work = scratch("reads");
@@ -215,8 +217,14 @@ fn resume_reads_the_journaled_chunks_instead_of_recomputing_them() {
     let text = std::fs::read_to_string(&chunk).unwrap();
     let mut first: serde_json::Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
     first["e_th"] = serde_json::json!(123456.5);
-    let rest: Vec<&str> = text.lines().skip(1).collect();
-    std::fs::write(&chunk, format!("{first}\n{}\n", rest.join("\n"))).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let (records, seal) = lines[1..].split_at(lines.len() - 2);
+    let body = format!("{first}\n{}\n", records.join("\n"));
+    let mut seal: serde_json::Value = serde_json::from_str(seal[0]).unwrap();
+    let fnv =
+        fre::report::provenance::fnv1a_update(fre::report::provenance::FNV_OFFSET, body.as_bytes());
+    seal["fre_journal_chunk"]["checksum"] = serde_json::json!(format!("{fnv:016x}"));
+    std::fs::write(&chunk, format!("{body}{seal}\n")).unwrap();
     let o = run(&mut command(&out, &["--resume"]));
     let err = String::from_utf8_lossy(&o.stderr);
     let done: usize = err

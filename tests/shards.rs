@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use common::repo_path;
+use common::{products, repo_path};
 use fre::explore::shard::SHARD_ENV;
 
 const GRID: &str = "tests/scenarios/shard_grid.json";
@@ -67,30 +67,6 @@ fn merge(dir: &Path) -> Output {
         ],
         &[],
     )
-}
-
-/// Every product of a sweep folder by name; `summary.json` without its timings (the merged
-/// summary's run time is the shards' compute time).
-fn products(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    for e in std::fs::read_dir(dir).unwrap() {
-        let e = e.unwrap();
-        let name = e.file_name().to_string_lossy().into_owned();
-        let mut bytes = std::fs::read(e.path()).unwrap();
-        if name == "summary.json" {
-            let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
-            let o = v.as_object_mut().unwrap();
-            for k in ["seconds", "instances_per_second"] {
-                assert!(o.remove(k).is_some(), "summary.json has {k}");
-            }
-            let p = o["provenance"].as_object_mut().unwrap();
-            p.remove("started_utc");
-            p.remove("finished_utc");
-            bytes = serde_json::to_vec_pretty(&v).unwrap();
-        }
-        out.insert(name, bytes);
-    }
-    out
 }
 
 /// The unsharded sweep's products, with the records in `format`.
@@ -271,7 +247,10 @@ fn merge_refuses_an_incomplete_or_inconsistent_shard_set_and_writes_nothing() {
         &[],
     ));
     let e = refused(&merge(&dir));
-    assert!(e.contains("a shard of another sweep"), "{e}");
+    assert!(
+        e.contains("a shard of another study") && e.contains("params.t_end: 4.0 vs 3.0"),
+        "{e}"
+    );
     assert!(!dir.join("merged").exists());
 
     // A corrupted part: one digit changed.

@@ -22,9 +22,16 @@ impl Bracket {
     }
 }
 
-/// Halves every bracket until each is at most `tol` wide. `eval` receives (bracket index,
-/// midpoint) for every open bracket of one iteration and returns the predicate at each.
-/// Returns the number of iterations (batches).
+/// The most halvings [`bisect_batched`] does: a bracket of any finite width is down to the
+/// spacing of f64 well before (2^−1100 of the largest span), so this bounds the work whatever
+/// the tolerance.
+pub const MAX_BISECTIONS: usize = 1100;
+
+/// Halves every bracket until each is at most `tol` wide, or its midpoint no longer falls
+/// strictly inside it (the bracket is as narrow as f64 can make it), or after
+/// [`MAX_BISECTIONS`] halvings: it ends for any `tol`, zero, negative and NaN included. `eval`
+/// receives (bracket index, midpoint) for every open bracket of one iteration and returns the
+/// predicate at each. Returns the number of iterations (batches).
 pub fn bisect_batched<E>(
     brackets: &mut [Bracket],
     tol: f64,
@@ -33,10 +40,16 @@ pub fn bisect_batched<E>(
     let mut iterations = 0;
     loop {
         let open: Vec<(usize, f64)> = (0..brackets.len())
-            .filter(|&i| brackets[i].width() > tol)
+            .filter(|&i| {
+                let b = &brackets[i];
+                let (lo, hi) = (b.lo.min(b.hi), b.lo.max(b.hi));
+                // NaN tolerance: never narrow enough, so the midpoint test ends it.
+                let narrow = b.width() <= tol;
+                !narrow && lo < b.mid() && b.mid() < hi
+            })
             .map(|i| (i, brackets[i].mid()))
             .collect();
-        if open.is_empty() {
+        if open.is_empty() || iterations >= MAX_BISECTIONS {
             return Ok(iterations);
         }
         let results = eval(&open)?;
@@ -105,6 +118,26 @@ mod tests {
         // every bracket still open.
         assert_eq!(iterations, 23);
         assert_eq!(batches[0], 3);
+    }
+
+    #[test]
+    fn bisection_ends_for_a_zero_negative_tiny_or_nan_tolerance() {
+        for tol in [0.0, -1.0, 1e-300, 1e-20, f64::NAN] {
+            let mut brackets = [Bracket {
+                lo: 0.5,
+                hi: 20.0,
+                at_lo: false,
+            }];
+            let iterations = bisect_batched(&mut brackets, tol, |open| {
+                Ok::<_, ()>(open.iter().map(|&(_, x)| x >= 7.3).collect())
+            })
+            .unwrap();
+            // Down to adjacent f64s around the threshold: about 52 halvings, far below the cap.
+            assert!(iterations < 64, "tol {tol}: {iterations} iterations");
+            let b = brackets[0];
+            assert!(b.lo <= 7.3 && 7.3 <= b.hi, "{b:?}");
+            assert!(b.width() <= 2.0 * f64::EPSILON * 7.3, "{b:?}");
+        }
     }
 
     #[test]

@@ -15,7 +15,6 @@ use crate::explore::run::{OutcomeBuilder, SWEEP_CHUNK};
 use crate::explore::study::analyse_outcome;
 use crate::model::Params;
 use crate::report::progress::progress_bar;
-use crate::report::provenance::sweep_hash;
 use crate::report::shard_files::{check_shards, read_part};
 
 pub fn merge(args: &MergeArgs) -> Result<()> {
@@ -34,17 +33,24 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
         m.slice.as_deref(),
     )?;
     let (scenario, sweep) = (&run.scenario, &run.sweep);
-    let hash = sweep_hash(sweep, &scenario.regimes, &run.slice);
-    if hash != m.grid_hash || sweep.len() as u64 != m.total {
+    // The scenario as it reads now, computed as the shards were.
+    let now = run.identity(&m.study.backend, m.study.precision);
+    let why = m.study.differences(&now);
+    if !why.is_empty() || sweep.len() as u64 != m.total {
         bail!(
-            "{}: the shards ran grid {} ({} points), but {} with {:?} now gives grid {hash} ({} \
-             points): the scenario or fre changed since; rerun the shards",
+            "{}: the shards ran another study than {} with {:?} gives now ({} points then, {} \
+             now): it differs in {} (shards vs now); the scenario or fre changed since: rerun \
+             the shards",
             dir.display(),
-            m.grid_hash,
-            m.total,
             scenario_file,
             m.set,
-            sweep.len()
+            m.total,
+            sweep.len(),
+            if why.is_empty() {
+                "the grid's size".into()
+            } else {
+                why.join("; ")
+            }
         );
     }
     let e = &args.engine;

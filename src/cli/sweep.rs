@@ -13,15 +13,16 @@ use anyhow::{bail, Context, Result};
 use super::args::{RecordsFormat, SweepArgs};
 use super::load_scenario;
 use crate::backend::Backend;
+use crate::explore::identity::StudyIdentity;
 use crate::explore::run::{run_range, SWEEP_CHUNK};
 use crate::explore::shard::Shard;
 use crate::explore::study::{run_study_resuming, Study};
 use crate::explore::sweep::{parse_feasible, Sweep};
-use crate::model::Scenario;
+use crate::model::{Precision, Scenario};
 use crate::report::journal::{Journal, JournalHeader};
-use crate::report::output_dir::{set_interrupt_note, StagedDir};
+use crate::report::output_dir::{resolve_out, set_interrupt_note, StagedDir};
 use crate::report::progress::progress_bar;
-use crate::report::provenance::{sweep_hash, utc, Provenance};
+use crate::report::provenance::{utc, Provenance};
 use crate::report::records_parquet::ParquetRecords;
 use crate::report::records_writer::RecordsWriter;
 use crate::report::shard_files::{parquet_part_name, Manifest, PartWriter};
@@ -54,7 +55,9 @@ fn parse_slice(
             let value: f64 = value
                 .trim()
                 .parse()
-                .with_context(|| format!("--slice {part}: `{value}` is not a number"))?;
+                .ok()
+                .filter(|v: &f64| v.is_finite())
+                .with_context(|| format!("--slice {part}: `{value}` is not a finite number"))?;
             set(name.trim(), value)?;
         }
     }
@@ -66,6 +69,20 @@ pub struct Prepared {
     pub scenario: Scenario,
     pub sweep: Sweep,
     pub slice: Vec<usize>,
+}
+
+impl Prepared {
+    /// The study this sweep is when its records come from a backend of `kind` in `precision`.
+    pub fn identity(&self, kind: &str, precision: Precision) -> StudyIdentity {
+        StudyIdentity::of(
+            &self.scenario.name,
+            &self.sweep,
+            &self.scenario.regimes,
+            &self.slice,
+            kind,
+            precision,
+        )
+    }
 }
 
 /// Loads the scenario with its `--set` overrides and builds its sweep, with `--feasible` and
@@ -81,6 +98,16 @@ pub fn prepare(
         eprintln!("fre: warning: {w}");
     }
     let mut sweep = Sweep::from_scenario(&scenario)?;
+    // An override of a swept parameter would be overwritten at every grid point.
+    for arg in set {
+        let name = arg.split_once('=').map_or(arg.as_str(), |(n, _)| n).trim();
+        if sweep.axis_of(name).is_some() {
+            bail!(
+                "--set {arg}: `{name}` is a sweep axis, whose values replace it at every grid \
+                 point: edit the axis in the scenario, or drop the --set"
+            );
+        }
+    }
     if let Some(text) = feasible {
         let names: Vec<&str> = text.split(',').filter(|s| !s.trim().is_empty()).collect();
         sweep.feasible = parse_feasible(&names).map_err(|m| anyhow::anyhow!("--feasible: {m}"))?;
@@ -94,13 +121,20 @@ pub fn prepare(
 }
 
 pub fn sweep(args: &SweepArgs) -> Result<()> {
+    if args.shard_count.is_some() && args.shard.is_some() {
+        bail!("--shard-count: give the count in --shard I/N, or --shard-count with the batch system's index, not both");
+    }
     let shard = match &args.shard {
         Some(text) => Some(Shard::parse(text).map_err(|m| anyhow::anyhow!("--shard {m}"))?),
         None => Shard::from_env(|v| std::env::var(v).ok(), args.shard_count)
             .map_err(|m| anyhow::anyhow!("{m}"))?,
     };
-    if args.shard_count.is_some() && args.shard.is_some() {
-        bail!("--shard-count: give the count in --shard I/N, or --shard-count with the batch system's index, not both");
+    if shard.is_some() && args.resume {
+        // As `--shard` with `--resume` is refused: a shard writes its part whole at the end.
+        bail!(
+            "--resume: this is a shard (from the batch system's array variables), and a shard \
+             is rerun whole, not resumed: drop --resume"
+        );
     }
     let run = prepare(
         &args.scenario,
@@ -128,11 +162,16 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
             s.index, s.count
         ))
     );
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("results").join(&scenario.name));
+    let out = resolve_out(
+        &args
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("results").join(&scenario.name)),
+    )?;
     if let Some(shard) = shard {
+        shard
+            .check_count(sweep.len() as u64)
+            .map_err(|m| anyhow::anyhow!("--shard {}/{}: {m}", shard.index, shard.count))?;
         return run_shard(args, &run, &backend, shard, &out);
     }
     // Run and analyse, streaming the records to disk chunk by chunk and journaling each chunk,
@@ -144,7 +183,7 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
     let journal = Journal::open(
         &out,
         JournalHeader {
-            grid_hash: sweep_hash(sweep, &scenario.regimes, &run.slice),
+            study: run.identity(backend.kind(), backend.precision()),
             chunk,
             total: sweep.len(),
         },
@@ -257,7 +296,8 @@ fn run_shard(
     let sweep = &run.sweep;
     let total = sweep.len() as u64;
     let range = shard.range(total);
-    let grid_hash = sweep_hash(sweep, &run.scenario.regimes, &run.slice);
+    let study = run.identity(backend.kind(), backend.precision());
+    let study_hash = study.hash();
     let started = utc(std::time::SystemTime::now());
     let t0 = std::time::Instant::now();
     let mut part = PartWriter::create(out, shard)?;
@@ -296,7 +336,7 @@ fn run_shard(
                 "start": range.start,
                 "end": range.end,
                 "total": total,
-                "grid_hash": grid_hash,
+                "study_hash": study_hash,
             })
             .to_string(),
         );
@@ -307,7 +347,8 @@ fn run_shard(
     let manifest = part.finish(
         Manifest {
             fre_version: env!("CARGO_PKG_VERSION").into(),
-            grid_hash,
+            study,
+            study_hash,
             shard,
             start: range.start,
             end: range.end,

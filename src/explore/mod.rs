@@ -26,6 +26,7 @@ pub(crate) mod claim_records;
 pub mod claims;
 #[cfg(any(not(feature = "internals"), test))]
 pub(crate) mod claims;
+pub mod identity;
 #[cfg(all(feature = "internals", not(test)))]
 #[cfg_attr(test, mutants::skip)]
 #[doc(hidden)]

@@ -69,20 +69,33 @@ impl Shard {
         get: impl Fn(&str) -> Option<String>,
         count_flag: Option<u64>,
     ) -> Result<Option<Shard>, String> {
+        let whole = |engine: &str, var: &str, value: &str| {
+            value
+                .trim()
+                .parse::<u64>()
+                .map_err(|_| format!("{engine}: {var}={value} is not a whole number"))
+        };
         for &(engine, index_var, count_var) in SHARD_ENV {
             let Some(index) = get(index_var) else {
+                // A count alone would silently run the whole grid in every task.
+                if let Some(v) = get(count_var) {
+                    return Err(format!(
+                        "{engine}: {count_var}={v} is set but not {index_var}, the shard index: \
+                         set it, or pass --shard I/N"
+                    ));
+                }
                 continue;
             };
-            let whole = |var: &str, value: &str| {
-                value
-                    .trim()
-                    .parse::<u64>()
-                    .map_err(|_| format!("{engine}: {var}={value} is not a whole number"))
-            };
-            let index = whole(index_var, &index)?;
+            let index = whole(engine, index_var, &index)?;
             let count = match (count_flag, get(count_var)) {
+                (Some(n), Some(v)) if whole(engine, count_var, &v)? != n => {
+                    return Err(format!(
+                        "--shard-count {n} disagrees with {engine}'s {count_var}={v}: give one \
+                         count"
+                    ))
+                }
                 (Some(n), _) => n,
-                (None, Some(v)) => whole(count_var, &v)?,
+                (None, Some(v)) => whole(engine, count_var, &v)?,
                 (None, None) => {
                     return Err(format!(
                         "{engine}: {index_var} is set but not the shard count: set {count_var} \
@@ -114,7 +127,26 @@ impl Shard {
                 .map(Some)
                 .map_err(|m| format!("{engine}: {m}"));
         }
-        Ok(None)
+        match count_flag {
+            Some(n) => Err(format!(
+                "--shard-count {n}: no batch system's shard index is set ({}): pass --shard I/{n}",
+                SHARD_ENV.iter().map(|e| e.1).collect::<Vec<_>>().join(", ")
+            )),
+            None => Ok(None),
+        }
+    }
+
+    /// Refuses a shard count above the grid's `total` instances: such shards would run
+    /// nothing, and a merge would have to account for them all.
+    pub fn check_count(&self, total: u64) -> Result<(), String> {
+        if self.count > total.max(1) {
+            return Err(format!(
+                "{} shards of a grid of {total} instances: give at most {} shards",
+                self.count,
+                total.max(1)
+            ));
+        }
+        Ok(())
     }
 
     /// The grid indices of this shard of a grid of `total` points.
@@ -124,23 +156,54 @@ impl Shard {
     }
 }
 
-/// Shard indices as a Slurm `--array` list, ranges collapsed: "3,17-19,42".
-pub fn array_list(indices: &[u64]) -> String {
-    let mut parts: Vec<String> = Vec::new();
-    let mut i = 0;
-    while i < indices.len() {
-        let mut j = i;
-        while j + 1 < indices.len() && indices[j + 1] == indices[j] + 1 {
-            j += 1;
+/// The inclusive ranges of 0..count missing from `present` (increasing, each below `count`):
+/// as many ranges as there are gaps, whatever the count.
+pub fn missing_ranges(present: impl IntoIterator<Item = u64>, count: u64) -> Vec<(u64, u64)> {
+    let mut out = Vec::new();
+    let mut next = 0u64;
+    for p in present {
+        if p > next {
+            out.push((next, p - 1));
         }
-        parts.push(if j > i {
-            format!("{}-{}", indices[i], indices[j])
-        } else {
-            indices[i].to_string()
-        });
-        i = j + 1;
+        next = p.saturating_add(1);
     }
-    parts.join(",")
+    if next < count {
+        out.push((next, count - 1));
+    }
+    out
+}
+
+/// Inclusive ranges as a Slurm `--array` list ("3,17-19,42"), the first `at_most` of them
+/// (then "… and K more ranges").
+pub fn array_ranges(ranges: &[(u64, u64)], at_most: usize) -> String {
+    let parts: Vec<String> = ranges
+        .iter()
+        .take(at_most)
+        .map(|&(a, b)| {
+            if b > a {
+                format!("{a}-{b}")
+            } else {
+                a.to_string()
+            }
+        })
+        .collect();
+    let mut text = parts.join(",");
+    if ranges.len() > at_most {
+        text.push_str(&format!(" … and {} more ranges", ranges.len() - at_most));
+    }
+    text
+}
+
+/// Shard indices (increasing) as a Slurm `--array` list, ranges collapsed: "3,17-19,42".
+pub fn array_list(indices: &[u64]) -> String {
+    let mut ranges: Vec<(u64, u64)> = Vec::new();
+    for &i in indices {
+        match ranges.last_mut() {
+            Some((_, b)) if *b + 1 == i => *b = i,
+            _ => ranges.push((i, i)),
+        }
+    }
+    array_ranges(&ranges, usize::MAX)
 }
 
 #[cfg(test)]
@@ -263,5 +326,66 @@ mod tests {
         assert_eq!(array_list(&[3, 17, 18, 19, 42]), "3,17-19,42");
         assert_eq!(array_list(&[0]), "0");
         assert_eq!(array_list(&[]), "");
+        assert_eq!(
+            missing_ranges([0, 1, 4, 9], 12),
+            vec![(2, 3), (5, 8), (10, 11)]
+        );
+        assert_eq!(missing_ranges([], 3), vec![(0, 2)]);
+        assert_eq!(missing_ranges([0, 1, 2], 3), vec![]);
+        // One shard present of 2^64 − 1: two ranges, no list of indices.
+        assert_eq!(
+            missing_ranges([5], u64::MAX),
+            vec![(0, 4), (6, u64::MAX - 1)]
+        );
+        assert_eq!(
+            array_ranges(&[(0, 4), (6, 9), (11, 11)], 2),
+            "0-4,6-9 … and 1 more ranges"
+        );
+    }
+
+    #[test]
+    fn a_count_without_an_index_or_against_the_engine_s_is_refused() {
+        for vars in [
+            &[("FRE_SHARD_COUNT", "3")][..],
+            &[("SLURM_ARRAY_TASK_COUNT", "3")][..],
+            &[("AWS_BATCH_JOB_ARRAY_SIZE", "3")][..],
+        ] {
+            let e = Shard::from_env(env(vars), None).unwrap_err();
+            assert!(e.contains("is set but not"), "{vars:?}: {e}");
+        }
+        let e = Shard::from_env(env(&[]), Some(3)).unwrap_err();
+        assert!(
+            e.contains("--shard-count 3") && e.contains("--shard I/3"),
+            "{e}"
+        );
+        let e = Shard::from_env(
+            env(&[
+                ("SLURM_ARRAY_TASK_ID", "1"),
+                ("SLURM_ARRAY_TASK_COUNT", "3"),
+            ]),
+            Some(5),
+        )
+        .unwrap_err();
+        assert!(
+            e.contains("disagrees") && e.contains("SLURM_ARRAY_TASK_COUNT=3"),
+            "{e}"
+        );
+        // The same count twice is one count.
+        assert_eq!(
+            Shard::from_env(
+                env(&[("JOB_COMPLETION_INDEX", "1"), ("FRE_SHARD_COUNT", "3")]),
+                Some(3)
+            ),
+            Ok(Some(Shard { index: 1, count: 3 }))
+        );
+    }
+
+    #[test]
+    fn a_count_above_the_instances_is_refused() {
+        let s = Shard::new(5, 1_000_000_000).unwrap();
+        assert!(s.check_count(2040).unwrap_err().contains("at most 2040"));
+        assert!(Shard::new(0, 2040).unwrap().check_count(2040).is_ok());
+        // An empty grid still takes one shard.
+        assert!(Shard::new(0, 1).unwrap().check_count(0).is_ok());
     }
 }

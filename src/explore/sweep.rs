@@ -144,6 +144,9 @@ struct SweepSpec {
 
 /// The regimes that count as feasible when a scenario does not say.
 pub const DEFAULT_FEASIBLE: [Regime; 1] = [Regime::Steady];
+/// The narrowest boundary bracket a sweep asks for, as a share of its axis's span (see
+/// [`Sweep::tolerance`]).
+pub const TOLERANCE_FLOOR: f64 = 1e-9;
 /// The robust knee's share tolerance when a scenario does not say.
 pub const DEFAULT_ROBUST_SHARE_TOLERANCE: f64 = 0.1;
 
@@ -380,6 +383,14 @@ impl Sweep {
             origin: origin.clone(),
             message,
         };
+        for (name, &tol) in &spec.boundary_tolerance {
+            if !(tol.is_finite() && tol > 0.0) {
+                return Err(spec_err(format!(
+                    "boundary_tolerance.{name}: {tol} must be a finite number > 0 (the width \
+                     the boundary bisection stops at)"
+                )));
+            }
+        }
         let feasible = match &spec.feasible {
             None => DEFAULT_FEASIBLE.to_vec(),
             Some(names) => parse_feasible(names).map_err(|m| spec_err(format!("feasible: {m}")))?,
@@ -562,24 +573,26 @@ impl Sweep {
         self.axes.iter().position(|a| a.param == param)
     }
 
-    /// The bisection tolerance for `param`.
+    /// The bisection tolerance for `param` (an axis): the scenario's, else tau0 0.01 N m,
+    /// t_source 0.5 °C, any other 1e-3 of its axis span; never below [`TOLERANCE_FLOOR`] of
+    /// the axis span, so that a tiny tolerance cannot ask for more halvings than the axis's
+    /// values mean.
     pub fn tolerance(&self, param: &str) -> f64 {
-        if let Some(t) = self.boundary_tolerance.get(param) {
-            return *t;
-        }
-        match param {
-            "tau0" => 0.01,
-            "t_source" => 0.5,
-            _ => {
-                let a = &self.axes[self.axis_of(param).expect("an axis")];
-                let (lo, hi) = a
-                    .values
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
-                        (l.min(v), h.max(v))
-                    });
-                ((hi - lo) * 1e-3).max(f64::MIN_POSITIVE)
-            }
-        }
+        let span = self.axis_of(param).map_or(0.0, |k| {
+            let (lo, hi) = self.axes[k]
+                .values
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                    (l.min(v), h.max(v))
+                });
+            hi - lo
+        });
+        let given = match (self.boundary_tolerance.get(param), param) {
+            (Some(t), _) => *t,
+            (None, "tau0") => 0.01,
+            (None, "t_source") => 0.5,
+            (None, _) => span * 1e-3,
+        };
+        given.max(span * TOLERANCE_FLOOR).max(f64::MIN_POSITIVE)
     }
 }

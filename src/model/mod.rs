@@ -61,6 +61,7 @@ pub mod real;
 pub mod record;
 pub mod regime;
 pub mod scenario;
+pub mod strict_json;
 pub mod validate;
 
 pub use params::{Distribution, Injection, Params, MAX_CHAMBERS};

@@ -277,7 +277,7 @@ fn load_merged(path: &Path, depth: usize) -> Result<Merged, ScenarioError> {
 }
 
 fn parse_file(text: &str, origin: &str) -> Result<ScenarioFile, ScenarioError> {
-    let value: Value = serde_json::from_str(text).map_err(|e| {
+    let value: Value = super::strict_json::parse(text).map_err(|e| {
         let line_text = text
             .lines()
             .nth(e.line().saturating_sub(1))

@@ -6,6 +6,7 @@
 pub mod bench_plot;
 pub mod calibration_files;
 pub mod calibration_plot;
+pub mod debris;
 pub mod fonts;
 pub mod journal;
 pub mod output_dir;
@@ -45,6 +46,20 @@ pub enum ReportError {
     Foreign {
         path: std::path::PathBuf,
         example: String,
+    },
+    #[error(
+        "{path} is not a folder fre may write: {reason}; fre never deletes a file it did not \
+         write, and reads its {manifest} only as plain names of files in the folder",
+        manifest = output_dir::MANIFEST
+    )]
+    ForeignManifest {
+        path: std::path::PathBuf,
+        reason: String,
+    },
+    #[error("{path} not drawn: {message}")]
+    Undrawable {
+        path: std::path::PathBuf,
+        message: String,
     },
     #[error("cannot draw {path}: {message}")]
     Plot {

@@ -9,7 +9,7 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use super::ReportError;
+use super::{debris, ReportError};
 
 /// The file in each output folder that lists what fre wrote there, one name a line.
 pub const MANIFEST: &str = ".fre-files";
@@ -66,11 +66,48 @@ pub fn remember_unfinished(dir: &Path) {
     }
 }
 
+/// Why a folder's manifest does not make it fre's, if it does not: an entry that is not a plain
+/// name of a file in the folder (`../victim.txt`, `/etc/passwd`, `sub/x`), or a listed name that
+/// is now a folder or a symlink (a user's, whatever the list says).
+fn manifest_problem(dir: &Path, names: &BTreeSet<String>) -> Option<String> {
+    for name in names {
+        if !is_plain_name(name) {
+            return Some(format!(
+                "its {MANIFEST} names `{name}`, which is not a file of this folder"
+            ));
+        }
+        match std::fs::symlink_metadata(dir.join(name)) {
+            Ok(m) if !m.is_file() => {
+                return Some(format!(
+                    "`{name}` is listed in its {MANIFEST} but is a {}",
+                    if m.is_dir() { "folder" } else { "symlink" }
+                ))
+            }
+            _ => {}
+        }
+    }
+    None
+}
+
+/// A name of an entry directly inside a folder: not empty, not `.` or `..`, no separator.
+fn is_plain_name(name: &str) -> bool {
+    !name.is_empty() && name != "." && name != ".." && !name.contains(['/', '\\', '\0'])
+}
+
 /// The names in `dir`'s manifest; `None` when it has none.
 fn manifest_of(dir: &Path) -> Result<Option<BTreeSet<String>>, ReportError> {
     let path = dir.join(MANIFEST);
-    if !path.exists() {
-        return Ok(None);
+    match std::fs::symlink_metadata(&path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(source) => return Err(ReportError::Io { path, source }),
+        // A manifest that is a symlink or a folder is not one fre wrote.
+        Ok(m) if !m.is_file() => {
+            return Err(ReportError::Foreign {
+                path: dir.to_path_buf(),
+                example: MANIFEST.into(),
+            })
+        }
+        Ok(_) => {}
     }
     let text = std::fs::read_to_string(&path).map_err(io_err(&path))?;
     Ok(Some(
@@ -92,20 +129,68 @@ fn entries(dir: &Path) -> Result<BTreeSet<String>, ReportError> {
     Ok(out)
 }
 
-/// Whether fre may write into `target`: it does not exist, is empty, or carries a manifest.
-pub fn check_writable(target: &Path) -> Result<(), ReportError> {
-    if !target.exists() {
-        return Ok(());
+/// Whether the entry `name` of `dir` is one of fre's own temporary folders (a staging folder
+/// or a sweep's journal, of any output folder): never a user's, never removed here.
+fn is_fre_debris(dir: &Path, name: &str) -> bool {
+    let path = dir.join(name);
+    let is_dir = std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_dir());
+    is_dir && (debris::parse_staging(name).is_some() || super::journal::is_journal_folder(&path))
+}
+
+/// The folder fre is to write for `--out target`: `target` itself, or, where `target` is a
+/// symlink or ends in `.` or `..`, the folder it resolves to, judged by the same rules as any
+/// other (a symlink is followed, never replaced or emptied). A symlink that leads nowhere, or
+/// to a file, is refused.
+pub fn resolve_out(target: &Path) -> Result<PathBuf, ReportError> {
+    let dotted = target.file_name().is_none();
+    let link = std::fs::symlink_metadata(target).is_ok_and(|m| m.file_type().is_symlink());
+    if !dotted && !link {
+        return Ok(target.to_path_buf());
     }
-    if !target.is_dir() {
+    let real = std::fs::canonicalize(target).map_err(|source| ReportError::Io {
+        path: target.to_path_buf(),
+        source,
+    })?;
+    if !real.is_dir() {
         return Err(ReportError::NotAFolder {
             path: target.to_path_buf(),
         });
     }
-    if manifest_of(target)?.is_some() {
-        return Ok(());
+    Ok(real)
+}
+
+/// Whether fre may write into `target`: it does not exist, is empty, or carries a manifest of
+/// plain names of its own files. fre's own temporary folders inside it (a staging folder, a
+/// journal) count as nothing.
+pub fn check_writable(target: &Path) -> Result<(), ReportError> {
+    let meta = match std::fs::symlink_metadata(target) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(source) => {
+            return Err(ReportError::Io {
+                path: target.to_path_buf(),
+                source,
+            })
+        }
+        Ok(m) => m,
+    };
+    if !meta.is_dir() {
+        return Err(ReportError::NotAFolder {
+            path: target.to_path_buf(),
+        });
     }
-    match entries(target)?.into_iter().next() {
+    if let Some(names) = manifest_of(target)? {
+        return match manifest_problem(target, &names) {
+            None => Ok(()),
+            Some(reason) => Err(ReportError::ForeignManifest {
+                path: target.to_path_buf(),
+                reason,
+            }),
+        };
+    }
+    match entries(target)?
+        .into_iter()
+        .find(|n| !is_fre_debris(target, n))
+    {
         None => Ok(()),
         Some(example) => Err(ReportError::Foreign {
             path: target.to_path_buf(),
@@ -114,33 +199,20 @@ pub fn check_writable(target: &Path) -> Result<(), ReportError> {
     }
 }
 
-/// Removes the staging folders of `name` left by fre processes that no longer run (a
-/// `kill -9`, a node lost mid-run): fre's own, recognised by name and by a process id that
-/// `/proc` no longer lists. Where there is no `/proc` nothing is removed.
-fn remove_stale_staging(parent: &Path, name: &str) {
-    let prefix = format!(".{name}.partial-");
-    if !Path::new("/proc/self").exists() {
-        return;
-    }
-    let Ok(entries) = std::fs::read_dir(parent) else {
-        return;
-    };
-    for e in entries.flatten() {
-        let file = e.file_name().to_string_lossy().into_owned();
-        let Some(pid) = file
-            .strip_prefix(&prefix)
-            .and_then(|p| p.parse::<u32>().ok())
-        else {
-            continue;
-        };
-        if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
-            let _ = std::fs::remove_dir_all(e.path());
-        }
+/// Whether `dir` is the current directory or holds it: a folder that must not be swapped for
+/// another (the shell standing in it would be left in a removed folder).
+fn holds_cwd(dir: &Path) -> bool {
+    match (std::env::current_dir(), std::fs::canonicalize(dir)) {
+        (Ok(cwd), Ok(dir)) => cwd.starts_with(dir),
+        _ => true,
     }
 }
 
 impl StagedDir {
+    /// Stages a folder for `target` (resolved as [`resolve_out`] does), after checking that fre
+    /// may write there: every check happens here, before any work.
     pub fn new(target: &Path) -> Result<Self, ReportError> {
+        let target = &resolve_out(target)?;
         check_writable(target)?;
         let parent = target
             .parent()
@@ -151,10 +223,10 @@ impl StagedDir {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "out".into());
-        remove_stale_staging(parent, &name);
-        let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
+        debris::remove_dead_staging(parent, |f| debris::is_staging_of(f, &name));
+        let staging = parent.join(debris::staging_name(&name));
         // A staging folder of this name is this process's own (the name carries its id).
-        if staging.exists() {
+        if std::fs::symlink_metadata(&staging).is_ok() {
             std::fs::remove_dir_all(&staging).map_err(io_err(&staging))?;
         }
         std::fs::create_dir_all(&staging).map_err(io_err(&staging))?;
@@ -194,27 +266,39 @@ impl StagedDir {
         self.write(MANIFEST, manifest.as_bytes())?;
         // Checked again: the folder may have appeared or changed while the work ran.
         check_writable(&self.target)?;
-        if self.target.exists() {
+        if std::fs::symlink_metadata(&self.target).is_ok() {
             let old = manifest_of(&self.target)?.unwrap_or_default();
             let present = entries(&self.target)?;
-            let foreign: Vec<&String> = present
+            // Whatever is neither fre's listed file nor its manifest stays: a user's file, or
+            // fre's staging or journal folder of another output.
+            let kept = present.iter().any(|n| n != MANIFEST && !old.contains(n));
+            // A file fre is to write whose name is taken by one fre did not write: refused
+            // before anything moves.
+            if let Some(taken) = written
                 .iter()
-                .filter(|n| *n != MANIFEST && !old.contains(*n))
-                .collect();
-            if foreign.is_empty() {
-                for name in &present {
+                .find(|n| present.contains(*n) && !old.contains(*n))
+            {
+                return Err(ReportError::Foreign {
+                    path: self.target.clone(),
+                    example: taken.clone(),
+                });
+            }
+            // Listed files only (check_writable made sure each is a plain file name).
+            let remove_listed = |names: &mut dyn Iterator<Item = &String>| {
+                for name in names {
                     let path = self.target.join(name);
-                    std::fs::remove_file(&path).map_err(io_err(&path))?;
-                }
-                std::fs::remove_dir(&self.target).map_err(io_err(&self.target))?;
-                std::fs::rename(&self.staging, &self.target).map_err(io_err(&self.target))?;
-            } else {
-                for name in old.iter().filter(|n| !written.contains(*n)) {
-                    let path = self.target.join(name);
-                    if path.is_file() {
+                    if std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_file()) {
                         std::fs::remove_file(&path).map_err(io_err(&path))?;
                     }
                 }
+                Ok::<(), ReportError>(())
+            };
+            if !kept && !holds_cwd(&self.target) {
+                remove_listed(&mut old.iter().chain([&MANIFEST.to_string()]))?;
+                std::fs::remove_dir(&self.target).map_err(io_err(&self.target))?;
+                std::fs::rename(&self.staging, &self.target).map_err(io_err(&self.target))?;
+            } else {
+                remove_listed(&mut old.iter().filter(|n| !written.contains(*n)))?;
                 for name in written.iter().map(String::as_str).chain([MANIFEST]) {
                     let to = self.target.join(name);
                     std::fs::rename(self.file(name), &to).map_err(io_err(&to))?;

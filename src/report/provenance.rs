@@ -7,9 +7,7 @@ use std::time::{SystemTime, UNIX_EPOCH};
 
 use serde::Serialize;
 
-use crate::explore::sweep::Sweep;
-use crate::model::columns::COLUMNS;
-use crate::model::{Params, RegimeThresholds, Scenario};
+use crate::model::{Params, Scenario};
 
 #[derive(Serialize)]
 pub struct Provenance<'a> {
@@ -59,23 +57,6 @@ impl<'a> Provenance<'a> {
 pub fn grid_hash(grid: &impl Serialize) -> String {
     let text = serde_json::to_string(grid).unwrap_or_default();
     format!("{:016x}", fnv1a(text.as_bytes()))
-}
-
-/// The hash of everything a sweep's products depend on: the grid, the feasible regimes, the
-/// conditions, the slice, the regime thresholds, fre's version and the record's columns. A
-/// shard's manifest and a sweep's journal carry it, so that a merge or a resume refuses the
-/// parts of another sweep.
-pub fn sweep_hash(sweep: &Sweep, thresholds: &RegimeThresholds, slice: &[usize]) -> String {
-    let columns: Vec<&str> = COLUMNS.iter().map(|c| c.name).collect();
-    grid_hash(&(
-        (&sweep.base, &sweep.axes),
-        sweep.feasible_names(),
-        (&sweep.conditions, sweep.robust_share_tolerance),
-        slice,
-        thresholds,
-        env!("CARGO_PKG_VERSION"),
-        columns,
-    ))
 }
 
 /// The 64-bit FNV-1a hash of `bytes`.

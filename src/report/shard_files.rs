@@ -20,19 +20,22 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 
+use super::debris;
 use super::output_dir::remember_unfinished;
 use super::provenance::fnv1a_update;
-use crate::explore::shard::{array_list, Shard};
+use crate::explore::identity::StudyIdentity;
+use crate::explore::shard::{array_ranges, missing_ranges, Shard};
 use crate::model::SummaryRecord;
 
 /// A shard's manifest: what `fre merge` needs to check the part and rebuild the sweep.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Manifest {
     pub fre_version: String,
-    /// The hash of everything the products depend on: the resolved base parameters, the axes,
-    /// the feasible regimes, the slice, the regime thresholds, fre's version and the record's
-    /// columns. Every shard of one sweep has the same.
-    pub grid_hash: String,
+    /// The study the shard belongs to: everything that changes a record or a product
+    /// (`explore::identity`). Every shard of one sweep has the same.
+    pub study: StudyIdentity,
+    /// Its hash.
+    pub study_hash: String,
     pub shard: Shard,
     /// Grid indices [start, end) and the grid's size.
     pub start: u64,
@@ -80,15 +83,21 @@ pub fn parquet_part_name(shard: Shard) -> String {
     format!("part-{:05}-of-{:05}.parquet", shard.index, shard.count)
 }
 
-/// Whether `name` in `dir` is fre's: a part, a manifest, a shard's staging folder, or a folder
-/// fre wrote (`fre merge`'s `merged/`, which carries its `.fre-files`).
+/// Whether `name` in `dir` is fre's: a part or a manifest (a plain file), a staging folder of
+/// fre's (a shard's, or a merge's for `merged/`), or a folder fre wrote (`fre merge`'s
+/// `merged/`, which carries its `.fre-files`).
 fn is_shard_file(dir: &Path, name: &str) -> bool {
-    (name.starts_with("part-")
+    let Ok(meta) = std::fs::symlink_metadata(dir.join(name)) else {
+        return false;
+    };
+    let part = name.starts_with("part-")
         && [".jsonl", ".manifest.json", ".parquet"]
             .iter()
-            .any(|e| name.ends_with(e)))
-        || name.starts_with(".shard-")
-        || dir.join(name).join(super::output_dir::MANIFEST).is_file()
+            .any(|e| name.ends_with(e));
+    (part && meta.is_file())
+        || (meta.is_dir()
+            && (debris::parse_staging(name).is_some()
+                || dir.join(name).join(super::output_dir::MANIFEST).is_file()))
 }
 
 /// FNV-1a 64 of a file's bytes, hex.
@@ -137,12 +146,12 @@ pub struct PartWriter {
 impl PartWriter {
     pub fn create(dir: &Path, shard: Shard) -> Result<Self> {
         check_shard_folder(dir)?;
-        let staging = dir.join(format!(
-            ".shard-{:05}-of-{:05}.partial-{}",
-            shard.index,
-            shard.count,
-            std::process::id()
-        ));
+        // Staging folders of fre runs on this machine that were killed: a shard's, a merge's.
+        debris::remove_dead_staging(dir, |_| true);
+        let staging = dir.join(debris::staging_name(&format!(
+            "shard-{:05}-of-{:05}",
+            shard.index, shard.count
+        )));
         std::fs::create_dir_all(&staging)
             .with_context(|| format!("cannot create {}", staging.display()))?;
         remember_unfinished(&staging);
@@ -233,15 +242,51 @@ pub fn check_shards(dir: &Path) -> Result<Vec<Manifest>> {
             dir.display()
         );
     };
+    let mut by_index: BTreeMap<u64, Vec<&str>> = BTreeMap::new();
     for (name, m) in &manifests {
-        if m.grid_hash != first.grid_hash || m.total != first.total {
+        by_index.entry(m.shard.index).or_default().push(name);
+    }
+    if let Some((i, names)) = by_index.iter().find(|(_, n)| n.len() > 1) {
+        bail!("shard {i} appears twice: {}", names.join(" and "));
+    }
+    for (name, m) in &manifests {
+        Shard::new(m.shard.index, m.shard.count).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+        // Each manifest names its own files, by its own shard.
+        let own = [
+            ("manifest", name.clone(), manifest_name(m.shard)),
+            ("part", m.part.clone(), part_name(m.shard)),
+        ]
+        .into_iter()
+        .chain(
+            m.parquet
+                .iter()
+                .map(|(p, _)| ("Parquet part", p.clone(), parquet_part_name(m.shard))),
+        );
+        for (what, given, want) in own {
+            if given != want {
+                bail!(
+                    "{name}: shard {} of {} names its {what} `{given}`, but that shard's {what} is \
+                     `{want}`: the manifest was edited or copied; rerun shard {} with --array={}",
+                    m.shard.index,
+                    m.shard.count,
+                    m.shard.index,
+                    m.shard.index
+                );
+            }
+        }
+        let why = first.study.differences(&m.study);
+        if !why.is_empty() || m.study_hash != m.study.hash() || m.total != first.total {
             bail!(
-                "{name} is a shard of another sweep (grid hash {}, {} points) than {first_name} \
-                 (grid hash {}, {} points): one folder holds one sweep's shards",
-                m.grid_hash,
-                m.total,
-                first.grid_hash,
-                first.total
+                "{name} is a shard of another study than {first_name}: they differ in {} \
+                 ({first_name} vs {name}); one folder holds one sweep's shards",
+                if why.is_empty() {
+                    format!(
+                        "the grid's size or hash ({} vs {} points)",
+                        first.total, m.total
+                    )
+                } else {
+                    why.join("; ")
+                }
             );
         }
         if m.shard.count != first.shard.count {
@@ -255,19 +300,20 @@ pub fn check_shards(dir: &Path) -> Result<Vec<Manifest>> {
         }
     }
     let count = first.shard.count;
-    let mut by_index: BTreeMap<u64, Vec<&str>> = BTreeMap::new();
-    for (name, m) in &manifests {
-        by_index.entry(m.shard.index).or_default().push(name);
-    }
-    if let Some((i, names)) = by_index.iter().find(|(_, n)| n.len() > 1) {
-        bail!("shard {i} appears twice: {}", names.join(" and "));
-    }
-    let missing: Vec<u64> = (0..count).filter(|i| !by_index.contains_key(i)).collect();
-    if !missing.is_empty() {
+    if count > first.total.max(1) {
         bail!(
-            "{} of {count} shards are missing; rerun them with --array={}",
-            missing.len(),
-            array_list(&missing)
+            "{first_name}: {count} shards of a grid of {} instances: a shard count may not exceed \
+             the instances",
+            first.total
+        );
+    }
+    // Ranges between the shards present: memory follows the manifests, never the count.
+    let missing = missing_ranges(by_index.keys().copied(), count);
+    if !missing.is_empty() {
+        let n: u64 = missing.iter().map(|(a, b)| b - a + 1).sum();
+        bail!(
+            "{n} of {count} shards are missing; rerun them with --array={}",
+            array_ranges(&missing, 64)
         );
     }
     let manifests: Vec<Manifest> = manifests.into_iter().map(|(_, m)| m).collect();

@@ -32,8 +32,61 @@ pub trait Figure {
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String>;
 }
 
-/// Writes `fig` to `png` and, beside it, to the same name with `.svg`.
+/// How the message of a chart whose axis range cannot be drawn begins ([`chart`]), so that
+/// [`save`] tells it apart from a failure to write.
+const UNDRAWABLE: &str = "undrawable axis: ";
+
+/// Whether an axis over `r` can be drawn: finite ends, in order, and a span that is finite and
+/// large enough against the ends' magnitude for its ticks to differ (a plotting library asked
+/// for ticks over 1e308 or over 1 ± 1e-16 loops or draws nothing).
+fn drawable(r: &Range<f64>) -> Result<(), String> {
+    let span = r.end - r.start;
+    let scale = r.start.abs().max(r.end.abs());
+    let show = |x: f64| {
+        if x != 0.0 && !(1e-4..1e6).contains(&x.abs()) {
+            format!("{x:e}")
+        } else {
+            format!("{x}")
+        }
+    };
+    let range = format!("{}..{}", show(r.start), show(r.end));
+    if !(r.start.is_finite() && r.end.is_finite()) {
+        return Err(format!("{range} has an end that is not finite"));
+    }
+    if !span.is_finite() {
+        return Err(format!("{range} spans more than a 64-bit float holds"));
+    }
+    let wide_enough = span > 1e-12 * scale;
+    if !wide_enough {
+        return Err(format!("{range} is empty or too narrow for its magnitude"));
+    }
+    Ok(())
+}
+
+/// Checks the range of the axis named `axis` before a chart is built over it ([`drawable`]);
+/// the error is the one [`save`] turns into [`ReportError::Undrawable`].
+pub fn check_range(axis: &str, r: &Range<f64>) -> Result<(), String> {
+    drawable(r).map_err(|why| format!("{UNDRAWABLE}the {axis} axis's range {why}"))
+}
+
+/// Writes `fig` to `png` and, beside it, to the same name with `.svg`. A figure whose axis range
+/// cannot be drawn is [`ReportError::Undrawable`], and nothing of it is left.
 pub fn save(fig: &impl Figure, png: &Path) -> Result<(), ReportError> {
+    let result = save_both(fig, png);
+    if let Err(ReportError::Plot { path, message }) = &result {
+        if let Some(why) = message.strip_prefix(UNDRAWABLE) {
+            let _ = std::fs::remove_file(png);
+            let _ = std::fs::remove_file(png.with_extension("svg"));
+            return Err(ReportError::Undrawable {
+                path: path.clone(),
+                message: why.to_string(),
+            });
+        }
+    }
+    result
+}
+
+fn save_both(fig: &impl Figure, png: &Path) -> Result<(), ReportError> {
     ensure_registered();
     let err = plot_err(png);
     {
@@ -54,13 +107,17 @@ pub fn save(fig: &impl Figure, png: &Path) -> Result<(), ReportError> {
 /// A chart with f64 axes on backend `DB`.
 pub type Chart2d<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
-/// A chart on `area` with our margins and label areas, and an optional caption.
+/// A chart on `area` with our margins and label areas, and an optional caption. Every chart of
+/// fre is built here, so that every axis range is checked ([`drawable`]) before the plotting
+/// library sees it.
 pub fn chart<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
     caption: Option<&str>,
     x: Range<f64>,
     y: Range<f64>,
 ) -> Result<Chart2d<'a, DB>, String> {
+    check_range("x", &x)?;
+    check_range("y", &y)?;
     let mut builder = ChartBuilder::on(area);
     builder
         .margin(16)

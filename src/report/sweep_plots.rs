@@ -67,6 +67,7 @@ fn draw_colorbar<DB: DrawingBackend>(
     lo: f64,
     hi: f64,
 ) -> Result<(), String> {
+    super::style::check_range(label, &(lo..hi))?;
     let mut chart = ChartBuilder::on(area)
         .margin_top(80)
         .margin_bottom(80)

@@ -122,7 +122,21 @@ struct SweepSummary<'a> {
     slice: BTreeMap<&'a str, f64>,
     boundaries: &'a Boundaries,
     files: Vec<String>,
+    /// What could not be written as asked (a figure whose axes cannot be drawn).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    warnings: Vec<String>,
     provenance: &'a Provenance<'a>,
+}
+
+/// A figure [`write_products`] saves, behind one `&dyn` (the figures are different types).
+trait DrawFigure {
+    fn save_to(&self, png: &std::path::Path) -> Result<(), ReportError>;
+}
+
+impl<F: super::style::Figure> DrawFigure for F {
+    fn save_to(&self, png: &std::path::Path) -> Result<(), ReportError> {
+        save(self, png)
+    }
 }
 
 /// Writes every product of `study` into `staged` and returns the names written.
@@ -134,10 +148,25 @@ pub fn write_products(
 ) -> Result<Vec<String>, ReportError> {
     let mut files: Vec<String> = info.records.iter().map(|f| f.to_string()).collect();
     files.push("summary.json".into());
-    let figure = |files: &mut Vec<String>, stem: &str| {
-        files.push(format!("{stem}.png"));
-        files.push(format!("{stem}.svg"));
-        staged.file(&format!("{stem}.png"))
+    // A figure is drawn as PNG and SVG; one whose axes cannot be drawn (an axis over
+    // 0.8..1e308) is left out with a warning, in summary.json too, and the rest is written.
+    let mut warnings: Vec<String> = Vec::new();
+    let mut figure = |files: &mut Vec<String>, stem: &str, fig: &dyn DrawFigure| {
+        let png = staged.file(&format!("{stem}.png"));
+        match fig.save_to(&png) {
+            Ok(()) => {
+                files.push(format!("{stem}.png"));
+                files.push(format!("{stem}.svg"));
+                Ok(())
+            }
+            Err(ReportError::Undrawable { message, .. }) => {
+                let w = format!("{stem}.png and {stem}.svg not drawn: {message}");
+                eprintln!("fre: warning: {w}");
+                warnings.push(w);
+                Ok(())
+            }
+            Err(e) => Err(e),
+        }
     };
     let out = &study.outcome;
     let name = info.name;
@@ -146,7 +175,9 @@ pub fn write_products(
         pareto_csv(sweep, &out.front, study.knee, &out.regimes).as_bytes(),
     )?;
     files.push("pareto.csv".into());
-    save(
+    figure(
+        &mut files,
+        "pareto",
         &ParetoFigure {
             sweep,
             objectives: &out.objectives,
@@ -162,7 +193,6 @@ pub fn write_products(
                 out.front.len()
             ),
         },
-        &figure(&mut files, "pareto"),
     )?;
     let at = |skip: &[usize]| {
         sweep
@@ -182,7 +212,9 @@ pub fn write_products(
         } else {
             format!("{name}: regimes at {cut}, t = {} s", sweep.base.t_end)
         };
-        save(
+        figure(
+            &mut files,
+            "regimes",
             &RegimeMapFigure {
                 sweep,
                 regimes: &out.regimes,
@@ -195,7 +227,6 @@ pub fn write_products(
                 boundaries: Some(&study.boundaries),
                 title,
             },
-            &figure(&mut files, "regimes"),
         )?;
     }
     let b = &study.boundaries;
@@ -207,17 +238,20 @@ pub fn write_products(
             .iter()
             .any(|(_, x)| x.points.iter().any(|p| p.across.is_some()))
         {
-            save(
+            figure(
+                &mut files,
+                "boundaries",
                 &BoundariesFigure {
                     boundaries: b,
                     title: format!("{name}: simulated and analytic boundaries"),
                 },
-                &figure(&mut files, "boundaries"),
             )?;
         }
     }
     if sweep.axes.len() == 1 {
-        save(
+        figure(
+            &mut files,
+            "curves",
             &CurvesFigure {
                 axis_label: sweep.axes[0].label(),
                 curve: &out.curve,
@@ -227,7 +261,6 @@ pub fn write_products(
                     sweep.base.t_end
                 ),
             },
-            &figure(&mut files, "curves"),
         )?;
     }
     if let Some(r) = &study.robust {
@@ -237,15 +270,18 @@ pub fn write_products(
         )?;
         staged.write("robust_front.csv", robust_front_csv(sweep, r).as_bytes())?;
         files.extend(["knees_by_condition.csv".into(), "robust_front.csv".into()]);
-        save(
+        figure(
+            &mut files,
+            "knee_map",
             &KneeMapFigure {
                 sweep,
                 robust: r,
                 title: format!("{name}: the knee of the feasible designs at each condition"),
             },
-            &figure(&mut files, "knee_map"),
         )?;
-        save(
+        figure(
+            &mut files,
+            "envelope",
             &EnvelopeFigure {
                 sweep,
                 robust: r,
@@ -254,9 +290,10 @@ pub fn write_products(
                     r.envelope, r.conditions
                 ),
             },
-            &figure(&mut files, "envelope"),
         )?;
-        save(
+        figure(
+            &mut files,
+            "robust_pareto",
             &RobustParetoFigure {
                 sweep,
                 robust: r,
@@ -265,7 +302,6 @@ pub fn write_products(
                     r.scores.len()
                 ),
             },
-            &figure(&mut files, "robust_pareto"),
         )?;
     }
 
@@ -328,6 +364,7 @@ pub fn write_products(
             .collect(),
         boundaries: b,
         files: files.clone(),
+        warnings,
         provenance: &info.provenance,
     };
     staged.write("summary.json", json("summary", &summary)?.as_bytes())?;

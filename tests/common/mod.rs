@@ -235,3 +235,133 @@ pub fn check_provenance(p: &serde_json::Value, overrides: &[&str]) -> Params {
     }
     serde_json::from_value(p["params"].clone()).unwrap()
 }
+
+/// A new, empty folder for one test: `<tmp>/fre-<suite>-<pid>-<name>`, emptied first.
+pub fn scratch(suite: &str, name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("fre-{suite}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The `fre` binary as a command in `dir`, with no batch system's shard variable inherited
+/// from the machine running the tests.
+pub fn fre_command(dir: &Path) -> std::process::Command {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_fre"));
+    c.current_dir(dir);
+    for (_, index, count) in fre::explore::shard::SHARD_ENV {
+        c.env_remove(index).env_remove(count);
+    }
+    for v in [
+        "SLURM_ARRAY_TASK_MIN",
+        "SLURM_ARRAY_TASK_MAX",
+        "SLURM_ARRAY_TASK_STEP",
+        "FRE_SWEEP_CHUNK",
+    ] {
+        c.env_remove(v);
+    }
+    c
+}
+
+/// What a finished `fre` said: its exit code and both streams.
+pub struct Ran {
+    pub code: Option<i32>,
+    pub stdout: String,
+    pub stderr: String,
+}
+
+impl Ran {
+    /// Panics with fre's stderr unless it exited with 0.
+    pub fn ok(self) -> Ran {
+        assert_eq!(self.code, Some(0), "fre failed: {}", self.stderr);
+        self
+    }
+
+    /// Panics unless fre exited with 1 and its stderr holds every one of `needles`.
+    pub fn refused(self, needles: &[&str]) -> Ran {
+        assert_eq!(
+            self.code,
+            Some(1),
+            "expected a refusal (exit 1); stderr: {}",
+            self.stderr
+        );
+        for n in needles {
+            assert!(
+                self.stderr.contains(n),
+                "stderr lacks {n:?}: {}",
+                self.stderr
+            );
+        }
+        self
+    }
+}
+
+/// Runs `c` to the end.
+pub fn ran(c: &mut std::process::Command) -> Ran {
+    let o = c.output().expect("fre runs");
+    Ran {
+        code: o.status.code(),
+        stdout: String::from_utf8_lossy(&o.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&o.stderr).into_owned(),
+    }
+}
+
+/// Every file under `dir` (symlinks as their target's text, not followed into folders) with
+/// its bytes: a snapshot two states of a folder are compared by.
+pub fn snapshot(dir: &Path) -> std::collections::BTreeMap<PathBuf, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let path = e.path();
+            let meta = std::fs::symlink_metadata(&path).unwrap();
+            if meta.file_type().is_symlink() {
+                let to = std::fs::read_link(&path).unwrap();
+                out.insert(path, format!("-> {}", to.display()).into_bytes());
+            } else if meta.is_dir() {
+                out.insert(path.clone(), b"<dir>".to_vec());
+                stack.push(path);
+            } else {
+                out.insert(path.clone(), std::fs::read(&path).unwrap_or_default());
+            }
+        }
+    }
+    out
+}
+
+/// Every product of a sweep folder by name; `summary.json` without its timings (the merged
+/// summary's run time is the shards' compute time).
+pub fn products(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let e = e.unwrap();
+        let name = e.file_name().to_string_lossy().into_owned();
+        let mut bytes = std::fs::read(e.path()).unwrap();
+        if name == "summary.json" {
+            let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+            let o = v.as_object_mut().unwrap();
+            for k in ["seconds", "instances_per_second"] {
+                assert!(o.remove(k).is_some(), "summary.json has {k}");
+            }
+            let p = o["provenance"].as_object_mut().unwrap();
+            p.remove("started_utc");
+            p.remove("finished_utc");
+            bytes = serde_json::to_vec_pretty(&v).unwrap();
+        }
+        out.insert(name, bytes);
+    }
+    out
+}
+
+/// The names in `dir`, sorted.
+pub fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}

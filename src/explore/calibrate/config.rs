@@ -139,12 +139,16 @@ impl Calibration {
             origin: origin.clone(),
             message: format!("cannot read: {e}"),
         })?;
+        let value =
+            crate::model::strict_json::parse(&text).map_err(|e| CalibrationError::Schema {
+                origin: origin.clone(),
+                message: e.to_string(),
+            })?;
         let file: CalibrationFile =
-            serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(&text))
-                .map_err(|e| CalibrationError::Schema {
-                    origin: origin.clone(),
-                    message: format!("{}: {}", e.path(), e.inner()),
-                })?;
+            serde_path_to_error::deserialize(value).map_err(|e| CalibrationError::Schema {
+                origin: origin.clone(),
+                message: format!("{}: {}", e.path(), e.inner()),
+            })?;
         let baseline_path = path.parent().unwrap_or(Path::new(".")).join(&file.baseline);
         let baseline =
             Scenario::load(&baseline_path, &[]).map_err(|source| CalibrationError::Baseline {
