@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Regenerates everything under results/ that the README shows, from the shipped scenarios, on
-# the CPU backend in f64. Run from the repository root. 4 minutes on the 2-core machine with
-# AVX-512, 3 of them the calibration (its two searches took 6 minutes on the AMD machine
-# without AVX-512); pass --no-calibrate to keep the committed calibration and scenarios (then
-# about a minute, most of it the 117 810-instance design space at 20 s).
+# the CPU backend in f64. Run from the repository root. The calibration's two searches take
+# minutes (6 on the AMD machine without AVX-512); pass --no-calibrate to keep the committed
+# calibration and scenarios. The rest takes about 6 minutes on the AMD machine, most of it the
+# 117 810-instance design space and its decision (every unsettled cell run longer).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
@@ -18,3 +18,6 @@ for s in gains source_sweep load_sweep regime_map design_space; do
   "$fre" sweep "scenarios/$s.json" --backend cpu --quiet
 done
 "$fre" reproduce --backend cpu --update-readme README.md
+# The README's sections that quote the sweeps' summaries (the shipped sweeps' table, the
+# decision's headline, the maps' boundaries).
+"$fre" readme README.md

@@ -113,3 +113,30 @@ fn the_shipped_baseline_reproduces_the_10_1_speed_walls_and_core() {
         assert!(row.trim_end().ends_with("| reproduced |"), "{row}");
     }
 }
+
+/// The underspeed onset's split into droop and the derivative's saturation, as REPORT.md and
+/// the README state it, is what a fresh run computes.
+#[test]
+fn the_underspeed_split_in_the_report_and_readme_matches_a_fresh_run() {
+    let sc = scenario("scenarios/baseline.json");
+    let u = fre::explore::reproduce::underspeed_cause(
+        &sc.params,
+        &sc.regimes,
+        500.0,
+        0.2,
+        &Backend::Cpu(Precision::F64),
+    )
+    .unwrap();
+    // The onsets are ordered as the split says: the raw derivative costs authority, the filter
+    // gives some of it back, and 9.1's load (full assist at ω_target) bounds them.
+    let (raw, kd0, filtered) = (u.raw.unwrap(), u.kd_zero.unwrap(), u.filtered.unwrap());
+    assert!(raw < kd0 && kd0 < u.analytic && raw <= filtered, "{u:?}");
+    let text = fre::report::reproduction::underspeed_text(&u);
+    let report = std::fs::read_to_string(repo_path("results/reproduction/REPORT.md")).unwrap();
+    assert!(report.contains(&text), "REPORT.md lacks: {text}");
+    let readme = std::fs::read_to_string(repo_path("README.md")).unwrap();
+    assert!(
+        REPRODUCTION.current(&readme).unwrap().contains(&text),
+        "README.md lacks: {text}"
+    );
+}

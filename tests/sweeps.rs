@@ -156,3 +156,82 @@ fn four_axis_grid_gives_the_same_regimes_on_every_backend() {
         }
     }
 }
+
+/// A sweep's `summary.json` without what a rerun may change: timings, when and where it ran
+/// (start, finish, commit, SIMD path) and each decision stage's wall time.
+fn stable(mut s: serde_json::Value) -> serde_json::Value {
+    let o = s.as_object_mut().unwrap();
+    o.remove("seconds");
+    o.remove("instances_per_second");
+    let p = o["provenance"].as_object_mut().unwrap();
+    for k in ["started_utc", "finished_utc", "git_commit", "cpu_simd"] {
+        p.remove(k);
+    }
+    if let Some(cost) = o.get_mut("decision").and_then(|d| d.get_mut("cost")) {
+        for stage in cost.as_object_mut().unwrap().values_mut() {
+            stage.as_object_mut().unwrap().remove("seconds");
+        }
+    }
+    s
+}
+
+fn read_json(path: &std::path::Path) -> serde_json::Value {
+    serde_json::from_slice(
+        &std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())),
+    )
+    .unwrap()
+}
+
+/// Runs `fre sweep scenarios/NAME.json` as `scripts/regenerate-results.sh` does, into a scratch
+/// folder, and holds its summary to the committed `results/NAME/summary.json`.
+fn matches_committed(name: &str) {
+    let dir = common::scratch("sweeps", name);
+    common::ran(
+        common::fre_command(&common::repo_path(""))
+            .args([
+                "sweep",
+                &format!("scenarios/{name}.json"),
+                "--backend",
+                "cpu",
+                "--quiet",
+            ])
+            .arg("--out")
+            .arg(dir.join("out")),
+    )
+    .ok();
+    let fresh = stable(read_json(&dir.join("out/summary.json")));
+    let committed = stable(read_json(&common::repo_path(&format!(
+        "results/{name}/summary.json"
+    ))));
+    assert!(
+        fresh == committed,
+        "results/{name}/summary.json differs from a fresh run: regenerate it \
+         (scripts/regenerate-results.sh)\nfresh: {fresh:#}"
+    );
+}
+
+/// What the README quotes from the shipped sweeps (`fre readme`) is what their committed
+/// summaries say, and those are what fresh runs give (the design space under CI only: its
+/// decision runs for minutes).
+#[test]
+fn the_readme_quotes_the_committed_sweeps_and_they_match_fresh_runs() {
+    let readme = std::fs::read_to_string(common::repo_path("README.md")).unwrap();
+    let rendered =
+        fre::report::readme_results::render(&readme, &common::repo_path("results")).unwrap();
+    assert!(
+        rendered == readme,
+        "README.md's sections are out of date: run `fre readme`"
+    );
+    for name in ["gains", "source_sweep", "load_sweep", "regime_map"] {
+        matches_committed(name);
+    }
+}
+
+#[test]
+fn the_design_space_s_committed_decision_matches_a_fresh_run() {
+    if std::env::var_os("CI").is_none() {
+        eprintln!("skipped: the design space's fresh run takes minutes; CI runs it");
+        return;
+    }
+    matches_committed("design_space");
+}

@@ -1,6 +1,7 @@
 //! Backend-independent analysis of summary records: Pareto fronts and knees, boundary
-//! bisection, design across operating conditions (robust fronts).
+//! bisection, design across operating conditions (robust fronts), and the decision's scores.
 
 pub mod boundary;
+pub mod decision;
 pub mod pareto;
 pub mod robust;

@@ -18,6 +18,7 @@
 
 use serde::Serialize;
 
+use super::decision::knee_verdict;
 use super::pareto::{knee, pareto_front, FrontPoint};
 
 /// The cells of a design × condition grid, as the analysis reads them.
@@ -40,6 +41,11 @@ pub struct ConditionKnee {
     pub front_size: usize,
     /// The knee, indexed by grid index; `None` when no design is feasible here.
     pub knee: Option<FrontPoint>,
+    /// Whether the knee stands out (`decision::knee_verdict`), its distance from the chord,
+    /// and how many points tie as the farthest.
+    pub distinct: bool,
+    pub distance: f64,
+    pub ties: usize,
 }
 
 /// The robust scores of one design (feasible at one condition at least).
@@ -85,6 +91,9 @@ pub struct Robust {
     pub share_tolerance: f64,
     /// The robust knee: a position in `scores`.
     pub knee: Option<usize>,
+    /// Whether the robust knee stands out on its front, or the front is the set to choose
+    /// from (`decision::knee_verdict`).
+    pub knee_verdict: Option<super::decision::KneeVerdict>,
     pub knee_cost: Option<KneeCost>,
 }
 
@@ -142,11 +151,15 @@ pub fn analyse(cells: &Cells<'_>, share_tolerance: f64) -> Robust {
             })
             .collect();
         let front = pareto_front(&points);
+        let verdict = knee_verdict(&front);
         per_condition.push(ConditionKnee {
             condition: c,
             feasible_designs: points.len(),
             front_size: front.len(),
             knee: knee(&front),
+            distinct: verdict.as_ref().is_some_and(|v| v.distinct),
+            distance: verdict.as_ref().map_or(0.0, |v| v.distance),
+            ties: verdict.as_ref().map_or(0, |v| v.farthest.len()),
         });
     }
     let envelope = per_condition
@@ -187,7 +200,9 @@ pub fn analyse(cells: &Cells<'_>, share_tolerance: f64) -> Robust {
             eps_omega: s.worst_eps_omega,
         })
         .collect();
-    let knee = knee(&pareto_front(&near_best)).map(|p| p.index);
+    let near_front = pareto_front(&near_best);
+    let knee = knee(&near_front).map(|p| p.index);
+    let knee_verdict = knee_verdict(&near_front);
     let knee_cost = knee.map(|k| {
         let d = scores[k].design;
         let (mut n, mut same, mut de, mut deps, mut max_eps) = (0, 0, 0.0, 0.0, f64::NEG_INFINITY);
@@ -221,6 +236,7 @@ pub fn analyse(cells: &Cells<'_>, share_tolerance: f64) -> Robust {
         best_share,
         share_tolerance,
         knee,
+        knee_verdict,
         knee_cost,
     }
 }

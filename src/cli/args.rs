@@ -40,6 +40,22 @@ pub enum Command {
     /// Check a folder of sweep shards (fre sweep --shard) and build the sweep's products from
     /// them, as one unsharded sweep would.
     Merge(MergeArgs),
+    /// Rewrite the README's sections that quote the committed results (the shipped sweeps'
+    /// table, the design decision's headline) from results/*/summary.json.
+    Readme(ReadmeArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct ReadmeArgs {
+    /// The README to rewrite.
+    #[arg(default_value = "README.md")]
+    pub readme: PathBuf,
+    /// The results folder the sections quote.
+    #[arg(long, default_value = "results")]
+    pub results: PathBuf,
+    /// Change nothing: exit 1 when the README's sections differ from the results.
+    #[arg(long)]
+    pub check: bool,
 }
 
 #[derive(Args, Debug)]
@@ -161,6 +177,11 @@ pub struct SweepArgs {
     /// journaled are computed.
     #[arg(long, conflicts_with = "shard")]
     pub resume: bool,
+    /// Refine the decision's answer off the grid: a pattern search from the recommendation
+    /// over the design axes, past the grid's ends within the parameter table's bounds (the
+    /// scenario's `decision.refine`, else 10 rounds).
+    #[arg(long)]
+    pub refine: bool,
 }
 
 /// The format of a sweep's records.

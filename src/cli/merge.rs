@@ -31,6 +31,7 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
         &m.set,
         m.feasible.as_deref(),
         m.slice.as_deref(),
+        m.refine,
     )?;
     let (scenario, sweep) = (&run.scenario, &run.sweep);
     // The scenario as it reads now, computed as the shards were.

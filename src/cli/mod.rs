@@ -5,6 +5,7 @@ mod bench;
 mod calibrate;
 mod merge;
 mod params;
+mod readme;
 mod reproduce;
 mod run;
 mod sweep;
@@ -68,6 +69,7 @@ fn run(cli: &args::Cli) -> Result<()> {
         args::Command::Calibrate(a) => calibrate::calibrate(a),
         args::Command::Params(a) => params::params(a),
         args::Command::Merge(a) => merge::merge(a),
+        args::Command::Readme(a) => readme::readme(a),
     }
 }
 

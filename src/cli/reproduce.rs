@@ -12,12 +12,12 @@ use super::load_scenario;
 use crate::backend::Backend;
 use crate::cpu::simulate_traced;
 use crate::explore::calibrate::fitted::AMENDED_SCENARIO;
-use crate::explore::reproduce::{evaluate_claims, jitter_10_1};
+use crate::explore::reproduce::{evaluate_claims, jitter_10_1, underspeed_cause};
 use crate::model::Scenario;
 use crate::report::output_dir::StagedDir;
 use crate::report::provenance::Provenance;
 use crate::report::readme::REPRODUCTION;
-use crate::report::reproduction::{claims_table, report_markdown, ModelReport};
+use crate::report::reproduction::{claims_table, report_markdown, underspeed_text, ModelReport};
 use crate::report::trace_plot::draw_traces;
 
 fn read_json(path: &Path) -> Option<serde_json::Value> {
@@ -103,6 +103,18 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<()> {
                 robustness.push((what.to_string(), r));
             }
         }
+        // The paper's model: why its underspeed region begins below 9.1's load.
+        let underspeed = if model == "paper" {
+            Some(underspeed_cause(
+                &sc.params,
+                &sc.regimes,
+                500.0,
+                UNDERSPEED_FILTER_S,
+                &backend,
+            )?)
+        } else {
+            None
+        };
         models.push(ModelReport {
             model,
             title,
@@ -112,6 +124,7 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<()> {
             best,
             tallies: read_json(&calibration.join("claims.json")),
             robustness,
+            underspeed,
         });
     }
     let report = report_markdown(&models, &name);
@@ -165,6 +178,10 @@ fn readme_link(readme: &Path, out: &Path) -> Result<PathBuf> {
     }
 }
 
+/// The filter time constant of the underspeed evidence's third case: near the derivative time
+/// Kd/Kp = 0.25 s of the paper's gains, and the amended model's calibrated value.
+const UNDERSPEED_FILTER_S: f64 = 0.2;
+
 fn update_readme(readme: &Path, models: &[ModelReport], rel: &Path) -> Result<()> {
     let text = std::fs::read_to_string(readme)
         .with_context(|| format!("--update-readme: cannot read {}", readme.display()))?;
@@ -173,6 +190,10 @@ fn update_readme(readme: &Path, models: &[ModelReport], rel: &Path) -> Result<()
         section.push_str(&format!("**{}** (`{}`):\n\n", m.title, m.scenario));
         section.push_str(&claims_table(&m.claims));
         section.push('\n');
+    }
+    if let Some(u) = models.first().and_then(|m| m.underspeed.as_ref()) {
+        section.push_str(&underspeed_text(u));
+        section.push_str("\n\n");
     }
     for m in models {
         section.push_str(&format!(

@@ -13,6 +13,7 @@ use anyhow::{bail, Context, Result};
 use super::args::{RecordsFormat, SweepArgs};
 use super::load_scenario;
 use crate::backend::Backend;
+use crate::explore::decision_spec::DEFAULT_REFINE_ROUNDS;
 use crate::explore::identity::StudyIdentity;
 use crate::explore::run::{run_range, SWEEP_CHUNK};
 use crate::explore::shard::Shard;
@@ -92,6 +93,7 @@ pub fn prepare(
     set: &[String],
     feasible: Option<&str>,
     slice: Option<&str>,
+    refine: bool,
 ) -> Result<Prepared> {
     let scenario = load_scenario(Some(scenario), set)?;
     for w in &scenario.warnings {
@@ -111,6 +113,16 @@ pub fn prepare(
     if let Some(text) = feasible {
         let names: Vec<&str> = text.split(',').filter(|s| !s.trim().is_empty()).collect();
         sweep.feasible = parse_feasible(&names).map_err(|m| anyhow::anyhow!("--feasible: {m}"))?;
+    }
+    if refine {
+        let Some(decision) = &mut sweep.decision else {
+            bail!(
+                "--refine: {} has no decision to refine (name condition axes, or give the sweep a \
+                 `decision` section)",
+                scenario.origin
+            );
+        };
+        decision.refine_rounds.get_or_insert(DEFAULT_REFINE_ROUNDS);
     }
     let slice = parse_slice(&sweep, slice, &sweep.slice)?;
     Ok(Prepared {
@@ -141,6 +153,7 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         &args.set,
         args.feasible.as_deref(),
         args.slice.as_deref(),
+        args.refine,
     )?;
     let (scenario, sweep) = (&run.scenario, &run.sweep);
     let e = &args.engine;
@@ -364,6 +377,7 @@ fn run_shard(
             set: args.set.clone(),
             feasible: args.feasible.clone(),
             slice: args.slice.clone(),
+            refine: args.refine,
             backend: backend.describe(),
             started_utc: started,
             finished_utc: utc(std::time::SystemTime::now()),

@@ -46,6 +46,9 @@ pub struct StudyIdentity {
     pub slice: Vec<usize>,
     /// The record's columns, in order.
     pub columns: Vec<String>,
+    /// The design decision, resolved (`explore::decision`).
+    #[serde(default)]
+    pub decision: Value,
 }
 
 impl StudyIdentity {
@@ -81,6 +84,7 @@ impl StudyIdentity {
             boundary_tolerance: sweep.boundary_tolerance.clone(),
             slice: slice.to_vec(),
             columns: COLUMNS.iter().map(|c| c.name.to_string()).collect(),
+            decision: json(&sweep.decision),
         }
     }
 

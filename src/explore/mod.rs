@@ -26,6 +26,24 @@ pub(crate) mod claim_records;
 pub mod claims;
 #[cfg(any(not(feature = "internals"), test))]
 pub(crate) mod claims;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod decision;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod decision;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod decision_spec;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod decision_spec;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod horizon;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod horizon;
 pub mod identity;
 #[cfg(all(feature = "internals", not(test)))]
 #[cfg_attr(test, mutants::skip)]
@@ -33,6 +51,12 @@ pub mod identity;
 pub mod limits;
 #[cfg(any(not(feature = "internals"), test))]
 pub(crate) mod limits;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
+pub mod margins;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod margins;
 #[cfg(all(feature = "internals", not(test)))]
 #[cfg_attr(test, mutants::skip)]
 #[doc(hidden)]

@@ -75,6 +75,73 @@ fn steps(from: f64, to: f64, step: f64) -> Vec<f64> {
         .collect()
 }
 
+/// Why the underspeed region begins below Section 9.1's steady-state load: the onset of
+/// `below_band` along the load at one source temperature, bisected, for the paper's gains with
+/// the raw derivative, the same gains without the derivative (Kd = 0), and with the derivative
+/// filtered; beside 9.1's load. With Kd = 0 the gap to 9.1 is the proportional droop alone;
+/// the further gap to the paper's gains is the EM authority the raw derivative spends on the
+/// pulsing base torque (it sits at the cap), which the filter gives back.
+#[derive(Clone, Debug, Serialize)]
+pub struct UnderspeedCause {
+    pub t_source: f64,
+    pub horizon_s: f64,
+    /// The filter's time constant of the third case, s.
+    pub filter_s: f64,
+    /// The onsets, N m (`None`: no onset up to the scan's end).
+    pub raw: Option<f64>,
+    pub kd_zero: Option<f64>,
+    pub filtered: Option<f64>,
+    /// Section 9.1's steady-state load, N m.
+    pub analytic: f64,
+}
+
+/// The scan's loads and horizon: the regime map's (0.5..20 N m, 20 s, settled).
+pub const UNDERSPEED_SCAN: (f64, f64, f64) = (0.5, 20.0, 0.25);
+
+/// The underspeed onsets of [`UnderspeedCause`] at `t_source`, on `base` at 20 s.
+pub fn underspeed_cause(
+    base: &Params,
+    th: &RegimeThresholds,
+    t_source: f64,
+    filter_s: f64,
+    backend: &Backend,
+) -> Result<UnderspeedCause, GpuError> {
+    let horizon_s = 20.0;
+    let at = Params {
+        t_source,
+        t_core0: None,
+        t_end: horizon_s,
+        ..base.clone()
+    };
+    let (from, to, step) = UNDERSPEED_SCAN;
+    let onset = |p: Params| -> Result<Option<f64>, GpuError> {
+        let load = sweep_of(&p, vec![axis("tau0", steps(from, to, step))]);
+        let runs = run_grid(&load, backend)?;
+        let scan = runs.scan(load.axes[0].values.clone(), th);
+        let b = find_boundaries(&load, &scan.predicates, th, backend, &[0])?;
+        Ok(b.underspeed
+            .points
+            .iter()
+            .find(|c| c.entering)
+            .map(|c| c.refined))
+    };
+    Ok(UnderspeedCause {
+        t_source,
+        horizon_s,
+        filter_s,
+        raw: onset(at.clone())?,
+        kd_zero: onset(Params {
+            kd: 0.0,
+            ..at.clone()
+        })?,
+        filtered: onset(Params {
+            kd_filter_tau: filter_s,
+            ..at.clone()
+        })?,
+        analytic: crate::model::analytic::steady_state_load(&at),
+    })
+}
+
 /// The claims of Section 10.1's group, which the jitter check holds a fit to.
 pub const GROUP_10_1: [&str; 3] = ["speed_band", "walls", "core"];
 

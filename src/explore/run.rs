@@ -7,11 +7,15 @@
 
 use std::time::Instant;
 
+use super::decision::cell_of;
 use super::sweep::Sweep;
+use crate::analysis::decision::Cell;
 use crate::analysis::pareto::{FrontPoint, RunningFront};
 use crate::backend::Backend;
 use crate::gpu::GpuError;
-use crate::model::{predicates, Params, Predicates, Regime, RegimeThresholds, SummaryRecord};
+use crate::model::{
+    predicates, settled, Params, Predicates, Regime, RegimeThresholds, SummaryRecord,
+};
 
 /// Instances per chunk: large enough to keep every core (or a GPU) busy, small enough that a
 /// chunk's records stay a few tens of MB.
@@ -41,6 +45,10 @@ pub struct SweepOutcome {
     /// The Pareto front of every run that ran to the end, feasible or not: for comparison only.
     pub front_unfiltered: Vec<FrontPoint>,
     pub curve: Vec<CurvePoint>,
+    /// Whether each instance settled by its horizon (`model::settled`).
+    pub settled: Vec<bool>,
+    /// With a decision: each instance's cell as the decision reads it (`explore::decision`).
+    pub decision_cells: Vec<Cell>,
     pub seconds: f64,
 }
 
@@ -75,6 +83,8 @@ pub struct OutcomeBuilder<'a> {
     front: RunningFront,
     front_unfiltered: RunningFront,
     curve: Vec<CurvePoint>,
+    settled: Vec<bool>,
+    decision_cells: Vec<Cell>,
 }
 
 impl<'a> OutcomeBuilder<'a> {
@@ -89,6 +99,8 @@ impl<'a> OutcomeBuilder<'a> {
             front: RunningFront::default(),
             front_unfiltered: RunningFront::default(),
             curve: Vec::new(),
+            settled: Vec::new(),
+            decision_cells: Vec::new(),
         }
     }
 
@@ -152,6 +164,20 @@ impl<'a> OutcomeBuilder<'a> {
                     }),
             );
         }
+        self.settled.extend(
+            records
+                .iter()
+                .zip(params)
+                .map(|(r, p)| settled(r, p, self.thresholds)),
+        );
+        if let Some(spec) = &sweep.decision {
+            self.decision_cells.extend(
+                records
+                    .iter()
+                    .zip(params)
+                    .map(|(r, p)| cell_of(spec, r, p, self.thresholds)),
+            );
+        }
         self.regimes.extend(chunk_regimes);
         self.preds.extend_from_slice(chunk.predicates);
         self.next += records.len();
@@ -166,6 +192,8 @@ impl<'a> OutcomeBuilder<'a> {
             front: self.front.front().to_vec(),
             front_unfiltered: self.front_unfiltered.front().to_vec(),
             curve: self.curve,
+            settled: self.settled,
+            decision_cells: self.decision_cells,
             seconds,
         }
     }

@@ -7,8 +7,10 @@
 use std::collections::BTreeMap;
 
 use super::boundaries::{find_boundaries, Boundaries};
+use super::decision::{decide, Decision, DecisionInput};
 use super::run::{run_sweep, run_sweep_resuming, Chunk, Journaled, RunError, SweepOutcome};
 use super::sweep::Sweep;
+use crate::analysis::decision::{knee_verdict, KneeVerdict};
 use crate::analysis::pareto::{knee, FrontPoint};
 use crate::analysis::robust::{analyse, Cells, Robust};
 use crate::backend::Backend;
@@ -33,6 +35,10 @@ pub struct Study {
     pub boundaries: Boundaries,
     /// With condition axes: the per-condition knees, envelope and robust front.
     pub robust: Option<Robust>,
+    /// The verdict on the feasible front's knee: distinct, or the set to choose from.
+    pub knee_verdict: Option<KneeVerdict>,
+    /// The design decision (`explore::decision`), when the sweep has one.
+    pub decision: Option<Decision>,
 }
 
 impl Study {
@@ -95,11 +101,8 @@ pub fn analyse_outcome(
         .iter()
         .filter(|&&r| sweep.is_feasible(r))
         .count();
-    let settled = outcome
-        .predicates
-        .iter()
-        .filter(|p| !p.non_finite && !p.transient)
-        .count();
+    // Settled: the speed's transient test and the walls' drift (`model::settled`).
+    let settled = outcome.settled.iter().filter(|&&s| s).count();
     let boundaries = find_boundaries(sweep, &outcome.predicates, thresholds, backend, slice)?;
     let robust = (!sweep.conditions.is_empty()).then(|| {
         let design_axes = sweep.design_axes();
@@ -116,7 +119,20 @@ pub fn analyse_outcome(
             sweep.robust_share_tolerance,
         )
     });
+    let decision = match &sweep.decision {
+        Some(spec) => Some(decide(&DecisionInput {
+            sweep,
+            spec,
+            thresholds,
+            backend,
+            cells: &outcome.decision_cells,
+            settled: &outcome.settled,
+        })?),
+        None => None,
+    };
     Ok(Study {
+        knee_verdict: knee_verdict(&outcome.front),
+        decision,
         knee: knee(&outcome.front),
         knee_unfiltered: knee(&outcome.front_unfiltered),
         counts,

@@ -34,6 +34,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+use super::decision_spec::DecisionSpec;
 use super::limits::{memory_limit, BYTES_PER_INSTANCE, MAX_AXIS_VALUES};
 use crate::model::validate::validate;
 use crate::model::{Params, Regime, Scenario};
@@ -140,6 +141,8 @@ struct SweepSpec {
     conditions: Vec<String>,
     #[serde(default)]
     robust_share_tolerance: Option<f64>,
+    #[serde(default)]
+    decision: Option<serde_json::Value>,
 }
 
 /// The regimes that count as feasible when a scenario does not say.
@@ -218,6 +221,12 @@ pub struct Sweep {
     pub conditions: Vec<usize>,
     /// The robust knee's share tolerance (module docs).
     pub robust_share_tolerance: f64,
+    /// The design decision (`explore::decision`): from the `decision` section, or its defaults
+    /// when the sweep names conditions; `None` for a sweep with neither.
+    pub decision: Option<DecisionSpec>,
+    /// The parameters the scenario's notes call open (its calibrated values), for the
+    /// decision's model draws.
+    pub open_parameters: Vec<String>,
 }
 
 /// Rounds away the float noise of `from + i·step` (0.1·3 = 0.30000000000000004) so that axis
@@ -420,6 +429,14 @@ impl Sweep {
                 "robust_share_tolerance: {robust_share_tolerance} must lie in [0, 1] (a share)"
             )));
         }
+        let decision = if spec.decision.is_some() || !conditions.is_empty() {
+            Some(
+                DecisionSpec::parse(spec.decision.as_ref(), &feasible, scenario.params.t_end)
+                    .map_err(spec_err)?,
+            )
+        } else {
+            None
+        };
         check_size(&origin, &axes)?;
         let sweep = Sweep {
             base: scenario.params.clone(),
@@ -429,6 +446,13 @@ impl Sweep {
             feasible,
             conditions,
             robust_share_tolerance,
+            decision,
+            open_parameters: scenario
+                .notes
+                .iter()
+                .filter(|(_, note)| note.starts_with("open"))
+                .map(|(name, _)| name.clone())
+                .collect(),
         };
         sweep.check_points(&origin)?;
         Ok(sweep)
@@ -444,6 +468,8 @@ impl Sweep {
             feasible: DEFAULT_FEASIBLE.to_vec(),
             conditions: Vec::new(),
             robust_share_tolerance: DEFAULT_ROBUST_SHARE_TOLERANCE,
+            decision: None,
+            open_parameters: Vec::new(),
         }
     }
 

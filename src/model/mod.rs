@@ -67,6 +67,6 @@ pub mod validate;
 pub use params::{Distribution, Injection, Params, MAX_CHAMBERS};
 pub use real::{Precision, Real};
 pub use record::{RunStatus, SummaryRecord};
-pub use regime::{classify, predicates, Predicates, Regime, RegimeThresholds};
+pub use regime::{classify, predicates, settled, wall_drift, Predicates, Regime, RegimeThresholds};
 pub use scenario::{Scenario, ScenarioError};
 pub use validate::{validate, ParamError};

@@ -124,6 +124,14 @@ pub struct RegimeThresholds {
     /// ... and that trend must account for at least this share of the final quarter's
     /// peak-to-peak ω, –. Default 0.5.
     pub transient_trend_share: f64,
+    /// A run has **settled** ([`settled`]) only when, beside its speed passing the transient
+    /// test, its walls drift by at most this over the final window, K/s: (the end state's mean
+    /// wall − the final quarter's mean wall)/(T/8), the slope of a linear drift over the
+    /// quarter. Default 0.1: the baseline's walls approach their settled temperature with a
+    /// time constant near 10 s, so at this rate about 1 K of warming remains. The speed can
+    /// pass the transient test while the walls still warm (and move the regime later); this
+    /// test does not change the regime, it says whether the run can be trusted to keep it.
+    pub wall_drift_max: f64,
 }
 
 impl Default for RegimeThresholds {
@@ -136,6 +144,7 @@ impl Default for RegimeThresholds {
             collapse_wall_margin: 0.0,
             transient_slope: 0.1,
             transient_trend_share: 0.5,
+            wall_drift_max: 0.1,
         }
     }
 }
@@ -217,6 +226,20 @@ pub fn predicates(r: &SummaryRecord, p: &Params, th: &RegimeThresholds) -> Predi
         above_band: r.omega_mean > p.omega_target + th.speed_band,
         below_band: r.omega_mean < p.omega_target - th.speed_band,
     }
+}
+
+/// The walls' drift over the final window of a run of horizon `t_end`, K/s: (mean end-state
+/// wall − mean final-quarter wall)/(T/8), exact for a linear drift over the quarter.
+pub fn wall_drift(r: &SummaryRecord, t_end: f64) -> f64 {
+    (r.t_wall_final_mean - r.t_wall_mean) / (t_end / 8.0)
+}
+
+/// The settled test: the run ran to its end, its speed is not transient, and its walls drift
+/// by at most `wall_drift_max` (see [`RegimeThresholds::wall_drift_max`]). A run that has not
+/// settled is run longer where the answer depends on it (`explore::horizon`).
+pub fn settled(r: &SummaryRecord, p: &Params, th: &RegimeThresholds) -> bool {
+    let pr = predicates(r, p, th);
+    !pr.non_finite && !pr.transient && wall_drift(r, p.t_end).abs() <= th.wall_drift_max
 }
 
 /// Names the regime of one run from its record (rules in the module docs).

@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 
 use serde_json::Value;
 
-use crate::explore::reproduce::{Claim, Robustness};
+use crate::explore::reproduce::{Claim, Robustness, UnderspeedCause};
 
 /// Four significant digits, as the scenario files carry the calibrated values.
 pub fn significant4(x: f64) -> f64 {
@@ -29,6 +29,39 @@ pub struct ModelReport {
     pub tallies: Option<Value>,
     /// The 10.1 group under jitters of the calibrated values: (what was jittered, result).
     pub robustness: Vec<(String, Robustness)>,
+    /// Why the underspeed onset lies below Section 9.1's load (the paper's model only).
+    pub underspeed: Option<UnderspeedCause>,
+}
+
+/// The underspeed onset's cause in words, with the numbers: the droop and the derivative's
+/// share of the gap to Section 9.1.
+pub fn underspeed_text(u: &UnderspeedCause) -> String {
+    let show =
+        |x: Option<f64>| x.map_or("none up to 20 N m".to_string(), |v| format!("{v:.2} N m"));
+    let mut s = format!(
+        "At T_source = {} °C over {} s the underspeed region (`below_band`, bisected) begins at {} with the paper's gains (Kp 0.8, Kd 0.2, raw derivative), at {} with Kd = 0, and at {} with the derivative filtered ({} s); Section 9.1's steady-state condition puts it at {:.2} N m.",
+        u.t_source,
+        u.horizon_s,
+        show(u.raw),
+        show(u.kd_zero),
+        show(u.filtered),
+        u.filter_s,
+        u.analytic
+    );
+    if let (Some(raw), Some(kd0)) = (u.raw, u.kd_zero) {
+        let _ = write!(
+            s,
+            " Of the {:.2} N m gap, {:.2} N m is the proportional droop (the gap left with Kd = 0) and {:.2} N m the EM authority the raw derivative spends on the pulsing base torque, driving the EM torque to its cap",
+            u.analytic - raw,
+            u.analytic - kd0,
+            kd0 - raw
+        );
+        if let Some(f) = u.filtered {
+            let _ = write!(s, "; the filter gives back {:.2} N m of it", f - raw);
+        }
+        s.push('.');
+    }
+    s
 }
 
 /// A `|` inside a cell (|ω − ω_target|) would end the cell.
@@ -113,6 +146,19 @@ pub fn report_markdown(models: &[ModelReport], backend: &str) -> String {
     }
     out.push_str(&trade_off(models));
     out.push_str(&robustness(models));
+    if let Some(u) = models.first().and_then(|m| m.underspeed.as_ref()) {
+        out.push_str(
+            "## Why underspeed begins below Section 9.1's load
+
+",
+        );
+        out.push_str(&underspeed_text(u));
+        out.push_str(
+            "
+
+",
+        );
+    }
     out.push_str("## Claims and targets\n\nThe claims table (`explore::claims`), from which every verdict above and every calibration score is read: a claim is met when each of its parts meets its target; the calibration scores a miss by the formula, in tolerances of x, the measured value (x is 1 or 0 for a property that holds or not).\n\n");
     out.push_str(&crate::explore::claims::markdown_table());
     out.push('\n');

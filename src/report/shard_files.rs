@@ -60,6 +60,9 @@ pub struct Manifest {
     pub set: Vec<String>,
     pub feasible: Option<String>,
     pub slice: Option<String>,
+    /// `--refine`: the merge refines the decision as the sweep would have.
+    #[serde(default)]
+    pub refine: bool,
     pub backend: String,
     pub started_utc: String,
     pub finished_utc: String,

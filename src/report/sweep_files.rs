@@ -122,7 +122,9 @@ pub fn knees_by_condition_csv(sweep: &Sweep, r: &Robust) -> String {
     for &k in &design {
         let _ = write!(out, ",knee_{}", sweep.axes[k].param);
     }
-    out.push_str(",knee_index,knee_e_ctrl_J,knee_eps_omega_rad_s\n");
+    out.push_str(
+        ",knee_index,knee_e_ctrl_J,knee_eps_omega_rad_s,knee_distance,distinct_knee,knee_ties\n",
+    );
     for c in &r.per_condition {
         let values = sweep.values(sweep.cell_index(0, c.condition));
         let _ = write!(out, "{}", c.condition);
@@ -136,10 +138,14 @@ pub fn knees_by_condition_csv(sweep: &Sweep, r: &Robust) -> String {
                 for &k in &design {
                     let _ = write!(out, ",{}", kv[k]);
                 }
-                let _ = writeln!(out, ",{},{},{}", p.index, p.e_ctrl, p.eps_omega);
+                let _ = writeln!(
+                    out,
+                    ",{},{},{},{},{},{}",
+                    p.index, p.e_ctrl, p.eps_omega, c.distance, c.distinct as u8, c.ties
+                );
             }
             None => {
-                out.push_str(&",".repeat(design.len() + 3));
+                out.push_str(&",".repeat(design.len() + 6));
                 out.push('\n');
             }
         }

@@ -31,15 +31,15 @@ pub fn regime_color(r: Regime) -> RGBColor {
 }
 
 /// The grey of runs that are not feasible, and of cells with no answer.
-const GREY: RGBColor = RGBColor(185, 185, 185);
+pub(super) const GREY: RGBColor = RGBColor(185, 185, 185);
 const DARK_BLUE: RGBColor = RGBColor(20, 30, 120);
 
-fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
+pub(super) fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
     padded_range(values, 0.05, 1e-9)
 }
 
 /// Blue → red colour ramp for a value in [0, 1].
-fn ramp(t: f64) -> RGBColor {
+pub(super) fn ramp(t: f64) -> RGBColor {
     let t = t.clamp(0.0, 1.0);
     RGBColor(
         (40.0 + 200.0 * t) as u8,
@@ -48,7 +48,7 @@ fn ramp(t: f64) -> RGBColor {
     )
 }
 
-fn frac(v: f64, lo: f64, hi: f64) -> f64 {
+pub(super) fn frac(v: f64, lo: f64, hi: f64) -> f64 {
     if hi > lo {
         (v - lo) / (hi - lo)
     } else {
@@ -56,12 +56,12 @@ fn frac(v: f64, lo: f64, hi: f64) -> f64 {
     }
 }
 
-fn e<E: std::fmt::Display>(x: E) -> String {
+pub(super) fn e<E: std::fmt::Display>(x: E) -> String {
     x.to_string()
 }
 
 /// A vertical colour bar for the ramp over [lo, hi].
-fn draw_colorbar<DB: DrawingBackend>(
+pub(super) fn draw_colorbar<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     label: &str,
     lo: f64,
@@ -219,7 +219,7 @@ fn mark_knee<DB: DrawingBackend>(
 }
 
 /// Cell edges for grid values (midpoints between neighbours, half a step beyond the ends).
-fn edges(values: &[f64]) -> Vec<f64> {
+pub(super) fn edges(values: &[f64]) -> Vec<f64> {
     if values.len() == 1 {
         let w = values[0].abs().max(1.0) * 0.05;
         return vec![values[0] - w, values[0] + w];
@@ -273,6 +273,8 @@ pub struct RegimeMapFigure<'a> {
     pub sweep: &'a Sweep,
     pub regimes: &'a [Regime],
     pub predicates: &'a [Predicates],
+    /// Whether each run settled (`model::settled`: speed and walls), for the legend's share.
+    pub settled: &'a [bool],
     pub view: MapView<'a>,
     pub boundaries: Option<&'a Boundaries>,
     pub title: String,
@@ -312,7 +314,7 @@ impl Figure for RegimeMapFigure<'_> {
         for &(i, j, k) in &cells {
             let r = self.regimes[k];
             let p = &self.predicates[k];
-            if !p.non_finite && !p.transient {
+            if self.settled[k] {
                 settled += 1;
             }
             let (a, b) = ((xe[i], ye[j]), (xe[i + 1], ye[j + 1]));

@@ -7,6 +7,8 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
+use super::decision_files::{decision_cells_csv, decision_csv, margins_csv};
+use super::decision_plots::{DecisionMapFigure, MarginsFigure};
 use super::output_dir::StagedDir;
 use super::provenance::Provenance;
 use super::style::save;
@@ -18,6 +20,7 @@ use super::sweep_plots::{
 use super::ReportError;
 use crate::analysis::pareto::FrontPoint;
 use crate::explore::boundaries::Boundaries;
+use crate::explore::decision::AxisValues;
 use crate::explore::study::Study;
 use crate::explore::sweep::{Axis, Sweep};
 
@@ -47,7 +50,8 @@ pub fn map_axes(sweep: &Sweep) -> Option<(usize, usize)> {
 #[derive(Serialize)]
 pub struct KneeSummary<'a> {
     pub index: usize,
-    pub values: BTreeMap<&'a str, f64>,
+    /// The axes' values, in axis order.
+    pub values: AxisValues<&'a str>,
     pub regime: &'static str,
     pub e_ctrl: f64,
     pub eps_omega: f64,
@@ -56,12 +60,14 @@ pub struct KneeSummary<'a> {
 fn knee_summary<'a>(sweep: &'a Sweep, study: &Study, k: FrontPoint) -> KneeSummary<'a> {
     KneeSummary {
         index: k.index,
-        values: sweep
-            .axes
-            .iter()
-            .map(|a| a.param.as_str())
-            .zip(sweep.values(k.index))
-            .collect(),
+        values: AxisValues(
+            sweep
+                .axes
+                .iter()
+                .map(|a| a.param.as_str())
+                .zip(sweep.values(k.index))
+                .collect(),
+        ),
         regime: study.outcome.regimes[k.index].name(),
         e_ctrl: k.e_ctrl,
         eps_omega: k.eps_omega,
@@ -80,6 +86,8 @@ struct RobustSummary<'a> {
     share_tolerance: f64,
     robust_front_size: usize,
     knee: Option<RobustKnee<'a>>,
+    /// Whether the robust knee stands out on the near-best designs' front.
+    knee_verdict: Option<&'a crate::analysis::decision::KneeVerdict>,
     /// The robust knee against each condition's own knee, where it is feasible.
     knee_cost: Option<crate::analysis::robust::KneeCost>,
 }
@@ -87,7 +95,7 @@ struct RobustSummary<'a> {
 #[derive(Serialize)]
 struct RobustKnee<'a> {
     design: usize,
-    values: BTreeMap<&'a str, f64>,
+    values: AxisValues<&'a str>,
     share: f64,
     feasible_conditions: usize,
     worst_eps_omega: f64,
@@ -118,6 +126,12 @@ struct SweepSummary<'a> {
     /// The knee of the front of every run, infeasible ones included, for comparison.
     knee_unfiltered: Option<KneeSummary<'a>>,
     robust: Option<RobustSummary<'a>>,
+    /// Whether the feasible front's knee stands out, or the set to choose from.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    knee_verdict: Option<&'a crate::analysis::decision::KneeVerdict>,
+    /// The design decision: the recommendation, its near-equivalents, margins and confidence.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    decision: Option<&'a crate::explore::decision::Decision>,
     map_axes: Option<(&'a str, &'a str)>,
     slice: BTreeMap<&'a str, f64>,
     boundaries: &'a Boundaries,
@@ -219,6 +233,7 @@ pub fn write_products(
                 sweep,
                 regimes: &out.regimes,
                 predicates: &out.predicates,
+                settled: &out.settled,
                 view: MapView {
                     x_axis: x,
                     y_axis: y,
@@ -304,6 +319,44 @@ pub fn write_products(
             },
         )?;
     }
+    if let Some(d) = &study.decision {
+        staged.write("decision.csv", decision_csv(sweep, d).as_bytes())?;
+        staged.write(
+            "decision_cells.csv",
+            decision_cells_csv(sweep, d).as_bytes(),
+        )?;
+        files.extend(["decision.csv".into(), "decision_cells.csv".into()]);
+        if d.no_answer.is_none() {
+            figure(
+                &mut files,
+                "decision",
+                &DecisionMapFigure {
+                    sweep,
+                    decision: d,
+                    title: format!(
+                        "{name}: each design's score over the envelope; the answer framed"
+                    ),
+                },
+            )?;
+        }
+        if let Some(m) = &d.margins {
+            staged.write("margins.csv", margins_csv(sweep, d).as_bytes())?;
+            files.push("margins.csv".into());
+            if m.margins.iter().any(|x| x.across.is_some()) {
+                figure(
+                    &mut files,
+                    "margins",
+                    &MarginsFigure {
+                        sweep,
+                        decision: d,
+                        title: format!(
+                            "{name}: where the recommendation (bold) and its near-equivalents fail"
+                        ),
+                    },
+                )?;
+            }
+        }
+    }
 
     let summary = SweepSummary {
         scenario: name,
@@ -342,19 +395,24 @@ pub fn write_products(
                     let values = sweep.values(sweep.cell_index(s.design, 0));
                     RobustKnee {
                         design: s.design,
-                        values: design
-                            .iter()
-                            .map(|&k| (sweep.axes[k].param.as_str(), values[k]))
-                            .collect(),
+                        values: AxisValues(
+                            design
+                                .iter()
+                                .map(|&k| (sweep.axes[k].param.as_str(), values[k]))
+                                .collect(),
+                        ),
                         share: s.share,
                         feasible_conditions: s.feasible_conditions,
                         worst_eps_omega: s.worst_eps_omega,
                         mean_e_ctrl: s.mean_e_ctrl,
                     }
                 }),
+                knee_verdict: r.knee_verdict.as_ref(),
                 knee_cost: r.knee_cost,
             }
         }),
+        knee_verdict: study.knee_verdict.as_ref(),
+        decision: study.decision.as_ref(),
         map_axes: map.map(|(x, y)| (sweep.axes[x].param.as_str(), sweep.axes[y].param.as_str())),
         slice: sweep
             .axes

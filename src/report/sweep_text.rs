@@ -3,6 +3,7 @@
 use std::fmt::Write;
 
 use crate::explore::boundaries::BoundaryPoint;
+use crate::explore::decision::{Decision, DesignEntry};
 use crate::explore::study::Study;
 use crate::explore::sweep::Sweep;
 use crate::model::Regime;
@@ -51,6 +52,24 @@ pub fn sweep_summary(
         ),
         None => _ = writeln!(text, "  {}", study.no_knee_reason(sweep).unwrap_or_default()),
     }
+    if let Some(v) = &study.knee_verdict {
+        match &v.reason {
+            None => {
+                _ = writeln!(
+                text,
+                "  the knee is distinct: it stands {:.3} from the front's chord (normalised units)",
+                v.distance
+            )
+            }
+            Some(why) => {
+                _ = writeln!(
+                    text,
+                    "  {why}: choose from the front of {} (pareto.csv)",
+                    out.front.len()
+                )
+            }
+        }
+    }
     if let Some(k) = study.knee_unfiltered {
         if Some(k.index) != study.knee.map(|k| k.index) {
             _ = writeln!(
@@ -85,6 +104,12 @@ pub fn sweep_summary(
             ),
             None => _ = writeln!(text, "  robust knee: none (no design is feasible anywhere)"),
         }
+        if let Some(why) = r.knee_verdict.as_ref().and_then(|v| v.reason.as_ref()) {
+            _ = writeln!(
+                text,
+                "  (robust knee: {why}; the decision below answers with a set instead)"
+            );
+        }
         if let Some(c) = r.knee_cost {
             _ = writeln!(
             text,
@@ -92,6 +117,9 @@ pub fn sweep_summary(
                 c.conditions, c.same_design, c.mean_extra_e_ctrl, c.mean_extra_eps_omega, c.max_extra_eps_omega
             );
         }
+    }
+    if let Some(d) = &study.decision {
+        text.push_str(&decision_text(d));
     }
     // Many columns: show the one at the slice; boundaries.csv has them all.
     let pick = |points: Vec<&BoundaryPoint>, across: Option<usize>| -> Vec<BoundaryPoint> {
@@ -152,5 +180,164 @@ pub fn sweep_summary(
             b.refinement_runs, b.refinement_batches
         );
     }
+    text
+}
+
+/// The decision's lines of the report: the question, the answer with its near-equivalents,
+/// edges and plateaus, the smallest margins, the confidence and what it cost.
+pub fn decision_text(d: &Decision) -> String {
+    let mut text = String::new();
+    _ = writeln!(
+        text,
+        "  decision: meet the requirements ({}) at the most envelope conditions, then the least \
+         {} (tolerances: share {}, score {})",
+        d.requirements,
+        d.objective
+            .weights
+            .iter()
+            .map(|(s, w)| format!("{w}×{}", s.name()))
+            .collect::<Vec<_>>()
+            .join(" + "),
+        d.objective.share_tolerance,
+        d.objective.score_tolerance
+    );
+    if let Some(why) = &d.no_answer {
+        _ = writeln!(text, "  {why}");
+        return text;
+    }
+    let show = |e: &DesignEntry| {
+        format!(
+            "{}: meets at {} of {} envelope conditions ({:.1} %), regret E_ctrl {:.3}, ε_ω {:.3}, \
+             CVaR ε_ω {:.3} rad/s, score {:.4}",
+            e.values.describe(),
+            e.scores.meets,
+            d.envelope,
+            100.0 * e.scores.share,
+            e.scores.regret_e_ctrl,
+            e.scores.regret_eps_omega,
+            e.scores.cvar_eps_omega,
+            e.scores.score
+        )
+    };
+    for e in &d.recommended {
+        _ = writeln!(text, "  recommended: {}", show(e));
+    }
+    if d.recommended.len() > 1 {
+        _ = writeln!(text, "  ({} designs tie exactly)", d.recommended.len());
+    }
+    let others: Vec<&DesignEntry> = d
+        .near_equivalent
+        .iter()
+        .filter(|e| !d.recommended.iter().any(|r| r.design == e.design))
+        .collect();
+    _ = writeln!(
+        text,
+        "  near-equivalent: {} more design{} (decision.csv)",
+        others.len(),
+        if others.len() == 1 { "" } else { "s" }
+    );
+    for e in others.iter().take(5) {
+        _ = writeln!(text, "    {}", show(e));
+    }
+    for x in d.edges.iter().chain(&d.plateaus) {
+        _ = writeln!(text, "  {x}");
+    }
+    if let Some(r) = &d.refinement {
+        _ = writeln!(
+            text,
+            "  refined ({} rounds, {} candidates): {} → {}, share {:.1} → {:.1} %, score {:.4} → {:.4}; {}",
+            r.rounds,
+            r.candidates,
+            r.from.describe(),
+            r.to.describe(),
+            100.0 * r.from_scores.share,
+            100.0 * r.to_scores.share,
+            r.from_scores.score,
+            r.to_scores.score,
+            r.stopped
+        );
+    }
+    if let Some(m) = &d.margins {
+        let rec = d.recommended[0].design;
+        let parts: Vec<String> = m
+            .smallest
+            .iter()
+            .filter(|x| x.design == rec)
+            .map(|x| {
+                let unit = if x.along == "tau0" { "N m" } else { "°C" };
+                format!(
+                    "{} {}{:+.2} {unit} at {}",
+                    x.requirement.name(),
+                    if x.at_least { "≥ " } else { "" },
+                    x.margin,
+                    x.at
+                )
+            })
+            .collect();
+        if !parts.is_empty() {
+            _ = writeln!(
+                text,
+                "  smallest margins of the recommendation: {}",
+                parts.join("; ")
+            );
+        }
+    }
+    let c = &d.confidence;
+    let h = &c.horizon;
+    _ = writeln!(
+        text,
+        "  confidence: horizon: {} cells not settled at {} s ran longer, up to {} s (the longest \
+         {} s; {} still unsettled at the maximum){}",
+        h.unsettled_at_sweep_horizon,
+        h.sweep_horizon_s,
+        h.max_s,
+        h.longest_s,
+        h.unsettled_at_max,
+        match h.same_at_double_max {
+            Some(true) => "; doubling the maximum leaves the answer as it is",
+            Some(false) => "; doubling the maximum CHANGES the answer",
+            None => "",
+        }
+    );
+    let stays = |c: &crate::explore::decision::Check| {
+        format!(
+            "{}: the recommendation {}, {} of {} checked designs stay in the set (the best of \
+             them there: {})",
+            c.variant,
+            if c.recommendation_stays {
+                "stays"
+            } else {
+                "does not stay"
+            },
+            c.stays.iter().filter(|&&s| s).count(),
+            c.stays.len(),
+            c.best.as_ref().map_or("none".into(), |b| b.describe())
+        )
+    };
+    for n in &c.numerics {
+        _ = writeln!(text, "    {}", stays(n));
+    }
+    if let Some(m) = &c.model {
+        _ = writeln!(
+            text,
+            "    model ({} draws, open parameters ±{} %): the recommendation stays the best in {:.0} % of them",
+            m.draws,
+            100.0 * m.jitter,
+            100.0 * m.recommendation_share
+        );
+    }
+    let k = &d.cost;
+    _ = writeln!(
+        text,
+        "  decision cost: horizon {} runs ({:.1} s), refinement {} ({:.1} s), margins {} ({:.1} s), confidence {} ({:.1} s)",
+        k.horizon.runs,
+        k.horizon.seconds,
+        k.refine.runs,
+        k.refine.seconds,
+        k.margins.runs,
+        k.margins.seconds,
+        k.confidence.runs,
+        k.confidence.seconds
+    );
     text
 }

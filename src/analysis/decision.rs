@@ -1,0 +1,602 @@
+//! A design decision over operating conditions, scored over the whole envelope: the design a
+//! designer can defend, with its near-equivalents.
+//!
+//! The grid is split into designs d and conditions c (`robust`'s `Cells`). At each cell a
+//! design **meets the requirements** or not (the decision's regimes and bounds on record
+//! fields, `explore::decision`). The **envelope** E is the set of conditions where some design
+//! meets them. Every score below is taken over all of E, so that a design is charged for the
+//! conditions it fails, not only averaged over the ones it survives:
+//!
+//! - **share** = |{c ∈ E : d meets at c}| / |E| (maximised);
+//! - **regret** in objective k (E_ctrl = E_EM, J, and ε_ω, rad/s), normalised per condition:
+//!   r_k(d, c) = (x_k(d, c) − best_k(c)) / (worst_k(c) − best_k(c)), where best and worst are
+//!   taken over the designs that meet the requirements at c (0 where they coincide), and
+//!   r_k(d, c) = [`FAIL_REGRET`] = 1 where d does not meet them (as bad as the worst design that
+//!   does, at least); `regret_k(d)` is its mean over E (minimised);
+//! - **CVaR** of ε_ω at level α ([`CVAR_ALPHA`] = 0.9): the mean of the worst ⌈(1 − α)·|E|⌉
+//!   values of ε_ω(d, c) over E, where a cell that does not meet the requirements counts as
+//!   max(ε_ω(d, c), ε_pen) (NaN counts as ε_pen), ε_pen the largest ε_ω of any cell in E that
+//!   meets them; reported in rad/s and, for the score, divided by ε_pen (minimised).
+//!
+//! The **score** is the weighted mean of the minimised scores the decision names (default:
+//! regret in E_ctrl and in ε_ω, equal weights). The **answer**: among the designs whose share is
+//! within `tolerance.share` of the best share, those with the least score are the
+//! recommendation (all of them when they tie exactly); every such design whose score is within
+//! `tolerance.score` of it is a **near-equivalent**. The set is the answer, never a silent
+//! tie-break.
+
+use serde::Serialize;
+
+use super::pareto::FrontPoint;
+
+/// The regret of a cell whose design does not meet the requirements: as bad as the worst
+/// design that does.
+pub const FAIL_REGRET: f64 = 1.0;
+/// The level of the CVaR of ε_ω: the mean of the worst 10 % of the envelope.
+pub const CVAR_ALPHA: f64 = 0.9;
+
+/// One cell as the decision reads it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cell {
+    /// Whether the design meets the requirements at this condition.
+    pub meets: bool,
+    /// E_ctrl = E_EM, J (NaN for a run that did not finish).
+    pub e_ctrl: f64,
+    /// ε_ω, rad/s.
+    pub eps_omega: f64,
+}
+
+/// The minimised scores a decision can weigh.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ScoreName {
+    /// Mean normalised regret in E_ctrl over the envelope.
+    RegretECtrl,
+    /// Mean normalised regret in ε_ω over the envelope.
+    RegretEpsOmega,
+    /// CVaR_0.9 of ε_ω over the envelope, over ε_pen.
+    CvarEpsOmega,
+}
+
+impl ScoreName {
+    /// Every score, in order.
+    pub const ALL: [ScoreName; 3] = [
+        ScoreName::RegretECtrl,
+        ScoreName::RegretEpsOmega,
+        ScoreName::CvarEpsOmega,
+    ];
+
+    /// The name in scenario files.
+    pub fn name(self) -> &'static str {
+        match self {
+            ScoreName::RegretECtrl => "regret_e_ctrl",
+            ScoreName::RegretEpsOmega => "regret_eps_omega",
+            ScoreName::CvarEpsOmega => "cvar_eps_omega",
+        }
+    }
+
+    /// The score of that name.
+    pub fn from_name(name: &str) -> Option<ScoreName> {
+        Self::ALL.into_iter().find(|s| s.name() == name)
+    }
+}
+
+/// What a decision weighs and how close counts as equivalent.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Objective {
+    /// (score, weight > 0) pairs; the score is their weighted mean.
+    pub weights: Vec<(ScoreName, f64)>,
+    /// Designs whose share is within this of the best share compete on the score.
+    pub share_tolerance: f64,
+    /// Designs whose score is within this of the recommendation's are near-equivalent.
+    pub score_tolerance: f64,
+}
+
+/// Per condition of the envelope: the best and worst E_ctrl and ε_ω among the designs that
+/// meet the requirements there; and the ε_ω penalty. Scores of designs off the grid (a
+/// refinement's candidates) are taken against the same reference.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reference {
+    /// The conditions of the envelope, in order.
+    pub envelope: Vec<usize>,
+    /// (best, worst) E_ctrl and (best, worst) ε_ω at each envelope condition.
+    pub ranges: Vec<((f64, f64), (f64, f64))>,
+    /// ε_pen, rad/s.
+    pub eps_penalty: f64,
+}
+
+impl Reference {
+    /// The reference of a grid: `cell(d, c)` for every design and condition.
+    pub fn of(designs: usize, conditions: usize, cell: &dyn Fn(usize, usize) -> Cell) -> Self {
+        let (mut envelope, mut ranges) = (Vec::new(), Vec::new());
+        let mut eps_penalty = 0.0_f64;
+        for c in 0..conditions {
+            let mut e = (f64::INFINITY, f64::NEG_INFINITY);
+            let mut w = (f64::INFINITY, f64::NEG_INFINITY);
+            let mut any = false;
+            for d in 0..designs {
+                let x = cell(d, c);
+                if x.meets && x.e_ctrl.is_finite() && x.eps_omega.is_finite() {
+                    any = true;
+                    e = (e.0.min(x.e_ctrl), e.1.max(x.e_ctrl));
+                    w = (w.0.min(x.eps_omega), w.1.max(x.eps_omega));
+                }
+            }
+            if any {
+                envelope.push(c);
+                ranges.push((e, w));
+                eps_penalty = eps_penalty.max(w.1);
+            }
+        }
+        Reference {
+            envelope,
+            ranges,
+            eps_penalty,
+        }
+    }
+}
+
+/// The scores of one design over the envelope.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct DesignScores {
+    pub design: usize,
+    /// Envelope conditions where it meets the requirements.
+    pub meets: usize,
+    pub share: f64,
+    pub regret_e_ctrl: f64,
+    pub regret_eps_omega: f64,
+    /// CVaR_0.9 of ε_ω over the envelope, rad/s (failing cells penalised).
+    pub cvar_eps_omega: f64,
+    /// The weighted score (lower is better).
+    pub score: f64,
+}
+
+impl DesignScores {
+    fn named(&self, s: ScoreName, eps_penalty: f64) -> f64 {
+        match s {
+            ScoreName::RegretECtrl => self.regret_e_ctrl,
+            ScoreName::RegretEpsOmega => self.regret_eps_omega,
+            ScoreName::CvarEpsOmega => self.cvar_eps_omega / eps_penalty.max(f64::MIN_POSITIVE),
+        }
+    }
+}
+
+/// (x − best)/(worst − best), 0 where the range is empty.
+fn normalised(x: f64, (best, worst): (f64, f64)) -> f64 {
+    if worst > best {
+        (x - best) / (worst - best)
+    } else {
+        0.0
+    }
+}
+
+/// The scores of design `design` whose cell at envelope condition `k` (in
+/// `reference.envelope` order) is `cell(k)`.
+pub fn score(
+    design: usize,
+    reference: &Reference,
+    objective: &Objective,
+    cell: &dyn Fn(usize) -> Cell,
+) -> DesignScores {
+    let n = reference.envelope.len();
+    let (mut meets, mut re, mut rw) = (0usize, 0.0, 0.0);
+    let mut eps = Vec::with_capacity(n);
+    for (k, &(er, wr)) in reference.ranges.iter().enumerate() {
+        let x = cell(k);
+        let ok = x.meets && x.e_ctrl.is_finite() && x.eps_omega.is_finite();
+        if ok {
+            meets += 1;
+            re += normalised(x.e_ctrl, er);
+            rw += normalised(x.eps_omega, wr);
+            eps.push(x.eps_omega);
+        } else {
+            re += FAIL_REGRET;
+            rw += FAIL_REGRET;
+            let v = if x.eps_omega.is_nan() {
+                reference.eps_penalty
+            } else {
+                x.eps_omega.max(reference.eps_penalty)
+            };
+            eps.push(v);
+        }
+    }
+    let worst = ((1.0 - CVAR_ALPHA) * n as f64).ceil().max(1.0) as usize;
+    eps.sort_by(|a, b| b.total_cmp(a));
+    let cvar = eps.iter().take(worst).sum::<f64>() / worst.min(eps.len()).max(1) as f64;
+    let n = n.max(1) as f64;
+    let mut s = DesignScores {
+        design,
+        meets,
+        share: meets as f64 / n,
+        regret_e_ctrl: re / n,
+        regret_eps_omega: rw / n,
+        cvar_eps_omega: cvar,
+        score: 0.0,
+    };
+    let total: f64 = objective.weights.iter().map(|w| w.1).sum();
+    s.score = objective
+        .weights
+        .iter()
+        .map(|&(name, w)| w * s.named(name, reference.eps_penalty))
+        .sum::<f64>()
+        / total.max(f64::MIN_POSITIVE);
+    s
+}
+
+/// The answer: the recommendation (one design, or every design tied with it) and the
+/// near-equivalent set, in order of score.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Answer {
+    pub best_share: f64,
+    /// Designs with share ≥ best_share − share tolerance.
+    pub competing: usize,
+    /// The least score among them.
+    pub best_score: f64,
+    /// Positions in the scores of the designs at the least score (ties all named).
+    pub recommended: Vec<usize>,
+    /// Positions of every competing design within the score tolerance, the recommended first.
+    pub near_equivalent: Vec<usize>,
+}
+
+/// The answer over `scores` (one per design).
+pub fn answer(scores: &[DesignScores], objective: &Objective) -> Option<Answer> {
+    let best_share = scores
+        .iter()
+        .filter(|s| s.meets > 0)
+        .map(|s| s.share)
+        .fold(f64::NEG_INFINITY, f64::max);
+    if !best_share.is_finite() {
+        return None;
+    }
+    let competing: Vec<usize> = (0..scores.len())
+        .filter(|&k| {
+            scores[k].meets > 0 && scores[k].share >= best_share - objective.share_tolerance
+        })
+        .collect();
+    let best_score = competing
+        .iter()
+        .map(|&k| scores[k].score)
+        .fold(f64::INFINITY, f64::min);
+    let mut near: Vec<usize> = competing
+        .iter()
+        .copied()
+        .filter(|&k| scores[k].score <= best_score + objective.score_tolerance)
+        .collect();
+    near.sort_by(|&a, &b| {
+        scores[a]
+            .score
+            .total_cmp(&scores[b].score)
+            .then(scores[b].share.total_cmp(&scores[a].share))
+            .then(scores[a].design.cmp(&scores[b].design))
+    });
+    let recommended = near
+        .iter()
+        .copied()
+        .filter(|&k| scores[k].score == best_score)
+        .collect();
+    Some(Answer {
+        best_share,
+        competing: competing.len(),
+        best_score,
+        recommended,
+        near_equivalent: near,
+    })
+}
+
+/// The fewest points a front must have for its knee to mean anything.
+pub const KNEE_MIN_POINTS: usize = 4;
+/// How far from the chord (in the front's normalised units, where a sharp L gives 0.707) the
+/// knee must stand to be distinct.
+pub const KNEE_MARGIN: f64 = 0.1;
+
+/// Two points whose distances from the chord differ by less than this tie (the rounding of the
+/// normalisation, not a difference a designer could see).
+pub const KNEE_TIE: f64 = 1e-9;
+
+/// A knee with its standing: whether it is distinct, how far it stands out, and every point
+/// that ties with it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct KneeVerdict {
+    /// The front's points farthest from its chord (more than one when they tie).
+    pub farthest: Vec<FrontPoint>,
+    /// Their normalised distance from the chord (0 for a front of one or two points).
+    pub distance: f64,
+    /// At least [`KNEE_MIN_POINTS`] points, one farthest point, standing at least
+    /// [`KNEE_MARGIN`] from the chord.
+    pub distinct: bool,
+    /// Why not, when it is not: "no distinct knee: …".
+    pub reason: Option<String>,
+}
+
+/// The verdict on the knee of `front` (sorted by E_ctrl, as `pareto_front` gives it).
+pub fn knee_verdict(front: &[FrontPoint]) -> Option<KneeVerdict> {
+    let first = *front.first()?;
+    let last = *front.last()?;
+    let (x0, x1) = (first.e_ctrl, last.e_ctrl);
+    let (y0, y1) = (last.eps_omega, first.eps_omega);
+    let distances: Vec<f64> = if x1 > x0 && y1 > y0 {
+        front
+            .iter()
+            .map(|p| {
+                let (x, y) = ((p.e_ctrl - x0) / (x1 - x0), (p.eps_omega - y0) / (y1 - y0));
+                (1.0 - x - y) / std::f64::consts::SQRT_2
+            })
+            .collect()
+    } else {
+        vec![0.0; front.len()]
+    };
+    let best = distances.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let farthest: Vec<FrontPoint> = front
+        .iter()
+        .zip(&distances)
+        .filter(|(_, &d)| d >= best - KNEE_TIE)
+        .map(|(p, _)| *p)
+        .collect();
+    let reason = if front.len() < KNEE_MIN_POINTS {
+        Some(format!(
+            "no distinct knee: the front has {} point{} (a knee needs {KNEE_MIN_POINTS})",
+            front.len(),
+            if front.len() == 1 { "" } else { "s" }
+        ))
+    } else if best < KNEE_MARGIN {
+        Some(format!(
+            "no distinct knee: no point stands {KNEE_MARGIN} from the front's chord (the \
+             farthest {best:.3}, in the front's normalised units)"
+        ))
+    } else if farthest.len() > 1 {
+        Some(format!(
+            "no distinct knee: {} points tie as the farthest from the chord",
+            farthest.len()
+        ))
+    } else {
+        None
+    };
+    Some(KneeVerdict {
+        farthest,
+        distance: best.max(0.0),
+        distinct: reason.is_none(),
+        reason,
+    })
+}
+
+/// A run of consecutive values of one design axis, all in a set, at fixed values of the other
+/// design axes: a plateau of equivalent designs.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Plateau {
+    /// The design axis (its position among the design axes).
+    pub axis: usize,
+    /// The first and last index along it.
+    pub from: usize,
+    pub to: usize,
+    /// The design point it starts at (the others' indices are those of every member).
+    pub first_design: usize,
+}
+
+/// The plateaus of at least `min_len` designs in `members` (design indices of a grid whose
+/// design axes have `sizes` values each, last fastest): along each axis, every maximal run of
+/// consecutive members at fixed other indices.
+pub fn plateaus(members: &[usize], sizes: &[usize], min_len: usize) -> Vec<Plateau> {
+    let digits = |mut d: usize| {
+        let mut v = vec![0; sizes.len()];
+        for k in (0..sizes.len()).rev() {
+            v[k] = d % sizes[k];
+            d /= sizes[k];
+        }
+        v
+    };
+    let index = |v: &[usize]| v.iter().zip(sizes).fold(0, |acc, (&i, &n)| acc * n + i);
+    let set: std::collections::BTreeSet<usize> = members.iter().copied().collect();
+    let mut out = Vec::new();
+    for axis in 0..sizes.len() {
+        for &d in &set {
+            let v = digits(d);
+            // Start only at a run's first member.
+            if v[axis] > 0 {
+                let mut prev = v.clone();
+                prev[axis] -= 1;
+                if set.contains(&index(&prev)) {
+                    continue;
+                }
+            }
+            let mut to = v[axis];
+            loop {
+                let mut next = v.clone();
+                next[axis] = to + 1;
+                if to + 1 < sizes[axis] && set.contains(&index(&next)) {
+                    to += 1;
+                } else {
+                    break;
+                }
+            }
+            if to + 1 - v[axis] >= min_len {
+                out.push(Plateau {
+                    axis,
+                    from: v[axis],
+                    to,
+                    first_design: d,
+                });
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn objective() -> Objective {
+        Objective {
+            weights: vec![
+                (ScoreName::RegretECtrl, 1.0),
+                (ScoreName::RegretEpsOmega, 1.0),
+            ],
+            share_tolerance: 0.0,
+            score_tolerance: 0.0,
+        }
+    }
+
+    fn pt(index: usize, e: f64, w: f64) -> FrontPoint {
+        FrontPoint {
+            index,
+            e_ctrl: e,
+            eps_omega: w,
+        }
+    }
+
+    #[test]
+    fn a_sharp_front_has_a_distinct_knee_a_flat_or_short_one_does_not() {
+        let l = [
+            pt(0, 0.0, 1.0),
+            pt(1, 0.1, 0.1),
+            pt(2, 0.5, 0.05),
+            pt(3, 1.0, 0.0),
+        ];
+        let v = knee_verdict(&l).unwrap();
+        assert!(v.distinct, "{v:?}");
+        assert_eq!(v.farthest, vec![l[1]]);
+        // Nearly straight: every point within 0.05 of the chord.
+        let flat = [
+            pt(0, 0.0, 1.0),
+            pt(1, 0.3, 0.68),
+            pt(2, 0.6, 0.38),
+            pt(3, 1.0, 0.0),
+        ];
+        let v = knee_verdict(&flat).unwrap();
+        assert!(!v.distinct && v.reason.unwrap().contains("no distinct knee"));
+        let short = [pt(0, 0.0, 1.0), pt(1, 0.1, 0.1), pt(2, 1.0, 0.0)];
+        assert!(!knee_verdict(&short).unwrap().distinct);
+        // Two points tie as the farthest: both named, not distinct.
+        let tie = [
+            pt(0, 0.0, 1.0),
+            pt(1, 0.1, 0.3),
+            pt(2, 0.3, 0.1),
+            pt(3, 1.0, 0.0),
+        ];
+        let v = knee_verdict(&tie).unwrap();
+        assert_eq!(v.farthest.len(), 2);
+        assert!(!v.distinct);
+        assert!(knee_verdict(&[]).is_none());
+    }
+
+    #[test]
+    fn the_scores_of_a_hand_built_grid_are_the_hand_computed_ones() {
+        // 3 designs × 2 conditions; d2 fails at c0, d0 at c1.
+        let c = |meets, e_ctrl, eps_omega| Cell {
+            meets,
+            e_ctrl,
+            eps_omega,
+        };
+        let table = [
+            [c(true, 10.0, 0.5), c(false, 8.0, 2.0)],
+            [c(true, 20.0, 0.1), c(true, 30.0, 0.3)],
+            [c(false, 5.0, 3.0), c(true, 15.0, 0.2)],
+        ];
+        let r = Reference::of(3, 2, &|d, c| table[d][c]);
+        assert_eq!(r.envelope, vec![0, 1]);
+        assert_eq!(
+            r.ranges,
+            vec![((10.0, 20.0), (0.1, 0.5)), ((15.0, 30.0), (0.2, 0.3))]
+        );
+        assert_eq!(r.eps_penalty, 0.5);
+        let o = objective();
+        let s: Vec<DesignScores> = (0..3)
+            .map(|d| score(d, &r, &o, &|k| table[d][r.envelope[k]]))
+            .collect();
+        // (share, regret E_ctrl, regret ε_ω, CVaR ε_ω, score), by hand:
+        // d0: c0 (0, 1), c1 fails (1, 1); CVaR of the worst ⌈0.1·2⌉ = 1 of {0.5, max(2, 0.5)}.
+        // d1: c0 (1, 0), c1 (1, 1); CVaR of {0.1, 0.3}. d2: c0 fails, c1 (0, 0).
+        let want = [
+            (0.5, 0.5, 1.0, 2.0, 0.75),
+            (1.0, 1.0, 0.5, 0.3, 0.75),
+            (0.5, 0.5, 0.5, 3.0, 0.5),
+        ];
+        for (got, w) in s.iter().zip(want) {
+            let g = (
+                got.share,
+                got.regret_e_ctrl,
+                got.regret_eps_omega,
+                got.cvar_eps_omega,
+                got.score,
+            );
+            for (a, b) in [(g.0, w.0), (g.1, w.1), (g.2, w.2), (g.3, w.3), (g.4, w.4)] {
+                assert!(
+                    (a - b).abs() < 1e-12,
+                    "design {}: {g:?} vs {w:?}",
+                    got.design
+                );
+            }
+        }
+        // Share first: d1, alone at the best share.
+        assert_eq!(answer(&s, &o).unwrap().recommended, vec![1]);
+        // Within half a share, the score decides: d2; the others within 0.25 of it.
+        let wide = Objective {
+            share_tolerance: 0.5,
+            score_tolerance: 0.25,
+            ..o
+        };
+        let a = answer(&s, &wide).unwrap();
+        assert_eq!((a.recommended, a.near_equivalent), (vec![2], vec![2, 1, 0]));
+        // The CVaR as the score.
+        let cvar = Objective {
+            weights: vec![(ScoreName::CvarEpsOmega, 1.0)],
+            ..wide
+        };
+        let s2 = score(1, &r, &cvar, &|k| table[1][r.envelope[k]]);
+        assert!((s2.score - 0.3 / 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn tied_designs_are_both_recommended() {
+        let s = |design, share, score| DesignScores {
+            design,
+            meets: 1,
+            share,
+            regret_e_ctrl: score,
+            regret_eps_omega: score,
+            cvar_eps_omega: 0.0,
+            score,
+        };
+        let scores = [
+            s(0, 1.0, 0.2),
+            s(1, 1.0, 0.1),
+            s(2, 1.0, 0.1),
+            s(3, 0.5, 0.0),
+        ];
+        let a = answer(&scores, &objective()).unwrap();
+        assert_eq!(a.recommended, vec![1, 2]);
+        assert_eq!(a.near_equivalent, vec![1, 2]);
+        let wide = Objective {
+            score_tolerance: 0.1,
+            share_tolerance: 0.5,
+            ..objective()
+        };
+        let a = answer(&scores, &wide).unwrap();
+        assert_eq!(a.recommended, vec![3]);
+        assert_eq!(a.near_equivalent, vec![3, 1, 2]);
+        // Nobody meets the requirements anywhere: no answer.
+        let none = [DesignScores {
+            meets: 0,
+            ..s(0, 0.0, 1.0)
+        }];
+        assert!(answer(&none, &objective()).is_none());
+    }
+
+    #[test]
+    fn plateaus_are_the_maximal_runs_along_each_axis() {
+        // 4 × 3 grid (axis 0 slowest). Members: (1,0) (2,0) (3,0) along axis 0; (0,2) alone.
+        let d = |i: usize, j: usize| i * 3 + j;
+        let members = [d(1, 0), d(2, 0), d(3, 0), d(0, 2)];
+        let p = plateaus(&members, &[4, 3], 2);
+        assert_eq!(
+            p,
+            vec![Plateau {
+                axis: 0,
+                from: 1,
+                to: 3,
+                first_design: d(1, 0)
+            }]
+        );
+        assert_eq!(plateaus(&members, &[4, 3], 1).len(), 2 + 4);
+    }
+}

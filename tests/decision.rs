@@ -1,0 +1,441 @@
+//! The design decision through the real binary: every score of `decision.csv` recomputed here,
+//! by this file's own code, from the cells of `decision_cells.csv`; the recommendation and its
+//! near-equivalents; margins against a bisection on a dense one-axis sweep of the same design;
+//! the horizon (runs that have not settled are counted so, run longer, and doubling the maximum
+//! leaves the answer as it is); the refinement past the grid's edge; and bad input.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use common::{fre_command, ran, repo_path, scratch, Ran};
+
+fn sweep(dir: &Path, scenario: &Path, extra: &[&str]) -> Ran {
+    ran(fre_command(dir)
+        .args(["sweep"])
+        .arg(scenario)
+        .args(["--backend", "cpu", "--quiet", "--out", "out"])
+        .args(extra))
+}
+
+/// A CSV file as rows of named fields.
+fn csv(path: &Path) -> Vec<BTreeMap<String, String>> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header: Vec<String> = split(lines.next().unwrap());
+    lines
+        .map(|l| header.iter().cloned().zip(split(l)).collect())
+        .collect()
+}
+
+/// Splits a CSV line on commas outside quotes.
+fn split(line: &str) -> Vec<String> {
+    let (mut out, mut field, mut quoted) = (Vec::new(), String::new(), false);
+    for ch in line.chars() {
+        match ch {
+            '"' => quoted = !quoted,
+            ',' if !quoted => out.push(std::mem::take(&mut field)),
+            c => field.push(c),
+        }
+    }
+    out.push(field);
+    out
+}
+
+fn num(row: &BTreeMap<String, String>, key: &str) -> f64 {
+    row[key]
+        .parse()
+        .unwrap_or_else(|_| panic!("{key} = {:?} is not a number", row[key]))
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
+/// The decision's scores as this test computes them from the cells (the formulas of
+/// `analysis::decision`'s docs, written again here): share, regret in E_ctrl and ε_ω, CVaR_0.9
+/// of ε_ω, score (equal weights on the two regrets), per design in index order.
+fn recompute(
+    cells: &[BTreeMap<String, String>],
+    design_axes: &[&str],
+    condition_axes: &[&str],
+) -> Vec<[f64; 5]> {
+    // Designs and conditions in mixed radix of their axes' sorted distinct values.
+    let levels = |axis: &str| {
+        let mut v: Vec<f64> = cells.iter().map(|r| num(r, axis)).collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v
+    };
+    let index = |r: &BTreeMap<String, String>, axes: &[&str]| {
+        axes.iter().fold(0, |acc, a| {
+            let l = levels(a);
+            acc * l.len() + l.iter().position(|&x| x == num(r, a)).unwrap()
+        })
+    };
+    let count = |axes: &[&str]| axes.iter().map(|a| levels(a).len()).product::<usize>();
+    let (nd, nc) = (count(design_axes), count(condition_axes));
+    let mut grid = vec![vec![(false, f64::NAN, f64::NAN); nc]; nd];
+    for r in cells {
+        grid[index(r, design_axes)][index(r, condition_axes)] = (
+            r["meets"] == "1",
+            num(r, "e_ctrl_J"),
+            num(r, "eps_omega_rad_s"),
+        );
+    }
+    let envelope: Vec<usize> = (0..nc).filter(|&c| (0..nd).any(|d| grid[d][c].0)).collect();
+    let range = |c: usize, f: &dyn Fn(&(bool, f64, f64)) -> f64| {
+        let v: Vec<f64> = (0..nd)
+            .filter(|&d| grid[d][c].0)
+            .map(|d| f(&grid[d][c]))
+            .collect();
+        (
+            v.iter().copied().fold(f64::INFINITY, f64::min),
+            v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        )
+    };
+    let pen = envelope
+        .iter()
+        .map(|&c| range(c, &|x| x.2).1)
+        .fold(0.0, f64::max);
+    let norm = |x: f64, (lo, hi): (f64, f64)| if hi > lo { (x - lo) / (hi - lo) } else { 0.0 };
+    (0..nd)
+        .map(|d| {
+            let n = envelope.len() as f64;
+            let (mut meets, mut re, mut rw, mut eps) = (0.0, 0.0, 0.0, Vec::new());
+            for &c in &envelope {
+                let (m, e, w) = grid[d][c];
+                if m {
+                    meets += 1.0;
+                    re += norm(e, range(c, &|x| x.1));
+                    rw += norm(w, range(c, &|x| x.2));
+                    eps.push(w);
+                } else {
+                    re += 1.0;
+                    rw += 1.0;
+                    eps.push(if w.is_nan() { pen } else { w.max(pen) });
+                }
+            }
+            eps.sort_by(|a, b| b.total_cmp(a));
+            let worst = ((0.1 * n).ceil() as usize).max(1);
+            let cvar = eps.iter().take(worst).sum::<f64>() / worst as f64;
+            [meets / n, re / n, rw / n, cvar, 0.5 * (re / n + rw / n)]
+        })
+        .collect()
+}
+
+#[test]
+fn every_score_recomputed_from_the_cells_matches_decision_csv_and_names_the_answer() {
+    let dir = scratch("decision", "scores");
+    let scenario = repo_path("tests/scenarios/decision_small.json");
+    sweep(&dir, &scenario, &[]).ok();
+    let out = dir.join("out");
+    let cells = csv(&out.join("decision_cells.csv"));
+    // The decision read the sweep's own records here (horizon.max_s = t_end): its cells are
+    // records.csv's.
+    let records = csv(&out.join("records.csv"));
+    assert_eq!(cells.len(), records.len());
+    for (c, r) in cells.iter().zip(&records) {
+        assert_eq!(num(c, "e_ctrl_J"), num(r, "e_em_J"));
+        assert_eq!(num(c, "eps_omega_rad_s"), num(r, "eps_omega_rad_s"));
+        assert_eq!(c["meets"] == "1", r["regime"] == "steady");
+    }
+    let want = recompute(&cells, &["kp", "kd"], &["t_source", "tau0"]);
+    let decision = csv(&out.join("decision.csv"));
+    assert_eq!(decision.len(), want.len());
+    for (row, w) in decision.iter().zip(&want) {
+        let got = [
+            num(row, "share"),
+            num(row, "regret_e_ctrl"),
+            num(row, "regret_eps_omega"),
+            num(row, "cvar_eps_omega_rad_s"),
+            num(row, "score"),
+        ];
+        for (g, w) in got.iter().zip(w) {
+            assert!(
+                (g - w).abs() <= 1e-12,
+                "design {}: {got:?} vs {w:?}",
+                row["design"]
+            );
+        }
+    }
+    // The answer, from the scores: the least score among the designs within 0.1 of the best
+    // share; the near-equivalents within 0.05 of it.
+    let best_share = want.iter().map(|w| w[0]).fold(0.0, f64::max);
+    let competing: Vec<usize> = (0..want.len())
+        .filter(|&d| want[d][0] > 0.0 && want[d][0] >= best_share - 0.1)
+        .collect();
+    let best = competing
+        .iter()
+        .map(|&d| want[d][4])
+        .fold(f64::INFINITY, f64::min);
+    let role = |d: usize| decision[d]["answer"].as_str();
+    for (d, w) in want.iter().enumerate() {
+        let expected = if competing.contains(&d) && w[4] == best {
+            "recommended"
+        } else if competing.contains(&d) && w[4] <= best + 0.05 {
+            "near_equivalent"
+        } else {
+            ""
+        };
+        assert_eq!(role(d), expected, "design {d}: {w:?}");
+    }
+    let s = json(&out.join("summary.json"));
+    let rec = &s["decision"]["recommended"][0];
+    let d = (0..want.len()).find(|&d| role(d) == "recommended").unwrap();
+    assert_eq!(rec["design"], d);
+    assert_eq!(rec["values"]["kp"], num(&decision[d], "kp"));
+}
+
+#[test]
+fn margins_equal_a_bisection_on_a_dense_sweep_of_the_same_design() {
+    let dir = scratch("decision", "margins");
+    let scenario = repo_path("tests/scenarios/decision_small.json");
+    sweep(&dir, &scenario, &[]).ok();
+    let s = json(&dir.join("out/summary.json"));
+    let rec = &s["decision"]["recommended"][0]["values"];
+    let (kp, kd) = (rec["kp"].as_f64().unwrap(), rec["kd"].as_f64().unwrap());
+    let margins = csv(&dir.join("out/margins.csv"));
+    let tol = s["decision"]["margins"]["tolerance"]["tau0"]
+        .as_f64()
+        .unwrap();
+    // Every underspeed onset of the recommendation that was bisected, against the boundary a
+    // dense one-axis sweep of the same design at that source finds on `below_band`.
+    let mut checked = 0;
+    for m in margins.iter().filter(|m| {
+        m["requirement"] == "underspeed"
+            && num(m, "kp") == kp
+            && num(m, "kd") == kd
+            && !m["onset"].is_empty()
+            && m["onset_lo"] != m["onset_hi"]
+    }) {
+        let t_source: f64 = m["at"].trim_start_matches("t_source = ").parse().unwrap();
+        let dense = dir.join(format!("dense-{t_source}.json"));
+        std::fs::write(
+            &dense,
+            format!(
+                r#"{{"name": "dense", "extends": {:?}, "base": {{"t_core0": null, "t_end": 16.0,
+                "kp": {kp}, "kd": {kd}, "t_source": {t_source}}},
+                "sweep": {{"axes": [{{"param": "tau0", "linear": {{"from": 0.5, "to": 6.0, "step": 0.05}}}}],
+                "boundary_tolerance": {{"tau0": {tol}}}}}}}"#,
+                repo_path("scenarios/baseline.json")
+            ),
+        )
+        .unwrap();
+        let d = dir.join(format!("d{t_source}"));
+        std::fs::create_dir_all(&d).unwrap();
+        sweep(&d, &dense, &[]).ok();
+        let b = json(&d.join("out/boundaries.json"));
+        let onset = num(m, "onset");
+        let first = b["underspeed"]["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["entering"] == true)
+            .unwrap_or_else(|| panic!("the dense sweep at {t_source} °C finds no onset"));
+        let dense_onset = first["refined"].as_f64().unwrap();
+        assert!(
+            (onset - dense_onset).abs() <= tol,
+            "t_source {t_source}: margin onset {onset}, dense sweep {dense_onset}, tolerance {tol}"
+        );
+        checked += 1;
+    }
+    assert!(
+        checked >= 1,
+        "no bisected underspeed onset to check: {margins:?}"
+    );
+}
+
+/// A scenario like `decision_small`, 8 s (not settled), the decision running cells to `max_s`.
+fn horizon_scenario(dir: &Path, max_s: f64) -> std::path::PathBuf {
+    let path = dir.join(format!("h{max_s}.json"));
+    std::fs::write(
+        &path,
+        format!(
+            r#"{{"name": "horizon", "extends": {:?}, "base": {{"t_core0": null, "t_end": 8.0}},
+            "sweep": {{"axes": [{{"param": "kp", "values": [0.4, 0.8, 1.2]}},
+                              {{"param": "kd", "values": [0.0, 0.2]}},
+                              {{"param": "t_source", "values": [450, 550]}},
+                              {{"param": "tau0", "values": [1.0, 2.5]}}],
+            "conditions": ["t_source", "tau0"],
+            "decision": {{"horizon": {{"max_s": {max_s}}}, "margins": false,
+                         "confidence": {{"numerics": false}}}}}}}}"#,
+            repo_path("scenarios/baseline.json")
+        ),
+    )
+    .unwrap();
+    path
+}
+
+#[test]
+fn unsettled_runs_are_counted_so_run_longer_and_doubling_the_maximum_keeps_the_answer() {
+    let dir = scratch("decision", "horizon");
+    let mut answers = Vec::new();
+    for max_s in [64.0, 128.0] {
+        let d = dir.join(format!("m{max_s}"));
+        std::fs::create_dir_all(&d).unwrap();
+        sweep(&d, &horizon_scenario(&dir, max_s), &[]).ok();
+        let s = json(&d.join("out/summary.json"));
+        // The settled test, recomputed from records.csv: not transient, and the walls' drift
+        // over the final window within 0.1 K/s.
+        let records = csv(&d.join("out/records.csv"));
+        let unsettled = records
+            .iter()
+            .filter(|r| {
+                let drift = (num(r, "t_wall_final_mean_C") - num(r, "t_wall_mean_C")) / (8.0 / 8.0);
+                r["transient"] == "1" || drift.abs() > 0.1
+            })
+            .count();
+        assert!(unsettled > 0, "the 8 s grid has unsettled cells");
+        let share = s["settled_share"].as_f64().unwrap();
+        assert!(
+            (share - (1.0 - unsettled as f64 / records.len() as f64)).abs() < 1e-12,
+            "settled_share {share} counts the {unsettled} unsettled runs"
+        );
+        let h = &s["decision"]["confidence"]["horizon"];
+        assert_eq!(h["unsettled_at_sweep_horizon"], unsettled);
+        assert_eq!(h["unsettled_at_max"], 0, "{h}");
+        assert_eq!(h["same_at_double_max"], true);
+        // Each extended cell is a direct run of its own horizon: check one.
+        let cells = csv(&d.join("out/decision_cells.csv"));
+        let longest = cells
+            .iter()
+            .max_by(|a, b| num(a, "t_end_s").total_cmp(&num(b, "t_end_s")))
+            .unwrap();
+        assert!(num(longest, "t_end_s") > 8.0);
+        let one = ran(fre_command(&d)
+            .args(["run", "--backend", "cpu", "--out", "one"])
+            .arg(horizon_scenario(&dir, max_s))
+            .args(["--set", &format!("t_end={}", longest["t_end_s"])])
+            .args(["--set", &format!("kp={}", longest["kp"])])
+            .args(["--set", &format!("kd={}", longest["kd"])])
+            .args(["--set", &format!("t_source={}", longest["t_source"])])
+            .args(["--set", &format!("tau0={}", longest["tau0"])]))
+        .ok();
+        let _ = one;
+        let r = json(&d.join("one/summary.json"));
+        assert_eq!(
+            r["record"]["eps_omega"].as_f64().unwrap(),
+            num(longest, "eps_omega_rad_s")
+        );
+        answers.push((
+            s["decision"]["recommended"].clone(),
+            s["decision"]["near_equivalent"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|e| e["design"].clone())
+                .collect::<Vec<_>>(),
+        ));
+    }
+    assert_eq!(
+        answers[0], answers[1],
+        "doubling the maximum changed the answer"
+    );
+}
+
+#[test]
+fn bad_decisions_are_named_and_an_empty_envelope_says_why() {
+    let dir = scratch("decision", "bad");
+    let write = |name: &str, decision: &str| {
+        let path = dir.join(name);
+        std::fs::write(
+            &path,
+            format!(
+                r#"{{"name": "bad", "extends": {:?}, "base": {{"t_end": 1.0}},
+                "sweep": {{"axes": [{{"param": "kp", "values": [0.4, 0.8]}},
+                                  {{"param": "tau0", "values": [1.0, 2.0]}}],
+                "conditions": ["tau0"], "decision": {decision}}}}}"#,
+                repo_path("scenarios/baseline.json")
+            ),
+        )
+        .unwrap();
+        path
+    };
+    for (decision, needles) in [
+        (
+            r#"{"requirements": {"max": {"no_such_field": 1}}}"#,
+            &[
+                "decision.requirements.max.no_such_field",
+                "not a record field",
+            ][..],
+        ),
+        (
+            r#"{"requirements": {"regimes": ["steadyish"]}}"#,
+            &[
+                "decision.requirements.regimes",
+                "`steadyish` is not a regime",
+            ][..],
+        ),
+        (
+            r#"{"minimise": {"regret_of_everything": 1}}"#,
+            &["decision.minimise.regret_of_everything", "not a score"][..],
+        ),
+        (
+            r#"{"tolerance": {"share": 2}}"#,
+            &["decision.tolerance.share"][..],
+        ),
+        (r#"{"surprise": 1}"#, &["decision", "surprise"][..]),
+    ] {
+        sweep(&dir, &write("bad.json", decision), &[]).refused(needles);
+        assert!(!dir.join("out").exists());
+    }
+    // Nobody can meet ε_ω ≤ 1e-9: no envelope, no recommendation, exit 0, the reason written.
+    let r = sweep(
+        &dir,
+        &write(
+            "empty.json",
+            r#"{"requirements": {"max": {"eps_omega": 1e-9}}, "horizon": {"max_s": 1}}"#,
+        ),
+        &[],
+    )
+    .ok();
+    assert!(
+        r.stdout.contains("no design meets the requirements"),
+        "{}",
+        r.stdout
+    );
+    let s = json(&dir.join("out/summary.json"));
+    assert!(s["decision"]["no_answer"]
+        .as_str()
+        .unwrap()
+        .contains("no design meets the requirements"));
+    assert_eq!(s["decision"]["recommended"], serde_json::json!([]));
+    assert_eq!(s["decision"]["envelope"], 0);
+}
+
+#[test]
+fn a_best_design_past_the_grid_s_edge_is_flagged_and_refined_to_an_interior_optimum() {
+    let dir = scratch("decision", "edge");
+    let scenario = repo_path("tests/scenarios/decision_edge.json");
+    let r = sweep(&dir, &scenario, &[]).ok();
+    assert!(
+        r.stdout
+            .contains("has kp = 0.5, the last value of its axis"),
+        "{}",
+        r.stdout
+    );
+    let flagged = json(&dir.join("out/summary.json"))["decision"].clone();
+    assert_eq!(flagged["recommended"][0]["values"]["kp"], 0.5);
+    assert!(
+        flagged["refinement"].is_null(),
+        "no refinement unless asked"
+    );
+    let r = sweep(&dir, &scenario, &["--refine"]).ok();
+    let s = json(&dir.join("out/summary.json"));
+    let refined = &s["decision"]["refinement"];
+    assert_eq!(refined["from"]["kp"], 0.5);
+    let to = refined["to"]["kp"].as_f64().unwrap();
+    assert!(
+        to > 0.5,
+        "the search went past the top of the axis: {refined}\n{}",
+        r.stdout
+    );
+    assert_eq!(refined["interior"], true, "{refined}");
+    // No worse than the flagged design: the share no smaller, the score no larger.
+    let (a, b) = (&refined["from_scores"], &refined["to_scores"]);
+    assert!(b["share"].as_f64() >= a["share"].as_f64());
+    assert!(b["score"].as_f64().unwrap() <= a["score"].as_f64().unwrap());
+    assert_eq!(a["score"], flagged["recommended"][0]["score"]);
+}
