@@ -124,7 +124,22 @@ fn engine_step(p: Params, s: ptr<function, State>, a: ptr<function, Accum>) {
         deriv_raw = (tau_base - (*s).tau_base_prev) * p.inv_dt;
     }
     let deriv = (*s).deriv_prev + p.deriv_alpha * (deriv_raw - (*s).deriv_prev);
-    let tau_em_raw = p.kp * (p.tau_target - tau_base) + p.kw * (p.omega_target - omega) - p.kd * deriv;
+    let speed_error = p.omega_target - omega;
+    let proportional = p.kp * (p.tau_target - tau_base) + p.kw * speed_error;
+    // Step 12, the integral option (conditional integration), only where ki > 0.
+    var tau_em_raw: f32;
+    if ((p.flags & FLAG_INTEGRAL) != 0u) {
+        tau_em_raw = proportional + p.ki * (*s).integral - p.kd * deriv;
+        let held = (tau_em_raw > p.tau_em_max && speed_error > 0.0)
+            || (tau_em_raw < 0.0 && speed_error < 0.0);
+        if (held) {
+            (*a).integrator_held += 1u;
+        } else {
+            (*s).integral = (*s).integral + p.dt * speed_error;
+        }
+    } else {
+        tau_em_raw = proportional - p.kd * deriv;
+    }
     let em_saturated = tau_em_raw >= p.tau_em_max;
     let tau_em = min(max(tau_em_raw, 0.0), p.tau_em_max);
 
@@ -235,7 +250,7 @@ fn engine_step(p: Params, s: ptr<function, State>, a: ptr<function, Accum>) {
 
 fn state_finite(s: State, n: u32) -> bool {
     var ok = finite(s.omega) && finite(s.theta) && finite(s.t_core) && finite(s.tau_base_prev)
-        && finite(s.deriv_prev);
+        && finite(s.deriv_prev) && finite(s.integral);
     for (var i = 0u; i < n; i++) {
         ok = ok && finite(s.t_wall[i]);
     }

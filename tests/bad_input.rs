@@ -88,6 +88,24 @@ fn nan_from_the_command_line_is_named() {
     assert_rejected(&o, &["kp", "must be finite"]);
 }
 
+/// The integral gain: negative (in the file and from the command line), NaN and infinite are
+/// each refused naming `ki`.
+#[test]
+fn a_bad_integral_gain_is_named() {
+    let o = fre_run("ki-file", Some(&variant(r#""ki": -0.5"#)), &[]);
+    assert_rejected(&o, &["ki", "must be ≥ 0"]);
+    for (name, value, reason) in [
+        ("ki-negative", "ki=-1", "must be ≥ 0"),
+        ("ki-nan", "ki=NaN", "must be finite"),
+        ("ki-inf", "ki=inf", "must be finite"),
+        ("ki-minus-inf", "ki=-inf", "must be finite"),
+    ] {
+        let o = fre_run(name, None, &["--set", value]);
+        assert_rejected(&o, &["ki", reason]);
+        assert_eq!(o.code, Some(1), "{value}");
+    }
+}
+
 #[test]
 fn nan_in_the_file_points_at_the_line() {
     let s = "{\n  \"name\": \"bad\",\n  \"base\": {\n    \"kp\": NaN\n  }\n}\n";

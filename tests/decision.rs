@@ -412,7 +412,7 @@ fn a_best_design_past_the_grid_s_edge_is_flagged_and_refined_to_an_interior_opti
     let r = sweep(&dir, &scenario, &[]).ok();
     assert!(
         r.stdout
-            .contains("has kp = 0.5, the last value of its axis"),
+            .contains("the recommendation at kp = 0.5, the last value of its axis"),
         "{}",
         r.stdout
     );

@@ -303,7 +303,7 @@ fn gpu_agrees_across_the_kernels_options() {
         return;
     }
     // Every branch of the kernel: both injection readings, both distributions, the per-coil
-    // cap, a kd filter, and the chamber counts at both ends of 1..=32.
+    // cap, a kd filter, integral action, and the chamber counts at both ends of 1..=32.
     let b = baseline();
     let variants = vec![
         // Per event, with 1/20 of the water in 1/20 of the volume: the same flash pressure, and
@@ -329,6 +329,25 @@ fn gpu_agrees_across_the_kernels_options() {
         },
         Params {
             kd_filter_tau: 0.02,
+            ..b.clone()
+        },
+        // Integral action held at the cap (a heavy load: the command there 78 % of the steps)
+        // and at zero (an overspeeding rotor), and with the filtered derivative. (At 5 N m the
+        // holds flip with the rounding: f32 and f64 differ by 1e-3 on the CPU too.)
+        Params {
+            ki: 0.5,
+            tau0: 4.0,
+            ..b.clone()
+        },
+        Params {
+            ki: 2.0,
+            t_source: 700.0,
+            tau0: 0.3,
+            ..b.clone()
+        },
+        Params {
+            ki: 1.0,
+            kd_filter_tau: 0.2,
             ..b.clone()
         },
         // 32 chambers with 9° arcs: a finer step, so that each arc still spans ~20 steps.

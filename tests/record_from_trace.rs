@@ -81,6 +81,25 @@ fn configurations() -> Vec<(&'static str, Params)> {
                 ..b.clone()
             },
         ),
+        // Integral action (MODEL.md step 12), held at the cap under a heavy load and at zero
+        // where the rotor overspeeds.
+        (
+            "integral at the cap",
+            Params {
+                ki: 0.5,
+                tau0: 4.0,
+                ..b.clone()
+            },
+        ),
+        (
+            "integral at zero",
+            Params {
+                ki: 2.0,
+                t_source: 700.0,
+                tau0: 0.3,
+                ..b.clone()
+            },
+        ),
     ]
 }
 
@@ -239,6 +258,10 @@ fn check_windows_and_quarter(ck: &mut Check, p: &Params, rows: &[Sample], rel: f
     // The end state, and the kinetic energies at the start, the final quarter, the end.
     ck.close("omega_final", end.omega, rel);
     ck.close("t_core_final", end.t_core, rel);
+    // The governor's integral: the end state's, and the share of steps it was held.
+    ck.close("i_final", end.integral, rel);
+    let held = rows[..n].iter().filter(|s| s.integrator_held).count();
+    ck.within("integrator_held_fraction", held as f64 / n as f64, 0.0);
     let half_i = 0.5 * p.inertia;
     ck.close("ke_fq_start", half_i * rows[fq].omega.powi(2), 10.0 * rel);
     ck.close("ke_end", half_i * end.omega.powi(2), 10.0 * rel);

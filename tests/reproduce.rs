@@ -123,14 +123,20 @@ fn the_underspeed_split_in_the_report_and_readme_matches_a_fresh_run() {
         &sc.params,
         &sc.regimes,
         500.0,
+        1.0,
         0.2,
         &Backend::Cpu(Precision::F64),
     )
     .unwrap();
-    // The onsets are ordered as the split says: the raw derivative costs authority, the filter
-    // gives some of it back, and 9.1's load (full assist at ω_target) bounds them.
-    let (raw, kd0, filtered) = (u.raw.unwrap(), u.kd_zero.unwrap(), u.filtered.unwrap());
-    assert!(raw < kd0 && kd0 < u.analytic && raw <= filtered, "{u:?}");
+    // The onsets are ordered as the split says: integral action removes the droop, dropping
+    // the raw derivative gives authority back, the filter recovers part of it.
+    let (pd, pid, pi, pid_f) = (
+        u.pd.unwrap(),
+        u.pid.unwrap(),
+        u.pi.unwrap(),
+        u.pid_filtered.unwrap(),
+    );
+    assert!(pd < pid && pid < pid_f && pid_f <= pi, "{u:?}");
     let text = fre::report::reproduction::underspeed_text(&u);
     let report = std::fs::read_to_string(repo_path("results/reproduction/REPORT.md")).unwrap();
     assert!(report.contains(&text), "REPORT.md lacks: {text}");

@@ -31,9 +31,11 @@ fn design(overrides: &[&str]) -> Params {
 /// (32 f32 lanes on AVX-512) and leave a partial one, taking the step's branches: one, six and
 /// 32 chambers; arcs that overlap (the pulse per chamber) and that do not (one pulse per
 /// lane); slope and proportional distribution; a per-coil cap; per-event injection; dark
-/// chambers; a stalled, clamped rotor; and one instance that goes non-finite among healthy ones.
+/// chambers; a stalled, clamped rotor; integral action held at the cap and at zero, beside
+/// instances without it in the same batches; and one instance that goes non-finite among
+/// healthy ones.
 fn designs() -> Vec<Params> {
-    let variants: [&[&str]; 9] = [
+    let variants: [&[&str]; 11] = [
         &[],
         &["n_chambers=1"],
         &["n_chambers=32", "theta_pw_deg=20"],
@@ -43,6 +45,8 @@ fn designs() -> Vec<Params> {
         &["t_min=480"],
         &["tau0=40"],
         &["kd_filter_tau=0.01", "omega0=40"],
+        &["ki=0.5", "tau0=5"],
+        &["ki=2", "t_source=700", "tau0=0.3", "omega0=40"],
     ];
     let mut out = Vec::new();
     for v in variants {
@@ -51,6 +55,8 @@ fn designs() -> Vec<Params> {
             out.push(Params {
                 kp: 0.2 + 0.045 * i as f64,
                 kd: 0.35 * (i % 5) as f64 / 4.0,
+                // Every third instance of an integral variant without it.
+                ki: if i % 3 == 0 { 0.0 } else { base.ki },
                 ..base.clone()
             });
         }

@@ -222,7 +222,13 @@ fn the_readme_quotes_the_committed_sweeps_and_they_match_fresh_runs() {
         rendered == readme,
         "README.md's sections are out of date: run `fre readme`"
     );
-    for name in ["gains", "source_sweep", "load_sweep", "regime_map"] {
+    for name in [
+        "gains",
+        "source_sweep",
+        "load_sweep",
+        "regime_map",
+        "governors",
+    ] {
         matches_committed(name);
     }
 }

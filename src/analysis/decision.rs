@@ -44,6 +44,9 @@ pub struct Cell {
     pub e_ctrl: f64,
     /// ε_ω, rad/s.
     pub eps_omega: f64,
+    /// f_EM = E_EM/(E_th + E_EM), eq. (38): the share of the work the EM layer carries, the
+    /// price of its authority (not scored; reported).
+    pub f_em: f64,
 }
 
 /// The minimised scores a decision can weigh.
@@ -486,6 +489,7 @@ mod tests {
             meets,
             e_ctrl,
             eps_omega,
+            f_em: 0.5,
         };
         let table = [
             [c(true, 10.0, 0.5), c(false, 8.0, 2.0)],

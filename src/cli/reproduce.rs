@@ -109,6 +109,7 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<()> {
                 &sc.params,
                 &sc.regimes,
                 500.0,
+                UNDERSPEED_KI,
                 UNDERSPEED_FILTER_S,
                 &backend,
             )?)
@@ -178,9 +179,13 @@ fn readme_link(readme: &Path, out: &Path) -> Result<PathBuf> {
     }
 }
 
-/// The filter time constant of the underspeed evidence's third case: near the derivative time
-/// Kd/Kp = 0.25 s of the paper's gains, and the amended model's calibrated value.
+/// The filter time constant of the underspeed evidence's filtered variants: near the
+/// derivative time Kd/Kp = 0.25 s of the paper's gains, and the amended model's calibrated
+/// value.
 const UNDERSPEED_FILTER_S: f64 = 0.2;
+/// The integral gain of its variants with integral action, N m/rad: integral time kw/ki =
+/// 0.5 s, quick against the rotor's spin-up.
+const UNDERSPEED_KI: f64 = 1.0;
 
 fn update_readme(readme: &Path, models: &[ModelReport], rel: &Path) -> Result<()> {
     let text = std::fs::read_to_string(readme)

@@ -19,6 +19,12 @@ pub struct TraceSample {
     pub tau_em: f64,
     /// The controller's clamped command τ_EM of step 5 (before any per-coil cap).
     pub tau_em_cmd: f64,
+    /// The command u before the clamp (step 5, with the integral term), N m.
+    pub command: f64,
+    /// The governor's integral I at the start of the step, rad (step 12).
+    pub integral: f64,
+    /// Whether the integrator was held on this step (its anti-windup).
+    pub integrator_held: bool,
     /// Each chamber's thermal torque τ_th,i and each coil's EM torque τ_EM,i (after the cap).
     pub tau_th_i: Vec<f64>,
     pub tau_em_coil: Vec<f64>,
@@ -58,6 +64,10 @@ fn sample<V: Lanes>(v: StepView<'_, V>, n: usize) -> TraceSample {
         tau_th: get(v.torques.tau_th),
         tau_em: get(v.torques.tau_em),
         tau_em_cmd: get(v.torques.tau_em_cmd),
+        command: get(v.torques.command),
+        integral: get(s.integral),
+        // A true lane is all ones: NaN as a float.
+        integrator_held: get(v.torques.integrator_held).is_nan(),
         tau_th_i: v.scratch.tau_th_i()[..n].iter().map(|&t| get(t)).collect(),
         tau_em_coil: v.scratch.tau_em_coil()[..n]
             .iter()

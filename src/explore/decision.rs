@@ -116,6 +116,39 @@ pub struct Refinement {
     pub stopped: String,
 }
 
+/// One structure's answer: its designs' coverage of the envelope, its recommendation and
+/// near-equivalents, what its recommendation costs, and with `by` its best design value by
+/// value of that axis.
+#[derive(Clone, Debug, Serialize)]
+pub struct StructureAnswer {
+    pub name: String,
+    /// Designs in the structure.
+    pub designs: usize,
+    /// Envelope conditions where some design of the structure meets the requirements, and
+    /// their share of the envelope.
+    pub covered: usize,
+    pub covered_share: f64,
+    pub recommended: Vec<DesignEntry>,
+    pub near_equivalent: Vec<DesignEntry>,
+    /// The recommendation's mean f_EM and E_ctrl (J) over the envelope conditions it meets.
+    pub f_em: f64,
+    pub mean_e_ctrl: f64,
+    /// With `by`: the best design of the structure at each value of that axis.
+    pub by_value: Vec<ByValue>,
+    /// Why there is no answer, when none of its designs meets the requirements anywhere.
+    pub no_answer: Option<String>,
+}
+
+/// A structure's best design at one value of the `by` axis.
+#[derive(Clone, Debug, Serialize)]
+pub struct ByValue {
+    pub value: f64,
+    pub best: Option<DesignEntry>,
+    /// Its mean f_EM and E_ctrl over the envelope conditions it meets.
+    pub f_em: f64,
+    pub mean_e_ctrl: f64,
+}
+
 /// Whether each design of the set stays in it under one variant of the runs.
 #[derive(Clone, Debug, Serialize)]
 pub struct Check {
@@ -209,6 +242,13 @@ pub struct Decision {
     /// Runs of consecutive designs of the set along an axis, in words.
     pub plateaus: Vec<String>,
     pub refinement: Option<Refinement>,
+    /// Each structure of the decision answered on its own, against the same envelope and
+    /// reference (`decision.structures`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub structures: Vec<StructureAnswer>,
+    /// The design axis the structures are also answered along, value by value.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub by: Option<String>,
     pub margins: Option<Margins>,
     pub confidence: Confidence,
     pub cost: DecisionCost,
@@ -227,6 +267,7 @@ pub fn cell_of(spec: &DecisionSpec, r: &SummaryRecord, p: &Params, th: &RegimeTh
         meets: spec.meets(r, p, th),
         e_ctrl: if ok { r.e_em } else { f64::NAN },
         eps_omega: if ok { r.eps_omega } else { f64::NAN },
+        f_em: if ok { r.f_em() } else { f64::NAN },
     }
 }
 
@@ -414,6 +455,8 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, GpuError> {
         edges: Vec::new(),
         plateaus: Vec::new(),
         refinement: None,
+        structures: Vec::new(),
+        by: spec.by.clone(),
         margins: None,
         confidence: Confidence {
             horizon,
@@ -439,33 +482,32 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, GpuError> {
         .iter()
         .map(|&k| sweep.axes[k].values.len())
         .collect();
-    for e in &decision.near_equivalent {
-        let idx = sweep.indices(sweep.cell_index(e.design, 0));
-        for &k in &design_axes {
-            let a = &sweep.axes[k];
-            if a.values.len() < 2 {
+    // One line per axis end the set reaches: which of its designs lie there.
+    let rec = decision.recommended[0].design;
+    for &k in &design_axes {
+        let a = &sweep.axes[k];
+        if a.values.len() < 2 {
+            continue;
+        }
+        for (end, j) in [("first", 0), ("last", a.values.len() - 1)] {
+            let there: Vec<&DesignEntry> = decision
+                .near_equivalent
+                .iter()
+                .filter(|e| sweep.indices(sweep.cell_index(e.design, 0))[k] == j)
+                .collect();
+            if there.is_empty() {
                 continue;
             }
-            let at_end = if idx[k] == 0 {
-                Some("first")
-            } else if idx[k] + 1 == a.values.len() {
-                Some("last")
-            } else {
-                None
+            let others = there.iter().filter(|e| e.design != rec).count();
+            let who = match (there.iter().any(|e| e.design == rec), others) {
+                (true, 0) => "the recommendation".to_string(),
+                (true, n) => format!("the recommendation and {n} near-equivalent(s)"),
+                (false, n) => format!("{n} near-equivalent(s)"),
             };
-            if let Some(end) = at_end {
-                let which = if e.design == decision.recommended[0].design {
-                    "the recommendation"
-                } else {
-                    "a near-equivalent"
-                };
-                decision.edges.push(format!(
-                    "{which} ({}) has {} = {}, the {end} value of its axis",
-                    e.values.describe(),
-                    a.param,
-                    a.values[idx[k]]
-                ));
-            }
+            decision.edges.push(format!(
+                "{who} at {} = {}, the {end} value of its axis",
+                a.param, a.values[j]
+            ));
         }
     }
     let members: Vec<usize> = decision.near_equivalent.iter().map(|e| e.design).collect();
@@ -482,6 +524,81 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, GpuError> {
             "{} {}–{} equivalent{at}",
             a.param, a.values[p.from], a.values[p.to]
         ));
+    }
+
+    // Each structure on its own, against the same envelope and reference.
+    let means = |d: usize| {
+        let met: Vec<Cell> = reference
+            .envelope
+            .iter()
+            .map(|&c| cells[sweep.cell_index(d, c)].cell)
+            .filter(|c| c.meets)
+            .collect();
+        let n = met.len().max(1) as f64;
+        (
+            met.iter().map(|c| c.f_em).sum::<f64>() / n,
+            met.iter().map(|c| c.e_ctrl).sum::<f64>() / n,
+        )
+    };
+    let best_of = |members: &[usize]| {
+        let s: Vec<DesignScores> = members.iter().map(|&d| scores[d]).collect();
+        answer(&s, &spec.objective).map(|a| {
+            let pick = |ks: &[usize]| ks.iter().map(|&k| entry(members[k])).collect::<Vec<_>>();
+            (pick(&a.recommended), pick(&a.near_equivalent))
+        })
+    };
+    for structure in &spec.structures {
+        let members: Vec<usize> = (0..designs)
+            .filter(|&d| structure.contains(&design_values(sweep, d).0))
+            .collect();
+        let covered = reference
+            .envelope
+            .iter()
+            .filter(|&&c| {
+                members
+                    .iter()
+                    .any(|&d| cells[sweep.cell_index(d, c)].cell.meets)
+            })
+            .count();
+        let mut by_value = Vec::new();
+        if let Some(axis) = &spec.by {
+            let k = sweep.axis_of(axis).expect("`by` is a design axis");
+            for &v in &sweep.axes[k].values {
+                let at: Vec<usize> = members
+                    .iter()
+                    .copied()
+                    .filter(|&d| design_values(sweep, d).get(axis) == Some(v))
+                    .collect();
+                let best = best_of(&at).and_then(|(r, _)| r.into_iter().next());
+                let (f_em, mean_e_ctrl) = best
+                    .as_ref()
+                    .map_or((f64::NAN, f64::NAN), |e| means(e.design));
+                by_value.push(ByValue {
+                    value: v,
+                    best,
+                    f_em,
+                    mean_e_ctrl,
+                });
+            }
+        }
+        let (recommended, near_equivalent) = best_of(&members).unwrap_or_default();
+        let (f_em, mean_e_ctrl) = recommended
+            .first()
+            .map_or((f64::NAN, f64::NAN), |e| means(e.design));
+        decision.structures.push(StructureAnswer {
+            name: structure.name.clone(),
+            designs: members.len(),
+            covered,
+            covered_share: covered as f64 / reference.envelope.len().max(1) as f64,
+            no_answer: recommended.is_empty().then(|| {
+                "none of its designs meets the requirements at any envelope condition".into()
+            }),
+            recommended,
+            near_equivalent,
+            f_em,
+            mean_e_ctrl,
+            by_value,
+        });
     }
 
     // The cells of a design off the grid (or on it) at every envelope condition, run until
@@ -574,7 +691,14 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, GpuError> {
     // 5. Margins.
     if spec.margins {
         let t0 = Instant::now();
-        let designs: Vec<usize> = checked.iter().map(|e| e.design).collect();
+        let mut designs: Vec<usize> = checked.iter().map(|e| e.design).collect();
+        for st in &decision.structures {
+            if let Some(e) = st.recommended.first() {
+                if !designs.contains(&e.design) {
+                    designs.push(e.design);
+                }
+            }
+        }
         let envelope: std::collections::BTreeSet<usize> =
             reference.envelope.iter().copied().collect();
         let (m, c) = find_margins(sweep, spec, thresholds, backend, &designs, &|c| {

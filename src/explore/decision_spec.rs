@@ -128,6 +128,10 @@ struct DecisionFile {
     confidence: Option<ConfidenceFile>,
     #[serde(default)]
     refine: Option<RefineFile>,
+    #[serde(default)]
+    structures: Option<serde_json::Map<String, Value>>,
+    #[serde(default)]
+    by: Option<String>,
 }
 
 /// A bound on one record column.
@@ -173,12 +177,90 @@ pub struct DecisionSpec {
     pub model: Option<ModelDraws>,
     /// Rounds of the refinement, when asked.
     pub refine_rounds: Option<usize>,
+    /// Named subsets of the designs answered each on its own (governor structures), in the
+    /// order the scenario gives them.
+    pub structures: Vec<Structure>,
+    /// A design axis along which each structure's best design is also given value by value
+    /// (the actuator size each needs).
+    pub by: Option<String>,
+}
+
+/// A named subset of the designs: those whose value on each named design axis is one of the
+/// listed values (`"PI-D": {"ki": [0.25, 1], "kd_filter_tau": [0]}`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Structure {
+    pub name: String,
+    /// (design axis, allowed values).
+    pub values: Vec<(String, Vec<f64>)>,
+}
+
+impl Structure {
+    /// Whether the design whose design-axis values are `values` (axis, value) belongs to it.
+    pub fn contains(&self, values: &[(String, f64)]) -> bool {
+        self.values.iter().all(|(axis, allowed)| {
+            values
+                .iter()
+                .find(|(a, _)| a == axis)
+                .is_some_and(|(_, v)| allowed.contains(v))
+        })
+    }
+}
+
+/// Parses `structures`: each a name and an object of design axes to value lists, every axis a
+/// design axis and every value one of its values.
+fn parse_structures(
+    map: &serde_json::Map<String, Value>,
+    design_axes: &[(&str, &[f64])],
+) -> Result<Vec<Structure>, String> {
+    let mut out = Vec::new();
+    for (name, spec) in map {
+        let at = |m: String| format!("decision.structures.{name}: {m}");
+        let obj = spec
+            .as_object()
+            .ok_or_else(|| at("give an object of design axes to lists of values".into()))?;
+        let mut values = Vec::new();
+        for (axis, list) in obj {
+            let Some((_, axis_values)) = design_axes.iter().find(|(a, _)| a == axis) else {
+                return Err(at(format!(
+                    "`{axis}` is not a design axis (one of {})",
+                    design_axes
+                        .iter()
+                        .map(|a| a.0)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )));
+            };
+            let list: Vec<f64> = serde_json::from_value(list.clone())
+                .map_err(|_| at(format!("{axis}: give a list of numbers")))?;
+            if let Some(v) = list.iter().find(|v| !axis_values.contains(v)) {
+                return Err(at(format!(
+                    "{axis}: {v} is not a value of the {axis} axis ({})",
+                    axis_values
+                        .iter()
+                        .map(|x| x.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )));
+            }
+            values.push((axis.clone(), list));
+        }
+        out.push(Structure {
+            name: name.clone(),
+            values,
+        });
+    }
+    Ok(out)
 }
 
 impl DecisionSpec {
     /// The section `value` (or the defaults, for `None`) of a sweep whose feasible regimes are
     /// `feasible` and whose horizon is `t_end`. Err names the field and the reason.
-    pub fn parse(value: Option<&Value>, feasible: &[Regime], t_end: f64) -> Result<Self, String> {
+    pub fn parse(
+        value: Option<&Value>,
+        feasible: &[Regime],
+        t_end: f64,
+        design_axes: &[(&str, &[f64])],
+    ) -> Result<Self, String> {
         let file: DecisionFile = match value {
             None => serde_json::from_value(Value::Object(Default::default()))
                 .map_err(|e| e.to_string())?,
@@ -325,6 +407,15 @@ impl DecisionSpec {
             numerics: confidence.numerics,
             model,
             refine_rounds,
+            structures: match &file.structures {
+                None => Vec::new(),
+                Some(map) => parse_structures(map, design_axes)?,
+            },
+            by: match file.by {
+                None => None,
+                Some(axis) if design_axes.iter().any(|(a, _)| *a == axis) => Some(axis),
+                Some(axis) => return Err(format!("decision.by: `{axis}` is not a design axis")),
+            },
         })
     }
 

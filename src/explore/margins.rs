@@ -123,8 +123,9 @@ pub struct Margin {
     pub margin: f64,
     /// Whether `margin` is only a lower bound (no onset on the grid).
     pub at_least: bool,
-    /// The design meets the requirements at no envelope value of this column: the margin is
-    /// minus the envelope's span there.
+    /// The design meets the requirements at no envelope value of this column (one row, as
+    /// `requirements_up`): the margin is minus the envelope's span there, and no smallest
+    /// margin counts it.
     pub fails_throughout: bool,
 }
 
@@ -320,12 +321,15 @@ pub fn find_margins(
         };
         let home: Vec<usize> = (lo..=hi).filter(|&j| state_at(j).0).collect();
         let (Some(&home_lo), Some(&home_hi)) = (home.first(), home.last()) else {
-            // It meets the requirements nowhere in the envelope here.
-            out.margins.push(Margin {
-                margin: -(col.values[hi] - col.values[lo]).abs(),
-                fails_throughout: true,
-                ..margin
-            });
+            // It meets the requirements nowhere in the envelope here: no margin to any one
+            // requirement, one row saying so.
+            if col.requirement == Requirement::RequirementsUp {
+                out.margins.push(Margin {
+                    margin: -(col.values[hi] - col.values[lo]).abs(),
+                    fails_throughout: true,
+                    ..margin
+                });
+            }
             continue;
         };
         let scan: Vec<usize> = if rising {
@@ -407,9 +411,10 @@ pub fn find_margins(
             entry.margin = sign * (onset - entry.edge);
         }
     }
-    // The smallest margin of each design and requirement.
+    // The smallest margin of each design and requirement, over the columns where the design
+    // meets the requirements somewhere (those where it fails throughout have none).
     let mut smallest: BTreeMap<(usize, Requirement), Margin> = BTreeMap::new();
-    for m in &out.margins {
+    for m in out.margins.iter().filter(|m| !m.fails_throughout) {
         let e = smallest
             .entry((m.design, m.requirement))
             .or_insert_with(|| m.clone());

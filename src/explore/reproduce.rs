@@ -76,26 +76,32 @@ fn steps(from: f64, to: f64, step: f64) -> Vec<f64> {
 }
 
 /// Why the underspeed region begins below Section 9.1's steady-state load: the onset of
-/// `below_band` along the load at one source temperature, bisected, for the paper's gains with
-/// the raw derivative, the same gains without the derivative (Kd = 0), and with the derivative
-/// filtered; beside 9.1's load. With Kd = 0 the gap to 9.1 is the proportional droop alone;
-/// the further gap to the paper's gains is the EM authority the raw derivative spends on the
-/// pulsing base torque (it sits at the cap), which the filter gives back.
+/// `below_band` along the load at one source temperature, bisected, for the paper's P-D
+/// governor and for variants that each remove one cause. Integral action (`ki`, MODEL.md step
+/// 12) removes the proportional droop: the gap it closes is the droop. Dropping the derivative
+/// as well (Kd = 0) gives the EM layer back the authority the raw derivative spends on the
+/// pulsing base torque, where it drives the command to its cap: that further gap is the
+/// derivative's saturation. The filtered derivative shows how much of it a filter recovers.
 #[derive(Clone, Debug, Serialize)]
 pub struct UnderspeedCause {
     pub t_source: f64,
     pub horizon_s: f64,
-    /// The filter's time constant of the third case, s.
+    /// The integral gain of the variants with integral action, N m/rad.
+    pub ki: f64,
+    /// The filter time constant of the filtered variants, s.
     pub filter_s: f64,
-    /// The onsets, N m (`None`: no onset up to the scan's end).
-    pub raw: Option<f64>,
-    pub kd_zero: Option<f64>,
-    pub filtered: Option<f64>,
+    /// The onsets, N m (`None`: no onset up to the scan's end): the paper's P-D, P-D with the
+    /// filtered derivative, PI-D, PI (Kd = 0), PI-D with the filtered derivative.
+    pub pd: Option<f64>,
+    pub pd_filtered: Option<f64>,
+    pub pid: Option<f64>,
+    pub pi: Option<f64>,
+    pub pid_filtered: Option<f64>,
     /// Section 9.1's steady-state load, N m.
     pub analytic: f64,
 }
 
-/// The scan's loads and horizon: the regime map's (0.5..20 N m, 20 s, settled).
+/// The scan's loads (the regime map's, 0.5..20 N m by 0.25) and horizon (20 s, as the map).
 pub const UNDERSPEED_SCAN: (f64, f64, f64) = (0.5, 20.0, 0.25);
 
 /// The underspeed onsets of [`UnderspeedCause`] at `t_source`, on `base` at 20 s.
@@ -103,6 +109,7 @@ pub fn underspeed_cause(
     base: &Params,
     th: &RegimeThresholds,
     t_source: f64,
+    ki: f64,
     filter_s: f64,
     backend: &Backend,
 ) -> Result<UnderspeedCause, GpuError> {
@@ -125,19 +132,22 @@ pub fn underspeed_cause(
             .find(|c| c.entering)
             .map(|c| c.refined))
     };
+    let with = |ki: f64, kd: f64, filter: f64| Params {
+        ki,
+        kd,
+        kd_filter_tau: filter,
+        ..at.clone()
+    };
     Ok(UnderspeedCause {
         t_source,
         horizon_s,
+        ki,
         filter_s,
-        raw: onset(at.clone())?,
-        kd_zero: onset(Params {
-            kd: 0.0,
-            ..at.clone()
-        })?,
-        filtered: onset(Params {
-            kd_filter_tau: filter_s,
-            ..at.clone()
-        })?,
+        pd: onset(at.clone())?,
+        pd_filtered: onset(with(0.0, at.kd, filter_s))?,
+        pid: onset(with(ki, at.kd, 0.0))?,
+        pi: onset(with(ki, 0.0, 0.0))?,
+        pid_filtered: onset(with(ki, at.kd, filter_s))?,
         analytic: crate::model::analytic::steady_state_load(&at),
     })
 }

@@ -430,9 +430,20 @@ impl Sweep {
             )));
         }
         let decision = if spec.decision.is_some() || !conditions.is_empty() {
+            let design_axes: Vec<(&str, &[f64])> = axes
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| !conditions.contains(k))
+                .map(|(_, a)| (a.param.as_str(), a.values.as_slice()))
+                .collect();
             Some(
-                DecisionSpec::parse(spec.decision.as_ref(), &feasible, scenario.params.t_end)
-                    .map_err(spec_err)?,
+                DecisionSpec::parse(
+                    spec.decision.as_ref(),
+                    &feasible,
+                    scenario.params.t_end,
+                    &design_axes,
+                )
+                .map_err(spec_err)?,
             )
         } else {
             None

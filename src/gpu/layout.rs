@@ -151,6 +151,8 @@ pub const FLAG_PER_EVENT: u32 = 1;
 pub const FLAG_SLOPE: u32 = 2;
 /// `flags` bit: a per-coil cap is set.
 pub const FLAG_COIL_CAP: u32 = 4;
+/// `flags` bit: the governor has integral action (ki > 0).
+pub const FLAG_INTEGRAL: u32 = 8;
 
 /// `GpuState::status`: still integrating.
 pub const STATUS_RUNNING: u32 = 0;
@@ -164,19 +166,21 @@ const _: () = assert!(
     FLAG_PER_EVENT.is_power_of_two()
         && FLAG_SLOPE.is_power_of_two()
         && FLAG_COIL_CAP.is_power_of_two()
-        && (FLAG_PER_EVENT | FLAG_SLOPE | FLAG_COIL_CAP).count_ones() == 3
+        && FLAG_INTEGRAL.is_power_of_two()
+        && (FLAG_PER_EVENT | FLAG_SLOPE | FLAG_COIL_CAP | FLAG_INTEGRAL).count_ones() == 4
         && STATUS_RUNNING != STATUS_DONE
         && STATUS_DONE != STATUS_NON_FINITE
         && STATUS_RUNNING != STATUS_NON_FINITE
 );
 
 /// The constants the shader shares with the host: [`wgsl_prelude`] declares them for WGSL.
-pub const SHARED_CONSTANTS: [(&str, u32); 8] = [
+pub const SHARED_CONSTANTS: [(&str, u32); 9] = [
     ("MAX_CHAMBERS", MAX_CHAMBERS as u32),
     ("WINDOWS", WINDOWS as u32),
     ("FLAG_PER_EVENT", FLAG_PER_EVENT),
     ("FLAG_SLOPE", FLAG_SLOPE),
     ("FLAG_COIL_CAP", FLAG_COIL_CAP),
+    ("FLAG_INTEGRAL", FLAG_INTEGRAL),
     ("STATUS_RUNNING", STATUS_RUNNING),
     ("STATUS_DONE", STATUS_DONE),
     ("STATUS_NON_FINITE", STATUS_NON_FINITE),
@@ -216,6 +220,9 @@ impl GpuParams {
         if switches.has_coil_cap {
             flags |= FLAG_COIL_CAP;
         }
+        if switches.has_integral {
+            flags |= FLAG_INTEGRAL;
+        }
         let n = p.n_steps();
         let w = Windows::of(n);
         GpuParams {
@@ -245,6 +252,8 @@ gpu_struct! {
         t_core: f32,
         tau_base_prev: f32,
         deriv_prev: f32,
+        /// The governor's integral (MODEL.md step 12).
+        integral: f32,
         t_wall: [f32; MAX_CHAMBERS],
         tau_th_prev: [f32; MAX_CHAMBERS],
     }
@@ -264,6 +273,7 @@ impl GpuState {
             t_core: p.t_core_initial() as f32,
             tau_base_prev: 0.0,
             deriv_prev: 0.0,
+            integral: 0.0,
             t_wall,
             tau_th_prev: [0.0; MAX_CHAMBERS],
         }
@@ -372,6 +382,7 @@ impl GpuAccum {
                 .iter()
                 .map(|&t| t as f64)
                 .collect(),
+            state.integral as f64,
         )
     }
 }

@@ -70,6 +70,8 @@ macro_rules! with_accumulator_table {
             /// Steps on which ω' = max(0, ·) clipped: the only steps where the work–energy
             /// balance does not hold to rounding.
             omega_clamp_steps: count;
+            /// Steps on which the integrator was held (MODEL.md step 12's anti-windup).
+            integrator_held: count;
         }
     };
 }
@@ -360,6 +362,7 @@ mod tests {
             omega: p.omega_target,
             t_core: p.t_core_initial(),
             t_wall: vec![p.t_wall_initial(); n],
+            integral: 0.0,
         };
         let columns = |acc: &Accumulated| {
             let r = SummaryRecord::from_totals(&p, Precision::F64, &totals(acc));

@@ -90,6 +90,8 @@ coefficients! {
     kd = |p| p.kd;
     kw = |p| p.kw;
     tau_target = |p| p.tau_target;
+    /// The integral gain of MODEL.md step 12 (0: no integral action).
+    ki = |p| p.ki;
     omega_target = |p| p.omega_target;
     /// The per-coil cap (+∞ without one).
     tau_coil_max = |p| p.tau_coil_max.unwrap_or(f64::INFINITY);
@@ -120,6 +122,8 @@ pub struct Switches {
     pub slope_distribution: bool,
     /// A per-coil cap is set.
     pub has_coil_cap: bool,
+    /// The governor has integral action (ki > 0, MODEL.md step 12).
+    pub has_integral: bool,
 }
 
 impl Switches {
@@ -128,6 +132,7 @@ impl Switches {
             per_event_injection: p.injection == Injection::PerEvent,
             slope_distribution: p.distribution == Distribution::Slope,
             has_coil_cap: p.tau_coil_max.is_some(),
+            has_integral: p.ki != 0.0,
         }
     }
 }

@@ -45,6 +45,7 @@ impl Column {
             "rad/s²" => "_rad_s2",
             "°C" => "_C",
             "N m" => "_Nm",
+            "rad" => "_rad",
             other => unreachable!("unit {other} has no CSV suffix"),
         };
         format!("{}{suffix}", self.name)

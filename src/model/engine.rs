@@ -61,6 +61,12 @@ pub struct Coeffs<V> {
     pub slope_distribution: V,
     /// Lane mask: a per-coil cap is set.
     pub has_coil_cap: V,
+    /// Some lane's governor has integral action (ki > 0): the step then runs MODEL.md step 12
+    /// (a lane with ki = 0 adds 0·I, with I = 0 held there); without any, it skips it, so that
+    /// the paper's governor costs nothing more and keeps its bits.
+    pub has_integral: bool,
+    /// Lane mask: ki > 0.
+    pub integral_lanes: V,
     /// Chamber i's injection point θ_0,i = i·Δθ, in the lane precision (entries 0..N).
     pub theta0: [V; MAX_CHAMBERS],
 }
@@ -98,6 +104,8 @@ impl<V: Lanes> Coeffs<V> {
             per_event_injection: mask(|s| s.per_event_injection),
             slope_distribution: mask(|s| s.slope_distribution),
             has_coil_cap: mask(|s| s.has_coil_cap),
+            has_integral: switches.iter().any(|s| s.has_integral),
+            integral_lanes: mask(|s| s.has_integral),
             theta0,
         }
     }
@@ -119,6 +127,8 @@ pub struct State<V> {
     pub tau_base_prev: V,
     /// The derivative d of step 5 from the previous step (the filter's memory).
     pub deriv_prev: V,
+    /// The governor's integral I of the speed error, rad (MODEL.md step 12; 0 with ki = 0).
+    pub integral: V,
     pub tau_th_prev: [V; MAX_CHAMBERS],
 }
 
@@ -136,6 +146,7 @@ impl<V: Lanes> State<V> {
             t_core: vec(&|p| p.t_core_initial()),
             tau_base_prev: V::lit(0.0),
             deriv_prev: V::lit(0.0),
+            integral: V::lit(0.0),
             tau_th_prev: [V::lit(0.0); MAX_CHAMBERS],
         }
     }
@@ -153,7 +164,8 @@ impl<V: Lanes> State<V> {
             + zero(self.theta)
             + zero(self.t_core)
             + zero(self.tau_base_prev)
-            + zero(self.deriv_prev);
+            + zero(self.deriv_prev)
+            + zero(self.integral);
         for &t in &self.t_wall[..n_chambers] {
             z = z + zero(t);
         }
@@ -169,6 +181,10 @@ pub struct StepTorques<V> {
     pub tau_em: V,
     /// The controller's clamped command τ_EM of step 5.
     pub tau_em_cmd: V,
+    /// Its command before the clamp, u of step 5 (with the integral term).
+    pub command: V,
+    /// Lane mask: the integrator was held on this step (step 12).
+    pub integrator_held: V,
     pub tau_fr: V,
     pub tau_load: V,
 }
@@ -351,8 +367,26 @@ pub fn step<V: Lanes>(
         (tau_base - s.tau_base_prev) * c.inv_dt
     };
     let deriv = s.deriv_prev + c.deriv_alpha * (deriv_raw - s.deriv_prev);
-    let tau_em_raw =
-        c.kp * (c.tau_target - tau_base) + c.kw * (c.omega_target - omega) - c.kd * deriv;
+    let speed_error = c.omega_target - omega;
+    let proportional = c.kp * (c.tau_target - tau_base) + c.kw * speed_error;
+    // Step 12, the integral option: the command takes ki·I with this step's start I, then I
+    // integrates the start-of-step speed error unless the command is saturated and the error
+    // would drive it further out (conditional integration). Skipped where no lane has ki > 0:
+    // the paper's governor, its expression and its bits unchanged.
+    let (tau_em_raw, integrator_held) = if c.has_integral {
+        let u = proportional + c.ki * s.integral - c.kd * deriv;
+        let held = c.integral_lanes
+            & ((u.gt(c.tau_em_max) & speed_error.gt(zero)) | (u.lt(zero) & speed_error.lt(zero)));
+        // Lanes without integral action keep I = 0, so that a record does not depend on the
+        // lanes it ran beside.
+        let integrated = V::select(held, s.integral, s.integral + c.dt * speed_error);
+        s.integral = V::select(c.integral_lanes, integrated, s.integral);
+        V::count(&mut acc.integrator_held, held);
+        (u, held)
+    } else {
+        // A false mask is all zero bits.
+        (proportional - c.kd * deriv, zero)
+    };
     let em_saturated = tau_em_raw.ge(c.tau_em_max);
     let tau_em = tau_em_raw.max(zero).min(c.tau_em_max);
 
@@ -460,6 +494,8 @@ pub fn step<V: Lanes>(
         tau_th,
         tau_em: tau_em_acting,
         tau_em_cmd: tau_em,
+        command: tau_em_raw,
+        integrator_held,
         tau_fr,
         tau_load,
     }

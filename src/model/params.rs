@@ -404,6 +404,10 @@ params! {
         => "Per-coil torque cap (leave it out for none).";
     kd_filter_tau: f64 ["s", Bound::NonNegative] Fre = 0.0
         => "Time constant of the derivative filter (0: the paper's raw difference).";
+    /// MODEL.md step 12: the integrator is held on a step where the command is saturated and
+    /// the speed error would drive it further out (conditional integration, anti-windup).
+    ki: f64 ["N m/rad", Bound::NonNegative] Fre = 0.0
+        => "Integral gain on the speed error (0: the paper's governor, without integral action).";
     // ---- initial state ----
     omega0: f64 ["rad/s", Bound::NonNegative] Open
         => "Initial speed (\"a small seed velocity\").";

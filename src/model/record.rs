@@ -40,6 +40,8 @@ pub struct RunTotals {
     pub t_core: f64,
     /// Wall temperature of each chamber in the final state.
     pub t_wall: Vec<f64>,
+    /// The governor's integral I of the final state, rad (MODEL.md step 12).
+    pub integral: f64,
 }
 
 impl RunTotals {
@@ -53,6 +55,7 @@ impl RunTotals {
         omega: f64,
         t_core: f64,
         t_wall: Vec<f64>,
+        integral: f64,
     ) -> Self {
         RunTotals {
             // A failed run's sums hold the failing step too.
@@ -62,6 +65,7 @@ impl RunTotals {
             omega,
             t_core,
             t_wall,
+            integral,
         }
     }
 
@@ -82,6 +86,7 @@ impl RunTotals {
             get(s.omega),
             get(s.t_core),
             s.t_wall[..n].iter().map(|&t| get(t)).collect(),
+            get(s.integral),
         )
     }
 }
@@ -299,6 +304,13 @@ record_table! {
     /// See `e_load_fq`.
     ke_fq_start: f64 = 0.5 * inertia * a.fq_omega_start * a.fq_omega_start
         => "ke_fq_start" "J" Rippling |r| r.ke_fq_start;
+    /// The governor's integral I of the end state, rad (MODEL.md step 12; 0 with ki = 0).
+    i_final: f64 = t.integral
+        => "i_final" "rad" Rippling |r| r.i_final;
+    /// Fraction of the steps run on which the integrator was held (its anti-windup acting;
+    /// 0 with ki = 0).
+    integrator_held_fraction: f64 = a.integrator_held as f64 / t.steps_run.max(1) as f64
+        => "integrator_held_fraction" "" Rippling |r| r.integrator_held_fraction;
     derived {
         "f_em" "" Rippling |r| r.f_em();
         "f_em_w0" "" Rippling |r| r.f_em_window(0);

@@ -29,6 +29,15 @@ pub const MAPS: Section = Section {
     end: "<!-- fre maps: end -->",
 };
 
+/// The governor structures compared (`scenarios/governors.json`).
+pub const GOVERNOR: Section = Section {
+    begin: "<!-- fre governor: begin -->",
+    end: "<!-- fre governor: end -->",
+};
+
+/// The scenario whose structures the governor section compares.
+pub const GOVERNOR_SCENARIO: &str = "governors";
+
 /// The scenario whose decision the README headlines.
 pub const HEADLINE_SCENARIO: &str = "design_space";
 
@@ -389,6 +398,134 @@ pub fn maps_paragraph(gains: &Value, map: &Value) -> String {
     out
 }
 
+/// The smallest margin of design `design` among a decision's `margins.smallest`, in words.
+fn smallest_margin(d: &Value, design: &Value) -> String {
+    d["margins"]["smallest"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter(|m| &m["design"] == design)
+        .min_by(|a, b| f(&a["margin"]).total_cmp(&f(&b["margin"])))
+        .map_or("–".into(), |m| {
+            let unit = if m["along"] == "tau0" { "N m" } else { "°C" };
+            format!(
+                "{} {}{:+.2} {unit} at {}",
+                m["requirement"].as_str().unwrap_or("?").replace('_', " "),
+                if m["at_least"] == true { "≥ " } else { "" },
+                f(&m["margin"]),
+                m["at"].as_str().unwrap_or("?")
+            )
+        })
+}
+
+/// The governor structures of one sweep's decision: what each covers, its recommendation and
+/// what that costs, and its best share at each value of the `by` axis (the EM torque cap).
+pub fn governor_section(s: &Value) -> String {
+    let d = &s["decision"];
+    let mut out = String::new();
+    let structures = d["structures"].as_array().cloned().unwrap_or_default();
+    if structures.is_empty() {
+        return "The scenario's decision names no structures.\n".into();
+    }
+    let _ = writeln!(
+        out,
+        "Over the {} conditions of `{}.json` (T_source × tau0), {} of them in the envelope (some design steady there, its cells run until settled), each structure answered on its own against the same envelope and the same per-condition best (regrets comparable across structures):\n",
+        d["conditions"],
+        s["scenario"].as_str().unwrap_or("?"),
+        d["envelope"]
+    );
+    out.push_str("| structure | designs | conditions some design of it holds | recommended | steady at | score | f_EM | mean E_ctrl | smallest margin |\n|---|---|---|---|---|---|---|---|---|\n");
+    for st in &structures {
+        let Some(e) = st["recommended"].get(0) else {
+            let _ = writeln!(
+                out,
+                "| {} | {} | 0 | none | – | – | – | – | – |",
+                st["name"].as_str().unwrap_or("?"),
+                st["designs"]
+            );
+            continue;
+        };
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} ({:.0} %) | {} | {} ({:.1} %) | {:.3} | {:.3} | {:.0} J | {} |",
+            st["name"].as_str().unwrap_or("?"),
+            st["designs"],
+            st["covered"],
+            100.0 * f(&st["covered_share"]),
+            design(&e["values"]),
+            e["meets"],
+            100.0 * f(&e["share"]),
+            f(&e["score"]),
+            f(&st["f_em"]),
+            f(&st["mean_e_ctrl"]),
+            smallest_margin(d, &e["design"])
+        );
+    }
+    let by = d["by"].as_str();
+    let values: Vec<f64> = structures[0]["by_value"]
+        .as_array()
+        .map(|a| a.iter().map(|b| f(&b["value"])).collect())
+        .unwrap_or_default();
+    if !values.is_empty() {
+        let axis = by.unwrap_or("tau_em_max");
+        let _ = write!(out, "\nThe best design of each structure at each {axis} (its share of the envelope, and its f_EM: the price of the EM authority):\n\n| structure |");
+        for v in &values {
+            let _ = write!(out, " {axis} = {v} |");
+        }
+        out.push_str("\n|---|");
+        out.push_str(&"---|".repeat(values.len()));
+        out.push('\n');
+        for st in &structures {
+            let _ = write!(out, "| {} |", st["name"].as_str().unwrap_or("?"));
+            for b in st["by_value"].as_array().into_iter().flatten() {
+                match b["best"].get("share") {
+                    Some(share) => {
+                        let _ = write!(
+                            out,
+                            " {:.0} % (f_EM {:.2}) |",
+                            100.0 * f(share),
+                            f(&b["f_em"])
+                        );
+                    }
+                    None => out.push_str(" – |"),
+                }
+            }
+            out.push('\n');
+        }
+        out.push('\n');
+        let needs: Vec<String> = structures
+            .iter()
+            .map(|st| {
+                let name = st["name"].as_str().unwrap_or("?");
+                let rows = st["by_value"].as_array().cloned().unwrap_or_default();
+                match rows.iter().find(|b| f(&b["best"]["share"]) >= 1.0) {
+                    Some(b) => format!("{name} holds the whole envelope from {axis} = {} on", f(&b["value"])),
+                    None => {
+                        let best = rows
+                            .iter()
+                            .filter(|b| b["best"].is_object())
+                            .max_by(|a, b| f(&a["best"]["share"]).total_cmp(&f(&b["best"]["share"])));
+                        match best {
+                            Some(b) if b["best"].is_object() => format!(
+                                "{name} does not with any cap swept (at best {:.0} %, at {axis} = {})",
+                                100.0 * f(&b["best"]["share"]),
+                                f(&b["value"])
+                            ),
+                            _ => format!("{name} meets the requirements nowhere"),
+                        }
+                    }
+                }
+            })
+            .collect();
+        let _ = writeln!(
+            out,
+            "The actuator each needs to hold the envelope: {}.",
+            needs.join("; ")
+        );
+    }
+    out
+}
+
 /// `readme` with its sections rendered from the summaries under `results`.
 pub fn render(readme: &str, results: &Path) -> Result<String> {
     let summaries = sweep_summaries(results)?;
@@ -403,8 +540,16 @@ pub fn render(readme: &str, results: &Path) -> Result<String> {
         (Some(g), Some(m)) => maps_paragraph(g, m),
         _ => "results/gains or results/regime_map is missing.\n".into(),
     };
+    let governor = named(GOVERNOR_SCENARIO)
+        .map(governor_section)
+        .unwrap_or_else(|| format!("results/{GOVERNOR_SCENARIO}/summary.json is missing.\n"));
     let mut text = readme.to_string();
-    for (section, body) in [(SWEEPS, table), (DECISION, headline), (MAPS, maps)] {
+    for (section, body) in [
+        (SWEEPS, table),
+        (DECISION, headline),
+        (MAPS, maps),
+        (GOVERNOR, governor),
+    ] {
         text = section.replace(&text, &body).with_context(|| {
             format!(
                 "the README has no markers {} … {}",

@@ -34,32 +34,42 @@ pub struct ModelReport {
 }
 
 /// The underspeed onset's cause in words, with the numbers: the droop and the derivative's
-/// share of the gap to Section 9.1.
+/// saturation, each the gap a variant without it closes.
 pub fn underspeed_text(u: &UnderspeedCause) -> String {
     let show =
         |x: Option<f64>| x.map_or("none up to 20 N m".to_string(), |v| format!("{v:.2} N m"));
     let mut s = format!(
-        "At T_source = {} °C over {} s the underspeed region (`below_band`, bisected) begins at {} with the paper's gains (Kp 0.8, Kd 0.2, raw derivative), at {} with Kd = 0, and at {} with the derivative filtered ({} s); Section 9.1's steady-state condition puts it at {:.2} N m.",
+        "At T_source = {} °C over {} s the underspeed region (`below_band`, bisected) begins at {} with the paper's P-D governor (Kp 0.8, Kd 0.2, raw derivative); with integral action added (ki = {} N m/rad, anti-windup, MODEL.md step 12) at {}, and with it but without the derivative (Kd = 0) at {}; Section 9.1's steady-state condition puts it at {:.2} N m.",
         u.t_source,
         u.horizon_s,
-        show(u.raw),
-        show(u.kd_zero),
-        show(u.filtered),
-        u.filter_s,
+        show(u.pd),
+        u.ki,
+        show(u.pid),
+        show(u.pi),
         u.analytic
     );
-    if let (Some(raw), Some(kd0)) = (u.raw, u.kd_zero) {
+    if let (Some(pd), Some(pid), Some(pi)) = (u.pd, u.pid, u.pi) {
         let _ = write!(
             s,
-            " Of the {:.2} N m gap, {:.2} N m is the proportional droop (the gap left with Kd = 0) and {:.2} N m the EM authority the raw derivative spends on the pulsing base torque, driving the EM torque to its cap",
-            u.analytic - raw,
-            u.analytic - kd0,
-            kd0 - raw
+            " So {:.2} N m of the onset's shortfall is the proportional droop, which integral action removes, and {:.2} N m is EM authority the raw derivative spends on the pulsing base torque, driving the command to its cap",
+            pid - pd,
+            pi - pid
         );
-        if let Some(f) = u.filtered {
-            let _ = write!(s, "; the filter gives back {:.2} N m of it", f - raw);
+        if let Some(f) = u.pid_filtered {
+            let _ = write!(
+                s,
+                "; a filtered derivative ({} s) gives {:.2} N m of it back (onset {f:.2} N m with integral action)",
+                u.filter_s,
+                f - pid
+            );
         }
         s.push('.');
+    }
+    if let Some(f) = u.pd_filtered {
+        let _ = write!(
+            s,
+            " Without integral action the filter alone moves the onset to {f:.2} N m: the raw derivative's clipped answer to each pulse had been lifting the mean EM torque, offsetting part of the droop."
+        );
     }
     s
 }

@@ -94,7 +94,9 @@ pub fn trace_csv(trace: &Trace) -> String {
     for i in 1..=trace.n_chambers {
         let _ = write!(out, ",t_wall_{i}_C");
     }
-    out.push_str(",t_core_C,e_th_J,e_em_J,e_fr_J,e_load_J\n");
+    out.push_str(
+        ",t_core_C,e_th_J,e_em_J,e_fr_J,e_load_J,command_Nm,integral_rad,integrator_held\n",
+    );
     for s in &trace.samples {
         let _ = write!(
             out,
@@ -106,8 +108,15 @@ pub fn trace_csv(trace: &Trace) -> String {
         }
         let _ = writeln!(
             out,
-            ",{},{},{},{},{}",
-            s.t_core, s.e_th, s.e_em, s.e_fr, s.e_load
+            ",{},{},{},{},{},{},{},{}",
+            s.t_core,
+            s.e_th,
+            s.e_em,
+            s.e_fr,
+            s.e_load,
+            s.command,
+            s.integral,
+            s.integrator_held as u8
         );
     }
     out

@@ -242,6 +242,36 @@ pub fn decision_text(d: &Decision) -> String {
     for x in d.edges.iter().chain(&d.plateaus) {
         _ = writeln!(text, "  {x}");
     }
+    for st in &d.structures {
+        match st.recommended.first() {
+            None => _ = writeln!(text, "  structure {}: {}", st.name, st.no_answer.as_deref().unwrap_or("no answer")),
+            Some(e) => _ = writeln!(
+                text,
+                "  structure {} ({} designs, covering {} of {} envelope conditions, {:.1} %): {}, f_EM {:.3}, mean E_ctrl {:.0} J ({} near-equivalent)",
+                st.name,
+                st.designs,
+                st.covered,
+                d.envelope,
+                100.0 * st.covered_share,
+                show(e),
+                st.f_em,
+                st.mean_e_ctrl,
+                st.near_equivalent.len().saturating_sub(st.recommended.len())
+            ),
+        }
+        for b in &st.by_value {
+            if let Some(e) = &b.best {
+                _ = writeln!(
+                    text,
+                    "    at {}: {} meets at {:.1} %, f_EM {:.3}",
+                    b.value,
+                    e.values.describe(),
+                    100.0 * e.scores.share,
+                    b.f_em
+                );
+            }
+        }
+    }
     if let Some(r) = &d.refinement {
         _ = writeln!(
             text,

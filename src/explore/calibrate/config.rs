@@ -26,7 +26,7 @@ use crate::model::{Params, Scenario, ScenarioError};
 
 /// Optional model terms of MODEL.md, off in the paper's model, that the amended model may
 /// calibrate.
-pub const MODEL_OPTIONS: [&str; 1] = ["kd_filter_tau"];
+pub const MODEL_OPTIONS: [&str; 2] = ["kd_filter_tau", "ki"];
 
 #[derive(Debug, thiserror::Error)]
 pub enum CalibrationError {
