@@ -439,3 +439,51 @@ fn a_best_design_past_the_grid_s_edge_is_flagged_and_refined_to_an_interior_opti
     assert!(b["score"].as_f64().unwrap() <= a["score"].as_f64().unwrap());
     assert_eq!(a["score"], flagged["recommended"][0]["score"]);
 }
+
+/// Two designs that are the same machine (the derivative filter of a governor without a
+/// derivative changes nothing) score the same: both are named, none is picked by a tie-break.
+/// And a nearly straight front reports no distinct knee rather than a knee.
+#[test]
+fn tied_designs_are_both_named_and_a_flat_front_has_no_distinct_knee() {
+    let dir = scratch("decision", "ties");
+    let path = dir.join("ties.json");
+    std::fs::write(
+        &path,
+        format!(
+            r#"{{"name": "ties", "extends": {:?}, "base": {{"t_core0": null, "t_end": 8.0, "kd": 0.0}},
+            "sweep": {{"axes": [{{"param": "kp", "values": [0.8, 1.2]}},
+                              {{"param": "kd_filter_tau", "values": [0.0, 0.2]}},
+                              {{"param": "t_source", "values": [500, 600]}},
+                              {{"param": "tau0", "values": [1.0, 2.0]}}],
+            "conditions": ["t_source", "tau0"],
+            "decision": {{"horizon": {{"max_s": 8}}, "margins": false,
+                         "confidence": {{"numerics": false}}}}}}}}"#,
+            repo_path("scenarios/baseline.json")
+        ),
+    )
+    .unwrap();
+    let r = sweep(&dir, &path, &[]).ok();
+    let s = json(&dir.join("out/summary.json"));
+    let rec = s["decision"]["recommended"].as_array().unwrap();
+    assert_eq!(rec.len(), 2, "{}", r.stdout);
+    assert_eq!(rec[0]["values"]["kp"], rec[1]["values"]["kp"]);
+    assert_ne!(
+        rec[0]["values"]["kd_filter_tau"],
+        rec[1]["values"]["kd_filter_tau"]
+    );
+    assert_eq!(rec[0]["score"], rec[1]["score"]);
+    assert!(r.stdout.contains("(2 designs tie exactly)"), "{}", r.stdout);
+    // The paper's gain grid: its front is nearly straight.
+    let g = scratch("decision", "gains");
+    sweep(&g, &repo_path("scenarios/gains.json"), &[]).ok();
+    let v = &json(&g.join("out/summary.json"))["knee_verdict"];
+    assert_eq!(v["distinct"], false, "{v}");
+    assert!(
+        v["reason"]
+            .as_str()
+            .unwrap()
+            .starts_with("no distinct knee"),
+        "{v}"
+    );
+    assert!(v["distance"].as_f64().unwrap() < 0.1);
+}
