@@ -307,4 +307,12 @@ pub struct RunArgs {
     /// Write every k-th step to trace.csv (the plot uses the same samples).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
     pub trace_every: u32,
+    /// Run until the run has settled (or is decided), doubling the horizon from t_end up to
+    /// --max-s, as a sweep's `horizon` does; the record and trace are those of the horizon
+    /// it stopped at.
+    #[arg(long, value_parser = ["settled"], requires = "max_s")]
+    pub until: Option<String>,
+    /// The longest horizon of --until settled, s.
+    #[arg(long, value_name = "SECONDS", requires = "until")]
+    pub max_s: Option<f64>,
 }

@@ -77,17 +77,24 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
     for m in &manifests {
         read_part(dir, m, SWEEP_CHUNK, |chunk| {
             let start = outcome.next_index();
-            let params: Vec<Params> = (start..start + chunk.len())
+            let mut params: Vec<Params> = (start..start + chunk.records.len())
                 .map(|i| sweep.point(i))
                 .collect();
-            let predicates = outcome.add(&params, chunk);
+            // Each record is of its own horizon, where the sweep has one.
+            for (p, h) in params.iter_mut().zip(chunk.horizons.iter().flatten()) {
+                p.t_end = h.0;
+            }
+            let horizons = chunk.horizons.as_deref();
+            let predicates = outcome.add(&params, &chunk.records, horizons);
             records.write(
                 sweep,
                 &crate::explore::run::Chunk {
                     start,
                     params: &params,
-                    records: chunk,
+                    records: &chunk.records,
                     predicates: &predicates,
+                    horizons,
+                    cost: Default::default(),
                 },
             )?;
             bar.set_position(outcome.next_index() as u64);

@@ -9,6 +9,7 @@ use super::load_scenario;
 use crate::backend::Backend;
 use crate::cpu::simulate_traced;
 use crate::cpu::trace::{bounded_every, MAX_TRACE_ROWS};
+use crate::explore::horizon::HorizonSpec;
 use crate::model::classify;
 use crate::report::output_dir::StagedDir;
 use crate::report::provenance::Provenance;
@@ -17,8 +18,7 @@ use crate::report::table::run_table;
 use crate::report::trace_plot::draw_traces;
 
 pub fn run(args: &RunArgs) -> Result<()> {
-    let scenario = load_scenario(args.scenario.as_deref(), &args.set)?;
-    let mut provenance = Provenance::of(&scenario, &scenario.params);
+    let mut scenario = load_scenario(args.scenario.as_deref(), &args.set)?;
     for w in &scenario.warnings {
         eprintln!("fre: warning: {w}");
     }
@@ -34,6 +34,30 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&scenario.name));
     let staged = StagedDir::new(&out)?;
+    // --until settled: the horizon the run stops at, found as a sweep's horizon finds it; the
+    // record and the trace below are then those of a direct run to it.
+    let mut stop = None;
+    if let Some(max_s) = args.max_s {
+        let spec = HorizonSpec::parse(
+            &serde_json::json!({"until": "settled", "min_s": scenario.params.t_end, "max_s": max_s}),
+            scenario.params.dt,
+            false,
+        )
+        .map_err(|m| anyhow::anyhow!("--max-s: {m}"))?;
+        let (ext, _) = spec.run(
+            std::slice::from_ref(&scenario.params),
+            &scenario.regimes,
+            &backend,
+        )?;
+        scenario.params.t_end = ext[0].t_end_s;
+        stop = Some(ext[0].stop);
+        eprintln!(
+            "fre: stopped at t = {} s: {}",
+            ext[0].t_end_s,
+            ext[0].stop.name()
+        );
+    }
+    let mut provenance = Provenance::of(&scenario, &scenario.params);
     let every = bounded_every(&scenario.params, args.trace_every);
     if every != args.trace_every {
         eprintln!(
@@ -64,6 +88,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         record,
         provenance,
         regime_thresholds: &scenario.regimes,
+        stop_reason: stop.map(|s| s.name()),
         notes: &scenario.notes,
         warnings: &scenario.warnings,
     };

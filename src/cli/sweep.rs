@@ -223,7 +223,7 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
         |start, len| journal.get(start, len),
         |c| {
             bar.set_position((c.start + c.records.len()) as u64);
-            journal.put(c.start, c.records)?;
+            journal.put(c.start, c.records, c.horizons)?;
             records.write(sweep, &c)
         },
     )?;
@@ -333,9 +333,9 @@ fn run_shard(
         |chunk| {
             bar.set_position((chunk.start + chunk.records.len()) as u64 - range.start);
             if let Some(p) = &mut parquet {
-                p.write_chunk(sweep, chunk.start, chunk.records, chunk.predicates)?;
+                p.write_chunk(sweep, &chunk)?;
             }
-            part.write(chunk.records)
+            part.write(chunk.records, chunk.horizons)
         },
     )?;
     bar.finish_and_clear();

@@ -250,12 +250,18 @@ fn refine(
             })
             .collect();
         out.refinement_runs += params.len();
-        let records = backend.run(&params)?;
+        // Run as the grid ran: by the sweep's horizon, each record judged at its own.
+        let (ran, _) = sweep.run_points(&params, thresholds, backend)?;
         Ok::<_, GpuError>(
-            records
-                .iter()
+            ran.iter()
                 .zip(&params)
-                .map(|(r, p)| search.kind.holds(&predicates(r, p, thresholds)))
+                .map(|((r, h), p)| {
+                    let p = Params {
+                        t_end: h.map_or(p.t_end, |h| h.0),
+                        ..p.clone()
+                    };
+                    search.kind.holds(&predicates(r, &p, thresholds))
+                })
                 .collect(),
         )
     })?;

@@ -49,9 +49,18 @@ pub struct StudyIdentity {
     /// The design decision, resolved (`explore::decision`).
     #[serde(default)]
     pub decision: Value,
+    /// The per-instance horizon (`explore::horizon`), or null: with one, every record is of its
+    /// own horizon and carries it.
+    #[serde(default)]
+    pub horizon: Value,
 }
 
 impl StudyIdentity {
+    /// Whether the study's records carry their horizons (a sweep with `horizon`).
+    pub fn has_horizons(&self) -> bool {
+        !self.horizon.is_null()
+    }
+
     /// The identity of `sweep` (of the scenario named `name`, with `thresholds` and `slice`) run
     /// in `precision` on the backend of kind `backend` (`cpu` or `gpu`).
     pub fn of(
@@ -85,6 +94,7 @@ impl StudyIdentity {
             slice: slice.to_vec(),
             columns: COLUMNS.iter().map(|c| c.name.to_string()).collect(),
             decision: json(&sweep.decision),
+            horizon: json(&sweep.horizon),
         }
     }
 

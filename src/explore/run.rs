@@ -8,6 +8,7 @@
 use std::time::Instant;
 
 use super::decision::cell_of;
+use super::horizon::{HorizonCost, StopReason};
 use super::sweep::Sweep;
 use crate::analysis::decision::Cell;
 use crate::analysis::pareto::{FrontPoint, RunningFront};
@@ -49,16 +50,45 @@ pub struct SweepOutcome {
     pub settled: Vec<bool>,
     /// With a decision: each instance's cell as the decision reads it (`explore::decision`).
     pub decision_cells: Vec<Cell>,
+    /// With a sweep horizon: what the runs cost and why they stopped.
+    pub horizon: Option<HorizonOutcome>,
     pub seconds: f64,
 }
 
-/// What the sink sees of one chunk: where it starts in the grid, its parameters, records and
-/// predicates (the regime of each is `Predicates::regime`).
+/// What a sweep with a per-instance horizon ran: its cost beside the fixed horizon at its
+/// maximum, and how many records stopped for each reason and at each horizon.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct HorizonOutcome {
+    pub cost: HorizonCost,
+    /// The instance-steps of every instance run to the maximum once.
+    pub fixed_at_max_instance_steps: u64,
+    pub stops: std::collections::BTreeMap<&'static str, usize>,
+    /// Records by their horizon, s → count.
+    pub by_horizon: std::collections::BTreeMap<String, usize>,
+}
+
+/// A record's horizon, s, and why it stopped there: every record of a sweep with a
+/// per-instance horizon (`sweep.horizon`) has one.
+pub type Horizon = (f64, StopReason);
+
+/// What the sink sees of one chunk: where it starts in the grid, its parameters (with each
+/// record's own horizon as `t_end`), records and predicates (the regime of each is
+/// `Predicates::regime`), and with a sweep horizon each record's horizon and stop.
 pub struct Chunk<'a> {
     pub start: usize,
     pub params: &'a [Params],
     pub records: &'a [SummaryRecord],
     pub predicates: &'a [Predicates],
+    pub horizons: Option<&'a [Horizon]>,
+    /// What running the chunk cost (nothing for a chunk taken from a journal or a part).
+    pub cost: HorizonCost,
+}
+
+/// A chunk's records as computed or journaled, with their horizons where the sweep has one.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChunkRecords {
+    pub records: Vec<SummaryRecord>,
+    pub horizons: Option<Vec<Horizon>>,
 }
 
 /// Errors of a sweep run: the backend's, or the sink's (writing records).
@@ -85,6 +115,7 @@ pub struct OutcomeBuilder<'a> {
     curve: Vec<CurvePoint>,
     settled: Vec<bool>,
     decision_cells: Vec<Cell>,
+    horizon: Option<HorizonOutcome>,
 }
 
 impl<'a> OutcomeBuilder<'a> {
@@ -101,6 +132,7 @@ impl<'a> OutcomeBuilder<'a> {
             curve: Vec::new(),
             settled: Vec::new(),
             decision_cells: Vec::new(),
+            horizon: sweep.horizon.as_ref().map(|_| HorizonOutcome::default()),
         }
     }
 
@@ -109,9 +141,15 @@ impl<'a> OutcomeBuilder<'a> {
         self.next
     }
 
-    /// Adds the records of the grid points `next_index()..` (with their parameters); returns
-    /// their predicates.
-    pub fn add(&mut self, params: &[Params], records: &[SummaryRecord]) -> Vec<Predicates> {
+    /// Adds the records of the grid points `next_index()..` (with their parameters, each
+    /// `t_end` its record's horizon, and the horizons where the sweep has them); returns their
+    /// predicates.
+    pub fn add(
+        &mut self,
+        params: &[Params],
+        records: &[SummaryRecord],
+        horizons: Option<&[Horizon]>,
+    ) -> Vec<Predicates> {
         let predicates: Vec<Predicates> = records
             .iter()
             .zip(params)
@@ -122,6 +160,8 @@ impl<'a> OutcomeBuilder<'a> {
             params,
             records,
             predicates: &predicates,
+            horizons,
+            cost: HorizonCost::default(),
         });
         predicates
     }
@@ -164,6 +204,20 @@ impl<'a> OutcomeBuilder<'a> {
                     }),
             );
         }
+        if let (Some(h), Some(spec)) = (&mut self.horizon, &sweep.horizon) {
+            h.cost.rounds = h.cost.rounds.max(chunk.cost.rounds);
+            h.cost.runs += chunk.cost.runs;
+            h.cost.instance_steps += chunk.cost.instance_steps;
+            let at_max = Params {
+                t_end: spec.max_s,
+                ..sweep.base.clone()
+            };
+            h.fixed_at_max_instance_steps += records.len() as u64 * at_max.n_steps() as u64;
+            for &(t, stop) in chunk.horizons.into_iter().flatten() {
+                *h.stops.entry(stop.name()).or_default() += 1;
+                *h.by_horizon.entry(format!("{t}")).or_default() += 1;
+            }
+        }
         self.settled.extend(
             records
                 .iter()
@@ -194,6 +248,7 @@ impl<'a> OutcomeBuilder<'a> {
             curve: self.curve,
             settled: self.settled,
             decision_cells: self.decision_cells,
+            horizon: self.horizon,
             seconds,
         }
     }
@@ -221,8 +276,8 @@ pub fn run_range(
 }
 
 /// Records of a chunk already computed (a journal's), by its start and length; `None` to run it.
-pub trait Journaled: FnMut(usize, usize) -> anyhow::Result<Option<Vec<SummaryRecord>>> {}
-impl<F: FnMut(usize, usize) -> anyhow::Result<Option<Vec<SummaryRecord>>>> Journaled for F {}
+pub trait Journaled: FnMut(usize, usize) -> anyhow::Result<Option<ChunkRecords>> {}
+impl<F: FnMut(usize, usize) -> anyhow::Result<Option<ChunkRecords>>> Journaled for F {}
 
 /// The chunk loop: chunks of `chunk` instances from `range.start`, each taken from `journaled`
 /// when it has them, else run on `backend`, then handed to `sink`.
@@ -238,11 +293,29 @@ fn run_chunks(
     let mut start = range.start;
     while start < range.end {
         let end = (start + chunk.max(1)).min(range.end);
-        let params: Vec<Params> = (start..end).map(|i| sweep.point(i)).collect();
-        let records = match journaled(start, end - start)? {
-            Some(records) => records,
-            None => backend.run(&params)?,
+        let mut params: Vec<Params> = (start..end).map(|i| sweep.point(i)).collect();
+        let mut cost = HorizonCost::default();
+        let ChunkRecords { records, horizons } = match journaled(start, end - start)? {
+            Some(c) => c,
+            None => {
+                let (ran, c) = sweep.run_points(&params, thresholds, backend)?;
+                cost = c;
+                let horizons = sweep
+                    .horizon
+                    .as_ref()
+                    .map(|_| ran.iter().map(|(_, h)| h.expect("a horizon")).collect());
+                ChunkRecords {
+                    records: ran.into_iter().map(|(r, _)| r).collect(),
+                    horizons,
+                }
+            }
         };
+        // Each record is of its own horizon: the classifier reads it from `t_end`.
+        if let Some(hs) = &horizons {
+            for (p, &(t_end, _)) in params.iter_mut().zip(hs) {
+                p.t_end = t_end;
+            }
+        }
         let predicates: Vec<Predicates> = records
             .iter()
             .zip(&params)
@@ -253,6 +326,8 @@ fn run_chunks(
             params: &params,
             records: &records,
             predicates: &predicates,
+            horizons: horizons.as_deref(),
+            cost,
         })?;
         start = end;
     }

@@ -35,9 +35,10 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use super::decision_spec::DecisionSpec;
+use super::horizon::{HorizonCost, HorizonSpec, StopReason};
 use super::limits::{memory_limit, BYTES_PER_INSTANCE, MAX_AXIS_VALUES};
 use crate::model::validate::validate;
-use crate::model::{Params, Regime, Scenario};
+use crate::model::{Params, Regime, Scenario, SummaryRecord};
 
 /// Sweep errors name the axis (and for a bad grid point, its values).
 #[derive(Debug, thiserror::Error)]
@@ -143,6 +144,8 @@ struct SweepSpec {
     robust_share_tolerance: Option<f64>,
     #[serde(default)]
     decision: Option<serde_json::Value>,
+    #[serde(default)]
+    horizon: Option<serde_json::Value>,
 }
 
 /// The regimes that count as feasible when a scenario does not say.
@@ -203,6 +206,9 @@ impl Axis {
     }
 }
 
+/// One point's record as a sweep runs it, and its horizon and stop where the sweep has one.
+pub type PointRun = (SummaryRecord, Option<(f64, StopReason)>);
+
 /// A resolved sweep: the base parameters and the axes of the grid.
 #[derive(Clone, Debug)]
 pub struct Sweep {
@@ -227,6 +233,9 @@ pub struct Sweep {
     /// The parameters the scenario's notes call open (its calibrated values), for the
     /// decision's model draws.
     pub open_parameters: Vec<String>,
+    /// The per-instance horizon (`explore::horizon`), when the sweep has one: each record is
+    /// then of its own horizon, with `t_end_s` and `stop_reason` columns.
+    pub horizon: Option<HorizonSpec>,
 }
 
 /// Rounds away the float noise of `from + i·step` (0.1·3 = 0.30000000000000004) so that axis
@@ -429,6 +438,17 @@ impl Sweep {
                 "robust_share_tolerance: {robust_share_tolerance} must lie in [0, 1] (a share)"
             )));
         }
+        let horizon = match &spec.horizon {
+            None => None,
+            Some(v) => Some(
+                HorizonSpec::parse(
+                    v,
+                    scenario.params.dt,
+                    axes.iter().any(|a| a.param == "t_end"),
+                )
+                .map_err(spec_err)?,
+            ),
+        };
         let decision = if spec.decision.is_some() || !conditions.is_empty() {
             let design_axes: Vec<(&str, &[f64])> = axes
                 .iter()
@@ -458,6 +478,7 @@ impl Sweep {
             conditions,
             robust_share_tolerance,
             decision,
+            horizon,
             open_parameters: scenario
                 .notes
                 .iter()
@@ -481,6 +502,44 @@ impl Sweep {
             robust_share_tolerance: DEFAULT_ROBUST_SHARE_TOLERANCE,
             decision: None,
             open_parameters: Vec::new(),
+            horizon: None,
+        }
+    }
+
+    /// Runs `params` (points of this sweep, or off its grid) as the sweep runs its grid: by its
+    /// horizon when it has one (each record of its own horizon, with the stop), else each to its
+    /// `t_end` (horizon `None`).
+    pub fn run_points(
+        &self,
+        params: &[Params],
+        thresholds: &crate::model::RegimeThresholds,
+        backend: &crate::backend::Backend,
+    ) -> Result<(Vec<PointRun>, HorizonCost), crate::gpu::GpuError> {
+        match &self.horizon {
+            None => {
+                let cost = HorizonCost {
+                    rounds: 1,
+                    runs: params.len(),
+                    instance_steps: params.iter().map(|p| p.n_steps() as u64).sum(),
+                };
+                Ok((
+                    backend
+                        .run(params)?
+                        .into_iter()
+                        .map(|r| (r, None))
+                        .collect(),
+                    cost,
+                ))
+            }
+            Some(h) => {
+                let (ext, cost) = h.run(params, thresholds, backend)?;
+                Ok((
+                    ext.into_iter()
+                        .map(|e| (e.record, Some((e.t_end_s, e.stop))))
+                        .collect(),
+                    cost,
+                ))
+            }
         }
     }
 

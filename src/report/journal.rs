@@ -22,7 +22,9 @@ use serde::{Deserialize, Serialize};
 
 use super::debris;
 use super::provenance::{fnv1a_update, FNV_OFFSET};
+use super::record_lines;
 use crate::explore::identity::StudyIdentity;
+use crate::explore::run::{ChunkRecords, Horizon};
 use crate::model::SummaryRecord;
 
 /// What identifies the sweep a journal belongs to.
@@ -234,7 +236,7 @@ impl Journal {
 
     /// The records of the chunk starting at grid index `start`, if it is journaled and its
     /// seal holds; a chunk that fails its check is computed again (`None`), saying why.
-    pub fn get(&self, start: usize, len: usize) -> Result<Option<Vec<SummaryRecord>>> {
+    pub fn get(&self, start: usize, len: usize) -> Result<Option<ChunkRecords>> {
         let index = self.index_of(start);
         let path = self.dir.join(chunk_name(index));
         if !path.is_file() {
@@ -262,7 +264,7 @@ impl Journal {
         index: usize,
         start: usize,
         len: usize,
-    ) -> std::result::Result<Vec<SummaryRecord>, String> {
+    ) -> std::result::Result<ChunkRecords, String> {
         let bytes = std::fs::read(path).map_err(|e| format!("cannot be read ({e})"))?;
         let body_end = bytes[..bytes.len().saturating_sub(1)]
             .iter()
@@ -298,28 +300,35 @@ impl Journal {
                 got.checksum, want.checksum
             ));
         }
-        let records: Vec<SummaryRecord> = body
+        let with_horizon = self.header.study.has_horizons();
+        let lines: Vec<_> = body
             .split(|&b| b == b'\n')
             .filter(|l| !l.is_empty())
-            .map(serde_json::from_slice)
+            .map(|l| record_lines::parse(l, with_horizon))
             .collect::<std::result::Result<_, _>>()
             .map_err(|e| format!("holds a line that is not a record ({e})"))?;
-        if records.len() != len {
-            return Err(format!("holds {} records, not {len}", records.len()));
+        if lines.len() != len {
+            return Err(format!("holds {} records, not {len}", lines.len()));
         }
-        Ok(records)
+        let (records, horizons) = record_lines::split(lines);
+        Ok(ChunkRecords { records, horizons })
     }
 
-    /// Journals the chunk starting at `start`, unless it was taken from the journal.
-    pub fn put(&self, start: usize, records: &[SummaryRecord]) -> Result<()> {
+    /// Journals the chunk starting at `start` (with its records' horizons where the sweep has
+    /// them), unless it was taken from the journal.
+    pub fn put(
+        &self,
+        start: usize,
+        records: &[SummaryRecord],
+        horizons: Option<&[Horizon]>,
+    ) -> Result<()> {
         let index = self.index_of(start);
         if self.taken.borrow().contains(&index) {
             return Ok(());
         }
         let mut body = Vec::new();
-        for r in records {
-            serde_json::to_writer(&mut body, r)?;
-            body.push(b'\n');
+        for (k, r) in records.iter().enumerate() {
+            body.extend(record_lines::line(r, horizons.map(|h| h[k]))?);
         }
         let seal = SealLine {
             fre_journal_chunk: ChunkSeal {

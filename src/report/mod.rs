@@ -17,6 +17,7 @@ pub mod progress;
 pub mod provenance;
 pub mod readme;
 pub mod readme_results;
+pub mod record_lines;
 pub mod records_parquet;
 pub mod records_writer;
 pub mod reproduction;

@@ -21,9 +21,10 @@ use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::types::Type;
 
 use super::provenance::Provenance;
+use crate::explore::run::Chunk;
 use crate::explore::sweep::Sweep;
 use crate::model::columns::{Column, COLUMNS};
-use crate::model::{Predicates, SummaryRecord};
+use crate::model::Predicates;
 
 /// The record's columns as the file holds them: those whose name no predicate takes.
 fn record_columns() -> impl Iterator<Item = &'static Column> {
@@ -31,6 +32,17 @@ fn record_columns() -> impl Iterator<Item = &'static Column> {
     COLUMNS
         .iter()
         .filter(move |c| !predicates.contains(&c.name))
+}
+
+/// The two columns a sweep with a per-instance horizon adds, after the regime (as in
+/// `records.csv`): each record's horizon and why it stopped there.
+pub const HORIZON_COLUMNS: [&str; 2] = ["t_end_s", "stop_reason"];
+
+/// A chunk's horizons, which a sweep with a horizon always has.
+fn horizons<'a>(chunk: &Chunk<'a>) -> Result<&'a [crate::explore::run::Horizon]> {
+    chunk
+        .horizons
+        .ok_or_else(|| anyhow::anyhow!("a chunk of a sweep with a horizon has no horizons"))
 }
 
 /// A `records.parquet` being written.
@@ -72,6 +84,14 @@ fn schema(sweep: &Sweep) -> Result<Type> {
         PhysicalType::BYTE_ARRAY,
         Some(LogicalType::String),
     )?);
+    if sweep.horizon.is_some() {
+        fields.push(column(HORIZON_COLUMNS[0], PhysicalType::DOUBLE, None)?);
+        fields.push(column(
+            HORIZON_COLUMNS[1],
+            PhysicalType::BYTE_ARRAY,
+            Some(LogicalType::String),
+        )?);
+    }
     Ok(Type::group_type_builder("records")
         .with_fields(fields)
         .build()?)
@@ -117,14 +137,9 @@ impl ParquetRecords {
         })
     }
 
-    /// Writes one chunk's rows (grid indices `start..`) as a row group.
-    pub fn write_chunk(
-        &mut self,
-        sweep: &Sweep,
-        start: usize,
-        records: &[SummaryRecord],
-        predicates: &[Predicates],
-    ) -> Result<()> {
+    /// Writes one chunk's rows as a row group.
+    pub fn write_chunk(&mut self, sweep: &Sweep, chunk: &Chunk<'_>) -> Result<()> {
+        let (start, records, predicates) = (chunk.start, chunk.records, chunk.predicates);
         let path = self.path.clone();
         let failed = |e: parquet::errors::ParquetError| anyhow::anyhow!("cannot write {path}: {e}");
         let rows = start..start + records.len();
@@ -144,9 +159,11 @@ impl ParquetRecords {
                 ColumnWriter::DoubleColumnWriter(w) => {
                     let values: Vec<f64> = if k <= n_axes {
                         points.iter().map(|v| v[k - 1]).collect()
-                    } else {
+                    } else if k <= n_axes + columns.len() {
                         let c = columns[k - 1 - n_axes];
                         records.iter().map(|r| (c.value)(r)).collect()
+                    } else {
+                        horizons(chunk)?.iter().map(|h| h.0).collect()
                     };
                     w.write_batch(&values, None, None).map_err(&failed)?;
                 }
@@ -156,11 +173,17 @@ impl ParquetRecords {
                     w.write_batch(&values, None, None).map_err(&failed)?;
                 }
                 ColumnWriter::ByteArrayColumnWriter(w) => {
-                    debug_assert_eq!(k, 1 + n_axes + columns.len() + n_predicates);
-                    let values: Vec<ByteArray> = predicates
-                        .iter()
-                        .map(|q| ByteArray::from(q.regime().name()))
-                        .collect();
+                    let values: Vec<ByteArray> = if k == 1 + n_axes + columns.len() + n_predicates {
+                        predicates
+                            .iter()
+                            .map(|q| ByteArray::from(q.regime().name()))
+                            .collect()
+                    } else {
+                        horizons(chunk)?
+                            .iter()
+                            .map(|h| ByteArray::from(h.1.name()))
+                            .collect()
+                    };
                     w.write_batch(&values, None, None).map_err(&failed)?;
                 }
                 _ => unreachable!("the schema has no other column type"),

@@ -56,11 +56,11 @@ impl RecordsWriter {
     /// Appends one completed chunk to every open file.
     pub fn write(&mut self, sweep: &Sweep, chunk: &Chunk<'_>) -> Result<()> {
         if let Some((path, w)) = &mut self.csv {
-            write_record_rows(w, sweep, chunk.start, chunk.records, chunk.predicates)
+            write_record_rows(w, sweep, chunk)
                 .with_context(|| format!("cannot write {}", path.display()))?;
         }
         if let Some(p) = &mut self.parquet {
-            p.write_chunk(sweep, chunk.start, chunk.records, chunk.predicates)?;
+            p.write_chunk(sweep, chunk)?;
         }
         Ok(())
     }

@@ -76,6 +76,9 @@ pub struct RunSummary<'a> {
     pub record: &'a SummaryRecord,
     pub provenance: Provenance<'a>,
     pub regime_thresholds: &'a RegimeThresholds,
+    /// With `--until settled`: why the run stopped at its horizon (`metrics.horizon`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stop_reason: Option<&'static str>,
     pub notes: &'a BTreeMap<String, String>,
     pub warnings: &'a [String],
 }

@@ -23,7 +23,9 @@ use serde::{Deserialize, Serialize};
 use super::debris;
 use super::output_dir::remember_unfinished;
 use super::provenance::fnv1a_update;
+use super::record_lines;
 use crate::explore::identity::StudyIdentity;
+use crate::explore::run::{ChunkRecords, Horizon};
 use crate::explore::shard::{array_ranges, missing_ranges, Shard};
 use crate::model::SummaryRecord;
 
@@ -177,11 +179,10 @@ impl PartWriter {
         self.staging.join(name)
     }
 
-    /// Appends records, in grid order.
-    pub fn write(&mut self, records: &[SummaryRecord]) -> Result<()> {
-        for r in records {
-            let mut line = serde_json::to_vec(r)?;
-            line.push(b'\n');
+    /// Appends records, in grid order (with their horizons where the sweep has them).
+    pub fn write(&mut self, records: &[SummaryRecord], horizons: Option<&[Horizon]>) -> Result<()> {
+        for (k, r) in records.iter().enumerate() {
+            let line = record_lines::line(r, horizons.map(|h| h[k]))?;
             self.hash = fnv1a_update(self.hash, &line);
             self.out
                 .write_all(&line)
@@ -346,7 +347,7 @@ pub fn check_shards(dir: &Path) -> Result<Vec<Manifest>> {
                 );
             }
         }
-        let (rows, hash) = scan_part(&dir.join(&m.part), |_| Ok(()))?;
+        let (rows, hash) = scan_part(&dir.join(&m.part), m.study.has_horizons(), |_| Ok(()))?;
         if rows != m.rows || format!("{hash:016x}") != m.checksum {
             bail!(
                 "{}: the part is corrupted or incomplete ({rows} rows, checksum {hash:016x}; \
@@ -362,8 +363,13 @@ pub fn check_shards(dir: &Path) -> Result<Vec<Manifest>> {
     Ok(manifests)
 }
 
-/// Reads a part line by line, handing each record to `each`; returns (rows, checksum).
-fn scan_part(path: &Path, mut each: impl FnMut(SummaryRecord) -> Result<()>) -> Result<(u64, u64)> {
+/// Reads a part line by line, handing each record (and its horizon, `with_horizon`) to `each`;
+/// returns (rows, checksum).
+fn scan_part(
+    path: &Path,
+    with_horizon: bool,
+    mut each: impl FnMut((SummaryRecord, Option<Horizon>)) -> Result<()>,
+) -> Result<(u64, u64)> {
     let file = File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut reader = BufReader::new(file);
     let (mut rows, mut hash) = (0u64, super::provenance::FNV_OFFSET);
@@ -378,7 +384,8 @@ fn scan_part(path: &Path, mut each: impl FnMut(SummaryRecord) -> Result<()>) -> 
         }
         hash = fnv1a_update(hash, &line);
         rows += 1;
-        match serde_json::from_slice::<SummaryRecord>(&line) {
+        let text = line.strip_suffix(b"\n").unwrap_or(&line);
+        match record_lines::parse(text, with_horizon) {
             Ok(r) => each(r)?,
             // The checksum names a corrupted part; parsing goes on to count what is there.
             Err(_) => continue,
@@ -387,28 +394,32 @@ fn scan_part(path: &Path, mut each: impl FnMut(SummaryRecord) -> Result<()>) -> 
     Ok((rows, hash))
 }
 
-/// Reads a checked part's records, handing them to `each` in chunks of at most `chunk`.
+/// Reads a checked part's records (and horizons, where its study has them), handing them to
+/// `each` in chunks of at most `chunk`.
 pub fn read_part(
     dir: &Path,
     m: &Manifest,
     chunk: usize,
-    mut each: impl FnMut(&[SummaryRecord]) -> Result<()>,
+    mut each: impl FnMut(ChunkRecords) -> Result<()>,
 ) -> Result<()> {
     let mut buf = Vec::with_capacity(chunk.min(m.rows as usize));
     let path = dir.join(&m.part);
     let mut delivered = 0u64;
-    let (_, hash) = scan_part(&path, |r| {
+    let mut hand = |buf: &mut Vec<_>| {
+        let n = buf.len() as u64;
+        let (records, horizons) = record_lines::split(std::mem::take(buf));
+        delivered += n;
+        each(ChunkRecords { records, horizons })
+    };
+    let (_, hash) = scan_part(&path, m.study.has_horizons(), |r| {
         buf.push(r);
         if buf.len() == chunk {
-            each(&buf)?;
-            delivered += buf.len() as u64;
-            buf.clear();
+            hand(&mut buf)?;
         }
         Ok(())
     })?;
     if !buf.is_empty() {
-        each(&buf)?;
-        delivered += buf.len() as u64;
+        hand(&mut buf)?;
     }
     if delivered != m.rows || format!("{hash:016x}") != m.checksum {
         bail!("{}: changed while it was merged", path.display());

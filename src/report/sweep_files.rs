@@ -4,12 +4,14 @@
 use std::fmt::Write as _;
 use std::io::Write;
 
+use super::records_parquet::HORIZON_COLUMNS;
 use crate::analysis::pareto::FrontPoint;
 use crate::analysis::robust::Robust;
 use crate::explore::boundaries::Boundaries;
+use crate::explore::run::Chunk;
 use crate::explore::sweep::Sweep;
 use crate::model::columns::COLUMNS;
-use crate::model::{Predicates, Regime, SummaryRecord};
+use crate::model::{Predicates, Regime};
 
 /// The header line of `records.csv`: the index, the axes, the record's columns, the predicates
 /// (0/1) and the regime.
@@ -24,7 +26,13 @@ pub fn records_header(sweep: &Sweep) -> String {
     for (name, _) in Predicates::default().columns() {
         let _ = write!(h, ",{name}");
     }
-    h.push_str(",regime\n");
+    h.push_str(",regime");
+    if sweep.horizon.is_some() {
+        for name in HORIZON_COLUMNS {
+            let _ = write!(h, ",{name}");
+        }
+    }
+    h.push('\n');
     h
 }
 
@@ -32,10 +40,9 @@ pub fn records_header(sweep: &Sweep) -> String {
 pub fn write_record_rows(
     out: &mut impl Write,
     sweep: &Sweep,
-    start: usize,
-    records: &[SummaryRecord],
-    predicates: &[Predicates],
+    chunk: &Chunk<'_>,
 ) -> std::io::Result<()> {
+    let (start, records, predicates) = (chunk.start, chunk.records, chunk.predicates);
     let mut line = String::with_capacity(1024);
     for (k, (r, p)) in records.iter().zip(predicates).enumerate() {
         line.clear();
@@ -50,7 +57,11 @@ pub fn write_record_rows(
         for (_, b) in p.columns() {
             let _ = write!(line, ",{}", b as u8);
         }
-        let _ = writeln!(line, ",{}", p.regime());
+        let _ = write!(line, ",{}", p.regime());
+        if let Some(h) = chunk.horizons {
+            let _ = write!(line, ",{},{}", h[k].0, h[k].1.name());
+        }
+        line.push('\n');
         out.write_all(line.as_bytes())?;
     }
     Ok(())

@@ -46,6 +46,15 @@ pub fn map_axes(sweep: &Sweep) -> Option<(usize, usize)> {
     }
 }
 
+/// A sweep's per-instance horizon as `summary.json` gives it.
+#[derive(Serialize)]
+struct HorizonSummary<'a> {
+    #[serde(flatten)]
+    spec: &'a crate::explore::horizon::HorizonSpec,
+    #[serde(flatten)]
+    outcome: &'a crate::explore::run::HorizonOutcome,
+}
+
 /// A knee as `summary.json` gives it.
 #[derive(Serialize)]
 pub struct KneeSummary<'a> {
@@ -117,6 +126,10 @@ struct SweepSummary<'a> {
     regime_counts: BTreeMap<&'static str, usize>,
     /// Share of runs that ran to the end and settled (not transient) by the horizon.
     settled_share: f64,
+    /// With a per-instance horizon: its spec, what it cost beside the fixed horizon at its
+    /// maximum, and the records by stop reason and by horizon.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    horizon: Option<HorizonSummary<'a>>,
     feasible_regimes: Vec<&'static str>,
     feasible_runs: usize,
     pareto_front_size: usize,
@@ -370,6 +383,11 @@ pub fn write_products(
         instances_per_second: sweep.len() as f64 / out.seconds.max(1e-9),
         regime_counts: study.counts.iter().map(|(r, &n)| (r.name(), n)).collect(),
         settled_share: study.settled_share,
+        horizon: sweep
+            .horizon
+            .as_ref()
+            .zip(out.horizon.as_ref())
+            .map(|(spec, outcome)| HorizonSummary { spec, outcome }),
         feasible_regimes: sweep.feasible_names(),
         feasible_runs: study.feasible_runs,
         pareto_front_size: out.front.len(),

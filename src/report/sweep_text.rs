@@ -28,6 +28,20 @@ pub fn sweep_summary(
         sweep.base.t_end,
         100.0 * study.settled_share
     );
+    if let (Some(spec), Some(h)) = (&sweep.horizon, &out.horizon) {
+        let stops: Vec<String> = h.stops.iter().map(|(k, v)| format!("{v} {k}")).collect();
+        _ = writeln!(
+            text,
+            "  per-instance horizon: until {}, {}–{} s; {:.3e} instance-steps, {:.0} % of all at {} s; stops: {}",
+            spec.until,
+            spec.min_s,
+            spec.max_s,
+            h.cost.instance_steps as f64,
+            100.0 * h.cost.instance_steps as f64 / h.fixed_at_max_instance_steps.max(1) as f64,
+            spec.max_s,
+            stops.join(", ")
+        );
+    }
     for r in Regime::ALL {
         if let Some(c) = study.counts.get(&r) {
             _ = writeln!(text, "  {:<17} {c}", r.name());
