@@ -480,6 +480,28 @@ mod tests {
         assert_eq!(v.farthest.len(), 2);
         assert!(!v.distinct);
         assert!(knee_verdict(&[]).is_none());
+        // No spread on one objective (repeated designs, or equal ε_ω): no chord to stand off,
+        // distance 0, never NaN.
+        for degenerate in [
+            [pt(0, 1.0, 0.5); 4],
+            [
+                pt(0, 0.0, 0.5),
+                pt(1, 0.2, 0.5),
+                pt(2, 0.6, 0.5),
+                pt(3, 1.0, 0.5),
+            ],
+            [
+                pt(0, 1.0, 0.9),
+                pt(1, 1.0, 0.5),
+                pt(2, 1.0, 0.2),
+                pt(3, 1.0, 0.0),
+            ],
+        ] {
+            let v = knee_verdict(&degenerate).unwrap();
+            assert_eq!(v.distance, 0.0, "{degenerate:?}");
+            assert_eq!(v.farthest.len(), 4, "every point ties at 0: {degenerate:?}");
+            assert!(!v.distinct);
+        }
     }
 
     #[test]
@@ -584,6 +606,18 @@ mod tests {
             ..s(0, 0.0, 1.0)
         }];
         assert!(answer(&none, &objective()).is_none());
+        // A design that meets nowhere never competes, even where the share tolerance
+        // reaches down to its zero share (its low score would otherwise win).
+        let thin = [
+            s(0, 0.1, 0.5),
+            DesignScores {
+                meets: 0,
+                ..s(1, 0.0, 0.0)
+            },
+        ];
+        let a = answer(&thin, &wide).unwrap();
+        assert_eq!(a.competing, 1);
+        assert_eq!(a.recommended, vec![0]);
     }
 
     #[test]
