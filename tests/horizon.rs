@@ -8,7 +8,7 @@ mod common;
 
 use std::collections::BTreeMap;
 
-use common::{fre_command, gpu, ran, repo_path, scenario, scratch};
+use common::{fre_command, gpu, ran, repo_path, same_bits, scenario, scratch};
 use fre::backend::Backend;
 use fre::explore::horizon::{HorizonSpec, StopReason};
 use fre::explore::run::run_sweep;
@@ -17,8 +17,9 @@ use fre::model::{classify, Params, Precision, Scenario};
 
 /// A grid where every stop reason of `until: settled` occurs: ordinary designs that settle, a
 /// load no torque can ever move (stalled), a source below t_min (collapsed), a source that
-/// overflows (non-finite); `max` is a shorter maximum's, below.
-fn every_stop() -> Scenario {
+/// overflows (non-finite); `max` is a shorter maximum's, below. Each test writes it into its
+/// own folder (`test`): tests run in parallel, and a shared one is emptied under another's feet.
+fn every_stop(test: &str) -> Scenario {
     let text = format!(
         r#"{{"name": "stops", "extends": {:?}, "base": {{"t_core0": null, "t_end": 1.0}},
         "sweep": {{"axes": [{{"param": "t_source", "values": [100, 450, 600, 1e306]}},
@@ -26,23 +27,15 @@ fn every_stop() -> Scenario {
         "horizon": {{"until": "settled", "min_s": 2, "max_s": 128}}}}}}"#,
         repo_path("scenarios/baseline.json")
     );
-    let dir = scratch("horizon", "stops");
+    let dir = scratch("horizon", &format!("stops-{test}"));
     let path = dir.join("stops.json");
     std::fs::write(&path, text).unwrap();
     Scenario::load(&path, &[]).unwrap()
 }
 
-/// Whether two records are the same bits in every column (NaN included) and status.
-fn same_bits(a: &fre::model::SummaryRecord, b: &fre::model::SummaryRecord) -> bool {
-    a.status == b.status
-        && fre::model::columns::COLUMNS
-            .iter()
-            .all(|c| (c.value)(a).to_bits() == (c.value)(b).to_bits())
-}
-
 #[test]
 fn every_record_is_the_direct_run_at_its_own_horizon_for_every_stop_reason() {
-    let sc = every_stop();
+    let sc = every_stop("every-record");
     let sweep = Sweep::from_scenario(&sc).unwrap();
     for precision in [Precision::F64, Precision::F32] {
         let backend = Backend::Cpu(precision);
@@ -179,7 +172,7 @@ fn the_records_carry_their_horizon_and_match_fre_run() {
 
 #[test]
 fn a_decided_stop_has_the_regime_of_the_run_at_the_maximum() {
-    let sc = every_stop();
+    let sc = every_stop("decided");
     let sweep = Sweep::from_scenario(&sc).unwrap();
     let spec = sweep.horizon.clone().unwrap();
     let backend = Backend::Cpu(Precision::F64);
@@ -219,7 +212,7 @@ fn a_decided_stop_has_the_regime_of_the_run_at_the_maximum() {
 /// gives each instance's record as it is run alone.
 #[test]
 fn a_batch_of_mixed_stop_times_gives_the_records_of_its_instances_alone() {
-    let sc = every_stop();
+    let sc = every_stop("mixed");
     let sweep = Sweep::from_scenario(&sc).unwrap();
     let spec = sweep.horizon.clone().unwrap();
     let params: Vec<Params> = (0..sweep.len()).map(|i| sweep.point(i)).collect();

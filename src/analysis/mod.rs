@@ -4,4 +4,5 @@
 pub mod boundary;
 pub mod decision;
 pub mod pareto;
+pub mod quadtree;
 pub mod robust;

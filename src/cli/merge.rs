@@ -90,6 +90,7 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
                 sweep,
                 &crate::explore::run::Chunk {
                     start,
+                    indices: None,
                     params: &params,
                     records: &chunk.records,
                     predicates: &predicates,

@@ -9,6 +9,7 @@ mod readme;
 mod reproduce;
 mod run;
 mod sweep;
+mod sweep_refined;
 
 use std::path::Path;
 

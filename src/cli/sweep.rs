@@ -159,8 +159,17 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
     let e = &args.engine;
     let backend = Backend::select(e.backend, e.precision, e.adapter().as_deref())?;
     let backend_name = backend.describe();
+    // A refined map's grid is its coarse grid; the finest grid is said beside it.
+    let refined = sweep.refine.as_ref().map_or(String::new(), |r| {
+        let fine = sweep.fine();
+        format!(
+            ", refined {} levels to {} points at most",
+            r.levels,
+            fine.len()
+        )
+    });
     eprintln!(
-        "fre: sweep {} ({} instances over {}, t = {} s) on {backend_name}{}",
+        "fre: sweep {} ({} instances over {}{refined}, t = {} s) on {backend_name}{}",
         scenario.name,
         sweep.len(),
         sweep
@@ -181,6 +190,9 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
             .clone()
             .unwrap_or_else(|| PathBuf::from("results").join(&scenario.name)),
     )?;
+    if sweep.refine.is_some() {
+        return super::sweep_refined::sweep_refined(args, &run, &backend, &out, shard.is_some());
+    }
     if let Some(shard) = shard {
         shard
             .check_count(sweep.len() as u64)

@@ -105,35 +105,46 @@ impl Boundaries {
     }
 }
 
-/// Which boundary a search is for.
+/// Which boundary: its predicate, its analytic estimate and its name (the refined map's
+/// `map_boundaries.csv` names it so).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Kind {
+pub enum BoundaryKind {
     Stall,
     Underspeed,
     Collapse,
 }
 
-impl Kind {
-    fn holds(self, p: &Predicates) -> bool {
+impl BoundaryKind {
+    pub const ALL: [BoundaryKind; 3] = [Self::Stall, Self::Underspeed, Self::Collapse];
+
+    pub fn name(self) -> &'static str {
         match self {
-            Kind::Stall => p.stalled,
-            Kind::Underspeed => p.below_band,
-            Kind::Collapse => p.collapsed,
+            BoundaryKind::Stall => "stall",
+            BoundaryKind::Underspeed => "underspeed",
+            BoundaryKind::Collapse => "collapse",
+        }
+    }
+
+    pub fn holds(self, p: &Predicates) -> bool {
+        match self {
+            BoundaryKind::Stall => p.stalled,
+            BoundaryKind::Underspeed => p.below_band,
+            BoundaryKind::Collapse => p.collapsed,
         }
     }
 
     fn analytic(self, p: &Params) -> f64 {
         match self {
-            Kind::Stall => stall_load(p),
-            Kind::Underspeed => steady_state_load(p),
-            Kind::Collapse => collapse_source_temperature(p),
+            BoundaryKind::Stall => stall_load(p),
+            BoundaryKind::Underspeed => steady_state_load(p),
+            BoundaryKind::Collapse => collapse_source_temperature(p),
         }
     }
 }
 
 /// One boundary search: the predicate, the searched axis and the axis it is drawn across.
 struct Search {
-    kind: Kind,
+    kind: BoundaryKind,
     along: usize,
     across: Option<usize>,
 }
@@ -156,7 +167,7 @@ pub fn find_boundaries(
     };
     let mut searches = Vec::new();
     if let Some(along) = tau0 {
-        for kind in [Kind::Stall, Kind::Underspeed] {
+        for kind in [BoundaryKind::Stall, BoundaryKind::Underspeed] {
             searches.push(Search {
                 kind,
                 along,
@@ -166,7 +177,7 @@ pub fn find_boundaries(
     }
     if let Some(along) = t_source {
         searches.push(Search {
-            kind: Kind::Collapse,
+            kind: BoundaryKind::Collapse,
             along,
             across: tau0,
         });
@@ -174,9 +185,9 @@ pub fn find_boundaries(
     for search in searches {
         let boundary = refine(sweep, preds, thresholds, backend, slice, &search, &mut out)?;
         match search.kind {
-            Kind::Stall => out.stall = boundary,
-            Kind::Underspeed => out.underspeed = boundary,
-            Kind::Collapse => out.collapse = boundary,
+            BoundaryKind::Stall => out.stall = boundary,
+            BoundaryKind::Underspeed => out.underspeed = boundary,
+            BoundaryKind::Collapse => out.collapse = boundary,
         }
     }
     Ok(out)

@@ -60,6 +60,12 @@ pub(crate) mod margins;
 #[cfg(all(feature = "internals", not(test)))]
 #[cfg_attr(test, mutants::skip)]
 #[doc(hidden)]
+pub mod refine;
+#[cfg(any(not(feature = "internals"), test))]
+pub(crate) mod refine;
+#[cfg(all(feature = "internals", not(test)))]
+#[cfg_attr(test, mutants::skip)]
+#[doc(hidden)]
 pub mod reproduce;
 #[cfg(any(not(feature = "internals"), test))]
 pub(crate) mod reproduce;

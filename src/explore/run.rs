@@ -76,12 +76,22 @@ pub type Horizon = (f64, StopReason);
 /// `Predicates::regime`), and with a sweep horizon each record's horizon and stop.
 pub struct Chunk<'a> {
     pub start: usize,
+    /// The grid index of each row where they are not `start..` in order (a refined map's runs,
+    /// scattered over its finest grid).
+    pub indices: Option<&'a [usize]>,
     pub params: &'a [Params],
     pub records: &'a [SummaryRecord],
     pub predicates: &'a [Predicates],
     pub horizons: Option<&'a [Horizon]>,
     /// What running the chunk cost (nothing for a chunk taken from a journal or a part).
     pub cost: HorizonCost,
+}
+
+impl Chunk<'_> {
+    /// The grid index of row `k`.
+    pub fn index(&self, k: usize) -> usize {
+        self.indices.map_or(self.start + k, |ix| ix[k])
+    }
 }
 
 /// A chunk's records as computed or journaled, with their horizons where the sweep has one.
@@ -157,6 +167,7 @@ impl<'a> OutcomeBuilder<'a> {
             .collect();
         self.push(&Chunk {
             start: self.next,
+            indices: None,
             params,
             records,
             predicates: &predicates,
@@ -169,7 +180,10 @@ impl<'a> OutcomeBuilder<'a> {
     /// Adds one chunk, which must start at `next_index()`.
     pub fn push(&mut self, chunk: &Chunk<'_>) {
         let (sweep, start) = (self.sweep, self.next);
-        assert_eq!(chunk.start, start, "chunks come in grid order");
+        assert!(
+            chunk.start == start && chunk.indices.is_none(),
+            "chunks come in grid order"
+        );
         let (params, records) = (chunk.params, chunk.records);
         let chunk_regimes: Vec<Regime> = chunk.predicates.iter().map(Predicates::regime).collect();
         let points = FrontPoint::of_records(records, start);
@@ -323,6 +337,7 @@ fn run_chunks(
             .collect();
         sink(Chunk {
             start,
+            indices: None,
             params: &params,
             records: &records,
             predicates: &predicates,

@@ -37,6 +37,7 @@ use serde::{Deserialize, Serialize};
 use super::decision_spec::DecisionSpec;
 use super::horizon::{HorizonCost, HorizonSpec, StopReason};
 use super::limits::{memory_limit, BYTES_PER_INSTANCE, MAX_AXIS_VALUES};
+use super::refine::{fine_axis, RefineSpec};
 use crate::model::validate::validate;
 use crate::model::{Params, Regime, Scenario, SummaryRecord};
 
@@ -146,6 +147,8 @@ struct SweepSpec {
     decision: Option<serde_json::Value>,
     #[serde(default)]
     horizon: Option<serde_json::Value>,
+    #[serde(default)]
+    refine: Option<serde_json::Value>,
 }
 
 /// The regimes that count as feasible when a scenario does not say.
@@ -236,11 +239,14 @@ pub struct Sweep {
     /// The per-instance horizon (`explore::horizon`), when the sweep has one: each record is
     /// then of its own horizon, with `t_end_s` and `stop_reason` columns.
     pub horizon: Option<HorizonSpec>,
+    /// The map refinement (`explore::refine`), when the sweep has one: the grid is then the
+    /// coarse grid of its map's two axes.
+    pub refine: Option<RefineSpec>,
 }
 
 /// Rounds away the float noise of `from + i·step` (0.1·3 = 0.30000000000000004) so that axis
 /// values print and compare as the user wrote them.
-fn tidy(x: f64) -> f64 {
+pub(crate) fn tidy(x: f64) -> f64 {
     let r = (x * 1e9).round() / 1e9;
     if (r - x).abs() <= 1e-12 * x.abs().max(1.0) {
         r
@@ -321,6 +327,16 @@ fn axis_values(a: &AxisSpec) -> Result<Vec<f64>, String> {
         return Err(format!("value {bad} is not finite"));
     }
     Ok(values)
+}
+
+/// The map's axes over `axes` (see [`Sweep::map_axes`]).
+fn map_axes_of(axes: &[Axis]) -> Option<(usize, usize)> {
+    let of = |name: &str| axes.iter().position(|a| a.param == name);
+    match (of("t_source"), of("tau0")) {
+        (Some(x), Some(y)) => Some((x, y)),
+        _ if axes.len() >= 2 => Some((0, 1)),
+        _ => None,
+    }
 }
 
 /// Refuses a grid whose bookkeeping would not fit the memory a study may use
@@ -449,7 +465,51 @@ impl Sweep {
                 .map_err(spec_err)?,
             ),
         };
-        let decision = if spec.decision.is_some() || !conditions.is_empty() {
+        let refine = match &spec.refine {
+            None => None,
+            Some(v) => {
+                let r = RefineSpec::parse(v).map_err(spec_err)?;
+                let Some((x, y)) = map_axes_of(&axes) else {
+                    return Err(spec_err(
+                        "refine: a map needs two axes, and the sweep has one".into(),
+                    ));
+                };
+                for k in [x, y] {
+                    if axes[k].values.len() < 2 {
+                        return Err(spec_err(format!(
+                            "refine: the map's axis `{}` has one value; refining needs at least \
+                             two (the coarse grid's cells)",
+                            axes[k].param
+                        )));
+                    }
+                }
+                if spec.decision.is_some() {
+                    return Err(spec_err(
+                        "refine: a decision scores every design at every condition of the full \
+                         grid, and a refined map runs only where the map changes: give one or \
+                         the other"
+                            .into(),
+                    ));
+                }
+                let fine: Vec<Axis> = axes
+                    .iter()
+                    .enumerate()
+                    .map(|(k, a)| {
+                        if k == x || k == y {
+                            fine_axis(a, r.levels)
+                        } else {
+                            a.clone()
+                        }
+                    })
+                    .collect();
+                check_size(&format!("{origin}: sweep.refine's finest grid"), &fine)?;
+                Some(r)
+            }
+        };
+        let decision = if refine.is_some() {
+            // A refined sweep's study is its maps (module docs of `explore::refine`).
+            None
+        } else if spec.decision.is_some() || !conditions.is_empty() {
             let design_axes: Vec<(&str, &[f64])> = axes
                 .iter()
                 .enumerate()
@@ -479,6 +539,7 @@ impl Sweep {
             robust_share_tolerance,
             decision,
             horizon,
+            refine,
             open_parameters: scenario
                 .notes
                 .iter()
@@ -503,6 +564,7 @@ impl Sweep {
             decision: None,
             open_parameters: Vec::new(),
             horizon: None,
+            refine: None,
         }
     }
 
@@ -541,6 +603,24 @@ impl Sweep {
                 ))
             }
         }
+    }
+
+    /// The two axes a regime map shows: t_source × tau0 when both are swept, else the first
+    /// two; `None` for a one-axis sweep.
+    pub fn map_axes(&self) -> Option<(usize, usize)> {
+        map_axes_of(&self.axes)
+    }
+
+    /// This sweep at its refinement's finest resolution: the map's axes with every level's
+    /// values inserted (`explore::refine`); the sweep itself when it has no refinement.
+    pub fn fine(&self) -> Sweep {
+        let mut fine = self.clone();
+        if let (Some(r), Some((x, y))) = (&self.refine, self.map_axes()) {
+            for k in [x, y] {
+                fine.axes[k] = fine_axis(&self.axes[k], r.levels);
+            }
+        }
+        fine
     }
 
     /// The names of the feasible regimes, in order.

@@ -6,9 +6,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::fonts::FAMILY;
+use super::style::TITLE_SIZE as TITLE;
 use super::style::{axes, chart, legend, Figure};
-use super::style::{LABEL_SIZE as LABEL, TICK_SIZE as TICK, TITLE_SIZE as TITLE};
-use super::sweep_plots::{draw_colorbar, e, edges, frac, ramp, span, GREY};
+use super::sweep_plots::{cell_chart, draw_colorbar, e, edges, frac, ramp, span, GREY};
 use crate::explore::decision::Decision;
 use crate::explore::margins::Requirement;
 use crate::explore::sweep::Sweep;
@@ -65,21 +65,7 @@ impl Figure for DecisionMapFigure<'_> {
         };
         let (lo, hi) = span(cells.iter().filter_map(|c| score(c.2)));
         let (chart_area, legend_area) = area.split_horizontally(1240);
-        let mut chart = chart(
-            &chart_area,
-            Some(&self.title),
-            xe[0]..xe[xe.len() - 1],
-            ye[0]..ye[ye.len() - 1],
-        )?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc(xs.label())
-            .y_desc(ylabel)
-            .axis_desc_style((FAMILY, LABEL))
-            .label_style((FAMILY, TICK))
-            .draw()
-            .map_err(e)?;
+        let mut chart = cell_chart(&chart_area, &self.title, (&xe, &ye), (&xs.label(), &ylabel))?;
         chart
             .draw_series(cells.iter().map(|&(i, j, dsg)| {
                 let color = score(dsg).map_or(GREY, |v| ramp(frac(v, lo, hi)));

@@ -1,6 +1,7 @@
 //! The README sections written from the committed results, so that every number the README
 //! quotes from a shipped sweep is fre's: the table of shipped sweeps (from each
-//! `results/<name>/summary.json`) and the decision headline (from the design space's).
+//! `results/<name>/summary.json`), the decision headline (from the design space's) and the
+//! benchmark scripts' tables (each `results/<script>/table.md`, copied as it is).
 //! `fre readme` rewrites them; a test renders them again and compares.
 
 use std::fmt::Write as _;
@@ -34,6 +35,25 @@ pub const GOVERNOR: Section = Section {
     begin: "<!-- fre governor: begin -->",
     end: "<!-- fre governor: end -->",
 };
+
+/// The benchmark tables the README shows, each its script's `results/<folder>/table.md`
+/// (`scripts/<folder>.sh` writes it).
+pub const BENCH_TABLES: [(&str, Section); 2] = [
+    (
+        "horizon-bench",
+        Section {
+            begin: "<!-- fre table horizon-bench: begin -->",
+            end: "<!-- fre table horizon-bench: end -->",
+        },
+    ),
+    (
+        "refine-bench",
+        Section {
+            begin: "<!-- fre table refine-bench: begin -->",
+            end: "<!-- fre table refine-bench: end -->",
+        },
+    ),
+];
 
 /// The scenario whose structures the governor section compares.
 pub const GOVERNOR_SCENARIO: &str = "governors";
@@ -543,13 +563,20 @@ pub fn render(readme: &str, results: &Path) -> Result<String> {
     let governor = named(GOVERNOR_SCENARIO)
         .map(governor_section)
         .unwrap_or_else(|| format!("results/{GOVERNOR_SCENARIO}/summary.json is missing.\n"));
-    let mut text = readme.to_string();
-    for (section, body) in [
+    let mut sections = vec![
         (SWEEPS, table),
         (DECISION, headline),
         (MAPS, maps),
         (GOVERNOR, governor),
-    ] {
+    ];
+    for (folder, section) in BENCH_TABLES {
+        let path = results.join(folder).join("table.md");
+        let body = std::fs::read_to_string(&path)
+            .unwrap_or_else(|_| format!("results/{folder}/table.md is missing.\n"));
+        sections.push((section, body));
+    }
+    let mut text = readme.to_string();
+    for (section, body) in sections {
         text = section.replace(&text, &body).with_context(|| {
             format!(
                 "the README has no markers {} … {}",

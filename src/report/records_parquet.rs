@@ -139,21 +139,21 @@ impl ParquetRecords {
 
     /// Writes one chunk's rows as a row group.
     pub fn write_chunk(&mut self, sweep: &Sweep, chunk: &Chunk<'_>) -> Result<()> {
-        let (start, records, predicates) = (chunk.start, chunk.records, chunk.predicates);
+        let (records, predicates) = (chunk.records, chunk.predicates);
         let path = self.path.clone();
         let failed = |e: parquet::errors::ParquetError| anyhow::anyhow!("cannot write {path}: {e}");
-        let rows = start..start + records.len();
+        let rows: Vec<usize> = (0..records.len()).map(|k| chunk.index(k)).collect();
         let n_axes = sweep.axes.len();
         let columns: Vec<&Column> = record_columns().collect();
         // Each row's axis values, derived once for all the axis columns.
-        let points: Vec<Vec<f64>> = rows.clone().map(|i| sweep.values(i)).collect();
+        let points: Vec<Vec<f64>> = rows.iter().map(|&i| sweep.values(i)).collect();
         let n_predicates = Predicates::default().columns().len();
         let mut group = self.writer.next_row_group().map_err(&failed)?;
         let mut k = 0;
         while let Some(mut col) = group.next_column().map_err(&failed)? {
             match col.untyped() {
                 ColumnWriter::Int64ColumnWriter(w) => {
-                    let index: Vec<i64> = rows.clone().map(|i| i as i64).collect();
+                    let index: Vec<i64> = rows.iter().map(|&i| i as i64).collect();
                     w.write_batch(&index, None, None).map_err(&failed)?;
                 }
                 ColumnWriter::DoubleColumnWriter(w) => {

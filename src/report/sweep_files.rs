@@ -42,11 +42,11 @@ pub fn write_record_rows(
     sweep: &Sweep,
     chunk: &Chunk<'_>,
 ) -> std::io::Result<()> {
-    let (start, records, predicates) = (chunk.start, chunk.records, chunk.predicates);
+    let (records, predicates) = (chunk.records, chunk.predicates);
     let mut line = String::with_capacity(1024);
     for (k, (r, p)) in records.iter().zip(predicates).enumerate() {
         line.clear();
-        let i = start + k;
+        let i = chunk.index(k);
         let _ = write!(line, "{i}");
         for v in sweep.values(i) {
             let _ = write!(line, ",{v}");

@@ -234,6 +234,32 @@ pub(super) fn edges(values: &[f64]) -> Vec<f64> {
     e
 }
 
+/// The chart of a map of cells: its ranges the outer `edges` of the cells along x and y, no
+/// mesh lines (the cells are the grid), both axes described. Every map figure draws on one.
+pub(super) fn cell_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    (xe, ye): (&[f64], &[f64]),
+    (x_desc, y_desc): (&str, &str),
+) -> Result<Chart2d<'a, DB>, String> {
+    let mut chart = chart(
+        area,
+        Some(title),
+        xe[0]..xe[xe.len() - 1],
+        ye[0]..ye[ye.len() - 1],
+    )?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .axis_desc_style((FAMILY, LABEL))
+        .label_style((FAMILY, TICK))
+        .draw()
+        .map_err(e)?;
+    Ok(chart)
+}
+
 /// Which two axes a map shows, and where it cuts the others.
 pub struct MapView<'a> {
     pub x_axis: usize,
@@ -290,21 +316,12 @@ impl Figure for RegimeMapFigure<'_> {
         let (xs, ys) = (&sweep.axes[self.view.x_axis], &sweep.axes[self.view.y_axis]);
         let (xe, ye) = (edges(&xs.values), edges(&ys.values));
         let (chart_area, legend_area) = area.split_horizontally(1230);
-        let mut chart = chart(
+        let mut chart = cell_chart(
             &chart_area,
-            Some(&self.title),
-            xe[0]..xe[xe.len() - 1],
-            ye[0]..ye[ye.len() - 1],
+            &self.title,
+            (&xe, &ye),
+            (&xs.label(), &ys.label()),
         )?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc(xs.label())
-            .y_desc(ys.label())
-            .axis_desc_style((FAMILY, LABEL))
-            .label_style((FAMILY, TICK))
-            .draw()
-            .map_err(e)?;
         let mut present = std::collections::BTreeSet::new();
         let mut both = 0;
         let mut settled = 0;
@@ -377,27 +394,36 @@ impl Figure for RegimeMapFigure<'_> {
             y += 50;
         }
         let share = settled as f64 / cells.len().max(1) as f64;
-        for (k, line) in [
-            format!("settled by t = {} s:", sweep.base.t_end),
-            format!(
-                "{:.1} % of cells ({settled} of {})",
-                100.0 * share,
-                cells.len()
-            ),
-        ]
-        .iter()
-        .enumerate()
-        {
-            legend_area
-                .draw(&Text::new(
-                    line.clone(),
-                    (20, y + 20 + 30 * k as i32),
-                    (FAMILY, LABEL),
-                ))
-                .map_err(e)?;
-        }
-        Ok(())
+        legend_lines(
+            &legend_area,
+            y + 20,
+            &[
+                format!("settled by t = {} s:", sweep.base.t_end),
+                format!(
+                    "{:.1} % of cells ({settled} of {})",
+                    100.0 * share,
+                    cells.len()
+                ),
+            ],
+        )
     }
+}
+
+/// Lines of text in a legend area, one under the other from `y`.
+pub(super) fn legend_lines<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    y: i32,
+    lines: &[String],
+) -> Result<(), String> {
+    for (k, line) in lines.iter().enumerate() {
+        area.draw(&Text::new(
+            line.clone(),
+            (20, y + 30 * k as i32),
+            (FAMILY, LABEL),
+        ))
+        .map_err(e)?;
+    }
+    Ok(())
 }
 
 /// Places a (t_source, tau0) point on a chart whose axes are those two, in either order.
@@ -715,21 +741,7 @@ fn condition_heatmap<DB: DrawingBackend>(
         }
     }
     let (lo, hi) = span(cells.iter().filter_map(|c| c.2));
-    let mut chart = chart(
-        area,
-        Some(caption),
-        xe[0]..xe[xe.len() - 1],
-        ye[0]..ye[ye.len() - 1],
-    )?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc(xs.label())
-        .y_desc(ylabel)
-        .axis_desc_style((FAMILY, LABEL))
-        .label_style((FAMILY, TICK))
-        .draw()
-        .map_err(e)?;
+    let mut chart = cell_chart(area, caption, (&xe, &ye), (&xs.label(), &ylabel))?;
     chart
         .draw_series(cells.iter().map(|&(i, j, v)| {
             let color = v.map_or(GREY, |v| ramp(frac(v, lo, hi)));

@@ -37,15 +37,6 @@ pub struct StudyInfo<'a> {
     pub records: &'a [&'a str],
 }
 
-/// The two axes a regime map shows: t_source × tau0 when both are swept, else the first two.
-pub fn map_axes(sweep: &Sweep) -> Option<(usize, usize)> {
-    match (sweep.axis_of("t_source"), sweep.axis_of("tau0")) {
-        (Some(x), Some(y)) => Some((x, y)),
-        _ if sweep.axes.len() >= 2 => Some((0, 1)),
-        _ => None,
-    }
-}
-
 /// A sweep's per-instance horizon as `summary.json` gives it.
 #[derive(Serialize)]
 struct HorizonSummary<'a> {
@@ -156,13 +147,40 @@ struct SweepSummary<'a> {
 }
 
 /// A figure [`write_products`] saves, behind one `&dyn` (the figures are different types).
-trait DrawFigure {
+pub(super) trait DrawFigure {
     fn save_to(&self, png: &std::path::Path) -> Result<(), ReportError>;
 }
 
 impl<F: super::style::Figure> DrawFigure for F {
     fn save_to(&self, png: &std::path::Path) -> Result<(), ReportError> {
         save(self, png)
+    }
+}
+
+/// Draws `fig` as `stem.png` and `stem.svg` in `staged`, adding their names to `files`; a
+/// figure whose axes cannot be drawn (an axis over 0.8..1e308) is left out with a warning,
+/// added to `warnings` (and so to summary.json), and the rest is written.
+pub(super) fn save_figure(
+    staged: &StagedDir,
+    files: &mut Vec<String>,
+    warnings: &mut Vec<String>,
+    stem: &str,
+    fig: &dyn DrawFigure,
+) -> Result<(), ReportError> {
+    let png = staged.file(&format!("{stem}.png"));
+    match fig.save_to(&png) {
+        Ok(()) => {
+            files.push(format!("{stem}.png"));
+            files.push(format!("{stem}.svg"));
+            Ok(())
+        }
+        Err(ReportError::Undrawable { message, .. }) => {
+            let w = format!("{stem}.png and {stem}.svg not drawn: {message}");
+            eprintln!("fre: warning: {w}");
+            warnings.push(w);
+            Ok(())
+        }
+        Err(e) => Err(e),
     }
 }
 
@@ -175,25 +193,9 @@ pub fn write_products(
 ) -> Result<Vec<String>, ReportError> {
     let mut files: Vec<String> = info.records.iter().map(|f| f.to_string()).collect();
     files.push("summary.json".into());
-    // A figure is drawn as PNG and SVG; one whose axes cannot be drawn (an axis over
-    // 0.8..1e308) is left out with a warning, in summary.json too, and the rest is written.
     let mut warnings: Vec<String> = Vec::new();
     let mut figure = |files: &mut Vec<String>, stem: &str, fig: &dyn DrawFigure| {
-        let png = staged.file(&format!("{stem}.png"));
-        match fig.save_to(&png) {
-            Ok(()) => {
-                files.push(format!("{stem}.png"));
-                files.push(format!("{stem}.svg"));
-                Ok(())
-            }
-            Err(ReportError::Undrawable { message, .. }) => {
-                let w = format!("{stem}.png and {stem}.svg not drawn: {message}");
-                eprintln!("fre: warning: {w}");
-                warnings.push(w);
-                Ok(())
-            }
-            Err(e) => Err(e),
-        }
+        save_figure(staged, files, &mut warnings, stem, fig)
     };
     let out = &study.outcome;
     let name = info.name;
@@ -231,7 +233,7 @@ pub fn write_products(
             .collect::<Vec<_>>()
             .join(", ")
     };
-    let map = map_axes(sweep);
+    let map = sweep.map_axes();
     if let Some((x, y)) = map {
         let cut = at(&[x, y]);
         let title = if cut.is_empty() {
@@ -447,6 +449,6 @@ pub fn write_products(
     Ok(files)
 }
 
-fn json(what: &'static str, value: &impl Serialize) -> Result<String, ReportError> {
+pub(super) fn json(what: &'static str, value: &impl Serialize) -> Result<String, ReportError> {
     serde_json::to_string_pretty(value).map_err(|source| ReportError::Json { what, source })
 }

@@ -244,6 +244,14 @@ pub fn scratch(suite: &str, name: &str) -> PathBuf {
     dir
 }
 
+/// Whether two records are the same bits in every column (NaN included) and status.
+pub fn same_bits(a: &fre::model::SummaryRecord, b: &fre::model::SummaryRecord) -> bool {
+    a.status == b.status
+        && fre::model::columns::COLUMNS
+            .iter()
+            .all(|c| (c.value)(a).to_bits() == (c.value)(b).to_bits())
+}
+
 /// The `fre` binary as a command in `dir`, with no batch system's shard variable inherited
 /// from the machine running the tests.
 pub fn fre_command(dir: &Path) -> std::process::Command {
