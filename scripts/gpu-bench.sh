@@ -2,7 +2,8 @@
 # One command for a GPU machine: build in release, then time the WGSL kernel on the baseline grid
 # (8 s horizon, dt = 1 ms) for N = 6 and N = 32 chambers, each workgroup size, and 10^3..10^7
 # instances, with the CPU backend (f32, up to 10^5 instances) beside it, then the shipped
-# calibration on the GPU. Writes results/bench-gpu/n<N>-wg<W>/bench.{json,png} and prints the
+# calibration, the per-instance horizons and the refined maps on the GPU. Writes
+# results/bench-gpu/n<N>-wg<W>/bench.{json,png} and prints the
 # table of instance-steps/s (results/bench-gpu/table.md).
 #
 #   scripts/gpu-bench.sh                        # everything, the most capable adapter
@@ -56,4 +57,14 @@ if [[ "${CALIBRATE:-1}" != "0" ]]; then
   "${FRE:-${CARGO_TARGET_DIR:-target}/release/fre}" calibrate --backend gpu --model paper --quiet \
       --out "$out/calibration" | grep -E "calibrating|best of"
   echo "calibration wall time: $(( $(date +%s) - start )) s"
+fi
+
+# Per-instance horizons and refined maps on the GPU, side by side with their references
+# (scripts/horizon-bench.sh, scripts/refine-bench.sh with BACKEND=gpu); ADAPTIVE=0 skips them.
+# Writes results/bench-gpu/horizon-bench/ and results/bench-gpu/refine-bench/.
+if [[ "${ADAPTIVE:-1}" != "0" ]]; then
+  for bench in horizon-bench refine-bench; do
+    BACKEND=gpu FRE="${FRE:-${CARGO_TARGET_DIR:-target}/release/fre}" OUT="$out/$bench" \
+        "scripts/$bench.sh"
+  done
 fi

@@ -26,11 +26,12 @@ variants=(
 for v in "${variants[@]}"; do
   name="${v%%|*}"; horizon="${v#*|}"
   python3 - "$name" "$horizon" "$out" <<'PY'
-import json, sys
+import json, os, sys
 name, horizon, out = sys.argv[1:]
 s = json.load(open("scenarios/regime_map.json"))
 s["name"] = f"regime_map_{name.replace('-', '_')}"
-s["extends"] = "../../../scenarios/baseline.json"
+# Relative to the scenario file, wherever OUT puts it.
+s["extends"] = os.path.relpath("scenarios/baseline.json", out)
 if horizon:
     s["sweep"]["horizon"] = json.loads("{" + horizon + "}")["horizon"]
 json.dump(s, open(f"{out}/{name}.json", "w"), indent=1)

@@ -31,11 +31,12 @@ for v in "${variants[@]}"; do
   [[ -z "${TABLE_ONLY:-}" ]] || break
   IFS='|' read -r name refine horizon <<<"$v"
   python3 - "$name" "$refine" "$horizon" "$out" <<'PY'
-import json, sys
+import json, os, sys
 name, refine, horizon, out = sys.argv[1:]
 s = json.load(open("scenarios/regime_map.json"))
 s["name"] = f"regime_map_{name.replace('-', '_')}"
-s["extends"] = "../../../scenarios/baseline.json"
+# Relative to the scenario file, wherever OUT puts it.
+s["extends"] = os.path.relpath("scenarios/baseline.json", out)
 s["sweep"]["refine"] = json.loads(refine)
 if horizon:
     s["sweep"]["horizon"] = json.loads(horizon)

@@ -249,6 +249,15 @@ fn a_sweep_reaching_an_invalid_point_names_it() {
     assert_rejected(&o, &["inertia = -0.4", "must be > 0"]);
 }
 
+#[test]
+fn a_whole_number_axis_given_a_fraction_past_its_first_value_is_named() {
+    let o = fre_sweep(
+        "fraction-chambers",
+        &sweep_variant(r#"{ "axes": [ { "param": "n_chambers", "values": [4, 4.5] } ] }"#),
+    );
+    assert_rejected(&o, &["n_chambers", "axis 0", "4.5"]);
+}
+
 const TWO_AXES: &str =
     r#""axes": [ { "param": "kp", "values": [0.4, 0.8] }, { "param": "tau0", "values": [1, 2] } ]"#;
 

@@ -253,6 +253,12 @@ fn bad_refine_sections_are_refused_naming_the_field() {
             format!(r#"{{"axes": {two}, "refine": {{"levels": 2}}, "decision": {{}}}}"#),
             &["refine", "decision"],
         ),
+        // A whole-number axis cannot be refined: its finest grid needs fractions.
+        (
+            r#"{"axes": [{"param": "n_chambers", "values": [4, 6]}, {"param": "tau0", "values": [1, 2]}], "refine": {"levels": 2}}"#.into(),
+            &["refine", "n_chambers", "4.5"],
+        ),
+        (format!(r#"{{"axes": {two}, "refine": "yes"}}"#), &["refine: invalid type"]),
         // The finest grid is checked against the memory limit before anything runs (the run
         // below sets FRE_MEMORY_LIMIT=1M; 257 × 257 points need more).
         (

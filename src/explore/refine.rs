@@ -40,7 +40,7 @@ pub struct RefineSpec {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "an object {\"levels\": L, \"min_level\": M}")]
 struct RefineFile {
     levels: u32,
     #[serde(default)]
@@ -50,8 +50,13 @@ struct RefineFile {
 impl RefineSpec {
     /// The `refine` section `value`; Err names the field.
     pub fn parse(value: &serde_json::Value) -> Result<Self, String> {
-        let f: RefineFile = serde_path_to_error::deserialize(value.clone())
-            .map_err(|e| format!("refine.{}: {}", e.path(), e.inner()))?;
+        let f: RefineFile =
+            serde_path_to_error::deserialize(value.clone()).map_err(|e| {
+                match e.path().to_string().as_str() {
+                    "." => format!("refine: {}", e.inner()),
+                    path => format!("refine.{path}: {}", e.inner()),
+                }
+            })?;
         if !(1..=MAX_LEVELS).contains(&f.levels) {
             return Err(format!(
                 "refine.levels: {} must lie in 1..={MAX_LEVELS} (each level halves the cells)",

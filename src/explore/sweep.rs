@@ -394,8 +394,12 @@ impl Sweep {
                 message,
             };
             let values = axis_values(a).map_err(err)?;
+            // Every value, not only the first: a whole-number parameter given 4.5 is refused
+            // here, by name, rather than found when its grid point is built.
             let mut probe = scenario.params.clone();
-            probe.set_numeric(&a.param, values[0]).map_err(err)?;
+            for &v in &values {
+                probe.set_numeric(&a.param, v).map_err(err)?;
+            }
             if axes.iter().any(|x: &Axis| x.param == a.param) {
                 return Err(err("the parameter is swept twice".into()));
             }
@@ -503,6 +507,18 @@ impl Sweep {
                     })
                     .collect();
                 check_size(&format!("{origin}: sweep.refine's finest grid"), &fine)?;
+                let mut probe = scenario.params.clone();
+                for k in [x, y] {
+                    for &v in &fine[k].values {
+                        probe.set_numeric(&fine[k].param, v).map_err(|e| {
+                            spec_err(format!(
+                                "refine: the finest grid puts `{}` at {v}, which it cannot \
+                                 take ({e}); refine over other axes",
+                                fine[k].param
+                            ))
+                        })?;
+                    }
+                }
                 Some(r)
             }
         };
