@@ -282,11 +282,13 @@ fn bad_refine_sections_are_refused_naming_the_field() {
         assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
         assert!(!dir.join("out").exists(), "case {k} wrote a folder");
     }
-    // A refined sweep is neither sharded nor resumed (each round reads the last one's records).
+    // A refined sweep is neither sharded nor resumed (each round reads the last one's records),
+    // and has no decision for --refine to refine.
     let sc = map_scenario("flags", "", "", r#"{"levels": 1}"#);
     for (flags, needle) in [
         (&["--shard", "0/2"][..], "--shard"),
         (&["--resume"][..], "--resume"),
+        (&["--refine"][..], "--refine"),
     ] {
         ran(fre_command(&dir)
             .args(["sweep", &sc.origin, "--out", "flagged", "--quiet"])

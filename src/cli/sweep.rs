@@ -115,6 +115,13 @@ pub fn prepare(
         sweep.feasible = parse_feasible(&names).map_err(|m| anyhow::anyhow!("--feasible: {m}"))?;
     }
     if refine {
+        if sweep.refine.is_some() {
+            bail!(
+                "--refine: refines a decision's answer past the grid; {} refines its map instead \
+                 (sweep.refine), which has no decision: drop --refine",
+                scenario.origin
+            );
+        }
         let Some(decision) = &mut sweep.decision else {
             bail!(
                 "--refine: {} has no decision to refine (name condition axes, or give the sweep a \

@@ -27,7 +27,8 @@ pub fn sweep_refined(
 ) -> Result<()> {
     if sharded {
         bail!(
-            "--shard: {} refines its map (sweep.refine), and each round's points depend on the \
+            "--shard (or a batch system's array variables): {} refines its map (sweep.refine), \
+             and each round's points depend on the \
              last round's records, so its runs are not split into a job array: run it whole \
              (one process; every round is one batched ensemble on the backend)",
             run.scenario.origin

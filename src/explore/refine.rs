@@ -40,7 +40,10 @@ pub struct RefineSpec {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields, expecting = "an object {\"levels\": L, \"min_level\": M}")]
+#[serde(
+    deny_unknown_fields,
+    expecting = "an object {\"levels\": L, \"min_level\": M}"
+)]
 struct RefineFile {
     levels: u32,
     #[serde(default)]
