@@ -393,6 +393,17 @@ mod tests {
     }
 
     #[test]
+    fn a_uniform_map_is_split_down_to_min_level_and_no_further() {
+        // One class everywhere: only min_level splits. Levels 3, min_level 1 over 5 × 4 coarse
+        // points runs the lattice of half a coarse step, 9 × 7 points, in two rounds.
+        let (r, full) = refine_fn(5, 4, 3, 1, |_, _| 7);
+        assert_eq!(r.per_round, vec![20, 9 * 7 - 20]);
+        assert_eq!(r.classes, full);
+        assert!(r.leaves.iter().all(|l| l.size == r.grid.step() / 2));
+        assert_eq!(r.leaves.len(), 4 * 4 * 3);
+    }
+
+    #[test]
     fn a_leaf_beside_a_disagreeing_edge_point_is_split_and_the_maps_are_separate() {
         // Map 0: class 1 right of x = 1.9 and on a disc of radius 0.3 centred on (1, 0.5), the
         // midpoint of the edge that coarse cells (0, 0) and (1, 0) share. Cell (1, 0) splits
