@@ -442,4 +442,29 @@ mod tests {
         // Map 1 ran its coarse grid only.
         assert_eq!(r.runs.iter().filter(|p| p.map == 1).count(), 8);
     }
+
+    #[test]
+    fn a_disagreeing_point_is_seen_on_every_edge_of_a_leaf() {
+        // The layout above, turned so that the point the splitting cell puts on the shared
+        // edge lies on the waiting cell's right, left, top and bottom edge in turn; each turn
+        // maps the grid's (u, v) to the layout's (x, y). The whole map is found each time, the
+        // disc's far half included.
+        type Turn = fn(f64, f64) -> (f64, f64);
+        let turns: [(usize, usize, Turn); 4] = [
+            (4, 2, |u, v| (u, v)),
+            (4, 2, |u, v| (3.0 - u, v)),
+            (2, 4, |u, v| (v, u)),
+            (2, 4, |u, v| (3.0 - v, u)),
+        ];
+        for (k, (nx, ny, turn)) in turns.into_iter().enumerate() {
+            let class = |u: f64, v: f64| {
+                let (x, y) = turn(u, v);
+                let disc = (x - 1.0).powi(2) + (y - 0.5).powi(2) < 0.09;
+                (x >= 1.9 || disc) as u16
+            };
+            let (r, full) = refine_fn(nx, ny, 3, 0, class);
+            assert!(full.contains(&0) && full.contains(&1));
+            assert_eq!(r.classes, full, "turn {k}");
+        }
+    }
 }
