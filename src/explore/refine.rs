@@ -221,6 +221,20 @@ pub fn fine_axis(axis: &Axis, levels: u32) -> Axis {
     }
 }
 
+/// `axes` with the map's two (`x`, `y`) at their finest resolution (`fine_axis`).
+pub fn fine_axes(axes: &[Axis], (x, y): (usize, usize), levels: u32) -> Vec<Axis> {
+    axes.iter()
+        .enumerate()
+        .map(|(k, a)| {
+            if k == x || k == y {
+                fine_axis(a, levels)
+            } else {
+                a.clone()
+            }
+        })
+        .collect()
+}
+
 /// Errors of a refinement: the backend's, or a point of the finest grid that cannot run.
 #[derive(Debug, thiserror::Error)]
 pub enum RefineError {
@@ -366,10 +380,7 @@ pub fn run_refined(
                 .sum(),
             ..Default::default()
         };
-        for &(t, stop) in runs.iter().filter_map(|r| r.horizon.as_ref()) {
-            *h.stops.entry(stop.name()).or_default() += 1;
-            *h.by_horizon.entry(format!("{t}")).or_default() += 1;
-        }
+        h.count(runs.iter().filter_map(|r| r.horizon.as_ref()));
         h
     });
     Ok(RefinedStudy {

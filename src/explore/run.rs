@@ -67,6 +67,16 @@ pub struct HorizonOutcome {
     pub by_horizon: std::collections::BTreeMap<String, usize>,
 }
 
+impl HorizonOutcome {
+    /// Counts records with these horizons by their stop reason and by their horizon.
+    pub fn count<'a>(&mut self, horizons: impl IntoIterator<Item = &'a Horizon>) {
+        for &(t, stop) in horizons {
+            *self.stops.entry(stop.name()).or_default() += 1;
+            *self.by_horizon.entry(format!("{t}")).or_default() += 1;
+        }
+    }
+}
+
 /// A record's horizon, s, and why it stopped there: every record of a sweep with a
 /// per-instance horizon (`sweep.horizon`) has one.
 pub type Horizon = (f64, StopReason);
@@ -227,10 +237,7 @@ impl<'a> OutcomeBuilder<'a> {
                 ..sweep.base.clone()
             };
             h.fixed_at_max_instance_steps += records.len() as u64 * at_max.n_steps() as u64;
-            for &(t, stop) in chunk.horizons.into_iter().flatten() {
-                *h.stops.entry(stop.name()).or_default() += 1;
-                *h.by_horizon.entry(format!("{t}")).or_default() += 1;
-            }
+            h.count(chunk.horizons.into_iter().flatten());
         }
         self.settled.extend(
             records

@@ -37,7 +37,7 @@ use serde::{Deserialize, Serialize};
 use super::decision_spec::DecisionSpec;
 use super::horizon::{HorizonCost, HorizonSpec, StopReason};
 use super::limits::{memory_limit, BYTES_PER_INSTANCE, MAX_AXIS_VALUES};
-use super::refine::{fine_axis, RefineSpec};
+use super::refine::{fine_axes, RefineSpec};
 use crate::model::validate::validate;
 use crate::model::{Params, Regime, Scenario, SummaryRecord};
 
@@ -495,17 +495,7 @@ impl Sweep {
                             .into(),
                     ));
                 }
-                let fine: Vec<Axis> = axes
-                    .iter()
-                    .enumerate()
-                    .map(|(k, a)| {
-                        if k == x || k == y {
-                            fine_axis(a, r.levels)
-                        } else {
-                            a.clone()
-                        }
-                    })
-                    .collect();
+                let fine = fine_axes(&axes, (x, y), r.levels);
                 check_size(&format!("{origin}: sweep.refine's finest grid"), &fine)?;
                 let mut probe = scenario.params.clone();
                 for k in [x, y] {
@@ -631,10 +621,8 @@ impl Sweep {
     /// values inserted (`explore::refine`); the sweep itself when it has no refinement.
     pub fn fine(&self) -> Sweep {
         let mut fine = self.clone();
-        if let (Some(r), Some((x, y))) = (&self.refine, self.map_axes()) {
-            for k in [x, y] {
-                fine.axes[k] = fine_axis(&self.axes[k], r.levels);
-            }
+        if let (Some(r), Some(map)) = (&self.refine, self.map_axes()) {
+            fine.axes = fine_axes(&self.axes, map, r.levels);
         }
         fine
     }

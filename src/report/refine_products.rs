@@ -13,12 +13,11 @@ use super::provenance::Provenance;
 use super::records_writer::RecordsWriter;
 use super::refine_files::{map_boundaries_csv, map_csv};
 use super::refine_plots::RefinedMapFigure;
-use super::sweep_products::{json, save_figure};
+use super::sweep_products::{json, save_figure, HorizonSummary};
 use super::ReportError;
 use crate::explore::boundaries::BoundaryKind;
-use crate::explore::horizon::HorizonSpec;
 use crate::explore::refine::{RefineSpec, RefinedStudy};
-use crate::explore::run::{Chunk, HorizonOutcome};
+use crate::explore::run::Chunk;
 use crate::explore::sweep::{Axis, Sweep};
 use crate::model::Regime;
 
@@ -81,14 +80,6 @@ struct RefineBlock<'a> {
 }
 
 #[derive(Serialize)]
-struct HorizonBlock<'a> {
-    #[serde(flatten)]
-    spec: &'a HorizonSpec,
-    #[serde(flatten)]
-    outcome: &'a HorizonOutcome,
-}
-
-#[derive(Serialize)]
 struct RefinedSummary<'a> {
     scenario: &'a str,
     description: &'a str,
@@ -107,7 +98,7 @@ struct RefinedSummary<'a> {
     /// Share of the runs that settled by their horizon.
     settled_share: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
-    horizon: Option<HorizonBlock<'a>>,
+    horizon: Option<HorizonSummary<'a>>,
     /// The values of the axes other than the map's where the figure cuts them.
     slice: BTreeMap<&'a str, f64>,
     files: Vec<String>,
@@ -212,7 +203,7 @@ pub fn write_refined_products(
             .horizon
             .as_ref()
             .zip(study.horizon.as_ref())
-            .map(|(spec, outcome)| HorizonBlock { spec, outcome }),
+            .map(|(spec, outcome)| HorizonSummary { spec, outcome }),
         slice: study.map_values(map).into_iter().collect(),
         files: files.clone(),
         warnings,

@@ -37,13 +37,13 @@ pub struct StudyInfo<'a> {
     pub records: &'a [&'a str],
 }
 
-/// A sweep's per-instance horizon as `summary.json` gives it.
+/// A sweep's per-instance horizon as `summary.json` gives it (a refined map's too).
 #[derive(Serialize)]
-struct HorizonSummary<'a> {
+pub(super) struct HorizonSummary<'a> {
     #[serde(flatten)]
-    spec: &'a crate::explore::horizon::HorizonSpec,
+    pub spec: &'a crate::explore::horizon::HorizonSpec,
     #[serde(flatten)]
-    outcome: &'a crate::explore::run::HorizonOutcome,
+    pub outcome: &'a crate::explore::run::HorizonOutcome,
 }
 
 /// A knee as `summary.json` gives it.
