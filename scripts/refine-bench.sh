@@ -5,7 +5,9 @@
 # wall time and peak memory of the whole `fre sweep` (GNU time), runs and instance-steps, and
 # for the refined maps the share of the finest grid's points whose regime agrees with the full
 # grid's at the same horizon, and how many of the rest lie beside a regime change of the full
-# grid (one of their 8 neighbours has another regime). Writes results/refine-bench/table.md
+# grid (one of their 8 neighbours has another regime); and the refined map at 20 s again as two
+# shards run at once and merged (refined-20-shards: its records and maps must be the whole
+# run's, byte for byte, or the script fails). Writes results/refine-bench/table.md
 # and the refined map's figure (regimes.png); each sweep's folder under runs/, not committed.
 #
 #   scripts/refine-bench.sh                 # CPU f64 (the full grid until settled takes ~10 min
@@ -45,13 +47,29 @@ PY
   /usr/bin/time -f "%e %M" -o "$out/$name.time" \
     "$fre" sweep "$out/$name.json" --backend "$backend" --quiet --out "$out/$name" > /dev/null
 done
+# The refined map as a 2-task job array on this machine: both shards at once into one folder,
+# sharing each round's points, then the merge; its products must be the whole run's.
+if [[ -z "${TABLE_ONLY:-}" ]]; then
+  rm -rf "$out/refined-20-shards"
+  /usr/bin/time -f "%e %M" -o "$out/refined-20-shards.time" bash -c '
+    for i in 0 1; do "$1" sweep "$2" --backend "$3" --quiet --out "$4" --shard $i/2 > /dev/null & done
+    wait
+    "$1" merge "$4" --quiet --out "$4/merged" > /dev/null' _ \
+    "$fre" "$out/refined-20.json" "$backend" "$out/refined-20-shards"
+fi
+for f in records.csv map.csv map_boundaries.csv; do
+  cmp "$out/refined-20/$f" "$out/refined-20-shards/merged/$f"
+done
 cp "$out/refined-20/regimes.png" "$table/regimes.png"
 python3 - "$out" <<'PY' | tee "$table/table.md"
 import csv, json, sys
 out = sys.argv[1]
 
+# Where each run's products are (the sharded run's are its merge's).
+folder = {"refined-20-shards": "refined-20-shards/merged"}
+
 def grid(name):
-    rows = list(csv.DictReader(open(f"{out}/{name}/map.csv")))
+    rows = list(csv.DictReader(open(f"{out}/{folder.get(name, name)}/map.csv")))
     xs = sorted({float(r["t_source"]) for r in rows})
     ys = sorted({float(r["tau0"]) for r in rows})
     xi, yi = {v: i for i, v in enumerate(xs)}, {v: j for j, v in enumerate(ys)}
@@ -69,8 +87,9 @@ def agreement(name, full):
 print("| run | wall time | peak memory | runs | instance-steps | share of the whole grid's at the same horizon | agrees with the whole grid | disagreements beside a whole-grid change |")
 print("|---|---|---|---|---|---|---|---|")
 for name, full in [("full-20", "full-20"), ("refined-20", "full-20"),
+                   ("refined-20-shards", "full-20"),
                    ("full-settled", "full-settled"), ("refined-settled", "full-settled")]:
-    s = json.load(open(f"{out}/{name}/summary.json"))
+    s = json.load(open(f"{out}/{folder.get(name, name)}/summary.json"))
     r = s["refine"]
     whole = json.load(open(f"{out}/{full}/summary.json"))["refine"]["instance_steps"]
     wall, kb = open(f"{out}/{name}.time").read().split()

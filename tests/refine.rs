@@ -7,9 +7,9 @@
 
 mod common;
 
-use common::{fre_command, ran, repo_path, same_bits, scratch};
+use common::{fre_command, ran, ran_within, repo_path, same_bits, scratch};
 use fre::backend::Backend;
-use fre::explore::refine::{run_refined, RefinedStudy};
+use fre::explore::refine::{on_backend, run_refined, RefinedStudy};
 use fre::explore::sweep::Sweep;
 use fre::model::{Precision, Regime, Scenario};
 
@@ -32,7 +32,13 @@ fn map_scenario(name: &str, extra_axes: &str, sweep: &str, refine: &str) -> Scen
 
 fn refined(sc: &Scenario, precision: Precision) -> (Sweep, RefinedStudy) {
     let sweep = Sweep::from_scenario(sc).unwrap();
-    let study = run_refined(&sweep, &sc.regimes, &Backend::Cpu(precision), |_, _| {}).unwrap();
+    let backend = Backend::Cpu(precision);
+    let study = run_refined(
+        &sweep,
+        &sc.regimes,
+        on_backend(&sweep, &sc.regimes, &backend, |_, _| {}),
+    )
+    .unwrap();
     (sweep, study)
 }
 
@@ -282,20 +288,196 @@ fn bad_refine_sections_are_refused_naming_the_field() {
         assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
         assert!(!dir.join("out").exists(), "case {k} wrote a folder");
     }
-    // A refined sweep is neither sharded nor resumed (each round reads the last one's records),
-    // and has no decision for --refine to refine.
+    // A refined sweep is not resumed (it is not journaled; its shards go on from their parts),
+    // has no decision for --refine to refine, and its shards write JSON-line parts only.
     let sc = map_scenario("flags", "", "", r#"{"levels": 1}"#);
-    for (flags, needle) in [
-        (&["--shard", "0/2"][..], "--shard"),
-        (&["--resume"][..], "--resume"),
-        (&["--refine"][..], "--refine"),
+    for (flags, needles) in [
+        (&["--resume"][..], &["--resume", "sweep.refine"][..]),
+        (&["--refine"][..], &["--refine", "sweep.refine"]),
+        (
+            &["--shard", "0/2", "--format", "parquet"],
+            &["--format parquet", "fre merge"],
+        ),
+        (&["--shard", "0/37"], &["37 shards", "36"]),
     ] {
         ran(fre_command(&dir)
             .args(["sweep", &sc.origin, "--out", "flagged", "--quiet"])
             .args(flags))
-        .refused(&[needle, "sweep.refine"]);
+        .refused(needles);
         assert!(!dir.join("flagged").exists());
     }
+}
+
+/// Runs shard `shard` of `sc` into `dir/out`, returning what it printed (failing the test
+/// should it wait for more than two minutes).
+fn shard_of(dir: &std::path::Path, sc: &Scenario, shard: &str, out: &str) -> common::Ran {
+    ran_within(
+        fre_command(dir).args([
+            "sweep", &sc.origin, "--out", out, "--quiet", "--shard", shard,
+        ]),
+        120,
+    )
+}
+
+/// Asserts that `merged` holds the files of `whole`, byte for byte, except `summary.json`'s
+/// timings (`seconds`, the shards' summed compute time there, and when it ran).
+fn same_products(whole: &std::path::Path, merged: &std::path::Path) {
+    let names: Vec<_> = std::fs::read_dir(whole)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    assert!(names.len() >= 6, "{names:?}");
+    for name in names {
+        let (a, b) = (
+            std::fs::read(whole.join(&name)).unwrap(),
+            std::fs::read(merged.join(&name)).unwrap_or_default(),
+        );
+        if name == "summary.json" {
+            let mut a: serde_json::Value = serde_json::from_slice(&a).unwrap();
+            let mut b: serde_json::Value = serde_json::from_slice(&b).unwrap();
+            for v in [&mut a, &mut b] {
+                v["seconds"] = 0.into();
+                v["provenance"]["started_utc"] = "".into();
+                v["provenance"]["finished_utc"] = "".into();
+            }
+            assert_eq!(a, b, "summary.json");
+        } else {
+            assert!(a == b, "{name} differs between the whole run and the merge");
+        }
+    }
+}
+
+#[test]
+fn shards_of_a_refined_map_share_its_rounds_and_merge_to_the_whole_run() {
+    // Two maps (a design axis), the per-instance horizon: every round's parts are shared.
+    let sc = map_scenario(
+        "sharded",
+        r#", {"param": "kp", "values": [0.6, 1.2]}"#,
+        r#", "horizon": {"until": "settled", "min_s": 2, "max_s": 8}"#,
+        r#"{"levels": 2}"#,
+    );
+    let dir = scratch("refine", "shards-run");
+    ran(fre_command(&dir).args(["sweep", &sc.origin, "--out", "whole", "--quiet"])).ok();
+    // One after another: the first shard finds no one else and computes every part of every
+    // round; the later ones find them all and compute nothing.
+    let first = shard_of(&dir, &sc, "0/3", "seq").ok();
+    let rounds = first
+        .stdout
+        .split(" rounds")
+        .next()
+        .and_then(|s| s.rsplit('(').next())
+        .and_then(|n| n.parse::<usize>().ok())
+        .expect("the shard says its rounds");
+    assert!(rounds >= 3, "{}", first.stdout);
+    assert!(
+        first.stdout.contains(&format!(
+            "computed {} of its {} parts",
+            3 * rounds,
+            3 * rounds
+        )),
+        "{}",
+        first.stdout
+    );
+    for s in ["1/3", "2/3"] {
+        let later = shard_of(&dir, &sc, s, "seq").ok();
+        assert!(later.stdout.contains("computed 0 of"), "{}", later.stdout);
+    }
+    ran(fre_command(&dir).args(["merge", "seq", "--quiet"])).ok();
+    same_products(&dir.join("whole"), &dir.join("seq/merged"));
+    // All at once, as an array's tasks run: the same products.
+    std::thread::scope(|s| {
+        let tasks: Vec<_> = ["0/3", "1/3", "2/3"]
+            .map(|k| {
+                let (dir, sc) = (&dir, &sc);
+                s.spawn(move || shard_of(dir, sc, k, "par"))
+            })
+            .into_iter()
+            .collect();
+        for t in tasks {
+            t.join().unwrap().ok();
+        }
+    });
+    ran(fre_command(&dir).args(["merge", "par", "--quiet"])).ok();
+    same_products(&dir.join("whole"), &dir.join("par/merged"));
+    // No claim is left behind.
+    for e in std::fs::read_dir(dir.join("par")).unwrap() {
+        let name = e.unwrap().file_name().into_string().unwrap();
+        assert!(!name.ends_with(".claim"), "{name}");
+    }
+}
+
+#[test]
+fn a_refined_map_s_missing_parts_are_named_and_a_dead_shard_s_claims_are_taken_over() {
+    let sc = map_scenario("claims", "", "", r#"{"levels": 2}"#);
+    let dir = scratch("refine", "claims-run");
+    ran(fre_command(&dir).args(["sweep", &sc.origin, "--out", "whole", "--quiet"])).ok();
+    shard_of(&dir, &sc, "0/2", "parts").ok();
+    let parts = dir.join("parts");
+    let stem = |round: u32, shard: u32| format!("refine-r{round:04}-{shard:05}-of-00002");
+    // A lost part: the merge names its round and the array to rerun.
+    for ext in [".jsonl", ".manifest.json"] {
+        std::fs::remove_file(parts.join(stem(1, 1) + ext)).unwrap();
+    }
+    ran(fre_command(&dir).args(["merge", "parts", "--quiet"])).refused(&[
+        "round 1",
+        "1 of its 2 parts are missing",
+        "--array=1",
+    ]);
+    assert!(!parts.join("merged").exists());
+    // An edited part: refused by the merge, computed again by a shard.
+    let edited = parts.join(stem(0, 1) + ".jsonl");
+    let text = std::fs::read_to_string(&edited).unwrap();
+    std::fs::write(&edited, text.replacen("\"e_th\":", "\"e_th\":1", 1)).unwrap();
+    ran(fre_command(&dir).args(["merge", "parts", "--quiet"])).refused(&[
+        "round 0",
+        &stem(0, 1),
+        "run shard 1 again",
+    ]);
+    // The lost part is claimed by a process of this host that is gone, and round 2's part of
+    // shard 0 (removed too) by a process of another host whose claim was last touched a minute
+    // ago: a shard takes both over.
+    for ext in [".jsonl", ".manifest.json"] {
+        std::fs::remove_file(parts.join(stem(2, 0) + ext)).unwrap();
+    }
+    let mut gone = std::process::Command::new("true").spawn().unwrap();
+    gone.wait().unwrap();
+    let here = fre::report::debris::owner_tag();
+    let host = here.split('-').next().unwrap();
+    std::fs::write(
+        parts.join(format!(".{}.claim", stem(1, 1))),
+        format!("{host}-{}", gone.id()),
+    )
+    .unwrap();
+    let other = parts.join(format!(".{}.claim", stem(2, 0)));
+    std::fs::write(&other, "0badc0de-1").unwrap();
+    std::fs::File::options()
+        .write(true)
+        .open(&other)
+        .unwrap()
+        .set_modified(std::time::SystemTime::now() - std::time::Duration::from_secs(60))
+        .unwrap();
+    let again = shard_of(&dir, &sc, "1/2", "parts").ok();
+    assert!(again.stdout.contains("computed 3 of"), "{}", again.stdout);
+    assert!(
+        again.stderr.contains("computing it again"),
+        "{}",
+        again.stderr
+    );
+    ran(fre_command(&dir).args(["merge", "parts", "--quiet"])).ok();
+    same_products(&dir.join("whole"), &parts.join("merged"));
+    // Another study's shard, another count, and a grid's shard are refused in this folder.
+    ran(fre_command(&dir).args([
+        "sweep", &sc.origin, "--out", "parts", "--quiet", "--shard", "0/2", "--set", "kp=0.9",
+    ]))
+    .refused(&["another study", "params.kp"]);
+    shard_of(&dir, &sc, "0/3", "parts").refused(&["parts of 2 shards", "--shard 0/3"]);
+    let grid = common::repo_path("scenarios/regime_map.json");
+    ran(fre_command(&dir)
+        .args(["sweep", grid.to_str().unwrap(), "--out", "parts", "--quiet"])
+        .args(["--shard", "0/2", "--set", "t_end=1"]))
+    .ok();
+    ran(fre_command(&dir).args(["merge", "parts", "--quiet"]))
+        .refused(&["a refined map's parts", "a grid's shards"]);
 }
 
 /// The refinement on the GPU: every run's record is the GPU's direct run of its point, bit for
@@ -309,7 +491,12 @@ fn on_the_gpu_every_run_is_the_gpu_s_direct_run_of_its_point() {
     let sc = map_scenario("gpu", "", "", r#"{"levels": 1}"#);
     let sweep = Sweep::from_scenario(&sc).unwrap();
     let gpu = Backend::Gpu(Box::new(fre::gpu::GpuBackend::new(None).unwrap()));
-    let study = run_refined(&sweep, &sc.regimes, &gpu, |_, _| {}).unwrap();
+    let study = run_refined(
+        &sweep,
+        &sc.regimes,
+        on_backend(&sweep, &sc.regimes, &gpu, |_, _| {}),
+    )
+    .unwrap();
     assert!(study.per_round.len() >= 2, "rounds {:?}", study.per_round);
     let params: Vec<_> = study.runs.iter().map(|r| r.params.clone()).collect();
     // In reverse order, so that each point's batch neighbours differ from the refinement's.

@@ -1,6 +1,6 @@
-//! A real Slurm job array: `sbatch --array=0-3 --wait` runs four shards of a sweep, each
-//! reading its shard from Slurm's variables, and `fre merge` builds products equal to the
-//! unsharded sweep's. Needs a Slurm cluster (`.ci/run` starts a one-node one with
+//! A real Slurm job array: `sbatch --array=0-3 --wait` runs four shards of a sweep (a grid, and
+//! a refined map), each reading its shard from Slurm's variables, and `fre merge` builds
+//! products equal to the unsharded sweep's. Needs a Slurm cluster (`.ci/run` starts a one-node one with
 //! `scripts/slurm/test-cluster.sh start`); without one it says it is skipped, except under `CI`,
 //! where that fails.
 
@@ -40,8 +40,10 @@ fn read(dir: &Path, name: &str) -> Vec<u8> {
     std::fs::read(dir.join(name)).unwrap_or_else(|e| panic!("{}/{name}: {e}", dir.display()))
 }
 
-#[test]
-fn a_slurm_job_array_runs_the_shards_and_merge_rebuilds_the_sweep() {
+/// Submits `scenario` as a 4-task job array (`sbatch --wait`), each task one shard reading
+/// its shard from Slurm's variables, merges the shards and runs the scenario whole: the merged
+/// `files` must equal the whole run's, byte for byte.
+fn array_equals_whole(name: &str, scenario: &str, files: &[&str]) {
     if !cluster_up() {
         common::skip_unless_ci(
             "no Slurm cluster answers (sinfo)",
@@ -49,23 +51,19 @@ fn a_slurm_job_array_runs_the_shards_and_merge_rebuilds_the_sweep() {
         );
         return;
     }
-    let scratch = std::env::temp_dir().join(format!("fre-slurm-{}", std::process::id()));
+    let scratch = std::env::temp_dir().join(format!("fre-slurm-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&scratch);
     std::fs::create_dir_all(scratch.join("logs")).unwrap();
     let shards = scratch.join("shards");
     let command = format!(
-        "{} sweep {GRID} --backend cpu --quiet --out {}",
+        "{} sweep {scenario} --backend cpu --quiet --out {}",
         env!("CARGO_BIN_EXE_fre"),
         shards.display()
     );
     let o = Command::new("sbatch")
         .current_dir(repo_path(""))
-        .args([
-            "--parsable",
-            "--wait",
-            "--array=0-3",
-            "--job-name=fre-shards",
-        ])
+        .args(["--parsable", "--wait", "--array=0-3"])
+        .arg(format!("--job-name=fre-{name}"))
         .arg(format!("--output={}/logs/%a.out", scratch.display()))
         .arg(format!("--wrap={command}"))
         .output()
@@ -97,18 +95,38 @@ fn a_slurm_job_array_runs_the_shards_and_merge_rebuilds_the_sweep() {
     let whole = scratch.join("whole");
     fre(&[
         "sweep",
-        GRID,
+        scenario,
         "--backend",
         "cpu",
         "--quiet",
         "--out",
         &whole.display().to_string(),
     ]);
-    for name in ["records.csv", "pareto.csv", "boundaries.csv"] {
+    for name in files {
         assert!(
             read(&merged, name) == read(&whole, name),
             "{name}: the merged shards differ from the unsharded sweep"
         );
     }
     let _ = std::fs::remove_dir_all(&scratch);
+}
+
+#[test]
+fn a_slurm_job_array_runs_the_shards_and_merge_rebuilds_the_sweep() {
+    array_equals_whole(
+        "grid",
+        GRID,
+        &["records.csv", "pareto.csv", "boundaries.csv"],
+    );
+}
+
+/// A refined map's array: the tasks share each round's points in their folder
+/// (`report::refine_shard_files`), however many of them Slurm runs at once.
+#[test]
+fn a_slurm_job_array_refines_a_map_and_merge_rebuilds_it() {
+    array_equals_whole(
+        "refined",
+        "tests/scenarios/shard_refined.json",
+        &["records.csv", "map.csv", "map_boundaries.csv"],
+    );
 }

@@ -18,6 +18,9 @@ use crate::report::progress::progress_bar;
 use crate::report::shard_files::{check_shards, read_part};
 
 pub fn merge(args: &MergeArgs) -> Result<()> {
+    if super::sweep_refined::merge_refined(args)? {
+        return Ok(());
+    }
     let dir = &args.dir;
     let manifests = check_shards(dir)?;
     let m = &manifests[0];

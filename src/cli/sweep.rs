@@ -197,13 +197,16 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
             .clone()
             .unwrap_or_else(|| PathBuf::from("results").join(&scenario.name)),
     )?;
-    if sweep.refine.is_some() {
-        return super::sweep_refined::sweep_refined(args, &run, &backend, &out, shard.is_some());
-    }
     if let Some(shard) = shard {
+        // A refined map's first round is its coarse grid, shared as a grid is.
         shard
             .check_count(sweep.len() as u64)
             .map_err(|m| anyhow::anyhow!("--shard {}/{}: {m}", shard.index, shard.count))?;
+    }
+    if sweep.refine.is_some() {
+        return super::sweep_refined::sweep_refined(args, &run, &backend, &out, shard);
+    }
+    if let Some(shard) = shard {
         return run_shard(args, &run, &backend, shard, &out);
     }
     // Run and analyse, streaming the records to disk chunk by chunk and journaling each chunk,
@@ -328,8 +331,7 @@ fn run_shard(
     let sweep = &run.sweep;
     let total = sweep.len() as u64;
     let range = shard.range(total);
-    let study = run.identity(backend.kind(), backend.precision());
-    let study_hash = study.hash();
+    let study_hash = run.identity(backend.kind(), backend.precision()).hash();
     let started = utc(std::time::SystemTime::now());
     let t0 = std::time::Instant::now();
     let mut part = PartWriter::create(out, shard)?;
@@ -374,32 +376,16 @@ fn run_shard(
         );
         p.finish()?;
     }
-    let scenario = args.scenario.display().to_string();
-    let seconds = t0.elapsed().as_secs_f64();
     let manifest = part.finish(
         Manifest {
-            fre_version: env!("CARGO_PKG_VERSION").into(),
-            study,
-            study_hash,
             shard,
             start: range.start,
             end: range.end,
             total,
-            rows: 0,
-            checksum: String::new(),
-            part: String::new(),
-            parquet: None,
-            seconds,
-            scenario_abs: std::fs::canonicalize(&args.scenario)
-                .map_or(scenario.clone(), |p| p.display().to_string()),
-            scenario,
-            set: args.set.clone(),
-            feasible: args.feasible.clone(),
-            slice: args.slice.clone(),
-            refine: args.refine,
-            backend: backend.describe(),
+            seconds: t0.elapsed().as_secs_f64(),
             started_utc: started,
             finished_utc: utc(std::time::SystemTime::now()),
+            ..manifest_template(args, run, backend)
         },
         with_parquet,
     )?;
@@ -413,4 +399,36 @@ fn run_shard(
         out.display()
     );
     Ok(())
+}
+
+/// A shard's manifest as `args` ran `run` on `backend`: the study and how to rebuild it, the
+/// fields of the shard's own part (its range, rows, checksum, times) left empty.
+pub fn manifest_template(args: &SweepArgs, run: &Prepared, backend: &Backend) -> Manifest {
+    let study = run.identity(backend.kind(), backend.precision());
+    let scenario = args.scenario.display().to_string();
+    Manifest {
+        fre_version: env!("CARGO_PKG_VERSION").into(),
+        study_hash: study.hash(),
+        study,
+        shard: Shard { index: 0, count: 1 },
+        start: 0,
+        end: 0,
+        total: 0,
+        rows: 0,
+        checksum: String::new(),
+        part: String::new(),
+        parquet: None,
+        seconds: 0.0,
+        scenario_abs: std::fs::canonicalize(&args.scenario)
+            .map_or(scenario.clone(), |p| p.display().to_string()),
+        scenario,
+        set: args.set.clone(),
+        feasible: args.feasible.clone(),
+        slice: args.slice.clone(),
+        refine: args.refine,
+        round: None,
+        backend: backend.describe(),
+        started_utc: String::new(),
+        finished_utc: String::new(),
+    }
 }

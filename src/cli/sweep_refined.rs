@@ -1,76 +1,111 @@
 //! `fre sweep SCENARIO` for a scenario whose sweep has a `refine` section: runs the refinement
 //! (`explore::refine`) round by round and has `report::refine_products` write its records, its
-//! finest map, its boundary cells and its summary under `results/<name>/`.
+//! finest map, its boundary cells and its summary under `results/<name>/`. As a shard of a job
+//! array it shares every round's points with the other shards in their shared folder
+//! (`report::refine_shard_files`), and `fre merge` ([`merge_refined`]) writes the products.
 
 use std::path::Path;
 
 use anyhow::{bail, Result};
 
-use super::args::SweepArgs;
-use super::sweep::Prepared;
+use super::args::{MergeArgs, RecordsFormat, SweepArgs};
+use super::sweep::{manifest_template, prepare, Prepared};
 use crate::backend::Backend;
-use crate::explore::refine::run_refined;
-use crate::report::output_dir::StagedDir;
+use crate::explore::refine::{on_backend, run_refined, RefinedStudy};
+use crate::explore::shard::Shard;
+use crate::report::output_dir::{set_interrupt_note, StagedDir};
 use crate::report::provenance::Provenance;
 use crate::report::records_writer::RecordsWriter;
 use crate::report::refine_products::{
     refined_text, write_refined_products, write_refined_records, RefineInfo,
 };
+use crate::report::refine_shard_files::{parts_count, RoundParts, PREFIX};
+use crate::report::shard_files::{Manifest, MANIFEST_SUFFIX};
 
-/// Runs the refined sweep `run` on `backend` into `out`.
+/// Runs the refined sweep `run` on `backend` into `out`: whole, or as shard `shard`.
 pub fn sweep_refined(
     args: &SweepArgs,
     run: &Prepared,
     backend: &Backend,
     out: &Path,
-    sharded: bool,
+    shard: Option<Shard>,
 ) -> Result<()> {
-    if sharded {
-        bail!(
-            "--shard (or a batch system's array variables): {} refines its map (sweep.refine), \
-             and each round's points depend on the \
-             last round's records, so its runs are not split into a job array: run it whole \
-             (one process; every round is one batched ensemble on the backend)",
-            run.scenario.origin
-        );
-    }
     if args.resume {
         bail!(
             "--resume: {} refines its map (sweep.refine), which is not journaled: run it again \
-             without --resume",
+             without --resume (as shards of a job array it goes on from the rounds' parts \
+             present)",
             run.scenario.origin
         );
     }
+    if let Some(shard) = shard {
+        return refined_shard(args, run, backend, out, shard);
+    }
+    let (scenario, sweep) = (&run.scenario, &run.sweep);
+    let (staged, provenance, records) = open_refined(run, out, args.format)?;
+    let quiet = args.quiet;
+    let study = run_refined(
+        sweep,
+        &scenario.regimes,
+        on_backend(sweep, &scenario.regimes, backend, |round, points| {
+            if !quiet {
+                eprintln!("fre: refine round {round}: {points} points");
+            }
+        }),
+    )?;
+    finish_refined(
+        run,
+        &backend.describe(),
+        staged,
+        provenance,
+        records,
+        &study,
+    )
+}
+
+/// The staged output folder of a refined map, its provenance and its records files, opened
+/// before the first round runs (a folder fre may not write is refused before any work).
+fn open_refined<'a>(
+    run: &'a Prepared,
+    out: &Path,
+    format: RecordsFormat,
+) -> Result<(StagedDir, Provenance<'a>, RecordsWriter)> {
     let (scenario, sweep) = (&run.scenario, &run.sweep);
     let staged = StagedDir::new(out)?;
-    let mut provenance = Provenance::of(scenario, &(&sweep.base, &sweep.axes));
-    let fine = sweep.fine();
-    let mut records = RecordsWriter::create(
+    let provenance = Provenance::of(scenario, &(&sweep.base, &sweep.axes));
+    let records = RecordsWriter::create(
         &staged,
-        &fine,
+        &sweep.fine(),
         &provenance,
-        args.format.csv(),
-        args.format.parquet(),
+        format.csv(),
+        format.parquet(),
     )?;
-    let quiet = args.quiet;
-    let study = run_refined(sweep, &scenario.regimes, backend, |round, points| {
-        if !quiet {
-            eprintln!("fre: refine round {round}: {points} points");
-        }
-    })?;
-    write_refined_records(&mut records, &study)?;
+    Ok((staged, provenance, records))
+}
+
+/// Writes a refinement's records and products, commits the folder and prints the short
+/// report: the end of a whole refined sweep and of a merge of its shards.
+fn finish_refined(
+    run: &Prepared,
+    backend_name: &str,
+    staged: StagedDir,
+    mut provenance: Provenance,
+    mut records: RecordsWriter,
+    study: &RefinedStudy,
+) -> Result<()> {
+    let (scenario, sweep) = (&run.scenario, &run.sweep);
+    write_refined_records(&mut records, study)?;
     let names = records.finish()?;
     provenance.finish();
-    let backend_name = backend.describe();
     let files = write_refined_products(
         &staged,
         sweep,
-        &study,
+        study,
         &RefineInfo {
             name: &scenario.name,
             description: &scenario.description,
             origin: &scenario.origin,
-            backend: &backend_name,
+            backend: backend_name,
             slice: &run.slice,
         },
         &names,
@@ -79,8 +114,121 @@ pub fn sweep_refined(
     let dir = staged.commit()?;
     print!(
         "{}",
-        refined_text(&scenario.name, &backend_name, sweep, &study)
+        refined_text(&scenario.name, backend_name, sweep, study)
     );
     println!("wrote {}/{{{}}}", dir.display(), files.join(", "));
     Ok(())
+}
+
+/// Runs shard `shard` of a refined sweep: its share of every round, into the shared `out`.
+fn refined_shard(
+    args: &SweepArgs,
+    run: &Prepared,
+    backend: &Backend,
+    out: &Path,
+    shard: Shard,
+) -> Result<()> {
+    if args.format.parquet() {
+        bail!(
+            "--format {}: a refined map's shards write their rounds' parts as JSON lines only; \
+             give --format to `fre merge`, which writes the records",
+            if args.format.csv() { "both" } else { "parquet" }
+        );
+    }
+    let (scenario, sweep) = (&run.scenario, &run.sweep);
+    let template = manifest_template(args, run, backend);
+    set_interrupt_note(format!(
+        "the rounds' finished parts stay in {}; run the shard again to go on from them",
+        out.display()
+    ));
+    let mut parts = RoundParts::shard(
+        out,
+        shard,
+        template,
+        sweep,
+        &scenario.regimes,
+        backend,
+        args.quiet,
+    )?;
+    let study = run_refined(sweep, &scenario.regimes, |r, i, p| parts.round(r, i, p))?;
+    println!(
+        "shard {} of {}: the refinement is complete ({} rounds, {} runs); this shard computed \
+         {} of its {} parts; once every shard is done: fre merge {}",
+        shard.index,
+        shard.count,
+        parts.rounds,
+        study.runs.len(),
+        parts.computed.len(),
+        parts.rounds as u64 * shard.count,
+        out.display()
+    );
+    Ok(())
+}
+
+/// `fre merge DIR` of a refined map's shards, when `dir` holds their parts (`Ok(false)` when
+/// it holds none): replays the refinement from the parts and writes the products a whole run
+/// writes.
+pub fn merge_refined(args: &MergeArgs) -> Result<bool> {
+    let dir = &args.dir;
+    let Some(count) = parts_count(dir)? else {
+        return Ok(false);
+    };
+    // The first round's first part says how the shards were run.
+    let first = dir.join(format!(
+        "{}{MANIFEST_SUFFIX}",
+        crate::report::refine_shard_files::stem(0, Shard { index: 0, count })
+    ));
+    let text = std::fs::read_to_string(&first).map_err(|e| {
+        anyhow::anyhow!(
+            "{}: cannot read it ({e}): {dir:?} holds parts of a refined map ({PREFIX}…) but not \
+             round 0's of shard 0; run the shards again",
+            first.display()
+        )
+    })?;
+    let m: Manifest = serde_json::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("{}: not a part's manifest of fre ({e})", first.display()))?;
+    let scenario_file = if Path::new(&m.scenario).exists() {
+        &m.scenario
+    } else {
+        &m.scenario_abs
+    };
+    let run = prepare(
+        Path::new(scenario_file),
+        &m.set,
+        m.feasible.as_deref(),
+        m.slice.as_deref(),
+        false,
+    )?;
+    let now = run.identity(&m.study.backend, m.study.precision);
+    let why = m.study.differences(&now);
+    if !why.is_empty() {
+        bail!(
+            "{}: the shards ran another study than {} with {:?} gives now: it differs in {} \
+             (shards vs now); the scenario or fre changed since: rerun the shards",
+            dir.display(),
+            scenario_file,
+            m.set,
+            why.join("; ")
+        );
+    }
+    if run.sweep.refine.is_none() {
+        bail!(
+            "{}: its parts are a refined map's, but {scenario_file} has no sweep.refine",
+            dir.display()
+        );
+    }
+    eprintln!(
+        "fre: merge a refined map's {count} shards of {} (nothing runs: every round's records \
+         are the shards')",
+        run.scenario.name
+    );
+    let out = args.out.clone().unwrap_or_else(|| dir.join("merged"));
+    let (staged, provenance, records) = open_refined(&run, &out, args.format)?;
+    let mut parts = RoundParts::reader(dir, count, m.clone());
+    let sweep = &run.sweep;
+    let mut study = run_refined(sweep, &run.scenario.regimes, |r, i, p| parts.round(r, i, p))?;
+    // The compute time is the shards'; the merge only reads.
+    study.seconds = parts.seconds;
+    finish_refined(&run, &m.backend, staged, provenance, records, &study)?;
+    Ok(true)
 }

@@ -53,6 +53,10 @@ pub struct StudyIdentity {
     /// own horizon and carries it.
     #[serde(default)]
     pub horizon: Value,
+    /// The map's refinement (`explore::refine`), or null (then left out, so that the studies
+    /// without one keep the hash they had).
+    #[serde(default, skip_serializing_if = "Value::is_null")]
+    pub refine: Value,
 }
 
 impl StudyIdentity {
@@ -95,6 +99,7 @@ impl StudyIdentity {
             columns: COLUMNS.iter().map(|c| c.name.to_string()).collect(),
             decision: json(&sweep.decision),
             horizon: json(&sweep.horizon),
+            refine: json(&sweep.refine),
         }
     }
 

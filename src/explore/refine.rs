@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use super::boundaries::BoundaryKind;
 use super::horizon::HorizonCost;
 use super::run::{Horizon, HorizonOutcome};
-use super::sweep::{Axis, Sweep};
+use super::sweep::{Axis, PointRun, Sweep};
 use crate::analysis::quadtree::{refine, FinePoint, MapGrid};
 use crate::backend::Backend;
 use crate::gpu::GpuError;
@@ -242,15 +242,40 @@ pub enum RefineError {
     Backend(#[from] GpuError),
     #[error("refine: the point {point} of the finest grid cannot be simulated: {message}")]
     Point { point: String, message: String },
+    /// A round's records could not be had (a shard's part missing or foreign, a file error).
+    #[error("refine round {round}: {message}")]
+    Round { round: usize, message: String },
 }
 
-/// Refines the maps of `sweep` (which must have a `refine` section) on `backend`;
-/// `on_round(round, points)` is told of each round before it runs.
+/// What a round's runner gives back: each point's record (with its horizon where the sweep
+/// has one), in the order given, and what they cost.
+pub type RoundRecords = (Vec<PointRun>, HorizonCost);
+
+/// Runs a round's points on `backend`, as the sweep runs its grid (`Sweep::run_points`):
+/// the runner of a refinement run whole in one process. `on_round(round, points)` is told of
+/// each round before it runs.
+pub fn on_backend<'a>(
+    sweep: &'a Sweep,
+    thresholds: &'a RegimeThresholds,
+    backend: &'a Backend,
+    mut on_round: impl FnMut(usize, usize) + 'a,
+) -> impl FnMut(usize, &[usize], &[Params]) -> Result<RoundRecords, RefineError> + 'a {
+    move |round, _indices, params| {
+        on_round(round, params.len());
+        Ok(sweep.run_points(params, thresholds, backend)?)
+    }
+}
+
+/// Refines the maps of `sweep` (which must have a `refine` section);
+/// `run_round(round, indices, params)` runs the points of each round, named by their indices
+/// in the finest grid ([`on_backend`] on one machine; a shard's runner shares each round out
+/// among the shards of a job array, `report::refine_shard_files`, and a merge's reads the
+/// shards' records back). Every runner gives the same records, so the refinement, which
+/// depends only on them, is the same whichever ran it.
 pub fn run_refined(
     sweep: &Sweep,
     thresholds: &RegimeThresholds,
-    backend: &Backend,
-    mut on_round: impl FnMut(usize, usize),
+    mut run_round: impl FnMut(usize, &[usize], &[Params]) -> Result<RoundRecords, RefineError>,
 ) -> Result<RefinedStudy, RefineError> {
     let spec = sweep
         .refine
@@ -271,7 +296,6 @@ pub fn run_refined(
     let mut runs: Vec<RefinedRun> = Vec::new();
     let mut cost = HorizonCost::default();
     let refinement = refine(grid, |points| {
-        on_round(cost.rounds, points.len());
         let indices: Vec<usize> = points.iter().map(|&p| fine_index(&fine, axes, p)).collect();
         let params: Vec<Params> = indices.iter().map(|&i| fine.point(i)).collect();
         for (&i, p) in indices.iter().zip(&params) {
@@ -280,7 +304,13 @@ pub fn run_refined(
                 message: e.to_string(),
             })?;
         }
-        let (ran, c) = sweep.run_points(&params, thresholds, backend)?;
+        let (ran, c) = run_round(cost.rounds, &indices, &params)?;
+        if ran.len() != params.len() {
+            return Err(RefineError::Round {
+                round: cost.rounds,
+                message: format!("{} records for {} points", ran.len(), params.len()),
+            });
+        }
         cost.rounds += 1;
         cost.runs += c.runs;
         cost.instance_steps += c.instance_steps;

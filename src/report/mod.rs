@@ -23,6 +23,7 @@ pub mod records_writer;
 pub mod refine_files;
 pub mod refine_plots;
 pub mod refine_products;
+pub mod refine_shard_files;
 pub mod reproduction;
 pub mod run_files;
 pub mod shard_files;

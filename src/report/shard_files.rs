@@ -65,28 +65,53 @@ pub struct Manifest {
     /// `--refine`: the merge refines the decision as the sweep would have.
     #[serde(default)]
     pub refine: bool,
+    /// For a refined map's shard (`report::refine_shard_files`): the round its points are of;
+    /// `start..end` then index that round's points, `total` their number.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub round: Option<RoundPart>,
     pub backend: String,
     pub started_utc: String,
     pub finished_utc: String,
 }
 
+/// The name every file of `shard`'s part starts with.
+fn stem(shard: Shard) -> String {
+    format!("part-{:05}-of-{:05}", shard.index, shard.count)
+}
+
+/// A refined map's part: which round, of which points, and what computing it cost.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RoundPart {
+    pub round: usize,
+    /// FNV-1a 64 of the round's points (their indices in the finest grid), hex: every shard's
+    /// replay of the refinement must have given the same points.
+    pub points_hash: String,
+    /// Instance runs and instance-steps of the part (with a per-instance horizon, every
+    /// doubling's).
+    pub runs: usize,
+    pub instance_steps: u64,
+    /// The process that computed it (`HOST-PID`, as staging folders name it).
+    pub by: String,
+}
+
 /// The part file's name for `shard`.
 pub fn part_name(shard: Shard) -> String {
-    format!("part-{:05}-of-{:05}.jsonl", shard.index, shard.count)
+    stem(shard) + PART
 }
 
 /// The manifest's name for `shard`.
 pub fn manifest_name(shard: Shard) -> String {
-    format!(
-        "part-{:05}-of-{:05}.manifest.json",
-        shard.index, shard.count
-    )
+    stem(shard) + MANIFEST_SUFFIX
 }
 
 /// The Parquet part's name for `shard`.
 pub fn parquet_part_name(shard: Shard) -> String {
-    format!("part-{:05}-of-{:05}.parquet", shard.index, shard.count)
+    stem(shard) + ".parquet"
 }
+
+/// How a part's records file and its manifest end.
+pub const PART: &str = ".jsonl";
+pub const MANIFEST_SUFFIX: &str = ".manifest.json";
 
 /// Whether `name` in `dir` is fre's: a part or a manifest (a plain file), a staging folder of
 /// fre's (a shard's, or a merge's for `merged/`), or a folder fre wrote (`fre merge`'s
@@ -95,11 +120,11 @@ fn is_shard_file(dir: &Path, name: &str) -> bool {
     let Ok(meta) = std::fs::symlink_metadata(dir.join(name)) else {
         return false;
     };
-    let part = name.starts_with("part-")
-        && [".jsonl", ".manifest.json", ".parquet"]
+    let part = (name.starts_with("part-") || name.starts_with(super::refine_shard_files::PREFIX))
+        && [PART, MANIFEST_SUFFIX, ".parquet"]
             .iter()
             .any(|e| name.ends_with(e));
-    (part && meta.is_file())
+    ((part || super::refine_shard_files::is_claim(name)) && meta.is_file())
         || (meta.is_dir()
             && (debris::parse_staging(name).is_some()
                 || dir.join(name).join(super::output_dir::MANIFEST).is_file()))
@@ -142,7 +167,8 @@ pub fn check_shard_folder(dir: &Path) -> Result<()> {
 pub struct PartWriter {
     dir: PathBuf,
     staging: PathBuf,
-    shard: Shard,
+    /// What its files' names start with ([`stem`] for a grid's shard).
+    stem: String,
     out: BufWriter<File>,
     hash: u64,
     rows: u64,
@@ -150,24 +176,26 @@ pub struct PartWriter {
 
 impl PartWriter {
     pub fn create(dir: &Path, shard: Shard) -> Result<Self> {
+        Self::create_as(dir, &stem(shard))
+    }
+
+    /// A part whose files' names start with `stem` (a refined map's round part).
+    pub fn create_as(dir: &Path, stem: &str) -> Result<Self> {
         check_shard_folder(dir)?;
         // Staging folders of fre runs on this machine that were killed: a shard's, a merge's.
         debris::remove_dead_staging(dir, |_| true);
-        let staging = dir.join(debris::staging_name(&format!(
-            "shard-{:05}-of-{:05}",
-            shard.index, shard.count
-        )));
+        let staging = dir.join(debris::staging_name(stem));
         std::fs::create_dir_all(&staging)
             .with_context(|| format!("cannot create {}", staging.display()))?;
         remember_unfinished(&staging);
-        let path = staging.join(part_name(shard));
+        let path = staging.join(stem.to_string() + PART);
         let out = BufWriter::new(
             File::create(&path).with_context(|| format!("cannot create {}", path.display()))?,
         );
         Ok(PartWriter {
             dir: dir.to_path_buf(),
             staging,
-            shard,
+            stem: stem.to_string(),
             out,
             hash: super::provenance::FNV_OFFSET,
             rows: 0,
@@ -186,7 +214,7 @@ impl PartWriter {
             self.hash = fnv1a_update(self.hash, &line);
             self.out
                 .write_all(&line)
-                .with_context(|| format!("cannot write {}", part_name(self.shard)))?;
+                .with_context(|| format!("cannot write {}{PART}", self.stem))?;
             self.rows += 1;
         }
         Ok(())
@@ -199,10 +227,10 @@ impl PartWriter {
         self.out.flush()?;
         manifest.rows = self.rows;
         manifest.checksum = format!("{:016x}", self.hash);
-        manifest.part = part_name(self.shard);
-        let mut names = vec![part_name(self.shard)];
+        manifest.part = self.stem.clone() + PART;
+        let mut names = vec![manifest.part.clone()];
         if parquet {
-            let name = parquet_part_name(self.shard);
+            let name = self.stem.clone() + ".parquet";
             manifest.parquet = Some((name.clone(), file_checksum(&self.staged(&name))?));
             names.push(name);
         }
@@ -211,10 +239,11 @@ impl PartWriter {
             std::fs::rename(self.staging.join(&name), &part)
                 .with_context(|| format!("cannot write {}", part.display()))?;
         }
-        let staged = self.staging.join(manifest_name(self.shard));
+        let name = self.stem.clone() + MANIFEST_SUFFIX;
+        let staged = self.staging.join(&name);
         std::fs::write(&staged, serde_json::to_string_pretty(&manifest)? + "\n")
             .with_context(|| format!("cannot write {}", staged.display()))?;
-        let path = self.dir.join(manifest_name(self.shard));
+        let path = self.dir.join(name);
         std::fs::rename(&staged, &path)
             .with_context(|| format!("cannot write {}", path.display()))?;
         let _ = std::fs::remove_dir(&self.staging);
@@ -229,7 +258,8 @@ pub fn check_shards(dir: &Path) -> Result<Vec<Manifest>> {
         std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))?;
     for e in entries {
         let name = e?.file_name().to_string_lossy().into_owned();
-        if !name.ends_with(".manifest.json") {
+        // A refined map's round parts are merged by `refine_shard_files`.
+        if !name.ends_with(MANIFEST_SUFFIX) || !name.starts_with("part-") {
             continue;
         }
         let path = dir.join(&name);
