@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates the README's Throughput figures (9 minutes on a 2-core development machine with
+# Regenerates the Throughput figures of docs/performance.md (9 minutes on a 2-core development machine with
 # AVX-512, about 20 on one without; run it on an idle machine, one step after the other):
 #   results/bench/        fre bench: the baseline grid at 10^3..10^6 instances on the SIMD path
 #                         this process picks, lavapipe (or the GPU present) at 10^3 and 10^4, and

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates everything under results/ that the README shows, from the shipped scenarios, on
+# Regenerates everything under results/ that the README and docs/ show, from the shipped scenarios, on
 # the CPU backend in f64. Run from the repository root. The calibration's two searches take
 # minutes (6 on the AMD machine without AVX-512); pass --no-calibrate to keep the committed
 # calibration and scenarios. The rest takes about 6 minutes on the AMD machine, most of it the
@@ -12,12 +12,12 @@ if [[ "${1:-}" != "--no-calibrate" ]]; then
   # Rewrites scenarios/baseline.json and scenarios/amended.json with the best fits.
   "$fre" calibrate scenarios/calibration.json --backend cpu --write-baseline --quiet
 fi
-"$fre" params --update-readme README.md
+"$fre" params --update-readme docs/guide.md
 "$fre" run --backend cpu
 for s in gains source_sweep load_sweep regime_map design_space governors; do
   "$fre" sweep "scenarios/$s.json" --backend cpu --quiet
 done
-"$fre" reproduce --backend cpu --update-readme README.md
-# The README's sections that quote the sweeps' summaries (the shipped sweeps' table, the
+"$fre" reproduce --backend cpu --update-readme docs/reproduction.md
+# The sections of the README and docs/*.md that quote the sweeps' summaries (the shipped sweeps' table, the
 # decision's headline, the maps' boundaries).
-"$fre" readme README.md
+"$fre" readme

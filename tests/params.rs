@@ -1,5 +1,5 @@
 //! The parameter table, row by row: every row's default, set-by-name, unit and bound behave as
-//! the row says, the struct serialises exactly the table's fields, and the README's parameter
+//! the row says, the struct serialises exactly the table's fields, and docs/guide.md's parameter
 //! reference is the table. Generated from `PARAMS`, so a new parameter is tested by its row.
 
 mod common;
@@ -118,13 +118,13 @@ fn set_by_name_unit_and_bound_behave_as_each_row_says() {
 
 #[test]
 fn the_readme_s_parameter_reference_is_the_table() {
-    let readme = std::fs::read_to_string(repo_path("README.md")).unwrap();
+    let readme = std::fs::read_to_string(repo_path("docs/guide.md")).unwrap();
     let section = PARAMETERS
         .current(&readme)
-        .expect("README has the parameter reference markers");
+        .expect("docs/guide.md has the parameter reference markers");
     assert_eq!(
         section.trim(),
         params_markdown().trim(),
-        "README's parameter reference is stale: run `fre params --update-readme README.md`"
+        "docs/guide.md's parameter reference is stale: run `fre params --update-readme docs/guide.md`"
     );
 }

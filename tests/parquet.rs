@@ -1,5 +1,6 @@
 //! `fre sweep --format both` writes `records.parquet` with the rows of `records.csv`, read back
-//! by an independent reader: pyarrow (from PyPI; `.ci/run` installs it). Every value equals the
+//! by an independent reader: pyarrow (from PyPI; `.ci/run` installs it). The two have the same
+//! columns, in one order, each name once (`report::records_layout`). Every value equals the
 //! CSV's (the CSV prints f64 in the shortest form that round-trips), the columns are typed
 //! (u64 index, f64 values, boolean predicates, a dictionary-encoded string regime), each chunk
 //! is a row group, and the metadata carries the provenance and the units. Without python3 and
@@ -28,12 +29,11 @@ with open(folder + "/records.csv") as h:
 header, rows = rows[0], rows[1:]
 assert t.num_rows == len(rows), (t.num_rows, len(rows))
 names = t.schema.names
-# The CSV's columns in its order, less the record's 0/1 non_finite (the predicate's name).
-expected = [n for i, n in enumerate(header) if not (n == "non_finite" and i < header.index("regime") - 7)]
-assert names == expected, (names, expected)
-for name in names:
+# The CSV's columns, in its order, each once.
+assert names == header, (names, header)
+assert len(set(header)) == len(header), header
+for at, name in enumerate(names):
     column = t.column(name).to_pylist()
-    at = len(header) - 1 - header[::-1].index(name)
     for row, value in zip(rows, column):
         text = row[at]
         if name == "regime":

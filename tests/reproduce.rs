@@ -1,5 +1,5 @@
 //! `fre reproduce` on the shipped scenarios gives the verdicts that the committed
-//! results/reproduction/REPORT.md and the README show: the paper's model on
+//! results/reproduction/REPORT.md and docs/reproduction.md show: the paper's model on
 //! scenarios/baseline.json, then the amended model on scenarios/amended.json.
 
 mod common;
@@ -10,6 +10,9 @@ use fre::explore::reproduce::{evaluate_claims, Claim};
 use fre::model::Precision;
 use fre::report::readme::REPRODUCTION;
 use fre::report::reproduction::verdicts_of_report;
+
+/// The document that holds the reproduction tables (`fre reproduce --update-readme`).
+const GUIDE: &str = "docs/reproduction.md";
 
 fn fresh_claims() -> Vec<Claim> {
     let mut claims = Vec::new();
@@ -45,11 +48,11 @@ fn the_committed_report_and_readme_match_a_fresh_run() {
     let report = std::fs::read_to_string(repo_path("results/reproduction/REPORT.md"))
         .expect("committed REPORT.md");
     assert_same("REPORT.md", &verdicts_of_report(&report), &fresh);
-    let readme = std::fs::read_to_string(repo_path("README.md")).unwrap();
+    let readme = std::fs::read_to_string(repo_path(GUIDE)).unwrap();
     let section = REPRODUCTION
         .current(&readme)
-        .expect("README's reproduction section");
-    assert_same("README.md", &verdicts_of_report(section), &fresh);
+        .expect("the reproduction guide's generated section");
+    assert_same(GUIDE, &verdicts_of_report(section), &fresh);
 }
 
 /// The committed REPORT.md's claim rows, as (section, statement, measured) cells, in order.
@@ -115,7 +118,7 @@ fn the_shipped_baseline_reproduces_the_10_1_speed_walls_and_core() {
 }
 
 /// The underspeed onset's split into droop and the derivative's saturation, as REPORT.md and
-/// the README state it, is what a fresh run computes.
+/// docs/reproduction.md state it, is what a fresh run computes.
 #[test]
 fn the_underspeed_split_in_the_report_and_readme_matches_a_fresh_run() {
     let sc = scenario("scenarios/baseline.json");
@@ -140,9 +143,9 @@ fn the_underspeed_split_in_the_report_and_readme_matches_a_fresh_run() {
     let text = fre::report::reproduction::underspeed_text(&u);
     let report = std::fs::read_to_string(repo_path("results/reproduction/REPORT.md")).unwrap();
     assert!(report.contains(&text), "REPORT.md lacks: {text}");
-    let readme = std::fs::read_to_string(repo_path("README.md")).unwrap();
+    let readme = std::fs::read_to_string(repo_path(GUIDE)).unwrap();
     assert!(
         REPRODUCTION.current(&readme).unwrap().contains(&text),
-        "README.md lacks: {text}"
+        "{GUIDE} lacks: {text}"
     );
 }

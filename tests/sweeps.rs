@@ -210,18 +210,21 @@ fn matches_committed(name: &str) {
     );
 }
 
-/// What the README quotes from the shipped sweeps (`fre readme`) is what their committed
+/// What the README and docs/ quote from the shipped sweeps (`fre readme`) is what their committed
 /// summaries say, and those are what fresh runs give (the design space under CI only: its
 /// decision runs for minutes).
 #[test]
 fn the_readme_quotes_the_committed_sweeps_and_they_match_fresh_runs() {
-    let readme = std::fs::read_to_string(common::repo_path("README.md")).unwrap();
+    let (paths, texts): (Vec<_>, Vec<_>) = common::documents().into_iter().unzip();
     let rendered =
-        fre::report::readme_results::render(&readme, &common::repo_path("results")).unwrap();
-    assert!(
-        rendered == readme,
-        "README.md's sections are out of date: run `fre readme`"
-    );
+        fre::report::readme_results::render(&texts, &common::repo_path("results")).unwrap();
+    for ((path, now), want) in paths.iter().zip(&texts).zip(&rendered) {
+        assert!(
+            now == want,
+            "{}: its sections are out of date: run `fre readme`",
+            path.display()
+        );
+    }
     for name in [
         "gains",
         "source_sweep",

@@ -40,20 +40,20 @@ pub enum Command {
     /// Check a folder of sweep shards (fre sweep --shard) and build the sweep's products from
     /// them, as one unsharded sweep would.
     Merge(MergeArgs),
-    /// Rewrite the README's sections that quote the committed results (the shipped sweeps'
+    /// Rewrite the sections of the README and docs/ that quote the committed results (the shipped sweeps'
     /// table, the design decision's headline) from results/*/summary.json.
     Readme(ReadmeArgs),
 }
 
 #[derive(Args, Debug)]
 pub struct ReadmeArgs {
-    /// The README to rewrite.
-    #[arg(default_value = "README.md")]
-    pub readme: PathBuf,
+    /// The documents to rewrite, each generated section in the one that holds its markers
+    /// (default: README.md and every docs/*.md).
+    pub docs: Vec<PathBuf>,
     /// The results folder the sections quote.
     #[arg(long, default_value = "results")]
     pub results: PathBuf,
-    /// Change nothing: exit 1 when the README's sections differ from the results.
+    /// Change nothing: exit 1 when a document's sections differ from the results.
     #[arg(long)]
     pub check: bool,
 }
@@ -85,8 +85,9 @@ pub struct ParamsArgs {
     /// As a Markdown table.
     #[arg(long)]
     pub markdown: bool,
-    /// Rewrite this README's parameter reference (between its markers) instead of printing.
-    #[arg(long, value_name = "README", conflicts_with_all = ["json", "markdown"])]
+    /// Rewrite this document's parameter reference (between its markers) instead of printing
+    /// (the shipped one: docs/guide.md).
+    #[arg(long, value_name = "DOC", conflicts_with_all = ["json", "markdown"])]
     pub update_readme: Option<std::path::PathBuf>,
 }
 
@@ -130,10 +131,11 @@ pub struct ReproduceArgs {
     /// Only the paper's model, not the amended scenario beside the baseline.
     #[arg(long)]
     pub paper_only: bool,
-    /// Also rewrite the reproduction section (between its markers) of this README, with image
-    /// links relative to it; --out must then lie in the README's folder. Off unless asked:
-    /// fre edits no file it was not told to (scripts/regenerate-results.sh asks).
-    #[arg(long, value_name = "README")]
+    /// Also rewrite the reproduction section (between its markers) of this document (the
+    /// shipped one: docs/reproduction.md), with image links relative to it; --out must then lie
+    /// in its folder or the repository it is in. Off unless asked: fre edits no file it was not
+    /// told to (scripts/regenerate-results.sh asks).
+    #[arg(long, value_name = "DOC")]
     pub update_readme: Option<PathBuf>,
 }
 

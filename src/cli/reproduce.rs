@@ -150,9 +150,10 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<()> {
 
 /// Rewrites the README's reproduction section: the paper model's table, both fits side by
 /// side, and the traces.
-/// The folder `out` as the README at `readme` links to it: relative to the README, so that the
-/// links hold wherever the repository is cloned. Err when the README cannot be read, has no
-/// markers, or `out` lies outside its folder. Checked before any work.
+/// The folder `out` as the document at `readme` (the README, or a guide under `docs/`) links
+/// to it: relative to the document's folder, so that the links hold wherever the repository is
+/// cloned. Err when the document cannot be read, has no markers, or `out` lies outside both its
+/// folder and the git work tree it is in. Checked before any work.
 fn readme_link(readme: &Path, out: &Path) -> Result<PathBuf> {
     let text = std::fs::read_to_string(readme)
         .with_context(|| format!("--update-readme: cannot read {}", readme.display()))?;
@@ -166,17 +167,42 @@ fn readme_link(readme: &Path, out: &Path) -> Result<PathBuf> {
         .parent()
         .map(Path::to_path_buf)
         .unwrap_or_default();
+    // The work tree the document is in (its folder where it is in none).
+    let root = base
+        .ancestors()
+        .find(|d| d.join(".git").exists())
+        .unwrap_or(&base)
+        .to_path_buf();
     let images = std::path::absolute(out)?;
-    match images.strip_prefix(&base) {
-        Ok(rel) => Ok(rel.to_path_buf()),
-        Err(_) => bail!(
-            "--update-readme {}: --out {} lies outside the README's folder, so the README's \
-             links would not resolve; write the results under {} or leave the README alone",
+    if !images.starts_with(&root) {
+        bail!(
+            "--update-readme {}: --out {} lies outside the README's folder (and the repository \
+             it is in), so the README's links would not resolve; write the results under {} or \
+             leave the README alone",
             readme.display(),
             out.display(),
-            base.display()
-        ),
+            root.display()
+        );
     }
+    Ok(relative_link(&base, &images))
+}
+
+/// The path from folder `from` to `to` (both absolute, within one tree): up to their common
+/// folder, then down.
+fn relative_link(from: &Path, to: &Path) -> PathBuf {
+    let common = from
+        .components()
+        .zip(to.components())
+        .take_while(|(a, b)| a == b)
+        .count();
+    let mut link = PathBuf::new();
+    for _ in from.components().skip(common) {
+        link.push("..");
+    }
+    for c in to.components().skip(common) {
+        link.push(c);
+    }
+    link
 }
 
 /// The filter time constant of the underspeed evidence's filtered variants: near the
@@ -218,4 +244,22 @@ fn update_readme(readme: &Path, models: &[ModelReport], rel: &Path) -> Result<()
         .with_context(|| format!("cannot write {}", readme.display()))?;
     println!("updated the reproduction section of {}", readme.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::relative_link;
+    use std::path::Path;
+
+    #[test]
+    fn a_link_goes_up_to_the_common_folder_then_down() {
+        let up = relative_link(Path::new("/r/docs"), Path::new("/r/results/reproduction"));
+        assert_eq!(up, Path::new("../results/reproduction"));
+        let down = relative_link(Path::new("/r"), Path::new("/r/results/reproduction"));
+        assert_eq!(down, Path::new("results/reproduction"));
+        assert_eq!(
+            relative_link(Path::new("/r/a/b"), Path::new("/r/c")),
+            Path::new("../../c")
+        );
+    }
 }

@@ -18,6 +18,7 @@ pub mod provenance;
 pub mod readme;
 pub mod readme_results;
 pub mod record_lines;
+pub mod records_layout;
 pub mod records_parquet;
 pub mod records_writer;
 pub mod refine_files;

@@ -1,5 +1,5 @@
-//! The README sections written from the committed results, so that every number the README
-//! quotes from a shipped sweep is fre's: the table of shipped sweeps (from each
+//! The sections of the README and docs/ written from the committed results, so that every
+//! number they quote from a shipped sweep is fre's: the table of shipped sweeps (from each
 //! `results/<name>/summary.json`), the decision headline (from the design space's) and the
 //! benchmark scripts' tables (each `results/<script>/table.md`, copied as it is).
 //! `fre readme` rewrites them; a test renders them again and compares.
@@ -546,8 +546,9 @@ pub fn governor_section(s: &Value) -> String {
     out
 }
 
-/// `readme` with its sections rendered from the summaries under `results`.
-pub fn render(readme: &str, results: &Path) -> Result<String> {
+/// `docs` (the README and its guides) with the sections rendered from the summaries under
+/// `results`, each section in the one document that holds its markers.
+pub fn render(docs: &[String], results: &Path) -> Result<Vec<String>> {
     let summaries = sweep_summaries(results)?;
     let table = sweeps_table(&summaries);
     let headline = summaries
@@ -575,14 +576,22 @@ pub fn render(readme: &str, results: &Path) -> Result<String> {
             .unwrap_or_else(|_| format!("results/{folder}/table.md is missing.\n"));
         sections.push((section, body));
     }
-    let mut text = readme.to_string();
+    let mut docs = docs.to_vec();
     for (section, body) in sections {
-        text = section.replace(&text, &body).with_context(|| {
-            format!(
-                "the README has no markers {} … {}",
-                section.begin, section.end
-            )
-        })?;
+        let holders: Vec<usize> = (0..docs.len())
+            .filter(|&k| section.current(&docs[k]).is_some())
+            .collect();
+        let [k] = holders[..] else {
+            anyhow::bail!(
+                "{} documents hold the markers {} … {}: one must",
+                holders.len(),
+                section.begin,
+                section.end
+            );
+        };
+        docs[k] = section
+            .replace(&docs[k], &body)
+            .expect("the markers were found");
     }
-    Ok(text)
+    Ok(docs)
 }

@@ -1,9 +1,8 @@
 //! `records.parquet`: the rows of `records.csv` as typed Parquet columns, streamed one row group
-//! per chunk of the sweep, so memory stays bounded by the chunk. The columns are those of the
-//! CSV, in its order and under its names: the index (u64), each swept parameter (f64), every
-//! column of the record's table (f64), the predicates (booleans) and the regime (a string,
-//! dictionary-encoded). One CSV column is left out: the record's 0/1 `non_finite`, which shares
-//! its name with the predicate (the same fact), which Parquet readers require to be unique. The file's key-value metadata carries the provenance (fre version,
+//! per chunk of the sweep, so memory stays bounded by the chunk. The columns are
+//! `records_layout`'s, as in the CSV, typed: the index (u64), numbers (f64), the predicates
+//! (booleans) and the texts (the regime and the stop reason: strings, the regime
+//! dictionary-encoded). The file's key-value metadata carries the provenance (fre version,
 //! scenario, overrides, resolved base parameters), the axes and each column's unit.
 
 use std::fs::File;
@@ -21,29 +20,9 @@ use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::types::Type;
 
 use super::provenance::Provenance;
+use super::records_layout::{records_columns, Cell, Kind, Source};
 use crate::explore::run::Chunk;
 use crate::explore::sweep::Sweep;
-use crate::model::columns::{Column, COLUMNS};
-use crate::model::Predicates;
-
-/// The record's columns as the file holds them: those whose name no predicate takes.
-fn record_columns() -> impl Iterator<Item = &'static Column> {
-    let predicates = Predicates::default().columns().map(|(name, _)| name);
-    COLUMNS
-        .iter()
-        .filter(move |c| !predicates.contains(&c.name))
-}
-
-/// The two columns a sweep with a per-instance horizon adds, after the regime (as in
-/// `records.csv`): each record's horizon and why it stopped there.
-pub const HORIZON_COLUMNS: [&str; 2] = ["t_end_s", "stop_reason"];
-
-/// A chunk's horizons, which a sweep with a horizon always has.
-fn horizons<'a>(chunk: &Chunk<'a>) -> Result<&'a [crate::explore::run::Horizon]> {
-    chunk
-        .horizons
-        .ok_or_else(|| anyhow::anyhow!("a chunk of a sweep with a horizon has no horizons"))
-}
 
 /// A `records.parquet` being written.
 pub struct ParquetRecords {
@@ -60,38 +39,24 @@ fn column(name: &str, physical: PhysicalType, logical: Option<LogicalType>) -> R
     ))
 }
 
-/// The file's schema: the columns of `records.csv`, typed.
+/// The file's schema: `records_layout`'s columns, typed.
 fn schema(sweep: &Sweep) -> Result<Type> {
-    let mut fields = vec![column(
-        "index",
-        PhysicalType::INT64,
-        Some(LogicalType::Integer(IntType {
-            bit_width: 64,
-            is_signed: false,
-        })),
-    )?];
-    for a in &sweep.axes {
-        fields.push(column(&a.param, PhysicalType::DOUBLE, None)?);
-    }
-    for c in record_columns() {
-        fields.push(column(&c.header(), PhysicalType::DOUBLE, None)?);
-    }
-    for (name, _) in Predicates::default().columns() {
-        fields.push(column(name, PhysicalType::BOOLEAN, None)?);
-    }
-    fields.push(column(
-        "regime",
-        PhysicalType::BYTE_ARRAY,
-        Some(LogicalType::String),
-    )?);
-    if sweep.horizon.is_some() {
-        fields.push(column(HORIZON_COLUMNS[0], PhysicalType::DOUBLE, None)?);
-        fields.push(column(
-            HORIZON_COLUMNS[1],
-            PhysicalType::BYTE_ARRAY,
-            Some(LogicalType::String),
-        )?);
-    }
+    let fields = records_columns(sweep)
+        .iter()
+        .map(|c| match c.kind {
+            Kind::Index => column(
+                &c.name,
+                PhysicalType::INT64,
+                Some(LogicalType::Integer(IntType {
+                    bit_width: 64,
+                    is_signed: false,
+                })),
+            ),
+            Kind::Number => column(&c.name, PhysicalType::DOUBLE, None),
+            Kind::Flag => column(&c.name, PhysicalType::BOOLEAN, None),
+            Kind::Text => column(&c.name, PhysicalType::BYTE_ARRAY, Some(LogicalType::String)),
+        })
+        .collect::<Result<Vec<_>>>()?;
     Ok(Type::group_type_builder("records")
         .with_fields(fields)
         .build()?)
@@ -104,8 +69,10 @@ fn metadata(sweep: &Sweep, provenance: &Provenance) -> Result<Vec<KeyValue>> {
         .iter()
         .map(|a| (a.param.as_str(), a.unit))
         .collect();
-    let units: serde_json::Map<String, serde_json::Value> = record_columns()
-        .map(|c| (c.header(), c.unit.into()))
+    let units: serde_json::Map<String, serde_json::Value> = records_columns(sweep)
+        .into_iter()
+        .filter(|c| matches!(c.source, Source::Record(_)))
+        .map(|c| (c.name, c.unit.into()))
         .collect();
     Ok(vec![
         KeyValue::new("fre.provenance".into(), serde_json::to_string(provenance)?),
@@ -139,57 +106,60 @@ impl ParquetRecords {
 
     /// Writes one chunk's rows as a row group.
     pub fn write_chunk(&mut self, sweep: &Sweep, chunk: &Chunk<'_>) -> Result<()> {
-        let (records, predicates) = (chunk.records, chunk.predicates);
         let path = self.path.clone();
         let failed = |e: parquet::errors::ParquetError| anyhow::anyhow!("cannot write {path}: {e}");
-        let rows: Vec<usize> = (0..records.len()).map(|k| chunk.index(k)).collect();
-        let n_axes = sweep.axes.len();
-        let columns: Vec<&Column> = record_columns().collect();
+        let rows = 0..chunk.records.len();
         // Each row's axis values, derived once for all the axis columns.
-        let points: Vec<Vec<f64>> = rows.iter().map(|&i| sweep.values(i)).collect();
-        let n_predicates = Predicates::default().columns().len();
+        let axes: Vec<Vec<f64>> = rows.clone().map(|k| sweep.values(chunk.index(k))).collect();
+        let columns = records_columns(sweep);
         let mut group = self.writer.next_row_group().map_err(&failed)?;
-        let mut k = 0;
-        while let Some(mut col) = group.next_column().map_err(&failed)? {
-            match col.untyped() {
-                ColumnWriter::Int64ColumnWriter(w) => {
-                    let index: Vec<i64> = rows.iter().map(|&i| i as i64).collect();
-                    w.write_batch(&index, None, None).map_err(&failed)?;
+        for c in &columns {
+            let mut col = group
+                .next_column()
+                .map_err(&failed)?
+                .expect("the schema has a column for each of the layout's");
+            let cells: Vec<Cell> = rows.clone().map(|k| c.cell(chunk, k, &axes[k])).collect();
+            match (col.untyped(), c.kind) {
+                (ColumnWriter::Int64ColumnWriter(w), Kind::Index) => {
+                    let v: Vec<i64> = cells
+                        .iter()
+                        .map(|x| match x {
+                            Cell::Index(i) => *i as i64,
+                            _ => unreachable!("an index column"),
+                        })
+                        .collect();
+                    w.write_batch(&v, None, None).map_err(&failed)?;
                 }
-                ColumnWriter::DoubleColumnWriter(w) => {
-                    let values: Vec<f64> = if k <= n_axes {
-                        points.iter().map(|v| v[k - 1]).collect()
-                    } else if k <= n_axes + columns.len() {
-                        let c = columns[k - 1 - n_axes];
-                        records.iter().map(|r| (c.value)(r)).collect()
-                    } else {
-                        horizons(chunk)?.iter().map(|h| h.0).collect()
-                    };
-                    w.write_batch(&values, None, None).map_err(&failed)?;
+                (ColumnWriter::DoubleColumnWriter(w), Kind::Number) => {
+                    let v: Vec<f64> = cells
+                        .iter()
+                        .map(|x| match x {
+                            Cell::Number(v) => *v,
+                            _ => unreachable!("a number column"),
+                        })
+                        .collect();
+                    w.write_batch(&v, None, None).map_err(&failed)?;
                 }
-                ColumnWriter::BoolColumnWriter(w) => {
-                    let p = k - 1 - n_axes - columns.len();
-                    let values: Vec<bool> = predicates.iter().map(|q| q.columns()[p].1).collect();
-                    w.write_batch(&values, None, None).map_err(&failed)?;
+                (ColumnWriter::BoolColumnWriter(w), Kind::Flag) => {
+                    let v: Vec<bool> = cells
+                        .iter()
+                        .map(|x| matches!(x, Cell::Flag(true)))
+                        .collect();
+                    w.write_batch(&v, None, None).map_err(&failed)?;
                 }
-                ColumnWriter::ByteArrayColumnWriter(w) => {
-                    let values: Vec<ByteArray> = if k == 1 + n_axes + columns.len() + n_predicates {
-                        predicates
-                            .iter()
-                            .map(|q| ByteArray::from(q.regime().name()))
-                            .collect()
-                    } else {
-                        horizons(chunk)?
-                            .iter()
-                            .map(|h| ByteArray::from(h.1.name()))
-                            .collect()
-                    };
-                    w.write_batch(&values, None, None).map_err(&failed)?;
+                (ColumnWriter::ByteArrayColumnWriter(w), Kind::Text) => {
+                    let v: Vec<ByteArray> = cells
+                        .iter()
+                        .map(|x| match x {
+                            Cell::Text(t) => ByteArray::from(*t),
+                            _ => unreachable!("a text column"),
+                        })
+                        .collect();
+                    w.write_batch(&v, None, None).map_err(&failed)?;
                 }
-                _ => unreachable!("the schema has no other column type"),
+                _ => unreachable!("the schema types each column by its kind"),
             }
             col.close().map_err(&failed)?;
-            k += 1;
         }
         group.close().map_err(&failed)?;
         Ok(())

@@ -4,62 +4,41 @@
 use std::fmt::Write as _;
 use std::io::Write;
 
-use super::records_parquet::HORIZON_COLUMNS;
+use super::records_layout::{records_columns, Cell};
 use crate::analysis::pareto::FrontPoint;
 use crate::analysis::robust::Robust;
 use crate::explore::boundaries::Boundaries;
 use crate::explore::run::Chunk;
 use crate::explore::sweep::Sweep;
-use crate::model::columns::COLUMNS;
-use crate::model::{Predicates, Regime};
+use crate::model::Regime;
 
-/// The header line of `records.csv`: the index, the axes, the record's columns, the predicates
-/// (0/1) and the regime.
+/// The header line of `records.csv`: the names of `records_layout`'s columns.
 pub fn records_header(sweep: &Sweep) -> String {
-    let mut h = String::from("index");
-    for a in &sweep.axes {
-        let _ = write!(h, ",{}", a.param);
-    }
-    for c in COLUMNS {
-        let _ = write!(h, ",{}", c.header());
-    }
-    for (name, _) in Predicates::default().columns() {
-        let _ = write!(h, ",{name}");
-    }
-    h.push_str(",regime");
-    if sweep.horizon.is_some() {
-        for name in HORIZON_COLUMNS {
-            let _ = write!(h, ",{name}");
-        }
-    }
-    h.push('\n');
-    h
+    let names: Vec<String> = records_columns(sweep).into_iter().map(|c| c.name).collect();
+    names.join(",") + "\n"
 }
 
-/// Appends one chunk's rows to `out`.
+/// Appends one chunk's rows to `out`, in `records_layout`'s columns.
 pub fn write_record_rows(
     out: &mut impl Write,
     sweep: &Sweep,
     chunk: &Chunk<'_>,
 ) -> std::io::Result<()> {
-    let (records, predicates) = (chunk.records, chunk.predicates);
+    let columns = records_columns(sweep);
     let mut line = String::with_capacity(1024);
-    for (k, (r, p)) in records.iter().zip(predicates).enumerate() {
+    for k in 0..chunk.records.len() {
         line.clear();
-        let i = chunk.index(k);
-        let _ = write!(line, "{i}");
-        for v in sweep.values(i) {
-            let _ = write!(line, ",{v}");
-        }
-        for c in COLUMNS {
-            let _ = write!(line, ",{}", (c.value)(r));
-        }
-        for (_, b) in p.columns() {
-            let _ = write!(line, ",{}", b as u8);
-        }
-        let _ = write!(line, ",{}", p.regime());
-        if let Some(h) = chunk.horizons {
-            let _ = write!(line, ",{},{}", h[k].0, h[k].1.name());
+        let axes = sweep.values(chunk.index(k));
+        for (n, c) in columns.iter().enumerate() {
+            if n > 0 {
+                line.push(',');
+            }
+            let _ = match c.cell(chunk, k, &axes) {
+                Cell::Index(i) => write!(line, "{i}"),
+                Cell::Number(v) => write!(line, "{v}"),
+                Cell::Flag(b) => write!(line, "{}", b as u8),
+                Cell::Text(t) => write!(line, "{t}"),
+            };
         }
         line.push('\n');
         out.write_all(line.as_bytes())?;
