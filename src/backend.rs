@@ -37,13 +37,13 @@ impl Backend {
         choice: BackendChoice,
         precision: Option<Precision>,
         adapter: Option<&str>,
-    ) -> Result<Backend, GpuError> {
+    ) -> Result<Backend, BackendError> {
         let cpu_precision = precision.unwrap_or(Precision::F64);
         match choice {
             BackendChoice::Cpu => Ok(Backend::Cpu(cpu_precision)),
             BackendChoice::Gpu => {
                 if precision == Some(Precision::F64) {
-                    return Err(GpuError::Validation {
+                    return Err(BackendError::Unsupported {
                         context: "--backend gpu --precision f64".into(),
                         message:
                             "the GPU kernel integrates in f32; use --precision f32 or --backend cpu"
@@ -91,10 +91,27 @@ impl Backend {
     }
 
     /// Runs every parameter set to its horizon; records in input order.
-    pub fn run(&self, params: &[Params]) -> Result<Vec<SummaryRecord>, GpuError> {
+    pub fn run(&self, params: &[Params]) -> Result<Vec<SummaryRecord>, BackendError> {
         match self {
             Backend::Cpu(p) => Ok(run_ensemble(params, *p)),
-            Backend::Gpu(g) => g.run(params),
+            Backend::Gpu(g) => Ok(g.run(params)?),
         }
     }
+}
+
+/// What running an ensemble can fail on: the GPU's errors, wrapped (the CPU backend does not
+/// fail), and a request no backend serves. The layers above see only this type.
+#[derive(Debug, thiserror::Error)]
+pub enum BackendError {
+    /// The GPU backend's error (no adapter, device lost, out of memory, …).
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    /// A request no backend serves (`--backend gpu --precision f64`).
+    #[error("{context}: {message}")]
+    Unsupported {
+        /// What was asked.
+        context: String,
+        /// Why it cannot be, and what to do instead.
+        message: String,
+    },
 }

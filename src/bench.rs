@@ -6,8 +6,9 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::backend::Backend;
+use crate::backend::BackendError;
 use crate::cpu::{run_ensemble_on, SimdPath};
-use crate::gpu::{GpuBackend, GpuError};
+use crate::gpu::GpuBackend;
 use crate::model::{Params, Precision};
 
 /// Floating-point operations of one instance-step of the kernel, counted from the step
@@ -139,10 +140,10 @@ impl Timed<'_> {
             Timed::Gpu(_) => None,
         }
     }
-    fn run(&self, grid: &[Params]) -> Result<Vec<crate::model::SummaryRecord>, GpuError> {
+    fn run(&self, grid: &[Params]) -> Result<Vec<crate::model::SummaryRecord>, BackendError> {
         match self {
             Timed::Cpu(p, path) => Ok(run_ensemble_on(grid, *p, *path)),
-            Timed::Gpu(g) => g.run(grid),
+            Timed::Gpu(g) => Ok(g.run(grid)?),
         }
     }
 }
@@ -153,7 +154,7 @@ pub fn time_backend(
     base: &Params,
     n: usize,
     repeat: usize,
-) -> Result<BenchPoint, GpuError> {
+) -> Result<BenchPoint, BackendError> {
     let grid = bench_grid(base, n);
     let steps = base.n_steps();
     let mut best = f64::INFINITY;

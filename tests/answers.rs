@@ -4,9 +4,6 @@
 
 mod common;
 
-use std::path::PathBuf;
-use std::process::Command;
-
 use common::{baseline, repo_path, scenario};
 use fre::analysis::pareto::{knee, pareto_front, FrontPoint};
 use fre::analysis::robust::dominates;
@@ -17,13 +14,6 @@ use fre::explore::sweep::Sweep;
 use fre::model::{analytic, predicates, Params, Precision, Regime, RegimeThresholds};
 
 const F64: Engine = Engine::Cpu(Precision::F64);
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("fre-answers-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 /// The shipped sweep scenarios (every scenarios/*.json with a `sweep` section).
 fn shipped_sweeps() -> Vec<(String, fre::model::Scenario)> {
@@ -108,10 +98,9 @@ fn the_fresh_knees_of_the_paper_grids_are_feasible() {
 
 #[test]
 fn a_sweep_with_no_feasible_run_writes_no_knee_and_says_why() {
-    let work = scratch("no-feasible");
+    let work = common::scratch("answers", "no-feasible");
     let out = work.join("out");
-    let output = Command::new(env!("CARGO_BIN_EXE_fre"))
-        .current_dir(&work)
+    let output = common::fre_command(&work)
         .args([
             "sweep",
             repo_path("tests/scenarios/tiny_gains.json")
@@ -510,10 +499,9 @@ fn the_final_walls_are_the_end_state_and_the_trace_ends_at_t_end() {
         );
     }
     // Through the binary: summary.json's final walls are the record's, for a coarse trace.
-    let work = scratch("final-walls");
+    let work = common::scratch("answers", "final-walls");
     let out = work.join("out");
-    let status = Command::new(env!("CARGO_BIN_EXE_fre"))
-        .current_dir(&work)
+    let status = common::fre_command(&work)
         .args([
             "run",
             "--backend",

@@ -4,7 +4,6 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use common::repo_path;
 
@@ -20,8 +19,8 @@ fn fre_run(name: &str, scenario: Option<&str>, extra: &[&str]) -> Outcome {
     let _ = std::fs::remove_dir_all(&work);
     std::fs::create_dir_all(&work).unwrap();
     let out_dir = work.join("out");
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_fre"));
-    cmd.current_dir(&work).arg("run");
+    let mut cmd = common::fre_command(&work);
+    cmd.arg("run");
     if let Some(s) = scenario {
         let path = work.join("scenario.json");
         std::fs::write(&path, s).unwrap();
@@ -177,7 +176,7 @@ fn fre_sweep(name: &str, scenario: &str) -> Outcome {
 }
 
 fn fre_sweep_with(name: &str, scenario: &str, extra: &[&str]) -> Outcome {
-    let work = scratch(&format!("sweep-{name}"));
+    let work = common::scratch("bad", &format!("sweep-{name}"));
     let path = work.join("scenario.json");
     std::fs::write(&path, scenario).unwrap();
     let mut args = vec!["sweep", path.to_str().unwrap(), "--quiet"];
@@ -185,18 +184,10 @@ fn fre_sweep_with(name: &str, scenario: &str, extra: &[&str]) -> Outcome {
     fre_out(&work, &args, &[])
 }
 
-/// A fresh scratch folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let work = std::env::temp_dir().join(format!("fre-bad-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&work);
-    std::fs::create_dir_all(&work).unwrap();
-    work
-}
-
 /// Runs `fre <args…> --out <work>/out` with the environment `env` added.
 fn fre_out(work: &Path, args: &[&str], env: &[(&str, &str)]) -> Outcome {
     let out_dir = work.join("out");
-    let output = Command::new(env!("CARGO_BIN_EXE_fre"))
+    let output = common::fre_command(&common::repo_path(""))
         .args(args)
         .arg("--out")
         .arg(&out_dir)
@@ -349,7 +340,7 @@ fn a_grid_beyond_the_memory_limit_is_named_with_its_size_and_the_limit() {
 fn tiny_sweep_with_limit(name: &str, limit: &str) -> Outcome {
     let scenario = repo_path("tests/scenarios/tiny_gains.json");
     fre_out(
-        &scratch(&format!("limit-{name}")),
+        &common::scratch("bad", &format!("limit-{name}")),
         &["sweep", scenario.to_str().unwrap(), "--quiet"],
         &[("FRE_MEMORY_LIMIT", limit)],
     )
@@ -371,7 +362,7 @@ fn a_bench_size_beyond_memory_or_of_zero_is_refused_before_any_work() {
         ("0", "--sizes: 0 instances"),
     ] {
         let o = fre_out(
-            &scratch(&format!("bench-{size}")),
+            &common::scratch("bad", &format!("bench-{size}")),
             &["bench", "--gpu", "no", "--sizes", size],
             &[],
         );
@@ -383,7 +374,7 @@ fn a_bench_size_beyond_memory_or_of_zero_is_refused_before_any_work() {
 /// a bad workgroup size, and a --write-grid file that exists (the user's, never overwritten).
 #[test]
 fn bad_bench_flags_are_refused_with_the_flag_named() {
-    let work = scratch("bench-flags");
+    let work = common::scratch("bad", "bench-flags");
     let kept = work.join("mine.json");
     std::fs::write(&kept, "not fre's").unwrap();
     let kept_arg = kept.to_str().unwrap();

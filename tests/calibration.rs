@@ -5,15 +5,12 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use common::repo_path;
 use fre::explore::calibrate::config::Calibration;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("fre-calibration-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scratch("calibration", name);
     std::fs::copy(
         repo_path("scenarios/baseline.json"),
         dir.join("baseline.json"),
@@ -120,8 +117,7 @@ fn a_small_calibration_end_to_end() {
     let out = dir.join("out");
     // Loaded before the run, which rewrites the baseline (--write-baseline).
     let cal = load(&dir, &calibration_text(TWO_RANGES, 8)).unwrap();
-    let output = Command::new(env!("CARGO_BIN_EXE_fre"))
-        .current_dir(&dir)
+    let output = common::fre_command(&dir)
         .args([
             "calibrate",
             "calibration.json",

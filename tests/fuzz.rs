@@ -7,7 +7,7 @@
 //! under random commands: none of the user's files changes.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
 use fre::model::Scenario;
 
@@ -204,8 +204,7 @@ fn random_scenario_files_through_the_binary_exit_with_0_or_1() {
         let path = work.join("s.json");
         std::fs::write(&path, &doc).unwrap();
         // A short horizon and a small memory limit keep every accepted grid quick.
-        let o = Command::new(env!("CARGO_BIN_EXE_fre"))
-            .current_dir(&work)
+        let o = common::fre_command(&work)
             .args([
                 "sweep",
                 "s.json",

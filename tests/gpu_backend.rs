@@ -5,8 +5,6 @@
 
 mod common;
 
-use std::process::Command;
-
 use common::{assert_columns_agree, baseline, gpu, nudged, rel_diff, spread_of, Backend, NUDGES};
 use fre::gpu::Chunking;
 use fre::model::columns::{Column, Sensitivity, COLUMNS};
@@ -258,7 +256,7 @@ fn an_unknown_adapter_is_an_error_that_lists_the_adapters() {
     if gpu().is_none() {
         return;
     }
-    let out = Command::new(env!("CARGO_BIN_EXE_fre"))
+    let out = common::fre_command(&common::repo_path(""))
         .args([
             "run",
             "--backend",
@@ -281,7 +279,7 @@ fn an_unknown_adapter_is_an_error_that_lists_the_adapters() {
 #[test]
 fn no_adapter_at_all_says_what_to_install() {
     // Point the Vulkan loader at no driver: the machine then has no adapter.
-    let out = Command::new(env!("CARGO_BIN_EXE_fre"))
+    let out = common::fre_command(&common::repo_path(""))
         .args(["run", "--backend", "gpu", "--out"])
         .arg(std::env::temp_dir().join("fre-no-driver"))
         .env("VK_ICD_FILENAMES", "/nonexistent.json")

@@ -5,22 +5,14 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 use std::time::{Duration, Instant};
 
 use common::{names, repo_path};
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("fre-output-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 fn fre(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_fre"))
-        .current_dir(dir)
+    common::fre_command(dir)
         .args(args)
         .output()
         .expect("fre runs")
@@ -53,7 +45,7 @@ fn tiny_run(dir: &Path, out: &str) -> Output {
 
 #[test]
 fn a_second_run_replaces_fre_s_files_and_keeps_the_user_s() {
-    let dir = scratch("replace");
+    let dir = common::scratch("output", "replace");
     assert!(tiny_run(&dir, "out").status.success());
     let manifest = std::fs::read_to_string(dir.join("out/.fre-files")).unwrap();
     for f in ["summary.json", "trace.csv", "traces.png"] {
@@ -88,7 +80,7 @@ fn a_second_run_replaces_fre_s_files_and_keeps_the_user_s() {
 
 #[test]
 fn a_folder_holding_files_fre_did_not_write_is_refused_and_left_alone() {
-    let dir = scratch("foreign");
+    let dir = common::scratch("output", "foreign");
     std::fs::create_dir_all(dir.join("out")).unwrap();
     std::fs::write(dir.join("out/notes.txt"), "mine").unwrap();
     let o = tiny_run(&dir, "out");
@@ -116,10 +108,9 @@ fn a_folder_holding_files_fre_did_not_write_is_refused_and_left_alone() {
 #[test]
 fn sigint_and_sigterm_leave_no_debris_and_no_folder_only_the_journal() {
     for signal in ["INT", "TERM"] {
-        let dir = scratch(&format!("signal-{signal}"));
+        let dir = common::scratch("output", &format!("signal-{signal}"));
         let scenario = repo_path("scenarios/design_space.json");
-        let child = Command::new(env!("CARGO_BIN_EXE_fre"))
-            .current_dir(&dir)
+        let child = common::fre_command(&dir)
             .args([
                 "sweep",
                 scenario.to_str().unwrap(),
@@ -164,12 +155,12 @@ fn sigint_and_sigterm_leave_no_debris_and_no_folder_only_the_journal() {
 
 #[test]
 fn reproduce_edits_no_readme_unless_asked_and_then_only_with_links_inside() {
-    let dir = scratch("readme");
+    let dir = common::scratch("output", "readme");
     let readme = dir.join("README.md");
     let text = "# x\n<!-- fre reproduce: begin -->\nold\n<!-- fre reproduce: end -->\n";
     std::fs::write(&readme, text).unwrap();
     // Asked, with --out outside the README's folder: refused before any work.
-    let elsewhere = scratch("readme-elsewhere");
+    let elsewhere = common::scratch("output", "readme-elsewhere");
     let o = fre(
         &dir,
         &[
@@ -192,7 +183,7 @@ fn reproduce_edits_no_readme_unless_asked_and_then_only_with_links_inside() {
 
 #[test]
 fn a_long_run_decimates_its_trace_and_says_so() {
-    let dir = scratch("long");
+    let dir = common::scratch("output", "long");
     let scenario = repo_path("scenarios/baseline.json");
     // 500 000 steps: more than the 200 000 rows a trace keeps.
     let o = fre(
@@ -222,7 +213,7 @@ fn a_long_run_decimates_its_trace_and_says_so() {
 
 #[test]
 fn summary_json_records_the_version_the_file_and_the_overrides() {
-    let dir = scratch("provenance");
+    let dir = common::scratch("output", "provenance");
     assert!(tiny_run(&dir, "out").status.success());
     let s = json(&dir.join("out/summary.json"));
     let p = &s["provenance"];
@@ -242,7 +233,7 @@ fn summary_json_records_the_version_the_file_and_the_overrides() {
 /// the sizes, and the load averages around the timings.
 #[test]
 fn bench_json_records_the_build_the_overrides_and_the_load() {
-    let dir = scratch("bench-provenance");
+    let dir = common::scratch("output", "bench-provenance");
     let o = fre(
         &dir,
         &[
@@ -280,7 +271,7 @@ fn bench_json_records_the_build_the_overrides_and_the_load() {
 /// model's parameters.
 #[test]
 fn reproduce_records_where_its_verdicts_came_from() {
-    let dir = scratch("reproduce-provenance");
+    let dir = common::scratch("output", "reproduce-provenance");
     let scenario = repo_path("scenarios/baseline.json");
     let o = fre(
         &dir,

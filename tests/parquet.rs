@@ -84,8 +84,7 @@ fn sweep_into(name: &str, format: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&work);
     std::fs::create_dir_all(&work).unwrap();
     let out = work.join("out");
-    let run = Command::new(env!("CARGO_BIN_EXE_fre"))
-        .current_dir(&work)
+    let run = common::fre_command(&work)
         .args([
             "sweep",
             repo_path("tests/scenarios/tiny_gains.json")
@@ -161,8 +160,7 @@ fn parquet_alone_writes_no_csv() {
     let out = sweep_into("only", "parquet");
     assert!(out.join("records.parquet").is_file());
     assert!(!out.join("records.csv").exists());
-    let bad = Command::new(env!("CARGO_BIN_EXE_fre"))
-        .current_dir(out.parent().unwrap())
+    let bad = common::fre_command(out.parent().unwrap())
         .args(["sweep", "x.json", "--format", "feather"])
         .output()
         .unwrap();
@@ -182,7 +180,7 @@ fn the_shards_parquet_parts_read_as_one_table_equal_to_the_merged_records() {
     let _ = std::fs::remove_dir_all(&work);
     let grid = repo_path("tests/scenarios/shard_grid.json");
     let fre = |args: &[&str]| {
-        let o = Command::new(env!("CARGO_BIN_EXE_fre"))
+        let o = common::fre_command(&common::repo_path(""))
             .args(args)
             .env_remove("SLURM_ARRAY_TASK_ID")
             .output()

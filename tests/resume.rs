@@ -4,7 +4,7 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
@@ -14,17 +14,9 @@ const GRID: &str = "tests/scenarios/shard_grid.json";
 /// Long runs in chunks of two instances: ten chunks that take long enough to interrupt.
 const ARGS: &[&str] = &["--backend", "cpu", "--quiet", "--set", "t_end=1500"];
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("fre-resume-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 fn command(out: &Path, extra: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_fre"));
-    c.current_dir(repo_path(""))
-        .args(["sweep", GRID])
+    let mut c = common::fre_command(&repo_path(""));
+    c.args(["sweep", GRID])
         .args(ARGS)
         .arg("--out")
         .arg(out)
@@ -83,7 +75,7 @@ fn run(c: &mut Command) -> Output {
 
 #[test]
 fn an_interrupted_sweep_resumes_to_the_uninterrupted_records() {
-    let work = scratch("signals");
+    let work = common::scratch("resume", "signals");
     let whole = work.join("whole");
     run(&mut command(&whole, &[]));
     let want = std::fs::read(whole.join("records.csv")).unwrap();
@@ -162,7 +154,7 @@ fn an_interrupted_sweep_resumes_to_the_uninterrupted_records() {
 
 #[test]
 fn resume_refuses_a_journal_of_another_grid_or_none() {
-    let work = scratch("refuse");
+    let work = common::scratch("resume", "refuse");
     let out = work.join("out");
     let o = command(&out, &["--resume"]).output().unwrap();
     assert_eq!(o.status.code(), Some(1));
@@ -182,7 +174,7 @@ fn resume_refuses_a_journal_of_another_grid_or_none() {
 /// --resume, and the file is left as it was: fre never deletes a file it did not write.
 #[test]
 fn a_journal_folder_with_a_foreign_file_is_refused_and_left_alone() {
-    let work = scratch("foreign");
+    let work = common::scratch("resume", "foreign");
     let out = work.join("out");
     let journal = work.join("out.journal");
     std::fs::create_dir_all(&journal).unwrap();
@@ -209,7 +201,7 @@ fn a_journal_folder_with_a_foreign_file_is_refused_and_left_alone() {
 /// Without the new seal the chunk is computed again (`tests/user_data.rs`).
 #[test]
 fn resume_reads_the_journaled_chunks_instead_of_recomputing_them() {
-    let work = scratch("reads");
+    let work = common::scratch("resume", "reads");
     let out = work.join("out");
     let o = interrupt(&out, "-INT", 2);
     assert_eq!(o.status.code(), Some(130));

@@ -7,35 +7,26 @@ mod common;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use common::{products, repo_path};
-use fre::explore::shard::SHARD_ENV;
 
 const GRID: &str = "tests/scenarios/shard_grid.json";
 
+/// A folder path for one test that does not exist yet (the shards create it).
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("fre-shards-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = common::scratch("shards", name);
+    std::fs::remove_dir(&dir).unwrap();
     dir
 }
 
 /// Runs fre in the repository with `env` set and every other shard variable removed.
 fn fre(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_fre"));
-    c.current_dir(repo_path("")).args(args);
-    for (_, index, count) in SHARD_ENV {
-        c.env_remove(index).env_remove(count);
-    }
-    for v in [
-        "SLURM_ARRAY_TASK_MIN",
-        "SLURM_ARRAY_TASK_MAX",
-        "SLURM_ARRAY_TASK_STEP",
-    ] {
-        c.env_remove(v);
-    }
-    c.envs(env.iter().copied());
-    c.output().expect("fre runs")
+    common::fre_command(&repo_path(""))
+        .args(args)
+        .envs(env.iter().copied())
+        .output()
+        .expect("fre runs")
 }
 
 fn ok(o: &Output) -> String {

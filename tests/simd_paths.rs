@@ -147,7 +147,7 @@ fn fre_bench_names_the_path_and_fre_simd_chooses_it() {
         if env == Some("sse2") && !cfg!(target_arch = "x86_64") {
             continue;
         }
-        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_fre"));
+        let mut cmd = common::fre_command(&common::repo_path(""));
         cmd.args([
             "bench", "--sizes", "40", "--cpu", "f64", "--gpu", "no", "--out",
         ])
@@ -172,7 +172,7 @@ fn fre_bench_names_the_path_and_fre_simd_chooses_it() {
         );
         std::fs::remove_dir_all(&out).unwrap();
     }
-    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_fre"))
+    let bad = common::fre_command(&common::repo_path(""))
         .args(["run"])
         .env(fre::cpu::simd::SIMD_ENV, "avx9")
         .output()

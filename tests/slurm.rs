@@ -21,11 +21,8 @@ fn cluster_up() -> bool {
 }
 
 fn fre(args: &[&str]) -> std::process::Output {
-    let o = Command::new(env!("CARGO_BIN_EXE_fre"))
-        .current_dir(repo_path(""))
+    let o = common::fre_command(&repo_path(""))
         .args(args)
-        .env_remove("SLURM_ARRAY_TASK_ID")
-        .env_remove("SLURM_ARRAY_TASK_COUNT")
         .output()
         .expect("fre runs");
     assert!(

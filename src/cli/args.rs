@@ -22,10 +22,10 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
-    /// Simulate one design, print its summary table and write results/<name>/.
+    /// Simulate one design, print its summary table and write results/NAME/.
     Run(RunArgs),
     /// Run a scenario's sweep grid; write records, the Pareto front, regime maps and
-    /// boundaries to results/<name>/.
+    /// boundaries to results/NAME/.
     Sweep(SweepArgs),
     /// Evaluate the paper's Section 10 claims on the baseline; write
     /// results/reproduction/REPORT.md.
@@ -33,7 +33,7 @@ pub enum Command {
     /// Time the backends on the baseline grid; write results/bench/bench.{json,png}.
     Bench(BenchArgs),
     /// Search the baseline's open parameters against the paper's claims; write
-    /// results/calibration/<model>/ and, with --write-baseline, the fits into scenarios/.
+    /// results/calibration/MODEL/ and, with --write-baseline, the fits into scenarios/.
     Calibrate(CalibrateArgs),
     /// Print the parameter table: name, unit, default (paper, open or fre's), range, meaning.
     Params(ParamsArgs),
@@ -153,7 +153,7 @@ pub struct SweepArgs {
     /// steady,oscillatory (default: the scenario's `sweep.feasible`, else steady).
     #[arg(long)]
     pub feasible: Option<String>,
-    /// Output folder. Default: results/<scenario name>.
+    /// Output folder. Default: results/SCENARIO_NAME.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Override a base parameter (repeatable).
@@ -175,7 +175,7 @@ pub struct SweepArgs {
     /// Job's JOB_COMPLETION_INDEX); also $FRE_SHARD_COUNT.
     #[arg(long, value_name = "N")]
     pub shard_count: Option<u64>,
-    /// Continue an interrupted sweep from its journal (<out>.journal/): only the chunks not
+    /// Continue an interrupted sweep from its journal (OUT.journal/): only the chunks not
     /// journaled are computed.
     #[arg(long, conflicts_with = "shard")]
     pub resume: bool,
@@ -300,7 +300,7 @@ pub struct RunArgs {
     pub scenario: Option<PathBuf>,
     #[command(flatten)]
     pub engine: EngineArgs,
-    /// Output folder. Default: results/<scenario name>.
+    /// Output folder. Default: results/SCENARIO_NAME.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Override a parameter, e.g. --set kp=1.2 --set distribution=proportional (repeatable).

@@ -1,4 +1,4 @@
-//! The `fre` command line: argument parsing ([`args`]) apart from the work of each command.
+//! The `fre` command line: argument parsing (`args`) apart from the work of each command.
 
 mod args;
 mod bench;

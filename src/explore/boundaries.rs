@@ -21,7 +21,7 @@ use serde::Serialize;
 use super::sweep::Sweep;
 use crate::analysis::boundary::{bisect_batched, transitions, Bracket};
 use crate::backend::Backend;
-use crate::gpu::GpuError;
+use crate::backend::BackendError;
 use crate::model::analytic::{collapse_source_temperature, stall_load, steady_state_load};
 use crate::model::{predicates, Params, Predicates, RegimeThresholds};
 
@@ -157,7 +157,7 @@ pub fn find_boundaries(
     thresholds: &RegimeThresholds,
     backend: &Backend,
     slice: &[usize],
-) -> Result<Boundaries, GpuError> {
+) -> Result<Boundaries, BackendError> {
     let tau0 = sweep.axis_of("tau0");
     let t_source = sweep.axis_of("t_source");
     let mut out = Boundaries {
@@ -209,7 +209,7 @@ fn refine(
     slice: &[usize],
     search: &Search,
     out: &mut Boundaries,
-) -> Result<Boundary, GpuError> {
+) -> Result<Boundary, BackendError> {
     let along = &sweep.axes[search.along];
     let columns = search.across.map_or(1, |a| sweep.axes[a].values.len());
     // Bracket every crossing of every column from the grid's own predicates.
@@ -263,7 +263,7 @@ fn refine(
         out.refinement_runs += params.len();
         // Run as the grid ran: by the sweep's horizon, each record judged at its own.
         let (ran, _) = sweep.run_points(&params, thresholds, backend)?;
-        Ok::<_, GpuError>(
+        Ok::<_, BackendError>(
             ran.iter()
                 .zip(&params)
                 .map(|((r, h), p)| {

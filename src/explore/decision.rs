@@ -34,7 +34,7 @@ use crate::analysis::decision::{
     answer, plateaus, score, Answer, Cell, DesignScores, Objective, Reference,
 };
 use crate::backend::Backend;
-use crate::gpu::GpuError;
+use crate::backend::BackendError;
 use crate::model::params::param_spec;
 use crate::model::{validate, Params, Precision, RegimeThresholds, SummaryRecord};
 
@@ -304,7 +304,7 @@ fn design_values(sweep: &Sweep, d: usize) -> AxisValues {
 }
 
 /// Answers the decision (module docs).
-pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, GpuError> {
+pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
     let DecisionInput {
         sweep,
         spec,
@@ -341,7 +341,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, GpuError> {
                 .collect();
             let (ext, c) = run_until_settled(&params, max_s, thresholds, backend)?;
             add(cost, c);
-            Ok::<_, GpuError>(
+            Ok::<_, BackendError>(
                 indices
                     .iter()
                     .zip(params)
@@ -610,7 +610,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, GpuError> {
                     tweak: &dyn Fn(&mut Params),
                     backend: &Backend,
                     cost: &mut StageCost|
-     -> Result<Vec<Vec<Cell>>, GpuError> {
+     -> Result<Vec<Vec<Cell>>, BackendError> {
         let mut params = Vec::new();
         for (n, values) in designs_values.iter().enumerate() {
             for &c in &reference.envelope {
@@ -854,7 +854,7 @@ struct RefineGoal<'a> {
 /// Scores candidate designs (their design-axis values) at every envelope condition, as one
 /// ensemble, counting the runs into the stage's cost.
 type Evaluate<'a> =
-    dyn FnMut(&[Vec<f64>], &mut StageCost) -> Result<Vec<DesignScores>, GpuError> + 'a;
+    dyn FnMut(&[Vec<f64>], &mut StageCost) -> Result<Vec<DesignScores>, BackendError> + 'a;
 
 /// The pattern search of the refinement: from `start`, probe ± the step along each design axis
 /// (one ensemble per round), move to the best probe that beats the current point ([`better`]:
@@ -870,7 +870,7 @@ fn refine(
     goal: &RefineGoal<'_>,
     eval: &mut Evaluate<'_>,
     cost: &mut StageCost,
-) -> Result<Refinement, GpuError> {
+) -> Result<Refinement, BackendError> {
     let (rounds, objective, grid_best_share) = (goal.rounds, goal.objective, goal.best_share);
     let names: Vec<&str> = design_axes
         .iter()

@@ -29,7 +29,7 @@
 use serde::Serialize;
 
 use crate::backend::Backend;
-use crate::gpu::GpuError;
+use crate::backend::BackendError;
 use crate::model::analytic::peak_pressure;
 use crate::model::pulse::{pulse_f64, PULSE_PEAK_PHI};
 use crate::model::{predicates, settled, Params, RegimeThresholds, SummaryRecord};
@@ -192,7 +192,7 @@ impl HorizonSpec {
         params: &[Params],
         thresholds: &RegimeThresholds,
         backend: &Backend,
-    ) -> Result<(Vec<Extended>, HorizonCost), GpuError> {
+    ) -> Result<(Vec<Extended>, HorizonCost), BackendError> {
         let start = if self.until == "horizon" {
             self.max_s
         } else {
@@ -258,7 +258,7 @@ pub fn run_until_settled(
     max_s: f64,
     thresholds: &RegimeThresholds,
     backend: &Backend,
-) -> Result<(Vec<Extended>, HorizonCost), GpuError> {
+) -> Result<(Vec<Extended>, HorizonCost), BackendError> {
     let mut out: Vec<Option<Extended>> = vec![None; params.len()];
     let mut running: Vec<(usize, Params)> = params.iter().cloned().enumerate().collect();
     let mut cost = HorizonCost::default();

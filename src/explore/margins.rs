@@ -32,7 +32,7 @@ use super::horizon::{run_until_settled, HorizonCost};
 use super::sweep::Sweep;
 use crate::analysis::boundary::{bisect_batched, Bracket};
 use crate::backend::Backend;
-use crate::gpu::GpuError;
+use crate::backend::BackendError;
 use crate::model::{predicates, Params, Predicates, RegimeThresholds};
 
 /// What fails, and on which side of the envelope.
@@ -166,7 +166,7 @@ pub fn find_margins(
     backend: &Backend,
     designs: &[usize],
     in_envelope: &dyn Fn(usize) -> bool,
-) -> Result<(Margins, HorizonCost), GpuError> {
+) -> Result<(Margins, HorizonCost), BackendError> {
     let mut out = Margins::default();
     let mut cost = HorizonCost::default();
     let conditions = &sweep.conditions;
@@ -265,25 +265,26 @@ pub fn find_margins(
         .collect();
     needed.sort_unstable();
     needed.dedup();
-    let judge = |params: &[Params]| -> Result<(Vec<(bool, Predicates)>, HorizonCost), GpuError> {
-        let (ext, c) = run_until_settled(params, spec.horizon_max_s, thresholds, backend)?;
-        Ok((
-            ext.iter()
-                .zip(params)
-                .map(|(e, p)| {
-                    let p = Params {
-                        t_end: e.t_end_s,
-                        ..p.clone()
-                    };
-                    (
-                        spec.meets(&e.record, &p, thresholds),
-                        predicates(&e.record, &p, thresholds),
-                    )
-                })
-                .collect(),
-            c,
-        ))
-    };
+    let judge =
+        |params: &[Params]| -> Result<(Vec<(bool, Predicates)>, HorizonCost), BackendError> {
+            let (ext, c) = run_until_settled(params, spec.horizon_max_s, thresholds, backend)?;
+            Ok((
+                ext.iter()
+                    .zip(params)
+                    .map(|(e, p)| {
+                        let p = Params {
+                            t_end: e.t_end_s,
+                            ..p.clone()
+                        };
+                        (
+                            spec.meets(&e.record, &p, thresholds),
+                            predicates(&e.record, &p, thresholds),
+                        )
+                    })
+                    .collect(),
+                c,
+            ))
+        };
     let (grid, c) = judge(&needed.iter().map(|&i| sweep.point(i)).collect::<Vec<_>>())?;
     accumulate(&mut cost, c);
     let state: BTreeMap<usize, (bool, Predicates)> = needed.iter().copied().zip(grid).collect();
@@ -391,7 +392,7 @@ pub fn find_margins(
                 .collect();
             let (r, c) = judge(&params)?;
             accumulate(&mut cost, c);
-            Ok::<_, GpuError>(
+            Ok::<_, BackendError>(
                 open.iter()
                     .zip(r)
                     .map(|(&(g, _), (meets, p))| {

@@ -21,7 +21,7 @@ use super::run::{Horizon, HorizonOutcome};
 use super::sweep::{Axis, PointRun, Sweep};
 use crate::analysis::quadtree::{refine, FinePoint, MapGrid};
 use crate::backend::Backend;
-use crate::gpu::GpuError;
+use crate::backend::BackendError;
 use crate::model::validate::validate;
 use crate::model::{
     predicates, settled, Params, Predicates, Regime, RegimeThresholds, SummaryRecord,
@@ -239,7 +239,7 @@ pub fn fine_axes(axes: &[Axis], (x, y): (usize, usize), levels: u32) -> Vec<Axis
 #[derive(Debug, thiserror::Error)]
 pub enum RefineError {
     #[error(transparent)]
-    Backend(#[from] GpuError),
+    Backend(#[from] BackendError),
     #[error("refine: the point {point} of the finest grid cannot be simulated: {message}")]
     Point { point: String, message: String },
     /// A round's records could not be had (a shard's part missing or foreign, a file error).

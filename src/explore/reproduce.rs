@@ -13,8 +13,8 @@ use super::claims::claim;
 use super::sweep::{Axis, Sweep};
 use crate::analysis::pareto::{knee, pareto_front, FrontPoint};
 use crate::backend::Backend;
+use crate::backend::BackendError;
 use crate::cpu::simulate_traced;
-use crate::gpu::GpuError;
 use crate::model::{Distribution, Params, Regime, RegimeThresholds, SummaryRecord};
 
 /// One claim of the paper, as fre measures it: the claims table's row with the measurement.
@@ -112,7 +112,7 @@ pub fn underspeed_cause(
     ki: f64,
     filter_s: f64,
     backend: &Backend,
-) -> Result<UnderspeedCause, GpuError> {
+) -> Result<UnderspeedCause, BackendError> {
     let horizon_s = 20.0;
     let at = Params {
         t_source,
@@ -121,7 +121,7 @@ pub fn underspeed_cause(
         ..base.clone()
     };
     let (from, to, step) = UNDERSPEED_SCAN;
-    let onset = |p: Params| -> Result<Option<f64>, GpuError> {
+    let onset = |p: Params| -> Result<Option<f64>, BackendError> {
         let load = sweep_of(&p, vec![axis("tau0", steps(from, to, step))]);
         let runs = run_grid(&load, backend)?;
         let scan = runs.scan(load.axes[0].values.clone(), th);
@@ -191,7 +191,7 @@ pub fn jitter_10_1(
     rel: f64,
     draws: usize,
     backend: &Backend,
-) -> Result<Robustness, GpuError> {
+) -> Result<Robustness, BackendError> {
     let params: Vec<Params> = (0..draws)
         .map(|i| {
             let mut p = base.clone();
@@ -248,7 +248,7 @@ impl GridRuns {
 }
 
 /// Runs every point of a grid.
-fn run_grid(sweep: &Sweep, backend: &Backend) -> Result<GridRuns, GpuError> {
+fn run_grid(sweep: &Sweep, backend: &Backend) -> Result<GridRuns, BackendError> {
     let params: Vec<Params> = (0..sweep.len()).map(|i| sweep.point(i)).collect();
     let records = backend.run(&params)?;
     Ok(GridRuns { params, records })
@@ -279,7 +279,7 @@ pub fn evaluate_claims(
     base: &Params,
     th: &RegimeThresholds,
     backend: &Backend,
-) -> Result<Vec<Claim>, GpuError> {
+) -> Result<Vec<Claim>, BackendError> {
     let precision = backend.precision();
 
     // 10.1: the baseline run.

@@ -13,7 +13,7 @@ use super::sweep::Sweep;
 use crate::analysis::decision::Cell;
 use crate::analysis::pareto::{FrontPoint, RunningFront};
 use crate::backend::Backend;
-use crate::gpu::GpuError;
+use crate::backend::BackendError;
 use crate::model::{
     predicates, settled, Params, Predicates, Regime, RegimeThresholds, SummaryRecord,
 };
@@ -115,7 +115,7 @@ pub struct ChunkRecords {
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
     #[error(transparent)]
-    Backend(#[from] GpuError),
+    Backend(#[from] BackendError),
     #[error(transparent)]
     Sink(#[from] anyhow::Error),
 }

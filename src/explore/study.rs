@@ -14,7 +14,7 @@ use crate::analysis::decision::{knee_verdict, KneeVerdict};
 use crate::analysis::pareto::{knee, FrontPoint};
 use crate::analysis::robust::{analyse, Cells, Robust};
 use crate::backend::Backend;
-use crate::gpu::GpuError;
+use crate::backend::BackendError;
 use crate::model::{Regime, RegimeThresholds};
 
 /// What a study found.
@@ -91,7 +91,7 @@ pub fn analyse_outcome(
     backend: &Backend,
     slice: &[usize],
     outcome: SweepOutcome,
-) -> Result<Study, GpuError> {
+) -> Result<Study, BackendError> {
     let mut counts = BTreeMap::new();
     for &r in &outcome.regimes {
         *counts.entry(r).or_default() += 1;

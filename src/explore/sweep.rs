@@ -582,7 +582,7 @@ impl Sweep {
         params: &[Params],
         thresholds: &crate::model::RegimeThresholds,
         backend: &crate::backend::Backend,
-    ) -> Result<(Vec<PointRun>, HorizonCost), crate::gpu::GpuError> {
+    ) -> Result<(Vec<PointRun>, HorizonCost), crate::backend::BackendError> {
         match &self.horizon {
             None => {
                 let cost = HorizonCost {

@@ -22,7 +22,7 @@ use self::experiments::{experiment_params, CandidateRuns, RUNS_PER_CANDIDATE};
 use self::loss::{measure, ClaimMeasures};
 use self::search::{best_index, search, Evaluated};
 use crate::backend::Backend;
-use crate::gpu::GpuError;
+use crate::backend::BackendError;
 use crate::model::{validate, Params, RegimeThresholds};
 
 /// Candidates integrated together: ~100 runs each, so a batch is ~50 000 instances.
@@ -72,7 +72,7 @@ pub fn measure_candidates(
     candidates: &[Params],
     thresholds: &RegimeThresholds,
     backend: &Backend,
-) -> Result<Vec<Option<ClaimMeasures>>, GpuError> {
+) -> Result<Vec<Option<ClaimMeasures>>, BackendError> {
     let runnable: Vec<Option<Vec<Params>>> = candidates
         .iter()
         .map(|c| {
@@ -95,13 +95,25 @@ pub fn measure_candidates(
         .collect())
 }
 
+/// Errors of a calibration: the backend's, or a search with nothing to choose from.
+#[derive(Debug, thiserror::Error)]
+pub enum CalibrateError {
+    #[error(transparent)]
+    Backend(#[from] BackendError),
+    #[error(
+        "calibration of the {model} model: no candidate in the ranges could be integrated \
+         (every one failed validation)"
+    )]
+    NoCandidate { model: String },
+}
+
 /// Calibrates one model space; `progress(done, total)` after each batch.
 pub fn calibrate(
     cal: &Calibration,
     space: &ModelSpace,
     backend: &Backend,
     progress: impl FnMut(usize, usize),
-) -> Result<Fit, GpuError> {
+) -> Result<Fit, CalibrateError> {
     let start = Instant::now();
     let base = &cal.baseline.params;
     let mut measures: Vec<Option<ClaimMeasures>> = Vec::new();
@@ -120,14 +132,12 @@ pub fn calibrate(
                 })
                 .collect();
             measures.extend(m);
-            Ok(losses)
+            Ok::<_, BackendError>(losses)
         },
         progress,
     )?;
-    let best = best_index(&evaluated).ok_or_else(|| GpuError::Validation {
-        context: format!("calibration of the {} model", space.model),
-        message: "no candidate in the ranges could be integrated (every one failed validation)"
-            .into(),
+    let best = best_index(&evaluated).ok_or_else(|| CalibrateError::NoCandidate {
+        model: space.model.to_string(),
     })?;
     let best_params = space.candidate(base, &evaluated[best].unit);
     let best_by_count = (0..measures.len())
