@@ -113,12 +113,15 @@ pub fn parquet_part_name(shard: Shard) -> String {
 pub const PART: &str = ".jsonl";
 pub const MANIFEST_SUFFIX: &str = ".manifest.json";
 
-/// Whether `name` in `dir` is fre's: a part or a manifest (a plain file), a staging folder of
-/// fre's (a shard's, or a merge's for `merged/`), or a folder fre wrote (`fre merge`'s
-/// `merged/`, which carries its `.fre-files`).
+/// Whether `name` in `dir` is fre's: a part or a manifest (a plain file), a claim of a refined
+/// map's part, a staging folder of fre's (a shard's, or a merge's for `merged/`), or a folder
+/// fre wrote (`fre merge`'s `merged/`, which carries its `.fre-files`). A name listed but gone
+/// when looked at counts as fre's: other shards write into the folder meanwhile, and their
+/// claims and staging folders come and go (a user's file does not vanish under a shard).
 fn is_shard_file(dir: &Path, name: &str) -> bool {
-    let Ok(meta) = std::fs::symlink_metadata(dir.join(name)) else {
-        return false;
+    let meta = match std::fs::symlink_metadata(dir.join(name)) {
+        Ok(meta) => meta,
+        Err(e) => return e.kind() == std::io::ErrorKind::NotFound,
     };
     let part = (name.starts_with("part-") || name.starts_with(super::refine_shard_files::PREFIX))
         && [PART, MANIFEST_SUFFIX, ".parquet"]
@@ -455,4 +458,26 @@ pub fn read_part(
         bail!("{}: changed while it was merged", path.display());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_listed_name_gone_when_looked_at_is_another_shard_s_and_a_user_s_file_is_not() {
+        let dir = std::env::temp_dir().join(format!("fre-shard-files-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        // A claim that another shard removed between the listing and the look.
+        assert!(is_shard_file(&dir, ".refine-r0001-00002-of-00004.claim"));
+        std::fs::write(dir.join("notes.txt"), "mine").unwrap();
+        assert!(!is_shard_file(&dir, "notes.txt"));
+        std::fs::write(dir.join(".refine-r0001-00002-of-00004.claim"), "00000000-1").unwrap();
+        assert!(is_shard_file(&dir, ".refine-r0001-00002-of-00004.claim"));
+        // A folder named like a claim is not one.
+        std::fs::create_dir(dir.join(".refine-r0002-00000-of-00004.claim")).unwrap();
+        assert!(!is_shard_file(&dir, ".refine-r0002-00000-of-00004.claim"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
