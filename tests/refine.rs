@@ -381,7 +381,23 @@ fn shards_of_a_refined_map_share_its_rounds_and_merge_to_the_whole_run() {
     for s in ["1/3", "2/3"] {
         let later = shard_of(&dir, &sc, s, "seq").ok();
         assert!(later.stdout.contains("computed 0 of"), "{}", later.stdout);
+        assert!(
+            !later.stderr.contains("refine round"),
+            "--quiet: {}",
+            later.stderr
+        );
     }
+    // Without --quiet a shard says each round as it reads it.
+    let told = ran_within(
+        fre_command(&dir).args(["sweep", &sc.origin, "--out", "seq", "--shard", "1/3"]),
+        120,
+    )
+    .ok();
+    assert!(
+        told.stderr.contains("refine round 0: 72 points in 3 parts"),
+        "{}",
+        told.stderr
+    );
     ran(fre_command(&dir).args(["merge", "seq", "--quiet"])).ok();
     same_products(&dir.join("whole"), &dir.join("seq/merged"));
     // All at once, as an array's tasks run: the same products.
@@ -465,6 +481,27 @@ fn a_refined_map_s_missing_parts_are_named_and_a_dead_shard_s_claims_are_taken_o
     );
     ran(fre_command(&dir).args(["merge", "parts", "--quiet"])).ok();
     same_products(&dir.join("whole"), &parts.join("merged"));
+    // A part whose manifest names other points than its round's (a replay that went another
+    // way): refused by the merge, computed again by a shard.
+    let manifest = parts.join(stem(1, 0) + ".manifest.json");
+    let mut m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&manifest).unwrap()).unwrap();
+    m["round"]["points_hash"] = "0123456789abcdef".into();
+    std::fs::write(&manifest, serde_json::to_vec_pretty(&m).unwrap()).unwrap();
+    ran(fre_command(&dir).args(["merge", "parts", "--quiet", "--out", "m2"]))
+        .refused(&["not the part of round 1", &stem(1, 0)]);
+    let again = shard_of(&dir, &sc, "0/2", "parts").ok();
+    assert!(again.stdout.contains("computed 1 of"), "{}", again.stdout);
+    ran(fre_command(&dir).args(["merge", "parts", "--quiet"])).ok();
+    same_products(&dir.join("whole"), &parts.join("merged"));
+    // Parts of two counts in one folder: the merge cannot tell which array to read.
+    let copied = parts.join("refine-r0000-00000-of-00003.manifest.json");
+    std::fs::copy(parts.join(stem(0, 0) + ".manifest.json"), &copied).unwrap();
+    ran(fre_command(&dir).args(["merge", "parts", "--quiet", "--out", "m3"])).refused(&[
+        "holds a refined map's parts of",
+        "one folder holds one array's parts",
+    ]);
+    std::fs::remove_file(&copied).unwrap();
     // Another study's shard, another count, and a grid's shard are refused in this folder.
     ran(fre_command(&dir).args([
         "sweep", &sc.origin, "--out", "parts", "--quiet", "--shard", "0/2", "--set", "kp=0.9",

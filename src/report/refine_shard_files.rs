@@ -515,3 +515,33 @@ impl Drop for Claim {
         let _ = std::fs::remove_file(&self.path);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_round_s_points_hash_tells_every_other_list_apart() {
+        let h = points_hash(&[3, 5, 8]);
+        for other in [&[3, 5][..], &[5, 3, 8], &[3, 5, 9], &[], &[3, 5, 8, 0]] {
+            assert_ne!(points_hash(other), h, "{other:?}");
+        }
+        assert_eq!(points_hash(&[3, 5, 8]), h);
+        assert_eq!(h.len(), 16);
+    }
+
+    #[test]
+    fn only_a_refined_part_s_claim_is_a_claim() {
+        let s = Shard { index: 2, count: 4 };
+        assert!(is_claim(&claim_name(1, s)));
+        assert_eq!(claim_name(1, s), ".refine-r0001-00002-of-00004.claim");
+        for name in [
+            "notes.claim",
+            ".notes.claim",
+            ".refine-r0001-00002-of-00004.jsonl",
+            "refine-r0001-00002-of-00004.claim",
+        ] {
+            assert!(!is_claim(name), "{name}");
+        }
+    }
+}
