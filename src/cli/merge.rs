@@ -4,12 +4,10 @@
 //! product of `fre sweep` (records, front and knee, maps, boundaries with their bisection runs,
 //! summary) to `--out`, default `DIR/merged`.
 
-use std::path::Path;
-
 use anyhow::{bail, Result};
 
 use super::args::MergeArgs;
-use super::sweep::{finish, open_output, prepare};
+use super::sweep::{finish, open_output, prepare_manifest};
 use crate::backend::Backend;
 use crate::explore::run::{OutcomeBuilder, SWEEP_CHUNK};
 use crate::explore::study::analyse_outcome;
@@ -24,18 +22,7 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
     let dir = &args.dir;
     let manifests = check_shards(dir)?;
     let m = &manifests[0];
-    let scenario_file = if Path::new(&m.scenario).exists() {
-        &m.scenario
-    } else {
-        &m.scenario_abs
-    };
-    let run = prepare(
-        Path::new(scenario_file),
-        &m.set,
-        m.feasible.as_deref(),
-        m.slice.as_deref(),
-        m.refine,
-    )?;
+    let (run, scenario_file) = prepare_manifest(m)?;
     let (scenario, sweep) = (&run.scenario, &run.sweep);
     // The scenario as it reads now, computed as the shards were.
     let now = run.identity(&m.study.backend, m.study.precision);

@@ -139,6 +139,25 @@ pub fn prepare(
     })
 }
 
+/// The sweep a shard's manifest says it ran, rebuilt as `fre merge` reads it now, and the
+/// scenario file it was read from (the one named as given where it exists from here, else its
+/// absolute path).
+pub fn prepare_manifest(m: &Manifest) -> Result<(Prepared, String)> {
+    let scenario_file = if Path::new(&m.scenario).exists() {
+        &m.scenario
+    } else {
+        &m.scenario_abs
+    };
+    let run = prepare(
+        Path::new(scenario_file),
+        &m.set,
+        m.feasible.as_deref(),
+        m.slice.as_deref(),
+        m.refine,
+    )?;
+    Ok((run, scenario_file.clone()))
+}
+
 pub fn sweep(args: &SweepArgs) -> Result<()> {
     if args.shard_count.is_some() && args.shard.is_some() {
         bail!("--shard-count: give the count in --shard I/N, or --shard-count with the batch system's index, not both");

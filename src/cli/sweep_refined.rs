@@ -9,7 +9,7 @@ use std::path::Path;
 use anyhow::{bail, Result};
 
 use super::args::{MergeArgs, RecordsFormat, SweepArgs};
-use super::sweep::{manifest_template, prepare, Prepared};
+use super::sweep::{manifest_template, prepare_manifest, Prepared};
 use crate::backend::Backend;
 use crate::explore::refine::{on_backend, run_refined, RefinedStudy};
 use crate::explore::shard::Shard;
@@ -187,18 +187,7 @@ pub fn merge_refined(args: &MergeArgs) -> Result<bool> {
     })?;
     let m: Manifest = serde_json::from_str(&text)
         .map_err(|e| anyhow::anyhow!("{}: not a part's manifest of fre ({e})", first.display()))?;
-    let scenario_file = if Path::new(&m.scenario).exists() {
-        &m.scenario
-    } else {
-        &m.scenario_abs
-    };
-    let run = prepare(
-        Path::new(scenario_file),
-        &m.set,
-        m.feasible.as_deref(),
-        m.slice.as_deref(),
-        false,
-    )?;
+    let (run, scenario_file) = prepare_manifest(&m)?;
     let now = run.identity(&m.study.backend, m.study.precision);
     let why = m.study.differences(&now);
     if !why.is_empty() {
