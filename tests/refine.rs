@@ -400,6 +400,24 @@ fn shards_of_a_refined_map_share_its_rounds_and_merge_to_the_whole_run() {
     );
     ran(fre_command(&dir).args(["merge", "seq", "--quiet"])).ok();
     same_products(&dir.join("whole"), &dir.join("seq/merged"));
+    // The merge's compute time is the parts' summed.
+    let parts_seconds: f64 = std::fs::read_dir(dir.join("seq"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.to_string_lossy().ends_with(".manifest.json"))
+        .map(|p| {
+            let m: serde_json::Value = serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap();
+            m["seconds"].as_f64().unwrap()
+        })
+        .sum();
+    let merged: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("seq/merged/summary.json")).unwrap())
+            .unwrap();
+    let seconds = merged["seconds"].as_f64().unwrap();
+    assert!(
+        parts_seconds > 0.0 && (seconds - parts_seconds).abs() <= 1e-9 * parts_seconds,
+        "{seconds} vs {parts_seconds}"
+    );
     // All at once, as an array's tasks run: the same products.
     std::thread::scope(|s| {
         let tasks: Vec<_> = ["0/3", "1/3", "2/3"]

@@ -300,10 +300,8 @@ impl<'a> RoundParts<'a> {
             );
         }
         let mut records = Vec::with_capacity(indices.len());
-        let mut cost = HorizonCost {
-            rounds: 1,
-            ..Default::default()
-        };
+        // The runs and instance-steps of the round (`run_refined` counts the rounds).
+        let mut cost = HorizonCost::default();
         for (runs, m) in parts.into_iter().flatten() {
             let part = m.round.as_ref().expect("a round part");
             cost.runs += part.runs;
