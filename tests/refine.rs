@@ -407,6 +407,11 @@ fn shards_of_a_refined_map_share_its_rounds_and_merge_to_the_whole_run() {
         .filter(|p| p.to_string_lossy().ends_with(".manifest.json"))
         .map(|p| {
             let m: serde_json::Value = serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap();
+            // Each part says when and by whom it was computed.
+            for key in ["started_utc", "finished_utc"] {
+                assert!(m[key].as_str().unwrap().ends_with('Z'), "{key}: {m}");
+            }
+            assert!(m["round"]["by"].as_str().unwrap().contains('-'), "{m}");
             m["seconds"].as_f64().unwrap()
         })
         .sum();

@@ -433,12 +433,8 @@ impl<'a> RoundParts<'a> {
         };
         part.finish(manifest.clone(), false)?;
         self.computed.push((round, shard.index));
-        let m = Manifest {
-            rows: (b - a) as u64,
-            part: stem + super::shard_files::PART,
-            ..manifest
-        };
-        Ok((runs, m))
+        // The caller reads the round and the seconds: the rest is the file's.
+        Ok((runs, manifest))
     }
 }
 
