@@ -4,7 +4,7 @@
 //! product of `fre sweep` (records, front and knee, maps, boundaries with their bisection runs,
 //! summary) to `--out`, default `DIR/merged`.
 
-use anyhow::{bail, Result};
+use anyhow::Result;
 
 use super::args::MergeArgs;
 use super::sweep::{finish, open_output, prepare_manifest};
@@ -22,28 +22,8 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
     let dir = &args.dir;
     let manifests = check_shards(dir)?;
     let m = &manifests[0];
-    let (run, scenario_file) = prepare_manifest(m)?;
+    let run = prepare_manifest(m, dir)?;
     let (scenario, sweep) = (&run.scenario, &run.sweep);
-    // The scenario as it reads now, computed as the shards were.
-    let now = run.identity(&m.study.backend, m.study.precision);
-    let why = m.study.differences(&now);
-    if !why.is_empty() || sweep.len() as u64 != m.total {
-        bail!(
-            "{}: the shards ran another study than {} with {:?} gives now ({} points then, {} \
-             now): it differs in {} (shards vs now); the scenario or fre changed since: rerun \
-             the shards",
-            dir.display(),
-            scenario_file,
-            m.set,
-            m.total,
-            sweep.len(),
-            if why.is_empty() {
-                "the grid's size".into()
-            } else {
-                why.join("; ")
-            }
-        );
-    }
     let e = &args.engine;
     let backend = Backend::select(e.backend, e.precision, e.adapter().as_deref())?;
     let backend_name = backend.describe();

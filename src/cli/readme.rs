@@ -2,30 +2,18 @@
 //! the committed results (`report::readme_results`), or with `--check` says whether they are up
 //! to date.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 
 use super::args::ReadmeArgs;
+use crate::report::readme::documents;
 use crate::report::readme_results::render;
 
-/// The documents `fre readme` rewrites when none are named: README.md and every docs/*.md.
-pub fn default_docs() -> Result<Vec<PathBuf>> {
-    let mut docs = vec![PathBuf::from("README.md")];
-    if let Ok(entries) = std::fs::read_dir("docs") {
-        let mut guides: Vec<PathBuf> = entries
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "md"))
-            .collect();
-        guides.sort();
-        docs.extend(guides);
-    }
-    Ok(docs)
-}
-
 pub fn readme(args: &ReadmeArgs) -> Result<()> {
+    // Unnamed, the documents of the repository fre runs in.
     let paths = if args.docs.is_empty() {
-        default_docs()?
+        documents(Path::new(""))
     } else {
         args.docs.clone()
     };
@@ -62,9 +50,9 @@ pub fn readme(args: &ReadmeArgs) -> Result<()> {
         println!("{} quote {} as it is", shown(), args.results.display());
         return Ok(());
     }
-    for (p, text) in paths.iter().zip(&updated) {
-        if stale.contains(&p) {
-            std::fs::write(p, text).with_context(|| format!("cannot write {}", p.display()))?;
+    for (p, (old, new)) in paths.iter().zip(texts.iter().zip(&updated)) {
+        if old != new {
+            std::fs::write(p, new).with_context(|| format!("cannot write {}", p.display()))?;
         }
     }
     println!(

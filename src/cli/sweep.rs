@@ -139,10 +139,12 @@ pub fn prepare(
     })
 }
 
-/// The sweep a shard's manifest says it ran, rebuilt as `fre merge` reads it now, and the
-/// scenario file it was read from (the one named as given where it exists from here, else its
-/// absolute path).
-pub fn prepare_manifest(m: &Manifest) -> Result<(Prepared, String)> {
+/// The sweep a shard's manifest (of the shards in `dir`) says it ran, rebuilt as `fre merge`
+/// reads it now from its scenario file (the one named as given where it exists from here, else
+/// its absolute path). Err, naming what differs, when the scenario or fre changed since: the
+/// study rebuilt is not the shards', or its grid has another size than the manifest's `total`
+/// (for a refined map's round-0 part, its coarse grid).
+pub fn prepare_manifest(m: &Manifest, dir: &Path) -> Result<Prepared> {
     let scenario_file = if Path::new(&m.scenario).exists() {
         &m.scenario
     } else {
@@ -155,7 +157,28 @@ pub fn prepare_manifest(m: &Manifest) -> Result<(Prepared, String)> {
         m.slice.as_deref(),
         m.refine,
     )?;
-    Ok((run, scenario_file.clone()))
+    // The scenario as it reads now, computed as the shards were.
+    let now = run.identity(&m.study.backend, m.study.precision);
+    let why = m.study.differences(&now);
+    let points = run.sweep.len() as u64;
+    if !why.is_empty() || points != m.total {
+        bail!(
+            "{}: the shards ran another study than {} with {:?} gives now ({} points then, {} \
+             now): it differs in {} (shards vs now); the scenario or fre changed since: rerun \
+             the shards",
+            dir.display(),
+            scenario_file,
+            m.set,
+            m.total,
+            points,
+            if why.is_empty() {
+                "the grid's size".into()
+            } else {
+                why.join("; ")
+            }
+        );
+    }
+    Ok(run)
 }
 
 pub fn sweep(args: &SweepArgs) -> Result<()> {
@@ -350,7 +373,7 @@ fn run_shard(
     let sweep = &run.sweep;
     let total = sweep.len() as u64;
     let range = shard.range(total);
-    let study_hash = run.identity(backend.kind(), backend.precision()).hash();
+    let template = manifest_template(args, run, backend);
     let started = utc(std::time::SystemTime::now());
     let t0 = std::time::Instant::now();
     let mut part = PartWriter::create(out, shard)?;
@@ -389,7 +412,7 @@ fn run_shard(
                 "start": range.start,
                 "end": range.end,
                 "total": total,
-                "study_hash": study_hash,
+                "study_hash": template.study_hash,
             })
             .to_string(),
         );
@@ -404,7 +427,7 @@ fn run_shard(
             seconds: t0.elapsed().as_secs_f64(),
             started_utc: started,
             finished_utc: utc(std::time::SystemTime::now()),
-            ..manifest_template(args, run, backend)
+            ..template
         },
         with_parquet,
     )?;

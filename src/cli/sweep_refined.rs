@@ -156,10 +156,10 @@ fn refined_shard(
          {} of its {} parts; once every shard is done: fre merge {}",
         shard.index,
         shard.count,
-        parts.rounds,
+        study.per_round.len(),
         study.runs.len(),
         parts.computed.len(),
-        parts.rounds as u64 * shard.count,
+        study.per_round.len() as u64 * shard.count,
         out.display()
     );
     Ok(())
@@ -187,25 +187,8 @@ pub fn merge_refined(args: &MergeArgs) -> Result<bool> {
     })?;
     let m: Manifest = serde_json::from_str(&text)
         .map_err(|e| anyhow::anyhow!("{}: not a part's manifest of fre ({e})", first.display()))?;
-    let (run, scenario_file) = prepare_manifest(&m)?;
-    let now = run.identity(&m.study.backend, m.study.precision);
-    let why = m.study.differences(&now);
-    if !why.is_empty() {
-        bail!(
-            "{}: the shards ran another study than {} with {:?} gives now: it differs in {} \
-             (shards vs now); the scenario or fre changed since: rerun the shards",
-            dir.display(),
-            scenario_file,
-            m.set,
-            why.join("; ")
-        );
-    }
-    if run.sweep.refine.is_none() {
-        bail!(
-            "{}: its parts are a refined map's, but {scenario_file} has no sweep.refine",
-            dir.display()
-        );
-    }
+    // The identity holds the refinement: a scenario that lost its `refine` differs in it.
+    let run = prepare_manifest(&m, dir)?;
     eprintln!(
         "fre: merge a refined map's {count} shards of {} (nothing runs: every round's records \
          are the shards')",

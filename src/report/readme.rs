@@ -2,6 +2,21 @@
 //! (`fre reproduce --update-readme`) and the parameter reference (`fre params
 //! --update-readme`).
 
+/// The documents whose sections fre generates, under the repository `root`: README.md, then
+/// every `docs/*.md` in name order (`fre readme` rewrites them; the tests read them).
+pub fn documents(root: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut docs = vec![root.join("README.md")];
+    if let Ok(entries) = std::fs::read_dir(root.join("docs")) {
+        let mut guides: Vec<_> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "md"))
+            .collect();
+        guides.sort();
+        docs.extend(guides);
+    }
+    docs
+}
+
 /// The two markers around one generated section.
 #[derive(Clone, Copy, Debug)]
 pub struct Section {

@@ -145,8 +145,6 @@ pub struct RoundParts<'a> {
     quiet: bool,
     /// The parts this process computed, as (round, shard index).
     pub computed: Vec<(usize, u64)>,
-    /// Rounds replayed.
-    pub rounds: usize,
     /// The parts' compute time, summed, s.
     pub seconds: f64,
 }
@@ -188,7 +186,6 @@ impl<'a> RoundParts<'a> {
             }),
             quiet,
             computed: Vec::new(),
-            rounds: 0,
             seconds: 0.0,
         })
     }
@@ -203,7 +200,6 @@ impl<'a> RoundParts<'a> {
             compute: None,
             quiet: true,
             computed: Vec::new(),
-            rounds: 0,
             seconds: 0.0,
         }
     }
@@ -281,19 +277,16 @@ impl<'a> RoundParts<'a> {
                 }
             }
         }
-        let missing: Vec<u64> = (0..self.count)
-            .filter(|&j| parts[j as usize].is_none())
+        let present: Vec<u64> = (0..self.count)
+            .filter(|&j| parts[j as usize].is_some())
             .collect();
-        if !missing.is_empty() {
-            let ranges = crate::explore::shard::missing_ranges(
-                (0..self.count).filter(|j| !missing.contains(j)),
-                self.count,
-            );
+        if present.len() as u64 != self.count {
+            let ranges = crate::explore::shard::missing_ranges(present.iter().copied(), self.count);
             bail!(
                 "{} of its {} parts are missing from {}: the array did not finish; run those \
                  shards again with --array={} (or any one shard: it computes what is missing), \
                  then merge",
-                missing.len(),
+                self.count - present.len() as u64,
                 self.count,
                 self.dir.display(),
                 array_ranges(&ranges, 64)
@@ -309,7 +302,6 @@ impl<'a> RoundParts<'a> {
             self.seconds += m.seconds;
             records.extend(runs);
         }
-        self.rounds = round + 1;
         Ok((records, cost))
     }
 

@@ -306,15 +306,7 @@ impl Ran {
 
 /// The README and the guides under `docs/` (path, text), in the order `fre readme` reads them.
 pub fn documents() -> Vec<(PathBuf, String)> {
-    let mut paths = vec![repo_path("README.md")];
-    let mut guides: Vec<PathBuf> = std::fs::read_dir(repo_path("docs"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "md"))
-        .collect();
-    guides.sort();
-    paths.extend(guides);
-    paths
+    fre::report::readme::documents(&repo_path(""))
         .into_iter()
         .map(|p| {
             let text = std::fs::read_to_string(&p).unwrap();
