@@ -9,7 +9,7 @@
 # FRE_MUTANTS_MINUTES, default 60. Mutants not reached by then are counted as such.
 #
 #   scripts/mutants.sh                              # the default file set
-#   scripts/mutants.sh src/analysis/boundary.rs     # the files a change touched
+#   scripts/mutants.sh crates/explore/src/analysis/boundary.rs     # the files a change touched
 #   scripts/mutants.sh --iterate                    # continue: skip what the last runs caught
 #   scripts/mutants.sh --summary                    # rewrite SUMMARY.md from the last runs
 #
@@ -87,8 +87,10 @@ else
   rm -f "$out"/*.earlier.txt
 fi
 files=("$@")
-[ ${#files[@]} -gt 0 ] || files=(src/model/regime.rs src/model/record.rs src/model/columns.rs 'src/analysis/*.rs' src/explore/boundaries.rs)
-args=()
+[ ${#files[@]} -gt 0 ] || files=(crates/model/src/regime.rs crates/model/src/record.rs crates/model/src/columns.rs 'crates/explore/src/analysis/*.rs' crates/explore/src/boundaries.rs)
+# The files are in the workspace's crates and the tests that reach them in the fre package:
+# mutate any crate's files, run every crate's tests named below.
+args=(--workspace --test-workspace=true)
 for f in "${files[@]}"; do args+=(--file "$f"); done
 mkdir -p "$out"
 excludes=()

@@ -1,16 +1,16 @@
 //! fre: a design-space explorer for the Flash-Reluctance Engine.
 //!
-//! Architecture, top-down:
-//! - [`model`]: the engine model of `MODEL.md`: parameters and scenarios, one integration step,
-//!   the summary record, the regime classifier, the paper's closed-form results.
-//! - `cpu`: the reference backend (rayon; f64, and f32 to match the shader).
-//! - [`backend`]: `--backend cpu|gpu|auto`, one interface over both.
-//! - [`bench`]: throughput measurements behind `fre bench`.
-//! - `gpu`: the WGSL kernel through wgpu (f32), the same records as the CPU backend.
-//! - [`explore`]: sweep grids, their chunked runs and the boundary searches.
-//! - `analysis`: Pareto fronts and knees, bisection.
-//! - `report`: tables, JSON/CSV files and plots.
-//! - [`cli`]: the `fre` command line.
+//! This crate is the `fre` binary's: the command line ([`cli`]) over the workspace's crates,
+//! which it re-exports under short names, top-down:
+//! - [`model`] (`fre-model`): the engine model of `MODEL.md`: parameters and scenarios, one
+//!   integration step, the summary record, the regime classifier, the paper's closed forms.
+//! - [`cpu`] (`fre-cpu`): the reference backend (rayon, SIMD; f64, and f32 to match the shader).
+//! - [`gpu`] (`fre-gpu`): the WGSL kernel through wgpu (f32), the same records as the CPU's.
+//! - [`explore`] (`fre-explore`): the generic explorer: the [`backend`] over both, sweeps, runs,
+//!   shards, boundaries, refined maps, decisions, the [`analysis`] of records, [`bench`](mod@bench).
+//! - [`paper`] (`fre-paper`): the paper's claims, their reproduction, the calibration.
+//! - [`report`] (`fre-report`): records files, plots, text, output folders.
+//! - [`cli`]: the `fre` command line, and the one place the `FRE_*` settings are read.
 //!
 //! # Using fre from Rust
 //!
@@ -41,62 +41,18 @@
 //! ```
 
 #![warn(missing_docs)]
-// Some internal items are the integration tests' vocabulary (a claim's measures edited one by
-// one, a record's column by name): unused where the internals are private (a normal build, the
-// unit tests). The integration tests' build (`internals`) makes them public.
-#![cfg_attr(
-    any(not(feature = "internals"), test),
-    allow(dead_code, unused_imports)
-)]
 
-// Internal modules are declared twice: private in a normal build (and in the crate's own unit
-// tests), public and hidden from the documentation with the `internals` feature, which only
-// the integration tests turn on (Cargo.toml), since Rust has no visibility for "this crate and
-// its tests". The public declaration carries `cfg_attr(test, mutants::skip)`, which rustc never
-// expands (that declaration is off under `test`), so that cargo-mutants, which walks the
-// module tree by syntax, reads each file once; plain declarations rather than a macro, so that
-// it finds them at all.
-
-// The documented surface is the re-exports below and the modules they come from (`model`'s
-// parameters, scenarios, records and regimes, `backend`, `explore`'s sweeps and studies), and
-// `cli::main` for the `fre` binary. The rest is internal.
-#[cfg(all(feature = "internals", not(test)))]
-#[cfg_attr(test, mutants::skip)]
-#[doc(hidden)]
-pub mod analysis;
-#[cfg(any(not(feature = "internals"), test))]
-pub(crate) mod analysis;
-pub mod backend;
-#[cfg(all(feature = "internals", not(test)))]
-#[cfg_attr(test, mutants::skip)]
-#[doc(hidden)]
-pub mod bench;
-#[cfg(any(not(feature = "internals"), test))]
-pub(crate) mod bench;
-#[doc(hidden)]
 pub mod cli;
-#[cfg(all(feature = "internals", not(test)))]
-#[cfg_attr(test, mutants::skip)]
-#[doc(hidden)]
-pub mod cpu;
-#[cfg(any(not(feature = "internals"), test))]
-pub(crate) mod cpu;
-pub mod explore;
-#[cfg(all(feature = "internals", not(test)))]
-#[cfg_attr(test, mutants::skip)]
-#[doc(hidden)]
-pub mod gpu;
-#[cfg(any(not(feature = "internals"), test))]
-pub(crate) mod gpu;
-pub mod model;
-#[cfg(all(feature = "internals", not(test)))]
-#[cfg_attr(test, mutants::skip)]
-#[doc(hidden)]
-pub mod report;
-#[cfg(any(not(feature = "internals"), test))]
-pub(crate) mod report;
 
-pub use backend::Backend;
-pub use explore::study::{run_study, Study};
-pub use explore::sweep::Sweep;
-pub use model::{classify, Params, Precision, Regime, Scenario, SummaryRecord};
+pub use fre_cpu as cpu;
+pub use fre_explore as explore;
+pub use fre_explore::{analysis, backend, bench};
+pub use fre_gpu as gpu;
+pub use fre_model as model;
+pub use fre_paper as paper;
+pub use fre_report as report;
+
+pub use fre_explore::backend::Backend;
+pub use fre_explore::study::{run_study, Study};
+pub use fre_explore::sweep::Sweep;
+pub use fre_model::{classify, Params, Precision, Regime, Scenario, SummaryRecord};

@@ -7,7 +7,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::repo_path;
-use fre::explore::calibrate::config::Calibration;
+use fre::paper::calibrate::config::Calibration;
 
 fn scratch(name: &str) -> PathBuf {
     let dir = common::scratch("calibration", name);
@@ -174,7 +174,7 @@ fn a_small_calibration_end_to_end() {
         let space = cal.models.iter().find(|m| m.model == model).unwrap();
         assert_eq!(
             p["grid_hash"],
-            fre::report::provenance::grid_hash(&(&params, &space.ranges, &cal.search)).as_str()
+            fre::explore::fingerprint::grid_hash(&(&params, &space.ranges, &cal.search)).as_str()
         );
     }
     // The written scenarios load, carry the best values to four digits, and keep the notes.
@@ -193,12 +193,12 @@ fn a_small_calibration_end_to_end() {
 
 /// One candidate's claim measures on `backend`, through the same experiments and measure the
 /// calibration uses.
-fn measures_on(backend: common::Backend) -> fre::explore::calibrate::loss::ClaimMeasures {
-    use fre::explore::calibrate::experiments::{experiment_params, CandidateRuns};
+fn measures_on(backend: common::Backend) -> fre::paper::calibrate::loss::ClaimMeasures {
+    use fre::paper::calibrate::experiments::{experiment_params, CandidateRuns};
     let sc = common::scenario("scenarios/baseline.json");
     let params = experiment_params(&sc.params);
     let records = backend.run(&params);
-    fre::explore::calibrate::loss::measure(&CandidateRuns::split(&records, &params), &sc.regimes)
+    fre::paper::calibrate::loss::measure(&CandidateRuns::split(&records, &params), &sc.regimes)
 }
 
 // The calibration runs on any backend: the continuous measures of the shipped baseline agree
@@ -237,9 +237,9 @@ for_each_backend!(
 /// is that the calibration's `experiment_params` builds those experiments as the report does.
 #[test]
 fn the_loss_and_the_report_agree_where_they_run_the_same_experiment() {
-    use fre::explore::calibrate::experiments::{experiment_params, CandidateRuns};
-    use fre::explore::calibrate::loss::{measure, LOSS_CLAIMS};
-    use fre::explore::reproduce::evaluate_claims;
+    use fre::paper::calibrate::experiments::{experiment_params, CandidateRuns};
+    use fre::paper::calibrate::loss::{measure, LOSS_CLAIMS};
+    use fre::paper::reproduce::evaluate_claims;
     let same = [
         "f_em_start",
         "f_em_middle",
@@ -278,10 +278,10 @@ fn the_loss_and_the_report_agree_where_they_run_the_same_experiment() {
 /// that does not collapse. Shown by editing one real candidate's records.
 #[test]
 fn boundary_measures_follow_the_grid() {
-    use fre::explore::calibrate::experiments::{
+    use fre::paper::calibrate::experiments::{
         experiment_params, CandidateRuns, LOADS, SOURCE_TEMPERATURES,
     };
-    use fre::explore::calibrate::loss::measure;
+    use fre::paper::calibrate::loss::measure;
     let sc = common::scenario("scenarios/baseline.json");
     let params = experiment_params(&sc.params);
     let mut records = common::Backend::CpuF64.run(&params);
@@ -312,11 +312,11 @@ fn boundary_measures_follow_the_grid() {
 /// it unknown (NaN, not met).
 #[test]
 fn a_boundary_off_the_grid_is_extended_or_unknown() {
-    use fre::explore::calibrate::experiments::{
+    use fre::paper::calibrate::experiments::{
         experiment_params, CandidateRuns, LOADS, SOURCE_TEMPERATURES,
     };
-    use fre::explore::claim_records::OffGrid;
-    use fre::explore::claims::claim;
+    use fre::paper::claim_records::OffGrid;
+    use fre::paper::claims::claim;
     let sc = common::scenario("scenarios/baseline.json");
     let params = experiment_params(&sc.params);
     let base = common::Backend::CpuF64.run(&params);

@@ -257,7 +257,9 @@ fn the_gpu_records_are_of_their_own_horizons() {
         false,
     )
     .unwrap();
-    let gpu = Backend::Gpu(Box::new(fre::gpu::GpuBackend::new(None).unwrap()));
+    let gpu = Backend::Gpu(Box::new(
+        fre::gpu::GpuBackend::new(&Default::default()).unwrap(),
+    ));
     let (ext, _) = spec.run(&params, &sc.regimes, &gpu).unwrap();
     for (p, e) in params.iter().zip(&ext) {
         let cpu = fre::cpu::run_ensemble(

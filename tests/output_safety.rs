@@ -225,7 +225,7 @@ fn summary_json_records_the_version_the_file_and_the_overrides() {
     let params = check_provenance(p);
     assert_eq!(
         p["grid_hash"],
-        fre::report::provenance::grid_hash(&params).as_str()
+        fre::explore::fingerprint::grid_hash(&params).as_str()
     );
 }
 
@@ -255,7 +255,7 @@ fn bench_json_records_the_build_the_overrides_and_the_load() {
     let params = check_provenance(&b["provenance"]);
     assert_eq!(
         b["provenance"]["grid_hash"],
-        fre::report::provenance::grid_hash(&(&params, [40])).as_str()
+        fre::explore::fingerprint::grid_hash(&(&params, [40])).as_str()
     );
     assert_eq!(b["points"][0]["steps"], 500, "t_end = 0.5 s at dt = 1 ms");
     for key in ["load_average_before", "load_average_after"] {
@@ -290,7 +290,7 @@ fn reproduce_records_where_its_verdicts_came_from() {
     assert_eq!(params, common::baseline());
     assert_eq!(
         p["grid_hash"],
-        fre::report::provenance::grid_hash(&[("paper", &params)]).as_str()
+        fre::explore::fingerprint::grid_hash(&[("paper", &params)]).as_str()
     );
 }
 

@@ -550,7 +550,9 @@ fn on_the_gpu_every_run_is_the_gpu_s_direct_run_of_its_point() {
     }
     let sc = map_scenario("gpu", "", "", r#"{"levels": 1}"#);
     let sweep = Sweep::from_scenario(&sc).unwrap();
-    let gpu = Backend::Gpu(Box::new(fre::gpu::GpuBackend::new(None).unwrap()));
+    let gpu = Backend::Gpu(Box::new(
+        fre::gpu::GpuBackend::new(&Default::default()).unwrap(),
+    ));
     let study = run_refined(
         &sweep,
         &sc.regimes,

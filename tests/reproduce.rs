@@ -6,8 +6,8 @@ mod common;
 
 use common::{repo_path, scenario};
 use fre::backend::Backend;
-use fre::explore::reproduce::{evaluate_claims, Claim};
 use fre::model::Precision;
+use fre::paper::reproduce::{evaluate_claims, Claim};
 use fre::report::readme::REPRODUCTION;
 use fre::report::reproduction::verdicts_of_report;
 
@@ -122,7 +122,7 @@ fn the_shipped_baseline_reproduces_the_10_1_speed_walls_and_core() {
 #[test]
 fn the_underspeed_split_in_the_report_and_readme_matches_a_fresh_run() {
     let sc = scenario("scenarios/baseline.json");
-    let u = fre::explore::reproduce::underspeed_cause(
+    let u = fre::paper::reproduce::underspeed_cause(
         &sc.params,
         &sc.regimes,
         500.0,

@@ -213,8 +213,10 @@ fn resume_reads_the_journaled_chunks_instead_of_recomputing_them() {
     let (records, seal) = lines[1..].split_at(lines.len() - 2);
     let body = format!("{first}\n{}\n", records.join("\n"));
     let mut seal: serde_json::Value = serde_json::from_str(seal[0]).unwrap();
-    let fnv =
-        fre::report::provenance::fnv1a_update(fre::report::provenance::FNV_OFFSET, body.as_bytes());
+    let fnv = fre::explore::fingerprint::fnv1a_update(
+        fre::explore::fingerprint::FNV_OFFSET,
+        body.as_bytes(),
+    );
     seal["fre_journal_chunk"]["checksum"] = serde_json::json!(format!("{fnv:016x}"));
     std::fs::write(&chunk, format!("{body}{seal}\n")).unwrap();
     let o = run(&mut command(&out, &["--resume"]));

@@ -127,9 +127,13 @@ fn the_dispatch_picks_the_widest_path_the_processor_reports() {
     }
     assert_eq!(SimdPath::available()[0], widest);
     assert!(SimdPath::available().contains(&SimdPath::Portable));
-    if std::env::var_os(fre::cpu::simd::SIMD_ENV).is_none() {
-        assert_eq!(SimdPath::current(), widest);
-    }
+    // Nothing below the binary reads FRE_SIMD: a library caller runs the widest path until it
+    // chooses another (the binary chooses from its settings), and can go back.
+    assert_eq!(SimdPath::current(), widest);
+    SimdPath::choose(Some(SimdPath::Portable));
+    assert_eq!(SimdPath::current(), SimdPath::Portable);
+    SimdPath::choose(None);
+    assert_eq!(SimdPath::current(), widest);
 }
 
 /// `fre bench` names the path it ran and its batch width, and FRE_SIMD chooses it (unset,
@@ -152,9 +156,9 @@ fn fre_bench_names_the_path_and_fre_simd_chooses_it() {
             "bench", "--sizes", "40", "--cpu", "f64", "--gpu", "no", "--out",
         ])
         .arg(&out)
-        .env_remove(fre::cpu::simd::SIMD_ENV);
+        .env_remove(fre::cli::settings::SIMD);
         if let Some(v) = env {
-            cmd.env(fre::cpu::simd::SIMD_ENV, v);
+            cmd.env(fre::cli::settings::SIMD, v);
         }
         let run = cmd.output().unwrap();
         assert!(
@@ -174,7 +178,7 @@ fn fre_bench_names_the_path_and_fre_simd_chooses_it() {
     }
     let bad = common::fre_command(&common::repo_path(""))
         .args(["run"])
-        .env(fre::cpu::simd::SIMD_ENV, "avx9")
+        .env(fre::cli::settings::SIMD, "avx9")
         .output()
         .unwrap();
     assert_eq!(bad.status.code(), Some(1));

@@ -14,7 +14,9 @@ fn engine(b: Backend) -> Engine {
     match b {
         Backend::CpuF64 => Engine::Cpu(Precision::F64),
         Backend::CpuF32 => Engine::Cpu(Precision::F32),
-        Backend::Gpu => Engine::Gpu(Box::new(fre::gpu::GpuBackend::new(None).expect("adapter"))),
+        Backend::Gpu => Engine::Gpu(Box::new(
+            fre::gpu::GpuBackend::new(&Default::default()).expect("adapter"),
+        )),
     }
 }
 

@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand};
 
 use crate::backend::BackendChoice;
@@ -225,7 +226,7 @@ pub struct BenchArgs {
     pub sizes: Vec<usize>,
     /// Precisions of the CPU backend to time (`--cpu` with no value: none, e.g. to time the
     /// GPU alone).
-    #[arg(long, value_delimiter = ',', value_enum, default_value = "f32,f64", num_args = 0..)]
+    #[arg(long, value_delimiter = ',', value_parser = precisions(), default_value = "f32,f64", num_args = 0..)]
     pub cpu: Vec<Precision>,
     /// SIMD paths of the CPU backend to time: `auto` (the one this process runs: $FRE_SIMD,
     /// else the widest present), `all` (every path this processor has), or names
@@ -267,11 +268,11 @@ pub struct BenchArgs {
 #[derive(Args, Debug, Clone)]
 pub struct EngineArgs {
     /// cpu, gpu, or auto: the GPU when a hardware adapter is present and f64 is not asked for.
-    #[arg(long, value_enum, default_value = "auto")]
+    #[arg(long, value_parser = backends(), default_value = "auto")]
     pub backend: BackendChoice,
     /// f64 (the reference; CPU only) or f32 (the GPU kernel's precision). Default: f64 on the
     /// CPU, f32 on the GPU.
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = precisions())]
     pub precision: Option<Precision>,
     /// GPU adapter to use: part of its name, case-insensitive (default: $FRE_ADAPTER, else the
     /// most capable adapter).
@@ -317,4 +318,50 @@ pub struct RunArgs {
     /// The longest horizon of --until settled, s.
     #[arg(long, value_name = "SECONDS", requires = "until")]
     pub max_s: Option<f64>,
+}
+
+/// `--precision`'s values, each with its help (the model knows their names, not clap).
+fn precisions() -> impl TypedValueParser<Value = Precision> {
+    const VALUES: &[(Precision, &str)] = &[
+        (
+            Precision::F32,
+            "Single precision: the GPU kernel's, and CPU-f32 to match it",
+        ),
+        (Precision::F64, "Double precision: the reference"),
+    ];
+    named_values(VALUES, Precision::name)
+}
+
+/// `--backend`'s values, each with its help.
+fn backends() -> impl TypedValueParser<Value = BackendChoice> {
+    const VALUES: &[(BackendChoice, &str)] = &[
+        (BackendChoice::Cpu, "The CPU backend (rayon, SIMD lanes)"),
+        (
+            BackendChoice::Gpu,
+            "The GPU backend (WGSL through wgpu, f32)",
+        ),
+        (
+            BackendChoice::Auto,
+            "The GPU where an adapter is found, else the CPU",
+        ),
+    ];
+    named_values(VALUES, BackendChoice::name)
+}
+
+/// A flag whose values are a lower layer's enum, named by that layer (`name`), listed with
+/// their help as clap lists a `ValueEnum`'s: the layers below the binary stay free of clap.
+fn named_values<T: Copy + Send + Sync + 'static>(
+    values: &'static [(T, &'static str)],
+    name: fn(T) -> &'static str,
+) -> impl TypedValueParser<Value = T> {
+    let possible = values
+        .iter()
+        .map(move |&(v, help)| PossibleValue::new(name(v)).help(help));
+    PossibleValuesParser::new(possible).try_map(move |text: String| {
+        values
+            .iter()
+            .find(|&&(v, _)| name(v) == text)
+            .map(|&(v, _)| v)
+            .ok_or_else(|| format!("{text:?} is not one of the listed values"))
+    })
 }

@@ -5,6 +5,7 @@ use anyhow::Result;
 use serde::Serialize;
 
 use super::args::{BenchArgs, GpuBench};
+use super::settings::Settings;
 use crate::bench::{
     load_average, ops_per_instance_step, peak_rss_mib_of, scaling_scenario, time_backend,
     BenchPoint, GridFile, ScalingPoint, Timed,
@@ -58,7 +59,7 @@ fn cpu_model() -> String {
         .unwrap_or_else(|| std::env::consts::ARCH.to_string())
 }
 
-pub fn bench(args: &BenchArgs) -> Result<()> {
+pub fn bench(args: &BenchArgs, settings: &Settings) -> Result<()> {
     check_writable(&args.out)?;
     check_sizes(args)?;
     let scenario = Scenario::builtin_baseline(&args.set)?;
@@ -87,7 +88,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     }
     let mut gpu = None;
     if args.gpu != GpuBench::No {
-        match GpuBackend::new(args.adapter.as_deref()) {
+        match GpuBackend::new(&settings.gpu_options(args.adapter.clone())) {
             Ok(g) => {
                 // The first dispatch compiles the kernel (seconds on a software adapter): do it
                 // before the clock starts.
@@ -291,7 +292,7 @@ fn simd_paths(names: &[String]) -> Result<Vec<SimdPath>> {
 /// Refuses, before anything is allocated, an instance count of 0 or one whose parameters and
 /// records would not fit the memory fre may use (`explore::limits`).
 fn check_sizes(args: &BenchArgs) -> Result<()> {
-    let limit = memory_limit().map_err(anyhow::Error::msg)?;
+    let limit = memory_limit();
     let per = (std::mem::size_of::<crate::model::Params>()
         + std::mem::size_of::<crate::model::SummaryRecord>()) as f64;
     for (flag, sizes) in [

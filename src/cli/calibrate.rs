@@ -5,17 +5,18 @@
 use anyhow::{bail, Result};
 
 use super::args::CalibrateArgs;
+use super::settings::Settings;
 use crate::backend::Backend;
-use crate::explore::calibrate::config::{Calibration, ModelSpace};
-use crate::explore::calibrate::loss::LOSS_CLAIMS;
-use crate::explore::calibrate::{calibrate as run_calibration, Fit};
+use crate::paper::calibrate::config::{Calibration, ModelSpace};
+use crate::paper::calibrate::loss::LOSS_CLAIMS;
+use crate::paper::calibrate::{calibrate as run_calibration, Fit};
 use crate::report::calibration_files::{write_fit, write_scenario};
 use crate::report::output_dir::check_writable;
 use crate::report::progress::progress_bar;
 use crate::report::provenance::Provenance;
 use crate::report::reproduction::significant4;
 
-pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
+pub fn calibrate(args: &CalibrateArgs, settings: &Settings) -> Result<()> {
     let mut cal = Calibration::load(&args.file)?;
     if let Some(n) = args.candidates {
         cal.search.candidates = n;
@@ -26,7 +27,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
     let e = &args.engine;
     // As every command: f64 on the CPU unless asked (the precision `fre reproduce` judges in,
     // so a knee or a threshold does not move between the fit and its verdict), f32 on the GPU.
-    let backend = Backend::select(e.backend, e.precision, e.adapter().as_deref())?;
+    let backend = Backend::select(e.backend, e.precision, &settings.gpu_options(e.adapter()))?;
     let name = backend.describe();
     let spaces: Vec<&ModelSpace> = cal
         .models
@@ -61,7 +62,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
             space.model,
             space.ranges.len(),
             cal.search.total(),
-            crate::explore::calibrate::experiments::RUNS_PER_CANDIDATE
+            crate::paper::calibrate::experiments::RUNS_PER_CANDIDATE
         );
         // What the fit depends on: the baseline it starts from, the ranges and the plan.
         let mut provenance = Provenance::of(

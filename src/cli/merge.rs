@@ -7,6 +7,7 @@
 use anyhow::Result;
 
 use super::args::MergeArgs;
+use super::settings::Settings;
 use super::sweep::{finish, open_output, prepare_manifest};
 use crate::backend::Backend;
 use crate::explore::run::{OutcomeBuilder, SWEEP_CHUNK};
@@ -15,7 +16,7 @@ use crate::model::Params;
 use crate::report::progress::progress_bar;
 use crate::report::shard_files::{check_shards, read_part};
 
-pub fn merge(args: &MergeArgs) -> Result<()> {
+pub fn merge(args: &MergeArgs, settings: &Settings) -> Result<()> {
     if super::sweep_refined::merge_refined(args)? {
         return Ok(());
     }
@@ -25,7 +26,7 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
     let run = prepare_manifest(m, dir)?;
     let (scenario, sweep) = (&run.scenario, &run.sweep);
     let e = &args.engine;
-    let backend = Backend::select(e.backend, e.precision, e.adapter().as_deref())?;
+    let backend = Backend::select(e.backend, e.precision, &settings.gpu_options(e.adapter()))?;
     let backend_name = backend.describe();
     if backend_name != m.backend {
         eprintln!(

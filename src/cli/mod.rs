@@ -8,6 +8,7 @@ mod params;
 mod readme;
 mod reproduce;
 mod run;
+pub mod settings;
 mod sweep;
 mod sweep_refined;
 
@@ -60,16 +61,19 @@ where
 }
 
 fn run(cli: &args::Cli) -> Result<()> {
-    // A bad FRE_SIMD is refused before any work, whatever the command.
-    crate::cpu::SimdPath::from_env()?;
+    // Every FRE_* variable is read here, once; a bad value is refused before any work,
+    // whatever the command.
+    let settings = settings::Settings::read(|name| std::env::var(name).ok())?;
+    settings.install();
+    let s = &settings;
     match &cli.command {
-        args::Command::Run(a) => run::run(a),
-        args::Command::Sweep(a) => sweep::sweep(a),
-        args::Command::Reproduce(a) => reproduce::reproduce(a),
-        args::Command::Bench(a) => bench::bench(a),
-        args::Command::Calibrate(a) => calibrate::calibrate(a),
+        args::Command::Run(a) => run::run(a, s),
+        args::Command::Sweep(a) => sweep::sweep(a, s),
+        args::Command::Reproduce(a) => reproduce::reproduce(a, s),
+        args::Command::Bench(a) => bench::bench(a, s),
+        args::Command::Calibrate(a) => calibrate::calibrate(a, s),
         args::Command::Params(a) => params::params(a),
-        args::Command::Merge(a) => merge::merge(a),
+        args::Command::Merge(a) => merge::merge(a, s),
         args::Command::Readme(a) => readme::readme(a),
     }
 }

@@ -9,11 +9,12 @@ use anyhow::{bail, Context, Result};
 
 use super::args::ReproduceArgs;
 use super::load_scenario;
+use super::settings::Settings;
 use crate::backend::Backend;
 use crate::cpu::simulate_traced;
-use crate::explore::calibrate::fitted::AMENDED_SCENARIO;
-use crate::explore::reproduce::{evaluate_claims, jitter_10_1, underspeed_cause};
 use crate::model::Scenario;
+use crate::paper::calibrate::fitted::AMENDED_SCENARIO;
+use crate::paper::reproduce::{evaluate_claims, jitter_10_1, underspeed_cause};
 use crate::report::output_dir::StagedDir;
 use crate::report::provenance::Provenance;
 use crate::report::readme::REPRODUCTION;
@@ -24,10 +25,10 @@ fn read_json(path: &Path) -> Option<serde_json::Value> {
     serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
 }
 
-pub fn reproduce(args: &ReproduceArgs) -> Result<()> {
+pub fn reproduce(args: &ReproduceArgs, settings: &Settings) -> Result<()> {
     let baseline = load_scenario(args.scenario.as_deref(), &[])?;
     let e = &args.engine;
-    let backend = Backend::select(e.backend, e.precision, e.adapter().as_deref())?;
+    let backend = Backend::select(e.backend, e.precision, &settings.gpu_options(e.adapter()))?;
     let name = backend.describe();
     let amended_path = Path::new(&baseline.origin).with_file_name(AMENDED_SCENARIO);
     let mut scenarios: Vec<(&'static str, &'static str, Scenario)> =

@@ -6,6 +6,7 @@ use anyhow::Result;
 
 use super::args::RunArgs;
 use super::load_scenario;
+use super::settings::Settings;
 use crate::backend::Backend;
 use crate::cpu::simulate_traced;
 use crate::cpu::trace::{bounded_every, MAX_TRACE_ROWS};
@@ -17,13 +18,13 @@ use crate::report::run_files::{summary_json, trace_csv, RunMetrics, RunSummary};
 use crate::report::table::run_table;
 use crate::report::trace_plot::draw_traces;
 
-pub fn run(args: &RunArgs) -> Result<()> {
+pub fn run(args: &RunArgs, settings: &Settings) -> Result<()> {
     let mut scenario = load_scenario(args.scenario.as_deref(), &args.set)?;
     for w in &scenario.warnings {
         eprintln!("fre: warning: {w}");
     }
     let e = &args.engine;
-    let backend = Backend::select(e.backend, e.precision, e.adapter().as_deref())?;
+    let backend = Backend::select(e.backend, e.precision, &settings.gpu_options(e.adapter()))?;
     let backend_name = backend.describe();
     eprintln!("fre: backend {backend_name}");
     // The dense trace comes from the CPU backend in the same precision (the kernel returns

@@ -12,10 +12,11 @@ use anyhow::{bail, Context, Result};
 
 use super::args::{RecordsFormat, SweepArgs};
 use super::load_scenario;
+use super::settings::Settings;
 use crate::backend::Backend;
 use crate::explore::decision_spec::DEFAULT_REFINE_ROUNDS;
 use crate::explore::identity::StudyIdentity;
-use crate::explore::run::{run_range, SWEEP_CHUNK};
+use crate::explore::run::run_range;
 use crate::explore::shard::Shard;
 use crate::explore::study::{run_study_resuming, Study};
 use crate::explore::sweep::{parse_feasible, Sweep};
@@ -181,7 +182,7 @@ pub fn prepare_manifest(m: &Manifest, dir: &Path) -> Result<Prepared> {
     Ok(run)
 }
 
-pub fn sweep(args: &SweepArgs) -> Result<()> {
+pub fn sweep(args: &SweepArgs, settings: &Settings) -> Result<()> {
     if args.shard_count.is_some() && args.shard.is_some() {
         bail!("--shard-count: give the count in --shard I/N, or --shard-count with the batch system's index, not both");
     }
@@ -206,7 +207,7 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
     )?;
     let (scenario, sweep) = (&run.scenario, &run.sweep);
     let e = &args.engine;
-    let backend = Backend::select(e.backend, e.precision, e.adapter().as_deref())?;
+    let backend = Backend::select(e.backend, e.precision, &settings.gpu_options(e.adapter()))?;
     let backend_name = backend.describe();
     // A refined map's grid is its coarse grid; the finest grid is said beside it.
     let refined = sweep.refine.as_ref().map_or(String::new(), |r| {
@@ -256,7 +257,7 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
     // The output folder is checked (and staged) first: a folder fre may not write is refused
     // before the journal is touched.
     let (staged, provenance, mut records) = open_output(&run, &out, args.format)?;
-    let chunk = sweep_chunk()?;
+    let chunk = settings.sweep_chunk;
     let journal = Journal::open(
         &out,
         JournalHeader {
@@ -294,21 +295,6 @@ pub fn sweep(args: &SweepArgs) -> Result<()> {
     bar.finish_and_clear();
     finish(&run, &backend_name, staged, provenance, records, &study)?;
     journal.remove()
-}
-
-/// The environment variable that sets a sweep's chunk size (instances run, written and
-/// journaled together); the default is `explore::run::SWEEP_CHUNK`.
-pub const SWEEP_CHUNK_VAR: &str = "FRE_SWEEP_CHUNK";
-
-/// The chunk size: [`SWEEP_CHUNK_VAR`] when set, else the default.
-fn sweep_chunk() -> Result<usize> {
-    match std::env::var(SWEEP_CHUNK_VAR) {
-        Err(_) => Ok(SWEEP_CHUNK),
-        Ok(text) => match text.trim().parse::<usize>() {
-            Ok(n) if n >= 1 => Ok(n),
-            _ => bail!("{SWEEP_CHUNK_VAR}={text}: not a whole number of instances ≥ 1"),
-        },
-    }
 }
 
 /// The staged output folder of a whole sweep (or a merge), its provenance and its records

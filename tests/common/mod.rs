@@ -45,7 +45,7 @@ pub fn frozen(mut p: Params) -> Params {
 /// seconds on a software adapter. `None` when this machine has no adapter.
 pub fn gpu() -> Option<&'static GpuBackend> {
     static GPU: OnceLock<Option<GpuBackend>> = OnceLock::new();
-    GPU.get_or_init(|| match GpuBackend::new(None) {
+    GPU.get_or_init(|| match GpuBackend::new(&Default::default()) {
         Ok(g) => {
             eprintln!("GPU tests run on {}", g.adapter_name());
             Some(g)

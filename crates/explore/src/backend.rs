@@ -1,0 +1,128 @@
+//! Which engine integrates an ensemble: the CPU backend (f32 or f64) or the GPU kernel (f32),
+//! chosen with `--backend cpu|gpu|auto`.
+//!
+//! `auto` takes the GPU when the machine has a hardware adapter (discrete, integrated or
+//! virtual) and f64 was not asked for; otherwise the CPU. Without `--precision`, the CPU runs
+//! f64 (the reference) and the GPU f32 (its only precision). A software adapter (Mesa's llvmpipe) is never
+//! chosen automatically: on the 2-core development machine it integrates the baseline at about
+//! 5e7 instance-steps/s against the CPU backend's 1.4e8 in f32 (see README, Throughput), so it
+//! is worth running only to test the kernel (`--backend gpu`).
+
+use fre_cpu::run_ensemble;
+use fre_gpu::{context::list_adapters_typed, GpuBackend, GpuError, GpuOptions};
+use fre_model::{Params, Precision, SummaryRecord};
+
+/// The `--backend` choice.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BackendChoice {
+    /// The CPU backend (rayon, SIMD lanes).
+    Cpu,
+    /// The GPU backend (WGSL through wgpu, f32).
+    Gpu,
+    /// The GPU where an adapter is found, else the CPU.
+    Auto,
+}
+
+impl BackendChoice {
+    /// "cpu", "gpu" or "auto", as `--backend` takes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            BackendChoice::Cpu => "cpu",
+            BackendChoice::Gpu => "gpu",
+            BackendChoice::Auto => "auto",
+        }
+    }
+}
+
+/// An engine ready to run ensembles.
+pub enum Backend {
+    /// The CPU backend in the given precision.
+    Cpu(Precision),
+    /// The GPU backend, its pipeline built once.
+    Gpu(Box<GpuBackend>),
+}
+
+impl Backend {
+    /// Resolves `--backend` and `--precision`. `gpu` with f64 is refused: the kernel is f32.
+    pub fn select(
+        choice: BackendChoice,
+        precision: Option<Precision>,
+        gpu: &GpuOptions,
+    ) -> Result<Backend, BackendError> {
+        let cpu_precision = precision.unwrap_or(Precision::F64);
+        match choice {
+            BackendChoice::Cpu => Ok(Backend::Cpu(cpu_precision)),
+            BackendChoice::Gpu => {
+                if precision == Some(Precision::F64) {
+                    return Err(BackendError::Unsupported {
+                        context: "--backend gpu --precision f64".into(),
+                        message:
+                            "the GPU kernel integrates in f32; use --precision f32 or --backend cpu"
+                                .into(),
+                    });
+                }
+                Ok(Backend::Gpu(Box::new(GpuBackend::new(gpu)?)))
+            }
+            BackendChoice::Auto => {
+                let hardware = list_adapters_typed()
+                    .iter()
+                    .any(|(_, t)| *t != wgpu::DeviceType::Cpu);
+                if precision != Some(Precision::F64) && (hardware || gpu.adapter.is_some()) {
+                    if let Ok(gpu) = GpuBackend::new(gpu) {
+                        return Ok(Backend::Gpu(Box::new(gpu)));
+                    }
+                }
+                Ok(Backend::Cpu(cpu_precision))
+            }
+        }
+    }
+
+    /// "cpu-f64", or "gpu (adapter name)".
+    pub fn describe(&self) -> String {
+        match self {
+            Backend::Cpu(p) => format!("cpu-{}", p.name()),
+            Backend::Gpu(g) => g.describe(),
+        }
+    }
+
+    /// `cpu` or `gpu`: which engine's bits the records are (a study's identity names it).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Backend::Cpu(_) => "cpu",
+            Backend::Gpu(_) => "gpu",
+        }
+    }
+
+    /// The precision records are computed in.
+    pub fn precision(&self) -> Precision {
+        match self {
+            Backend::Cpu(p) => *p,
+            Backend::Gpu(_) => Precision::F32,
+        }
+    }
+
+    /// Runs every parameter set to its horizon; records in input order.
+    pub fn run(&self, params: &[Params]) -> Result<Vec<SummaryRecord>, BackendError> {
+        match self {
+            Backend::Cpu(p) => Ok(run_ensemble(params, *p)),
+            Backend::Gpu(g) => Ok(g.run(params)?),
+        }
+    }
+}
+
+/// What running an ensemble can fail on: the GPU's errors, wrapped (the CPU backend does not
+/// fail), and a request no backend serves. The layers above see only this type.
+#[derive(Debug, thiserror::Error)]
+pub enum BackendError {
+    /// The GPU backend's error (no adapter, device lost, out of memory, …).
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    /// A request no backend serves (`--backend gpu --precision f64`).
+    #[error("{context}: {message}")]
+    Unsupported {
+        /// What was asked.
+        context: String,
+        /// Why it cannot be, and what to do instead.
+        message: String,
+    },
+}

@@ -1,0 +1,970 @@
+//! The design decision of a sweep: the `decision` section that states the design question, and
+//! the pipeline that answers it with a recommended design, its near-equivalents, its margins and
+//! how sure the answer is (`analysis::decision` has the scores and their formulas).
+//!
+//! The question is the scenario's `decision` section (`decision_spec`).
+//!
+//! The pipeline, each stage's cost counted (`DecisionCost`):
+//! 1. **Horizon**: every cell that has not settled by the sweep's horizon (`model::settled`) is
+//!    run again from the start with its horizon doubled, up to `horizon.max_s` (default 4× the
+//!    sweep's), by `explore::horizon`; the decision reads those records. Cells still unsettled at
+//!    the maximum are run once more at twice it: whether the answer changes says whether the
+//!    maximum is long enough.
+//! 2. **Scores** of every design over the envelope, and the answer (`analysis::decision`).
+//! 3. **Edges and plateaus**: a design of the set on the first or last value of a design axis
+//!    is named; consecutive designs of the set along an axis are reported as a range.
+//! 4. **Refinement** (`refine`, or `fre sweep --refine`): a pattern search from the
+//!    recommendation over the design axes, off the grid and past its ends within the parameter
+//!    table's bounds; each round's candidates, at every envelope condition, are one ensemble.
+//! 5. **Margins** (`explore::margins`) of the recommendation and its near-equivalents.
+//! 6. **Confidence**: the set rerun at dt/2 and, on the CPU, in f32 against f64 (`numerics`),
+//!    and under draws of the scenario's open (calibrated) parameters jittered by ±`jitter`
+//!    (`model`): which designs stay in the set under each.
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::decision_spec::{DecisionSpec, MAX_SET_CHECKED};
+use super::horizon::{run_until_settled, HorizonCost, StopReason};
+use super::margins::{find_margins, Margins};
+use super::sweep::Sweep;
+use crate::analysis::decision::{
+    answer, plateaus, score, Answer, Cell, DesignScores, Objective, Reference,
+};
+use crate::backend::Backend;
+use crate::backend::BackendError;
+use fre_model::params::param_spec;
+use fre_model::{validate, Params, Precision, RegimeThresholds, SummaryRecord};
+
+/// What one cell of the decision knows: whether it meets the requirements, its objectives, the
+/// horizon its record is of and why it stopped there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DecisionCell {
+    pub cell: Cell,
+    pub t_end_s: f64,
+    pub stop: StopReason,
+}
+
+/// Values on named axes, in axis order (a JSON object in that order, not alphabetical).
+#[derive(Clone, Debug, PartialEq)]
+pub struct AxisValues<S = String>(pub Vec<(S, f64)>);
+
+impl<S: AsRef<str>> AxisValues<S> {
+    /// The value of axis `name`.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.0.iter().find(|(n, _)| n.as_ref() == name).map(|x| x.1)
+    }
+
+    /// "kp = 0.8, kd = 0.2".
+    pub fn describe(&self) -> String {
+        self.0
+            .iter()
+            .map(|(k, v)| format!("{} = {v}", k.as_ref()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+impl<S: AsRef<str> + Clone> AxisValues<S> {
+    /// The values without axis `name`.
+    fn without(&self, name: &str) -> AxisValues<S> {
+        AxisValues(
+            self.0
+                .iter()
+                .filter(|(n, _)| n.as_ref() != name)
+                .cloned()
+                .collect(),
+        )
+    }
+}
+
+impl<S: AsRef<str>> Serialize for AxisValues<S> {
+    fn serialize<Z: serde::Serializer>(&self, z: Z) -> Result<Z::Ok, Z::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = z.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k.as_ref(), v)?;
+        }
+        m.end()
+    }
+}
+
+/// One design of the answer, as the products name it.
+#[derive(Clone, Debug, Serialize)]
+pub struct DesignEntry {
+    pub design: usize,
+    /// The design axes' values.
+    pub values: AxisValues,
+    #[serde(flatten)]
+    pub scores: DesignScores,
+}
+
+/// Where a refinement went and what it gained.
+#[derive(Clone, Debug, Serialize)]
+pub struct Refinement {
+    pub rounds: usize,
+    pub candidates: usize,
+    pub from: AxisValues,
+    pub to: AxisValues,
+    pub from_scores: DesignScores,
+    pub to_scores: DesignScores,
+    /// Whether the optimum is interior: every probe around it was evaluated and is worse.
+    pub interior: bool,
+    /// Why the search stopped ("interior", or the bound it reached).
+    pub stopped: String,
+}
+
+/// One structure's answer: its designs' coverage of the envelope, its recommendation and
+/// near-equivalents, what its recommendation costs, and with `by` its best design value by
+/// value of that axis.
+#[derive(Clone, Debug, Serialize)]
+pub struct StructureAnswer {
+    pub name: String,
+    /// Designs in the structure.
+    pub designs: usize,
+    /// Envelope conditions where some design of the structure meets the requirements, and
+    /// their share of the envelope.
+    pub covered: usize,
+    pub covered_share: f64,
+    pub recommended: Vec<DesignEntry>,
+    pub near_equivalent: Vec<DesignEntry>,
+    /// The recommendation's mean f_EM and E_ctrl (J) over the envelope conditions it meets.
+    pub f_em: f64,
+    pub mean_e_ctrl: f64,
+    /// With `by`: the best design of the structure at each value of that axis.
+    pub by_value: Vec<ByValue>,
+    /// Why there is no answer, when none of its designs meets the requirements anywhere.
+    pub no_answer: Option<String>,
+}
+
+/// A structure's best design at one value of the `by` axis.
+#[derive(Clone, Debug, Serialize)]
+pub struct ByValue {
+    pub value: f64,
+    pub best: Option<DesignEntry>,
+    /// Its mean f_EM and E_ctrl over the envelope conditions it meets.
+    pub f_em: f64,
+    pub mean_e_ctrl: f64,
+}
+
+/// Whether each design of the set stays in it under one variant of the runs.
+#[derive(Clone, Debug, Serialize)]
+pub struct Check {
+    /// dt/2, f32, or a model draw.
+    pub variant: String,
+    /// Designs of the checked set (in set order) that stay in it under the variant.
+    pub stays: Vec<bool>,
+    /// Whether the recommendation is still the best of the checked set (within the tolerances).
+    pub recommendation_stays: bool,
+    /// The best of the checked set under the variant.
+    pub best: Option<AxisValues>,
+    #[serde(skip)]
+    best_position: Option<usize>,
+}
+
+/// How sure the answer is.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Confidence {
+    /// Cells the decision ran longer, where they end, and whether doubling the maximum changes
+    /// the answer.
+    pub horizon: HorizonSummary,
+    /// dt/2 and f32 (CPU).
+    pub numerics: Vec<Check>,
+    /// The share of model draws under which each design of the checked set stays in it.
+    pub model: Option<ModelConfidence>,
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct HorizonSummary {
+    pub sweep_horizon_s: f64,
+    pub max_s: f64,
+    /// Cells of the grid that had not settled by the sweep's horizon (run longer).
+    pub unsettled_at_sweep_horizon: usize,
+    /// Cells still unsettled at the maximum.
+    pub unsettled_at_max: usize,
+    /// The longest horizon any cell ran to, s.
+    pub longest_s: f64,
+    /// Cells by the horizon they ended at, s → count.
+    pub cells_by_horizon: BTreeMap<String, usize>,
+    /// The answer with the cells unsettled at the maximum run to twice it: the same set?
+    pub same_at_double_max: Option<bool>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct ModelConfidence {
+    pub draws: usize,
+    pub jitter: f64,
+    /// The open parameters jittered.
+    pub parameters: Vec<String>,
+    /// Per design of the checked set: the share of draws under which it stays in the set.
+    pub stays_share: Vec<f64>,
+    /// The share of draws under which the recommendation stays the best.
+    pub recommendation_share: f64,
+}
+
+/// What each stage cost: runs, instance-steps and wall time.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct StageCost {
+    pub runs: usize,
+    pub instance_steps: u64,
+    pub seconds: f64,
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct DecisionCost {
+    pub horizon: StageCost,
+    pub refine: StageCost,
+    pub margins: StageCost,
+    pub confidence: StageCost,
+}
+
+/// The decision of a sweep.
+#[derive(Clone, Debug, Serialize)]
+pub struct Decision {
+    pub requirements: String,
+    pub objective: Objective,
+    pub conditions: usize,
+    pub designs: usize,
+    /// Conditions where some design meets the requirements.
+    pub envelope: usize,
+    /// Why there is no answer, when there is none.
+    pub no_answer: Option<String>,
+    #[serde(skip)]
+    pub answer: Option<Answer>,
+    /// The recommended design(s): more than one only when they tie exactly.
+    pub recommended: Vec<DesignEntry>,
+    /// Every design within the tolerances of the recommendation, the recommended first.
+    pub near_equivalent: Vec<DesignEntry>,
+    /// Designs of the set on an end of a design axis, in words.
+    pub edges: Vec<String>,
+    /// Runs of consecutive designs of the set along an axis, in words.
+    pub plateaus: Vec<String>,
+    pub refinement: Option<Refinement>,
+    /// Each structure of the decision answered on its own, against the same envelope and
+    /// reference (`decision.structures`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub structures: Vec<StructureAnswer>,
+    /// The design axis the structures are also answered along, value by value.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub by: Option<String>,
+    pub margins: Option<Margins>,
+    pub confidence: Confidence,
+    pub cost: DecisionCost,
+    /// Every design's scores (decision.csv), by design index.
+    #[serde(skip)]
+    pub scores: Vec<DesignScores>,
+    /// Every cell as the decision read it (decision_cells.csv), by grid index.
+    #[serde(skip)]
+    pub cells: Vec<DecisionCell>,
+}
+
+/// A cell's objectives and whether it meets the requirements, from its record.
+pub fn cell_of(spec: &DecisionSpec, r: &SummaryRecord, p: &Params, th: &RegimeThresholds) -> Cell {
+    let ok = r.is_ok();
+    Cell {
+        meets: spec.meets(r, p, th),
+        e_ctrl: if ok { r.e_em } else { f64::NAN },
+        eps_omega: if ok { r.eps_omega } else { f64::NAN },
+        f_em: if ok { r.f_em() } else { f64::NAN },
+    }
+}
+
+fn since(t0: Instant) -> f64 {
+    t0.elapsed().as_secs_f64()
+}
+
+fn add(cost: &mut StageCost, h: HorizonCost) {
+    cost.runs += h.runs;
+    cost.instance_steps += h.instance_steps;
+}
+
+/// The decision pipeline's inputs: the sweep and what its run left of each cell.
+pub struct DecisionInput<'a> {
+    pub sweep: &'a Sweep,
+    pub spec: &'a DecisionSpec,
+    pub thresholds: &'a RegimeThresholds,
+    pub backend: &'a Backend,
+    /// Per grid index: the cell at the sweep's horizon, and whether its run settled.
+    pub cells: &'a [Cell],
+    pub settled: &'a [bool],
+}
+
+/// The design values of design `d` (one per design axis, in axis order).
+fn design_values(sweep: &Sweep, d: usize) -> AxisValues {
+    let values = sweep.values(sweep.cell_index(d, 0));
+    AxisValues(
+        sweep
+            .design_axes()
+            .iter()
+            .map(|&k| (sweep.axes[k].param.clone(), values[k]))
+            .collect(),
+    )
+}
+
+/// Answers the decision (module docs).
+pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
+    let DecisionInput {
+        sweep,
+        spec,
+        thresholds,
+        backend,
+        ..
+    } = *input;
+    let design_axes = sweep.design_axes();
+    let designs = sweep.count_over(&design_axes);
+    let conditions = sweep.count_over(&sweep.conditions);
+    let mut cost = DecisionCost::default();
+
+    // 1. Horizon: the unsettled cells, run longer.
+    let t0 = Instant::now();
+    let mut cells: Vec<DecisionCell> = input
+        .cells
+        .iter()
+        .map(|&cell| DecisionCell {
+            cell,
+            t_end_s: sweep.base.t_end,
+            stop: StopReason::Settled,
+        })
+        .collect();
+    let unsettled: Vec<usize> = (0..sweep.len()).filter(|&i| !input.settled[i]).collect();
+    let extend =
+        |indices: &[usize], from: &dyn Fn(usize) -> f64, max_s: f64, cost: &mut StageCost| {
+            let params: Vec<Params> = indices
+                .iter()
+                .map(|&i| {
+                    let mut p = sweep.point(i);
+                    p.t_end = (2.0 * from(i)).min(max_s);
+                    p
+                })
+                .collect();
+            let (ext, c) = run_until_settled(&params, max_s, thresholds, backend)?;
+            add(cost, c);
+            Ok::<_, BackendError>(
+                indices
+                    .iter()
+                    .zip(params)
+                    .zip(ext)
+                    .map(|((&i, p), e)| {
+                        let p = Params {
+                            t_end: e.t_end_s,
+                            ..p
+                        };
+                        (
+                            i,
+                            DecisionCell {
+                                cell: cell_of(spec, &e.record, &p, thresholds),
+                                t_end_s: e.t_end_s,
+                                stop: e.stop,
+                            },
+                        )
+                    })
+                    .collect::<Vec<_>>(),
+            )
+        };
+    let base_t = sweep.base.t_end;
+    if spec.horizon_max_s > base_t {
+        for (i, c) in extend(
+            &unsettled,
+            &|_| base_t,
+            spec.horizon_max_s,
+            &mut cost.horizon,
+        )? {
+            cells[i] = c;
+        }
+    } else {
+        for &i in &unsettled {
+            cells[i].stop = StopReason::Max;
+        }
+    }
+    cost.horizon.seconds = since(t0);
+
+    // 2. Scores and the answer.
+    let grid_cell = |cells: &[DecisionCell]| {
+        let cells = cells.to_vec();
+        move |d: usize, c: usize| cells[sweep.cell_index(d, c)].cell
+    };
+    let at = grid_cell(&cells);
+    let reference = Reference::of(designs, conditions, &at);
+    let all_scores =
+        |at: &dyn Fn(usize, usize) -> Cell, reference: &Reference| -> Vec<DesignScores> {
+            (0..designs)
+                .map(|d| {
+                    score(d, reference, &spec.objective, &|k| {
+                        at(d, reference.envelope[k])
+                    })
+                })
+                .collect()
+        };
+    let scores = all_scores(&at, &reference);
+    let found = answer(&scores, &spec.objective);
+
+    let mut horizon = HorizonSummary {
+        sweep_horizon_s: base_t,
+        max_s: spec.horizon_max_s,
+        unsettled_at_sweep_horizon: unsettled.len(),
+        unsettled_at_max: cells.iter().filter(|c| c.stop == StopReason::Max).count(),
+        longest_s: cells.iter().map(|c| c.t_end_s).fold(0.0, f64::max),
+        cells_by_horizon: BTreeMap::new(),
+        same_at_double_max: None,
+    };
+    for c in &cells {
+        *horizon
+            .cells_by_horizon
+            .entry(format!("{}", c.t_end_s))
+            .or_default() += 1;
+    }
+    // Doubling the maximum: the cells still unsettled at it, run to twice it.
+    if horizon.unsettled_at_max > 0 && spec.horizon_max_s > base_t {
+        let t0 = Instant::now();
+        let at_max: Vec<usize> = (0..cells.len())
+            .filter(|&i| cells[i].stop == StopReason::Max)
+            .collect();
+        let mut doubled = cells.clone();
+        let max2 = 2.0 * spec.horizon_max_s;
+        for (i, c) in extend(&at_max, &|i| cells[i].t_end_s, max2, &mut cost.horizon)? {
+            doubled[i] = c;
+        }
+        let at2 = grid_cell(&doubled);
+        let ref2 = Reference::of(designs, conditions, &at2);
+        let answer2 = answer(&all_scores(&at2, &ref2), &spec.objective);
+        horizon.same_at_double_max =
+            Some(answer2.as_ref().map(answer_set) == found.as_ref().map(answer_set));
+        cost.horizon.seconds += since(t0);
+    } else if spec.horizon_max_s > base_t {
+        // Nothing is unsettled at the maximum: doubling it runs nothing and changes nothing.
+        horizon.same_at_double_max = Some(true);
+    }
+
+    let entry = |k: usize| DesignEntry {
+        design: scores[k].design,
+        values: design_values(sweep, scores[k].design),
+        scores: scores[k],
+    };
+    let mut decision = Decision {
+        requirements: spec.requirements_text(),
+        objective: spec.objective.clone(),
+        conditions,
+        designs,
+        envelope: reference.envelope.len(),
+        no_answer: None,
+        answer: found.clone(),
+        recommended: Vec::new(),
+        near_equivalent: Vec::new(),
+        edges: Vec::new(),
+        plateaus: Vec::new(),
+        refinement: None,
+        structures: Vec::new(),
+        by: spec.by.clone(),
+        margins: None,
+        confidence: Confidence {
+            horizon,
+            ..Default::default()
+        },
+        cost,
+        scores: scores.clone(),
+        cells: cells.clone(),
+    };
+    let Some(ans) = found else {
+        decision.no_answer = Some(format!(
+            "no design meets the requirements ({}) at any of the {conditions} conditions: there \
+             is no envelope and no recommendation",
+            spec.requirements_text()
+        ));
+        return Ok(decision);
+    };
+    decision.recommended = ans.recommended.iter().map(|&k| entry(k)).collect();
+    decision.near_equivalent = ans.near_equivalent.iter().map(|&k| entry(k)).collect();
+
+    // 3. Edges and plateaus of the set.
+    let sizes: Vec<usize> = design_axes
+        .iter()
+        .map(|&k| sweep.axes[k].values.len())
+        .collect();
+    // One line per axis end the set reaches: which of its designs lie there.
+    let rec = decision.recommended[0].design;
+    for &k in &design_axes {
+        let a = &sweep.axes[k];
+        if a.values.len() < 2 {
+            continue;
+        }
+        for (end, j) in [("first", 0), ("last", a.values.len() - 1)] {
+            let there: Vec<&DesignEntry> = decision
+                .near_equivalent
+                .iter()
+                .filter(|e| sweep.indices(sweep.cell_index(e.design, 0))[k] == j)
+                .collect();
+            if there.is_empty() {
+                continue;
+            }
+            let others = there.iter().filter(|e| e.design != rec).count();
+            let who = match (there.iter().any(|e| e.design == rec), others) {
+                (true, 0) => "the recommendation".to_string(),
+                (true, n) => format!("the recommendation and {n} near-equivalent(s)"),
+                (false, n) => format!("{n} near-equivalent(s)"),
+            };
+            decision.edges.push(format!(
+                "{who} at {} = {}, the {end} value of its axis",
+                a.param, a.values[j]
+            ));
+        }
+    }
+    let members: Vec<usize> = decision.near_equivalent.iter().map(|e| e.design).collect();
+    for p in plateaus(&members, &sizes, 2) {
+        let k = design_axes[p.axis];
+        let a = &sweep.axes[k];
+        let others = design_values(sweep, p.first_design).without(&a.param);
+        let at = if others.0.is_empty() {
+            String::new()
+        } else {
+            format!(" at {}", others.describe())
+        };
+        decision.plateaus.push(format!(
+            "{} {}–{} equivalent{at}",
+            a.param, a.values[p.from], a.values[p.to]
+        ));
+    }
+
+    // Each structure on its own, against the same envelope and reference.
+    let means = |d: usize| {
+        let met: Vec<Cell> = reference
+            .envelope
+            .iter()
+            .map(|&c| cells[sweep.cell_index(d, c)].cell)
+            .filter(|c| c.meets)
+            .collect();
+        let n = met.len().max(1) as f64;
+        (
+            met.iter().map(|c| c.f_em).sum::<f64>() / n,
+            met.iter().map(|c| c.e_ctrl).sum::<f64>() / n,
+        )
+    };
+    let best_of = |members: &[usize]| {
+        let s: Vec<DesignScores> = members.iter().map(|&d| scores[d]).collect();
+        answer(&s, &spec.objective).map(|a| {
+            let pick = |ks: &[usize]| ks.iter().map(|&k| entry(members[k])).collect::<Vec<_>>();
+            (pick(&a.recommended), pick(&a.near_equivalent))
+        })
+    };
+    for structure in &spec.structures {
+        let members: Vec<usize> = (0..designs)
+            .filter(|&d| structure.contains(&design_values(sweep, d).0))
+            .collect();
+        let covered = reference
+            .envelope
+            .iter()
+            .filter(|&&c| {
+                members
+                    .iter()
+                    .any(|&d| cells[sweep.cell_index(d, c)].cell.meets)
+            })
+            .count();
+        let mut by_value = Vec::new();
+        if let Some(axis) = &spec.by {
+            let k = sweep.axis_of(axis).expect("`by` is a design axis");
+            for &v in &sweep.axes[k].values {
+                let at: Vec<usize> = members
+                    .iter()
+                    .copied()
+                    .filter(|&d| design_values(sweep, d).get(axis) == Some(v))
+                    .collect();
+                let best = best_of(&at).and_then(|(r, _)| r.into_iter().next());
+                let (f_em, mean_e_ctrl) = best
+                    .as_ref()
+                    .map_or((f64::NAN, f64::NAN), |e| means(e.design));
+                by_value.push(ByValue {
+                    value: v,
+                    best,
+                    f_em,
+                    mean_e_ctrl,
+                });
+            }
+        }
+        let (recommended, near_equivalent) = best_of(&members).unwrap_or_default();
+        let (f_em, mean_e_ctrl) = recommended
+            .first()
+            .map_or((f64::NAN, f64::NAN), |e| means(e.design));
+        decision.structures.push(StructureAnswer {
+            name: structure.name.clone(),
+            designs: members.len(),
+            covered,
+            covered_share: covered as f64 / reference.envelope.len().max(1) as f64,
+            no_answer: recommended.is_empty().then(|| {
+                "none of its designs meets the requirements at any envelope condition".into()
+            }),
+            recommended,
+            near_equivalent,
+            f_em,
+            mean_e_ctrl,
+            by_value,
+        });
+    }
+
+    // The cells of a design off the grid (or on it) at every envelope condition, run until
+    // settled: what refinement and confidence evaluate, as one ensemble per call. A design of
+    // the grid (`on_grid`: its index per design) starts each cell at the horizon its grid cell
+    // settled at, one off the grid at the sweep's.
+    let evaluate = |designs_values: &[Vec<f64>],
+                    on_grid: Option<&[usize]>,
+                    tweak: &dyn Fn(&mut Params),
+                    backend: &Backend,
+                    cost: &mut StageCost|
+     -> Result<Vec<Vec<Cell>>, BackendError> {
+        let mut params = Vec::new();
+        for (n, values) in designs_values.iter().enumerate() {
+            for &c in &reference.envelope {
+                let mut p = sweep.point(sweep.cell_index(0, c));
+                for (&k, &v) in design_axes.iter().zip(values) {
+                    p.set_numeric(&sweep.axes[k].param, v)
+                        .expect("design axes are numeric parameters");
+                }
+                if let Some(grid) = on_grid {
+                    p.t_end = cells[sweep.cell_index(grid[n], c)].t_end_s;
+                }
+                tweak(&mut p);
+                params.push(p);
+            }
+        }
+        let (ext, c) = run_until_settled(&params, spec.horizon_max_s, thresholds, backend)?;
+        add(cost, c);
+        let n = reference.envelope.len();
+        Ok(ext
+            .chunks(n.max(1))
+            .zip(params.chunks(n.max(1)))
+            .map(|(es, ps)| {
+                es.iter()
+                    .zip(ps)
+                    .map(|(e, p)| {
+                        let p = Params {
+                            t_end: e.t_end_s,
+                            ..p.clone()
+                        };
+                        cell_of(spec, &e.record, &p, thresholds)
+                    })
+                    .collect()
+            })
+            .collect())
+    };
+    let score_cells =
+        |d: usize, cells: &[Cell]| score(d, &reference, &spec.objective, &|k| cells[k]);
+
+    // 4. Refinement.
+    if let Some(rounds) = spec.refine_rounds {
+        let t0 = Instant::now();
+        decision.refinement = Some(refine(
+            sweep,
+            &design_axes,
+            &decision.recommended[0],
+            &RefineGoal {
+                rounds,
+                objective: &spec.objective,
+                best_share: ans.best_share,
+            },
+            &mut |candidates: &[Vec<f64>], cost: &mut StageCost| {
+                let cells = evaluate(candidates, None, &|_| {}, backend, cost)?;
+                // Off the grid: no design index.
+                Ok(cells.iter().map(|c| score_cells(usize::MAX, c)).collect())
+            },
+            &mut decision.cost.refine,
+        )?);
+        decision.cost.refine.seconds = since(t0);
+    }
+
+    // The set whose margins and confidence are checked.
+    let checked: Vec<&DesignEntry> = decision
+        .near_equivalent
+        .iter()
+        .take(MAX_SET_CHECKED)
+        .collect();
+    let checked_designs: Vec<usize> = checked.iter().map(|e| e.design).collect();
+    let checked_values: Vec<Vec<f64>> = checked
+        .iter()
+        .map(|e| {
+            design_axes
+                .iter()
+                .map(|&k| e.values.get(&sweep.axes[k].param).expect("a design axis"))
+                .collect()
+        })
+        .collect();
+
+    // 5. Margins.
+    if spec.margins {
+        let t0 = Instant::now();
+        let mut designs: Vec<usize> = checked.iter().map(|e| e.design).collect();
+        for st in &decision.structures {
+            if let Some(e) = st.recommended.first() {
+                if !designs.contains(&e.design) {
+                    designs.push(e.design);
+                }
+            }
+        }
+        let envelope: std::collections::BTreeSet<usize> =
+            reference.envelope.iter().copied().collect();
+        let (m, c) = find_margins(sweep, spec, thresholds, backend, &designs, &|c| {
+            envelope.contains(&c)
+        })?;
+        add(&mut decision.cost.margins, c);
+        decision.margins = Some(m);
+        decision.cost.margins.seconds = since(t0);
+    }
+
+    // 6. Confidence: the checked set under variants of the runs.
+    let t0 = Instant::now();
+    let judge = |variant: String, cells: &[Vec<Cell>]| {
+        let s: Vec<DesignScores> = cells
+            .iter()
+            .zip(&checked)
+            .map(|(c, e)| score_cells(e.design, c))
+            .collect();
+        let mut check = judge_set(variant, &s, &spec.objective);
+        check.best = check.best_position.map(|k| checked[k].values.clone());
+        check
+    };
+    if spec.numerics {
+        let c = evaluate(
+            &checked_values,
+            Some(&checked_designs),
+            &|p| p.dt /= 2.0,
+            backend,
+            &mut decision.cost.confidence,
+        )?;
+        decision.confidence.numerics.push(judge("dt/2".into(), &c));
+        if matches!(backend, Backend::Cpu(Precision::F64)) {
+            let f32 = Backend::Cpu(Precision::F32);
+            let c = evaluate(
+                &checked_values,
+                Some(&checked_designs),
+                &|_| {},
+                &f32,
+                &mut decision.cost.confidence,
+            )?;
+            decision.confidence.numerics.push(judge("f32".into(), &c));
+        }
+    }
+    if let Some(m) = &spec.model {
+        let names = open_parameters(sweep);
+        let mut stays = vec![0usize; checked.len()];
+        let mut rec = 0usize;
+        for i in 0..m.draws {
+            let tweak = |p: &mut Params| jitter(p, &names, m.jitter, i);
+            let c = evaluate(
+                &checked_values,
+                Some(&checked_designs),
+                &tweak,
+                backend,
+                &mut decision.cost.confidence,
+            )?;
+            let j = judge(format!("draw {i}"), &c);
+            for (s, &k) in stays.iter_mut().zip(&j.stays) {
+                *s += k as usize;
+            }
+            rec += j.recommendation_stays as usize;
+        }
+        decision.confidence.model = Some(ModelConfidence {
+            draws: m.draws,
+            jitter: m.jitter,
+            parameters: names,
+            stays_share: stays.iter().map(|&s| s as f64 / m.draws as f64).collect(),
+            recommendation_share: rec as f64 / m.draws as f64,
+        });
+    }
+    decision.cost.confidence.seconds = since(t0);
+    Ok(decision)
+}
+
+/// The designs an answer names, recommended and near-equivalent (positions in its scores, one
+/// per design, so the same as design indices).
+fn answer_set(a: &Answer) -> (Vec<usize>, std::collections::BTreeSet<usize>) {
+    (
+        a.recommended.clone(),
+        a.near_equivalent.iter().copied().collect(),
+    )
+}
+
+/// Which of `scores` (the checked set, the recommendation first) stay in the set: within the
+/// tolerances of the best of them under this variant.
+fn judge_set(variant: String, scores: &[DesignScores], o: &Objective) -> Check {
+    let best_share = scores
+        .iter()
+        .map(|s| s.share)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let competing = |s: &DesignScores| s.meets > 0 && s.share >= best_share - o.share_tolerance;
+    let best_score = scores
+        .iter()
+        .filter(|s| competing(s))
+        .map(|s| s.score)
+        .fold(f64::INFINITY, f64::min);
+    let stays: Vec<bool> = scores
+        .iter()
+        .map(|s| competing(s) && s.score <= best_score + o.score_tolerance)
+        .collect();
+    Check {
+        variant,
+        recommendation_stays: stays.first().copied().unwrap_or(false),
+        stays,
+        best: None,
+        best_position: (0..scores.len())
+            .find(|&k| competing(&scores[k]) && scores[k].score == best_score),
+    }
+}
+
+/// The parameters the scenario's notes call open (its calibrated values), numeric and not swept.
+fn open_parameters(sweep: &Sweep) -> Vec<String> {
+    sweep
+        .open_parameters
+        .iter()
+        .filter(|n| sweep.axis_of(n).is_none())
+        .cloned()
+        .collect()
+}
+
+/// `p` with every parameter of `names` multiplied by (1 + u), u in [−rel, rel] from draw `i` of
+/// a scrambled Sobol sequence (reproducible).
+pub fn jitter(p: &mut Params, names: &[String], rel: f64, i: usize) {
+    for (d, name) in names.iter().enumerate() {
+        let u = sobol_burley::sample(i as u32, d as u32, 7) as f64;
+        if let Some(v) = p
+            .numeric_fields()
+            .into_iter()
+            .find(|(n, _)| n == name)
+            .map(|x| x.1)
+        {
+            let _ = p.set_numeric(name, v * (1.0 + rel * (2.0 * u - 1.0)));
+        }
+    }
+}
+
+/// Whether candidate `a` beats the current point `b` by the answer's own rule: a design
+/// competes when its share is within the share tolerance of the best share seen (`best_share`:
+/// the grid's, raised by any candidate), and among those that compete the least score wins.
+fn better(a: &DesignScores, b: &DesignScores, best_share: f64, o: &Objective) -> bool {
+    let competes = |s: &DesignScores| s.share >= best_share - o.share_tolerance;
+    competes(a) && (!competes(b) || a.score < b.score - 1e-12)
+}
+
+/// What the refinement searches for: `rounds` at most, by the answer's `objective`, against
+/// the grid's best share.
+struct RefineGoal<'a> {
+    rounds: usize,
+    objective: &'a Objective,
+    best_share: f64,
+}
+
+/// Scores candidate designs (their design-axis values) at every envelope condition, as one
+/// ensemble, counting the runs into the stage's cost.
+type Evaluate<'a> =
+    dyn FnMut(&[Vec<f64>], &mut StageCost) -> Result<Vec<DesignScores>, BackendError> + 'a;
+
+/// The pattern search of the refinement: from `start`, probe ± the step along each design axis
+/// (one ensemble per round), move to the best probe that beats the current point ([`better`]:
+/// the answer's own rule, so that the search never trades score for share within the
+/// tolerance, nor drifts out of it), else halve
+/// the step; stop after `rounds`, or when the step is below 1/8 of the grid's, or when no probe
+/// is valid. The axes extend past the grid's ends up to the parameter table's bounds (and
+/// `validate`).
+fn refine(
+    sweep: &Sweep,
+    design_axes: &[usize],
+    start: &DesignEntry,
+    goal: &RefineGoal<'_>,
+    eval: &mut Evaluate<'_>,
+    cost: &mut StageCost,
+) -> Result<Refinement, BackendError> {
+    let (rounds, objective, grid_best_share) = (goal.rounds, goal.objective, goal.best_share);
+    let names: Vec<&str> = design_axes
+        .iter()
+        .map(|&k| sweep.axes[k].param.as_str())
+        .collect();
+    let grid_step: Vec<f64> = design_axes
+        .iter()
+        .map(|&k| {
+            let v = &sweep.axes[k].values;
+            v.windows(2)
+                .map(|w| (w[1] - w[0]).abs())
+                .filter(|d| *d > 0.0)
+                .fold(f64::INFINITY, f64::min)
+        })
+        .map(|s| if s.is_finite() { s } else { 1.0 })
+        .collect();
+    let mut step = grid_step.clone();
+    let mut at: Vec<f64> = names
+        .iter()
+        .map(|n| start.values.get(n).expect("a design axis"))
+        .collect();
+    let mut best = start.scores;
+    let mut best_share = grid_best_share.max(best.share);
+    let (mut done, mut candidates) = (0, 0);
+    let mut interior = false;
+    let mut stopped = format!("{rounds} rounds");
+    let valid = |x: &[f64]| {
+        let mut p = sweep.base.clone();
+        for (n, &v) in names.iter().zip(x) {
+            if p.set_numeric(n, v).is_err() {
+                return false;
+            }
+            if param_spec(n).is_some_and(|s| s.bound.check(v).is_err()) {
+                return false;
+            }
+        }
+        validate(&p).is_ok()
+    };
+    while done < rounds {
+        let mut probes = Vec::new();
+        let mut blocked = Vec::new();
+        for k in 0..names.len() {
+            for sign in [-1.0, 1.0] {
+                let mut x = at.clone();
+                x[k] += sign * step[k];
+                if valid(&x) {
+                    probes.push(x);
+                } else {
+                    blocked.push(format!("{} = {} is outside its range", names[k], x[k]));
+                }
+            }
+        }
+        if probes.is_empty() {
+            stopped = "no valid probe".into();
+            break;
+        }
+        candidates += probes.len();
+        let s = eval(&probes, cost)?;
+        done += 1;
+        best_share = s.iter().map(|x| x.share).fold(best_share, f64::max);
+        let winner = (0..probes.len())
+            .filter(|&i| better(&s[i], &best, best_share, objective))
+            .min_by(|&i, &j| s[i].score.total_cmp(&s[j].score));
+        match winner {
+            Some(i) => {
+                at = probes[i].clone();
+                best = s[i];
+            }
+            None if blocked.is_empty() => {
+                if step.iter().zip(&grid_step).all(|(s, g)| *s <= g / 8.0) {
+                    interior = true;
+                    stopped = "interior: every probe around it is worse".into();
+                    break;
+                }
+                step.iter_mut().for_each(|s| *s /= 2.0);
+            }
+            None => {
+                if step.iter().zip(&grid_step).all(|(s, g)| *s <= g / 8.0) {
+                    stopped = format!("range end: {}", blocked.join("; "));
+                    break;
+                }
+                step.iter_mut().for_each(|s| *s /= 2.0);
+            }
+        }
+    }
+    let to = AxisValues(names.iter().map(|n| n.to_string()).zip(at).collect());
+    Ok(Refinement {
+        rounds: done,
+        candidates,
+        from: start.values.clone(),
+        to,
+        from_scores: start.scores,
+        to_scores: best,
+        interior,
+        stopped,
+    })
+}

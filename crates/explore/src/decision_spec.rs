@@ -1,0 +1,443 @@
+//! The `decision` section of a sweep: the design question, stated in the scenario.
+//!
+//! ```json
+//! "decision": {
+//!   "requirements": { "regimes": ["steady"], "max": { "late_speed_dev_max": 0.4 }, "min": {} },
+//!   "minimise": { "regret_e_ctrl": 1, "regret_eps_omega": 1 },
+//!   "tolerance": { "share": 0.05, "score": 0.02 },
+//!   "horizon": { "max_s": 80 },
+//!   "margins": true,
+//!   "confidence": { "numerics": true, "model": { "draws": 16, "jitter": 0.02 } },
+//!   "refine": { "rounds": 10 }
+//! }
+//! ```
+//!
+//! Every key is optional; the defaults are the question a designer would write: a design meets
+//! the requirements at a condition when its run is in one of the sweep's feasible regimes
+//! (`steady` by default: settled within the speed band) and every bound on a record field
+//! (`max`, `min`: any column of `records.csv` by its name without the unit) holds; maximise the
+//! share of the envelope where it meets them, then minimise the mean normalised regret in
+//! control energy and in speed error (equal weights; `cvar_eps_omega` is the third score a
+//! decision may weigh); designs within 0.05 of the best share and 0.02 of the best score are
+//! near-equivalent. `horizon.max_s` (default 4× the sweep's horizon) is the longest an
+//! unsettled cell runs to; `margins` (default on); `confidence.numerics` (default on: dt/2 and
+//! f32), `confidence.model` (off unless given: draws of the scenario's open parameters, each
+//! jittered by ±`jitter`); `refine` (off unless given, or `fre sweep --refine`). An unknown key,
+//! field, regime or score is an error naming it.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use crate::analysis::decision::{Objective, ScoreName};
+use fre_model::columns::{column, Column};
+use fre_model::{classify, Params, Regime, RegimeThresholds, SummaryRecord};
+
+/// The decision's defaults (module docs).
+pub const DEFAULT_SHARE_TOLERANCE: f64 = 0.05;
+pub const DEFAULT_SCORE_TOLERANCE: f64 = 0.02;
+/// The longest horizon the decision runs an unsettled cell to, as a multiple of the sweep's.
+pub const DEFAULT_HORIZON_FACTOR: f64 = 4.0;
+/// The most designs whose margins and confidence are computed (the set's first, by score).
+pub const MAX_SET_CHECKED: usize = 12;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RequirementsFile {
+    #[serde(default)]
+    regimes: Option<Vec<String>>,
+    #[serde(default)]
+    max: BTreeMap<String, f64>,
+    #[serde(default)]
+    min: BTreeMap<String, f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ToleranceFile {
+    #[serde(default)]
+    share: Option<f64>,
+    #[serde(default)]
+    score: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct HorizonFile {
+    max_s: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ModelFile {
+    #[serde(default = "default_draws")]
+    draws: usize,
+    #[serde(default = "default_jitter")]
+    jitter: f64,
+}
+
+fn default_draws() -> usize {
+    16
+}
+fn default_jitter() -> f64 {
+    0.02
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ConfidenceFile {
+    #[serde(default = "yes")]
+    numerics: bool,
+    #[serde(default)]
+    model: Option<ModelFile>,
+}
+
+fn yes() -> bool {
+    true
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RefineFile {
+    #[serde(default = "default_rounds")]
+    rounds: usize,
+}
+
+/// The refinement's rounds when the scenario does not say (`fre sweep --refine`).
+pub const DEFAULT_REFINE_ROUNDS: usize = 10;
+
+fn default_rounds() -> usize {
+    DEFAULT_REFINE_ROUNDS
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DecisionFile {
+    #[serde(default)]
+    requirements: Option<RequirementsFile>,
+    #[serde(default)]
+    minimise: Option<BTreeMap<String, f64>>,
+    #[serde(default)]
+    tolerance: Option<ToleranceFile>,
+    #[serde(default)]
+    horizon: Option<HorizonFile>,
+    #[serde(default = "yes")]
+    margins: bool,
+    #[serde(default)]
+    confidence: Option<ConfidenceFile>,
+    #[serde(default)]
+    refine: Option<RefineFile>,
+    #[serde(default)]
+    structures: Option<serde_json::Map<String, Value>>,
+    #[serde(default)]
+    by: Option<String>,
+}
+
+/// A bound on one record column.
+#[derive(Clone, Debug, Serialize)]
+pub struct Bound {
+    pub column: &'static str,
+    /// `max` or `min`.
+    pub kind: &'static str,
+    pub value: f64,
+    #[serde(skip)]
+    pub get: fn(&SummaryRecord) -> f64,
+}
+
+impl Bound {
+    fn holds(&self, r: &SummaryRecord) -> bool {
+        let x = (self.get)(r);
+        match self.kind {
+            "max" => x <= self.value,
+            _ => x >= self.value,
+        }
+    }
+}
+
+/// The model draws of the confidence check.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ModelDraws {
+    pub draws: usize,
+    pub jitter: f64,
+}
+
+/// A resolved `decision` section.
+#[derive(Clone, Debug, Serialize)]
+pub struct DecisionSpec {
+    /// The regimes a run must be in to meet the requirements.
+    pub regimes: Vec<Regime>,
+    /// Bounds on record fields.
+    pub bounds: Vec<Bound>,
+    pub objective: Objective,
+    /// The longest horizon an unsettled cell is run to, s.
+    pub horizon_max_s: f64,
+    pub margins: bool,
+    pub numerics: bool,
+    pub model: Option<ModelDraws>,
+    /// Rounds of the refinement, when asked.
+    pub refine_rounds: Option<usize>,
+    /// Named subsets of the designs answered each on its own (governor structures), in the
+    /// order the scenario gives them.
+    pub structures: Vec<Structure>,
+    /// A design axis along which each structure's best design is also given value by value
+    /// (the actuator size each needs).
+    pub by: Option<String>,
+}
+
+/// A named subset of the designs: those whose value on each named design axis is one of the
+/// listed values (`"PI-D": {"ki": [0.25, 1], "kd_filter_tau": [0]}`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Structure {
+    pub name: String,
+    /// (design axis, allowed values).
+    pub values: Vec<(String, Vec<f64>)>,
+}
+
+impl Structure {
+    /// Whether the design whose design-axis values are `values` (axis, value) belongs to it.
+    pub fn contains(&self, values: &[(String, f64)]) -> bool {
+        self.values.iter().all(|(axis, allowed)| {
+            values
+                .iter()
+                .find(|(a, _)| a == axis)
+                .is_some_and(|(_, v)| allowed.contains(v))
+        })
+    }
+}
+
+/// Parses `structures`: each a name and an object of design axes to value lists, every axis a
+/// design axis and every value one of its values.
+fn parse_structures(
+    map: &serde_json::Map<String, Value>,
+    design_axes: &[(&str, &[f64])],
+) -> Result<Vec<Structure>, String> {
+    let mut out = Vec::new();
+    for (name, spec) in map {
+        let at = |m: String| format!("decision.structures.{name}: {m}");
+        let obj = spec
+            .as_object()
+            .ok_or_else(|| at("give an object of design axes to lists of values".into()))?;
+        let mut values = Vec::new();
+        for (axis, list) in obj {
+            let Some((_, axis_values)) = design_axes.iter().find(|(a, _)| a == axis) else {
+                return Err(at(format!(
+                    "`{axis}` is not a design axis (one of {})",
+                    design_axes
+                        .iter()
+                        .map(|a| a.0)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )));
+            };
+            let list: Vec<f64> = serde_json::from_value(list.clone())
+                .map_err(|_| at(format!("{axis}: give a list of numbers")))?;
+            if let Some(v) = list.iter().find(|v| !axis_values.contains(v)) {
+                return Err(at(format!(
+                    "{axis}: {v} is not a value of the {axis} axis ({})",
+                    axis_values
+                        .iter()
+                        .map(|x| x.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )));
+            }
+            values.push((axis.clone(), list));
+        }
+        out.push(Structure {
+            name: name.clone(),
+            values,
+        });
+    }
+    Ok(out)
+}
+
+impl DecisionSpec {
+    /// The section `value` (or the defaults, for `None`) of a sweep whose feasible regimes are
+    /// `feasible` and whose horizon is `t_end`. Err names the field and the reason.
+    pub fn parse(
+        value: Option<&Value>,
+        feasible: &[Regime],
+        t_end: f64,
+        design_axes: &[(&str, &[f64])],
+    ) -> Result<Self, String> {
+        let file: DecisionFile = match value {
+            None => serde_json::from_value(Value::Object(Default::default()))
+                .map_err(|e| e.to_string())?,
+            Some(v) => serde_path_to_error::deserialize(v.clone()).map_err(|e| {
+                match e.path().to_string().as_str() {
+                    "." => format!("decision: {}", e.inner()),
+                    path => format!("decision.{path}: {}", e.inner()),
+                }
+            })?,
+        };
+        let req = file.requirements.unwrap_or(RequirementsFile {
+            regimes: None,
+            max: BTreeMap::new(),
+            min: BTreeMap::new(),
+        });
+        let regimes = match req.regimes {
+            None => feasible.to_vec(),
+            Some(names) => super::sweep::parse_feasible(&names)
+                .map_err(|m| format!("decision.requirements.regimes: {m}"))?,
+        };
+        let mut bounds = Vec::new();
+        for (kind, map) in [("max", &req.max), ("min", &req.min)] {
+            for (name, &value) in map {
+                let c: &Column = column(name).ok_or_else(|| {
+                    format!(
+                        "decision.requirements.{kind}.{name}: `{name}` is not a record field \
+                         (one of the columns of records.csv without its unit, e.g. eps_omega, \
+                         late_speed_dev_max, f_em, em_saturated_fraction)"
+                    )
+                })?;
+                if !value.is_finite() {
+                    return Err(format!(
+                        "decision.requirements.{kind}.{name}: {value} is not finite"
+                    ));
+                }
+                bounds.push(Bound {
+                    column: c.name,
+                    kind,
+                    value,
+                    get: c.value,
+                });
+            }
+        }
+        let weights: Vec<(ScoreName, f64)> = match file.minimise {
+            None => vec![
+                (ScoreName::RegretECtrl, 1.0),
+                (ScoreName::RegretEpsOmega, 1.0),
+            ],
+            Some(map) => {
+                let mut w = Vec::new();
+                for (name, &weight) in &map {
+                    let s = ScoreName::from_name(name).ok_or_else(|| {
+                        format!(
+                            "decision.minimise.{name}: `{name}` is not a score (one of {})",
+                            ScoreName::ALL.map(|s| s.name()).join(", ")
+                        )
+                    })?;
+                    if !(weight.is_finite() && weight > 0.0) {
+                        return Err(format!(
+                            "decision.minimise.{name}: the weight {weight} must be finite and > 0"
+                        ));
+                    }
+                    w.push((s, weight));
+                }
+                if w.is_empty() {
+                    return Err("decision.minimise: name at least one score".into());
+                }
+                w
+            }
+        };
+        let tol = file.tolerance.unwrap_or(ToleranceFile {
+            share: None,
+            score: None,
+        });
+        let tolerance = |name: &str, v: Option<f64>, default: f64| {
+            let v = v.unwrap_or(default);
+            if (0.0..=1.0).contains(&v) {
+                Ok(v)
+            } else {
+                Err(format!("decision.tolerance.{name}: {v} must lie in [0, 1]"))
+            }
+        };
+        let objective = Objective {
+            weights,
+            share_tolerance: tolerance("share", tol.share, DEFAULT_SHARE_TOLERANCE)?,
+            score_tolerance: tolerance("score", tol.score, DEFAULT_SCORE_TOLERANCE)?,
+        };
+        let horizon_max_s = match file.horizon {
+            None => DEFAULT_HORIZON_FACTOR * t_end,
+            Some(h) => {
+                if !(h.max_s.is_finite() && h.max_s >= t_end) {
+                    return Err(format!(
+                        "decision.horizon.max_s: {} must be finite and at least the sweep's horizon \
+                         t_end = {t_end} s",
+                        h.max_s
+                    ));
+                }
+                h.max_s
+            }
+        };
+        let confidence = file.confidence.unwrap_or(ConfidenceFile {
+            numerics: true,
+            model: None,
+        });
+        let model = match confidence.model {
+            None => None,
+            Some(m) => {
+                if !(1..=256).contains(&m.draws) {
+                    return Err(format!(
+                        "decision.confidence.model.draws: {} must lie in 1..=256",
+                        m.draws
+                    ));
+                }
+                if !(m.jitter > 0.0 && m.jitter <= 0.5) {
+                    return Err(format!(
+                        "decision.confidence.model.jitter: {} must lie in (0, 0.5]",
+                        m.jitter
+                    ));
+                }
+                Some(ModelDraws {
+                    draws: m.draws,
+                    jitter: m.jitter,
+                })
+            }
+        };
+        let refine_rounds = match file.refine {
+            None => None,
+            Some(r) => {
+                if !(1..=100).contains(&r.rounds) {
+                    return Err(format!(
+                        "decision.refine.rounds: {} must lie in 1..=100",
+                        r.rounds
+                    ));
+                }
+                Some(r.rounds)
+            }
+        };
+        Ok(DecisionSpec {
+            regimes,
+            bounds,
+            objective,
+            horizon_max_s,
+            margins: file.margins,
+            numerics: confidence.numerics,
+            model,
+            refine_rounds,
+            structures: match &file.structures {
+                None => Vec::new(),
+                Some(map) => parse_structures(map, design_axes)?,
+            },
+            by: match file.by {
+                None => None,
+                Some(axis) if design_axes.iter().any(|(a, _)| *a == axis) => Some(axis),
+                Some(axis) => return Err(format!("decision.by: `{axis}` is not a design axis")),
+            },
+        })
+    }
+
+    /// Whether a run of `p` with record `r` meets the requirements.
+    pub fn meets(&self, r: &SummaryRecord, p: &Params, th: &RegimeThresholds) -> bool {
+        r.is_ok()
+            && self.regimes.contains(&classify(r, p, th))
+            && self.bounds.iter().all(|b| b.holds(r))
+    }
+
+    /// The requirements in words: "steady; late_speed_dev_max ≤ 0.4".
+    pub fn requirements_text(&self) -> String {
+        let mut parts = vec![self
+            .regimes
+            .iter()
+            .map(|r| r.name())
+            .collect::<Vec<_>>()
+            .join(" or ")];
+        for b in &self.bounds {
+            let op = if b.kind == "max" { "≤" } else { "≥" };
+            parts.push(format!("{} {op} {}", b.column, b.value));
+        }
+        parts.join("; ")
+    }
+}

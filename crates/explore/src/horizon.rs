@@ -1,0 +1,378 @@
+//! Runs that go on until they have settled or are decided: each instance runs to its own
+//! horizon, and one that has neither settled by it ([`fre_model::settled`]: the speed's
+//! transient test and the walls' drift) nor been decided runs again from the start with the
+//! horizon doubled, up to a maximum.
+//!
+//! **Decided** means nothing later can change the verdict, by a test on the end state that a
+//! longer run cannot undo:
+//! - **non-finite**: the run went NaN or infinite;
+//! - **stalled**: the rotor is at rest (ω = 0 at the end, stalled by the classifier) and even the
+//!   largest driving torque it could ever get at rest is below the load: the chambers that can
+//!   be in their arcs at once (⌈θ_pw/(2π/N)⌉, at most N) at the pulse's peak f* and the
+//!   pressure of the hottest wall the source can ever give (walls and core never exceed
+//!   max(their present temperature, T_source)), plus the EM cap, is below τ0 (friction is zero
+//!   at rest), so ω' = max(0, ω + dt·τ_net/I) stays 0 on every later step;
+//! - **collapsed**: every wall is at or below t_min and the walls could never climb above it
+//!   again: a dark wall draws no injection and tends to (k_cw·T_core + k_cool·t_amb)/(k_cw +
+//!   k_cool) with T_core ≤ max(T_core now, T_source); where that bound is at most t_min, every
+//!   later final quarter is collapsed (with `collapse_wall_margin` ≥ 0).
+//!
+//! Both tests are sound rather than eager: most stalls and collapses of this model are limit
+//! cycles (a dark wall reheats from the core and fires again), which they leave to the settled
+//! test. Every record is therefore exactly the record of a direct run of that instance with
+//! `t_end` set to the horizon it stopped at (its windows are those of its own horizon), on any
+//! backend. The cost is bounded: an instance that stops at horizon H has run H + H/2 + H/4 + …
+//! < 2·H of simulated time, twice its final horizon at most. Each round is one batched ensemble
+//! of the instances still running (the batches regrouped, the GPU's dispatches packing only
+//! them), so finished ones cost nothing more.
+
+use serde::Serialize;
+
+use crate::backend::Backend;
+use crate::backend::BackendError;
+use fre_model::analytic::peak_pressure;
+use fre_model::pulse::{pulse_f64, PULSE_PEAK_PHI};
+use fre_model::{predicates, settled, Params, RegimeThresholds, SummaryRecord};
+
+/// Why an instance stopped where it did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// It ran the one fixed horizon (`until: "horizon"`).
+    Horizon,
+    /// It settled by its horizon.
+    Settled,
+    /// It is at rest and can never move again (module docs).
+    Stalled,
+    /// Its walls are dark and can never be hot again (module docs).
+    Collapsed,
+    /// It went non-finite (nothing later can undo that).
+    NonFinite,
+    /// It reached the maximum horizon without settling.
+    Max,
+}
+
+impl StopReason {
+    /// Every reason, in order.
+    pub const ALL: [StopReason; 6] = [
+        StopReason::Horizon,
+        StopReason::Settled,
+        StopReason::Stalled,
+        StopReason::Collapsed,
+        StopReason::NonFinite,
+        StopReason::Max,
+    ];
+
+    /// The name in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            StopReason::Horizon => "horizon",
+            StopReason::Settled => "settled",
+            StopReason::Stalled => "stalled",
+            StopReason::Collapsed => "collapsed",
+            StopReason::NonFinite => "non_finite",
+            StopReason::Max => "max",
+        }
+    }
+
+    /// The reason of that name.
+    pub fn from_name(name: &str) -> Option<StopReason> {
+        Self::ALL.into_iter().find(|r| r.name() == name)
+    }
+}
+
+/// Whether a run of `p` that ended with record `r` is decided stalled (module docs).
+pub fn decided_stall(r: &SummaryRecord, p: &Params, th: &RegimeThresholds) -> bool {
+    if !(r.is_ok() && r.omega_final == 0.0 && predicates(r, p, th).stalled) {
+        return false;
+    }
+    let hottest = r.t_wall_final_max.max(r.t_core_final).max(p.t_source);
+    let spacing = std::f64::consts::TAU / p.n_chambers as f64;
+    let overlap = (p.theta_pw() / spacing)
+        .ceil()
+        .clamp(1.0, p.n_chambers as f64);
+    let thermal =
+        overlap * peak_pressure(p, hottest) * pulse_f64(PULSE_PEAK_PHI) * p.a_vane * p.r_rotor;
+    thermal.max(0.0) + p.tau_em_max < p.tau0
+}
+
+/// Whether a run of `p` that ended with record `r` is decided collapsed (module docs).
+pub fn decided_collapse(r: &SummaryRecord, p: &Params, th: &RegimeThresholds) -> bool {
+    let conductance = p.k_cw + p.k_cool;
+    if !(r.is_ok()
+        && th.collapse_wall_margin >= 0.0
+        && conductance > 0.0
+        && r.t_wall_final_max <= p.t_min
+        && predicates(r, p, th).collapsed)
+    {
+        return false;
+    }
+    let core = r.t_core_final.max(p.t_source);
+    (p.k_cw * core + p.k_cool * p.t_amb) / conductance <= p.t_min
+}
+
+/// A sweep's per-instance horizon (`sweep.horizon`): `{"until": "settled", "min_s": A,
+/// "max_s": B}` runs each instance from A until it settles or is decided, doubling, up to B;
+/// `{"until": "horizon", "max_s": B}` runs every instance to B (stop reason `horizon`), with the
+/// same record columns.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HorizonSpec {
+    /// `settled` or `horizon`.
+    pub until: &'static str,
+    pub min_s: f64,
+    pub max_s: f64,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct HorizonFile {
+    until: String,
+    #[serde(default)]
+    min_s: Option<f64>,
+    max_s: f64,
+}
+
+impl HorizonSpec {
+    /// The `horizon` section `value` of a sweep whose base step is `dt`; `t_end_swept` when an
+    /// axis sweeps `t_end` (then a horizon is refused: the two would fight). Err names the field.
+    pub fn parse(value: &serde_json::Value, dt: f64, t_end_swept: bool) -> Result<Self, String> {
+        let f: HorizonFile = serde_path_to_error::deserialize(value.clone())
+            .map_err(|e| format!("horizon.{}: {}", e.path(), e.inner()))?;
+        if t_end_swept {
+            return Err(
+                "horizon: an axis sweeps t_end, and a per-instance horizon would replace it: \
+                 give one or the other"
+                    .into(),
+            );
+        }
+        let until = match f.until.as_str() {
+            "settled" => "settled",
+            "horizon" => "horizon",
+            other => {
+                return Err(format!(
+                    "horizon.until: `{other}` is neither `settled` nor `horizon`"
+                ))
+            }
+        };
+        let min_s = match (until, f.min_s) {
+            ("settled", Some(m)) => m,
+            ("settled", None) => return Err("horizon.min_s: `until: settled` needs it".into()),
+            (_, Some(m)) if m != f.max_s => {
+                return Err(format!(
+                    "horizon.min_s: {m} with `until: horizon`, which runs every instance to \
+                     max_s = {}: leave it out",
+                    f.max_s
+                ))
+            }
+            _ => f.max_s,
+        };
+        for (name, v) in [("min_s", min_s), ("max_s", f.max_s)] {
+            if !(v.is_finite() && v >= dt) {
+                return Err(format!(
+                    "horizon.{name}: {v} must be finite and at least one step (dt = {dt} s)"
+                ));
+            }
+        }
+        if min_s > f.max_s {
+            return Err(format!(
+                "horizon.min_s: {min_s} is above max_s = {}",
+                f.max_s
+            ));
+        }
+        Ok(HorizonSpec {
+            until,
+            min_s,
+            max_s: f.max_s,
+        })
+    }
+
+    /// Runs `params` (their own `t_end` ignored) by this horizon.
+    pub fn run(
+        &self,
+        params: &[Params],
+        thresholds: &RegimeThresholds,
+        backend: &Backend,
+    ) -> Result<(Vec<Extended>, HorizonCost), BackendError> {
+        let start = if self.until == "horizon" {
+            self.max_s
+        } else {
+            self.min_s
+        };
+        let params: Vec<Params> = params
+            .iter()
+            .map(|p| Params {
+                t_end: start,
+                ..p.clone()
+            })
+            .collect();
+        if self.until == "horizon" {
+            let records = backend.run(&params)?;
+            let cost = HorizonCost {
+                rounds: 1,
+                runs: params.len(),
+                instance_steps: params.iter().map(|p| p.n_steps() as u64).sum(),
+            };
+            let ext = records
+                .into_iter()
+                .map(|record| Extended {
+                    stop: if record.is_ok() {
+                        StopReason::Horizon
+                    } else {
+                        StopReason::NonFinite
+                    },
+                    record,
+                    t_end_s: start,
+                })
+                .collect();
+            return Ok((ext, cost));
+        }
+        run_until_settled(&params, self.max_s, thresholds, backend)
+    }
+}
+
+/// One instance run until it settled (or to the maximum).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Extended {
+    pub record: SummaryRecord,
+    /// The horizon its record is of, s.
+    pub t_end_s: f64,
+    pub stop: StopReason,
+}
+
+/// What a run until settled cost.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct HorizonCost {
+    /// Ensembles run (one per doubling).
+    pub rounds: usize,
+    /// Instance runs, all rounds together.
+    pub runs: usize,
+    /// Instance-steps, all rounds together.
+    pub instance_steps: u64,
+}
+
+/// Runs each of `params` from its own `t_end`, doubling the horizon of those that have not
+/// settled up to `max_s` (module docs). Returns each instance's record, horizon and stop, in
+/// input order, and what it cost.
+pub fn run_until_settled(
+    params: &[Params],
+    max_s: f64,
+    thresholds: &RegimeThresholds,
+    backend: &Backend,
+) -> Result<(Vec<Extended>, HorizonCost), BackendError> {
+    let mut out: Vec<Option<Extended>> = vec![None; params.len()];
+    let mut running: Vec<(usize, Params)> = params.iter().cloned().enumerate().collect();
+    let mut cost = HorizonCost::default();
+    while !running.is_empty() {
+        let batch: Vec<Params> = running.iter().map(|(_, p)| p.clone()).collect();
+        let records = backend.run(&batch)?;
+        cost.rounds += 1;
+        cost.runs += batch.len();
+        cost.instance_steps += batch.iter().map(|p| p.n_steps() as u64).sum::<u64>();
+        let mut next = Vec::new();
+        for ((i, p), r) in running.into_iter().zip(records) {
+            let stop = if !r.is_ok() {
+                Some(StopReason::NonFinite)
+            } else if settled(&r, &p, thresholds) {
+                Some(StopReason::Settled)
+            } else if decided_stall(&r, &p, thresholds) {
+                Some(StopReason::Stalled)
+            } else if decided_collapse(&r, &p, thresholds) {
+                Some(StopReason::Collapsed)
+            } else if p.t_end >= max_s {
+                Some(StopReason::Max)
+            } else {
+                None
+            };
+            match stop {
+                Some(stop) => {
+                    out[i] = Some(Extended {
+                        t_end_s: p.t_end,
+                        record: r,
+                        stop,
+                    })
+                }
+                None => {
+                    let mut longer = p;
+                    longer.t_end = (2.0 * longer.t_end).min(max_s);
+                    next.push((i, longer));
+                }
+            }
+        }
+        running = next;
+    }
+    Ok((
+        out.into_iter()
+            .map(|e| e.expect("every instance stops"))
+            .collect(),
+        cost,
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fre_model::{Precision, Scenario};
+
+    #[test]
+    fn each_record_is_the_direct_run_at_its_own_horizon() {
+        let base = Scenario::builtin_baseline(&["t_end=2".into()])
+            .unwrap()
+            .params;
+        // A design that settles early, one whose walls start far from their settled
+        // temperature (still warming at 2 s), and one that cannot settle by the maximum.
+        let quick = Params {
+            t_wall0: Some(411.0),
+            t_core0: Some(485.0),
+            omega0: 25.0,
+            ..base.clone()
+        };
+        let cold = Params {
+            t_wall0: Some(300.0),
+            ..base.clone()
+        };
+        let params = [quick, cold, base.clone()];
+        let backend = Backend::Cpu(Precision::F64);
+        let th = RegimeThresholds::default();
+        let (ext, cost) = run_until_settled(&params, 16.0, &th, &backend).unwrap();
+        for (p, e) in params.iter().zip(&ext) {
+            let direct = backend
+                .run(&[Params {
+                    t_end: e.t_end_s,
+                    ..p.clone()
+                }])
+                .unwrap()
+                .remove(0);
+            assert_eq!(direct, e.record, "the record at {} s", e.t_end_s);
+            // Horizons are the start doubled, never past the maximum.
+            let doublings = (e.t_end_s / p.t_end).log2();
+            assert!(
+                doublings.fract() == 0.0 && e.t_end_s <= 16.0,
+                "{}",
+                e.t_end_s
+            );
+            match e.stop {
+                StopReason::Settled => assert!(settled(
+                    &e.record,
+                    &Params {
+                        t_end: e.t_end_s,
+                        ..p.clone()
+                    },
+                    &th
+                )),
+                StopReason::Max => assert_eq!(e.t_end_s, 16.0),
+                other => panic!("no run here stops {other:?}"),
+            }
+        }
+        assert!(
+            ext[1].t_end_s > 2.0,
+            "the cold walls need longer: {:?}",
+            ext[1].t_end_s
+        );
+        // The cost bound: at most twice the final horizons' steps.
+        let bound: u64 = ext
+            .iter()
+            .map(|e| 2 * (e.t_end_s / base.dt).round() as u64)
+            .sum();
+        assert!(cost.instance_steps < bound, "{cost:?} vs {bound}");
+    }
+}

@@ -1,0 +1,34 @@
+//! fre-explore: the generic design-space explorer, nothing paper-specific.
+//!
+//! - [`backend`]: `--backend cpu|gpu|auto`, one interface over the two backends.
+//! - [`sweep`]: the `sweep` section of a scenario: axes over any parameters, their grid.
+//! - [`run`], [`horizon`], [`limits`], [`shard`]: running a grid chunk by chunk, each instance
+//!   to its own horizon, within this machine's memory, one slice per array task.
+//! - [`boundaries`], [`refine`]: stall and collapse boundaries, maps refined where the regime
+//!   changes.
+//! - [`decision_spec`], [`decision`], [`margins`]: the design question a scenario states, and
+//!   its answer.
+//! - [`study`], [`identity`]: one sweep with its analyses, and what identifies it.
+//! - [`analysis`]: Pareto fronts and knees, bisection, robust fronts, the decision's scores.
+//! - [`bench`](mod@bench): throughput measurements behind `fre bench`.
+
+pub mod analysis;
+pub mod backend;
+pub mod bench;
+pub mod boundaries;
+pub mod decision;
+pub mod decision_spec;
+pub mod fingerprint;
+pub mod horizon;
+pub mod identity;
+pub mod limits;
+pub mod margins;
+pub mod refine;
+pub mod run;
+pub mod shard;
+pub mod study;
+pub mod sweep;
+
+pub use backend::{Backend, BackendError};
+pub use study::{run_study, Study};
+pub use sweep::Sweep;

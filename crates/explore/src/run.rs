@@ -1,0 +1,399 @@
+//! Runs a sweep's grid chunk by chunk on a backend, handing each chunk's records to a sink (the
+//! streaming CSV writer, and whatever progress display the caller keeps) and keeping only what
+//! the analysis needs: per instance its regime, its predicates and its (E_ctrl, ε_ω) pair; the
+//! running Pareto fronts (over the feasible runs, and over every run for comparison); and for
+//! one-axis sweeps the curve metrics. Memory is bounded by the chunk plus ~25 bytes per
+//! instance.
+
+use std::time::Instant;
+
+use super::decision::cell_of;
+use super::horizon::{HorizonCost, StopReason};
+use super::sweep::Sweep;
+use crate::analysis::decision::Cell;
+use crate::analysis::pareto::{FrontPoint, RunningFront};
+use crate::backend::Backend;
+use crate::backend::BackendError;
+use fre_model::{predicates, settled, Params, Predicates, Regime, RegimeThresholds, SummaryRecord};
+
+/// Instances per chunk: large enough to keep every core (or a GPU) busy, small enough that a
+/// chunk's records stay a few tens of MB.
+pub const SWEEP_CHUNK: usize = 1 << 16;
+
+/// One point of a one-axis sweep's curves.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct CurvePoint {
+    pub value: f64,
+    pub f_em: f64,
+    pub eta_load: f64,
+    /// Settled efficiency over the final quarter, net of the flywheel's energy change.
+    pub eta_settled: f64,
+    /// Final-quarter mean speed minus ω_target, rad/s.
+    pub speed_error: f64,
+    pub regime: Regime,
+}
+
+/// What a sweep leaves for the analysis.
+pub struct SweepOutcome {
+    pub regimes: Vec<Regime>,
+    pub predicates: Vec<Predicates>,
+    /// (E_ctrl, ε_ω) of every instance (non-finite for a failed run).
+    pub objectives: Vec<(f64, f64)>,
+    /// The Pareto front of the feasible runs (`Sweep::feasible`).
+    pub front: Vec<FrontPoint>,
+    /// The Pareto front of every run that ran to the end, feasible or not: for comparison only.
+    pub front_unfiltered: Vec<FrontPoint>,
+    pub curve: Vec<CurvePoint>,
+    /// Whether each instance settled by its horizon (`model::settled`).
+    pub settled: Vec<bool>,
+    /// With a decision: each instance's cell as the decision reads it (`explore::decision`).
+    pub decision_cells: Vec<Cell>,
+    /// With a sweep horizon: what the runs cost and why they stopped.
+    pub horizon: Option<HorizonOutcome>,
+    pub seconds: f64,
+}
+
+/// What a sweep with a per-instance horizon ran: its cost beside the fixed horizon at its
+/// maximum, and how many records stopped for each reason and at each horizon.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct HorizonOutcome {
+    pub cost: HorizonCost,
+    /// The instance-steps of every instance run to the maximum once.
+    pub fixed_at_max_instance_steps: u64,
+    pub stops: std::collections::BTreeMap<&'static str, usize>,
+    /// Records by their horizon, s → count.
+    pub by_horizon: std::collections::BTreeMap<String, usize>,
+}
+
+impl HorizonOutcome {
+    /// Counts records with these horizons by their stop reason and by their horizon.
+    pub fn count<'a>(&mut self, horizons: impl IntoIterator<Item = &'a Horizon>) {
+        for &(t, stop) in horizons {
+            *self.stops.entry(stop.name()).or_default() += 1;
+            *self.by_horizon.entry(format!("{t}")).or_default() += 1;
+        }
+    }
+}
+
+/// A record's horizon, s, and why it stopped there: every record of a sweep with a
+/// per-instance horizon (`sweep.horizon`) has one.
+pub type Horizon = (f64, StopReason);
+
+/// What the sink sees of one chunk: where it starts in the grid, its parameters (with each
+/// record's own horizon as `t_end`), records and predicates (the regime of each is
+/// `Predicates::regime`), and with a sweep horizon each record's horizon and stop.
+pub struct Chunk<'a> {
+    pub start: usize,
+    /// The grid index of each row where they are not `start..` in order (a refined map's runs,
+    /// scattered over its finest grid).
+    pub indices: Option<&'a [usize]>,
+    pub params: &'a [Params],
+    pub records: &'a [SummaryRecord],
+    pub predicates: &'a [Predicates],
+    pub horizons: Option<&'a [Horizon]>,
+    /// What running the chunk cost (nothing for a chunk taken from a journal or a part).
+    pub cost: HorizonCost,
+}
+
+impl Chunk<'_> {
+    /// The grid index of row `k`.
+    pub fn index(&self, k: usize) -> usize {
+        self.indices.map_or(self.start + k, |ix| ix[k])
+    }
+}
+
+/// A chunk's records as computed or journaled, with their horizons where the sweep has one.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChunkRecords {
+    pub records: Vec<SummaryRecord>,
+    pub horizons: Option<Vec<Horizon>>,
+}
+
+/// Errors of a sweep run: the backend's, or the sink's (writing records).
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Backend(#[from] BackendError),
+    #[error(transparent)]
+    Sink(#[from] anyhow::Error),
+}
+
+/// What a sweep keeps of its records while they stream, chunk by chunk in grid order: a run
+/// of the grid ([`run_sweep`]) and a merge of its shards' records (`fre merge`) both feed it,
+/// so the two leave the same [`SweepOutcome`].
+pub struct OutcomeBuilder<'a> {
+    sweep: &'a Sweep,
+    thresholds: &'a RegimeThresholds,
+    next: usize,
+    regimes: Vec<Regime>,
+    preds: Vec<Predicates>,
+    objectives: Vec<(f64, f64)>,
+    front: RunningFront,
+    front_unfiltered: RunningFront,
+    curve: Vec<CurvePoint>,
+    settled: Vec<bool>,
+    decision_cells: Vec<Cell>,
+    horizon: Option<HorizonOutcome>,
+}
+
+impl<'a> OutcomeBuilder<'a> {
+    pub fn new(sweep: &'a Sweep, thresholds: &'a RegimeThresholds) -> Self {
+        OutcomeBuilder {
+            sweep,
+            thresholds,
+            next: 0,
+            regimes: Vec::new(),
+            preds: Vec::new(),
+            objectives: Vec::new(),
+            front: RunningFront::default(),
+            front_unfiltered: RunningFront::default(),
+            curve: Vec::new(),
+            settled: Vec::new(),
+            decision_cells: Vec::new(),
+            horizon: sweep.horizon.as_ref().map(|_| HorizonOutcome::default()),
+        }
+    }
+
+    /// The grid index the next chunk must start at.
+    pub fn next_index(&self) -> usize {
+        self.next
+    }
+
+    /// Adds the records of the grid points `next_index()..` (with their parameters, each
+    /// `t_end` its record's horizon, and the horizons where the sweep has them); returns their
+    /// predicates.
+    pub fn add(
+        &mut self,
+        params: &[Params],
+        records: &[SummaryRecord],
+        horizons: Option<&[Horizon]>,
+    ) -> Vec<Predicates> {
+        let predicates: Vec<Predicates> = records
+            .iter()
+            .zip(params)
+            .map(|(r, p)| predicates(r, p, self.thresholds))
+            .collect();
+        self.push(&Chunk {
+            start: self.next,
+            indices: None,
+            params,
+            records,
+            predicates: &predicates,
+            horizons,
+            cost: HorizonCost::default(),
+        });
+        predicates
+    }
+
+    /// Adds one chunk, which must start at `next_index()`.
+    pub fn push(&mut self, chunk: &Chunk<'_>) {
+        let (sweep, start) = (self.sweep, self.next);
+        assert!(
+            chunk.start == start && chunk.indices.is_none(),
+            "chunks come in grid order"
+        );
+        let (params, records) = (chunk.params, chunk.records);
+        let chunk_regimes: Vec<Regime> = chunk.predicates.iter().map(Predicates::regime).collect();
+        let points = FrontPoint::of_records(records, start);
+        let feasible: Vec<FrontPoint> = points
+            .iter()
+            .filter(|q| sweep.is_feasible(chunk_regimes[q.index - start]))
+            .copied()
+            .collect();
+        self.front.add(&feasible);
+        self.front_unfiltered.add(&points);
+        self.objectives.extend(records.iter().map(|r| {
+            if r.is_ok() {
+                (r.e_em, r.eps_omega)
+            } else {
+                (f64::NAN, f64::NAN)
+            }
+        }));
+        if sweep.axes.len() == 1 {
+            self.curve.extend(
+                records
+                    .iter()
+                    .zip(params)
+                    .zip(&chunk_regimes)
+                    .enumerate()
+                    .map(|(k, ((r, p), &regime))| CurvePoint {
+                        value: sweep.values(start + k)[0],
+                        f_em: r.f_em(),
+                        eta_load: r.eta_load(),
+                        eta_settled: r.eta_settled(),
+                        speed_error: r.omega_mean - p.omega_target,
+                        regime,
+                    }),
+            );
+        }
+        if let (Some(h), Some(spec)) = (&mut self.horizon, &sweep.horizon) {
+            h.cost.rounds = h.cost.rounds.max(chunk.cost.rounds);
+            h.cost.runs += chunk.cost.runs;
+            h.cost.instance_steps += chunk.cost.instance_steps;
+            let at_max = Params {
+                t_end: spec.max_s,
+                ..sweep.base.clone()
+            };
+            h.fixed_at_max_instance_steps += records.len() as u64 * at_max.n_steps() as u64;
+            h.count(chunk.horizons.into_iter().flatten());
+        }
+        self.settled.extend(
+            records
+                .iter()
+                .zip(params)
+                .map(|(r, p)| settled(r, p, self.thresholds)),
+        );
+        if let Some(spec) = &sweep.decision {
+            self.decision_cells.extend(
+                records
+                    .iter()
+                    .zip(params)
+                    .map(|(r, p)| cell_of(spec, r, p, self.thresholds)),
+            );
+        }
+        self.regimes.extend(chunk_regimes);
+        self.preds.extend_from_slice(chunk.predicates);
+        self.next += records.len();
+    }
+
+    /// The outcome; `seconds` is the wall time it took.
+    pub fn finish(self, seconds: f64) -> SweepOutcome {
+        SweepOutcome {
+            regimes: self.regimes,
+            predicates: self.preds,
+            objectives: self.objectives,
+            front: self.front.front().to_vec(),
+            front_unfiltered: self.front_unfiltered.front().to_vec(),
+            curve: self.curve,
+            settled: self.settled,
+            decision_cells: self.decision_cells,
+            horizon: self.horizon,
+            seconds,
+        }
+    }
+}
+
+/// Runs the grid points `range` of `sweep` chunk by chunk, handing each chunk to `sink`
+/// (records written, progress shown) as it completes. A shard runs its part of the grid this
+/// way; [`run_sweep`] runs the whole grid and analyses it on the way.
+pub fn run_range(
+    sweep: &Sweep,
+    range: std::ops::Range<usize>,
+    thresholds: &RegimeThresholds,
+    backend: &Backend,
+    sink: impl FnMut(Chunk<'_>) -> anyhow::Result<()>,
+) -> Result<(), RunError> {
+    run_chunks(
+        sweep,
+        range,
+        SWEEP_CHUNK,
+        thresholds,
+        backend,
+        |_, _| Ok(None),
+        sink,
+    )
+}
+
+/// Records of a chunk already computed (a journal's), by its start and length; `None` to run it.
+pub trait Journaled: FnMut(usize, usize) -> anyhow::Result<Option<ChunkRecords>> {}
+impl<F: FnMut(usize, usize) -> anyhow::Result<Option<ChunkRecords>>> Journaled for F {}
+
+/// The chunk loop: chunks of `chunk` instances from `range.start`, each taken from `journaled`
+/// when it has them, else run on `backend`, then handed to `sink`.
+fn run_chunks(
+    sweep: &Sweep,
+    range: std::ops::Range<usize>,
+    chunk: usize,
+    thresholds: &RegimeThresholds,
+    backend: &Backend,
+    mut journaled: impl Journaled,
+    mut sink: impl FnMut(Chunk<'_>) -> anyhow::Result<()>,
+) -> Result<(), RunError> {
+    let mut start = range.start;
+    while start < range.end {
+        let end = (start + chunk.max(1)).min(range.end);
+        let mut params: Vec<Params> = (start..end).map(|i| sweep.point(i)).collect();
+        let mut cost = HorizonCost::default();
+        let ChunkRecords { records, horizons } = match journaled(start, end - start)? {
+            Some(c) => c,
+            None => {
+                let (ran, c) = sweep.run_points(&params, thresholds, backend)?;
+                cost = c;
+                let horizons = sweep
+                    .horizon
+                    .as_ref()
+                    .map(|_| ran.iter().map(|(_, h)| h.expect("a horizon")).collect());
+                ChunkRecords {
+                    records: ran.into_iter().map(|(r, _)| r).collect(),
+                    horizons,
+                }
+            }
+        };
+        // Each record is of its own horizon: the classifier reads it from `t_end`.
+        if let Some(hs) = &horizons {
+            for (p, &(t_end, _)) in params.iter_mut().zip(hs) {
+                p.t_end = t_end;
+            }
+        }
+        let predicates: Vec<Predicates> = records
+            .iter()
+            .zip(&params)
+            .map(|(r, p)| predicates(r, p, thresholds))
+            .collect();
+        sink(Chunk {
+            start,
+            indices: None,
+            params: &params,
+            records: &records,
+            predicates: &predicates,
+            horizons: horizons.as_deref(),
+            cost,
+        })?;
+        start = end;
+    }
+    Ok(())
+}
+
+/// Runs every grid point of `sweep`.
+pub fn run_sweep(
+    sweep: &Sweep,
+    thresholds: &RegimeThresholds,
+    backend: &Backend,
+    sink: impl FnMut(Chunk<'_>) -> anyhow::Result<()>,
+) -> Result<SweepOutcome, RunError> {
+    run_sweep_resuming(
+        sweep,
+        SWEEP_CHUNK,
+        thresholds,
+        backend,
+        |_, _| Ok(None),
+        sink,
+    )
+}
+
+/// As [`run_sweep`] in chunks of `chunk`, taking the chunks `journaled` has from it instead of
+/// running them (`fre sweep --resume`).
+pub fn run_sweep_resuming(
+    sweep: &Sweep,
+    chunk: usize,
+    thresholds: &RegimeThresholds,
+    backend: &Backend,
+    journaled: impl Journaled,
+    mut sink: impl FnMut(Chunk<'_>) -> anyhow::Result<()>,
+) -> Result<SweepOutcome, RunError> {
+    let t0 = Instant::now();
+    let mut outcome = OutcomeBuilder::new(sweep, thresholds);
+    run_chunks(
+        sweep,
+        0..sweep.len(),
+        chunk,
+        thresholds,
+        backend,
+        journaled,
+        |c| {
+            outcome.push(&c);
+            sink(c)
+        },
+    )?;
+    Ok(outcome.finish(t0.elapsed().as_secs_f64()))
+}

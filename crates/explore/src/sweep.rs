@@ -1,0 +1,767 @@
+//! The `sweep` section of a scenario file: axes over any numeric parameters, and their full
+//! grid product.
+//!
+//! ```json
+//! "sweep": {
+//!   "axes": [
+//!     { "param": "kp",       "linear": { "from": 0.2, "to": 1.8, "step": 0.2 } },
+//!     { "param": "tau0",     "log":    { "from": 0.5, "to": 9.0, "count": 12 } },
+//!     { "param": "t_source", "values": [350, 450, 550] }
+//!   ],
+//!   "slice": { "kp": 0.8 },
+//!   "boundary_tolerance": { "tau0": 0.01, "t_source": 0.5 },
+//!   "feasible": ["steady"],
+//!   "conditions": ["t_source", "tau0"],
+//!   "robust_share_tolerance": 0.1
+//! }
+//! ```
+//!
+//! - `feasible`: the regimes a run must land in to count as a design that works; fronts and
+//!   knees are taken over feasible runs only. Default `["steady"]`: a run that misses its
+//!   speed band, swings, stalls, collapses or has not settled by the horizon is not an answer.
+//! - `conditions`: the axes that are operating conditions the design must survive (source
+//!   temperature, load), not choices. The other axes are the design. With conditions swept,
+//!   `fre sweep` also gives the knee per condition, the operating envelope and the robust
+//!   front (`crate::analysis::robust`).
+//! - `robust_share_tolerance`: the robust knee is chosen among the designs whose feasible share
+//!   of the envelope is within this of the best share. Default 0.1 (ten percentage points):
+//!   near-best coverage, without letting one lucky extra condition decide the gains.
+//!
+//! Instance `i` of the grid is the point whose axis indices are the mixed-radix digits of `i`,
+//! the last axis varying fastest.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use super::decision_spec::DecisionSpec;
+use super::horizon::{HorizonCost, HorizonSpec, StopReason};
+use super::limits::{memory_limit, BYTES_PER_INSTANCE, MAX_AXIS_VALUES};
+use super::refine::{fine_axes, RefineSpec};
+use fre_model::validate::validate;
+use fre_model::{Params, Regime, Scenario, SummaryRecord};
+
+/// Sweep errors name the axis (and for a bad grid point, its values).
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    #[error("{origin}: the scenario has no `sweep` section")]
+    /// The scenario has no `sweep` section.
+    Missing {
+        /// The scenario's file, for messages.
+        origin: String,
+    },
+    #[error("{origin}: sweep: {message}")]
+    /// The `sweep` section is malformed.
+    Spec {
+        /// The scenario's file, for messages.
+        origin: String,
+        /// What is wrong.
+        message: String,
+    },
+    #[error("{origin}: sweep axis {axis} (`{param}`): {message}")]
+    /// One axis is malformed.
+    Axis {
+        /// The scenario's file, for messages.
+        origin: String,
+        /// The axis's position in the `axes` list (from 0).
+        axis: usize,
+        /// The parameter the axis sweeps.
+        param: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// The grid's bookkeeping would not fit the memory a study may use.
+    #[error("{origin}: {message}")]
+    TooLarge {
+        /// The scenario's file, for messages.
+        origin: String,
+        /// What is wrong.
+        message: String,
+    },
+    #[error("{origin}: the grid point {point} cannot be simulated: {message}")]
+    /// A grid point's parameters do not validate.
+    Point {
+        /// The scenario's file, for messages.
+        origin: String,
+        /// The point's axis values, as `kp = 0.8, kd = 0.2`.
+        point: String,
+        /// Why it cannot be simulated.
+        message: String,
+    },
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LinearSpec {
+    from: f64,
+    to: f64,
+    #[serde(default)]
+    step: Option<f64>,
+    #[serde(default)]
+    count: Option<usize>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LogSpec {
+    from: f64,
+    to: f64,
+    count: usize,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AxisSpec {
+    param: String,
+    #[serde(default)]
+    values: Option<Vec<f64>>,
+    #[serde(default)]
+    linear: Option<LinearSpec>,
+    #[serde(default)]
+    log: Option<LogSpec>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SweepSpec {
+    axes: Vec<AxisSpec>,
+    #[serde(default)]
+    slice: BTreeMap<String, f64>,
+    #[serde(default)]
+    boundary_tolerance: BTreeMap<String, f64>,
+    #[serde(default)]
+    feasible: Option<Vec<String>>,
+    #[serde(default)]
+    conditions: Vec<String>,
+    #[serde(default)]
+    robust_share_tolerance: Option<f64>,
+    #[serde(default)]
+    decision: Option<serde_json::Value>,
+    #[serde(default)]
+    horizon: Option<serde_json::Value>,
+    #[serde(default)]
+    refine: Option<serde_json::Value>,
+}
+
+/// The regimes that count as feasible when a scenario does not say.
+pub const DEFAULT_FEASIBLE: [Regime; 1] = [Regime::Steady];
+/// The narrowest boundary bracket a sweep asks for, as a share of its axis's span (see
+/// [`Sweep::tolerance`]).
+pub const TOLERANCE_FLOOR: f64 = 1e-9;
+/// The robust knee's share tolerance when a scenario does not say.
+pub const DEFAULT_ROBUST_SHARE_TOLERANCE: f64 = 0.1;
+
+/// Parses regime names (`feasible`, `--feasible`): every name must be a regime, at least one.
+pub fn parse_feasible<S: AsRef<str>>(names: &[S]) -> Result<Vec<Regime>, String> {
+    if names.is_empty() {
+        return Err("give at least one regime".into());
+    }
+    let mut out = Vec::new();
+    for n in names {
+        let n = n.as_ref().trim();
+        let r = Regime::from_name(n).ok_or_else(|| {
+            format!(
+                "`{n}` is not a regime (one of {})",
+                Regime::ALL.map(|r| r.name()).join(", ")
+            )
+        })?;
+        if !out.contains(&r) {
+            out.push(r);
+        }
+    }
+    Ok(out)
+}
+
+/// One axis: a parameter and its values, in order.
+#[derive(Clone, Debug, Serialize)]
+pub struct Axis {
+    /// The parameter the axis sweeps (a numeric field of `Params`).
+    pub param: String,
+    /// Its unit, from the parameter table.
+    pub unit: &'static str,
+    /// The values, in grid order.
+    pub values: Vec<f64>,
+}
+
+impl Axis {
+    /// "kp (–)", "tau0 (N m)": how plots and CSV headers name the axis.
+    pub fn label(&self) -> String {
+        format!("{} ({})", self.param, self.unit)
+    }
+
+    /// The index of the value nearest to `x`.
+    pub fn nearest(&self, x: f64) -> usize {
+        let mut best = 0;
+        for (i, v) in self.values.iter().enumerate() {
+            if (v - x).abs() < (self.values[best] - x).abs() {
+                best = i;
+            }
+        }
+        best
+    }
+}
+
+/// One point's record as a sweep runs it, and its horizon and stop where the sweep has one.
+pub type PointRun = (SummaryRecord, Option<(f64, StopReason)>);
+
+/// A resolved sweep: the base parameters and the axes of the grid.
+#[derive(Clone, Debug)]
+pub struct Sweep {
+    /// The parameters every grid point starts from.
+    pub base: Params,
+    /// The axes; the first varies slowest in the grid's order.
+    pub axes: Vec<Axis>,
+    /// Default slice for maps of more than two axes: parameter → value (nearest grid value).
+    pub slice: BTreeMap<String, f64>,
+    /// Bisection tolerance per parameter for boundary refinement (defaults: tau0 0.01 N m,
+    /// t_source 0.5 °C; other parameters 1e-3 of their axis span).
+    pub boundary_tolerance: BTreeMap<String, f64>,
+    /// The regimes that count as feasible (module docs).
+    pub feasible: Vec<Regime>,
+    /// Indices of the axes that are operating conditions, in axis order; the rest are design.
+    pub conditions: Vec<usize>,
+    /// The robust knee's share tolerance (module docs).
+    pub robust_share_tolerance: f64,
+    /// The design decision (`explore::decision`): from the `decision` section, or its defaults
+    /// when the sweep names conditions; `None` for a sweep with neither.
+    pub decision: Option<DecisionSpec>,
+    /// The parameters the scenario's notes call open (its calibrated values), for the
+    /// decision's model draws.
+    pub open_parameters: Vec<String>,
+    /// The per-instance horizon (`explore::horizon`), when the sweep has one: each record is
+    /// then of its own horizon, with `t_end_s` and `stop_reason` columns.
+    pub horizon: Option<HorizonSpec>,
+    /// The map refinement (`explore::refine`), when the sweep has one: the grid is then the
+    /// coarse grid of its map's two axes.
+    pub refine: Option<RefineSpec>,
+}
+
+/// Rounds away the float noise of `from + i·step` (0.1·3 = 0.30000000000000004) so that axis
+/// values print and compare as the user wrote them.
+pub(crate) fn tidy(x: f64) -> f64 {
+    let r = (x * 1e9).round() / 1e9;
+    if (r - x).abs() <= 1e-12 * x.abs().max(1.0) {
+        r
+    } else {
+        x
+    }
+}
+
+fn too_many(n: f64) -> String {
+    format!(
+        "{n:.4e} values; an axis may have at most {MAX_AXIS_VALUES} (checked before any is made)"
+    )
+}
+
+fn axis_values(a: &AxisSpec) -> Result<Vec<f64>, String> {
+    let given = [a.values.is_some(), a.linear.is_some(), a.log.is_some()];
+    if given.iter().filter(|g| **g).count() != 1 {
+        return Err("give exactly one of `values`, `linear` or `log`".into());
+    }
+    let values = if let Some(v) = &a.values {
+        v.clone()
+    } else if let Some(l) = &a.linear {
+        match (l.step, l.count) {
+            (Some(step), None) => {
+                if step <= 0.0 || !step.is_finite() {
+                    return Err(format!("linear step {step} must be > 0"));
+                }
+                if l.to < l.from {
+                    return Err(format!(
+                        "linear range {}..{} is empty (to < from)",
+                        l.from, l.to
+                    ));
+                }
+                let n = ((l.to - l.from) / step + 1e-9).floor() + 1.0;
+                if n.is_nan() || n > MAX_AXIS_VALUES as f64 {
+                    return Err(too_many(n));
+                }
+                (0..n as usize)
+                    .map(|i| tidy(l.from + i as f64 * step))
+                    .collect()
+            }
+            (None, Some(count)) => {
+                if count < 2 {
+                    return Err("linear count must be ≥ 2".into());
+                }
+                if count as u64 > MAX_AXIS_VALUES {
+                    return Err(too_many(count as f64));
+                }
+                (0..count)
+                    .map(|i| tidy(l.from + (l.to - l.from) * i as f64 / (count - 1) as f64))
+                    .collect()
+            }
+            _ => return Err("linear needs exactly one of `step` or `count`".into()),
+        }
+    } else {
+        let l = a.log.as_ref().expect("checked above");
+        if !(l.from > 0.0 && l.to > 0.0) {
+            return Err(format!(
+                "log range needs positive ends, not {}..{}",
+                l.from, l.to
+            ));
+        }
+        if l.count < 2 {
+            return Err("log count must be ≥ 2".into());
+        }
+        if l.count as u64 > MAX_AXIS_VALUES {
+            return Err(too_many(l.count as f64));
+        }
+        let (a0, a1) = (l.from.ln(), l.to.ln());
+        (0..l.count)
+            .map(|i| tidy((a0 + (a1 - a0) * i as f64 / (l.count - 1) as f64).exp()))
+            .collect()
+    };
+    if values.is_empty() {
+        return Err("no values".into());
+    }
+    if let Some(bad) = values.iter().find(|v| !v.is_finite()) {
+        return Err(format!("value {bad} is not finite"));
+    }
+    Ok(values)
+}
+
+/// The map's axes over `axes` (see [`Sweep::map_axes`]).
+fn map_axes_of(axes: &[Axis]) -> Option<(usize, usize)> {
+    let of = |name: &str| axes.iter().position(|a| a.param == name);
+    match (of("t_source"), of("tau0")) {
+        (Some(x), Some(y)) => Some((x, y)),
+        _ if axes.len() >= 2 => Some((0, 1)),
+        _ => None,
+    }
+}
+
+/// Refuses a grid whose bookkeeping would not fit the memory a study may use
+/// (`explore::limits`), before its points are validated or run.
+fn check_size(origin: &str, axes: &[Axis]) -> Result<(), SweepError> {
+    let points: f64 = axes.iter().map(|a| a.values.len() as f64).product();
+    let limit = memory_limit();
+    let need = points * BYTES_PER_INSTANCE as f64;
+    // Beyond usize::MAX points the need exceeds any u64 limit, so this check covers that too.
+    if let Some(why) = limit.exceeded_by(need) {
+        let shape = axes
+            .iter()
+            .map(|a| format!("{} × {}", a.param, a.values.len()))
+            .collect::<Vec<_>>()
+            .join(", ");
+        return Err(SweepError::TooLarge {
+            origin: origin.to_string(),
+            message: format!(
+                "the grid {shape} has {points:.4e} points; a sweep keeps {BYTES_PER_INSTANCE} \
+                 bytes per point, {why}"
+            ),
+        });
+    }
+    Ok(())
+}
+
+impl Sweep {
+    /// The sweep of `scenario`; every grid point is checked with `validate` up front, so a bad
+    /// corner of the grid is an error before anything runs.
+    pub fn from_scenario(scenario: &Scenario) -> Result<Sweep, SweepError> {
+        let origin = scenario.origin.clone();
+        let raw = scenario.sweep.clone().ok_or(SweepError::Missing {
+            origin: origin.clone(),
+        })?;
+        let spec: SweepSpec =
+            serde_path_to_error::deserialize(raw).map_err(|e| SweepError::Spec {
+                origin: origin.clone(),
+                message: format!("{}: {}", e.path(), e.inner()),
+            })?;
+        if spec.axes.is_empty() {
+            return Err(SweepError::Spec {
+                origin,
+                message: "`axes` is empty".into(),
+            });
+        }
+        let mut axes = Vec::new();
+        for (i, a) in spec.axes.iter().enumerate() {
+            let err = |message: String| SweepError::Axis {
+                origin: origin.clone(),
+                axis: i,
+                param: a.param.clone(),
+                message,
+            };
+            let values = axis_values(a).map_err(err)?;
+            // Every value, not only the first: a whole-number parameter given 4.5 is refused
+            // here, by name, rather than found when its grid point is built.
+            let mut probe = scenario.params.clone();
+            for &v in &values {
+                probe.set_numeric(&a.param, v).map_err(err)?;
+            }
+            if axes.iter().any(|x: &Axis| x.param == a.param) {
+                return Err(err("the parameter is swept twice".into()));
+            }
+            axes.push(Axis {
+                param: a.param.clone(),
+                unit: Params::unit_of(&a.param),
+                values,
+            });
+        }
+        for name in spec.slice.keys().chain(spec.boundary_tolerance.keys()) {
+            if !axes.iter().any(|a| &a.param == name) {
+                return Err(SweepError::Spec {
+                    origin,
+                    message: format!("`{name}` in slice/boundary_tolerance is not a sweep axis"),
+                });
+            }
+        }
+        let spec_err = |message: String| SweepError::Spec {
+            origin: origin.clone(),
+            message,
+        };
+        for (name, &tol) in &spec.boundary_tolerance {
+            if !(tol.is_finite() && tol > 0.0) {
+                return Err(spec_err(format!(
+                    "boundary_tolerance.{name}: {tol} must be a finite number > 0 (the width \
+                     the boundary bisection stops at)"
+                )));
+            }
+        }
+        let feasible = match &spec.feasible {
+            None => DEFAULT_FEASIBLE.to_vec(),
+            Some(names) => parse_feasible(names).map_err(|m| spec_err(format!("feasible: {m}")))?,
+        };
+        let mut conditions = Vec::new();
+        for name in &spec.conditions {
+            let k = axes
+                .iter()
+                .position(|a| &a.param == name)
+                .ok_or_else(|| spec_err(format!("conditions: `{name}` is not a sweep axis")))?;
+            if conditions.contains(&k) {
+                return Err(spec_err(format!("conditions: `{name}` is named twice")));
+            }
+            conditions.push(k);
+        }
+        conditions.sort_unstable();
+        if !conditions.is_empty() && conditions.len() == axes.len() {
+            return Err(spec_err(
+                "conditions: every axis is a condition; at least one must be a design axis".into(),
+            ));
+        }
+        let robust_share_tolerance = spec
+            .robust_share_tolerance
+            .unwrap_or(DEFAULT_ROBUST_SHARE_TOLERANCE);
+        if !(0.0..=1.0).contains(&robust_share_tolerance) {
+            return Err(spec_err(format!(
+                "robust_share_tolerance: {robust_share_tolerance} must lie in [0, 1] (a share)"
+            )));
+        }
+        let horizon = match &spec.horizon {
+            None => None,
+            Some(v) => Some(
+                HorizonSpec::parse(
+                    v,
+                    scenario.params.dt,
+                    axes.iter().any(|a| a.param == "t_end"),
+                )
+                .map_err(spec_err)?,
+            ),
+        };
+        let refine = match &spec.refine {
+            None => None,
+            Some(v) => {
+                let r = RefineSpec::parse(v).map_err(spec_err)?;
+                let Some((x, y)) = map_axes_of(&axes) else {
+                    return Err(spec_err(
+                        "refine: a map needs two axes, and the sweep has one".into(),
+                    ));
+                };
+                for k in [x, y] {
+                    if axes[k].values.len() < 2 {
+                        return Err(spec_err(format!(
+                            "refine: the map's axis `{}` has one value; refining needs at least \
+                             two (the coarse grid's cells)",
+                            axes[k].param
+                        )));
+                    }
+                }
+                if spec.decision.is_some() {
+                    return Err(spec_err(
+                        "refine: a decision scores every design at every condition of the full \
+                         grid, and a refined map runs only where the map changes: give one or \
+                         the other"
+                            .into(),
+                    ));
+                }
+                let fine = fine_axes(&axes, (x, y), r.levels);
+                check_size(&format!("{origin}: sweep.refine's finest grid"), &fine)?;
+                let mut probe = scenario.params.clone();
+                for k in [x, y] {
+                    for &v in &fine[k].values {
+                        probe.set_numeric(&fine[k].param, v).map_err(|e| {
+                            spec_err(format!(
+                                "refine: the finest grid puts `{}` at {v}, which it cannot \
+                                 take ({e}); refine over other axes",
+                                fine[k].param
+                            ))
+                        })?;
+                    }
+                }
+                Some(r)
+            }
+        };
+        let decision = if refine.is_some() {
+            // A refined sweep's study is its maps (module docs of `explore::refine`).
+            None
+        } else if spec.decision.is_some() || !conditions.is_empty() {
+            let design_axes: Vec<(&str, &[f64])> = axes
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| !conditions.contains(k))
+                .map(|(_, a)| (a.param.as_str(), a.values.as_slice()))
+                .collect();
+            Some(
+                DecisionSpec::parse(
+                    spec.decision.as_ref(),
+                    &feasible,
+                    scenario.params.t_end,
+                    &design_axes,
+                )
+                .map_err(spec_err)?,
+            )
+        } else {
+            None
+        };
+        check_size(&origin, &axes)?;
+        let sweep = Sweep {
+            base: scenario.params.clone(),
+            axes,
+            slice: spec.slice,
+            boundary_tolerance: spec.boundary_tolerance,
+            feasible,
+            conditions,
+            robust_share_tolerance,
+            decision,
+            horizon,
+            refine,
+            open_parameters: scenario
+                .notes
+                .iter()
+                .filter(|(_, note)| note.starts_with("open"))
+                .map(|(name, _)| name.clone())
+                .collect(),
+        };
+        sweep.check_points(&origin)?;
+        Ok(sweep)
+    }
+
+    /// A sweep over `axes` of `base` with every other setting at its default.
+    pub fn new(base: Params, axes: Vec<Axis>) -> Sweep {
+        Sweep {
+            base,
+            axes,
+            slice: BTreeMap::new(),
+            boundary_tolerance: BTreeMap::new(),
+            feasible: DEFAULT_FEASIBLE.to_vec(),
+            conditions: Vec::new(),
+            robust_share_tolerance: DEFAULT_ROBUST_SHARE_TOLERANCE,
+            decision: None,
+            open_parameters: Vec::new(),
+            horizon: None,
+            refine: None,
+        }
+    }
+
+    /// Runs `params` (points of this sweep, or off its grid) as the sweep runs its grid: by its
+    /// horizon when it has one (each record of its own horizon, with the stop), else each to its
+    /// `t_end` (horizon `None`).
+    pub fn run_points(
+        &self,
+        params: &[Params],
+        thresholds: &fre_model::RegimeThresholds,
+        backend: &crate::backend::Backend,
+    ) -> Result<(Vec<PointRun>, HorizonCost), crate::backend::BackendError> {
+        match &self.horizon {
+            None => {
+                let cost = HorizonCost {
+                    rounds: 1,
+                    runs: params.len(),
+                    instance_steps: params.iter().map(|p| p.n_steps() as u64).sum(),
+                };
+                Ok((
+                    backend
+                        .run(params)?
+                        .into_iter()
+                        .map(|r| (r, None))
+                        .collect(),
+                    cost,
+                ))
+            }
+            Some(h) => {
+                let (ext, cost) = h.run(params, thresholds, backend)?;
+                Ok((
+                    ext.into_iter()
+                        .map(|e| (e.record, Some((e.t_end_s, e.stop))))
+                        .collect(),
+                    cost,
+                ))
+            }
+        }
+    }
+
+    /// The two axes a regime map shows: t_source × tau0 when both are swept, else the first
+    /// two; `None` for a one-axis sweep.
+    pub fn map_axes(&self) -> Option<(usize, usize)> {
+        map_axes_of(&self.axes)
+    }
+
+    /// This sweep at its refinement's finest resolution: the map's axes with every level's
+    /// values inserted (`explore::refine`); the sweep itself when it has no refinement.
+    pub fn fine(&self) -> Sweep {
+        let mut fine = self.clone();
+        if let (Some(r), Some(map)) = (&self.refine, self.map_axes()) {
+            fine.axes = fine_axes(&self.axes, map, r.levels);
+        }
+        fine
+    }
+
+    /// The names of the feasible regimes, in order.
+    pub fn feasible_names(&self) -> Vec<&'static str> {
+        self.feasible.iter().map(|r| r.name()).collect()
+    }
+
+    /// Whether a run of regime `r` is feasible in this sweep.
+    pub fn is_feasible(&self, r: Regime) -> bool {
+        self.feasible.contains(&r)
+    }
+
+    /// Indices of the design axes (those not conditions), in axis order.
+    pub fn design_axes(&self) -> Vec<usize> {
+        (0..self.axes.len())
+            .filter(|k| !self.conditions.contains(k))
+            .collect()
+    }
+
+    /// The number of points of the sub-grid of axes `axes` (1 for none).
+    pub fn count_over(&self, axes: &[usize]) -> usize {
+        axes.iter().map(|&k| self.axes[k].values.len()).product()
+    }
+
+    /// The grid index of design point `d` (mixed radix over the design axes, last fastest) at
+    /// condition point `c` (likewise over the condition axes).
+    pub fn cell_index(&self, d: usize, c: usize) -> usize {
+        let mut idx = vec![0; self.axes.len()];
+        for (axes, mut i) in [(self.design_axes(), d), (self.conditions.clone(), c)] {
+            for &k in axes.iter().rev() {
+                let n = self.axes[k].values.len();
+                idx[k] = i % n;
+                i /= n;
+            }
+        }
+        self.index_of(&idx)
+    }
+
+    /// "kp = 0.8, kd = 0.15": the values of axes `axes` at grid point `i`.
+    pub fn describe_axes(&self, i: usize, axes: &[usize]) -> String {
+        let values = self.values(i);
+        axes.iter()
+            .map(|&k| format!("{} = {}", self.axes[k].param, values[k]))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// Validates every grid point (cheap next to integrating it).
+    fn check_points(&self, origin: &str) -> Result<(), SweepError> {
+        for i in 0..self.len() {
+            let p = self.point(i);
+            if let Err(e) = validate(&p) {
+                return Err(SweepError::Point {
+                    origin: origin.to_string(),
+                    point: self.describe(i),
+                    message: e.to_string(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Number of grid points.
+    pub fn len(&self) -> usize {
+        self.axes.iter().map(|a| a.values.len()).product()
+    }
+
+    /// Whether the grid has no point.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The axis indices of grid point `i` (last axis fastest).
+    pub fn indices(&self, mut i: usize) -> Vec<usize> {
+        let mut idx = vec![0; self.axes.len()];
+        for (k, a) in self.axes.iter().enumerate().rev() {
+            idx[k] = i % a.values.len();
+            i /= a.values.len();
+        }
+        idx
+    }
+
+    /// The grid point with axis indices `idx`.
+    pub fn index_of(&self, idx: &[usize]) -> usize {
+        idx.iter()
+            .zip(&self.axes)
+            .fold(0, |acc, (&j, a)| acc * a.values.len() + j)
+    }
+
+    /// The axis values of grid point `i`.
+    pub fn values(&self, i: usize) -> Vec<f64> {
+        self.indices(i)
+            .iter()
+            .zip(&self.axes)
+            .map(|(&j, a)| a.values[j])
+            .collect()
+    }
+
+    /// The parameters of grid point `i`.
+    pub fn point(&self, i: usize) -> Params {
+        self.with_values(&self.values(i))
+    }
+
+    /// The base parameters with the axes set to `values` (one per axis).
+    pub fn with_values(&self, values: &[f64]) -> Params {
+        let mut p = self.base.clone();
+        for (a, &v) in self.axes.iter().zip(values) {
+            p.set_numeric(&a.param, v)
+                .expect("axis parameters were checked");
+        }
+        p
+    }
+
+    /// "kp = 0.8, kd = 0.15": grid point `i` for messages.
+    pub fn describe(&self, i: usize) -> String {
+        self.axes
+            .iter()
+            .zip(self.values(i))
+            .map(|(a, v)| format!("{} = {v}", a.param))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// Position of the axis sweeping `param`.
+    pub fn axis_of(&self, param: &str) -> Option<usize> {
+        self.axes.iter().position(|a| a.param == param)
+    }
+
+    /// The bisection tolerance for `param` (an axis): the scenario's, else tau0 0.01 N m,
+    /// t_source 0.5 °C, any other 1e-3 of its axis span; never below [`TOLERANCE_FLOOR`] of
+    /// the axis span, so that a tiny tolerance cannot ask for more halvings than the axis's
+    /// values mean.
+    pub fn tolerance(&self, param: &str) -> f64 {
+        let span = self.axis_of(param).map_or(0.0, |k| {
+            let (lo, hi) = self.axes[k]
+                .values
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                    (l.min(v), h.max(v))
+                });
+            hi - lo
+        });
+        let given = match (self.boundary_tolerance.get(param), param) {
+            (Some(t), _) => *t,
+            (None, "tau0") => 0.01,
+            (None, "t_source") => 0.5,
+            (None, _) => span * 1e-3,
+        };
+        given.max(span * TOLERANCE_FLOOR).max(f64::MIN_POSITIVE)
+    }
+}

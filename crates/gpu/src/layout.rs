@@ -1,0 +1,585 @@
+//! The structs that cross to the shader, as `#[repr(C)]` + `bytemuck::Pod` structs, and the
+//! WGSL declarations of the same structs and constants, generated from them
+//! ([`wgsl_prelude`], prepended to `crates/gpu/src/engine.wgsl`, which holds the step alone). Each
+//! struct is written once, here, by `gpu_struct!`; the coefficients come from
+//! `model::coefficients` and the sums from `model::accumulators`' table.
+//!
+//! All members are 4-byte scalars (f32/u32) or arrays and structs of them, so a struct is a run
+//! of 4-byte words, its WGSL layout (alignment 4, no implicit padding) equals `repr(C)`, and a
+//! test (`tests/gpu_layout.rs`) reflects the compiled shader with naga and checks every size
+//! and field offset against the Rust structs.
+//!
+//! In storage the instances are laid out as a structure of arrays ([`to_soa`]): word w of
+//! instance i at w·stride + i, so that neighbouring invocations read neighbouring words at the
+//! dispatch boundaries. The shader's `load_*`/`store_*` functions between that layout and its
+//! private structs are generated here too ([`wgsl_soa_accessors`]). The kernel is compiled per
+//! chamber count N ([`wgsl_prelude`]`(n, ..)`): `N_CHAMBERS` is a constant, and the per-chamber
+//! arrays of the private structs (the arrays of `MAX_CHAMBERS` entries in Rust) have N entries,
+//! so a kernel for six chambers keeps six walls in registers, not 32.
+
+use bytemuck::{Pod, Zeroable};
+
+use fre_model::accumulators::{
+    initial_value, kind, with_accumulator_table, Accumulated, Kind, RowKind, ACCUMULATORS, WINDOWS,
+};
+use fre_model::coefficients::{
+    Coefficients, Switches, Windows, COEFFICIENT_COUNT, COEFFICIENT_NAMES,
+};
+use fre_model::params::{Params, MAX_CHAMBERS};
+use fre_model::record::RunTotals;
+
+/// A WGSL type a Rust GPU field maps to.
+pub trait WgslType {
+    /// The type as WGSL writes it.
+    fn wgsl() -> String;
+}
+
+impl WgslType for f32 {
+    fn wgsl() -> String {
+        "f32".into()
+    }
+}
+
+impl WgslType for u32 {
+    fn wgsl() -> String {
+        "u32".into()
+    }
+}
+
+impl<T: WgslType, const N: usize> WgslType for [T; N] {
+    fn wgsl() -> String {
+        format!("array<{}, {N}>", T::wgsl())
+    }
+}
+
+/// One member of a GPU struct as WGSL sees it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct GpuField {
+    pub name: String,
+    pub wgsl_type: String,
+    /// Byte offset in the Rust struct.
+    pub offset: usize,
+}
+
+/// A struct shared with the shader.
+pub trait GpuStruct: Pod {
+    /// Its name in WGSL.
+    const WGSL_NAME: &'static str;
+    /// Its members in order, flattened where a Rust array stands for named WGSL members.
+    fn fields() -> Vec<GpuField>;
+
+    /// The WGSL declaration, its per-chamber arrays sized `N_CHAMBERS`.
+    fn wgsl_declaration() -> String {
+        let mut out = format!("struct {} {{\n", Self::WGSL_NAME);
+        for f in Self::fields() {
+            out.push_str(&format!(
+                "    {}: {},\n",
+                f.name,
+                per_chamber_sized(&f.wgsl_type)
+            ));
+        }
+        out.push_str("}\n");
+        out
+    }
+
+    /// Words (4 bytes) per instance.
+    fn words() -> usize {
+        std::mem::size_of::<Self>() / 4
+    }
+}
+
+/// `wgsl_type` with its arrays of `MAX_CHAMBERS` entries (the per-chamber ones) sized by the
+/// kernel's constant `N_CHAMBERS`.
+fn per_chamber_sized(wgsl_type: &str) -> String {
+    wgsl_type.replace(&format!(", {MAX_CHAMBERS}>"), ", N_CHAMBERS>")
+}
+
+/// Declares a `#[repr(C)]` Pod struct and its [`GpuStruct`] description. A field written
+/// `name: [f32; N] as NAMES` is one WGSL f32 member per entry of `NAMES`.
+macro_rules! gpu_struct {
+    (
+        $(#[$meta:meta])*
+        pub struct $rust:ident as $wgsl:literal {
+            $($(#[$fmeta:meta])* $field:ident: $ty:ty $(as $names:expr)?,)*
+        }
+    ) => {
+        $(#[$meta])*
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, Pod, Zeroable)]
+        pub struct $rust {
+            $($(#[$fmeta])* pub $field: $ty,)*
+        }
+
+        impl WgslType for $rust {
+            fn wgsl() -> String {
+                $wgsl.into()
+            }
+        }
+
+        impl GpuStruct for $rust {
+            const WGSL_NAME: &'static str = $wgsl;
+            fn fields() -> Vec<GpuField> {
+                let mut fields = Vec::new();
+                $(gpu_struct!(
+                    @field fields, std::mem::offset_of!($rust, $field), $field, $ty $(, $names)?
+                );)*
+                fields
+            }
+        }
+    };
+    (@field $out:ident, $offset:expr, $field:ident, $ty:ty) => {
+        $out.push(GpuField {
+            name: stringify!($field).into(),
+            wgsl_type: <$ty as WgslType>::wgsl(),
+            offset: $offset,
+        });
+    };
+    (@field $out:ident, $offset:expr, $field:ident, $ty:ty, $names:expr) => {
+        for (i, name) in $names.iter().enumerate() {
+            $out.push(GpuField {
+                name: name.to_string(),
+                wgsl_type: f32::wgsl(),
+                offset: $offset + 4 * i,
+            });
+        }
+    };
+}
+
+/// `flags` bit: injection = "per_event".
+pub const FLAG_PER_EVENT: u32 = 1;
+/// `flags` bit: distribution = "slope".
+pub const FLAG_SLOPE: u32 = 2;
+/// `flags` bit: a per-coil cap is set.
+pub const FLAG_COIL_CAP: u32 = 4;
+/// `flags` bit: the governor has integral action (ki > 0).
+pub const FLAG_INTEGRAL: u32 = 8;
+
+/// `GpuState::status`: still integrating.
+pub const STATUS_RUNNING: u32 = 0;
+/// `GpuState::status`: reached the horizon.
+pub const STATUS_DONE: u32 = 1;
+/// `GpuState::status`: stopped at `failed_step`, where the state went non-finite.
+pub const STATUS_NON_FINITE: u32 = 2;
+
+// The flag bits are distinct bits, the statuses distinct values.
+const _: () = assert!(
+    FLAG_PER_EVENT.is_power_of_two()
+        && FLAG_SLOPE.is_power_of_two()
+        && FLAG_COIL_CAP.is_power_of_two()
+        && FLAG_INTEGRAL.is_power_of_two()
+        && (FLAG_PER_EVENT | FLAG_SLOPE | FLAG_COIL_CAP | FLAG_INTEGRAL).count_ones() == 4
+        && STATUS_RUNNING != STATUS_DONE
+        && STATUS_DONE != STATUS_NON_FINITE
+        && STATUS_RUNNING != STATUS_NON_FINITE
+);
+
+/// The constants the shader shares with the host: [`wgsl_prelude`] declares them for WGSL.
+pub const SHARED_CONSTANTS: [(&str, u32); 9] = [
+    ("MAX_CHAMBERS", MAX_CHAMBERS as u32),
+    ("WINDOWS", WINDOWS as u32),
+    ("FLAG_PER_EVENT", FLAG_PER_EVENT),
+    ("FLAG_SLOPE", FLAG_SLOPE),
+    ("FLAG_COIL_CAP", FLAG_COIL_CAP),
+    ("FLAG_INTEGRAL", FLAG_INTEGRAL),
+    ("STATUS_RUNNING", STATUS_RUNNING),
+    ("STATUS_DONE", STATUS_DONE),
+    ("STATUS_NON_FINITE", STATUS_NON_FINITE),
+];
+
+/// Words of padding that round `GpuParams` up to a 16-byte multiple (1 to 4).
+const PARAMS_PAD_WORDS: usize = 4 - (COEFFICIENT_COUNT + 6) % 4;
+
+gpu_struct! {
+    /// One instance's parameters: the same coefficients, rounded once from f64, as the CPU's
+    /// `Coeffs`.
+    pub struct GpuParams as "Params" {
+        /// The coefficients in `COEFFICIENT_NAMES` order, one named WGSL member each.
+        k: [f32; COEFFICIENT_COUNT] as COEFFICIENT_NAMES,
+        flags: u32,
+        n_chambers: u32,
+        n_steps: u32,
+        window1_start: u32,
+        window2_start: u32,
+        final_quarter_start: u32,
+        _pad: [u32; PARAMS_PAD_WORDS],
+    }
+}
+
+impl GpuParams {
+    /// The coefficients of `p` cast to f32 (the CPU-f32 lanes round the same f64 values), the
+    /// switches as flag bits.
+    pub fn new(p: &Params) -> Self {
+        let switches = Switches::of(p);
+        let mut flags = 0;
+        if switches.per_event_injection {
+            flags |= FLAG_PER_EVENT;
+        }
+        if switches.slope_distribution {
+            flags |= FLAG_SLOPE;
+        }
+        if switches.has_coil_cap {
+            flags |= FLAG_COIL_CAP;
+        }
+        if switches.has_integral {
+            flags |= FLAG_INTEGRAL;
+        }
+        let n = p.n_steps();
+        let w = Windows::of(n);
+        GpuParams {
+            k: Coefficients::of(p).map(|x| x as f32).values(),
+            flags,
+            n_chambers: p.n_chambers,
+            n_steps: n,
+            window1_start: w.window1_start,
+            window2_start: w.window2_start,
+            final_quarter_start: w.final_quarter_start,
+            _pad: [0; PARAMS_PAD_WORDS],
+        }
+    }
+}
+
+gpu_struct! {
+    /// One instance's state between dispatches.
+    pub struct GpuState as "State" {
+        /// Index of the next step.
+        step: u32,
+        /// `STATUS_RUNNING`, `STATUS_DONE` or `STATUS_NON_FINITE`.
+        status: u32,
+        failed_step: u32,
+        theta: f32,
+        revolutions: f32,
+        omega: f32,
+        t_core: f32,
+        tau_base_prev: f32,
+        deriv_prev: f32,
+        /// The governor's integral (MODEL.md step 12).
+        integral: f32,
+        t_wall: [f32; MAX_CHAMBERS],
+        tau_th_prev: [f32; MAX_CHAMBERS],
+    }
+}
+
+impl GpuState {
+    pub fn initial(p: &Params) -> Self {
+        let mut t_wall = [0.0f32; MAX_CHAMBERS];
+        t_wall[..p.n_chambers as usize].fill(p.t_wall_initial() as f32);
+        GpuState {
+            step: 0,
+            status: STATUS_RUNNING,
+            failed_step: 0,
+            theta: 0.0,
+            revolutions: 0.0,
+            omega: p.omega0 as f32,
+            t_core: p.t_core_initial() as f32,
+            tau_base_prev: 0.0,
+            deriv_prev: 0.0,
+            integral: 0.0,
+            t_wall,
+            tau_th_prev: [0.0; MAX_CHAMBERS],
+        }
+    }
+}
+
+gpu_struct! {
+    /// A running sum as the total of completed blocks of steps plus the current block's partial
+    /// (see `sum_add` and `fold` in the shader for why not a compensated sum).
+    pub struct SplitSum as "SplitSum" {
+        total: f32,
+        partial: f32,
+    }
+}
+
+impl SplitSum {
+    const ZERO: SplitSum = SplitSum {
+        total: 0.0,
+        partial: 0.0,
+    };
+
+    fn value(&self) -> f64 {
+        self.total as f64 + self.partial as f64
+    }
+}
+
+/// A kind's GPU type.
+pub trait GpuRow: RowKind {
+    type Gpu: Pod + WgslType;
+}
+
+macro_rules! gpu_rows {
+    ($($kind:ident: $gpu:ty;)*) => {$(
+        impl GpuRow for kind::$kind {
+            type Gpu = $gpu;
+        }
+    )*};
+}
+
+gpu_rows! {
+    sum: SplitSum;
+    windows: [SplitSum; WINDOWS];
+    per_chamber: [SplitSum; MAX_CHAMBERS];
+    min: f32;
+    max: f32;
+    first: f32;
+    count: u32;
+    steps: u32;
+}
+
+/// Expands the accumulator table into `GpuAccum`, its initial value and its totals.
+macro_rules! gpu_accumulators {
+    ($($(#[$meta:meta])* $name:ident: $kind:ident $(($($init:tt)*))?;)*) => {
+        gpu_struct! {
+            /// One instance's running sums and extremes: the GPU side of `Accumulators`.
+            pub struct GpuAccum as "Accum" {
+                $($(#[$meta])* $name: <kind::$kind as GpuRow>::Gpu,)*
+            }
+        }
+
+        impl GpuAccum {
+            /// The sums and extremes before the first step from `state`.
+            pub fn initial(state: &GpuState) -> Self {
+                GpuAccum {
+                    $($name: gpu_accumulators!(@init state, $kind $(($($init)*))?),)*
+                }
+            }
+
+            /// One instance's values, widened to f64; per-chamber rows keep `n_chambers`.
+            pub fn accumulated(&self, n_chambers: usize) -> Accumulated {
+                Accumulated {
+                    $($name: gpu_accumulators!(@wide self.$name, n_chambers, $kind $(($($init)*))?),)*
+                }
+            }
+        }
+    };
+    (@init $state:ident, sum) => { SplitSum::ZERO };
+    (@init $state:ident, windows) => { [SplitSum::ZERO; WINDOWS] };
+    (@init $state:ident, per_chamber) => { [SplitSum::ZERO; MAX_CHAMBERS] };
+    (@init $state:ident, count) => { 0 };
+    (@init $state:ident, steps) => { 0 };
+    (@init $state:ident, $other:ident $init:tt) => {
+        initial_value!($state, (|x: f64| x as f32), $init)
+    };
+    (@wide $e:expr, $n:ident, sum) => { $e.value() };
+    (@wide $e:expr, $n:ident, windows) => { $e.each_ref().map(SplitSum::value) };
+    (@wide $e:expr, $n:ident, per_chamber) => { $e[..$n].iter().map(SplitSum::value).collect() };
+    (@wide $e:expr, $n:ident, count) => { $e as u64 };
+    (@wide $e:expr, $n:ident, steps) => { $e };
+    (@wide $e:expr, $n:ident, $other:ident $init:tt) => { $e as f64 };
+}
+
+with_accumulator_table!(gpu_accumulators);
+
+impl GpuAccum {
+    /// The totals of one instance, for `SummaryRecord::from_totals`.
+    pub fn totals(&self, state: &GpuState, n_chambers: usize) -> RunTotals {
+        let failed_at = (state.status == STATUS_NON_FINITE).then_some(state.failed_step);
+        RunTotals::at_end(
+            state.step,
+            failed_at,
+            self.accumulated(n_chambers),
+            state.omega as f64,
+            state.t_core as f64,
+            state.t_wall[..n_chambers]
+                .iter()
+                .map(|&t| t as f64)
+                .collect(),
+            state.integral as f64,
+        )
+    }
+}
+
+gpu_struct! {
+    /// The uniform of one dispatch: which steps and how many instances it covers.
+    pub struct GpuChunk as "Chunk" {
+        first_step: u32,
+        step_count: u32,
+        instance_count: u32,
+        _pad: u32,
+    }
+}
+
+/// WGSL's `fold_all`: moves the block partial of every sum row of the accumulator table into
+/// its total (the shader calls it at fixed steps, so that the chunking of dispatches cannot
+/// change a bit).
+fn wgsl_fold_all() -> String {
+    let mut out = String::from("fn fold_all(a: ptr<function, Accum>, n: u32) {\n");
+    for row in ACCUMULATORS {
+        let name = row.name;
+        let line = match row.kind {
+            Kind::Sum => format!("    (*a).{name} = fold((*a).{name});\n"),
+            Kind::Windows => format!(
+                "    for (var w = 0u; w < WINDOWS; w++) {{ (*a).{name}[w] = fold((*a).{name}[w]); }}\n"
+            ),
+            Kind::PerChamber => format!(
+                "    for (var i = 0u; i < n; i++) {{ (*a).{name}[i] = fold((*a).{name}[i]); }}\n"
+            ),
+            Kind::Min | Kind::Max | Kind::First | Kind::Count | Kind::Steps => continue,
+        };
+        out.push_str(&line);
+    }
+    out.push_str("}\n");
+    out
+}
+
+/// Everything the shader shares with the host, as WGSL, for the kernel of `n_chambers`
+/// chambers and `workgroup_size` invocations per workgroup: [`SHARED_CONSTANTS`],
+/// `N_CHAMBERS`, `WORKGROUP_SIZE`, the structs, the accumulators' fold and the structure-of-
+/// arrays accessors. Prepended to `crates/gpu/src/engine.wgsl`, which declares none of them.
+pub fn wgsl_prelude(n_chambers: u32, workgroup_size: u32) -> String {
+    let mut out = String::from("// Generated by fre (gpu::layout::wgsl_prelude).\n");
+    for (name, value) in SHARED_CONSTANTS.into_iter().chain([
+        ("N_CHAMBERS", n_chambers),
+        ("WORKGROUP_SIZE", workgroup_size),
+    ]) {
+        out.push_str(&format!("const {name}: u32 = {value}u;\n"));
+    }
+    for declaration in [
+        GpuParams::wgsl_declaration(),
+        GpuState::wgsl_declaration(),
+        SplitSum::wgsl_declaration(),
+        GpuAccum::wgsl_declaration(),
+        GpuChunk::wgsl_declaration(),
+        wgsl_fold_all(),
+        wgsl_soa_accessors::<GpuParams>("params", "params_words", n_chambers, false),
+        wgsl_soa_accessors::<GpuState>("state", "state_words", n_chambers, true),
+        wgsl_soa_accessors::<GpuAccum>("accum", "accum_words", n_chambers, true),
+    ] {
+        out.push('\n');
+        out.push_str(&declaration);
+    }
+    out.push_str("\n// End of the generated prelude.\n\n");
+    out
+}
+
+/// One 4-byte word of a struct: its WGSL path below the struct (`.t_wall[3]`, `.e_th.total`),
+/// scalar type (`f32` or `u32`) and index among the struct's words.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Word {
+    pub path: String,
+    pub scalar: &'static str,
+    pub index: usize,
+}
+
+/// The words of `S` that the kernel of `n_chambers` chambers uses, in order: every word, except
+/// the entries of per-chamber arrays beyond the first `n_chambers`.
+pub fn words_of<S: GpuStruct>(n_chambers: u32) -> Vec<Word> {
+    let mut out = Vec::new();
+    for f in S::fields() {
+        leaves(
+            &f.wgsl_type,
+            &format!(".{}", f.name),
+            f.offset / 4,
+            n_chambers,
+            &mut out,
+        );
+    }
+    out
+}
+
+/// The words of a member of WGSL type `ty` at word `index`, for [`words_of`].
+fn leaves(ty: &str, path: &str, index: usize, n_chambers: u32, out: &mut Vec<Word>) {
+    match ty {
+        "f32" | "u32" => out.push(Word {
+            path: path.to_string(),
+            scalar: if ty == "f32" { "f32" } else { "u32" },
+            index,
+        }),
+        "SplitSum" => {
+            for f in SplitSum::fields() {
+                leaves(
+                    &f.wgsl_type,
+                    &format!("{path}.{}", f.name),
+                    index + f.offset / 4,
+                    n_chambers,
+                    out,
+                );
+            }
+        }
+        _ => {
+            let inner = ty
+                .strip_prefix("array<")
+                .and_then(|t| t.strip_suffix('>'))
+                .unwrap_or_else(|| panic!("a GPU member of type {ty}"));
+            let (element, count) = inner.rsplit_once(", ").expect("array<T, K>");
+            let count: usize = count.parse().expect("array length");
+            let used = if count == MAX_CHAMBERS {
+                n_chambers as usize
+            } else {
+                count
+            };
+            let mut element_words = Vec::new();
+            leaves(element, "", 0, n_chambers, &mut element_words);
+            let size = element_words.iter().map(|w| w.index + 1).max().unwrap_or(0);
+            for k in 0..used {
+                for w in &element_words {
+                    out.push(Word {
+                        path: format!("{path}[{k}]{}", w.path),
+                        scalar: w.scalar,
+                        index: index + k * size + w.index,
+                    });
+                }
+            }
+        }
+    }
+}
+
+/// WGSL `load_<name>(i)` (and, when `store`, `store_<name>(i, v)`) between the structure-of-
+/// arrays buffer `buffer` (an `array<u32>`: word w of instance i at w·stride + i, stride =
+/// `chunk.instance_count`) and the struct `S`.
+pub fn wgsl_soa_accessors<S: GpuStruct>(
+    name: &str,
+    buffer: &str,
+    n_chambers: u32,
+    store: bool,
+) -> String {
+    let ty = S::WGSL_NAME;
+    let words = words_of::<S>(n_chambers);
+    let at = |w: &Word| format!("{buffer}[{}u * chunk.instance_count + i]", w.index);
+    let mut out = format!("fn load_{name}(i: u32) -> {ty} {{\n    var v: {ty};\n");
+    for w in &words {
+        let read = at(w);
+        let value = if w.scalar == "f32" {
+            format!("bitcast<f32>({read})")
+        } else {
+            read
+        };
+        out.push_str(&format!("    v{} = {value};\n", w.path));
+    }
+    out.push_str("    return v;\n}\n");
+    if store {
+        out.push_str(&format!("fn store_{name}(i: u32, v: {ty}) {{\n"));
+        for w in &words {
+            let value = if w.scalar == "f32" {
+                format!("bitcast<u32>(v{})", w.path)
+            } else {
+                format!("v{}", w.path)
+            };
+            out.push_str(&format!("    {} = {value};\n", at(w)));
+        }
+        out.push_str("}\n");
+    }
+    out
+}
+
+/// Instances as a structure of arrays: word w of instance i at w·len + i.
+pub fn to_soa<S: GpuStruct>(items: &[S]) -> Vec<u32> {
+    let words = S::words();
+    let mut out = vec![0u32; words * items.len()];
+    for (i, item) in items.iter().enumerate() {
+        let item: &[u32] = bytemuck::cast_slice(std::slice::from_ref(item));
+        for (w, &x) in item.iter().enumerate() {
+            out[w * items.len() + i] = x;
+        }
+    }
+    out
+}
+
+/// The inverse of [`to_soa`] for `count` instances.
+pub fn from_soa<S: GpuStruct>(soa: &[u32], count: usize) -> Vec<S> {
+    let words = S::words();
+    (0..count)
+        .map(|i| {
+            let item: Vec<u32> = (0..words).map(|w| soa[w * count + i]).collect();
+            bytemuck::pod_read_unaligned(bytemuck::cast_slice(&item))
+        })
+        .collect()
+}

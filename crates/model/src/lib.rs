@@ -1,0 +1,27 @@
+//! The engine model of `MODEL.md`: parameters, one integration step, the summary record and the
+//! regime classifier. Everything here is backend-independent.
+
+pub mod accumulators;
+pub mod analytic;
+pub mod batches;
+pub mod coefficients;
+pub mod columns;
+pub mod engine;
+pub mod exp;
+pub mod lanes;
+pub mod pulse;
+
+pub mod params;
+pub mod real;
+pub mod record;
+pub mod regime;
+pub mod scenario;
+pub mod strict_json;
+pub mod validate;
+
+pub use params::{Distribution, Injection, Params, MAX_CHAMBERS};
+pub use real::{Precision, Real};
+pub use record::{RunStatus, SummaryRecord};
+pub use regime::{classify, predicates, settled, wall_drift, Predicates, Regime, RegimeThresholds};
+pub use scenario::{Scenario, ScenarioError};
+pub use validate::{validate, ParamError};

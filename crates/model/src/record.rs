@@ -1,0 +1,505 @@
+//! The fixed-size summary record of one run (MODEL.md "What one run reports") and the metrics
+//! derived from it. Every backend produces this record; the host analyses only records.
+
+use serde::{Deserialize, Serialize};
+
+use super::accumulators::{Accumulated, Accumulators};
+use super::columns::{Column, Sensitivity};
+use super::engine::{Coeffs, State};
+use super::lanes::Lanes;
+use super::params::Params;
+use super::real::{Precision, Real};
+
+/// Whether the instance integrated to the end.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum RunStatus {
+    /// The run reached the horizon.
+    Ok,
+    /// Some state went NaN or infinite during step `step`; the instance stopped there and the
+    /// sums hold the steps up to and including it.
+    NonFinite {
+        /// The failing step.
+        step: u32,
+    },
+}
+
+/// The raw end-of-run values of one instance, widened to f64: what every backend hands to
+/// [`SummaryRecord::from_totals`]. Sums are the compensated sums' values.
+#[derive(Clone, Debug, Default)]
+pub struct RunTotals {
+    /// Steps integrated.
+    pub steps_run: u32,
+    /// The step at which the state went non-finite, if it did.
+    pub failed_at: Option<u32>,
+    /// The rows of the accumulator table.
+    pub acc: Accumulated,
+    /// Final state.
+    pub omega: f64,
+    /// Core temperature of the final state.
+    pub t_core: f64,
+    /// Wall temperature of each chamber in the final state.
+    pub t_wall: Vec<f64>,
+    /// The governor's integral I of the final state, rad (MODEL.md step 12).
+    pub integral: f64,
+}
+
+impl RunTotals {
+    /// The totals of a run whose next step is `next_step`, or that went non-finite during step
+    /// `failed_at` (and stopped there): every backend's end state goes through here, so the
+    /// steps a record counts are defined once.
+    pub fn at_end(
+        next_step: u32,
+        failed_at: Option<u32>,
+        acc: Accumulated,
+        omega: f64,
+        t_core: f64,
+        t_wall: Vec<f64>,
+        integral: f64,
+    ) -> Self {
+        RunTotals {
+            // A failed run's sums hold the failing step too.
+            steps_run: failed_at.map_or(next_step, |k| k + 1),
+            failed_at,
+            acc,
+            omega,
+            t_core,
+            t_wall,
+            integral,
+        }
+    }
+
+    /// The totals of lane `lane` of a CPU vector.
+    pub fn from_lane<V: Lanes>(
+        c: &Coeffs<V>,
+        s: &State<V>,
+        acc: &Accumulators<V>,
+        lane: usize,
+        failed_at: Option<u32>,
+    ) -> Self {
+        let n = c.shape.n_chambers;
+        let get = |v: V| v.lane(lane).wide();
+        RunTotals::at_end(
+            s.step,
+            failed_at,
+            acc.lane(lane, n),
+            get(s.omega),
+            get(s.t_core),
+            s.t_wall[..n].iter().map(|&t| get(t)).collect(),
+            get(s.integral),
+        )
+    }
+}
+
+/// The record as one table: each field's doc, type, value at the end of a run (from the
+/// parameters `p`, the backend's `precision` and the run's [`RunTotals`] `t`, whose accumulator
+/// rows are `a`) and its columns in `records.csv` and `records.parquet` (name, unit, rounding
+/// sensitivity, value). It generates the [`SummaryRecord`] struct,
+/// [`SummaryRecord::from_totals`] and [`COLUMNS`](super::columns::COLUMNS), so a new field is
+/// one row here (plus its accumulator row and one line in each step, when it needs a new sum).
+/// The `derived` columns are functions of other fields (the methods below).
+macro_rules! record_table {
+    (
+        from_totals($p:ident, $precision:ident, $t:ident) { $($prelude:tt)* }
+        $(
+            $(#[doc = $doc:literal])+
+            $field:ident: $ty:ty = $value:expr
+                => $($col:literal $unit:literal $sens:ident |$r:ident| $cv:expr),+;
+        )*
+        derived { $($dcol:literal $dunit:literal $dsens:ident |$dr:ident| $dv:expr;)* }
+    ) => {
+        /// The summary of one run. Energies in J (angular integrals, eqs. 30–33), speeds in rad/s,
+        /// temperatures in °C, torques in N m. "Final quarter" is [3T/4, T].
+        #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+        pub struct SummaryRecord {
+            $($(#[doc = $doc])+ pub $field: $ty,)*
+        }
+
+        impl SummaryRecord {
+            /// Builds the record of one instance with parameters `p`, integrated in
+            /// `precision`.
+            pub fn from_totals($p: &Params, $precision: Precision, $t: &RunTotals) -> Self {
+                $($prelude)*
+                SummaryRecord { $($field: $value,)* }
+            }
+        }
+
+        /// Every column of the record, in the order of `records.csv`.
+        pub const COLUMNS: &[Column] = &[
+            $($(Column {
+                name: $col,
+                unit: $unit,
+                sensitivity: Sensitivity::$sens,
+                derived: false,
+                value: |$r: &SummaryRecord| $cv,
+            },)+)*
+            $(Column {
+                name: $dcol,
+                unit: $dunit,
+                sensitivity: Sensitivity::$dsens,
+                derived: true,
+                value: |$dr: &SummaryRecord| $dv,
+            },)*
+        ];
+    };
+}
+
+record_table! {
+    from_totals(p, precision, t) {
+        // Parameters as the backend saw them: rounded to its precision.
+        let lit = |x: f64| match precision {
+            Precision::F32 => x as f32 as f64,
+            Precision::F64 => x,
+        };
+        let a = &t.acc;
+        let inertia = lit(p.inertia);
+        let omega0 = lit(p.omega0);
+        let fq = a.fq_steps.max(1) as f64;
+        let t_wall0 = lit(p.t_wall_initial());
+        let t_core0 = lit(p.t_core_initial());
+        let wall_change: f64 = t.t_wall.iter().map(|&w| w - t_wall0).sum();
+        let heat_stored = lit(p.c_wall) * wall_change + lit(p.c_core) * (t.t_core - t_core0);
+    }
+    /// Whether the run reached the horizon.
+    status: RunStatus = match t.failed_at {
+            None => RunStatus::Ok,
+            Some(step) => RunStatus::NonFinite { step },
+        }
+        => "non_finite" "" Exact |r| if r.is_ok() { 0.0 } else { 1.0 };
+    /// Steps integrated (n, or up to and including the failing step of a non-finite run).
+    steps_run: u32 = t.steps_run
+        => "steps_run" "" Exact |r| r.steps_run as f64;
+    /// E_th, the thermal work on the rotor, eq. (30).
+    e_th: f64 = a.e_th
+        => "e_th" "J" Smooth |r| r.e_th;
+    /// E_EM, the EM work on the rotor, eq. (31).
+    e_em: f64 = a.e_em
+        => "e_em" "J" Rippling |r| r.e_em;
+    /// E_fr, the work lost to friction, eq. (32).
+    e_fr: f64 = a.e_fr
+        => "e_fr" "J" Rippling |r| r.e_fr;
+    /// E_load, the work delivered to the load, eq. (33).
+    e_load: f64 = a.e_load
+        => "e_load" "J" Smooth |r| r.e_load;
+    /// Kinetic energy ½Iω0² at the start.
+    ke_0: f64 = 0.5 * inertia * omega0 * omega0
+        => "ke_0" "J" Smooth |r| r.ke_0;
+    /// Kinetic energy ½Iω² at the end.
+    ke_end: f64 = 0.5 * inertia * t.omega * t.omega
+        => "ke_end" "J" Rippling |r| r.ke_end;
+    /// E_th over [0, T/4), [T/4, 5T/8), [5T/8, T].
+    e_th_window: [f64; 3] = a.e_th_window
+        => "e_th_w0" "J" Smooth |r| r.e_th_window[0],
+           "e_th_w1" "J" Smooth |r| r.e_th_window[1],
+           "e_th_w2" "J" Smooth |r| r.e_th_window[2];
+    /// E_EM over the same windows.
+    e_em_window: [f64; 3] = a.e_em_window
+        => "e_em_w0" "J" Rippling |r| r.e_em_window[0],
+           "e_em_w1" "J" Rippling |r| r.e_em_window[1],
+           "e_em_w2" "J" Rippling |r| r.e_em_window[2];
+    /// Heat ledger, J: delivered by the source, lost to ambient, taken by the injected water,
+    /// and the change of heat stored in walls and core.
+    heat_input: f64 = a.heat_input
+        => "heat_input" "J" Smooth |r| r.heat_input;
+    /// Lost by the walls to ambient.
+    heat_cool: f64 = a.heat_cool
+        => "heat_cool" "J" Smooth |r| r.heat_cool;
+    /// Taken by the injected water.
+    heat_inj: f64 = a.heat_inj
+        => "heat_inj" "J" Rippling |r| r.heat_inj;
+    /// Change of the heat stored in walls and core.
+    heat_stored: f64 = heat_stored
+        => "heat_stored" "J" Rippling |r| r.heat_stored;
+    /// RMS speed error over the final quarter, eq. (39).
+    // (4/T)·Σ e²·dt = (4/n)·Σ e², eq. (39) on the step grid.
+    eps_omega: f64 = (4.0 / p.n_steps() as f64 * a.fq_speed_err_sq).sqrt()
+        => "eps_omega" "rad/s" Rippling |r| r.eps_omega;
+    /// Mean ω over the final quarter.
+    omega_mean: f64 = a.fq_omega_sum / fq
+        => "omega_mean" "rad/s" Rippling |r| r.omega_mean;
+    /// Least-squares slope of ω(t) over the final quarter, rad/s²: a run still accelerating or
+    /// decelerating has a slope, a settled or oscillating one has none.
+    omega_slope: f64 = least_squares_slope(
+            a.fq_steps,
+            a.fq_omega_sum,
+            a.fq_omega_moment,
+            lit(p.dt),
+        )
+        => "omega_slope" "rad/s²" Rippling |r| r.omega_slope;
+    /// Smallest and largest ω over the final quarter.
+    omega_min: f64 = a.fq_omega_min
+        => "omega_min" "rad/s" Rippling |r| r.omega_min;
+    /// See `omega_min`.
+    omega_max: f64 = a.fq_omega_max
+        => "omega_max" "rad/s" Rippling |r| r.omega_max;
+    /// Mean over chambers and final-quarter steps of the wall temperature.
+    t_wall_mean: f64 = a.fq_wall_sum / fq
+        => "t_wall_mean" "°C" Smooth |r| r.t_wall_mean;
+    /// Coldest wall temperature over chambers and final-quarter steps.
+    t_wall_min: f64 = a.fq_wall_min
+        => "t_wall_min" "°C" Rippling |r| r.t_wall_min;
+    /// Fraction of final-quarter in-arc chamber-steps in which the chamber was dark
+    /// (in its arc but not above t_min). 0 when no chamber was in its arc.
+    dark_fraction: f64 = if a.fq_in_arc == 0 {
+            0.0
+        } else {
+            a.fq_dark as f64 / a.fq_in_arc as f64
+        }
+        => "dark_fraction" "" Rippling |r| r.dark_fraction;
+    /// Fraction of final-quarter steps with the EM command at its cap τ_EM^max.
+    em_saturated_fraction: f64 = a.fq_em_saturated as f64 / fq
+        => "em_saturated_fraction" "" Rippling |r| r.em_saturated_fraction;
+    /// Largest, smallest and mean total thermal torque τ_th over the final quarter.
+    tau_th_max: f64 = a.fq_tau_th_max
+        => "tau_th_max" "N m" Rippling |r| r.tau_th_max;
+    /// See `tau_th_max`.
+    tau_th_min: f64 = a.fq_tau_th_min
+        => "tau_th_min" "N m" Rippling |r| r.tau_th_min;
+    /// See `tau_th_max`.
+    tau_th_mean: f64 = a.fq_tau_th_sum / fq
+        => "tau_th_mean" "N m" Rippling |r| r.tau_th_mean;
+    /// Peak ω over the whole run.
+    omega_peak: f64 = a.omega_peak
+        => "omega_peak" "rad/s" Rippling |r| r.omega_peak;
+    /// ω of the end state.
+    omega_final: f64 = t.omega
+        => "omega_final" "rad/s" Rippling |r| r.omega_final;
+    /// Core temperature of the end state.
+    t_core_final: f64 = t.t_core
+        => "t_core_final" "°C" Smooth |r| r.t_core_final;
+    /// Coldest core temperature over the run.
+    t_core_min: f64 = a.t_core_min
+        => "t_core_min" "°C" Smooth |r| r.t_core_min;
+    /// Largest and smallest per-coil EM energy, J.
+    e_coil_max: f64 = a.e_coil.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        => "e_coil_max" "J" Rippling |r| r.e_coil_max;
+    /// See `e_coil_max`.
+    e_coil_min: f64 = a.e_coil.iter().copied().fold(f64::INFINITY, f64::min)
+        => "e_coil_min" "J" Rippling |r| r.e_coil_min;
+    /// Steps on which the ω ≥ 0 clamp acted.
+    omega_clamp_steps: u32 = a.omega_clamp_steps as u32
+        => "omega_clamp_steps" "" Rippling |r| r.omega_clamp_steps as f64;
+    /// max |ω − ω_target| over the window [5T/8, T]: the start-of-step speeds of its steps and
+    /// the end-state speed (for the paper's 8 s, "after t = 5 s").
+    // The end state belongs to the window too (MODEL.md "What one run reports").
+    late_speed_dev_max: f64 = a
+            .late_speed_dev_max
+            .max((t.omega - lit(p.omega_target)).abs())
+        => "late_speed_dev_max" "rad/s" Rippling |r| r.late_speed_dev_max;
+    /// Coldest, hottest and mean wall temperature of the end state (after the last step), °C.
+    t_wall_final_min: f64 = t.t_wall.iter().copied().fold(f64::INFINITY, f64::min)
+        => "t_wall_final_min" "°C" Rippling |r| r.t_wall_final_min;
+    /// See `t_wall_final_min`.
+    t_wall_final_max: f64 = t.t_wall.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        => "t_wall_final_max" "°C" Rippling |r| r.t_wall_final_max;
+    /// See `t_wall_final_min`.
+    t_wall_final_mean: f64 = t.t_wall.iter().sum::<f64>() / t.t_wall.len().max(1) as f64
+        => "t_wall_final_mean" "°C" Rippling |r| r.t_wall_final_mean;
+    /// E_load and E_th + E_EM over the final quarter, J, and the kinetic energy at its start.
+    e_load_fq: f64 = a.fq_e_load
+        => "e_load_fq" "J" Rippling |r| r.e_load_fq;
+    /// See `e_load_fq`.
+    e_input_fq: f64 = a.fq_e_input
+        => "e_input_fq" "J" Rippling |r| r.e_input_fq;
+    /// See `e_load_fq`.
+    ke_fq_start: f64 = 0.5 * inertia * a.fq_omega_start * a.fq_omega_start
+        => "ke_fq_start" "J" Rippling |r| r.ke_fq_start;
+    /// The governor's integral I of the end state, rad (MODEL.md step 12; 0 with ki = 0).
+    i_final: f64 = t.integral
+        => "i_final" "rad" Rippling |r| r.i_final;
+    /// Fraction of the steps run on which the integrator was held (its anti-windup acting;
+    /// 0 with ki = 0).
+    integrator_held_fraction: f64 = a.integrator_held as f64 / t.steps_run.max(1) as f64
+        => "integrator_held_fraction" "" Rippling |r| r.integrator_held_fraction;
+    derived {
+        "f_em" "" Rippling |r| r.f_em();
+        "f_em_w0" "" Rippling |r| r.f_em_window(0);
+        "f_em_w1" "" Rippling |r| r.f_em_window(1);
+        "f_em_w2" "" Rippling |r| r.f_em_window(2);
+        "eta_load" "" Rippling |r| r.eta_load();
+        "eta_ke" "" Rippling |r| r.eta_ke();
+        "ripple" "" Rippling |r| r.ripple();
+        "eta_settled" "" Rippling |r| r.eta_settled();
+    }
+}
+
+impl SummaryRecord {
+    /// Whether the run reached the horizon without going non-finite.
+    pub fn is_ok(&self) -> bool {
+        self.status == RunStatus::Ok
+    }
+
+    /// Total energy input E_th + E_EM.
+    pub fn e_input(&self) -> f64 {
+        self.e_th + self.e_em
+    }
+
+    /// EM fraction f_EM = E_EM/(E_th + E_EM), eq. (38); 0 when nothing was put in.
+    pub fn f_em(&self) -> f64 {
+        ratio(self.e_em, self.e_input())
+    }
+
+    /// f_EM over report window `w` (0: [0, T/4), 1: [T/4, 5T/8), 2: [5T/8, T]).
+    pub fn f_em_window(&self, w: usize) -> f64 {
+        ratio(
+            self.e_em_window[w],
+            self.e_th_window[w] + self.e_em_window[w],
+        )
+    }
+
+    /// Load efficiency η_load = E_load/(E_th + E_EM), eq. (37).
+    pub fn eta_load(&self) -> f64 {
+        ratio(self.e_load, self.e_input())
+    }
+
+    /// Settled load efficiency over the final quarter, net of the flywheel:
+    /// η_settled = E_load/(E_th + E_EM − ΔKE) over [3T/4, T]. Eq. (37) counts only the work put
+    /// in, so a rotor that slows (ΔKE < 0) delivers its kinetic energy to the load on top and
+    /// η_load can pass 1 near stall; here the energy the flywheel gives back counts as input and
+    /// the energy it stores as not delivered. By the work–energy balance (34) the denominator is
+    /// E_load + E_fr, so 0 ≤ η_settled ≤ 1 wherever the balance holds (every step but ω-clamp
+    /// steps). 0 when nothing was put in.
+    pub fn eta_settled(&self) -> f64 {
+        ratio(
+            self.e_load_fq,
+            self.e_input_fq - (self.ke_end - self.ke_fq_start),
+        )
+    }
+
+    /// Kinetic efficiency η_KE = ½Iω_end²/(E_th + E_EM), eq. (36).
+    pub fn eta_ke(&self) -> f64 {
+        ratio(self.ke_end, self.e_input())
+    }
+
+    /// Torque ripple over the final quarter, eq. (19): (max − min)/mean of τ_th.
+    pub fn ripple(&self) -> f64 {
+        ratio(self.tau_th_max - self.tau_th_min, self.tau_th_mean)
+    }
+
+    /// Work–energy residual of eq. (34), relative to the energy put in:
+    /// (E_th + E_EM − ΔKE − E_fr − E_load)/(E_th + E_EM).
+    pub fn energy_residual(&self) -> f64 {
+        let residual = self.e_th + self.e_em - (self.ke_end - self.ke_0) - self.e_fr - self.e_load;
+        ratio(residual, self.e_input().abs().max(f64::MIN_POSITIVE))
+    }
+
+    /// Heat-ledger residual (input − stored − cooling − injection), relative to the sum of the
+    /// magnitudes of the flows.
+    pub fn heat_residual(&self) -> f64 {
+        let residual = self.heat_input - self.heat_stored - self.heat_cool - self.heat_inj;
+        let scale = self.heat_input.abs() + self.heat_cool.abs() + self.heat_inj.abs();
+        ratio(residual, scale.max(f64::MIN_POSITIVE))
+    }
+}
+
+/// Slope of y over time from m samples y_j at t_j = j·dt, given Σy and Σj·y:
+/// (Σj·y − j̄·Σy)/(Σ(j − j̄)²·dt) with Σ(j − j̄)² = m(m² − 1)/12.
+fn least_squares_slope(m: u32, sum_y: f64, sum_jy: f64, dt: f64) -> f64 {
+    if m < 2 {
+        return 0.0;
+    }
+    let m = m as f64;
+    let j_mean = (m - 1.0) / 2.0;
+    (sum_jy - j_mean * sum_y) / (m * (m * m - 1.0) / 12.0 * dt)
+}
+
+/// Swing of ω over the final quarter once its linear trend is taken out, rad/s: the
+/// peak-to-peak range less what the slope alone explains over the window.
+pub fn detrended_swing(r: &SummaryRecord, t_end: f64) -> f64 {
+    let window = t_end / 4.0;
+    ((r.omega_max - r.omega_min) - r.omega_slope.abs() * window).max(0.0)
+}
+
+fn ratio(num: f64, den: f64) -> f64 {
+    if den == 0.0 {
+        0.0
+    } else {
+        num / den
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A record with distinct, easily checked values in every field the derived metrics read.
+    fn record() -> SummaryRecord {
+        let p = crate::Scenario::builtin_baseline(&[]).unwrap().params;
+        let mut r = SummaryRecord::from_totals(&p, Precision::F64, &RunTotals::default());
+        r.e_th = 300.0;
+        r.e_em = 100.0;
+        r.e_load = 120.0;
+        r.e_fr = 50.0;
+        r.ke_0 = 10.0;
+        r.ke_end = 250.0;
+        r.e_th_window = [30.0, 120.0, 150.0];
+        r.e_em_window = [10.0, 40.0, 50.0];
+        r.e_load_fq = 40.0;
+        r.e_input_fq = 70.0;
+        r.ke_fq_start = 245.0;
+        r.tau_th_max = 3.0;
+        r.tau_th_min = 1.0;
+        r.tau_th_mean = 4.0;
+        r.heat_input = 1000.0;
+        r.heat_stored = 100.0;
+        r.heat_cool = 500.0;
+        r.heat_inj = 390.0;
+        r
+    }
+
+    #[test]
+    fn derived_metrics_follow_their_equations() {
+        let r = record();
+        assert_eq!(r.e_input(), 400.0);
+        assert_eq!(r.f_em(), 0.25); // eq. (38)
+        assert_eq!(r.f_em_window(0), 0.25);
+        assert_eq!(r.f_em_window(1), 0.25);
+        assert_eq!(r.f_em_window(2), 0.25);
+        assert_eq!(r.eta_load(), 0.3); // eq. (37)
+        assert_eq!(r.eta_ke(), 0.625); // eq. (36)
+        assert_eq!(r.ripple(), 0.5); // eq. (19)
+                                     // 40 / (70 − (250 − 245)).
+        assert_eq!(r.eta_settled(), 40.0 / 65.0);
+        // (400 − 240 − 50 − 120) / 400.
+        assert_eq!(r.energy_residual(), -10.0 / 400.0);
+        // (1000 − 100 − 500 − 390) / 1890.
+        assert_eq!(r.heat_residual(), 10.0 / 1890.0);
+        // Windows with different shares tell the windows apart.
+        let mut w = r.clone();
+        w.e_em_window = [30.0, 0.0, 150.0];
+        assert_eq!(
+            [w.f_em_window(0), w.f_em_window(1), w.f_em_window(2)],
+            [0.5, 0.0, 0.5]
+        );
+        // Nothing put in: the ratios are 0, not NaN.
+        let mut z = r.clone();
+        (z.e_th, z.e_em, z.e_th_window, z.e_em_window) = (0.0, 0.0, [0.0; 3], [0.0; 3]);
+        assert_eq!((z.f_em(), z.eta_load(), z.f_em_window(1)), (0.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn the_slope_of_a_line_is_its_slope() {
+        // y_j = 2 + 3·(j·dt): Σy and Σj·y over m samples.
+        let (m, dt) = (100u32, 0.01);
+        let ys: Vec<f64> = (0..m).map(|j| 2.0 + 3.0 * j as f64 * dt).collect();
+        let sum_y: f64 = ys.iter().sum();
+        let sum_jy: f64 = ys.iter().enumerate().map(|(j, y)| j as f64 * y).sum();
+        assert!((least_squares_slope(m, sum_y, sum_jy, dt) - 3.0).abs() < 1e-9);
+        assert_eq!(least_squares_slope(1, 5.0, 0.0, dt), 0.0);
+        // Two samples are enough for a slope.
+        assert!((least_squares_slope(2, 2.0 + 2.03, 2.03, dt) - 3.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_detrended_swing_takes_the_trend_out_of_the_range() {
+        let mut r = record();
+        (r.omega_min, r.omega_max, r.omega_slope) = (24.0, 26.0, 0.1);
+        // t_end = 8 s: a 2 s quarter, so the trend explains 0.2 of the 2 rad/s range.
+        assert!((detrended_swing(&r, 8.0) - 1.8).abs() < 1e-12);
+        r.omega_slope = -0.1;
+        assert!((detrended_swing(&r, 8.0) - 1.8).abs() < 1e-12);
+        // A trend larger than the range leaves no swing.
+        r.omega_slope = 5.0;
+        assert_eq!(detrended_swing(&r, 8.0), 0.0);
+    }
+}

@@ -1,0 +1,113 @@
+//! The decision's files: `decision.csv` (every design's scores over the envelope and its place
+//! in the answer) and `margins.csv` (every margin of the recommendation and its
+//! near-equivalents).
+
+use std::fmt::Write as _;
+
+use fre_explore::decision::Decision;
+use fre_explore::sweep::Sweep;
+
+/// `decision.csv`: one row per design: its axis values, the envelope conditions where it meets
+/// the requirements, its share, regrets, CVaR and score, and `answer` (`recommended`,
+/// `near_equivalent` or empty).
+pub fn decision_csv(sweep: &Sweep, d: &Decision) -> String {
+    let design = sweep.design_axes();
+    let mut out = String::from("design");
+    for &k in &design {
+        let _ = write!(out, ",{}", sweep.axes[k].param);
+    }
+    out.push_str(",meets,share,regret_e_ctrl,regret_eps_omega,cvar_eps_omega_rad_s,score,answer\n");
+    let role = |design: usize| {
+        if d.recommended.iter().any(|e| e.design == design) {
+            "recommended"
+        } else if d.near_equivalent.iter().any(|e| e.design == design) {
+            "near_equivalent"
+        } else {
+            ""
+        }
+    };
+    for s in &d.scores {
+        let values = sweep.values(sweep.cell_index(s.design, 0));
+        let _ = write!(out, "{}", s.design);
+        for &k in &design {
+            let _ = write!(out, ",{}", values[k]);
+        }
+        let _ = writeln!(
+            out,
+            ",{},{},{},{},{},{},{}",
+            s.meets,
+            s.share,
+            s.regret_e_ctrl,
+            s.regret_eps_omega,
+            s.cvar_eps_omega,
+            s.score,
+            role(s.design)
+        );
+    }
+    out
+}
+
+/// `margins.csv`: one row per design, requirement and column: where it is taken, the
+/// envelope's edge, the bisected onset and bracket (empty where the requirement does not fail
+/// on the grid's axis), the margin, and whether it is only a lower bound.
+pub fn margins_csv(sweep: &Sweep, d: &Decision) -> String {
+    let design = sweep.design_axes();
+    let mut out = String::from("design");
+    for &k in &design {
+        let _ = write!(out, ",{}", sweep.axes[k].param);
+    }
+    out.push_str(",requirement,along,at,edge,onset,onset_lo,onset_hi,margin,at_least\n");
+    let Some(m) = &d.margins else {
+        return out;
+    };
+    for x in &m.margins {
+        let values = sweep.values(sweep.cell_index(x.design, 0));
+        let _ = write!(out, "{}", x.design);
+        for &k in &design {
+            let _ = write!(out, ",{}", values[k]);
+        }
+        let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+        let _ = writeln!(
+            out,
+            ",{},{},\"{}\",{},{},{},{},{},{}",
+            x.requirement.key(),
+            x.along,
+            x.at,
+            x.edge,
+            opt(x.onset),
+            opt(x.bracket.map(|b| b.0)),
+            opt(x.bracket.map(|b| b.1)),
+            x.margin,
+            x.at_least as u8
+        );
+    }
+    out
+}
+
+/// `decision_cells.csv`: every cell as the decision read it: its grid index and axis values,
+/// the horizon its record is of and why it stopped there (`settled`, `max`, `non_finite`),
+/// whether it meets the requirements, and its E_ctrl and ε_ω. With the axes, enough to
+/// recompute every score of `decision.csv`.
+pub fn decision_cells_csv(sweep: &Sweep, d: &Decision) -> String {
+    let mut out = String::from("index");
+    for a in &sweep.axes {
+        let _ = write!(out, ",{}", a.param);
+    }
+    out.push_str(",t_end_s,stop_reason,meets,e_ctrl_J,eps_omega_rad_s\n");
+    for (i, c) in d.cells.iter().enumerate() {
+        let _ = write!(out, "{i}");
+        for v in sweep.values(i) {
+            let _ = write!(out, ",{v}");
+        }
+        let _ = writeln!(
+            out,
+            ",{},{},{},{},{}",
+            c.t_end_s,
+            c.stop.name(),
+            c.cell.meets as u8,
+            c.cell.e_ctrl,
+            c.cell.eps_omega
+        );
+    }
+    out
+}

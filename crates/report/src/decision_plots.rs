@@ -1,0 +1,235 @@
+//! The decision's figures: the design plane coloured by score with the answer drawn on it
+//! (`decision`), and the margins of the recommendation and its near-equivalents against the
+//! envelope's edges (`margins`).
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::fonts::FAMILY;
+use super::style::TITLE_SIZE as TITLE;
+use super::style::{axes, chart, legend, Figure};
+use super::sweep_plots::{cell_chart, draw_colorbar, e, edges, frac, ramp, span, GREY};
+use fre_explore::decision::Decision;
+use fre_explore::margins::Requirement;
+use fre_explore::sweep::Sweep;
+
+/// The first two design axes, each design's score as a colour (grey: it meets the requirements
+/// nowhere), the near-equivalent set framed and the recommendation starred; other design axes
+/// at the recommendation's values. A sweep with one design axis shows it against a single row.
+pub struct DecisionMapFigure<'a> {
+    pub sweep: &'a Sweep,
+    pub decision: &'a Decision,
+    pub title: String,
+}
+
+impl Figure for DecisionMapFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1500, 1000)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let (sweep, d) = (self.sweep, self.decision);
+        let design = sweep.design_axes();
+        let (xa, ya) = (design[0], design.get(1).copied());
+        let rec = d.recommended.first().map(|e| e.design);
+        let rec_idx = sweep.indices(sweep.cell_index(rec.unwrap_or(0), 0));
+        let xs = &sweep.axes[xa];
+        let xe = edges(&xs.values);
+        let (ye, ylabel, ny) = match ya {
+            Some(y) => (
+                edges(&sweep.axes[y].values),
+                sweep.axes[y].label(),
+                sweep.axes[y].values.len(),
+            ),
+            None => (vec![0.0, 1.0], String::new(), 1),
+        };
+        // The design index of cell (i, j) with the other design axes at the recommendation's.
+        let design_at = |i: usize, j: usize| {
+            let mut idx = rec_idx.clone();
+            idx[xa] = i;
+            if let Some(y) = ya {
+                idx[y] = j;
+            }
+            // A design's index is the mixed radix of its design-axis indices.
+            design
+                .iter()
+                .fold(0, |acc, &k| acc * sweep.axes[k].values.len() + idx[k])
+        };
+        let cells: Vec<(usize, usize, usize)> = (0..xs.values.len())
+            .flat_map(|i| (0..ny).map(move |j| (i, j, 0)))
+            .map(|(i, j, _)| (i, j, design_at(i, j)))
+            .collect();
+        let score = |dsg: usize| {
+            let s = &d.scores[dsg];
+            (s.meets > 0).then_some(s.score)
+        };
+        let (lo, hi) = span(cells.iter().filter_map(|c| score(c.2)));
+        let (chart_area, legend_area) = area.split_horizontally(1240);
+        let mut chart = cell_chart(&chart_area, &self.title, (&xe, &ye), (&xs.label(), &ylabel))?;
+        chart
+            .draw_series(cells.iter().map(|&(i, j, dsg)| {
+                let color = score(dsg).map_or(GREY, |v| ramp(frac(v, lo, hi)));
+                Rectangle::new([(xe[i], ye[j]), (xe[i + 1], ye[j + 1])], color.filled())
+            }))
+            .map_err(e)?;
+        let in_set = |dsg: usize| d.near_equivalent.iter().any(|e| e.design == dsg);
+        chart
+            .draw_series(cells.iter().filter(|c| in_set(c.2)).map(|&(i, j, _)| {
+                Rectangle::new(
+                    [(xe[i], ye[j]), (xe[i + 1], ye[j + 1])],
+                    BLACK.stroke_width(4),
+                )
+            }))
+            .map_err(e)?
+            .label(format!(
+                "near-equivalent set ({} designs)",
+                d.near_equivalent.len()
+            ))
+            .legend(|(x, y)| Rectangle::new([(x, y - 7), (x + 20, y + 7)], BLACK.stroke_width(3)));
+        let recommended: Vec<(f64, f64)> = cells
+            .iter()
+            .filter(|c| d.recommended.iter().any(|e| e.design == c.2))
+            .map(|&(i, j, _)| (0.5 * (xe[i] + xe[i + 1]), 0.5 * (ye[j] + ye[j + 1])))
+            .collect();
+        chart
+            .draw_series(
+                recommended
+                    .iter()
+                    .map(|&at| Circle::new(at, 14, WHITE.stroke_width(5))),
+            )
+            .map_err(e)?
+            .label("recommended")
+            .legend(|(x, y)| Circle::new((x + 10, y), 8, BLACK.stroke_width(3)));
+        legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        draw_colorbar(&legend_area, "score (lower is better)", lo, hi)
+    }
+}
+
+/// The margins of the recommendation (bold) and of its near-equivalents (thin): the onset of
+/// each requirement failing along the load at each source temperature, beside the envelope's
+/// lightest and heaviest load there; and the onset of thermal collapse along the source at
+/// each load, beside the envelope's coolest source.
+pub struct MarginsFigure<'a> {
+    pub sweep: &'a Sweep,
+    pub decision: &'a Decision,
+    pub title: String,
+}
+
+/// One colour per requirement.
+fn color(r: Requirement) -> RGBColor {
+    match r {
+        Requirement::RequirementsUp => RGBColor(20, 20, 20),
+        Requirement::RequirementsDown => RGBColor(110, 110, 110),
+        Requirement::Underspeed => RGBColor(60, 150, 210),
+        Requirement::Overspeed => RGBColor(160, 70, 190),
+        Requirement::Stall => RGBColor(200, 40, 40),
+        Requirement::Collapse => RGBColor(70, 90, 200),
+    }
+}
+
+impl Figure for MarginsFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1700, 900)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let (sweep, d) = (self.sweep, self.decision);
+        let Some(m) = &d.margins else {
+            return Ok(());
+        };
+        let area = area
+            .margin(16, 0, 0, 0)
+            .titled(&self.title, (FAMILY, TITLE))
+            .map_err(e)?;
+        let panels = area.split_evenly((1, 2));
+        let rec = d.recommended.first().map_or(usize::MAX, |e| e.design);
+        for (panel, along, across_name) in [
+            (&panels[0], "tau0", "t_source"),
+            (&panels[1], "t_source", "tau0"),
+        ] {
+            let rows: Vec<_> = m
+                .margins
+                .iter()
+                .filter(|x| x.along == along && x.across.is_some())
+                .collect();
+            if rows.is_empty() {
+                continue;
+            }
+            let xs = rows.iter().map(|x| x.across.unwrap_or(0.0));
+            let ys = rows
+                .iter()
+                .flat_map(|x| [Some(x.edge), x.onset].into_iter().flatten());
+            let (x0, x1) = span(xs);
+            let (y0, y1) = span(ys);
+            let mut chart = chart(panel, None, x0..x1, y0..y1)?;
+            let unit = |p: &str| {
+                sweep
+                    .axis_of(p)
+                    .map_or(String::from(p), |k| sweep.axes[k].label())
+            };
+            axes(
+                &mut chart,
+                &unit(across_name),
+                &format!("{} where the requirement fails (onset)", unit(along)),
+            )?;
+            // The envelope's edges, once.
+            let mut edge_lines: std::collections::BTreeMap<&str, Vec<(f64, f64)>> =
+                Default::default();
+            for x in rows.iter().filter(|x| x.design == rec) {
+                let key = if x.requirement == Requirement::Collapse {
+                    "envelope's coolest source"
+                } else if matches!(
+                    x.requirement,
+                    Requirement::Overspeed | Requirement::RequirementsDown
+                ) {
+                    "envelope's lightest load"
+                } else {
+                    "envelope's heaviest load"
+                };
+                let line = edge_lines.entry(key).or_default();
+                let p = (x.across.unwrap_or(0.0), x.edge);
+                if !line.contains(&p) {
+                    line.push(p);
+                }
+            }
+            for (label, mut line) in edge_lines {
+                line.sort_by(|a, b| a.0.total_cmp(&b.0));
+                chart
+                    .draw_series(LineSeries::new(line, GREY.stroke_width(6)))
+                    .map_err(e)?
+                    .label(label.to_string())
+                    .legend(|(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 24, y)], GREY.stroke_width(6))
+                    });
+            }
+            let requirements: std::collections::BTreeSet<Requirement> =
+                rows.iter().map(|x| x.requirement).collect();
+            for r in requirements {
+                let designs: std::collections::BTreeSet<usize> =
+                    rows.iter().map(|x| x.design).collect();
+                for dsg in designs {
+                    let mut pts: Vec<(f64, f64)> = rows
+                        .iter()
+                        .filter(|x| x.requirement == r && x.design == dsg)
+                        .filter_map(|x| x.onset.map(|o| (x.across.unwrap_or(0.0), o)))
+                        .collect();
+                    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    let width = if dsg == rec { 4 } else { 1 };
+                    let series = chart
+                        .draw_series(LineSeries::new(pts.clone(), color(r).stroke_width(width)))
+                        .map_err(e)?;
+                    if dsg == rec {
+                        series.label(r.name()).legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 24, y)], color(r).stroke_width(4))
+                        });
+                        chart
+                            .draw_series(pts.iter().map(|&p| Circle::new(p, 5, color(r).filled())))
+                            .map_err(e)?;
+                    }
+                }
+            }
+            legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+        }
+        Ok(())
+    }
+}

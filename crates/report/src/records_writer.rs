@@ -1,0 +1,82 @@
+//! A sweep's records as they stream, chunk by chunk: `records.csv`, `records.parquet` or both,
+//! in the staged output folder. `fre sweep` hands every completed chunk to [`RecordsWriter`]
+//! and finishes it before the products are written.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+
+use super::output_dir::StagedDir;
+use super::provenance::Provenance;
+use super::records_parquet::ParquetRecords;
+use super::sweep_files::{records_header, write_record_rows};
+use fre_explore::run::Chunk;
+use fre_explore::sweep::Sweep;
+
+/// The open records files of one sweep.
+pub struct RecordsWriter {
+    csv: Option<(PathBuf, BufWriter<File>)>,
+    parquet: Option<ParquetRecords>,
+}
+
+impl RecordsWriter {
+    /// Opens `records.csv` (with its header) when `csv`, `records.parquet` when `parquet`.
+    pub fn create(
+        staged: &StagedDir,
+        sweep: &Sweep,
+        provenance: &Provenance,
+        csv: bool,
+        parquet: bool,
+    ) -> Result<Self> {
+        let csv = if csv {
+            let path = staged.file("records.csv");
+            let mut w = BufWriter::new(
+                File::create(&path).with_context(|| format!("cannot create {}", path.display()))?,
+            );
+            w.write_all(records_header(sweep).as_bytes())
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            Some((path, w))
+        } else {
+            None
+        };
+        let parquet = if parquet {
+            Some(ParquetRecords::create(
+                &staged.file("records.parquet"),
+                sweep,
+                provenance,
+            )?)
+        } else {
+            None
+        };
+        Ok(RecordsWriter { csv, parquet })
+    }
+
+    /// Appends one completed chunk to every open file.
+    pub fn write(&mut self, sweep: &Sweep, chunk: &Chunk<'_>) -> Result<()> {
+        if let Some((path, w)) = &mut self.csv {
+            write_record_rows(w, sweep, chunk)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        }
+        if let Some(p) = &mut self.parquet {
+            p.write_chunk(sweep, chunk)?;
+        }
+        Ok(())
+    }
+
+    /// Flushes and closes the files; their names, for the summary.
+    pub fn finish(self) -> Result<Vec<&'static str>> {
+        let mut names = Vec::new();
+        if let Some((path, mut w)) = self.csv {
+            w.flush()
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            names.push("records.csv");
+        }
+        if let Some(p) = self.parquet {
+            p.finish()?;
+            names.push("records.parquet");
+        }
+        Ok(names)
+    }
+}

@@ -1,0 +1,138 @@
+//! The workspace's shape, as `cargo metadata` resolves it: each crate depends only on the
+//! crates below it (docs/architecture.md draws the layers), and no crate below the binary
+//! depends on clap, at any depth: the command line is the binary's alone.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::process::Command;
+
+use serde_json::Value;
+
+/// The workspace's crates, each with the fre crates it may depend on (directly or not): the
+/// architecture, bottom to top.
+const LAYERS: &[(&str, &[&str])] = &[
+    ("fre-model", &[]),
+    ("fre-cpu", &["fre-model"]),
+    ("fre-gpu", &["fre-model"]),
+    ("fre-explore", &["fre-model", "fre-cpu", "fre-gpu"]),
+    (
+        "fre-paper",
+        &["fre-model", "fre-cpu", "fre-gpu", "fre-explore"],
+    ),
+    (
+        "fre-report",
+        &[
+            "fre-model",
+            "fre-cpu",
+            "fre-gpu",
+            "fre-explore",
+            "fre-paper",
+        ],
+    ),
+];
+
+/// Each package's normal (not dev, not build) dependencies, by package name.
+fn dependency_graph() -> BTreeMap<String, BTreeSet<String>> {
+    // This machine's packages only: another platform's would have to be downloaded.
+    let rustc = Command::new(std::env::var("RUSTC").unwrap_or_else(|_| "rustc".to_string()))
+        .arg("-vV")
+        .output()
+        .expect("rustc -vV runs");
+    let host = String::from_utf8_lossy(&rustc.stdout)
+        .lines()
+        .find_map(|l| l.strip_prefix("host: ").map(str::to_string))
+        .expect("rustc -vV names the host");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
+    let out = Command::new(cargo)
+        .args(["metadata", "--format-version", "1", "--offline"])
+        .args(["--filter-platform", &host])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("cargo metadata runs");
+    assert!(
+        out.status.success(),
+        "cargo metadata: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let meta: Value = serde_json::from_slice(&out.stdout).expect("cargo metadata's JSON");
+    let name_of: BTreeMap<&str, &str> = meta["packages"]
+        .as_array()
+        .expect("packages")
+        .iter()
+        .map(|p| (p["id"].as_str().unwrap(), p["name"].as_str().unwrap()))
+        .collect();
+    let mut graph = BTreeMap::new();
+    for node in meta["resolve"]["nodes"].as_array().expect("resolve.nodes") {
+        let deps = node["deps"]
+            .as_array()
+            .expect("deps")
+            .iter()
+            .filter(|d| {
+                d["dep_kinds"]
+                    .as_array()
+                    .is_some_and(|k| k.iter().any(|k| k["kind"].is_null()))
+            })
+            .map(|d| name_of[d["pkg"].as_str().unwrap()].to_string())
+            .collect();
+        graph.insert(name_of[node["id"].as_str().unwrap()].to_string(), deps);
+    }
+    graph
+}
+
+/// Every package `root` depends on, at any depth.
+fn reachable(graph: &BTreeMap<String, BTreeSet<String>>, root: &str) -> BTreeSet<String> {
+    let (mut seen, mut todo) = (BTreeSet::new(), vec![root.to_string()]);
+    while let Some(p) = todo.pop() {
+        for d in graph.get(&p).into_iter().flatten() {
+            if seen.insert(d.clone()) {
+                todo.push(d.clone());
+            }
+        }
+    }
+    seen
+}
+
+#[test]
+fn no_crate_below_the_binary_depends_on_clap() {
+    let graph = dependency_graph();
+    for (krate, _) in LAYERS {
+        assert!(
+            graph.contains_key(*krate),
+            "{krate} is not in the workspace"
+        );
+        let clap: Vec<_> = reachable(&graph, krate)
+            .into_iter()
+            .filter(|d| d.starts_with("clap"))
+            .collect();
+        assert!(clap.is_empty(), "{krate} depends on {clap:?}");
+    }
+    // The check can fail: the binary's own package does reach clap.
+    assert!(reachable(&graph, "fre").contains("clap"));
+}
+
+#[test]
+fn each_crate_depends_only_on_the_crates_below_it() {
+    let graph = dependency_graph();
+    let workspace: BTreeSet<&str> = LAYERS.iter().map(|(k, _)| *k).collect();
+    for (krate, below) in LAYERS {
+        let fre_deps: BTreeSet<String> = reachable(&graph, krate)
+            .into_iter()
+            .filter(|d| workspace.contains(d.as_str()) || d == "fre")
+            .collect();
+        let allowed: BTreeSet<String> = below.iter().map(|s| s.to_string()).collect();
+        assert!(
+            fre_deps.is_subset(&allowed),
+            "{krate} depends on {:?}, above it",
+            fre_deps.difference(&allowed).collect::<Vec<_>>()
+        );
+    }
+    // Every crate of the workspace is in the table, and the binary's package sits on them all.
+    let members: BTreeSet<&str> = graph
+        .keys()
+        .map(String::as_str)
+        .filter(|k| k.starts_with("fre-"))
+        .collect();
+    assert_eq!(members, workspace, "LAYERS lists the workspace's crates");
+    assert!(
+        reachable(&graph, "fre").is_superset(&workspace.iter().map(|s| s.to_string()).collect())
+    );
+}
