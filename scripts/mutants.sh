@@ -105,7 +105,7 @@ start=$(date +%s)
 # The test targets go to both the build and the test invocation (--cargo-arg), so a mutant
 # builds only the binaries it runs.
 tests=()
-for t in --lib --test=answers --test=model_invariants --test=record_from_trace --test=regimes --test=sweeps; do
+for t in --lib --test=model; do
   tests+=("--cargo-arg=$t")
 done
 set +e

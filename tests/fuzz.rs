@@ -7,6 +7,8 @@
 //! under random commands: none of the user's files changes.
 
 use std::path::{Path, PathBuf};
+// Its own test binary: it drives whole command lines in this process (`cli::run_args`), which
+// set process-wide settings (the memory limit, the SIMD path) no other suite should share.
 mod common;
 
 use fre::model::Scenario;

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # A one-node Slurm cluster on this machine, for the test that submits a real sharded sweep
-# (tests/slurm.rs). Run as root on Debian 12 with slurmctld, slurmd, slurm-client and munge
+# (tests/command_line/slurm.rs). Run as root on Debian 12 with slurmctld, slurmd, slurm-client and munge
 # installed (.ci/run installs them). No systemd: the daemons are started directly, and the
 # configuration goes to /etc/slurm/slurm.conf, where sbatch finds it without SLURM_CONF.
 #

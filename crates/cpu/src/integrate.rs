@@ -3,7 +3,7 @@
 //! lanes go on), and hands start-of-step samples to an observer.
 
 use fre_model::accumulators::Accumulators;
-use fre_model::engine::{step, Coeffs, Scratch, State, StepTorques};
+use fre_model::engine::{step, LaneParams, Scratch, State, StepTorques};
 use fre_model::lanes::Lanes;
 use fre_model::record::RunTotals;
 use fre_model::{Params, Real, SummaryRecord};
@@ -31,7 +31,7 @@ pub fn integrate<V: Lanes>(
     observe_every: u32,
     mut observe: impl FnMut(StepView<'_, V>),
 ) -> Vec<SummaryRecord> {
-    let c = Coeffs::<V>::new(params);
+    let c = LaneParams::<V>::new(params);
     let mut s = State::initial(params);
     let mut acc = Accumulators::new(&s);
     let mut scratch = Scratch::default();
@@ -86,7 +86,7 @@ pub fn integrate<V: Lanes>(
 
 fn lane_record<V: Lanes>(
     p: &Params,
-    c: &Coeffs<V>,
+    c: &LaneParams<V>,
     s: &State<V>,
     acc: &Accumulators<V>,
     lane: usize,

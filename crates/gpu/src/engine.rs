@@ -4,7 +4,7 @@
 //!
 //! Chunking never changes a result: the state and the sums cross dispatches through storage
 //! buffers bit for bit, and every instance takes the same steps whatever the chunking
-//! (`tests/gpu_backend.rs` forces tiny chunks and compares with one chunk).
+//! (`tests/gpu/gpu_backend.rs` forces tiny chunks and compares with one chunk).
 
 use std::collections::BTreeMap;
 use std::mem::size_of;

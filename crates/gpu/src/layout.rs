@@ -6,7 +6,7 @@
 //!
 //! All members are 4-byte scalars (f32/u32) or arrays and structs of them, so a struct is a run
 //! of 4-byte words, its WGSL layout (alignment 4, no implicit padding) equals `repr(C)`, and a
-//! test (`tests/gpu_layout.rs`) reflects the compiled shader with naga and checks every size
+//! test (`tests/gpu/gpu_layout.rs`) reflects the compiled shader with naga and checks every size
 //! and field offset against the Rust structs.
 //!
 //! In storage the instances are laid out as a structure of arrays ([`to_soa`]): word w of
@@ -191,7 +191,7 @@ const PARAMS_PAD_WORDS: usize = 4 - (COEFFICIENT_COUNT + 6) % 4;
 
 gpu_struct! {
     /// One instance's parameters: the same coefficients, rounded once from f64, as the CPU's
-    /// `Coeffs`.
+    /// `LaneParams`.
     pub struct GpuParams as "Params" {
         /// The coefficients in `COEFFICIENT_NAMES` order, one named WGSL member each.
         k: [f32; COEFFICIENT_COUNT] as COEFFICIENT_NAMES,

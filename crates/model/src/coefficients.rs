@@ -2,7 +2,7 @@
 //! parameters, computed on the host so that every backend rounds it once, identically (the hot
 //! loop multiplies by reciprocals instead of dividing).
 //!
-//! The CPU's `Coeffs<V>` holds them splatted per lane (`Coefficients<V>`), the GPU's `GpuParams`
+//! The CPU's `LaneParams<V>` holds them splatted per lane (`Coefficients<V>`), the GPU's `GpuParams`
 //! holds them cast to f32 (`Coefficients::values`), and the WGSL `struct Params` is generated
 //! from [`COEFFICIENT_NAMES`] (`gpu::layout::wgsl_prelude`). A new coefficient is one row here
 //! plus its use in each step.

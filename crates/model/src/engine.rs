@@ -51,7 +51,7 @@ impl Shape {
 /// on the host in f64, rounded to the lane precision, with the lanes' switches as masks and
 /// the shape and windows they share. Derefs to the coefficients, so the step reads `c.kp`.
 #[derive(Clone, Debug)]
-pub struct Coeffs<V> {
+pub struct LaneParams<V> {
     pub shape: Shape,
     pub windows: Windows,
     pub k: Coefficients<V>,
@@ -71,14 +71,14 @@ pub struct Coeffs<V> {
     pub theta0: [V; MAX_CHAMBERS],
 }
 
-impl<V> std::ops::Deref for Coeffs<V> {
+impl<V> std::ops::Deref for LaneParams<V> {
     type Target = Coefficients<V>;
     fn deref(&self) -> &Coefficients<V> {
         &self.k
     }
 }
 
-impl<V: Lanes> Coeffs<V> {
+impl<V: Lanes> LaneParams<V> {
     /// Packs up to `V::WIDTH` parameter sets of one [`Shape`]; missing lanes repeat the last.
     pub fn new(params: &[Params]) -> Self {
         assert!(!params.is_empty() && params.len() <= V::WIDTH);
@@ -97,7 +97,7 @@ impl<V: Lanes> Coeffs<V> {
         let switches: Vec<Switches> = lanes.iter().map(|p| Switches::of(p)).collect();
         let mask =
             |f: fn(&Switches) -> bool| V::mask_from(&switches.iter().map(f).collect::<Vec<bool>>());
-        Coeffs {
+        LaneParams {
             shape,
             windows: Windows::of(shape.n_steps),
             k,
@@ -238,7 +238,7 @@ impl<V: Lanes> Default for Scratch<V> {
 /// arithmetic is the contract's.
 #[inline(always)]
 pub fn step<V: Lanes>(
-    c: &Coeffs<V>,
+    c: &LaneParams<V>,
     s: &mut State<V>,
     acc: &mut Accumulators<V>,
     scratch: &mut Scratch<V>,

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::accumulators::{Accumulated, Accumulators};
 use super::columns::{Column, Sensitivity};
-use super::engine::{Coeffs, State};
+use super::engine::{LaneParams, State};
 use super::lanes::Lanes;
 use super::params::Params;
 use super::real::{Precision, Real};
@@ -71,7 +71,7 @@ impl RunTotals {
 
     /// The totals of lane `lane` of a CPU vector.
     pub fn from_lane<V: Lanes>(
-        c: &Coeffs<V>,
+        c: &LaneParams<V>,
         s: &State<V>,
         acc: &Accumulators<V>,
         lane: usize,

@@ -2,7 +2,7 @@
 //! the dense trace row by row, the droop it removes, the windup its hold prevents (against a
 //! step written again here without the hold), and every backend agreeing with ki > 0.
 
-mod common;
+use crate::common;
 
 use common::{baseline, scenario};
 use fre::cpu::simulate_traced;

@@ -2,7 +2,7 @@
 //! results/reproduction/REPORT.md and docs/reproduction.md show: the paper's model on
 //! scenarios/baseline.json, then the amended model on scenarios/amended.json.
 
-mod common;
+use crate::common;
 
 use common::{repo_path, scenario};
 use fre::backend::Backend;

@@ -3,7 +3,7 @@
 //! boundaries. On a machine without an adapter these tests say so and pass, unless `CI` is set
 //! (CI runs them on lavapipe).
 
-mod common;
+use crate::common;
 
 use common::{assert_columns_agree, baseline, gpu, nudged, rel_diff, spread_of, Backend, NUDGES};
 use fre::gpu::Chunking;

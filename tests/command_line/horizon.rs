@@ -4,7 +4,7 @@
 //! tolerances; a decided stop has the regime the run has at the maximum; a batch of mixed stop
 //! times gives the records of its instances run alone; bad horizons are refused naming the field.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 

@@ -2,7 +2,7 @@
 //! operating conditions, settled regimes, boundaries on their own predicates, and the metrics
 //! that mean what they say (issue: "Answers a designer can trust").
 
-mod common;
+use crate::common;
 
 use common::{baseline, repo_path, scenario};
 use fre::analysis::pareto::{knee, pareto_front, FrontPoint};

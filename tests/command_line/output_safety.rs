@@ -3,7 +3,7 @@
 //! (only the sweep's journal, to resume from),
 //! edits no README unless asked, bounds its dense trace and records where a result came from.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Output;

@@ -1,7 +1,7 @@
 //! Sweeps on the model: boundaries refined by bisection, a corner grid of the regime map, and
 //! a four-axis grid run on every backend.
 
-mod common;
+use crate::common;
 
 use common::{gpu, scenario, Backend};
 use fre::backend::Backend as Engine;

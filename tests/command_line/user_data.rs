@@ -3,7 +3,7 @@
 //! was found (issue 23, on 774e086) and holds the behaviour that replaced it; the last ones
 //! kill fre at random points of a shard, a merge and a resumed sweep, and rerun it.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};

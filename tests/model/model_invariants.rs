@@ -2,7 +2,7 @@
 //! balances, the pulse shape, the frozen-temperature closed forms (Proposition 4.1, stall
 //! condition 40), precision agreement and dt convergence.
 
-mod common;
+use crate::common;
 
 use common::{
     assert_columns_agree, baseline, frozen, nudged, rel_diff, scenario, spread_of, Backend,

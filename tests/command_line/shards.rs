@@ -3,7 +3,7 @@
 //! merge` refuses a missing, duplicated, foreign or corrupted shard, each with its own message
 //! and without writing anything.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

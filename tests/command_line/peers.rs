@@ -6,7 +6,7 @@
 //! Needs python3 with numpy and numba: skipped, and says so, where they are missing, except
 //! under `CI`, where `.ci/run` installs them and a missing one fails the test.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Command;

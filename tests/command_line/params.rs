@@ -2,7 +2,7 @@
 //! the row says, the struct serialises exactly the table's fields, and docs/guide.md's parameter
 //! reference is the table. Generated from `PARAMS`, so a new parameter is tested by its row.
 
-mod common;
+use crate::common;
 
 use common::{repo_path, scenario};
 use fre::model::params::{Bound, Provenance, PARAMS};

@@ -2,7 +2,7 @@
 //! the real binary (its best candidate really is the lowest loss, and `--write-baseline`
 //! writes scenarios that load and hold the best values).
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 
@@ -212,7 +212,7 @@ for_each_backend!(
         // (claim, part, rel tol)
         let pairs = [
             // The EM side is a clamped, switching signal: f32 rounding moves it by up to ~2e-3
-            // (tests/gpu_backend.rs), so its shares get 5e-3.
+            // (tests/gpu/gpu_backend.rs), so its shares get 5e-3.
             ("f_em_start", 0, 5e-3),
             ("f_em_middle", 0, 5e-3),
             // f32 temperatures near 400 °C, stepped by ~1e-3 °C a step, drift ~0.1 °C over 8000 steps.

@@ -5,7 +5,7 @@
 //! sections, naming the field. (The quadtree's own rules, a known boundary and an island, are the
 //! unit tests of `analysis::quadtree`.)
 
-mod common;
+use crate::common;
 
 use common::{fre_command, ran, ran_within, repo_path, same_bits, scratch};
 use fre::backend::Backend;

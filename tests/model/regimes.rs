@@ -1,7 +1,7 @@
 //! Each regime of the classifier from a scenario file that really lands in it
 //! (`tests/scenarios/regime_*.json`; `steady` is the shipped baseline).
 
-mod common;
+use crate::common;
 
 use common::{scenario, Backend};
 use fre::model::{classify, Regime};

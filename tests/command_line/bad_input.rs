@@ -1,7 +1,7 @@
 //! Bad scenarios through the real `fre` binary: a non-zero exit, a message that names the field
 //! (or the file and position), and nothing written.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

@@ -4,7 +4,7 @@
 //! `scripts/slurm/test-cluster.sh start`); without one it says it is skipped, except under `CI`,
 //! where that fails.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Command;

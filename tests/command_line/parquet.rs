@@ -6,7 +6,7 @@
 //! is a row group, and the metadata carries the provenance and the units. Without python3 and
 //! pyarrow the test says it is skipped, except in CI, where it must run.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 use std::process::Command;

@@ -4,7 +4,7 @@
 //! the horizon (runs that have not settled are counted so, run longer, and doubling the maximum
 //! leaves the answer as it is); the refinement past the grid's edge; and bad input.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::Path;

@@ -2,7 +2,7 @@
 //! least one chunk is journaled), `fre sweep … --resume` computes only the missing chunks and
 //! ends with records equal to an uninterrupted run's; a journal of another grid is refused.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
@@ -198,7 +198,7 @@ fn a_journal_folder_with_a_foreign_file_is_refused_and_left_alone() {
 /// `--resume` takes the journaled chunks' records rather than computing them again: a value
 /// edited in the second journaled chunk, the chunk sealed again with the edit's checksum (as
 /// fre would have sealed those records), reaches the resumed records (and nothing else moves).
-/// Without the new seal the chunk is computed again (`tests/user_data.rs`).
+/// Without the new seal the chunk is computed again (`tests/command_line/user_data.rs`).
 #[test]
 fn resume_reads_the_journaled_chunks_instead_of_recomputing_them() {
     let work = common::scratch("resume", "reads");

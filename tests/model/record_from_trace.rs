@@ -7,7 +7,7 @@
 //! reaches the trace through `gpu_backend`, which holds it to CPU-f32 on every column of the
 //! same table, on the same options.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeSet;
 
