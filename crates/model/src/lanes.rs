@@ -15,7 +15,7 @@ use std::ops::{Add, BitAnd, BitOr, Div, Mul, Sub};
 
 use wide::{f32x8, f64x4, i32x8, i64x4, u32x8, u64x4};
 
-use super::exp::ExpConstants;
+use super::exp_constants::ExpConstants;
 use super::real::Real;
 
 /// A vector of instances' values of one quantity, with lane masks of the same type.

@@ -8,6 +8,7 @@ pub mod coefficients;
 pub mod columns;
 pub mod engine;
 pub mod exp;
+pub mod exp_constants;
 pub mod lanes;
 pub mod pulse;
 

@@ -85,7 +85,7 @@ macro_rules! shared_lane_methods {
         }
         #[inline(always)]
         fn pow2n(self) -> Self {
-            use fre_model::exp::ExpConstants;
+            use fre_model::exp_constants::ExpConstants;
             let magic = Self::splat(<$scalar as ExpConstants>::POW2N_MAGIC);
             let biased = unsafe { $to_int((self + magic).0) };
             const SHIFT: $shift_ty = <$scalar as ExpConstants>::MANTISSA_BITS as $shift_ty;
@@ -357,7 +357,7 @@ mod tests {
                 }
             }
         }
-        let (lo, hi) = <V::Scalar as fre_model::exp::ExpConstants>::R_RANGE;
+        let (lo, hi) = <V::Scalar as fre_model::exp_constants::ExpConstants>::R_RANGE;
         let n: Vec<V::Scalar> = (0..w)
             .map(|i| V::Scalar::lit((lo + (hi - lo) * i as f64 / (w - 1) as f64).floor()))
             .collect();
