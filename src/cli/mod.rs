@@ -63,7 +63,7 @@ where
 fn run(cli: &args::Cli) -> Result<()> {
     // Every FRE_* variable is read here, once; a bad value is refused before any work,
     // whatever the command.
-    let settings = settings::Settings::read(|name| std::env::var(name).ok())?;
+    let settings = settings::Settings::read(settings::var)?;
     settings.install();
     let s = &settings;
     match &cli.command {

@@ -1,6 +1,7 @@
-//! Every `FRE_*` environment variable fre reads, read here once when a command starts and
-//! handed to the layer it configures: no crate below the binary reads the environment. A bad
-//! value is refused before any work, naming the variable.
+//! Every `FRE_*` setting fre has, read here once when a command starts and handed to the layer
+//! it configures: no crate below the binary reads the environment. A bad value is refused
+//! before any work, naming the variable. The shard a task runs is not a setting: a sweep reads
+//! the batch system's variables (and `FRE_SHARD_COUNT`) through [`var`] when it looks for it.
 
 use anyhow::{bail, Result};
 
@@ -8,6 +9,13 @@ use crate::cpu::SimdPath;
 use crate::explore::limits::{choose_memory_limit, parse_size, MemoryLimit};
 use crate::explore::run::SWEEP_CHUNK;
 use crate::gpu::{GpuOptions, WorkgroupRequest};
+
+/// A variable of the process's environment: the one way the binary reads it, for the settings
+/// below and for the batch system's shard variables (`explore::shard::SHARD_ENV`, with
+/// `FRE_SHARD_COUNT`), which a sweep reads only when it looks for its shard.
+pub fn var(name: &str) -> Option<String> {
+    std::env::var(name).ok()
+}
 
 /// The CPU backend's SIMD path: `auto` (the widest present) or avx512, avx2, sse2, neon.
 pub const SIMD: &str = "FRE_SIMD";
@@ -40,7 +48,7 @@ pub struct Settings {
 }
 
 impl Settings {
-    /// The settings `var` gives (the process's environment: `std::env::var`), each value
+    /// The settings `var` gives (the process's environment: [`var`]), each value
     /// checked; an empty value is an unset one.
     pub fn read(var: impl Fn(&str) -> Option<String>) -> Result<Settings> {
         let get = |name: &str| var(name).filter(|s| !s.trim().is_empty());

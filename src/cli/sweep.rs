@@ -188,7 +188,7 @@ pub fn sweep(args: &SweepArgs, settings: &Settings) -> Result<()> {
     }
     let shard = match &args.shard {
         Some(text) => Some(Shard::parse(text).map_err(|m| anyhow::anyhow!("--shard {m}"))?),
-        None => Shard::from_env(|v| std::env::var(v).ok(), args.shard_count)
+        None => Shard::from_env(super::settings::var, args.shard_count)
             .map_err(|m| anyhow::anyhow!("{m}"))?,
     };
     if shard.is_some() && args.resume {

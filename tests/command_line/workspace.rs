@@ -4,6 +4,7 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::process::Command;
+use std::sync::OnceLock;
 
 use serde_json::Value;
 
@@ -30,8 +31,14 @@ const LAYERS: &[(&str, &[&str])] = &[
     ),
 ];
 
-/// Each package's normal (not dev, not build) dependencies, by package name.
-fn dependency_graph() -> BTreeMap<String, BTreeSet<String>> {
+/// Each package's normal (not dev, not build) dependencies, by package name: `cargo metadata`
+/// run once for both tests.
+fn dependency_graph() -> &'static BTreeMap<String, BTreeSet<String>> {
+    static GRAPH: OnceLock<BTreeMap<String, BTreeSet<String>>> = OnceLock::new();
+    GRAPH.get_or_init(read_dependency_graph)
+}
+
+fn read_dependency_graph() -> BTreeMap<String, BTreeSet<String>> {
     // This machine's packages only: another platform's would have to be downloaded.
     let rustc = Command::new(std::env::var("RUSTC").unwrap_or_else(|_| "rustc".to_string()))
         .arg("-vV")
@@ -99,14 +106,14 @@ fn no_crate_below_the_binary_depends_on_clap() {
             graph.contains_key(*krate),
             "{krate} is not in the workspace"
         );
-        let clap: Vec<_> = reachable(&graph, krate)
+        let clap: Vec<_> = reachable(graph, krate)
             .into_iter()
             .filter(|d| d.starts_with("clap"))
             .collect();
         assert!(clap.is_empty(), "{krate} depends on {clap:?}");
     }
     // The check can fail: the binary's own package does reach clap.
-    assert!(reachable(&graph, "fre").contains("clap"));
+    assert!(reachable(graph, "fre").contains("clap"));
 }
 
 #[test]
@@ -114,7 +121,7 @@ fn each_crate_depends_only_on_the_crates_below_it() {
     let graph = dependency_graph();
     let workspace: BTreeSet<&str> = LAYERS.iter().map(|(k, _)| *k).collect();
     for (krate, below) in LAYERS {
-        let fre_deps: BTreeSet<String> = reachable(&graph, krate)
+        let fre_deps: BTreeSet<String> = reachable(graph, krate)
             .into_iter()
             .filter(|d| workspace.contains(d.as_str()) || d == "fre")
             .collect();
@@ -133,6 +140,6 @@ fn each_crate_depends_only_on_the_crates_below_it() {
         .collect();
     assert_eq!(members, workspace, "LAYERS lists the workspace's crates");
     assert!(
-        reachable(&graph, "fre").is_superset(&workspace.iter().map(|s| s.to_string()).collect())
+        reachable(graph, "fre").is_superset(&workspace.iter().map(|s| s.to_string()).collect())
     );
 }

@@ -32,11 +32,10 @@ pub fn engine_source(n_chambers: u32, workgroup_size: u32) -> String {
 /// Invocations per workgroup where the adapter allows it: 64 is a multiple of every vendor's
 /// SIMD width (32 on NVIDIA, 32 or 64 on AMD, 8–32 on Intel), small enough that a few
 /// thousand instances still fill a data-centre GPU's ~100 multiprocessors, and the size
-/// DiffEqGPU's ensemble kernels launch with. `FRE_GPU_WORKGROUP` overrides it
-/// (`scripts/gpu-bench.sh` times each size).
+/// DiffEqGPU's ensemble kernels launch with. A [`WorkgroupRequest`] overrides it (the binary's
+/// `FRE_GPU_WORKGROUP`; `scripts/gpu-bench.sh` times each size).
 pub const WORKGROUP_SIZE: u32 = 64;
 
-/// The environment variable that sets the workgroup size (a power of two the adapter allows).
 /// A workgroup size asked for (rather than the default), with where it was asked, for the error
 /// when the adapter cannot take it (the `fre` binary's `FRE_GPU_WORKGROUP=64`).
 #[derive(Clone, Debug, PartialEq, Eq)]

@@ -1,6 +1,7 @@
 //! Which SIMD path the CPU backend runs, chosen at run time: the widest the processor has
 //! (AVX-512, then AVX2 with FMA, then the portable vectors: SSE2 on x86-64, NEON on aarch64),
-//! or the one `FRE_SIMD` names. One binary runs on any x86-64 or aarch64.
+//! or the one the program chooses ([`SimdPath::choose`]; the `fre` binary's `FRE_SIMD`). One
+//! binary runs on any x86-64 or aarch64.
 //!
 //! Every path does the same IEEE operations lane by lane (see `model::lanes`), so every path
 //! gives the same bits; only the lane count and the speed differ.
