@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use common::repo_path;
 use fre::paper::calibrate::config::Calibration;
+use fre::paper::claims::ClaimId;
 
 fn scratch(name: &str) -> PathBuf {
     let dir = common::scratch("calibration", name);
@@ -213,13 +214,13 @@ for_each_backend!(
         let pairs = [
             // The EM side is a clamped, switching signal: f32 rounding moves it by up to ~2e-3
             // (tests/gpu/gpu_backend.rs), so its shares get 5e-3.
-            ("f_em_start", 0, 5e-3),
-            ("f_em_middle", 0, 5e-3),
+            (ClaimId::FEmStart, 0, 5e-3),
+            (ClaimId::FEmMiddle, 0, 5e-3),
             // f32 temperatures near 400 °C, stepped by ~1e-3 °C a step, drift ~0.1 °C over 8000 steps.
-            ("walls", 0, 5e-4),
-            ("core", 0, 5e-4),
-            ("recommended", 1, 5e-3),
-            ("speed_band", 0, 2e-2),
+            (ClaimId::Walls, 0, 5e-4),
+            (ClaimId::Core, 0, 5e-4),
+            (ClaimId::Recommended, 1, 5e-3),
+            (ClaimId::SpeedBand, 0, 2e-2),
         ]
         .map(|(id, part, tol)| (id, m.of(id)[part], reference.of(id)[part], tol));
         for (name, got, want, tol) in pairs {
@@ -241,13 +242,13 @@ fn the_loss_and_the_report_agree_where_they_run_the_same_experiment() {
     use fre::paper::calibrate::loss::{measure, LOSS_CLAIMS};
     use fre::paper::reproduce::evaluate_claims;
     let same = [
-        "f_em_start",
-        "f_em_middle",
-        "walls",
-        "core",
-        "knee",
-        "recommended",
-        "capped_slope",
+        ClaimId::FEmStart,
+        ClaimId::FEmMiddle,
+        ClaimId::Walls,
+        ClaimId::Core,
+        ClaimId::Knee,
+        ClaimId::Recommended,
+        ClaimId::CappedSlope,
     ];
     for path in ["scenarios/baseline.json", "scenarios/amended.json"] {
         let sc = common::scenario(path);
@@ -262,7 +263,11 @@ fn the_loss_and_the_report_agree_where_they_run_the_same_experiment() {
         .unwrap();
         for id in same {
             let i = LOSS_CLAIMS.iter().position(|c| c.id == id).unwrap();
-            let verdict = claims.iter().find(|c| c.id == id).unwrap().reproduced;
+            let verdict = claims
+                .iter()
+                .find(|c| c.id == id.name())
+                .unwrap()
+                .reproduced;
             assert_eq!(
                 scores[i] == 0.0,
                 verdict,
@@ -296,8 +301,8 @@ fn boundary_measures_follow_the_grid() {
         r.t_wall_mean = sc.params.t_min - 10.0;
     }
     let m = measure(&CandidateRuns::split(&records, &params), &sc.regimes);
-    assert_eq!(m.of("stall"), [6.75]);
-    assert_eq!(m.of("collapse"), [350.0]);
+    assert_eq!(m.of(ClaimId::Stall), [6.75]);
+    assert_eq!(m.of(ClaimId::Collapse), [350.0]);
     assert_eq!(m.scores()[5], 0.0, "collapse boundary at 350 °C meets 10.2");
     assert_eq!(
         m.scores()[8],
@@ -322,8 +327,8 @@ fn a_boundary_off_the_grid_is_extended_or_unknown() {
     let base = common::Backend::CpuF64.run(&params);
     let load0 = 1 + SOURCE_TEMPERATURES.len();
     let loads = load0..load0 + LOADS.len();
-    let stall = claim("stall");
-    let collapse = claim("collapse");
+    let stall = claim(ClaimId::Stall);
+    let collapse = claim(ClaimId::Collapse);
     let read = |records: &[fre::SummaryRecord], off: OffGrid| {
         let mut e = CandidateRuns::split(records, &params).claim_records(&sc.regimes);
         e.off_grid = off;

@@ -139,7 +139,5 @@ fn each_crate_depends_only_on_the_crates_below_it() {
         .filter(|k| k.starts_with("fre-"))
         .collect();
     assert_eq!(members, workspace, "LAYERS lists the workspace's crates");
-    assert!(
-        reachable(graph, "fre").is_superset(&workspace.iter().map(|s| s.to_string()).collect())
-    );
+    assert!(reachable(graph, "fre").is_superset(&workspace.iter().map(|s| s.to_string()).collect()));
 }

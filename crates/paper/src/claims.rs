@@ -142,11 +142,83 @@ pub enum Measure {
     Records(fn(&ClaimRecords) -> Vec<f64>),
 }
 
+/// A claim of the paper, by name: one per row of [`CLAIMS`], in the table's order (a test holds
+/// the two in step), so that a claim named in code is checked by the compiler, never looked up
+/// by a string that could be misspelt.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum ClaimId {
+    SpeedBand,
+    FEmStart,
+    FEmMiddle,
+    Walls,
+    Core,
+    Collapse,
+    SourceMid,
+    SourceHigh,
+    Stall,
+    EtaRising,
+    EtaPeak,
+    FEmRise,
+    Knee,
+    Recommended,
+    CappedSlope,
+    UncappedSame,
+    KpOscillation,
+    KdSluggish,
+    KdSmallOscillation,
+    KwDroop,
+}
+
+impl ClaimId {
+    /// The claim's short name: REPORT.md, the calibration file's priorities and the scores'
+    /// columns use it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ClaimId::SpeedBand => "speed_band",
+            ClaimId::FEmStart => "f_em_start",
+            ClaimId::FEmMiddle => "f_em_middle",
+            ClaimId::Walls => "walls",
+            ClaimId::Core => "core",
+            ClaimId::Collapse => "collapse",
+            ClaimId::SourceMid => "source_mid",
+            ClaimId::SourceHigh => "source_high",
+            ClaimId::Stall => "stall",
+            ClaimId::EtaRising => "eta_rising",
+            ClaimId::EtaPeak => "eta_peak",
+            ClaimId::FEmRise => "f_em_rise",
+            ClaimId::Knee => "knee",
+            ClaimId::Recommended => "recommended",
+            ClaimId::CappedSlope => "capped_slope",
+            ClaimId::UncappedSame => "uncapped_same",
+            ClaimId::KpOscillation => "kp_oscillation",
+            ClaimId::KdSluggish => "kd_sluggish",
+            ClaimId::KdSmallOscillation => "kd_small_oscillation",
+            ClaimId::KwDroop => "kw_droop",
+        }
+    }
+
+    /// The claim named `name`, if the table has one (a name read from a file).
+    pub fn from_name(name: &str) -> Option<ClaimId> {
+        CLAIMS.iter().map(|c| c.id).find(|c| c.name() == name)
+    }
+
+    /// The claim's row of the table.
+    pub fn spec(self) -> &'static ClaimSpec {
+        &CLAIMS[self as usize]
+    }
+}
+
+impl std::fmt::Display for ClaimId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// One claim of the paper.
 #[derive(Clone, Copy, Debug)]
 pub struct ClaimSpec {
-    /// Short name: REPORT.md, the calibration's priorities and scores use it.
-    pub id: &'static str,
+    /// Which claim: its name is [`ClaimId::name`].
+    pub id: ClaimId,
     /// Paper section, e.g. "10.1".
     pub section: &'static str,
     /// The paper's statement.
@@ -240,7 +312,7 @@ const CONTROLLER_ONLY: &str =
 /// Every claim, in REPORT.md's order.
 pub const CLAIMS: &[ClaimSpec] = &[
     ClaimSpec {
-        id: "speed_band",
+        id: ClaimId::SpeedBand,
         section: "10.1",
         statement: "after t = 5 s the speed stays within 0.4 rad/s of ω_target",
         parts: &[part(
@@ -255,7 +327,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         not_in_loss: None,
     },
     ClaimSpec {
-        id: "f_em_start",
+        id: ClaimId::FEmStart,
         section: "10.1",
         statement: "f_EM ≈ 0.55 over 0–2 s",
         parts: &[part(
@@ -270,7 +342,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         not_in_loss: None,
     },
     ClaimSpec {
-        id: "f_em_middle",
+        id: ClaimId::FEmMiddle,
         section: "10.1",
         statement: "f_EM ≈ 0.28 over 2–5 s",
         parts: &[part(
@@ -285,7 +357,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         not_in_loss: None,
     },
     ClaimSpec {
-        id: "walls",
+        id: ClaimId::Walls,
         section: "10.1",
         statement: "walls settle near 420 °C",
         parts: &[part(
@@ -300,7 +372,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         not_in_loss: None,
     },
     ClaimSpec {
-        id: "core",
+        id: ClaimId::Core,
         section: "10.1",
         statement: "core settles near 480 °C",
         parts: &[part(
@@ -315,7 +387,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         not_in_loss: None,
     },
     ClaimSpec {
-        id: "collapse",
+        id: ClaimId::Collapse,
         section: "10.2",
         statement: "thermal collapse below ≈ 350 °C",
         parts: &[part(
@@ -330,7 +402,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         not_in_loss: None,
     },
     ClaimSpec {
-        id: "source_mid",
+        id: ClaimId::SourceMid,
         section: "10.2",
         statement: "350–450 °C: steady, with f_EM > 0.40",
         parts: &[part(
@@ -345,7 +417,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         not_in_loss: None,
     },
     ClaimSpec {
-        id: "source_high",
+        id: ClaimId::SourceHigh,
         section: "10.2",
         statement: "above 450 °C: steady, with f_EM < 0.35",
         parts: &[part(
@@ -360,7 +432,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         not_in_loss: None,
     },
     ClaimSpec {
-        id: "stall",
+        id: ClaimId::Stall,
         section: "10.3",
         statement: "stall boundary at ≈ 7.5 N m",
         parts: &[part(
@@ -375,7 +447,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         not_in_loss: None,
     },
     ClaimSpec {
-        id: "eta_rising",
+        id: ClaimId::EtaRising,
         section: "10.3",
         statement: "below 3 N m, efficiency rises with load",
         parts: &[part(
@@ -387,7 +459,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         not_in_loss: None,
     },
     ClaimSpec {
-        id: "eta_peak",
+        id: ClaimId::EtaPeak,
         section: "10.3",
         statement: "3–6 N m: efficiency peaks, f_EM stable",
         parts: &[
@@ -416,7 +488,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         not_in_loss: None,
     },
     ClaimSpec {
-        id: "f_em_rise",
+        id: ClaimId::FEmRise,
         section: "10.3",
         statement: "above 6 N m, f_EM rises sharply",
         parts: &[part(
@@ -434,7 +506,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         not_in_loss: None,
     },
     ClaimSpec {
-        id: "knee",
+        id: ClaimId::Knee,
         section: "10.4",
         statement: "the gain grid's Pareto knee is near Kp = 0.8, Kd = 0.15",
         parts: &[
@@ -462,7 +534,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         not_in_loss: None,
     },
     ClaimSpec {
-        id: "recommended",
+        id: ClaimId::Recommended,
         section: "6.4",
         statement: "Kp = 0.8, Kd = 0.2, Kw = 0.5 give a steady run with f_EM < 0.35",
         parts: &[
@@ -480,7 +552,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         not_in_loss: None,
     },
     ClaimSpec {
-        id: "capped_slope",
+        id: ClaimId::CappedSlope,
         section: "7.2",
         statement: "with a per-coil cap, slope-based distribution reaches a given smoothness with less E_EM than proportional",
         parts: &[
@@ -508,7 +580,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         not_in_loss: None,
     },
     ClaimSpec {
-        id: "uncapped_same",
+        id: ClaimId::UncappedSame,
         section: "7.2 / MODEL.md",
         statement: "without a cap the two distributions give the same rotor motion",
         parts: &[holds("final ω, E_EM and ε_ω identical")],
@@ -516,7 +588,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         not_in_loss: Some("it holds for every parameter set by the contract (MODEL.md)"),
     },
     ClaimSpec {
-        id: "kp_oscillation",
+        id: ClaimId::KpOscillation,
         section: "6.4",
         statement: "Kp too large causes oscillation",
         parts: &[
@@ -527,7 +599,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         not_in_loss: Some(CONTROLLER_ONLY),
     },
     ClaimSpec {
-        id: "kd_sluggish",
+        id: ClaimId::KdSluggish,
         section: "6.4",
         statement: "Kd too large makes the response sluggish",
         parts: &[holds(
@@ -537,7 +609,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         not_in_loss: Some(CONTROLLER_ONLY),
     },
     ClaimSpec {
-        id: "kd_small_oscillation",
+        id: ClaimId::KdSmallOscillation,
         section: "9.2",
         statement: "Kd small relative to Kp gives sustained oscillation",
         parts: &[
@@ -548,7 +620,7 @@ pub const CLAIMS: &[ClaimSpec] = &[
         not_in_loss: Some(CONTROLLER_ONLY),
     },
     ClaimSpec {
-        id: "kw_droop",
+        id: ClaimId::KwDroop,
         section: "Prop. 6.2",
         statement: "ω* approaches ω_target as Kω grows",
         parts: &[
@@ -560,13 +632,9 @@ pub const CLAIMS: &[ClaimSpec] = &[
     },
 ];
 
-/// The claim `id`. Panics on an id the table does not have: ids are written in code, so an
-/// unknown one is a bug, caught by the tests that evaluate every claim.
-pub fn claim(id: &str) -> &'static ClaimSpec {
-    CLAIMS
-        .iter()
-        .find(|c| c.id == id)
-        .unwrap_or_else(|| panic!("no claim {id} in the claims table"))
+/// The claim `id`'s row of the table.
+pub fn claim(id: ClaimId) -> &'static ClaimSpec {
+    id.spec()
 }
 
 /// The claims of the calibration loss, in the loss's order.
@@ -599,9 +667,17 @@ mod tests {
     use super::*;
 
     #[test]
-    fn ids_are_distinct_and_every_claim_has_a_part() {
-        let ids: std::collections::BTreeSet<&str> = CLAIMS.iter().map(|c| c.id).collect();
-        assert_eq!(ids.len(), CLAIMS.len());
+    fn each_claim_has_its_row_in_order_and_every_row_a_part() {
+        // Row i is claim i, and the last claim is the last row: every claim has exactly one
+        // row, which `ClaimId::spec` finds by position.
+        for (i, c) in CLAIMS.iter().enumerate() {
+            assert_eq!(c.id as usize, i, "{} is row {i}", c.id);
+            assert_eq!(ClaimId::from_name(c.id.name()), Some(c.id));
+        }
+        assert_eq!(CLAIMS.len(), ClaimId::KwDroop as usize + 1);
+        let names: std::collections::BTreeSet<&str> = CLAIMS.iter().map(|c| c.id.name()).collect();
+        assert_eq!(names.len(), CLAIMS.len());
+        assert_eq!(ClaimId::from_name("speed band"), None);
         assert!(CLAIMS.iter().all(|c| !c.parts.is_empty()));
         assert_eq!(loss_claims().count(), 15);
     }
@@ -651,7 +727,7 @@ mod tests {
 
     #[test]
     fn a_claim_is_met_when_every_part_is() {
-        let knee = claim("knee");
+        let knee = claim(ClaimId::Knee);
         assert!(knee.met(&[1.0, 0.2]));
         assert!(!knee.met(&[1.0, 0.25]));
         assert!(!knee.met(&[f64::NAN, f64::NAN]));
@@ -660,7 +736,7 @@ mod tests {
             knee.tolerance(),
             "Kp of the knee of the steady pairs' front = 0.8 ± 0.2; its Kd = 0.15 ± 0.05"
         );
-        let recommended = claim("recommended");
+        let recommended = claim(ClaimId::Recommended);
         assert!(recommended.met(&[truth(true), 0.3]));
         assert_eq!(recommended.score(&[truth(false), 0.3]), 1.0);
     }

@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use crate::calibrate::experiments::{gain_axes, COIL_CAP_FRACTION};
 use crate::claim_records::{ClaimRecords, ControllerRuns, OffGrid, Run, Scan};
-use crate::claims::claim;
+use crate::claims::{claim, ClaimId};
 use fre_cpu::simulate_traced;
 use fre_explore::analysis::pareto::{knee, pareto_front, FrontPoint};
 use fre_explore::backend::Backend;
@@ -37,15 +37,10 @@ pub struct Claim {
 
 impl Claim {
     /// The verdict on claim `id` of the table, measured by the table on `records`.
-    fn judged(
-        id: &'static str,
-        records: &ClaimRecords,
-        measured: String,
-        evidence: String,
-    ) -> Self {
+    fn judged(id: ClaimId, records: &ClaimRecords, measured: String, evidence: String) -> Self {
         let spec = claim(id);
         Claim {
-            id,
+            id: id.name(),
             section: spec.section,
             statement: spec.statement,
             measured,
@@ -153,10 +148,10 @@ pub fn underspeed_cause(
 }
 
 /// The claims of Section 10.1's group, which the jitter check holds a fit to.
-pub const GROUP_10_1: [&str; 3] = ["speed_band", "walls", "core"];
+pub const GROUP_10_1: [ClaimId; 3] = [ClaimId::SpeedBand, ClaimId::Walls, ClaimId::Core];
 
 /// The accepted range of claim `id`'s first part (the claims table's target).
-fn accepted(id: &str) -> (f64, f64) {
+fn accepted(id: ClaimId) -> (f64, f64) {
     claim(id).parts[0].target.accepted()
 }
 
@@ -373,7 +368,7 @@ pub fn evaluate_claims(
 
     // 10.1.
     let dev = r.late_speed_dev_max;
-    let band = accepted("speed_band").1;
+    let band = accepted(ClaimId::SpeedBand).1;
     let first_in_band = trace
         .samples
         .iter()
@@ -381,7 +376,7 @@ pub fn evaluate_claims(
         .find(|s| (s.omega - base.omega_target).abs() > band)
         .map_or(0.0, |s| s.t + trace.every as f64 * base.dt);
     claims.push(Claim::judged(
-        "speed_band",
+        ClaimId::SpeedBand,
         e,
         if first_in_band >= base.t_end - base.dt {
             format!("max |ω − ω_target| over [5T/8, T] = {dev:.3} rad/s; never settles within {band} rad/s")
@@ -395,7 +390,7 @@ pub fn evaluate_claims(
     ));
     let f0 = r.f_em_window(0);
     claims.push(Claim::judged(
-        "f_em_start",
+        ClaimId::FEmStart,
         e,
         format!("f_EM[0, T/4) = {f0:.3}"),
         format!(
@@ -407,7 +402,7 @@ pub fn evaluate_claims(
     ));
     let f1 = r.f_em_window(1);
     claims.push(Claim::judged(
-        "f_em_middle",
+        ClaimId::FEmMiddle,
         e,
         format!("f_EM[T/4, 5T/8) = {f1:.3}"),
         format!(
@@ -418,7 +413,7 @@ pub fn evaluate_claims(
         ),
     ));
     claims.push(Claim::judged(
-        "walls",
+        ClaimId::Walls,
         e,
         format!(
             "final-quarter mean wall temperature {:.1} °C (coldest {:.1} °C)",
@@ -432,7 +427,7 @@ pub fn evaluate_claims(
         ),
     ));
     claims.push(Claim::judged(
-        "core",
+        ClaimId::Core,
         e,
         format!("final core temperature {:.1} °C", r.t_core_final),
         format!(
@@ -450,7 +445,7 @@ pub fn evaluate_claims(
         .collect();
     let lowest_alive = e.lowest_alive_source();
     claims.push(Claim::judged(
-        "collapse",
+        ClaimId::Collapse,
         e,
         match collapsed.last() {
             Some(t) if lowest_alive.is_finite() => format!("collapse up to {t} °C, none from {lowest_alive} °C"),
@@ -463,7 +458,7 @@ pub fn evaluate_claims(
                 ..src_base.clone()
             };
             // The coldest walls the 10.1 claim allows.
-            let walls_low = accepted("walls").0;
+            let walls_low = accepted(ClaimId::Walls).0;
             format!(
                 "with k_input = {} W/K and k_cw = {} W/K the settled walls at a 300 °C source sit at {:.0} °C against t_min = {} °C; the settled-wall estimate reaches t_min at a {:.0} °C source. In the settled heat balance the walls gain at most 1 °C per °C of source (dT_w/dT_s = {:.2} here, ≤ 1 for every parameter set: `analytic::wall_source_slope`), so walls at ≥ {walls_low} °C with a {} °C source stay above t_min = {} °C for every source above {:.0} °C: collapse near 350 °C and walls near 420 °C exclude each other whatever the open values",
                 base.k_input,
@@ -485,7 +480,7 @@ pub fn evaluate_claims(
     let (ok, n) = e.source_share(350.0, 450.0, |r, g| g == Regime::Steady && r.f_em() > 0.40);
     let (fl, fh) = s.range(&s.below(350.0, 450.0), SummaryRecord::f_em);
     claims.push(Claim::judged(
-        "source_mid",
+        ClaimId::SourceMid,
         e,
         format!("{ok} of {n} points steady with f_EM > 0.40 (f_EM {fl:.2}–{fh:.2})"),
         format!(
@@ -496,7 +491,7 @@ pub fn evaluate_claims(
     let (ok, n) = e.source_share(450.0, 701.0, |r, g| g == Regime::Steady && r.f_em() < 0.35);
     let (fl, fh) = s.range(&s.below(450.0, 701.0), SummaryRecord::f_em);
     claims.push(Claim::judged(
-        "source_high",
+        ClaimId::SourceHigh,
         e,
         format!("{ok} of {n} points steady with f_EM < 0.35 (f_EM {fl:.2}–{fh:.2})"),
         format!(
@@ -507,7 +502,7 @@ pub fn evaluate_claims(
 
     // 10.3.
     claims.push(Claim::judged(
-        "stall",
+        ClaimId::Stall,
         e,
         first_stall.map_or("no stall up to 9 N m".into(), |p| {
             format!("bisected stall boundary tau0* = {:.2} N m (analytic condition (40): {:.2} N m)", p.refined, p.analytic)
@@ -525,7 +520,7 @@ pub fn evaluate_claims(
     let below = l.within(0.5, 3.0);
     let rising = e.eta_decrease_below_3() == 0.0;
     claims.push(Claim::judged(
-        "eta_rising",
+        ClaimId::EtaRising,
         e,
         format!(
             "η_settled from {:.3} at 0.5 N m to {:.3} at 3 N m, {}",
@@ -545,7 +540,7 @@ pub fn evaluate_claims(
     let (fl, fh) = l.range(&l.within(3.0, 6.0), SummaryRecord::f_em);
     let i6 = e.load_6();
     claims.push(Claim::judged(
-        "eta_peak",
+        ClaimId::EtaPeak,
         e,
         match e.eta_peak() {
             Some(peak) => format!(
@@ -565,7 +560,7 @@ pub fn evaluate_claims(
     let last_running = e.last_running_load();
     let rise = fem(last_running) - fem(i6);
     claims.push(Claim::judged(
-        "f_em_rise",
+        ClaimId::FEmRise,
         e,
         format!("f_EM {:.3} at 6 N m, {:.3} at {} N m (the last load that does not stall): +{rise:.3}", fem(i6), fem(last_running), l.at[last_running]),
         format!(
@@ -593,7 +588,7 @@ pub fn evaluate_claims(
     };
     let end = |p: Option<&FrontPoint>| p.map_or((f64::NAN, f64::NAN), |p| g.at[p.index]);
     claims.push(Claim::judged(
-        "knee",
+        ClaimId::Knee,
         e,
         match k {
             None => format!("no steady gain pair, so no feasible front{unfiltered_note}"),
@@ -622,7 +617,7 @@ pub fn evaluate_claims(
     // 6.4: the recommended gains.
     let regime = e.baseline.regime();
     claims.push(Claim::judged(
-        "recommended",
+        ClaimId::Recommended,
         e,
         format!("{regime}, f_EM = {:.3}", r.f_em()),
         format!("the run is {regime} with an EM share of {:.2}", r.f_em()),
@@ -631,7 +626,7 @@ pub fn evaluate_claims(
     // 7.2.
     let [s, p] = e.capped;
     claims.push(Claim::judged(
-        "capped_slope",
+        ClaimId::CappedSlope,
         e,
         format!(
             "cap {cap:.2} N m: slope E_EM {:.1} J, ε_ω {:.3} rad/s; proportional E_EM {:.1} J, ε_ω {:.3} rad/s",
@@ -645,7 +640,7 @@ pub fn evaluate_claims(
     ));
     let [s, p] = [&dist[2], &dist[3]];
     claims.push(Claim::judged(
-        "uncapped_same",
+        ClaimId::UncappedSame,
         e,
         format!(
             "final ω {} vs {} rad/s, E_EM {} vs {} J; per-coil EM energy max {:.1} vs {:.1} J",
@@ -673,7 +668,7 @@ fn controller_claims(e: &ClaimRecords, th: &RegimeThresholds, claims: &mut Vec<C
     let at_base = kps.iter().position(|&k| (k - base.kp).abs() < 1e-9);
     let last = kps.len() - 1;
     claims.push(Claim::judged(
-        "kp_oscillation",
+        ClaimId::KpOscillation,
         e,
         format!(
             "detrended final-quarter swing of ω {:.2} rad/s at Kp = {}, {:.2} rad/s at Kp = {}; oscillatory above Kp = {}: {}",
@@ -702,7 +697,7 @@ fn controller_claims(e: &ClaimRecords, th: &RegimeThresholds, claims: &mut Vec<C
         }
     };
     claims.push(Claim::judged(
-        "kd_sluggish",
+        ClaimId::KdSluggish,
         e,
         format!(
             "rise time to ω_target − {} rad/s: {} at Kd = {}, {} at Kd = {}",
@@ -732,7 +727,7 @@ fn controller_claims(e: &ClaimRecords, th: &RegimeThresholds, claims: &mut Vec<C
     let max_osc_ratio = osc.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let min_calm_ratio = calm.iter().copied().fold(f64::INFINITY, f64::min);
     claims.push(Claim::judged(
-        "kd_small_oscillation",
+        ClaimId::KdSmallOscillation,
         e,
         if osc.is_empty() {
             "no oscillatory run on Kp 0.8..3.2 × Kd 0..0.4".into()
@@ -757,7 +752,7 @@ fn controller_claims(e: &ClaimRecords, th: &RegimeThresholds, claims: &mut Vec<C
     let falling = offsets.windows(2).all(|w| w[1] <= w[0] + 0.01);
     let n = offsets.len() - 1;
     claims.push(Claim::judged(
-        "kw_droop",
+        ClaimId::KwDroop,
         e,
         format!(
             "settled offset |mean ω − ω_target| over the final quarter of {} s runs: {:.3} rad/s at Kω = {}, {:.3} rad/s at Kω = {}{}",

@@ -85,7 +85,7 @@ fn claim_scores(m: &ClaimMeasures) -> Vec<ClaimScore> {
         .iter()
         .zip(m.scores())
         .map(|(c, score)| ClaimScore {
-            id: c.id,
+            id: c.id.name(),
             section: c.section,
             statement: c.statement,
             score,
@@ -142,7 +142,7 @@ pub fn best_fit<'a>(
         calibration_file: &cal.origin,
         priorities: LOSS_CLAIMS
             .iter()
-            .map(|c| c.id)
+            .map(|c| c.id.name())
             .zip(priorities.iter().copied())
             .collect(),
         best: summary(fit, fit.best, priorities),

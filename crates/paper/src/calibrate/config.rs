@@ -242,16 +242,19 @@ impl Calibration {
                 origin: origin.clone(),
                 message: format!("priorities.{id}: {message}"),
             };
-            let k = LOSS_CLAIMS.iter().position(|c| c.id == id).ok_or_else(|| {
-                schema(format!(
-                    "not a claim of the loss (one of {})",
-                    LOSS_CLAIMS
-                        .iter()
-                        .map(|c| c.id)
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ))
-            })?;
+            let k = LOSS_CLAIMS
+                .iter()
+                .position(|c| c.id.name() == id)
+                .ok_or_else(|| {
+                    schema(format!(
+                        "not a claim of the loss (one of {})",
+                        LOSS_CLAIMS
+                            .iter()
+                            .map(|c| c.id.name())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ))
+                })?;
             if !(1..=3).contains(&p) {
                 return Err(schema(format!("{p}: a priority is 1, 2 or 3 (1 first)")));
             }

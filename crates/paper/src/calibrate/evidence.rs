@@ -56,10 +56,10 @@ pub fn tally(fit: &Fit) -> Vec<ClaimTally> {
             let never_met_with = (0..LOSS_CLAIMS.len())
                 .filter(|&d| d != c)
                 .filter(|&d| met.iter().any(|m| m[d]) && !met.iter().any(|m| m[c] && m[d]))
-                .map(|d| LOSS_CLAIMS[d].id)
+                .map(|d| LOSS_CLAIMS[d].id.name())
                 .collect();
             ClaimTally {
-                id: LOSS_CLAIMS[c].id,
+                id: LOSS_CLAIMS[c].id.name(),
                 section: LOSS_CLAIMS[c].section,
                 statement: LOSS_CLAIMS[c].statement,
                 best_fit_score: best[c],
@@ -132,7 +132,7 @@ pub fn score_front(fit: &Fit, a: usize, b: usize) -> ScoreFront {
         }
     }
     ScoreFront {
-        claims: [LOSS_CLAIMS[a].id, LOSS_CLAIMS[b].id],
+        claims: [LOSS_CLAIMS[a].id.name(), LOSS_CLAIMS[b].id.name()],
         points: front,
     }
 }

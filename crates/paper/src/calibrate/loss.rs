@@ -20,7 +20,7 @@ use serde::Serialize;
 use super::experiments::CandidateRuns;
 #[cfg(doc)]
 use crate::claim_records::OffGrid;
-use crate::claims::{loss_claims, ClaimSpec};
+use crate::claims::{loss_claims, ClaimId, ClaimSpec};
 use fre_model::RegimeThresholds;
 
 /// The claims of the loss, in its order: the claims table's rows without `not_in_loss`.
@@ -54,7 +54,7 @@ impl Serialize for ClaimMeasures {
         use serde::ser::SerializeMap;
         let mut map = s.serialize_map(Some(self.parts.len()))?;
         for (c, parts) in LOSS_CLAIMS.iter().zip(&self.parts) {
-            map.serialize_entry(c.id, parts)?;
+            map.serialize_entry(c.id.name(), parts)?;
         }
         map.end()
     }
@@ -82,12 +82,12 @@ impl ClaimMeasures {
     }
 
     /// The measured parts of loss claim `id`.
-    pub fn of(&self, id: &str) -> &[f64] {
+    pub fn of(&self, id: ClaimId) -> &[f64] {
         &self.parts[loss_index(id)]
     }
 
     /// Part `part` of loss claim `id`, mutable (tests edit one measure).
-    pub fn part_mut(&mut self, id: &str, part: usize) -> &mut f64 {
+    pub fn part_mut(&mut self, id: ClaimId, part: usize) -> &mut f64 {
         &mut self.parts[loss_index(id)][part]
     }
 
@@ -134,9 +134,9 @@ impl ClaimMeasures {
     }
 }
 
-/// The position of loss claim `id` in [`LOSS_CLAIMS`]; panics on another id (ids are written
-/// in code, so an unknown one is a bug).
-fn loss_index(id: &str) -> usize {
+/// The position of loss claim `id` in [`LOSS_CLAIMS`]; panics on a claim not in the loss
+/// (claims are named in code, so asking for one is a bug).
+fn loss_index(id: ClaimId) -> usize {
     LOSS_CLAIMS
         .iter()
         .position(|c| c.id == id)
@@ -154,7 +154,7 @@ mod tests {
     use crate::claims::truth;
 
     /// The loss claims' ids, in the loss's order.
-    fn ids() -> Vec<&'static str> {
+    fn ids() -> Vec<ClaimId> {
         loss_claims().map(|c| c.id).collect()
     }
 
@@ -180,7 +180,7 @@ mod tests {
     }
 
     /// `perfect()` with the parts `(claim, part, value)` changed.
-    fn with(changes: &[(&str, usize, f64)]) -> ClaimMeasures {
+    fn with(changes: &[(ClaimId, usize, f64)]) -> ClaimMeasures {
         let mut m = perfect();
         for &(id, part, value) in changes {
             *m.part_mut(id, part) = value;
@@ -194,21 +194,21 @@ mod tests {
         assert_eq!(perfect().loss(), 0.0);
         // At the edge of every tolerance it still scores zero.
         let edge = with(&[
-            ("speed_band", 0, 0.4),
-            ("f_em_start", 0, 0.60),
-            ("f_em_middle", 0, 0.23),
-            ("walls", 0, 435.0),
-            ("core", 0, 470.0),
-            ("collapse", 0, 375.0),
-            ("source_mid", 0, 0.8),
-            ("stall", 0, 7.0),
-            ("eta_peak", 0, 6.0),
-            ("eta_peak", 1, 0.05),
-            ("f_em_rise", 0, 0.10),
-            ("knee", 0, 1.0),
-            ("knee", 1, 0.2),
-            ("recommended", 1, 0.35),
-            ("capped_slope", 0, 0.0),
+            (ClaimId::SpeedBand, 0, 0.4),
+            (ClaimId::FEmStart, 0, 0.60),
+            (ClaimId::FEmMiddle, 0, 0.23),
+            (ClaimId::Walls, 0, 435.0),
+            (ClaimId::Core, 0, 470.0),
+            (ClaimId::Collapse, 0, 375.0),
+            (ClaimId::SourceMid, 0, 0.8),
+            (ClaimId::Stall, 0, 7.0),
+            (ClaimId::EtaPeak, 0, 6.0),
+            (ClaimId::EtaPeak, 1, 0.05),
+            (ClaimId::FEmRise, 0, 0.10),
+            (ClaimId::Knee, 0, 1.0),
+            (ClaimId::Knee, 1, 0.2),
+            (ClaimId::Recommended, 1, 0.35),
+            (ClaimId::CappedSlope, 0, 0.0),
         ]);
         assert_eq!(edge.loss(), 0.0, "{:?}", edge.scores());
     }
@@ -218,22 +218,22 @@ mod tests {
     #[test]
     fn the_loss_grows_as_a_claim_is_missed() {
         // (claim, part, value at the edge of its tolerance, direction of a miss)
-        let misses: [(&str, usize, f64, f64); 15] = [
-            ("speed_band", 0, 0.4, 1.0),
-            ("f_em_start", 0, 0.60, 1.0),
-            ("f_em_middle", 0, 0.23, -1.0),
-            ("walls", 0, 435.0, 100.0),
-            ("core", 0, 470.0, -100.0),
-            ("collapse", 0, 325.0, -100.0),
-            ("source_mid", 0, 0.8, -1.0),
-            ("source_high", 0, 0.8, -1.0),
-            ("stall", 0, 8.0, 5.0),
-            ("eta_rising", 0, 0.0, 0.1),
-            ("eta_peak", 1, 0.05, 1.0),
-            ("f_em_rise", 0, 0.1, -1.0),
-            ("knee", 1, 0.2, 1.0),
-            ("recommended", 1, 0.35, 1.0),
-            ("capped_slope", 1, 0.0, 1.0),
+        let misses: [(ClaimId, usize, f64, f64); 15] = [
+            (ClaimId::SpeedBand, 0, 0.4, 1.0),
+            (ClaimId::FEmStart, 0, 0.60, 1.0),
+            (ClaimId::FEmMiddle, 0, 0.23, -1.0),
+            (ClaimId::Walls, 0, 435.0, 100.0),
+            (ClaimId::Core, 0, 470.0, -100.0),
+            (ClaimId::Collapse, 0, 325.0, -100.0),
+            (ClaimId::SourceMid, 0, 0.8, -1.0),
+            (ClaimId::SourceHigh, 0, 0.8, -1.0),
+            (ClaimId::Stall, 0, 8.0, 5.0),
+            (ClaimId::EtaRising, 0, 0.0, 0.1),
+            (ClaimId::EtaPeak, 1, 0.05, 1.0),
+            (ClaimId::FEmRise, 0, 0.1, -1.0),
+            (ClaimId::Knee, 1, 0.2, 1.0),
+            (ClaimId::Recommended, 1, 0.35, 1.0),
+            (ClaimId::CappedSlope, 1, 0.0, 1.0),
         ];
         for (claim, (id, part, edge, dir)) in misses.into_iter().enumerate() {
             assert_eq!(ids()[claim], id, "the misses follow the loss's order");
@@ -253,11 +253,11 @@ mod tests {
             }
         }
         // A regime miss and a failed run count too.
-        let unsteady = with(&[("recommended", 0, truth(false))]);
+        let unsteady = with(&[(ClaimId::Recommended, 0, truth(false))]);
         assert_eq!(unsteady.scores()[13], 1.0);
-        let failed = with(&[("knee", 0, f64::NAN)]);
+        let failed = with(&[(ClaimId::Knee, 0, f64::NAN)]);
         assert_eq!(failed.loss(), SCORE_CAP + UNMET_PENALTY);
-        let far = with(&[("walls", 0, 1000.0)]);
+        let far = with(&[(ClaimId::Walls, 0, 1000.0)]);
         assert_eq!(far.loss(), SCORE_CAP + UNMET_PENALTY);
     }
 
@@ -267,24 +267,24 @@ mod tests {
         let mut priorities = vec![DEFAULT_PRIORITY; loss_claims().count()];
         priorities[3] = 1;
         // Misses the walls by a hair, meets the rest.
-        let first_missed = with(&[("walls", 0, 436.0)]);
+        let first_missed = with(&[(ClaimId::Walls, 0, 436.0)]);
         // Meets the walls, misses every other claim it can by far.
         let rest_missed = with(&[
-            ("speed_band", 0, 9.0),
-            ("f_em_start", 0, 0.0),
-            ("f_em_middle", 0, 0.9),
-            ("core", 0, 0.0),
-            ("collapse", 0, 0.0),
-            ("source_mid", 0, 0.0),
-            ("source_high", 0, 0.0),
-            ("stall", 0, 0.0),
-            ("eta_rising", 0, 1.0),
-            ("eta_peak", 0, 9.0),
-            ("eta_peak", 1, 1.0),
-            ("f_em_rise", 0, -1.0),
-            ("knee", 0, f64::NAN),
-            ("recommended", 0, truth(false)),
-            ("capped_slope", 0, 1.0),
+            (ClaimId::SpeedBand, 0, 9.0),
+            (ClaimId::FEmStart, 0, 0.0),
+            (ClaimId::FEmMiddle, 0, 0.9),
+            (ClaimId::Core, 0, 0.0),
+            (ClaimId::Collapse, 0, 0.0),
+            (ClaimId::SourceMid, 0, 0.0),
+            (ClaimId::SourceHigh, 0, 0.0),
+            (ClaimId::Stall, 0, 0.0),
+            (ClaimId::EtaRising, 0, 1.0),
+            (ClaimId::EtaPeak, 0, 9.0),
+            (ClaimId::EtaPeak, 1, 1.0),
+            (ClaimId::FEmRise, 0, -1.0),
+            (ClaimId::Knee, 0, f64::NAN),
+            (ClaimId::Recommended, 0, truth(false)),
+            (ClaimId::CappedSlope, 0, 1.0),
         ]);
         assert!(rest_missed.loss() > first_missed.loss());
         assert!(
