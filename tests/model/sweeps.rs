@@ -6,7 +6,8 @@ use crate::common;
 use common::{gpu, scenario, Backend};
 use fre::backend::Backend as Engine;
 use fre::explore::boundaries::find_boundaries;
-use fre::explore::run::{run_sweep, SweepOutcome};
+use fre::explore::outcome::SweepOutcome;
+use fre::explore::run::run_sweep;
 use fre::explore::sweep::Sweep;
 use fre::model::{predicates, Precision, Regime};
 

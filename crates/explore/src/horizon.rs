@@ -52,6 +52,10 @@ pub enum StopReason {
     Max,
 }
 
+/// A record's horizon, s, and why it stopped there: every record of a sweep with a
+/// per-instance horizon (`sweep.horizon`) has one.
+pub type Horizon = (f64, StopReason);
+
 impl StopReason {
     /// Every reason, in order.
     pub const ALL: [StopReason; 6] = [

@@ -23,6 +23,7 @@ pub mod horizon;
 pub mod identity;
 pub mod limits;
 pub mod margins;
+pub mod outcome;
 pub mod refine;
 pub mod run;
 pub mod shard;

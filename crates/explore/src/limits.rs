@@ -3,20 +3,8 @@
 
 use std::sync::RwLock;
 
-use super::run::CurvePoint;
-use fre_model::{Predicates, Regime};
-
 /// The most values one sweep axis may have.
 pub const MAX_AXIS_VALUES: u64 = 10_000_000;
-
-/// Bytes the sweep keeps per instance until the analysis has run: its regime, predicates and
-/// (E_ctrl, ε_ω) pair, and on a one-axis sweep its curve point (explore::run), doubled for
-/// the analyses' own working copies (fronts, per-condition tables, boundary columns).
-pub const BYTES_PER_INSTANCE: u64 = 2
-    * (std::mem::size_of::<Regime>()
-        + std::mem::size_of::<Predicates>()
-        + std::mem::size_of::<(f64, f64)>()
-        + std::mem::size_of::<CurvePoint>()) as u64;
 
 /// Where the memory limit came from.
 #[derive(Clone, Debug)]

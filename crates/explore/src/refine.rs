@@ -16,8 +16,9 @@
 use serde::{Deserialize, Serialize};
 
 use super::boundaries::BoundaryKind;
+use super::horizon::Horizon;
 use super::horizon::HorizonCost;
-use super::run::{Horizon, HorizonOutcome};
+use super::outcome::HorizonOutcome;
 use super::sweep::{Axis, PointRun, Sweep};
 use crate::analysis::quadtree::{refine, FinePoint, MapGrid};
 use crate::backend::Backend;

@@ -8,7 +8,8 @@
 use std::time::Instant;
 
 use super::decision::cell_of;
-use super::horizon::{HorizonCost, StopReason};
+use super::horizon::{Horizon, HorizonCost};
+use super::outcome::{CurvePoint, HorizonOutcome, SweepOutcome};
 use super::sweep::Sweep;
 use crate::analysis::decision::Cell;
 use crate::analysis::pareto::{FrontPoint, RunningFront};
@@ -19,65 +20,6 @@ use fre_model::{predicates, settled, Params, Predicates, Regime, RegimeThreshold
 /// Instances per chunk: large enough to keep every core (or a GPU) busy, small enough that a
 /// chunk's records stay a few tens of MB.
 pub const SWEEP_CHUNK: usize = 1 << 16;
-
-/// One point of a one-axis sweep's curves.
-#[derive(Clone, Copy, Debug, serde::Serialize)]
-pub struct CurvePoint {
-    pub value: f64,
-    pub f_em: f64,
-    pub eta_load: f64,
-    /// Settled efficiency over the final quarter, net of the flywheel's energy change.
-    pub eta_settled: f64,
-    /// Final-quarter mean speed minus ω_target, rad/s.
-    pub speed_error: f64,
-    pub regime: Regime,
-}
-
-/// What a sweep leaves for the analysis.
-pub struct SweepOutcome {
-    pub regimes: Vec<Regime>,
-    pub predicates: Vec<Predicates>,
-    /// (E_ctrl, ε_ω) of every instance (non-finite for a failed run).
-    pub objectives: Vec<(f64, f64)>,
-    /// The Pareto front of the feasible runs (`Sweep::feasible`).
-    pub front: Vec<FrontPoint>,
-    /// The Pareto front of every run that ran to the end, feasible or not: for comparison only.
-    pub front_unfiltered: Vec<FrontPoint>,
-    pub curve: Vec<CurvePoint>,
-    /// Whether each instance settled by its horizon (`model::settled`).
-    pub settled: Vec<bool>,
-    /// With a decision: each instance's cell as the decision reads it (`explore::decision`).
-    pub decision_cells: Vec<Cell>,
-    /// With a sweep horizon: what the runs cost and why they stopped.
-    pub horizon: Option<HorizonOutcome>,
-    pub seconds: f64,
-}
-
-/// What a sweep with a per-instance horizon ran: its cost beside the fixed horizon at its
-/// maximum, and how many records stopped for each reason and at each horizon.
-#[derive(Clone, Debug, Default, serde::Serialize)]
-pub struct HorizonOutcome {
-    pub cost: HorizonCost,
-    /// The instance-steps of every instance run to the maximum once.
-    pub fixed_at_max_instance_steps: u64,
-    pub stops: std::collections::BTreeMap<&'static str, usize>,
-    /// Records by their horizon, s → count.
-    pub by_horizon: std::collections::BTreeMap<String, usize>,
-}
-
-impl HorizonOutcome {
-    /// Counts records with these horizons by their stop reason and by their horizon.
-    pub fn count<'a>(&mut self, horizons: impl IntoIterator<Item = &'a Horizon>) {
-        for &(t, stop) in horizons {
-            *self.stops.entry(stop.name()).or_default() += 1;
-            *self.by_horizon.entry(format!("{t}")).or_default() += 1;
-        }
-    }
-}
-
-/// A record's horizon, s, and why it stopped there: every record of a sweep with a
-/// per-instance horizon (`sweep.horizon`) has one.
-pub type Horizon = (f64, StopReason);
 
 /// What the sink sees of one chunk: where it starts in the grid, its parameters (with each
 /// record's own horizon as `t_end`), records and predicates (the regime of each is

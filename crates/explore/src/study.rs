@@ -8,7 +8,8 @@ use std::collections::BTreeMap;
 
 use super::boundaries::{find_boundaries, Boundaries};
 use super::decision::{decide, Decision, DecisionInput};
-use super::run::{run_sweep, run_sweep_resuming, Chunk, Journaled, RunError, SweepOutcome};
+use super::outcome::SweepOutcome;
+use super::run::{run_sweep, run_sweep_resuming, Chunk, Journaled, RunError};
 use super::sweep::Sweep;
 use crate::analysis::decision::{knee_verdict, KneeVerdict};
 use crate::analysis::pareto::{knee, FrontPoint};

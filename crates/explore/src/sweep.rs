@@ -36,7 +36,8 @@ use serde::{Deserialize, Serialize};
 
 use super::decision_spec::DecisionSpec;
 use super::horizon::{HorizonCost, HorizonSpec, StopReason};
-use super::limits::{memory_limit, BYTES_PER_INSTANCE, MAX_AXIS_VALUES};
+use super::limits::{memory_limit, MAX_AXIS_VALUES};
+use super::outcome::BYTES_PER_INSTANCE;
 use super::refine::{fine_axes, RefineSpec};
 use fre_model::validate::validate;
 use fre_model::{Params, Regime, Scenario, SummaryRecord};

@@ -23,8 +23,9 @@ use serde::{Deserialize, Serialize};
 use super::debris;
 use super::record_lines;
 use fre_explore::fingerprint::{fnv1a_update, FNV_OFFSET};
+use fre_explore::horizon::Horizon;
 use fre_explore::identity::StudyIdentity;
-use fre_explore::run::{ChunkRecords, Horizon};
+use fre_explore::run::ChunkRecords;
 use fre_model::SummaryRecord;
 
 /// What identifies the sweep a journal belongs to.

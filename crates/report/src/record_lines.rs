@@ -5,8 +5,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use fre_explore::horizon::Horizon;
 use fre_explore::horizon::StopReason;
-use fre_explore::run::Horizon;
 use fre_model::SummaryRecord;
 
 #[derive(Serialize)]

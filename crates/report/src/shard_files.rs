@@ -24,8 +24,9 @@ use super::debris;
 use super::output_dir::remember_unfinished;
 use super::record_lines;
 use fre_explore::fingerprint::{fnv1a_update, FNV_OFFSET};
+use fre_explore::horizon::Horizon;
 use fre_explore::identity::StudyIdentity;
-use fre_explore::run::{ChunkRecords, Horizon};
+use fre_explore::run::ChunkRecords;
 use fre_explore::shard::{array_ranges, missing_ranges, Shard};
 use fre_model::SummaryRecord;
 

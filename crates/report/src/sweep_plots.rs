@@ -10,7 +10,7 @@ use super::style::{axes, chart, legend, padded_range, swatch, Chart2d, Figure};
 use fre_explore::analysis::pareto::FrontPoint;
 use fre_explore::analysis::robust::Robust;
 use fre_explore::boundaries::{Boundaries, Boundary};
-use fre_explore::run::CurvePoint;
+use fre_explore::outcome::CurvePoint;
 use fre_explore::sweep::Sweep;
 use fre_model::{Predicates, Regime};
 

@@ -43,7 +43,7 @@ pub(super) struct HorizonSummary<'a> {
     #[serde(flatten)]
     pub spec: &'a fre_explore::horizon::HorizonSpec,
     #[serde(flatten)]
-    pub outcome: &'a fre_explore::run::HorizonOutcome,
+    pub outcome: &'a fre_explore::outcome::HorizonOutcome,
 }
 
 /// A knee as `summary.json` gives it.
