@@ -14,7 +14,8 @@ use std::process::Command;
 use common::{nudged, spread_of};
 use fre::bench::{bench_grid, GridFile};
 use fre::cpu::run_ensemble;
-use fre::model::columns::{Sensitivity, COLUMNS};
+use fre::model::columns::Sensitivity;
+use fre::model::record::COLUMNS;
 use fre::model::{Params, Precision, Scenario, SummaryRecord};
 
 /// Instances in the test grid: every gain pair differs.

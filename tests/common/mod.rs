@@ -7,7 +7,8 @@ use std::sync::OnceLock;
 
 use fre::cpu::run_ensemble;
 use fre::gpu::GpuBackend;
-use fre::model::columns::{Column, Sensitivity, COLUMNS};
+use fre::model::columns::{Column, Sensitivity};
+use fre::model::record::COLUMNS;
 use fre::model::{Params, Precision, Scenario, SummaryRecord};
 
 /// A test that needs `what`, which this machine lacks: says it is skipped, or fails under `CI`,
@@ -138,7 +139,7 @@ pub fn assert_columns_agree(
     label: &str,
     a: &SummaryRecord,
     b: &SummaryRecord,
-    spread: impl Fn(&Column) -> f64,
+    spread: impl Fn(&Column<SummaryRecord>) -> f64,
     floor: f64,
     mut note: impl FnMut(&'static str, f64),
 ) {
@@ -161,7 +162,11 @@ pub fn assert_columns_agree(
 
 /// The rounding spread of column `c` around `centre`: the largest distance of a nudged run's
 /// value (see the callers' nudges) from the unnudged one.
-pub fn spread_of(c: &Column, centre: &SummaryRecord, nudged: &[SummaryRecord]) -> f64 {
+pub fn spread_of(
+    c: &Column<SummaryRecord>,
+    centre: &SummaryRecord,
+    nudged: &[SummaryRecord],
+) -> f64 {
     let y = (c.value)(centre);
     nudged
         .iter()
@@ -247,7 +252,7 @@ pub fn scratch(suite: &str, name: &str) -> PathBuf {
 /// Whether two records are the same bits in every column (NaN included) and status.
 pub fn same_bits(a: &fre::model::SummaryRecord, b: &fre::model::SummaryRecord) -> bool {
     a.status == b.status
-        && fre::model::columns::COLUMNS
+        && fre::model::record::COLUMNS
             .iter()
             .all(|c| (c.value)(a).to_bits() == (c.value)(b).to_bits())
 }

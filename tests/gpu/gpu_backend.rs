@@ -7,7 +7,8 @@ use crate::common;
 
 use common::{assert_columns_agree, baseline, gpu, nudged, rel_diff, spread_of, Backend, NUDGES};
 use fre::gpu::Chunking;
-use fre::model::columns::{Column, Sensitivity, COLUMNS};
+use fre::model::columns::{Column, Sensitivity};
+use fre::model::record::COLUMNS;
 use fre::model::{classify, Params, Precision, RegimeThresholds};
 
 #[test]
@@ -70,7 +71,7 @@ fn compare(scenarios: &[Params], worst_f32: &mut Worst, worst_f64: &mut Worst) {
         let regime = classify(g, p, &thresholds);
         let range = NUDGES * i..NUDGES * (i + 1);
         // The spread of either f32 backend around its own unnudged run, the larger.
-        let spread = |c: &Column| {
+        let spread = |c: &Column<fre::model::SummaryRecord>| {
             spread_of(c, g, &spread_gpu[range.clone()]).max(spread_of(
                 c,
                 &on_f32[i],

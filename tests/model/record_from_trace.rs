@@ -14,7 +14,7 @@ use std::collections::BTreeSet;
 use common::baseline;
 use fre::cpu::{simulate_traced, TraceSample as Sample};
 use fre::model::coefficients::window_start;
-use fre::model::columns::{column, COLUMNS};
+use fre::model::record::{column, COLUMNS};
 use fre::model::{Distribution, Injection, Params, Precision, SummaryRecord};
 
 /// The configurations: the baseline and one per option of the kernel.

@@ -3,9 +3,10 @@
 //! lanes go on), and hands start-of-step samples to an observer.
 
 use fre_model::accumulators::Accumulators;
-use fre_model::engine::{step, LaneParams, Scratch, State, StepTorques};
+use fre_model::engine::{step, LaneParams, Scratch, StepTorques};
 use fre_model::lanes::Lanes;
 use fre_model::record::RunTotals;
+use fre_model::state::State;
 use fre_model::{Params, Real, SummaryRecord};
 
 /// What the observer sees of step k: the state and sums at its start, and what it computed.

@@ -31,7 +31,8 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::analysis::decision::{Objective, ScoreName};
-use fre_model::columns::{column, Column};
+use fre_model::columns::Column;
+use fre_model::record::column;
 use fre_model::{classify, Params, Regime, RegimeThresholds, SummaryRecord};
 
 /// The decision's defaults (module docs).
@@ -284,7 +285,7 @@ impl DecisionSpec {
         let mut bounds = Vec::new();
         for (kind, map) in [("max", &req.max), ("min", &req.min)] {
             for (name, &value) in map {
-                let c: &Column = column(name).ok_or_else(|| {
+                let c: &Column<SummaryRecord> = column(name).ok_or_else(|| {
                     format!(
                         "decision.requirements.{kind}.{name}: `{name}` is not a record field \
                          (one of the columns of records.csv without its unit, e.g. eps_omega, \

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use super::sweep::Sweep;
-use fre_model::columns::COLUMNS;
+use fre_model::record::COLUMNS;
 use fre_model::{Precision, RegimeThresholds};
 
 /// What makes two sweeps the same study (module docs). Serialised into manifests and journals.

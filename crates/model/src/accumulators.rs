@@ -16,10 +16,10 @@
 //! - `count`: a per-lane count of steps (or chamber-steps) where a condition held;
 //! - `steps`: a count of steps every lane shares.
 
-use super::engine::State;
 use super::lanes::Lanes;
 use super::params::MAX_CHAMBERS;
 use super::real::Real;
+use super::state::State;
 
 /// Calls `$callback!` with the accumulator table. The one definition of the rows: each backend
 /// expands it into its own structs with its own callback.
@@ -341,7 +341,7 @@ mod tests {
     /// Every row reaches the record: moving it moves some column of `records.csv`.
     #[test]
     fn every_row_reaches_a_column_of_the_record() {
-        use crate::columns::COLUMNS;
+        use crate::record::COLUMNS;
         use crate::record::{RunTotals, SummaryRecord};
         use crate::Precision;
         let p = crate::Scenario::builtin_baseline(&[]).unwrap().params;

@@ -1,11 +1,9 @@
-//! The summary record's columns: one per value a run reports, with its unit and how it responds
-//! to rounding. The table itself is the record's (`record::record_table!`, which generates
-//! [`COLUMNS`] with the record's fields). The records' CSV header and rows, the Parquet schema,
-//! and every test that must reach each field (the record against its trace, CPU against GPU)
-//! read [`COLUMNS`], so a new field is written out and tested without another list to keep in
-//! step.
-
-use super::record::SummaryRecord;
+//! What a column of the summary record is: a value a run reports, with its unit and how it
+//! responds to rounding. The columns themselves are the record's (`record::COLUMNS`, generated
+//! with the record's fields by its table), so this file knows nothing of the record's type:
+//! the records' CSV header and rows, the Parquet schema, and every test that must reach each
+//! field (the record against its trace, CPU against GPU) read `record::COLUMNS`, so a new field
+//! is written out and tested without another list to keep in step.
 
 /// How a column responds to the rounding of the backend that computed it: the rule the
 /// cross-backend tests hold it to.
@@ -21,9 +19,9 @@ pub enum Sensitivity {
     Exact,
 }
 
-/// One column of the record.
+/// One column of records of type `R` (the summary record's: `Column<SummaryRecord>`).
 #[derive(Clone, Copy, Debug)]
-pub struct Column {
+pub struct Column<R> {
     /// The field's name (the CSV header appends the unit's suffix).
     pub name: &'static str,
     /// SI unit as printed; "" for a ratio or a count.
@@ -32,10 +30,10 @@ pub struct Column {
     /// A function of other columns (a ratio such as f_EM) rather than a quantity a backend
     /// accumulates: tested through the columns it is made of.
     pub derived: bool,
-    pub value: fn(&SummaryRecord) -> f64,
+    pub value: fn(&R) -> f64,
 }
 
-impl Column {
+impl<R> Column<R> {
     /// The CSV header: the name with the unit as a suffix (`e_th_J`, `omega_slope_rad_s2`).
     pub fn header(&self) -> String {
         let suffix = match self.unit {
@@ -49,34 +47,5 @@ impl Column {
             other => unreachable!("unit {other} has no CSV suffix"),
         };
         format!("{}{suffix}", self.name)
-    }
-}
-
-/// The column named `name`; `None` if the table has none.
-pub fn column(name: &str) -> Option<&'static Column> {
-    COLUMNS.iter().find(|c| c.name == name)
-}
-
-pub use super::record::COLUMNS;
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn headers_are_the_names_with_their_unit_and_all_distinct() {
-        assert_eq!(column("e_th").unwrap().header(), "e_th_J");
-        assert_eq!(column("eps_omega").unwrap().header(), "eps_omega_rad_s");
-        assert_eq!(
-            column("omega_slope").unwrap().header(),
-            "omega_slope_rad_s2"
-        );
-        assert_eq!(column("t_wall_min").unwrap().header(), "t_wall_min_C");
-        assert_eq!(column("tau_th_max").unwrap().header(), "tau_th_max_Nm");
-        assert_eq!(column("dark_fraction").unwrap().header(), "dark_fraction");
-        let headers: std::collections::BTreeSet<String> =
-            COLUMNS.iter().map(Column::header).collect();
-        assert_eq!(headers.len(), COLUMNS.len(), "two columns share a header");
-        assert!(column("no_such_column").is_none());
     }
 }

@@ -17,6 +17,7 @@ pub mod real;
 pub mod record;
 pub mod regime;
 pub mod scenario;
+pub mod state;
 pub mod strict_json;
 pub mod validate;
 

@@ -5,10 +5,11 @@ use serde::{Deserialize, Serialize};
 
 use super::accumulators::{Accumulated, Accumulators};
 use super::columns::{Column, Sensitivity};
-use super::engine::{LaneParams, State};
+use super::engine::LaneParams;
 use super::lanes::Lanes;
 use super::params::Params;
 use super::real::{Precision, Real};
+use super::state::State;
 
 /// Whether the instance integrated to the end.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -95,7 +96,7 @@ impl RunTotals {
 /// parameters `p`, the backend's `precision` and the run's [`RunTotals`] `t`, whose accumulator
 /// rows are `a`) and its columns in `records.csv` and `records.parquet` (name, unit, rounding
 /// sensitivity, value). It generates the [`SummaryRecord`] struct,
-/// [`SummaryRecord::from_totals`] and [`COLUMNS`](super::columns::COLUMNS), so a new field is
+/// [`SummaryRecord::from_totals`] and [`COLUMNS`], so a new field is
 /// one row here (plus its accumulator row and one line in each step, when it needs a new sum).
 /// The `derived` columns are functions of other fields (the methods below).
 macro_rules! record_table {
@@ -125,7 +126,7 @@ macro_rules! record_table {
         }
 
         /// Every column of the record, in the order of `records.csv`.
-        pub const COLUMNS: &[Column] = &[
+        pub const COLUMNS: &[Column<SummaryRecord>] = &[
             $($(Column {
                 name: $col,
                 unit: $unit,
@@ -418,9 +419,31 @@ fn ratio(num: f64, den: f64) -> f64 {
     }
 }
 
+/// The column named `name`; `None` if the table has none.
+pub fn column(name: &str) -> Option<&'static Column<SummaryRecord>> {
+    COLUMNS.iter().find(|c| c.name == name)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn headers_are_the_names_with_their_unit_and_all_distinct() {
+        assert_eq!(column("e_th").unwrap().header(), "e_th_J");
+        assert_eq!(column("eps_omega").unwrap().header(), "eps_omega_rad_s");
+        assert_eq!(
+            column("omega_slope").unwrap().header(),
+            "omega_slope_rad_s2"
+        );
+        assert_eq!(column("t_wall_min").unwrap().header(), "t_wall_min_C");
+        assert_eq!(column("tau_th_max").unwrap().header(), "tau_th_max_Nm");
+        assert_eq!(column("dark_fraction").unwrap().header(), "dark_fraction");
+        let headers: std::collections::BTreeSet<String> =
+            COLUMNS.iter().map(Column::header).collect();
+        assert_eq!(headers.len(), COLUMNS.len(), "two columns share a header");
+        assert!(column("no_such_column").is_none());
+    }
 
     /// A record with distinct, easily checked values in every field the derived metrics read.
     fn record() -> SummaryRecord {

@@ -7,8 +7,10 @@
 
 use fre_explore::run::Chunk;
 use fre_explore::sweep::Sweep;
-use fre_model::columns::{Column, COLUMNS};
+use fre_model::columns::Column;
+use fre_model::record::COLUMNS;
 use fre_model::Predicates;
+use fre_model::SummaryRecord;
 
 /// What a column holds, as a typed file stores it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -27,7 +29,7 @@ pub enum Source {
     Index,
     /// The value of the sweep's axis `k`.
     Axis(usize),
-    Record(&'static Column),
+    Record(&'static Column<SummaryRecord>),
     /// Predicate `k` of `Predicates::columns`.
     Predicate(usize),
     Regime,
