@@ -19,8 +19,8 @@ use crate::report::records_writer::RecordsWriter;
 use crate::report::refine_products::{
     refined_text, write_refined_products, write_refined_records, RefineInfo,
 };
-use crate::report::refine_shard_files::{parts_count, RoundParts, PREFIX};
-use crate::report::shard_files::{Manifest, MANIFEST_SUFFIX};
+use crate::report::refine_shard_files::{parts_count, RoundParts};
+use crate::report::shard_files::{round_stem, Manifest, MANIFEST_SUFFIX, ROUND_PART_PREFIX};
 
 /// Runs the refined sweep `run` on `backend` into `out`: whole, or as shard `shard`.
 pub fn sweep_refined(
@@ -176,11 +176,11 @@ pub fn merge_refined(args: &MergeArgs) -> Result<bool> {
     // The first round's first part says how the shards were run.
     let first = dir.join(format!(
         "{}{MANIFEST_SUFFIX}",
-        crate::report::refine_shard_files::stem(0, Shard { index: 0, count })
+        round_stem(0, Shard { index: 0, count })
     ));
     let text = std::fs::read_to_string(&first).map_err(|e| {
         anyhow::anyhow!(
-            "{}: cannot read it ({e}): {dir:?} holds parts of a refined map ({PREFIX}…) but not \
+            "{}: cannot read it ({e}): {dir:?} holds parts of a refined map ({ROUND_PART_PREFIX}…) but not \
              round 0's of shard 0; run the shards again",
             first.display()
         )

@@ -34,7 +34,10 @@ use anyhow::{bail, Context, Result};
 
 use super::debris;
 use super::provenance::utc;
-use super::shard_files::{read_part, Manifest, PartWriter, RoundPart, MANIFEST_SUFFIX};
+use super::shard_files::{
+    claim_name, read_part, round_stem, Manifest, PartWriter, RoundPart, MANIFEST_SUFFIX,
+    ROUND_PART_PREFIX,
+};
 use fre_explore::backend::Backend;
 use fre_explore::fingerprint::{fnv1a_update, FNV_OFFSET};
 use fre_explore::horizon::HorizonCost;
@@ -42,9 +45,6 @@ use fre_explore::refine::{RefineError, RoundRecords};
 use fre_explore::shard::{array_ranges, Shard};
 use fre_explore::sweep::{PointRun, Sweep};
 use fre_model::{Params, RegimeThresholds};
-
-/// What the names of a refined map's parts start with.
-pub const PREFIX: &str = "refine-r";
 
 /// How often a computing process touches its claim.
 pub const HEARTBEAT: Duration = Duration::from_secs(2);
@@ -54,24 +54,6 @@ pub const STALE: Duration = Duration::from_secs(30);
 
 /// How often a shard waiting for other shards' parts looks for them.
 const POLL: Duration = Duration::from_millis(200);
-
-/// What the files of round `round`'s part of `shard` start with.
-pub fn stem(round: usize, shard: Shard) -> String {
-    format!(
-        "{PREFIX}{round:04}-{:05}-of-{:05}",
-        shard.index, shard.count
-    )
-}
-
-/// The claim's name of that part.
-fn claim_name(round: usize, shard: Shard) -> String {
-    format!(".{}.claim", stem(round, shard))
-}
-
-/// Whether `name` is a claim of a refined map's part.
-pub fn is_claim(name: &str) -> bool {
-    name.starts_with(&format!(".{PREFIX}")) && name.ends_with(".claim")
-}
 
 /// FNV-1a 64 of a round's points, hex.
 fn points_hash(indices: &[usize]) -> String {
@@ -99,7 +81,7 @@ pub fn parts_count(dir: &Path) -> Result<Option<u64>> {
             continue;
         }
         let Some(n) = name
-            .strip_prefix(PREFIX)
+            .strip_prefix(ROUND_PART_PREFIX)
             .and_then(|r| r.split("-of-").nth(1))
             .and_then(|r| r.strip_suffix(MANIFEST_SUFFIX))
             .and_then(|n| n.parse::<u64>().ok())
@@ -316,7 +298,7 @@ impl<'a> RoundParts<'a> {
         points: usize,
         hash: &str,
     ) -> Result<Option<(Vec<PointRun>, Manifest)>> {
-        let stem = stem(round, shard);
+        let stem = round_stem(round, shard);
         let path = self.dir.join(stem.clone() + MANIFEST_SUFFIX);
         let Ok(text) = std::fs::read_to_string(&path) else {
             return Ok(None);
@@ -402,7 +384,7 @@ impl<'a> RoundParts<'a> {
         let t0 = std::time::Instant::now();
         let (runs, cost) =
             claim.beating(|| c.sweep.run_points(&params[a..b], c.thresholds, c.backend))?;
-        let stem = stem(round, shard);
+        let stem = round_stem(round, shard);
         let mut part = PartWriter::create_as(&self.dir, &stem)?;
         let records: Vec<_> = runs.iter().map(|r| r.0.clone()).collect();
         let horizons: Option<Vec<_>> = runs.iter().map(|r| r.1).collect();
@@ -515,20 +497,5 @@ mod tests {
         }
         assert_eq!(points_hash(&[3, 5, 8]), h);
         assert_eq!(h.len(), 16);
-    }
-
-    #[test]
-    fn only_a_refined_part_s_claim_is_a_claim() {
-        let s = Shard { index: 2, count: 4 };
-        assert!(is_claim(&claim_name(1, s)));
-        assert_eq!(claim_name(1, s), ".refine-r0001-00002-of-00004.claim");
-        for name in [
-            "notes.claim",
-            ".notes.claim",
-            ".refine-r0001-00002-of-00004.jsonl",
-            "refine-r0001-00002-of-00004.claim",
-        ] {
-            assert!(!is_claim(name), "{name}");
-        }
     }
 }

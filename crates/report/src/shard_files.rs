@@ -110,6 +110,28 @@ pub fn parquet_part_name(shard: Shard) -> String {
     stem(shard) + ".parquet"
 }
 
+/// What the names of a refined map's round parts start with.
+pub const ROUND_PART_PREFIX: &str = "refine-r";
+
+/// What the files of round `round`'s part of `shard` of a refined map start with
+/// (`refine_shard_files`).
+pub fn round_stem(round: usize, shard: Shard) -> String {
+    format!(
+        "{ROUND_PART_PREFIX}{round:04}-{:05}-of-{:05}",
+        shard.index, shard.count
+    )
+}
+
+/// The name of the claim on that part, held while a process computes it.
+pub fn claim_name(round: usize, shard: Shard) -> String {
+    format!(".{}.claim", round_stem(round, shard))
+}
+
+/// Whether `name` is a claim of a refined map's part.
+pub fn is_claim(name: &str) -> bool {
+    name.starts_with(&format!(".{ROUND_PART_PREFIX}")) && name.ends_with(".claim")
+}
+
 /// How a part's records file and its manifest end.
 pub const PART: &str = ".jsonl";
 pub const MANIFEST_SUFFIX: &str = ".manifest.json";
@@ -124,11 +146,11 @@ fn is_shard_file(dir: &Path, name: &str) -> bool {
         Ok(meta) => meta,
         Err(e) => return e.kind() == std::io::ErrorKind::NotFound,
     };
-    let part = (name.starts_with("part-") || name.starts_with(super::refine_shard_files::PREFIX))
+    let part = (name.starts_with("part-") || name.starts_with(ROUND_PART_PREFIX))
         && [PART, MANIFEST_SUFFIX, ".parquet"]
             .iter()
             .any(|e| name.ends_with(e));
-    ((part || super::refine_shard_files::is_claim(name)) && meta.is_file())
+    ((part || is_claim(name)) && meta.is_file())
         || (meta.is_dir()
             && (debris::parse_staging(name).is_some()
                 || dir.join(name).join(super::output_dir::MANIFEST).is_file()))
@@ -461,6 +483,21 @@ pub fn read_part(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_a_refined_part_s_claim_is_a_claim() {
+        let s = Shard { index: 2, count: 4 };
+        assert!(is_claim(&claim_name(1, s)));
+        assert_eq!(claim_name(1, s), ".refine-r0001-00002-of-00004.claim");
+        for name in [
+            "notes.claim",
+            ".notes.claim",
+            ".refine-r0001-00002-of-00004.jsonl",
+            "refine-r0001-00002-of-00004.claim",
+        ] {
+            assert!(!is_claim(name), "{name}");
+        }
+    }
 
     #[test]
     fn a_listed_name_gone_when_looked_at_is_another_shard_s_and_a_user_s_file_is_not() {
