@@ -19,7 +19,8 @@ use crate::explore::identity::StudyIdentity;
 use crate::explore::run::run_range;
 use crate::explore::shard::Shard;
 use crate::explore::study::{run_study_resuming, Study};
-use crate::explore::sweep::{parse_feasible, Sweep};
+use crate::explore::sweep::Sweep;
+use crate::model::regime::parse_regimes;
 use crate::model::{Precision, Scenario};
 use crate::report::journal::{Journal, JournalHeader};
 use crate::report::output_dir::{resolve_out, set_interrupt_note, StagedDir};
@@ -113,7 +114,7 @@ pub fn prepare(
     }
     if let Some(text) = feasible {
         let names: Vec<&str> = text.split(',').filter(|s| !s.trim().is_empty()).collect();
-        sweep.feasible = parse_feasible(&names).map_err(|m| anyhow::anyhow!("--feasible: {m}"))?;
+        sweep.feasible = parse_regimes(&names).map_err(|m| anyhow::anyhow!("--feasible: {m}"))?;
     }
     if refine {
         if sweep.refine.is_some() {

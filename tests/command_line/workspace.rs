@@ -141,3 +141,94 @@ fn each_crate_depends_only_on_the_crates_below_it() {
     assert_eq!(members, workspace, "LAYERS lists the workspace's crates");
     assert!(reachable(graph, "fre").is_superset(&workspace.iter().map(|s| s.to_string()).collect()));
 }
+
+/// The modules of each crate's top level (a file, or a folder with its `mod.rs`) that each
+/// imports, read off its source: `crate::m` anywhere, and `super::m` in a top-level file (in a
+/// folder's files `super` is the folder). Comments and the `#[cfg(test)]` tail are left out.
+fn module_imports(src: &std::path::Path) -> BTreeMap<String, BTreeSet<String>> {
+    fn files(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                files(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    let after = |text: &str, prefix: &str| -> Vec<String> {
+        text.match_indices(prefix)
+            .filter(|(i, _)| !text[..*i].ends_with(|c: char| c.is_alphanumeric() || c == '_'))
+            .map(|(i, _)| {
+                text[i + prefix.len()..]
+                    .chars()
+                    .take_while(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || *c == '_')
+                    .collect()
+            })
+            .collect()
+    };
+    let mut all = Vec::new();
+    files(src, &mut all);
+    let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for path in all {
+        let rel = path.strip_prefix(src).unwrap();
+        let parts: Vec<String> = rel
+            .with_extension("")
+            .iter()
+            .map(|p| p.to_string_lossy().into_owned())
+            .collect();
+        if parts == ["lib"] {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let code = text.split("#[cfg(test)]").next().unwrap();
+        let code: String = code
+            .lines()
+            .map(|l| l.split("//").next().unwrap())
+            .collect::<Vec<_>>()
+            .join("\n");
+        let top_level = parts.len() == 1 || (parts.len() == 2 && parts[1] == "mod");
+        let mut deps: BTreeSet<String> = after(&code, "crate::").into_iter().collect();
+        if top_level {
+            deps.extend(after(&code, "super::"));
+        }
+        deps.remove(&parts[0]);
+        graph.entry(parts[0].clone()).or_default().extend(deps);
+    }
+    let modules: BTreeSet<String> = graph.keys().cloned().collect();
+    for deps in graph.values_mut() {
+        deps.retain(|d| modules.contains(d));
+    }
+    graph
+}
+
+#[test]
+fn no_crate_s_modules_import_each_other_in_a_circle() {
+    let crates = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("crates");
+    for (krate, _) in LAYERS {
+        let src = crates.join(krate.trim_start_matches("fre-")).join("src");
+        let graph = module_imports(&src);
+        assert!(
+            graph.len() > 3,
+            "{krate}: its modules were read ({graph:?})"
+        );
+        for start in graph.keys() {
+            // Every module `start` reaches: it must not reach itself.
+            let reached = reachable(&graph, start);
+            assert!(
+                !reached.contains(start),
+                "{krate}: `{start}` imports itself through {:?}",
+                graph[start]
+                    .iter()
+                    .filter(|d| reachable(&graph, d).contains(start))
+                    .collect::<Vec<_>>()
+            );
+        }
+    }
+    // The check can fail: a made-up circle is found.
+    let circle: BTreeMap<String, BTreeSet<String>> = [("a", "b"), ("b", "a")]
+        .into_iter()
+        .map(|(m, d)| (m.to_string(), BTreeSet::from([d.to_string()])))
+        .collect();
+    assert!(reachable(&circle, "a").contains("a"));
+}

@@ -279,7 +279,7 @@ impl DecisionSpec {
         });
         let regimes = match req.regimes {
             None => feasible.to_vec(),
-            Some(names) => super::sweep::parse_feasible(&names)
+            Some(names) => fre_model::regime::parse_regimes(&names)
                 .map_err(|m| format!("decision.requirements.regimes: {m}"))?,
         };
         let mut bounds = Vec::new();

@@ -13,6 +13,7 @@
 //! - [`bench`](mod@bench): throughput measurements behind `fre bench`.
 
 pub mod analysis;
+pub mod axis;
 pub mod backend;
 pub mod bench;
 pub mod boundaries;
@@ -25,6 +26,7 @@ pub mod limits;
 pub mod margins;
 pub mod outcome;
 pub mod refine;
+pub mod refine_spec;
 pub mod run;
 pub mod shard;
 pub mod study;

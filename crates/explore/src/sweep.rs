@@ -32,13 +32,15 @@
 
 use std::collections::BTreeMap;
 
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 
+use super::axis::{tidy, Axis};
 use super::decision_spec::DecisionSpec;
 use super::horizon::{HorizonCost, HorizonSpec, StopReason};
 use super::limits::{memory_limit, MAX_AXIS_VALUES};
 use super::outcome::BYTES_PER_INSTANCE;
-use super::refine::{fine_axes, RefineSpec};
+use super::refine_spec::{fine_axes, RefineSpec};
+use fre_model::regime::parse_regimes;
 use fre_model::validate::validate;
 use fre_model::{Params, Regime, Scenario, SummaryRecord};
 
@@ -152,56 +154,6 @@ pub const TOLERANCE_FLOOR: f64 = 1e-9;
 /// The robust knee's share tolerance when a scenario does not say.
 pub const DEFAULT_ROBUST_SHARE_TOLERANCE: f64 = 0.1;
 
-/// Parses regime names (`feasible`, `--feasible`): every name must be a regime, at least one.
-pub fn parse_feasible<S: AsRef<str>>(names: &[S]) -> Result<Vec<Regime>, String> {
-    if names.is_empty() {
-        return Err("give at least one regime".into());
-    }
-    let mut out = Vec::new();
-    for n in names {
-        let n = n.as_ref().trim();
-        let r = Regime::from_name(n).ok_or_else(|| {
-            format!(
-                "`{n}` is not a regime (one of {})",
-                Regime::ALL.map(|r| r.name()).join(", ")
-            )
-        })?;
-        if !out.contains(&r) {
-            out.push(r);
-        }
-    }
-    Ok(out)
-}
-
-/// One axis: a parameter and its values, in order.
-#[derive(Clone, Debug, Serialize)]
-pub struct Axis {
-    /// The parameter the axis sweeps (a numeric field of `Params`).
-    pub param: String,
-    /// Its unit, from the parameter table.
-    pub unit: &'static str,
-    /// The values, in grid order.
-    pub values: Vec<f64>,
-}
-
-impl Axis {
-    /// "kp (–)", "tau0 (N m)": how plots and CSV headers name the axis.
-    pub fn label(&self) -> String {
-        format!("{} ({})", self.param, self.unit)
-    }
-
-    /// The index of the value nearest to `x`.
-    pub fn nearest(&self, x: f64) -> usize {
-        let mut best = 0;
-        for (i, v) in self.values.iter().enumerate() {
-            if (v - x).abs() < (self.values[best] - x).abs() {
-                best = i;
-            }
-        }
-        best
-    }
-}
-
 /// One point's record as a sweep runs it, and its horizon and stop where the sweep has one.
 pub type PointRun = (SummaryRecord, Option<(f64, StopReason)>);
 
@@ -235,17 +187,6 @@ pub struct Sweep {
     /// The map refinement (`explore::refine`), when the sweep has one: the grid is then the
     /// coarse grid of its map's two axes.
     pub refine: Option<RefineSpec>,
-}
-
-/// Rounds away the float noise of `from + i·step` (0.1·3 = 0.30000000000000004) so that axis
-/// values print and compare as the user wrote them.
-pub(crate) fn tidy(x: f64) -> f64 {
-    let r = (x * 1e9).round() / 1e9;
-    if (r - x).abs() <= 1e-12 * x.abs().max(1.0) {
-        r
-    } else {
-        x
-    }
 }
 
 fn too_many(n: f64) -> String {
@@ -421,7 +362,7 @@ impl Sweep {
         }
         let feasible = match &spec.feasible {
             None => DEFAULT_FEASIBLE.to_vec(),
-            Some(names) => parse_feasible(names).map_err(|m| spec_err(format!("feasible: {m}")))?,
+            Some(names) => parse_regimes(names).map_err(|m| spec_err(format!("feasible: {m}")))?,
         };
         let mut conditions = Vec::new();
         for name in &spec.conditions {

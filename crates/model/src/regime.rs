@@ -247,6 +247,27 @@ pub fn classify(r: &SummaryRecord, p: &Params, th: &RegimeThresholds) -> Regime 
     predicates(r, p, th).regime()
 }
 
+/// Parses regime names (`feasible`, `--feasible`): every name must be a regime, at least one.
+pub fn parse_regimes<S: AsRef<str>>(names: &[S]) -> Result<Vec<Regime>, String> {
+    if names.is_empty() {
+        return Err("give at least one regime".into());
+    }
+    let mut out = Vec::new();
+    for n in names {
+        let n = n.as_ref().trim();
+        let r = Regime::from_name(n).ok_or_else(|| {
+            format!(
+                "`{n}` is not a regime (one of {})",
+                Regime::ALL.map(|r| r.name()).join(", ")
+            )
+        })?;
+        if !out.contains(&r) {
+            out.push(r);
+        }
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

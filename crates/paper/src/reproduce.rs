@@ -11,10 +11,11 @@ use crate::claim_records::{ClaimRecords, ControllerRuns, OffGrid, Run, Scan};
 use crate::claims::{claim, ClaimId};
 use fre_cpu::simulate_traced;
 use fre_explore::analysis::pareto::{knee, pareto_front, FrontPoint};
+use fre_explore::axis::Axis;
 use fre_explore::backend::Backend;
 use fre_explore::backend::BackendError;
 use fre_explore::boundaries::find_boundaries;
-use fre_explore::sweep::{Axis, Sweep};
+use fre_explore::sweep::Sweep;
 use fre_model::{Distribution, Params, Regime, RegimeThresholds, SummaryRecord};
 
 /// One claim of the paper, as fre measures it: the claims table's row with the measurement.

@@ -122,8 +122,8 @@ impl RecordsColumn {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use fre_explore::axis::Axis;
     use fre_explore::horizon::HorizonSpec;
-    use fre_explore::sweep::Axis;
     use fre_model::Scenario;
 
     #[test]

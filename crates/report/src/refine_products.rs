@@ -15,10 +15,12 @@ use super::refine_files::{map_boundaries_csv, map_csv};
 use super::refine_plots::RefinedMapFigure;
 use super::sweep_products::{json, save_figure, HorizonSummary};
 use super::ReportError;
+use fre_explore::axis::Axis;
 use fre_explore::boundaries::BoundaryKind;
-use fre_explore::refine::{RefineSpec, RefinedStudy};
+use fre_explore::refine::RefinedStudy;
+use fre_explore::refine_spec::RefineSpec;
 use fre_explore::run::Chunk;
-use fre_explore::sweep::{Axis, Sweep};
+use fre_explore::sweep::Sweep;
 use fre_model::Regime;
 
 /// What a refinement is called and ran on, for titles and `summary.json`.

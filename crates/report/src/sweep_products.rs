@@ -19,10 +19,11 @@ use super::sweep_plots::{
 };
 use super::ReportError;
 use fre_explore::analysis::pareto::FrontPoint;
+use fre_explore::axis::Axis;
 use fre_explore::boundaries::Boundaries;
 use fre_explore::decision::AxisValues;
 use fre_explore::study::Study;
-use fre_explore::sweep::{Axis, Sweep};
+use fre_explore::sweep::Sweep;
 
 /// What a study is called and ran on, for titles and `summary.json`.
 pub struct StudyInfo<'a> {
