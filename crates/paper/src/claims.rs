@@ -201,11 +201,6 @@ impl ClaimId {
     pub fn from_name(name: &str) -> Option<ClaimId> {
         CLAIMS.iter().map(|c| c.id).find(|c| c.name() == name)
     }
-
-    /// The claim's row of the table.
-    pub fn spec(self) -> &'static ClaimSpec {
-        &CLAIMS[self as usize]
-    }
 }
 
 impl std::fmt::Display for ClaimId {
@@ -632,9 +627,9 @@ pub const CLAIMS: &[ClaimSpec] = &[
     },
 ];
 
-/// The claim `id`'s row of the table.
+/// The claim `id`'s row of the table: row `id as usize` (the table is in the enum's order).
 pub fn claim(id: ClaimId) -> &'static ClaimSpec {
-    id.spec()
+    &CLAIMS[id as usize]
 }
 
 /// The claims of the calibration loss, in the loss's order.
@@ -669,7 +664,7 @@ mod tests {
     #[test]
     fn each_claim_has_its_row_in_order_and_every_row_a_part() {
         // Row i is claim i, and the last claim is the last row: every claim has exactly one
-        // row, which `ClaimId::spec` finds by position.
+        // row, which `claim` finds by position.
         for (i, c) in CLAIMS.iter().enumerate() {
             assert_eq!(c.id as usize, i, "{} is row {i}", c.id);
             assert_eq!(ClaimId::from_name(c.id.name()), Some(c.id));
