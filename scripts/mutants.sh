@@ -108,9 +108,14 @@ tests=()
 for t in --lib --test=model; do
   tests+=("--cargo-arg=$t")
 done
+# cargo-mutants tests its baseline (the unmutated tree) with the mutated crates' tests only,
+# which lack the `model` suite, so the script runs the same tests on the unmutated tree itself
+# and skips cargo-mutants' baseline; the timeouts it would have derived from it are given.
+CARGO_TARGET_DIR="$PWD/target/mutants" cargo test --profile mutants --workspace --lib --test=model --quiet
 set +e
 CARGO_TARGET_DIR="$PWD/target/mutants" timeout "${budget}m" cargo mutants "${args[@]}" \
-  --profile mutants --jobs 1 --output "$out" "${iterate[@]}" "${excludes[@]}" "${tests[@]}"
+  --profile mutants --jobs 1 --output "$out" "${iterate[@]}" "${excludes[@]}" "${tests[@]}" \
+  --baseline=skip --timeout 300 --build-timeout 900
 status=$?
 set -e
 cat > "$out/run.env" <<ENV

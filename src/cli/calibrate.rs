@@ -62,7 +62,7 @@ pub fn calibrate(args: &CalibrateArgs, settings: &Settings) -> Result<()> {
             space.model,
             space.ranges.len(),
             cal.search.total(),
-            crate::paper::calibrate::experiments::RUNS_PER_CANDIDATE
+            crate::paper::experiments::Plan::calibration().run_count()
         );
         // What the fit depends on: the baseline it starts from, the ranges and the plan.
         let mut provenance = Provenance::of(

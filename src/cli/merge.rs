@@ -8,7 +8,7 @@ use anyhow::Result;
 
 use super::args::MergeArgs;
 use super::settings::Settings;
-use super::sweep::{finish, open_output, prepare_manifest};
+use super::sweep_output::{finish, open_output, prepare_manifest};
 use crate::backend::Backend;
 use crate::explore::run::{OutcomeBuilder, SWEEP_CHUNK};
 use crate::explore::study::analyse_outcome;

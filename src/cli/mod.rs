@@ -10,6 +10,7 @@ mod reproduce;
 mod run;
 pub mod settings;
 mod sweep;
+mod sweep_output;
 mod sweep_refined;
 
 use std::path::Path;

@@ -11,7 +11,6 @@ use super::args::ReproduceArgs;
 use super::load_scenario;
 use super::settings::Settings;
 use crate::backend::Backend;
-use crate::cpu::simulate_traced;
 use crate::model::Scenario;
 use crate::paper::calibrate::fitted::AMENDED_SCENARIO;
 use crate::paper::reproduce::{evaluate_claims, jitter_10_1, underspeed_cause};
@@ -53,7 +52,8 @@ pub fn reproduce(args: &ReproduceArgs, settings: &Settings) -> Result<()> {
     let staged = StagedDir::new(&args.out)?;
     let mut models = Vec::new();
     for (model, title, sc) in scenarios {
-        let claims = evaluate_claims(&sc.params, &sc.regimes, &backend)?;
+        let claims =
+            crate::report::claim_text::claims(&evaluate_claims(&sc.params, &sc.regimes, &backend)?);
         println!("{title} ({}):", sc.origin);
         for c in &claims {
             println!(
@@ -75,7 +75,7 @@ pub fn reproduce(args: &ReproduceArgs, settings: &Settings) -> Result<()> {
         } else {
             format!("traces_{model}.png")
         };
-        let trace = simulate_traced(&sc.params, backend.precision(), 1);
+        let trace = backend.trace(&sc.params, 1);
         draw_traces(
             &staged.file(&traces),
             &trace,

@@ -8,10 +8,9 @@ use super::args::RunArgs;
 use super::load_scenario;
 use super::settings::Settings;
 use crate::backend::Backend;
-use crate::cpu::simulate_traced;
-use crate::cpu::trace::{bounded_every, MAX_TRACE_ROWS};
 use crate::explore::horizon::HorizonSpec;
 use crate::model::classify;
+use crate::model::trace::{bounded_every, MAX_TRACE_ROWS};
 use crate::report::output_dir::StagedDir;
 use crate::report::provenance::Provenance;
 use crate::report::run_files::{summary_json, trace_csv, RunMetrics, RunSummary};
@@ -67,14 +66,8 @@ pub fn run(args: &RunArgs, settings: &Settings) -> Result<()> {
             MAX_TRACE_ROWS
         );
     }
-    let trace = simulate_traced(&scenario.params, precision, every);
-    let record = match &backend {
-        Backend::Cpu(_) => trace.record.clone(),
-        Backend::Gpu(_) => backend
-            .run(std::slice::from_ref(&scenario.params))?
-            .remove(0),
-    };
-    let record = &record;
+    let trace = backend.traced_run(&scenario.params, every)?;
+    let record = &trace.record;
     let regime = classify(record, &scenario.params, &scenario.regimes);
     let metrics = RunMetrics::new(record, regime, scenario.params.t_end);
     print!("{}", run_table(&scenario.name, &backend_name, &metrics));

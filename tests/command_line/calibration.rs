@@ -195,11 +195,11 @@ fn a_small_calibration_end_to_end() {
 /// One candidate's claim measures on `backend`, through the same experiments and measure the
 /// calibration uses.
 fn measures_on(backend: common::Backend) -> fre::paper::calibrate::loss::ClaimMeasures {
-    use fre::paper::calibrate::experiments::{experiment_params, CandidateRuns};
+    use fre::paper::experiments::Plan;
     let sc = common::scenario("scenarios/baseline.json");
-    let params = experiment_params(&sc.params);
+    let params = Plan::calibration().params(&sc.params);
     let records = backend.run(&params);
-    fre::paper::calibrate::loss::measure(&CandidateRuns::split(&records, &params), &sc.regimes)
+    fre::paper::calibrate::loss::measure(&Plan::calibration().split(&records, &params), &sc.regimes)
 }
 
 // The calibration runs on any backend: the continuous measures of the shipped baseline agree
@@ -235,11 +235,11 @@ for_each_backend!(
 /// Where the calibration and `fre reproduce` run the same experiment (the 10.1 run, the gain
 /// grid, the capped distributions), the loss's "met" (score 0) is `fre reproduce`'s verdict,
 /// on both shipped fits. Both take the measure from the claims table, so what this still checks
-/// is that the calibration's `experiment_params` builds those experiments as the report does.
+/// is that the calibration's plan and the reproduction's lay those experiments out alike.
 #[test]
 fn the_loss_and_the_report_agree_where_they_run_the_same_experiment() {
-    use fre::paper::calibrate::experiments::{experiment_params, CandidateRuns};
     use fre::paper::calibrate::loss::{measure, LOSS_CLAIMS};
+    use fre::paper::experiments::Plan;
     use fre::paper::reproduce::evaluate_claims;
     let same = [
         ClaimId::FEmStart,
@@ -252,10 +252,10 @@ fn the_loss_and_the_report_agree_where_they_run_the_same_experiment() {
     ];
     for path in ["scenarios/baseline.json", "scenarios/amended.json"] {
         let sc = common::scenario(path);
-        let params = experiment_params(&sc.params);
+        let params = Plan::calibration().params(&sc.params);
         let records = common::Backend::CpuF64.run(&params);
-        let scores = measure(&CandidateRuns::split(&records, &params), &sc.regimes).scores();
-        let claims = evaluate_claims(
+        let scores = measure(&Plan::calibration().split(&records, &params), &sc.regimes).scores();
+        let evaluation = evaluate_claims(
             &sc.params,
             &sc.regimes,
             &fre::backend::Backend::Cpu(fre::model::Precision::F64),
@@ -263,11 +263,7 @@ fn the_loss_and_the_report_agree_where_they_run_the_same_experiment() {
         .unwrap();
         for id in same {
             let i = LOSS_CLAIMS.iter().position(|c| c.id == id).unwrap();
-            let verdict = claims
-                .iter()
-                .find(|c| c.id == id.name())
-                .unwrap()
-                .reproduced;
+            let verdict = evaluation.reproduced(id);
             assert_eq!(
                 scores[i] == 0.0,
                 verdict,
@@ -283,12 +279,10 @@ fn the_loss_and_the_report_agree_where_they_run_the_same_experiment() {
 /// that does not collapse. Shown by editing one real candidate's records.
 #[test]
 fn boundary_measures_follow_the_grid() {
-    use fre::paper::calibrate::experiments::{
-        experiment_params, CandidateRuns, LOADS, SOURCE_TEMPERATURES,
-    };
     use fre::paper::calibrate::loss::measure;
+    use fre::paper::experiments::{Plan, LOADS, SOURCE_TEMPERATURES};
     let sc = common::scenario("scenarios/baseline.json");
-    let params = experiment_params(&sc.params);
+    let params = Plan::calibration().params(&sc.params);
     let mut records = common::Backend::CpuF64.run(&params);
     let load0 = 1 + SOURCE_TEMPERATURES.len();
     // Stall from 7.0 N m on: a rotor that never turns.
@@ -300,7 +294,7 @@ fn boundary_measures_follow_the_grid() {
     for r in &mut records[1..4] {
         r.t_wall_mean = sc.params.t_min - 10.0;
     }
-    let m = measure(&CandidateRuns::split(&records, &params), &sc.regimes);
+    let m = measure(&Plan::calibration().split(&records, &params), &sc.regimes);
     assert_eq!(m.of(ClaimId::Stall), [6.75]);
     assert_eq!(m.of(ClaimId::Collapse), [350.0]);
     assert_eq!(m.scores()[5], 0.0, "collapse boundary at 350 °C meets 10.2");
@@ -317,21 +311,22 @@ fn boundary_measures_follow_the_grid() {
 /// it unknown (NaN, not met).
 #[test]
 fn a_boundary_off_the_grid_is_extended_or_unknown() {
-    use fre::paper::calibrate::experiments::{
-        experiment_params, CandidateRuns, LOADS, SOURCE_TEMPERATURES,
-    };
     use fre::paper::claim_records::OffGrid;
     use fre::paper::claims::claim;
+    use fre::paper::experiments::{Plan, LOADS, SOURCE_TEMPERATURES};
     let sc = common::scenario("scenarios/baseline.json");
-    let params = experiment_params(&sc.params);
+    let params = Plan::calibration().params(&sc.params);
     let base = common::Backend::CpuF64.run(&params);
     let load0 = 1 + SOURCE_TEMPERATURES.len();
     let loads = load0..load0 + LOADS.len();
     let stall = claim(ClaimId::Stall);
     let collapse = claim(ClaimId::Collapse);
     let read = |records: &[fre::SummaryRecord], off: OffGrid| {
-        let mut e = CandidateRuns::split(records, &params).claim_records(&sc.regimes);
-        e.off_grid = off;
+        let e = Plan::calibration().split(records, &params).claim_records(
+            &sc.regimes,
+            &Default::default(),
+            off,
+        );
         (stall.measured(&e)[0], collapse.measured(&e)[0])
     };
     // Nothing stalls: the loads all run at the target.

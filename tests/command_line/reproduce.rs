@@ -7,7 +7,8 @@ use crate::common;
 use common::{repo_path, scenario};
 use fre::backend::Backend;
 use fre::model::Precision;
-use fre::paper::reproduce::{evaluate_claims, Claim};
+use fre::paper::reproduce::evaluate_claims;
+use fre::report::claim_text::{claims as in_words, Claim};
 use fre::report::readme::REPRODUCTION;
 use fre::report::reproduction::verdicts_of_report;
 
@@ -18,9 +19,9 @@ fn fresh_claims() -> Vec<Claim> {
     let mut claims = Vec::new();
     for path in ["scenarios/baseline.json", "scenarios/amended.json"] {
         let sc = scenario(path);
-        claims.extend(
-            evaluate_claims(&sc.params, &sc.regimes, &Backend::Cpu(Precision::F64)).unwrap(),
-        );
+        let evaluation =
+            evaluate_claims(&sc.params, &sc.regimes, &Backend::Cpu(Precision::F64)).unwrap();
+        claims.extend(in_words(&evaluation));
     }
     claims
 }
@@ -93,7 +94,8 @@ fn the_committed_report_shows_the_values_a_fresh_run_measures() {
 #[test]
 fn the_shipped_baseline_reproduces_the_10_1_speed_walls_and_core() {
     let sc = scenario("scenarios/baseline.json");
-    let claims = evaluate_claims(&sc.params, &sc.regimes, &Backend::Cpu(Precision::F64)).unwrap();
+    let claims =
+        in_words(&evaluate_claims(&sc.params, &sc.regimes, &Backend::Cpu(Precision::F64)).unwrap());
     for id in ["speed_band", "walls", "core"] {
         let c = claims.iter().find(|c| c.id == id).unwrap();
         assert!(

@@ -11,17 +11,29 @@ use serde_json::Value;
 /// The workspace's crates, each with the fre crates it may depend on (directly or not): the
 /// architecture, bottom to top.
 const LAYERS: &[(&str, &[&str])] = &[
-    ("fre-model", &[]),
-    ("fre-cpu", &["fre-model"]),
-    ("fre-gpu", &["fre-model"]),
-    ("fre-explore", &["fre-model", "fre-cpu", "fre-gpu"]),
+    // The derive macros of the core tables, below everything (a proc-macro crate).
+    ("fre-derive", &[]),
+    ("fre-model", &["fre-derive"]),
+    ("fre-cpu", &["fre-derive", "fre-model"]),
+    ("fre-gpu", &["fre-derive", "fre-model"]),
+    (
+        "fre-explore",
+        &["fre-derive", "fre-model", "fre-cpu", "fre-gpu"],
+    ),
     (
         "fre-paper",
-        &["fre-model", "fre-cpu", "fre-gpu", "fre-explore"],
+        &[
+            "fre-derive",
+            "fre-model",
+            "fre-cpu",
+            "fre-gpu",
+            "fre-explore",
+        ],
     ),
     (
         "fre-report",
         &[
+            "fre-derive",
             "fre-model",
             "fre-cpu",
             "fre-gpu",
@@ -231,4 +243,23 @@ fn no_crate_s_modules_import_each_other_in_a_circle() {
         .map(|(m, d)| (m.to_string(), BTreeSet::from([d.to_string()])))
         .collect();
     assert!(reachable(&circle, "a").contains("a"));
+}
+
+/// The paper's study and the report run engines only through the explorer's backend interface
+/// (`Backend::run`, `Backend::trace`): neither names a backend crate itself.
+#[test]
+fn the_study_and_the_report_reach_the_backends_through_the_explorer() {
+    let graph = dependency_graph();
+    for krate in ["fre-paper", "fre-report"] {
+        let direct = &graph[krate];
+        assert!(direct.contains("fre-explore"), "{krate}: {direct:?}");
+        for backend in ["fre-cpu", "fre-gpu"] {
+            assert!(
+                !direct.contains(backend),
+                "{krate} depends on {backend} directly"
+            );
+        }
+    }
+    // The check can fail: the explorer itself does depend on both.
+    assert!(graph["fre-explore"].contains("fre-cpu") && graph["fre-explore"].contains("fre-gpu"));
 }

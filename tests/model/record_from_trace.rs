@@ -12,9 +12,10 @@ use crate::common;
 use std::collections::BTreeSet;
 
 use common::baseline;
-use fre::cpu::{simulate_traced, TraceSample as Sample};
+use fre::cpu::simulate_traced;
 use fre::model::coefficients::window_start;
 use fre::model::record::{column, COLUMNS};
+use fre::model::trace::TraceSample as Sample;
 use fre::model::{Distribution, Injection, Params, Precision, SummaryRecord};
 
 /// The configurations: the baseline and one per option of the kernel.

@@ -2,7 +2,7 @@
 //! stops each lane whose state goes non-finite (its record is taken at that step, the other
 //! lanes go on), and hands start-of-step samples to an observer.
 
-use fre_model::accumulators::Accumulators;
+use fre_model::accumulators::{Accumulators, InLanes};
 use fre_model::engine::{step, LaneParams, Scratch, StepTorques};
 use fre_model::lanes::Lanes;
 use fre_model::record::RunTotals;
@@ -12,7 +12,7 @@ use fre_model::{Params, Real, SummaryRecord};
 /// What the observer sees of step k: the state and sums at its start, and what it computed.
 pub struct StepView<'a, V: Lanes> {
     pub state: &'a State<V>,
-    pub sums: &'a Accumulators<V>,
+    pub sums: &'a Accumulators<InLanes<V>>,
     pub torques: &'a StepTorques<V>,
     /// The step's per-chamber and per-coil torques (entries 0..N).
     pub scratch: &'a Scratch<V>,
@@ -34,14 +34,14 @@ pub fn integrate<V: Lanes>(
 ) -> Vec<SummaryRecord> {
     let c = LaneParams::<V>::new(params);
     let mut s = State::initial(params);
-    let mut acc = Accumulators::new(&s);
+    let mut acc = Accumulators::initial(&s);
     let mut scratch = Scratch::default();
     let mut records: Vec<Option<SummaryRecord>> = vec![None; params.len()];
     let mut running = params.len();
     for k in 0..c.shape.n_steps {
         if observe_every > 0 && k % observe_every == 0 {
             let start = s.clone();
-            let sums = acc.clone();
+            let sums = acc;
             let torques = step(&c, &mut s, &mut acc, &mut scratch);
             observe(StepView {
                 state: &start,
@@ -68,7 +68,7 @@ pub fn integrate<V: Lanes>(
     }
     if observe_every > 0 {
         // The end state's row: a step on a copy gives its torques and changes nothing kept.
-        let (mut probe, mut probe_acc) = (s.clone(), acc.clone());
+        let (mut probe, mut probe_acc) = (s.clone(), acc);
         let torques = step(&c, &mut probe, &mut probe_acc, &mut scratch);
         observe(StepView {
             state: &s,
@@ -89,7 +89,7 @@ fn lane_record<V: Lanes>(
     p: &Params,
     c: &LaneParams<V>,
     s: &State<V>,
-    acc: &Accumulators<V>,
+    acc: &Accumulators<InLanes<V>>,
     lane: usize,
     failed_at: Option<u32>,
 ) -> SummaryRecord {

@@ -9,4 +9,4 @@ pub mod trace;
 
 pub use ensemble::{run_ensemble, run_ensemble_on, simulate};
 pub use simd::SimdPath;
-pub use trace::{simulate_traced, Trace, TraceSample};
+pub use trace::simulate_traced;

@@ -8,9 +8,13 @@
 //! 5e7 instance-steps/s against the CPU backend's 1.4e8 in f32 (see README, Throughput), so it
 //! is worth running only to test the kernel (`--backend gpu`).
 
-use fre_cpu::run_ensemble;
+use fre_cpu::{run_ensemble, simulate_traced};
 use fre_gpu::{context::list_adapters_typed, GpuBackend, GpuError, GpuOptions};
+use fre_model::trace::Trace;
 use fre_model::{Params, Precision, SummaryRecord};
+
+/// The CPU's SIMD path, which the layers above name in provenance and benchmarks.
+pub use fre_cpu::SimdPath;
 
 /// The `--backend` choice.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -107,6 +111,22 @@ impl Backend {
             Backend::Cpu(p) => Ok(run_ensemble(params, *p)),
             Backend::Gpu(g) => Ok(g.run(params)?),
         }
+    }
+
+    /// The dense trace of `p`, every `every`-th step, integrated on the CPU in this backend's
+    /// precision (the kernel keeps records only), with the CPU's record.
+    pub fn trace(&self, p: &Params, every: u32) -> Trace {
+        simulate_traced(p, self.precision(), every)
+    }
+
+    /// [`Backend::trace`] with this backend's record, so that `fre run --backend gpu` reports
+    /// the GPU's numbers beside the CPU's trace.
+    pub fn traced_run(&self, p: &Params, every: u32) -> Result<Trace, BackendError> {
+        let mut trace = self.trace(p, every);
+        if let Backend::Gpu(_) = self {
+            trace.record = self.run(std::slice::from_ref(p))?.remove(0);
+        }
+        Ok(trace)
     }
 }
 

@@ -1,7 +1,8 @@
 //! The structs that cross to the shader, as `#[repr(C)]` + `bytemuck::Pod` structs, and the
 //! WGSL declarations of the same structs and constants, generated from them
 //! ([`wgsl_prelude`], prepended to `crates/gpu/src/engine.wgsl`, which holds the step alone). Each
-//! struct is written once, here, by `gpu_struct!`; the coefficients come from
+//! struct is written once, here, a plain `#[repr(C)]` struct whose `#[derive(GpuStruct)]` gives its
+//! WGSL members and their offsets; the coefficients come from
 //! `model::coefficients` and the sums from `model::accumulators`' table.
 //!
 //! All members are 4-byte scalars (f32/u32) or arrays and structs of them, so a struct is a run
@@ -19,8 +20,9 @@
 
 use bytemuck::{Pod, Zeroable};
 
+use fre_derive::GpuStruct;
 use fre_model::accumulators::{
-    initial_value, kind, with_accumulator_table, Accumulated, Kind, RowKind, ACCUMULATORS, WINDOWS,
+    Accumulated, Accumulators, Convert, Holding, Initial, Kind, Start, Wide, ACCUMULATORS, WINDOWS,
 };
 use fre_model::coefficients::{
     Coefficients, Switches, Windows, COEFFICIENT_COUNT, COEFFICIENT_NAMES,
@@ -94,57 +96,6 @@ fn per_chamber_sized(wgsl_type: &str) -> String {
     wgsl_type.replace(&format!(", {MAX_CHAMBERS}>"), ", N_CHAMBERS>")
 }
 
-/// Declares a `#[repr(C)]` Pod struct and its [`GpuStruct`] description. A field written
-/// `name: [f32; N] as NAMES` is one WGSL f32 member per entry of `NAMES`.
-macro_rules! gpu_struct {
-    (
-        $(#[$meta:meta])*
-        pub struct $rust:ident as $wgsl:literal {
-            $($(#[$fmeta:meta])* $field:ident: $ty:ty $(as $names:expr)?,)*
-        }
-    ) => {
-        $(#[$meta])*
-        #[repr(C)]
-        #[derive(Clone, Copy, Debug, Pod, Zeroable)]
-        pub struct $rust {
-            $($(#[$fmeta])* pub $field: $ty,)*
-        }
-
-        impl WgslType for $rust {
-            fn wgsl() -> String {
-                $wgsl.into()
-            }
-        }
-
-        impl GpuStruct for $rust {
-            const WGSL_NAME: &'static str = $wgsl;
-            fn fields() -> Vec<GpuField> {
-                let mut fields = Vec::new();
-                $(gpu_struct!(
-                    @field fields, std::mem::offset_of!($rust, $field), $field, $ty $(, $names)?
-                );)*
-                fields
-            }
-        }
-    };
-    (@field $out:ident, $offset:expr, $field:ident, $ty:ty) => {
-        $out.push(GpuField {
-            name: stringify!($field).into(),
-            wgsl_type: <$ty as WgslType>::wgsl(),
-            offset: $offset,
-        });
-    };
-    (@field $out:ident, $offset:expr, $field:ident, $ty:ty, $names:expr) => {
-        for (i, name) in $names.iter().enumerate() {
-            $out.push(GpuField {
-                name: name.to_string(),
-                wgsl_type: f32::wgsl(),
-                offset: $offset + 4 * i,
-            });
-        }
-    };
-}
-
 /// `flags` bit: injection = "per_event".
 pub const FLAG_PER_EVENT: u32 = 1;
 /// `flags` bit: distribution = "slope".
@@ -189,20 +140,22 @@ pub const SHARED_CONSTANTS: [(&str, u32); 9] = [
 /// Words of padding that round `GpuParams` up to a 16-byte multiple (1 to 4).
 const PARAMS_PAD_WORDS: usize = 4 - (COEFFICIENT_COUNT + 6) % 4;
 
-gpu_struct! {
-    /// One instance's parameters: the same coefficients, rounded once from f64, as the CPU's
-    /// `LaneParams`.
-    pub struct GpuParams as "Params" {
-        /// The coefficients in `COEFFICIENT_NAMES` order, one named WGSL member each.
-        k: [f32; COEFFICIENT_COUNT] as COEFFICIENT_NAMES,
-        flags: u32,
-        n_chambers: u32,
-        n_steps: u32,
-        window1_start: u32,
-        window2_start: u32,
-        final_quarter_start: u32,
-        _pad: [u32; PARAMS_PAD_WORDS],
-    }
+/// One instance's parameters: the same coefficients, rounded once from f64, as the CPU's
+/// `LaneParams`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, GpuStruct)]
+#[wgsl(name = "Params")]
+pub struct GpuParams {
+    /// The coefficients in `COEFFICIENT_NAMES` order, one named WGSL member each.
+    #[wgsl(names = COEFFICIENT_NAMES)]
+    pub k: [f32; COEFFICIENT_COUNT],
+    pub flags: u32,
+    pub n_chambers: u32,
+    pub n_steps: u32,
+    pub window1_start: u32,
+    pub window2_start: u32,
+    pub final_quarter_start: u32,
+    pub _pad: [u32; PARAMS_PAD_WORDS],
 }
 
 impl GpuParams {
@@ -238,25 +191,26 @@ impl GpuParams {
     }
 }
 
-gpu_struct! {
-    /// One instance's state between dispatches.
-    pub struct GpuState as "State" {
-        /// Index of the next step.
-        step: u32,
-        /// `STATUS_RUNNING`, `STATUS_DONE` or `STATUS_NON_FINITE`.
-        status: u32,
-        failed_step: u32,
-        theta: f32,
-        revolutions: f32,
-        omega: f32,
-        t_core: f32,
-        tau_base_prev: f32,
-        deriv_prev: f32,
-        /// The governor's integral (MODEL.md step 12).
-        integral: f32,
-        t_wall: [f32; MAX_CHAMBERS],
-        tau_th_prev: [f32; MAX_CHAMBERS],
-    }
+/// One instance's state between dispatches.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, GpuStruct)]
+#[wgsl(name = "State")]
+pub struct GpuState {
+    /// Index of the next step.
+    pub step: u32,
+    /// `STATUS_RUNNING`, `STATUS_DONE` or `STATUS_NON_FINITE`.
+    pub status: u32,
+    pub failed_step: u32,
+    pub theta: f32,
+    pub revolutions: f32,
+    pub omega: f32,
+    pub t_core: f32,
+    pub tau_base_prev: f32,
+    pub deriv_prev: f32,
+    /// The governor's integral (MODEL.md step 12).
+    pub integral: f32,
+    pub t_wall: [f32; MAX_CHAMBERS],
+    pub tau_th_prev: [f32; MAX_CHAMBERS],
 }
 
 impl GpuState {
@@ -280,13 +234,14 @@ impl GpuState {
     }
 }
 
-gpu_struct! {
-    /// A running sum as the total of completed blocks of steps plus the current block's partial
-    /// (see `sum_add` and `fold` in the shader for why not a compensated sum).
-    pub struct SplitSum as "SplitSum" {
-        total: f32,
-        partial: f32,
-    }
+/// A running sum as the total of completed blocks of steps plus the current block's partial
+/// (see `sum_add` and `fold` in the shader for why not a compensated sum).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, GpuStruct)]
+#[wgsl(name = "SplitSum")]
+pub struct SplitSum {
+    pub total: f32,
+    pub partial: f32,
 }
 
 impl SplitSum {
@@ -300,73 +255,141 @@ impl SplitSum {
     }
 }
 
-/// A kind's GPU type.
-pub trait GpuRow: RowKind {
-    type Gpu: Pod + WgslType;
+/// The GPU's holding of the accumulator rows: f32 extremes, u32 counts, sums as [`SplitSum`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct OnGpu;
+
+impl Holding for OnGpu {
+    type Sum = SplitSum;
+    type Windows = [SplitSum; WINDOWS];
+    type PerChamber = [SplitSum; MAX_CHAMBERS];
+    type Value = f32;
+    type Count = u32;
+    type Steps = u32;
 }
 
-macro_rules! gpu_rows {
-    ($($kind:ident: $gpu:ty;)*) => {$(
-        impl GpuRow for kind::$kind {
-            type Gpu = $gpu;
+impl Start for OnGpu {
+    type State = GpuState;
+    fn sum() -> SplitSum {
+        SplitSum::ZERO
+    }
+    fn windows() -> [SplitSum; WINDOWS] {
+        [SplitSum::ZERO; WINDOWS]
+    }
+    fn per_chamber() -> [SplitSum; MAX_CHAMBERS] {
+        [SplitSum::ZERO; MAX_CHAMBERS]
+    }
+    fn value(state: &GpuState, init: Initial) -> f32 {
+        match init {
+            Initial::Infinity => f32::INFINITY,
+            Initial::NegInfinity => f32::NEG_INFINITY,
+            Initial::Zero => 0.0,
+            Initial::Omega => state.omega,
+            Initial::TCore => state.t_core,
         }
-    )*};
+    }
+    fn count() -> u32 {
+        0
+    }
+    fn steps() -> u32 {
+        0
+    }
 }
 
-gpu_rows! {
-    sum: SplitSum;
-    windows: [SplitSum; WINDOWS];
-    per_chamber: [SplitSum; MAX_CHAMBERS];
-    min: f32;
-    max: f32;
-    first: f32;
-    count: u32;
-    steps: u32;
+/// One instance's sums widened to f64; per-chamber rows keep `n_chambers` entries.
+struct Widen {
+    n_chambers: usize,
 }
 
-/// Expands the accumulator table into `GpuAccum`, its initial value and its totals.
-macro_rules! gpu_accumulators {
-    ($($(#[$meta:meta])* $name:ident: $kind:ident $(($($init:tt)*))?;)*) => {
-        gpu_struct! {
-            /// One instance's running sums and extremes: the GPU side of `Accumulators`.
-            pub struct GpuAccum as "Accum" {
-                $($(#[$meta])* $name: <kind::$kind as GpuRow>::Gpu,)*
-            }
-        }
-
-        impl GpuAccum {
-            /// The sums and extremes before the first step from `state`.
-            pub fn initial(state: &GpuState) -> Self {
-                GpuAccum {
-                    $($name: gpu_accumulators!(@init state, $kind $(($($init)*))?),)*
-                }
-            }
-
-            /// One instance's values, widened to f64; per-chamber rows keep `n_chambers`.
-            pub fn accumulated(&self, n_chambers: usize) -> Accumulated {
-                Accumulated {
-                    $($name: gpu_accumulators!(@wide self.$name, n_chambers, $kind $(($($init)*))?),)*
-                }
-            }
-        }
-    };
-    (@init $state:ident, sum) => { SplitSum::ZERO };
-    (@init $state:ident, windows) => { [SplitSum::ZERO; WINDOWS] };
-    (@init $state:ident, per_chamber) => { [SplitSum::ZERO; MAX_CHAMBERS] };
-    (@init $state:ident, count) => { 0 };
-    (@init $state:ident, steps) => { 0 };
-    (@init $state:ident, $other:ident $init:tt) => {
-        initial_value!($state, (|x: f64| x as f32), $init)
-    };
-    (@wide $e:expr, $n:ident, sum) => { $e.value() };
-    (@wide $e:expr, $n:ident, windows) => { $e.each_ref().map(SplitSum::value) };
-    (@wide $e:expr, $n:ident, per_chamber) => { $e[..$n].iter().map(SplitSum::value).collect() };
-    (@wide $e:expr, $n:ident, count) => { $e as u64 };
-    (@wide $e:expr, $n:ident, steps) => { $e };
-    (@wide $e:expr, $n:ident, $other:ident $init:tt) => { $e as f64 };
+impl Convert<OnGpu, Wide> for Widen {
+    fn sum(&self, x: &SplitSum) -> f64 {
+        x.value()
+    }
+    fn windows(&self, x: &[SplitSum; WINDOWS]) -> [f64; WINDOWS] {
+        x.each_ref().map(SplitSum::value)
+    }
+    fn per_chamber(&self, x: &[SplitSum; MAX_CHAMBERS]) -> Vec<f64> {
+        x[..self.n_chambers].iter().map(SplitSum::value).collect()
+    }
+    fn value(&self, x: &f32) -> f64 {
+        *x as f64
+    }
+    fn count(&self, x: &u32) -> u64 {
+        *x as u64
+    }
+    fn steps(&self, x: &u32) -> u32 {
+        *x
+    }
 }
 
-with_accumulator_table!(gpu_accumulators);
+/// The WGSL type of a row of `kind` on the GPU (the type [`OnGpu`] holds it in).
+fn wgsl_type_of(kind: Kind) -> String {
+    match kind {
+        Kind::Sum => <OnGpu as Holding>::Sum::wgsl(),
+        Kind::Windows => <OnGpu as Holding>::Windows::wgsl(),
+        Kind::PerChamber => <OnGpu as Holding>::PerChamber::wgsl(),
+        Kind::Min | Kind::Max | Kind::First => <OnGpu as Holding>::Value::wgsl(),
+        Kind::Count => <OnGpu as Holding>::Count::wgsl(),
+        Kind::Steps => <OnGpu as Holding>::Steps::wgsl(),
+    }
+}
+
+/// One instance's running sums and extremes: the accumulator table in the GPU's holding, the
+/// shader's `struct Accum`.
+#[repr(transparent)]
+#[derive(Clone, Copy, Debug)]
+pub struct GpuAccum(pub Accumulators<OnGpu>);
+
+// Every type OnGpu holds a row in is a run of 4-byte words (alignment 4, size a multiple of 4),
+// so the `repr(C)` table has no padding, and every bit pattern is a valid value.
+const _: () = {
+    use std::mem::{align_of, size_of};
+    assert!(align_of::<SplitSum>() == 4 && size_of::<SplitSum>() == 8);
+    assert!(align_of::<f32>() == 4 && align_of::<u32>() == 4);
+    assert!(
+        align_of::<Accumulators<OnGpu>>() == 4
+            && size_of::<Accumulators<OnGpu>>().is_multiple_of(4)
+    );
+};
+// SAFETY: see the assertions above: no padding, and all members (f32, u32, SplitSum and arrays
+// of them) are Pod; the all-zero value is valid.
+unsafe impl Zeroable for GpuAccum {}
+// SAFETY: as for Zeroable; `repr(transparent)` over a `repr(C)` struct of Pod members.
+unsafe impl Pod for GpuAccum {}
+
+impl WgslType for GpuAccum {
+    fn wgsl() -> String {
+        "Accum".into()
+    }
+}
+
+impl GpuStruct for GpuAccum {
+    const WGSL_NAME: &'static str = "Accum";
+    fn fields() -> Vec<GpuField> {
+        let offsets = Accumulators::<OnGpu>::row_offsets();
+        ACCUMULATORS
+            .iter()
+            .zip(offsets)
+            .map(|(row, offset)| GpuField {
+                name: row.name.into(),
+                wgsl_type: wgsl_type_of(row.kind),
+                offset,
+            })
+            .collect()
+    }
+}
+
+impl GpuAccum {
+    /// The sums and extremes before the first step from `state`.
+    pub fn initial(state: &GpuState) -> Self {
+        GpuAccum(Accumulators::initial(state))
+    }
+
+    /// One instance's values, widened to f64; per-chamber rows keep `n_chambers`.
+    pub fn accumulated(&self, n_chambers: usize) -> Accumulated {
+        self.0.convert(&Widen { n_chambers })
+    }
+}
 
 impl GpuAccum {
     /// The totals of one instance, for `SummaryRecord::from_totals`.
@@ -387,14 +410,15 @@ impl GpuAccum {
     }
 }
 
-gpu_struct! {
-    /// The uniform of one dispatch: which steps and how many instances it covers.
-    pub struct GpuChunk as "Chunk" {
-        first_step: u32,
-        step_count: u32,
-        instance_count: u32,
-        _pad: u32,
-    }
+/// The uniform of one dispatch: which steps and how many instances it covers.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, GpuStruct)]
+#[wgsl(name = "Chunk")]
+pub struct GpuChunk {
+    pub first_step: u32,
+    pub step_count: u32,
+    pub instance_count: u32,
+    pub _pad: u32,
 }
 
 /// WGSL's `fold_all`: moves the block partial of every sum row of the accumulator table into

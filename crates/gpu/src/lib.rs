@@ -1,6 +1,9 @@
 //! The GPU backend: the WGSL ensemble kernel (`crates/gpu/src/engine.wgsl`) through wgpu, f32, one
 //! invocation per instance.
 
+// The GPU structs' derive names this crate by its path (`::fre_gpu::layout::…`).
+extern crate self as fre_gpu;
+
 pub mod context;
 pub mod engine;
 pub mod error;

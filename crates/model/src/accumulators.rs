@@ -1,83 +1,118 @@
-//! The running sums and extremes of a run, as one table: each row a name and how it combines
-//! over the steps. From the table come the CPU's [`Accumulators`] and their initial values, the
-//! backend-independent [`Accumulated`] values the record is made of, the GPU's `GpuAccum` with
-//! its `initial` and `totals` (`gpu::layout`), and the WGSL `struct Accum` with its fold
-//! (`gpu::layout::wgsl_prelude`). The Rust step (`model::engine::step`) and the WGSL step
-//! (`crates/gpu/src/engine.wgsl`) are the only other places that name a row: the two implementations
-//! of the contract. A new sum is a row here, a line in each step, and its use in the record.
+//! The running sums and extremes of a run, as one table: [`Accumulators`], one field per row
+//! with its kind as an attribute, generic over how a backend holds each kind ([`Holding`]). The
+//! CPU holds the rows in lanes ([`InLanes`]), the GPU in f32 (`gpu::layout::OnGpu`, whose
+//! `GpuAccum` and the WGSL `struct Accum` with its fold come from the same rows), and every
+//! backend hands the record the rows widened to f64 ([`Accumulated`]). The Rust step
+//! (`model::engine::step`) and the WGSL step (`crates/gpu/src/engine.wgsl`) are the only other
+//! places that name a row: the two implementations of the contract. A new sum is a field here, a
+//! line in each step, and its use in the record.
 //!
-//! Kinds:
+//! Kinds (`#[acc(…)]`):
 //! - `sum`: a compensated running sum (CPU: Kahan; GPU: block partials), starts at 0;
 //! - `windows`: three sums, one per record window ([0, T/4), [T/4, 5T/8), [5T/8, T]);
 //! - `per_chamber`: one sum per chamber (entries 0..N are used);
-//! - `min(init)`, `max(init)`: running extremes starting at `infinity`, `neg_infinity`, `zero`
-//!   or the initial state's `start(field)`;
-//! - `first(zero)`: a value the step sets once;
+//! - `min`, `max`: running extremes starting at `init` ([`Initial`]: ±infinity, zero, or the
+//!   initial state's ω or core temperature);
+//! - `first`: a value the step sets once;
 //! - `count`: a per-lane count of steps (or chamber-steps) where a condition held;
 //! - `steps`: a count of steps every lane shares.
+
+use fre_derive::AccumulatorTable;
 
 use super::lanes::Lanes;
 use super::params::MAX_CHAMBERS;
 use super::real::Real;
 use super::state::State;
 
-/// Calls `$callback!` with the accumulator table. The one definition of the rows: each backend
-/// expands it into its own structs with its own callback.
-#[macro_export]
-#[doc(hidden)]
-macro_rules! with_accumulator_table {
-    ($callback:ident) => {
-        $callback! {
-            e_th: sum;
-            e_em: sum;
-            e_fr: sum;
-            e_load: sum;
-            e_th_window: windows;
-            e_em_window: windows;
-            e_coil: per_chamber;
-            /// Heat ledger, J: what the source delivered, what the walls lost to ambient and to
-            /// the injected water.
-            heat_input: sum;
-            heat_cool: sum;
-            heat_inj: sum;
-            /// Steps of the final quarter [3T/4, T] so far.
-            fq_steps: steps;
-            fq_speed_err_sq: sum;
-            fq_omega_sum: sum;
-            /// Σ j·ω_j over the final quarter, j counted from its first step: with Σω it gives
-            /// the least-squares slope of ω(t), which tells a drift from an oscillation.
-            fq_omega_moment: sum;
-            fq_omega_min: min(infinity);
-            fq_omega_max: max(neg_infinity);
-            fq_wall_sum: sum;
-            fq_wall_min: min(infinity);
-            fq_in_arc: count;
-            fq_dark: count;
-            fq_em_saturated: count;
-            fq_tau_th_sum: sum;
-            fq_tau_th_min: min(infinity);
-            fq_tau_th_max: max(neg_infinity);
-            /// E_load and E_th + E_EM over the final quarter, J, and ω at its first step: with
-            /// the end-state ω they give the settled efficiency net of the flywheel's energy
-            /// change.
-            fq_e_load: sum;
-            fq_e_input: sum;
-            fq_omega_start: first(zero);
-            /// max |ω − ω_target| over the start-of-step speeds of [5T/8, T] (the record adds
-            /// the end state): the measure of the 10.1 claim "within 0.4 rad/s after 5 s".
-            late_speed_dev_max: max(zero);
-            /// Over the whole run.
-            omega_peak: max(start(omega));
-            t_core_min: min(start(t_core));
-            /// Steps on which ω' = max(0, ·) clipped: the only steps where the work–energy
-            /// balance does not hold to rounding.
-            omega_clamp_steps: count;
-            /// Steps on which the integrator was held (MODEL.md step 12's anti-windup).
-            integrator_held: count;
-        }
-    };
+/// Running sums and extremes of a run, one field per row of the table, held as `R` holds each
+/// kind: in lanes on the CPU ([`InLanes`]), in f32 on the GPU (`gpu::layout::OnGpu`), widened
+/// to f64 at the end of a run ([`Accumulated`]). `#[derive(AccumulatorTable)]` gives the rows
+/// ([`ACCUMULATORS`]), the initial value ([`Start`]) and the conversion from one holding to
+/// another ([`Convert`]).
+///
+/// `repr(C)`: the GPU holding is a run of 4-byte words that the shader reads as `struct Accum`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, AccumulatorTable)]
+#[repr(C)]
+pub struct Accumulators<R: Holding> {
+    #[acc(sum)]
+    pub e_th: R::Sum,
+    #[acc(sum)]
+    pub e_em: R::Sum,
+    #[acc(sum)]
+    pub e_fr: R::Sum,
+    #[acc(sum)]
+    pub e_load: R::Sum,
+    #[acc(windows)]
+    pub e_th_window: R::Windows,
+    #[acc(windows)]
+    pub e_em_window: R::Windows,
+    #[acc(per_chamber)]
+    pub e_coil: R::PerChamber,
+    /// Heat ledger, J: what the source delivered, what the walls lost to ambient and to
+    /// the injected water.
+    #[acc(sum)]
+    pub heat_input: R::Sum,
+    #[acc(sum)]
+    pub heat_cool: R::Sum,
+    #[acc(sum)]
+    pub heat_inj: R::Sum,
+    /// Steps of the final quarter [3T/4, T] so far.
+    #[acc(steps)]
+    pub fq_steps: R::Steps,
+    #[acc(sum)]
+    pub fq_speed_err_sq: R::Sum,
+    #[acc(sum)]
+    pub fq_omega_sum: R::Sum,
+    /// Σ j·ω_j over the final quarter, j counted from its first step: with Σω it gives
+    /// the least-squares slope of ω(t), which tells a drift from an oscillation.
+    #[acc(sum)]
+    pub fq_omega_moment: R::Sum,
+    #[acc(min, init = Infinity)]
+    pub fq_omega_min: R::Value,
+    #[acc(max, init = NegInfinity)]
+    pub fq_omega_max: R::Value,
+    #[acc(sum)]
+    pub fq_wall_sum: R::Sum,
+    #[acc(min, init = Infinity)]
+    pub fq_wall_min: R::Value,
+    #[acc(count)]
+    pub fq_in_arc: R::Count,
+    #[acc(count)]
+    pub fq_dark: R::Count,
+    #[acc(count)]
+    pub fq_em_saturated: R::Count,
+    #[acc(sum)]
+    pub fq_tau_th_sum: R::Sum,
+    #[acc(min, init = Infinity)]
+    pub fq_tau_th_min: R::Value,
+    #[acc(max, init = NegInfinity)]
+    pub fq_tau_th_max: R::Value,
+    /// E_load and E_th + E_EM over the final quarter, J, and ω at its first step: with
+    /// the end-state ω they give the settled efficiency net of the flywheel's energy
+    /// change.
+    #[acc(sum)]
+    pub fq_e_load: R::Sum,
+    #[acc(sum)]
+    pub fq_e_input: R::Sum,
+    #[acc(first, init = Zero)]
+    pub fq_omega_start: R::Value,
+    /// max |ω − ω_target| over the start-of-step speeds of [5T/8, T] (the record adds
+    /// the end state): the measure of the 10.1 claim "within 0.4 rad/s after 5 s".
+    #[acc(max, init = Zero)]
+    pub late_speed_dev_max: R::Value,
+    /// Over the whole run.
+    #[acc(max, init = Omega)]
+    pub omega_peak: R::Value,
+    #[acc(min, init = TCore)]
+    pub t_core_min: R::Value,
+    /// Steps on which ω' = max(0, ·) clipped: the only steps where the work–energy
+    /// balance does not hold to rounding.
+    #[acc(count)]
+    pub omega_clamp_steps: R::Count,
+    /// Steps on which the integrator was held (MODEL.md step 12's anti-windup).
+    #[acc(count)]
+    pub integrator_held: R::Count,
 }
-pub use crate::with_accumulator_table;
 
 /// How a row of the table combines over the steps.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -109,151 +144,150 @@ pub struct AccumulatorRow {
 /// The number of record windows of `windows` rows.
 pub const WINDOWS: usize = 3;
 
-/// The table's kinds as types, named as the table writes them, so that each backend's struct
-/// takes its field types from them (`<kind::sum as CpuRow<V>>::Cpu`).
-#[allow(non_camel_case_types)]
-pub mod kind {
-    pub struct sum;
-    pub struct windows;
-    pub struct per_chamber;
-    pub struct min;
-    pub struct max;
-    pub struct first;
-    pub struct count;
-    pub struct steps;
+/// Every row of the table, in declaration order.
+pub const ACCUMULATORS: &[AccumulatorRow] = Accumulated::ROWS;
+
+/// How a backend holds each kind of row (what `Accumulators<R>`'s fields are).
+pub trait Holding {
+    /// A compensated running sum.
+    type Sum;
+    /// One sum per record window.
+    type Windows;
+    /// One sum per chamber.
+    type PerChamber;
+    /// A running minimum or maximum, or a value set once.
+    type Value;
+    /// A per-instance count of steps.
+    type Count;
+    /// A count of steps every instance of the holding shares.
+    type Steps;
 }
 
-/// A kind's backend-independent value (in f64, or an integer count).
-pub trait RowKind {
-    const KIND: Kind;
-    type Accumulated: Clone + std::fmt::Debug + Default + PartialEq;
+/// Where a value row (`min`, `max`, `first`) starts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    Infinity,
+    NegInfinity,
+    Zero,
+    /// The initial state's ω.
+    Omega,
+    /// The initial state's core temperature.
+    TCore,
 }
 
-/// A kind's CPU type for lanes `V`.
-pub trait CpuRow<V: Lanes>: RowKind {
-    type Cpu: Clone + Copy + std::fmt::Debug;
+/// A holding a run starts in: each kind's value before the first step of `State`.
+pub trait Start: Holding {
+    /// The state the initial values read (`Initial::Omega`, `Initial::TCore`).
+    type State;
+    fn sum() -> Self::Sum;
+    fn windows() -> Self::Windows;
+    fn per_chamber() -> Self::PerChamber;
+    fn value(state: &Self::State, init: Initial) -> Self::Value;
+    fn count() -> Self::Count;
+    fn steps() -> Self::Steps;
 }
 
-macro_rules! kinds {
-    ($($kind:ident $variant:ident: $accumulated:ty, $cpu:ty;)*) => {$(
-        impl RowKind for kind::$kind {
-            const KIND: Kind = Kind::$variant;
-            type Accumulated = $accumulated;
+/// Takes each kind of row from holding `F` to holding `T` (`Accumulators::convert`).
+pub trait Convert<F: Holding, T: Holding> {
+    fn sum(&self, x: &F::Sum) -> T::Sum;
+    fn windows(&self, x: &F::Windows) -> T::Windows;
+    fn per_chamber(&self, x: &F::PerChamber) -> T::PerChamber;
+    fn value(&self, x: &F::Value) -> T::Value;
+    fn count(&self, x: &F::Count) -> T::Count;
+    fn steps(&self, x: &F::Steps) -> T::Steps;
+}
+
+/// One instance's values at the end of its run, in f64 (or an integer count): what every
+/// backend hands to `SummaryRecord::from_totals` (through `RunTotals`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Wide;
+
+impl Holding for Wide {
+    type Sum = f64;
+    type Windows = [f64; WINDOWS];
+    type PerChamber = Vec<f64>;
+    type Value = f64;
+    type Count = u64;
+    type Steps = u32;
+}
+
+/// The rows widened to f64: one instance's end-of-run values.
+pub type Accumulated = Accumulators<Wide>;
+
+/// The CPU's holding: the instances of one vector `V`, one per lane.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct InLanes<V>(std::marker::PhantomData<V>);
+
+impl<V: Lanes> Holding for InLanes<V> {
+    type Sum = CompensatedSum<V>;
+    type Windows = [CompensatedSum<V>; WINDOWS];
+    type PerChamber = [CompensatedSum<V>; MAX_CHAMBERS];
+    type Value = V;
+    type Count = V::Count;
+    type Steps = u32;
+}
+
+impl<V: Lanes> Start for InLanes<V> {
+    type State = State<V>;
+    fn sum() -> Self::Sum {
+        CompensatedSum::default()
+    }
+    fn windows() -> Self::Windows {
+        [CompensatedSum::default(); WINDOWS]
+    }
+    fn per_chamber() -> Self::PerChamber {
+        [CompensatedSum::default(); MAX_CHAMBERS]
+    }
+    fn value(state: &State<V>, init: Initial) -> V {
+        match init {
+            Initial::Infinity => V::lit(f64::INFINITY),
+            Initial::NegInfinity => V::lit(f64::NEG_INFINITY),
+            Initial::Zero => V::lit(0.0),
+            Initial::Omega => state.omega,
+            Initial::TCore => state.t_core,
         }
-        impl<V: Lanes> CpuRow<V> for kind::$kind {
-            type Cpu = $cpu;
-        }
-    )*};
+    }
+    fn count() -> V::Count {
+        Default::default()
+    }
+    fn steps() -> u32 {
+        0
+    }
 }
 
-kinds! {
-    sum Sum: f64, CompensatedSum<V>;
-    windows Windows: [f64; WINDOWS], [CompensatedSum<V>; WINDOWS];
-    per_chamber PerChamber: Vec<f64>, [CompensatedSum<V>; MAX_CHAMBERS];
-    min Min: f64, V;
-    max Max: f64, V;
-    first First: f64, V;
-    count Count: u64, V::Count;
-    steps Steps: u32, u32;
+/// Lane `lane` of a CPU vector, widened; per-chamber rows keep `n_chambers` entries.
+struct Lane {
+    lane: usize,
+    n_chambers: usize,
 }
 
-/// A value row's initial value: `infinity`, `neg_infinity`, `zero` or `start(field)`, the
-/// initial state's `field` (the same name in the CPU's `State` and the GPU's `GpuState`).
-#[macro_export]
-#[doc(hidden)]
-macro_rules! initial_value {
-    ($state:ident, $lit:expr, (infinity)) => {
-        $lit(f64::INFINITY)
-    };
-    ($state:ident, $lit:expr, (neg_infinity)) => {
-        $lit(f64::NEG_INFINITY)
-    };
-    ($state:ident, $lit:expr, (zero)) => {
-        $lit(0.0)
-    };
-    ($state:ident, $lit:expr, (start($field:ident))) => {
-        $state.$field
-    };
-}
-pub use crate::initial_value;
-
-macro_rules! cpu_accumulators {
-    ($($(#[$meta:meta])* $name:ident: $kind:ident $(($($init:tt)*))?;)*) => {
-        /// Every row of the table, in declaration order.
-        pub const ACCUMULATORS: &[AccumulatorRow] = &[$(AccumulatorRow {
-            name: stringify!($name),
-            kind: <kind::$kind as RowKind>::KIND,
-        }),*];
-
-        /// Running sums and extremes of the instances of one vector, from which the summary
-        /// records are made.
-        #[derive(Clone, Debug)]
-        pub struct Accumulators<V: Lanes> {
-            $($(#[$meta])* pub $name: <kind::$kind as CpuRow<V>>::Cpu,)*
-        }
-
-        impl<V: Lanes> Accumulators<V> {
-            /// The sums and extremes before the first step of the lanes of `state`.
-            pub fn new(state: &State<V>) -> Self {
-                Accumulators {
-                    $($name: cpu_accumulators!(@init state, $kind $(($($init)*))?),)*
-                }
-            }
-
-            /// Lane `lane`'s values, widened to f64; per-chamber rows keep `n_chambers` entries.
-            pub fn lane(&self, lane: usize, n_chambers: usize) -> Accumulated {
-                let sum = |v: &CompensatedSum<V>| v.value().lane(lane).wide();
-                let value = |v: V| v.lane(lane).wide();
-                let count = |v: V::Count| V::count_lane(v, lane);
-                Accumulated {
-                    $($name: cpu_accumulators!(
-                        @lane self.$name, sum, value, count, n_chambers, $kind $(($($init)*))?
-                    ),)*
-                }
-            }
-        }
-
-        /// One instance's accumulated values at the end of its run, in f64: what every backend
-        /// hands to `SummaryRecord::from_totals` (through `RunTotals`).
-        #[derive(Clone, Debug, Default, PartialEq)]
-        pub struct Accumulated {
-            $($(#[$meta])* pub $name: <kind::$kind as RowKind>::Accumulated,)*
-        }
-
-        impl Accumulated {
-            /// A copy with row `name` moved by one unit in every entry (`None`: no such row):
-            /// for the test that every row reaches the record.
-            pub fn nudged(&self, name: &str) -> Option<Self> {
-                let mut out = self.clone();
-                match name {
-                    $(stringify!($name) => Nudge::nudge(&mut out.$name),)*
-                    _ => return None,
-                }
-                Some(out)
-            }
-        }
-    };
-    (@init $state:ident, sum) => { CompensatedSum::default() };
-    (@init $state:ident, windows) => { [CompensatedSum::default(); WINDOWS] };
-    (@init $state:ident, per_chamber) => { [CompensatedSum::default(); MAX_CHAMBERS] };
-    (@init $state:ident, count) => { Default::default() };
-    (@init $state:ident, steps) => { 0 };
-    (@init $state:ident, $other:ident $init:tt) => { initial_value!($state, V::lit, $init) };
-    (@lane $e:expr, $sum:ident, $value:ident, $count:ident, $n:ident, sum) => { $sum(&$e) };
-    (@lane $e:expr, $sum:ident, $value:ident, $count:ident, $n:ident, windows) => {
-        $e.each_ref().map($sum)
-    };
-    (@lane $e:expr, $sum:ident, $value:ident, $count:ident, $n:ident, per_chamber) => {
-        $e[..$n].iter().map($sum).collect()
-    };
-    (@lane $e:expr, $sum:ident, $value:ident, $count:ident, $n:ident, count) => { $count($e) };
-    (@lane $e:expr, $sum:ident, $value:ident, $count:ident, $n:ident, steps) => { $e };
-    (@lane $e:expr, $sum:ident, $value:ident, $count:ident, $n:ident, $other:ident $init:tt) => {
-        $value($e)
-    };
+impl<V: Lanes> Convert<InLanes<V>, Wide> for Lane {
+    fn sum(&self, x: &CompensatedSum<V>) -> f64 {
+        x.value().lane(self.lane).wide()
+    }
+    fn windows(&self, x: &[CompensatedSum<V>; WINDOWS]) -> [f64; WINDOWS] {
+        x.each_ref().map(|s| self.sum(s))
+    }
+    fn per_chamber(&self, x: &[CompensatedSum<V>; MAX_CHAMBERS]) -> Vec<f64> {
+        x[..self.n_chambers].iter().map(|s| self.sum(s)).collect()
+    }
+    fn value(&self, x: &V) -> f64 {
+        x.lane(self.lane).wide()
+    }
+    fn count(&self, x: &V::Count) -> u64 {
+        V::count_lane(*x, self.lane)
+    }
+    fn steps(&self, x: &u32) -> u32 {
+        *x
+    }
 }
 
-with_accumulator_table!(cpu_accumulators);
+impl<V: Lanes> Accumulators<InLanes<V>> {
+    /// Lane `lane`'s values, widened to f64; per-chamber rows keep `n_chambers` entries.
+    pub fn lane(&self, lane: usize, n_chambers: usize) -> Accumulated {
+        self.convert(&Lane { lane, n_chambers })
+    }
+}
 
 /// Moves a value by one unit in every entry (`Accumulated::nudged`).
 pub trait Nudge {
@@ -326,7 +360,7 @@ mod tests {
     fn every_row_starts_where_its_kind_says() {
         let p = crate::Scenario::builtin_baseline(&[]).unwrap().params;
         let s = State::<<f64 as HasLanes>::Vector>::initial(std::slice::from_ref(&p));
-        let a = Accumulators::new(&s).lane(0, p.n_chambers as usize);
+        let a = Accumulators::<InLanes<_>>::initial(&s).lane(0, p.n_chambers as usize);
         assert_eq!(a.e_th, 0.0);
         assert_eq!(a.e_th_window, [0.0; WINDOWS]);
         assert_eq!(a.e_coil, vec![0.0; p.n_chambers as usize]);

@@ -4,8 +4,10 @@
 //!
 //! The CPU's `LaneParams<V>` holds them splatted per lane (`Coefficients<V>`), the GPU's `GpuParams`
 //! holds them cast to f32 (`Coefficients::values`), and the WGSL `struct Params` is generated
-//! from [`COEFFICIENT_NAMES`] (`gpu::layout::wgsl_prelude`). A new coefficient is one row here
-//! plus its use in each step.
+//! from [`COEFFICIENT_NAMES`] (`gpu::layout::wgsl_prelude`). A new coefficient is a field of
+//! [`Coefficients`], its value in [`Coefficients::of`], and its use in each step.
+
+use fre_derive::CoefficientTable;
 
 use super::params::{Distribution, Injection, Params};
 
@@ -14,104 +16,113 @@ pub const SLOPE_WEIGHT_EPS: f64 = 1e-9;
 /// Below this Στ_th (N m) the proportional rule falls back to an equal split (MODEL.md step 6).
 pub const PROPORTIONAL_EPS: f64 = 1e-12;
 
-macro_rules! coefficients {
-    ($($(#[$meta:meta])* $name:ident = |$p:ident| $value:expr;)*) => {
-        /// The derived coefficients of one instance (`T` = f64), or of a vector of instances
-        /// (`T` = a lane type), or their f32 casts for the GPU.
-        #[derive(Clone, Copy, Debug, PartialEq)]
-        pub struct Coefficients<T> {
-            $($(#[$meta])* pub $name: T,)*
-        }
-
-        /// The coefficients' names in declaration order: the order of the GPU's `Params`.
-        pub const COEFFICIENT_NAMES: &[&str] = &[$(stringify!($name)),*];
-
-        impl Coefficients<f64> {
-            /// The coefficients of `p`, in f64.
-            pub fn of(p: &Params) -> Self {
-                Coefficients {
-                    $($name: {
-                        let $p = p;
-                        $value
-                    },)*
-                }
-            }
-        }
-
-        impl<T: Copy> Coefficients<T> {
-            /// Every coefficient mapped through `f` (a cast to f32, a splat to a lane type).
-            pub fn map<U>(&self, f: impl Fn(T) -> U) -> Coefficients<U> {
-                Coefficients { $($name: f(self.$name),)* }
-            }
-
-            /// One coefficient set whose every field is `f` of that field across `sets` (one
-            /// set per lane, packed into a vector).
-            pub fn gather<U>(sets: &[Self], f: impl Fn(&[T]) -> U) -> Coefficients<U> {
-                Coefficients {
-                    $($name: f(&sets.iter().map(|s| s.$name).collect::<Vec<T>>()),)*
-                }
-            }
-
-            /// The fields in declaration order (the layout of the GPU's `Params`).
-            pub fn values(&self) -> [T; COEFFICIENT_COUNT] {
-                [$(self.$name),*]
-            }
-        }
-    };
-}
-
-coefficients! {
+/// The derived coefficients of one instance (`T` = f64), or of a vector of instances (`T` = a
+/// lane type), or their f32 casts for the GPU. Each field is one coefficient, its value in
+/// [`Coefficients::of`]; `#[derive(CoefficientTable)]` gives the names in declaration order
+/// (the order of the GPU's `Params`) and the element-wise maps.
+#[derive(Clone, Copy, Debug, PartialEq, CoefficientTable)]
+pub struct Coefficients<T> {
     /// 2π/N: chamber i's injection point is θ_0,i = i·delta_theta (i from 0).
-    delta_theta = |p| std::f64::consts::TAU / p.n_chambers as f64;
-    two_pi = |_p| std::f64::consts::TAU;
-    theta_pw = |p| p.theta_pw();
-    inv_theta_pw = |p| 1.0 / p.theta_pw();
+    pub delta_theta: T,
+    pub two_pi: T,
+    pub theta_pw: T,
+    pub inv_theta_pw: T,
     /// a_vane·r_rotor, m³: pressure to torque, eq. (17).
-    a_vane_r_rotor = |p| p.a_vane * p.r_rotor;
+    pub a_vane_r_rotor: T,
     /// eta_th/v_ch, 1/m³: flash energy to pressure, eq. (15).
-    eta_th_over_v_ch = |p| p.eta_th / p.v_ch;
-    t_source = |p| p.t_source;
-    t_amb = |p| p.t_amb;
-    t_inj = |p| p.t_inj;
-    t_min = |p| p.t_min;
-    m_inj = |p| p.m_inj;
-    k_cw = |p| p.k_cw;
-    k_cool = |p| p.k_cool;
-    k_input = |p| p.k_input;
-    p_max = |p| p.p_max;
-    c_water = |p| p.c_water;
-    h_vap = |p| p.h_vap;
-    k_drag = |p| p.k_drag;
-    k_bearing = |p| p.k_bearing;
-    tau0 = |p| p.tau0;
-    k_load = |p| p.k_load;
-    tau_em_max = |p| p.tau_em_max;
-    kp = |p| p.kp;
-    kd = |p| p.kd;
-    kw = |p| p.kw;
-    tau_target = |p| p.tau_target;
+    pub eta_th_over_v_ch: T,
+    pub t_source: T,
+    pub t_amb: T,
+    pub t_inj: T,
+    pub t_min: T,
+    pub m_inj: T,
+    pub k_cw: T,
+    pub k_cool: T,
+    pub k_input: T,
+    pub p_max: T,
+    pub c_water: T,
+    pub h_vap: T,
+    pub k_drag: T,
+    pub k_bearing: T,
+    pub tau0: T,
+    pub k_load: T,
+    pub tau_em_max: T,
+    pub kp: T,
+    pub kd: T,
+    pub kw: T,
+    pub tau_target: T,
     /// The integral gain of MODEL.md step 12 (0: no integral action).
-    ki = |p| p.ki;
-    omega_target = |p| p.omega_target;
+    pub ki: T,
+    pub omega_target: T,
     /// The per-coil cap (+∞ without one).
-    tau_coil_max = |p| p.tau_coil_max.unwrap_or(f64::INFINITY);
+    pub tau_coil_max: T,
     /// α = dt/(kd_filter_tau + dt) of the derivative filter (1 for the paper's raw difference).
-    deriv_alpha = |p| p.dt / (p.kd_filter_tau + p.dt);
-    dt = |p| p.dt;
-    inv_dt = |p| 1.0 / p.dt;
-    half_dt = |p| 0.5 * p.dt;
-    inv_n_chambers = |p| 1.0 / p.n_chambers as f64;
-    dt_over_c_wall = |p| p.dt / p.c_wall;
-    dt_over_c_core = |p| p.dt / p.c_core;
-    dt_over_inertia = |p| p.dt / p.inertia;
+    pub deriv_alpha: T,
+    pub dt: T,
+    pub inv_dt: T,
+    pub half_dt: T,
+    pub inv_n_chambers: T,
+    pub dt_over_c_wall: T,
+    pub dt_over_c_core: T,
+    pub dt_over_inertia: T,
     /// The slope rule's threshold on Σw, times dt (compared with ΣΔ_i = Σw·dt).
-    slope_eps_dt = |p| SLOPE_WEIGHT_EPS * p.dt;
+    pub slope_eps_dt: T,
     /// The proportional rule's threshold on Στ_th.
-    proportional_eps = |_p| PROPORTIONAL_EPS;
+    pub proportional_eps: T,
 }
+
+impl Coefficients<f64> {
+    /// The coefficients of `p`, in f64.
+    pub fn of(p: &Params) -> Self {
+        Coefficients {
+            delta_theta: std::f64::consts::TAU / p.n_chambers as f64,
+            two_pi: std::f64::consts::TAU,
+            theta_pw: p.theta_pw(),
+            inv_theta_pw: 1.0 / p.theta_pw(),
+            a_vane_r_rotor: p.a_vane * p.r_rotor,
+            eta_th_over_v_ch: p.eta_th / p.v_ch,
+            t_source: p.t_source,
+            t_amb: p.t_amb,
+            t_inj: p.t_inj,
+            t_min: p.t_min,
+            m_inj: p.m_inj,
+            k_cw: p.k_cw,
+            k_cool: p.k_cool,
+            k_input: p.k_input,
+            p_max: p.p_max,
+            c_water: p.c_water,
+            h_vap: p.h_vap,
+            k_drag: p.k_drag,
+            k_bearing: p.k_bearing,
+            tau0: p.tau0,
+            k_load: p.k_load,
+            tau_em_max: p.tau_em_max,
+            kp: p.kp,
+            kd: p.kd,
+            kw: p.kw,
+            tau_target: p.tau_target,
+            ki: p.ki,
+            omega_target: p.omega_target,
+            tau_coil_max: p.tau_coil_max.unwrap_or(f64::INFINITY),
+            deriv_alpha: p.dt / (p.kd_filter_tau + p.dt),
+            dt: p.dt,
+            inv_dt: 1.0 / p.dt,
+            half_dt: 0.5 * p.dt,
+            inv_n_chambers: 1.0 / p.n_chambers as f64,
+            dt_over_c_wall: p.dt / p.c_wall,
+            dt_over_c_core: p.dt / p.c_core,
+            dt_over_inertia: p.dt / p.inertia,
+            slope_eps_dt: SLOPE_WEIGHT_EPS * p.dt,
+            proportional_eps: PROPORTIONAL_EPS,
+        }
+    }
+}
+
+/// The coefficients' names in declaration order: the order of the GPU's `Params`.
+pub const COEFFICIENT_NAMES: &[&str] = Coefficients::<f64>::NAMES;
 
 /// How many coefficients there are.
-pub const COEFFICIENT_COUNT: usize = COEFFICIENT_NAMES.len();
+pub const COEFFICIENT_COUNT: usize = Coefficients::<f64>::COUNT;
 
 /// The contract's discrete choices of one instance: masks on the CPU, flag bits on the GPU.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

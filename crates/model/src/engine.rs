@@ -9,7 +9,7 @@
 //! kernel once per chamber in its arc; each chamber's torque and injected heat are the same
 //! expressions of the same operands either way.
 
-use super::accumulators::Accumulators;
+use super::accumulators::{Accumulators, InLanes};
 use super::coefficients::{Coefficients, Switches, Windows};
 use super::lanes::Lanes;
 use super::params::{Params, MAX_CHAMBERS};
@@ -165,7 +165,7 @@ impl<V: Lanes> Default for Scratch<V> {
 pub fn step<V: Lanes>(
     c: &LaneParams<V>,
     s: &mut State<V>,
-    acc: &mut Accumulators<V>,
+    acc: &mut Accumulators<InLanes<V>>,
     scratch: &mut Scratch<V>,
 ) -> StepTorques<V> {
     let n = c.shape.n_chambers;

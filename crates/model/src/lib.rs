@@ -1,6 +1,9 @@
 //! The engine model of `MODEL.md`: parameters, one integration step, the summary record and the
 //! regime classifier. Everything here is backend-independent.
 
+// The derive macros of the core tables name this crate by its path (`::fre_model::…`).
+extern crate self as fre_model;
+
 pub mod accumulators;
 pub mod analytic;
 pub mod batches;
@@ -19,6 +22,7 @@ pub mod regime;
 pub mod scenario;
 pub mod state;
 pub mod strict_json;
+pub mod trace;
 pub mod validate;
 
 pub use params::{Distribution, Injection, Params, MAX_CHAMBERS};

@@ -1,14 +1,15 @@
 //! The parameters of one engine instance, named as in the model contract (`MODEL.md`) and in
 //! scenario files.
 //!
-//! One table ([`PARAMS`], written by the `params!` rows below) gives each parameter its type,
-//! unit, bound, default with provenance and meaning; the struct, its deserialisation, set-by-
-//! name, the units and `validate`'s per-field checks are generated from it, and `fre params`
-//! prints it. Where the paper gives a value (Section 10.1 and eqs. 14–15), it is the default.
+//! One table, the fields of [`Params`] with their `#[param]` attributes, gives each parameter its
+//! type, unit, bound, default with provenance and meaning; the table [`PARAMS`] and the
+//! deserialisation are derived from it, set-by-name, the units and `validate`'s per-field checks
+//! read it, and `fre params` prints it. Where the paper gives a value (Section 10.1 and eqs. 14–15), it is the default.
 //! Every value the paper leaves open has **no default**: a scenario must give it, so that each
 //! calibration choice lives in a scenario file with its provenance (see `scenarios/baseline.json`)
 //! and never as an unexplained literal in code.
 
+use fre_derive::ParamTable;
 use serde::{Deserialize, Serialize};
 
 /// The most chambers one instance may have; fixes the size of the per-chamber state arrays on
@@ -247,182 +248,155 @@ pub fn param_spec(name: &str) -> Option<&'static ParamSpec> {
     PARAMS.iter().find(|s| s.name == name)
 }
 
-/// Defines [`Params`], its deserialisation with the table's defaults, and [`PARAMS`], from one
-/// row per parameter: `name: type [unit, bound] provenance = default => "meaning";`. An open
-/// row has no default (a scenario must give it); a default that is a rule of other parameters
-/// adds `, rule "text", effective |p| value` (the text for `fre params`, the value in effect).
-/// The default is an expression of the field's
-/// type (`open` rows have none: a scenario must give them).
-macro_rules! params {
-    ($(
-        $(#[doc = $doc:literal])*
-        $name:ident : $ty:ty [$unit:literal, $bound:expr]
-            $prov:ident $(= $default:expr)? $(, rule $rule:literal $(, effective $eff:expr)?)?
-            => $meaning:literal;
-    )*) => {
-        /// Every parameter of one engine instance, one row of the table below each. Units are
-        /// SI except temperatures (°C) and the pulse width (degrees).
-        #[derive(Clone, Debug, PartialEq, Serialize)]
-        pub struct Params {
-            $(
-                #[doc = $meaning]
-                $(#[doc = $doc])*
-                pub $name: $ty,
-            )*
-        }
-
-        /// What a scenario's `base` may hold: every field optional, so that a missing one
-        /// takes the table's default or, where the paper leaves it open, is an error naming it.
-        #[derive(Deserialize)]
-        #[serde(deny_unknown_fields)]
-        struct RawParams {
-            $(
-                #[serde(default)]
-                $name: Option<$ty>,
-            )*
-        }
-
-        impl<'de> Deserialize<'de> for Params {
-            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-                let raw = RawParams::deserialize(d)?;
-                Ok(Params {
-                    $(
-                        $name: match raw.$name {
-                            Some(v) => v,
-                            None => params!(@default $prov $($default)?)
-                                .ok_or_else(|| serde::de::Error::missing_field(stringify!($name)))?,
-                        },
-                    )*
-                })
-            }
-        }
-
-        /// The parameter table: the one place a parameter's unit, bound, default and meaning
-        /// are written. `fre params`, set-by-name, sweep axis units and `validate`'s per-field
-        /// checks all read it.
-        pub const PARAMS: &[ParamSpec] = &[$(
-            ParamSpec {
-                name: stringify!($name),
-                unit: $unit,
-                bound: $bound,
-                provenance: Provenance::$prov,
-                default: || params!(@shown $ty, $prov $($default)? $(, $rule)?),
-                reset: |p: &mut Params| {
-                    let d: Option<$ty> = params!(@default $prov $($default)?);
-                    d.map(|v| p.$name = v).is_some()
-                },
-                meaning: $meaning,
-                get: |p: &Params| ParamValue::number(&p.$name),
-                effective: params!(@effective $name $($($eff)?)?),
-                set: |p: &mut Params, v: f64| ParamValue::set_number(&mut p.$name, stringify!($name), v),
-            },
-        )*];
-    };
-    (@default Open) => { None };
-    (@default $prov:ident $default:expr) => { Some($default) };
-    (@shown $ty:ty, Open) => { String::from("required") };
-    (@shown $ty:ty, $prov:ident $default:expr) => { ParamValue::shown(&{ let v: $ty = $default; v }) };
-    (@shown $ty:ty, $prov:ident $default:expr, $rule:literal) => { String::from($rule) };
-    (@effective $name:ident) => { |p: &Params| ParamValue::number(&p.$name) };
-    (@effective $name:ident $eff:expr) => { $eff };
-}
-
-params! {
+/// Every parameter of one engine instance, one field each. Units are SI except temperatures
+/// (°C) and the pulse width (degrees).
+///
+/// Each field is a row of the parameter table: its `#[param]` attribute gives the unit, the
+/// bound `validate` checks, and the default with its provenance (`paper = …`, `fre = …`, or
+/// `open`: a scenario must give it; a default that is a rule of other parameters adds `rule`,
+/// the text `fre params` prints, and `effective`, the value in effect); the first line of its
+/// doc is the meaning `fre params` prints. `#[derive(ParamTable)]` makes [`PARAMS`] and the
+/// deserialisation with the table's defaults of them.
+#[derive(Clone, Debug, PartialEq, Serialize, ParamTable)]
+pub struct Params {
     // ---- geometry ----
-    n_chambers: u32 ["–", Bound::Chambers] Paper = 6
-        => "Number of chambers (and coils), N.";
-    r_rotor: f64 ["m", Bound::Positive] Paper = 0.15
-        => "Rotor radius at which steam pressure acts.";
-    theta_pw_deg: f64 ["deg", Bound::UpTo { max: 360.0, why: "an arc cannot exceed a full turn (360°)" }]
-        Paper = 40.0
-        => "Expansion arc θ_pw.";
-    a_vane: f64 ["m²", Bound::Positive] Open
-        => "Effective vane area A_vane.";
-    v_ch: f64 ["m³", Bound::Positive] Open
-        => "Chamber volume V_ch.";
+    /// Number of chambers (and coils), N.
+    #[param(unit = "–", bound = Bound::Chambers, paper = 6)]
+    pub n_chambers: u32,
+    /// Rotor radius at which steam pressure acts.
+    #[param(unit = "m", bound = Bound::Positive, paper = 0.15)]
+    pub r_rotor: f64,
+    /// Expansion arc θ_pw.
+    #[param(unit = "deg", bound = Bound::UpTo { max: 360.0, why: "an arc cannot exceed a full turn (360°)" }, paper = 40.0)]
+    pub theta_pw_deg: f64,
+    /// Effective vane area A_vane.
+    #[param(unit = "m²", bound = Bound::Positive, open)]
+    pub a_vane: f64,
+    /// Chamber volume V_ch.
+    #[param(unit = "m³", bound = Bound::Positive, open)]
+    pub v_ch: f64,
     // ---- thermal ----
-    t_source: f64 ["°C", Bound::Temperature] Paper = 500.0
-        => "Source temperature.";
-    t_amb: f64 ["°C", Bound::Temperature] Open
-        => "Ambient temperature for wall cooling.";
-    t_inj: f64 ["°C", Bound::Temperature] Open
-        => "Temperature of the injected water.";
-    t_min: f64 ["°C", Bound::Temperature] Paper = 200.0
-        => "Minimum wall temperature for flash injection.";
-    m_inj: f64 ["kg", Bound::NonNegative] Paper = 0.002
-        => "Injected water per event (a flow in kg/s under injection = paper).";
-    k_cw: f64 ["W/K", Bound::NonNegative] Open
-        => "Core-to-wall conductance per chamber.";
-    k_cool: f64 ["W/K", Bound::NonNegative] Open
-        => "Wall-to-ambient conductance per chamber.";
-    k_input: f64 ["W/K", Bound::NonNegative] Open
-        => "Source-to-core conductance.";
-    c_wall: f64 ["J/K", Bound::Positive] Open
-        => "Heat capacity of one chamber wall.";
-    c_core: f64 ["J/K", Bound::Positive] Open
-        => "Heat capacity of the shared core.";
-    eta_th: f64 ["–", Bound::UpTo { max: 1.0, why: "an efficiency cannot exceed 1" }]
-        Paper = 0.25
-        => "Volumetric efficiency of the flash, eq. (15).";
-    p_max: f64 ["Pa", Bound::Positive] Paper = 8.0e6
-        => "Chamber pressure cap.";
-    c_water: f64 ["J/(kg K)", Bound::Positive] Paper = 4186.0
-        => "Specific heat of water.";
-    h_vap: f64 ["J/kg", Bound::NonNegative] Paper = 2.257e6
-        => "Enthalpy of vaporisation.";
-    injection: Injection ["", Bound::Choice(Injection::NAMES)]
-        Fre = Injection::Paper
-        => "Reading of eq. (3)'s heat sink (MODEL.md): a flow while in the arc, or once per arc.";
+    /// Source temperature.
+    #[param(unit = "°C", bound = Bound::Temperature, paper = 500.0)]
+    pub t_source: f64,
+    /// Ambient temperature for wall cooling.
+    #[param(unit = "°C", bound = Bound::Temperature, open)]
+    pub t_amb: f64,
+    /// Temperature of the injected water.
+    #[param(unit = "°C", bound = Bound::Temperature, open)]
+    pub t_inj: f64,
+    /// Minimum wall temperature for flash injection.
+    #[param(unit = "°C", bound = Bound::Temperature, paper = 200.0)]
+    pub t_min: f64,
+    /// Injected water per event (a flow in kg/s under injection = paper).
+    #[param(unit = "kg", bound = Bound::NonNegative, paper = 0.002)]
+    pub m_inj: f64,
+    /// Core-to-wall conductance per chamber.
+    #[param(unit = "W/K", bound = Bound::NonNegative, open)]
+    pub k_cw: f64,
+    /// Wall-to-ambient conductance per chamber.
+    #[param(unit = "W/K", bound = Bound::NonNegative, open)]
+    pub k_cool: f64,
+    /// Source-to-core conductance.
+    #[param(unit = "W/K", bound = Bound::NonNegative, open)]
+    pub k_input: f64,
+    /// Heat capacity of one chamber wall.
+    #[param(unit = "J/K", bound = Bound::Positive, open)]
+    pub c_wall: f64,
+    /// Heat capacity of the shared core.
+    #[param(unit = "J/K", bound = Bound::Positive, open)]
+    pub c_core: f64,
+    /// Volumetric efficiency of the flash, eq. (15).
+    #[param(unit = "–", bound = Bound::UpTo { max: 1.0, why: "an efficiency cannot exceed 1" }, paper = 0.25)]
+    pub eta_th: f64,
+    /// Chamber pressure cap.
+    #[param(unit = "Pa", bound = Bound::Positive, paper = 8.0e6)]
+    pub p_max: f64,
+    /// Specific heat of water.
+    #[param(unit = "J/(kg K)", bound = Bound::Positive, paper = 4186.0)]
+    pub c_water: f64,
+    /// Enthalpy of vaporisation.
+    #[param(unit = "J/kg", bound = Bound::NonNegative, paper = 2.257e6)]
+    pub h_vap: f64,
+    /// Reading of eq. (3)'s heat sink (MODEL.md): a flow while in the arc, or once per arc.
+    #[param(unit = "", bound = Bound::Choice(Injection::NAMES), fre = Injection::Paper)]
+    pub injection: Injection,
     // ---- mechanical ----
-    inertia: f64 ["kg m²", Bound::Positive] Paper = 0.8
-        => "Rotor moment of inertia.";
-    k_drag: f64 ["N m s²", Bound::NonNegative] Open
-        => "Aerodynamic drag coefficient.";
-    k_bearing: f64 ["N m s", Bound::NonNegative] Open
-        => "Bearing friction coefficient.";
-    tau0: f64 ["N m", Bound::NonNegative] Paper = 2.0
-        => "Constant load torque τ0.";
-    k_load: f64 ["N m s", Bound::NonNegative] Paper = 0.08
-        => "Speed-proportional load coefficient.";
+    /// Rotor moment of inertia.
+    #[param(unit = "kg m²", bound = Bound::Positive, paper = 0.8)]
+    pub inertia: f64,
+    /// Aerodynamic drag coefficient.
+    #[param(unit = "N m s²", bound = Bound::NonNegative, open)]
+    pub k_drag: f64,
+    /// Bearing friction coefficient.
+    #[param(unit = "N m s", bound = Bound::NonNegative, open)]
+    pub k_bearing: f64,
+    /// Constant load torque τ0.
+    #[param(unit = "N m", bound = Bound::NonNegative, paper = 2.0)]
+    pub tau0: f64,
+    /// Speed-proportional load coefficient.
+    #[param(unit = "N m s", bound = Bound::NonNegative, paper = 0.08)]
+    pub k_load: f64,
     // ---- control ----
-    tau_em_max: f64 ["N m", Bound::NonNegative] Open
-        => "EM torque cap τ_EM^max.";
-    kp: f64 ["–", Bound::NonNegative] Paper = 0.8
-        => "Proportional gain on the torque error.";
-    kd: f64 ["s", Bound::NonNegative] Paper = 0.2
-        => "Derivative gain on τ̇_base.";
-    kw: f64 ["N m s", Bound::NonNegative] Paper = 0.5
-        => "Speed gain.";
-    tau_target: f64 ["N m", Bound::Finite] Open
-        => "Torque target τ_target of eq. (22).";
-    omega_target: f64 ["rad/s", Bound::Positive] Paper = 25.0
-        => "Speed target ω_target.";
-    distribution: Distribution ["", Bound::Choice(Distribution::NAMES)]
-        Paper = Distribution::Slope
-        => "Coil distribution rule: slope-based (Section 7.2) or proportional (eq. 27).";
-    tau_coil_max: Option<f64> ["N m", Bound::Positive] Fre = None, rule "none: no per-coil cap"
-        => "Per-coil torque cap (leave it out for none).";
-    kd_filter_tau: f64 ["s", Bound::NonNegative] Fre = 0.0
-        => "Time constant of the derivative filter (0: the paper's raw difference).";
+    /// EM torque cap τ_EM^max.
+    #[param(unit = "N m", bound = Bound::NonNegative, open)]
+    pub tau_em_max: f64,
+    /// Proportional gain on the torque error.
+    #[param(unit = "–", bound = Bound::NonNegative, paper = 0.8)]
+    pub kp: f64,
+    /// Derivative gain on τ̇_base.
+    #[param(unit = "s", bound = Bound::NonNegative, paper = 0.2)]
+    pub kd: f64,
+    /// Speed gain.
+    #[param(unit = "N m s", bound = Bound::NonNegative, paper = 0.5)]
+    pub kw: f64,
+    /// Torque target τ_target of eq. (22).
+    #[param(unit = "N m", bound = Bound::Finite, open)]
+    pub tau_target: f64,
+    /// Speed target ω_target.
+    #[param(unit = "rad/s", bound = Bound::Positive, paper = 25.0)]
+    pub omega_target: f64,
+    /// Coil distribution rule: slope-based (Section 7.2) or proportional (eq. 27).
+    #[param(unit = "", bound = Bound::Choice(Distribution::NAMES), paper = Distribution::Slope)]
+    pub distribution: Distribution,
+    /// Per-coil torque cap (leave it out for none).
+    #[param(unit = "N m", bound = Bound::Positive, fre = None, rule = "none: no per-coil cap")]
+    pub tau_coil_max: Option<f64>,
+    /// Time constant of the derivative filter (0: the paper's raw difference).
+    #[param(unit = "s", bound = Bound::NonNegative, fre = 0.0)]
+    pub kd_filter_tau: f64,
+    /// Integral gain on the speed error (0: the paper's governor, without integral action).
+    ///
     /// MODEL.md step 12: the integrator is held on a step where the command is saturated and
     /// the speed error would drive it further out (conditional integration, anti-windup).
-    ki: f64 ["N m/rad", Bound::NonNegative] Fre = 0.0
-        => "Integral gain on the speed error (0: the paper's governor, without integral action).";
+    #[param(unit = "N m/rad", bound = Bound::NonNegative, fre = 0.0)]
+    pub ki: f64,
     // ---- initial state ----
-    omega0: f64 ["rad/s", Bound::NonNegative] Open
-        => "Initial speed (\"a small seed velocity\").";
-    t_wall0: Option<f64> ["°C", Bound::Temperature] Paper = None, rule "0.8·t_source", effective |p: &Params| Some(p.t_wall_initial())
-        => "Initial wall temperature.";
+    /// Initial speed ("a small seed velocity").
+    #[param(unit = "rad/s", bound = Bound::NonNegative, open)]
+    pub omega0: f64,
+    /// Initial wall temperature.
+    #[param(unit = "°C", bound = Bound::Temperature, paper = None, rule = "0.8·t_source", effective = |p: &Params| Some(p.t_wall_initial()))]
+    pub t_wall0: Option<f64>,
+    /// Initial core temperature.
+    ///
     /// The paper states only the walls' start; one uniform initial temperature is its most
     /// direct reading.
-    t_core0: Option<f64> ["°C", Bound::Temperature] Fre = None, rule "t_wall0", effective |p: &Params| Some(p.t_core_initial())
-        => "Initial core temperature.";
+    #[param(unit = "°C", bound = Bound::Temperature, fre = None, rule = "t_wall0", effective = |p: &Params| Some(p.t_core_initial()))]
+    pub t_core0: Option<f64>,
     // ---- numerics ----
-    dt: f64 ["s", Bound::Positive] Paper = 1.0e-3
-        => "Time step (small enough for forward Euler: see validate).";
-    t_end: f64 ["s", Bound::Positive] Paper = 8.0
-        => "Horizon T.";
+    /// Time step (small enough for forward Euler: see validate).
+    #[param(unit = "s", bound = Bound::Positive, paper = 1.0e-3)]
+    pub dt: f64,
+    /// Horizon T.
+    #[param(unit = "s", bound = Bound::Positive, paper = 8.0)]
+    pub t_end: f64,
 }
+
+/// The parameter table: the one place a parameter's unit, bound, default and meaning are
+/// written (the fields of [`Params`]). `fre params`, set-by-name, sweep axis units and
+/// `validate`'s per-field checks all read it.
+pub const PARAMS: &[ParamSpec] = Params::TABLE;
 
 impl Params {
     /// Initial wall temperature with the paper's rule applied.

@@ -3,13 +3,14 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::accumulators::{Accumulated, Accumulators};
-use super::columns::{Column, Sensitivity};
+use super::accumulators::{Accumulated, Accumulators, InLanes};
+use super::columns::Column;
 use super::engine::LaneParams;
 use super::lanes::Lanes;
 use super::params::Params;
 use super::real::{Precision, Real};
 use super::state::State;
+use fre_derive::Columns;
 
 /// Whether the instance integrated to the end.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -74,7 +75,7 @@ impl RunTotals {
     pub fn from_lane<V: Lanes>(
         c: &LaneParams<V>,
         s: &State<V>,
-        acc: &Accumulators<V>,
+        acc: &Accumulators<InLanes<V>>,
         lane: usize,
         failed_at: Option<u32>,
     ) -> Self {
@@ -92,61 +93,166 @@ impl RunTotals {
     }
 }
 
-/// The record as one table: each field's doc, type, value at the end of a run (from the
-/// parameters `p`, the backend's `precision` and the run's [`RunTotals`] `t`, whose accumulator
-/// rows are `a`) and its columns in `records.csv` and `records.parquet` (name, unit, rounding
-/// sensitivity, value). It generates the [`SummaryRecord`] struct,
-/// [`SummaryRecord::from_totals`] and [`COLUMNS`], so a new field is
-/// one row here (plus its accumulator row and one line in each step, when it needs a new sum).
-/// The `derived` columns are functions of other fields (the methods below).
-macro_rules! record_table {
-    (
-        from_totals($p:ident, $precision:ident, $t:ident) { $($prelude:tt)* }
-        $(
-            $(#[doc = $doc:literal])+
-            $field:ident: $ty:ty = $value:expr
-                => $($col:literal $unit:literal $sens:ident |$r:ident| $cv:expr),+;
-        )*
-        derived { $($dcol:literal $dunit:literal $dsens:ident |$dr:ident| $dv:expr;)* }
-    ) => {
-        /// The summary of one run. Energies in J (angular integrals, eqs. 30–33), speeds in rad/s,
-        /// temperatures in °C, torques in N m. "Final quarter" is [3T/4, T].
-        #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-        pub struct SummaryRecord {
-            $($(#[doc = $doc])+ pub $field: $ty,)*
-        }
-
-        impl SummaryRecord {
-            /// Builds the record of one instance with parameters `p`, integrated in
-            /// `precision`.
-            pub fn from_totals($p: &Params, $precision: Precision, $t: &RunTotals) -> Self {
-                $($prelude)*
-                SummaryRecord { $($field: $value,)* }
-            }
-        }
-
-        /// Every column of the record, in the order of `records.csv`.
-        pub const COLUMNS: &[Column<SummaryRecord>] = &[
-            $($(Column {
-                name: $col,
-                unit: $unit,
-                sensitivity: Sensitivity::$sens,
-                derived: false,
-                value: |$r: &SummaryRecord| $cv,
-            },)+)*
-            $(Column {
-                name: $dcol,
-                unit: $dunit,
-                sensitivity: Sensitivity::$dsens,
-                derived: true,
-                value: |$dr: &SummaryRecord| $dv,
-            },)*
-        ];
-    };
+/// The summary of one run. Energies in J (angular integrals, eqs. 30–33), speeds in rad/s,
+/// temperatures in °C, torques in N m. "Final quarter" is [3T/4, T].
+///
+/// Each field carries its columns in `records.csv` and `records.parquet` (name, unit, rounding
+/// sensitivity, value: by default the field's own name and value); the derived columns, functions
+/// of other fields (the methods below), follow the fields. `#[derive(Columns)]` makes
+/// [`SummaryRecord::COLUMNS`] of them, so a new field is a field here with its column, its value
+/// in [`SummaryRecord::from_totals`] (and its accumulator row and one line in each step, when it
+/// needs a new sum).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Columns)]
+#[derived_column(Rippling, name = "f_em", value = |r| r.f_em())]
+#[derived_column(Rippling, name = "f_em_w0", value = |r| r.f_em_window(0))]
+#[derived_column(Rippling, name = "f_em_w1", value = |r| r.f_em_window(1))]
+#[derived_column(Rippling, name = "f_em_w2", value = |r| r.f_em_window(2))]
+#[derived_column(Rippling, name = "eta_load", value = |r| r.eta_load())]
+#[derived_column(Rippling, name = "eta_ke", value = |r| r.eta_ke())]
+#[derived_column(Rippling, name = "ripple", value = |r| r.ripple())]
+#[derived_column(Rippling, name = "eta_settled", value = |r| r.eta_settled())]
+pub struct SummaryRecord {
+    /// Whether the run reached the horizon.
+    #[column(Exact, name = "non_finite", value = |r| if r.is_ok() { 0.0 } else { 1.0 })]
+    pub status: RunStatus,
+    /// Steps integrated (n, or up to and including the failing step of a non-finite run).
+    #[column(Exact)]
+    pub steps_run: u32,
+    /// E_th, the thermal work on the rotor, eq. (30).
+    #[column(Smooth, unit = "J")]
+    pub e_th: f64,
+    /// E_EM, the EM work on the rotor, eq. (31).
+    #[column(Rippling, unit = "J")]
+    pub e_em: f64,
+    /// E_fr, the work lost to friction, eq. (32).
+    #[column(Rippling, unit = "J")]
+    pub e_fr: f64,
+    /// E_load, the work delivered to the load, eq. (33).
+    #[column(Smooth, unit = "J")]
+    pub e_load: f64,
+    /// Kinetic energy ½Iω0² at the start.
+    #[column(Smooth, unit = "J")]
+    pub ke_0: f64,
+    /// Kinetic energy ½Iω² at the end.
+    #[column(Rippling, unit = "J")]
+    pub ke_end: f64,
+    /// E_th over [0, T/4), [T/4, 5T/8), [5T/8, T].
+    #[column(Smooth, name = "e_th_w0", unit = "J", value = |r| r.e_th_window[0])]
+    #[column(Smooth, name = "e_th_w1", unit = "J", value = |r| r.e_th_window[1])]
+    #[column(Smooth, name = "e_th_w2", unit = "J", value = |r| r.e_th_window[2])]
+    pub e_th_window: [f64; 3],
+    /// E_EM over the same windows.
+    #[column(Rippling, name = "e_em_w0", unit = "J", value = |r| r.e_em_window[0])]
+    #[column(Rippling, name = "e_em_w1", unit = "J", value = |r| r.e_em_window[1])]
+    #[column(Rippling, name = "e_em_w2", unit = "J", value = |r| r.e_em_window[2])]
+    pub e_em_window: [f64; 3],
+    /// Heat ledger, J: delivered by the source, lost to ambient, taken by the injected water,
+    /// and the change of heat stored in walls and core.
+    #[column(Smooth, unit = "J")]
+    pub heat_input: f64,
+    /// Lost by the walls to ambient.
+    #[column(Smooth, unit = "J")]
+    pub heat_cool: f64,
+    /// Taken by the injected water.
+    #[column(Rippling, unit = "J")]
+    pub heat_inj: f64,
+    /// Change of the heat stored in walls and core.
+    #[column(Rippling, unit = "J")]
+    pub heat_stored: f64,
+    /// RMS speed error over the final quarter, eq. (39).
+    #[column(Rippling, unit = "rad/s")]
+    pub eps_omega: f64,
+    /// Mean ω over the final quarter.
+    #[column(Rippling, unit = "rad/s")]
+    pub omega_mean: f64,
+    /// Least-squares slope of ω(t) over the final quarter, rad/s²: a run still accelerating or
+    /// decelerating has a slope, a settled or oscillating one has none.
+    #[column(Rippling, unit = "rad/s²")]
+    pub omega_slope: f64,
+    /// Smallest and largest ω over the final quarter.
+    #[column(Rippling, unit = "rad/s")]
+    pub omega_min: f64,
+    /// See `omega_min`.
+    #[column(Rippling, unit = "rad/s")]
+    pub omega_max: f64,
+    /// Mean over chambers and final-quarter steps of the wall temperature.
+    #[column(Smooth, unit = "°C")]
+    pub t_wall_mean: f64,
+    /// Coldest wall temperature over chambers and final-quarter steps.
+    #[column(Rippling, unit = "°C")]
+    pub t_wall_min: f64,
+    /// Fraction of final-quarter in-arc chamber-steps in which the chamber was dark
+    /// (in its arc but not above t_min). 0 when no chamber was in its arc.
+    #[column(Rippling)]
+    pub dark_fraction: f64,
+    /// Fraction of final-quarter steps with the EM command at its cap τ_EM^max.
+    #[column(Rippling)]
+    pub em_saturated_fraction: f64,
+    /// Largest, smallest and mean total thermal torque τ_th over the final quarter.
+    #[column(Rippling, unit = "N m")]
+    pub tau_th_max: f64,
+    /// See `tau_th_max`.
+    #[column(Rippling, unit = "N m")]
+    pub tau_th_min: f64,
+    /// See `tau_th_max`.
+    #[column(Rippling, unit = "N m")]
+    pub tau_th_mean: f64,
+    /// Peak ω over the whole run.
+    #[column(Rippling, unit = "rad/s")]
+    pub omega_peak: f64,
+    /// ω of the end state.
+    #[column(Rippling, unit = "rad/s")]
+    pub omega_final: f64,
+    /// Core temperature of the end state.
+    #[column(Smooth, unit = "°C")]
+    pub t_core_final: f64,
+    /// Coldest core temperature over the run.
+    #[column(Smooth, unit = "°C")]
+    pub t_core_min: f64,
+    /// Largest and smallest per-coil EM energy, J.
+    #[column(Rippling, unit = "J")]
+    pub e_coil_max: f64,
+    /// See `e_coil_max`.
+    #[column(Rippling, unit = "J")]
+    pub e_coil_min: f64,
+    /// Steps on which the ω ≥ 0 clamp acted.
+    #[column(Rippling)]
+    pub omega_clamp_steps: u32,
+    /// max |ω − ω_target| over the window [5T/8, T]: the start-of-step speeds of its steps and
+    /// the end-state speed (for the paper's 8 s, "after t = 5 s").
+    #[column(Rippling, unit = "rad/s")]
+    pub late_speed_dev_max: f64,
+    /// Coldest, hottest and mean wall temperature of the end state (after the last step), °C.
+    #[column(Rippling, unit = "°C")]
+    pub t_wall_final_min: f64,
+    /// See `t_wall_final_min`.
+    #[column(Rippling, unit = "°C")]
+    pub t_wall_final_max: f64,
+    /// See `t_wall_final_min`.
+    #[column(Rippling, unit = "°C")]
+    pub t_wall_final_mean: f64,
+    /// E_load and E_th + E_EM over the final quarter, J, and the kinetic energy at its start.
+    #[column(Rippling, unit = "J")]
+    pub e_load_fq: f64,
+    /// See `e_load_fq`.
+    #[column(Rippling, unit = "J")]
+    pub e_input_fq: f64,
+    /// See `e_load_fq`.
+    #[column(Rippling, unit = "J")]
+    pub ke_fq_start: f64,
+    /// The governor's integral I of the end state, rad (MODEL.md step 12; 0 with ki = 0).
+    #[column(Rippling, unit = "rad")]
+    pub i_final: f64,
+    /// Fraction of the steps run on which the integrator was held (its anti-windup acting;
+    /// 0 with ki = 0).
+    #[column(Rippling)]
+    pub integrator_held_fraction: f64,
 }
 
-record_table! {
-    from_totals(p, precision, t) {
+impl SummaryRecord {
+    /// Builds the record of one instance with parameters `p`, integrated in `precision`, from
+    /// its end-of-run totals `t`.
+    pub fn from_totals(p: &Params, precision: Precision, t: &RunTotals) -> Self {
         // Parameters as the backend saw them: rounded to its precision.
         let lit = |x: f64| match precision {
             Precision::F32 => x as f32 as f64,
@@ -160,167 +266,66 @@ record_table! {
         let t_core0 = lit(p.t_core_initial());
         let wall_change: f64 = t.t_wall.iter().map(|&w| w - t_wall0).sum();
         let heat_stored = lit(p.c_wall) * wall_change + lit(p.c_core) * (t.t_core - t_core0);
-    }
-    /// Whether the run reached the horizon.
-    status: RunStatus = match t.failed_at {
-            None => RunStatus::Ok,
-            Some(step) => RunStatus::NonFinite { step },
+        SummaryRecord {
+            status: match t.failed_at {
+                None => RunStatus::Ok,
+                Some(step) => RunStatus::NonFinite { step },
+            },
+            steps_run: t.steps_run,
+            e_th: a.e_th,
+            e_em: a.e_em,
+            e_fr: a.e_fr,
+            e_load: a.e_load,
+            ke_0: 0.5 * inertia * omega0 * omega0,
+            ke_end: 0.5 * inertia * t.omega * t.omega,
+            e_th_window: a.e_th_window,
+            e_em_window: a.e_em_window,
+            heat_input: a.heat_input,
+            heat_cool: a.heat_cool,
+            heat_inj: a.heat_inj,
+            heat_stored,
+            // (4/T)·Σ e²·dt = (4/n)·Σ e², eq. (39) on the step grid.
+            eps_omega: (4.0 / p.n_steps() as f64 * a.fq_speed_err_sq).sqrt(),
+            omega_mean: a.fq_omega_sum / fq,
+            omega_slope: least_squares_slope(
+                a.fq_steps,
+                a.fq_omega_sum,
+                a.fq_omega_moment,
+                lit(p.dt),
+            ),
+            omega_min: a.fq_omega_min,
+            omega_max: a.fq_omega_max,
+            t_wall_mean: a.fq_wall_sum / fq,
+            t_wall_min: a.fq_wall_min,
+            dark_fraction: if a.fq_in_arc == 0 {
+                0.0
+            } else {
+                a.fq_dark as f64 / a.fq_in_arc as f64
+            },
+            em_saturated_fraction: a.fq_em_saturated as f64 / fq,
+            tau_th_max: a.fq_tau_th_max,
+            tau_th_min: a.fq_tau_th_min,
+            tau_th_mean: a.fq_tau_th_sum / fq,
+            omega_peak: a.omega_peak,
+            omega_final: t.omega,
+            t_core_final: t.t_core,
+            t_core_min: a.t_core_min,
+            e_coil_max: a.e_coil.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            e_coil_min: a.e_coil.iter().copied().fold(f64::INFINITY, f64::min),
+            omega_clamp_steps: a.omega_clamp_steps as u32,
+            // The end state belongs to the window too (MODEL.md "What one run reports").
+            late_speed_dev_max: a
+                .late_speed_dev_max
+                .max((t.omega - lit(p.omega_target)).abs()),
+            t_wall_final_min: t.t_wall.iter().copied().fold(f64::INFINITY, f64::min),
+            t_wall_final_max: t.t_wall.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            t_wall_final_mean: t.t_wall.iter().sum::<f64>() / t.t_wall.len().max(1) as f64,
+            e_load_fq: a.fq_e_load,
+            e_input_fq: a.fq_e_input,
+            ke_fq_start: 0.5 * inertia * a.fq_omega_start * a.fq_omega_start,
+            i_final: t.integral,
+            integrator_held_fraction: a.integrator_held as f64 / t.steps_run.max(1) as f64,
         }
-        => "non_finite" "" Exact |r| if r.is_ok() { 0.0 } else { 1.0 };
-    /// Steps integrated (n, or up to and including the failing step of a non-finite run).
-    steps_run: u32 = t.steps_run
-        => "steps_run" "" Exact |r| r.steps_run as f64;
-    /// E_th, the thermal work on the rotor, eq. (30).
-    e_th: f64 = a.e_th
-        => "e_th" "J" Smooth |r| r.e_th;
-    /// E_EM, the EM work on the rotor, eq. (31).
-    e_em: f64 = a.e_em
-        => "e_em" "J" Rippling |r| r.e_em;
-    /// E_fr, the work lost to friction, eq. (32).
-    e_fr: f64 = a.e_fr
-        => "e_fr" "J" Rippling |r| r.e_fr;
-    /// E_load, the work delivered to the load, eq. (33).
-    e_load: f64 = a.e_load
-        => "e_load" "J" Smooth |r| r.e_load;
-    /// Kinetic energy ½Iω0² at the start.
-    ke_0: f64 = 0.5 * inertia * omega0 * omega0
-        => "ke_0" "J" Smooth |r| r.ke_0;
-    /// Kinetic energy ½Iω² at the end.
-    ke_end: f64 = 0.5 * inertia * t.omega * t.omega
-        => "ke_end" "J" Rippling |r| r.ke_end;
-    /// E_th over [0, T/4), [T/4, 5T/8), [5T/8, T].
-    e_th_window: [f64; 3] = a.e_th_window
-        => "e_th_w0" "J" Smooth |r| r.e_th_window[0],
-           "e_th_w1" "J" Smooth |r| r.e_th_window[1],
-           "e_th_w2" "J" Smooth |r| r.e_th_window[2];
-    /// E_EM over the same windows.
-    e_em_window: [f64; 3] = a.e_em_window
-        => "e_em_w0" "J" Rippling |r| r.e_em_window[0],
-           "e_em_w1" "J" Rippling |r| r.e_em_window[1],
-           "e_em_w2" "J" Rippling |r| r.e_em_window[2];
-    /// Heat ledger, J: delivered by the source, lost to ambient, taken by the injected water,
-    /// and the change of heat stored in walls and core.
-    heat_input: f64 = a.heat_input
-        => "heat_input" "J" Smooth |r| r.heat_input;
-    /// Lost by the walls to ambient.
-    heat_cool: f64 = a.heat_cool
-        => "heat_cool" "J" Smooth |r| r.heat_cool;
-    /// Taken by the injected water.
-    heat_inj: f64 = a.heat_inj
-        => "heat_inj" "J" Rippling |r| r.heat_inj;
-    /// Change of the heat stored in walls and core.
-    heat_stored: f64 = heat_stored
-        => "heat_stored" "J" Rippling |r| r.heat_stored;
-    /// RMS speed error over the final quarter, eq. (39).
-    // (4/T)·Σ e²·dt = (4/n)·Σ e², eq. (39) on the step grid.
-    eps_omega: f64 = (4.0 / p.n_steps() as f64 * a.fq_speed_err_sq).sqrt()
-        => "eps_omega" "rad/s" Rippling |r| r.eps_omega;
-    /// Mean ω over the final quarter.
-    omega_mean: f64 = a.fq_omega_sum / fq
-        => "omega_mean" "rad/s" Rippling |r| r.omega_mean;
-    /// Least-squares slope of ω(t) over the final quarter, rad/s²: a run still accelerating or
-    /// decelerating has a slope, a settled or oscillating one has none.
-    omega_slope: f64 = least_squares_slope(
-            a.fq_steps,
-            a.fq_omega_sum,
-            a.fq_omega_moment,
-            lit(p.dt),
-        )
-        => "omega_slope" "rad/s²" Rippling |r| r.omega_slope;
-    /// Smallest and largest ω over the final quarter.
-    omega_min: f64 = a.fq_omega_min
-        => "omega_min" "rad/s" Rippling |r| r.omega_min;
-    /// See `omega_min`.
-    omega_max: f64 = a.fq_omega_max
-        => "omega_max" "rad/s" Rippling |r| r.omega_max;
-    /// Mean over chambers and final-quarter steps of the wall temperature.
-    t_wall_mean: f64 = a.fq_wall_sum / fq
-        => "t_wall_mean" "°C" Smooth |r| r.t_wall_mean;
-    /// Coldest wall temperature over chambers and final-quarter steps.
-    t_wall_min: f64 = a.fq_wall_min
-        => "t_wall_min" "°C" Rippling |r| r.t_wall_min;
-    /// Fraction of final-quarter in-arc chamber-steps in which the chamber was dark
-    /// (in its arc but not above t_min). 0 when no chamber was in its arc.
-    dark_fraction: f64 = if a.fq_in_arc == 0 {
-            0.0
-        } else {
-            a.fq_dark as f64 / a.fq_in_arc as f64
-        }
-        => "dark_fraction" "" Rippling |r| r.dark_fraction;
-    /// Fraction of final-quarter steps with the EM command at its cap τ_EM^max.
-    em_saturated_fraction: f64 = a.fq_em_saturated as f64 / fq
-        => "em_saturated_fraction" "" Rippling |r| r.em_saturated_fraction;
-    /// Largest, smallest and mean total thermal torque τ_th over the final quarter.
-    tau_th_max: f64 = a.fq_tau_th_max
-        => "tau_th_max" "N m" Rippling |r| r.tau_th_max;
-    /// See `tau_th_max`.
-    tau_th_min: f64 = a.fq_tau_th_min
-        => "tau_th_min" "N m" Rippling |r| r.tau_th_min;
-    /// See `tau_th_max`.
-    tau_th_mean: f64 = a.fq_tau_th_sum / fq
-        => "tau_th_mean" "N m" Rippling |r| r.tau_th_mean;
-    /// Peak ω over the whole run.
-    omega_peak: f64 = a.omega_peak
-        => "omega_peak" "rad/s" Rippling |r| r.omega_peak;
-    /// ω of the end state.
-    omega_final: f64 = t.omega
-        => "omega_final" "rad/s" Rippling |r| r.omega_final;
-    /// Core temperature of the end state.
-    t_core_final: f64 = t.t_core
-        => "t_core_final" "°C" Smooth |r| r.t_core_final;
-    /// Coldest core temperature over the run.
-    t_core_min: f64 = a.t_core_min
-        => "t_core_min" "°C" Smooth |r| r.t_core_min;
-    /// Largest and smallest per-coil EM energy, J.
-    e_coil_max: f64 = a.e_coil.iter().copied().fold(f64::NEG_INFINITY, f64::max)
-        => "e_coil_max" "J" Rippling |r| r.e_coil_max;
-    /// See `e_coil_max`.
-    e_coil_min: f64 = a.e_coil.iter().copied().fold(f64::INFINITY, f64::min)
-        => "e_coil_min" "J" Rippling |r| r.e_coil_min;
-    /// Steps on which the ω ≥ 0 clamp acted.
-    omega_clamp_steps: u32 = a.omega_clamp_steps as u32
-        => "omega_clamp_steps" "" Rippling |r| r.omega_clamp_steps as f64;
-    /// max |ω − ω_target| over the window [5T/8, T]: the start-of-step speeds of its steps and
-    /// the end-state speed (for the paper's 8 s, "after t = 5 s").
-    // The end state belongs to the window too (MODEL.md "What one run reports").
-    late_speed_dev_max: f64 = a
-            .late_speed_dev_max
-            .max((t.omega - lit(p.omega_target)).abs())
-        => "late_speed_dev_max" "rad/s" Rippling |r| r.late_speed_dev_max;
-    /// Coldest, hottest and mean wall temperature of the end state (after the last step), °C.
-    t_wall_final_min: f64 = t.t_wall.iter().copied().fold(f64::INFINITY, f64::min)
-        => "t_wall_final_min" "°C" Rippling |r| r.t_wall_final_min;
-    /// See `t_wall_final_min`.
-    t_wall_final_max: f64 = t.t_wall.iter().copied().fold(f64::NEG_INFINITY, f64::max)
-        => "t_wall_final_max" "°C" Rippling |r| r.t_wall_final_max;
-    /// See `t_wall_final_min`.
-    t_wall_final_mean: f64 = t.t_wall.iter().sum::<f64>() / t.t_wall.len().max(1) as f64
-        => "t_wall_final_mean" "°C" Rippling |r| r.t_wall_final_mean;
-    /// E_load and E_th + E_EM over the final quarter, J, and the kinetic energy at its start.
-    e_load_fq: f64 = a.fq_e_load
-        => "e_load_fq" "J" Rippling |r| r.e_load_fq;
-    /// See `e_load_fq`.
-    e_input_fq: f64 = a.fq_e_input
-        => "e_input_fq" "J" Rippling |r| r.e_input_fq;
-    /// See `e_load_fq`.
-    ke_fq_start: f64 = 0.5 * inertia * a.fq_omega_start * a.fq_omega_start
-        => "ke_fq_start" "J" Rippling |r| r.ke_fq_start;
-    /// The governor's integral I of the end state, rad (MODEL.md step 12; 0 with ki = 0).
-    i_final: f64 = t.integral
-        => "i_final" "rad" Rippling |r| r.i_final;
-    /// Fraction of the steps run on which the integrator was held (its anti-windup acting;
-    /// 0 with ki = 0).
-    integrator_held_fraction: f64 = a.integrator_held as f64 / t.steps_run.max(1) as f64
-        => "integrator_held_fraction" "" Rippling |r| r.integrator_held_fraction;
-    derived {
-        "f_em" "" Rippling |r| r.f_em();
-        "f_em_w0" "" Rippling |r| r.f_em_window(0);
-        "f_em_w1" "" Rippling |r| r.f_em_window(1);
-        "f_em_w2" "" Rippling |r| r.f_em_window(2);
-        "eta_load" "" Rippling |r| r.eta_load();
-        "eta_ke" "" Rippling |r| r.eta_ke();
-        "ripple" "" Rippling |r| r.ripple();
-        "eta_settled" "" Rippling |r| r.eta_settled();
     }
 }
 
@@ -418,6 +423,10 @@ fn ratio(num: f64, den: f64) -> f64 {
         num / den
     }
 }
+
+/// Every column of the record, in the order of `records.csv` (the record's fields' columns, then
+/// the derived ones).
+pub const COLUMNS: &[Column<SummaryRecord>] = SummaryRecord::COLUMNS;
 
 /// The column named `name`; `None` if the table has none.
 pub fn column(name: &str) -> Option<&'static Column<SummaryRecord>> {

@@ -5,4 +5,5 @@
 pub mod calibrate;
 pub mod claim_records;
 pub mod claims;
+pub mod experiments;
 pub mod reproduce;

@@ -2,55 +2,18 @@
 //! experiments that test it, with a tolerance and a verdict. `fre reproduce` prints them and
 //! writes `results/reproduction/REPORT.md`.
 
-use std::collections::BTreeMap;
-
 use serde::Serialize;
 
-use crate::calibrate::experiments::{gain_axes, COIL_CAP_FRACTION};
-use crate::claim_records::{ClaimRecords, ControllerRuns, OffGrid, Run, Scan};
+use crate::claim_records::{ClaimRecords, OffGrid, Run, Scan};
 use crate::claims::{claim, ClaimId};
-use fre_cpu::simulate_traced;
-use fre_explore::analysis::pareto::{knee, pareto_front, FrontPoint};
+use crate::experiments::{steps, Extras, Plan, PlanRuns, KD_RISE};
 use fre_explore::axis::Axis;
 use fre_explore::backend::Backend;
 use fre_explore::backend::BackendError;
-use fre_explore::boundaries::find_boundaries;
+use fre_explore::boundaries::{find_boundaries, BoundaryPoint};
 use fre_explore::sweep::Sweep;
-use fre_model::{Distribution, Params, Regime, RegimeThresholds, SummaryRecord};
-
-/// One claim of the paper, as fre measures it: the claims table's row with the measurement.
-#[derive(Clone, Debug, Serialize)]
-pub struct Claim {
-    /// Short name, the claims table's (`explore::claims`).
-    pub id: &'static str,
-    /// Paper section, e.g. "10.1".
-    pub section: &'static str,
-    /// The paper's statement.
-    pub statement: &'static str,
-    /// What fre measured, in words and numbers.
-    pub measured: String,
-    /// The tolerance the verdict uses: the table's target in words.
-    pub tolerance: String,
-    pub reproduced: bool,
-    /// For a claim not reproduced: what the measurement shows about why.
-    pub evidence: String,
-}
-
-impl Claim {
-    /// The verdict on claim `id` of the table, measured by the table on `records`.
-    fn judged(id: ClaimId, records: &ClaimRecords, measured: String, evidence: String) -> Self {
-        let spec = claim(id);
-        Claim {
-            id: id.name(),
-            section: spec.section,
-            statement: spec.statement,
-            measured,
-            tolerance: spec.tolerance(),
-            reproduced: spec.met(&spec.measured(records)),
-            evidence,
-        }
-    }
-}
+use fre_model::trace::Trace;
+use fre_model::{Params, RegimeThresholds, SummaryRecord};
 
 fn axis(param: &str, values: Vec<f64>) -> Axis {
     Axis {
@@ -62,13 +25,6 @@ fn axis(param: &str, values: Vec<f64>) -> Axis {
 
 fn sweep_of(base: &Params, axes: Vec<Axis>) -> Sweep {
     Sweep::new(base.clone(), axes)
-}
-
-fn steps(from: f64, to: f64, step: f64) -> Vec<f64> {
-    let n = ((to - from) / step + 1e-9).floor() as usize + 1;
-    (0..n)
-        .map(|i| ((from + i as f64 * step) * 1e9).round() / 1e9)
-        .collect()
 }
 
 /// Why the underspeed region begins below Section 9.1's steady-state load: the onset of
@@ -150,11 +106,6 @@ pub fn underspeed_cause(
 
 /// The claims of Section 10.1's group, which the jitter check holds a fit to.
 pub const GROUP_10_1: [ClaimId; 3] = [ClaimId::SpeedBand, ClaimId::Walls, ClaimId::Core];
-
-/// The accepted range of claim `id`'s first part (the claims table's target).
-fn accepted(id: ClaimId) -> (f64, f64) {
-    claim(id).parts[0].target.accepted()
-}
 
 /// Whether one run meets the 10.1 group, by the claims table.
 pub fn meets_10_1(run: &Run) -> bool {
@@ -250,79 +201,69 @@ fn run_grid(sweep: &Sweep, backend: &Backend) -> Result<GridRuns, BackendError> 
     Ok(GridRuns { params, records })
 }
 
-/// The points of a two-axis grid as pairs.
-fn pairs(sweep: &Sweep) -> Vec<(f64, f64)> {
-    (0..sweep.len())
-        .map(|i| {
-            let v = sweep.values(i);
-            (v[0], v[1])
-        })
-        .collect()
+/// Everything `fre reproduce` measured for the claims of one design: the reproduction plan's
+/// runs, the stall boundary bisected on its load scan, the dense trace of 10.1 and the rise
+/// times of 6.4 from traces. The claims table judges it ([`Evaluation::reproduced`]); the
+/// report puts it in words (`report::claim_text`).
+pub struct Evaluation {
+    /// The design.
+    pub base: Params,
+    pub thresholds: RegimeThresholds,
+    pub plan: Plan,
+    /// The plan's runs, in [`Plan::params`] order, and their records.
+    pub params: Vec<Params>,
+    pub records: Vec<SummaryRecord>,
+    /// The first stall crossing along the load scan, bisected.
+    pub stall: Option<BoundaryPoint>,
+    /// The baseline's dense trace, every step (its samples; the record is the ensemble's).
+    pub trace: Trace,
+    pub extras: Extras,
 }
 
-/// The horizon of the settled-speed claim (Proposition 6.2): ω* is a settled value, so the
-/// runs go on well past the paper's 8 s transient.
-pub const SETTLED_HORIZON: f64 = 30.0;
+impl Evaluation {
+    /// The plan's runs by experiment.
+    pub fn runs(&self) -> PlanRuns<'_> {
+        self.plan.split(&self.records, &self.params)
+    }
 
-/// Kd values of the 6.4 rise-time scan.
-const KD_RISE: [f64; 6] = [0.0, 0.1, 0.2, 0.4, 0.8, 1.6];
+    /// The records as the claims table measures them; a boundary off the grid is unknown.
+    pub fn claim_records(&self) -> ClaimRecords<'_> {
+        self.runs()
+            .claim_records(&self.thresholds, &self.extras, OffGrid::Unknown)
+    }
 
-/// Evaluates every claim on `base` (the baseline) with `backend`; the dense traces of 10.1 and
-/// of the Kd rise times come from the CPU in the backend's precision. Every experiment runs
-/// first; then the claims table measures each claim from their records and the words around
-/// each verdict are written here.
+    /// Whether the claims table finds claim `id` reproduced.
+    pub fn reproduced(&self, id: ClaimId) -> bool {
+        let spec = claim(id);
+        spec.met(&spec.measured(&self.claim_records()))
+    }
+}
+
+/// Runs every experiment of the reproduction plan on `base` with `backend` (one ensemble),
+/// bisects the stall boundary and traces the baseline and the Kd scan on the CPU in the
+/// backend's precision.
 pub fn evaluate_claims(
     base: &Params,
     th: &RegimeThresholds,
     backend: &Backend,
-) -> Result<Vec<Claim>, BackendError> {
-    let precision = backend.precision();
-
-    // 10.1: the baseline run.
-    let trace = simulate_traced(base, precision, 1);
-    let r = match backend {
-        Backend::Cpu(_) => trace.record.clone(),
-        Backend::Gpu(_) => backend.run(std::slice::from_ref(base))?.remove(0),
-    };
-    // 10.2: the source sweep, 300..700 °C in steps of 10; the core starts with the walls.
-    let src_base = Params {
-        t_core0: None,
-        ..base.clone()
-    };
-    let src = sweep_of(&src_base, vec![axis("t_source", steps(300.0, 700.0, 10.0))]);
-    let src_runs = run_grid(&src, backend)?;
-    // 10.3: the load sweep, 0.5..9 N m in steps of 0.25, and its bisected stall boundary.
-    let load = sweep_of(base, vec![axis("tau0", steps(0.5, 9.0, 0.25))]);
-    let load_runs = run_grid(&load, backend)?;
-    let load_scan = load_runs.scan(load.axes[0].values.clone(), th);
+) -> Result<Evaluation, BackendError> {
+    let plan = Plan::reproduction();
+    let params = plan.params(base);
+    let records = backend.run(&params)?;
+    // 10.3: the stall boundary bisected between the load scan's points.
+    let runs = plan.split(&records, &params);
+    let load = plan.load_sweep(base);
+    let load_scan = runs
+        .claim_records(th, &Extras::default(), OffGrid::Unknown)
+        .load;
     let bounds = find_boundaries(&load, &load_scan.predicates, th, backend, &[0])?;
-    let first_stall = bounds.stall.first_crossings().next();
-    // 10.4: the 9 × 8 gain grid.
-    let (kp_values, kd_values) = gain_axes();
-    let gains = sweep_of(base, vec![axis("kp", kp_values), axis("kd", kd_values)]);
-    let gain_runs = run_grid(&gains, backend)?;
-    // 7.2: slope vs proportional distribution, with and without a per-coil cap.
-    let cap = base.tau_em_max * COIL_CAP_FRACTION;
-    let variant = |d: Distribution, c: Option<f64>| Params {
-        distribution: d,
-        tau_coil_max: c,
-        ..base.clone()
-    };
-    let dist = backend.run(&[
-        variant(Distribution::Slope, Some(cap)),
-        variant(Distribution::Proportional, Some(cap)),
-        variant(Distribution::Slope, None),
-        variant(Distribution::Proportional, None),
-    ])?;
-    // 6.4, Kp: the swing along Kp at the baseline's Kd and Kω.
-    let kp_sweep = sweep_of(base, vec![axis("kp", steps(0.4, 4.0, 0.4))]);
-    let kp_runs = run_grid(&kp_sweep, backend)?;
+    let stall = bounds.stall.first_crossings().next().cloned();
     // 6.4, Kd: the rise time (first t with ω ≥ ω_target − speed_band) along Kd, from traces.
     let kd_rise = KD_RISE
         .iter()
         .map(|&kd| {
             let p = Params { kd, ..base.clone() };
-            let trace = simulate_traced(&p, precision, 10);
+            let trace = backend.trace(&p, 10);
             let rise = trace
                 .samples
                 .iter()
@@ -331,451 +272,24 @@ pub fn evaluate_claims(
             (kd, rise)
         })
         .collect();
-    // 9.2: Kp × Kd, oscillation where Kd is small relative to Kp.
-    let osc_sweep = sweep_of(
-        base,
-        vec![
-            axis("kp", vec![0.8, 1.6, 2.4, 3.2]),
-            axis("kd", vec![0.0, 0.05, 0.1, 0.2, 0.4]),
-        ],
-    );
-    let osc_runs = run_grid(&osc_sweep, backend)?;
-    // Proposition 6.2: the settled offset along Kω, on long runs.
-    let long = Params {
-        t_end: SETTLED_HORIZON,
-        ..base.clone()
-    };
-    let kw_sweep = sweep_of(&long, vec![axis("kw", vec![0.25, 0.5, 1.0, 2.0, 4.0, 8.0])]);
-    let kw_runs = run_grid(&kw_sweep, backend)?;
-
-    let records = ClaimRecords {
-        baseline: Run::new(&r, base, th),
-        source: src_runs.scan(src.axes[0].values.clone(), th),
-        load: load_scan,
-        stall_bisected: first_stall.map(|p| p.refined),
-        gains: gain_runs.scan(pairs(&gains), th),
-        capped: [&dist[0], &dist[1]],
-        off_grid: OffGrid::Unknown,
-        controller: Some(ControllerRuns {
-            kp: kp_runs.scan(kp_sweep.axes[0].values.clone(), th),
+    Ok(Evaluation {
+        base: base.clone(),
+        thresholds: th.clone(),
+        extras: Extras {
+            stall_bisected: stall.as_ref().map(|p| p.refined),
             kd_rise,
-            oscillation: osc_runs.scan(pairs(&osc_sweep), th),
-            kw: kw_runs.scan(kw_sweep.axes[0].values.clone(), th),
-            uncapped: [&dist[2], &dist[3]],
-        }),
-    };
-    let e = &records;
-    let mut claims = Vec::new();
-
-    // 10.1.
-    let dev = r.late_speed_dev_max;
-    let band = accepted(ClaimId::SpeedBand).1;
-    let first_in_band = trace
-        .samples
-        .iter()
-        .rev()
-        .find(|s| (s.omega - base.omega_target).abs() > band)
-        .map_or(0.0, |s| s.t + trace.every as f64 * base.dt);
-    claims.push(Claim::judged(
-        ClaimId::SpeedBand,
-        e,
-        if first_in_band >= base.t_end - base.dt {
-            format!("max |ω − ω_target| over [5T/8, T] = {dev:.3} rad/s; never settles within {band} rad/s")
-        } else {
-            format!("max |ω − ω_target| over [5T/8, T] = {dev:.3} rad/s; within {band} rad/s from t = {first_in_band:.2} s on")
         },
-        format!(
-            "over the final quarter ω spans {:.2}–{:.2} rad/s around a mean of {:.2} rad/s (slope {:+.2} rad/s²)",
-            r.omega_min, r.omega_max, r.omega_mean, r.omega_slope
-        ),
-    ));
-    let f0 = r.f_em_window(0);
-    claims.push(Claim::judged(
-        ClaimId::FEmStart,
-        e,
-        format!("f_EM[0, T/4) = {f0:.3}"),
-        format!(
-            "f_EM[0, T/4) = {f0:.3}: the rotor starts at ω0 = {} rad/s with walls at {:.0} °C and τ_EM^max = {} N m",
-            base.omega0,
-            base.t_wall_initial(),
-            base.tau_em_max
-        ),
-    ));
-    let f1 = r.f_em_window(1);
-    claims.push(Claim::judged(
-        ClaimId::FEmMiddle,
-        e,
-        format!("f_EM[T/4, 5T/8) = {f1:.3}"),
-        format!(
-            "f_EM[T/4, 5T/8) = {f1:.3}; with {} the derivative term kd·τ̇_base reaches ≈ {:.0} N m on a falling pulse edge at ω_target against τ_EM^max = {} N m, so the EM layer works on every edge",
-            if base.kd_filter_tau > 0.0 { format!("the derivative filtered over {:.3} s", base.kd_filter_tau) } else { "the raw derivative".to_string() },
-            falling_edge_derivative_term(base, r.t_wall_mean),
-            base.tau_em_max
-        ),
-    ));
-    claims.push(Claim::judged(
-        ClaimId::Walls,
-        e,
-        format!(
-            "final-quarter mean wall temperature {:.1} °C (coldest {:.1} °C)",
-            r.t_wall_mean, r.t_wall_min
-        ),
-        format!(
-            "final-quarter walls: coldest {:.1} °C, mean {:.1} °C (settled-wall estimate {:.1} °C)",
-            r.t_wall_min,
-            r.t_wall_mean,
-            fre_model::analytic::equilibrium_temperatures(base).0
-        ),
-    ));
-    claims.push(Claim::judged(
-        ClaimId::Core,
-        e,
-        format!("final core temperature {:.1} °C", r.t_core_final),
-        format!(
-            "final core {:.1} °C (settled estimate {:.1} °C)",
-            r.t_core_final,
-            fre_model::analytic::equilibrium_temperatures(base).1
-        ),
-    ));
-
-    // 10.2.
-    let s = &e.source;
-    let collapsed: Vec<f64> = (0..s.len())
-        .filter(|&i| s.regime(i) == Regime::ThermalCollapse)
-        .map(|i| s.at[i])
-        .collect();
-    let lowest_alive = e.lowest_alive_source();
-    claims.push(Claim::judged(
-        ClaimId::Collapse,
-        e,
-        match collapsed.last() {
-            Some(t) if lowest_alive.is_finite() => format!("collapse up to {t} °C, none from {lowest_alive} °C"),
-            Some(_) => "thermal collapse everywhere in 300–700 °C".into(),
-            None => "no thermal collapse anywhere in 300–700 °C".into(),
-        },
-        {
-            let cold = Params {
-                t_source: 300.0,
-                ..src_base.clone()
-            };
-            // The coldest walls the 10.1 claim allows.
-            let walls_low = accepted(ClaimId::Walls).0;
-            format!(
-                "with k_input = {} W/K and k_cw = {} W/K the settled walls at a 300 °C source sit at {:.0} °C against t_min = {} °C; the settled-wall estimate reaches t_min at a {:.0} °C source. In the settled heat balance the walls gain at most 1 °C per °C of source (dT_w/dT_s = {:.2} here, ≤ 1 for every parameter set: `analytic::wall_source_slope`), so walls at ≥ {walls_low} °C with a {} °C source stay above t_min = {} °C for every source above {:.0} °C: collapse near 350 °C and walls near 420 °C exclude each other whatever the open values",
-                base.k_input,
-                base.k_cw,
-                fre_model::analytic::equilibrium_temperatures(&cold).0,
-                base.t_min,
-                fre_model::analytic::collapse_source_temperature(base),
-                fre_model::analytic::wall_source_slope(base),
-                base.t_source,
-                base.t_min,
-                base.t_source - (walls_low - base.t_min)
-            )
-        },
-    ));
-    let regimes_in = |lo: f64, hi: f64| {
-        let band: Vec<Regime> = s.below(lo, hi).into_iter().map(|i| s.regime(i)).collect();
-        regime_counts(&band)
-    };
-    let (ok, n) = e.source_share(350.0, 450.0, |r, g| g == Regime::Steady && r.f_em() > 0.40);
-    let (fl, fh) = s.range(&s.below(350.0, 450.0), SummaryRecord::f_em);
-    claims.push(Claim::judged(
-        ClaimId::SourceMid,
-        e,
-        format!("{ok} of {n} points steady with f_EM > 0.40 (f_EM {fl:.2}–{fh:.2})"),
-        format!(
-            "regimes in 350–450 °C: {}; f_EM {fl:.2}–{fh:.2}",
-            regimes_in(350.0, 450.0)
-        ),
-    ));
-    let (ok, n) = e.source_share(450.0, 701.0, |r, g| g == Regime::Steady && r.f_em() < 0.35);
-    let (fl, fh) = s.range(&s.below(450.0, 701.0), SummaryRecord::f_em);
-    claims.push(Claim::judged(
-        ClaimId::SourceHigh,
-        e,
-        format!("{ok} of {n} points steady with f_EM < 0.35 (f_EM {fl:.2}–{fh:.2})"),
-        format!(
-            "regimes from 450 °C up: {}; f_EM {fl:.2}–{fh:.2}",
-            regimes_in(450.0, 701.0)
-        ),
-    ));
-
-    // 10.3.
-    claims.push(Claim::judged(
-        ClaimId::Stall,
-        e,
-        first_stall.map_or("no stall up to 9 N m".into(), |p| {
-            format!("bisected stall boundary tau0* = {:.2} N m (analytic condition (40): {:.2} N m)", p.refined, p.analytic)
-        }),
-        format!(
-            "τ_EM^max = {} N m; the analytic condition (40), τ̄_th + τ_EM^max < τ0 at the settled walls, puts the boundary at {:.2} N m",
-            base.tau_em_max,
-            first_stall.map_or(fre_model::analytic::stall_load(base), |b| b.analytic)
-        ),
-    ));
-    let l = &e.load;
-    // Efficiency net of the flywheel (η_settled): eq. (37) passes 1 near stall.
-    let eta = |i: usize| l.records[i].eta_settled();
-    let fem = |i: usize| l.records[i].f_em();
-    let below = l.within(0.5, 3.0);
-    let rising = e.eta_decrease_below_3() == 0.0;
-    claims.push(Claim::judged(
-        ClaimId::EtaRising,
-        e,
-        format!(
-            "η_settled from {:.3} at 0.5 N m to {:.3} at 3 N m, {}",
-            eta(below[0]),
-            eta(*below.last().unwrap()),
-            if rising { "monotone" } else { "not monotone" }
-        ),
-        format!(
-            "η_settled by load over 0.5–3 N m: {}",
-            below
-                .iter()
-                .map(|&i| format!("{:.3}", eta(i)))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    ));
-    let (fl, fh) = l.range(&l.within(3.0, 6.0), SummaryRecord::f_em);
-    let i6 = e.load_6();
-    claims.push(Claim::judged(
-        ClaimId::EtaPeak,
-        e,
-        match e.eta_peak() {
-            Some(peak) => format!(
-                "η_settled peaks at tau0 = {} N m ({:.3}; eq. (37) there: {:.3}); f_EM {fl:.3}–{fh:.3} over 3–6 N m",
-                l.at[peak],
-                eta(peak),
-                l.records[peak].eta_load()
-            ),
-            None => format!("every load stalls; f_EM {fl:.3}–{fh:.3} over 3–6 N m"),
-        },
-        format!(
-            "η_settled peaks at {} N m; the EM layer, whose energy counts in its denominator, is at its cap {:.0} % of the final quarter at 6 N m",
-            e.eta_peak().map_or(f64::NAN, |i| l.at[i]),
-            100.0 * l.records[i6].em_saturated_fraction
-        ),
-    ));
-    let last_running = e.last_running_load();
-    let rise = fem(last_running) - fem(i6);
-    claims.push(Claim::judged(
-        ClaimId::FEmRise,
-        e,
-        format!("f_EM {:.3} at 6 N m, {:.3} at {} N m (the last load that does not stall): +{rise:.3}", fem(i6), fem(last_running), l.at[last_running]),
-        format!(
-            "f_EM is already {:.2} at 6 N m: the EM layer is at its cap {:.0} % of the final quarter there",
-            fem(i6),
-            100.0 * l.records[i6].em_saturated_fraction
-        ),
-    ));
-
-    // 10.4: the knee of the feasible (steady) gain pairs' front; the front of every pair is
-    // shown beside it where its knee differs.
-    let g = &e.gains;
-    let (steady, front, k) = e.gain_front();
-    let k_all = knee(&pareto_front(&FrontPoint::of_records(g.records, 0)));
-    let unfiltered_note = match (k, k_all) {
-        (Some(a), Some(b)) if a.index == b.index => String::new(),
-        (_, Some(b)) => {
-            let (kp, kd) = g.at[b.index];
-            format!(
-                "; the front of every pair, infeasible included, would put it at Kp = {kp}, Kd = {kd} ({})",
-                g.regime(b.index)
-            )
-        }
-        _ => String::new(),
-    };
-    let end = |p: Option<&FrontPoint>| p.map_or((f64::NAN, f64::NAN), |p| g.at[p.index]);
-    claims.push(Claim::judged(
-        ClaimId::Knee,
-        e,
-        match k {
-            None => format!("no steady gain pair, so no feasible front{unfiltered_note}"),
-            Some(k) => format!(
-                "knee of the steady pairs at Kp = {}, Kd = {} (front of {}, {} of {} steady){unfiltered_note}",
-                g.at[k.index].0,
-                g.at[k.index].1,
-                front.len(),
-                steady.len(),
-                g.len()
-            ),
-        },
-        format!(
-            "the steady front runs from Kp = {}, Kd = {} (least E_EM) to Kp = {}, Kd = {} (least ε_ω); regimes of the {} pairs: {}",
-            end(front.first()).0,
-            end(front.first()).1,
-            end(front.last()).0,
-            end(front.last()).1,
-            g.len(),
-            regime_counts(&g.regimes())
-        ),
-    ));
-
-    controller_claims(e, th, &mut claims);
-
-    // 6.4: the recommended gains.
-    let regime = e.baseline.regime();
-    claims.push(Claim::judged(
-        ClaimId::Recommended,
-        e,
-        format!("{regime}, f_EM = {:.3}", r.f_em()),
-        format!("the run is {regime} with an EM share of {:.2}", r.f_em()),
-    ));
-
-    // 7.2.
-    let [s, p] = e.capped;
-    claims.push(Claim::judged(
-        ClaimId::CappedSlope,
-        e,
-        format!(
-            "cap {cap:.2} N m: slope E_EM {:.1} J, ε_ω {:.3} rad/s; proportional E_EM {:.1} J, ε_ω {:.3} rad/s",
-            s.e_em, s.eps_omega, p.e_em, p.eps_omega
-        ),
-        format!(
-            "slope − proportional: E_EM {:+.1} J, ε_ω {:+.3} rad/s; under a cap the slope rule puts the falling-edge torque on the one declining coil, where the cap clips it",
-            s.e_em - p.e_em,
-            s.eps_omega - p.eps_omega
-        ),
-    ));
-    let [s, p] = [&dist[2], &dist[3]];
-    claims.push(Claim::judged(
-        ClaimId::UncappedSame,
-        e,
-        format!(
-            "final ω {} vs {} rad/s, E_EM {} vs {} J; per-coil EM energy max {:.1} vs {:.1} J",
-            s.omega_final, p.omega_final, s.e_em, p.e_em, s.e_coil_max, p.e_coil_max
-        ),
-        "the two distributions differ in the run's records".into(),
-    ));
-    Ok(claims)
-}
-
-/// The words around the paper's qualitative controller claims, each on a sweep built for it:
-/// 6.4 (Kp too large oscillates, Kd too large is sluggish), 9.2 (Kd small relative to Kp
-/// oscillates) and Proposition 6.2 (ω* approaches ω_target as Kω grows).
-fn controller_claims(e: &ClaimRecords, th: &RegimeThresholds, claims: &mut Vec<Claim>) {
-    let base = e.baseline.params;
-    let c = e
-        .controller
-        .as_ref()
-        .expect("fre reproduce runs the controller sweeps");
-
-    // 6.4, Kp.
-    let kps = &c.kp.at;
-    let swings = c.kp_swings();
-    let oscillating_kp = c.oscillating_kp_above(base.kp);
-    let at_base = kps.iter().position(|&k| (k - base.kp).abs() < 1e-9);
-    let last = kps.len() - 1;
-    claims.push(Claim::judged(
-        ClaimId::KpOscillation,
-        e,
-        format!(
-            "detrended final-quarter swing of ω {:.2} rad/s at Kp = {}, {:.2} rad/s at Kp = {}; oscillatory above Kp = {}: {}",
-            at_base.map_or(f64::NAN, |b| swings[b]),
-            base.kp,
-            swings[last],
-            kps[last],
-            base.kp,
-            if oscillating_kp.is_empty() { "none".to_string() } else { format!("Kp = {}", oscillating_kp.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", ")) }
-        ),
-        format!(
-            "regimes along Kp 0.4..4 (Kd = {}, Kω = {}): {}",
-            base.kd,
-            base.kw,
-            regime_counts(&c.kp.regimes())
-        ),
-    ));
-
-    // 6.4, Kd.
-    let (rise_base, rise_max) = c.kd_rise_base_and_max(base.kd);
-    let show = |t: f64| {
-        if t.is_finite() {
-            format!("{t:.2} s")
-        } else {
-            "never".into()
-        }
-    };
-    claims.push(Claim::judged(
-        ClaimId::KdSluggish,
-        e,
-        format!(
-            "rise time to ω_target − {} rad/s: {} at Kd = {}, {} at Kd = {}",
-            th.speed_band,
-            show(rise_base),
-            base.kd,
-            show(rise_max),
-            c.kd_rise[c.kd_rise.len() - 1].0
-        ),
-        format!(
-            "rise times along Kd {}: {}",
-            c.kd_rise
-                .iter()
-                .map(|(k, _)| k.to_string())
-                .collect::<Vec<_>>()
-                .join(", "),
-            c.kd_rise
-                .iter()
-                .map(|&(_, t)| show(t))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    ));
-
-    // 9.2.
-    let (osc, calm) = c.oscillation_ratios();
-    let max_osc_ratio = osc.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let min_calm_ratio = calm.iter().copied().fold(f64::INFINITY, f64::min);
-    claims.push(Claim::judged(
-        ClaimId::KdSmallOscillation,
-        e,
-        if osc.is_empty() {
-            "no oscillatory run on Kp 0.8..3.2 × Kd 0..0.4".into()
-        } else {
-            format!(
-                "{} of {} runs oscillatory, at Kd/Kp up to {:.3}; the runs that do not oscillate start at Kd/Kp = {:.3}",
-                osc.len(),
-                c.oscillation.len(),
-                max_osc_ratio,
-                min_calm_ratio
-            )
-        },
-        format!(
-            "regimes on Kp 0.8..3.2 × Kd 0..0.4: {}",
-            regime_counts(&c.oscillation.regimes())
-        ),
-    ));
-
-    // Proposition 6.2.
-    let offsets = c.kw_offsets(base.omega_target);
-    let kws = &c.kw.at;
-    let falling = offsets.windows(2).all(|w| w[1] <= w[0] + 0.01);
-    let n = offsets.len() - 1;
-    claims.push(Claim::judged(
-        ClaimId::KwDroop,
-        e,
-        format!(
-            "settled offset |mean ω − ω_target| over the final quarter of {} s runs: {:.3} rad/s at Kω = {}, {:.3} rad/s at Kω = {}{}",
-            SETTLED_HORIZON,
-            offsets[0],
-            kws[0],
-            offsets[n],
-            kws[n],
-            if falling { ", non-increasing" } else { ", not monotone" }
-        ),
-        format!(
-            "offsets along Kω {}: {} rad/s; regimes: {}",
-            kws.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", "),
-            offsets.iter().map(|o| format!("{o:.3}")).collect::<Vec<_>>().join(", "),
-            regime_counts(&c.kw.regimes())
-        ),
-    ));
+        stall,
+        trace: backend.trace(base, 1),
+        plan,
+        params,
+        records,
+    })
 }
 
 /// kd·|τ̇_base| on a falling pulse edge at ω_target with walls at `t_wall`: kd times the
 /// steepest descent of P·f(φ)·a·r, |f'| ≈ 0.74 at φ ≈ 0.65, times dφ/dt = ω/θ_pw.
-fn falling_edge_derivative_term(p: &Params, t_wall: f64) -> f64 {
+pub fn falling_edge_derivative_term(p: &Params, t_wall: f64) -> f64 {
     let steepest = (0..1000)
         .map(|i| {
             let phi = 0.3 + 0.7 * i as f64 / 1000.0;
@@ -786,16 +300,4 @@ fn falling_edge_derivative_term(p: &Params, t_wall: f64) -> f64 {
         .fold(0.0f64, |m, d| m.max(-d));
     let scale = fre_model::analytic::peak_pressure(p, t_wall) * p.a_vane * p.r_rotor;
     p.kd * scale * steepest * p.omega_target / p.theta_pw()
-}
-
-/// "45 steady, 27 underspeed": the regimes of a grid, counted.
-fn regime_counts(regimes: &[Regime]) -> String {
-    let mut c: BTreeMap<Regime, usize> = BTreeMap::new();
-    for &r in regimes {
-        *c.entry(r).or_default() += 1;
-    }
-    c.iter()
-        .map(|(r, n)| format!("{n} {r}"))
-        .collect::<Vec<_>>()
-        .join(", ")
 }

@@ -6,6 +6,7 @@
 pub mod bench_plot;
 pub mod calibration_files;
 pub mod calibration_plot;
+pub mod claim_text;
 pub mod debris;
 pub mod decision_files;
 pub mod decision_plots;

@@ -41,7 +41,7 @@ impl<'a> Provenance<'a> {
             overrides: &scenario.overrides,
             params: &scenario.params,
             grid_hash: grid_hash(grid),
-            cpu_simd: fre_cpu::SimdPath::current().name(),
+            cpu_simd: fre_explore::backend::SimdPath::current().name(),
             started_utc: utc(SystemTime::now()),
             finished_utc: None,
         }

@@ -7,7 +7,8 @@ use std::fmt::Write as _;
 
 use serde_json::Value;
 
-use fre_paper::reproduce::{Claim, Robustness, UnderspeedCause};
+use crate::claim_text::Claim;
+use fre_paper::reproduce::{Robustness, UnderspeedCause};
 
 /// Four significant digits, as the scenario files carry the calibrated values.
 pub fn significant4(x: f64) -> f64 {

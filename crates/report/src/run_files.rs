@@ -8,7 +8,7 @@ use serde::Serialize;
 use super::provenance::Provenance;
 
 use super::ReportError;
-use fre_cpu::Trace;
+use fre_model::trace::Trace;
 use fre_model::{Regime, RegimeThresholds, SummaryRecord};
 
 /// The headline metrics of one run, as the table prints them and `summary.json` stores them.

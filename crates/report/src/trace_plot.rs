@@ -9,7 +9,7 @@ use plotters::prelude::*;
 use super::fonts::{ensure_registered, FAMILY};
 use super::style::{axes, chart, legend, padded_range, plot_err, swatch, TITLE_SIZE};
 use super::ReportError;
-use fre_cpu::{Trace, TraceSample};
+use fre_model::trace::{Trace, TraceSample};
 
 const WIDTH: u32 = 1600;
 const HEIGHT: u32 = 1800;

@@ -17,10 +17,9 @@
 
 use serde::Serialize;
 
-use super::experiments::CandidateRuns;
-#[cfg(doc)]
 use crate::claim_records::OffGrid;
 use crate::claims::{loss_claims, ClaimId, ClaimSpec};
+use crate::experiments::{Extras, PlanRuns};
 use fre_model::RegimeThresholds;
 
 /// The claims of the loss, in its order: the claims table's rows without `not_in_loss`.
@@ -64,8 +63,8 @@ impl Serialize for ClaimMeasures {
 /// calibration's grids are coarse and not bisected, and a boundary off them is extended
 /// ([`OffGrid::Extended`]: the stall boundary 9.25 N m when nothing stalls up to 9 N m, 0.25
 /// when 0.5 N m already stalls; the collapse source the analytic one below the grid).
-pub fn measure(runs: &CandidateRuns, th: &RegimeThresholds) -> ClaimMeasures {
-    let records = runs.claim_records(th);
+pub fn measure(runs: &PlanRuns, th: &RegimeThresholds) -> ClaimMeasures {
+    let records = runs.claim_records(th, &Extras::default(), OffGrid::Extended);
     ClaimMeasures {
         parts: LOSS_CLAIMS.iter().map(|c| c.measured(&records)).collect(),
     }

@@ -3,14 +3,14 @@
 //! run as one batched ensemble.
 //!
 //! - [`config`]: the calibration file, its ranges and search plan.
-//! - [`experiments`]: the runs one candidate needs (baseline, source and load sweeps, gain
-//!   grid, capped distributions).
+//! - [`Plan::calibration`](crate::experiments::Plan::calibration): the runs one candidate
+//!   needs (baseline, source and load sweeps, gain grid, capped distributions), the paper's
+//!   plan on coarse grids.
 //! - [`loss`]: each claim measured on those records and scored.
 //! - [`search`](mod@search): a Sobol first stage, then refinement around the best.
 
 pub mod config;
 pub mod evidence;
-pub mod experiments;
 pub mod fitted;
 pub mod loss;
 pub mod search;
@@ -18,9 +18,9 @@ pub mod search;
 use std::time::Instant;
 
 use self::config::{Calibration, ModelSpace};
-use self::experiments::{experiment_params, CandidateRuns, RUNS_PER_CANDIDATE};
 use self::loss::{measure, ClaimMeasures};
 use self::search::{best_index, search, Evaluated};
+use crate::experiments::Plan;
 use fre_explore::backend::Backend;
 use fre_explore::backend::BackendError;
 use fre_model::{validate, Params, RegimeThresholds};
@@ -73,10 +73,11 @@ pub fn measure_candidates(
     thresholds: &RegimeThresholds,
     backend: &Backend,
 ) -> Result<Vec<Option<ClaimMeasures>>, BackendError> {
+    let plan = Plan::calibration();
     let runnable: Vec<Option<Vec<Params>>> = candidates
         .iter()
         .map(|c| {
-            let runs = experiment_params(c);
+            let runs = plan.params(c);
             runs.iter().all(|p| validate(p).is_ok()).then_some(runs)
         })
         .collect();
@@ -87,9 +88,9 @@ pub fn measure_candidates(
         .iter()
         .map(|runs| {
             let runs = runs.as_ref()?;
-            let span = next..next + RUNS_PER_CANDIDATE;
-            next += RUNS_PER_CANDIDATE;
-            let split = CandidateRuns::split(&records[span], runs);
+            let span = next..next + plan.run_count();
+            next += plan.run_count();
+            let split = plan.split(&records[span], runs);
             Some(measure(&split, thresholds))
         })
         .collect())
@@ -144,7 +145,7 @@ pub fn calibrate(
         .filter_map(|i| measures[i].as_ref().map(|m| (i, m.met_count(), m.loss())))
         .max_by(|a, b| a.1.cmp(&b.1).then(b.2.total_cmp(&a.2)))
         .map_or(best, |(i, _, _)| i);
-    let runs = measures.iter().flatten().count() * RUNS_PER_CANDIDATE;
+    let runs = measures.iter().flatten().count() * Plan::calibration().run_count();
     Ok(Fit {
         space: space.clone(),
         evaluated,
