@@ -258,7 +258,37 @@ fn merge_refuses_an_incomplete_or_inconsistent_shard_set_and_writes_nothing() {
     );
     assert!(!dir.join("merged").exists());
 
-    for name in ["missing", "duplicate", "foreign", "corrupted"] {
+    // An intact part (its checksum matches) whose line is not a record of this fre: a part
+    // of a version that stored its records otherwise, here a column renamed.
+    let dir = three_shards("foreign-layout");
+    let part = dir.join("part-00002-of-00003.jsonl");
+    let text = std::fs::read_to_string(&part)
+        .unwrap()
+        .replacen("\"e_em\":", "\"e_em_total\":", 1);
+    std::fs::write(&part, &text).unwrap();
+    let hash = fre::explore::fingerprint::fnv1a_update(
+        fre::explore::fingerprint::FNV_OFFSET,
+        text.as_bytes(),
+    );
+    let mut m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(manifest(&dir, 2)).unwrap()).unwrap();
+    m["checksum"] = format!("{hash:016x}").into();
+    std::fs::write(manifest(&dir, 2), serde_json::to_vec_pretty(&m).unwrap()).unwrap();
+    let e = refused(&merge(&dir));
+    assert!(
+        e.contains("part-00002-of-00003.jsonl line 1: not a record (no column `e_em`)")
+            && e.contains("--array=2"),
+        "{e}"
+    );
+    assert!(!dir.join("merged").exists());
+
+    for name in [
+        "missing",
+        "duplicate",
+        "foreign",
+        "corrupted",
+        "foreign-layout",
+    ] {
         let _ = std::fs::remove_dir_all(scratch(name));
     }
 }
@@ -279,5 +309,54 @@ fn a_shard_refuses_a_folder_with_a_file_it_did_not_write() {
         1,
         "nothing else written"
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A non-finite instance's record (NaN sums, ±∞ extremes) travels through a shard's part
+/// exactly: the shards merge to the whole sweep's products, the instance flagged in its row.
+#[test]
+fn a_non_finite_instance_merges_like_the_whole_sweep() {
+    let grid = "tests/scenarios/non_finite_grid.json";
+    let run = |out: &Path, extra: &[&str]| {
+        let out = out.display().to_string();
+        let mut args = vec![
+            "sweep",
+            grid,
+            "--backend",
+            "cpu",
+            "--precision",
+            "f32",
+            "--quiet",
+            "--out",
+            &out,
+        ];
+        args.extend_from_slice(extra);
+        ok(&fre(&args, &[]));
+    };
+    let whole = scratch("non-finite-whole");
+    run(&whole, &[]);
+    let want = products(&whole);
+    let records = String::from_utf8_lossy(&want["records.csv"]).into_owned();
+    let header: Vec<&str> = records.lines().next().unwrap().split(',').collect();
+    let flag = header.iter().position(|h| *h == "non_finite").unwrap();
+    let flags: Vec<&str> = records
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(flag).unwrap())
+        .collect();
+    assert_eq!(
+        flags,
+        ["0", "1", "0"],
+        "the middle instance goes non-finite"
+    );
+    let dir = scratch("non-finite-shards");
+    for i in 0..2 {
+        run(&dir, &["--shard", &format!("{i}/2")]);
+    }
+    let d = dir.display().to_string();
+    let engine = ["--backend", "cpu", "--precision", "f32", "--quiet"];
+    ok(&fre(&[&["merge", d.as_str()][..], &engine].concat(), &[]));
+    assert_same(&want, &products(&dir.join("merged")), "non-finite shards");
+    let _ = std::fs::remove_dir_all(&whole);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -158,7 +158,7 @@ fn every_accumulated_column_of_the_record_follows_from_the_trace() {
     }
     let unchecked: Vec<&str> = COLUMNS
         .iter()
-        .filter(|c| !c.derived && !seen.contains(c.name))
+        .filter(|c| !c.is_derived() && !seen.contains(c.name))
         .map(|c| c.name)
         .collect();
     assert!(

@@ -12,6 +12,8 @@ struct ColumnAttr {
     unit: LitStr,
     sensitivity: Ident,
     value: TokenStream,
+    /// How a stored value is put back (`None`: a derived column, never stored).
+    set: Option<TokenStream>,
 }
 
 pub fn expand(input: &DeriveInput) -> syn::Result<TokenStream> {
@@ -30,11 +32,18 @@ pub fn expand(input: &DeriveInput) -> syn::Result<TokenStream> {
                 "every field of a record is at least one column: add #[column(...)]",
             ));
         }
-        // The default value is the field itself, as f64.
-        let default = if is_type(&field.ty, "f64") {
-            quote!(|r: &#record| r.#name)
+        // The default value is the field itself, as f64, and is put back by a cast.
+        let ty = &field.ty;
+        let default = if is_type(ty, "f64") {
+            (
+                quote!(|r: &#record| r.#name),
+                quote!(|r: &mut #record, v: f64| r.#name = v),
+            )
         } else {
-            quote!(|r: &#record| r.#name as f64)
+            (
+                quote!(|r: &#record| r.#name as f64),
+                quote!(|r: &mut #record, v: f64| r.#name = v as #ty),
+            )
         };
         for attr in attrs {
             columns.push(parse(attr, Some((name, default.clone())))?);
@@ -47,27 +56,19 @@ pub fn expand(input: &DeriveInput) -> syn::Result<TokenStream> {
     {
         columns.push(parse(attr, None)?);
     }
-    let derived_flags = {
-        let fields = named_fields(input)?
-            .iter()
-            .map(|f| {
-                f.attrs
-                    .iter()
-                    .filter(|a| a.path().is_ident("column"))
-                    .count()
-            })
-            .sum::<usize>();
-        (0..columns.len()).map(move |i| i >= fields)
-    };
-    let rows = columns.iter().zip(derived_flags).map(|(c, derived)| {
+    let rows = columns.iter().map(|c| {
         let (name, unit, sensitivity, value) = (&c.name, &c.unit, &c.sensitivity, &c.value);
+        let set = match &c.set {
+            Some(set) => quote!(Some(#set)),
+            None => quote!(None),
+        };
         quote! {
             ::fre_model::columns::Column {
                 name: #name,
                 unit: #unit,
                 sensitivity: ::fre_model::columns::Sensitivity::#sensitivity,
-                derived: #derived,
                 value: #value,
+                set: #set,
             }
         }
     });
@@ -80,10 +81,15 @@ pub fn expand(input: &DeriveInput) -> syn::Result<TokenStream> {
     })
 }
 
-/// Reads `#[column(Sensitivity, name = "…", unit = "…", value = |r| …)]`; a field's column
-/// defaults its name and value to the field's (`field`), a derived column must give both.
-fn parse(attr: &syn::Attribute, field: Option<(&Ident, TokenStream)>) -> syn::Result<ColumnAttr> {
-    let (mut name, mut unit, mut sensitivity, mut value) = (None, None, None, None);
+/// Reads `#[column(Sensitivity, name = "…", unit = "…", value = |r| …, set = |r, v| …)]`; a
+/// field's column defaults its name, value and setter to the field's (`field`), and one with
+/// its own value must give its own setter; a derived column gives its name and value and has
+/// no setter.
+fn parse(
+    attr: &syn::Attribute,
+    field: Option<(&Ident, (TokenStream, TokenStream))>,
+) -> syn::Result<ColumnAttr> {
+    let (mut name, mut unit, mut sensitivity, mut value, mut set) = (None, None, None, None, None);
     attr.parse_nested_meta(|meta| {
         if meta.path.is_ident("name") {
             name = Some(meta.value()?.parse::<LitStr>()?);
@@ -92,13 +98,16 @@ fn parse(attr: &syn::Attribute, field: Option<(&Ident, TokenStream)>) -> syn::Re
         } else if meta.path.is_ident("value") {
             let e: Expr = meta.value()?.parse()?;
             value = Some(quote!(#e));
+        } else if meta.path.is_ident("set") {
+            let e: Expr = meta.value()?.parse()?;
+            set = Some(quote!(#e));
         } else if let Some(s) = ["Smooth", "Rippling", "Exact"]
             .iter()
             .find(|s| meta.path.is_ident(s))
         {
             sensitivity = Some(Ident::new(s, meta.path.require_ident()?.span()));
         } else {
-            return Err(meta.error("expected Smooth, Rippling, Exact, name, unit or value"));
+            return Err(meta.error("expected Smooth, Rippling, Exact, name, unit, value or set"));
         }
         Ok(())
     })?;
@@ -109,13 +118,26 @@ fn parse(attr: &syn::Attribute, field: Option<(&Ident, TokenStream)>) -> syn::Re
         )
     })?;
     let unit = unit.unwrap_or_else(|| LitStr::new("", proc_macro2::Span::call_site()));
-    let (name, value) = match (field, name, value) {
-        (Some((field, default)), name, value) => (
+    let (name, value, set) = match (field, name, value, set) {
+        (Some((field, _)), _, Some(_), None) => {
+            return Err(syn::Error::new_spanned(
+                attr,
+                format!("`{field}`: a column with its own value needs its own set = |r, v| …"),
+            ))
+        }
+        (Some((field, (value_of, set_of))), name, value, set) => (
             name.unwrap_or_else(|| LitStr::new(&field.to_string(), field.span())),
-            value.unwrap_or(default),
+            value.unwrap_or(value_of),
+            Some(set.unwrap_or(set_of)),
         ),
-        (None, Some(name), Some(value)) => (name, value),
-        (None, _, _) => {
+        (None, Some(name), Some(value), None) => (name, value, None),
+        (None, _, _, Some(_)) => {
+            return Err(syn::Error::new_spanned(
+                attr,
+                "a derived column is never stored, so it has no set",
+            ))
+        }
+        (None, _, _, None) => {
             return Err(syn::Error::new_spanned(
                 attr,
                 "a derived column needs its name and value",
@@ -127,5 +149,6 @@ fn parse(attr: &syn::Attribute, field: Option<(&Ident, TokenStream)>) -> syn::Re
         unit,
         sensitivity,
         value,
+        set,
     })
 }

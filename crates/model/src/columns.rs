@@ -27,13 +27,20 @@ pub struct Column<R> {
     /// SI unit as printed; "" for a ratio or a count.
     pub unit: &'static str,
     pub sensitivity: Sensitivity,
-    /// A function of other columns (a ratio such as f_EM) rather than a quantity a backend
-    /// accumulates: tested through the columns it is made of.
-    pub derived: bool,
     pub value: fn(&R) -> f64,
+    /// Puts a stored value back into a record: how the journal and a shard's part read their
+    /// records. `None` for a derived column, a function of other columns (a ratio such as
+    /// f_EM) rather than a quantity a backend accumulates: it is not stored, and it is tested
+    /// through the columns it is made of.
+    pub set: Option<fn(&mut R, f64)>,
 }
 
 impl<R> Column<R> {
+    /// Whether the column is a function of other columns (it has no setter).
+    pub fn is_derived(&self) -> bool {
+        self.set.is_none()
+    }
+
     /// The CSV header: the name with the unit as a suffix (`e_th_J`, `omega_slope_rad_s2`).
     pub fn header(&self) -> String {
         let suffix = match self.unit {

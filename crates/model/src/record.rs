@@ -13,10 +13,11 @@ use super::state::State;
 use fre_derive::Columns;
 
 /// Whether the instance integrated to the end.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(tag = "status", rename_all = "snake_case")]
 pub enum RunStatus {
     /// The run reached the horizon.
+    #[default]
     Ok,
     /// Some state went NaN or infinite during step `step`; the instance stopped there and the
     /// sums hold the steps up to and including it.
@@ -24,6 +25,20 @@ pub enum RunStatus {
         /// The failing step.
         step: u32,
     },
+}
+
+impl RunStatus {
+    /// The status stored as the `non_finite` column (0 or 1) of a record that ran `steps_run`
+    /// steps: a non-finite run's sums hold its failing step, the last it ran.
+    fn of_flag(non_finite: f64, steps_run: u32) -> Self {
+        if non_finite == 0.0 {
+            RunStatus::Ok
+        } else {
+            RunStatus::NonFinite {
+                step: steps_run.saturating_sub(1),
+            }
+        }
+    }
 }
 
 /// The raw end-of-run values of one instance, widened to f64: what every backend hands to
@@ -102,7 +117,7 @@ impl RunTotals {
 /// [`SummaryRecord::COLUMNS`] of them, so a new field is a field here with its column, its value
 /// in [`SummaryRecord::from_totals`] (and its accumulator row and one line in each step, when it
 /// needs a new sum).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Columns)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, Columns)]
 #[derived_column(Rippling, name = "f_em", value = |r| r.f_em())]
 #[derived_column(Rippling, name = "f_em_w0", value = |r| r.f_em_window(0))]
 #[derived_column(Rippling, name = "f_em_w1", value = |r| r.f_em_window(1))]
@@ -113,7 +128,13 @@ impl RunTotals {
 #[derived_column(Rippling, name = "eta_settled", value = |r| r.eta_settled())]
 pub struct SummaryRecord {
     /// Whether the run reached the horizon.
-    #[column(Exact, name = "non_finite", value = |r| if r.is_ok() { 0.0 } else { 1.0 })]
+    // Stored as 0 or 1; the failing step of a non-finite run is the last step it ran.
+    #[column(
+        Exact,
+        name = "non_finite",
+        value = |r| if r.is_ok() { 0.0 } else { 1.0 },
+        set = |r, v| r.status = RunStatus::of_flag(v, r.steps_run)
+    )]
     pub status: RunStatus,
     /// Steps integrated (n, or up to and including the failing step of a non-finite run).
     #[column(Exact)]
@@ -137,14 +158,14 @@ pub struct SummaryRecord {
     #[column(Rippling, unit = "J")]
     pub ke_end: f64,
     /// E_th over [0, T/4), [T/4, 5T/8), [5T/8, T].
-    #[column(Smooth, name = "e_th_w0", unit = "J", value = |r| r.e_th_window[0])]
-    #[column(Smooth, name = "e_th_w1", unit = "J", value = |r| r.e_th_window[1])]
-    #[column(Smooth, name = "e_th_w2", unit = "J", value = |r| r.e_th_window[2])]
+    #[column(Smooth, name = "e_th_w0", unit = "J", value = |r| r.e_th_window[0], set = |r, v| r.e_th_window[0] = v)]
+    #[column(Smooth, name = "e_th_w1", unit = "J", value = |r| r.e_th_window[1], set = |r, v| r.e_th_window[1] = v)]
+    #[column(Smooth, name = "e_th_w2", unit = "J", value = |r| r.e_th_window[2], set = |r, v| r.e_th_window[2] = v)]
     pub e_th_window: [f64; 3],
     /// E_EM over the same windows.
-    #[column(Rippling, name = "e_em_w0", unit = "J", value = |r| r.e_em_window[0])]
-    #[column(Rippling, name = "e_em_w1", unit = "J", value = |r| r.e_em_window[1])]
-    #[column(Rippling, name = "e_em_w2", unit = "J", value = |r| r.e_em_window[2])]
+    #[column(Rippling, name = "e_em_w0", unit = "J", value = |r| r.e_em_window[0], set = |r, v| r.e_em_window[0] = v)]
+    #[column(Rippling, name = "e_em_w1", unit = "J", value = |r| r.e_em_window[1], set = |r, v| r.e_em_window[1] = v)]
+    #[column(Rippling, name = "e_em_w2", unit = "J", value = |r| r.e_em_window[2], set = |r, v| r.e_em_window[2] = v)]
     pub e_em_window: [f64; 3],
     /// Heat ledger, J: delivered by the source, lost to ambient, taken by the injected water,
     /// and the change of heat stored in walls and core.
@@ -428,6 +449,30 @@ fn ratio(num: f64, den: f64) -> f64 {
 /// the derived ones).
 pub const COLUMNS: &[Column<SummaryRecord>] = SummaryRecord::COLUMNS;
 
+/// The columns a record is stored as (the journal, a shard's part): every column but the
+/// derived ones, in [`COLUMNS`] order.
+pub fn stored_columns() -> impl Iterator<Item = &'static Column<SummaryRecord>> + Clone {
+    COLUMNS.iter().filter(|c| !c.is_derived())
+}
+
+impl SummaryRecord {
+    /// The record whose stored columns ([`stored_columns`], in order) hold `values`; `None`
+    /// when there are not as many values as stored columns. The values go back last to first,
+    /// so that a column's setter may read the columns after it (the status reads `steps_run`
+    /// for a non-finite run's failing step).
+    pub fn from_stored(values: &[f64]) -> Option<Self> {
+        if values.len() != stored_columns().count() {
+            return None;
+        }
+        let mut r = SummaryRecord::default();
+        let stored: Vec<_> = stored_columns().zip(values).collect();
+        for (c, &v) in stored.into_iter().rev() {
+            (c.set.expect("a stored column has a setter"))(&mut r, v);
+        }
+        Some(r)
+    }
+}
+
 /// The column named `name`; `None` if the table has none.
 pub fn column(name: &str) -> Option<&'static Column<SummaryRecord>> {
     COLUMNS.iter().find(|c| c.name == name)
@@ -507,6 +552,33 @@ mod tests {
         let mut z = r.clone();
         (z.e_th, z.e_em, z.e_th_window, z.e_em_window) = (0.0, 0.0, [0.0; 3], [0.0; 3]);
         assert_eq!((z.f_em(), z.eta_load(), z.f_em_window(1)), (0.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn a_record_comes_back_whole_from_its_stored_columns() {
+        let mut r = record();
+        // Every stored column distinct, so that a setter writing the wrong field shows.
+        for (k, c) in stored_columns().enumerate().skip(2) {
+            (c.set.unwrap())(&mut r, 0.5 + k as f64);
+        }
+        r.steps_run = 8000;
+        for status in [RunStatus::Ok, RunStatus::NonFinite { step: 7999 }] {
+            r.status = status;
+            let values: Vec<f64> = stored_columns().map(|c| (c.value)(&r)).collect();
+            assert_eq!(SummaryRecord::from_stored(&values), Some(r.clone()));
+            assert_eq!(SummaryRecord::from_stored(&values[1..]), None);
+        }
+        // The derived columns are not stored; every other column is.
+        assert!(stored_columns().all(|c| column(c.name).is_some()));
+        assert_eq!(
+            COLUMNS.len() - stored_columns().count(),
+            COLUMNS
+                .iter()
+                .filter(|c| c.name.starts_with("f_em")
+                    || c.name.starts_with("eta_")
+                    || c.name == "ripple")
+                .count()
+        );
     }
 
     #[test]

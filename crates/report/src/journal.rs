@@ -4,7 +4,7 @@
 //!
 //! The journal is the visible folder `<out>.journal/` beside the output folder: `journal.json`
 //! (the study's identity, the chunk size and the process writing it) and one
-//! `chunk-KKKKKKK.jsonl` per completed chunk: its records, one JSON object per line (exact),
+//! `chunk-KKKKKKK.jsonl` per completed chunk: its records, one JSON object per line (`record_lines`: by column, exact),
 //! then a last line that names the study's hash, the chunk's index and first grid index, its
 //! row count and the FNV-1a checksum of the record lines. Each chunk file is written under a
 //! temporary name and renamed, so a chunk file that exists is complete, whatever killed the

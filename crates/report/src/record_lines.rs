@@ -1,19 +1,23 @@
 //! One record as one JSON line, the form of a sweep's journal chunks and a shard's part: the
-//! record itself (exact: f64s round-trip), or, for a sweep with a per-instance horizon, the
-//! record with its horizon and stop reason (`{"t_end_s": …, "stop_reason": …, "record": {…}}`).
-//! A sweep without a horizon keeps the plain form it always had.
+//! record's stored columns by name, in the order and under the names of `records.csv` and
+//! `records.parquet` (`model::record::stored_columns`: every column of the record but the
+//! derived ones; exact, f64s round-trip, a non-finite value as a string), or, for a sweep with
+//! a per-instance horizon, that record with its horizon and stop reason
+//! (`{"t_end_s": …, "stop_reason": …, "record": {…}}`).
 
 use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
 
 use fre_explore::horizon::Horizon;
 use fre_explore::horizon::StopReason;
+use fre_model::record::stored_columns;
 use fre_model::SummaryRecord;
 
 #[derive(Serialize)]
-struct WithHorizonRef<'a> {
+struct WithHorizonRef {
     t_end_s: f64,
     stop_reason: StopReason,
-    record: &'a SummaryRecord,
+    record: Map<String, Value>,
 }
 
 #[derive(Deserialize)]
@@ -21,33 +25,84 @@ struct WithHorizonRef<'a> {
 struct WithHorizon {
     t_end_s: f64,
     stop_reason: StopReason,
-    record: SummaryRecord,
+    record: Map<String, Value>,
+}
+
+/// A stored value as JSON: the number (exact: shortest round-trip), or, for a value JSON has
+/// no number for, the string `"NaN"`, `"inf"` or `"-inf"` (a non-finite run's record).
+fn value(x: f64) -> Value {
+    match serde_json::Number::from_f64(x) {
+        Some(n) => Value::Number(n),
+        None if x.is_nan() => Value::from("NaN"),
+        None if x > 0.0 => Value::from("inf"),
+        None => Value::from("-inf"),
+    }
+}
+
+/// The inverse of [`value`].
+fn number(v: &Value) -> Option<f64> {
+    match v {
+        Value::Number(n) => n.as_f64(),
+        Value::String(s) => match s.as_str() {
+            "NaN" => Some(f64::NAN),
+            "inf" => Some(f64::INFINITY),
+            "-inf" => Some(f64::NEG_INFINITY),
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
+/// Record `r` as its stored columns, by name, in the records' column order.
+fn columns_of(r: &SummaryRecord) -> Map<String, Value> {
+    stored_columns()
+        .map(|c| (c.name.to_string(), value((c.value)(r))))
+        .collect()
+}
+
+/// The record of a map of stored columns: every stored column, each once, and nothing else.
+fn record_of(map: &Map<String, Value>) -> Result<SummaryRecord, String> {
+    let values = stored_columns()
+        .map(|c| match map.get(c.name) {
+            Some(v) => number(v).ok_or_else(|| format!("column `{}` is not a number: {v}", c.name)),
+            None => Err(format!("no column `{}`", c.name)),
+        })
+        .collect::<Result<Vec<f64>, String>>()?;
+    if let Some(extra) = map
+        .keys()
+        .find(|k| stored_columns().all(|c| c.name != k.as_str()))
+    {
+        return Err(format!("unknown column `{extra}`"));
+    }
+    SummaryRecord::from_stored(&values).ok_or_else(|| "not a whole record".to_string())
 }
 
 /// The JSON line of record `r` (its horizon `h` where the sweep has one), newline included.
 pub fn line(r: &SummaryRecord, h: Option<Horizon>) -> serde_json::Result<Vec<u8>> {
+    let record = columns_of(r);
     let mut out = match h {
-        None => serde_json::to_vec(r)?,
+        None => serde_json::to_vec(&record)?,
         Some((t_end_s, stop_reason)) => serde_json::to_vec(&WithHorizonRef {
             t_end_s,
             stop_reason,
-            record: r,
+            record,
         })?,
     };
     out.push(b'\n');
     Ok(out)
 }
 
-/// The record of one line (without its newline), and its horizon when `with_horizon`.
-pub fn parse(
-    bytes: &[u8],
-    with_horizon: bool,
-) -> serde_json::Result<(SummaryRecord, Option<Horizon>)> {
+/// The record of one line (without its newline), and its horizon when `with_horizon`; Err
+/// says what is wrong with the line (a line of fre before the records were stored by column
+/// reads as "no column …").
+pub fn parse(bytes: &[u8], with_horizon: bool) -> Result<(SummaryRecord, Option<Horizon>), String> {
+    let json = |e: serde_json::Error| e.to_string();
     if with_horizon {
-        let w: WithHorizon = serde_json::from_slice(bytes)?;
-        Ok((w.record, Some((w.t_end_s, w.stop_reason))))
+        let w: WithHorizon = serde_json::from_slice(bytes).map_err(json)?;
+        Ok((record_of(&w.record)?, Some((w.t_end_s, w.stop_reason))))
     } else {
-        Ok((serde_json::from_slice(bytes)?, None))
+        let map: Map<String, Value> = serde_json::from_slice(bytes).map_err(json)?;
+        Ok((record_of(&map)?, None))
     }
 }
 
@@ -63,4 +118,66 @@ pub fn split(
             .collect()
     });
     (lines.into_iter().map(|l| l.0).collect(), horizons)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A record with every stored column distinct, some of them not finite.
+    fn record() -> SummaryRecord {
+        let mut r = SummaryRecord::default();
+        for (k, c) in stored_columns().enumerate().skip(2) {
+            (c.set.unwrap())(&mut r, 0.1 + k as f64 / 7.0);
+        }
+        r.steps_run = 4000;
+        r.status = fre_model::RunStatus::NonFinite { step: 3999 };
+        (r.e_th, r.omega_min, r.omega_max) = (f64::NAN, f64::INFINITY, f64::NEG_INFINITY);
+        r
+    }
+
+    fn same_bits(a: &SummaryRecord, b: &SummaryRecord) -> bool {
+        stored_columns().all(|c| (c.value)(a).to_bits() == (c.value)(b).to_bits())
+    }
+
+    #[test]
+    fn a_record_comes_back_bit_for_bit_with_or_without_its_horizon() {
+        let r = record();
+        for h in [None, Some((12.5, StopReason::Settled))] {
+            let bytes = line(&r, h).unwrap();
+            assert!(bytes.ends_with(b"\n"));
+            let (back, back_h) = parse(&bytes[..bytes.len() - 1], h.is_some()).unwrap();
+            assert!(same_bits(&r, &back), "{}", String::from_utf8_lossy(&bytes));
+            assert_eq!(back.status, r.status);
+            assert_eq!(back_h, h);
+        }
+        // The columns by name, in the records' order.
+        let text = String::from_utf8(line(&r, None).unwrap()).unwrap();
+        assert!(text.starts_with("{\"non_finite\":1.0,\"steps_run\":4000.0,\"e_th\":\"NaN\""));
+    }
+
+    #[test]
+    fn a_line_that_is_not_a_whole_record_is_refused_naming_why() {
+        let r = record();
+        let mut map = columns_of(&r);
+        map.remove("e_em");
+        let text = serde_json::to_vec(&map).unwrap();
+        assert_eq!(parse(&text, false).unwrap_err(), "no column `e_em`");
+        let mut map = columns_of(&r);
+        map.insert("e_em_window".into(), Value::from(1.0));
+        let text = serde_json::to_vec(&map).unwrap();
+        assert_eq!(
+            parse(&text, false).unwrap_err(),
+            "unknown column `e_em_window`"
+        );
+        let mut map = columns_of(&r);
+        map.insert("e_em".into(), Value::from("lots"));
+        let text = serde_json::to_vec(&map).unwrap();
+        assert!(parse(&text, false)
+            .unwrap_err()
+            .contains("`e_em` is not a number"));
+        // A line of the record's own serde form (how fre stored records before) is refused.
+        let old = serde_json::to_vec(&SummaryRecord::default()).unwrap();
+        assert!(parse(&old, false).is_err());
+    }
 }

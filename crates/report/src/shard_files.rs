@@ -400,7 +400,11 @@ pub fn check_shards(dir: &Path) -> Result<Vec<Manifest>> {
                 );
             }
         }
-        let (rows, hash) = scan_part(&dir.join(&m.part), m.study.has_horizons(), |_| Ok(()))?;
+        let PartScan {
+            rows,
+            hash,
+            unreadable,
+        } = scan_part(&dir.join(&m.part), m.study.has_horizons(), |_| Ok(()))?;
         if rows != m.rows || format!("{hash:016x}") != m.checksum {
             bail!(
                 "{}: the part is corrupted or incomplete ({rows} rows, checksum {hash:016x}; \
@@ -412,20 +416,38 @@ pub fn check_shards(dir: &Path) -> Result<Vec<Manifest>> {
                 m.shard.index
             );
         }
+        // Intact, yet a line is not a record of this fre (a part written by a version that
+        // stored its records otherwise).
+        if let Some((line, why)) = unreadable {
+            bail!(
+                "{} line {line}: not a record ({why}): rerun shard {} with --array={}",
+                m.part,
+                m.shard.index,
+                m.shard.index
+            );
+        }
     }
     Ok(manifests)
 }
 
-/// Reads a part line by line, handing each record (and its horizon, `with_horizon`) to `each`;
-/// returns (rows, checksum).
+/// What reading a part found.
+struct PartScan {
+    rows: u64,
+    /// FNV-1a 64 of its bytes.
+    hash: u64,
+    /// The first line that is not a record (1-based), and why.
+    unreadable: Option<(u64, String)>,
+}
+
+/// Reads a part line by line, handing each record (and its horizon, `with_horizon`) to `each`.
 fn scan_part(
     path: &Path,
     with_horizon: bool,
     mut each: impl FnMut((SummaryRecord, Option<Horizon>)) -> Result<()>,
-) -> Result<(u64, u64)> {
+) -> Result<PartScan> {
     let file = File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut reader = BufReader::new(file);
-    let (mut rows, mut hash) = (0u64, FNV_OFFSET);
+    let (mut rows, mut hash, mut unreadable) = (0u64, FNV_OFFSET, None);
     let mut line = Vec::new();
     loop {
         line.clear();
@@ -441,10 +463,16 @@ fn scan_part(
         match record_lines::parse(text, with_horizon) {
             Ok(r) => each(r)?,
             // The checksum names a corrupted part; parsing goes on to count what is there.
-            Err(_) => continue,
+            Err(why) => {
+                unreadable.get_or_insert((rows, why));
+            }
         }
     }
-    Ok((rows, hash))
+    Ok(PartScan {
+        rows,
+        hash,
+        unreadable,
+    })
 }
 
 /// Reads a checked part's records (and horizons, where its study has them), handing them to
@@ -464,7 +492,7 @@ pub fn read_part(
         delivered += n;
         each(ChunkRecords { records, horizons })
     };
-    let (_, hash) = scan_part(&path, m.study.has_horizons(), |r| {
+    let PartScan { hash, .. } = scan_part(&path, m.study.has_horizons(), |r| {
         buf.push(r);
         if buf.len() == chunk {
             hand(&mut buf)?;
