@@ -82,9 +82,9 @@ fn run(cli: &args::Cli) -> Result<()> {
 /// Loads `path`, or the default scenario (from disk when present, else the built-in copy).
 pub fn load_scenario(path: Option<&Path>, overrides: &[String]) -> Result<Scenario> {
     let scenario = match path {
-        Some(p) => Scenario::load(p, overrides)?,
+        Some(p) => crate::explore::load_scenario(p, overrides)?,
         None if Path::new(DEFAULT_SCENARIO).exists() => {
-            Scenario::load(Path::new(DEFAULT_SCENARIO), overrides)?
+            crate::explore::load_scenario(Path::new(DEFAULT_SCENARIO), overrides)?
         }
         None => Scenario::builtin_baseline(overrides)?,
     };

@@ -36,7 +36,7 @@ pub fn reproduce(args: &ReproduceArgs, settings: &Settings) -> Result<()> {
         scenarios.push((
             "amended",
             "The amended model",
-            Scenario::load(&amended_path, &[])?,
+            crate::explore::load_scenario(&amended_path, &[])?,
         ));
     }
     let link = match &args.update_readme {

@@ -179,7 +179,7 @@ fn a_small_calibration_end_to_end() {
         );
     }
     // The written scenarios load, carry the best values to four digits, and keep the notes.
-    let baseline = fre::model::Scenario::load(&dir.join("baseline.json"), &[]).unwrap();
+    let baseline = fre::explore::load_scenario(&dir.join("baseline.json"), &[]).unwrap();
     let best: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("paper/best.json")).unwrap())
             .unwrap();
@@ -187,7 +187,7 @@ fn a_small_calibration_end_to_end() {
     assert!((baseline.params.tau_em_max - want).abs() <= 1e-3 * want);
     assert!(baseline.notes["tau_em_max"].starts_with("open. Calibrated"));
     assert_eq!(baseline.notes["kp"], "paper 10.1");
-    let amended = fre::model::Scenario::load(&dir.join("amended.json"), &[]).unwrap();
+    let amended = fre::explore::load_scenario(&dir.join("amended.json"), &[]).unwrap();
     assert!(amended.params.kd_filter_tau >= 0.01 && amended.params.kd_filter_tau <= 0.3);
     assert_eq!(baseline.params.kd_filter_tau, 0.0);
 }

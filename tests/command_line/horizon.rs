@@ -30,7 +30,7 @@ fn every_stop(test: &str) -> Scenario {
     let dir = scratch("horizon", &format!("stops-{test}"));
     let path = dir.join("stops.json");
     std::fs::write(&path, text).unwrap();
-    Scenario::load(&path, &[]).unwrap()
+    fre::explore::load_scenario(&path, &[]).unwrap()
 }
 
 #[test]

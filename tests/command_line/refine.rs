@@ -27,7 +27,7 @@ fn map_scenario(name: &str, extra_axes: &str, sweep: &str, refine: &str) -> Scen
     let dir = scratch("refine", name);
     let path = dir.join(format!("{name}.json"));
     std::fs::write(&path, text).unwrap();
-    Scenario::load(&path, &[]).unwrap()
+    fre::explore::load_scenario(&path, &[]).unwrap()
 }
 
 fn refined(sc: &Scenario, precision: Precision) -> (Sweep, RefinedStudy) {

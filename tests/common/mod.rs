@@ -26,7 +26,7 @@ pub fn repo_path(rel: &str) -> PathBuf {
 }
 
 pub fn scenario(rel: &str) -> Scenario {
-    Scenario::load(&repo_path(rel), &[]).unwrap_or_else(|e| panic!("{rel}: {e}"))
+    fre::explore::load_scenario(&repo_path(rel), &[]).unwrap_or_else(|e| panic!("{rel}: {e}"))
 }
 
 pub fn baseline() -> Params {

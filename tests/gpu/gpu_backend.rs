@@ -1,4 +1,4 @@
-//! The GPU backend against the CPU backend: chunking changes nothing, and the kernel agrees
+//! The GPU backend against the CPU backend: batching changes nothing, and the kernel agrees
 //! with CPU-f32 and CPU-f64 on the baseline and on 20 random scenarios away from regime
 //! boundaries. On a machine without an adapter these tests say so and pass, unless `CI` is set
 //! (CI runs them on lavapipe).
@@ -6,13 +6,13 @@
 use crate::common;
 
 use common::{assert_columns_agree, baseline, gpu, nudged, rel_diff, spread_of, Backend, NUDGES};
-use fre::gpu::Chunking;
+use fre::gpu::Batching;
 use fre::model::columns::{Column, Sensitivity};
 use fre::model::record::COLUMNS;
 use fre::model::{classify, Params, Precision, RegimeThresholds};
 
 #[test]
-fn chunking_does_not_change_a_bit() {
+fn batching_does_not_change_a_bit() {
     let Some(gpu) = gpu() else { return };
     let base = baseline();
     let params: Vec<Params> = (0..10)
@@ -24,18 +24,18 @@ fn chunking_does_not_change_a_bit() {
         })
         .collect();
     let whole = gpu
-        .run_chunked(
+        .run_batched(
             &params,
-            Chunking {
+            Batching {
                 instances: Some(params.len()),
                 steps: Some(500),
             },
         )
         .unwrap();
     let tiny = gpu
-        .run_chunked(
+        .run_batched(
             &params,
-            Chunking {
+            Batching {
                 instances: Some(3),
                 steps: Some(7),
             },

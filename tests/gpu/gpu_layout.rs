@@ -9,8 +9,8 @@ use std::mem::size_of;
 
 use fre::gpu::engine::{engine_source, ENGINE_WGSL};
 use fre::gpu::layout::{
-    from_soa, to_soa, wgsl_prelude, words_of, GpuAccum, GpuChunk, GpuParams, GpuState, GpuStruct,
-    SplitSum, SHARED_CONSTANTS,
+    from_soa, to_soa, wgsl_prelude, words_of, GpuAccum, GpuDispatch, GpuParams, GpuState,
+    GpuStruct, SplitSum, SHARED_CONSTANTS,
 };
 use fre::gpu::WORKGROUP_SIZE;
 use fre::model::accumulators::{Kind, ACCUMULATORS};
@@ -156,7 +156,7 @@ fn the_structure_of_arrays_accessors_move_each_used_word_once() {
             assert!(
                 load.contains(&format!("v{} = ", w.path))
                     && load.contains(&format!(
-                        "{buffer}[{}u * chunk.instance_count + i]",
+                        "{buffer}[{}u * dispatch.instance_count + i]",
                         w.index
                     )),
                 "{name}: {w:?}"
@@ -172,7 +172,7 @@ fn shader_validates_and_its_structs_match_the_rust_structs() {
     assert_struct::<GpuState>(&m);
     assert_struct::<SplitSum>(&m);
     assert_struct::<GpuAccum>(&m);
-    assert_struct::<GpuChunk>(&m);
+    assert_struct::<GpuDispatch>(&m);
 }
 
 #[test]

@@ -22,7 +22,7 @@ fn shipped_sweeps() -> Vec<(String, fre::model::Scenario)> {
         let path = entry.unwrap().path();
         let rel = format!("scenarios/{}", path.file_name().unwrap().to_string_lossy());
         if path.extension().is_some_and(|e| e == "json") {
-            if let Ok(sc) = fre::model::Scenario::load(&path, &[]) {
+            if let Ok(sc) = fre::explore::load_scenario(&path, &[]) {
                 if sc.sweep.is_some() {
                     out.push((rel, sc));
                 }

@@ -4,9 +4,9 @@
 //! `auto` takes the GPU when the machine has a hardware adapter (discrete, integrated or
 //! virtual) and f64 was not asked for; otherwise the CPU. Without `--precision`, the CPU runs
 //! f64 (the reference) and the GPU f32 (its only precision). A software adapter (Mesa's llvmpipe) is never
-//! chosen automatically: on the 2-core development machine it integrates the baseline at about
-//! 5e7 instance-steps/s against the CPU backend's 1.4e8 in f32 (see README, Throughput), so it
-//! is worth running only to test the kernel (`--backend gpu`).
+//! chosen automatically: it runs the kernel on the same CPU cores, slower than the CPU backend
+//! itself (docs/performance.md has the figures), so it is worth running only to test the
+//! kernel (`--backend gpu`).
 
 use fre_cpu::{run_ensemble, simulate_traced};
 use fre_gpu::{context::list_adapters_typed, GpuBackend, GpuError, GpuOptions};

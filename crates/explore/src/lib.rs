@@ -28,10 +28,12 @@ pub mod outcome;
 pub mod refine;
 pub mod refine_spec;
 pub mod run;
+pub mod scenario_files;
 pub mod shard;
 pub mod study;
 pub mod sweep;
 
 pub use backend::{Backend, BackendError};
+pub use scenario_files::load_scenario;
 pub use study::{run_study, Study};
 pub use sweep::Sweep;

@@ -104,7 +104,7 @@ impl GpuContext {
         };
         let info = adapter.get_info();
         // Ask for the adapter's own buffer limits (the defaults are WebGPU's 128/256 MiB), so
-        // that big grids need fewer chunks.
+        // that big grids need fewer batches.
         let supported = adapter.limits();
         let limits = wgpu::Limits {
             max_storage_buffer_binding_size: supported.max_storage_buffer_binding_size,

@@ -1,10 +1,10 @@
 //! Host side of `crates/gpu/src/engine.wgsl`: one pipeline per chamber count (built on first use and
-//! cached), the structure-of-arrays buffers of one chunk of instances, and the dispatch loop
-//! over chunks of steps.
+//! cached), the structure-of-arrays buffers of one batch of instances, and the dispatch loop
+//! over ranges of steps.
 //!
-//! Chunking never changes a result: the state and the sums cross dispatches through storage
-//! buffers bit for bit, and every instance takes the same steps whatever the chunking
-//! (`tests/gpu/gpu_backend.rs` forces tiny chunks and compares with one chunk).
+//! Batching never changes a result: the state and the sums cross dispatches through storage
+//! buffers bit for bit, and every instance takes the same steps whatever the batching
+//! (`tests/gpu/gpu_backend.rs` forces tiny batches and few steps per dispatch and compares with one batch).
 
 use std::collections::BTreeMap;
 use std::mem::size_of;
@@ -13,7 +13,7 @@ use std::sync::Mutex;
 
 use super::context::GpuContext;
 use super::error::GpuError;
-use super::layout::{from_soa, to_soa, GpuAccum, GpuChunk, GpuParams, GpuState};
+use super::layout::{from_soa, to_soa, GpuAccum, GpuDispatch, GpuParams, GpuState};
 use fre_model::batches::{batches_by, in_input_order};
 use fre_model::{Params, Precision, SummaryRecord};
 
@@ -81,12 +81,12 @@ pub fn max_steps_per_dispatch(n_chambers: u32) -> u32 {
 
 /// Upper bound on the instances resident at once, so that host memory for the read-back stays
 /// bounded (~0.5 GB) whatever the grid.
-pub const MAX_INSTANCES_PER_CHUNK: usize = 1 << 19;
+pub const MAX_INSTANCES_PER_BATCH: usize = 1 << 19;
 
 /// How a run is cut into pieces; `Default` picks the sizes from the adapter's limits.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Chunking {
-    /// Instances per chunk; `None`: as many as the limits allow.
+pub struct Batching {
+    /// Instances per batch; `None`: as many as the limits allow.
     pub instances: Option<usize>,
     /// Steps per dispatch; `None`: from [`INSTANCE_STEPS_PER_DISPATCH`].
     pub steps: Option<u32>,
@@ -132,7 +132,7 @@ impl EngineKernel {
                     ty: wgpu::BindingType::Buffer {
                         ty: wgpu::BufferBindingType::Uniform,
                         has_dynamic_offset: true,
-                        min_binding_size: NonZeroU64::new(size_of::<GpuChunk>() as u64),
+                        min_binding_size: NonZeroU64::new(size_of::<GpuDispatch>() as u64),
                     },
                     count: None,
                 },
@@ -198,32 +198,32 @@ impl EngineKernel {
         &self,
         ctx: &GpuContext,
         params: &[Params],
-        chunking: Chunking,
+        batching: Batching,
     ) -> Result<Vec<SummaryRecord>, GpuError> {
-        let per_chunk = instances_per_chunk(ctx, chunking, self.workgroup_size)?;
+        let per_batch = instances_per_batch(ctx, batching, self.workgroup_size)?;
         // Each chamber count runs on its own kernel: batches of one count, in order.
-        let batches = batches_by(params, |p| p.n_chambers, per_chunk);
+        let batches = batches_by(params, |p| p.n_chambers, per_batch);
         let mut done = Vec::with_capacity(batches.len());
         for (index, batch) in batches.into_iter().enumerate() {
             let group: Vec<Params> = batch.iter().map(|&i| params[i].clone()).collect();
             let pipeline = self.pipeline(ctx, group[0].n_chambers)?;
-            let records = self.run_chunk(ctx, &pipeline, &group, chunking, index)?;
+            let records = self.run_batch(ctx, &pipeline, &group, batching, index)?;
             done.push((batch, records));
         }
         Ok(in_input_order(params.len(), done))
     }
 
-    fn run_chunk(
+    fn run_batch(
         &self,
         ctx: &GpuContext,
         pipeline: &wgpu::ComputePipeline,
         params: &[Params],
-        chunking: Chunking,
-        chunk_index: usize,
+        batching: Batching,
+        batch_index: usize,
     ) -> Result<Vec<SummaryRecord>, GpuError> {
         let device = &ctx.device;
         let context = format!(
-            "in instance chunk {chunk_index} ({} instances)",
+            "in instance batch {batch_index} ({} instances)",
             params.len()
         );
         let gpu_params: Vec<GpuParams> = params.iter().map(GpuParams::new).collect();
@@ -233,7 +233,7 @@ impl EngineKernel {
         let most_chambers = params.iter().map(|p| p.n_chambers).max().unwrap_or(1);
         let by_time = (INSTANCE_STEPS_PER_DISPATCH / params.len().max(1) as u64)
             .clamp(1, n_steps.max(1) as u64) as u32;
-        let steps_per_dispatch = chunking
+        let steps_per_dispatch = batching
             .steps
             .unwrap_or(by_time)
             .clamp(1, max_steps_per_dispatch(most_chambers));
@@ -262,26 +262,26 @@ impl EngineKernel {
         let align = ctx
             .limits
             .min_uniform_buffer_offset_alignment
-            .max(size_of::<GpuChunk>() as u32) as u64;
+            .max(size_of::<GpuDispatch>() as u32) as u64;
         let dispatches = n_steps.div_ceil(steps_per_dispatch).max(1);
         let mut uniform = vec![0u8; (dispatches as u64 * align) as usize];
         for d in 0..dispatches {
-            let c = GpuChunk {
+            let c = GpuDispatch {
                 first_step: d * steps_per_dispatch,
                 step_count: steps_per_dispatch,
                 instance_count: params.len() as u32,
                 _pad: 0,
             };
             let at = (d as u64 * align) as usize;
-            uniform[at..at + size_of::<GpuChunk>()].copy_from_slice(bytemuck::bytes_of(&c));
+            uniform[at..at + size_of::<GpuDispatch>()].copy_from_slice(bytemuck::bytes_of(&c));
         }
-        let chunk_buf = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("engine dispatch chunks"),
+        let dispatch_buf = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("engine dispatches"),
             size: uniform.len() as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        ctx.queue.write_buffer(&chunk_buf, 0, &uniform);
+        ctx.queue.write_buffer(&dispatch_buf, 0, &uniform);
         let state_read = readback_buffer(ctx, "engine states read-back", state_buf.size());
         let accum_read = readback_buffer(ctx, "engine accums read-back", accum_buf.size());
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -303,16 +303,16 @@ impl EngineKernel {
                 wgpu::BindGroupEntry {
                     binding: 3,
                     resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                        buffer: &chunk_buf,
+                        buffer: &dispatch_buf,
                         offset: 0,
-                        size: NonZeroU64::new(size_of::<GpuChunk>() as u64),
+                        size: NonZeroU64::new(size_of::<GpuDispatch>() as u64),
                     }),
                 },
             ],
         });
 
         // One compute pass per submission keeps every submission short (see
-        // INSTANCE_STEPS_PER_DISPATCH); the dispatches of a chunk follow one another.
+        // INSTANCE_STEPS_PER_DISPATCH); the dispatches of a batch follow one another.
         let workgroups = (params.len() as u32).div_ceil(self.workgroup_size);
         for d in 0..dispatches {
             let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -367,10 +367,10 @@ impl EngineKernel {
     }
 }
 
-/// The most instances one chunk may hold on this adapter.
-fn instances_per_chunk(
+/// The most instances one batch may hold on this adapter.
+fn instances_per_batch(
     ctx: &GpuContext,
-    chunking: Chunking,
+    batching: Batching,
     workgroup_size: u32,
 ) -> Result<usize, GpuError> {
     let largest = size_of::<GpuAccum>()
@@ -390,8 +390,8 @@ fn instances_per_chunk(
     let by_buffer = (limit / largest) as usize;
     let by_dispatch =
         ctx.limits.max_compute_workgroups_per_dimension as usize * workgroup_size as usize;
-    let fit = by_buffer.min(by_dispatch).min(MAX_INSTANCES_PER_CHUNK);
-    Ok(chunking.instances.map_or(fit, |n| n.clamp(1, fit)))
+    let fit = by_buffer.min(by_dispatch).min(MAX_INSTANCES_PER_BATCH);
+    Ok(batching.instances.map_or(fit, |n| n.clamp(1, fit)))
 }
 
 fn storage_buffer(ctx: &GpuContext, label: &str, contents: &[u8], read_back: bool) -> wgpu::Buffer {

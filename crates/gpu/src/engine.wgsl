@@ -4,7 +4,7 @@
 // operations in the same order, the CPU's lane masks written here as plain `if`s. Keep the two
 // in step. The structs come from crates/gpu/src/layout.rs; tests/gpu_layout.rs checks every offset.
 //
-// One dispatch advances every instance of a chunk by at most `chunk.step_count` steps, with the
+// One dispatch advances every instance of a batch by at most `dispatch.step_count` steps, with the
 // state and the sums kept in registers across those steps and in storage between dispatches.
 // The kernel is compiled for one chamber count, N_CHAMBERS, with every per-chamber array that
 // long; storage holds the instances as a structure of arrays (word w of instance i at
@@ -13,7 +13,7 @@
 // The CPU sums with Kahan compensation; this kernel with block partials (see SplitSum): the
 // two round differently, both within a few ulps of the exact sums.
 
-// The structs (Params, State, SplitSum, Accum, Chunk), `fold_all`, the load_* and store_*
+// The structs (Params, State, SplitSum, Accum, Dispatch), `fold_all`, the load_* and store_*
 // functions, MAX_CHAMBERS, N_CHAMBERS, WINDOWS, WORKGROUP_SIZE and the FLAG_* and STATUS_*
 // constants are not declared here: the host
 // generates them from its own definitions (gpu::layout::wgsl_prelude) and prepends them, so
@@ -25,7 +25,7 @@
 @group(0) @binding(0) var<storage, read> params_words: array<u32>;
 @group(0) @binding(1) var<storage, read_write> state_words: array<u32>;
 @group(0) @binding(2) var<storage, read_write> accum_words: array<u32>;
-@group(0) @binding(3) var<uniform> chunk: Chunk;
+@group(0) @binding(3) var<uniform> dispatch: Dispatch;
 
 // Steps per block of the split sums: small enough that a block's partial sum of same-sign
 // increments stays within a few ulps, large enough that the totals take few additions.
@@ -260,7 +260,7 @@ fn state_finite(s: State, n: u32) -> bool {
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let index = gid.x;
-    if (index >= chunk.instance_count) {
+    if (index >= dispatch.instance_count) {
         return;
     }
     var s = load_state(index);
@@ -269,7 +269,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let p = load_params(index);
     var a = load_accum(index);
-    let end = min(chunk.first_step + chunk.step_count, p.n_steps);
+    let end = min(dispatch.first_step + dispatch.step_count, p.n_steps);
     while (s.step < end) {
         let k = s.step;
         engine_step(p, &s, &a);

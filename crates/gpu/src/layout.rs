@@ -413,8 +413,8 @@ impl GpuAccum {
 /// The uniform of one dispatch: which steps and how many instances it covers.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, GpuStruct)]
-#[wgsl(name = "Chunk")]
-pub struct GpuChunk {
+#[wgsl(name = "Dispatch")]
+pub struct GpuDispatch {
     pub first_step: u32,
     pub step_count: u32,
     pub instance_count: u32,
@@ -422,7 +422,7 @@ pub struct GpuChunk {
 }
 
 /// WGSL's `fold_all`: moves the block partial of every sum row of the accumulator table into
-/// its total (the shader calls it at fixed steps, so that the chunking of dispatches cannot
+/// its total (the shader calls it at fixed steps, so that the batching of dispatches cannot
 /// change a bit).
 fn wgsl_fold_all() -> String {
     let mut out = String::from("fn fold_all(a: ptr<function, Accum>, n: u32) {\n");
@@ -461,7 +461,7 @@ pub fn wgsl_prelude(n_chambers: u32, workgroup_size: u32) -> String {
         GpuState::wgsl_declaration(),
         SplitSum::wgsl_declaration(),
         GpuAccum::wgsl_declaration(),
-        GpuChunk::wgsl_declaration(),
+        GpuDispatch::wgsl_declaration(),
         wgsl_fold_all(),
         wgsl_soa_accessors::<GpuParams>("params", "params_words", n_chambers, false),
         wgsl_soa_accessors::<GpuState>("state", "state_words", n_chambers, true),
@@ -548,7 +548,7 @@ fn leaves(ty: &str, path: &str, index: usize, n_chambers: u32, out: &mut Vec<Wor
 
 /// WGSL `load_<name>(i)` (and, when `store`, `store_<name>(i, v)`) between the structure-of-
 /// arrays buffer `buffer` (an `array<u32>`: word w of instance i at w·stride + i, stride =
-/// `chunk.instance_count`) and the struct `S`.
+/// `dispatch.instance_count`) and the struct `S`.
 pub fn wgsl_soa_accessors<S: GpuStruct>(
     name: &str,
     buffer: &str,
@@ -557,7 +557,7 @@ pub fn wgsl_soa_accessors<S: GpuStruct>(
 ) -> String {
     let ty = S::WGSL_NAME;
     let words = words_of::<S>(n_chambers);
-    let at = |w: &Word| format!("{buffer}[{}u * chunk.instance_count + i]", w.index);
+    let at = |w: &Word| format!("{buffer}[{}u * dispatch.instance_count + i]", w.index);
     let mut out = format!("fn load_{name}(i: u32) -> {ty} {{\n    var v: {ty};\n");
     for w in &words {
         let read = at(w);

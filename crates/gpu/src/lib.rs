@@ -10,7 +10,7 @@ pub mod error;
 pub mod layout;
 
 pub use context::{list_adapters_typed, GpuContext};
-pub use engine::{Chunking, EngineKernel, WorkgroupRequest, WORKGROUP_SIZE};
+pub use engine::{Batching, EngineKernel, WorkgroupRequest, WORKGROUP_SIZE};
 pub use error::GpuError;
 
 use fre_model::{Params, SummaryRecord};
@@ -63,15 +63,15 @@ impl GpuBackend {
 
     /// Runs every parameter set to its horizon; records in input order.
     pub fn run(&self, params: &[Params]) -> Result<Vec<SummaryRecord>, GpuError> {
-        self.kernel.run(&self.ctx, params, Chunking::default())
+        self.kernel.run(&self.ctx, params, Batching::default())
     }
 
-    /// As [`run`](Self::run), with explicit chunk sizes (tests force tiny ones).
-    pub fn run_chunked(
+    /// As [`run`](Self::run), with explicit batch and dispatch sizes (tests force tiny ones).
+    pub fn run_batched(
         &self,
         params: &[Params],
-        chunking: Chunking,
+        batching: Batching,
     ) -> Result<Vec<SummaryRecord>, GpuError> {
-        self.kernel.run(&self.ctx, params, chunking)
+        self.kernel.run(&self.ctx, params, batching)
     }
 }

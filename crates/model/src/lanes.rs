@@ -198,8 +198,8 @@ impl HasLanes for f64 {
 
 /// Two vectors of instances stepped side by side, the lanes of the first then the second.
 /// One step is a chain of dependent operations (the speed feeds the next step's angle); two
-/// independent chains in flight let the processor overlap them (about 10 % on the 2-core
-/// development machine). Lanes stay independent, so the bits do not change.
+/// independent chains in flight let the processor overlap them (docs/performance.md has the
+/// measured gain). Lanes stay independent, so the bits do not change.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Pair<V>(pub V, pub V);
 

@@ -135,9 +135,16 @@ pub struct Scenario {
 }
 
 impl Scenario {
-    /// Loads a scenario file and applies `--set name=value` overrides.
-    pub fn load(path: &Path, overrides: &[String]) -> Result<Scenario, ScenarioError> {
-        let merged = load_merged(path, 0)?;
+    /// The scenario file at `path` (its `extends` parents resolved beside it) with
+    /// `--set name=value` overrides applied, each file's text got from `read`: the model does
+    /// no I/O of its own, so the caller says how files are read (`fre_explore::load_scenario`
+    /// reads them from disk).
+    pub fn load_with(
+        path: &Path,
+        overrides: &[String],
+        read: &dyn Fn(&Path) -> std::io::Result<String>,
+    ) -> Result<Scenario, ScenarioError> {
+        let merged = load_merged(path, 0, read)?;
         Self::resolve(merged, path.display().to_string(), overrides)
     }
 
@@ -252,12 +259,16 @@ impl Merged {
     }
 }
 
-fn load_merged(path: &Path, depth: usize) -> Result<Merged, ScenarioError> {
+fn load_merged(
+    path: &Path,
+    depth: usize,
+    read: &dyn Fn(&Path) -> std::io::Result<String>,
+) -> Result<Merged, ScenarioError> {
     let origin = path.display().to_string();
     if depth > MAX_EXTENDS_DEPTH {
         return Err(ScenarioError::ExtendsTooDeep { origin });
     }
-    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+    let text = read(path).map_err(|source| ScenarioError::Io {
         path: path.to_path_buf(),
         source,
     })?;
@@ -266,7 +277,7 @@ fn load_merged(path: &Path, depth: usize) -> Result<Merged, ScenarioError> {
         return Ok(Merged::from_file(file));
     };
     let parent_path = path.parent().unwrap_or(Path::new(".")).join(parent);
-    let mut merged = load_merged(&parent_path, depth + 1)?;
+    let mut merged = load_merged(&parent_path, depth + 1, read)?;
     merged.name = file.name;
     merged.description = file.description;
     merged.base.extend(file.base);

@@ -16,7 +16,6 @@ use serde_json::{Map, Value};
 use super::calibration_plot::draw_score_front;
 use super::output_dir::StagedDir;
 use super::provenance::Provenance;
-use fre_model::Scenario;
 use fre_paper::calibrate::config::{Calibration, Range, Scale};
 use fre_paper::calibrate::evidence::{
     conflicting_pair, most_met_together, pair_scores, score_front, tally, ClaimTally, ScoreFront,
@@ -268,7 +267,7 @@ pub fn write_scenario(cal: &Calibration, fit: &Fit) -> Result<PathBuf> {
     let staging = path.with_extension("json.partial");
     std::fs::write(&staging, &text)
         .with_context(|| format!("cannot write {}", staging.display()))?;
-    if let Err(e) = Scenario::load(&staging, &[]) {
+    if let Err(e) = fre_explore::load_scenario(&staging, &[]) {
         let _ = std::fs::remove_file(&staging);
         bail!(
             "the fit does not make a valid scenario, {} left as it was: {e}",

@@ -101,8 +101,7 @@ macro_rules! avx2_lanes {
                 // `f32::min`. The select is of the operand, not of the result, for speed: a
                 // running extreme `acc = acc.min(x)` written as `select(nan, acc, min)` is
                 // compiled to a masked store (vmaskmovps), slow on AMD processors, and the
-                // next step's load of `acc` waits for it (cpu-f32 13 % faster this way on
-                // the development machine's EPYC).
+                // next step's load of `acc` waits for it.
                 $name(unsafe { $min(self.0, Self::select(r.is_nan(), self, r).0) })
             }
             #[inline(always)]

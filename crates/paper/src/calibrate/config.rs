@@ -149,11 +149,12 @@ impl Calibration {
                 message: format!("{}: {}", e.path(), e.inner()),
             })?;
         let baseline_path = path.parent().unwrap_or(Path::new(".")).join(&file.baseline);
-        let baseline =
-            Scenario::load(&baseline_path, &[]).map_err(|source| CalibrationError::Baseline {
+        let baseline = fre_explore::load_scenario(&baseline_path, &[]).map_err(|source| {
+            CalibrationError::Baseline {
                 origin: origin.clone(),
                 source: Box::new(source),
-            })?;
+            }
+        })?;
         Self::check(file, origin, baseline_path, baseline)
     }
 
