@@ -12,6 +12,8 @@
 #   scripts/mutants.sh crates/explore/src/analysis/boundary.rs     # the files a change touched
 #   scripts/mutants.sh --iterate                    # continue: skip what the last runs caught
 #   scripts/mutants.sh --summary                    # rewrite SUMMARY.md from the last runs
+#   FRE_MUTANTS_RE='from_totals' FRE_MUTANTS_OUT=results/mutants/from-totals \
+#     scripts/mutants.sh crates/model/src/record.rs  # only the mutants whose name matches, elsewhere
 #
 # A mutant is detected when the tests fail on it ("caught") or hang past cargo-mutants' test
 # timeout ("timed out": for example a bisection that never narrows); "missed" means the
@@ -26,17 +28,19 @@
 # mutant) beside cargo-mutants' own lists under results/mutants/mutants.out/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-out=results/mutants
+# FRE_MUTANTS_OUT: where this run's lists and SUMMARY.md go (a focused run keeps the default
+# set's apart); FRE_MUTANTS_RE: test only the mutants whose name matches (cargo-mutants' -F).
+out=${FRE_MUTANTS_OUT:-results/mutants}
 count() { { cat "$1/$2.txt" "$1/../$2.earlier.txt" 2>/dev/null || true; } | sort -u | grep -c . || true; }
 # One run's table: its folder, a heading.
 table() {
-  local dir=$1 caught missed timeouts unviable tested
+  local dir=$1 caught missed timeouts unviable tested re=
   # shellcheck disable=SC1091
   . "$dir/run.env"
   caught=$(count "$dir/mutants.out" caught); missed=$(count "$dir/mutants.out" missed)
   timeouts=$(count "$dir/mutants.out" timeout); unviable=$(count "$dir/mutants.out" unviable)
   tested=$((caught + missed + timeouts))
-  echo "\`scripts/mutants.sh $files\` with cargo-mutants $version, $day, $minutes min of a $budget min budget$( [ "$status" -eq 124 ] && echo ', stopped by the budget')."
+  echo "\`${re:+FRE_MUTANTS_RE='$re' }scripts/mutants.sh $files\` with cargo-mutants $version, $day, $minutes min of a $budget min budget$( [ "$status" -eq 124 ] && echo ', stopped by the budget')."
   echo
   echo "| files | mutants | caught | timed out | missed | unviable (did not build) | not reached |"
   echo "|---|---|---|---|---|---|---|"
@@ -92,6 +96,7 @@ files=("$@")
 # mutate any crate's files, run every crate's tests named below.
 args=(--workspace --test-workspace=true)
 for f in "${files[@]}"; do args+=(--file "$f"); done
+[ -z "${FRE_MUTANTS_RE:-}" ] || args+=(-F "$FRE_MUTANTS_RE")
 mkdir -p "$out"
 excludes=()
 if [ -f "$out/timeout.earlier.txt" ]; then
@@ -120,6 +125,7 @@ status=$?
 set -e
 cat > "$out/run.env" <<ENV
 files='${files[*]}'
+re='${FRE_MUTANTS_RE:-}'
 version='$(cargo mutants --version | cut -d' ' -f2)'
 day='$(date -u +%Y-%m-%d)'
 minutes=$(( earlier + ($(date +%s) - start + 59) / 60 ))

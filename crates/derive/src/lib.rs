@@ -28,9 +28,10 @@ pub fn param_table(input: TokenStream) -> TokenStream {
 }
 
 /// The columns of a record: `#[column(Smooth, unit = "J")]` on each field (several for an
-/// array field, each with its `name` and `value = |r| …`), `#[derived_column(…)]` on the
-/// struct for a function of other fields. Generates `Self::COLUMNS`, in field order and then
-/// the derived ones.
+/// array field, each with its `name`, `value = |r| …` and `set = |r, v| …`),
+/// `#[derived_column(…)]` on the struct for a function of other fields. Generates
+/// `Self::COLUMNS`, in field order and then the derived ones, each column with its getter and,
+/// for a stored (not derived) column, its setter.
 #[proc_macro_derive(Columns, attributes(column, derived_column))]
 pub fn columns(input: TokenStream) -> TokenStream {
     expand(parse_macro_input!(input as DeriveInput), columns::expand)

@@ -194,6 +194,20 @@ mod tests {
         assert_eq!(Coefficients::gather(&[k, doubled], |xs| xs[1]), doubled);
     }
 
+    /// MODEL.md step 6: the slope rule falls back to the proportional one when Σw ≤ 1e-9
+    /// N m/s. The step compares ΣΔ_i = Σw·dt, so its threshold is 1e-9 N m/s times dt, at any
+    /// dt (the rule's fallback is rarely near its threshold in a run, so no run tests this).
+    #[test]
+    fn the_slope_rule_s_threshold_is_the_contract_s_at_any_step() {
+        let base = crate::Scenario::builtin_baseline(&[]).unwrap().params;
+        for dt in [1e-3, 2.5e-4] {
+            let p = Params { dt, ..base.clone() };
+            let per_second = Coefficients::of(&p).slope_eps_dt / dt;
+            assert!((per_second - 1e-9).abs() < 1e-21, "dt = {dt}: {per_second}");
+        }
+        assert_eq!(Coefficients::of(&base).proportional_eps, 1e-12);
+    }
+
     #[test]
     fn windows_start_at_the_first_step_at_or_after_their_fraction() {
         let w = Windows::of(8000);

@@ -1,6 +1,6 @@
 //! What a column of the summary record is: a value a run reports, with its unit and how it
-//! responds to rounding. The columns themselves are the record's (`record::COLUMNS`, generated
-//! with the record's fields by its table), so this file knows nothing of the record's type:
+//! responds to rounding. The columns themselves are the record's (`record::COLUMNS`, derived
+//! from the `#[column]` attributes of its fields), so this file knows nothing of the record's type:
 //! the records' CSV header and rows, the Parquet schema, and every test that must reach each
 //! field (the record against its trace, CPU against GPU) read `record::COLUMNS`, so a new field
 //! is written out and tested without another list to keep in step.

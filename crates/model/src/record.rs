@@ -473,7 +473,7 @@ impl SummaryRecord {
     }
 }
 
-/// The column named `name`; `None` if the table has none.
+/// The column named `name`; `None` if the record has none.
 pub fn column(name: &str) -> Option<&'static Column<SummaryRecord>> {
     COLUMNS.iter().find(|c| c.name == name)
 }

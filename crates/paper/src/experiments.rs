@@ -201,7 +201,8 @@ impl Plan {
     }
 }
 
-fn axis(param: &str, values: Vec<f64>) -> Axis {
+/// The axis of `param` over `values`, with the parameter's unit.
+pub fn axis(param: &str, values: Vec<f64>) -> Axis {
     Axis {
         param: param.to_string(),
         unit: Params::unit_of(param),

@@ -1,12 +1,13 @@
-//! The paper's Section 10 claims (and 6.4, 7.2), each evaluated from summary records of the
-//! experiments that test it, with a tolerance and a verdict. `fre reproduce` prints them and
-//! writes `results/reproduction/REPORT.md`.
+//! What `fre reproduce` measures: the reproduction plan (`experiments`) run as one ensemble,
+//! with the stall boundary bisected and the traces of 10.1 and 6.4 ([`evaluate_claims`]), which
+//! the claims table judges and `report::claim_text` puts in words; and the studies beside the
+//! claims, the underspeed onset's causes and the 10.1 group's robustness to the calibration.
 
 use serde::Serialize;
 
 use crate::claim_records::{ClaimRecords, OffGrid, Run, Scan};
 use crate::claims::{claim, ClaimId};
-use crate::experiments::{steps, Extras, Plan, PlanRuns, KD_RISE};
+use crate::experiments::{axis, steps, Extras, Plan, PlanRuns, KD_RISE};
 use fre_explore::axis::Axis;
 use fre_explore::backend::Backend;
 use fre_explore::backend::BackendError;
@@ -14,14 +15,6 @@ use fre_explore::boundaries::{find_boundaries, BoundaryPoint};
 use fre_explore::sweep::Sweep;
 use fre_model::trace::Trace;
 use fre_model::{Params, RegimeThresholds, SummaryRecord};
-
-fn axis(param: &str, values: Vec<f64>) -> Axis {
-    Axis {
-        param: param.to_string(),
-        unit: Params::unit_of(param),
-        values,
-    }
-}
 
 fn sweep_of(base: &Params, axes: Vec<Axis>) -> Sweep {
     Sweep::new(base.clone(), axes)

@@ -1,6 +1,6 @@
 //! The columns of a sweep's records table, listed once: `records.csv`, `records.parquet` and a
 //! shard's Parquet part hold exactly these, in this order, under these names. The index; each
-//! swept parameter; every column of the record's table (`model::columns`) but those whose
+//! swept parameter; every column of the record (`model::record::COLUMNS`) but those whose
 //! name a predicate takes (the record's 0/1 `non_finite` is the `non_finite` predicate: one
 //! fact, one column); the predicates; the regime; and, for a sweep with a per-instance
 //! horizon, each record's horizon and why it stopped there.
