@@ -451,7 +451,7 @@ pub const COLUMNS: &[Column<SummaryRecord>] = SummaryRecord::COLUMNS;
 
 /// The columns a record is stored as (the journal, a shard's part): every column but the
 /// derived ones, in [`COLUMNS`] order.
-pub fn stored_columns() -> impl Iterator<Item = &'static Column<SummaryRecord>> + Clone {
+pub fn stored_columns() -> impl DoubleEndedIterator<Item = &'static Column<SummaryRecord>> + Clone {
     COLUMNS.iter().filter(|c| !c.is_derived())
 }
 
@@ -465,8 +465,7 @@ impl SummaryRecord {
             return None;
         }
         let mut r = SummaryRecord::default();
-        let stored: Vec<_> = stored_columns().zip(values).collect();
-        for (c, &v) in stored.into_iter().rev() {
+        for (c, &v) in stored_columns().rev().zip(values.iter().rev()) {
             (c.set.expect("a stored column has a setter"))(&mut r, v);
         }
         Some(r)

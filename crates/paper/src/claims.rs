@@ -253,6 +253,11 @@ impl ClaimSpec {
         x
     }
 
+    /// Whether the claim holds on `records`: the verdict of `fre reproduce`.
+    pub fn met_on(&self, records: &ClaimRecords) -> bool {
+        self.met(&self.measured(records))
+    }
+
     /// The claim's measured parts on one run alone; `None` for a claim that needs the scans.
     pub fn measured_on_run(&self, run: &Run) -> Option<Vec<f64>> {
         match self.measure {

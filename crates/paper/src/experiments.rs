@@ -29,12 +29,17 @@ pub fn gain_axes() -> (Vec<f64>, Vec<f64>) {
     (steps(0.2, 1.8, 0.2), steps(0.0, 0.35, 0.05))
 }
 
-/// The 9 × 8 grid of [`gain_axes`], Kd varying fastest (the order of a sweep's grid).
-pub fn gain_grid() -> Vec<(f64, f64)> {
-    let (kp, kd) = gain_axes();
+/// The (Kp, Kd) pairs of `kp` × `kd`, Kd varying fastest (the order of a sweep's grid).
+fn kp_kd_grid(kp: &[f64], kd: &[f64]) -> Vec<(f64, f64)> {
     kp.iter()
         .flat_map(|&p| kd.iter().map(move |&d| (p, d)))
         .collect()
+}
+
+/// The 9 × 8 grid of [`gain_axes`], Kd varying fastest.
+pub fn gain_grid() -> Vec<(f64, f64)> {
+    let (kp, kd) = gain_axes();
+    kp_kd_grid(&kp, &kd)
 }
 
 /// 7.2: the per-coil cap as a fraction of τ_EM^max.
@@ -50,6 +55,11 @@ pub const KD_RISE: [f64; 6] = [0.0, 0.1, 0.2, 0.4, 0.8, 1.6];
 pub const OSCILLATION_KP: [f64; 4] = [0.8, 1.6, 2.4, 3.2];
 /// See [`OSCILLATION_KP`].
 pub const OSCILLATION_KD: [f64; 5] = [0.0, 0.05, 0.1, 0.2, 0.4];
+
+/// The 9.2 grid, [`OSCILLATION_KP`] × [`OSCILLATION_KD`], Kd varying fastest.
+pub fn oscillation_grid() -> Vec<(f64, f64)> {
+    kp_kd_grid(&OSCILLATION_KP, &OSCILLATION_KD)
+}
 /// Proposition 6.2: the Kω values of the settled-offset scan.
 pub const KW_SCAN: [f64; 6] = [0.25, 0.5, 1.0, 2.0, 4.0, 8.0];
 /// The horizon of the settled-speed claim (Proposition 6.2): ω* is a settled value, so the
@@ -97,8 +107,7 @@ impl Plan {
     /// Runs per design: baseline, sources, loads, gains, two capped distributions and, with the
     /// controller sweeps, two uncapped ones and the Kp, oscillation and Kω scans.
     pub fn run_count(&self) -> usize {
-        let controller =
-            2 + kp_swing_axis().len() + OSCILLATION_KP.len() * OSCILLATION_KD.len() + KW_SCAN.len();
+        let controller = 2 + kp_swing_axis().len() + oscillation_grid().len() + KW_SCAN.len();
         1 + self.sources.len()
             + self.loads.len()
             + gain_grid().len()
@@ -127,12 +136,13 @@ impl Plan {
             })
         }));
         runs.extend(self.loads.iter().map(|&tau0| with(&|p| p.tau0 = tau0)));
-        runs.extend(gain_grid().into_iter().map(|(kp, kd)| {
+        let gains = |(kp, kd): (f64, f64)| {
             with(&|p| {
                 p.kp = kp;
                 p.kd = kd;
             })
-        }));
+        };
+        runs.extend(gain_grid().into_iter().map(gains));
         let distribution = |d: Distribution, cap: Option<f64>| {
             with(&|p| {
                 p.distribution = d;
@@ -146,14 +156,7 @@ impl Plan {
             runs.push(distribution(Distribution::Slope, None));
             runs.push(distribution(Distribution::Proportional, None));
             runs.extend(kp_swing_axis().into_iter().map(|kp| with(&|p| p.kp = kp)));
-            for kp in OSCILLATION_KP {
-                runs.extend(OSCILLATION_KD.iter().map(|&kd| {
-                    with(&|p| {
-                        p.kp = kp;
-                        p.kd = kd;
-                    })
-                }));
-            }
+            runs.extend(oscillation_grid().into_iter().map(gains));
             runs.extend(KW_SCAN.iter().map(|&kw| {
                 with(&|p| {
                     p.kw = kw;
@@ -185,7 +188,7 @@ impl Plan {
             PlanControllerRuns {
                 uncapped: [&uncapped[0], &uncapped[1]],
                 kp: take(kp_swing_axis().len()),
-                oscillation: take(OSCILLATION_KP.len() * OSCILLATION_KD.len()),
+                oscillation: take(oscillation_grid().len()),
                 kw: take(KW_SCAN.len()),
             }
         });
@@ -260,10 +263,6 @@ impl<'a> PlanRuns<'a> {
         off_grid: OffGrid,
     ) -> ClaimRecords<'a> {
         let scan = |at: Vec<f64>, (r, p): Slices<'a>| Scan::new(at, r, p, th);
-        let oscillation_grid: Vec<(f64, f64)> = OSCILLATION_KP
-            .iter()
-            .flat_map(|&kp| OSCILLATION_KD.iter().map(move |&kd| (kp, kd)))
-            .collect();
         ClaimRecords {
             baseline: Run::new(self.baseline.0, self.baseline.1, th),
             source: scan(self.plan.sources.clone(), self.source),
@@ -275,7 +274,7 @@ impl<'a> PlanRuns<'a> {
             controller: self.controller.as_ref().map(|c| ControllerRuns {
                 kp: scan(kp_swing_axis(), c.kp),
                 kd_rise: extras.kd_rise.clone(),
-                oscillation: Scan::new(oscillation_grid, c.oscillation.0, c.oscillation.1, th),
+                oscillation: Scan::new(oscillation_grid(), c.oscillation.0, c.oscillation.1, th),
                 kw: scan(KW_SCAN.to_vec(), c.kw),
                 uncapped: c.uncapped,
             }),

@@ -227,8 +227,7 @@ impl Evaluation {
 
     /// Whether the claims table finds claim `id` reproduced.
     pub fn reproduced(&self, id: ClaimId) -> bool {
-        let spec = claim(id);
-        spec.met(&spec.measured(&self.claim_records()))
+        claim(id).met_on(&self.claim_records())
     }
 }
 
@@ -246,9 +245,7 @@ pub fn evaluate_claims(
     // 10.3: the stall boundary bisected between the load scan's points.
     let runs = plan.split(&records, &params);
     let load = plan.load_sweep(base);
-    let load_scan = runs
-        .claim_records(th, &Extras::default(), OffGrid::Unknown)
-        .load;
+    let load_scan = Scan::new(plan.loads.clone(), runs.load.0, runs.load.1, th);
     let bounds = find_boundaries(&load, &load_scan.predicates, th, backend, &[0])?;
     let stall = bounds.stall.first_crossings().next().cloned();
     // 6.4, Kd: the rise time (first t with ω ≥ ω_target − speed_band) along Kd, from traces.

@@ -42,7 +42,7 @@ impl Claim {
             statement: spec.statement,
             measured,
             tolerance: spec.tolerance(),
-            reproduced: spec.met(&spec.measured(records)),
+            reproduced: spec.met_on(records),
             evidence,
         }
     }

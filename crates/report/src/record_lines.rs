@@ -5,7 +5,8 @@
 //! a per-instance horizon, that record with its horizon and stop reason
 //! (`{"t_end_s": …, "stop_reason": …, "record": {…}}`).
 
-use serde::{Deserialize, Serialize};
+use serde::ser::SerializeMap;
+use serde::{Deserialize, Serialize, Serializer};
 use serde_json::{Map, Value};
 
 use fre_explore::horizon::Horizon;
@@ -14,10 +15,24 @@ use fre_model::record::stored_columns;
 use fre_model::SummaryRecord;
 
 #[derive(Serialize)]
-struct WithHorizonRef {
+struct WithHorizonRef<'a> {
     t_end_s: f64,
     stop_reason: StopReason,
-    record: Map<String, Value>,
+    record: Stored<'a>,
+}
+
+/// A record as its stored columns, by name, in the records' column order: serialised straight
+/// from the record, without building a map.
+struct Stored<'a>(&'a SummaryRecord);
+
+impl Serialize for Stored<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut map = s.serialize_map(None)?;
+        for c in stored_columns() {
+            map.serialize_entry(c.name, &value((c.value)(self.0)))?;
+        }
+        map.end()
+    }
 }
 
 #[derive(Deserialize)]
@@ -53,13 +68,6 @@ fn number(v: &Value) -> Option<f64> {
     }
 }
 
-/// Record `r` as its stored columns, by name, in the records' column order.
-fn columns_of(r: &SummaryRecord) -> Map<String, Value> {
-    stored_columns()
-        .map(|c| (c.name.to_string(), value((c.value)(r))))
-        .collect()
-}
-
 /// The record of a map of stored columns: every stored column, each once, and nothing else.
 fn record_of(map: &Map<String, Value>) -> Result<SummaryRecord, String> {
     let values = stored_columns()
@@ -68,10 +76,12 @@ fn record_of(map: &Map<String, Value>) -> Result<SummaryRecord, String> {
             None => Err(format!("no column `{}`", c.name)),
         })
         .collect::<Result<Vec<f64>, String>>()?;
-    if let Some(extra) = map
-        .keys()
-        .find(|k| stored_columns().all(|c| c.name != k.as_str()))
-    {
+    // Every stored column is there and a map's keys are distinct: any other key is one more.
+    if map.len() != values.len() {
+        let extra = map
+            .keys()
+            .find(|k| stored_columns().all(|c| c.name != k.as_str()))
+            .expect("a key beyond the stored columns");
         return Err(format!("unknown column `{extra}`"));
     }
     SummaryRecord::from_stored(&values).ok_or_else(|| "not a whole record".to_string())
@@ -79,7 +89,7 @@ fn record_of(map: &Map<String, Value>) -> Result<SummaryRecord, String> {
 
 /// The JSON line of record `r` (its horizon `h` where the sweep has one), newline included.
 pub fn line(r: &SummaryRecord, h: Option<Horizon>) -> serde_json::Result<Vec<u8>> {
-    let record = columns_of(r);
+    let record = Stored(r);
     let mut out = match h {
         None => serde_json::to_vec(&record)?,
         Some((t_end_s, stop_reason)) => serde_json::to_vec(&WithHorizonRef {
@@ -138,6 +148,14 @@ mod tests {
 
     fn same_bits(a: &SummaryRecord, b: &SummaryRecord) -> bool {
         stored_columns().all(|c| (c.value)(a).to_bits() == (c.value)(b).to_bits())
+    }
+
+    /// Record `r` as a map of its stored columns, to edit.
+    fn columns_of(r: &SummaryRecord) -> Map<String, Value> {
+        match serde_json::to_value(Stored(r)).unwrap() {
+            Value::Object(map) => map,
+            other => panic!("not a map: {other}"),
+        }
     }
 
     #[test]
