@@ -175,6 +175,19 @@ mod tests {
     }
 
     #[test]
+    fn parsed_lines_split_into_their_records_and_horizons() {
+        let (a, mut b) = (record(), record());
+        b.e_em = 2.5;
+        let h = [(10.0, StopReason::Settled), (20.0, StopReason::Horizon)];
+        let (records, horizons) = split(vec![(a.clone(), Some(h[0])), (b.clone(), Some(h[1]))]);
+        assert_eq!(records.len(), 2);
+        assert!(same_bits(&records[0], &a) && same_bits(&records[1], &b));
+        assert_eq!(horizons, Some(h.to_vec()));
+        let (records, horizons) = split(vec![(b.clone(), None)]);
+        assert_eq!((records.len(), records[0].e_em, horizons), (1, 2.5, None));
+    }
+
+    #[test]
     fn a_line_that_is_not_a_whole_record_is_refused_naming_why() {
         let r = record();
         let mut map = columns_of(&r);
