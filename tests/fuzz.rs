@@ -193,6 +193,72 @@ fn ten_thousand_random_scenario_files_end_in_a_result_or_an_error() {
     assert!(ok > 100 && refused > 1000, "ran {ok}, refused {refused}");
 }
 
+/// A random points file for `fre eval`: parameter names (sometimes junk, repeated or empty) and
+/// rows of numbers near each parameter's value (sometimes wild, text, empty or missing).
+fn points_file(rng: &mut Rng, names: &[(&'static str, f64)]) -> String {
+    let columns: Vec<(&str, f64)> = (0..1 + rng.below(4))
+        .map(|_| match rng.below(12) {
+            0 => ("kq", 1.0),
+            1 => ("", 1.0),
+            _ => *rng.pick(names),
+        })
+        .collect();
+    let mut text = columns.iter().map(|c| c.0).collect::<Vec<_>>().join(",") + "\n";
+    for _ in 0..rng.below(6) {
+        let n = if rng.below(15) == 0 { rng.below(5) } else { columns.len() };
+        let cells: Vec<String> = (0..n)
+            .map(|k| match rng.below(20) {
+                0 => "NaN".into(),
+                1 => "x".into(),
+                2 => String::new(),
+                3 => "1e400".into(),
+                _ => rng.near(columns[k.min(columns.len() - 1)].1),
+            })
+            .collect();
+        text += &(cells.join(",") + "\n");
+    }
+    text
+}
+
+/// 2000 random points files through the whole `fre eval` command line in process: each ends in
+/// records or an error, never a panic.
+#[test]
+fn random_points_files_end_in_records_or_an_error() {
+    let names = names();
+    let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+    let (mut ok, mut refused) = (0, 0);
+    let work = std::env::temp_dir().join(format!("fre-fuzz-eval-{}", std::process::id()));
+    std::fs::create_dir_all(&work).unwrap();
+    let path = work.join("p.csv");
+    let out = work.join("out");
+    std::env::set_var("FRE_MEMORY_LIMIT", "64M");
+    for i in 0..2000 {
+        let doc = points_file(&mut rng, &names);
+        std::fs::write(&path, &doc).unwrap();
+        let args = [
+            "fre",
+            "eval",
+            path.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--set",
+            "t_end=0.02",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        match std::panic::catch_unwind(|| fre::cli::run_args(args)) {
+            Err(_) => panic!("points file {i} panicked: {doc}"),
+            Ok(Ok(())) => ok += 1,
+            Ok(Err(_)) => refused += 1,
+        }
+        let _ = std::fs::remove_dir_all(&out);
+    }
+    let _ = std::fs::remove_dir_all(&work);
+    eprintln!("{ok} of 2000 points files ran, {refused} were refused");
+    assert!(ok > 100 && refused > 100, "ran {ok}, refused {refused}");
+}
+
 #[test]
 fn random_scenario_files_through_the_binary_exit_with_0_or_1() {
     let names = names();

@@ -38,12 +38,45 @@ pub enum Command {
     Calibrate(CalibrateArgs),
     /// Print the parameter table: name, unit, default (paper, open or fre's), range, meaning.
     Params(ParamsArgs),
+    /// Run every point of a CSV or Parquet file of parameter columns (a SALib or pyDOE
+    /// sample, an optimiser's batch); write the same records a sweep writes to
+    /// results/POINTS_STEM/. Sharded and resumable like a sweep.
+    Eval(EvalArgs),
     /// Check a folder of sweep shards (fre sweep --shard) and build the sweep's products from
     /// them, as one unsharded sweep would.
     Merge(MergeArgs),
     /// Rewrite the sections of the README and docs/ that quote the committed results (the shipped sweeps'
     /// table, the design decision's headline) from results/*/summary.json.
     Readme(ReadmeArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// The points: a CSV file (a header of parameter names, then one line of numbers per
+    /// point) or a Parquet file (one numeric column per parameter). `fre params` lists the
+    /// parameters; the others keep the scenario's values.
+    pub points: PathBuf,
+    /// The scenario the points start from (default: scenarios/baseline.json, or its built-in
+    /// copy); a `sweep.horizon` of it runs each point to its own horizon, as the sweep would.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    #[command(flatten)]
+    pub engine: EngineArgs,
+    /// Output folder. Default: results/POINTS_STEM (the points file's name without its
+    /// extension).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Override a base parameter (repeatable); a column of the points replaces it.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// The records' format, as for fre sweep.
+    #[arg(long, value_enum, default_value = "csv")]
+    pub format: RecordsFormat,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub split: SplitArgs,
 }
 
 #[derive(Args, Debug)]
@@ -167,7 +200,20 @@ pub struct SweepArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
-    /// Run only shard I of N: the grid indices [⌊I·T/N⌋, ⌊(I+1)·T/N⌋), written as a part and a
+    #[command(flatten)]
+    pub split: SplitArgs,
+    /// Refine the decision's answer off the grid: a pattern search from the recommendation
+    /// over the design axes, past the grid's ends within the parameter table's bounds (the
+    /// scenario's `decision.refine`, else 10 rounds).
+    #[arg(long)]
+    pub refine: bool,
+}
+
+/// How a long run is split and resumed: one shard of it per array task, or the whole of it
+/// continued from its journal. `fre sweep` and `fre eval` take the same flags.
+#[derive(Args, Debug)]
+pub struct SplitArgs {
+    /// Run only shard I of N: the instances [⌊I·T/N⌋, ⌊(I+1)·T/N⌋), written as a part and a
     /// manifest into --out for `fre merge`. Without it, a Slurm, Kubernetes, AWS Batch or GCP
     /// Batch array task's variables give the shard.
     #[arg(long, value_name = "I/N")]
@@ -176,15 +222,10 @@ pub struct SweepArgs {
     /// Job's JOB_COMPLETION_INDEX); also $FRE_SHARD_COUNT.
     #[arg(long, value_name = "N")]
     pub shard_count: Option<u64>,
-    /// Continue an interrupted sweep from its journal (OUT.journal/): only the chunks not
+    /// Continue an interrupted run from its journal (OUT.journal/): only the chunks not
     /// journaled are computed.
     #[arg(long, conflicts_with = "shard")]
     pub resume: bool,
-    /// Refine the decision's answer off the grid: a pattern search from the recommendation
-    /// over the design axes, past the grid's ends within the parameter table's bounds (the
-    /// scenario's `decision.refine`, else 10 rounds).
-    #[arg(long)]
-    pub refine: bool,
 }
 
 /// The format of a sweep's records.

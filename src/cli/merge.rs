@@ -2,7 +2,8 @@
 //! (`report::shard_files::check_shards`), rebuilds the sweep from their manifest, reads the
 //! records back in grid order into the same analysis a whole sweep runs, and writes every
 //! product of `fre sweep` (records, front and knee, maps, boundaries with their bisection runs,
-//! summary) to `--out`, default `DIR/merged`.
+//! summary) to `--out`, default `DIR/merged`. Shards of `fre eval` merge into its records and
+//! summary (`eval::merge_points`).
 
 use anyhow::Result;
 
@@ -23,6 +24,9 @@ pub fn merge(args: &MergeArgs, settings: &Settings) -> Result<()> {
     let dir = &args.dir;
     let manifests = check_shards(dir)?;
     let m = &manifests[0];
+    if m.points.is_some() {
+        return super::eval::merge_points(args, &manifests);
+    }
     let run = prepare_manifest(m, dir)?;
     let (scenario, sweep) = (&run.scenario, &run.sweep);
     let e = &args.engine;

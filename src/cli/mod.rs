@@ -3,12 +3,15 @@
 mod args;
 mod bench;
 mod calibrate;
+mod eval;
 mod merge;
 mod params;
 mod readme;
 mod reproduce;
 mod run;
 pub mod settings;
+mod shard_run;
+mod split;
 mod sweep;
 mod sweep_output;
 mod sweep_refined;
@@ -74,6 +77,7 @@ fn run(cli: &args::Cli) -> Result<()> {
         args::Command::Bench(a) => bench::bench(a, s),
         args::Command::Calibrate(a) => calibrate::calibrate(a, s),
         args::Command::Params(a) => params::params(a),
+        args::Command::Eval(a) => eval::eval(a, s),
         args::Command::Merge(a) => merge::merge(a, s),
         args::Command::Readme(a) => readme::readme(a),
     }

@@ -5,40 +5,25 @@
 //! variables) it runs one shard's index range and writes its part and manifest instead
 //! (`report::shard_files`); `fre merge` ends such a sweep.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use anyhow::{bail, Result};
+use anyhow::Result;
 
 use super::args::SweepArgs;
 use super::settings::Settings;
+use super::shard_run::{run_shard, ShardRun};
 use super::sweep_output::{finish, open_output, prepare, Prepared};
 use crate::backend::Backend;
-use crate::explore::run::run_range;
 use crate::explore::shard::Shard;
 use crate::explore::study::run_study_resuming;
 use crate::report::journal::{Journal, JournalHeader};
 use crate::report::output_dir::{resolve_out, set_interrupt_note};
 use crate::report::progress::progress_bar;
-use crate::report::provenance::{utc, Provenance};
-use crate::report::records_parquet::ParquetRecords;
-use crate::report::shard_files::{parquet_part_name, Manifest, PartWriter};
+use crate::report::provenance::Provenance;
+use crate::report::shard_files::Manifest;
 
 pub fn sweep(args: &SweepArgs, settings: &Settings) -> Result<()> {
-    if args.shard_count.is_some() && args.shard.is_some() {
-        bail!("--shard-count: give the count in --shard I/N, or --shard-count with the batch system's index, not both");
-    }
-    let shard = match &args.shard {
-        Some(text) => Some(Shard::parse(text).map_err(|m| anyhow::anyhow!("--shard {m}"))?),
-        None => Shard::from_env(super::settings::var, args.shard_count)
-            .map_err(|m| anyhow::anyhow!("{m}"))?,
-    };
-    if shard.is_some() && args.resume {
-        // As `--shard` with `--resume` is refused: a shard writes its part whole at the end.
-        bail!(
-            "--resume: this is a shard (from the batch system's array variables), and a shard \
-             is rerun whole, not resumed: drop --resume"
-        );
-    }
+    let shard = args.split.shard()?;
     let run = prepare(
         &args.scenario,
         &args.set,
@@ -91,7 +76,21 @@ pub fn sweep(args: &SweepArgs, settings: &Settings) -> Result<()> {
         return super::sweep_refined::sweep_refined(args, &run, &backend, &out, shard);
     }
     if let Some(shard) = shard {
-        return run_shard(args, &run, &backend, shard, &out);
+        let sweep = &run.sweep;
+        let provenance = Provenance::of(&run.scenario, &(&sweep.base, &sweep.axes));
+        return run_shard(
+            sweep,
+            &run.scenario.regimes,
+            &backend,
+            ShardRun {
+                shard,
+                out: &out,
+                template: manifest_template(args, &run, &backend),
+                provenance: &provenance,
+                parquet: args.format.parquet(),
+                quiet: args.quiet,
+            },
+        );
     }
     // Run and analyse, streaming the records to disk chunk by chunk and journaling each chunk,
     // so that an interrupted sweep resumes where it stopped.
@@ -106,9 +105,9 @@ pub fn sweep(args: &SweepArgs, settings: &Settings) -> Result<()> {
             chunk,
             total: sweep.len(),
         },
-        args.resume,
+        args.split.resume,
     )?;
-    if args.resume {
+    if args.split.resume {
         eprintln!(
             "fre: resuming from {}: {} chunks of {chunk} journaled",
             journal.dir().display(),
@@ -138,87 +137,6 @@ pub fn sweep(args: &SweepArgs, settings: &Settings) -> Result<()> {
     journal.remove()
 }
 
-/// Runs one shard's index range and writes its part and manifest into the shared `out`.
-fn run_shard(
-    args: &SweepArgs,
-    run: &Prepared,
-    backend: &Backend,
-    shard: Shard,
-    out: &Path,
-) -> Result<()> {
-    let sweep = &run.sweep;
-    let total = sweep.len() as u64;
-    let range = shard.range(total);
-    let template = manifest_template(args, run, backend);
-    let started = utc(std::time::SystemTime::now());
-    let t0 = std::time::Instant::now();
-    let mut part = PartWriter::create(out, shard)?;
-    let provenance = Provenance::of(&run.scenario, &(&sweep.base, &sweep.axes));
-    let mut parquet = if args.format.parquet() {
-        Some(ParquetRecords::create(
-            &part.staged(&parquet_part_name(shard)),
-            sweep,
-            &provenance,
-        )?)
-    } else {
-        None
-    };
-    let bar = progress_bar((range.end - range.start) as usize, "instances", !args.quiet);
-    run_range(
-        sweep,
-        range.start as usize..range.end as usize,
-        &run.scenario.regimes,
-        backend,
-        |chunk| {
-            bar.set_position((chunk.start + chunk.records.len()) as u64 - range.start);
-            if let Some(p) = &mut parquet {
-                p.write_chunk(sweep, &chunk)?;
-            }
-            part.write(chunk.records, chunk.horizons)
-        },
-    )?;
-    bar.finish_and_clear();
-    let with_parquet = parquet.is_some();
-    if let Some(mut p) = parquet {
-        // The shard's place in its sweep, as its manifest gives it.
-        p.add_metadata(
-            "fre.shard",
-            serde_json::json!({
-                "shard": shard,
-                "start": range.start,
-                "end": range.end,
-                "total": total,
-                "study_hash": template.study_hash,
-            })
-            .to_string(),
-        );
-        p.finish()?;
-    }
-    let manifest = part.finish(
-        Manifest {
-            shard,
-            start: range.start,
-            end: range.end,
-            total,
-            seconds: t0.elapsed().as_secs_f64(),
-            started_utc: started,
-            finished_utc: utc(std::time::SystemTime::now()),
-            ..template
-        },
-        with_parquet,
-    )?;
-    println!(
-        "shard {} of {}: grid indices {}..{} of {total} written to {}; once every shard is done: fre merge {}",
-        shard.index,
-        shard.count,
-        range.start,
-        range.end,
-        manifest.display(),
-        out.display()
-    );
-    Ok(())
-}
-
 /// A shard's manifest as `args` ran `run` on `backend`: the study and how to rebuild it, the
 /// fields of the shard's own part (its range, rows, checksum, times) left empty.
 pub fn manifest_template(args: &SweepArgs, run: &Prepared, backend: &Backend) -> Manifest {
@@ -245,6 +163,7 @@ pub fn manifest_template(args: &SweepArgs, run: &Prepared, backend: &Backend) ->
         slice: args.slice.clone(),
         refine: args.refine,
         round: None,
+        points: None,
         backend: backend.describe(),
         started_utc: String::new(),
         finished_utc: String::new(),

@@ -31,7 +31,7 @@ pub fn sweep_refined(
     out: &Path,
     shard: Option<Shard>,
 ) -> Result<()> {
-    if args.resume {
+    if args.split.resume {
         bail!(
             "--resume: {} refines its map (sweep.refine), which is not journaled: run it again \
              without --resume (as shards of a job array it goes on from the rounds' parts \

@@ -12,6 +12,7 @@ mod common;
 mod bad_input;
 mod calibration;
 mod decision;
+mod eval;
 mod horizon;
 mod output_safety;
 mod params;

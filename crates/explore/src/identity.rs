@@ -13,6 +13,9 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
+use super::fingerprint::{fnv1a_update, FNV_OFFSET};
+use super::instances::Instances;
+use super::points::PointSet;
 use super::sweep::Sweep;
 use fre_model::record::COLUMNS;
 use fre_model::{Precision, RegimeThresholds};
@@ -100,6 +103,46 @@ impl StudyIdentity {
             decision: json(&sweep.decision),
             horizon: json(&sweep.horizon),
             refine: json(&sweep.refine),
+        }
+    }
+
+    /// The identity of the point list `points` (of the scenario named `name`, with
+    /// `thresholds`) run in `precision` on the backend of kind `backend`: as a sweep's, with
+    /// `axes` the columns, the number of rows and a fingerprint of every value (bit for bit),
+    /// so that a journal or a shard of one table is never taken for another's.
+    pub fn of_points(
+        name: &str,
+        points: &PointSet,
+        thresholds: &RegimeThresholds,
+        backend: &str,
+        precision: Precision,
+    ) -> StudyIdentity {
+        let values = points.flat_values().iter().fold(FNV_OFFSET, |h, v| {
+            fnv1a_update(h, &v.to_bits().to_le_bytes())
+        });
+        StudyIdentity {
+            fre_version: env!("CARGO_PKG_VERSION").into(),
+            name: name.into(),
+            backend: backend.into(),
+            precision,
+            params: json(&points.base),
+            axes: serde_json::json!({
+                "points": {
+                    "columns": points.columns,
+                    "rows": points.len(),
+                    "values_fnv1a": format!("{values:016x}"),
+                }
+            }),
+            regimes: json(thresholds),
+            feasible: Vec::new(),
+            conditions: Vec::new(),
+            robust_share_tolerance: 0.0,
+            boundary_tolerance: BTreeMap::new(),
+            slice: Vec::new(),
+            columns: COLUMNS.iter().map(|c| c.name.to_string()).collect(),
+            decision: Value::Null,
+            horizon: json(&points.horizon),
+            refine: Value::Null,
         }
     }
 

@@ -2,6 +2,9 @@
 //!
 //! - [`backend`]: `--backend cpu|gpu|auto`, one interface over the two backends.
 //! - [`sweep`]: the `sweep` section of a scenario: axes over any parameters, their grid.
+//! - [`points`]: any list of points (a DoE sample, an optimiser's batch), run as a grid is;
+//!   [`instances`]: what the two have in common, which the runs, journals, shards and records
+//!   files are written against.
 //! - [`run`], [`horizon`], [`limits`], [`shard`]: running a grid chunk by chunk, each instance
 //!   to its own horizon, within this machine's memory, one slice per array task.
 //! - [`boundaries`], [`refine`]: stall and collapse boundaries, maps refined where the regime
@@ -22,9 +25,11 @@ pub mod decision_spec;
 pub mod fingerprint;
 pub mod horizon;
 pub mod identity;
+pub mod instances;
 pub mod limits;
 pub mod margins;
 pub mod outcome;
+pub mod points;
 pub mod refine;
 pub mod refine_spec;
 pub mod run;

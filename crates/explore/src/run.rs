@@ -9,6 +9,7 @@ use std::time::Instant;
 
 use super::decision::cell_of;
 use super::horizon::{Horizon, HorizonCost};
+use super::instances::Instances;
 use super::outcome::{CurvePoint, HorizonOutcome, SweepOutcome};
 use super::sweep::Sweep;
 use crate::analysis::decision::Cell;
@@ -215,18 +216,18 @@ impl<'a> OutcomeBuilder<'a> {
     }
 }
 
-/// Runs the grid points `range` of `sweep` chunk by chunk, handing each chunk to `sink`
-/// (records written, progress shown) as it completes. A shard runs its part of the grid this
-/// way; [`run_sweep`] runs the whole grid and analyses it on the way.
+/// Runs the instances `range` (of a sweep's grid, or a point list) chunk by chunk, handing each
+/// chunk to `sink` (records written, progress shown) as it completes. A shard runs its part of
+/// the grid this way; [`run_sweep`] runs the whole grid and analyses it on the way.
 pub fn run_range(
-    sweep: &Sweep,
+    instances: &(impl Instances + ?Sized),
     range: std::ops::Range<usize>,
     thresholds: &RegimeThresholds,
     backend: &Backend,
     sink: impl FnMut(Chunk<'_>) -> anyhow::Result<()>,
 ) -> Result<(), RunError> {
     run_chunks(
-        sweep,
+        instances,
         range,
         SWEEP_CHUNK,
         thresholds,
@@ -241,9 +242,10 @@ pub trait Journaled: FnMut(usize, usize) -> anyhow::Result<Option<ChunkRecords>>
 impl<F: FnMut(usize, usize) -> anyhow::Result<Option<ChunkRecords>>> Journaled for F {}
 
 /// The chunk loop: chunks of `chunk` instances from `range.start`, each taken from `journaled`
-/// when it has them, else run on `backend`, then handed to `sink`.
-fn run_chunks(
-    sweep: &Sweep,
+/// when it has them, else run on `backend`, then handed to `sink`. `fre eval` runs a point
+/// list through it with its journal; a sweep's grid goes through [`run_sweep_resuming`].
+pub fn run_chunks(
+    instances: &(impl Instances + ?Sized),
     range: std::ops::Range<usize>,
     chunk: usize,
     thresholds: &RegimeThresholds,
@@ -254,16 +256,15 @@ fn run_chunks(
     let mut start = range.start;
     while start < range.end {
         let end = (start + chunk.max(1)).min(range.end);
-        let mut params: Vec<Params> = (start..end).map(|i| sweep.point(i)).collect();
+        let mut params: Vec<Params> = (start..end).map(|i| instances.point(i)).collect();
         let mut cost = HorizonCost::default();
         let ChunkRecords { records, horizons } = match journaled(start, end - start)? {
             Some(c) => c,
             None => {
-                let (ran, c) = sweep.run_points(&params, thresholds, backend)?;
+                let (ran, c) = instances.run_points(&params, thresholds, backend)?;
                 cost = c;
-                let horizons = sweep
-                    .horizon
-                    .as_ref()
+                let horizons = instances
+                    .horizon()
                     .map(|_| ran.iter().map(|(_, h)| h.expect("a horizon")).collect());
                 ChunkRecords {
                     records: ran.into_iter().map(|(r, _)| r).collect(),

@@ -37,6 +37,7 @@ use serde::Deserialize;
 use super::axis::{tidy, Axis};
 use super::decision_spec::DecisionSpec;
 use super::horizon::{HorizonCost, HorizonSpec, StopReason};
+use super::instances::{run_to_horizon, Instances};
 use super::limits::{memory_limit, MAX_AXIS_VALUES};
 use super::outcome::BYTES_PER_INSTANCE;
 use super::refine_spec::{fine_axes, RefineSpec};
@@ -514,32 +515,7 @@ impl Sweep {
         thresholds: &fre_model::RegimeThresholds,
         backend: &crate::backend::Backend,
     ) -> Result<(Vec<PointRun>, HorizonCost), crate::backend::BackendError> {
-        match &self.horizon {
-            None => {
-                let cost = HorizonCost {
-                    rounds: 1,
-                    runs: params.len(),
-                    instance_steps: params.iter().map(|p| p.n_steps() as u64).sum(),
-                };
-                Ok((
-                    backend
-                        .run(params)?
-                        .into_iter()
-                        .map(|r| (r, None))
-                        .collect(),
-                    cost,
-                ))
-            }
-            Some(h) => {
-                let (ext, cost) = h.run(params, thresholds, backend)?;
-                Ok((
-                    ext.into_iter()
-                        .map(|e| (e.record, Some((e.t_end_s, e.stop))))
-                        .collect(),
-                    cost,
-                ))
-            }
-        }
+        run_to_horizon(self.horizon.as_ref(), params, thresholds, backend)
     }
 
     /// The two axes a regime map shows: t_source × tau0 when both are swept, else the first
@@ -705,5 +681,31 @@ impl Sweep {
             (None, _) => span * 1e-3,
         };
         given.max(span * TOLERANCE_FLOOR).max(f64::MIN_POSITIVE)
+    }
+}
+
+/// A grid's instances are its points in grid order; what varies is its axes.
+impl Instances for Sweep {
+    fn len(&self) -> usize {
+        Sweep::len(self)
+    }
+
+    fn varied(&self) -> Vec<(&str, &'static str)> {
+        self.axes
+            .iter()
+            .map(|a| (a.param.as_str(), a.unit))
+            .collect()
+    }
+
+    fn values(&self, i: usize) -> Vec<f64> {
+        Sweep::values(self, i)
+    }
+
+    fn point(&self, i: usize) -> Params {
+        Sweep::point(self, i)
+    }
+
+    fn horizon(&self) -> Option<&HorizonSpec> {
+        self.horizon.as_ref()
     }
 }

@@ -5,8 +5,8 @@
 //! fact, one column); the predicates; the regime; and, for a sweep with a per-instance
 //! horizon, each record's horizon and why it stopped there.
 
+use fre_explore::instances::Instances;
 use fre_explore::run::Chunk;
-use fre_explore::sweep::Sweep;
 use fre_model::columns::Column;
 use fre_model::record::COLUMNS;
 use fre_model::Predicates;
@@ -27,8 +27,9 @@ pub enum Kind {
 #[derive(Clone, Copy, Debug)]
 pub enum Source {
     Index,
-    /// The value of the sweep's axis `k`.
-    Axis(usize),
+    /// The value of the `k`th varied parameter (`Instances::varied`: a grid's axis, a point
+    /// list's column).
+    Param(usize),
     Record(&'static Column<SummaryRecord>),
     /// Predicate `k` of `Predicates::columns`.
     Predicate(usize),
@@ -57,8 +58,9 @@ pub enum Cell<'a> {
     Text(&'a str),
 }
 
-/// The columns of `sweep`'s records, in order (module docs).
-pub fn records_columns(sweep: &Sweep) -> Vec<RecordsColumn> {
+/// The columns of the records of `instances` (a sweep's grid, a point list), in order (module
+/// docs).
+pub fn records_columns(instances: &(impl Instances + ?Sized)) -> Vec<RecordsColumn> {
     let col = |name: String, kind, source, unit| RecordsColumn {
         name,
         kind,
@@ -68,11 +70,11 @@ pub fn records_columns(sweep: &Sweep) -> Vec<RecordsColumn> {
     let predicates = Predicates::default().columns().map(|(name, _)| name);
     let mut out = vec![col("index".into(), Kind::Index, Source::Index, "")];
     out.extend(
-        sweep
-            .axes
-            .iter()
+        instances
+            .varied()
+            .into_iter()
             .enumerate()
-            .map(|(k, a)| col(a.param.clone(), Kind::Number, Source::Axis(k), a.unit)),
+            .map(|(k, (name, unit))| col(name.into(), Kind::Number, Source::Param(k), unit)),
     );
     out.extend(
         COLUMNS
@@ -87,7 +89,7 @@ pub fn records_columns(sweep: &Sweep) -> Vec<RecordsColumn> {
             .map(|(k, name)| col(name.to_string(), Kind::Flag, Source::Predicate(k), "")),
     );
     out.push(col("regime".into(), Kind::Text, Source::Regime, ""));
-    if sweep.horizon.is_some() {
+    if instances.horizon().is_some() {
         out.push(col("t_end_s".into(), Kind::Number, Source::Horizon, "s"));
         out.push(col(
             "stop_reason".into(),
@@ -100,8 +102,8 @@ pub fn records_columns(sweep: &Sweep) -> Vec<RecordsColumn> {
 }
 
 impl RecordsColumn {
-    /// Its value in row `k` of `chunk`, whose axis values are `axes`.
-    pub fn cell<'a>(&self, chunk: &Chunk<'a>, k: usize, axes: &[f64]) -> Cell<'a> {
+    /// Its value in row `k` of `chunk`, whose varied parameters' values are `values`.
+    pub fn cell<'a>(&self, chunk: &Chunk<'a>, k: usize, values: &[f64]) -> Cell<'a> {
         let horizon = || {
             chunk
                 .horizons
@@ -109,7 +111,7 @@ impl RecordsColumn {
         };
         match self.source {
             Source::Index => Cell::Index(chunk.index(k) as u64),
-            Source::Axis(a) => Cell::Number(axes[a]),
+            Source::Param(a) => Cell::Number(values[a]),
             Source::Record(c) => Cell::Number((c.value)(&chunk.records[k])),
             Source::Predicate(p) => Cell::Flag(chunk.predicates[k].columns()[p].1),
             Source::Regime => Cell::Text(chunk.predicates[k].regime().name()),
@@ -124,6 +126,7 @@ mod tests {
     use super::*;
     use fre_explore::axis::Axis;
     use fre_explore::horizon::HorizonSpec;
+    use fre_explore::sweep::Sweep;
     use fre_model::Scenario;
 
     #[test]

@@ -21,8 +21,8 @@ use parquet::schema::types::Type;
 
 use super::provenance::Provenance;
 use super::records_layout::{records_columns, Cell, Kind, Source};
+use fre_explore::instances::Instances;
 use fre_explore::run::Chunk;
-use fre_explore::sweep::Sweep;
 
 /// A `records.parquet` being written.
 pub struct ParquetRecords {
@@ -40,8 +40,8 @@ fn column(name: &str, physical: PhysicalType, logical: Option<LogicalType>) -> R
 }
 
 /// The file's schema: `records_layout`'s columns, typed.
-fn schema(sweep: &Sweep) -> Result<Type> {
-    let fields = records_columns(sweep)
+fn schema(instances: &(impl Instances + ?Sized)) -> Result<Type> {
+    let fields = records_columns(instances)
         .iter()
         .map(|c| match c.kind {
             Kind::Index => column(
@@ -62,14 +62,14 @@ fn schema(sweep: &Sweep) -> Result<Type> {
         .build()?)
 }
 
-/// The key-value metadata: provenance, axes and units, each as JSON.
-fn metadata(sweep: &Sweep, provenance: &Provenance) -> Result<Vec<KeyValue>> {
-    let axes: Vec<(&str, &str)> = sweep
-        .axes
-        .iter()
-        .map(|a| (a.param.as_str(), a.unit))
-        .collect();
-    let units: serde_json::Map<String, serde_json::Value> = records_columns(sweep)
+/// The key-value metadata: provenance, the varied parameters (under `fre.axes`, a grid's axes or
+/// a point list's columns) and units, each as JSON.
+fn metadata(
+    instances: &(impl Instances + ?Sized),
+    provenance: &Provenance,
+) -> Result<Vec<KeyValue>> {
+    let axes = instances.varied();
+    let units: serde_json::Map<String, serde_json::Value> = records_columns(instances)
         .into_iter()
         .filter(|c| matches!(c.source, Source::Record(_)))
         .map(|c| (c.name, c.unit.into()))
@@ -82,19 +82,23 @@ fn metadata(sweep: &Sweep, provenance: &Provenance) -> Result<Vec<KeyValue>> {
 }
 
 impl ParquetRecords {
-    /// Creates `path` for the records of `sweep`.
-    pub fn create(path: &Path, sweep: &Sweep, provenance: &Provenance) -> Result<Self> {
+    /// Creates `path` for the records of `instances`.
+    pub fn create(
+        path: &Path,
+        instances: &(impl Instances + ?Sized),
+        provenance: &Provenance,
+    ) -> Result<Self> {
         let shown = path.display().to_string();
         let file = File::create(path).with_context(|| format!("cannot create {shown}"))?;
         let props = WriterProperties::builder()
             .set_compression(Compression::SNAPPY)
             .set_dictionary_enabled(false)
             .set_column_dictionary_enabled("regime".into(), true)
-            .set_key_value_metadata(Some(metadata(sweep, provenance)?))
+            .set_key_value_metadata(Some(metadata(instances, provenance)?))
             .build();
         let writer = SerializedFileWriter::new(
             BufWriter::new(file),
-            Arc::new(schema(sweep)?),
+            Arc::new(schema(instances)?),
             Arc::new(props),
         )
         .with_context(|| format!("cannot write {shown}"))?;
@@ -105,20 +109,27 @@ impl ParquetRecords {
     }
 
     /// Writes one chunk's rows as a row group.
-    pub fn write_chunk(&mut self, sweep: &Sweep, chunk: &Chunk<'_>) -> Result<()> {
+    pub fn write_chunk(
+        &mut self,
+        instances: &(impl Instances + ?Sized),
+        chunk: &Chunk<'_>,
+    ) -> Result<()> {
         let path = self.path.clone();
         let failed = |e: parquet::errors::ParquetError| anyhow::anyhow!("cannot write {path}: {e}");
         let rows = 0..chunk.records.len();
-        // Each row's axis values, derived once for all the axis columns.
-        let axes: Vec<Vec<f64>> = rows.clone().map(|k| sweep.values(chunk.index(k))).collect();
-        let columns = records_columns(sweep);
+        // Each row's varied values, derived once for all the parameter columns.
+        let values: Vec<Vec<f64>> = rows
+            .clone()
+            .map(|k| instances.values(chunk.index(k)))
+            .collect();
+        let columns = records_columns(instances);
         let mut group = self.writer.next_row_group().map_err(&failed)?;
         for c in &columns {
             let mut col = group
                 .next_column()
                 .map_err(&failed)?
                 .expect("the schema has a column for each of the layout's");
-            let cells: Vec<Cell> = rows.clone().map(|k| c.cell(chunk, k, &axes[k])).collect();
+            let cells: Vec<Cell> = rows.clone().map(|k| c.cell(chunk, k, &values[k])).collect();
             match (col.untyped(), c.kind) {
                 (ColumnWriter::Int64ColumnWriter(w), Kind::Index) => {
                     let v: Vec<i64> = cells

@@ -12,8 +12,8 @@ use super::output_dir::StagedDir;
 use super::provenance::Provenance;
 use super::records_parquet::ParquetRecords;
 use super::sweep_files::{records_header, write_record_rows};
+use fre_explore::instances::Instances;
 use fre_explore::run::Chunk;
-use fre_explore::sweep::Sweep;
 
 /// The open records files of one sweep.
 pub struct RecordsWriter {
@@ -25,7 +25,7 @@ impl RecordsWriter {
     /// Opens `records.csv` (with its header) when `csv`, `records.parquet` when `parquet`.
     pub fn create(
         staged: &StagedDir,
-        sweep: &Sweep,
+        instances: &(impl Instances + ?Sized),
         provenance: &Provenance,
         csv: bool,
         parquet: bool,
@@ -35,7 +35,7 @@ impl RecordsWriter {
             let mut w = BufWriter::new(
                 File::create(&path).with_context(|| format!("cannot create {}", path.display()))?,
             );
-            w.write_all(records_header(sweep).as_bytes())
+            w.write_all(records_header(instances).as_bytes())
                 .with_context(|| format!("cannot write {}", path.display()))?;
             Some((path, w))
         } else {
@@ -44,7 +44,7 @@ impl RecordsWriter {
         let parquet = if parquet {
             Some(ParquetRecords::create(
                 &staged.file("records.parquet"),
-                sweep,
+                instances,
                 provenance,
             )?)
         } else {
@@ -54,13 +54,17 @@ impl RecordsWriter {
     }
 
     /// Appends one completed chunk to every open file.
-    pub fn write(&mut self, sweep: &Sweep, chunk: &Chunk<'_>) -> Result<()> {
+    pub fn write(
+        &mut self,
+        instances: &(impl Instances + ?Sized),
+        chunk: &Chunk<'_>,
+    ) -> Result<()> {
         if let Some((path, w)) = &mut self.csv {
-            write_record_rows(w, sweep, chunk)
+            write_record_rows(w, instances, chunk)
                 .with_context(|| format!("cannot write {}", path.display()))?;
         }
         if let Some(p) = &mut self.parquet {
-            p.write_chunk(sweep, chunk)?;
+            p.write_chunk(instances, chunk)?;
         }
         Ok(())
     }

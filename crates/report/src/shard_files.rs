@@ -70,6 +70,10 @@ pub struct Manifest {
     /// `start..end` then index that round's points, `total` their number.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub round: Option<RoundPart>,
+    /// For a shard of `fre eval`: the points file as given and its absolute path (the
+    /// scenario is then the one the points start from, "" for the default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points: Option<(String, String)>,
     pub backend: String,
     pub started_utc: String,
     pub finished_utc: String,

@@ -8,32 +8,36 @@ use super::records_layout::{records_columns, Cell};
 use fre_explore::analysis::pareto::FrontPoint;
 use fre_explore::analysis::robust::Robust;
 use fre_explore::boundaries::Boundaries;
+use fre_explore::instances::Instances;
 use fre_explore::run::Chunk;
 use fre_explore::sweep::Sweep;
 use fre_model::Regime;
 
 /// The header line of `records.csv`: the names of `records_layout`'s columns.
-pub fn records_header(sweep: &Sweep) -> String {
-    let names: Vec<String> = records_columns(sweep).into_iter().map(|c| c.name).collect();
+pub fn records_header(instances: &(impl Instances + ?Sized)) -> String {
+    let names: Vec<String> = records_columns(instances)
+        .into_iter()
+        .map(|c| c.name)
+        .collect();
     names.join(",") + "\n"
 }
 
 /// Appends one chunk's rows to `out`, in `records_layout`'s columns.
 pub fn write_record_rows(
     out: &mut impl Write,
-    sweep: &Sweep,
+    instances: &(impl Instances + ?Sized),
     chunk: &Chunk<'_>,
 ) -> std::io::Result<()> {
-    let columns = records_columns(sweep);
+    let columns = records_columns(instances);
     let mut line = String::with_capacity(1024);
     for k in 0..chunk.records.len() {
         line.clear();
-        let axes = sweep.values(chunk.index(k));
+        let values = instances.values(chunk.index(k));
         for (n, c) in columns.iter().enumerate() {
             if n > 0 {
                 line.push(',');
             }
-            let _ = match c.cell(chunk, k, &axes) {
+            let _ = match c.cell(chunk, k, &values) {
                 Cell::Index(i) => write!(line, "{i}"),
                 Cell::Number(v) => write!(line, "{v}"),
                 Cell::Flag(b) => write!(line, "{}", b as u8),

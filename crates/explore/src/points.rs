@@ -1,0 +1,389 @@
+//! A list of points of the design space, each its own instance: a design-of-experiments sample
+//! (Latin hypercube, Sobol), an optimiser's batch, any table whose columns are parameters. It
+//! runs as a grid does (`explore::run`), chunk by chunk, journaled, sharded, with the same
+//! records table; what it lacks is the grid's neighbours, so it has no maps, boundaries or
+//! decision, only the records and what follows from each one (its regime, its predicates).
+//!
+//! Every row is checked before anything runs: each column must name a numeric parameter
+//! (`fre params`), once; each value must be a finite number the parameter takes; each row's
+//! parameters must validate. The error names the column and the row (from 0, the records'
+//! `index`).
+
+use super::horizon::HorizonSpec;
+use super::instances::Instances;
+use super::limits::memory_limit;
+use super::outcome::BYTES_PER_INSTANCE;
+use super::run::Chunk;
+use crate::analysis::pareto::{FrontPoint, RunningFront};
+use fre_model::validate::validate;
+use fre_model::{Params, Predicates, Regime};
+
+/// Why a table of points cannot be run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PointsError {
+    /// The table has no column or no row.
+    #[error("{origin}: {message}")]
+    Empty {
+        /// The table's source, for messages.
+        origin: String,
+        /// What is missing.
+        message: String,
+    },
+    /// A column is not a parameter fre can set from a number, or is given twice.
+    #[error("{origin}: column `{column}`: {message}")]
+    Column {
+        /// The table's source, for messages.
+        origin: String,
+        /// The column's name.
+        column: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// One value is not a number the parameter takes, or its row's point does not validate.
+    #[error("{origin}: row {row}, column `{column}`: {message}")]
+    Value {
+        /// The table's source, for messages.
+        origin: String,
+        /// The row, from 0 (the records' `index`).
+        row: usize,
+        /// The column (the parameter that fails, for a row that does not validate).
+        column: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The points' bookkeeping would not fit the memory a study may use.
+    #[error("{origin}: {message}")]
+    TooLarge {
+        /// The table's source, for messages.
+        origin: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// One parameter column of a point list.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct PointColumn {
+    /// The parameter, by its scenario name.
+    pub param: String,
+    /// Its unit ("" for none).
+    pub unit: &'static str,
+}
+
+/// A checked list of points (module docs): the base parameters and, per row, the values of the
+/// columns that replace them.
+#[derive(Clone, Debug)]
+pub struct PointSet {
+    /// The parameters every point starts from.
+    pub base: Params,
+    /// The columns, in the table's order.
+    pub columns: Vec<PointColumn>,
+    /// Row-major values: row `i`'s are `values[i * columns.len()..][..columns.len()]`.
+    values: Vec<f64>,
+    /// The per-instance horizon, when the points run by one (a scenario's `sweep.horizon`).
+    pub horizon: Option<HorizonSpec>,
+}
+
+impl PointSet {
+    /// The points of the table whose columns are `names` and whose rows are `rows` (each one
+    /// value per column), on `base`, from `origin` (a file's name, for messages). Every row
+    /// is checked (module docs).
+    pub fn new(
+        origin: &str,
+        base: Params,
+        names: &[String],
+        rows: Vec<Vec<f64>>,
+        horizon: Option<HorizonSpec>,
+    ) -> Result<PointSet, PointsError> {
+        let n = names.len();
+        let flat_len = rows.len().saturating_mul(n);
+        let mut values = Vec::new();
+        values
+            .try_reserve_exact(flat_len)
+            .map_err(|_| PointsError::TooLarge {
+                origin: origin.into(),
+                message: format!("{} rows of {n} columns do not fit in memory", rows.len()),
+            })?;
+        for (row, r) in rows.into_iter().enumerate() {
+            if r.len() != n {
+                return Err(PointsError::Value {
+                    origin: origin.into(),
+                    row,
+                    column: names.get(r.len()).cloned().unwrap_or_default(),
+                    message: format!("has {} values for {n} columns", r.len()),
+                });
+            }
+            values.extend(r);
+        }
+        Self::from_flat(origin, base, names, values, horizon)
+    }
+
+    /// As [`new`](Self::new), from row-major `values` (`names.len()` per row).
+    pub fn from_flat(
+        origin: &str,
+        base: Params,
+        names: &[String],
+        values: Vec<f64>,
+        horizon: Option<HorizonSpec>,
+    ) -> Result<PointSet, PointsError> {
+        let empty = |message: &str| PointsError::Empty {
+            origin: origin.into(),
+            message: message.into(),
+        };
+        if names.is_empty() {
+            return Err(empty(
+                "no parameter column: each column names a parameter (`fre params` lists them)",
+            ));
+        }
+        let mut columns: Vec<PointColumn> = Vec::with_capacity(names.len());
+        for name in names {
+            let column_err = |message: String| PointsError::Column {
+                origin: origin.into(),
+                column: name.clone(),
+                message,
+            };
+            if columns.iter().any(|c| &c.param == name) {
+                return Err(column_err("given twice".into()));
+            }
+            // The base's own value probes that the name is a numeric parameter.
+            let mut probe = base.clone();
+            let numeric = base
+                .numeric_fields()
+                .into_iter()
+                .find(|(n, _)| n == name)
+                .map(|(_, v)| v);
+            let known = match numeric {
+                Some(v) => probe.set_numeric(name, v),
+                None => probe.set_numeric(name, 1.0),
+            };
+            if let Err(m) = known {
+                return Err(column_err(format!(
+                    "{m}: each column names a numeric parameter (`fre params` lists them)"
+                )));
+            }
+            if horizon.is_some() && name == "t_end" {
+                return Err(column_err(
+                    "the points run by the scenario's per-instance horizon, which replaces t_end: \
+                     drop the column, or the horizon"
+                        .into(),
+                ));
+            }
+            columns.push(PointColumn {
+                param: name.clone(),
+                unit: Params::unit_of(name),
+            });
+        }
+        if !values.len().is_multiple_of(columns.len()) {
+            return Err(empty("the values do not fill whole rows"));
+        }
+        let set = PointSet {
+            base,
+            columns,
+            values,
+            horizon,
+        };
+        if set.is_empty() {
+            return Err(empty("no row: the table has its header only"));
+        }
+        if let Some(why) = memory_limit().exceeded_by(set.len() as f64 * BYTES_PER_INSTANCE as f64)
+        {
+            return Err(PointsError::TooLarge {
+                origin: origin.into(),
+                message: format!(
+                    "{} points; a run keeps {BYTES_PER_INSTANCE} bytes per point, {why}",
+                    set.len()
+                ),
+            });
+        }
+        for row in 0..set.len() {
+            set.checked_point(row)
+                .map_err(|(column, message)| PointsError::Value {
+                    origin: origin.into(),
+                    row,
+                    column,
+                    message,
+                })?;
+        }
+        Ok(set)
+    }
+
+    /// Row `row`'s parameters, or the column that fails and why.
+    fn checked_point(&self, row: usize) -> Result<Params, (String, String)> {
+        let mut p = self.base.clone();
+        for (c, &v) in self.columns.iter().zip(self.row(row)) {
+            if !v.is_finite() {
+                return Err((c.param.clone(), format!("{v} is not a finite number")));
+            }
+            p.set_numeric(&c.param, v)
+                .map_err(|m| (c.param.clone(), m))?;
+        }
+        validate(&p).map_err(|e| (e.field.clone(), e.to_string()))?;
+        Ok(p)
+    }
+
+    /// Row `i`'s values, one per column.
+    pub fn row(&self, i: usize) -> &[f64] {
+        let n = self.columns.len();
+        &self.values[i * n..(i + 1) * n]
+    }
+
+    /// The row-major values, for an identity's fingerprint.
+    pub fn flat_values(&self) -> &[f64] {
+        &self.values
+    }
+}
+
+impl Instances for PointSet {
+    fn len(&self) -> usize {
+        self.values.len() / self.columns.len()
+    }
+
+    fn varied(&self) -> Vec<(&str, &'static str)> {
+        self.columns
+            .iter()
+            .map(|c| (c.param.as_str(), c.unit))
+            .collect()
+    }
+
+    fn values(&self, i: usize) -> Vec<f64> {
+        self.row(i).to_vec()
+    }
+
+    fn point(&self, i: usize) -> Params {
+        self.checked_point(i)
+            .expect("every row was checked when the set was made")
+    }
+
+    fn horizon(&self) -> Option<&HorizonSpec> {
+        self.horizon.as_ref()
+    }
+}
+
+/// What a run of points keeps as its records stream by (module docs: no grid, so no maps): how
+/// many landed in each regime, and the Pareto front of (E_ctrl, ε_ω) over the feasible ones.
+#[derive(Clone, Debug)]
+pub struct PointsOutcome {
+    /// The regimes that count as feasible (the scenario's `sweep.feasible`, else steady).
+    pub feasible: Vec<Regime>,
+    /// Instances per regime, in `Regime::ALL`'s order.
+    pub counts: [usize; Regime::ALL.len()],
+    front: RunningFront,
+}
+
+impl PointsOutcome {
+    /// An empty outcome counting `feasible` as designs that work.
+    pub fn new(feasible: Vec<Regime>) -> Self {
+        PointsOutcome {
+            feasible,
+            counts: [0; Regime::ALL.len()],
+            front: RunningFront::default(),
+        }
+    }
+
+    /// Adds one chunk's records.
+    pub fn add(&mut self, chunk: &Chunk<'_>) {
+        let regimes: Vec<Regime> = chunk.predicates.iter().map(Predicates::regime).collect();
+        for r in &regimes {
+            let k = Regime::ALL
+                .iter()
+                .position(|x| x == r)
+                .expect("every regime is listed");
+            self.counts[k] += 1;
+        }
+        let feasible: Vec<FrontPoint> = FrontPoint::of_records(chunk.records, 0)
+            .into_iter()
+            .filter(|q| self.feasible.contains(&regimes[q.index]))
+            .map(|q| FrontPoint {
+                index: chunk.index(q.index),
+                ..q
+            })
+            .collect();
+        self.front.add(&feasible);
+    }
+
+    /// The instances counted.
+    pub fn len(&self) -> usize {
+        self.counts.iter().sum()
+    }
+
+    /// Whether none was counted.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// How many landed in a feasible regime.
+    pub fn feasible_count(&self) -> usize {
+        Regime::ALL
+            .iter()
+            .zip(self.counts)
+            .filter(|(r, _)| self.feasible.contains(r))
+            .map(|(_, n)| n)
+            .sum()
+    }
+
+    /// The front over the feasible instances, by increasing E_ctrl.
+    pub fn front(&self) -> &[FrontPoint] {
+        self.front.front()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fre_model::Scenario;
+
+    fn base() -> Params {
+        Scenario::builtin_baseline(&[]).unwrap().params
+    }
+
+    fn names(n: &[&str]) -> Vec<String> {
+        n.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn each_row_is_the_base_with_its_columns_set() {
+        let set = PointSet::new(
+            "t",
+            base(),
+            &names(&["kp", "t_source"]),
+            vec![vec![0.5, 400.0], vec![1.5, 600.0]],
+            None,
+        )
+        .unwrap();
+        assert_eq!(set.len(), 2);
+        let p = set.point(1);
+        assert_eq!((p.kp, p.t_source, p.kd), (1.5, 600.0, base().kd));
+        assert_eq!(set.values(0), vec![0.5, 400.0]);
+        assert_eq!(set.varied(), vec![("kp", ""), ("t_source", "°C")]);
+    }
+
+    #[test]
+    fn bad_tables_are_refused_naming_the_column_and_the_row() {
+        let err = |n: &[&str], rows: Vec<Vec<f64>>| {
+            PointSet::new("pts.csv", base(), &names(n), rows, None)
+                .unwrap_err()
+                .to_string()
+        };
+        let e = err(&["kq"], vec![vec![1.0]]);
+        assert!(
+            e.contains("column `kq`") && e.contains("not a numeric parameter"),
+            "{e}"
+        );
+        let e = err(&["kp", "kp"], vec![vec![1.0, 1.0]]);
+        assert!(e.contains("column `kp`: given twice"), "{e}");
+        let e = err(&["kp", "kd"], vec![vec![1.0, 0.1], vec![1.0, f64::NAN]]);
+        assert!(e.contains("row 1, column `kd`") && e.contains("NaN"), "{e}");
+        let e = err(&["n_chambers"], vec![vec![2.0], vec![2.5]]);
+        assert!(
+            e.contains("row 1, column `n_chambers`") && e.contains("whole"),
+            "{e}"
+        );
+        // A row whose point does not validate names the parameter that fails.
+        let e = err(&["kp", "dt"], vec![vec![1.0, 0.001], vec![1.0, 50.0]]);
+        assert!(e.contains("row 1, column `dt`"), "{e}");
+        let e = err(&["kp"], vec![]);
+        assert!(e.contains("no row"), "{e}");
+        let e = err(&[], vec![vec![]]);
+        assert!(e.contains("no parameter column"), "{e}");
+    }
+}

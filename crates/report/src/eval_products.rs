@@ -1,0 +1,127 @@
+//! The products of `fre eval` beside its records: `summary.json` (what ran, the regimes the
+//! points landed in, the front over the feasible ones, the provenance) and its short report on
+//! the terminal. A point list has no grid, so there are no maps, boundaries or decision.
+
+use serde::Serialize;
+
+use super::output_dir::StagedDir;
+use super::provenance::Provenance;
+use super::sweep_products::json;
+use super::ReportError;
+use fre_explore::decision::AxisValues;
+use fre_explore::instances::Instances;
+use fre_explore::points::{PointColumn, PointSet, PointsOutcome};
+use fre_model::Regime;
+
+/// What `summary.json` says of a run of points, beside its outcome.
+pub struct EvalInfo<'a> {
+    pub name: &'a str,
+    pub description: &'a str,
+    /// The points file as given.
+    pub points_file: &'a str,
+    pub backend: &'a str,
+    /// The compute time, s.
+    pub seconds: f64,
+    pub provenance: Provenance<'a>,
+    /// The records' files already written.
+    pub records: &'a [&'a str],
+}
+
+#[derive(Serialize)]
+struct FrontEntry<'a> {
+    index: usize,
+    values: AxisValues<&'a str>,
+    e_ctrl: f64,
+    eps_omega: f64,
+}
+
+#[derive(Serialize)]
+struct EvalSummary<'a> {
+    name: &'a str,
+    description: &'a str,
+    points_file: &'a str,
+    points: usize,
+    columns: &'a [PointColumn],
+    base_t_end_s: f64,
+    horizon: Option<&'a fre_explore::horizon::HorizonSpec>,
+    backend: &'a str,
+    seconds: f64,
+    regimes: serde_json::Map<String, serde_json::Value>,
+    feasible: Vec<&'static str>,
+    feasible_points: usize,
+    /// The Pareto front of (E_ctrl, ε_ω) over the feasible points, by increasing E_ctrl.
+    front: Vec<FrontEntry<'a>>,
+    files: Vec<String>,
+    provenance: &'a Provenance<'a>,
+}
+
+/// Writes `summary.json` of `points`' run into `staged`; the names of every file written.
+pub fn write_eval_products(
+    staged: &StagedDir,
+    points: &PointSet,
+    outcome: &PointsOutcome,
+    info: &EvalInfo<'_>,
+) -> Result<Vec<String>, ReportError> {
+    let mut files: Vec<String> = info.records.iter().map(|f| f.to_string()).collect();
+    files.push("summary.json".into());
+    let names: Vec<&str> = points.columns.iter().map(|c| c.param.as_str()).collect();
+    let summary = EvalSummary {
+        name: info.name,
+        description: info.description,
+        points_file: info.points_file,
+        points: points.len(),
+        columns: &points.columns,
+        base_t_end_s: points.base.t_end,
+        horizon: points.horizon.as_ref(),
+        backend: info.backend,
+        seconds: info.seconds,
+        regimes: Regime::ALL
+            .iter()
+            .zip(outcome.counts)
+            .map(|(r, n)| (r.name().to_string(), n.into()))
+            .collect(),
+        feasible: outcome.feasible.iter().map(|r| r.name()).collect(),
+        feasible_points: outcome.feasible_count(),
+        front: outcome
+            .front()
+            .iter()
+            .map(|q| FrontEntry {
+                index: q.index,
+                values: AxisValues(names.iter().copied().zip(points.values(q.index)).collect()),
+                e_ctrl: q.e_ctrl,
+                eps_omega: q.eps_omega,
+            })
+            .collect(),
+        files: files.clone(),
+        provenance: &info.provenance,
+    };
+    staged.write("summary.json", json("summary", &summary)?.as_bytes())?;
+    Ok(files)
+}
+
+/// The short report `fre eval` prints: how many points, where they landed, the front's size.
+pub fn eval_text(info: &EvalInfo<'_>, points: &PointSet, outcome: &PointsOutcome) -> String {
+    let regimes: Vec<String> = Regime::ALL
+        .iter()
+        .zip(outcome.counts)
+        .filter(|(_, n)| *n > 0)
+        .map(|(r, n)| format!("{} {n}", r.name()))
+        .collect();
+    format!(
+        "eval {}: {} points of {} on {} in {:.2} s\n  regimes: {}\n  feasible ({}): {}, front of {}\n",
+        info.name,
+        points.len(),
+        info.points_file,
+        info.backend,
+        info.seconds,
+        regimes.join(", "),
+        outcome
+            .feasible
+            .iter()
+            .map(|r| r.name())
+            .collect::<Vec<_>>()
+            .join(", "),
+        outcome.feasible_count(),
+        outcome.front().len()
+    )
+}

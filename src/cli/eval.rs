@@ -1,0 +1,371 @@
+//! `fre eval POINTS`: runs every point of a CSV or Parquet file of parameter columns
+//! (`report::points_files`) on the scenario's base, as a sweep runs its grid: chunk by chunk,
+//! journaled (`--resume`), or one shard per array task (`--shard`, then `fre merge`). Writes
+//! the records files a sweep writes (`report::records_layout`'s columns, the point list's
+//! columns where a grid has its axes) and `summary.json` (`report::eval_products`).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+
+use super::args::{EvalArgs, MergeArgs};
+use super::settings::Settings;
+use super::shard_run::{run_shard, ShardRun};
+use crate::backend::Backend;
+use crate::explore::horizon::HorizonSpec;
+use crate::explore::identity::StudyIdentity;
+use crate::explore::instances::Instances;
+use crate::explore::points::{PointSet, PointsOutcome};
+use crate::explore::run::{run_chunks, Chunk, SWEEP_CHUNK};
+use crate::explore::sweep::DEFAULT_FEASIBLE;
+use crate::model::regime::parse_regimes;
+use crate::model::{predicates, Params, Precision, Predicates, Regime, Scenario};
+use crate::report::eval_products::{eval_text, write_eval_products, EvalInfo};
+use crate::report::journal::{Journal, JournalHeader};
+use crate::report::output_dir::{resolve_out, set_interrupt_note, StagedDir};
+use crate::report::points_files::read_points;
+use crate::report::progress::progress_bar;
+use crate::report::provenance::Provenance;
+use crate::report::records_writer::RecordsWriter;
+use crate::report::shard_files::{read_part, Manifest};
+
+/// A point list as its command line describes it: the scenario it starts from and the checked
+/// points, with the regimes that count as feasible.
+pub struct PreparedPoints {
+    pub scenario: Scenario,
+    pub points: PointSet,
+    pub feasible: Vec<Regime>,
+    /// The study's name: the points file's stem.
+    pub name: String,
+}
+
+impl PreparedPoints {
+    /// The study these points are when their records come from a backend of `kind` in
+    /// `precision`.
+    pub fn identity(&self, kind: &str, precision: Precision) -> StudyIdentity {
+        StudyIdentity::of_points(
+            &self.name,
+            &self.points,
+            &self.scenario.regimes,
+            kind,
+            precision,
+        )
+    }
+}
+
+/// The horizon and feasible regimes a scenario's `sweep` section gives a point list that runs
+/// on it (none and steady without one), each checked as the sweep checks them.
+pub fn sweep_settings(
+    scenario: &Scenario,
+    t_end_varied: bool,
+) -> Result<(Option<HorizonSpec>, Vec<Regime>)> {
+    let section = scenario.sweep.as_ref();
+    let field = |name: &str| section.and_then(|s| s.get(name)).filter(|v| !v.is_null());
+    let horizon = field("horizon")
+        .map(|v| HorizonSpec::parse(v, scenario.params.dt, t_end_varied))
+        .transpose()
+        .map_err(|m| anyhow::anyhow!("{}: sweep: {m}", scenario.origin))?;
+    let feasible = match field("feasible") {
+        None => DEFAULT_FEASIBLE.to_vec(),
+        Some(v) => {
+            let names: Vec<String> = serde_json::from_value(v.clone())
+                .map_err(|e| anyhow::anyhow!("{}: sweep.feasible: {e}", scenario.origin))?;
+            let names: Vec<&str> = names.iter().map(String::as_str).collect();
+            parse_regimes(&names)
+                .map_err(|m| anyhow::anyhow!("{}: sweep.feasible: {m}", scenario.origin))?
+        }
+    };
+    Ok((horizon, feasible))
+}
+
+/// Loads the scenario (with `--set`) and the points file, and checks every point.
+pub fn prepare_points(
+    scenario: Option<&Path>,
+    set: &[String],
+    points_file: &Path,
+) -> Result<PreparedPoints> {
+    let scenario = super::load_scenario(scenario, set)?;
+    for w in &scenario.warnings {
+        eprintln!("fre: warning: {w}");
+    }
+    let table = crate::report::points_files::read_table(points_file)?;
+    let (horizon, feasible) = sweep_settings(&scenario, table.names.iter().any(|n| n == "t_end"))?;
+    let points = read_points(points_file, scenario.params.clone(), horizon)?;
+    let name = points_file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| "points".into());
+    Ok(PreparedPoints {
+        scenario,
+        points,
+        feasible,
+        name,
+    })
+}
+
+pub fn eval(args: &EvalArgs, settings: &Settings) -> Result<()> {
+    let shard = args.split.shard()?;
+    let run = prepare_points(args.scenario.as_deref(), &args.set, &args.points)?;
+    let points = &run.points;
+    let e = &args.engine;
+    let backend = Backend::select(e.backend, e.precision, &settings.gpu_options(e.adapter()))?;
+    let backend_name = backend.describe();
+    eprintln!(
+        "fre: eval {} ({} points over {}, on {}) on {backend_name}{}",
+        args.points.display(),
+        points.len(),
+        points
+            .varied()
+            .iter()
+            .map(|(n, _)| *n)
+            .collect::<Vec<_>>()
+            .join(", "),
+        run.scenario.origin,
+        shard.map_or(String::new(), |s| format!(
+            ", shard {} of {}",
+            s.index, s.count
+        ))
+    );
+    let out = resolve_out(
+        &args
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("results").join(&run.name)),
+    )?;
+    let identity = run.identity(backend.kind(), backend.precision());
+    let provenance = Provenance::of(&run.scenario, &(&points.base, &identity.axes));
+    if let Some(shard) = shard {
+        shard
+            .check_count(points.len() as u64)
+            .map_err(|m| anyhow::anyhow!("--shard {}/{}: {m}", shard.index, shard.count))?;
+        let template = manifest_template(args, identity, &backend);
+        return run_shard(
+            points,
+            &run.scenario.regimes,
+            &backend,
+            ShardRun {
+                shard,
+                out: &out,
+                template,
+                provenance: &provenance,
+                parquet: args.format.parquet(),
+                quiet: args.quiet,
+            },
+        );
+    }
+    let staged = StagedDir::new(&out)?;
+    let mut records = RecordsWriter::create(
+        &staged,
+        points,
+        &provenance,
+        args.format.csv(),
+        args.format.parquet(),
+    )?;
+    let chunk = settings.sweep_chunk;
+    let journal = Journal::open(
+        &out,
+        JournalHeader {
+            study: identity,
+            chunk,
+            total: points.len(),
+        },
+        args.split.resume,
+    )?;
+    if args.split.resume {
+        eprintln!(
+            "fre: resuming from {}: {} chunks of {chunk} journaled",
+            journal.dir().display(),
+            journal.completed()
+        );
+    }
+    set_interrupt_note(format!(
+        "the completed chunks are journaled in {}; continue with the same command and --resume",
+        journal.dir().display()
+    ));
+    let mut outcome = PointsOutcome::new(run.feasible.clone());
+    let bar = progress_bar(points.len(), "points", !args.quiet);
+    let t0 = std::time::Instant::now();
+    run_chunks(
+        points,
+        0..points.len(),
+        chunk,
+        &run.scenario.regimes,
+        &backend,
+        |start, len| journal.get(start, len),
+        |c| {
+            bar.set_position((c.start + c.records.len()) as u64);
+            outcome.add(&c);
+            journal.put(c.start, c.records, c.horizons)?;
+            records.write(points, &c)
+        },
+    )?;
+    bar.finish_and_clear();
+    finish(
+        &run,
+        &args.points,
+        &backend_name,
+        staged,
+        provenance,
+        records,
+        &outcome,
+        t0.elapsed().as_secs_f64(),
+    )?;
+    journal.remove()
+}
+
+/// Writes the products beside the records, commits the folder and prints the short report.
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    run: &PreparedPoints,
+    points_file: &Path,
+    backend_name: &str,
+    staged: StagedDir,
+    mut provenance: Provenance,
+    records: RecordsWriter,
+    outcome: &PointsOutcome,
+    seconds: f64,
+) -> Result<()> {
+    let records = records.finish()?;
+    provenance.finish();
+    let shown = points_file.display().to_string();
+    let info = EvalInfo {
+        name: &run.name,
+        description: &run.scenario.description,
+        points_file: &shown,
+        backend: backend_name,
+        seconds,
+        provenance,
+        records: &records,
+    };
+    let files = write_eval_products(&staged, &run.points, outcome, &info)?;
+    let dir = staged.commit()?;
+    print!("{}", eval_text(&info, &run.points, outcome));
+    println!("wrote {}/{{{}}}", dir.display(), files.join(", "));
+    Ok(())
+}
+
+/// A shard's manifest as `args` ran the points of `identity` on `backend`, its part's own
+/// fields left empty.
+fn manifest_template(args: &EvalArgs, identity: StudyIdentity, backend: &Backend) -> Manifest {
+    let given = |p: &Path| p.display().to_string();
+    let absolute = |p: &Path| std::fs::canonicalize(p).map_or(given(p), |a| given(&a));
+    Manifest {
+        fre_version: env!("CARGO_PKG_VERSION").into(),
+        study_hash: identity.hash(),
+        study: identity,
+        shard: crate::explore::shard::Shard { index: 0, count: 1 },
+        start: 0,
+        end: 0,
+        total: 0,
+        rows: 0,
+        checksum: String::new(),
+        part: String::new(),
+        parquet: None,
+        seconds: 0.0,
+        scenario: args.scenario.as_deref().map_or(String::new(), given),
+        scenario_abs: args.scenario.as_deref().map_or(String::new(), absolute),
+        set: args.set.clone(),
+        feasible: None,
+        slice: None,
+        refine: false,
+        round: None,
+        points: Some((given(&args.points), absolute(&args.points))),
+        backend: backend.describe(),
+        started_utc: String::new(),
+        finished_utc: String::new(),
+    }
+}
+
+/// `fre merge DIR` of `fre eval`'s shards (`manifests`, checked): rebuilds the points from the
+/// manifest's files as they read now (refused, naming what differs, when the points, the
+/// scenario or fre changed since), reads the parts back in order and writes what `fre eval`
+/// would have written.
+pub fn merge_points(args: &MergeArgs, manifests: &[Manifest]) -> Result<()> {
+    let m = &manifests[0];
+    let (given, absolute) = m.points.clone().context("an eval shard's manifest")?;
+    let pick = |given: &str, absolute: &str| {
+        if Path::new(given).exists() {
+            PathBuf::from(given)
+        } else {
+            PathBuf::from(absolute)
+        }
+    };
+    let points_file = pick(&given, &absolute);
+    let scenario = (!m.scenario.is_empty()).then(|| pick(&m.scenario, &m.scenario_abs));
+    let run = prepare_points(scenario.as_deref(), &m.set, &points_file)?;
+    let now = run.identity(&m.study.backend, m.study.precision);
+    let why = m.study.differences(&now);
+    if !why.is_empty() {
+        anyhow::bail!(
+            "{}: the shards ran other points than {} gives now: it differs in {} (shards vs \
+             now); the points, the scenario or fre changed since: rerun the shards",
+            args.dir.display(),
+            points_file.display(),
+            why.join("; ")
+        );
+    }
+    let points = &run.points;
+    eprintln!(
+        "fre: merge {} shards of fre eval {} ({} points)",
+        manifests.len(),
+        points_file.display(),
+        points.len()
+    );
+    let out = args.out.clone().unwrap_or_else(|| args.dir.join("merged"));
+    let staged = StagedDir::new(&out)?;
+    let provenance = Provenance::of(&run.scenario, &(&points.base, &now.axes));
+    let mut records = RecordsWriter::create(
+        &staged,
+        points,
+        &provenance,
+        args.format.csv(),
+        args.format.parquet(),
+    )?;
+    let mut outcome = PointsOutcome::new(run.feasible.clone());
+    let bar = progress_bar(points.len(), "points", !args.quiet);
+    let mut next = 0usize;
+    for m in manifests {
+        read_part(&args.dir, m, SWEEP_CHUNK, |chunk| {
+            let mut params: Vec<Params> = (next..next + chunk.records.len())
+                .map(|i| points.point(i))
+                .collect();
+            // Each record is of its own horizon, where the points run by one.
+            for (p, h) in params.iter_mut().zip(chunk.horizons.iter().flatten()) {
+                p.t_end = h.0;
+            }
+            let preds: Vec<Predicates> = chunk
+                .records
+                .iter()
+                .zip(&params)
+                .map(|(r, p)| predicates(r, p, &run.scenario.regimes))
+                .collect();
+            let c = Chunk {
+                start: next,
+                indices: None,
+                params: &params,
+                records: &chunk.records,
+                predicates: &preds,
+                horizons: chunk.horizons.as_deref(),
+                cost: Default::default(),
+            };
+            outcome.add(&c);
+            records.write(points, &c)?;
+            next += chunk.records.len();
+            bar.set_position(next as u64);
+            Ok(())
+        })?;
+    }
+    bar.finish_and_clear();
+    let backend_name = m.backend.clone();
+    finish(
+        &run,
+        &points_file,
+        &backend_name,
+        staged,
+        provenance,
+        records,
+        &outcome,
+        manifests.iter().map(|m| m.seconds).sum(),
+    )
+}
