@@ -205,7 +205,11 @@ fn points_file(rng: &mut Rng, names: &[(&'static str, f64)]) -> String {
         .collect();
     let mut text = columns.iter().map(|c| c.0).collect::<Vec<_>>().join(",") + "\n";
     for _ in 0..rng.below(6) {
-        let n = if rng.below(15) == 0 { rng.below(5) } else { columns.len() };
+        let n = if rng.below(15) == 0 {
+            rng.below(5)
+        } else {
+            columns.len()
+        };
         let cells: Vec<String> = (0..n)
             .map(|k| match rng.below(20) {
                 0 => "NaN".into(),

@@ -11,14 +11,12 @@ use anyhow::{Context, Result};
 use super::args::{EvalArgs, MergeArgs};
 use super::settings::Settings;
 use super::shard_run::{run_shard, ShardRun};
+use super::Tap;
 use crate::backend::Backend;
-use crate::explore::horizon::HorizonSpec;
 use crate::explore::identity::StudyIdentity;
 use crate::explore::instances::Instances;
-use crate::explore::points::{PointSet, PointsOutcome};
+use crate::explore::points::{point_settings, PointSet, PointsOutcome};
 use crate::explore::run::{run_chunks, Chunk, SWEEP_CHUNK};
-use crate::explore::sweep::DEFAULT_FEASIBLE;
-use crate::model::regime::parse_regimes;
 use crate::model::{predicates, Params, Precision, Predicates, Regime, Scenario};
 use crate::report::eval_products::{eval_text, write_eval_products, EvalInfo};
 use crate::report::journal::{Journal, JournalHeader};
@@ -53,31 +51,6 @@ impl PreparedPoints {
     }
 }
 
-/// The horizon and feasible regimes a scenario's `sweep` section gives a point list that runs
-/// on it (none and steady without one), each checked as the sweep checks them.
-pub fn sweep_settings(
-    scenario: &Scenario,
-    t_end_varied: bool,
-) -> Result<(Option<HorizonSpec>, Vec<Regime>)> {
-    let section = scenario.sweep.as_ref();
-    let field = |name: &str| section.and_then(|s| s.get(name)).filter(|v| !v.is_null());
-    let horizon = field("horizon")
-        .map(|v| HorizonSpec::parse(v, scenario.params.dt, t_end_varied))
-        .transpose()
-        .map_err(|m| anyhow::anyhow!("{}: sweep: {m}", scenario.origin))?;
-    let feasible = match field("feasible") {
-        None => DEFAULT_FEASIBLE.to_vec(),
-        Some(v) => {
-            let names: Vec<String> = serde_json::from_value(v.clone())
-                .map_err(|e| anyhow::anyhow!("{}: sweep.feasible: {e}", scenario.origin))?;
-            let names: Vec<&str> = names.iter().map(String::as_str).collect();
-            parse_regimes(&names)
-                .map_err(|m| anyhow::anyhow!("{}: sweep.feasible: {m}", scenario.origin))?
-        }
-    };
-    Ok((horizon, feasible))
-}
-
 /// Loads the scenario (with `--set`) and the points file, and checks every point.
 pub fn prepare_points(
     scenario: Option<&Path>,
@@ -89,7 +62,8 @@ pub fn prepare_points(
         eprintln!("fre: warning: {w}");
     }
     let table = crate::report::points_files::read_table(points_file)?;
-    let (horizon, feasible) = sweep_settings(&scenario, table.names.iter().any(|n| n == "t_end"))?;
+    let (horizon, feasible) = point_settings(&scenario, table.names.iter().any(|n| n == "t_end"))
+        .map_err(anyhow::Error::msg)?;
     let points = read_points(points_file, scenario.params.clone(), horizon)?;
     let name = points_file
         .file_stem()
@@ -104,8 +78,13 @@ pub fn prepare_points(
     })
 }
 
-pub fn eval(args: &EvalArgs, settings: &Settings) -> Result<()> {
+pub fn eval(args: &EvalArgs, settings: &Settings, mut tap: Option<Tap<'_>>) -> Result<()> {
     let shard = args.split.shard()?;
+    if tap.is_some() && shard.is_some() {
+        anyhow::bail!(
+            "a shard's records are not streamed as they are written: run it with the fre command"
+        );
+    }
     let run = prepare_points(args.scenario.as_deref(), &args.set, &args.points)?;
     let points = &run.points;
     let e = &args.engine;
@@ -197,6 +176,9 @@ pub fn eval(args: &EvalArgs, settings: &Settings) -> Result<()> {
             bar.set_position((c.start + c.records.len()) as u64);
             outcome.add(&c);
             journal.put(c.start, c.records, c.horizons)?;
+            if let Some(tap) = tap.as_mut() {
+                tap(points, &c)?;
+            }
             records.write(points, &c)
         },
     )?;

@@ -21,6 +21,8 @@ use std::path::Path;
 use anyhow::Result;
 use clap::Parser;
 
+use crate::explore::instances::Instances;
+use crate::explore::run::Chunk;
 use crate::model::Scenario;
 
 /// The scenario `fre` uses when none is named.
@@ -49,7 +51,7 @@ pub fn main() -> Result<()> {
         }
         std::process::exit(130);
     });
-    run(&cli)
+    run(&cli, None)
 }
 
 /// Runs the command line `args` (the program name first) in this process, as `fre` would:
@@ -61,23 +63,48 @@ where
     T: Into<std::ffi::OsString> + Clone,
 {
     let cli = args::Cli::try_parse_from(args)?;
-    run(&cli)
+    run(&cli, None)
 }
 
-fn run(cli: &args::Cli) -> Result<()> {
+/// What sees every chunk of records a `fre sweep` or `fre eval` writes, as it is written: the
+/// instances it is of (a grid, a point list) and the chunk.
+pub type Tap<'a> = &'a mut dyn FnMut(&dyn Instances, &Chunk<'_>) -> Result<()>;
+
+/// As [`run_args`], with every chunk of records that `fre sweep` or `fre eval` writes handed to
+/// `tap` as well (the Python package's tables of a run that also writes its files). Err, before
+/// any work, for a run whose records are not streamed in order (a shard, a refined map), or for
+/// another command.
+pub fn run_args_tapped<I, T>(args: I, tap: Tap<'_>) -> Result<()>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = args::Cli::try_parse_from(args)?;
+    run(&cli, Some(tap))
+}
+
+fn run(cli: &args::Cli, tap: Option<Tap<'_>>) -> Result<()> {
     // Every FRE_* variable is read here, once; a bad value is refused before any work,
     // whatever the command.
     let settings = settings::Settings::read(settings::var)?;
     settings.install();
     let s = &settings;
+    if tap.is_some()
+        && !matches!(
+            cli.command,
+            args::Command::Sweep(_) | args::Command::Eval(_)
+        )
+    {
+        anyhow::bail!("only fre sweep and fre eval stream their records");
+    }
     match &cli.command {
         args::Command::Run(a) => run::run(a, s),
-        args::Command::Sweep(a) => sweep::sweep(a, s),
+        args::Command::Sweep(a) => sweep::sweep(a, s, tap),
         args::Command::Reproduce(a) => reproduce::reproduce(a, s),
         args::Command::Bench(a) => bench::bench(a, s),
         args::Command::Calibrate(a) => calibrate::calibrate(a, s),
         args::Command::Params(a) => params::params(a),
-        args::Command::Eval(a) => eval::eval(a, s),
+        args::Command::Eval(a) => eval::eval(a, s, tap),
         args::Command::Merge(a) => merge::merge(a, s),
         args::Command::Readme(a) => readme::readme(a),
     }

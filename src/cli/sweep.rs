@@ -7,12 +7,13 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{bail, Result};
 
 use super::args::SweepArgs;
 use super::settings::Settings;
 use super::shard_run::{run_shard, ShardRun};
 use super::sweep_output::{finish, open_output, prepare, Prepared};
+use super::Tap;
 use crate::backend::Backend;
 use crate::explore::shard::Shard;
 use crate::explore::study::run_study_resuming;
@@ -22,7 +23,7 @@ use crate::report::progress::progress_bar;
 use crate::report::provenance::Provenance;
 use crate::report::shard_files::Manifest;
 
-pub fn sweep(args: &SweepArgs, settings: &Settings) -> Result<()> {
+pub fn sweep(args: &SweepArgs, settings: &Settings, mut tap: Option<Tap<'_>>) -> Result<()> {
     let shard = args.split.shard()?;
     let run = prepare(
         &args.scenario,
@@ -71,6 +72,13 @@ pub fn sweep(args: &SweepArgs, settings: &Settings) -> Result<()> {
         shard
             .check_count(sweep.len() as u64)
             .map_err(|m| anyhow::anyhow!("--shard {}/{}: {m}", shard.index, shard.count))?;
+    }
+    if tap.is_some() && (shard.is_some() || sweep.refine.is_some()) {
+        bail!(
+            "{}: a shard's or a refined map's records are not streamed as they are written: run \
+             it with the fre command and read its records files",
+            scenario.origin
+        );
     }
     if sweep.refine.is_some() {
         return super::sweep_refined::sweep_refined(args, &run, &backend, &out, shard);
@@ -129,6 +137,9 @@ pub fn sweep(args: &SweepArgs, settings: &Settings) -> Result<()> {
         |c| {
             bar.set_position((c.start + c.records.len()) as u64);
             journal.put(c.start, c.records, c.horizons)?;
+            if let Some(tap) = tap.as_mut() {
+                tap(sweep, &c)?;
+            }
             records.write(sweep, &c)
         },
     )?;

@@ -14,9 +14,11 @@ use super::instances::Instances;
 use super::limits::memory_limit;
 use super::outcome::BYTES_PER_INSTANCE;
 use super::run::Chunk;
+use super::sweep::DEFAULT_FEASIBLE;
 use crate::analysis::pareto::{FrontPoint, RunningFront};
+use fre_model::regime::parse_regimes;
 use fre_model::validate::validate;
-use fre_model::{Params, Predicates, Regime};
+use fre_model::{Params, Predicates, Regime, Scenario};
 
 /// Why a table of points cannot be run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -257,6 +259,37 @@ impl Instances for PointSet {
     fn horizon(&self) -> Option<&HorizonSpec> {
         self.horizon.as_ref()
     }
+}
+
+/// The horizon and the feasible regimes that a scenario's `sweep` section gives a point list
+/// run on it (none, and steady, without one), each checked as the sweep checks it; `t_end_varied`
+/// when a column of the points sets `t_end` (then a horizon is refused). Err names the field.
+pub fn point_settings(
+    scenario: &Scenario,
+    t_end_varied: bool,
+) -> Result<(Option<HorizonSpec>, Vec<Regime>), String> {
+    let field = |name: &str| {
+        scenario
+            .sweep
+            .as_ref()
+            .and_then(|s| s.get(name))
+            .filter(|v| !v.is_null())
+    };
+    let origin = &scenario.origin;
+    let horizon = field("horizon")
+        .map(|v| HorizonSpec::parse(v, scenario.params.dt, t_end_varied))
+        .transpose()
+        .map_err(|m| format!("{origin}: sweep: {m}"))?;
+    let feasible = match field("feasible") {
+        None => DEFAULT_FEASIBLE.to_vec(),
+        Some(v) => {
+            let names: Vec<String> = serde_json::from_value(v.clone())
+                .map_err(|e| format!("{origin}: sweep.feasible: {e}"))?;
+            let names: Vec<&str> = names.iter().map(String::as_str).collect();
+            parse_regimes(&names).map_err(|m| format!("{origin}: sweep.feasible: {m}"))?
+        }
+    };
+    Ok((horizon, feasible))
 }
 
 /// What a run of points keeps as its records stream by (module docs: no grid, so no maps): how

@@ -125,6 +125,20 @@ impl Bound {
         }
     }
 
+    /// The interval a number must lie in, its ends as `(lowest, highest)` (±∞ where it is
+    /// unbounded; an end the bound excludes, as 0 of "> 0", is given as it is): what an
+    /// optimiser's box is clipped to. `None` for a choice.
+    pub fn limits(&self) -> Option<(f64, f64)> {
+        match *self {
+            Bound::Finite => Some((f64::NEG_INFINITY, f64::INFINITY)),
+            Bound::Positive | Bound::NonNegative => Some((0.0, f64::INFINITY)),
+            Bound::Temperature => Some((ABSOLUTE_ZERO_C, f64::INFINITY)),
+            Bound::UpTo { max, .. } => Some((0.0, max)),
+            Bound::Chambers => Some((1.0, MAX_CHAMBERS as f64)),
+            Bound::Choice(_) => None,
+        }
+    }
+
     /// "> 0", "[−273.15, ∞) °C", "1..=32": the range as `fre params` prints it.
     pub fn describe(&self) -> String {
         match *self {

@@ -79,6 +79,9 @@ struct Row {
     provenance: Provenance,
     default: String,
     range: String,
+    /// The range's ends as numbers (`Bound::limits`), null where unbounded or a choice.
+    min: Option<f64>,
+    max: Option<f64>,
     meaning: &'static str,
 }
 
@@ -92,6 +95,8 @@ pub fn params_json() -> String {
             provenance: s.provenance,
             default: (s.default)(),
             range: s.bound.describe(),
+            min: s.bound.limits().map(|l| l.0).filter(|v| v.is_finite()),
+            max: s.bound.limits().map(|l| l.1).filter(|v| v.is_finite()),
             meaning: s.meaning,
         })
         .collect();

@@ -1,0 +1,128 @@
+"""``fre.Problem``: a vectorised pymoo ``Problem`` whose every ``_evaluate`` is one fre ensemble.
+
+The variables are parameters of fre's table: their units come from it, and their bounds from
+``bounds=``, else from the scenario's sweep axis over that parameter, else from the table's
+range where it is finite. The objectives are the Pareto front's, E_ctrl (``e_em_J``) and ε_ω
+(``eps_omega_rad_s``), both minimised, or any record columns named in ``objectives``. The
+constraint is feasibility: a run whose regime is not one of the scenario's feasible regimes
+(``sweep.feasible``, default steady) violates it.
+
+With condition axes in the scenario (``sweep.conditions``: the operating envelope a design
+must survive), each candidate runs at every condition of that grid, all candidates together in
+one ensemble. Its objectives are then the mean over the conditions, and the constraint asks that
+at least ``min_share`` of them are feasible: ``G = min_share − share``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import os
+from typing import Any, Mapping, Optional, Sequence, Tuple
+
+import numpy as np
+from pymoo.core.problem import Problem as _PymooProblem
+
+import fre
+
+PARETO_OBJECTIVES = ("e_em_J", "eps_omega_rad_s")
+
+
+class Problem(_PymooProblem):
+    """A pymoo problem over fre parameters (module docs).
+
+    After each evaluation, ``last_records`` holds the ensemble's records (a ``pyarrow.Table``).
+    """
+
+    def __init__(
+        self,
+        variables: Sequence[str],
+        scenario: Optional[Any] = None,
+        *,
+        bounds: Optional[Mapping[str, Tuple[float, float]]] = None,
+        objectives: Sequence[str] = PARETO_OBJECTIVES,
+        min_share: float = 1.0,
+        set: Optional[Mapping[str, Any]] = None,
+        backend: str = "cpu",
+        precision: Optional[str] = None,
+    ):
+        variables = [str(v) for v in variables]
+        if not variables:
+            raise ValueError("Problem: name at least one variable")
+        table = {row["name"]: row for row in fre.params()}
+        self.scenario = None if scenario is None else os.fspath(scenario)
+        sweep = None
+        if self.scenario is not None:
+            sweep = json.loads(fre._fre.sweep_json(self.scenario, fre._set_args(set)))
+        axes = {a["param"]: a for a in (sweep or {}).get("axes", [])}
+        xl, xu = [], []
+        for v in variables:
+            # A choice (`distribution`) has its names as its range.
+            if v not in table or " | " in table[v]["range"]:
+                raise ValueError(f"Problem: variable `{v}` is not a numeric parameter (fre.params() lists them)")
+            if bounds and v in bounds:
+                lo, hi = (float(x) for x in bounds[v])
+            elif v in axes:
+                lo, hi = min(axes[v]["values"]), max(axes[v]["values"])
+            else:
+                lo, hi = table[v]["min"], table[v]["max"]
+                if lo is None or hi is None:
+                    raise ValueError(
+                        f"Problem: variable `{v}` has the range {table[v]['range']} in fre's "
+                        "table: give its bounds=, or sweep it in the scenario"
+                    )
+            if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+                raise ValueError(f"Problem: variable `{v}`: bounds ({lo}, {hi}) are not an interval")
+            xl.append(lo)
+            xu.append(hi)
+        self.variables = variables
+        self.units = {v: table[v]["unit"] for v in variables}
+        self.objectives = [str(o) for o in objectives]
+        self.feasible = list((sweep or {}).get("feasible") or ["steady"])
+        conditions = [c for c in (sweep or {}).get("conditions", []) if c not in variables]
+        self.conditions = conditions
+        self.condition_points = list(
+            itertools.product(*(axes[c]["values"] for c in conditions))
+        ) or [()]
+        self.min_share = float(min_share)
+        self.set = dict(set or {})
+        self.backend = backend
+        self.precision = precision
+        self.last_records = None
+        super().__init__(
+            n_var=len(variables),
+            n_obj=len(self.objectives),
+            n_ieq_constr=1,
+            xl=np.array(xl, dtype=float),
+            xu=np.array(xu, dtype=float),
+            vtype=float,
+        )
+
+    def points(self, X: np.ndarray) -> Mapping[str, np.ndarray]:
+        """The ensemble of candidates ``X`` (one row each): every candidate at every condition,
+        candidate-major, as columns for ``fre.evaluate``."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        k = len(self.condition_points)
+        cols = {v: np.repeat(X[:, j], k) for j, v in enumerate(self.variables)}
+        for j, c in enumerate(self.conditions):
+            values = np.array([p[j] for p in self.condition_points], dtype=float)
+            cols[c] = np.tile(values, len(X))
+        return cols
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        records = fre.evaluate(
+            self.points(X),
+            base=self.scenario,
+            set=self.set,
+            backend=self.backend,
+            precision=self.precision,
+        )
+        self.last_records = records
+        n, k = len(X), len(self.condition_points)
+        per = [records.column(o).to_numpy().astype(float).reshape(n, k) for o in self.objectives]
+        regime = np.array(records.column("regime").to_pylist()).reshape(n, k)
+        ok = np.isin(regime, self.feasible)
+        # A run that did not finish has no objective: it counts as the worst.
+        F = np.column_stack([np.where(np.isfinite(p), p, np.inf).mean(axis=1) for p in per])
+        out["F"] = F
+        out["G"] = (self.min_share - ok.mean(axis=1)).reshape(n, 1)

@@ -1,0 +1,148 @@
+//! The records of a run as Arrow record batches, one a chunk, in `report::records_layout`'s
+//! columns (the records files' columns, typed as `records.parquet` types them: the index
+//! u64, numbers f64, predicates booleans, the regime and stop reason strings; each field's unit
+//! in its metadata, and a record column's name in the record), handed to Python through the Arrow C stream interface
+//! (`__arrow_c_stream__`), which pyarrow imports without copying a buffer.
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+use arrow_array::ffi_stream::FFI_ArrowArrayStream;
+use arrow_array::{
+    ArrayRef, BooleanArray, Float64Array, RecordBatch, RecordBatchIterator, StringArray,
+    UInt64Array,
+};
+use arrow_schema::{ArrowError, DataType, Field, Schema, SchemaRef};
+use pyo3::exceptions::PyRuntimeError;
+use pyo3::prelude::*;
+use pyo3::types::PyCapsule;
+
+use fre::explore::instances::Instances;
+use fre::explore::run::Chunk;
+use fre::report::records_layout::{records_columns, Cell, Kind, RecordsColumn, Source};
+
+/// A records table being filled, chunk by chunk.
+pub struct RecordsTable {
+    columns: Vec<RecordsColumn>,
+    schema: SchemaRef,
+    batches: Vec<RecordBatch>,
+}
+
+impl RecordsTable {
+    /// An empty table of the records of `instances`.
+    pub fn new(instances: &(impl Instances + ?Sized)) -> Self {
+        let columns = records_columns(instances);
+        let fields: Vec<Field> = columns
+            .iter()
+            .map(|c| {
+                let t = match c.kind {
+                    Kind::Index => DataType::UInt64,
+                    Kind::Number => DataType::Float64,
+                    Kind::Flag => DataType::Boolean,
+                    Kind::Text => DataType::Utf8,
+                };
+                let mut metadata = HashMap::from([("unit".to_string(), c.unit.to_string())]);
+                // A record column's name in the record (`e_th_w0` of `e_th_window`), for
+                // matching the record's own form (`summary.json` of `fre run`).
+                if let Source::Record(col) = c.source {
+                    metadata.insert("column".into(), col.name.into());
+                }
+                Field::new(&c.name, t, false).with_metadata(metadata)
+            })
+            .collect();
+        RecordsTable {
+            columns,
+            schema: Arc::new(Schema::new(fields)),
+            batches: Vec::new(),
+        }
+    }
+
+    /// Appends one chunk's rows as a record batch.
+    pub fn push(
+        &mut self,
+        instances: &(impl Instances + ?Sized),
+        chunk: &Chunk<'_>,
+    ) -> anyhow::Result<()> {
+        let rows = 0..chunk.records.len();
+        let values: Vec<Vec<f64>> = rows
+            .clone()
+            .map(|k| instances.values(chunk.index(k)))
+            .collect();
+        let arrays: Vec<ArrayRef> = self
+            .columns
+            .iter()
+            .map(|c| {
+                let cells = rows.clone().map(|k| c.cell(chunk, k, &values[k]));
+                let array: ArrayRef = match c.kind {
+                    Kind::Index => {
+                        Arc::new(UInt64Array::from_iter_values(cells.map(|x| match x {
+                            Cell::Index(i) => i,
+                            _ => unreachable!("an index column"),
+                        })))
+                    }
+                    Kind::Number => {
+                        Arc::new(Float64Array::from_iter_values(cells.map(|x| match x {
+                            Cell::Number(v) => v,
+                            _ => unreachable!("a number column"),
+                        })))
+                    }
+                    Kind::Flag => Arc::new(BooleanArray::from(
+                        cells
+                            .map(|x| matches!(x, Cell::Flag(true)))
+                            .collect::<Vec<bool>>(),
+                    )),
+                    Kind::Text => Arc::new(StringArray::from_iter_values(cells.map(|x| match x {
+                        Cell::Text(t) => t,
+                        _ => unreachable!("a text column"),
+                    }))),
+                };
+                array
+            })
+            .collect();
+        self.batches
+            .push(RecordBatch::try_new(self.schema.clone(), arrays)?);
+        Ok(())
+    }
+
+    /// The finished table, as a stream Python can import.
+    pub fn finish(self) -> RecordStream {
+        let reader = RecordBatchIterator::new(
+            self.batches.into_iter().map(Ok::<_, ArrowError>),
+            self.schema,
+        );
+        RecordStream {
+            stream: Mutex::new(Some(FFI_ArrowArrayStream::new(Box::new(reader)))),
+        }
+    }
+}
+
+/// An Arrow C stream of records, consumed once by `pyarrow.table(stream)` (or any reader of
+/// the Arrow PyCapsule interface).
+#[pyclass(module = "fre._fre")]
+pub struct RecordStream {
+    // A Python object may be reached from several threads; the stream is taken under the lock.
+    stream: Mutex<Option<FFI_ArrowArrayStream>>,
+}
+
+#[pymethods]
+impl RecordStream {
+    /// The Arrow PyCapsule interface: the stream, once; the requested schema is ignored (the
+    /// records have one).
+    #[pyo3(signature = (requested_schema=None))]
+    fn __arrow_c_stream__<'py>(
+        &self,
+        py: Python<'py>,
+        requested_schema: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyCapsule>> {
+        let _ = requested_schema;
+        let stream = self
+            .stream
+            .lock()
+            .map_err(|_| PyRuntimeError::new_err("fre: the record stream's lock is poisoned"))?
+            .take()
+            .ok_or_else(|| PyRuntimeError::new_err("fre: this record stream was consumed"))?;
+        // The capsule holds the stream; pyarrow moves it out (leaving it released), and a
+        // stream never imported is released when the capsule is dropped.
+        PyCapsule::new_with_value(py, stream, c"arrow_array_stream")
+    }
+}

@@ -1,0 +1,78 @@
+"""Points in every form a notebook holds them give the same records, and bad input is a
+``ValueError`` naming what is wrong: an unknown parameter column, a column that is not numbers,
+a NaN (with its row), a plain array without names, an unknown backend or scenario."""
+
+import numpy as np
+import pyarrow as pa
+import pytest
+
+import fre
+
+KP = [0.6, 1.0, 1.4]
+KD = [0.1, 0.2, 0.3]
+
+
+def reference():
+    return fre.evaluate(pa.table({"kp": KP, "kd": KD}), base={"t_end": 1.0})
+
+
+@pytest.mark.parametrize(
+    "points, columns",
+    [
+        ({"kp": KP, "kd": KD}, None),
+        (np.column_stack([KP, KD]), ["kp", "kd"]),
+        (np.array(list(zip(KP, KD)), dtype=[("kp", "f8"), ("kd", "f8")]), None),
+        ([[a, b] for a, b in zip(KP, KD)], ["kp", "kd"]),
+        (pa.RecordBatch.from_pydict({"kp": KP, "kd": KD}), None),
+    ],
+)
+def test_every_form_of_points_gives_the_same_records(points, columns):
+    got = fre.evaluate(points, base={"t_end": 1.0}, columns=columns)
+    assert got.equals(reference())
+
+
+def test_a_dataframe_gives_the_same_records():
+    pd = pytest.importorskip("pandas")
+    df = pd.DataFrame({"kp": KP, "kd": KD})
+    assert fre.evaluate(df, base={"t_end": 1.0}).equals(reference())
+
+
+def test_integer_columns_are_numbers():
+    got = fre.evaluate({"n_chambers": np.array([4, 6]), "kp": [0.8, 0.8]}, base={"t_end": 1.0})
+    assert got.column("n_chambers").to_pylist() == [4.0, 6.0]
+
+
+@pytest.mark.parametrize(
+    "points, needles",
+    [
+        ({"kp": KP, "kq": KD}, ["column `kq`", "not a numeric parameter"]),
+        ({"kp": KP, "kd": ["a", "b", "c"]}, ["column `kd`", "not a number"]),
+        ({"kp": KP, "kd": [0.1, float("nan"), 0.3]}, ["row 1, column `kd`", "NaN"]),
+        (pa.table({"kp": pa.array([0.8, None])}), ["row 1, column `kp`", "null"]),
+        ({"n_chambers": [6, 6.5]}, ["row 1, column `n_chambers`", "whole number"]),
+        ({"kp": KP, "kd": [0.1, 0.2, -1e9]}, ["row 2, column `kd`"]),
+        ({"distribution": [1.0]}, ["column `distribution`"]),
+        ({}, ["no parameter column"]),
+    ],
+)
+def test_bad_points_raise_value_error_naming_them(points, needles):
+    with pytest.raises(ValueError) as e:
+        fre.evaluate(points, base={"t_end": 1.0})
+    for n in needles:
+        assert n in str(e.value), str(e.value)
+
+
+def test_a_plain_array_needs_its_column_names():
+    with pytest.raises(ValueError, match="columns="):
+        fre.evaluate(np.zeros((2, 2)))
+
+
+def test_bad_arguments_raise_value_error_with_fre_s_message(tmp_path):
+    with pytest.raises(ValueError, match="`tpu` is not cpu, gpu or auto"):
+        fre.evaluate({"kp": KP}, backend="tpu")
+    with pytest.raises(ValueError, match="no-such.json"):
+        fre.sweep(tmp_path / "no-such.json")
+    with pytest.raises(ValueError, match="kq"):
+        fre.run({"kq": 1})
+    with pytest.raises(ValueError, match="`kp`"):
+        fre.run({"kp": object()})
