@@ -218,7 +218,8 @@ fn finish(
         backend: backend_name,
         seconds,
         provenance,
-        records: &records,
+        records: &records.files,
+        explorer: &records.sample,
     };
     let files = write_eval_products(&staged, &run.points, outcome, &info)?;
     let dir = staged.commit()?;

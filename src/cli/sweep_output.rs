@@ -213,7 +213,8 @@ pub fn finish(
             backend: backend_name,
             slice: &run.slice,
             provenance,
-            records: &records,
+            records: &records.files,
+            explorer: &records.sample,
         },
     )?;
     let dir = staged.commit()?;

@@ -109,7 +109,8 @@ fn finish_refined(
             backend: backend_name,
             slice: &run.slice,
         },
-        &names,
+        &names.files,
+        &names.sample,
         &provenance,
     )?;
     let dir = staged.commit()?;

@@ -13,6 +13,7 @@ mod bad_input;
 mod calibration;
 mod decision;
 mod eval;
+mod explorer;
 mod horizon;
 mod output_safety;
 mod params;

@@ -70,8 +70,8 @@ fn a_symlinked_out_is_followed_and_judged_as_its_target_never_emptied() {
     let before = std::fs::read(dir.join("real/records.csv")).unwrap();
     assert_eq!(
         names(&dir.join("real")).len(),
-        8,
-        "7 products and .fre-files"
+        9,
+        "8 products (explorer.html among them) and .fre-files"
     );
     std::os::unix::fs::symlink("real", dir.join("link")).unwrap();
     fre(&dir, &["sweep", "scenarios/gains.json", "--out", "link"]).ok();
@@ -80,7 +80,7 @@ fn a_symlinked_out_is_followed_and_judged_as_its_target_never_emptied() {
         .unwrap()
         .file_type()
         .is_symlink());
-    assert_eq!(names(&dir.join("real")).len(), 8);
+    assert_eq!(names(&dir.join("real")).len(), 9);
     assert_eq!(std::fs::read(dir.join("real/records.csv")).unwrap(), before);
     assert_eq!(
         names(&dir),

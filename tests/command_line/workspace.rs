@@ -41,7 +41,25 @@ const LAYERS: &[(&str, &[&str])] = &[
             "fre-paper",
         ],
     ),
+    // The Python package's extension module, above the binary's package, whose command line
+    // and settings it runs.
+    (
+        "fre-python",
+        &[
+            "fre-derive",
+            "fre-model",
+            "fre-cpu",
+            "fre-gpu",
+            "fre-explore",
+            "fre-paper",
+            "fre-report",
+            "fre",
+        ],
+    ),
 ];
+
+/// The crates the binary's package sits on: every one of [`LAYERS`] but those above it.
+const ABOVE_THE_BINARY: &[&str] = &["fre-python"];
 
 /// Each package's normal (not dev, not build) dependencies, by package name: `cargo metadata`
 /// run once for both tests.
@@ -113,7 +131,7 @@ fn reachable(graph: &BTreeMap<String, BTreeSet<String>>, root: &str) -> BTreeSet
 #[test]
 fn no_crate_below_the_binary_depends_on_clap() {
     let graph = dependency_graph();
-    for (krate, _) in LAYERS {
+    for (krate, _) in LAYERS.iter().filter(|(k, _)| !ABOVE_THE_BINARY.contains(k)) {
         assert!(
             graph.contains_key(*krate),
             "{krate} is not in the workspace"
@@ -151,7 +169,12 @@ fn each_crate_depends_only_on_the_crates_below_it() {
         .filter(|k| k.starts_with("fre-"))
         .collect();
     assert_eq!(members, workspace, "LAYERS lists the workspace's crates");
-    assert!(reachable(graph, "fre").is_superset(&workspace.iter().map(|s| s.to_string()).collect()));
+    let below_the_binary: BTreeSet<String> = workspace
+        .iter()
+        .filter(|k| !ABOVE_THE_BINARY.contains(k))
+        .map(|s| s.to_string())
+        .collect();
+    assert!(reachable(graph, "fre").is_superset(&below_the_binary));
 }
 
 /// The modules of each crate's top level (a file, or a folder with its `mod.rs`) that each
@@ -217,7 +240,8 @@ fn module_imports(src: &std::path::Path) -> BTreeMap<String, BTreeSet<String>> {
 #[test]
 fn no_crate_s_modules_import_each_other_in_a_circle() {
     let crates = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("crates");
-    for (krate, _) in LAYERS {
+    // The extension module above the binary is two files, one importing the other.
+    for (krate, _) in LAYERS.iter().filter(|(k, _)| !ABOVE_THE_BINARY.contains(k)) {
         let src = crates.join(krate.trim_start_matches("fre-")).join("src");
         let graph = module_imports(&src);
         assert!(

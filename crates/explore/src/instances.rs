@@ -6,9 +6,11 @@
 //! written against this, once for both.
 
 use super::backend::{Backend, BackendError};
-use super::horizon::{HorizonCost, HorizonSpec};
-use super::sweep::PointRun;
-use fre_model::{Params, RegimeThresholds};
+use super::horizon::{HorizonCost, HorizonSpec, StopReason};
+use fre_model::{Params, RegimeThresholds, SummaryRecord};
+
+/// One point's record as it ran, and its horizon and stop where it ran by one.
+pub type PointRun = (SummaryRecord, Option<(f64, StopReason)>);
 
 /// Instances `0..len()` of a study, each a point of its design space (module docs).
 pub trait Instances: Sync {

@@ -292,14 +292,16 @@ pub fn point_settings(
     Ok((horizon, feasible))
 }
 
-/// What a run of points keeps as its records stream by (module docs: no grid, so no maps): how
-/// many landed in each regime, and the Pareto front of (E_ctrl, ε_ω) over the feasible ones.
+/// What a run of points keeps as its records stream by (module docs: no grid, so no maps): each
+/// one's regime, how many landed in each, and the Pareto front of (E_ctrl, ε_ω) over the feasible ones.
 #[derive(Clone, Debug)]
 pub struct PointsOutcome {
     /// The regimes that count as feasible (the scenario's `sweep.feasible`, else steady).
     pub feasible: Vec<Regime>,
     /// Instances per regime, in `Regime::ALL`'s order.
     pub counts: [usize; Regime::ALL.len()],
+    /// Each instance's regime, in index order.
+    pub regimes: Vec<Regime>,
     front: RunningFront,
 }
 
@@ -309,6 +311,7 @@ impl PointsOutcome {
         PointsOutcome {
             feasible,
             counts: [0; Regime::ALL.len()],
+            regimes: Vec::new(),
             front: RunningFront::default(),
         }
     }
@@ -332,6 +335,7 @@ impl PointsOutcome {
             })
             .collect();
         self.front.add(&feasible);
+        self.regimes.extend(regimes);
     }
 
     /// The instances counted.
@@ -387,7 +391,10 @@ mod tests {
         let p = set.point(1);
         assert_eq!((p.kp, p.t_source, p.kd), (1.5, 600.0, base().kd));
         assert_eq!(set.values(0), vec![0.5, 400.0]);
-        assert_eq!(set.varied(), vec![("kp", ""), ("t_source", "°C")]);
+        assert_eq!(
+            set.varied(),
+            vec![("kp", Params::unit_of("kp")), ("t_source", "°C")]
+        );
     }
 
     #[test]

@@ -36,14 +36,14 @@ use serde::Deserialize;
 
 use super::axis::{tidy, Axis};
 use super::decision_spec::DecisionSpec;
-use super::horizon::{HorizonCost, HorizonSpec, StopReason};
+use super::horizon::{HorizonCost, HorizonSpec};
 use super::instances::{run_to_horizon, Instances};
 use super::limits::{memory_limit, MAX_AXIS_VALUES};
 use super::outcome::BYTES_PER_INSTANCE;
 use super::refine_spec::{fine_axes, RefineSpec};
 use fre_model::regime::parse_regimes;
 use fre_model::validate::validate;
-use fre_model::{Params, Regime, Scenario, SummaryRecord};
+use fre_model::{Params, Regime, Scenario};
 
 /// Sweep errors name the axis (and for a bad grid point, its values).
 #[derive(Debug, thiserror::Error)]
@@ -155,8 +155,7 @@ pub const TOLERANCE_FLOOR: f64 = 1e-9;
 /// The robust knee's share tolerance when a scenario does not say.
 pub const DEFAULT_ROBUST_SHARE_TOLERANCE: f64 = 0.1;
 
-/// One point's record as a sweep runs it, and its horizon and stop where the sweep has one.
-pub type PointRun = (SummaryRecord, Option<(f64, StopReason)>);
+pub use super::instances::PointRun;
 
 /// A resolved sweep: the base parameters and the axes of the grid.
 #[derive(Clone, Debug)]

@@ -1,9 +1,10 @@
 //! The products of `fre eval` beside its records: `summary.json` (what ran, the regimes the
-//! points landed in, the front over the feasible ones, the provenance) and its short report on
+//! points landed in, the front over the feasible ones, the provenance), `explorer.html` and its short report on
 //! the terminal. A point list has no grid, so there are no maps, boundaries or decision.
 
 use serde::Serialize;
 
+use super::explorer::{explorer_html, ExplorerPage, ExplorerSample, FrontMark};
 use super::output_dir::StagedDir;
 use super::provenance::Provenance;
 use super::sweep_products::json;
@@ -25,6 +26,8 @@ pub struct EvalInfo<'a> {
     pub provenance: Provenance<'a>,
     /// The records' files already written.
     pub records: &'a [&'a str],
+    /// The records the explorer page draws.
+    pub explorer: &'a ExplorerSample,
 }
 
 #[derive(Serialize)]
@@ -64,6 +67,28 @@ pub fn write_eval_products(
 ) -> Result<Vec<String>, ReportError> {
     let mut files: Vec<String> = info.records.iter().map(|f| f.to_string()).collect();
     files.push("summary.json".into());
+    let front: Vec<FrontMark> = outcome
+        .front()
+        .iter()
+        .map(|q| FrontMark {
+            index: q.index,
+            values: points.values(q.index),
+            e_ctrl: q.e_ctrl,
+            eps_omega: q.eps_omega,
+            regime: outcome.regimes[q.index],
+        })
+        .collect();
+    // A point list has no grid: the page has no regime map.
+    let page = ExplorerPage {
+        name: info.name,
+        description: info.description,
+        sample: info.explorer,
+        front: &front,
+        grid: None,
+        records_file: info.records.first().copied(),
+    };
+    staged.write("explorer.html", explorer_html(&page).as_bytes())?;
+    files.push("explorer.html".into());
     let names: Vec<&str> = points.columns.iter().map(|c| c.param.as_str()).collect();
     let summary = EvalSummary {
         name: info.name,

@@ -11,6 +11,7 @@ pub mod debris;
 pub mod decision_files;
 pub mod decision_plots;
 pub mod eval_products;
+pub mod explorer;
 pub mod fonts;
 pub mod journal;
 pub mod output_dir;

@@ -8,6 +8,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
+use super::explorer::ExplorerSample;
 use super::output_dir::StagedDir;
 use super::provenance::Provenance;
 use super::records_parquet::ParquetRecords;
@@ -15,10 +16,17 @@ use super::sweep_files::{records_header, write_record_rows};
 use fre_explore::instances::Instances;
 use fre_explore::run::Chunk;
 
-/// The open records files of one sweep.
+/// The open records files of one sweep, and the sample of them its explorer page draws.
 pub struct RecordsWriter {
     csv: Option<(PathBuf, BufWriter<File>)>,
     parquet: Option<ParquetRecords>,
+    explorer: ExplorerSample,
+}
+
+/// What a finished [`RecordsWriter`] leaves: the files' names, and the explorer's sample.
+pub struct RecordsWritten {
+    pub files: Vec<&'static str>,
+    pub sample: ExplorerSample,
 }
 
 impl RecordsWriter {
@@ -50,7 +58,11 @@ impl RecordsWriter {
         } else {
             None
         };
-        Ok(RecordsWriter { csv, parquet })
+        Ok(RecordsWriter {
+            csv,
+            parquet,
+            explorer: ExplorerSample::new(instances),
+        })
     }
 
     /// Appends one completed chunk to every open file.
@@ -66,11 +78,12 @@ impl RecordsWriter {
         if let Some(p) = &mut self.parquet {
             p.write_chunk(instances, chunk)?;
         }
+        self.explorer.push(instances, chunk);
         Ok(())
     }
 
-    /// Flushes and closes the files; their names, for the summary.
-    pub fn finish(self) -> Result<Vec<&'static str>> {
+    /// Flushes and closes the files; their names, for the summary, and the explorer's sample.
+    pub fn finish(self) -> Result<RecordsWritten> {
         let mut names = Vec::new();
         if let Some((path, mut w)) = self.csv {
             w.flush()
@@ -81,6 +94,9 @@ impl RecordsWriter {
             p.finish()?;
             names.push("records.parquet");
         }
-        Ok(names)
+        Ok(RecordsWritten {
+            files: names,
+            sample: self.explorer,
+        })
     }
 }

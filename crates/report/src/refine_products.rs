@@ -8,11 +8,13 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 
+use super::explorer::ExplorerSample;
 use super::output_dir::StagedDir;
 use super::provenance::Provenance;
 use super::records_writer::RecordsWriter;
 use super::refine_files::{map_boundaries_csv, map_csv};
 use super::refine_plots::RefinedMapFigure;
+use super::sweep_products::write_sweep_explorer;
 use super::sweep_products::{json, save_figure, HorizonSummary};
 use super::ReportError;
 use fre_explore::axis::Axis;
@@ -140,10 +142,22 @@ pub fn write_refined_products(
     study: &RefinedStudy,
     info: &RefineInfo<'_>,
     records: &[&str],
+    explorer: &ExplorerSample,
     provenance: &Provenance<'_>,
 ) -> Result<Vec<String>, ReportError> {
     let mut files: Vec<String> = records.iter().map(|f| f.to_string()).collect();
     files.push("summary.json".into());
+    // The page's map is the finest grid's, every point's regime as the refinement found it; a
+    // refined map has no front of its own (its summary has none), so none is marked.
+    write_sweep_explorer(
+        staged,
+        &mut files,
+        &study.fine,
+        &study.regimes,
+        &[],
+        info.slice,
+        (info.name, info.description, explorer, records),
+    )?;
     staged.write("map.csv", map_csv(study).as_bytes())?;
     staged.write("map_boundaries.csv", map_boundaries_csv(study).as_bytes())?;
     files.extend(["map.csv".into(), "map_boundaries.csv".into()]);

@@ -9,6 +9,7 @@ use serde::Serialize;
 
 use super::decision_files::{decision_cells_csv, decision_csv, margins_csv};
 use super::decision_plots::{DecisionMapFigure, MarginsFigure};
+use super::explorer::{explorer_html, ExplorerPage, ExplorerSample, FrontMark, GridMap};
 use super::output_dir::StagedDir;
 use super::provenance::Provenance;
 use super::style::save;
@@ -24,6 +25,7 @@ use fre_explore::boundaries::Boundaries;
 use fre_explore::decision::AxisValues;
 use fre_explore::study::Study;
 use fre_explore::sweep::Sweep;
+use fre_model::Regime;
 
 /// What a study is called and ran on, for titles and `summary.json`.
 pub struct StudyInfo<'a> {
@@ -36,6 +38,8 @@ pub struct StudyInfo<'a> {
     pub provenance: Provenance<'a>,
     /// The records' files already written (`records.csv`, `records.parquet`).
     pub records: &'a [&'a str],
+    /// The records the explorer page draws.
+    pub explorer: &'a ExplorerSample,
 }
 
 /// A sweep's per-instance horizon as `summary.json` gives it (a refined map's too).
@@ -374,6 +378,27 @@ pub fn write_products(
         }
     }
 
+    let front: Vec<FrontMark> = out
+        .front
+        .iter()
+        .map(|q| FrontMark {
+            index: q.index,
+            values: sweep.values(q.index),
+            e_ctrl: q.e_ctrl,
+            eps_omega: q.eps_omega,
+            regime: out.regimes[q.index],
+        })
+        .collect();
+    write_sweep_explorer(
+        staged,
+        &mut files,
+        sweep,
+        &out.regimes,
+        &front,
+        info.slice,
+        (name, info.description, info.explorer, info.records),
+    )?;
+
     let summary = SweepSummary {
         scenario: name,
         description: info.description,
@@ -448,6 +473,40 @@ pub fn write_products(
     };
     staged.write("summary.json", json("summary", &summary)?.as_bytes())?;
     Ok(files)
+}
+
+/// Writes `explorer.html` of a sweep's records (`explorer`): the front of its feasible runs
+/// marked, its regime map over `map` (with `regimes` every grid point's) at `slice`.
+pub(super) fn write_sweep_explorer(
+    staged: &StagedDir,
+    files: &mut Vec<String>,
+    sweep: &Sweep,
+    regimes: &[Regime],
+    front: &[FrontMark],
+    slice: &[usize],
+    info: (&str, &str, &ExplorerSample, &[&str]),
+) -> Result<(), ReportError> {
+    let (name, description, sample, records) = info;
+    let page = ExplorerPage {
+        name,
+        description,
+        sample,
+        front,
+        grid: sweep.map_axes().map(|map| GridMap {
+            axes: sweep
+                .axes
+                .iter()
+                .map(|a| (a.param.as_str(), a.unit, a.values.as_slice()))
+                .collect(),
+            map,
+            regimes,
+            slice,
+        }),
+        records_file: records.first().copied(),
+    };
+    staged.write("explorer.html", explorer_html(&page).as_bytes())?;
+    files.push("explorer.html".into());
+    Ok(())
 }
 
 pub(super) fn json(what: &'static str, value: &impl Serialize) -> Result<String, ReportError> {
