@@ -151,26 +151,30 @@ fn names() -> Vec<(&'static str, f64)> {
         .numeric_fields()
 }
 
-/// 10⁴ random scenario files through the whole `fre sweep` command line in process
-/// (`cli::run_args`: `Ok` is exit status 0, `Err` is 1): each ends in a result or an error,
-/// never a panic.
-#[test]
-fn ten_thousand_random_scenario_files_end_in_a_result_or_an_error() {
-    let names = names();
-    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+/// `n` documents from `make` (given their number), each written to `file` in a scratch folder
+/// and given to the whole command line `fre COMMAND FILE` in process (`cli::run_args`, a
+/// short horizon, a small memory limit): a panic fails the test, naming the document; returns
+/// how many ran (`Ok`, exit status 0) and how many were refused (`Err`, 1).
+fn in_process(
+    tag: &str,
+    file: &str,
+    command: &str,
+    n: usize,
+    mut make: impl FnMut(usize) -> String,
+) -> (usize, usize) {
     let (mut ok, mut refused) = (0, 0);
-    let work = std::env::temp_dir().join(format!("fre-fuzz-lib-{}", std::process::id()));
+    let work = std::env::temp_dir().join(format!("fre-fuzz-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&work).unwrap();
-    let path = work.join("s.json");
+    let path = work.join(file);
     let out = work.join("out");
-    // A small memory limit keeps every accepted grid quick (this test binary's own variable).
+    // A small memory limit keeps every accepted run quick (this test binary's own variable).
     std::env::set_var("FRE_MEMORY_LIMIT", "64M");
-    for i in 0..10_000 {
-        let doc = document(&mut rng, &names);
+    for i in 0..n {
+        let doc = make(i);
         std::fs::write(&path, &doc).unwrap();
         let args = [
             "fre",
-            "sweep",
+            command,
             path.to_str().unwrap(),
             "--backend",
             "cpu",
@@ -188,6 +192,19 @@ fn ten_thousand_random_scenario_files_end_in_a_result_or_an_error() {
         let _ = std::fs::remove_dir_all(&out);
     }
     let _ = std::fs::remove_dir_all(&work);
+    (ok, refused)
+}
+
+/// 10⁴ random scenario files through the whole `fre sweep` command line in process
+/// (`cli::run_args`: `Ok` is exit status 0, `Err` is 1): each ends in a result or an error,
+/// never a panic.
+#[test]
+fn ten_thousand_random_scenario_files_end_in_a_result_or_an_error() {
+    let names = names();
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let (ok, refused) = in_process("lib", "s.json", "sweep", 10_000, |_| {
+        document(&mut rng, &names)
+    });
     // Both ends are reached: some documents make sweeps, most are refused.
     eprintln!("{ok} of 10000 documents ran as sweeps, {refused} were refused");
     assert!(ok > 100 && refused > 1000, "ran {ok}, refused {refused}");
@@ -230,35 +247,9 @@ fn points_file(rng: &mut Rng, names: &[(&'static str, f64)]) -> String {
 fn random_points_files_end_in_records_or_an_error() {
     let names = names();
     let mut rng = Rng(0x2545_f491_4f6c_dd1d);
-    let (mut ok, mut refused) = (0, 0);
-    let work = std::env::temp_dir().join(format!("fre-fuzz-eval-{}", std::process::id()));
-    std::fs::create_dir_all(&work).unwrap();
-    let path = work.join("p.csv");
-    let out = work.join("out");
-    std::env::set_var("FRE_MEMORY_LIMIT", "64M");
-    for i in 0..2000 {
-        let doc = points_file(&mut rng, &names);
-        std::fs::write(&path, &doc).unwrap();
-        let args = [
-            "fre",
-            "eval",
-            path.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--quiet",
-            "--set",
-            "t_end=0.02",
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        match std::panic::catch_unwind(|| fre::cli::run_args(args)) {
-            Err(_) => panic!("points file {i} panicked: {doc}"),
-            Ok(Ok(())) => ok += 1,
-            Ok(Err(_)) => refused += 1,
-        }
-        let _ = std::fs::remove_dir_all(&out);
-    }
-    let _ = std::fs::remove_dir_all(&work);
+    let (ok, refused) = in_process("eval", "p.csv", "eval", 2000, |_| {
+        points_file(&mut rng, &names)
+    });
     eprintln!("{ok} of 2000 points files ran, {refused} were refused");
     assert!(ok > 100 && refused > 100, "ran {ok}, refused {refused}");
 }

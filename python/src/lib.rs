@@ -27,7 +27,7 @@ use fre::explore::sweep::Sweep;
 use fre::model::trace::bounded_every;
 use fre::model::{Precision, Scenario};
 use fre::report::run_files::trace_csv;
-use records_arrow::{RecordStream, RecordsTable};
+use records_arrow::{check_fits, RecordStream, RecordsTable};
 
 /// Instances per chunk on the way to Python: a Ctrl-C waits for at most one chunk, and a table's
 /// record batches are of this size.
@@ -141,6 +141,7 @@ fn run_table(
     backend: &Backend,
     cancel: &AtomicBool,
 ) -> Result<RecordStream, Failure> {
+    check_fits(instances).map_err(Failure::Input)?;
     let mut table = RecordsTable::new(instances);
     let ran = run_chunks(
         instances,
@@ -245,6 +246,9 @@ fn tapped(args: &[String], cancel: &AtomicBool) -> Result<RecordStream, Failure>
     let ran = fre::cli::run_args_tapped(args, &mut |instances, chunk| {
         if cancel.load(Ordering::Relaxed) {
             return Err(Interrupted.into());
+        }
+        if table.is_none() {
+            check_fits(instances)?;
         }
         table
             .get_or_insert_with(|| RecordsTable::new(instances))

@@ -28,6 +28,24 @@ pub struct RecordsTable {
     batches: Vec<RecordBatch>,
 }
 
+/// Err, naming the sizes, when the table of all the records of `instances` would not fit in
+/// the memory a study may use (`explore::limits`): checked before anything runs, so that a
+/// too large ensemble is an error, never an allocation abort.
+pub fn check_fits(instances: &(impl Instances + ?Sized)) -> anyhow::Result<()> {
+    let columns = records_columns(instances);
+    // Eight bytes a cell, and a text column's offsets and a few characters.
+    let bytes = instances.len() as f64 * (columns.len() as f64 * 8.0 + 32.0);
+    match fre::explore::limits::memory_limit().exceeded_by(bytes) {
+        None => Ok(()),
+        Some(why) => anyhow::bail!(
+            "{} instances' records of {} columns would take {why}: run it with `fre sweep` or \
+             `fre eval`, which stream their records to disk, and read the files",
+            instances.len(),
+            columns.len()
+        ),
+    }
+}
+
 impl RecordsTable {
     /// An empty table of the records of `instances`.
     pub fn new(instances: &(impl Instances + ?Sized)) -> Self {

@@ -76,3 +76,34 @@ def test_bad_arguments_raise_value_error_with_fre_s_message(tmp_path):
         fre.run({"kq": 1})
     with pytest.raises(ValueError, match="`kp`"):
         fre.run({"kp": object()})
+
+
+def test_a_table_too_large_for_memory_is_refused_before_it_runs(monkeypatch):
+    # 10 000 points pass the run's own check (144 bytes each) but not their table's (~6 MB).
+    monkeypatch.setenv("FRE_MEMORY_LIMIT", "4M")
+    n = 10_000
+    with pytest.raises(ValueError, match="10000 instances' records .* would take"):
+        fre.evaluate({"kp": np.full(n, 0.8)}, base={"t_end": 1.0})
+
+
+def test_the_gpu_backend_is_as_near_the_f64_reference_as_the_cpu_s_f32():
+    import os
+
+    points = {"kp": [0.6, 0.8, 1.0], "kd": [0.1, 0.15, 0.2]}
+    try:
+        gpu = fre.evaluate(points, backend="gpu")
+    except ValueError as e:
+        if os.environ.get("CI"):
+            raise
+        pytest.skip(f"no GPU adapter: {e}")
+    f32 = fre.evaluate(points, backend="cpu", precision="f32")
+    f64 = fre.evaluate(points, backend="cpu")
+    assert gpu.column_names == f64.column_names
+    assert gpu.column("regime").to_pylist() == f64.column("regime").to_pylist()
+    for c in ["e_em_J", "eps_omega_rad_s", "omega_mean_rad_s"]:
+        g, s, d = (t.column(c).to_numpy() for t in (gpu, f32, f64))
+        # f32 rounding moves the EM pulses' timing over 8000 steps (ε_ω by 1–3 %); the kernel
+        # must stay within a few times what the CPU's own f32 does (tests/gpu/ holds every
+        # column to its stated tolerance). This test asks that Python reaches the kernel.
+        worst_f32 = np.max(np.abs(s - d) / np.abs(d))
+        assert np.all(np.abs(g - d) / np.abs(d) <= 4 * worst_f32 + 1e-4), (c, g, s, d)

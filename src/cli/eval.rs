@@ -11,6 +11,7 @@ use anyhow::{Context, Result};
 use super::args::{EvalArgs, MergeArgs};
 use super::settings::Settings;
 use super::shard_run::{run_shard, ShardRun};
+use super::split::shard_note;
 use super::Tap;
 use crate::backend::Backend;
 use crate::explore::identity::StudyIdentity;
@@ -19,8 +20,7 @@ use crate::explore::points::{point_settings, PointSet, PointsOutcome};
 use crate::explore::run::{run_chunks, Chunk, SWEEP_CHUNK};
 use crate::model::{predicates, Params, Precision, Predicates, Regime, Scenario};
 use crate::report::eval_products::{eval_text, write_eval_products, EvalInfo};
-use crate::report::journal::{Journal, JournalHeader};
-use crate::report::output_dir::{resolve_out, set_interrupt_note, StagedDir};
+use crate::report::output_dir::{resolve_out, StagedDir};
 use crate::report::points_files::read_points;
 use crate::report::progress::progress_bar;
 use crate::report::provenance::Provenance;
@@ -101,10 +101,7 @@ pub fn eval(args: &EvalArgs, settings: &Settings, mut tap: Option<Tap<'_>>) -> R
             .collect::<Vec<_>>()
             .join(", "),
         run.scenario.origin,
-        shard.map_or(String::new(), |s| format!(
-            ", shard {} of {}",
-            s.index, s.count
-        ))
+        shard_note(shard)
     );
     let out = resolve_out(
         &args
@@ -142,26 +139,7 @@ pub fn eval(args: &EvalArgs, settings: &Settings, mut tap: Option<Tap<'_>>) -> R
         args.format.parquet(),
     )?;
     let chunk = settings.sweep_chunk;
-    let journal = Journal::open(
-        &out,
-        JournalHeader {
-            study: identity,
-            chunk,
-            total: points.len(),
-        },
-        args.split.resume,
-    )?;
-    if args.split.resume {
-        eprintln!(
-            "fre: resuming from {}: {} chunks of {chunk} journaled",
-            journal.dir().display(),
-            journal.completed()
-        );
-    }
-    set_interrupt_note(format!(
-        "the completed chunks are journaled in {}; continue with the same command and --resume",
-        journal.dir().display()
-    ));
+    let journal = args.split.journal(&out, identity, chunk, points.len())?;
     let mut outcome = PointsOutcome::new(run.feasible.clone());
     let bar = progress_bar(points.len(), "points", !args.quiet);
     let t0 = std::time::Instant::now();

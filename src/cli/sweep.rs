@@ -12,13 +12,13 @@ use anyhow::{bail, Result};
 use super::args::SweepArgs;
 use super::settings::Settings;
 use super::shard_run::{run_shard, ShardRun};
+use super::split::shard_note;
 use super::sweep_output::{finish, open_output, prepare, Prepared};
 use super::Tap;
 use crate::backend::Backend;
 use crate::explore::shard::Shard;
 use crate::explore::study::run_study_resuming;
-use crate::report::journal::{Journal, JournalHeader};
-use crate::report::output_dir::{resolve_out, set_interrupt_note};
+use crate::report::output_dir::resolve_out;
 use crate::report::progress::progress_bar;
 use crate::report::provenance::Provenance;
 use crate::report::shard_files::Manifest;
@@ -56,10 +56,7 @@ pub fn sweep(args: &SweepArgs, settings: &Settings, mut tap: Option<Tap<'_>>) ->
             .collect::<Vec<_>>()
             .join(", "),
         sweep.base.t_end,
-        shard.map_or(String::new(), |s| format!(
-            ", shard {} of {}",
-            s.index, s.count
-        ))
+        shard_note(shard)
     );
     let out = resolve_out(
         &args
@@ -106,26 +103,12 @@ pub fn sweep(args: &SweepArgs, settings: &Settings, mut tap: Option<Tap<'_>>) ->
     // before the journal is touched.
     let (staged, provenance, mut records) = open_output(&run, &out, args.format)?;
     let chunk = settings.sweep_chunk;
-    let journal = Journal::open(
+    let journal = args.split.journal(
         &out,
-        JournalHeader {
-            study: run.identity(backend.kind(), backend.precision()),
-            chunk,
-            total: sweep.len(),
-        },
-        args.split.resume,
+        run.identity(backend.kind(), backend.precision()),
+        chunk,
+        sweep.len(),
     )?;
-    if args.split.resume {
-        eprintln!(
-            "fre: resuming from {}: {} chunks of {chunk} journaled",
-            journal.dir().display(),
-            journal.completed()
-        );
-    }
-    set_interrupt_note(format!(
-        "the completed chunks are journaled in {}; continue with the same command and --resume",
-        journal.dir().display()
-    ));
     let bar = progress_bar(sweep.len(), "instances", !args.quiet);
     let study = run_study_resuming(
         sweep,
