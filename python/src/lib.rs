@@ -226,16 +226,19 @@ fn sweep(
             run_detached(py, |cancel| tapped(&args, cancel))
         }
         None => {
-            let s = self::scenario(Some(&scenario), &set)?;
-            let grid = Sweep::from_scenario(&s).map_err(|e| Failure::Input(e.into()))?;
-            if grid.refine.is_some() {
+            // As `fre sweep` reads it: an override of a swept parameter is refused.
+            let run = fre::cli::prepare(std::path::Path::new(&scenario), &set, None, None, false)
+                .map_err(|e| PyValueError::new_err(format!("{e:#}")))?;
+            if run.sweep.refine.is_some() {
                 return Err(PyValueError::new_err(format!(
                     "{}: a refined map (sweep.refine) is run round by round: give out= to run \
                      it as fre sweep does, and read its records files",
-                    s.origin
+                    run.scenario.origin
                 )));
             }
-            run_detached(py, |cancel| run_table(&grid, &s, &chosen, cancel))
+            run_detached(py, |cancel| {
+                run_table(&run.sweep, &run.scenario, &chosen, cancel)
+            })
         }
     }
 }

@@ -72,6 +72,11 @@ def test_bad_arguments_raise_value_error_with_fre_s_message(tmp_path):
         fre.evaluate({"kp": KP}, backend="tpu")
     with pytest.raises(ValueError, match="no-such.json"):
         fre.sweep(tmp_path / "no-such.json")
+    from conftest import REPO
+
+    # As fre sweep refuses it: the axis would replace the override at every grid point.
+    with pytest.raises(ValueError, match="`kp` is a sweep axis"):
+        fre.sweep(REPO / "scenarios" / "gains.json", set={"kp": 1.0})
     with pytest.raises(ValueError, match="kq"):
         fre.run({"kq": 1})
     with pytest.raises(ValueError, match="`kp`"):

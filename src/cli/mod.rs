@@ -25,6 +25,9 @@ use crate::explore::instances::Instances;
 use crate::explore::run::Chunk;
 use crate::model::Scenario;
 
+/// A sweep as `fre sweep` reads its scenario and flags (the Python package's sweeps read it so).
+pub use sweep_output::{prepare, Prepared};
+
 /// The scenario `fre` uses when none is named.
 pub const DEFAULT_SCENARIO: &str = "scenarios/baseline.json";
 

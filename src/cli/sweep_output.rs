@@ -60,8 +60,11 @@ fn parse_slice(
 
 /// A sweep as its command line describes it: the scenario, its grid and the slice.
 pub struct Prepared {
+    /// The scenario, with its `--set` overrides.
     pub scenario: Scenario,
+    /// Its sweep, with `--feasible` applied.
     pub sweep: Sweep,
+    /// The map's slice, an index into each axis's values.
     pub slice: Vec<usize>,
 }
 
