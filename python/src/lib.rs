@@ -1,10 +1,10 @@
 //! `fre._fre`: the extension module under the `fre` Python package (python/fre/). It runs what
 //! the `fre` command runs and hands the records back as Arrow streams
-//! ([`records_arrow`]), in the records table's columns (`report::records_layout`), through
+//! (`records_arrow`), in the records table's columns (`report::records_layout`), through
 //! the Arrow C stream interface: pyarrow takes the buffers without a copy.
 //!
 //! Every call runs with the GIL released, on a worker thread, while the calling thread checks
-//! Python's signals ([`run_detached`]): Ctrl-C in Python stops the work at the next chunk of
+//! Python's signals (`run_detached`): Ctrl-C in Python stops the work at the next chunk of
 //! records and raises `KeyboardInterrupt`, with nothing half-written (the output folder is
 //! staged, as for the command). fre's errors are raised as `ValueError` (bad input: a column,
 //! a parameter, a scenario) or `RuntimeError` (the backend), carrying fre's message.
@@ -34,7 +34,7 @@ use records_arrow::{check_fits, RecordStream, RecordsTable};
 const PY_CHUNK: usize = 4096;
 
 /// Why a call failed: the user's input (raised as `ValueError`) or the work (`RuntimeError`).
-/// (Ctrl-C is the pending `KeyboardInterrupt` itself, raised by [`run_detached`].)
+/// (Ctrl-C is the pending `KeyboardInterrupt` itself, raised by `run_detached`.)
 enum Failure {
     Input(anyhow::Error),
     Run(anyhow::Error),

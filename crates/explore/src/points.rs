@@ -426,4 +426,79 @@ mod tests {
         let e = err(&[], vec![vec![]]);
         assert!(e.contains("no parameter column"), "{e}");
     }
+
+    #[test]
+    fn a_scenario_s_sweep_section_gives_the_points_their_horizon_and_feasible_regimes() {
+        let mut scenario = Scenario::builtin_baseline(&[]).unwrap();
+        assert_eq!(
+            point_settings(&scenario, false).unwrap(),
+            (None, DEFAULT_FEASIBLE.to_vec())
+        );
+        scenario.sweep = Some(serde_json::json!({
+            "axes": [],
+            "horizon": {"until": "settled", "min_s": 2.0, "max_s": 8.0},
+            "feasible": ["steady", "transient"],
+        }));
+        let (horizon, feasible) = point_settings(&scenario, false).unwrap();
+        let h = horizon.unwrap();
+        assert_eq!((h.until, h.min_s, h.max_s), ("settled", 2.0, 8.0));
+        assert_eq!(feasible, vec![Regime::Steady, Regime::Transient]);
+        // A column setting t_end would fight the horizon; a bad regime is named.
+        let e = point_settings(&scenario, true).unwrap_err();
+        assert!(e.contains("sweep: horizon"), "{e}");
+        scenario.sweep = Some(serde_json::json!({"feasible": ["steady", "wobbly"]}));
+        let e = point_settings(&scenario, false).unwrap_err();
+        assert!(e.contains("sweep.feasible") && e.contains("wobbly"), "{e}");
+    }
+
+    #[test]
+    fn the_outcome_counts_regimes_and_keeps_the_feasible_front_by_index() {
+        use crate::horizon::HorizonCost;
+        use fre_model::SummaryRecord;
+        let rec = |e_em: f64, eps_omega: f64| SummaryRecord {
+            e_em,
+            eps_omega,
+            ..SummaryRecord::default()
+        };
+        let records = [rec(1.0, 3.0), rec(2.0, 2.0), rec(0.5, 0.5), rec(3.0, 1.0)];
+        // No predicate holds: steady.
+        let steady = Predicates::default();
+        let stalled = Predicates {
+            stalled: true,
+            ..Predicates::default()
+        };
+        let predicates = [steady, steady, stalled, steady];
+        assert_eq!(
+            predicates.map(|p| p.regime())[..3],
+            [Regime::Steady, Regime::Steady, Regime::Stall]
+        );
+        let params = vec![base(); 4];
+        let indices = [10, 11, 12, 13];
+        let mut outcome = PointsOutcome::new(vec![Regime::Steady]);
+        outcome.add(&Chunk {
+            start: 10,
+            indices: Some(&indices),
+            params: &params,
+            records: &records,
+            predicates: &predicates,
+            horizons: None,
+            cost: HorizonCost::default(),
+        });
+        assert_eq!(outcome.len(), 4);
+        assert!(!outcome.is_empty());
+        assert_eq!(outcome.feasible_count(), 3);
+        let k = |r: Regime| Regime::ALL.iter().position(|x| *x == r).unwrap();
+        assert_eq!(
+            (
+                outcome.counts[k(Regime::Steady)],
+                outcome.counts[k(Regime::Stall)]
+            ),
+            (3, 1)
+        );
+        assert_eq!(outcome.regimes, predicates.map(|p| p.regime()).to_vec());
+        // The stalled point dominates every other but is not feasible: the front is the three
+        // steady ones, by their own indices.
+        let front: Vec<usize> = outcome.front().iter().map(|q| q.index).collect();
+        assert_eq!(front, vec![10, 11, 13]);
+    }
 }
