@@ -273,7 +273,8 @@ fn tapped(args: &[String], cancel: &AtomicBool) -> Result<RecordStream, Failure>
 fn evaluate(
     py: Python<'_>,
     names: Vec<String>,
-    values: Vec<u8>,
+    // Borrowed from the `bytes` object: no copy, no per-byte conversion.
+    values: &[u8],
     scenario: Option<String>,
     set: Vec<String>,
     backend: &str,

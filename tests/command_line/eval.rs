@@ -298,6 +298,20 @@ fn a_bad_points_file_is_refused_naming_its_column_and_row() {
         o.refused(needles);
     }
     ran(fre_command(&dir).args(["eval", "missing.csv"])).refused(&["cannot read missing.csv"]);
+    // More points than their bookkeeping may take of the memory fre may use.
+    std::fs::write(
+        dir.join("many.csv"),
+        "kp\n".to_string() + &"0.8\n".repeat(20),
+    )
+    .unwrap();
+    ran(fre_command(&dir)
+        .args(["eval", "many.csv", "--quiet"])
+        .env("FRE_MEMORY_LIMIT", "1K"))
+    .refused(&[
+        "many.csv: 20 points; a run keeps",
+        "bytes per point",
+        "FRE_MEMORY_LIMIT=1K",
+    ]);
     assert!(
         !dir.join("results").exists(),
         "a refused file writes nothing"

@@ -242,4 +242,29 @@ mod tests {
         f.name = "other".into();
         assert_eq!(a.differences(&f), ["name: \"t\" vs \"other\""]);
     }
+
+    #[test]
+    fn a_point_list_s_identity_tells_every_value_apart() {
+        let s = Scenario::builtin_baseline(&[]).unwrap();
+        let names = vec!["kp".to_string(), "kd".to_string()];
+        let points = |kd: f64| {
+            PointSet::new(
+                "p",
+                s.params.clone(),
+                &names,
+                vec![vec![0.8, 0.1], vec![1.0, kd]],
+                None,
+            )
+            .unwrap()
+        };
+        let id = |p: &PointSet| StudyIdentity::of_points("p", p, &s.regimes, "cpu", Precision::F64);
+        let (a, b) = (id(&points(0.2)), id(&points(0.2)));
+        assert!(a.differences(&b).is_empty());
+        // One value one ulp away is another study, named by its fingerprint.
+        let c = id(&points(f64::from_bits(0.2f64.to_bits() + 1)));
+        let d = a.differences(&c);
+        assert_eq!(d.len(), 1, "{d:?}");
+        assert!(d[0].starts_with("axes.points.values_fnv1a: "), "{d:?}");
+        assert_eq!(a.axes["points"]["rows"], 2);
+    }
 }

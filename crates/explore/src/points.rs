@@ -209,8 +209,15 @@ impl PointSet {
         Ok(set)
     }
 
-    /// Row `row`'s parameters, or the column that fails and why.
+    /// Row `row`'s parameters, validated, or the column that fails and why.
     fn checked_point(&self, row: usize) -> Result<Params, (String, String)> {
+        let p = self.with_row(row)?;
+        validate(&p).map_err(|e| (e.field.clone(), e.to_string()))?;
+        Ok(p)
+    }
+
+    /// The base with row `row`'s values set, or the column whose value it cannot take.
+    fn with_row(&self, row: usize) -> Result<Params, (String, String)> {
         let mut p = self.base.clone();
         for (c, &v) in self.columns.iter().zip(self.row(row)) {
             if !v.is_finite() {
@@ -219,7 +226,6 @@ impl PointSet {
             p.set_numeric(&c.param, v)
                 .map_err(|m| (c.param.clone(), m))?;
         }
-        validate(&p).map_err(|e| (e.field.clone(), e.to_string()))?;
         Ok(p)
     }
 
@@ -252,7 +258,7 @@ impl Instances for PointSet {
     }
 
     fn point(&self, i: usize) -> Params {
-        self.checked_point(i)
+        self.with_row(i)
             .expect("every row was checked when the set was made")
     }
 
@@ -425,6 +431,23 @@ mod tests {
         assert!(e.contains("no row"), "{e}");
         let e = err(&[], vec![vec![]]);
         assert!(e.contains("no parameter column"), "{e}");
+        // A t_end column is a point's own horizon, unless a per-instance horizon replaces it.
+        let horizon = HorizonSpec {
+            until: "settled",
+            min_s: 1.0,
+            max_s: 2.0,
+        };
+        let names = names(&["kp", "t_end"]);
+        let rows = || vec![vec![1.0, 4.0]];
+        assert!(PointSet::new("p", base(), &names, rows(), None).is_ok());
+        let e = PointSet::new("p", base(), &names, rows(), Some(horizon.clone())).unwrap_err();
+        assert!(
+            e.to_string().contains("column `t_end`: the points run by"),
+            "{e}"
+        );
+        // Without a t_end column a horizon is taken.
+        let kp = PointSet::new("p", base(), &names[..1], vec![vec![1.0]], Some(horizon));
+        assert!(kp.unwrap().horizon.is_some());
     }
 
     #[test]
