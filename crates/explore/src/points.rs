@@ -446,8 +446,8 @@ mod tests {
             "{e}"
         );
         // Without a t_end column a horizon is taken.
-        let kp = PointSet::new("p", base(), &names[..1], vec![vec![1.0]], Some(horizon));
-        assert!(kp.unwrap().horizon.is_some());
+        let kp = PointSet::new("p", base(), &names[..1], vec![vec![1.0]], Some(horizon)).unwrap();
+        assert_eq!(Instances::horizon(&kp).map(|h| h.max_s), Some(2.0));
     }
 
     #[test]
@@ -498,6 +498,7 @@ mod tests {
         let params = vec![base(); 4];
         let indices = [10, 11, 12, 13];
         let mut outcome = PointsOutcome::new(vec![Regime::Steady]);
+        assert!(outcome.is_empty() && outcome.front().is_empty());
         outcome.add(&Chunk {
             start: 10,
             indices: Some(&indices),
