@@ -21,7 +21,6 @@ use crate::explore::run::{run_chunks, Chunk, SWEEP_CHUNK};
 use crate::model::{predicates, Params, Precision, Predicates, Regime, Scenario};
 use crate::report::eval_products::{eval_text, write_eval_products, EvalInfo};
 use crate::report::output_dir::{resolve_out, StagedDir};
-use crate::report::points_files::read_points;
 use crate::report::progress::progress_bar;
 use crate::report::provenance::Provenance;
 use crate::report::records_writer::RecordsWriter;
@@ -64,7 +63,8 @@ pub fn prepare_points(
     let table = crate::report::points_files::read_table(points_file)?;
     let (horizon, feasible) = point_settings(&scenario, table.names.iter().any(|n| n == "t_end"))
         .map_err(anyhow::Error::msg)?;
-    let points = read_points(points_file, scenario.params.clone(), horizon)?;
+    // The table read above, checked: the file is read once.
+    let points = table.check(points_file, scenario.params.clone(), horizon)?;
     let name = points_file
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())

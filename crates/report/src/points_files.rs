@@ -3,7 +3,8 @@
 //! parameter names, then one line of numbers per point) or Parquet (one numeric column per
 //! parameter: doubles, floats or integers, no nulls). Which it is comes from the file's first
 //! bytes (Parquet's `PAR1`), not its name. A bad cell is refused naming its column and row
-//! (from 0, the records' `index`; for a CSV also its line).
+//! (from 0, the records' `index`; for a CSV also its line). The file is read once
+//! ([`read_table`]), then checked ([`PointsTable::check`]).
 
 use std::fs::File;
 use std::path::Path;
@@ -24,28 +25,35 @@ pub struct PointsTable {
     pub first_line: Option<usize>,
 }
 
-/// Reads the points file at `path` and checks it on `base` (`PointSet::new`).
-pub fn read_points(path: &Path, base: Params, horizon: Option<HorizonSpec>) -> Result<PointSet> {
-    let table = read_table(path)?;
-    let shown = path.display().to_string();
-    let first_line = table.first_line;
-    PointSet::new(&shown, base, &table.names, table.rows, horizon).map_err(|e| {
-        match (e, first_line) {
-            (
-                PointsError::Value {
-                    origin,
-                    row,
-                    column,
-                    message,
-                },
-                Some(line),
-            ) => anyhow::anyhow!(
-                "{origin}: row {row} (line {}), column `{column}`: {message}",
-                line + row
-            ),
-            (e, _) => e.into(),
-        }
-    })
+impl PointsTable {
+    /// The table (read from `path`, named so in messages) checked as points on `base`
+    /// (`PointSet::new`); a bad value's error gives its CSV line too.
+    pub fn check(
+        self,
+        path: &Path,
+        base: Params,
+        horizon: Option<HorizonSpec>,
+    ) -> Result<PointSet> {
+        let shown = path.display().to_string();
+        let first_line = self.first_line;
+        PointSet::new(&shown, base, &self.names, self.rows, horizon).map_err(|e| {
+            match (e, first_line) {
+                (
+                    PointsError::Value {
+                        origin,
+                        row,
+                        column,
+                        message,
+                    },
+                    Some(line),
+                ) => anyhow::anyhow!(
+                    "{origin}: row {row} (line {}), column `{column}`: {message}",
+                    line + row
+                ),
+                (e, _) => e.into(),
+            }
+        })
+    }
 }
 
 /// The raw table of `path` (module docs).
