@@ -4,15 +4,17 @@
 //! the Arrow C stream interface: pyarrow takes the buffers without a copy.
 //!
 //! Every call runs with the GIL released, on a worker thread, while the calling thread checks
-//! Python's signals (`run_detached`): Ctrl-C in Python stops the work at the next chunk of
-//! records and raises `KeyboardInterrupt`, with nothing half-written (the output folder is
-//! staged, as for the command). fre's errors are raised as `ValueError` (bad input: a column,
+//! Python's signals (`run_detached`): Ctrl-C in Python stops the work at the next batch of
+//! instances (milliseconds: `fre_model::interrupt`), whether it arrives before the call, while
+//! its points are checked or while they run, and raises `KeyboardInterrupt`, with nothing
+//! half-written (the output folder is staged, as for the command). fre's errors are raised as `ValueError` (bad input: a column,
 //! a parameter, a scenario) or `RuntimeError` (the backend), carrying fre's message.
 
 mod records_arrow;
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -24,13 +26,13 @@ use fre::explore::instances::Instances;
 use fre::explore::points::{point_settings, PointSet};
 use fre::explore::run::{run_chunks, Chunk};
 use fre::explore::sweep::Sweep;
+use fre::model::interrupt;
 use fre::model::trace::bounded_every;
 use fre::model::{Precision, Scenario};
 use fre::report::run_files::trace_csv;
 use records_arrow::{check_fits, RecordStream, RecordsTable};
 
-/// Instances per chunk on the way to Python: a Ctrl-C waits for at most one chunk, and a table's
-/// record batches are of this size.
+/// Instances per chunk on the way to Python: a table's record batches are of this size.
 const PY_CHUNK: usize = 4096;
 
 /// Why a call failed: the user's input (raised as `ValueError`) or the work (`RuntimeError`).
@@ -62,15 +64,20 @@ impl std::fmt::Display for Interrupted {
 impl std::error::Error for Interrupted {}
 
 /// Runs `work` on a worker thread with the GIL released, checking Python's signals every 50 ms
-/// on this thread; a signal's exception (Ctrl-C's `KeyboardInterrupt`) sets the flag `work`
-/// polls between chunks, waits for it to stop and is raised.
+/// on this thread. A signal's exception (Ctrl-C's `KeyboardInterrupt`) sets the interrupt flag
+/// of the worker's scope (`fre_model::interrupt`), which the backends poll between batches of
+/// instances and the taps between chunks; the call waits for the work to stop and raises it.
+/// A signal that arrived before the call (while its arguments were read) is raised before any
+/// work starts.
 fn run_detached<T: Send>(
     py: Python<'_>,
-    work: impl FnOnce(&AtomicBool) -> Result<T, Failure> + Send,
+    work: impl FnOnce() -> Result<T, Failure> + Send,
 ) -> PyResult<T> {
-    let cancel = AtomicBool::new(false);
+    py.check_signals()?;
+    let flag: interrupt::Flag = Arc::new(AtomicBool::new(false));
     std::thread::scope(|scope| {
-        let handle = scope.spawn(|| work(&cancel));
+        let scoped_flag = flag.clone();
+        let handle = scope.spawn(move || interrupt::scoped(scoped_flag, work));
         let mut pending: Option<PyErr> = None;
         loop {
             py.detach(|| {
@@ -79,14 +86,14 @@ fn run_detached<T: Send>(
                     std::thread::sleep(Duration::from_millis(2));
                 }
             });
-            if handle.is_finished() {
-                break;
-            }
             if pending.is_none() {
                 if let Err(e) = py.check_signals() {
-                    cancel.store(true, Ordering::Relaxed);
+                    flag.store(true, Ordering::Relaxed);
                     pending = Some(e);
                 }
+            }
+            if handle.is_finished() {
+                break;
             }
         }
         let result = handle
@@ -98,6 +105,14 @@ fn run_detached<T: Send>(
             (Err(f), None) => Err(f.into()),
         }
     })
+}
+
+/// The error a tap returns to stop a run whose caller was interrupted.
+fn stop_if_interrupted() -> anyhow::Result<()> {
+    if interrupt::requested() {
+        return Err(Interrupted.into());
+    }
+    Ok(())
 }
 
 /// The backend `backend` (`cpu`, `gpu`, `auto`) in `precision` (`f64`, `f32`, default by the
@@ -133,13 +148,12 @@ fn scenario(path: Option<&str>, set: &[String]) -> Result<Scenario, Failure> {
     fre::cli::load_scenario(path.map(std::path::Path::new), set).map_err(Failure::Input)
 }
 
-/// Runs `instances` whole on `backend` into one table, stopping at the next chunk once `cancel`
-/// is set.
+/// Runs `instances` whole on `backend` into one table, stopping at the next batch once the
+/// caller is interrupted (`run_detached`).
 fn run_table(
     instances: &(impl Instances + ?Sized),
     scenario: &Scenario,
     backend: &Backend,
-    cancel: &AtomicBool,
 ) -> Result<RecordStream, Failure> {
     check_fits(instances).map_err(Failure::Input)?;
     let mut table = RecordsTable::new(instances);
@@ -151,9 +165,7 @@ fn run_table(
         backend,
         |_, _| Ok(None),
         |c: Chunk<'_>| {
-            if cancel.load(Ordering::Relaxed) {
-                return Err(Interrupted.into());
-            }
+            stop_if_interrupted()?;
             table.push(instances, &c)
         },
     );
@@ -176,10 +188,10 @@ fn run(
 ) -> PyResult<(RecordStream, Option<String>)> {
     let backend = select_backend(backend, precision)?;
     let s = self::scenario(scenario.as_deref(), &set)?;
-    run_detached(py, |cancel| {
+    run_detached(py, || {
         // A grid of no axes is the one design.
         let one = Sweep::new(s.params.clone(), Vec::new());
-        let table = run_table(&one, &s, &backend, cancel)?;
+        let table = run_table(&one, &s, &backend)?;
         let trace = match trace_every {
             None => None,
             Some(every) => {
@@ -223,33 +235,32 @@ fn sweep(
                 args.extend(["--set".into(), s.clone()]);
             }
             drop(chosen);
-            run_detached(py, |cancel| tapped(&args, cancel))
+            run_detached(py, || tapped(&args))
         }
         None => {
-            // As `fre sweep` reads it: an override of a swept parameter is refused.
-            let run = fre::cli::prepare(std::path::Path::new(&scenario), &set, None, None, false)
-                .map_err(|e| PyValueError::new_err(format!("{e:#}")))?;
-            if run.sweep.refine.is_some() {
-                return Err(PyValueError::new_err(format!(
-                    "{}: a refined map (sweep.refine) is run round by round: give out= to run \
-                     it as fre sweep does, and read its records files",
-                    run.scenario.origin
-                )));
-            }
-            run_detached(py, |cancel| {
-                run_table(&run.sweep, &run.scenario, &chosen, cancel)
+            run_detached(py, || {
+                // As `fre sweep` reads it: an override of a swept parameter is refused.
+                let run =
+                    fre::cli::prepare(std::path::Path::new(&scenario), &set, None, None, false)
+                        .map_err(Failure::Input)?;
+                if run.sweep.refine.is_some() {
+                    return Err(Failure::Input(anyhow::anyhow!(
+                        "{}: a refined map (sweep.refine) is run round by round: give out= to \
+                         run it as fre sweep does, and read its records files",
+                        run.scenario.origin
+                    )));
+                }
+                run_table(&run.sweep, &run.scenario, &chosen)
             })
         }
     }
 }
 
 /// Runs the command line `args` in this process with its records tapped into one table.
-fn tapped(args: &[String], cancel: &AtomicBool) -> Result<RecordStream, Failure> {
+fn tapped(args: &[String]) -> Result<RecordStream, Failure> {
     let mut table: Option<RecordsTable> = None;
     let ran = fre::cli::run_args_tapped(args, &mut |instances, chunk| {
-        if cancel.load(Ordering::Relaxed) {
-            return Err(Interrupted.into());
-        }
+        stop_if_interrupted()?;
         if table.is_none() {
             check_fits(instances)?;
         }
@@ -283,15 +294,21 @@ fn evaluate(
 ) -> PyResult<RecordStream> {
     let backend = select_backend(backend, precision)?;
     let s = self::scenario(scenario.as_deref(), &set)?;
-    let t_end_varied = names.iter().any(|n| n == "t_end");
-    let (horizon, _) = point_settings(&s, t_end_varied).map_err(PyValueError::new_err)?;
-    let flat: Vec<f64> = values
-        .chunks_exact(8)
-        .map(|b| f64::from_ne_bytes(b.try_into().expect("eight bytes")))
-        .collect();
-    let points = PointSet::from_flat(origin, s.params.clone(), &names, flat, horizon)
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
-    run_detached(py, |cancel| run_table(&points, &s, &backend, cancel))
+    // The points are checked with the GIL released too: a few million of them take seconds,
+    // in which other threads run and Ctrl-C is honoured (before any instance runs).
+    run_detached(py, || {
+        let t_end_varied = names.iter().any(|n| n == "t_end");
+        let (horizon, _) =
+            point_settings(&s, t_end_varied).map_err(|m| Failure::Input(anyhow::anyhow!(m)))?;
+        let flat: Vec<f64> = values
+            .chunks_exact(8)
+            .map(|b| f64::from_ne_bytes(b.try_into().expect("eight bytes")))
+            .collect();
+        let points = PointSet::from_flat(origin, s.params.clone(), &names, flat, horizon)
+            .map_err(|e| Failure::Input(anyhow::anyhow!(e.to_string())))?;
+        stop_if_interrupted().map_err(Failure::Run)?;
+        run_table(&points, &s, &backend)
+    })
 }
 
 /// The parameter table (`fre params --json`).

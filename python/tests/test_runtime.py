@@ -1,7 +1,9 @@
 """fre runs with the GIL released (another Python thread keeps running), and Ctrl-C stops it
-cleanly: ``KeyboardInterrupt`` within about a chunk, long before the run would have ended,
-with no output folder half-written."""
+cleanly: ``KeyboardInterrupt`` within a batch of instances, whether it comes while the points
+are checked or while they run, long before the run would have ended, with no output folder
+half-written; and so under load, every core kept busy by other processes."""
 
+import os
 import subprocess
 import sys
 import textwrap
@@ -9,6 +11,7 @@ import threading
 import time
 
 import numpy as np
+import pytest
 
 import fre
 
@@ -42,41 +45,98 @@ def test_the_gil_is_released_while_fre_runs():
     assert ticks > 100 * seconds, (ticks, seconds)
 
 
-def test_ctrl_c_interrupts_cleanly(tmp_path):
-    script = textwrap.dedent(
-        f"""
-        import os, signal, threading, time, sys
-        import numpy as np
-        import fre
-        threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
-        t0 = time.perf_counter()
-        try:
-            fre.sweep({str(fre_scenario(tmp_path))!r}, out={str(tmp_path / "out")!r})
-        except KeyboardInterrupt:
-            print("interrupted after", time.perf_counter() - t0)
-            sys.exit(0)
-        print("not interrupted")
-        sys.exit(1)
-        """
+@pytest.fixture
+def busy_cores():
+    """Every core kept busy by another process for the test's length: the load the other test
+    suites put on CI's machine, under which a signal must still be honoured."""
+    hogs = [
+        subprocess.Popen([sys.executable, "-c", "while True: pass"])
+        for _ in range(os.cpu_count() or 2)
+    ]
+    yield
+    for h in hogs:
+        h.kill()
+        h.wait()
+
+
+# A signal is honoured between batches of instances (a few milliseconds each here) after a poll
+# of at most 50 ms, whether it comes while the points are checked or while they run: well under
+# a second even with every core taken by another process. One chunk of the command's records
+# (65 536 runs of 4 s) takes about 10 s unloaded on this project's 2-core machine and twice that
+# under this load, so a bound of 3 s proves the interrupt stops the work inside a chunk, not at
+# its end, and is far from what a slow machine needs to honour it.
+BOUND_S = 3.0
+
+CTRL_C = """
+import os, signal, sys, threading, time
+import numpy as np
+import fre
+# Python's own Ctrl-C handler, as at a terminal: a parent that ignores SIGINT (a background
+# job of a non-interactive shell) leaves Python without one, and then no Ctrl-C reaches it.
+signal.signal(signal.SIGINT, signal.default_int_handler)
+{prepare}
+sent = []
+def ctrl_c():
+    sent.append(time.perf_counter())
+    os.kill(os.getpid(), signal.SIGINT)
+threading.Timer({delay}, ctrl_c).start()
+t0 = time.perf_counter()
+try:
+    {call}
+except KeyboardInterrupt:
+    print("interrupted after", time.perf_counter() - sent[0])
+    sys.exit(0)
+print("not interrupted after", time.perf_counter() - t0, "s;", "sent" if sent else "not sent")
+sys.exit(1)
+"""
+
+
+@pytest.mark.parametrize(
+    "when", ["while its points are checked", "as a sweep starts", "between a sweep's chunks"]
+)
+def test_ctrl_c_interrupts_cleanly_under_load(tmp_path, busy_cores, when):
+    env = dict(os.environ)
+    if when == "while its points are checked":
+        # 4 million points, made before the clock starts and handed over without a copy in
+        # Python (a float64 array and columns=): fre's own check of them takes seconds, with
+        # the GIL released, so the signal lands inside fre, not in Python's own code.
+        prepare = "X = np.linspace(0.2, 1.8, 4_000_000)[:, None]"
+        call = "fre.evaluate(X, columns=['kp'], base={'t_end': 4.0})"
+        delay = 0.3
+    elif when == "as a sweep starts":
+        # A million grid points: the signal lands while they are checked or in the first
+        # chunk of 65 536 runs (about 10 s of work): either way it is honoured at once.
+        prepare = ""
+        call = f"fre.sweep({str(fre_scenario(tmp_path, 1024))!r}, out={str(tmp_path / 'out')!r})"
+        delay = 1.0
+    else:
+        # Chunks of 4096 runs (half a second each): some are journaled before the signal.
+        env["FRE_SWEEP_CHUNK"] = "4096"
+        prepare = ""
+        call = f"fre.sweep({str(fre_scenario(tmp_path, 256))!r}, out={str(tmp_path / 'out')!r})"
+        delay = 3.0
+    script = CTRL_C.format(prepare=prepare, delay=delay, call=call)
+    p = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=600, env=env
     )
-    p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stdout + p.stderr
     after = float(p.stdout.split()[-1])
-    assert after < 20, p.stdout
+    assert after < BOUND_S, f"Ctrl-C {when} honoured only after {after:.2f} s"
     assert not (tmp_path / "out").exists(), "nothing half-written"
-    # The journal of the chunks done stays for --resume.
-    assert (tmp_path / "out.journal").exists()
+    if when == "between a sweep's chunks":
+        journal = tmp_path / "out.journal"
+        assert journal.is_dir(), "the journal stays for --resume"
+        assert len(list(journal.iterdir())) >= 2, "a header and at least one chunk journaled"
 
 
-def fre_scenario(tmp_path):
-    """A sweep long enough to interrupt: 1024 × 1024 points of 4 s each, a minute or more on two
-    cores, in the command's chunks of 65 536."""
+def fre_scenario(tmp_path, side):
+    """A sweep of side × side points of 4 s each, kp × kd."""
     path = tmp_path / "long.json"
     path.write_text(
         '{"name": "long", "extends": "%s", "base": {"t_end": 4.0},'
-        ' "sweep": {"axes": [{"param": "kp", "linear": {"from": 0.2, "to": 1.8, "count": 1024}},'
-        ' {"param": "kd", "linear": {"from": 0.0, "to": 0.35, "count": 1024}}]}}'
-        % (fre_repo() / "scenarios" / "baseline.json")
+        ' "sweep": {"axes": [{"param": "kp", "linear": {"from": 0.2, "to": 1.8, "count": %d}},'
+        ' {"param": "kd", "linear": {"from": 0.0, "to": 0.35, "count": %d}}]}}'
+        % (fre_repo() / "scenarios" / "baseline.json", side, side)
     )
     return path
 

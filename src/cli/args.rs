@@ -62,8 +62,8 @@ pub struct EvalArgs {
     pub scenario: Option<PathBuf>,
     #[command(flatten)]
     pub engine: EngineArgs,
-    /// Output folder. Default: results/POINTS_STEM (the points file's name without its
-    /// extension).
+    /// Output folder. Default: results/POINTS_NAME.eval (the points file's whole name:
+    /// results/sample.csv.eval), never a sweep's folder.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Override a base parameter (repeatable); a column of the points replaces it.

@@ -53,7 +53,10 @@ pub fn calibrate(args: &CalibrateArgs, settings: &Settings) -> Result<()> {
     }
     // Refused before hours of work, not after: an output folder fre may not write.
     for space in &spaces {
-        check_writable(&args.out.join(space.model))?;
+        check_writable(
+            &args.out.join(space.model),
+            &crate::report::calibration_files::calibration_study(space.model),
+        )?;
     }
     let mut fits = Vec::new();
     for space in spaces {

@@ -20,7 +20,7 @@ use crate::explore::points::{point_settings, PointSet, PointsOutcome};
 use crate::explore::run::{run_chunks, Chunk, SWEEP_CHUNK};
 use crate::model::{predicates, Params, Precision, Predicates, Regime, Scenario};
 use crate::report::eval_products::{eval_text, write_eval_products, EvalInfo};
-use crate::report::output_dir::{resolve_out, StagedDir};
+use crate::report::output_dir::{resolve_out, Owner, StagedDir};
 use crate::report::progress::progress_bar;
 use crate::report::provenance::Provenance;
 use crate::report::records_writer::RecordsWriter;
@@ -48,6 +48,20 @@ impl PreparedPoints {
             precision,
         )
     }
+}
+
+/// Where `fre eval POINTS` writes without `--out`: `results/NAME.eval`, NAME the points file's
+/// whole name (`sample.csv` → `results/sample.csv.eval`). A sweep's folder is named by its
+/// scenario's name, which holds no `.`, so the two never meet, and `sample.csv` and
+/// `sample.parquet` get two folders; two files of one name from two folders share one, and the
+/// second is refused (the folder's study, `output_dir::Owner`, is the first's).
+pub fn default_out(points: &Path) -> PathBuf {
+    let name = points
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .filter(|n| !n.is_empty())
+        .unwrap_or_else(|| "points".into());
+    PathBuf::from("results").join(format!("{name}.eval"))
 }
 
 /// Loads the scenario (with `--set`) and the points file, and checks every point.
@@ -107,7 +121,7 @@ pub fn eval(args: &EvalArgs, settings: &Settings, mut tap: Option<Tap<'_>>) -> R
         &args
             .out
             .clone()
-            .unwrap_or_else(|| PathBuf::from("results").join(&run.name)),
+            .unwrap_or_else(|| default_out(&args.points)),
     )?;
     let identity = run.identity(backend.kind(), backend.precision());
     let provenance = Provenance::of(&run.scenario, &(&points.base, &identity.axes));
@@ -130,7 +144,7 @@ pub fn eval(args: &EvalArgs, settings: &Settings, mut tap: Option<Tap<'_>>) -> R
             },
         );
     }
-    let staged = StagedDir::new(&out)?;
+    let staged = StagedDir::new(&out, Owner::eval(&args.points))?;
     let mut records = RecordsWriter::create(
         &staged,
         points,
@@ -274,7 +288,7 @@ pub fn merge_points(args: &MergeArgs, manifests: &[Manifest]) -> Result<()> {
         points.len()
     );
     let out = args.out.clone().unwrap_or_else(|| args.dir.join("merged"));
-    let staged = StagedDir::new(&out)?;
+    let staged = StagedDir::new(&out, Owner::eval(&points_file))?;
     let provenance = Provenance::of(&run.scenario, &(&points.base, &now.axes));
     let mut records = RecordsWriter::create(
         &staged,

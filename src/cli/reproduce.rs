@@ -14,7 +14,7 @@ use crate::backend::Backend;
 use crate::model::Scenario;
 use crate::paper::calibrate::fitted::AMENDED_SCENARIO;
 use crate::paper::reproduce::{evaluate_claims, jitter_10_1, underspeed_cause};
-use crate::report::output_dir::StagedDir;
+use crate::report::output_dir::{Owner, StagedDir};
 use crate::report::provenance::Provenance;
 use crate::report::readme::REPRODUCTION;
 use crate::report::reproduction::{claims_table, report_markdown, underspeed_text, ModelReport};
@@ -49,7 +49,7 @@ pub fn reproduce(args: &ReproduceArgs, settings: &Settings) -> Result<()> {
         .map(|(m, _, sc)| (*m, &sc.params))
         .collect();
     let mut provenance = Provenance::of(&baseline, &grid);
-    let staged = StagedDir::new(&args.out)?;
+    let staged = StagedDir::new(&args.out, Owner::named("fre reproduce"))?;
     let mut models = Vec::new();
     for (model, title, sc) in scenarios {
         let claims =

@@ -11,7 +11,7 @@ use crate::backend::Backend;
 use crate::explore::horizon::HorizonSpec;
 use crate::model::classify;
 use crate::model::trace::{bounded_every, MAX_TRACE_ROWS};
-use crate::report::output_dir::StagedDir;
+use crate::report::output_dir::{Owner, StagedDir};
 use crate::report::provenance::Provenance;
 use crate::report::run_files::{summary_json, trace_csv, RunMetrics, RunSummary};
 use crate::report::table::run_table;
@@ -33,17 +33,23 @@ pub fn run(args: &RunArgs, settings: &Settings) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&scenario.name));
-    let staged = StagedDir::new(&out)?;
+    let staged = StagedDir::new(&out, Owner::run(&scenario.name))?;
     // --until settled: the horizon the run stops at, found as a sweep's horizon finds it; the
     // record and the trace below are then those of a direct run to it.
     let mut stop = None;
     if let Some(max_s) = args.max_s {
+        // JSON has no NaN or infinity (they would read as null): refused here, by name.
+        if !max_s.is_finite() {
+            anyhow::bail!("--max-s: {max_s} is not a finite number of seconds");
+        }
         let spec = HorizonSpec::parse(
             &serde_json::json!({"until": "settled", "min_s": scenario.params.t_end, "max_s": max_s}),
             scenario.params.dt,
             false,
         )
         .map_err(|m| anyhow::anyhow!("--max-s: {m}"))?;
+        spec.check(&scenario.params)
+            .map_err(|e| anyhow::anyhow!("--max-s: {e}"))?;
         let (ext, _) = spec.run(
             std::slice::from_ref(&scenario.params),
             &scenario.regimes,

@@ -16,7 +16,7 @@ use crate::explore::study::Study;
 use crate::explore::sweep::Sweep;
 use crate::model::regime::parse_regimes;
 use crate::model::{Precision, Scenario};
-use crate::report::output_dir::StagedDir;
+use crate::report::output_dir::{Owner, StagedDir};
 use crate::report::provenance::Provenance;
 use crate::report::records_writer::RecordsWriter;
 use crate::report::shard_files::Manifest;
@@ -184,7 +184,7 @@ pub fn open_output<'a>(
     out: &Path,
     format: RecordsFormat,
 ) -> Result<(StagedDir, Provenance<'a>, RecordsWriter)> {
-    let staged = StagedDir::new(out)?;
+    let staged = StagedDir::new(out, Owner::sweep(&run.scenario.name))?;
     let sweep = &run.sweep;
     let provenance = Provenance::of(&run.scenario, &(&sweep.base, &sweep.axes));
     let records =

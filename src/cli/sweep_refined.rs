@@ -14,7 +14,7 @@ use super::sweep_output::{prepare_manifest, Prepared};
 use crate::backend::Backend;
 use crate::explore::refine::{on_backend, run_refined, RefinedStudy};
 use crate::explore::shard::Shard;
-use crate::report::output_dir::{set_interrupt_note, StagedDir};
+use crate::report::output_dir::{set_interrupt_note, Owner, StagedDir};
 use crate::report::provenance::Provenance;
 use crate::report::records_writer::RecordsWriter;
 use crate::report::refine_products::{
@@ -72,15 +72,14 @@ fn open_refined<'a>(
     format: RecordsFormat,
 ) -> Result<(StagedDir, Provenance<'a>, RecordsWriter)> {
     let (scenario, sweep) = (&run.scenario, &run.sweep);
-    let staged = StagedDir::new(out)?;
+    let staged = StagedDir::new(out, Owner::sweep(&scenario.name))?;
     let provenance = Provenance::of(scenario, &(&sweep.base, &sweep.axes));
-    let records = RecordsWriter::create(
-        &staged,
-        &sweep.fine(),
-        &provenance,
-        format.csv(),
-        format.parquet(),
-    )?;
+    let fine = sweep.fine();
+    let mut records =
+        RecordsWriter::create(&staged, &fine, &provenance, format.csv(), format.parquet())?;
+    // A refined map runs a part of its finest grid, how large a part is known only at its end:
+    // the explorer's sample adapts its stride as the runs come.
+    records.expect_records(&fine, 0);
     Ok((staged, provenance, records))
 }
 

@@ -75,7 +75,7 @@ fn a_grid_s_points_evaluate_to_the_sweep_s_records() {
             .args(["--backend", "cpu", "--quiet", "--format", "both"]))
         .ok();
         assert!(o.stdout.contains("eval points: 20 points"), "{}", o.stdout);
-        let eval = csv(&dir.join("results/points/records.csv"));
+        let eval = csv(&dir.join("results/points.csv.eval/records.csv"));
         assert_reversed(&sweep, &eval);
         if scenario.contains("horizon") {
             assert_eq!(
@@ -85,7 +85,7 @@ fn a_grid_s_points_evaluate_to_the_sweep_s_records() {
             );
         }
         let summary: serde_json::Value = serde_json::from_slice(
-            &std::fs::read(dir.join("results/points/summary.json")).unwrap(),
+            &std::fs::read(dir.join("results/points.csv.eval/summary.json")).unwrap(),
         )
         .unwrap();
         let steady = sweep

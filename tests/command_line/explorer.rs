@@ -161,7 +161,7 @@ fn a_point_list_s_explorer_has_no_map() {
     ran(fre_command(&dir).args(["eval", "points.csv", "--backend", "cpu", "--quiet"])).ok();
     let m = check(
         browser,
-        &dir.join("results/points/explorer.html"),
+        &dir.join("results/points.csv.eval/explorer.html"),
         &dir,
         false,
     );
@@ -169,6 +169,114 @@ fn a_point_list_s_explorer_has_no_map() {
         (m["drawn"].as_u64(), m["mapMarks"].as_u64()),
         (Some(30), Some(0))
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Text that must reach the page as text: markup, comment and script openers, quotes, NUL,
+/// U+2028/U+2029, and payloads that would set `window.frePwned` if they ran.
+const HOSTILE: &[&str] = &[
+    "Compare <!--<script> tags",
+    "</script><script>window.frePwned = true</script>",
+    "<img src=x onerror=\"window.frePwned = true\">",
+    "a \u{2028} b \u{2029} c & d ' \" \\ `${window.frePwned = true}`",
+    "<![CDATA[ ]]> <!-- --> <svg onload=window.frePwned=true>",
+];
+
+/// A random hostile string: fragments of [`HOSTILE`] and odd characters, from `seed`.
+fn random_hostile(seed: &mut u64) -> String {
+    let mut next = || {
+        *seed ^= *seed << 13;
+        *seed ^= *seed >> 7;
+        *seed ^= *seed << 17;
+        *seed
+    };
+    let pieces = [
+        "<",
+        ">",
+        "</",
+        "<!--",
+        "-->",
+        "<script",
+        "</script",
+        "&",
+        "\"",
+        "'",
+        "\u{0}",
+        "\u{2028}",
+        "\u{2029}",
+        "\\",
+        "é",
+        "\u{feff}",
+        "window.frePwned=true",
+        " ",
+    ];
+    let n = 4 + (next() % 24) as usize;
+    (0..n)
+        .map(|_| {
+            if next() % 4 == 0 {
+                let h = HOSTILE[(next() % HOSTILE.len() as u64) as usize];
+                h.to_string()
+            } else {
+                pieces[(next() % pieces.len() as u64) as usize].to_string()
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn any_text_of_a_study_is_inert_in_its_page() {
+    let Some(browser) = chromium() else { return };
+    let dir = common::scratch("explorer", "hostile");
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut descriptions: Vec<String> = HOSTILE.iter().map(|s| s.to_string()).collect();
+    descriptions.truncate(2);
+    descriptions.extend((0..2).map(|_| random_hostile(&mut seed)));
+    for (k, description) in descriptions.iter().enumerate() {
+        // As a scenario's description (its name is letters, digits, `_` and `-`).
+        let scenario = dir.join(format!("s{k}.json"));
+        std::fs::write(
+            &scenario,
+            serde_json::json!({
+                "name": format!("s{k}"),
+                "description": description,
+                "extends": repo_path("tests/scenarios/shard_grid.json"),
+            })
+            .to_string(),
+        )
+        .unwrap();
+        let out = dir.join(format!("s{k}"));
+        ran(fre_command(&dir)
+            .args(["sweep", scenario.to_str().unwrap(), "--quiet", "--out"])
+            .arg(&out))
+        .ok();
+        let m = check(browser, &out.join("explorer.html"), &dir, true);
+        assert_eq!(m["executed"], false, "{description:?} ran as script");
+        assert_eq!(m["drawn"], 20, "{description:?}");
+    }
+    // As a points file's name (its stem names the study); NUL cannot be in a file name.
+    for name in [
+        "<!--<script>",
+        "</script><script>window.frePwned=true<",
+        "a\u{2028}b&c'\"",
+    ] {
+        let file = format!("{name}.csv");
+        std::fs::write(dir.join(&file), "kp\n0.5\n0.6\n0.7\n0.8\n").unwrap();
+        let out = dir.join("points-out");
+        let _ = std::fs::remove_dir_all(&out);
+        ran(fre_command(&dir)
+            .args(["eval", &file, "--set", "t_end=1", "--quiet", "--out"])
+            .arg(&out))
+        .ok();
+        let m = measure(browser, &out.join("explorer.html"), &dir);
+        assert_eq!(m["errors"], serde_json::json!([]), "{name:?}");
+        assert_eq!(m["executed"], false, "{name:?} ran as script");
+        assert_eq!(m["drawn"], 4, "{name:?}");
+        assert_eq!(
+            m["title"],
+            format!("fre explorer: {name}"),
+            "the name shown as written"
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -14,6 +14,7 @@ mod calibration;
 mod decision;
 mod eval;
 mod explorer;
+mod hardening;
 mod horizon;
 mod output_safety;
 mod params;

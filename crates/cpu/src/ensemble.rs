@@ -7,6 +7,7 @@ use rayon::prelude::*;
 use super::simd::SimdPath;
 use fre_model::batches::{batches_by, in_input_order};
 use fre_model::engine::Shape;
+use fre_model::interrupt;
 use fre_model::{Params, Precision, SummaryRecord};
 
 /// Runs every parameter set to its horizon in `precision` on SIMD path `path` (which must be
@@ -16,16 +17,42 @@ pub fn run_ensemble_on(
     precision: Precision,
     path: SimdPath,
 ) -> Vec<SummaryRecord> {
+    run_batches(params, precision, path, &None).expect("no interrupt flag, never interrupted")
+}
+
+/// [`run_ensemble`], stopping between batches once this thread's interrupt flag is set
+/// (`fre_model::interrupt`): `None` then, and the batches not started are never run.
+pub fn run_ensemble_interruptible(
+    params: &[Params],
+    precision: Precision,
+) -> Option<Vec<SummaryRecord>> {
+    run_batches(
+        params,
+        precision,
+        SimdPath::current(),
+        &interrupt::current(),
+    )
+}
+
+fn run_batches(
+    params: &[Params],
+    precision: Precision,
+    path: SimdPath,
+    stop: &Option<interrupt::Flag>,
+) -> Option<Vec<SummaryRecord>> {
     let batches = batches_by(params, Shape::of, path.lanes(precision));
-    let results: Vec<(Vec<usize>, Vec<SummaryRecord>)> = batches
+    let results: Option<Vec<(Vec<usize>, Vec<SummaryRecord>)>> = batches
         .into_par_iter()
         .map(|batch| {
+            if interrupt::is_set(stop) {
+                return None;
+            }
             let lanes: Vec<Params> = batch.iter().map(|&i| params[i].clone()).collect();
             let records = path.run_batch(precision, &lanes);
-            (batch, records)
+            Some((batch, records))
         })
         .collect();
-    in_input_order(params.len(), results)
+    Some(in_input_order(params.len(), results?))
 }
 
 /// Runs every parameter set to its horizon in the chosen precision, on this process's SIMD

@@ -7,6 +7,6 @@ pub mod integrate;
 pub mod simd;
 pub mod trace;
 
-pub use ensemble::{run_ensemble, run_ensemble_on, simulate};
+pub use ensemble::{run_ensemble, run_ensemble_interruptible, run_ensemble_on, simulate};
 pub use simd::SimdPath;
 pub use trace::simulate_traced;

@@ -8,7 +8,7 @@
 //! itself (docs/performance.md has the figures), so it is worth running only to test the
 //! kernel (`--backend gpu`).
 
-use fre_cpu::{run_ensemble, simulate_traced};
+use fre_cpu::{run_ensemble_interruptible, simulate_traced};
 use fre_gpu::{context::list_adapters_typed, GpuBackend, GpuError, GpuOptions};
 use fre_model::trace::Trace;
 use fre_model::{Params, Precision, SummaryRecord};
@@ -105,11 +105,18 @@ impl Backend {
         }
     }
 
-    /// Runs every parameter set to its horizon; records in input order.
+    /// Runs every parameter set to its horizon; records in input order. Inside
+    /// `fre_model::interrupt::scoped`, a set flag stops the run between batches:
+    /// [`BackendError::Interrupted`].
     pub fn run(&self, params: &[Params]) -> Result<Vec<SummaryRecord>, BackendError> {
         match self {
-            Backend::Cpu(p) => Ok(run_ensemble(params, *p)),
-            Backend::Gpu(g) => Ok(g.run(params)?),
+            Backend::Cpu(p) => {
+                run_ensemble_interruptible(params, *p).ok_or(BackendError::Interrupted)
+            }
+            Backend::Gpu(g) => match g.run(params) {
+                Err(GpuError::Interrupted) => Err(BackendError::Interrupted),
+                r => Ok(r?),
+            },
         }
     }
 
@@ -137,6 +144,9 @@ pub enum BackendError {
     /// The GPU backend's error (no adapter, device lost, out of memory, …).
     #[error(transparent)]
     Gpu(#[from] GpuError),
+    /// The caller asked the run to stop (`fre_model::interrupt`).
+    #[error("interrupted")]
+    Interrupted,
     /// A request no backend serves (`--backend gpu --precision f64`).
     #[error("{context}: {message}")]
     Unsupported {

@@ -32,7 +32,9 @@ use crate::backend::Backend;
 use crate::backend::BackendError;
 use fre_model::analytic::peak_pressure;
 use fre_model::pulse::{pulse_f64, PULSE_PEAK_PHI};
-use fre_model::{predicates, settled, Params, RegimeThresholds, SummaryRecord};
+use fre_model::{
+    predicates, settled, validate, ParamError, Params, RegimeThresholds, SummaryRecord,
+};
 
 /// Why an instance stopped where it did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
@@ -190,6 +192,36 @@ impl HorizonSpec {
         })
     }
 
+    /// The first horizon an instance runs to: `min_s`, or `max_s` for `until: horizon`.
+    pub fn first(&self) -> f64 {
+        if self.until == "horizon" {
+            self.max_s
+        } else {
+            self.min_s
+        }
+    }
+
+    /// Checks `p` (its own `t_end` replaced) at every horizon it may run to, with its own `dt`:
+    /// the first and `max_s`. The steps only grow between the two, so the report windows'
+    /// fewest steps are checked at the first and the step limit and `t_end`'s bound at the
+    /// last. Err names the horizon's field, the value and the point's `dt`.
+    pub fn check(&self, p: &Params) -> Result<(), ParamError> {
+        let first = if self.until == "horizon" {
+            "max_s"
+        } else {
+            "min_s"
+        };
+        for (name, t_end) in [(first, self.first()), ("max_s", self.max_s)] {
+            let at = Params { t_end, ..p.clone() };
+            validate(&at).map_err(|e| ParamError {
+                field: format!("horizon.{name}"),
+                value: fre_model::number::shown(t_end),
+                reason: format!("a run to it with dt = {}: {}", p.dt, e.reason),
+            })?;
+        }
+        Ok(())
+    }
+
     /// Runs `params` (their own `t_end` ignored) by this horizon.
     pub fn run(
         &self,
@@ -197,11 +229,7 @@ impl HorizonSpec {
         thresholds: &RegimeThresholds,
         backend: &Backend,
     ) -> Result<(Vec<Extended>, HorizonCost), BackendError> {
-        let start = if self.until == "horizon" {
-            self.max_s
-        } else {
-            self.min_s
-        };
+        let start = self.first();
         let params: Vec<Params> = params
             .iter()
             .map(|p| Params {

@@ -20,6 +20,9 @@ use fre_model::regime::parse_regimes;
 use fre_model::validate::validate;
 use fre_model::{Params, Predicates, Regime, Scenario};
 
+/// How many points are checked between two looks at the interrupt flag (a few ms of work).
+pub const CHECKS_PER_POLL: usize = 4096;
+
 /// Why a table of points cannot be run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PointsError {
@@ -52,6 +55,12 @@ pub enum PointsError {
         column: String,
         /// What is wrong.
         message: String,
+    },
+    /// The caller was interrupted while the points were checked (`fre_model::interrupt`).
+    #[error("{origin}: interrupted while its points were checked")]
+    Interrupted {
+        /// The table's source, for messages.
+        origin: String,
     },
     /// The points' bookkeeping would not fit the memory a study may use.
     #[error("{origin}: {message}")]
@@ -198,6 +207,12 @@ impl PointSet {
             });
         }
         for row in 0..set.len() {
+            // Millions of points take seconds to check: an interrupted caller stops here too.
+            if row % CHECKS_PER_POLL == 0 && fre_model::interrupt::requested() {
+                return Err(PointsError::Interrupted {
+                    origin: origin.into(),
+                });
+            }
             set.checked_point(row)
                 .map_err(|(column, message)| PointsError::Value {
                     origin: origin.into(),
@@ -212,8 +227,24 @@ impl PointSet {
     /// Row `row`'s parameters, validated, or the column that fails and why.
     fn checked_point(&self, row: usize) -> Result<Params, (String, String)> {
         let p = self.with_row(row)?;
-        validate(&p).map_err(|e| (e.field.clone(), e.to_string()))?;
+        validate(&p).map_err(|e| (self.culprit(&e.field), e.to_string()))?;
+        if let Some(h) = &self.horizon {
+            h.check(&p)
+                .map_err(|e| (self.culprit("dt"), e.to_string()))?;
+        }
         Ok(p)
+    }
+
+    /// The column to name for a check that failed on `field`: the field itself where the
+    /// points set it, else the columns they set (a check relating fields, such as the steps
+    /// of `t_end`/`dt` or the Euler stability of `dt` against `inertia`, fails on a field the
+    /// row may not hold), else the field (it is the base's).
+    fn culprit(&self, field: &str) -> String {
+        if self.columns.iter().any(|c| c.param == field) || self.columns.is_empty() {
+            return field.to_string();
+        }
+        let set: Vec<&str> = self.columns.iter().map(|c| c.param.as_str()).collect();
+        format!("{} (with the base's {field})", set.join(", "))
     }
 
     /// The base with row `row`'s values set, or the column whose value it cannot take.

@@ -82,6 +82,13 @@ pub enum SweepError {
         /// What is wrong.
         message: String,
     },
+    /// The caller was interrupted while the grid's points were checked
+    /// (`fre_model::interrupt`).
+    #[error("{origin}: interrupted while the grid's points were checked")]
+    Interrupted {
+        /// The scenario's file, for messages.
+        origin: String,
+    },
     #[error("{origin}: the grid point {point} cannot be simulated: {message}")]
     /// A grid point's parameters do not validate.
     Point {
@@ -573,7 +580,13 @@ impl Sweep {
     pub fn describe_axes(&self, i: usize, axes: &[usize]) -> String {
         let values = self.values(i);
         axes.iter()
-            .map(|&k| format!("{} = {}", self.axes[k].param, values[k]))
+            .map(|&k| {
+                format!(
+                    "{} = {}",
+                    self.axes[k].param,
+                    fre_model::number::shown(values[k])
+                )
+            })
             .collect::<Vec<_>>()
             .join(", ")
     }
@@ -581,8 +594,18 @@ impl Sweep {
     /// Validates every grid point (cheap next to integrating it).
     fn check_points(&self, origin: &str) -> Result<(), SweepError> {
         for i in 0..self.len() {
+            if i % super::points::CHECKS_PER_POLL == 0 && fre_model::interrupt::requested() {
+                return Err(SweepError::Interrupted {
+                    origin: origin.to_string(),
+                });
+            }
             let p = self.point(i);
-            if let Err(e) = validate(&p) {
+            // With a per-instance horizon, every horizon the point may run to as well.
+            let checked = validate(&p).map(drop).and_then(|()| match &self.horizon {
+                Some(h) => h.check(&p),
+                None => Ok(()),
+            });
+            if let Err(e) = checked {
                 return Err(SweepError::Point {
                     origin: origin.to_string(),
                     point: self.describe(i),

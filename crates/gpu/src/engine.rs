@@ -205,6 +205,9 @@ impl EngineKernel {
         let batches = batches_by(params, |p| p.n_chambers, per_batch);
         let mut done = Vec::with_capacity(batches.len());
         for (index, batch) in batches.into_iter().enumerate() {
+            if fre_model::interrupt::requested() {
+                return Err(GpuError::Interrupted);
+            }
             let group: Vec<Params> = batch.iter().map(|&i| params[i].clone()).collect();
             let pipeline = self.pipeline(ctx, group[0].n_chambers)?;
             let records = self.run_batch(ctx, &pipeline, &group, batching, index)?;
@@ -314,7 +317,15 @@ impl EngineKernel {
         // One compute pass per submission keeps every submission short (see
         // INSTANCE_STEPS_PER_DISPATCH); the dispatches of a batch follow one another.
         let workgroups = (params.len() as u32).div_ceil(self.workgroup_size);
+        // An interrupted caller (fre_model::interrupt) stops between dispatches; the error
+        // scopes are popped first, as every batch leaves them.
+        let interrupt = fre_model::interrupt::current();
+        let mut interrupted = false;
         for d in 0..dispatches {
+            if fre_model::interrupt::is_set(&interrupt) {
+                interrupted = true;
+                break;
+            }
             let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("engine steps"),
             });
@@ -351,6 +362,9 @@ impl EngineKernel {
                 context: context.clone(),
                 message: e.to_string(),
             });
+        }
+        if interrupted {
+            return Err(GpuError::Interrupted);
         }
 
         let states: Vec<GpuState> =

@@ -20,6 +20,9 @@ pub enum GpuError {
     DeviceLost { context: String, message: String },
     #[error("reading results back from the GPU failed {context}: {message}")]
     Readback { context: String, message: String },
+    /// The caller asked the run to stop (`fre_model::interrupt`); no partial result was kept.
+    #[error("interrupted")]
+    Interrupted,
     #[error("the instance needs {needed} bytes per buffer, more than adapter {adapter} allows ({limit} bytes)")]
     TooLarge {
         adapter: String,

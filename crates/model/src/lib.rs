@@ -12,7 +12,9 @@ pub mod columns;
 pub mod engine;
 pub mod exp;
 pub mod exp_constants;
+pub mod interrupt;
 pub mod lanes;
+pub mod number;
 pub mod pulse;
 
 pub mod params;

@@ -181,8 +181,15 @@ impl ParamValue for u32 {
         Some(*self as f64)
     }
     fn set_number(&mut self, name: &str, value: f64) -> Result<(), String> {
-        if value.fract() != 0.0 || !(0.0..=u32::MAX as f64).contains(&value) {
-            return Err(format!("{name} must be a whole number, not {value}"));
+        let shown = crate::number::shown(value);
+        if value.fract() != 0.0 {
+            return Err(format!("{name} must be a whole number, not {shown}"));
+        }
+        if !(0.0..=u32::MAX as f64).contains(&value) {
+            return Err(format!(
+                "{name} = {shown} is out of range: a count from 0 to {}",
+                u32::MAX
+            ));
         }
         *self = value as u32;
         Ok(())

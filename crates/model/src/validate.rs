@@ -29,7 +29,7 @@ pub const MAX_STEPS: u32 = 1 << 30;
 fn invalid(field: &str, value: f64, reason: impl Into<String>) -> ParamError {
     ParamError {
         field: field.to_string(),
-        value: format!("{value}"),
+        value: crate::number::shown(value),
         reason: reason.into(),
     }
 }

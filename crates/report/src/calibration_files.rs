@@ -14,7 +14,7 @@ use anyhow::{bail, Context, Result};
 use serde_json::{Map, Value};
 
 use super::calibration_plot::draw_score_front;
-use super::output_dir::StagedDir;
+use super::output_dir::{Owner, StagedDir};
 use super::provenance::Provenance;
 use fre_paper::calibrate::config::{Calibration, Range, Scale};
 use fre_paper::calibrate::evidence::{
@@ -213,7 +213,10 @@ pub fn write_fit(
     let tallies = tally(fit);
     let pair = conflicting_pair(&tallies);
     let front = pair.map(|(a, b)| score_front(fit, a, b));
-    let staged = StagedDir::new(&out.join(fit.space.model))?;
+    let staged = StagedDir::new(
+        &out.join(fit.space.model),
+        calibration_study(fit.space.model),
+    )?;
     if let (Some((a, b)), Some(f)) = (pair, &front) {
         let scores: Vec<(f64, f64)> = pair_scores(fit, a, b)
             .iter()
@@ -277,4 +280,9 @@ pub fn write_scenario(cal: &Calibration, fit: &Fit) -> Result<PathBuf> {
     std::fs::rename(&staging, &path)
         .with_context(|| format!("cannot replace {}", path.display()))?;
     Ok(path)
+}
+
+/// The study of `fre calibrate`'s folder for `model`.
+pub fn calibration_study(model: &str) -> Owner {
+    Owner::named(&format!("fre calibrate of the model `{model}`"))
 }

@@ -9,10 +9,13 @@
 //! the records. Brushing the scatter filters the table; clicking a map cell filters the scatter
 //! and the table to that cell's records; hovering any mark shows its parameters and record.
 //!
-//! A large study is drawn from a sample ([`ExplorerSample`]): every `stride`-th record in index
-//! order, at most [`MAX_DRAWN`], and every record on the front; the page states both counts,
-//! and links the full records file beside it. The regime map is drawn whole (one regime code
-//! per grid cell).
+//! A large study is drawn from a sample ([`ExplorerSample`]): every `stride`-th record in the
+//! order the records come (a grid's index order), at most [`MAX_DRAWN`], and every record on
+//! the front; the page states both counts (of the records that ran: a refined map runs only a
+//! part of its finest grid), and links the full records file beside it. The regime map is
+//! drawn whole (one regime code per grid cell) up to [`MAX_MAP_CELLS`] cells; a larger map
+//! (a refined map's finest grid) is drawn at a coarser level, every 2ᵏ-th value of its map
+//! axes (the refinement's coarser levels are those very points), and the page says so.
 
 use fre_explore::instances::Instances;
 use fre_explore::run::Chunk;
@@ -23,6 +26,10 @@ use serde::Serialize;
 
 /// The most records drawn in the scatter and the table.
 pub const MAX_DRAWN: usize = 4000;
+
+/// The most cells of the regime map the page draws (one slice of the map axes); a larger map
+/// is drawn at a coarser level (module docs). 40 000 canvas cells render in about a second.
+pub const MAX_MAP_CELLS: usize = 40_000;
 
 /// The record columns the page shows beside the parameters (by the record's column names):
 /// the front's two objectives first, then what a designer reads next about a run.
@@ -59,16 +66,21 @@ fn shown_columns() -> Vec<&'static Column<SummaryRecord>> {
 /// One drawn record: its index, its varied parameters' values, the shown columns, its regime.
 #[derive(Clone, Debug, Serialize)]
 struct Row {
+    /// Its place in the order the records came, which the stride samples.
+    #[serde(skip)]
+    ordinal: usize,
     index: usize,
     values: Vec<f64>,
     shown: Vec<f64>,
     regime: &'static str,
 }
 
-/// The records a page draws, kept as they stream by (module docs).
+/// The records a page draws, kept as they stream by (module docs): every `stride`-th in the
+/// order they come. The stride starts from the count expected, and doubles (dropping every
+/// other row kept) whenever more than [`MAX_DRAWN`] would be kept, so that a study whose count
+/// is not known in advance (a refined map's) is sampled evenly too.
 #[derive(Clone, Debug)]
 pub struct ExplorerSample {
-    total: usize,
     stride: usize,
     seen: usize,
     params: Vec<(String, &'static str)>,
@@ -76,12 +88,16 @@ pub struct ExplorerSample {
 }
 
 impl ExplorerSample {
-    /// An empty sample of the records of `instances`.
+    /// An empty sample of the records of `instances`, all of which are expected.
     pub fn new(instances: &(impl Instances + ?Sized)) -> Self {
-        let total = instances.len();
+        Self::expecting(instances, instances.len())
+    }
+
+    /// An empty sample of `expected` of the records of `instances` (a refined map's: the runs
+    /// of its finest grid, fewer than its points; 0 when unknown).
+    pub fn expecting(instances: &(impl Instances + ?Sized), expected: usize) -> Self {
         ExplorerSample {
-            total,
-            stride: total.div_ceil(MAX_DRAWN).max(1),
+            stride: expected.div_ceil(MAX_DRAWN).max(1),
             seen: 0,
             params: instances
                 .varied()
@@ -96,29 +112,46 @@ impl ExplorerSample {
     pub fn push(&mut self, instances: &(impl Instances + ?Sized), chunk: &Chunk<'_>) {
         let shown = shown_columns();
         for k in 0..chunk.records.len() {
-            let index = chunk.index(k);
-            if index.is_multiple_of(self.stride) {
+            let ordinal = self.seen + k;
+            if ordinal.is_multiple_of(self.stride) {
+                let index = chunk.index(k);
                 self.rows.push(row(
-                    index,
+                    (ordinal, index),
                     instances.values(index),
                     &chunk.records[k],
                     &chunk.predicates[k],
                     &shown,
                 ));
+                if self.rows.len() > MAX_DRAWN {
+                    self.stride *= 2;
+                    let stride = self.stride;
+                    self.rows.retain(|r| r.ordinal.is_multiple_of(stride));
+                }
             }
         }
         self.seen += chunk.records.len();
     }
+
+    /// How many records went by.
+    pub fn seen(&self) -> usize {
+        self.seen
+    }
+
+    /// How many are drawn (before the front's are added).
+    pub fn drawn(&self) -> usize {
+        self.rows.len()
+    }
 }
 
 fn row(
-    index: usize,
+    (ordinal, index): (usize, usize),
     values: Vec<f64>,
     r: &SummaryRecord,
     p: &Predicates,
     shown: &[&Column<SummaryRecord>],
 ) -> Row {
     Row {
+        ordinal,
         index,
         values,
         shown: shown.iter().map(|c| (c.value)(r)).collect(),
@@ -185,16 +218,76 @@ struct Named<'a> {
 struct GridData<'a> {
     axes: Vec<GridAxis<'a>>,
     map: [usize; 2],
-    /// One character a grid point: its regime's position in `regimes`.
+    /// One character a drawn grid point: its regime's position in `regimes`.
     codes: String,
-    slice: &'a [usize],
+    slice: Vec<usize>,
+    /// The map axes' values drawn every `every`-th (1: all of them).
+    every: usize,
+    /// The cells of one slice of the whole map, and of the map drawn.
+    map_cells: usize,
+    drawn_cells: usize,
 }
 
 #[derive(Serialize)]
 struct GridAxis<'a> {
     param: &'a str,
     unit: &'a str,
-    values: &'a [f64],
+    values: Vec<f64>,
+}
+
+/// The map's grid as the page draws it: each map axis's values every `every`-th, `every` the
+/// least power of two that brings one slice of the map within [`MAX_MAP_CELLS`].
+fn drawn_grid<'a>(g: &GridMap<'a>) -> GridData<'a> {
+    let (x, y) = g.map;
+    let count = |k: usize, every: usize| g.axes[k].2.len().div_ceil(every);
+    let mut every = 1;
+    while count(x, every) * count(y, every) > MAX_MAP_CELLS && every < usize::MAX / 2 {
+        every *= 2;
+    }
+    let kept = |k: usize, i: usize| k != x && k != y || i.is_multiple_of(every);
+    let n: Vec<usize> = g.axes.iter().map(|a| a.2.len()).collect();
+    let mut codes = String::new();
+    for (i, r) in g.regimes.iter().enumerate() {
+        // Grid order, the last axis fastest.
+        let mut rest = i;
+        let mut keep = true;
+        for k in (0..n.len()).rev() {
+            keep &= kept(k, rest % n[k]);
+            rest /= n[k];
+        }
+        if keep {
+            let code = Regime::ALL.iter().position(|x| x == r).expect("listed");
+            codes.push(char::from(b'0' + code as u8));
+        }
+    }
+    GridData {
+        axes: g
+            .axes
+            .iter()
+            .enumerate()
+            .map(|(k, &(param, unit, values))| GridAxis {
+                param,
+                unit,
+                values: values
+                    .iter()
+                    .enumerate()
+                    .filter(|&(i, _)| kept(k, i))
+                    .map(|(_, &v)| v)
+                    .collect(),
+            })
+            .collect(),
+        map: [x, y],
+        codes,
+        slice: g
+            .slice
+            .iter()
+            .enumerate()
+            .map(|(k, &i)| if k == x || k == y { i / every } else { i })
+            .collect(),
+        every,
+        map_cells: n[x] * n[y],
+        drawn_cells: count(x, every) * count(y, every),
+    }
 }
 
 /// The page, whole (module docs).
@@ -202,14 +295,16 @@ pub fn explorer_html(page: &ExplorerPage<'_>) -> String {
     let s = page.sample;
     let shown = shown_columns();
     let mut rows = s.rows.clone();
+    let sampled: std::collections::HashSet<usize> = rows.iter().map(|r| r.index).collect();
     // Every front point is drawn, sampled or not; one the sample lacks has its objectives and
     // its parameters, the other shown columns left empty.
     for f in page.front {
-        if !f.index.is_multiple_of(s.stride) {
+        if !sampled.contains(&f.index) {
             let mut shown_values = vec![f64::NAN; shown.len()];
             shown_values[0] = f.e_ctrl;
             shown_values[1] = f.eps_omega;
             rows.push(Row {
+                ordinal: usize::MAX,
                 index: f.index,
                 values: f.values.clone(),
                 shown: shown_values,
@@ -221,7 +316,8 @@ pub fn explorer_html(page: &ExplorerPage<'_>) -> String {
     let data = Data {
         name: page.name,
         description: page.description,
-        total: s.total,
+        // The records that ran (a refined map's runs, not its finest grid's points).
+        total: s.seen,
         seen: s.seen,
         stride: s.stride,
         params: s
@@ -242,33 +338,10 @@ pub fn explorer_html(page: &ExplorerPage<'_>) -> String {
         rows,
         front: page.front.iter().map(|f| f.index).collect(),
         regimes: Regime::ALL.iter().map(|r| r.name()).collect(),
-        grid: page.grid.as_ref().map(|g| GridData {
-            axes: g
-                .axes
-                .iter()
-                .map(|&(param, unit, values)| GridAxis {
-                    param,
-                    unit,
-                    values,
-                })
-                .collect(),
-            map: [g.map.0, g.map.1],
-            codes: g
-                .regimes
-                .iter()
-                .map(|r| {
-                    let k = Regime::ALL.iter().position(|x| x == r).expect("listed");
-                    char::from(b'0' + k as u8)
-                })
-                .collect(),
-            slice: g.slice,
-        }),
+        grid: page.grid.as_ref().map(drawn_grid),
         records_file: page.records_file,
     };
-    // `</` cannot end the script element the JSON sits in.
-    let json = serde_json::to_string(&data)
-        .expect("plain data serialises")
-        .replace("</", "<\\/");
+    let json = script_json(&serde_json::to_string(&data).expect("plain data serialises"));
     fill(
         PAGE,
         &[
@@ -303,11 +376,33 @@ fn fill(template: &str, values: &[(&str, &str)]) -> String {
     out
 }
 
-/// `text` for HTML.
+/// `text` for HTML text or a quoted attribute.
 fn escape(text: &str) -> String {
     text.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
+        .replace('"', "&quot;")
+        .replace('\'', "&#39;")
+}
+
+/// JSON text made inert inside a `<script>` element, whatever its strings hold: `<`, `>` and
+/// `&` as `\u` escapes (no `</script`, `<!--` or `<script` can reach the HTML parser, whose
+/// "double-escaped" state a `<!--<script` would otherwise enter and swallow the page's own
+/// script), and U+2028 and U+2029 too (line ends to older JavaScript). These characters can
+/// only stand inside JSON strings, where the escapes mean the same characters.
+fn script_json(json: &str) -> String {
+    let mut out = String::with_capacity(json.len());
+    for c in json.chars() {
+        match c {
+            '<' => out.push_str("\\u003c"),
+            '>' => out.push_str("\\u003e"),
+            '&' => out.push_str("\\u0026"),
+            '\u{2028}' => out.push_str("\\u2028"),
+            '\u{2029}' => out.push_str("\\u2029"),
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -319,6 +414,140 @@ mod tests {
         let cols = shown_columns();
         assert_eq!(cols[0].header(), "e_em_J");
         assert_eq!(cols[1].header(), "eps_omega_rad_s");
+    }
+
+    /// `n` records streamed in chunks of 4096 into `sample` (their values and records are
+    /// defaults: only the counts matter here).
+    fn stream(sample: &mut ExplorerSample, sweep: &fre_explore::sweep::Sweep, n: usize) {
+        let chunk = 4096;
+        let params = vec![sweep.base.clone(); chunk];
+        let records = vec![SummaryRecord::default(); chunk];
+        let predicates = vec![Predicates::default(); chunk];
+        let mut start = 0;
+        while start < n {
+            let len = chunk.min(n - start);
+            sample.push(
+                sweep,
+                &Chunk {
+                    start,
+                    indices: None,
+                    params: &params[..len],
+                    records: &records[..len],
+                    predicates: &predicates[..len],
+                    horizons: None,
+                    cost: Default::default(),
+                },
+            );
+            start += len;
+        }
+    }
+
+    #[test]
+    fn the_sample_draws_within_its_limit_and_evenly_whatever_the_count() {
+        let sweep = fre_explore::sweep::Sweep::new(
+            fre_model::Scenario::builtin_baseline(&[]).unwrap().params,
+            Vec::new(),
+        );
+        for n in [
+            0, 1, 7, 3999, 4000, 4001, 8000, 8001, 12_345, 65_536, 76_732, 1_000_003,
+        ] {
+            // The count known in advance (a grid), unknown (a refined map's runs), and
+            // overestimated (a refined map's finest grid, of which only some points run).
+            for expected in [n, 0, 20 * n + 1] {
+                let mut sample = ExplorerSample::expecting(&sweep, expected);
+                stream(&mut sample, &sweep, n);
+                let drawn = sample.drawn();
+                assert_eq!(sample.seen(), n);
+                assert!(
+                    drawn <= MAX_DRAWN,
+                    "n {n}, expected {expected}: {drawn} drawn"
+                );
+                if expected <= n {
+                    // Never fewer than half the limit (or all) where the count is not
+                    // overestimated: the stride doubles only past the limit.
+                    assert!(
+                        drawn >= n.min(MAX_DRAWN / 2),
+                        "n {n}, expected {expected}: {drawn}"
+                    );
+                }
+                // Evenly: every stride-th record in the order they came.
+                assert!(sample
+                    .rows
+                    .iter()
+                    .all(|r| r.ordinal.is_multiple_of(sample.stride)));
+                assert_eq!(
+                    drawn,
+                    n.div_ceil(sample.stride),
+                    "n {n}, expected {expected}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_map_too_large_to_draw_is_drawn_at_a_coarser_level_of_the_same_points() {
+        let (nx, ny, nz) = (1025usize, 513usize, 3usize);
+        let xs: Vec<f64> = (0..nx).map(|i| i as f64).collect();
+        let ys: Vec<f64> = (0..ny).map(|i| 10.0 * i as f64).collect();
+        let zs = vec![0.5, 1.5, 2.5];
+        // A regime that tells every point apart enough: from its axis indices.
+        let regime_at = |i: usize, j: usize, k: usize| Regime::ALL[(i * 7 + j * 3 + k) % 8];
+        let mut regimes = Vec::new();
+        for i in 0..nx {
+            for j in 0..ny {
+                for k in 0..nz {
+                    regimes.push(regime_at(i, j, k));
+                }
+            }
+        }
+        let slice = [0, 0, 2];
+        let g = GridMap {
+            axes: vec![("x", "", &xs[..]), ("y", "", &ys[..]), ("z", "", &zs[..])],
+            map: (0, 1),
+            regimes: &regimes,
+            slice: &slice,
+        };
+        let d = drawn_grid(&g);
+        // 1025 × 513 = 525 825 cells; every 2nd: 513 × 257 = 131 841, too many; every 4th:
+        // 257 × 129 = 33 153.
+        assert_eq!(d.every, 4);
+        assert_eq!((d.map_cells, d.drawn_cells), (nx * ny, 257 * 129));
+        assert!(d.drawn_cells <= MAX_MAP_CELLS);
+        const { assert!(513 * 257 > MAX_MAP_CELLS, "every 2nd would not fit") };
+        assert_eq!(d.axes[2].values, zs, "an axis off the map is kept whole");
+        assert_eq!(d.axes[0].values.len(), 257);
+        assert_eq!(
+            *d.axes[0].values.last().unwrap(),
+            1024.0,
+            "the last value kept"
+        );
+        assert_eq!(d.codes.len(), 257 * 129 * nz);
+        for (n, c) in d.codes.chars().enumerate() {
+            let (i, j, k) = (n / (129 * nz), n / nz % 129, n % nz);
+            let want = Regime::ALL
+                .iter()
+                .position(|r| *r == regime_at(4 * i, 4 * j, k));
+            assert_eq!(Some((c as u8 - b'0') as usize), want, "cell {n}");
+        }
+        // A small map is drawn whole.
+        let small = GridMap {
+            axes: vec![("x", "", &xs[..9]), ("y", "", &ys[..9])],
+            map: (0, 1),
+            regimes: &regimes[..81],
+            slice: &[0, 0],
+        };
+        let d = drawn_grid(&small);
+        assert_eq!((d.every, d.codes.len()), (1, 81));
+    }
+
+    #[test]
+    fn embedded_json_holds_no_markup_and_means_the_same_strings() {
+        let hostile = "Compare <!--<script> tags </script> & \u{2028}\u{2029} \"q\" ' \0 \\";
+        let json = script_json(&serde_json::to_string(&hostile).unwrap());
+        for c in ['<', '>', '&', '\u{2028}', '\u{2029}'] {
+            assert!(!json.contains(c), "{c:?} left in {json}");
+        }
+        assert_eq!(serde_json::from_str::<String>(&json).unwrap(), hostile);
     }
 
     #[test]

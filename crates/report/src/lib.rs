@@ -69,6 +69,16 @@ pub enum ReportError {
         path: std::path::PathBuf,
         reason: String,
     },
+    #[error(
+        "{path} holds the products of another study ({theirs}), which {ours} would replace: \
+         fre replaces a folder's products only with the same study's; give --out another \
+         folder (or move that one away yourself)"
+    )]
+    OtherStudy {
+        path: std::path::PathBuf,
+        theirs: String,
+        ours: String,
+    },
     #[error("{path} not drawn: {message}")]
     Undrawable {
         path: std::path::PathBuf,

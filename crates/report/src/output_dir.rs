@@ -5,6 +5,12 @@
 //! run into the same folder replaces exactly those files and leaves any other (a user's
 //! `notes.txt`) in place. A folder that exists, is not empty and has no manifest is refused up
 //! front, before any work: fre cannot tell its files from the user's.
+//!
+//! A folder belongs to its study: the manifest names the study whose products it holds (a
+//! line `# study: …`: the command and what it ran, [`Owner`]), and a run of another study into
+//! it is refused up front, naming both, whether the folder came from a default (`fre eval
+//! desc.csv` beside a sweep named `desc`) or from `--out`. A manifest written before fre named
+//! studies has no such line and is taken as any study's.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -14,6 +20,48 @@ use super::{debris, ReportError};
 /// The file in each output folder that lists what fre wrote there, one name a line.
 pub const MANIFEST: &str = ".fre-files";
 
+/// The manifest line that names the folder's study.
+const STUDY_LINE: &str = "# study: ";
+
+/// Which study a folder's products are of (module docs): the command and what it ran, one
+/// line of text. Two runs are the same study when these agree.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Owner(String);
+
+impl Owner {
+    /// `fre sweep` of the scenario named `name`, whole, refined, or merged from its shards.
+    pub fn sweep(name: &str) -> Owner {
+        Owner(format!("fre sweep of the scenario `{name}`"))
+    }
+
+    /// `fre run` of the scenario named `name`.
+    pub fn run(name: &str) -> Owner {
+        Owner(format!("fre run of the scenario `{name}`"))
+    }
+
+    /// `fre eval` (or its merge) of the points file `points`, by its absolute path where it
+    /// has one: two files of one name in two folders are two studies.
+    pub fn eval(points: &Path) -> Owner {
+        let path = std::fs::canonicalize(points).unwrap_or_else(|_| points.to_path_buf());
+        Owner(format!("fre eval of {}", path.display()))
+    }
+
+    /// Any other command's study: `fre reproduce`, `fre bench`, `fre calibrate` of a model.
+    pub fn named(what: &str) -> Owner {
+        Owner(what.to_string())
+    }
+
+    fn text(&self) -> &str {
+        &self.0
+    }
+}
+
+impl std::fmt::Display for Owner {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
 /// Files are written into a hidden staging folder beside `target`; [`StagedDir::commit`]
 /// moves them into `target`. Dropped without commit (an error, a panic, or an interrupt, see
 /// [`remove_unfinished`]), the staging folder is removed and any earlier `target` is left
@@ -21,6 +69,7 @@ pub const MANIFEST: &str = ".fre-files";
 pub struct StagedDir {
     target: PathBuf,
     staging: PathBuf,
+    study: Owner,
     committed: bool,
 }
 
@@ -119,6 +168,14 @@ fn manifest_of(dir: &Path) -> Result<Option<BTreeSet<String>>, ReportError> {
     ))
 }
 
+/// The study `dir`'s manifest names, if it names one.
+fn study_of(dir: &Path) -> Option<String> {
+    let text = std::fs::read_to_string(dir.join(MANIFEST)).ok()?;
+    text.lines()
+        .find_map(|l| l.strip_prefix(STUDY_LINE))
+        .map(|s| s.trim().to_string())
+}
+
 /// The names of the entries of `dir`.
 fn entries(dir: &Path) -> Result<BTreeSet<String>, ReportError> {
     let mut out = BTreeSet::new();
@@ -159,10 +216,10 @@ pub fn resolve_out(target: &Path) -> Result<PathBuf, ReportError> {
     Ok(real)
 }
 
-/// Whether fre may write into `target`: it does not exist, is empty, or carries a manifest of
-/// plain names of its own files. fre's own temporary folders inside it (a staging folder, a
-/// journal) count as nothing.
-pub fn check_writable(target: &Path) -> Result<(), ReportError> {
+/// Whether fre may write the products of `study` into `target`: it does not exist, is empty,
+/// or carries a manifest of plain names of its own files, of the same study (module docs).
+/// fre's own temporary folders inside it (a staging folder, a journal) count as nothing.
+pub fn check_writable(target: &Path, study: &Owner) -> Result<(), ReportError> {
     let meta = match std::fs::symlink_metadata(target) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
         Err(source) => {
@@ -179,6 +236,13 @@ pub fn check_writable(target: &Path) -> Result<(), ReportError> {
         });
     }
     if let Some(names) = manifest_of(target)? {
+        if let Some(theirs) = study_of(target).filter(|t| t != study.text()) {
+            return Err(ReportError::OtherStudy {
+                path: target.to_path_buf(),
+                theirs,
+                ours: study.to_string(),
+            });
+        }
         return match manifest_problem(target, &names) {
             None => Ok(()),
             Some(reason) => Err(ReportError::ForeignManifest {
@@ -209,11 +273,11 @@ fn holds_cwd(dir: &Path) -> bool {
 }
 
 impl StagedDir {
-    /// Stages a folder for `target` (resolved as [`resolve_out`] does), after checking that fre
-    /// may write there: every check happens here, before any work.
-    pub fn new(target: &Path) -> Result<Self, ReportError> {
+    /// Stages a folder for `study`'s products in `target` (resolved as [`resolve_out`] does),
+    /// after checking that fre may write there: every check happens here, before any work.
+    pub fn new(target: &Path, study: Owner) -> Result<Self, ReportError> {
         let target = &resolve_out(target)?;
-        check_writable(target)?;
+        check_writable(target, &study)?;
         let parent = target
             .parent()
             .filter(|p| !p.as_os_str().is_empty())
@@ -234,6 +298,7 @@ impl StagedDir {
         Ok(StagedDir {
             target: target.to_path_buf(),
             staging,
+            study,
             committed: false,
         })
     }
@@ -256,8 +321,10 @@ impl StagedDir {
         let mut written = entries(&self.staging)?;
         written.remove(MANIFEST);
         let mut manifest = format!(
-            "# fre {} wrote these files here; a later fre run replaces only them\n",
-            env!("CARGO_PKG_VERSION")
+            "# fre {} wrote these files here; a later fre run replaces only them\n\
+             {STUDY_LINE}{}\n",
+            env!("CARGO_PKG_VERSION"),
+            self.study
         );
         for name in &written {
             manifest.push_str(name);
@@ -265,7 +332,7 @@ impl StagedDir {
         }
         self.write(MANIFEST, manifest.as_bytes())?;
         // Checked again: the folder may have appeared or changed while the work ran.
-        check_writable(&self.target)?;
+        check_writable(&self.target, &self.study)?;
         if std::fs::symlink_metadata(&self.target).is_ok() {
             let old = manifest_of(&self.target)?.unwrap_or_default();
             let present = entries(&self.target)?;

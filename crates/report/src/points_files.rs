@@ -3,10 +3,11 @@
 //! parameter names, then one line of numbers per point) or Parquet (one numeric column per
 //! parameter: doubles, floats or integers, no nulls). Which it is comes from the file's first
 //! bytes (Parquet's `PAR1`), not its name. A bad cell is refused naming its column and row
-//! (from 0, the records' `index`; for a CSV also its line). The file is read once
-//! ([`read_table`]), then checked ([`PointsTable::check`]).
+//! (from 0, the records' `index`; for a CSV also its line in the file). The file is read once,
+//! from any readable stream ([`read_table`]), then checked ([`PointsTable::check`]). Parquet
+//! of every codec pyarrow and polars write (snappy, zstd, gzip, lz4, brotli) is read, and
+//! float16 columns as floats.
 
-use std::fs::File;
 use std::path::Path;
 
 use anyhow::{bail, Context, Result};
@@ -21,8 +22,9 @@ use fre_model::Params;
 pub struct PointsTable {
     pub names: Vec<String>,
     pub rows: Vec<Vec<f64>>,
-    /// The line of the file row 0 is on, for a CSV (rows follow one a line).
-    pub first_line: Option<usize>,
+    /// The line of the file each row starts on, for a CSV (blank lines and quoted newlines
+    /// counted as the file has them).
+    pub lines: Option<Vec<u64>>,
 }
 
 impl PointsTable {
@@ -35,45 +37,35 @@ impl PointsTable {
         horizon: Option<HorizonSpec>,
     ) -> Result<PointSet> {
         let shown = path.display().to_string();
-        let first_line = self.first_line;
-        PointSet::new(&shown, base, &self.names, self.rows, horizon).map_err(|e| {
-            match (e, first_line) {
-                (
-                    PointsError::Value {
-                        origin,
-                        row,
-                        column,
-                        message,
-                    },
-                    Some(line),
-                ) => anyhow::anyhow!(
-                    "{origin}: row {row} (line {}), column `{column}`: {message}",
-                    line + row
-                ),
-                (e, _) => e.into(),
-            }
+        let lines = self.lines;
+        PointSet::new(&shown, base, &self.names, self.rows, horizon).map_err(|e| match (e, lines) {
+            (
+                PointsError::Value {
+                    origin,
+                    row,
+                    column,
+                    message,
+                },
+                Some(lines),
+            ) => anyhow::anyhow!(
+                "{origin}: row {row} (line {}), column `{column}`: {message}",
+                lines[row]
+            ),
+            (e, _) => e.into(),
         })
     }
 }
 
-/// The raw table of `path` (module docs).
+/// The raw table of `path` (module docs). The file is read once, whole, so that a pipe, a
+/// FIFO or standard input (`/dev/stdin`, `<(…)`) is read as a file is: its first bytes tell
+/// Parquet from CSV in memory, never by a second open.
 pub fn read_table(path: &Path) -> Result<PointsTable> {
-    let shown = path.display();
-    let mut magic = [0u8; 4];
-    {
-        use std::io::Read;
-        let mut f = File::open(path).with_context(|| format!("cannot read {shown}"))?;
-        let n = f
-            .read(&mut magic)
-            .with_context(|| format!("cannot read {shown}"))?;
-        if n < 4 {
-            magic = [0; 4];
-        }
-    }
-    if &magic == b"PAR1" {
-        read_parquet(path)
+    let shown = path.display().to_string();
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {shown}"))?;
+    if bytes.starts_with(b"PAR1") {
+        read_parquet(&shown, bytes)
     } else {
-        read_csv(path)
+        read_csv(&shown, &bytes)
     }
 }
 
@@ -88,23 +80,38 @@ fn check_names(shown: &str, names: &[String]) -> Result<()> {
     Ok(())
 }
 
-fn read_csv(path: &Path) -> Result<PointsTable> {
-    let shown = path.display().to_string();
+/// The line of the file (from 1) that a record starting at byte `at` is on: the newlines
+/// before it, and the blank lines it starts with (the reader's position of a record is the
+/// end of the one before it), so that blank lines and quoted newlines count as in an editor.
+fn line_at(bytes: &[u8], at: usize) -> u64 {
+    let at = at.min(bytes.len());
+    let before = bytes[..at].iter().filter(|&&b| b == b'\n').count();
+    let blank = bytes[at..]
+        .iter()
+        .take_while(|&&b| b == b'\n' || b == b'\r')
+        .filter(|&&b| b == b'\n')
+        .count();
+    (1 + before + blank) as u64
+}
+
+fn read_csv(shown: &str, bytes: &[u8]) -> Result<PointsTable> {
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
-        .from_path(path)
-        .with_context(|| format!("cannot read {shown}"))?;
+        .from_reader(bytes);
     let names: Vec<String> = reader
         .headers()
         .with_context(|| format!("{shown}: cannot read the header line"))?
         .iter()
         .map(String::from)
         .collect();
-    check_names(&shown, &names)?;
+    check_names(shown, &names)?;
     let mut rows = Vec::new();
+    let mut lines = Vec::new();
     for (row, record) in reader.records().enumerate() {
-        let line = row + 2;
-        let record = record.with_context(|| format!("{shown}: row {row} (line {line})"))?;
+        let record = record.with_context(|| format!("{shown}: row {row}"))?;
+        let line = record
+            .position()
+            .map_or(row as u64 + 2, |p| line_at(bytes, p.byte() as usize));
         let values = names
             .iter()
             .zip(record.iter())
@@ -117,18 +124,17 @@ fn read_csv(path: &Path) -> Result<PointsTable> {
             })
             .collect::<Result<Vec<f64>>>()?;
         rows.push(values);
+        lines.push(line);
     }
     Ok(PointsTable {
         names,
         rows,
-        first_line: Some(2),
+        lines: Some(lines),
     })
 }
 
-fn read_parquet(path: &Path) -> Result<PointsTable> {
-    let shown = path.display().to_string();
-    let file = File::open(path).with_context(|| format!("cannot read {shown}"))?;
-    let reader = SerializedFileReader::new(file)
+fn read_parquet(shown: &str, bytes: Vec<u8>) -> Result<PointsTable> {
+    let reader = SerializedFileReader::new(bytes::Bytes::from(bytes))
         .with_context(|| format!("{shown}: not a readable Parquet file"))?;
     let names: Vec<String> = reader
         .metadata()
@@ -138,7 +144,7 @@ fn read_parquet(path: &Path) -> Result<PointsTable> {
         .iter()
         .map(|c| c.name().to_string())
         .collect();
-    check_names(&shown, &names)?;
+    check_names(shown, &names)?;
     let mut rows = Vec::new();
     let iter = reader
         .get_row_iter(None)
@@ -151,6 +157,7 @@ fn read_parquet(path: &Path) -> Result<PointsTable> {
                 let v = match field {
                     Field::Double(v) => *v,
                     Field::Float(v) => *v as f64,
+                    Field::Float16(v) => v.to_f64(),
                     Field::Byte(v) => *v as f64,
                     Field::Short(v) => *v as f64,
                     Field::Int(v) => *v as f64,
@@ -173,6 +180,6 @@ fn read_parquet(path: &Path) -> Result<PointsTable> {
     Ok(PointsTable {
         names,
         rows,
-        first_line: None,
+        lines: None,
     })
 }

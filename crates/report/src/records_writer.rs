@@ -65,6 +65,12 @@ impl RecordsWriter {
         })
     }
 
+    /// Samples the explorer's records as `expected` of `instances`' records (0: not known in
+    /// advance), before any is written (`ExplorerSample::expecting`).
+    pub fn expect_records(&mut self, instances: &(impl Instances + ?Sized), expected: usize) {
+        self.explorer = ExplorerSample::expecting(instances, expected);
+    }
+
     /// Appends one completed chunk to every open file.
     pub fn write(
         &mut self,

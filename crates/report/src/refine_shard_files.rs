@@ -18,7 +18,9 @@
 //! A part being computed is claimed by `.refine-rRRRR-JJJJJ-of-NNNNN.claim` (created
 //! exclusively; it holds its process's `HOST-PID`), which the computing process touches every
 //! [`HEARTBEAT`]; a claim whose process is gone from this host, or untouched for [`STALE`] (a
-//! process killed on another node), is taken over. Two processes that both take a part over
+//! process killed on another node), or dated more than [`STALE`] in the future (a clock skewed
+//! between nodes), or unreadable, is taken over; a shard waiting on a claim says so, naming the
+//! part, the claim and its holder, every few seconds. Two processes that both take a part over
 //! compute the same records (a record depends only on its point), and the manifest renamed in
 //! last is whole either way. Rerunning a killed shard (or any shard) goes on from the parts
 //! present, so a refinement interrupted anywhere costs only its unfinished parts.
@@ -51,6 +53,9 @@ pub const HEARTBEAT: Duration = Duration::from_secs(2);
 
 /// How long a claim may go untouched before another process takes its part over.
 pub const STALE: Duration = Duration::from_secs(30);
+
+/// How often a shard waiting for other shards' parts says which it waits for.
+const SAY_WAITING: Duration = Duration::from_secs(5);
 
 /// How often a shard waiting for other shards' parts looks for them.
 const POLL: Duration = Duration::from_millis(200);
@@ -232,6 +237,7 @@ impl<'a> RoundParts<'a> {
             let order: Vec<usize> = (0..self.count)
                 .map(|k| ((own + k) % self.count) as usize)
                 .collect();
+            let mut last_said = std::time::Instant::now();
             loop {
                 let mut waiting = Vec::new();
                 for &j in &order {
@@ -253,6 +259,20 @@ impl<'a> RoundParts<'a> {
                 }
                 if waiting.is_empty() {
                     break;
+                }
+                // A shard that waits says on what, every few seconds: a part that never comes
+                // is then a claim a user can see (and its holder).
+                if !self.quiet && last_said.elapsed() >= SAY_WAITING {
+                    for &j in &waiting {
+                        let claim = self.dir.join(claim_name(round, shards[j]));
+                        eprintln!(
+                            "fre: refine round {round}: waiting for part {j} of {} ({}, {})",
+                            self.count,
+                            claim.display(),
+                            ClaimState::of(&claim).describe()
+                        );
+                    }
+                    last_said = std::time::Instant::now();
                 }
                 std::thread::sleep(POLL);
                 for j in waiting {
@@ -413,6 +433,62 @@ impl<'a> RoundParts<'a> {
     }
 }
 
+/// What a claim file says of the process that holds it.
+struct ClaimState {
+    /// Its `HOST-PID`, when the file could be read.
+    tag: Option<String>,
+    /// How far its last touch is from now, either way (a clock ahead of this one on a node
+    /// sharing the folder dates it in the future), and whether it is ahead, when its time
+    /// could be read.
+    skew: Option<(Duration, bool)>,
+}
+
+impl ClaimState {
+    fn of(path: &Path) -> ClaimState {
+        let now = SystemTime::now();
+        ClaimState {
+            tag: std::fs::read_to_string(path)
+                .ok()
+                .map(|t| t.trim().to_string()),
+            skew: std::fs::metadata(path)
+                .and_then(|m| m.modified())
+                .ok()
+                .map(|t| match now.duration_since(t) {
+                    Ok(past) => (past, false),
+                    Err(future) => (future.duration(), true),
+                }),
+        }
+    }
+
+    /// Whether the claim may be taken over: its process is gone from this host (or is this
+    /// one), or it was last touched more than [`STALE`] away from now in either direction, or
+    /// it cannot be read. A live holder touches it every [`HEARTBEAT`], so a claim dated far
+    /// in the future (a skewed clock, a `touch -d`) is one no heartbeat here will ever age:
+    /// waiting on it would be forever. Two processes computing one part write the same
+    /// records, so taking over a live claim costs only time.
+    fn is_stale(&self) -> bool {
+        match (&self.tag, self.skew) {
+            (Some(tag), Some((skew, _))) => {
+                debris::is_dead(tag) || debris::is_self(tag) || skew > STALE
+            }
+            _ => true,
+        }
+    }
+
+    /// "held by HOST-PID, touched 3 s ago", for a waiting shard's message.
+    fn describe(&self) -> String {
+        format!(
+            "held by {}, touched {}",
+            self.tag.as_deref().unwrap_or("(unreadable)"),
+            match self.skew {
+                None => "at an unreadable time".to_string(),
+                Some((d, false)) => format!("{:.0} s ago", d.as_secs_f64()),
+                Some((d, true)) => format!("{:.0} s ahead of this clock", d.as_secs_f64()),
+            }
+        )
+    }
+}
+
 /// A part claimed by this process: its claim file, removed when dropped.
 struct Claim {
     path: PathBuf,
@@ -436,15 +512,7 @@ impl Claim {
                     return Ok(Some(Claim { path }));
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let tag = std::fs::read_to_string(&path).unwrap_or_default();
-                    let age = std::fs::metadata(&path)
-                        .and_then(|m| m.modified())
-                        .ok()
-                        .and_then(|t| SystemTime::now().duration_since(t).ok());
-                    let stale = debris::is_dead(tag.trim())
-                        || debris::is_self(tag.trim())
-                        || age.is_some_and(|a| a > STALE);
-                    if !stale {
+                    if !ClaimState::of(&path).is_stale() {
                         return Ok(None);
                     }
                     // Gone already (its part finished) is as good as removed.

@@ -33,11 +33,22 @@ const fmt = (v) => (v === null || v === undefined || Number.isNaN(v) ? "–"
 
 document.getElementById("title").textContent = `fre explorer: ${data.name}`;
 document.getElementById("about").textContent = data.description;
+// 2 → "2nd", 11 → "11th", 23 → "23rd".
+function ordinal(n) {
+  const tens = n % 100, ones = n % 10;
+  const suffix = tens >= 11 && tens <= 13 ? "th" : ({ 1: "st", 2: "nd", 3: "rd" }[ones] || "th");
+  return `${n}${suffix}`;
+}
 const sampled = data.stride > 1
-  ? `drawn: ${drawn.length.toLocaleString("en")} of them (every ${data.stride}th in index order, and every point on the front)`
+  ? `drawn: ${drawn.length.toLocaleString("en")} of them (every ${ordinal(data.stride)} in the order they ran, and every point on the front)`
   : `drawn: all ${drawn.length.toLocaleString("en")}`;
 const counts = document.getElementById("counts");
 counts.textContent = `${data.total.toLocaleString("en")} records; ${sampled}; ${data.front.length} on the front of the feasible runs.`;
+if (data.grid && data.grid.every > 1) {
+  const [x, y] = data.grid.map.map((k) => data.grid.axes[k].param);
+  counts.append(` The regime map is drawn at a coarser level: every ${ordinal(data.grid.every)} value of ${x} and ${y}, ` +
+    `${data.grid.drawn_cells.toLocaleString("en")} of its ${data.grid.map_cells.toLocaleString("en")} cells a slice (the records have them all).`);
+}
 if (data.records_file) {
   const a = document.createElement("a");
   a.href = data.records_file;
@@ -154,12 +165,16 @@ function selectedRows(view) {
   const cell = grid ? view.data("cell_store") : [];
   return drawn.filter((r) => inCells(r, cell) && inRanges(r, brush));
 }
+// Text for innerHTML: whatever a name holds is shown, never parsed.
+function esc(text) {
+  return String(text).replace(/[&<>"']/g, (c) => `&#${c.charCodeAt(0)};`);
+}
 function drawTable(rows) {
   const cols = ["index"].concat(params, shown, ["regime"]);
   const units = Object.fromEntries(data.params.concat(data.shown).map((c) => [c.name, c.unit]));
-  const head = "<tr>" + cols.map((c) => `<th>${label(c, units[c])}</th>`).join("") + "</tr>";
+  const head = "<tr>" + cols.map((c) => `<th>${esc(label(c, units[c]))}</th>`).join("") + "</tr>";
   const body = rows.slice(0, TABLE_ROWS).map((r) =>
-    "<tr>" + cols.map((c) => `<td>${fmt(r[c])}</td>`).join("") + "</tr>").join("");
+    "<tr>" + cols.map((c) => `<td>${esc(fmt(r[c]))}</td>`).join("") + "</tr>").join("");
   table.innerHTML = head + body;
   table.dataset.rows = String(rows.length);
   tableCount.textContent = `(${rows.length.toLocaleString("en")} of the ${drawn.length.toLocaleString("en")} drawn` +
@@ -237,7 +252,10 @@ vegaEmbed("#views", spec, { actions: { export: true, source: false, compiled: fa
         sliceOk = sliceOk && m.items.length === mapCells && m.items.every((it) => it.datum[axis.param] === last);
         slices += 1;
       }
-      const result = { errors, total: data.total, drawn: drawn.length, marks, mapMarks, mapCells, before, after, slices, sliceOk };
+      // `executed`: whether any script a study's text carried ran (tests/command_line/explorer.rs
+      // puts `window.frePwned = true` in hostile names and descriptions).
+      const executed = window.frePwned === true;
+      const result = { errors, total: data.total, drawn: drawn.length, marks, mapMarks, mapCells, before, after, slices, sliceOk, executed, title: document.getElementById("title").textContent };
       const pre = document.createElement("pre");
       pre.id = "fre-test";
       pre.textContent = JSON.stringify(result);

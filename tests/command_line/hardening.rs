@@ -1,0 +1,412 @@
+//! The surfaces of issue 36 under hostile use, each case reproduced as it was reported: a
+//! folder belongs to its study (no command replaces another study's products); points read
+//! once from any stream (a pipe, standard input), with their CSV lines counted as an editor
+//! counts them, and Parquet of every codec pyarrow writes; every horizon a point may run to
+//! validated; a refined map's claims always expire, whatever their dates and contents, and
+//! its explorer page states the records that ran.
+
+use crate::common;
+
+use std::path::{Path, PathBuf};
+use std::process::Stdio;
+use std::time::{Duration, SystemTime};
+
+use common::{fre_command, ran, ran_within, repo_path};
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = common::scratch("hardening", name);
+    std::fs::create_dir_all(dir.join("scenarios")).unwrap();
+    dir
+}
+
+/// A small sweep named `name` (two runs of 0.5 s), written as `dir/scenarios/NAME.json`.
+fn small_sweep(dir: &Path, name: &str, sweep_extra: &str) -> String {
+    let path = dir.join("scenarios").join(format!("{name}.json"));
+    std::fs::write(
+        &path,
+        format!(
+            r#"{{"name": "{name}", "extends": {:?}, "base": {{"t_end": 0.5}},
+               "sweep": {{"axes": [{{"param": "kp", "values": [0.5, 0.9]}}]{sweep_extra}}}}}"#,
+            repo_path("scenarios/baseline.json")
+        ),
+    )
+    .unwrap();
+    path.display().to_string()
+}
+
+fn listing(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn a_folder_belongs_to_its_study_and_fre_eval_never_lands_on_a_sweep_s() {
+    let dir = scratch("owner");
+    let desc = small_sweep(&dir, "desc", "");
+    ran(fre_command(&dir).args(["sweep", &desc, "--quiet"])).ok();
+    let sweep_files = listing(&dir.join("results/desc"));
+    assert!(
+        sweep_files.contains(&"pareto.png".to_string()),
+        "{sweep_files:?}"
+    );
+    // A points file named as the sweep: its default folder is its own.
+    std::fs::write(dir.join("desc.csv"), "kp\n0.5\n").unwrap();
+    let o = ran(fre_command(&dir).args(["eval", "desc.csv", "--set", "t_end=0.5", "--quiet"])).ok();
+    assert!(o.stdout.contains("results/desc.csv.eval"), "{}", o.stdout);
+    assert_eq!(
+        listing(&dir.join("results/desc")),
+        sweep_files,
+        "the sweep's products kept"
+    );
+    // Into the sweep's folder by --out: refused, naming both studies, nothing changed.
+    let before = common::snapshot(&dir.join("results/desc"));
+    ran(fre_command(&dir).args([
+        "eval",
+        "desc.csv",
+        "--set",
+        "t_end=0.5",
+        "--out",
+        "results/desc",
+    ]))
+    .refused(&[
+        "results/desc",
+        "another study",
+        "fre sweep of the scenario `desc`",
+        "fre eval of",
+    ]);
+    // `fre run` of the same scenario is another study as well.
+    ran(fre_command(&dir).args(["run", &desc, "--out", "results/desc"]))
+        .refused(&["another study", "fre run of the scenario `desc`"]);
+    assert_eq!(common::snapshot(&dir.join("results/desc")), before);
+    // Two points files of one name in two folders, and one name in two formats.
+    for d in ["a", "b"] {
+        std::fs::create_dir_all(dir.join(d)).unwrap();
+        std::fs::write(dir.join(d).join("sample.csv"), "kp\n0.6\n").unwrap();
+    }
+    ran(fre_command(&dir).args(["eval", "a/sample.csv", "--set", "t_end=0.5", "--quiet"])).ok();
+    let a = common::snapshot(&dir.join("results/sample.csv.eval"));
+    ran(fre_command(&dir).args(["eval", "b/sample.csv", "--set", "t_end=0.5", "--quiet"]))
+        .refused(&["results/sample.csv.eval", "a/sample.csv", "b/sample.csv"]);
+    assert_eq!(common::snapshot(&dir.join("results/sample.csv.eval")), a);
+    // The same study again replaces its own products (a rerun after an edit).
+    std::fs::write(dir.join("a/sample.csv"), "kp\n0.7\n").unwrap();
+    ran(fre_command(&dir).args(["eval", "a/sample.csv", "--set", "t_end=0.5", "--quiet"])).ok();
+    assert_ne!(common::snapshot(&dir.join("results/sample.csv.eval")), a);
+    ran(fre_command(&dir).args(["sweep", &desc, "--quiet"])).ok();
+    // A points file named `..csv` writes beside the others, not into results/.. .
+    std::fs::write(dir.join("..csv"), "kp\n0.6\n").unwrap();
+    ran(fre_command(&dir).args(["eval", "..csv", "--set", "t_end=0.5", "--quiet"])).ok();
+    assert!(dir.join("results/..csv.eval/records.csv").is_file());
+    assert!(!dir.join("records.csv").exists());
+}
+
+#[test]
+fn points_are_read_once_from_a_pipe_standard_input_and_a_fifo() {
+    let dir = scratch("pipes");
+    let points = "kp\n0.5\n0.6\n";
+    // Standard input, as /dev/stdin.
+    let mut child = fre_command(&dir)
+        .args([
+            "eval",
+            "/dev/stdin",
+            "--set",
+            "t_end=0.5",
+            "--quiet",
+            "--out",
+            "stdin",
+        ])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    {
+        use std::io::Write;
+        child
+            .stdin
+            .take()
+            .unwrap()
+            .write_all(points.as_bytes())
+            .unwrap();
+    }
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let records = std::fs::read_to_string(dir.join("stdin/records.csv")).unwrap();
+    assert_eq!(
+        records.lines().count(),
+        3,
+        "both points, the header read: {records}"
+    );
+    // A FIFO, written once by another process.
+    let fifo = dir.join("points.fifo");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    if made.is_ok_and(|s| s.success()) {
+        let writer = {
+            let fifo = fifo.clone();
+            std::thread::spawn(move || std::fs::write(fifo, points).unwrap())
+        };
+        ran_within(
+            fre_command(&dir)
+                .args(["eval", "points.fifo", "--set", "t_end=0.5"])
+                .args(["--quiet", "--out", "fifo"]),
+            120,
+        )
+        .ok();
+        writer.join().unwrap();
+        let fifo_records = std::fs::read_to_string(dir.join("fifo/records.csv")).unwrap();
+        assert_eq!(fifo_records, records);
+    }
+}
+
+#[test]
+fn a_bad_cell_s_line_counts_blank_lines_and_quoted_newlines() {
+    let dir = scratch("lines");
+    for (text, line, row) in [
+        ("kp,kd\n\n0.8,0.2\n\n1.0,abc\n", 5, 1),
+        ("kp,kd\r\n0.8,0.2\r\n\r\n1.0,abc\r\n", 4, 1),
+        ("kp,kd\n0.8,\"0.2\"\n\"1.0\n\",abc\n", 3, 1),
+        ("kp,kd\n0.8,-1\n", 2, 0),
+    ] {
+        std::fs::write(dir.join("p.csv"), text).unwrap();
+        ran(fre_command(&dir).args(["eval", "p.csv", "--quiet"]))
+            .refused(&[&format!("row {row} (line {line}), column `kd`")]);
+    }
+}
+
+#[test]
+fn every_horizon_a_point_may_run_to_is_validated_with_its_own_step() {
+    let dir = scratch("horizons");
+    // Below the report's 8 steps at min_s, as `fre run --set t_end=0.004` refuses it.
+    let short = small_sweep(
+        &dir,
+        "short",
+        r#", "horizon": {"until": "settled", "min_s": 0.001, "max_s": 0.004}"#,
+    );
+    ran(fre_command(&dir).args(["sweep", &short, "--quiet"]))
+        .refused(&["horizon.min_s", "at least 8"]);
+    assert!(!dir.join("results/short").exists());
+    // A point's own dt against the horizon.
+    let fixed = small_sweep(
+        &dir,
+        "fixed",
+        r#", "horizon": {"until": "horizon", "max_s": 0.02}"#,
+    );
+    std::fs::write(dir.join("dt.csv"), "dt,kp\n0.005,0.6\n").unwrap();
+    ran(fre_command(&dir).args(["eval", "dt.csv", "--scenario", &fixed, "--quiet"])).refused(&[
+        "row 0",
+        "horizon.max_s",
+        "dt = 0.005",
+    ]);
+    // At the top: bounded as t_end is, and written as a number, not 309 digits.
+    let huge = small_sweep(
+        &dir,
+        "huge",
+        r#", "horizon": {"until": "horizon", "max_s": 1e308}"#,
+    );
+    let o = ran(fre_command(&dir).args(["sweep", &huge, "--quiet"]))
+        .refused(&["horizon.max_s", "1e308"]);
+    assert!(!o.stderr.contains("00000000000"), "{}", o.stderr);
+    ran(fre_command(&dir).args(["run", "--until", "settled", "--max-s", "NaN"])).refused(&[
+        "--max-s",
+        "NaN",
+        "not a finite number",
+    ]);
+}
+
+/// A 6 × 6 t_source × tau0 map refined two levels, short runs: a few seconds a shard.
+fn refined_map(dir: &Path, name: &str) -> String {
+    let path = dir.join("scenarios").join(format!("{name}.json"));
+    std::fs::write(
+        &path,
+        format!(
+            r#"{{"name": "{name}", "extends": {:?}, "base": {{"t_end": 4.0}},
+               "sweep": {{"axes": [
+                 {{"param": "t_source", "values": [200, 300, 400, 500, 600, 700]}},
+                 {{"param": "tau0", "values": [0.5, 4, 8, 12, 16, 20]}}],
+               "refine": {{"levels": 2}}}}}}"#,
+            repo_path("scenarios/regime_map.json")
+        ),
+    )
+    .unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn a_refined_shard_takes_over_any_claim_that_cannot_be_live_and_says_what_it_waits_on() {
+    let dir = scratch("claims");
+    let map = refined_map(&dir, "rmap");
+    let here = fre::report::debris::owner_tag();
+    let host = here.split('-').next().unwrap().to_string();
+    // The reported hang: round 0's other part claimed a day in the future (clock skew, or a
+    // touch -d); then the same with the tag of a live process of this host that is not fre
+    // (pid 1), and random contents at random dates far from now, past or future.
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    let mut cases: Vec<(String, i64)> = vec![
+        ("x\n".into(), 86_400),
+        (format!("{host}-1"), 86_400),
+        (format!("{host}-1"), -3_600),
+    ];
+    for _ in 0..3 {
+        let len = (next() % 24) as usize;
+        let tag: String = (0..len)
+            .map(|_| char::from(b' ' + (next() % 95) as u8))
+            .collect();
+        let secs = 60 + (next() % 10_000_000) as i64;
+        cases.push((tag, if next() % 2 == 0 { secs } else { -secs }));
+    }
+    for (k, (tag, offset)) in cases.iter().enumerate() {
+        let out = dir.join(format!("sh{k}"));
+        std::fs::create_dir_all(&out).unwrap();
+        let claim = out.join(".refine-r0000-00001-of-00002.claim");
+        std::fs::write(&claim, tag).unwrap();
+        let at = if *offset >= 0 {
+            SystemTime::now() + Duration::from_secs(*offset as u64)
+        } else {
+            SystemTime::now() - Duration::from_secs(offset.unsigned_abs())
+        };
+        std::fs::File::options()
+            .write(true)
+            .open(&claim)
+            .unwrap()
+            .set_modified(at)
+            .unwrap();
+        // Alone, the shard computes every part: bounded by its own work, not by the claim.
+        ran_within(
+            fre_command(&dir)
+                .args(["sweep", &map, "--shard", "0/2", "--out"])
+                .arg(&out)
+                .arg("--quiet"),
+            240,
+        )
+        .ok();
+        ran(fre_command(&dir).args(["merge"]).arg(&out).arg("--quiet")).ok();
+        assert!(
+            out.join("merged/records.csv").is_file(),
+            "case {k} ({tag:?}, {offset} s)"
+        );
+    }
+    // A claim a live shard keeps fresh is waited on, and the wait is said, naming the part,
+    // the claim and its holder.
+    let out = dir.join("live");
+    std::fs::create_dir_all(&out).unwrap();
+    let claim = out.join(".refine-r0000-00001-of-00002.claim");
+    std::fs::write(&claim, format!("{host}-1")).unwrap();
+    let mut child = fre_command(&dir)
+        .args(["sweep", &map, "--shard", "0/2", "--out"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stderr = child.stderr.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        use std::io::BufRead;
+        let mut seen = String::new();
+        for line in std::io::BufReader::new(stderr).lines() {
+            let line = line.unwrap();
+            seen += &line;
+            seen.push('\n');
+            if line.contains("waiting for part 1 of 2") {
+                break;
+            }
+        }
+        seen
+    });
+    // Kept fresh for the next 12 s, as its holder's heartbeat would.
+    for _ in 0..6 {
+        std::thread::sleep(Duration::from_secs(2));
+        let _ = std::fs::File::options()
+            .write(true)
+            .open(&claim)
+            .and_then(|f| f.set_modified(SystemTime::now()));
+        if reader.is_finished() {
+            break;
+        }
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    let said = reader.join().unwrap();
+    assert!(said.contains("waiting for part 1 of 2"), "{said}");
+    assert!(
+        said.contains(".refine-r0000-00001-of-00002.claim"),
+        "{said}"
+    );
+    assert!(said.contains(&format!("held by {host}-1")), "{said}");
+}
+
+/// The JSON a page embeds (`<script type="application/json" id="fre-data">`).
+fn page_data(page: &Path) -> serde_json::Value {
+    let html = std::fs::read_to_string(page).unwrap();
+    let open = "<script type=\"application/json\" id=\"fre-data\">";
+    let start = html.find(open).unwrap() + open.len();
+    let end = start + html[start..].find("</script>").unwrap();
+    serde_json::from_str(&html[start..end]).unwrap()
+}
+
+#[test]
+fn a_refined_map_s_page_states_and_samples_the_records_that_ran() {
+    let dir = scratch("refined-page");
+    let map = refined_map(&dir, "rpage");
+    ran(fre_command(&dir).args(["sweep", &map, "--quiet", "--out", "out"])).ok();
+    let records = std::fs::read_to_string(dir.join("out/records.csv")).unwrap();
+    let ran_count = records.lines().count() - 1;
+    let data = page_data(&dir.join("out/explorer.html"));
+    // The finest grid is 21 × 21 = 441 points; fewer ran.
+    assert!(ran_count < 441, "{ran_count}");
+    assert_eq!(data["total"], serde_json::json!(ran_count));
+    assert_eq!(data["seen"], serde_json::json!(ran_count));
+    let drawn = data["rows"].as_array().unwrap().len();
+    assert_eq!(drawn, ran_count, "every record drawn below the limit");
+    assert_eq!(data["grid"]["every"], serde_json::json!(1));
+}
+
+#[test]
+fn parquet_of_every_codec_pyarrow_writes_and_float16_columns_are_read() {
+    let dir = scratch("codecs");
+    let script = r#"
+import sys, numpy as np, pyarrow as pa, pyarrow.parquet as pq
+for codec in ["snappy", "zstd", "gzip", "lz4", "brotli", "none"]:
+    t = pa.table({"kp": pa.array([0.5, 0.75], pa.float64()), "kd": pa.array(np.array([0.125, 0.25], np.float16))})
+    pq.write_table(t, f"{sys.argv[1]}/{codec}.parquet", compression=codec)
+"#;
+    let wrote = std::process::Command::new("python3")
+        .args(["-c", script])
+        .arg(&dir)
+        .output();
+    match wrote {
+        Ok(o) if o.status.success() => {}
+        _ => {
+            common::skip_unless_ci("pyarrow is missing", ".ci/run installs pyarrow");
+            return;
+        }
+    }
+    let mut first: Option<String> = None;
+    for codec in ["snappy", "zstd", "gzip", "lz4", "brotli", "none"] {
+        let out = format!("out-{codec}");
+        ran(fre_command(&dir)
+            .args(["eval", &format!("{codec}.parquet"), "--set", "t_end=0.5"])
+            .args(["--quiet", "--out", &out]))
+        .ok();
+        let records = std::fs::read_to_string(dir.join(&out).join("records.csv")).unwrap();
+        let header: Vec<&str> = records.lines().next().unwrap().split(',').collect();
+        let row: Vec<&str> = records.lines().nth(2).unwrap().split(',').collect();
+        let kd = header.iter().position(|h| *h == "kd").unwrap();
+        assert_eq!(row[kd], "0.25", "float16 0.25 read exactly ({codec})");
+        let body: Vec<&str> = records.lines().collect();
+        let body = body.join("\n");
+        match &first {
+            None => first = Some(body),
+            Some(f) => assert_eq!(f, &body, "{codec}: the same records"),
+        }
+    }
+}
