@@ -144,6 +144,7 @@ pub fn eval(args: &EvalArgs, settings: &Settings, mut tap: Option<Tap<'_>>) -> R
             },
         );
     }
+    crate::report::shard_files::refuse_shard_folder(&out)?;
     let staged = StagedDir::new(&out, Owner::eval(&args.points))?;
     let mut records = RecordsWriter::create(
         &staged,

@@ -101,6 +101,7 @@ pub fn sweep(args: &SweepArgs, settings: &Settings, mut tap: Option<Tap<'_>>) ->
     // so that an interrupted sweep resumes where it stopped.
     // The output folder is checked (and staged) first: a folder fre may not write is refused
     // before the journal is touched.
+    crate::report::shard_files::refuse_shard_folder(&out)?;
     let (staged, provenance, mut records) = open_output(&run, &out, args.format)?;
     let chunk = settings.sweep_chunk;
     let journal = args.split.journal(

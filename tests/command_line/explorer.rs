@@ -233,17 +233,19 @@ fn any_text_of_a_study_is_inert_in_its_page() {
     descriptions.extend((0..2).map(|_| random_hostile(&mut seed)));
     for (k, description) in descriptions.iter().enumerate() {
         // As a scenario's description (its name is letters, digits, `_` and `-`).
+        // shard_grid.json under another name and description (`extends` takes no sweep).
         let scenario = dir.join(format!("s{k}.json"));
-        std::fs::write(
-            &scenario,
-            serde_json::json!({
-                "name": format!("s{k}"),
-                "description": description,
-                "extends": repo_path("tests/scenarios/shard_grid.json"),
-            })
-            .to_string(),
+        let mut grid: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(repo_path("tests/scenarios/shard_grid.json")).unwrap(),
         )
         .unwrap();
+        grid["name"] = format!("s{k}").into();
+        grid["description"] = description.as_str().into();
+        grid["extends"] = repo_path("scenarios/baseline.json")
+            .display()
+            .to_string()
+            .into();
+        std::fs::write(&scenario, grid.to_string()).unwrap();
         let out = dir.join(format!("s{k}"));
         ran(fre_command(&dir)
             .args(["sweep", scenario.to_str().unwrap(), "--quiet", "--out"])
@@ -256,7 +258,7 @@ fn any_text_of_a_study_is_inert_in_its_page() {
     // As a points file's name (its stem names the study); NUL cannot be in a file name.
     for name in [
         "<!--<script>",
-        "</script><script>window.frePwned=true<",
+        "<script>window.frePwned=true<!--",
         "a\u{2028}b&c'\"",
     ] {
         let file = format!("{name}.csv");

@@ -368,6 +368,36 @@ fn a_refined_map_s_page_states_and_samples_the_records_that_ran() {
     let drawn = data["rows"].as_array().unwrap().len();
     assert_eq!(drawn, ran_count, "every record drawn below the limit");
     assert_eq!(data["grid"]["every"], serde_json::json!(1));
+    // The cost figures against their definitions: the runs and instance-steps are the
+    // records' own (each record's steps_run), the full grid's every point of the finest grid
+    // run once to t_end (4 s at dt = 1 ms), its runs that grid's size.
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("out/summary.json")).unwrap()).unwrap();
+    let refine = &summary["refine"];
+    let header: Vec<&str> = records.lines().next().unwrap().split(',').collect();
+    let steps = header.iter().position(|h| *h == "steps_run").unwrap();
+    let steps_run: u64 = records
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(steps).unwrap().parse::<u64>().unwrap())
+        .sum();
+    assert_eq!(refine["runs"], serde_json::json!(ran_count));
+    assert_eq!(refine["instance_steps"], serde_json::json!(steps_run));
+    assert_eq!(refine["full_grid_runs"], serde_json::json!(21 * 21));
+    assert_eq!(
+        refine["full_grid_instance_steps"],
+        serde_json::json!(21 * 21 * 4000)
+    );
+    let per_round: u64 = refine["runs_per_round"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r.as_u64().unwrap())
+        .sum();
+    assert_eq!(
+        per_round, ran_count as u64,
+        "the rounds' runs add up to the runs"
+    );
 }
 
 #[test]
@@ -409,4 +439,115 @@ for codec in ["snappy", "zstd", "gzip", "lz4", "brotli", "none"]:
             Some(f) => assert_eq!(f, &body, "{codec}: the same records"),
         }
     }
+}
+
+/// `decision_small`'s grid with `decision` as its decision section, as `dir/scenarios/NAME.json`.
+fn with_decision(dir: &Path, name: &str, decision: &str) -> String {
+    let path = dir.join("scenarios").join(format!("{name}.json"));
+    std::fs::write(
+        &path,
+        format!(
+            r#"{{"name": "{name}", "extends": {:?}, "base": {{"t_end": 1.0}},
+               "sweep": {{"axes": [
+                 {{"param": "kp", "values": [0.4, 0.8]}},
+                 {{"param": "kd", "values": [0.0, 0.2]}},
+                 {{"param": "tau0", "values": [1.0, 2.0]}}],
+               "conditions": ["tau0"], "decision": {decision}}}}}"#,
+            repo_path("scenarios/baseline.json")
+        ),
+    )
+    .unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn the_smaller_items_say_what_a_user_would_expect() {
+    let dir = scratch("smaller");
+    // A decision section that is not an object: named as what it should be, not as a type.
+    let d = with_decision(&dir, "list", "[1]");
+    let o =
+        ran(fre_command(&dir).args(["sweep", &d, "--quiet"])).refused(&["decision", "an object"]);
+    assert!(!o.stderr.contains("File"), "{}", o.stderr);
+    // A structure with an empty list, or with no axis, and `by` without structures: refused.
+    let d = with_decision(&dir, "empty", r#"{"structures": {"a": {"kp": []}}}"#);
+    ran(fre_command(&dir).args(["sweep", &d, "--quiet"])).refused(&[
+        "decision.structures.a",
+        "kp",
+        "at least one value",
+    ]);
+    let d = with_decision(&dir, "noaxis", r#"{"structures": {"a": {}}}"#);
+    ran(fre_command(&dir).args(["sweep", &d, "--quiet"]))
+        .refused(&["decision.structures.a", "at least one design axis"]);
+    let d = with_decision(&dir, "by", r#"{"by": "kp"}"#);
+    ran(fre_command(&dir).args(["sweep", &d, "--quiet"]))
+        .refused(&["decision.by", "no `structures`"]);
+    // A count out of range is out of range, not "not a whole number".
+    std::fs::write(dir.join("n.csv"), "n_chambers\n1e10\n").unwrap();
+    let o = ran(fre_command(&dir).args(["eval", "n.csv", "--quiet"]))
+        .refused(&["n_chambers", "out of range"]);
+    assert!(!o.stderr.contains("whole number"), "{}", o.stderr);
+    // A folder of shards is for its shards and `fre merge`.
+    std::fs::write(dir.join("p.csv"), "kp\n0.5\n0.6\n").unwrap();
+    ran(fre_command(&dir).args([
+        "eval",
+        "p.csv",
+        "--set",
+        "t_end=0.5",
+        "--quiet",
+        "--shard",
+        "0/2",
+        "--out",
+        "sh",
+    ]))
+    .ok();
+    ran(fre_command(&dir).args([
+        "eval",
+        "p.csv",
+        "--set",
+        "t_end=0.5",
+        "--quiet",
+        "--out",
+        "sh",
+    ]))
+    .refused(&["holds shard parts", "fre merge sh"]);
+}
+
+#[test]
+fn a_single_valued_design_axis_is_held_by_the_refinement() {
+    let dir = scratch("held-axis");
+    // decision_small's grid with a design axis of one value, the EM cap: the refinement moves
+    // kp and kd only (a step of one unit would have probed 10.52 and 12.52 N m).
+    let path = dir.join("scenarios/held.json");
+    let mut sc: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(repo_path("tests/scenarios/decision_small.json")).unwrap(),
+    )
+    .unwrap();
+    sc["name"] = "held".into();
+    sc["extends"] = repo_path("scenarios/baseline.json")
+        .display()
+        .to_string()
+        .into();
+    sc["sweep"]["axes"].as_array_mut().unwrap().insert(
+        2,
+        serde_json::json!({"param": "tau_em_max", "values": [11.52]}),
+    );
+    sc["sweep"]["decision"]["refine"] = serde_json::json!({"rounds": 2});
+    sc["sweep"]["decision"]["margins"] = false.into();
+    std::fs::write(&path, sc.to_string()).unwrap();
+    ran(fre_command(&dir).args(["sweep", path.to_str().unwrap(), "--quiet", "--out", "out"])).ok();
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("out/summary.json")).unwrap()).unwrap();
+    let refinement = &summary["decision"]["refinement"];
+    assert!(refinement.is_object(), "{summary:#}");
+    assert_eq!(
+        refinement["to"]["tau_em_max"],
+        serde_json::json!(11.52),
+        "{refinement:#}"
+    );
+    // Two rounds of kp ± and kd ± probes, none of the cap.
+    assert_eq!(
+        refinement["candidates"],
+        serde_json::json!(8),
+        "{refinement:#}"
+    );
 }

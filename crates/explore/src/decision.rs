@@ -885,7 +885,9 @@ fn refine(
                 .filter(|d| *d > 0.0)
                 .fold(f64::INFINITY, f64::min)
         })
-        .map(|s| if s.is_finite() { s } else { 1.0 })
+        // An axis of one value has no spacing to refine by (a step of one unit would be a
+        // guess, ±1 m² of a_vane): it is held where the grid has it.
+        .map(|s| if s.is_finite() { s } else { 0.0 })
         .collect();
     let mut step = grid_step.clone();
     let mut at: Vec<f64> = names
@@ -912,7 +914,7 @@ fn refine(
     while done < rounds {
         let mut probes = Vec::new();
         let mut blocked = Vec::new();
-        for k in 0..names.len() {
+        for k in (0..names.len()).filter(|&k| grid_step[k] > 0.0) {
             for sign in [-1.0, 1.0] {
                 let mut x = at.clone();
                 x[k] += sign * step[k];

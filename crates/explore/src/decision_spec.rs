@@ -44,7 +44,7 @@ pub const DEFAULT_HORIZON_FACTOR: f64 = 4.0;
 pub const MAX_SET_CHECKED: usize = 12;
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "an object of named fields")]
 struct RequirementsFile {
     #[serde(default)]
     regimes: Option<Vec<String>>,
@@ -55,7 +55,7 @@ struct RequirementsFile {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "an object of named fields")]
 struct ToleranceFile {
     #[serde(default)]
     share: Option<f64>,
@@ -64,13 +64,13 @@ struct ToleranceFile {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "an object of named fields")]
 struct HorizonFile {
     max_s: f64,
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "an object of named fields")]
 struct ModelFile {
     #[serde(default = "default_draws")]
     draws: usize,
@@ -86,7 +86,7 @@ fn default_jitter() -> f64 {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "an object of named fields")]
 struct ConfidenceFile {
     #[serde(default = "yes")]
     numerics: bool,
@@ -99,7 +99,7 @@ fn yes() -> bool {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "an object of named fields")]
 struct RefineFile {
     #[serde(default = "default_rounds")]
     rounds: usize,
@@ -113,7 +113,7 @@ fn default_rounds() -> usize {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "an object of named fields")]
 struct DecisionFile {
     #[serde(default)]
     requirements: Option<RequirementsFile>,
@@ -220,6 +220,9 @@ fn parse_structures(
             .as_object()
             .ok_or_else(|| at("give an object of design axes to lists of values".into()))?;
         let mut values = Vec::new();
+        if obj.is_empty() {
+            return Err(at("name at least one design axis and its values".into()));
+        }
         for (axis, list) in obj {
             let Some((_, axis_values)) = design_axes.iter().find(|(a, _)| a == axis) else {
                 return Err(at(format!(
@@ -233,6 +236,11 @@ fn parse_structures(
             };
             let list: Vec<f64> = serde_json::from_value(list.clone())
                 .map_err(|_| at(format!("{axis}: give a list of numbers")))?;
+            if list.is_empty() {
+                return Err(at(format!(
+                    "{axis}: an empty list would leave the structure no design: give at least one value"
+                )));
+            }
             if let Some(v) = list.iter().find(|v| !axis_values.contains(v)) {
                 return Err(at(format!(
                     "{axis}: {v} is not a value of the {axis} axis ({})",
@@ -414,6 +422,14 @@ impl DecisionSpec {
             },
             by: match file.by {
                 None => None,
+                // `by` answers each structure value by value: without structures it would
+                // answer nothing, silently.
+                Some(axis) if file.structures.is_none() => {
+                    return Err(format!(
+                        "decision.by: `{axis}` gives each structure's best design along it, \
+                         and there are no `structures`: add them, or drop `by`"
+                    ))
+                }
                 Some(axis) if design_axes.iter().any(|(a, _)| *a == axis) => Some(axis),
                 Some(axis) => return Err(format!("decision.by: `{axis}` is not a design axis")),
             },

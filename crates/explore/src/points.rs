@@ -20,9 +20,6 @@ use fre_model::regime::parse_regimes;
 use fre_model::validate::validate;
 use fre_model::{Params, Predicates, Regime, Scenario};
 
-/// How many points are checked between two looks at the interrupt flag (a few ms of work).
-pub const CHECKS_PER_POLL: usize = 4096;
-
 /// Why a table of points cannot be run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PointsError {
@@ -208,7 +205,8 @@ impl PointSet {
         }
         for row in 0..set.len() {
             // Millions of points take seconds to check: an interrupted caller stops here too.
-            if row % CHECKS_PER_POLL == 0 && fre_model::interrupt::requested() {
+            if row % fre_model::interrupt::CHECKS_PER_POLL == 0 && fre_model::interrupt::requested()
+            {
                 return Err(PointsError::Interrupted {
                     origin: origin.into(),
                 });

@@ -594,7 +594,7 @@ impl Sweep {
     /// Validates every grid point (cheap next to integrating it).
     fn check_points(&self, origin: &str) -> Result<(), SweepError> {
         for i in 0..self.len() {
-            if i % super::points::CHECKS_PER_POLL == 0 && fre_model::interrupt::requested() {
+            if i % fre_model::interrupt::CHECKS_PER_POLL == 0 && fre_model::interrupt::requested() {
                 return Err(SweepError::Interrupted {
                     origin: origin.to_string(),
                 });

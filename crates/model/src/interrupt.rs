@@ -13,6 +13,10 @@ use std::cell::RefCell;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
+/// How many points a loop that checks them (a point list's rows, a grid's points) checks
+/// between two looks at the flag: a few milliseconds of work.
+pub const CHECKS_PER_POLL: usize = 4096;
+
 /// A flag that, once set, asks the work of one [`scoped`] call to stop.
 pub type Flag = Arc<AtomicBool>;
 

@@ -58,6 +58,25 @@ struct ChunkSeal {
     checksum: String,
 }
 
+impl ChunkSeal {
+    /// The seal of the chunk `index` of `study_hash`, from grid index `start`, of `rows`
+    /// records whose lines are `body`: the one form a seal is written in and checked against.
+    fn of(study_hash: &str, (index, start, rows): (usize, usize, usize), body: &[u8]) -> Self {
+        ChunkSeal {
+            study_hash: study_hash.to_string(),
+            index,
+            start,
+            rows,
+            checksum: body_checksum(body),
+        }
+    }
+}
+
+/// FNV-1a 64 of a chunk's record lines, as 16 hex digits (leading zeros kept).
+fn body_checksum(body: &[u8]) -> String {
+    format!("{:016x}", fnv1a_update(FNV_OFFSET, body))
+}
+
 #[derive(Serialize, Deserialize)]
 struct SealLine {
     fre_journal_chunk: ChunkSeal,
@@ -274,13 +293,7 @@ impl Journal {
         let (body, last) = bytes.split_at(body_end);
         let seal: SealLine =
             serde_json::from_slice(last).map_err(|_| "has no seal (its last line)".to_string())?;
-        let want = ChunkSeal {
-            study_hash: self.study_hash.clone(),
-            index,
-            start,
-            rows: len,
-            checksum: format!("{:016x}", fnv1a_update(FNV_OFFSET, body)),
-        };
+        let want = ChunkSeal::of(&self.study_hash, (index, start, len), body);
         let got = seal.fre_journal_chunk;
         if got.study_hash != want.study_hash {
             return Err(format!(
@@ -332,13 +345,11 @@ impl Journal {
             body.extend(record_lines::line(r, horizons.map(|h| h[k]))?);
         }
         let seal = SealLine {
-            fre_journal_chunk: ChunkSeal {
-                study_hash: self.study_hash.clone(),
-                index,
-                start,
-                rows: records.len(),
-                checksum: format!("{:016x}", fnv1a_update(FNV_OFFSET, &body)),
-            },
+            fre_journal_chunk: ChunkSeal::of(
+                &self.study_hash,
+                (index, start, records.len()),
+                &body,
+            ),
         };
         write_atomically(&self.dir.join(chunk_name(index)), |w| {
             w.write_all(&body)?;
@@ -387,4 +398,40 @@ fn remove_journal_files(dir: &Path) -> Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A seal written for `body` and read back from its line is the seal the check builds for
+    /// the same body, whatever its checksum: among them checksums with leading zero digits,
+    /// which a second, unpadded form of it would write or read differently.
+    #[test]
+    fn a_seal_reads_back_as_the_check_builds_it_for_any_checksum() {
+        let mut leading_zeros = 0;
+        for n in 0..4000u32 {
+            let body = format!("{{\"line\": {n}}}\n").repeat(1 + n as usize % 3);
+            let sealed = ChunkSeal::of("0123456789abcdef", (n as usize, 7, 3), body.as_bytes());
+            let line = serde_json::to_vec(&SealLine {
+                fre_journal_chunk: ChunkSeal::of(
+                    "0123456789abcdef",
+                    (n as usize, 7, 3),
+                    body.as_bytes(),
+                ),
+            })
+            .unwrap();
+            let read: SealLine = serde_json::from_slice(&line).unwrap();
+            assert_eq!(read.fre_journal_chunk, sealed, "{body:?}");
+            assert_eq!(sealed.checksum.len(), 16);
+            leading_zeros += usize::from(sealed.checksum.starts_with('0'));
+            // Any other body has another checksum (FNV-1a 64 over these few thousand).
+            let other = ChunkSeal::of("0123456789abcdef", (n as usize, 7, 3), b"x\n");
+            assert_ne!(other.checksum, sealed.checksum);
+        }
+        assert!(
+            leading_zeros > 100,
+            "checksums with a leading zero were tried: {leading_zeros}"
+        );
+    }
 }

@@ -108,7 +108,12 @@ fn read_csv(shown: &str, bytes: &[u8]) -> Result<PointsTable> {
     let mut rows = Vec::new();
     let mut lines = Vec::new();
     for (row, record) in reader.records().enumerate() {
-        let record = record.with_context(|| format!("{shown}: row {row}"))?;
+        let record = record.map_err(|e| {
+            let line = e
+                .position()
+                .map_or(row as u64 + 2, |p| line_at(bytes, p.byte() as usize));
+            anyhow::anyhow!("{shown}: row {row} (line {line}): {e}")
+        })?;
         let line = record
             .position()
             .map_or(row as u64 + 2, |p| line_at(bytes, p.byte() as usize));

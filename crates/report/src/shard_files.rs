@@ -160,6 +160,36 @@ fn is_shard_file(dir: &Path, name: &str) -> bool {
                 || dir.join(name).join(super::output_dir::MANIFEST).is_file()))
 }
 
+/// The first shard part (a grid's, a point list's or a refined map's round part) in `dir`, if
+/// it holds one: such a folder is for its shards and `fre merge`, not a whole run's products.
+pub fn shard_part_in(dir: &Path) -> Option<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .ok()?
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| {
+            (n.starts_with("part-") || n.starts_with(ROUND_PART_PREFIX))
+                && n.ends_with(MANIFEST_SUFFIX)
+        })
+        .collect();
+    names.sort();
+    names.into_iter().next()
+}
+
+/// Refuses a whole run's products into `dir` when it holds shard parts, saying what to do.
+pub fn refuse_shard_folder(dir: &Path) -> Result<()> {
+    if let Some(part) = shard_part_in(dir) {
+        bail!(
+            "{} holds shard parts (such as {part}): a folder of shards is for its shards and \
+             `fre merge {}` (whose products go to its merged/), not a whole run's products: \
+             merge it, or give --out another folder",
+            dir.display(),
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
 /// FNV-1a 64 of a file's bytes, hex.
 fn file_checksum(path: &Path) -> Result<String> {
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
