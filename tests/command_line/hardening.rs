@@ -551,3 +551,111 @@ fn a_single_valued_design_axis_is_held_by_the_refinement() {
         "{refinement:#}"
     );
 }
+
+/// Every numeric leaf of `v` (a scenario's JSON), by its path, with a number array's last
+/// element standing for the array.
+fn numeric_leaves(v: &serde_json::Value, at: Vec<String>, out: &mut Vec<Vec<String>>) {
+    match v {
+        serde_json::Value::Number(_) => out.push(at),
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                let mut p = at.clone();
+                p.push(k.clone());
+                numeric_leaves(x, p, out);
+            }
+        }
+        serde_json::Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                let mut p = at.clone();
+                p.push(i.to_string());
+                numeric_leaves(x, p, out);
+            }
+        }
+        _ => {}
+    }
+}
+
+fn leaf<'a>(v: &'a mut serde_json::Value, path: &[String]) -> &'a mut serde_json::Value {
+    path.iter().fold(v, |v, k| match v {
+        serde_json::Value::Array(a) => &mut a[k.parse::<usize>().unwrap()],
+        other => &mut other[k.as_str()],
+    })
+}
+
+#[test]
+fn a_change_to_any_number_of_a_scenario_that_changes_its_records_changes_its_study() {
+    // Every number of a scenario that has every section a record depends on (base, regimes,
+    // axes, a per-instance horizon), each changed in turn: where the change changes
+    // records.csv, the study is another, and a shard of it is refused beside the first's.
+    let dir = scratch("identity");
+    let scenario = serde_json::json!({
+        "name": "ident",
+        "extends": repo_path("scenarios/baseline.json"),
+        "base": {"t_end": 0.5, "kp": 0.7, "t_source": 500.0},
+        "regimes": {"speed_band": 0.1, "stall_speed_fraction": 0.05},
+        "sweep": {
+            "axes": [
+                {"param": "kd", "values": [0.0, 0.2]},
+                {"param": "tau0", "values": [1.0, 2.0]}
+            ],
+            "boundary_tolerance": {"tau0": 0.1},
+            "horizon": {"until": "settled", "min_s": 0.25, "max_s": 1.0}
+        }
+    });
+    let write = |name: &str, v: &serde_json::Value| {
+        let path = dir.join("scenarios").join(format!("{name}.json"));
+        std::fs::write(&path, v.to_string()).unwrap();
+        path.display().to_string()
+    };
+    let first = write("first", &scenario);
+    ran(fre_command(&dir).args(["sweep", &first, "--quiet", "--out", "first"])).ok();
+    let records = std::fs::read(dir.join("first/records.csv")).unwrap();
+    let mut leaves = Vec::new();
+    numeric_leaves(&scenario, Vec::new(), &mut leaves);
+    let mut changed_records = 0;
+    for (k, path) in leaves.iter().enumerate() {
+        let mut other = scenario.clone();
+        let x = leaf(&mut other, path);
+        *x = (x.as_f64().unwrap() * 1.25 + 0.01).into();
+        let name = format!("v{k}");
+        let file = write(&name, &other);
+        let whole = ran(fre_command(&dir).args(["sweep", &file, "--quiet", "--out", &name]));
+        if whole.code != Some(0) {
+            continue; // a value the scenario refuses: no records to compare
+        }
+        if std::fs::read(dir.join(&name).join("records.csv")).unwrap() == records {
+            continue;
+        }
+        changed_records += 1;
+        let shards = dir.join(format!("{name}-shards"));
+        ran(fre_command(&dir)
+            .args(["sweep", &first, "--quiet", "--shard", "0/2", "--out"])
+            .arg(&shards))
+        .ok();
+        let shard = ran(fre_command(&dir)
+            .args(["sweep", &file, "--quiet", "--shard", "1/2", "--out"])
+            .arg(&shards));
+        // Refused by the shard, or else by the merge of the two.
+        let o = if shard.code == Some(0) {
+            ran(fre_command(&dir).args(["merge", "--quiet"]).arg(&shards))
+        } else {
+            shard
+        };
+        assert_eq!(
+            o.code,
+            Some(1),
+            "{}: changed its records, yet its shard merged with the first's: {}",
+            path.join("."),
+            o.stderr
+        );
+        assert!(
+            !shards.join("merged").exists(),
+            "{}: a merge was written",
+            path.join(".")
+        );
+    }
+    assert!(
+        changed_records >= 6,
+        "the changes reached the records: {changed_records}"
+    );
+}

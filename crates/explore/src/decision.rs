@@ -61,7 +61,7 @@ impl<S: AsRef<str>> AxisValues<S> {
     pub fn describe(&self) -> String {
         self.0
             .iter()
-            .map(|(k, v)| format!("{} = {v}", k.as_ref()))
+            .map(|(k, v)| format!("{} = {}", k.as_ref(), fre_model::number::shown(*v)))
             .collect::<Vec<_>>()
             .join(", ")
     }

@@ -672,7 +672,7 @@ impl Sweep {
         self.axes
             .iter()
             .zip(self.values(i))
-            .map(|(a, v)| format!("{} = {v}", a.param))
+            .map(|(a, v)| format!("{} = {}", a.param, fre_model::number::shown(v)))
             .collect::<Vec<_>>()
             .join(", ")
     }
