@@ -659,3 +659,31 @@ fn a_change_to_any_number_of_a_scenario_that_changes_its_records_changes_its_stu
         "the changes reached the records: {changed_records}"
     );
 }
+
+#[test]
+fn a_map_over_values_out_of_order_is_not_drawn_and_says_why() {
+    let dir = scratch("unsorted");
+    let path = dir.join("scenarios/unsorted.json");
+    std::fs::write(
+        &path,
+        format!(
+            r#"{{"name": "unsorted", "extends": {:?}, "base": {{"t_end": 0.5}},
+               "sweep": {{"axes": [
+                 {{"param": "t_source", "values": [500, 300, 400]}},
+                 {{"param": "tau0", "values": [1.0, 2.0]}}]}}}}"#,
+            repo_path("scenarios/baseline.json")
+        ),
+    )
+    .unwrap();
+    let o = ran(fre_command(&dir).args(["sweep", path.to_str().unwrap(), "--out", "out"])).ok();
+    let said = format!("{}{}", o.stdout, o.stderr);
+    assert!(
+        said.contains("the t_source axis's values are not in increasing order (500, 300, 400)"),
+        "{said}"
+    );
+    assert!(!dir.join("out/regimes.png").exists());
+    assert!(
+        dir.join("out/records.csv").is_file(),
+        "the records are written all the same"
+    );
+}

@@ -34,10 +34,10 @@ impl Figure for DecisionMapFigure<'_> {
         let rec = d.recommended.first().map(|e| e.design);
         let rec_idx = sweep.indices(sweep.cell_index(rec.unwrap_or(0), 0));
         let xs = &sweep.axes[xa];
-        let xe = edges(&xs.values);
+        let xe = edges(&xs.param, &xs.values)?;
         let (ye, ylabel, ny) = match ya {
             Some(y) => (
-                edges(&sweep.axes[y].values),
+                edges(&sweep.axes[y].param, &sweep.axes[y].values)?,
                 sweep.axes[y].label(),
                 sweep.axes[y].values.len(),
             ),

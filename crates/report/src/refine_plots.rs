@@ -35,7 +35,7 @@ impl Figure for RefinedMapFigure<'_> {
         let s = self.study;
         let (x, y) = s.axes;
         let (xs, ys) = (&s.fine.axes[x], &s.fine.axes[y]);
-        let (xe, ye) = (edges(&xs.values), edges(&ys.values));
+        let (xe, ye) = (edges(&xs.param, &xs.values)?, edges(&ys.param, &ys.values)?);
         let (chart_area, legend_area) = area.split_horizontally(1230);
         let mut chart = cell_chart(
             &chart_area,

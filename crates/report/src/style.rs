@@ -63,6 +63,23 @@ fn drawable(r: &Range<f64>) -> Result<(), String> {
     Ok(())
 }
 
+/// Checks that the values of the axis named `axis` increase, each once, before a map of cells
+/// is drawn over them; the error is the one [`save`] turns into [`ReportError::Undrawable`].
+pub fn check_increasing(axis: &str, values: &[f64]) -> Result<(), String> {
+    if values.windows(2).all(|w| w[0] < w[1]) {
+        return Ok(());
+    }
+    let list: Vec<String> = values
+        .iter()
+        .map(|&v| fre_model::number::shown(v))
+        .collect();
+    Err(format!(
+        "{UNDRAWABLE}the {axis} axis's values are not in increasing order ({}): list them \
+         sorted to draw this map",
+        list.join(", ")
+    ))
+}
+
 /// Checks the range of the axis named `axis` before a chart is built over it (`drawable`);
 /// the error is the one [`save`] turns into [`ReportError::Undrawable`].
 pub fn check_range(axis: &str, r: &Range<f64>) -> Result<(), String> {

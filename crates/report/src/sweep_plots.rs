@@ -219,10 +219,13 @@ fn mark_knee<DB: DrawingBackend>(
 }
 
 /// Cell edges for grid values (midpoints between neighbours, half a step beyond the ends).
-pub(super) fn edges(values: &[f64]) -> Vec<f64> {
+pub(super) fn edges(axis: &str, values: &[f64]) -> Result<Vec<f64>, String> {
+    // Cells sit between their neighbours' midpoints: values out of order (or repeated) would
+    // give cells of negative width, so such a map is not drawn, saying why.
+    super::style::check_increasing(axis, values)?;
     if values.len() == 1 {
         let w = values[0].abs().max(1.0) * 0.05;
-        return vec![values[0] - w, values[0] + w];
+        return Ok(vec![values[0] - w, values[0] + w]);
     }
     let mut e = Vec::with_capacity(values.len() + 1);
     e.push(values[0] - 0.5 * (values[1] - values[0]));
@@ -231,7 +234,7 @@ pub(super) fn edges(values: &[f64]) -> Vec<f64> {
     }
     let n = values.len();
     e.push(values[n - 1] + 0.5 * (values[n - 1] - values[n - 2]));
-    e
+    Ok(e)
 }
 
 /// The chart of a map of cells: its ranges the outer `edges` of the cells along x and y, no
@@ -314,7 +317,7 @@ impl Figure for RegimeMapFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let sweep = self.sweep;
         let (xs, ys) = (&sweep.axes[self.view.x_axis], &sweep.axes[self.view.y_axis]);
-        let (xe, ye) = (edges(&xs.values), edges(&ys.values));
+        let (xe, ye) = (edges(&xs.param, &xs.values)?, edges(&ys.param, &ys.values)?);
         let (chart_area, legend_area) = area.split_horizontally(1230);
         let mut chart = cell_chart(
             &chart_area,
@@ -720,10 +723,10 @@ fn condition_heatmap<DB: DrawingBackend>(
 ) -> Result<(), String> {
     let (xa, ya) = condition_plane(sweep);
     let xs = &sweep.axes[xa];
-    let xe = edges(&xs.values);
+    let xe = edges(&xs.param, &xs.values)?;
     let (ye, ylabel, ny) = match ya {
         Some(y) => (
-            edges(&sweep.axes[y].values),
+            edges(&sweep.axes[y].param, &sweep.axes[y].values)?,
             sweep.axes[y].label(),
             sweep.axes[y].values.len(),
         ),
