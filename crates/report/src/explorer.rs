@@ -241,7 +241,8 @@ fn drawn_grid<'a>(g: &GridMap<'a>) -> GridData<'a> {
     let (x, y) = g.map;
     let count = |k: usize, every: usize| g.axes[k].2.len().div_ceil(every);
     let mut every = 1;
-    while count(x, every) * count(y, every) > MAX_MAP_CELLS && every < usize::MAX / 2 {
+    // Ends: at `every` past both axes' lengths one cell is left, within any limit of one or more.
+    while count(x, every) * count(y, every) > MAX_MAP_CELLS {
         every *= 2;
     }
     let kept = |k: usize, i: usize| k != x && k != y || i.is_multiple_of(every);
@@ -469,6 +470,10 @@ mod tests {
                         drawn >= n.min(MAX_DRAWN / 2),
                         "n {n}, expected {expected}: {drawn}"
                     );
+                    // Up to the limit itself, every record is drawn.
+                    if n <= MAX_DRAWN {
+                        assert_eq!(drawn, n, "n {n}, expected {expected}: all drawn");
+                    }
                 }
                 // Evenly: every stride-th record in the order they came.
                 assert!(sample
@@ -500,7 +505,7 @@ mod tests {
                 }
             }
         }
-        let slice = [0, 0, 2];
+        let slice = [9, 6, 2];
         let g = GridMap {
             axes: vec![("x", "", &xs[..]), ("y", "", &ys[..]), ("z", "", &zs[..])],
             map: (0, 1),
@@ -511,6 +516,8 @@ mod tests {
         // 1025 × 513 = 525 825 cells; every 2nd: 513 × 257 = 131 841, too many; every 4th:
         // 257 × 129 = 33 153.
         assert_eq!(d.every, 4);
+        // The slice the map starts at, on the coarser level: the map axes' indices / 4.
+        assert_eq!(d.slice, vec![2, 1, 2]);
         assert_eq!((d.map_cells, d.drawn_cells), (nx * ny, 257 * 129));
         assert!(d.drawn_cells <= MAX_MAP_CELLS);
         const { assert!(513 * 257 > MAX_MAP_CELLS, "every 2nd would not fit") };
@@ -538,6 +545,20 @@ mod tests {
         };
         let d = drawn_grid(&small);
         assert_eq!((d.every, d.codes.len()), (1, 81));
+        // A map of exactly the limit is drawn whole.
+        let side: Vec<f64> = (0..200).map(|i| i as f64).collect();
+        let at_limit = GridMap {
+            axes: vec![("x", "", &side[..]), ("y", "", &side[..])],
+            map: (0, 1),
+            regimes: &regimes[..200 * 200],
+            slice: &[3, 5],
+        };
+        const { assert!(200 * 200 == MAX_MAP_CELLS) };
+        let d = drawn_grid(&at_limit);
+        assert_eq!(
+            (d.every, d.drawn_cells, d.slice.clone()),
+            (1, MAX_MAP_CELLS, vec![3, 5])
+        );
     }
 
     #[test]
