@@ -19,19 +19,25 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-/// A small sweep named `name` (two runs of 0.5 s), written as `dir/scenarios/NAME.json`.
-fn small_sweep(dir: &Path, name: &str, sweep_extra: &str) -> String {
+/// Writes `dir/scenarios/NAME.json`: the scenario `name` extending the repository's `extends`,
+/// with the sections `rest` (JSON members); its path.
+fn write_scenario(dir: &Path, name: &str, extends: &str, rest: &str) -> String {
     let path = dir.join("scenarios").join(format!("{name}.json"));
-    std::fs::write(
-        &path,
-        format!(
-            r#"{{"name": "{name}", "extends": {:?}, "base": {{"t_end": 0.5}},
-               "sweep": {{"axes": [{{"param": "kp", "values": [0.5, 0.9]}}]{sweep_extra}}}}}"#,
-            repo_path("scenarios/baseline.json")
-        ),
-    )
-    .unwrap();
+    let text = format!(
+        r#"{{"name": "{name}", "extends": {:?}, {rest}}}"#,
+        repo_path(extends)
+    );
+    std::fs::write(&path, text).unwrap();
     path.display().to_string()
+}
+
+/// A small sweep named `name` (two runs of 0.5 s), with `sweep_extra` in its sweep section.
+fn small_sweep(dir: &Path, name: &str, sweep_extra: &str) -> String {
+    let rest = format!(
+        r#""base": {{"t_end": 0.5}},
+           "sweep": {{"axes": [{{"param": "kp", "values": [0.5, 0.9]}}]{sweep_extra}}}"#
+    );
+    write_scenario(dir, name, "scenarios/baseline.json", &rest)
 }
 
 fn listing(dir: &Path) -> Vec<String> {
@@ -219,20 +225,12 @@ fn every_horizon_a_point_may_run_to_is_validated_with_its_own_step() {
 
 /// A 6 × 6 t_source × tau0 map refined two levels, short runs: a few seconds a shard.
 fn refined_map(dir: &Path, name: &str) -> String {
-    let path = dir.join("scenarios").join(format!("{name}.json"));
-    std::fs::write(
-        &path,
-        format!(
-            r#"{{"name": "{name}", "extends": {:?}, "base": {{"t_end": 4.0}},
-               "sweep": {{"axes": [
-                 {{"param": "t_source", "values": [200, 300, 400, 500, 600, 700]}},
-                 {{"param": "tau0", "values": [0.5, 4, 8, 12, 16, 20]}}],
-               "refine": {{"levels": 2}}}}}}"#,
-            repo_path("scenarios/regime_map.json")
-        ),
-    )
-    .unwrap();
-    path.display().to_string()
+    let rest = r#""base": {"t_end": 4.0},
+        "sweep": {"axes": [
+          {"param": "t_source", "values": [200, 300, 400, 500, 600, 700]},
+          {"param": "tau0", "values": [0.5, 4, 8, 12, 16, 20]}],
+        "refine": {"levels": 2}}"#;
+    write_scenario(dir, name, "scenarios/regime_map.json", rest)
 }
 
 #[test]
@@ -441,23 +439,17 @@ for codec in ["snappy", "zstd", "gzip", "lz4", "brotli", "none"]:
     }
 }
 
-/// `decision_small`'s grid with `decision` as its decision section, as `dir/scenarios/NAME.json`.
+/// A small design × condition grid with `decision` as its decision section.
 fn with_decision(dir: &Path, name: &str, decision: &str) -> String {
-    let path = dir.join("scenarios").join(format!("{name}.json"));
-    std::fs::write(
-        &path,
-        format!(
-            r#"{{"name": "{name}", "extends": {:?}, "base": {{"t_end": 1.0}},
-               "sweep": {{"axes": [
-                 {{"param": "kp", "values": [0.4, 0.8]}},
-                 {{"param": "kd", "values": [0.0, 0.2]}},
-                 {{"param": "tau0", "values": [1.0, 2.0]}}],
-               "conditions": ["tau0"], "decision": {decision}}}}}"#,
-            repo_path("scenarios/baseline.json")
-        ),
-    )
-    .unwrap();
-    path.display().to_string()
+    let rest = format!(
+        r#""base": {{"t_end": 1.0}},
+           "sweep": {{"axes": [
+             {{"param": "kp", "values": [0.4, 0.8]}},
+             {{"param": "kd", "values": [0.0, 0.2]}},
+             {{"param": "tau0", "values": [1.0, 2.0]}}],
+           "conditions": ["tau0"], "decision": {decision}}}"#
+    );
+    write_scenario(dir, name, "scenarios/baseline.json", &rest)
 }
 
 #[test]
@@ -663,19 +655,15 @@ fn a_change_to_any_number_of_a_scenario_that_changes_its_records_changes_its_stu
 #[test]
 fn a_map_over_values_out_of_order_is_not_drawn_and_says_why() {
     let dir = scratch("unsorted");
-    let path = dir.join("scenarios/unsorted.json");
-    std::fs::write(
-        &path,
-        format!(
-            r#"{{"name": "unsorted", "extends": {:?}, "base": {{"t_end": 0.5}},
-               "sweep": {{"axes": [
-                 {{"param": "t_source", "values": [500, 300, 400]}},
-                 {{"param": "tau0", "values": [1.0, 2.0]}}]}}}}"#,
-            repo_path("scenarios/baseline.json")
-        ),
-    )
-    .unwrap();
-    let o = ran(fre_command(&dir).args(["sweep", path.to_str().unwrap(), "--out", "out"])).ok();
+    let path = write_scenario(
+        &dir,
+        "unsorted",
+        "scenarios/baseline.json",
+        r#""base": {"t_end": 0.5}, "sweep": {"axes": [
+             {"param": "t_source", "values": [500, 300, 400]},
+             {"param": "tau0", "values": [1.0, 2.0]}]}"#,
+    );
+    let o = ran(fre_command(&dir).args(["sweep", &path, "--out", "out"])).ok();
     let said = format!("{}{}", o.stdout, o.stderr);
     assert!(
         said.contains("the t_source axis's values are not in increasing order (500, 300, 400)"),
