@@ -60,7 +60,7 @@ fn cpu_model() -> String {
 }
 
 pub fn bench(args: &BenchArgs, settings: &Settings) -> Result<()> {
-    check_writable(&args.out, &bench_study())?;
+    check_writable(&args.out, &Owner::bench())?;
     check_sizes(args)?;
     let scenario = Scenario::builtin_baseline(&args.set)?;
     let mut provenance = Provenance::of(&scenario, &(&scenario.params, &args.sizes));
@@ -150,7 +150,7 @@ pub fn bench(args: &BenchArgs, settings: &Settings) -> Result<()> {
     let scaling = time_sweeps(&args.scaling, &scaling_texts, &args.set, base.n_steps())?;
     let load_after = load_average();
     println!("after the timings{}", describe_load(load_after));
-    let staged = StagedDir::new(&args.out, bench_study())?;
+    let staged = StagedDir::new(&args.out, Owner::bench())?;
     provenance.finish();
     let file = BenchFile {
         scenario: &scenario.name,
@@ -309,9 +309,4 @@ fn check_sizes(args: &BenchArgs) -> Result<()> {
         }
     }
     Ok(())
-}
-
-/// The study of `fre bench`'s folder.
-fn bench_study() -> Owner {
-    Owner::named("fre bench")
 }

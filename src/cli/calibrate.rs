@@ -55,7 +55,7 @@ pub fn calibrate(args: &CalibrateArgs, settings: &Settings) -> Result<()> {
     for space in &spaces {
         check_writable(
             &args.out.join(space.model),
-            &crate::report::calibration_files::calibration_study(space.model),
+            &crate::report::output_dir::Owner::calibrate(space.model),
         )?;
     }
     let mut fits = Vec::new();

@@ -49,7 +49,7 @@ pub fn reproduce(args: &ReproduceArgs, settings: &Settings) -> Result<()> {
         .map(|(m, _, sc)| (*m, &sc.params))
         .collect();
     let mut provenance = Provenance::of(&baseline, &grid);
-    let staged = StagedDir::new(&args.out, Owner::named("fre reproduce"))?;
+    let staged = StagedDir::new(&args.out, Owner::reproduce())?;
     let mut models = Vec::new();
     for (model, title, sc) in scenarios {
         let claims =

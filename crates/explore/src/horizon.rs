@@ -206,12 +206,9 @@ impl HorizonSpec {
     /// fewest steps are checked at the first and the step limit and `t_end`'s bound at the
     /// last. Err names the horizon's field, the value and the point's `dt`.
     pub fn check(&self, p: &Params) -> Result<(), ParamError> {
-        let first = if self.until == "horizon" {
-            "max_s"
-        } else {
-            "min_s"
-        };
-        for (name, t_end) in [(first, self.first()), ("max_s", self.max_s)] {
+        // `until: horizon` has one horizon, max_s (min_s is set to it): named so.
+        let first = (self.first() != self.max_s).then_some(("min_s", self.first()));
+        for (name, t_end) in first.into_iter().chain([("max_s", self.max_s)]) {
             let at = Params { t_end, ..p.clone() };
             validate(&at).map_err(|e| ParamError {
                 field: format!("horizon.{name}"),

@@ -205,8 +205,7 @@ impl PointSet {
         }
         for row in 0..set.len() {
             // Millions of points take seconds to check: an interrupted caller stops here too.
-            if row % fre_model::interrupt::CHECKS_PER_POLL == 0 && fre_model::interrupt::requested()
-            {
+            if fre_model::interrupt::requested_at(row) {
                 return Err(PointsError::Interrupted {
                     origin: origin.into(),
                 });

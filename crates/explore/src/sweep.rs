@@ -594,7 +594,7 @@ impl Sweep {
     /// Validates every grid point (cheap next to integrating it).
     fn check_points(&self, origin: &str) -> Result<(), SweepError> {
         for i in 0..self.len() {
-            if i % fre_model::interrupt::CHECKS_PER_POLL == 0 && fre_model::interrupt::requested() {
+            if fre_model::interrupt::requested_at(i) {
                 return Err(SweepError::Interrupted {
                     origin: origin.to_string(),
                 });
@@ -669,12 +669,7 @@ impl Sweep {
 
     /// "kp = 0.8, kd = 0.15": grid point `i` for messages.
     pub fn describe(&self, i: usize) -> String {
-        self.axes
-            .iter()
-            .zip(self.values(i))
-            .map(|(a, v)| format!("{} = {}", a.param, fre_model::number::shown(v)))
-            .collect::<Vec<_>>()
-            .join(", ")
+        self.describe_axes(i, &(0..self.axes.len()).collect::<Vec<_>>())
     }
 
     /// Position of the axis sweeping `param`.

@@ -15,7 +15,7 @@ use std::sync::Arc;
 
 /// How many points a loop that checks them (a point list's rows, a grid's points) checks
 /// between two looks at the flag: a few milliseconds of work.
-pub const CHECKS_PER_POLL: usize = 4096;
+const CHECKS_PER_POLL: usize = 4096;
 
 /// A flag that, once set, asks the work of one [`scoped`] call to stop.
 pub type Flag = Arc<AtomicBool>;
@@ -52,6 +52,12 @@ pub fn is_set(flag: &Option<Flag>) -> bool {
 /// Whether this thread's work was asked to stop.
 pub fn requested() -> bool {
     is_set(&current())
+}
+
+/// [`requested`], looked at only every [`CHECKS_PER_POLL`]-th of a loop's `i` (0 included):
+/// for loops over millions of cheap checks.
+pub fn requested_at(i: usize) -> bool {
+    i.is_multiple_of(CHECKS_PER_POLL) && requested()
 }
 
 #[cfg(test)]

@@ -215,7 +215,7 @@ pub fn write_fit(
     let front = pair.map(|(a, b)| score_front(fit, a, b));
     let staged = StagedDir::new(
         &out.join(fit.space.model),
-        calibration_study(fit.space.model),
+        Owner::calibrate(fit.space.model),
     )?;
     if let (Some((a, b)), Some(f)) = (pair, &front) {
         let scores: Vec<(f64, f64)> = pair_scores(fit, a, b)
@@ -280,9 +280,4 @@ pub fn write_scenario(cal: &Calibration, fit: &Fit) -> Result<PathBuf> {
     std::fs::rename(&staging, &path)
         .with_context(|| format!("cannot replace {}", path.display()))?;
     Ok(path)
-}
-
-/// The study of `fre calibrate`'s folder for `model`.
-pub fn calibration_study(model: &str) -> Owner {
-    Owner::named(&format!("fre calibrate of the model `{model}`"))
 }

@@ -46,9 +46,19 @@ impl Owner {
         Owner(format!("fre eval of {}", path.display()))
     }
 
-    /// Any other command's study: `fre reproduce`, `fre bench`, `fre calibrate` of a model.
-    pub fn named(what: &str) -> Owner {
-        Owner(what.to_string())
+    /// `fre calibrate`'s fit of the model `model` (its folder under the calibration's).
+    pub fn calibrate(model: &str) -> Owner {
+        Owner(format!("fre calibrate of the model `{model}`"))
+    }
+
+    /// `fre reproduce`.
+    pub fn reproduce() -> Owner {
+        Owner("fre reproduce".into())
+    }
+
+    /// `fre bench`.
+    pub fn bench() -> Owner {
+        Owner("fre bench".into())
     }
 
     fn text(&self) -> &str {

@@ -80,18 +80,45 @@ fn check_names(shown: &str, names: &[String]) -> Result<()> {
     Ok(())
 }
 
-/// The line of the file (from 1) that a record starting at byte `at` is on: the newlines
-/// before it, and the blank lines it starts with (the reader's position of a record is the
-/// end of the one before it), so that blank lines and quoted newlines count as in an editor.
-fn line_at(bytes: &[u8], at: usize) -> u64 {
-    let at = at.min(bytes.len());
-    let before = bytes[..at].iter().filter(|&&b| b == b'\n').count();
-    let blank = bytes[at..]
-        .iter()
-        .take_while(|&&b| b == b'\n' || b == b'\r')
-        .filter(|&&b| b == b'\n')
-        .count();
-    (1 + before + blank) as u64
+/// The lines of a file's records as an editor counts them, for records met in file order:
+/// each call counts only the newlines since the last (a file of a million rows is read once,
+/// not once a row).
+struct LineCounter<'a> {
+    bytes: &'a [u8],
+    /// A byte offset and the newlines before it.
+    at: usize,
+    newlines: usize,
+}
+
+impl<'a> LineCounter<'a> {
+    fn new(bytes: &'a [u8]) -> Self {
+        LineCounter {
+            bytes,
+            at: 0,
+            newlines: 0,
+        }
+    }
+
+    /// The line (from 1) of the record at `position` (row `row`'s, for a reader that gives
+    /// none): the newlines before it, and the blank lines it starts with (the reader's
+    /// position of a record is the end of the one before it).
+    fn line(&mut self, position: Option<&csv::Position>, row: usize) -> u64 {
+        let Some(p) = position else {
+            return row as u64 + 2;
+        };
+        let to = (p.byte() as usize).clamp(self.at, self.bytes.len());
+        self.newlines += self.bytes[self.at..to]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count();
+        self.at = to;
+        let blank = self.bytes[to..]
+            .iter()
+            .take_while(|&&b| b == b'\n' || b == b'\r')
+            .filter(|&&b| b == b'\n')
+            .count();
+        (1 + self.newlines + blank) as u64
+    }
 }
 
 fn read_csv(shown: &str, bytes: &[u8]) -> Result<PointsTable> {
@@ -107,16 +134,13 @@ fn read_csv(shown: &str, bytes: &[u8]) -> Result<PointsTable> {
     check_names(shown, &names)?;
     let mut rows = Vec::new();
     let mut lines = Vec::new();
+    let mut counter = LineCounter::new(bytes);
     for (row, record) in reader.records().enumerate() {
         let record = record.map_err(|e| {
-            let line = e
-                .position()
-                .map_or(row as u64 + 2, |p| line_at(bytes, p.byte() as usize));
+            let line = counter.line(e.position(), row);
             anyhow::anyhow!("{shown}: row {row} (line {line}): {e}")
         })?;
-        let line = record
-            .position()
-            .map_or(row as u64 + 2, |p| line_at(bytes, p.byte() as usize));
+        let line = counter.line(record.position(), row);
         let values = names
             .iter()
             .zip(record.iter())

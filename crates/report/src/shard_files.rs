@@ -150,7 +150,7 @@ fn is_shard_file(dir: &Path, name: &str) -> bool {
         Ok(meta) => meta,
         Err(e) => return e.kind() == std::io::ErrorKind::NotFound,
     };
-    let part = (name.starts_with("part-") || name.starts_with(ROUND_PART_PREFIX))
+    let part = is_part_name(name)
         && [PART, MANIFEST_SUFFIX, ".parquet"]
             .iter()
             .any(|e| name.ends_with(e));
@@ -160,6 +160,12 @@ fn is_shard_file(dir: &Path, name: &str) -> bool {
                 || dir.join(name).join(super::output_dir::MANIFEST).is_file()))
 }
 
+/// Whether `name` is of a shard's part (a grid's or a point list's `part-…`, a refined map's
+/// round part), whatever its suffix.
+fn is_part_name(name: &str) -> bool {
+    name.starts_with("part-") || name.starts_with(ROUND_PART_PREFIX)
+}
+
 /// The first shard part (a grid's, a point list's or a refined map's round part) in `dir`, if
 /// it holds one: such a folder is for its shards and `fre merge`, not a whole run's products.
 pub fn shard_part_in(dir: &Path) -> Option<String> {
@@ -167,10 +173,7 @@ pub fn shard_part_in(dir: &Path) -> Option<String> {
         .ok()?
         .flatten()
         .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| {
-            (n.starts_with("part-") || n.starts_with(ROUND_PART_PREFIX))
-                && n.ends_with(MANIFEST_SUFFIX)
-        })
+        .filter(|n| is_part_name(n) && n.ends_with(MANIFEST_SUFFIX))
         .collect();
     names.sort();
     names.into_iter().next()
