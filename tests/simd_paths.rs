@@ -32,10 +32,10 @@ fn design(overrides: &[&str]) -> Params {
 /// 32 chambers; arcs that overlap (the pulse per chamber) and that do not (one pulse per
 /// lane); slope and proportional distribution; a per-coil cap; per-event injection; dark
 /// chambers; a stalled, clamped rotor; integral action held at the cap and at zero, beside
-/// instances without it in the same batches; and one instance that goes non-finite among
+/// instances without it in the same batches; a governor sampled every 4 steps; and one instance that goes non-finite among
 /// healthy ones.
 fn designs() -> Vec<Params> {
-    let variants: [&[&str]; 11] = [
+    let variants: [&[&str]; 12] = [
         &[],
         &["n_chambers=1"],
         &["n_chambers=32", "theta_pw_deg=20"],
@@ -47,6 +47,7 @@ fn designs() -> Vec<Params> {
         &["kd_filter_tau=0.01", "omega0=40"],
         &["ki=0.5", "tau0=5"],
         &["ki=2", "t_source=700", "tau0=0.3", "omega0=40"],
+        &["t_s=0.004", "ki=0.5", "tau0=5", "kd_filter_tau=0.02"],
     ];
     let mut out = Vec::new();
     for v in variants {

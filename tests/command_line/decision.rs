@@ -54,7 +54,7 @@ fn json(path: &Path) -> serde_json::Value {
 }
 
 /// The decision's scores as this test computes them from the cells (the formulas of
-/// `analysis::decision`'s docs, written again here): share, regret in E_ctrl and ε_ω, CVaR_0.9
+/// `analysis::decision`'s docs, written again here): share, regret in P_ctrl and ε_ω, CVaR_0.9
 /// of ε_ω, score (equal weights on the two regrets), per design in index order.
 fn recompute(
     cells: &[BTreeMap<String, String>],
@@ -80,7 +80,7 @@ fn recompute(
     for r in cells {
         grid[index(r, design_axes)][index(r, condition_axes)] = (
             r["meets"] == "1",
-            num(r, "e_ctrl_J"),
+            num(r, "p_ctrl_W"),
             num(r, "eps_omega_rad_s"),
         );
     }
@@ -138,6 +138,7 @@ fn every_score_recomputed_from_the_cells_matches_decision_csv_and_names_the_answ
     assert_eq!(cells.len(), records.len());
     for (c, r) in cells.iter().zip(&records) {
         assert_eq!(num(c, "e_ctrl_J"), num(r, "e_em_J"));
+        assert_eq!(num(c, "p_ctrl_W"), num(r, "p_em_w2_W"));
         assert_eq!(num(c, "eps_omega_rad_s"), num(r, "eps_omega_rad_s"));
         assert_eq!(c["meets"] == "1", r["regime"] == "steady");
     }
@@ -147,7 +148,7 @@ fn every_score_recomputed_from_the_cells_matches_decision_csv_and_names_the_answ
     for (row, w) in decision.iter().zip(&want) {
         let got = [
             num(row, "share"),
-            num(row, "regret_e_ctrl"),
+            num(row, "regret_p_ctrl"),
             num(row, "regret_eps_omega"),
             num(row, "cvar_eps_omega_rad_s"),
             num(row, "score"),
@@ -377,6 +378,15 @@ fn bad_decisions_are_named_and_an_empty_envelope_says_why() {
             &["decision.tolerance.share"][..],
         ),
         (r#"{"surprise": 1}"#, &["decision", "surprise"][..]),
+        // The energy regret is retired: it ranks how long a cell took to settle.
+        (
+            r#"{"minimise": {"regret_e_ctrl": 1}}"#,
+            &[
+                "decision.minimise.regret_e_ctrl",
+                "regret_p_ctrl",
+                "horizon",
+            ][..],
+        ),
     ] {
         sweep(&dir, &write("bad.json", decision), &[]).refused(needles);
         assert!(!dir.join("out").exists());
@@ -438,6 +448,118 @@ fn a_best_design_past_the_grid_s_edge_is_flagged_and_refined_to_an_interior_opti
     assert!(b["share"].as_f64() >= a["share"].as_f64());
     assert!(b["score"].as_f64().unwrap() <= a["score"].as_f64().unwrap());
     assert_eq!(a["score"], flagged["recommended"][0]["score"]);
+    // The refined design is off the grid: it has no grid index (null, not usize::MAX), the
+    // design it started from has its own.
+    assert!(b["design"].is_null(), "{b}");
+    assert_eq!(a["design"], flagged["recommended"][0]["design"]);
+}
+
+/// A small decision of `axes` (JSON) over tau0 with `decision` (JSON), written to `dir`.
+fn small_decision(
+    dir: &Path,
+    name: &str,
+    axes: &str,
+    decision: &str,
+    extra: &str,
+) -> std::path::PathBuf {
+    let path = dir.join(format!("{name}.json"));
+    std::fs::write(
+        &path,
+        format!(
+            r#"{{"name": "{name}", "extends": {:?}, "base": {{"t_core0": null, "t_end": 4.0}},
+            "sweep": {{"axes": {axes}, "conditions": ["tau0"], "decision": {decision}{extra}}}}}"#,
+            repo_path("scenarios/baseline.json")
+        ),
+    )
+    .unwrap();
+    path
+}
+
+const SMALL_AXES: &str = r#"[{"param": "kp", "values": [0.4, 0.8, 1.2]},
+    {"param": "kd", "values": [0.0, 0.2]},
+    {"param": "tau0", "values": [1.0, 2.0, 3.0]}]"#;
+
+/// Issue 35 item 7: weights 1e308 on two scores once gave NaN scores and a panic, and
+/// different answers from 1:1; 5e-324 the same. The weights are normalised: any positive
+/// scaling gives the same decision.csv bit for bit.
+#[test]
+fn weights_at_any_scale_give_the_same_answer_without_a_panic() {
+    let mut outputs = Vec::new();
+    for (name, w) in [
+        ("one", "1"),
+        ("huge", "1e308"),
+        ("tiny", "5e-324"),
+        ("three", "3"),
+    ] {
+        let dir = scratch("decision", &format!("weights_{name}"));
+        let decision = format!(
+            r#"{{"requirements": {{"regimes": ["steady", "underspeed", "transient"]}},
+                "minimise": {{"regret_p_ctrl": {w}, "regret_eps_omega": {w}}},
+                "horizon": {{"max_s": 4.0}}, "margins": false,
+                "confidence": {{"numerics": false}}}}"#
+        );
+        let scenario = small_decision(&dir, name, SMALL_AXES, &decision, "");
+        sweep(&dir, &scenario, &[]).ok();
+        let text = std::fs::read_to_string(dir.join("out/decision.csv")).unwrap();
+        assert!(!text.contains("NaN"), "{name}: {text}");
+        assert!(text.contains("recommended"), "{name}: {text}");
+        outputs.push((name, text));
+    }
+    for (name, text) in &outputs[1..] {
+        assert_eq!(text, &outputs[0].1, "weights {name} against 1:1");
+    }
+}
+
+/// Issue 35 item 7: a decision together with a per-instance horizon labelled cells with the
+/// wrong horizon; it is refused, naming both.
+#[test]
+fn a_decision_with_a_per_instance_horizon_is_refused_naming_both() {
+    let dir = scratch("decision", "with_horizon");
+    for (decision, horizon) in [
+        (
+            r#"{"horizon": {"max_s": 8.0}}"#,
+            r#"{"until": "settled", "min_s": 4.0, "max_s": 8.0}"#,
+        ),
+        (r#"{}"#, r#"{"until": "horizon", "max_s": 10.0}"#),
+    ] {
+        let extra = format!(r#", "horizon": {horizon}"#);
+        let scenario = small_decision(&dir, "both", SMALL_AXES, decision, &extra);
+        sweep(&dir, &scenario, &[]).refused(&[
+            "horizon",
+            "sweep.decision",
+            "decision.horizon.max_s",
+        ]);
+        assert!(!dir.join("out").exists());
+    }
+}
+
+/// Issue 35 item 7: duplicate values on a decision's axes made duplicate designs and
+/// double-weighted conditions; they are refused naming the axis and the value, −0 and 0 as
+/// one value.
+#[test]
+fn duplicate_values_on_a_decision_s_axes_are_refused_naming_the_axis_and_value() {
+    let dir = scratch("decision", "duplicates");
+    for (axes, axis, value) in [
+        (
+            r#"[{"param": "kp", "values": [0.6, 0.6, 0.9]}, {"param": "tau0", "values": [1.0, 2.0]}]"#,
+            "`kp`",
+            "0.6",
+        ),
+        (
+            r#"[{"param": "kp", "values": [0.6, 0.9]}, {"param": "tau0", "values": [1.5, 1.5, 2.5]}]"#,
+            "`tau0`",
+            "1.5",
+        ),
+        (
+            r#"[{"param": "kd", "values": [0.0, -0.0, 0.3]}, {"param": "tau0", "values": [1.0, 2.0]}]"#,
+            "`kd`",
+            "0",
+        ),
+    ] {
+        let scenario = small_decision(&dir, "dup", axes, "{}", "");
+        sweep(&dir, &scenario, &[]).refused(&[axis, value, "more than once"]);
+        assert!(!dir.join("out").exists());
+    }
 }
 
 /// Two designs that are the same machine (the derivative filter of a governor without a
@@ -472,7 +594,12 @@ fn tied_designs_are_both_named_and_a_flat_front_has_no_distinct_knee() {
         rec[1]["values"]["kd_filter_tau"]
     );
     assert_eq!(rec[0]["score"], rec[1]["score"]);
-    assert!(r.stdout.contains("(2 designs tie exactly)"), "{}", r.stdout);
+    assert!(
+        r.stdout
+            .contains("(2 designs recommended together: their scores tie"),
+        "{}",
+        r.stdout
+    );
     // The paper's gain grid: its front is nearly straight.
     let g = scratch("decision", "gains");
     sweep(&g, &repo_path("scenarios/gains.json"), &[]).ok();

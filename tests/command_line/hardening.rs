@@ -675,3 +675,49 @@ fn a_map_over_values_out_of_order_is_not_drawn_and_says_why() {
         "the records are written all the same"
     );
 }
+
+/// `fre run | head -1`: a reader that closes the pipe early ends fre quietly (SIGPIPE's
+/// default, as every Unix tool), never with a panic in println!. The reader here closes the
+/// pipe before fre prints anything, so that every print meets a closed pipe.
+#[test]
+fn a_closed_pipe_on_standard_output_ends_fre_without_a_panic() {
+    let dir = scratch("closed_pipe");
+    let mut child = fre_command(&dir)
+        .args(["run", "--backend", "cpu", "--set", "t_end=0.5"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::ExitStatusExt;
+        assert!(
+            out.status.success() || out.status.signal() == Some(libc::SIGPIPE),
+            "{:?}: {stderr}",
+            out.status
+        );
+    }
+}
+
+/// `t_s` through the command line: a sample period that is not a whole multiple of dt is
+/// refused naming `t_s`, with exit status 1; a multiple runs.
+#[test]
+fn a_sample_period_off_the_step_grid_is_refused_on_the_command_line() {
+    let dir = scratch("t_s");
+    let r = ran(fre_command(&dir).args(["run", "--backend", "cpu", "--set", "t_s=0.0015"]));
+    r.refused(&["`t_s` = 0.0015", "whole multiple of dt"]);
+    ran(fre_command(&dir).args([
+        "run",
+        "--backend",
+        "cpu",
+        "--set",
+        "t_s=0.004",
+        "--set",
+        "t_end=1",
+    ]))
+    .ok();
+}

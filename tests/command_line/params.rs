@@ -13,16 +13,21 @@ use fre::report::readme::PARAMETERS;
 
 #[test]
 fn the_struct_serialises_exactly_the_table_s_fields_in_order() {
+    let keys = |p: &Params| -> Vec<String> {
+        let json = serde_json::to_value(p).unwrap();
+        json.as_object().unwrap().keys().cloned().collect()
+    };
+    let names: Vec<String> = PARAMS.iter().map(|s| s.name.to_string()).collect();
     let p = scenario("scenarios/baseline.json").params;
-    let json = serde_json::to_value(&p).unwrap();
-    let keys: Vec<&str> = json
-        .as_object()
-        .unwrap()
-        .keys()
-        .map(|k| k.as_str())
-        .collect();
-    let names: Vec<&str> = PARAMS.iter().map(|s| s.name).collect();
-    assert_eq!(keys, names);
+    let sampled = Params {
+        t_s: Some(0.002),
+        ..p.clone()
+    };
+    assert_eq!(keys(&sampled), names);
+    // An unset sample period is left out, so that the identity (the JSON) of every study
+    // without one is what it was before `t_s` existed.
+    let without: Vec<String> = names.into_iter().filter(|n| n != "t_s").collect();
+    assert_eq!(keys(&p), without);
 }
 
 #[test]

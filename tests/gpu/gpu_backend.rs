@@ -349,6 +349,15 @@ fn gpu_agrees_across_the_kernels_options() {
             kd_filter_tau: 0.2,
             ..b.clone()
         },
+        // The governor sampled every 4 steps (MODEL.md, `t_s`), with integral action held at
+        // the cap and the filtered derivative.
+        Params {
+            t_s: Some(0.004),
+            ki: 0.5,
+            tau0: 4.0,
+            kd_filter_tau: 0.02,
+            ..b.clone()
+        },
         // 32 chambers with 9° arcs: a finer step, so that each arc still spans ~20 steps.
         Params {
             n_chambers: 32,

@@ -3,6 +3,7 @@
 //! step written again here without the hold), and every backend agreeing with ki > 0.
 
 use crate::common;
+use crate::reference_step::local_run;
 
 use common::{baseline, scenario};
 use fre::cpu::simulate_traced;
@@ -120,63 +121,6 @@ fn integral_action_removes_the_droop_where_the_p_governor_settles_out_of_the_ban
     assert_eq!((r[0].i_final, r[0].integrator_held_fraction), (0.0, 0.0));
 }
 
-/// MODEL.md's step for this test's one configuration (paper injection, no per-coil cap, so only
-/// the total EM torque moves the rotor), in f64, with the anti-windup `hold` on or off: the
-/// variant the contract's governor is compared with. Returns ω at the start of every step.
-fn local_run(p: &Params, hold: bool) -> Vec<f64> {
-    let n = p.n_chambers as usize;
-    let tau = std::f64::consts::TAU;
-    let pulse = |phi: f64| 4.0 * phi * (1.0 - phi) * (-2.0 * phi).exp();
-    let (mut theta, mut omega, mut integral) = (0.0f64, p.omega0, 0.0f64);
-    let mut walls = vec![p.t_wall_initial(); n];
-    let mut core = p.t_core_initial();
-    let (mut base_prev, mut d_prev) = (0.0, 0.0);
-    let alpha = p.dt / (p.kd_filter_tau + p.dt);
-    let mut speeds = Vec::new();
-    for k in 0..p.n_steps() {
-        speeds.push(omega);
-        let mut tau_th = 0.0;
-        let (mut q_cw_sum, mut new_walls) = (0.0, walls.clone());
-        for i in 0..n {
-            let t_i = walls[i];
-            let dtheta = (theta - i as f64 * tau / n as f64).rem_euclid(tau);
-            let active = dtheta < p.theta_pw() && t_i > p.t_min;
-            let q = p.m_inj * (p.c_water * (t_i - p.t_inj) + p.h_vap);
-            let pressure = (p.eta_th * q / p.v_ch).min(p.p_max);
-            if active {
-                tau_th += pressure * pulse(dtheta / p.theta_pw()) * p.a_vane * p.r_rotor;
-            }
-            let q_cw = p.k_cw * (core - t_i).max(0.0);
-            let q_cool = p.k_cool * (t_i - p.t_amb);
-            let q_inj = if active { q } else { 0.0 };
-            q_cw_sum += q_cw;
-            new_walls[i] = t_i + p.dt * (q_cw - q_cool - q_inj) / p.c_wall;
-        }
-        let tau_fr = p.k_drag * omega * omega.abs() + p.k_bearing * omega;
-        let tau_load = p.tau0 + p.k_load * omega;
-        let base = tau_th - tau_fr - tau_load;
-        let d_raw = if k == 0 {
-            0.0
-        } else {
-            (base - base_prev) / p.dt
-        };
-        let d = d_prev + alpha * (d_raw - d_prev);
-        let e = p.omega_target - omega;
-        let u = p.kp * (p.tau_target - base) + p.kw * e + p.ki * integral - p.kd * d;
-        let held = hold && ((u > p.tau_em_max && e > 0.0) || (u < 0.0 && e < 0.0));
-        if !held {
-            integral += p.dt * e;
-        }
-        let tau_em = u.clamp(0.0, p.tau_em_max);
-        let next = (omega + p.dt * (tau_th + tau_em - tau_fr - tau_load) / p.inertia).max(0.0);
-        theta = (theta + 0.5 * p.dt * (omega + next)).rem_euclid(tau);
-        core += p.dt * (p.k_input * (p.t_source - core) - q_cw_sum) / p.c_core;
-        walls = new_walls;
-        (omega, base_prev, d_prev) = (next, base, d);
-    }
-    speeds
-}
-
 /// A heavy rotor spinning up against its load holds the command at the cap for seconds. An
 /// unheld integrator winds up meanwhile and overshoots past the speed band once the rotor
 /// arrives; the contract's conditional integration stays within it.
@@ -194,7 +138,7 @@ fn the_hold_prevents_the_windup_an_unheld_integrator_gives() {
     // The test's own step with the hold is fre's, to the rounding of its reciprocals, through
     // the spin-up: once the loop has settled, its rounding differences grow about tenfold a
     // second (a closed loop on a pulse train), so the comparison stops at 5 s.
-    let local_held = local_run(&p, true);
+    let local_held = local_run(&p, true).speeds;
     let spin_up = (5.0 / p.dt) as usize;
     for (k, (a, b)) in local_held.iter().zip(&fre_speeds).take(spin_up).enumerate() {
         assert!(
@@ -214,7 +158,7 @@ fn the_hold_prevents_the_windup_an_unheld_integrator_gives() {
     );
     let overshoot =
         |speeds: &[f64]| speeds.iter().copied().fold(f64::MIN, f64::max) - p.omega_target;
-    let unheld = local_run(&p, false);
+    let unheld = local_run(&p, false).speeds;
     let (with_hold, without) = (overshoot(&fre_speeds), overshoot(&unheld));
     println!("overshoot above ω_target: {with_hold:.3} rad/s held, {without:.3} rad/s unheld");
     let band = scenario("scenarios/baseline.json").regimes.speed_band;

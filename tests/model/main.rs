@@ -13,5 +13,7 @@ mod answers;
 mod governor;
 mod model_invariants;
 mod record_from_trace;
+mod reference_step;
 mod regimes;
+mod sampled_governor;
 mod sweeps;

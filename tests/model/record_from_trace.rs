@@ -101,6 +101,17 @@ fn configurations() -> Vec<(&'static str, Params)> {
                 ..b.clone()
             },
         ),
+        // The governor sampled every 3 steps (MODEL.md, `t_s`): the command held between
+        // samples, the hold counted on sample steps only.
+        (
+            "sampled governor",
+            Params {
+                t_s: Some(0.003),
+                ki: 0.5,
+                tau0: 4.0,
+                ..b.clone()
+            },
+        ),
     ]
 }
 
@@ -199,6 +210,13 @@ fn check_windows_and_quarter(ck: &mut Check, p: &Params, rows: &[Sample], rel: f
         ck.within(&format!("e_th_w{w}"), b.e_th - a.e_th, scale);
         ck.within(&format!("e_em_w{w}"), b.e_em - a.e_em, scale);
     }
+    // The control power over the settled window: its EM energy over its duration.
+    let settled_s = rows[n].t - rows[w2].t;
+    ck.within(
+        "p_em_w2",
+        (end.e_em - rows[w2].e_em) / settled_s,
+        scale / settled_s,
+    );
     ck.within("e_load_fq", end.e_load - rows[fq].e_load, scale);
     ck.within(
         "e_input_fq",
@@ -259,10 +277,17 @@ fn check_windows_and_quarter(ck: &mut Check, p: &Params, rows: &[Sample], rel: f
     // The end state, and the kinetic energies at the start, the final quarter, the end.
     ck.close("omega_final", end.omega, rel);
     ck.close("t_core_final", end.t_core, rel);
-    // The governor's integral: the end state's, and the share of steps it was held.
+    // The governor's integral: the end state's, and the share of its sample steps (every
+    // n_s-th, n_s = t_s/dt; every step without t_s) it was held.
     ck.close("i_final", end.integral, rel);
     let held = rows[..n].iter().filter(|s| s.integrator_held).count();
-    ck.within("integrator_held_fraction", held as f64 / n as f64, 0.0);
+    let n_s = p.t_s.map_or(1, |t_s| (t_s / p.dt).round() as usize);
+    let samples = (0..n).filter(|k| k % n_s == 0).count();
+    ck.within(
+        "integrator_held_fraction",
+        held as f64 / samples as f64,
+        0.0,
+    );
     let half_i = 0.5 * p.inertia;
     ck.close("ke_fq_start", half_i * rows[fq].omega.powi(2), 10.0 * rel);
     ck.close("ke_end", half_i * end.omega.powi(2), 10.0 * rel);

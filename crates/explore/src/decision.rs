@@ -31,7 +31,7 @@ use super::horizon::{run_until_settled, HorizonCost, StopReason};
 use super::margins::{find_margins, Margins};
 use super::sweep::Sweep;
 use crate::analysis::decision::{
-    answer, plateaus, score, Answer, Cell, DesignScores, Objective, Reference,
+    answer, plateaus, score, Answer, Cell, DesignScores, Objective, Reference, OFF_GRID,
 };
 use crate::backend::Backend;
 use crate::backend::BackendError;
@@ -130,9 +130,9 @@ pub struct StructureAnswer {
     pub covered_share: f64,
     pub recommended: Vec<DesignEntry>,
     pub near_equivalent: Vec<DesignEntry>,
-    /// The recommendation's mean f_EM and E_ctrl (J) over the envelope conditions it meets.
+    /// The recommendation's mean f_EM and P_ctrl (W) over the envelope conditions it meets.
     pub f_em: f64,
-    pub mean_e_ctrl: f64,
+    pub mean_p_ctrl: f64,
     /// With `by`: the best design of the structure at each value of that axis.
     pub by_value: Vec<ByValue>,
     /// Why there is no answer, when none of its designs meets the requirements anywhere.
@@ -144,9 +144,9 @@ pub struct StructureAnswer {
 pub struct ByValue {
     pub value: f64,
     pub best: Option<DesignEntry>,
-    /// Its mean f_EM and E_ctrl over the envelope conditions it meets.
+    /// Its mean f_EM and P_ctrl (W) over the envelope conditions it meets.
     pub f_em: f64,
-    pub mean_e_ctrl: f64,
+    pub mean_p_ctrl: f64,
 }
 
 /// Whether each design of the set stays in it under one variant of the runs.
@@ -164,13 +164,41 @@ pub struct Check {
     best_position: Option<usize>,
 }
 
+/// The decision's numerics check: every design at every envelope condition rerun at dt/2 with
+/// the governor's sample period held (the plant's step refined, the controller unchanged), the
+/// reference (per-condition best and worst, the envelope) recomputed there.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct DtCheck {
+    /// The sweep's dt and the governor's sample period it holds, s.
+    pub dt_s: f64,
+    pub t_s_s: f64,
+    /// Conditions of the envelope at dt/2 (of the envelope at dt).
+    pub envelope_at_half: usize,
+    /// The scores' numerical uncertainty |score at dt − score at dt/2| over the designs that
+    /// meet somewhere: median and largest; and the recommendation's.
+    pub median_uncertainty: f64,
+    pub max_uncertainty: f64,
+    pub recommended_uncertainty: f64,
+    /// The recommended set at dt and at dt/2 (the same uncertainty rule at both), and whether
+    /// they are the same set.
+    pub recommended_at_dt: Vec<AxisValues>,
+    pub recommended_at_half: Vec<AxisValues>,
+    pub same_set: bool,
+    /// Designs in the recommendation only because their gap to its best score lies inside
+    /// their combined uncertainty.
+    pub joined_by_uncertainty: usize,
+}
+
 /// How sure the answer is.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct Confidence {
     /// Cells the decision ran longer, where they end, and whether doubling the maximum changes
     /// the answer.
     pub horizon: HorizonSummary,
-    /// dt/2 and f32 (CPU).
+    /// The numerics check (`confidence.numerics`), over the whole grid.
+    pub dt_check: Option<DtCheck>,
+    /// The checked set under f32 (CPU), and under the governor's rate halved and doubled
+    /// (t_s/2, 2·t_s: a design sensitivity, not a numerics check).
     pub numerics: Vec<Check>,
     /// The share of model draws under which each design of the checked set stays in it.
     pub model: Option<ModelConfidence>,
@@ -215,6 +243,8 @@ pub struct StageCost {
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct DecisionCost {
     pub horizon: StageCost,
+    /// The numerics check: every design at every envelope condition at dt/2.
+    pub numerics: StageCost,
     pub refine: StageCost,
     pub margins: StageCost,
     pub confidence: StageCost,
@@ -266,6 +296,7 @@ pub fn cell_of(spec: &DecisionSpec, r: &SummaryRecord, p: &Params, th: &RegimeTh
     Cell {
         meets: spec.meets(r, p, th),
         e_ctrl: if ok { r.e_em } else { f64::NAN },
+        p_ctrl: if ok { r.p_em_w2 } else { f64::NAN },
         eps_omega: if ok { r.eps_omega } else { f64::NAN },
         f_em: if ok { r.f_em() } else { f64::NAN },
     }
@@ -397,7 +428,93 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
                 })
                 .collect()
         };
-    let scores = all_scores(&at, &reference);
+    // The cells of a design off the grid (or on it) at every envelope condition, run until
+    // settled: what refinement and confidence evaluate, as one ensemble per call. A design of
+    // the grid (`on_grid`: its index per design) starts each cell at the horizon its grid cell
+    // settled at, one off the grid at the sweep's.
+    let evaluate = |designs_values: &[Vec<f64>],
+                    on_grid: Option<&[usize]>,
+                    tweak: &dyn Fn(&mut Params),
+                    backend: &Backend,
+                    cost: &mut StageCost|
+     -> Result<Vec<Vec<Cell>>, BackendError> {
+        let mut params = Vec::new();
+        for (n, values) in designs_values.iter().enumerate() {
+            for &c in &reference.envelope {
+                let mut p = sweep.point(sweep.cell_index(0, c));
+                for (&k, &v) in design_axes.iter().zip(values) {
+                    p.set_numeric(&sweep.axes[k].param, v)
+                        .expect("design axes are numeric parameters");
+                }
+                if let Some(grid) = on_grid {
+                    p.t_end = cells[sweep.cell_index(grid[n], c)].t_end_s;
+                }
+                tweak(&mut p);
+                params.push(p);
+            }
+        }
+        let (ext, c) = run_until_settled(&params, spec.horizon_max_s, thresholds, backend)?;
+        add(cost, c);
+        let n = reference.envelope.len();
+        Ok(ext
+            .chunks(n.max(1))
+            .zip(params.chunks(n.max(1)))
+            .map(|(es, ps)| {
+                es.iter()
+                    .zip(ps)
+                    .map(|(e, p)| {
+                        let p = Params {
+                            t_end: e.t_end_s,
+                            ..p.clone()
+                        };
+                        cell_of(spec, &e.record, &p, thresholds)
+                    })
+                    .collect()
+            })
+            .collect())
+    };
+    let mut scores = all_scores(&at, &reference);
+
+    // 2b. Numerics: every design at every envelope condition at dt/2 with the governor's
+    // sample period held, scored against the reference recomputed there; each score's
+    // numerical uncertainty is the change, and designs closer than their combined uncertainty
+    // are never ordered (`analysis::decision::answer`).
+    let dt_check = if spec.numerics {
+        let t0 = Instant::now();
+        let all: Vec<usize> = (0..designs).collect();
+        let values: Vec<Vec<f64>> = all
+            .iter()
+            .map(|&d| design_values(sweep, d).0.iter().map(|x| x.1).collect())
+            .collect();
+        let half = evaluate(
+            &values,
+            Some(&all),
+            &refine_plant,
+            backend,
+            &mut cost.numerics,
+        )?;
+        let ref_half = Reference::of(designs, reference.envelope.len(), &|d, k| half[d][k]);
+        let mut scores_half: Vec<DesignScores> = (0..designs)
+            .map(|d| {
+                score(d, &ref_half, &spec.objective, &|j| {
+                    half[d][ref_half.envelope[j]]
+                })
+            })
+            .collect();
+        for (s, h) in scores.iter_mut().zip(scores_half.iter_mut()) {
+            let u = if s.score.is_finite() && h.score.is_finite() {
+                (s.score - h.score).abs()
+            } else {
+                f64::INFINITY
+            };
+            s.uncertainty = Some(u);
+            h.uncertainty = Some(u);
+        }
+        cost.numerics.seconds = since(t0);
+        Some((scores_half, ref_half.envelope.len()))
+    } else {
+        None
+    };
     let found = answer(&scores, &spec.objective);
 
     let mut horizon = HorizonSummary {
@@ -437,6 +554,45 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         horizon.same_at_double_max = Some(true);
     }
 
+    let dt_check = dt_check.map(|(scores_half, envelope_at_half)| {
+        let named = |a: &Option<Answer>| -> Vec<AxisValues> {
+            a.as_ref().map_or_else(Vec::new, |a| {
+                a.recommended
+                    .iter()
+                    .map(|&k| design_values(sweep, scores[k].design))
+                    .collect()
+            })
+        };
+        let found_half = answer(&scores_half, &spec.objective);
+        let mut u: Vec<f64> = scores
+            .iter()
+            .filter(|s| s.meets > 0)
+            .filter_map(|s| s.uncertainty)
+            .collect();
+        u.sort_by(f64::total_cmp);
+        let set = |a: &Option<Answer>| a.as_ref().map(|a| a.recommended.clone());
+        DtCheck {
+            dt_s: sweep.base.dt,
+            t_s_s: sweep.base.sample_period(),
+            envelope_at_half,
+            median_uncertainty: u.get(u.len() / 2).copied().unwrap_or(f64::NAN),
+            max_uncertainty: u.last().copied().unwrap_or(f64::NAN),
+            recommended_uncertainty: found
+                .as_ref()
+                .and_then(|a| scores[a.recommended[0]].uncertainty)
+                .unwrap_or(f64::NAN),
+            recommended_at_dt: named(&found),
+            recommended_at_half: named(&found_half),
+            same_set: set(&found) == set(&found_half),
+            joined_by_uncertainty: found.as_ref().map_or(0, |a| {
+                a.recommended
+                    .iter()
+                    .filter(|&&k| scores[k].score != a.best_score)
+                    .count()
+            }),
+        }
+    });
+
     let entry = |k: usize| DesignEntry {
         design: scores[k].design,
         values: design_values(sweep, scores[k].design),
@@ -460,6 +616,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         margins: None,
         confidence: Confidence {
             horizon,
+            dt_check,
             ..Default::default()
         },
         cost,
@@ -537,7 +694,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         let n = met.len().max(1) as f64;
         (
             met.iter().map(|c| c.f_em).sum::<f64>() / n,
-            met.iter().map(|c| c.e_ctrl).sum::<f64>() / n,
+            met.iter().map(|c| c.p_ctrl).sum::<f64>() / n,
         )
     };
     let best_of = |members: &[usize]| {
@@ -570,19 +727,19 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
                     .filter(|&d| design_values(sweep, d).get(axis) == Some(v))
                     .collect();
                 let best = best_of(&at).and_then(|(r, _)| r.into_iter().next());
-                let (f_em, mean_e_ctrl) = best
+                let (f_em, mean_p_ctrl) = best
                     .as_ref()
                     .map_or((f64::NAN, f64::NAN), |e| means(e.design));
                 by_value.push(ByValue {
                     value: v,
                     best,
                     f_em,
-                    mean_e_ctrl,
+                    mean_p_ctrl,
                 });
             }
         }
         let (recommended, near_equivalent) = best_of(&members).unwrap_or_default();
-        let (f_em, mean_e_ctrl) = recommended
+        let (f_em, mean_p_ctrl) = recommended
             .first()
             .map_or((f64::NAN, f64::NAN), |e| means(e.design));
         decision.structures.push(StructureAnswer {
@@ -596,56 +753,11 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
             recommended,
             near_equivalent,
             f_em,
-            mean_e_ctrl,
+            mean_p_ctrl,
             by_value,
         });
     }
 
-    // The cells of a design off the grid (or on it) at every envelope condition, run until
-    // settled: what refinement and confidence evaluate, as one ensemble per call. A design of
-    // the grid (`on_grid`: its index per design) starts each cell at the horizon its grid cell
-    // settled at, one off the grid at the sweep's.
-    let evaluate = |designs_values: &[Vec<f64>],
-                    on_grid: Option<&[usize]>,
-                    tweak: &dyn Fn(&mut Params),
-                    backend: &Backend,
-                    cost: &mut StageCost|
-     -> Result<Vec<Vec<Cell>>, BackendError> {
-        let mut params = Vec::new();
-        for (n, values) in designs_values.iter().enumerate() {
-            for &c in &reference.envelope {
-                let mut p = sweep.point(sweep.cell_index(0, c));
-                for (&k, &v) in design_axes.iter().zip(values) {
-                    p.set_numeric(&sweep.axes[k].param, v)
-                        .expect("design axes are numeric parameters");
-                }
-                if let Some(grid) = on_grid {
-                    p.t_end = cells[sweep.cell_index(grid[n], c)].t_end_s;
-                }
-                tweak(&mut p);
-                params.push(p);
-            }
-        }
-        let (ext, c) = run_until_settled(&params, spec.horizon_max_s, thresholds, backend)?;
-        add(cost, c);
-        let n = reference.envelope.len();
-        Ok(ext
-            .chunks(n.max(1))
-            .zip(params.chunks(n.max(1)))
-            .map(|(es, ps)| {
-                es.iter()
-                    .zip(ps)
-                    .map(|(e, p)| {
-                        let p = Params {
-                            t_end: e.t_end_s,
-                            ..p.clone()
-                        };
-                        cell_of(spec, &e.record, &p, thresholds)
-                    })
-                    .collect()
-            })
-            .collect())
-    };
     let score_cells =
         |d: usize, cells: &[Cell]| score(d, &reference, &spec.objective, &|k| cells[k]);
 
@@ -664,7 +776,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
             &mut |candidates: &[Vec<f64>], cost: &mut StageCost| {
                 let cells = evaluate(candidates, None, &|_| {}, backend, cost)?;
                 // Off the grid: no design index.
-                Ok(cells.iter().map(|c| score_cells(usize::MAX, c)).collect())
+                Ok(cells.iter().map(|c| score_cells(OFF_GRID, c)).collect())
             },
             &mut decision.cost.refine,
         )?);
@@ -722,14 +834,19 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         check
     };
     if spec.numerics {
-        let c = evaluate(
-            &checked_values,
-            Some(&checked_designs),
-            &|p| p.dt /= 2.0,
-            backend,
-            &mut decision.cost.confidence,
-        )?;
-        decision.confidence.numerics.push(judge("dt/2".into(), &c));
+        for (variant, tweak) in [
+            ("t_s/2", &half_sample_period as &dyn Fn(&mut Params)),
+            ("2·t_s", &double_sample_period),
+        ] {
+            let c = evaluate(
+                &checked_values,
+                Some(&checked_designs),
+                tweak,
+                backend,
+                &mut decision.cost.confidence,
+            )?;
+            decision.confidence.numerics.push(judge(variant.into(), &c));
+        }
         if matches!(backend, Backend::Cpu(Precision::F64)) {
             let f32 = Backend::Cpu(Precision::F32);
             let c = evaluate(
@@ -771,6 +888,29 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
     }
     decision.cost.confidence.seconds = since(t0);
     Ok(decision)
+}
+
+/// The numerics check's variant of a cell: dt halved, the governor's sample period held (so
+/// that only the plant's step is refined; MODEL.md "The governor as a sampled controller").
+pub fn refine_plant(p: &mut Params) {
+    let t_s = p.sample_period();
+    p.dt /= 2.0;
+    p.t_s = Some(t_s);
+}
+
+/// The governor's sample period halved (dt halved with it where t_s/2 is not a whole multiple
+/// of dt): the controller run twice as fast, a design sensitivity.
+fn half_sample_period(p: &mut Params) {
+    let t_s = p.sample_period();
+    if !p.steps_per_sample().is_multiple_of(2) {
+        p.dt /= 2.0;
+    }
+    p.t_s = Some(t_s / 2.0);
+}
+
+/// The governor's sample period doubled, the plant's step unchanged.
+fn double_sample_period(p: &mut Params) {
+    p.t_s = Some(2.0 * p.sample_period());
 }
 
 /// The designs an answer names, recommended and near-equivalent (positions in its scores, one

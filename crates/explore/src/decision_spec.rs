@@ -3,7 +3,7 @@
 //! ```json
 //! "decision": {
 //!   "requirements": { "regimes": ["steady"], "max": { "late_speed_dev_max": 0.4 }, "min": {} },
-//!   "minimise": { "regret_e_ctrl": 1, "regret_eps_omega": 1 },
+//!   "minimise": { "regret_p_ctrl": 1, "regret_eps_omega": 1 },
 //!   "tolerance": { "share": 0.05, "score": 0.02 },
 //!   "horizon": { "max_s": 80 },
 //!   "margins": true,
@@ -17,11 +17,13 @@
 //! (`steady` by default: settled within the speed band) and every bound on a record field
 //! (`max`, `min`: any column of `records.csv` by its name without the unit) holds; maximise the
 //! share of the envelope where it meets them, then minimise the mean normalised regret in
-//! control energy and in speed error (equal weights; `cvar_eps_omega` is the third score a
-//! decision may weigh); designs within 0.05 of the best share and 0.02 of the best score are
+//! control power (`regret_p_ctrl`: the mean EM power over each record's settled window, which
+//! does not grow with the horizon a cell ran to) and in speed error (equal weights, normalised;
+//! `cvar_eps_omega` is the third score a decision may weigh); designs within 0.05 of the best share and 0.02 of the best score are
 //! near-equivalent. `horizon.max_s` (default 4× the sweep's horizon) is the longest an
-//! unsettled cell runs to; `margins` (default on); `confidence.numerics` (default on: dt/2 and
-//! f32), `confidence.model` (off unless given: draws of the scenario's open parameters, each
+//! unsettled cell runs to; `margins` (default on); `confidence.numerics` (default on: every design at
+//! every envelope condition at dt/2 with the governor's sample period held, which gives each
+//! score its numerical uncertainty; the checked set in f32 and at t_s/2 and 2·t_s), `confidence.model` (off unless given: draws of the scenario's open parameters, each
 //! jittered by ±`jitter`); `refine` (off unless given, or `fre sweep --refine`). An unknown key,
 //! field, regime or score is an error naming it.
 
@@ -35,6 +37,9 @@ use fre_model::columns::Column;
 use fre_model::record::column;
 use fre_model::{classify, Params, Regime, RegimeThresholds, SummaryRecord};
 
+/// The score the decision once weighed, the regret in control energy: refused with the reason
+/// (energy counts each cell's horizon) and its replacement, `regret_p_ctrl`.
+const RETIRED_ENERGY_SCORE: &str = "regret_e_ctrl";
 /// The decision's defaults (module docs).
 pub const DEFAULT_SHARE_TOLERANCE: f64 = 0.05;
 pub const DEFAULT_SCORE_TOLERANCE: f64 = 0.02;
@@ -315,12 +320,20 @@ impl DecisionSpec {
         }
         let weights: Vec<(ScoreName, f64)> = match file.minimise {
             None => vec![
-                (ScoreName::RegretECtrl, 1.0),
+                (ScoreName::RegretPCtrl, 1.0),
                 (ScoreName::RegretEpsOmega, 1.0),
             ],
             Some(map) => {
                 let mut w = Vec::new();
                 for (name, &weight) in &map {
+                    if name == RETIRED_ENERGY_SCORE {
+                        return Err(format!(
+                            "decision.minimise.{name}: the control energy E_EM counts each cell's \
+                             own horizon (the decision runs every cell until it settles), so its \
+                             regret ranks how long a cell took to settle; weigh \
+                             `regret_p_ctrl`, the mean EM power over the settled window, instead"
+                        ));
+                    }
                     let s = ScoreName::from_name(name).ok_or_else(|| {
                         format!(
                             "decision.minimise.{name}: `{name}` is not a score (one of {})",
@@ -352,11 +365,11 @@ impl DecisionSpec {
                 Err(format!("decision.tolerance.{name}: {v} must lie in [0, 1]"))
             }
         };
-        let objective = Objective {
-            weights,
-            share_tolerance: tolerance("share", tol.share, DEFAULT_SHARE_TOLERANCE)?,
-            score_tolerance: tolerance("score", tol.score, DEFAULT_SCORE_TOLERANCE)?,
-        };
+        let objective = Objective::new(
+            &weights,
+            tolerance("share", tol.share, DEFAULT_SHARE_TOLERANCE)?,
+            tolerance("score", tol.score, DEFAULT_SCORE_TOLERANCE)?,
+        );
         let horizon_max_s = match file.horizon {
             None => DEFAULT_HORIZON_FACTOR * t_end,
             Some(h) => {

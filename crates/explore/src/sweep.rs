@@ -454,6 +454,18 @@ impl Sweep {
             // A refined sweep's study is its maps (module docs of `explore::refine`).
             None
         } else if spec.decision.is_some() || !conditions.is_empty() {
+            // A repeated value would make two identical designs (tied, both "recommended") or
+            // weigh one condition twice in every share and regret.
+            for a in &axes {
+                if let Some(v) = repeated_value(&a.values) {
+                    return Err(spec_err(format!(
+                        "axes: `{}` takes the value {} more than once; a decision's designs and \
+                         conditions must be distinct (−0 and 0 are one value)",
+                        a.param,
+                        fre_model::number::shown(v)
+                    )));
+                }
+            }
             let design_axes: Vec<(&str, &[f64])> = axes
                 .iter()
                 .enumerate()
@@ -472,6 +484,25 @@ impl Sweep {
         } else {
             None
         };
+        if horizon.is_some() && decision.is_some() {
+            // The decision runs each cell until it settles itself (`decision.horizon`), from
+            // the sweep's t_end; a per-instance horizon as well would give its cells records
+            // of two horizons.
+            return Err(spec_err(format!(
+                "horizon: a sweep with {} runs each cell until it settles itself, up to \
+                 decision.horizon.max_s; give that instead of sweep.horizon, or drop {}",
+                if spec.decision.is_some() {
+                    "a decision (sweep.decision)"
+                } else {
+                    "operating conditions (sweep.conditions, which make a decision)"
+                },
+                if spec.decision.is_some() {
+                    "the decision"
+                } else {
+                    "the conditions"
+                }
+            )));
+        }
         check_size(&origin, &axes)?;
         let sweep = Sweep {
             base: scenario.params.clone(),
@@ -725,4 +756,14 @@ impl Instances for Sweep {
     fn horizon(&self) -> Option<&HorizonSpec> {
         self.horizon.as_ref()
     }
+}
+
+/// The first value of `values` that occurs in it more than once (−0 and 0 are one value), if
+/// any.
+fn repeated_value(values: &[f64]) -> Option<f64> {
+    let mut seen: Vec<f64> = values.to_vec();
+    seen.sort_by(f64::total_cmp);
+    // total_cmp orders −0 before 0: equal neighbours by `==` catch the pair.
+    let repeated = seen.windows(2).find(|w| w[0] == w[1]).map(|w| w[1])?;
+    values.iter().copied().find(|&v| v == repeated)
 }

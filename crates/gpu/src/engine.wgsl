@@ -118,27 +118,34 @@ fn engine_step(p: Params, s: ptr<function, State>, a: ptr<function, Accum>) {
     let tau_load = p.tau0 + p.k_load * omega;
     let tau_base = tau_th - tau_fr - tau_load;
 
-    // Step 5: controller.
-    var deriv_raw = 0.0;
-    if (!first) {
-        deriv_raw = (tau_base - (*s).tau_base_prev) * p.inv_dt;
-    }
-    let deriv = (*s).deriv_prev + p.deriv_alpha * (deriv_raw - (*s).deriv_prev);
-    let speed_error = p.omega_target - omega;
-    let proportional = p.kp * (p.tau_target - tau_base) + p.kw * speed_error;
-    // Step 12, the integral option (conditional integration), only where ki > 0.
-    var tau_em_raw: f32;
-    if ((p.flags & FLAG_INTEGRAL) != 0u) {
-        tau_em_raw = proportional + p.ki * (*s).integral - p.kd * deriv;
-        let held = (tau_em_raw > p.tau_em_max && speed_error > 0.0)
-            || (tau_em_raw < 0.0 && speed_error < 0.0);
-        if (held) {
-            (*a).integrator_held += 1u;
-        } else {
-            (*s).integral = (*s).integral + p.dt * speed_error;
+    // Steps 5 and 12 on sample steps only (every step without t_s); between samples the
+    // command u of the last sample step is held.
+    var tau_em_raw = (*s).command_held;
+    if (p.steps_per_sample == 1u || (*s).step % p.steps_per_sample == 0u) {
+        // Step 5: controller, its backward difference taken between sample steps.
+        var deriv_raw = 0.0;
+        if (!first) {
+            deriv_raw = (tau_base - (*s).tau_base_prev) * p.inv_t_s;
         }
-    } else {
-        tau_em_raw = proportional - p.kd * deriv;
+        let deriv = (*s).deriv_prev + p.deriv_alpha * (deriv_raw - (*s).deriv_prev);
+        let speed_error = p.omega_target - omega;
+        let proportional = p.kp * (p.tau_target - tau_base) + p.kw * speed_error;
+        // Step 12, the integral option (conditional integration), only where ki > 0.
+        if ((p.flags & FLAG_INTEGRAL) != 0u) {
+            tau_em_raw = proportional + p.ki * (*s).integral - p.kd * deriv;
+            let held = (tau_em_raw > p.tau_em_max && speed_error > 0.0)
+                || (tau_em_raw < 0.0 && speed_error < 0.0);
+            if (held) {
+                (*a).integrator_held += 1u;
+            } else {
+                (*s).integral = (*s).integral + p.t_s * speed_error;
+            }
+        } else {
+            tau_em_raw = proportional - p.kd * deriv;
+        }
+        (*s).tau_base_prev = tau_base;
+        (*s).deriv_prev = deriv;
+        (*s).command_held = tau_em_raw;
     }
     let em_saturated = tau_em_raw >= p.tau_em_max;
     let tau_em = min(max(tau_em_raw, 0.0), p.tau_em_max);
@@ -241,8 +248,6 @@ fn engine_step(p: Params, s: ptr<function, State>, a: ptr<function, Accum>) {
     (*s).t_core = (*s).t_core + p.dt_over_c_core * (q_input - q_cw_sum);
     (*s).omega = omega_next;
     (*s).theta = theta_next;
-    (*s).tau_base_prev = tau_base;
-    (*s).deriv_prev = deriv;
     (*s).step += 1u;
     (*a).omega_peak = max((*a).omega_peak, omega_next);
     (*a).t_core_min = min((*a).t_core_min, (*s).t_core);

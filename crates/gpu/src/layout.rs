@@ -137,8 +137,11 @@ pub const SHARED_CONSTANTS: [(&str, u32); 9] = [
     ("STATUS_NON_FINITE", STATUS_NON_FINITE),
 ];
 
+/// The u32 members of `GpuParams` after the coefficients (`flags` to `steps_per_sample`).
+const PARAMS_INTEGER_WORDS: usize = 7;
+
 /// Words of padding that round `GpuParams` up to a 16-byte multiple (1 to 4).
-const PARAMS_PAD_WORDS: usize = 4 - (COEFFICIENT_COUNT + 6) % 4;
+const PARAMS_PAD_WORDS: usize = 4 - (COEFFICIENT_COUNT + PARAMS_INTEGER_WORDS) % 4;
 
 /// One instance's parameters: the same coefficients, rounded once from f64, as the CPU's
 /// `LaneParams`.
@@ -155,8 +158,16 @@ pub struct GpuParams {
     pub window1_start: u32,
     pub window2_start: u32,
     pub final_quarter_start: u32,
+    /// n_s: the governor samples on steps k with k mod n_s = 0 (MODEL.md, `t_s`).
+    pub steps_per_sample: u32,
     pub _pad: [u32; PARAMS_PAD_WORDS],
 }
+
+// PARAMS_INTEGER_WORDS counts the members between the coefficients and the padding.
+const _: () = assert!(
+    std::mem::size_of::<GpuParams>()
+        == 4 * (COEFFICIENT_COUNT + PARAMS_INTEGER_WORDS + PARAMS_PAD_WORDS)
+);
 
 impl GpuParams {
     /// The coefficients of `p` cast to f32 (the CPU-f32 lanes round the same f64 values), the
@@ -186,6 +197,7 @@ impl GpuParams {
             window1_start: w.window1_start,
             window2_start: w.window2_start,
             final_quarter_start: w.final_quarter_start,
+            steps_per_sample: p.steps_per_sample(),
             _pad: [0; PARAMS_PAD_WORDS],
         }
     }
@@ -205,8 +217,12 @@ pub struct GpuState {
     pub revolutions: f32,
     pub omega: f32,
     pub t_core: f32,
+    /// τ_base at the previous sample step.
     pub tau_base_prev: f32,
+    /// The derivative's memory from the previous sample step.
     pub deriv_prev: f32,
+    /// The command u of the last sample step, held between samples (MODEL.md, `t_s`).
+    pub command_held: f32,
     /// The governor's integral (MODEL.md step 12).
     pub integral: f32,
     pub t_wall: [f32; MAX_CHAMBERS],
@@ -227,6 +243,7 @@ impl GpuState {
             t_core: p.t_core_initial() as f32,
             tau_base_prev: 0.0,
             deriv_prev: 0.0,
+            command_held: 0.0,
             integral: 0.0,
             t_wall,
             tau_th_prev: [0.0; MAX_CHAMBERS],

@@ -56,10 +56,15 @@ pub struct Coefficients<T> {
     pub omega_target: T,
     /// The per-coil cap (+∞ without one).
     pub tau_coil_max: T,
-    /// α = dt/(kd_filter_tau + dt) of the derivative filter (1 for the paper's raw difference).
+    /// α = t_s/(kd_filter_tau + t_s) of the derivative filter (1 for the paper's raw
+    /// difference), over the governor's sample period t_s (dt without one).
     pub deriv_alpha: T,
     pub dt: T,
-    pub inv_dt: T,
+    /// The governor's sample period t_s (`Params::sample_period`: dt without one), over which
+    /// the integral advances.
+    pub t_s: T,
+    /// 1/t_s: the backward difference of τ_base between sample steps.
+    pub inv_t_s: T,
     pub half_dt: T,
     pub inv_n_chambers: T,
     pub dt_over_c_wall: T,
@@ -104,9 +109,10 @@ impl Coefficients<f64> {
             ki: p.ki,
             omega_target: p.omega_target,
             tau_coil_max: p.tau_coil_max.unwrap_or(f64::INFINITY),
-            deriv_alpha: p.dt / (p.kd_filter_tau + p.dt),
+            deriv_alpha: p.sample_period() / (p.kd_filter_tau + p.sample_period()),
             dt: p.dt,
-            inv_dt: 1.0 / p.dt,
+            t_s: p.sample_period(),
+            inv_t_s: 1.0 / p.sample_period(),
             half_dt: 0.5 * p.dt,
             inv_n_chambers: 1.0 / p.n_chambers as f64,
             dt_over_c_wall: p.dt / p.c_wall,
@@ -182,7 +188,7 @@ mod tests {
     fn the_table_evaluates_each_expression_and_keeps_declaration_order() {
         let p = crate::Scenario::builtin_baseline(&[]).unwrap().params;
         let k = Coefficients::of(&p);
-        assert_eq!(k.inv_dt, 1.0 / p.dt);
+        assert_eq!(k.inv_t_s, 1.0 / p.dt);
         assert_eq!(k.dt_over_inertia, p.dt / p.inertia);
         assert_eq!(k.delta_theta, std::f64::consts::TAU / p.n_chambers as f64);
         let array = k.values();

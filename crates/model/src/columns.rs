@@ -51,6 +51,7 @@ impl<R> Column<R> {
             "°C" => "_C",
             "N m" => "_Nm",
             "rad" => "_rad",
+            "W" => "_W",
             other => unreachable!("unit {other} has no CSV suffix"),
         };
         format!("{}{suffix}", self.name)

@@ -23,6 +23,8 @@ use super::state::{lane_params, State};
 pub struct Shape {
     pub n_chambers: usize,
     pub n_steps: u32,
+    /// n_s: the governor samples on steps k with k mod n_s = 0 (1: every step).
+    pub steps_per_sample: u32,
 }
 
 impl Shape {
@@ -30,7 +32,14 @@ impl Shape {
         Shape {
             n_chambers: p.n_chambers as usize,
             n_steps: p.n_steps(),
+            steps_per_sample: p.steps_per_sample(),
         }
+    }
+
+    /// Whether step `k` is a sample step, on which the governor computes a new command.
+    #[inline(always)]
+    pub fn is_sample_step(&self, k: u32) -> bool {
+        self.steps_per_sample == 1 || k.is_multiple_of(self.steps_per_sample)
     }
 }
 
@@ -285,32 +294,45 @@ pub fn step<V: Lanes>(
     let tau_load = c.tau0 + c.k_load * omega;
     let tau_base = tau_th - tau_fr - tau_load;
 
-    // Step 5: controller with the (optionally filtered) backward difference.
-    let deriv_raw = if first {
-        zero
+    // Steps 5 and 12 run on sample steps only (every step without `t_s`): the governor is a
+    // sampled controller whose command u is held between samples (MODEL.md "The governor as a
+    // sampled controller"); its derivative is taken between sample steps, over t_s.
+    let (tau_em_raw, integrator_held) = if c.shape.is_sample_step(s.step) {
+        // Step 5: controller with the (optionally filtered) backward difference.
+        let deriv_raw = if first {
+            zero
+        } else {
+            (tau_base - s.tau_base_prev) * c.inv_t_s
+        };
+        let deriv = s.deriv_prev + c.deriv_alpha * (deriv_raw - s.deriv_prev);
+        let speed_error = c.omega_target - omega;
+        let proportional = c.kp * (c.tau_target - tau_base) + c.kw * speed_error;
+        // Step 12, the integral option: the command takes ki·I with this step's start I, then
+        // I integrates the start-of-step speed error unless the command is saturated and the
+        // error would drive it further out (conditional integration). Skipped where no lane
+        // has ki > 0: the paper's governor, its expression and its bits unchanged.
+        let command = if c.has_integral {
+            let u = proportional + c.ki * s.integral - c.kd * deriv;
+            let held = c.integral_lanes
+                & ((u.gt(c.tau_em_max) & speed_error.gt(zero))
+                    | (u.lt(zero) & speed_error.lt(zero)));
+            // Lanes without integral action keep I = 0, so that a record does not depend on
+            // the lanes it ran beside.
+            let integrated = V::select(held, s.integral, s.integral + c.t_s * speed_error);
+            s.integral = V::select(c.integral_lanes, integrated, s.integral);
+            V::count(&mut acc.integrator_held, held);
+            (u, held)
+        } else {
+            // A false mask is all zero bits.
+            (proportional - c.kd * deriv, zero)
+        };
+        s.tau_base_prev = tau_base;
+        s.deriv_prev = deriv;
+        s.command_held = command.0;
+        command
     } else {
-        (tau_base - s.tau_base_prev) * c.inv_dt
-    };
-    let deriv = s.deriv_prev + c.deriv_alpha * (deriv_raw - s.deriv_prev);
-    let speed_error = c.omega_target - omega;
-    let proportional = c.kp * (c.tau_target - tau_base) + c.kw * speed_error;
-    // Step 12, the integral option: the command takes ki·I with this step's start I, then I
-    // integrates the start-of-step speed error unless the command is saturated and the error
-    // would drive it further out (conditional integration). Skipped where no lane has ki > 0:
-    // the paper's governor, its expression and its bits unchanged.
-    let (tau_em_raw, integrator_held) = if c.has_integral {
-        let u = proportional + c.ki * s.integral - c.kd * deriv;
-        let held = c.integral_lanes
-            & ((u.gt(c.tau_em_max) & speed_error.gt(zero)) | (u.lt(zero) & speed_error.lt(zero)));
-        // Lanes without integral action keep I = 0, so that a record does not depend on the
-        // lanes it ran beside.
-        let integrated = V::select(held, s.integral, s.integral + c.dt * speed_error);
-        s.integral = V::select(c.integral_lanes, integrated, s.integral);
-        V::count(&mut acc.integrator_held, held);
-        (u, held)
-    } else {
-        // A false mask is all zero bits.
-        (proportional - c.kd * deriv, zero)
+        // Between samples: the held command, and no change to I or the derivative's memory.
+        (s.command_held, zero)
     };
     let em_saturated = tau_em_raw.ge(c.tau_em_max);
     let tau_em = tau_em_raw.max(zero).min(c.tau_em_max);
@@ -409,8 +431,6 @@ pub fn step<V: Lanes>(
     s.t_core = s.t_core + c.dt_over_c_core * (q_input - q_cw_sum);
     s.omega = omega_next;
     s.theta = theta_next;
-    s.tau_base_prev = tau_base;
-    s.deriv_prev = deriv;
     s.step += 1;
     acc.omega_peak = acc.omega_peak.max(omega_next);
     acc.t_core_min = acc.t_core_min.min(s.t_core);

@@ -412,6 +412,17 @@ pub struct Params {
     /// Horizon T.
     #[param(unit = "s", bound = Bound::Positive, paper = 8.0)]
     pub t_end: f64,
+    // ---- sampling ----
+    /// The governor's sample period, a whole multiple of dt (leave it out: every step).
+    ///
+    /// MODEL.md "The governor as a sampled controller": the governor computes its command on
+    /// every n_s-th step, n_s = round(t_s/dt), and holds it between. Absent, the governor
+    /// samples every step (t_s = dt, the paper's reading, in which halving dt also doubles the
+    /// controller's rate). Left out of a scenario's JSON when unset, so that the identity of
+    /// every study without it is what it was.
+    #[param(unit = "s", bound = Bound::Positive, fre = None, rule = "dt: the governor samples every step")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub t_s: Option<f64>,
 }
 
 /// The parameter table: the one place a parameter's unit, bound, default and meaning are
@@ -438,6 +449,30 @@ impl Params {
     /// Number of steps, round(t_end/dt).
     pub fn n_steps(&self) -> u32 {
         (self.t_end / self.dt).round() as u32
+    }
+
+    /// n_s, the steps per governor sample: round(t_s/dt), 1 without `t_s` (MODEL.md "The
+    /// governor as a sampled controller"; `validate` holds t_s to a whole multiple of dt).
+    pub fn steps_per_sample(&self) -> u32 {
+        match self.t_s {
+            None => 1,
+            Some(t_s) => (t_s / self.dt).round().clamp(1.0, u32::MAX as f64) as u32,
+        }
+    }
+
+    /// The period the governor's derivative and integral are taken over: t_s, or dt where
+    /// n_s = 1, so that a t_s equal to dt within the contract's 1e-9 gives the paper
+    /// governor's bits exactly.
+    pub fn sample_period(&self) -> f64 {
+        match self.t_s {
+            Some(t_s) if self.steps_per_sample() > 1 => t_s,
+            _ => self.dt,
+        }
+    }
+
+    /// How many of the first `steps` steps are sample steps (k mod n_s = 0).
+    pub fn sample_steps_in(&self, steps: u32) -> u32 {
+        steps.div_ceil(self.steps_per_sample())
     }
 
     /// Sets the numeric parameter `name` to `value` (a sweep axis). `n_chambers` takes an

@@ -167,6 +167,12 @@ pub struct SummaryRecord {
     #[column(Rippling, name = "e_em_w1", unit = "J", value = |r| r.e_em_window[1], set = |r, v| r.e_em_window[1] = v)]
     #[column(Rippling, name = "e_em_w2", unit = "J", value = |r| r.e_em_window[2], set = |r, v| r.e_em_window[2] = v)]
     pub e_em_window: [f64; 3],
+    /// The control power over the settled window [5T/8, T]: the mean EM power there,
+    /// E_EM over that window divided by its duration (3T/8 where 8 divides the step count;
+    /// in general its steps times dt), W. Unlike E_EM it does not grow with the horizon, so
+    /// records of different horizons compare by it.
+    #[column(Rippling, unit = "W")]
+    pub p_em_w2: f64,
     /// Heat ledger, J: delivered by the source, lost to ambient, taken by the injected water,
     /// and the change of heat stored in walls and core.
     #[column(Smooth, unit = "J")]
@@ -264,10 +270,17 @@ pub struct SummaryRecord {
     /// The governor's integral I of the end state, rad (MODEL.md step 12; 0 with ki = 0).
     #[column(Rippling, unit = "rad")]
     pub i_final: f64,
-    /// Fraction of the steps run on which the integrator was held (its anti-windup acting;
-    /// 0 with ki = 0).
+    /// Fraction of the governor's sample steps run (every step without `t_s`) on which the
+    /// integrator was held (its anti-windup acting; 0 with ki = 0).
     #[column(Rippling)]
     pub integrator_held_fraction: f64,
+}
+
+/// The duration of the record's last energy window [5T/8, T], s: its steps times dt.
+pub fn settled_window_s(p: &Params) -> f64 {
+    let n = p.n_steps();
+    let start = super::coefficients::Windows::of(n).window2_start;
+    (n - start) as f64 * p.dt
 }
 
 impl SummaryRecord {
@@ -301,6 +314,7 @@ impl SummaryRecord {
             ke_end: 0.5 * inertia * t.omega * t.omega,
             e_th_window: a.e_th_window,
             e_em_window: a.e_em_window,
+            p_em_w2: a.e_em_window[2] / settled_window_s(p),
             heat_input: a.heat_input,
             heat_cool: a.heat_cool,
             heat_inj: a.heat_inj,
@@ -345,7 +359,8 @@ impl SummaryRecord {
             e_input_fq: a.fq_e_input,
             ke_fq_start: 0.5 * inertia * a.fq_omega_start * a.fq_omega_start,
             i_final: t.integral,
-            integrator_held_fraction: a.integrator_held as f64 / t.steps_run.max(1) as f64,
+            integrator_held_fraction: a.integrator_held as f64
+                / p.sample_steps_in(t.steps_run).max(1) as f64,
         }
     }
 }

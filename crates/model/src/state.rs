@@ -34,9 +34,14 @@ pub struct State<V> {
     pub omega: V,
     pub t_wall: [V; MAX_CHAMBERS],
     pub t_core: V,
+    /// τ_base at the previous sample step (every step without `t_s`): the backward
+    /// difference's memory.
     pub tau_base_prev: V,
-    /// The derivative d of step 5 from the previous step (the filter's memory).
+    /// The derivative d of step 5 from the previous sample step (the filter's memory).
     pub deriv_prev: V,
+    /// The governor's command u of step 5 at the last sample step, held until the next one
+    /// (MODEL.md "The governor as a sampled controller"; the clamp is applied on each step).
+    pub command_held: V,
     /// The governor's integral I of the speed error, rad (MODEL.md step 12; 0 with ki = 0).
     pub integral: V,
     pub tau_th_prev: [V; MAX_CHAMBERS],
@@ -56,6 +61,7 @@ impl<V: Lanes> State<V> {
             t_core: vec(&|p| p.t_core_initial()),
             tau_base_prev: V::lit(0.0),
             deriv_prev: V::lit(0.0),
+            command_held: V::lit(0.0),
             integral: V::lit(0.0),
             tau_th_prev: [V::lit(0.0); MAX_CHAMBERS],
         }

@@ -34,6 +34,48 @@ fn invalid(field: &str, value: f64, reason: impl Into<String>) -> ParamError {
     }
 }
 
+/// How far t_s may lie from a whole multiple of dt, relative to t_s (MODEL.md).
+pub const SAMPLE_PERIOD_TOLERANCE: f64 = 1e-9;
+
+/// MODEL.md "The governor as a sampled controller": t_s is a whole multiple n_s ≥ 1 of dt
+/// within 1e-9·t_s, and (fre's choice) no longer than the run, where the governor would sample
+/// once, at t = 0, and hold that command to the end.
+fn check_sample_period(p: &Params, t_s: f64) -> Result<(), ParamError> {
+    let n_s = (t_s / p.dt).round();
+    if n_s < 1.0 {
+        return Err(invalid(
+            "t_s",
+            t_s,
+            format!(
+                "the governor's sample period must be at least dt = {}",
+                crate::number::shown(p.dt)
+            ),
+        ));
+    }
+    if (n_s * p.dt - t_s).abs() > SAMPLE_PERIOD_TOLERANCE * t_s {
+        return Err(invalid(
+            "t_s",
+            t_s,
+            format!(
+                "must be a whole multiple of dt = {} (t_s/dt = {})",
+                crate::number::shown(p.dt),
+                crate::number::shown(t_s / p.dt)
+            ),
+        ));
+    }
+    if t_s > p.t_end {
+        return Err(invalid(
+            "t_s",
+            t_s,
+            format!(
+                "must not exceed t_end = {}: the governor would sample only at t = 0",
+                crate::number::shown(p.t_end)
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Checks that `p` can be simulated. Returns the warnings for what is allowed but suspicious.
 ///
 /// Each field is first held to its own bound from the parameter table (`PARAMS`); the checks
@@ -71,6 +113,10 @@ pub fn validate(p: &Params) -> Result<Vec<String>, ParamError> {
             p.dt,
             format!("t_end/dt = {steps} steps exceeds the limit of {MAX_STEPS}"),
         ));
+    }
+
+    if let Some(t_s) = p.t_s {
+        check_sample_period(p, t_s)?;
     }
 
     // Stiffness of the explicit heat equations. The wall's own decay rate includes the

@@ -8,7 +8,8 @@ use fre_explore::decision::Decision;
 use fre_explore::sweep::Sweep;
 
 /// `decision.csv`: one row per design: its axis values, the envelope conditions where it meets
-/// the requirements, its share, regrets, CVaR and score, and `answer` (`recommended`,
+/// the requirements, its share, regrets, CVaR and score, the score's numerical uncertainty
+/// (|score at dt − score at dt/2|, the governor's rate held; empty without the check), and `answer` (`recommended`,
 /// `near_equivalent` or empty).
 pub fn decision_csv(sweep: &Sweep, d: &Decision) -> String {
     let design = sweep.design_axes();
@@ -16,7 +17,9 @@ pub fn decision_csv(sweep: &Sweep, d: &Decision) -> String {
     for &k in &design {
         let _ = write!(out, ",{}", sweep.axes[k].param);
     }
-    out.push_str(",meets,share,regret_e_ctrl,regret_eps_omega,cvar_eps_omega_rad_s,score,answer\n");
+    out.push_str(
+        ",meets,share,regret_p_ctrl,regret_eps_omega,cvar_eps_omega_rad_s,score,uncertainty,answer\n",
+    );
     let role = |design: usize| {
         if d.recommended.iter().any(|e| e.design == design) {
             "recommended"
@@ -34,13 +37,14 @@ pub fn decision_csv(sweep: &Sweep, d: &Decision) -> String {
         }
         let _ = writeln!(
             out,
-            ",{},{},{},{},{},{},{}",
+            ",{},{},{},{},{},{},{},{}",
             s.meets,
             s.share,
-            s.regret_e_ctrl,
+            s.regret_p_ctrl,
             s.regret_eps_omega,
             s.cvar_eps_omega,
             s.score,
+            s.uncertainty.map_or(String::new(), |u| u.to_string()),
             role(s.design)
         );
     }
@@ -86,14 +90,15 @@ pub fn margins_csv(sweep: &Sweep, d: &Decision) -> String {
 
 /// `decision_cells.csv`: every cell as the decision read it: its grid index and axis values,
 /// the horizon its record is of and why it stopped there (`settled`, `max`, `non_finite`),
-/// whether it meets the requirements, and its E_ctrl and ε_ω. With the axes, enough to
+/// whether it meets the requirements, and its E_ctrl (over its own horizon), P_ctrl (the mean EM
+/// power over its settled window, the effort the decision scores) and ε_ω. With the axes, enough to
 /// recompute every score of `decision.csv`.
 pub fn decision_cells_csv(sweep: &Sweep, d: &Decision) -> String {
     let mut out = String::from("index");
     for a in &sweep.axes {
         let _ = write!(out, ",{}", a.param);
     }
-    out.push_str(",t_end_s,stop_reason,meets,e_ctrl_J,eps_omega_rad_s\n");
+    out.push_str(",t_end_s,stop_reason,meets,e_ctrl_J,p_ctrl_W,eps_omega_rad_s\n");
     for (i, c) in d.cells.iter().enumerate() {
         let _ = write!(out, "{i}");
         for v in sweep.values(i) {
@@ -101,11 +106,12 @@ pub fn decision_cells_csv(sweep: &Sweep, d: &Decision) -> String {
         }
         let _ = writeln!(
             out,
-            ",{},{},{},{},{}",
+            ",{},{},{},{},{},{}",
             c.t_end_s,
             c.stop.name(),
             c.cell.meets as u8,
             c.cell.e_ctrl,
+            c.cell.p_ctrl,
             c.cell.eps_omega
         );
     }

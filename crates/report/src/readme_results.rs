@@ -181,6 +181,26 @@ fn design(values: &Value) -> String {
         .unwrap_or_default()
 }
 
+/// "weighted mean of the regret in control power … (weight 0.5) and …": the objective's
+/// scores in words, from the summary's `objective.weights` (normalised, in order).
+fn objective_text(objective: &Value) -> String {
+    let parts: Vec<String> = objective["weights"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|w| {
+            let name = w[0].as_str().unwrap_or("?");
+            let meaning = fre_explore::analysis::decision::ScoreName::from_name(name)
+                .map_or(name, |s| s.meaning());
+            format!("{meaning} (weight {:.3})", f(&w[1]))
+        })
+        .collect();
+    match parts.len() {
+        1 => parts[0].clone(),
+        _ => format!("weighted mean of the {}", parts.join(" and the ")),
+    }
+}
+
 /// The decision headline of one sweep's `summary.json`: the question, the recommendation and
 /// its near-equivalents, edges and plateaus, the refinement, the smallest margins, the
 /// confidence, and what each stage cost beside the sweep.
@@ -195,8 +215,9 @@ pub fn decision_headline(s: &Value) -> String {
     let h = &d["confidence"]["horizon"];
     let _ = writeln!(
         out,
-        "**The question** (`{name}.json`'s `decision`): a gain pair meets the requirements at a condition when its run is {}; pick the pair that meets them at the largest share of the operating envelope, then the least mean regret in control energy and in speed error over the whole envelope (a failed condition counts as the worst), near-equivalent within {} in share and {} in score (`crates/explore/src/analysis/decision.rs` has the formulas). Of the grid's {} cells, {} had not settled by {} s (their walls still warming, `model::settled`); each ran again with its horizon doubled until it settled, the longest to {} s ({} still unsettled at the {} s maximum). The envelope is {} of the {} conditions.\n",
+        "**The question** (`{name}.json`'s `decision`): a gain pair meets the requirements at a condition when its run is {}; pick the pair that meets them at the largest share of the operating envelope, then the least {} over the whole envelope (a failed condition counts as the worst), near-equivalent within {} in share and {} in score (`crates/explore/src/analysis/decision.rs` has the formulas). Of the grid's {} cells, {} had not settled by {} s (their walls still warming, `model::settled`); each ran again with its horizon doubled until it settled, the longest to {} s ({} still unsettled at the {} s maximum). The envelope is {} of the {} conditions.\n",
         d["requirements"].as_str().unwrap_or("?"),
+        objective_text(&d["objective"]),
         f(&d["objective"]["share_tolerance"]),
         f(&d["objective"]["score_tolerance"]),
         thousands(s["instances"].as_u64().unwrap_or(0)),
@@ -214,15 +235,18 @@ pub fn decision_headline(s: &Value) -> String {
     }
     let row = |e: &Value| {
         format!(
-            "| {} | {} of {} ({:.1} %) | {:.3} | {:.3} | {:.2} | {:.4} |",
+            "| {} | {} of {} ({:.1} %) | {:.3} | {:.3} | {:.2} | {:.4} | {} |",
             design(&e["values"]),
             e["meets"].as_u64().unwrap_or(0),
             d["envelope"].as_u64().unwrap_or(0),
             100.0 * f(&e["share"]),
-            f(&e["regret_e_ctrl"]),
+            f(&e["regret_p_ctrl"]),
             f(&e["regret_eps_omega"]),
             f(&e["cvar_eps_omega"]),
-            f(&e["score"])
+            f(&e["score"]),
+            e["uncertainty"]
+                .as_f64()
+                .map_or("–".to_string(), |u| format!("{u:.4}"))
         )
     };
     let rec: Vec<&Value> = d["recommended"]
@@ -236,12 +260,16 @@ pub fn decision_headline(s: &Value) -> String {
             .map(|e| design(&e["values"]))
             .collect::<Vec<_>>()
             .join(" and "),
-        if rec.len() > 1 { " (tied exactly)" } else { "" },
+        if rec.len() > 1 {
+            " (recommended together: their scores tie or differ by less than their combined numerical uncertainty)"
+        } else {
+            ""
+        },
         d["near_equivalent"]
             .as_array()
             .map_or(0, |a| a.len().saturating_sub(rec.len()))
     );
-    out.push_str("| design | steady at | regret E_ctrl | regret ε_ω | CVaR₀.₉ ε_ω (rad/s) | score |\n|---|---|---|---|---|---|\n");
+    out.push_str("| design | steady at | regret P_ctrl | regret ε_ω | CVaR₀.₉ ε_ω (rad/s) | score | ± (dt/2) |\n|---|---|---|---|---|---|---|\n");
     for e in d["near_equivalent"].as_array().into_iter().flatten() {
         let _ = writeln!(out, "{}", row(e));
     }
@@ -305,6 +333,28 @@ pub fn decision_headline(s: &Value) -> String {
         Some(false) => "doubling the horizon's maximum changes the answer".to_string(),
         None => "the horizon was not extended".to_string(),
     }];
+    if let Some(x) = c.get("dt_check").filter(|x| !x.is_null()) {
+        let names = |v: &Value| {
+            v.as_array()
+                .into_iter()
+                .flatten()
+                .map(design)
+                .collect::<Vec<_>>()
+                .join("; ")
+        };
+        conf.push(format!(
+            "at dt/2 with the governor's sample period held at {} s (every design at every envelope condition, the reference recomputed) the scores move by a median {:.4} and at most {:.4}, the recommendation's by {:.4}, and the recommended set {}",
+            f(&x["t_s_s"]),
+            f(&x["median_uncertainty"]),
+            f(&x["max_uncertainty"]),
+            f(&x["recommended_uncertainty"]),
+            if x["same_set"] == true {
+                "is the same".to_string()
+            } else {
+                format!("changes to {}", names(&x["recommended_at_half"]))
+            }
+        ));
+    }
     for n in c["numerics"].as_array().into_iter().flatten() {
         let stays = n["stays"]
             .as_array()
@@ -336,11 +386,12 @@ pub fn decision_headline(s: &Value) -> String {
     };
     let _ = writeln!(
         out,
-        "**What it cost** ({}): the sweep {} runs, {:.1} s; the horizon {}; the refinement {}; the margins {}; the confidence checks {}.",
+        "**What it cost** ({}): the sweep {} runs, {:.1} s; the horizon {}; the dt/2 check {}; the refinement {}; the margins {}; the confidence checks {}.",
         s["backend"].as_str().unwrap_or("?"),
         thousands(s["instances"].as_u64().unwrap_or(0)),
         f(&s["seconds"]),
         stage(&k["horizon"]),
+        stage(&k["numerics"]),
         stage(&k["refine"]),
         stage(&k["margins"]),
         stage(&k["confidence"])
@@ -454,7 +505,7 @@ pub fn governor_section(s: &Value) -> String {
         s["scenario"].as_str().unwrap_or("?"),
         d["envelope"]
     );
-    out.push_str("| structure | designs | conditions some design of it holds | recommended | steady at | score | f_EM | mean E_ctrl | smallest margin |\n|---|---|---|---|---|---|---|---|---|\n");
+    out.push_str("| structure | designs | conditions some design of it holds | recommended | steady at | score | f_EM | mean P_ctrl | smallest margin |\n|---|---|---|---|---|---|---|---|---|\n");
     for st in &structures {
         let Some(e) = st["recommended"].get(0) else {
             let _ = writeln!(
@@ -467,7 +518,7 @@ pub fn governor_section(s: &Value) -> String {
         };
         let _ = writeln!(
             out,
-            "| {} | {} | {} ({:.0} %) | {} | {} ({:.1} %) | {:.3} | {:.3} | {:.0} J | {} |",
+            "| {} | {} | {} ({:.0} %) | {} | {} ({:.1} %) | {:.3} | {:.3} | {:.0} W | {} |",
             st["name"].as_str().unwrap_or("?"),
             st["designs"],
             st["covered"],
@@ -477,7 +528,7 @@ pub fn governor_section(s: &Value) -> String {
             100.0 * f(&e["share"]),
             f(&e["score"]),
             f(&st["f_em"]),
-            f(&st["mean_e_ctrl"]),
+            f(&st["mean_p_ctrl"]),
             smallest_margin(d, &e["design"])
         );
     }

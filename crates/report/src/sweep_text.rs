@@ -221,23 +221,31 @@ pub fn decision_text(d: &Decision) -> String {
     }
     let show = |e: &DesignEntry| {
         format!(
-            "{}: meets at {} of {} envelope conditions ({:.1} %), regret E_ctrl {:.3}, ε_ω {:.3}, \
-             CVaR ε_ω {:.3} rad/s, score {:.4}",
+            "{}: meets at {} of {} envelope conditions ({:.1} %), regret P_ctrl {:.3}, ε_ω {:.3}, \
+             CVaR ε_ω {:.3} rad/s, score {:.4}{}",
             e.values.describe(),
             e.scores.meets,
             d.envelope,
             100.0 * e.scores.share,
-            e.scores.regret_e_ctrl,
+            e.scores.regret_p_ctrl,
             e.scores.regret_eps_omega,
             e.scores.cvar_eps_omega,
-            e.scores.score
+            e.scores.score,
+            e.scores
+                .uncertainty
+                .map_or(String::new(), |u| format!(" ± {u:.4}"))
         )
     };
     for e in &d.recommended {
         _ = writeln!(text, "  recommended: {}", show(e));
     }
     if d.recommended.len() > 1 {
-        _ = writeln!(text, "  ({} designs tie exactly)", d.recommended.len());
+        _ = writeln!(
+            text,
+            "  ({} designs recommended together: their scores tie, or differ by less than their \
+             combined numerical uncertainty, so they are not ordered)",
+            d.recommended.len()
+        );
     }
     let others: Vec<&DesignEntry> = d
         .near_equivalent
@@ -261,7 +269,7 @@ pub fn decision_text(d: &Decision) -> String {
             None => _ = writeln!(text, "  structure {}: {}", st.name, st.no_answer.as_deref().unwrap_or("no answer")),
             Some(e) => _ = writeln!(
                 text,
-                "  structure {} ({} designs, covering {} of {} envelope conditions, {:.1} %): {}, f_EM {:.3}, mean E_ctrl {:.0} J ({} near-equivalent)",
+                "  structure {} ({} designs, covering {} of {} envelope conditions, {:.1} %): {}, f_EM {:.3}, mean P_ctrl {:.1} W ({} near-equivalent)",
                 st.name,
                 st.designs,
                 st.covered,
@@ -269,7 +277,7 @@ pub fn decision_text(d: &Decision) -> String {
                 100.0 * st.covered_share,
                 show(e),
                 st.f_em,
-                st.mean_e_ctrl,
+                st.mean_p_ctrl,
                 st.near_equivalent.len().saturating_sub(st.recommended.len())
             ),
         }
@@ -358,6 +366,9 @@ pub fn decision_text(d: &Decision) -> String {
             c.best.as_ref().map_or("none".into(), |b| b.describe())
         )
     };
+    if let Some(x) = &c.dt_check {
+        _ = writeln!(text, "    {}", dt_check_text(x));
+    }
     for n in &c.numerics {
         _ = writeln!(text, "    {}", stays(n));
     }
@@ -373,9 +384,11 @@ pub fn decision_text(d: &Decision) -> String {
     let k = &d.cost;
     _ = writeln!(
         text,
-        "  decision cost: horizon {} runs ({:.1} s), refinement {} ({:.1} s), margins {} ({:.1} s), confidence {} ({:.1} s)",
+        "  decision cost: horizon {} runs ({:.1} s), numerics {} ({:.1} s), refinement {} ({:.1} s), margins {} ({:.1} s), confidence {} ({:.1} s)",
         k.horizon.runs,
         k.horizon.seconds,
+        k.numerics.runs,
+        k.numerics.seconds,
         k.refine.runs,
         k.refine.seconds,
         k.margins.runs,
@@ -384,4 +397,35 @@ pub fn decision_text(d: &Decision) -> String {
         k.confidence.seconds
     );
     text
+}
+
+/// The numerics check in one line: what it held, how large the uncertainty is, and whether the
+/// recommended set moved.
+pub fn dt_check_text(x: &fre_explore::decision::DtCheck) -> String {
+    let names = |v: &[fre_explore::decision::AxisValues]| {
+        v.iter()
+            .map(|a| a.describe())
+            .collect::<Vec<_>>()
+            .join("; ")
+    };
+    format!(
+        "dt/2 with the governor's sample period held at {} s (every design, every envelope \
+         condition, the reference recomputed): score uncertainty median {:.4}, largest {:.4}, \
+         the recommendation's {:.4}; the recommended set {} ({}{})",
+        fre_model::number::shown(x.t_s_s),
+        x.median_uncertainty,
+        x.max_uncertainty,
+        x.recommended_uncertainty,
+        if x.same_set {
+            "is the same at dt/2"
+        } else {
+            "CHANGES at dt/2"
+        },
+        names(&x.recommended_at_dt),
+        if x.same_set {
+            String::new()
+        } else {
+            format!(" → {}", names(&x.recommended_at_half))
+        }
+    )
 }

@@ -8,7 +8,8 @@
 //! conditions it fails, not only averaged over the ones it survives:
 //!
 //! - **share** = |{c ∈ E : d meets at c}| / |E| (maximised);
-//! - **regret** in objective k (E_ctrl = E_EM, J, and ε_ω, rad/s), normalised per condition:
+//! - **regret** in objective k (the control power P_ctrl, W, the record's mean EM power over
+//!   its settled window `p_em_w2`, and ε_ω, rad/s), normalised per condition:
 //!   r_k(d, c) = (x_k(d, c) − best_k(c)) / (worst_k(c) − best_k(c)), where best and worst are
 //!   taken over the designs that meet the requirements at c (0 where they coincide), and
 //!   r_k(d, c) = [`FAIL_REGRET`] = 1 where d does not meet them (as bad as the worst design that
@@ -19,11 +20,18 @@
 //!   meets them; reported in rad/s and, for the score, divided by ε_pen (minimised).
 //!
 //! The **score** is the weighted mean of the minimised scores the decision names (default:
-//! regret in E_ctrl and in ε_ω, equal weights). The **answer**: among the designs whose share is
-//! within `tolerance.share` of the best share, those with the least score are the
-//! recommendation (all of them when they tie exactly); every such design whose score is within
-//! `tolerance.score` of it is a **near-equivalent**. The set is the answer, never a silent
-//! tie-break.
+//! regret in P_ctrl and in ε_ω, equal weights); the weights are normalised once
+//! ([`Objective::new`]), so that any positive scaling of them gives the same answer. The
+//! **answer**: among the designs whose share is within `tolerance.share` of the best share,
+//! those with the least score are the recommendation (all of them when they tie exactly, and,
+//! where the scores carry a numerical uncertainty, every design whose gap to the least score is
+//! below their combined uncertainty: such designs are never ordered); every such design whose
+//! score is within `tolerance.score` of it is a **near-equivalent**. The set is the answer,
+//! never a silent tie-break.
+//!
+//! Effort is power, not energy: E_EM grows with the horizon a cell ran to, and the decision's
+//! cells run to different horizons (each until it settles), so an energy regret would rank how
+//! long a cell took to settle.
 
 use serde::Serialize;
 
@@ -40,8 +48,12 @@ pub const CVAR_ALPHA: f64 = 0.9;
 pub struct Cell {
     /// Whether the design meets the requirements at this condition.
     pub meets: bool,
-    /// E_ctrl = E_EM, J (NaN for a run that did not finish).
+    /// E_ctrl = E_EM, J, over the cell's own horizon (NaN for a run that did not finish):
+    /// reported, not scored.
     pub e_ctrl: f64,
+    /// P_ctrl, W: the mean EM power over the record's settled window [5T/8, T] (`p_em_w2`;
+    /// NaN for a run that did not finish).
+    pub p_ctrl: f64,
     /// ε_ω, rad/s.
     pub eps_omega: f64,
     /// f_EM = E_EM/(E_th + E_EM), eq. (38): the share of the work the EM layer carries, the
@@ -53,8 +65,8 @@ pub struct Cell {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ScoreName {
-    /// Mean normalised regret in E_ctrl over the envelope.
-    RegretECtrl,
+    /// Mean normalised regret in P_ctrl over the envelope.
+    RegretPCtrl,
     /// Mean normalised regret in ε_ω over the envelope.
     RegretEpsOmega,
     /// CVaR_0.9 of ε_ω over the envelope, over ε_pen.
@@ -64,7 +76,7 @@ pub enum ScoreName {
 impl ScoreName {
     /// Every score, in order.
     pub const ALL: [ScoreName; 3] = [
-        ScoreName::RegretECtrl,
+        ScoreName::RegretPCtrl,
         ScoreName::RegretEpsOmega,
         ScoreName::CvarEpsOmega,
     ];
@@ -72,9 +84,20 @@ impl ScoreName {
     /// The name in scenario files.
     pub fn name(self) -> &'static str {
         match self {
-            ScoreName::RegretECtrl => "regret_e_ctrl",
+            ScoreName::RegretPCtrl => "regret_p_ctrl",
             ScoreName::RegretEpsOmega => "regret_eps_omega",
             ScoreName::CvarEpsOmega => "cvar_eps_omega",
+        }
+    }
+
+    /// What it measures, in words, for the products' text.
+    pub fn meaning(self) -> &'static str {
+        match self {
+            ScoreName::RegretPCtrl => {
+                "regret in control power (the mean EM power over each run's settled window)"
+            }
+            ScoreName::RegretEpsOmega => "regret in speed error ε_ω",
+            ScoreName::CvarEpsOmega => "CVaR₀.₉ of the speed error ε_ω",
         }
     }
 
@@ -87,7 +110,8 @@ impl ScoreName {
 /// What a decision weighs and how close counts as equivalent.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Objective {
-    /// (score, weight > 0) pairs; the score is their weighted mean.
+    /// (score, weight) pairs, the weights normalised to sum to 1 (`Objective::new`): the
+    /// score is Σ weight·score.
     pub weights: Vec<(ScoreName, f64)>,
     /// Designs whose share is within this of the best share compete on the score.
     pub share_tolerance: f64,
@@ -95,14 +119,43 @@ pub struct Objective {
     pub score_tolerance: f64,
 }
 
-/// Per condition of the envelope: the best and worst E_ctrl and ε_ω among the designs that
+impl Objective {
+    /// The objective with `weights` (each finite and > 0) normalised: first scaled by a power
+    /// of two (exact) so that the largest lies in [1, 2), then divided by their sum. Weights
+    /// in the same ratio give the same normalised weights, hence the same answer bit for bit,
+    /// at any magnitude (1e308:1e308 as 1:1; no sum overflows).
+    pub fn new(weights: &[(ScoreName, f64)], share_tolerance: f64, score_tolerance: f64) -> Self {
+        let mut w: Vec<f64> = weights.iter().map(|x| x.1).collect();
+        let largest = |w: &[f64]| w.iter().copied().fold(0.0, f64::max);
+        if largest(&w) > 0.0 && largest(&w).is_finite() {
+            while largest(&w) >= 2.0 {
+                w.iter_mut().for_each(|x| *x *= 0.5);
+            }
+            while largest(&w) < 1.0 {
+                w.iter_mut().for_each(|x| *x *= 2.0);
+            }
+        }
+        let total: f64 = w.iter().sum();
+        Objective {
+            weights: weights
+                .iter()
+                .zip(w)
+                .map(|(&(name, _), x)| (name, x / total))
+                .collect(),
+            share_tolerance,
+            score_tolerance,
+        }
+    }
+}
+
+/// Per condition of the envelope: the best and worst P_ctrl and ε_ω among the designs that
 /// meet the requirements there; and the ε_ω penalty. Scores of designs off the grid (a
 /// refinement's candidates) are taken against the same reference.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Reference {
     /// The conditions of the envelope, in order.
     pub envelope: Vec<usize>,
-    /// (best, worst) E_ctrl and (best, worst) ε_ω at each envelope condition.
+    /// (best, worst) P_ctrl and (best, worst) ε_ω at each envelope condition.
     pub ranges: Vec<((f64, f64), (f64, f64))>,
     /// ε_pen, rad/s.
     pub eps_penalty: f64,
@@ -119,9 +172,9 @@ impl Reference {
             let mut any = false;
             for d in 0..designs {
                 let x = cell(d, c);
-                if x.meets && x.e_ctrl.is_finite() && x.eps_omega.is_finite() {
+                if x.scored() {
                     any = true;
-                    e = (e.0.min(x.e_ctrl), e.1.max(x.e_ctrl));
+                    e = (e.0.min(x.p_ctrl), e.1.max(x.p_ctrl));
                     w = (w.0.min(x.eps_omega), w.1.max(x.eps_omega));
                 }
             }
@@ -139,25 +192,42 @@ impl Reference {
     }
 }
 
+/// The design index of a design off the grid (a refinement's candidate), written as null.
+pub const OFF_GRID: usize = usize::MAX;
+
+/// A design index as the products write it: null for [`OFF_GRID`].
+fn grid_index<S: serde::Serializer>(d: &usize, s: S) -> Result<S::Ok, S::Error> {
+    if *d == OFF_GRID {
+        s.serialize_none()
+    } else {
+        s.serialize_some(d)
+    }
+}
+
 /// The scores of one design over the envelope.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct DesignScores {
+    /// Its index on the grid, or [`OFF_GRID`].
+    #[serde(serialize_with = "grid_index")]
     pub design: usize,
     /// Envelope conditions where it meets the requirements.
     pub meets: usize,
     pub share: f64,
-    pub regret_e_ctrl: f64,
+    pub regret_p_ctrl: f64,
     pub regret_eps_omega: f64,
     /// CVaR_0.9 of ε_ω over the envelope, rad/s (failing cells penalised).
     pub cvar_eps_omega: f64,
     /// The weighted score (lower is better).
     pub score: f64,
+    /// Its numerical uncertainty, |score at dt − score at dt/2| with the governor's rate held
+    /// (`None` until the decision's numerics check has run).
+    pub uncertainty: Option<f64>,
 }
 
 impl DesignScores {
     fn named(&self, s: ScoreName, eps_penalty: f64) -> f64 {
         match s {
-            ScoreName::RegretECtrl => self.regret_e_ctrl,
+            ScoreName::RegretPCtrl => self.regret_p_ctrl,
             ScoreName::RegretEpsOmega => self.regret_eps_omega,
             ScoreName::CvarEpsOmega => self.cvar_eps_omega / eps_penalty.max(f64::MIN_POSITIVE),
         }
@@ -186,10 +256,9 @@ pub fn score(
     let mut eps = Vec::with_capacity(n);
     for (k, &(er, wr)) in reference.ranges.iter().enumerate() {
         let x = cell(k);
-        let ok = x.meets && x.e_ctrl.is_finite() && x.eps_omega.is_finite();
-        if ok {
+        if x.scored() {
             meets += 1;
-            re += normalised(x.e_ctrl, er);
+            re += normalised(x.p_ctrl, er);
             rw += normalised(x.eps_omega, wr);
             eps.push(x.eps_omega);
         } else {
@@ -211,19 +280,26 @@ pub fn score(
         design,
         meets,
         share: meets as f64 / n,
-        regret_e_ctrl: re / n,
+        regret_p_ctrl: re / n,
         regret_eps_omega: rw / n,
         cvar_eps_omega: cvar,
         score: 0.0,
+        uncertainty: None,
     };
-    let total: f64 = objective.weights.iter().map(|w| w.1).sum();
     s.score = objective
         .weights
         .iter()
         .map(|&(name, w)| w * s.named(name, reference.eps_penalty))
-        .sum::<f64>()
-        / total.max(f64::MIN_POSITIVE);
+        .sum::<f64>();
     s
+}
+
+impl Cell {
+    /// Whether the cell meets the requirements with finite objectives: only such cells are
+    /// scored and set the reference.
+    pub fn scored(&self) -> bool {
+        self.meets && self.p_ctrl.is_finite() && self.eps_omega.is_finite()
+    }
 }
 
 /// The answer: the recommendation (one design, or every design tied with it) and the
@@ -235,13 +311,23 @@ pub struct Answer {
     pub competing: usize,
     /// The least score among them.
     pub best_score: f64,
-    /// Positions in the scores of the designs at the least score (ties all named).
+    /// Positions in the scores of the designs at the least score (ties all named, and every
+    /// design whose gap to it is below their combined numerical uncertainty).
     pub recommended: Vec<usize>,
     /// Positions of every competing design within the score tolerance, the recommended first.
     pub near_equivalent: Vec<usize>,
 }
 
-/// The answer over `scores` (one per design).
+/// Whether design `k` cannot be ordered against the best (`best`): its score ties the least
+/// exactly, or its gap to it is below their combined numerical uncertainty.
+fn indistinguishable(k: &DesignScores, best: &DesignScores) -> bool {
+    let gap = k.score - best.score;
+    let combined = k.uncertainty.unwrap_or(0.0) + best.uncertainty.unwrap_or(0.0);
+    gap == 0.0 || gap < combined
+}
+
+/// The answer over `scores` (one per design). A design whose score is not a number never
+/// competes (no score of a finite cell is NaN; this is the guard, not a case).
 pub fn answer(scores: &[DesignScores], objective: &Objective) -> Option<Answer> {
     let best_share = scores
         .iter()
@@ -253,17 +339,22 @@ pub fn answer(scores: &[DesignScores], objective: &Objective) -> Option<Answer> 
     }
     let competing: Vec<usize> = (0..scores.len())
         .filter(|&k| {
-            scores[k].meets > 0 && scores[k].share >= best_share - objective.share_tolerance
+            scores[k].meets > 0
+                && !scores[k].score.is_nan()
+                && scores[k].share >= best_share - objective.share_tolerance
         })
         .collect();
-    let best_score = competing
+    let best = *competing
         .iter()
-        .map(|&k| scores[k].score)
-        .fold(f64::INFINITY, f64::min);
+        .min_by(|&&a, &&b| scores[a].score.total_cmp(&scores[b].score))?;
+    let best_score = scores[best].score;
     let mut near: Vec<usize> = competing
         .iter()
         .copied()
-        .filter(|&k| scores[k].score <= best_score + objective.score_tolerance)
+        .filter(|&k| {
+            scores[k].score <= best_score + objective.score_tolerance
+                || indistinguishable(&scores[k], &scores[best])
+        })
         .collect();
     near.sort_by(|&a, &b| {
         scores[a]
@@ -275,7 +366,7 @@ pub fn answer(scores: &[DesignScores], objective: &Objective) -> Option<Answer> 
     let recommended = near
         .iter()
         .copied()
-        .filter(|&k| scores[k].score == best_score)
+        .filter(|&k| indistinguishable(&scores[k], &scores[best]))
         .collect();
     Some(Answer {
         best_share,
@@ -429,14 +520,14 @@ mod tests {
     use super::*;
 
     fn objective() -> Objective {
-        Objective {
-            weights: vec![
-                (ScoreName::RegretECtrl, 1.0),
+        Objective::new(
+            &[
+                (ScoreName::RegretPCtrl, 1.0),
                 (ScoreName::RegretEpsOmega, 1.0),
             ],
-            share_tolerance: 0.0,
-            score_tolerance: 0.0,
-        }
+            0.0,
+            0.0,
+        )
     }
 
     fn pt(index: usize, e: f64, w: f64) -> FrontPoint {
@@ -507,9 +598,10 @@ mod tests {
     #[test]
     fn the_scores_of_a_hand_built_grid_are_the_hand_computed_ones() {
         // 3 designs × 2 conditions; d2 fails at c0, d0 at c1.
-        let c = |meets, e_ctrl, eps_omega| Cell {
+        let c = |meets, p_ctrl, eps_omega| Cell {
             meets,
-            e_ctrl,
+            e_ctrl: f64::NAN,
+            p_ctrl,
             eps_omega,
             f_em: 0.5,
         };
@@ -529,7 +621,7 @@ mod tests {
         let s: Vec<DesignScores> = (0..3)
             .map(|d| score(d, &r, &o, &|k| table[d][r.envelope[k]]))
             .collect();
-        // (share, regret E_ctrl, regret ε_ω, CVaR ε_ω, score), by hand:
+        // (share, regret P_ctrl, regret ε_ω, CVaR ε_ω, score), by hand:
         // d0: c0 (0, 1), c1 fails (1, 1); CVaR of the worst ⌈0.1·2⌉ = 1 of {0.5, max(2, 0.5)}.
         // d1: c0 (1, 0), c1 (1, 1); CVaR of {0.1, 0.3}. d2: c0 fails, c1 (0, 0).
         let want = [
@@ -540,7 +632,7 @@ mod tests {
         for (got, w) in s.iter().zip(want) {
             let g = (
                 got.share,
-                got.regret_e_ctrl,
+                got.regret_p_ctrl,
                 got.regret_eps_omega,
                 got.cvar_eps_omega,
                 got.score,
@@ -565,7 +657,7 @@ mod tests {
         assert_eq!((a.recommended, a.near_equivalent), (vec![2], vec![2, 1, 0]));
         // The CVaR as the score.
         let cvar = Objective {
-            weights: vec![(ScoreName::CvarEpsOmega, 1.0)],
+            weights: Objective::new(&[(ScoreName::CvarEpsOmega, 1.0)], 0.0, 0.0).weights,
             ..wide
         };
         let s2 = score(1, &r, &cvar, &|k| table[1][r.envelope[k]]);
@@ -578,10 +670,11 @@ mod tests {
             design,
             meets: 1,
             share,
-            regret_e_ctrl: score,
+            regret_p_ctrl: score,
             regret_eps_omega: score,
             cvar_eps_omega: 0.0,
             score,
+            uncertainty: None,
         };
         let scores = [
             s(0, 1.0, 0.2),
@@ -618,6 +711,96 @@ mod tests {
         let a = answer(&thin, &wide).unwrap();
         assert_eq!(a.competing, 1);
         assert_eq!(a.recommended, vec![0]);
+    }
+
+    /// Effort is power: two designs with the same mean EM power once settled have the same
+    /// power regret whatever horizon their cells ran to (20 s against 80 s: four times the
+    /// energy), and where energy and power rank two designs oppositely, the decision follows
+    /// power.
+    #[test]
+    fn the_decision_weighs_power_not_the_energy_of_each_cell_s_horizon() {
+        let c = |e_ctrl: f64, p_ctrl: f64| Cell {
+            meets: true,
+            e_ctrl,
+            p_ctrl,
+            eps_omega: 0.1,
+            f_em: 0.5,
+        };
+        // d0 settled at 20 s, d1 at 80 s, at the same 190 W; d2 a worse power at 20 s.
+        let table = [[c(3800.0, 190.0)], [c(15200.0, 190.0)], [c(4000.0, 200.0)]];
+        let r = Reference::of(3, 1, &|d, k| table[d][k]);
+        let o = objective();
+        let s: Vec<DesignScores> = (0..3)
+            .map(|d| score(d, &r, &o, &|k| table[d][r.envelope[k]]))
+            .collect();
+        assert_eq!(s[0].regret_p_ctrl, s[1].regret_p_ctrl);
+        assert_eq!(s[0].regret_p_ctrl, 0.0);
+        assert_eq!(s[2].regret_p_ctrl, 1.0);
+        // Opposite rankings: d0 spends less energy (its short horizon) but more power.
+        let opposite = [[c(3700.0, 205.0)], [c(16400.0, 183.0)]];
+        let r = Reference::of(2, 1, &|d, k| opposite[d][k]);
+        let s: Vec<DesignScores> = (0..2)
+            .map(|d| score(d, &r, &o, &|k| opposite[d][r.envelope[k]]))
+            .collect();
+        assert!(opposite[0][0].e_ctrl < opposite[1][0].e_ctrl);
+        assert_eq!(answer(&s, &o).unwrap().recommended, vec![1]);
+    }
+
+    /// Weights in the same ratio are the same normalised weights, bit for bit, at any
+    /// magnitude (no sum overflows to ∞ and no score is NaN), and the score is their mean.
+    #[test]
+    fn weights_are_normalised_so_that_any_scaling_gives_the_same_objective() {
+        let w = |a: f64, b: f64| {
+            Objective::new(
+                &[(ScoreName::RegretPCtrl, a), (ScoreName::RegretEpsOmega, b)],
+                0.0,
+                0.0,
+            )
+            .weights
+        };
+        let one = w(1.0, 1.0);
+        assert_eq!(
+            one,
+            vec![
+                (ScoreName::RegretPCtrl, 0.5),
+                (ScoreName::RegretEpsOmega, 0.5)
+            ]
+        );
+        for scale in [1e308, 5e-324, 3.0, 0.125, 1e-300] {
+            assert_eq!(w(scale, scale), one, "{scale}:{scale}");
+        }
+        let big = 2f64.powi(1000);
+        assert_eq!(w(10.0 * big, 3.0 * big), w(10.0, 3.0));
+        assert_eq!(w(10.0 / big, 3.0 / big), w(10.0, 3.0));
+        assert_eq!(w(4.0, 12.0), w(1.0, 3.0));
+        let third = w(1.0, 2.0);
+        assert!((third[0].1 - 1.0 / 3.0).abs() < 1e-16, "{third:?}");
+    }
+
+    /// Two designs whose score gap is below their combined numerical uncertainty are both
+    /// recommended; with a gap above it, only the better one.
+    #[test]
+    fn designs_within_their_combined_uncertainty_are_never_ordered() {
+        let s = |design, score, u| DesignScores {
+            design,
+            meets: 1,
+            share: 1.0,
+            regret_p_ctrl: score,
+            regret_eps_omega: score,
+            cvar_eps_omega: 0.0,
+            score,
+            uncertainty: Some(u),
+        };
+        let close = [s(0, 0.100, 0.002), s(1, 0.103, 0.002), s(2, 0.2, 0.01)];
+        let a = answer(&close, &objective()).unwrap();
+        assert_eq!(a.recommended, vec![0, 1], "gap 0.003 < 0.004");
+        let apart = [s(0, 0.100, 0.001), s(1, 0.103, 0.001), s(2, 0.2, 0.01)];
+        let a = answer(&apart, &objective()).unwrap();
+        assert_eq!(a.recommended, vec![0], "gap 0.003 > 0.002");
+        // A NaN score (never produced by finite cells) cannot win or panic.
+        let nan = [s(0, f64::NAN, 0.0), s(1, 0.3, 0.0)];
+        assert_eq!(answer(&nan, &objective()).unwrap().recommended, vec![1]);
+        assert!(answer(&[s(0, f64::NAN, 0.0)], &objective()).is_none());
     }
 
     #[test]
