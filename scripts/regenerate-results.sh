@@ -3,8 +3,9 @@
 # the CPU backend in f64 (the Python examples need the package installed, the explorer's picture
 # chromium). Run from the repository root. The calibration's two searches take
 # minutes (6 on the AMD machine without AVX-512); pass --no-calibrate to keep the committed
-# calibration and scenarios. The rest takes about 6 minutes on the AMD machine, most of it the
-# 117 810-instance design space and its decision (every unsettled cell run longer).
+# calibration and scenarios. The rest takes about 11 minutes on the AMD machine, most of it the
+# 117 810-instance design space and the 118 272-instance structure question, and their
+# decisions (every unsettled cell run longer, every design rerun at dt/2).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
@@ -15,7 +16,7 @@ if [[ "${1:-}" != "--no-calibrate" ]]; then
 fi
 "$fre" params --update-readme docs/guide.md
 "$fre" run --backend cpu
-for s in gains source_sweep load_sweep regime_map design_space governors; do
+for s in gains source_sweep load_sweep regime_map design_space structures governors; do
   "$fre" sweep "scenarios/$s.json" --backend cpu --quiet
 done
 "$fre" reproduce --backend cpu --update-readme docs/reproduction.md

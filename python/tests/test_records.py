@@ -91,3 +91,26 @@ def test_run_equals_fre_run_s_summary_and_trace(tmp_path):
     assert record["regime"] == summary["metrics"]["regime"]
     cli_trace = pyarrow.csv.read_csv(tmp_path / "run" / "trace.csv")
     assert trace.equals(cli_trace)
+
+
+def test_the_governor_s_sample_period_is_a_parameter_like_any_other(tmp_path):
+    """``t_s`` (MODEL.md, the governor as a sampled controller) through Python: as a points
+    column it gives the records ``fre eval`` gives; t_s = dt is the paper governor's record,
+    bit for bit; a t_s off dt's grid is a ValueError naming ``t_s``."""
+    points = tmp_path / "points.csv"
+    points.write_text("kp,t_s\n0.8,0.001\n0.8,0.004\n1.2,0.002\n")
+    fre_cli("eval", points, "--set", "t_end=2", "--backend", "cpu", "--quiet",
+            "--out", tmp_path / "cli")
+    cli = pyarrow.csv.read_csv(tmp_path / "cli" / "records.csv")
+    table = fre.evaluate(pyarrow.csv.read_csv(points), set={"t_end": 2.0})
+    assert_tables_equal(table, cli)
+    paper = fre.evaluate({"kp": [0.8]}, set={"t_end": 2.0})
+    for name in paper.column_names:  # every column but t_s, which paper lacks
+        assert table.column(name)[0].as_py() == paper.column(name)[0].as_py(), name
+    assert table.column("e_em_J")[1].as_py() != table.column("e_em_J")[0].as_py()
+    try:
+        fre.evaluate({"t_s": [0.0015]}, set={"t_end": 2.0})
+    except ValueError as e:
+        assert "t_s" in str(e), e
+    else:
+        raise AssertionError("t_s = 0.0015 with dt = 1 ms must be refused")

@@ -247,3 +247,41 @@ fn the_design_space_s_committed_decision_matches_a_fresh_run() {
     }
     matches_committed("design_space");
 }
+
+/// The structure question's committed answer, the README's headline, is a fresh run's.
+#[test]
+fn the_structure_question_s_committed_decision_matches_a_fresh_run() {
+    if std::env::var_os("CI").is_none() {
+        eprintln!("skipped: the structure question's fresh run takes minutes; CI runs it");
+        return;
+    }
+    matches_committed("structures");
+}
+
+/// The structure question is asked on the design space's own range and actuator: the two
+/// scenarios' conditions (axes and values), base parameters other than the gains, and
+/// requirements are the same, so that the README's shares of "the stated range" compare.
+#[test]
+fn the_structure_question_is_asked_on_the_design_space_s_own_conditions_and_actuator() {
+    let ds = Sweep::from_scenario(&scenario("scenarios/design_space.json")).unwrap();
+    let st = Sweep::from_scenario(&scenario("scenarios/structures.json")).unwrap();
+    let conditions = |s: &Sweep| -> Vec<(String, Vec<f64>)> {
+        s.conditions
+            .iter()
+            .map(|&k| (s.axes[k].param.clone(), s.axes[k].values.clone()))
+            .collect()
+    };
+    assert_eq!(conditions(&ds), conditions(&st));
+    assert_eq!(conditions(&ds).len(), 2);
+    // The base is the same machine: every parameter that is not a gain of a structure.
+    let gains = ["kp", "kd", "ki", "kd_filter_tau"];
+    for (name, v) in ds.base.numeric_fields() {
+        if !gains.contains(&name) {
+            let w = st.base.numeric_fields().into_iter().find(|x| x.0 == name);
+            assert_eq!(w, Some((name, v)), "{name}");
+        }
+    }
+    let requirements = |s: &Sweep| s.decision.as_ref().unwrap().requirements_text();
+    assert_eq!(requirements(&ds), requirements(&st));
+    assert_eq!(ds.base.t_s, Some(0.001));
+}

@@ -130,9 +130,11 @@ pub struct StructureAnswer {
     pub covered_share: f64,
     pub recommended: Vec<DesignEntry>,
     pub near_equivalent: Vec<DesignEntry>,
-    /// The recommendation's mean f_EM and P_ctrl (W) over the envelope conditions it meets.
+    /// The recommendation's mean f_EM and P_ctrl (W) over the envelope conditions it meets,
+    /// and the largest share of steps its command sat at the cap there.
     pub f_em: f64,
     pub mean_p_ctrl: f64,
+    pub em_saturated_max: f64,
     /// With `by`: the best design of the structure at each value of that axis.
     pub by_value: Vec<ByValue>,
     /// Why there is no answer, when none of its designs meets the requirements anywhere.
@@ -144,7 +146,21 @@ pub struct StructureAnswer {
 pub struct ByValue {
     pub value: f64,
     pub best: Option<DesignEntry>,
-    /// Its mean f_EM and P_ctrl (W) over the envelope conditions it meets.
+    /// Its mean f_EM and P_ctrl (W) over the envelope conditions it meets, and the largest share
+    /// of steps its command sat at the cap there.
+    pub f_em: f64,
+    pub mean_p_ctrl: f64,
+    pub em_saturated_max: f64,
+}
+
+/// What the recommendation asks of its actuator, over the envelope conditions where it meets
+/// the requirements.
+#[derive(Clone, Debug, Serialize)]
+pub struct Actuator {
+    /// The share of the final quarter's steps with the command at its cap: median and largest.
+    pub em_saturated_median: f64,
+    pub em_saturated_max: f64,
+    /// Mean f_EM and mean P_ctrl, W.
     pub f_em: f64,
     pub mean_p_ctrl: f64,
 }
@@ -263,7 +279,8 @@ pub struct Decision {
     pub no_answer: Option<String>,
     #[serde(skip)]
     pub answer: Option<Answer>,
-    /// The recommended design(s): more than one only when they tie exactly.
+    /// The recommended design(s): more than one only when they tie exactly or differ by less
+    /// than their combined numerical uncertainty.
     pub recommended: Vec<DesignEntry>,
     /// Every design within the tolerances of the recommendation, the recommended first.
     pub near_equivalent: Vec<DesignEntry>,
@@ -272,6 +289,8 @@ pub struct Decision {
     /// Runs of consecutive designs of the set along an axis, in words.
     pub plateaus: Vec<String>,
     pub refinement: Option<Refinement>,
+    /// What the (first) recommended design asks of its actuator.
+    pub actuator: Option<Actuator>,
     /// Each structure of the decision answered on its own, against the same envelope and
     /// reference (`decision.structures`).
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -299,6 +318,11 @@ pub fn cell_of(spec: &DecisionSpec, r: &SummaryRecord, p: &Params, th: &RegimeTh
         p_ctrl: if ok { r.p_em_w2 } else { f64::NAN },
         eps_omega: if ok { r.eps_omega } else { f64::NAN },
         f_em: if ok { r.f_em() } else { f64::NAN },
+        em_saturated: if ok {
+            r.em_saturated_fraction
+        } else {
+            f64::NAN
+        },
     }
 }
 
@@ -611,6 +635,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         edges: Vec::new(),
         plateaus: Vec::new(),
         refinement: None,
+        actuator: None,
         structures: Vec::new(),
         by: spec.by.clone(),
         margins: None,
@@ -695,7 +720,26 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         (
             met.iter().map(|c| c.f_em).sum::<f64>() / n,
             met.iter().map(|c| c.p_ctrl).sum::<f64>() / n,
+            met.iter().map(|c| c.em_saturated).fold(f64::NAN, f64::max),
         )
+    };
+    decision.actuator = {
+        let d = decision.recommended[0].design;
+        let mut sat: Vec<f64> = reference
+            .envelope
+            .iter()
+            .map(|&c| cells[sweep.cell_index(d, c)].cell)
+            .filter(|c| c.meets)
+            .map(|c| c.em_saturated)
+            .collect();
+        sat.sort_by(f64::total_cmp);
+        let (f_em, mean_p_ctrl, em_saturated_max) = means(d);
+        Some(Actuator {
+            em_saturated_median: sat.get(sat.len() / 2).copied().unwrap_or(f64::NAN),
+            em_saturated_max,
+            f_em,
+            mean_p_ctrl,
+        })
     };
     let best_of = |members: &[usize]| {
         let s: Vec<DesignScores> = members.iter().map(|&d| scores[d]).collect();
@@ -727,21 +771,22 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
                     .filter(|&d| design_values(sweep, d).get(axis) == Some(v))
                     .collect();
                 let best = best_of(&at).and_then(|(r, _)| r.into_iter().next());
-                let (f_em, mean_p_ctrl) = best
+                let (f_em, mean_p_ctrl, em_saturated_max) = best
                     .as_ref()
-                    .map_or((f64::NAN, f64::NAN), |e| means(e.design));
+                    .map_or((f64::NAN, f64::NAN, f64::NAN), |e| means(e.design));
                 by_value.push(ByValue {
                     value: v,
                     best,
                     f_em,
                     mean_p_ctrl,
+                    em_saturated_max,
                 });
             }
         }
         let (recommended, near_equivalent) = best_of(&members).unwrap_or_default();
-        let (f_em, mean_p_ctrl) = recommended
+        let (f_em, mean_p_ctrl, em_saturated_max) = recommended
             .first()
-            .map_or((f64::NAN, f64::NAN), |e| means(e.design));
+            .map_or((f64::NAN, f64::NAN, f64::NAN), |e| means(e.design));
         decision.structures.push(StructureAnswer {
             name: structure.name.clone(),
             designs: members.len(),
@@ -754,6 +799,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
             near_equivalent,
             f_em,
             mean_p_ctrl,
+            em_saturated_max,
             by_value,
         });
     }

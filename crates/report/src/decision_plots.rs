@@ -233,3 +233,145 @@ impl Figure for MarginsFigure<'_> {
         Ok(())
     }
 }
+
+/// The structure question's picture: one panel per structure of the decision over the two
+/// condition axes, each condition coloured by what the structure does there: its recommended
+/// design meets the requirements (dark), only another of its designs does (light), none of its
+/// designs does though some design of the grid does (grey), or no design does (white: outside
+/// the envelope). Each panel's title gives the counts of the envelope and of the whole range.
+pub struct StructuresFigure<'a> {
+    pub sweep: &'a Sweep,
+    pub decision: &'a Decision,
+    pub title: String,
+}
+
+/// What a structure does at one condition, as [`StructuresFigure`] colours it.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Held {
+    ByItsRecommendation,
+    ByAnotherOfItsDesigns,
+    NotByIt,
+    OutsideTheEnvelope,
+}
+
+impl Held {
+    const ALL: [Held; 4] = [
+        Held::ByItsRecommendation,
+        Held::ByAnotherOfItsDesigns,
+        Held::NotByIt,
+        Held::OutsideTheEnvelope,
+    ];
+
+    fn color(self) -> RGBColor {
+        match self {
+            Held::ByItsRecommendation => RGBColor(27, 120, 55),
+            Held::ByAnotherOfItsDesigns => RGBColor(166, 219, 160),
+            Held::NotByIt => RGBColor(200, 200, 200),
+            Held::OutsideTheEnvelope => WHITE,
+        }
+    }
+
+    fn label(self) -> &'static str {
+        match self {
+            Held::ByItsRecommendation => "its recommended design meets the requirements",
+            Held::ByAnotherOfItsDesigns => "only another of its designs does",
+            Held::NotByIt => "none of its designs does (another structure's does)",
+            Held::OutsideTheEnvelope => "no design does (outside the envelope)",
+        }
+    }
+}
+
+impl Figure for StructuresFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1600, 1400)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let (sweep, d) = (self.sweep, self.decision);
+        let [xa, ya] = sweep.conditions[..] else {
+            return Err("the structures' picture needs two condition axes".into());
+        };
+        let spec = sweep.decision.as_ref().ok_or("the sweep has no decision")?;
+        let (xs, ys) = (&sweep.axes[xa], &sweep.axes[ya]);
+        let (xe, ye) = (edges(&xs.param, &xs.values)?, edges(&ys.param, &ys.values)?);
+        let design_axes = sweep.design_axes();
+        let designs = sweep.count_over(&design_axes);
+        let conditions = sweep.count_over(&sweep.conditions);
+        let meets = |dsg: usize, c: usize| d.cells[sweep.cell_index(dsg, c)].cell.meets;
+        // The condition index of (i, j): mixed radix over the condition axes as listed, the
+        // second fastest (`Sweep::cell_index`).
+        let condition_at = |i: usize, j: usize| i * ys.values.len() + j;
+        let in_envelope: Vec<bool> = (0..conditions)
+            .map(|c| (0..designs).any(|dsg| meets(dsg, c)))
+            .collect();
+        let (title_area, body) = area.split_vertically(60);
+        title_area.titled(&self.title, (FAMILY, TITLE)).map_err(e)?;
+        let (panels, legend_area) = body.split_vertically(1220);
+        let n = d.structures.len().max(1);
+        let rows = n.div_ceil(2);
+        for (k, (st, panel)) in d
+            .structures
+            .iter()
+            .zip(panels.split_evenly((rows, 2)))
+            .enumerate()
+        {
+            let Some(spec_st) = spec.structures.get(k) else {
+                continue;
+            };
+            let members: Vec<usize> = (0..designs)
+                .filter(|&dsg| {
+                    let values = sweep.values(sweep.cell_index(dsg, 0));
+                    let named: Vec<(String, f64)> = design_axes
+                        .iter()
+                        .map(|&a| (sweep.axes[a].param.clone(), values[a]))
+                        .collect();
+                    spec_st.contains(&named)
+                })
+                .collect();
+            let rec = st.recommended.first().map(|e| e.design);
+            let held = |c: usize| {
+                if rec.is_some_and(|r| meets(r, c)) {
+                    Held::ByItsRecommendation
+                } else if members.iter().any(|&m| meets(m, c)) {
+                    Held::ByAnotherOfItsDesigns
+                } else if in_envelope[c] {
+                    Held::NotByIt
+                } else {
+                    Held::OutsideTheEnvelope
+                }
+            };
+            let by_rec = rec.map_or(0, |r| (0..conditions).filter(|&c| meets(r, c)).count());
+            let title = format!(
+                "{}: {by_rec} conditions ({:.0} % of the envelope, {:.0} % of the range)",
+                st.name,
+                100.0 * by_rec as f64 / d.envelope.max(1) as f64,
+                100.0 * by_rec as f64 / conditions.max(1) as f64
+            );
+            let panel = panel.titled(&title, (FAMILY, 19)).map_err(e)?;
+            let mut chart = cell_chart(&panel, "", (&xe, &ye), (&xs.label(), &ys.label()))?;
+            chart
+                .draw_series(
+                    (0..xs.values.len())
+                        .flat_map(|i| (0..ys.values.len()).map(move |j| (i, j)))
+                        .map(|(i, j)| {
+                            Rectangle::new(
+                                [(xe[i], ye[j]), (xe[i + 1], ye[j + 1])],
+                                held(condition_at(i, j)).color().filled(),
+                            )
+                        }),
+                )
+                .map_err(e)?;
+        }
+        // The legend: one swatch per state, two by two under the panels.
+        let swatches = legend_area.split_evenly((2, 2));
+        for (h, a) in Held::ALL.iter().zip(swatches) {
+            a.draw(&Rectangle::new([(10, 15), (40, 45)], h.color().filled()))
+                .map_err(e)?;
+            a.draw(&Rectangle::new([(10, 15), (40, 45)], BLACK.stroke_width(1)))
+                .map_err(e)?;
+            a.draw(&Text::new(h.label(), (48, 22), (FAMILY, 17)))
+                .map_err(e)?;
+        }
+        Ok(())
+    }
+}

@@ -24,6 +24,13 @@ pub const DECISION: Section = Section {
     end: "<!-- fre decision: end -->",
 };
 
+/// The structure question, answered first (`scenarios/structures.json`, beside the design
+/// space's P-D answer).
+pub const STRUCTURES: Section = Section {
+    begin: "<!-- fre structures: begin -->",
+    end: "<!-- fre structures: end -->",
+};
+
 /// What the gain grid and the regime map show, in numbers.
 pub const MAPS: Section = Section {
     begin: "<!-- fre maps: begin -->",
@@ -57,6 +64,9 @@ pub const BENCH_TABLES: [(&str, Section); 2] = [
 
 /// The scenario whose structures the governor section compares.
 pub const GOVERNOR_SCENARIO: &str = "governors";
+
+/// The scenario whose structures the README's headline compares first.
+pub const STRUCTURES_SCENARIO: &str = "structures";
 
 /// The scenario whose decision the README headlines.
 pub const HEADLINE_SCENARIO: &str = "design_space";
@@ -181,6 +191,21 @@ fn design(values: &Value) -> String {
         .unwrap_or_default()
 }
 
+/// The recommendation's demand on its actuator in words, from the summary's
+/// `decision.actuator` (None where there is no recommendation).
+pub fn actuator_text(a: &Value) -> Option<String> {
+    if a.is_null() {
+        return None;
+    }
+    Some(format!(
+        "its EM command sits at the cap on a median {:.0} % (at most {:.0} %) of the final quarter's steps at the conditions where it meets the requirements; it carries f_EM = {:.3} of the work, at a mean control power of {:.0} W",
+        100.0 * f(&a["em_saturated_median"]),
+        100.0 * f(&a["em_saturated_max"]),
+        f(&a["f_em"]),
+        f(&a["mean_p_ctrl"])
+    ))
+}
+
 /// "weighted mean of the regret in control power … (weight 0.5) and …": the objective's
 /// scores in words, from the summary's `objective.weights` (normalised, in order).
 fn objective_text(objective: &Value) -> String {
@@ -235,11 +260,12 @@ pub fn decision_headline(s: &Value) -> String {
     }
     let row = |e: &Value| {
         format!(
-            "| {} | {} of {} ({:.1} %) | {:.3} | {:.3} | {:.2} | {:.4} | {} |",
+            "| {} | {} of {} ({:.1} %; {:.1} % of the range) | {:.3} | {:.3} | {:.2} | {:.4} | {} |",
             design(&e["values"]),
             e["meets"].as_u64().unwrap_or(0),
             d["envelope"].as_u64().unwrap_or(0),
             100.0 * f(&e["share"]),
+            100.0 * e["meets"].as_f64().unwrap_or(0.0) / d["conditions"].as_f64().unwrap_or(1.0).max(1.0),
             f(&e["regret_p_ctrl"]),
             f(&e["regret_eps_omega"]),
             f(&e["cvar_eps_omega"]),
@@ -269,11 +295,14 @@ pub fn decision_headline(s: &Value) -> String {
             .as_array()
             .map_or(0, |a| a.len().saturating_sub(rec.len()))
     );
-    out.push_str("| design | steady at | regret P_ctrl | regret ε_ω | CVaR₀.₉ ε_ω (rad/s) | score | ± (dt/2) |\n|---|---|---|---|---|---|---|\n");
+    out.push_str("| design | meets at | regret P_ctrl | regret ε_ω | CVaR₀.₉ ε_ω (rad/s) | score | ± (dt/2) |\n|---|---|---|---|---|---|---|\n");
     for e in d["near_equivalent"].as_array().into_iter().flatten() {
         let _ = writeln!(out, "{}", row(e));
     }
     out.push('\n');
+    if let Some(text) = actuator_text(&d["actuator"]) {
+        let _ = writeln!(out, "**What it asks of the actuator**: {text}.\n");
+    }
     let notes: Vec<&str> = d["edges"]
         .as_array()
         .into_iter()
@@ -505,12 +534,12 @@ pub fn governor_section(s: &Value) -> String {
         s["scenario"].as_str().unwrap_or("?"),
         d["envelope"]
     );
-    out.push_str("| structure | designs | conditions some design of it holds | recommended | steady at | score | f_EM | mean P_ctrl | smallest margin |\n|---|---|---|---|---|---|---|---|---|\n");
+    out.push_str("| structure | designs | conditions some design of it holds | recommended | meets at (of the envelope; of the range) | score | f_EM | mean P_ctrl | at the cap, at most | smallest margin |\n|---|---|---|---|---|---|---|---|---|---|\n");
     for st in &structures {
         let Some(e) = st["recommended"].get(0) else {
             let _ = writeln!(
                 out,
-                "| {} | {} | 0 | none | – | – | – | – | – |",
+                "| {} | {} | 0 | none | – | – | – | – | – | – |",
                 st["name"].as_str().unwrap_or("?"),
                 st["designs"]
             );
@@ -518,7 +547,7 @@ pub fn governor_section(s: &Value) -> String {
         };
         let _ = writeln!(
             out,
-            "| {} | {} | {} ({:.0} %) | {} | {} ({:.1} %) | {:.3} | {:.3} | {:.0} W | {} |",
+            "| {} | {} | {} ({:.0} %) | {} | {} ({:.1} %; {:.1} % of the range) | {:.3} | {:.3} | {:.0} W | {:.0} % | {} |",
             st["name"].as_str().unwrap_or("?"),
             st["designs"],
             st["covered"],
@@ -526,9 +555,11 @@ pub fn governor_section(s: &Value) -> String {
             design(&e["values"]),
             e["meets"],
             100.0 * f(&e["share"]),
+            100.0 * e["meets"].as_f64().unwrap_or(0.0) / d["conditions"].as_f64().unwrap_or(1.0).max(1.0),
             f(&e["score"]),
             f(&st["f_em"]),
             f(&st["mean_p_ctrl"]),
+            100.0 * f(&st["em_saturated_max"]),
             smallest_margin(d, &e["design"])
         );
     }
@@ -597,6 +628,77 @@ pub fn governor_section(s: &Value) -> String {
     out
 }
 
+/// "m conditions, a % of the envelope (E) and b % of the stated range (C)".
+fn shares(m: u64, envelope: u64, range: u64) -> String {
+    let pct = |n: u64| 100.0 * m as f64 / n.max(1) as f64;
+    format!(
+        "{m} conditions, {:.1} % of the envelope ({envelope}) and {:.1} % of the stated operating range ({range})",
+        pct(envelope),
+        pct(range)
+    )
+}
+
+/// The structure answer that leads the README: the best structure and its gains, its share of
+/// the envelope and of the stated range and its demand on the actuator, then the paper's P-D
+/// governor at its best gains from the design space (`ds`), then every structure's row.
+pub fn structure_headline(st: &Value, ds: Option<&Value>) -> String {
+    let d = &st["decision"];
+    let mut out = String::new();
+    let count = |v: &Value| v.as_u64().unwrap_or(0);
+    let (envelope, range) = (count(&d["envelope"]), count(&d["conditions"]));
+    let Some(rec) = d["recommended"].get(0) else {
+        let _ = writeln!(
+            out,
+            "No structure meets the requirements anywhere: {}.",
+            d["no_answer"].as_str().unwrap_or("no answer")
+        );
+        return out;
+    };
+    let structures = d["structures"].as_array().cloned().unwrap_or_default();
+    let best = structures
+        .iter()
+        .find(|x| x["recommended"].get(0).map(|e| &e["design"]) == Some(&rec["design"]))
+        .and_then(|x| x["name"].as_str())
+        .unwrap_or("(a design of no named structure)");
+    let _ = writeln!(
+        out,
+        "**The best structure: {best}, at {}.** On `{}.json` (the design space's {range} conditions and its actuator; requirements: {}), it meets the requirements at {}.{} {}.\n\n![Where each structure holds the requirements over the operating range: its recommended design, another of its designs, none of them](results/{}/structures.png)\n",
+        design(&rec["values"]),
+        st["scenario"].as_str().unwrap_or("?"),
+        d["requirements"].as_str().unwrap_or("?"),
+        shares(count(&rec["meets"]), envelope, range),
+        actuator_text(&d["actuator"]).map_or(String::new(), |t| format!(" {}.", capitalised(&t))),
+        match d["confidence"]["dt_check"]["same_set"].as_bool() {
+            Some(true) => "Its recommended set is the same at dt/2 with the governor's rate held",
+            Some(false) => "Its recommended set CHANGES at dt/2 with the governor's rate held",
+            None => "No dt check was run",
+        },
+        st["scenario"].as_str().unwrap_or("?")
+    );
+    if let Some(ds) = ds {
+        let dd = &ds["decision"];
+        if let Some(p) = dd["recommended"].get(0) {
+            let ratio = count(&rec["meets"]) as f64 / count(&p["meets"]).max(1) as f64;
+            let _ = writeln!(
+                out,
+                "**The paper's governor** (P-D, raw derivative), at its best gains on `{}.json`'s finer grid, {}: it meets the same requirements at {}. The best structure holds {ratio:.1}× as many conditions.\n",
+                ds["scenario"].as_str().unwrap_or("?"),
+                design(&p["values"]),
+                shares(count(&p["meets"]), count(&dd["envelope"]), count(&dd["conditions"]))
+            );
+        }
+    }
+    out.push_str(&governor_section(st));
+    out
+}
+
+/// `text` with its first letter upper-case.
+fn capitalised(text: &str) -> String {
+    let mut c = text.chars();
+    c.next()
+        .map_or(String::new(), |f| f.to_uppercase().chain(c).collect())
+}
+
 /// `docs` (the README and its guides) with the sections rendered from the summaries under
 /// `results`, each section in the one document that holds its markers.
 pub fn render(docs: &[String], results: &Path) -> Result<Vec<String>> {
@@ -615,8 +717,12 @@ pub fn render(docs: &[String], results: &Path) -> Result<Vec<String>> {
     let governor = named(GOVERNOR_SCENARIO)
         .map(governor_section)
         .unwrap_or_else(|| format!("results/{GOVERNOR_SCENARIO}/summary.json is missing.\n"));
+    let structures = named(STRUCTURES_SCENARIO)
+        .map(|s| structure_headline(s, named(HEADLINE_SCENARIO)))
+        .unwrap_or_else(|| format!("results/{STRUCTURES_SCENARIO}/summary.json is missing.\n"));
     let mut sections = vec![
         (SWEEPS, table),
+        (STRUCTURES, structures),
         (DECISION, headline),
         (MAPS, maps),
         (GOVERNOR, governor),

@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use super::decision_files::{decision_cells_csv, decision_csv, margins_csv};
-use super::decision_plots::{DecisionMapFigure, MarginsFigure};
+use super::decision_plots::{DecisionMapFigure, MarginsFigure, StructuresFigure};
 use super::explorer::{explorer_html, ExplorerPage, ExplorerSample, FrontMark, GridMap};
 use super::output_dir::StagedDir;
 use super::provenance::Provenance;
@@ -355,6 +355,19 @@ pub fn write_products(
                     decision: d,
                     title: format!(
                         "{name}: each design's score over the envelope; the answer framed"
+                    ),
+                },
+            )?;
+        }
+        if d.no_answer.is_none() && !d.structures.is_empty() && sweep.conditions.len() == 2 {
+            figure(
+                &mut files,
+                "structures",
+                &StructuresFigure {
+                    sweep,
+                    decision: d,
+                    title: format!(
+                        "{name}: where each structure holds the requirements, over the operating range"
                     ),
                 },
             )?;

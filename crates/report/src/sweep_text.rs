@@ -247,6 +247,16 @@ pub fn decision_text(d: &Decision) -> String {
             d.recommended.len()
         );
     }
+    if let Some(a) = &d.actuator {
+        _ = writeln!(
+            text,
+            "  actuator: the command at its cap on a median {:.0} % (at most {:.0} %) of the final quarter's steps where it meets the requirements; f_EM {:.3}, mean P_ctrl {:.0} W",
+            100.0 * a.em_saturated_median,
+            100.0 * a.em_saturated_max,
+            a.f_em,
+            a.mean_p_ctrl
+        );
+    }
     let others: Vec<&DesignEntry> = d
         .near_equivalent
         .iter()

@@ -59,6 +59,10 @@ pub struct Cell {
     /// f_EM = E_EM/(E_th + E_EM), eq. (38): the share of the work the EM layer carries, the
     /// price of its authority (not scored; reported).
     pub f_em: f64,
+    /// The share of the final quarter's steps with the EM command at its cap (the record's
+    /// `em_saturated_fraction`): the authority the actuator has left (reported; a decision
+    /// bounds it with `requirements.max.em_saturated_fraction`).
+    pub em_saturated: f64,
 }
 
 /// The minimised scores a decision can weigh.
@@ -604,6 +608,7 @@ mod tests {
             p_ctrl,
             eps_omega,
             f_em: 0.5,
+            em_saturated: 0.5,
         };
         let table = [
             [c(true, 10.0, 0.5), c(false, 8.0, 2.0)],
@@ -725,6 +730,7 @@ mod tests {
             p_ctrl,
             eps_omega: 0.1,
             f_em: 0.5,
+            em_saturated: 0.5,
         };
         // d0 settled at 20 s, d1 at 80 s, at the same 190 W; d2 a worse power at 20 s.
         let table = [[c(3800.0, 190.0)], [c(15200.0, 190.0)], [c(4000.0, 200.0)]];
