@@ -688,6 +688,19 @@ pub fn structure_headline(st: &Value, ds: Option<&Value>) -> String {
             );
         }
     }
+    let edges: Vec<&str> = d["edges"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(Value::as_str)
+        .collect();
+    if !edges.is_empty() {
+        let _ = writeln!(
+            out,
+            "On the ends of the structures' gain axes (where a finer or wider grid could move the answer; an end that defines a structure, as kd = 0 for PI, is listed too): {}.\n",
+            edges.join("; ")
+        );
+    }
     out.push_str(&governor_section(st));
     out
 }
