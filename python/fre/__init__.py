@@ -133,7 +133,9 @@ def evaluate(
 
     ``points`` is a table of parameter columns: a ``pyarrow.Table``, a pandas or polars
     DataFrame, a mapping of names to sequences, a NumPy structured array, or a 2-D array with
-    ``columns`` naming its columns. ``base`` is what the points start from: a scenario file (its
+    ``columns`` naming its columns (for a named table, ``columns`` picks its columns by name,
+    never relabels them by position; a pandas index labels rows and is never a column, so a
+    sorted, sampled or filtered frame gives its rows' records). ``base`` is what the points start from: a scenario file (its
     ``sweep.horizon`` then runs each point to its own horizon, as its sweep would), a mapping of
     parameters set on the baseline, or ``None`` for the baseline. ``set`` overrides more.
 

@@ -50,29 +50,51 @@ def _from_array(array: np.ndarray, columns: Optional[Sequence[str]]) -> Tuple[li
     return [str(c) for c in columns], np.ascontiguousarray(array, dtype=np.float64)
 
 
+def _as_table(points: Any) -> Optional[pa.Table]:
+    """``points`` as an Arrow table when it is a named table of columns (an Arrow table or
+    batch, a pandas or polars DataFrame, anything speaking Arrow's stream interface), else
+    None. A pandas index labels rows and is never a parameter column: a sorted, sampled or
+    filtered frame keeps the labels of the rows it kept, so it is dropped, named or not."""
+    if isinstance(points, pa.RecordBatch):
+        return pa.Table.from_batches([points])
+    if isinstance(points, pa.Table):
+        return points
+    if type(points).__module__.startswith("pandas") and hasattr(points, "columns"):
+        return pa.Table.from_pandas(points, preserve_index=False)
+    if hasattr(points, "__arrow_c_stream__"):
+        return pa.table(points)
+    if hasattr(points, "to_arrow"):
+        return points.to_arrow()
+    return None
+
+
+def _named(table: pa.Table, columns: Sequence[str]) -> pa.Table:
+    """The columns ``columns`` of ``table``, by name: a named table is never relabelled by
+    position."""
+    missing = [str(c) for c in columns if str(c) not in table.column_names]
+    if missing:
+        raise ValueError(
+            f"points: columns=: `{missing[0]}` is not a column of the points (they have "
+            f"{', '.join(table.column_names)}); columns= picks a named table's columns by name"
+        )
+    return table.select([str(c) for c in columns])
+
+
 def as_points(points: Any, columns: Optional[Sequence[str]] = None) -> Tuple[list, np.ndarray]:
     """``points`` (module docs) as (names, float64 rows)."""
     if isinstance(points, np.ndarray):
         return _from_array(points, columns)
-    if columns is not None:
-        return _from_array(np.asarray(points), columns)
-    if isinstance(points, pa.RecordBatch):
-        points = pa.Table.from_batches([points])
-    if isinstance(points, pa.Table):
-        return _from_arrow(points)
     if isinstance(points, Mapping):
         try:
             table = pa.table({str(k): pa.array(np.asarray(v)) for k, v in points.items()})
         except (pa.ArrowInvalid, pa.ArrowTypeError, ValueError) as e:
             raise ValueError(f"points: {e}") from None
-        return _from_arrow(table)
-    # A pandas or polars DataFrame (or anything else speaking Arrow's stream interface).
-    if hasattr(points, "__arrow_c_stream__"):
-        return _from_arrow(pa.table(points))
-    if hasattr(points, "to_arrow"):
-        return _from_arrow(points.to_arrow())
-    if type(points).__module__.startswith("pandas"):
-        return _from_arrow(pa.Table.from_pandas(points, preserve_index=False))
+        return _from_arrow(table if columns is None else _named(table, columns))
+    table = _as_table(points)
+    if table is not None:
+        return _from_arrow(table if columns is None else _named(table, columns))
+    if columns is not None:
+        return _from_array(np.asarray(points), columns)
     raise ValueError(
         f"points: a {type(points).__name__} is not a table of parameter columns (give a "
         "pyarrow.Table, a DataFrame, a mapping of names to sequences, or an array and columns=)"

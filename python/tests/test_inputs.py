@@ -112,3 +112,44 @@ def test_the_gpu_backend_is_as_near_the_f64_reference_as_the_cpu_s_f32():
         # column to its stated tolerance). This test asks that Python reaches the kernel.
         worst_f32 = np.max(np.abs(s - d) / np.abs(d))
         assert np.all(np.abs(g - d) / np.abs(d) <= 4 * worst_f32 + 1e-4), (c, g, s, d)
+
+
+def test_a_sorted_sampled_or_filtered_dataframe_gives_its_rows_records():
+    """Issue 37: a frame whose index is no longer 0..n (sorted, sampled, filtered) was refused
+    ("column `__index_level_0__`"), and a named index was taken as a parameter. The index
+    labels rows: it is never a column."""
+    pd = pytest.importorskip("pandas")
+    df = pd.DataFrame({"kp": [0.6, 1.0, 1.4, 0.9], "kd": [0.1, 0.2, 0.3, 0.15]})
+    base = {"t_end": 1.0}
+    for frame in [
+        df.sort_values("kp"),
+        df.sample(3, random_state=1),
+        df[df.kp > 0.7].head(2),
+        df.set_index("kp", drop=False).rename_axis("kp_label"),
+        df.set_index(pd.Index([10, 20, 30, 40], name="kd_label")),
+    ]:
+        got = fre.evaluate(frame, base=base)
+        want = fre.evaluate(
+            pa.table({"kp": frame["kp"].to_numpy(), "kd": frame["kd"].to_numpy()}), base=base
+        )
+        assert got.equals(want), frame
+
+
+def test_columns_picks_a_named_table_s_columns_by_name_never_by_position():
+    """Issue 37: ``columns=`` relabelled a named DataFrame or Table by position, so that
+    ``DataFrame({"kd": [0.1], "kp": [0.6]})`` with ``columns=["kp", "kd"]`` ran kp = 0.1."""
+    pd = pytest.importorskip("pandas")
+    base = {"t_end": 1.0}
+    want = fre.evaluate(pa.table({"kp": [0.6], "kd": [0.1]}), base=base)
+    for named in [
+        pd.DataFrame({"kd": [0.1], "kp": [0.6]}),
+        pa.table({"kd": [0.1], "kp": [0.6]}),
+        {"kd": [0.1], "kp": [0.6]},
+    ]:
+        got = fre.evaluate(named, base=base, columns=["kp", "kd"])
+        assert got.equals(want), type(named)
+    # Only the named columns: the others are left out.
+    only_kp = fre.evaluate(pa.table({"kd": [0.1], "kp": [0.6]}), base=base, columns=["kp"])
+    assert only_kp.equals(fre.evaluate({"kp": [0.6]}, base=base))
+    with pytest.raises(ValueError, match="`ki` is not a column of the points"):
+        fre.evaluate(pa.table({"kp": [0.6]}), base=base, columns=["ki"])
