@@ -37,6 +37,10 @@ PathLike = Union[str, "os.PathLike[str]"]
 
 def _set_args(params: Optional[Mapping[str, Any]]) -> list:
     """`--set name=value` overrides of a mapping (numbers, choice names, null for none)."""
+    if params is not None and not isinstance(params, Mapping):
+        raise ValueError(
+            f"parameters: a mapping of names to values (a dict), not a {type(params).__name__}"
+        )
     out = []
     for name, value in (params or {}).items():
         if not isinstance(name, str):
@@ -79,6 +83,8 @@ def run(
     ``eps_omega_rad_s``, …, the predicates and the ``regime``); with ``trace=True`` also the
     dense trace (``trace.csv``'s columns, every ``trace_every``-th step) as a ``pyarrow.Table``.
     """
+    if isinstance(trace_every, bool) or not isinstance(trace_every, int) or trace_every < 1:
+        raise ValueError(f"trace_every: {trace_every!r} must be a whole number ≥ 1 (every n-th step)")
     stream, trace_text = _fre.run(
         _set_args(params),
         scenario=_path(scenario),

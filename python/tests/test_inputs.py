@@ -81,6 +81,12 @@ def test_bad_arguments_raise_value_error_with_fre_s_message(tmp_path):
         fre.run({"kq": 1})
     with pytest.raises(ValueError, match="`kp`"):
         fre.run({"kp": object()})
+    # Issue 37: these raised AttributeError and OverflowError.
+    with pytest.raises(ValueError, match="a mapping of names to values"):
+        fre.evaluate({"kp": KP}, set=[("kd", 0.1)])
+    for bad in [-1, 0, 1.5, True]:
+        with pytest.raises(ValueError, match="trace_every"):
+            fre.run({"kp": 0.8, "t_end": 1.0}, trace=True, trace_every=bad)
 
 
 def test_a_table_too_large_for_memory_is_refused_before_it_runs(monkeypatch):
