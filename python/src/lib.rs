@@ -77,7 +77,8 @@ fn run_detached<T: Send>(
     let flag: interrupt::Flag = Arc::new(AtomicBool::new(false));
     std::thread::scope(|scope| {
         let scoped_flag = flag.clone();
-        let handle = scope.spawn(move || interrupt::scoped(scoped_flag, work));
+        let handle =
+            scope.spawn(move || in_a_live_pool(move || interrupt::scoped(scoped_flag, work)));
         let mut pending: Option<PyErr> = None;
         loop {
             py.detach(|| {
@@ -105,6 +106,27 @@ fn run_detached<T: Send>(
             (Err(f), None) => Err(f.into()),
         }
     })
+}
+
+/// The process that loaded the module: a call from another (a child of `fork`) is in a copy
+/// of it whose rayon threads were not copied.
+static LOADED_IN: std::sync::OnceLock<u32> = std::sync::OnceLock::new();
+
+/// Runs `work` where its parallel iterators have threads: rayon's global pool in the process
+/// that loaded the module, and a pool of its own in a child forked from it. `fork` copies only
+/// the calling thread, so the global pool's workers exist in the parent alone and a child that
+/// queued work on it would wait forever (`multiprocessing` with the fork start method, the
+/// default on Linux up to Python 3.13).
+fn in_a_live_pool<T: Send>(work: impl FnOnce() -> Result<T, Failure> + Send) -> Result<T, Failure> {
+    if LOADED_IN.get().is_none_or(|&pid| pid == std::process::id()) {
+        return work();
+    }
+    match rayon::ThreadPoolBuilder::new().build() {
+        Ok(pool) => pool.install(work),
+        Err(e) => Err(Failure::Run(anyhow::anyhow!(
+            "fre: cannot start threads in this forked process: {e}"
+        ))),
+    }
 }
 
 /// The error a tap returns to stop a run whose caller was interrupted.
@@ -351,6 +373,7 @@ fn base_json(scenario: Option<String>, set: Vec<String>) -> PyResult<String> {
 
 #[pymodule]
 fn _fre(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    LOADED_IN.get_or_init(std::process::id);
     m.add_class::<RecordStream>()?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;

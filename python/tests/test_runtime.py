@@ -145,3 +145,41 @@ def fre_repo():
     from conftest import REPO
 
     return REPO
+
+
+FORKED = textwrap.dedent(
+    """
+    import multiprocessing as mp
+    import fre
+
+    def work(i):
+        # Enough points to fill many batches: a single batch runs on the calling thread.
+        kp = [0.5 + 0.001 * k + 0.1 * i for k in range(1000)]
+        return fre.evaluate({"kp": kp}, set={"t_end": 0.5}).column("e_em_J").to_pylist()
+
+    if __name__ == "__main__":
+        # The parent runs fre first: its rayon pool's threads exist in the parent only.
+        parent = [work(i) for i in range(2)]
+        with mp.get_context("fork").Pool(2) as pool:
+            children = pool.map_async(work, range(2)).get(timeout=60)
+        assert children == parent
+        print("forked children ran:", len(children[0]), "records each")
+    """
+)
+
+
+def test_a_child_forked_after_fre_ran_runs_fre(tmp_path):
+    """Issue 37: after any fre call in the parent, ``multiprocessing``'s fork start method
+    (the default on Linux up to Python 3.13) gave children that waited forever on the
+    parent's thread pool. A forked child now runs fre in a pool of its own and gets the
+    parent's records; the script's own timeout turns a hang into a failure."""
+    script = tmp_path / "forked.py"
+    script.write_text(FORKED)
+    p = subprocess.run(
+        [sys.executable, "-W", "ignore::DeprecationWarning", str(script)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert p.returncode == 0, p.stderr
+    assert "forked children ran" in p.stdout, p.stdout
