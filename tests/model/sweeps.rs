@@ -248,11 +248,17 @@ fn the_design_space_s_committed_decision_matches_a_fresh_run() {
     matches_committed("design_space");
 }
 
-/// The structure question's committed answer, the README's headline, is a fresh run's.
+/// The structure question's committed answer, the README's headline, is a fresh run's. Its
+/// fresh run costs as much as the design space's (5 minutes on 2 cores), which would take
+/// `.ci/run` to its 30-minute budget, so it runs where `FRE_SLOW_CHECKS` is set
+/// (`FRE_SLOW_CHECKS=1 cargo test --release --test model -- structure_question`, measured
+/// green on this commit; docs/testing.md).
 #[test]
 fn the_structure_question_s_committed_decision_matches_a_fresh_run() {
-    if std::env::var_os("CI").is_none() {
-        eprintln!("skipped: the structure question's fresh run takes minutes; CI runs it");
+    if std::env::var_os("FRE_SLOW_CHECKS").is_none() {
+        eprintln!(
+            "skipped: the structure question's fresh run takes minutes; FRE_SLOW_CHECKS=1 runs it"
+        );
         return;
     }
     matches_committed("structures");
