@@ -137,6 +137,9 @@ pub struct StructureAnswer {
     pub em_saturated_max: f64,
     /// With `by`: the best design of the structure at each value of that axis.
     pub by_value: Vec<ByValue>,
+    /// The design indices of its designs (for the structures' picture).
+    #[serde(skip)]
+    pub members: Vec<usize>,
     /// Why there is no answer, when none of its designs meets the requirements anywhere.
     pub no_answer: Option<String>,
 }
@@ -517,14 +520,9 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
             backend,
             &mut cost.numerics,
         )?;
-        let ref_half = Reference::of(designs, reference.envelope.len(), &|d, k| half[d][k]);
-        let mut scores_half: Vec<DesignScores> = (0..designs)
-            .map(|d| {
-                score(d, &ref_half, &spec.objective, &|j| {
-                    half[d][ref_half.envelope[j]]
-                })
-            })
-            .collect();
+        let at_half = |d: usize, k: usize| half[d][k];
+        let ref_half = Reference::of(designs, reference.envelope.len(), &at_half);
+        let mut scores_half = all_scores(&at_half, &ref_half);
         for (s, h) in scores.iter_mut().zip(scores_half.iter_mut()) {
             let u = if s.score.is_finite() && h.score.is_finite() {
                 (s.score - h.score).abs()
@@ -540,6 +538,45 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         None
     };
     let found = answer(&scores, &spec.objective);
+
+    let dt_check = dt_check.map(|(scores_half, envelope_at_half)| {
+        let named = |a: &Option<Answer>| -> Vec<AxisValues> {
+            a.as_ref().map_or_else(Vec::new, |a| {
+                a.recommended
+                    .iter()
+                    .map(|&k| design_values(sweep, scores[k].design))
+                    .collect()
+            })
+        };
+        let found_half = answer(&scores_half, &spec.objective);
+        let mut u: Vec<f64> = scores
+            .iter()
+            .filter(|s| s.meets > 0)
+            .filter_map(|s| s.uncertainty)
+            .collect();
+        u.sort_by(f64::total_cmp);
+        let set = |a: &Option<Answer>| a.as_ref().map(|a| a.recommended.clone());
+        DtCheck {
+            dt_s: sweep.base.dt,
+            t_s_s: sweep.base.sample_period(),
+            envelope_at_half,
+            median_uncertainty: median(&u),
+            max_uncertainty: u.last().copied().unwrap_or(f64::NAN),
+            recommended_uncertainty: found
+                .as_ref()
+                .and_then(|a| scores[a.recommended[0]].uncertainty)
+                .unwrap_or(f64::NAN),
+            recommended_at_dt: named(&found),
+            recommended_at_half: named(&found_half),
+            same_set: set(&found) == set(&found_half),
+            joined_by_uncertainty: found.as_ref().map_or(0, |a| {
+                a.recommended
+                    .iter()
+                    .filter(|&&k| scores[k].score != a.best_score)
+                    .count()
+            }),
+        }
+    });
 
     let mut horizon = HorizonSummary {
         sweep_horizon_s: base_t,
@@ -577,45 +614,6 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         // Nothing is unsettled at the maximum: doubling it runs nothing and changes nothing.
         horizon.same_at_double_max = Some(true);
     }
-
-    let dt_check = dt_check.map(|(scores_half, envelope_at_half)| {
-        let named = |a: &Option<Answer>| -> Vec<AxisValues> {
-            a.as_ref().map_or_else(Vec::new, |a| {
-                a.recommended
-                    .iter()
-                    .map(|&k| design_values(sweep, scores[k].design))
-                    .collect()
-            })
-        };
-        let found_half = answer(&scores_half, &spec.objective);
-        let mut u: Vec<f64> = scores
-            .iter()
-            .filter(|s| s.meets > 0)
-            .filter_map(|s| s.uncertainty)
-            .collect();
-        u.sort_by(f64::total_cmp);
-        let set = |a: &Option<Answer>| a.as_ref().map(|a| a.recommended.clone());
-        DtCheck {
-            dt_s: sweep.base.dt,
-            t_s_s: sweep.base.sample_period(),
-            envelope_at_half,
-            median_uncertainty: u.get(u.len() / 2).copied().unwrap_or(f64::NAN),
-            max_uncertainty: u.last().copied().unwrap_or(f64::NAN),
-            recommended_uncertainty: found
-                .as_ref()
-                .and_then(|a| scores[a.recommended[0]].uncertainty)
-                .unwrap_or(f64::NAN),
-            recommended_at_dt: named(&found),
-            recommended_at_half: named(&found_half),
-            same_set: set(&found) == set(&found_half),
-            joined_by_uncertainty: found.as_ref().map_or(0, |a| {
-                a.recommended
-                    .iter()
-                    .filter(|&&k| scores[k].score != a.best_score)
-                    .count()
-            }),
-        }
-    });
 
     let entry = |k: usize| DesignEntry {
         design: scores[k].design,
@@ -709,13 +707,17 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
     }
 
     // Each structure on its own, against the same envelope and reference.
-    let means = |d: usize| {
-        let met: Vec<Cell> = reference
+    // The cells of design `d` at the envelope conditions where it meets the requirements.
+    let met = |d: usize| -> Vec<Cell> {
+        reference
             .envelope
             .iter()
             .map(|&c| cells[sweep.cell_index(d, c)].cell)
             .filter(|c| c.meets)
-            .collect();
+            .collect()
+    };
+    let means = |d: usize| {
+        let met = met(d);
         let n = met.len().max(1) as f64;
         (
             met.iter().map(|c| c.f_em).sum::<f64>() / n,
@@ -725,17 +727,11 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
     };
     decision.actuator = {
         let d = decision.recommended[0].design;
-        let mut sat: Vec<f64> = reference
-            .envelope
-            .iter()
-            .map(|&c| cells[sweep.cell_index(d, c)].cell)
-            .filter(|c| c.meets)
-            .map(|c| c.em_saturated)
-            .collect();
+        let mut sat: Vec<f64> = met(d).iter().map(|c| c.em_saturated).collect();
         sat.sort_by(f64::total_cmp);
         let (f_em, mean_p_ctrl, em_saturated_max) = means(d);
         Some(Actuator {
-            em_saturated_median: sat.get(sat.len() / 2).copied().unwrap_or(f64::NAN),
+            em_saturated_median: median(&sat),
             em_saturated_max,
             f_em,
             mean_p_ctrl,
@@ -801,6 +797,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
             mean_p_ctrl,
             em_saturated_max,
             by_value,
+            members,
         });
     }
 
@@ -934,6 +931,12 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
     }
     decision.cost.confidence.seconds = since(t0);
     Ok(decision)
+}
+
+/// The middle value of `sorted` (the upper of the two middle ones for an even count; NaN for
+/// none).
+fn median(sorted: &[f64]) -> f64 {
+    sorted.get(sorted.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
 /// The numerics check's variant of a cell: dt halved, the governor's sample period held (so

@@ -488,19 +488,17 @@ impl Sweep {
             // The decision runs each cell until it settles itself (`decision.horizon`), from
             // the sweep's t_end; a per-instance horizon as well would give its cells records
             // of two horizons.
+            let (with, drop) = if spec.decision.is_some() {
+                ("a decision (sweep.decision)", "the decision")
+            } else {
+                (
+                    "operating conditions (sweep.conditions, which make a decision)",
+                    "the conditions",
+                )
+            };
             return Err(spec_err(format!(
-                "horizon: a sweep with {} runs each cell until it settles itself, up to \
-                 decision.horizon.max_s; give that instead of sweep.horizon, or drop {}",
-                if spec.decision.is_some() {
-                    "a decision (sweep.decision)"
-                } else {
-                    "operating conditions (sweep.conditions, which make a decision)"
-                },
-                if spec.decision.is_some() {
-                    "the decision"
-                } else {
-                    "the conditions"
-                }
+                "horizon: a sweep with {with} runs each cell until it settles itself, up to \
+                 decision.horizon.max_s; give that instead of sweep.horizon, or drop {drop}"
             )));
         }
         check_size(&origin, &axes)?;

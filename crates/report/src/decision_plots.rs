@@ -291,7 +291,6 @@ impl Figure for StructuresFigure<'_> {
         let [xa, ya] = sweep.conditions[..] else {
             return Err("the structures' picture needs two condition axes".into());
         };
-        let spec = sweep.decision.as_ref().ok_or("the sweep has no decision")?;
         let (xs, ys) = (&sweep.axes[xa], &sweep.axes[ya]);
         let (xe, ye) = (edges(&xs.param, &xs.values)?, edges(&ys.param, &ys.values)?);
         let design_axes = sweep.design_axes();
@@ -309,25 +308,8 @@ impl Figure for StructuresFigure<'_> {
         let (panels, legend_area) = body.split_vertically(1220);
         let n = d.structures.len().max(1);
         let rows = n.div_ceil(2);
-        for (k, (st, panel)) in d
-            .structures
-            .iter()
-            .zip(panels.split_evenly((rows, 2)))
-            .enumerate()
-        {
-            let Some(spec_st) = spec.structures.get(k) else {
-                continue;
-            };
-            let members: Vec<usize> = (0..designs)
-                .filter(|&dsg| {
-                    let values = sweep.values(sweep.cell_index(dsg, 0));
-                    let named: Vec<(String, f64)> = design_axes
-                        .iter()
-                        .map(|&a| (sweep.axes[a].param.clone(), values[a]))
-                        .collect();
-                    spec_st.contains(&named)
-                })
-                .collect();
+        for (st, panel) in d.structures.iter().zip(panels.split_evenly((rows, 2))) {
+            let members = &st.members;
             let rec = st.recommended.first().map(|e| e.design);
             let held = |c: usize| {
                 if rec.is_some_and(|r| meets(r, c)) {

@@ -265,7 +265,7 @@ pub fn decision_headline(s: &Value) -> String {
             e["meets"].as_u64().unwrap_or(0),
             d["envelope"].as_u64().unwrap_or(0),
             100.0 * f(&e["share"]),
-            100.0 * e["meets"].as_f64().unwrap_or(0.0) / d["conditions"].as_f64().unwrap_or(1.0).max(1.0),
+            percent_of_range(&e["meets"], d),
             f(&e["regret_p_ctrl"]),
             f(&e["regret_eps_omega"]),
             f(&e["cvar_eps_omega"]),
@@ -555,7 +555,7 @@ pub fn governor_section(s: &Value) -> String {
             design(&e["values"]),
             e["meets"],
             100.0 * f(&e["share"]),
-            100.0 * e["meets"].as_f64().unwrap_or(0.0) / d["conditions"].as_f64().unwrap_or(1.0).max(1.0),
+            percent_of_range(&e["meets"], d),
             f(&e["score"]),
             f(&st["f_em"]),
             f(&st["mean_p_ctrl"]),
@@ -626,6 +626,11 @@ pub fn governor_section(s: &Value) -> String {
         );
     }
     out
+}
+
+/// `meets` conditions as a percentage of the decision `d`'s whole range of conditions.
+fn percent_of_range(meets: &Value, d: &Value) -> f64 {
+    100.0 * meets.as_f64().unwrap_or(0.0) / d["conditions"].as_f64().unwrap_or(1.0).max(1.0)
 }
 
 /// "m conditions, a % of the envelope (E) and b % of the stated range (C)".
