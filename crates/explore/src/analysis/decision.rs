@@ -803,6 +803,10 @@ mod tests {
         let apart = [s(0, 0.100, 0.001), s(1, 0.103, 0.001), s(2, 0.2, 0.01)];
         let a = answer(&apart, &objective()).unwrap();
         assert_eq!(a.recommended, vec![0], "gap 0.003 > 0.002");
+        // A gap equal to the combined uncertainty is not below it (exact in binary).
+        let level = [s(0, 0.5, 0.125), s(1, 0.75, 0.125)];
+        let a = answer(&level, &objective()).unwrap();
+        assert_eq!(a.recommended, vec![0], "gap 0.25 = 0.125 + 0.125");
         // A NaN score (never produced by finite cells) cannot win or panic.
         let nan = [s(0, f64::NAN, 0.0), s(1, 0.3, 0.0)];
         assert_eq!(answer(&nan, &objective()).unwrap().recommended, vec![1]);
