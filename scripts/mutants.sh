@@ -34,13 +34,13 @@ out=${FRE_MUTANTS_OUT:-results/mutants}
 count() { { cat "$1/$2.txt" "$1/../$2.earlier.txt" 2>/dev/null || true; } | sort -u | grep -c . || true; }
 # One run's table: its folder, a heading.
 table() {
-  local dir=$1 caught missed timeouts unviable tested re=
+  local dir=$1 caught missed timeouts unviable tested re= targets= filters=
   # shellcheck disable=SC1091
   . "$dir/run.env"
   caught=$(count "$dir/mutants.out" caught); missed=$(count "$dir/mutants.out" missed)
   timeouts=$(count "$dir/mutants.out" timeout); unviable=$(count "$dir/mutants.out" unviable)
   tested=$((caught + missed + timeouts))
-  echo "\`${re:+FRE_MUTANTS_RE='$re' }scripts/mutants.sh $files\` with cargo-mutants $version, $day, $minutes min of a $budget min budget$( [ "$status" -eq 124 ] && echo ', stopped by the budget')."
+  echo "\`${re:+FRE_MUTANTS_RE='$re' }${targets:+FRE_MUTANTS_TESTS='$targets' }${filters:+FRE_MUTANTS_FILTER='$filters' }scripts/mutants.sh $files\` with cargo-mutants $version, $day, $minutes min of a $budget min budget$( [ "$status" -eq 124 ] && echo ', stopped by the budget')."
   echo
   echo "| files | mutants | caught | timed out | missed | unviable (did not build) | not reached |"
   echo "|---|---|---|---|---|---|---|"
@@ -109,14 +109,23 @@ total=$(cargo mutants "${args[@]}" --list 2>/dev/null | wc -l)
 start=$(date +%s)
 # The test targets go to both the build and the test invocation (--cargo-arg), so a mutant
 # builds only the binaries it runs.
+# FRE_MUTANTS_TESTS: the test targets (default `--lib --test=model`; the binary-level suites,
+# for code reached only through `fre`: `--test=command_line`), FRE_MUTANTS_FILTER: libtest name
+# filters for them (space-separated; any one matching runs the test).
+read -r -a targets <<< "${FRE_MUTANTS_TESTS:---lib --test=model}"
+read -r -a filters <<< "${FRE_MUTANTS_FILTER:-}"
 tests=()
-for t in --lib --test=model; do
+for t in "${targets[@]}"; do
   tests+=("--cargo-arg=$t")
 done
+if [ ${#filters[@]} -gt 0 ]; then
+  tests+=("--cargo-test-arg=--")
+  for f in "${filters[@]}"; do tests+=("--cargo-test-arg=$f"); done
+fi
 # cargo-mutants tests its baseline (the unmutated tree) with the mutated crates' tests only,
 # which lack the `model` suite, so the script runs the same tests on the unmutated tree itself
 # and skips cargo-mutants' baseline; the timeouts it would have derived from it are given.
-CARGO_TARGET_DIR="$PWD/target/mutants" cargo test --profile mutants --workspace --lib --test=model --quiet
+CARGO_TARGET_DIR="$PWD/target/mutants" cargo test --profile mutants --workspace "${targets[@]}" --quiet ${filters[@]:+-- "${filters[@]}"}
 set +e
 CARGO_TARGET_DIR="$PWD/target/mutants" timeout "${budget}m" cargo mutants "${args[@]}" \
   --profile mutants --jobs 1 --output "$out" "${iterate[@]}" "${excludes[@]}" "${tests[@]}" \
@@ -126,6 +135,8 @@ set -e
 cat > "$out/run.env" <<ENV
 files='${files[*]}'
 re='${FRE_MUTANTS_RE:-}'
+targets='${FRE_MUTANTS_TESTS:-}'
+filters='${FRE_MUTANTS_FILTER:-}'
 version='$(cargo mutants --version | cut -d' ' -f2)'
 day='$(date -u +%Y-%m-%d)'
 minutes=$(( earlier + ($(date +%s) - start + 59) / 60 ))

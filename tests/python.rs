@@ -9,9 +9,6 @@ mod common;
 
 use std::process::Command;
 
-/// The installed package's Python files are this tree's: a stale install would test old code.
-const SOURCES: &[&str] = &["__init__.py", "_points.py", "problem.py"];
-
 #[test]
 fn the_python_package_passes_its_tests() {
     let probe = Command::new("python3")
@@ -31,8 +28,29 @@ fn the_python_package_passes_its_tests() {
             return;
         }
     };
-    for file in SOURCES {
-        let here = std::fs::read(common::repo_path(&format!("python/fre/{file}"))).unwrap();
+    // The installed package's files are this tree's (every file of python/fre/, the
+    // scenarios through its link): a stale install would test old code.
+    let package = common::repo_path("python/fre");
+    let mut files: Vec<String> = Vec::new();
+    for entry in std::fs::read_dir(&package).unwrap().map(Result::unwrap) {
+        let name = entry.file_name().to_string_lossy().to_string();
+        if name == "__pycache__" {
+            continue;
+        }
+        if entry.path().is_dir() {
+            for inner in std::fs::read_dir(entry.path()).unwrap().map(Result::unwrap) {
+                files.push(format!("{name}/{}", inner.file_name().to_string_lossy()));
+            }
+        } else {
+            files.push(name);
+        }
+    }
+    assert!(
+        files.iter().any(|f| f == "__init__.py")
+            && files.iter().any(|f| f.starts_with("scenarios/"))
+    );
+    for file in &files {
+        let here = std::fs::read(package.join(file)).unwrap();
         let there = std::fs::read(std::path::Path::new(&installed).join(file)).unwrap_or_default();
         assert!(
             here == there,

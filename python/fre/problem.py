@@ -18,7 +18,8 @@ from __future__ import annotations
 import itertools
 import json
 import os
-from typing import Any, Mapping, Optional, Sequence, Tuple
+import warnings
+from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 from pymoo.core.problem import Problem as _PymooProblem
@@ -56,12 +57,29 @@ class Problem(_PymooProblem):
             sweep = json.loads(fre._fre.sweep_json(self.scenario, fre._set_args(set)))
         axes = {a["param"]: a for a in (sweep or {}).get("axes", [])}
         xl, xu = [], []
+        if len(dict.fromkeys(variables)) != len(variables):
+            raise ValueError("Problem: a variable is named twice: name each once")
+        for v in bounds or {}:
+            if v not in variables:
+                raise ValueError(f"Problem: bounds= names `{v}`, which is not a variable")
         for v in variables:
             # A choice (`distribution`) has its names as its range.
             if v not in table or " | " in table[v]["range"]:
                 raise ValueError(f"Problem: variable `{v}` is not a numeric parameter (fre.params() lists them)")
+            if table[v].get("whole"):
+                raise ValueError(
+                    f"Problem: variable `{v}` is a whole number ({table[v]['range']}), and "
+                    "pymoo's variables here are real: fix it with set=, or build one Problem "
+                    "per value"
+                )
             if bounds and v in bounds:
                 lo, hi = (float(x) for x in bounds[v])
+                pmin, pmax = table[v]["min"], table[v]["max"]
+                if (pmin is not None and lo < pmin) or (pmax is not None and hi > pmax):
+                    raise ValueError(
+                        f"Problem: bounds of `{v}` ({lo}, {hi}) leave its range in fre's table "
+                        f"({table[v]['range']}): candidates there would be refused"
+                    )
             elif v in axes:
                 lo, hi = min(axes[v]["values"]), max(axes[v]["values"])
             else:
@@ -78,6 +96,17 @@ class Problem(_PymooProblem):
         self.variables = variables
         self.units = {v: table[v]["unit"] for v in variables}
         self.objectives = [str(o) for o in objectives]
+        known = fre._fre.record_columns()
+        for o in self.objectives:
+            if o not in known:
+                raise ValueError(
+                    f"Problem: objective `{o}` is not a record column (they are "
+                    f"{', '.join(known)})"
+                )
+        if not self.objectives:
+            raise ValueError("Problem: name at least one objective")
+        if not (0.0 < float(min_share) <= 1.0):
+            raise ValueError(f"Problem: min_share = {min_share} is not in (0, 1]")
         self.feasible = list((sweep or {}).get("feasible") or ["steady"])
         conditions = [c for c in (sweep or {}).get("conditions", []) if c not in variables]
         self.conditions = conditions
@@ -89,6 +118,11 @@ class Problem(_PymooProblem):
         self.backend = backend
         self.precision = precision
         self.last_records = None
+        # The largest feasible share any candidate reached so far, and whether the hint that
+        # nothing is feasible was given (once).
+        self.best_share = 0.0
+        self.best_candidate: Optional[Dict[str, float]] = None
+        self._hinted = False
         super().__init__(
             n_var=len(variables),
             n_obj=len(self.objectives),
@@ -125,4 +159,24 @@ class Problem(_PymooProblem):
         # A run that did not finish has no objective: it counts as the worst.
         F = np.column_stack([np.where(np.isfinite(p), p, np.inf).mean(axis=1) for p in per])
         out["F"] = F
-        out["G"] = (self.min_share - ok.mean(axis=1)).reshape(n, 1)
+        share = ok.mean(axis=1)
+        out["G"] = (self.min_share - share).reshape(n, 1)
+        best = int(np.argmax(share))
+        if share[best] > self.best_share or self.best_candidate is None:
+            self.best_share = float(share[best])
+            self.best_candidate = {v: float(X[best, j]) for j, v in enumerate(self.variables)}
+        if self.best_share < self.min_share and not self._hinted:
+            self._hinted = True
+            warnings.warn(self.infeasibility_hint(), stacklevel=2)
+
+    def infeasibility_hint(self) -> str:
+        """What to relax when no candidate evaluated so far is feasible: the best share of the
+        conditions any candidate held, and at which variables."""
+        where = ", ".join(f"{k} = {v:.4g}" for k, v in (self.best_candidate or {}).items())
+        k = len(self.condition_points)
+        return (
+            f"fre.Problem: no candidate so far is feasible ({', '.join(self.feasible)}) at "
+            f"min_share = {self.min_share} of its {k} condition(s); the best held "
+            f"{self.best_share:.3g} of them ({where}). Lower min_share to at most "
+            f"{self.best_share:.3g}, narrow the scenario's conditions, or widen the bounds."
+        )

@@ -12,16 +12,18 @@
 
 mod records_arrow;
 
+use std::collections::HashMap;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
 use fre::backend::{Backend, BackendChoice};
 use fre::cli::settings::{var, Settings};
+use fre::explore::fingerprint::{fnv1a_update, FNV_OFFSET};
 use fre::explore::instances::Instances;
 use fre::explore::points::{point_settings, PointSet};
 use fre::explore::run::{run_chunks, Chunk};
@@ -29,8 +31,10 @@ use fre::explore::sweep::Sweep;
 use fre::model::interrupt;
 use fre::model::trace::bounded_every;
 use fre::model::{Precision, Scenario};
+use fre::report::provenance::Provenance;
+use fre::report::records_layout::{records_columns, Source};
 use fre::report::run_files::trace_csv;
-use records_arrow::{check_fits, RecordStream, RecordsTable};
+use records_arrow::{check_fits, check_fits_rows, RecordStream, RecordsTable};
 
 /// Instances per chunk on the way to Python: a table's record batches are of this size.
 const PY_CHUNK: usize = 4096;
@@ -69,11 +73,29 @@ impl std::error::Error for Interrupted {}
 /// instances and the taps between chunks; the call waits for the work to stop and raises it.
 /// A signal that arrived before the call (while its arguments were read) is raised before any
 /// work starts.
+///
+/// With `progress`, the calling thread also calls `progress(done, total)` (instances whose
+/// records are made, of all) whenever the count has moved, and once at the end; an exception
+/// it raises stops the work as Ctrl-C does, and is raised.
 fn run_detached<T: Send>(
     py: Python<'_>,
+    counts: &Progress,
+    progress: Option<&Bound<'_, PyAny>>,
     work: impl FnOnce() -> Result<T, Failure> + Send,
 ) -> PyResult<T> {
     py.check_signals()?;
+    let mut reported = (usize::MAX, usize::MAX);
+    let mut report = |pending: &mut Option<PyErr>| {
+        let now = counts.now();
+        if let (Some(callback), None, true) = (progress, pending.as_ref(), now != reported) {
+            reported = now;
+            if let Err(e) = callback.call1(now) {
+                *pending = Some(e);
+                return true;
+            }
+        }
+        false
+    };
     let flag: interrupt::Flag = Arc::new(AtomicBool::new(false));
     std::thread::scope(|scope| {
         let scoped_flag = flag.clone();
@@ -93,6 +115,9 @@ fn run_detached<T: Send>(
                     pending = Some(e);
                 }
             }
+            if report(&mut pending) {
+                flag.store(true, Ordering::Relaxed);
+            }
             if handle.is_finished() {
                 break;
             }
@@ -106,6 +131,31 @@ fn run_detached<T: Send>(
             (Err(f), None) => Err(f.into()),
         }
     })
+}
+
+/// How far a call's work is: instances whose records are made, of all (0 of 0 until the work
+/// knows how many it runs). The work counts, the calling thread reads (`run_detached`).
+#[derive(Default)]
+struct Progress {
+    done: AtomicUsize,
+    total: AtomicUsize,
+}
+
+impl Progress {
+    fn start(&self, total: usize) {
+        self.total.store(total, Ordering::Relaxed);
+    }
+
+    fn add(&self, n: usize) {
+        self.done.fetch_add(n, Ordering::Relaxed);
+    }
+
+    fn now(&self) -> (usize, usize) {
+        (
+            self.done.load(Ordering::Relaxed),
+            self.total.load(Ordering::Relaxed),
+        )
+    }
 }
 
 /// The process that loaded the module: a call from another (a child of `fork`) is in a copy
@@ -164,20 +214,71 @@ fn select_backend(backend: &str, precision: Option<&str>) -> Result<Backend, Fai
         .map_err(|e| Failure::Input(e.into()))
 }
 
-/// The scenario at `path` (the built-in baseline for `None`, or scenarios/baseline.json where it
-/// is in the current folder), with `set` overrides.
+/// The scenario at `path` (the built-in baseline for `None`, whatever the working folder
+/// holds: unlike the command, a package does not read its caller's `scenarios/`), with `set`
+/// overrides.
 fn scenario(path: Option<&str>, set: &[String]) -> Result<Scenario, Failure> {
-    fre::cli::load_scenario(path.map(std::path::Path::new), set).map_err(Failure::Input)
+    match path {
+        Some(p) => fre::cli::load_scenario(Some(std::path::Path::new(p)), set),
+        None => Scenario::builtin_baseline(set).map_err(Into::into),
+    }
+    .map_err(Failure::Input)
+}
+
+/// Where a table's records come from, begun when its work starts: `summary.json`'s provenance
+/// (`report::provenance`: the fre version and commit, the scenario and its overrides, the
+/// resolved parameters, the grid's hash, the CPU's SIMD path, when it started and finished),
+/// with the backend and precision that ran and the seconds it took, as the table's schema
+/// metadata (every value text; the non-text ones JSON).
+struct Started<'a> {
+    provenance: Provenance<'a>,
+    t0: Instant,
+}
+
+impl<'a> Started<'a> {
+    fn now(scenario: &'a Scenario, grid: &impl serde::Serialize) -> Self {
+        Started {
+            provenance: Provenance::of(scenario, grid),
+            t0: Instant::now(),
+        }
+    }
+
+    fn metadata(mut self, backend: &Backend) -> HashMap<String, String> {
+        self.provenance.finish();
+        let serde_json::Value::Object(fields) =
+            serde_json::to_value(&self.provenance).expect("provenance is JSON")
+        else {
+            unreachable!("provenance is an object")
+        };
+        let mut out: HashMap<String, String> = fields
+            .into_iter()
+            .filter(|(_, v)| !v.is_null())
+            .map(|(k, v)| match v {
+                serde_json::Value::String(t) => (k, t),
+                other => (k, other.to_string()),
+            })
+            .collect();
+        out.insert("backend".into(), backend.describe());
+        out.insert("precision".into(), backend.precision().name().into());
+        out.insert(
+            "seconds".into(),
+            format!("{:.3}", self.t0.elapsed().as_secs_f64()),
+        );
+        out
+    }
 }
 
 /// Runs `instances` whole on `backend` into one table, stopping at the next batch once the
-/// caller is interrupted (`run_detached`).
+/// caller is interrupted (`run_detached`); its provenance (`started`) in its schema.
 fn run_table(
     instances: &(impl Instances + ?Sized),
     scenario: &Scenario,
+    started: Started<'_>,
     backend: &Backend,
+    progress: &Progress,
 ) -> Result<RecordStream, Failure> {
     check_fits(instances).map_err(Failure::Input)?;
+    progress.start(instances.len());
     let mut table = RecordsTable::new(instances);
     let ran = run_chunks(
         instances,
@@ -188,11 +289,12 @@ fn run_table(
         |_, _| Ok(None),
         |c: Chunk<'_>| {
             stop_if_interrupted()?;
+            progress.add(c.records.len());
             table.push(instances, &c)
         },
     );
     ran.map_err(|e| Failure::Run(e.into()))?;
-    Ok(table.finish())
+    Ok(table.finish(started.metadata(backend)))
 }
 
 /// One design: the scenario `scenario` (default the baseline) with `set` overrides, run on
@@ -210,10 +312,11 @@ fn run(
 ) -> PyResult<(RecordStream, Option<String>)> {
     let backend = select_backend(backend, precision)?;
     let s = self::scenario(scenario.as_deref(), &set)?;
-    run_detached(py, || {
+    let counts = Progress::default();
+    run_detached(py, &counts, None, || {
         // A grid of no axes is the one design.
         let one = Sweep::new(s.params.clone(), Vec::new());
-        let table = run_table(&one, &s, &backend)?;
+        let table = run_table(&one, &s, Started::now(&s, &s.params), &backend, &counts)?;
         let trace = match trace_every {
             None => None,
             Some(every) => {
@@ -230,7 +333,8 @@ fn run(
 /// SCENARIO --out OUT --format FORMAT` (every file it writes), the records also streamed here;
 /// without, the grid's records only, written nowhere.
 #[pyfunction]
-#[pyo3(signature = (scenario, set, backend="cpu", precision=None, out=None, format="csv"))]
+#[pyo3(signature = (scenario, set, backend="cpu", precision=None, out=None, format="csv", progress=None))]
+#[allow(clippy::too_many_arguments)]
 fn sweep(
     py: Python<'_>,
     scenario: String,
@@ -239,11 +343,14 @@ fn sweep(
     precision: Option<&str>,
     out: Option<PathBuf>,
     format: &str,
+    progress: Option<Bound<'_, PyAny>>,
 ) -> PyResult<RecordStream> {
+    let counts = Progress::default();
+    fre::cli::check_records_format(format).map_err(Failure::Input)?;
     let chosen = select_backend(backend, precision)?;
     match out {
         Some(out) => {
-            let mut args: Vec<String> = vec!["fre".into(), "sweep".into(), scenario];
+            let mut args: Vec<String> = vec!["fre".into(), "sweep".into(), scenario.clone()];
             args.extend(["--backend".into(), backend.into(), "--quiet".into()]);
             args.extend(
                 precision
@@ -256,11 +363,19 @@ fn sweep(
             for s in &set {
                 args.extend(["--set".into(), s.clone()]);
             }
-            drop(chosen);
-            run_detached(py, || tapped(&args))
+            run_detached(py, &counts, progress.as_ref(), || {
+                // The scenario as the command reads it, for the table's provenance (the
+                // command's own is in the folder's summary.json).
+                let run =
+                    fre::cli::prepare(std::path::Path::new(&scenario), &set, None, None, false)
+                        .map_err(Failure::Input)?;
+                let started = Started::now(&run.scenario, &(&run.sweep.base, &run.sweep.axes));
+                let table = tapped(&args, &counts)?;
+                Ok(table.finish(started.metadata(&chosen)))
+            })
         }
         None => {
-            run_detached(py, || {
+            run_detached(py, &counts, progress.as_ref(), || {
                 // As `fre sweep` reads it: an override of a swept parameter is refused.
                 let run =
                     fre::cli::prepare(std::path::Path::new(&scenario), &set, None, None, false)
@@ -272,28 +387,32 @@ fn sweep(
                         run.scenario.origin
                     )));
                 }
-                run_table(&run.sweep, &run.scenario, &chosen)
+                let started = Started::now(&run.scenario, &(&run.sweep.base, &run.sweep.axes));
+                run_table(&run.sweep, &run.scenario, started, &chosen, &counts)
             })
         }
     }
 }
 
 /// Runs the command line `args` in this process with its records tapped into one table.
-fn tapped(args: &[String]) -> Result<RecordStream, Failure> {
+fn tapped(args: &[String], progress: &Progress) -> Result<RecordsTable, Failure> {
     let mut table: Option<RecordsTable> = None;
     let ran = fre::cli::run_args_tapped(args, &mut |instances, chunk| {
         stop_if_interrupted()?;
         if table.is_none() {
             check_fits(instances)?;
+            progress.start(instances.len());
         }
+        progress.add(chunk.records.len());
         table
             .get_or_insert_with(|| RecordsTable::new(instances))
             .push(instances, chunk)
     });
+    // What the command printed is all out before the call returns (the package reads it).
+    use std::io::Write;
+    let _ = std::io::stdout().flush();
     ran.map_err(Failure::Input)?;
-    Ok(table
-        .map(RecordsTable::finish)
-        .expect("a sweep streams at least one chunk"))
+    Ok(table.expect("a sweep streams at least one chunk"))
 }
 
 /// The records of the points whose columns are `names` and whose values are `values` (float64,
@@ -301,7 +420,7 @@ fn tapped(args: &[String]) -> Result<RecordStream, Failure> {
 /// the baseline) with `set` overrides; a scenario's `sweep.horizon` runs each to its own horizon,
 /// as its sweep would. `origin` names the points in messages.
 #[pyfunction]
-#[pyo3(signature = (names, values, scenario=None, set=Vec::new(), backend="cpu", precision=None, origin="points"))]
+#[pyo3(signature = (names, values, scenario=None, set=Vec::new(), backend="cpu", precision=None, origin="points", progress=None))]
 #[allow(clippy::too_many_arguments)]
 fn evaluate(
     py: Python<'_>,
@@ -313,12 +432,14 @@ fn evaluate(
     backend: &str,
     precision: Option<&str>,
     origin: &str,
+    progress: Option<Bound<'_, PyAny>>,
 ) -> PyResult<RecordStream> {
     let backend = select_backend(backend, precision)?;
     let s = self::scenario(scenario.as_deref(), &set)?;
+    let counts = Progress::default();
     // The points are checked with the GIL released too: a few million of them take seconds,
     // in which other threads run and Ctrl-C is honoured (before any instance runs).
-    run_detached(py, || {
+    run_detached(py, &counts, progress.as_ref(), || {
         let t_end_varied = names.iter().any(|n| n == "t_end");
         let (horizon, _) =
             point_settings(&s, t_end_varied).map_err(|m| Failure::Input(anyhow::anyhow!(m)))?;
@@ -326,11 +447,50 @@ fn evaluate(
             .chunks_exact(8)
             .map(|b| f64::from_ne_bytes(b.try_into().expect("eight bytes")))
             .collect();
-        let points = PointSet::from_flat(origin, s.params.clone(), &names, flat, horizon)
-            .map_err(|e| Failure::Input(anyhow::anyhow!(e.to_string())))?;
+        // The points' hash is of their names and values' bytes, on the scenario's parameters.
+        let values_hash = format!("{:016x}", fnv1a_update(FNV_OFFSET, values));
+        let started = Started::now(&s, &(&s.params, &names, values_hash));
+        let points_of = |flat: Vec<f64>| {
+            PointSet::from_flat(origin, s.params.clone(), &names, flat, horizon.clone())
+                .map_err(|e| Failure::Input(anyhow::anyhow!(e.to_string())))
+        };
+        // The memory check before the points' own: a table too large is refused at once, its
+        // columns those of the first point's (the same names, the same horizon).
+        if let Some(first) = flat.get(..names.len()).filter(|f| !f.is_empty()) {
+            let rows = flat.len() / names.len();
+            check_fits_rows(rows, records_columns(&points_of(first.to_vec())?).len())
+                .map_err(Failure::Input)?;
+        }
+        let points = points_of(flat)?;
         stop_if_interrupted().map_err(Failure::Run)?;
-        run_table(&points, &s, &backend)
+        run_table(&points, &s, started, &backend, &counts)
     })
+}
+
+/// The `fre` command line `args` (without the program name), as the `fre` binary runs it:
+/// the entry of the package's `fre` console script, whose whole process is the command (its
+/// Ctrl-C handler, and its exit status: 0, or 1 for any error, 130 when interrupted).
+#[pyfunction]
+fn cli(py: Python<'_>, args: Vec<String>) -> u8 {
+    let all = std::iter::once("fre".to_string()).chain(args);
+    py.detach(|| fre::cli::command_line(all))
+}
+
+/// The number columns of a records table (`report::records_layout`) beside the varied
+/// parameters' and the index: what `fre.Problem` may take as objectives.
+#[pyfunction]
+fn record_columns() -> Vec<String> {
+    let one = Sweep::new(
+        Scenario::builtin_baseline(&[])
+            .expect("the baseline")
+            .params,
+        Vec::new(),
+    );
+    records_columns(&one)
+        .into_iter()
+        .filter(|c| matches!(c.source, Source::Record(_)))
+        .map(|c| c.name)
+        .collect()
 }
 
 /// The parameter table (`fre params --json`).
@@ -378,7 +538,9 @@ fn _fre(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(cli, m)?)?;
     m.add_function(wrap_pyfunction!(params_json, m)?)?;
+    m.add_function(wrap_pyfunction!(record_columns, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_json, m)?)?;
     m.add_function(wrap_pyfunction!(base_json, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -9,8 +9,8 @@ use std::sync::{Arc, Mutex};
 
 use arrow_array::ffi_stream::FFI_ArrowArrayStream;
 use arrow_array::{
-    ArrayRef, BooleanArray, Float64Array, RecordBatch, RecordBatchIterator, StringArray,
-    UInt64Array,
+    ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, RecordBatchIterator,
+    StringArray, UInt64Array,
 };
 use arrow_schema::{ArrowError, DataType, Field, Schema, SchemaRef};
 use pyo3::exceptions::PyRuntimeError;
@@ -32,16 +32,18 @@ pub struct RecordsTable {
 /// the memory a study may use (`explore::limits`): checked before anything runs, so that a
 /// too large ensemble is an error, never an allocation abort.
 pub fn check_fits(instances: &(impl Instances + ?Sized)) -> anyhow::Result<()> {
-    let columns = records_columns(instances);
+    check_fits_rows(instances.len(), records_columns(instances).len())
+}
+
+/// `check_fits` of `rows` records of `columns` columns.
+pub fn check_fits_rows(rows: usize, columns: usize) -> anyhow::Result<()> {
     // Eight bytes a cell, and a text column's offsets and a few characters.
-    let bytes = instances.len() as f64 * (columns.len() as f64 * 8.0 + 32.0);
+    let bytes = rows as f64 * (columns as f64 * 8.0 + 32.0);
     match fre::explore::limits::memory_limit().exceeded_by(bytes) {
         None => Ok(()),
         Some(why) => anyhow::bail!(
-            "{} instances' records of {} columns would take {why}: run it with `fre sweep` or \
-             `fre eval`, which stream their records to disk, and read the files",
-            instances.len(),
-            columns.len()
+            "{rows} instances' records of {columns} columns would take {why}: run it with \
+             `fre sweep` or `fre eval`, which stream their records to disk, and read the files"
         ),
     }
 }
@@ -55,6 +57,7 @@ impl RecordsTable {
             .map(|c| {
                 let t = match c.kind {
                     Kind::Index => DataType::UInt64,
+                    Kind::Number if c.whole => DataType::Int64,
                     Kind::Number => DataType::Float64,
                     Kind::Flag => DataType::Boolean,
                     Kind::Text => DataType::Utf8,
@@ -98,6 +101,13 @@ impl RecordsTable {
                             _ => unreachable!("an index column"),
                         })))
                     }
+                    // A whole number (a step count, a chamber count) is exact in both.
+                    Kind::Number if c.whole => {
+                        Arc::new(Int64Array::from_iter_values(cells.map(|x| match x {
+                            Cell::Number(v) => v as i64,
+                            _ => unreachable!("a number column"),
+                        })))
+                    }
                     Kind::Number => {
                         Arc::new(Float64Array::from_iter_values(cells.map(|x| match x {
                             Cell::Number(v) => v,
@@ -122,12 +132,17 @@ impl RecordsTable {
         Ok(())
     }
 
-    /// The finished table, as a stream Python can import.
-    pub fn finish(self) -> RecordStream {
-        let reader = RecordBatchIterator::new(
-            self.batches.into_iter().map(Ok::<_, ArrowError>),
-            self.schema,
-        );
+    /// The finished table, as a stream Python can import, its schema carrying `provenance`
+    /// (where the records came from: `crate::provenance`).
+    pub fn finish(self, provenance: HashMap<String, String>) -> RecordStream {
+        let schema = Arc::new(self.schema.as_ref().clone().with_metadata(provenance));
+        let batches: Vec<RecordBatch> = self
+            .batches
+            .into_iter()
+            .map(|b| b.with_schema(schema.clone()))
+            .collect::<Result<_, _>>()
+            .expect("the same fields");
+        let reader = RecordBatchIterator::new(batches.into_iter().map(Ok::<_, ArrowError>), schema);
         RecordStream {
             stream: Mutex::new(Some(FFI_ArrowArrayStream::new(Box::new(reader)))),
         }

@@ -2,6 +2,8 @@
 ``ValueError`` naming what is wrong: an unknown parameter column, a column that is not numbers,
 a NaN (with its row), a plain array without names, an unknown backend or scenario."""
 
+import re
+
 import numpy as np
 import pyarrow as pa
 import pytest
@@ -159,3 +161,114 @@ def test_columns_picks_a_named_table_s_columns_by_name_never_by_position():
     assert only_kp.equals(fre.evaluate({"kp": [0.6]}, base=base))
     with pytest.raises(ValueError, match="`ki` is not a column of the points"):
         fre.evaluate(pa.table({"kp": [0.6]}), base=base, columns=["ki"])
+
+
+def test_series_lists_of_dicts_and_scalars_are_points():
+    """Issue 37, item 3's forms: a pandas or polars Series (its name the parameter), a list of
+    dicts (Optuna's ``trial.params``, in any key order), and a scalar broadcast over the
+    points of a mapping."""
+    pd = pytest.importorskip("pandas")
+    base = {"t_end": 1.0}
+    want = reference()
+    assert fre.evaluate([{"kp": a, "kd": b} for a, b in zip(KP, KD)], base=base).equals(want)
+    # The columns in the first row's order: the same records.
+    other = fre.evaluate([{"kd": b, "kp": a} for a, b in zip(KP, KD)], base=base)
+    assert other.column_names[1:3] == ["kd", "kp"]
+    assert other.select(want.column_names).equals(want.select(want.column_names))
+    one = fre.evaluate({"kp": KP, "kd": 0.2}, base=base)
+    assert one.equals(fre.evaluate({"kp": KP, "kd": [0.2] * 3}, base=base))
+    only_kp = fre.evaluate({"kp": KP}, base=base)
+    assert fre.evaluate(pd.Series(KP, name="kp", index=[7, 3, 5]), base=base).equals(only_kp)
+    pl = pytest.importorskip("polars")
+    assert fre.evaluate(pl.Series("kp", KP), base=base).equals(only_kp)
+    assert fre.evaluate(pl.DataFrame({"kp": KP, "kd": KD}), base=base).equals(want)
+    with pytest.raises(ValueError, match="a Series without a name"):
+        fre.evaluate(pd.Series(KP), base=base)
+    with pytest.raises(ValueError, match="row 1 has no `kd`"):
+        fre.evaluate([{"kp": 0.6, "kd": 0.1}, {"kp": 1.0}], base=base)
+    with pytest.raises(ValueError, match="columns of different lengths"):
+        fre.evaluate({"kp": KP, "kd": KD[:2]}, base=base)
+
+
+def test_a_mapping_of_series_is_paired_by_index_as_pandas_pairs_it():
+    """Issue 37, item 3: a mapping of pandas Series was paired by position where pandas pairs
+    by index. Same labels in another order are paired by label; labels without a partner are
+    refused, naming the Series."""
+    pd = pytest.importorskip("pandas")
+    base = {"t_end": 1.0}
+    kp = pd.Series(KP, index=[10, 20, 30])
+    kd = pd.Series(KD[::-1], index=[30, 20, 10])  # kd at label 10 is KD[0]
+    got = fre.evaluate({"kp": kp, "kd": kd}, base=base)
+    assert got.equals(reference())
+    assert got.equals(fre.evaluate(pd.DataFrame({"kp": kp, "kd": kd}), base=base))
+    with pytest.raises(ValueError, match="the Series `kd` and `kp` have different indices"):
+        fre.evaluate({"kp": kp, "kd": pd.Series(KD, index=[1, 2, 3])}, base=base)
+
+
+def test_a_parameter_given_twice_is_refused_naming_it():
+    """Issue 37, item 3: a parameter in both ``set=`` and the points silently took the points'
+    value; one named twice in the points raised KeyError."""
+    pd = pytest.importorskip("pandas")
+    with pytest.raises(ValueError, match="set: `kp` is also a column of the points"):
+        fre.evaluate({"kp": KP}, base={"t_end": 1.0}, set={"kp": 0.7})
+    with pytest.raises(ValueError, match="set: `kd` is also in base"):
+        fre.evaluate({"kp": KP}, base={"t_end": 1.0, "kd": 0.1}, set={"kd": 0.2})
+    for twice in [
+        pd.DataFrame([[0.6, 0.1]], columns=["kp", "kp"]),
+        pa.table([pa.array([0.6]), pa.array([0.7])], names=["kp", "kp"]),
+        np.zeros(1, dtype=[("kp", "f8")]),
+    ]:
+        if isinstance(twice, np.ndarray):
+            twice, columns = np.zeros((1, 2)), ["kp", "kp"]
+        else:
+            columns = None
+        with pytest.raises(ValueError, match="column `kp` is given twice"):
+            fre.evaluate(twice, base={"t_end": 1.0}, columns=columns)
+    # A base's parameter varied by the points is what a base is for.
+    varied = fre.evaluate({"kp": [0.6]}, base={"t_end": 1.0, "kp": 1.4})
+    assert varied.column("kp").to_pylist() == [0.6]
+
+
+def test_every_bad_input_is_a_value_or_type_error_in_fre_s_words():
+    """Issue 37, item 5: KeyError, NotImplementedError, TypeError, AttributeError,
+    OverflowError and raw ArrowInvalid came out of bad inputs, and messages named the wrong
+    thing. Every one is now a ValueError naming the column, the row or the argument (a
+    TypeError for a points object that is no table), and the numeric types numpy holds
+    (longdouble, float16, big-endian, sparse) are numbers."""
+    pd = pytest.importorskip("pandas")
+    base = {"t_end": 1.0}
+    kp = fre.evaluate({"kp": [0.6]}, base=base)
+    for same in [
+        {"kp": np.array([0.6], dtype=np.longdouble)},
+        np.array([(0.6,)], dtype=[("kp", ">f8")]),
+        pd.DataFrame({"kp": pd.arrays.SparseArray([0.6])}),
+        {"kp": np.array([0.6], dtype=">f8")},
+    ]:
+        assert fre.evaluate(same, base=base).equals(kp), same
+    half = fre.evaluate({"kp": np.array([0.5], dtype=np.float16)}, base=base)
+    assert half.column("kp").to_pylist() == [0.5]
+    for bad, needle in [
+        ({"kp": np.array([0.6 + 0j])}, "column `kp`: a complex dtype"),
+        ({"kp": [0.6, "x"]}, "row 1, column `kp`: 'x' is not a number"),
+        ({"kp": ["0.6", "x"]}, "row 1, column `kp`: 'x' is not a number"),
+        ({"kp": [True, False]}, "column `kp`: bool"),
+        ({"kp": [0.6, None]}, "row 1, column `kp`: None"),
+    ]:
+        with pytest.raises(ValueError, match=re.escape(needle)):
+            fre.evaluate(bad, base=base)
+    with pytest.raises(TypeError, match="a int is not a table of parameter columns"):
+        fre.evaluate(5, base=base)
+    with pytest.raises(ValueError, match=r"set: `kq` is not a parameter"):
+        fre.evaluate({"kp": [0.6]}, set={"kq": 1})
+    with pytest.raises(ValueError, match=r"`kdd` is not a parameter \(did you mean `kd`\?\)"):
+        fre.evaluate({"kp": [0.6]}, set={"kdd": 1})
+    with pytest.raises(ValueError, match="base: `kq` is not a parameter"):
+        fre.evaluate({"kp": [0.6]}, base={"kq": 1})
+    with pytest.raises(ValueError, match="params: `kq` is not a parameter"):
+        fre.run({"kq": 1})
+    for out in [None, "unused"]:
+        with pytest.raises(ValueError, match="format: `xlsx` is not one of csv, parquet, both"):
+            fre.sweep(fre.scenario("gains"), format="xlsx", out=out)
+    with pytest.raises(ValueError) as e:
+        fre.evaluate({"kp": [0.6]}, base="no-such.json")
+    assert str(e.value).count("No such file or directory") == 1, str(e.value)

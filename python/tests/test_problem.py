@@ -20,8 +20,8 @@ def test_bounds_and_units_come_from_the_scenario_and_the_table():
     p = fre.Problem(["kp", "kd"], GAINS)
     assert list(p.xl) == [0.2, 0.0] and list(p.xu) == [1.8, 0.35]
     assert p.units == {"kp": "–", "kd": "s"}
-    q = fre.Problem(["n_chambers"])
-    assert (q.xl[0], q.xu[0]) == (1.0, 32.0)
+    q = fre.Problem(["eta_th"])
+    assert (q.xl[0], q.xu[0]) == (0.0, 1.0)
     with pytest.raises(ValueError, match="`kp` has the range"):
         fre.Problem(["kp"])
     with pytest.raises(ValueError, match="`distribution` is not a numeric parameter"):
@@ -40,6 +40,7 @@ def test_nsga2_runs_and_its_points_are_fre_evaluate_s():
     assert np.array_equal(res.pop.get("G")[:, 0] <= 0, steady)
 
 
+@pytest.mark.filterwarnings("ignore:fre.Problem. no candidate:UserWarning")
 def test_condition_axes_run_every_candidate_at_every_condition():
     scenario = REPO / "tests" / "scenarios" / "decision_small.json"
     problem = fre.Problem(["kp", "kd"], scenario, min_share=0.5, set={"t_end": 2.0})
@@ -54,3 +55,42 @@ def test_condition_axes_run_every_candidate_at_every_condition():
     assert np.allclose(out["G"][:, 0], 0.5 - ok.mean(axis=1))
     e = records.column("e_em_J").to_numpy().reshape(2, 12)
     assert np.allclose(out["F"][:, 0], e.mean(axis=1))
+
+
+def test_a_problem_is_checked_when_it_is_built():
+    """Issue 37, item 6: an integer parameter became a float variable and failed in the first
+    generation; bounds outside a parameter's range and an unknown objective failed inside
+    ``minimize``. Each is refused by the constructor, naming it."""
+    with pytest.raises(ValueError, match="`n_chambers` is a whole number"):
+        fre.Problem(["n_chambers", "kp"], GAINS)
+    with pytest.raises(ValueError, match=r"bounds of `eta_th` \(0.5, 1.5\) leave its range"):
+        fre.Problem(["eta_th"], bounds={"eta_th": (0.5, 1.5)})
+    with pytest.raises(ValueError, match="objective `e_em` is not a record column"):
+        fre.Problem(["kp", "kd"], GAINS, objectives=["e_em"])
+    with pytest.raises(ValueError, match="bounds= names `ki`, which is not a variable"):
+        fre.Problem(["kp"], GAINS, bounds={"ki": (0, 1)})
+    with pytest.raises(ValueError, match="min_share = 0"):
+        fre.Problem(["kp"], GAINS, min_share=0)
+    # A record column of any unit is an objective (power, W).
+    assert fre.Problem(["kp"], GAINS, objectives=["p_em_w2_W"]).objectives == ["p_em_w2_W"]
+
+
+def test_nothing_feasible_says_what_to_relax():
+    """Issue 37, item 6: on a scenario where no candidate holds every condition NSGA-II found
+    nothing, with no hint. The first evaluation with no feasible candidate warns, once, with
+    the best share any candidate held and where."""
+    scenario = REPO / "tests" / "scenarios" / "decision_small.json"
+    problem = fre.Problem(["kp", "kd"], scenario, min_share=1.0)
+    out = {}
+    with pytest.warns(UserWarning, match="no candidate so far is feasible") as caught:
+        problem._evaluate(np.array([[0.8, 0.2], [1.2, 0.0]]), out)
+    text = str(caught[0].message)
+    # kp 0.8, kd 0.2 holds 8 of the 12 conditions, kp 1.2, kd 0 one.
+    assert problem.best_share == pytest.approx(1.0 - out["G"][:, 0].min()) == pytest.approx(8 / 12)
+    assert "the best held 0.667 of them (kp = 0.8, kd = 0.2)" in text, text
+    assert "Lower min_share to at most 0.667" in text
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        problem._evaluate(np.array([[0.8, 0.2]]), {})  # once only

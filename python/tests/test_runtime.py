@@ -20,7 +20,9 @@ POINTS = {"kp": np.linspace(0.2, 1.8, 4 * 4096), "kd": np.full(4 * 4096, 0.15)}
 BASE = {"t_end": 20.0}
 
 
-def test_the_gil_is_released_while_fre_runs():
+def ticking(call):
+    """``call()``'s result, how many times another thread ticked (a tick a millisecond when it
+    may run) while it ran, and how long it ran, s."""
     ticks = 0
     done = threading.Event()
 
@@ -34,15 +36,46 @@ def test_the_gil_is_released_while_fre_runs():
     t.start()
     t0 = time.perf_counter()
     try:
-        fre.evaluate({k: v[:4096] for k, v in POINTS.items()}, base=BASE)
+        result = call()
     finally:
         done.set()
         t.join()
-    seconds = time.perf_counter() - t0
+    return result, ticks, time.perf_counter() - t0
+
+
+def test_the_gil_is_released_while_fre_runs():
+    _, ticks, seconds = ticking(
+        lambda: fre.evaluate({k: v[:4096] for k, v in POINTS.items()}, base=BASE)
+    )
     # Held, the GIL would stop the counter for the whole run; released, it ticks about once a
     # millisecond throughout (a tenth of that leaves room for a loaded machine).
     assert seconds > 0.2, "the run is long enough to tell"
     assert ticks > 100 * seconds, (ticks, seconds)
+
+
+def test_the_gil_is_released_while_a_million_points_are_checked():
+    """Issue 37, item 4: the GIL was held while points were validated (about 1.5 µs a point).
+    A million points of an 8-step run: the call is mostly their checks, and another thread
+    keeps ticking through it."""
+    n = 1_000_000
+    points = {"kp": np.linspace(0.2, 1.8, n), "kd": np.full(n, 0.15)}
+    table, ticks, seconds = ticking(lambda: fre.evaluate(points, base={"t_end": 0.008}))
+    assert table.num_rows == n
+    assert seconds > 0.2, "the call is long enough to tell"
+    assert ticks > 100 * seconds, (ticks, seconds)
+
+
+def test_the_memory_check_comes_before_the_points_checks(monkeypatch):
+    """Issue 37, item 4: the memory check ran after validation. With the last point bad and
+    the table too large, the memory error is the one raised."""
+    monkeypatch.setenv("FRE_MEMORY_LIMIT", "4M")
+    kp = np.full(200_000, 0.8)
+    kp[-1] = np.nan
+    with pytest.raises(ValueError, match="200000 instances' records .* would take"):
+        fre.evaluate({"kp": kp}, base={"t_end": 1.0})
+    monkeypatch.delenv("FRE_MEMORY_LIMIT")
+    with pytest.raises(ValueError, match="row 199999, column `kp`"):
+        fre.evaluate({"kp": kp}, base={"t_end": 1.0})
 
 
 @pytest.fixture

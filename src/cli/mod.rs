@@ -31,9 +31,38 @@ pub use sweep_output::{prepare, Prepared};
 /// The scenario `fre` uses when none is named.
 pub const DEFAULT_SCENARIO: &str = "scenarios/baseline.json";
 
-/// Parses the command line and runs the command. `main` prints the error once.
-pub fn main() -> Result<()> {
-    let cli = match args::Cli::try_parse() {
+/// The whole command `args` (the program name first) as a process runs it: its error printed
+/// once with its causes, and the exit status (0, or 1 for any error). The `fre` binary is this,
+/// and so is the Python package's `fre` console script.
+pub fn command_line<I, T>(args: I) -> u8
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    // Rust ignores SIGPIPE, so that printing to a closed pipe (`fre run | head`) is an error,
+    // which println! turns into a panic. A command-line tool ends quietly there instead.
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to its default; the process is this command.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+    match main_from(args) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("fre: error: {e:#}");
+            1
+        }
+    }
+}
+
+/// Parses the command line `args` (the program name first) and runs the command, the whole
+/// process being it (its Ctrl-C handler); `command_line` prints the error once.
+fn main_from<I, T>(args: I) -> Result<()>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = match args::Cli::try_parse_from(args) {
         Ok(cli) => cli,
         // --help and --version print and succeed.
         Err(e) if !e.use_stderr() => e.exit(),
@@ -67,6 +96,21 @@ where
 {
     let cli = args::Cli::try_parse_from(args)?;
     run(&cli, None)
+}
+
+/// Err unless `name` is a records format `fre sweep --format` takes, naming them: the Python
+/// package checks its `format=` here, before any work, with or without an output folder.
+pub fn check_records_format(name: &str) -> Result<()> {
+    use clap::ValueEnum;
+    let names: Vec<String> = args::RecordsFormat::value_variants()
+        .iter()
+        .filter_map(|v| v.to_possible_value())
+        .map(|v| v.get_name().to_string())
+        .collect();
+    if names.iter().any(|n| n == name) {
+        return Ok(());
+    }
+    anyhow::bail!("format: `{name}` is not one of {}", names.join(", "))
 }
 
 /// What sees every chunk of records a `fre sweep` or `fre eval` writes, as it is written: the

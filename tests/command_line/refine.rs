@@ -185,11 +185,12 @@ fn the_cli_writes_the_refined_products_with_axis_values() {
     let sc = map_scenario("cli", "", "", r#"{"levels": 2}"#);
     let dir = scratch("refine", "cli-run");
     let out = dir.join("out");
-    ran(fre_command(&dir)
+    let printed = ran(fre_command(&dir)
         .args(["sweep", &sc.origin, "--out"])
         .arg(&out)
         .arg("--quiet"))
-    .ok();
+    .ok()
+    .stdout;
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     let r = &summary["refine"];
@@ -227,6 +228,66 @@ fn the_cli_writes_the_refined_products_with_axis_values() {
     assert!(cells.lines().skip(1).any(|l| l.starts_with("collapse,")));
     for f in ["regimes.png", "regimes.svg"] {
         assert!(out.join(f).is_file(), "{f}");
+    }
+    // The summary's counts are the files' (issue 36's mutation run found them held by no
+    // test): the finest grid's regimes of map.csv, the runs' regimes of records.csv, the
+    // boundary cells of map_boundaries.csv per boundary, the share of the runs that settled.
+    let count = |lines: Vec<&str>| {
+        let mut m = std::collections::BTreeMap::<String, u64>::new();
+        for l in lines {
+            *m.entry(l.to_string()).or_default() += 1;
+        }
+        serde_json::to_value(m).unwrap()
+    };
+    let map_header: Vec<&str> = map.lines().next().unwrap().split(',').collect();
+    let regime_at = map_header.iter().position(|h| *h == "regime").unwrap();
+    let map_regimes = map_rows
+        .iter()
+        .map(|l| l.split(',').nth(regime_at).unwrap())
+        .collect();
+    assert_eq!(summary["regime_counts"], count(map_regimes));
+    let run_regime = header.iter().position(|h| *h == "regime").unwrap();
+    assert_eq!(
+        summary["run_regime_counts"],
+        count(rows.iter().map(|r| r[run_regime]).collect())
+    );
+    let by_boundary = count(
+        cells
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap())
+            .collect(),
+    );
+    for (kind, n) in r["boundary_cells"].as_object().unwrap() {
+        assert_eq!(
+            n,
+            by_boundary.get(kind).unwrap_or(&serde_json::json!(0)),
+            "{kind}"
+        );
+    }
+    let share = summary["settled_share"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&share) && share > 0.0, "{share}");
+    // What it prints: the runs and rounds, each regime's points and each boundary's cells.
+    assert!(
+        printed.contains(&format!(
+            "{runs} runs in {} rounds for a 21 × 21 finest grid",
+            r["runs_per_round"].as_array().unwrap().len()
+        )),
+        "{printed}"
+    );
+    for (regime, n) in summary["regime_counts"].as_object().unwrap() {
+        assert!(
+            printed.contains(&format!("{regime:<17} {n} points")),
+            "{regime}: {printed}"
+        );
+    }
+    for (kind, n) in r["boundary_cells"].as_object().unwrap() {
+        let line = format!("{kind} boundary: {n} finest cells");
+        assert_eq!(
+            printed.contains(&line),
+            n.as_u64() > Some(0),
+            "{line}: {printed}"
+        );
     }
 }
 
@@ -569,4 +630,87 @@ fn on_the_gpu_every_run_is_the_gpu_s_direct_run_of_its_point() {
     for (r, d) in study.runs.iter().zip(&direct) {
         assert!(same_bits(&r.record, d), "{}", study.fine.describe(r.index));
     }
+}
+
+/// Issue 36's mutation run of `explore::refine` found the refined study's bookkeeping held by
+/// no test: the maps' slice indices, the rounds each run is counted in, the boundary cells and
+/// the cost figures of a map with a horizon. Each is checked here against its definition, on
+/// two design maps (a third axis) with a per-instance horizon.
+#[test]
+fn a_refined_study_s_indices_rounds_boundaries_and_costs_hold_to_their_definitions() {
+    let kd = r#", {"param": "kd", "values": [0.05, 0.6]}"#;
+    let horizon = r#", "horizon": {"until": "settled", "min_s": 2, "max_s": 16}"#;
+    let sc = map_scenario("bookkeeping", kd, horizon, r#"{"levels": 2}"#);
+    let (_, study) = refined(&sc, Precision::F64);
+    let fine = &study.fine;
+    let (x, y) = study.axes;
+    // Every fine point of every map: its grid indices are (the map's slice, i, j), and the
+    // map of that slice is the map.
+    for map in 0..study.grid.maps {
+        for (i, j) in [
+            (0, 0),
+            (1, 2),
+            (study.grid.fine_nx() - 1, study.grid.fine_ny() - 1),
+        ] {
+            let p = fre::analysis::quadtree::FinePoint { map, i, j };
+            let idx = fine.indices(study.fine_index(p));
+            assert_eq!((idx[x], idx[y]), (i, j));
+            assert_eq!(idx[2], map, "the kd axis is the map");
+            assert_eq!(study.map_at(&idx), map);
+        }
+        assert_eq!(study.map_values(map), vec![("kd", [0.05, 0.6][map])]);
+    }
+    // The rounds: one per entry of per_round, each run counted in the round that ran it.
+    assert_eq!(study.cost.rounds, study.per_round.len());
+    for (round, &n) in study.per_round.iter().enumerate() {
+        assert_eq!(
+            study.runs.iter().filter(|r| r.round == round).count(),
+            n,
+            "round {round}"
+        );
+    }
+    assert!(study.per_round.len() > 1, "refined past the coarse grid");
+    // A boundary cell is a finest cell whose corners disagree on that boundary's predicate.
+    let at = |map, i, j| {
+        let k = study.fine_index(fre::analysis::quadtree::FinePoint { map, i, j });
+        &study.runs[study.runs.binary_search_by_key(&k, |r| r.index).unwrap()].predicates
+    };
+    assert!(!study.boundary_cells.is_empty());
+    for c in &study.boundary_cells {
+        let kind = fre::explore::boundaries::BoundaryKind::ALL
+            .into_iter()
+            .find(|k| k.name() == c.boundary)
+            .unwrap();
+        let corners =
+            [(0, 0), (1, 0), (0, 1), (1, 1)].map(|(di, dj)| at(c.map, c.i + di, c.j + dj));
+        assert!(
+            corners
+                .iter()
+                .any(|p| kind.holds(p) != kind.holds(corners[0])),
+            "{c:?}: its corners agree"
+        );
+    }
+    // The costs: the full grid at the horizon's maximum, each run once at the maximum, and the
+    // horizon's cost the study's.
+    let steps_at_max = (16.0 / sc.params.dt).round() as u64;
+    assert_eq!(
+        study.full_grid_instance_steps,
+        fine.len() as u64 * steps_at_max
+    );
+    let h = study.horizon.as_ref().expect("a horizon");
+    assert_eq!(
+        h.fixed_at_max_instance_steps,
+        study.runs.len() as u64 * steps_at_max
+    );
+    assert_eq!(
+        (h.cost.rounds, h.cost.runs, h.cost.instance_steps),
+        (
+            study.cost.rounds,
+            study.cost.runs,
+            study.cost.instance_steps
+        )
+    );
+    assert!(study.cost.runs >= study.runs.len());
+    let steps: u64 = study.runs.iter().map(|r| r.record.steps_run as u64).sum();
+    assert!(study.cost.instance_steps >= steps);
 }

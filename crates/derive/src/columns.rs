@@ -14,6 +14,10 @@ struct ColumnAttr {
     value: TokenStream,
     /// How a stored value is put back (`None`: a derived column, never stored).
     set: Option<TokenStream>,
+    /// Whether the attribute gives its own value (not the field's).
+    own_value: bool,
+    /// Whether its values are whole numbers: the field itself, of an integer type.
+    whole: bool,
 }
 
 pub fn expand(input: &DeriveInput) -> syn::Result<TokenStream> {
@@ -34,6 +38,9 @@ pub fn expand(input: &DeriveInput) -> syn::Result<TokenStream> {
         }
         // The default value is the field itself, as f64, and is put back by a cast.
         let ty = &field.ty;
+        let integer = ["u32", "u64", "usize", "i32", "i64"]
+            .iter()
+            .any(|t| is_type(ty, t));
         let default = if is_type(ty, "f64") {
             (
                 quote!(|r: &#record| r.#name),
@@ -46,7 +53,9 @@ pub fn expand(input: &DeriveInput) -> syn::Result<TokenStream> {
             )
         };
         for attr in attrs {
-            columns.push(parse(attr, Some((name, default.clone())))?);
+            let mut column = parse(attr, Some((name, default.clone())))?;
+            column.whole = integer && !column.own_value;
+            columns.push(column);
         }
     }
     for attr in input
@@ -57,7 +66,8 @@ pub fn expand(input: &DeriveInput) -> syn::Result<TokenStream> {
         columns.push(parse(attr, None)?);
     }
     let rows = columns.iter().map(|c| {
-        let (name, unit, sensitivity, value) = (&c.name, &c.unit, &c.sensitivity, &c.value);
+        let (name, unit, sensitivity, value, whole) =
+            (&c.name, &c.unit, &c.sensitivity, &c.value, c.whole);
         let set = match &c.set {
             Some(set) => quote!(Some(#set)),
             None => quote!(None),
@@ -69,6 +79,7 @@ pub fn expand(input: &DeriveInput) -> syn::Result<TokenStream> {
                 sensitivity: ::fre_model::columns::Sensitivity::#sensitivity,
                 value: #value,
                 set: #set,
+                whole: #whole,
             }
         }
     });
@@ -118,6 +129,7 @@ fn parse(
         )
     })?;
     let unit = unit.unwrap_or_else(|| LitStr::new("", proc_macro2::Span::call_site()));
+    let own_value = value.is_some();
     let (name, value, set) = match (field, name, value, set) {
         (Some((field, _)), _, Some(_), None) => {
             return Err(syn::Error::new_spanned(
@@ -150,5 +162,7 @@ fn parse(
         sensitivity,
         value,
         set,
+        own_value,
+        whole: false,
     })
 }

@@ -244,6 +244,19 @@ mod tests {
     }
 
     #[test]
+    fn a_long_value_is_cut_to_sixty_characters_in_a_difference() {
+        let text = |n: usize| Value::String("x".repeat(n));
+        let mut out = Vec::new();
+        // 58 characters and the quotes: 60, shown whole.
+        diff("name", &text(58), &text(1), &mut out);
+        assert_eq!(out, [format!("name: \"{}\" vs \"x\"", "x".repeat(58))]);
+        out.clear();
+        // One more: its first 57 characters and an ellipsis.
+        diff("name", &text(59), &text(1), &mut out);
+        assert_eq!(out, [format!("name: \"{}… vs \"x\"", "x".repeat(56))]);
+    }
+
+    #[test]
     fn a_point_list_s_identity_tells_every_value_apart() {
         let s = Scenario::builtin_baseline(&[]).unwrap();
         let names = vec!["kp".to_string(), "kd".to_string()];

@@ -33,6 +33,9 @@ pub struct Column<R> {
     /// f_EM) rather than a quantity a backend accumulates: it is not stored, and it is tested
     /// through the columns it is made of.
     pub set: Option<fn(&mut R, f64)>,
+    /// Whether every value is a whole number (a count of steps: the field is an integer), so
+    /// that a typed table (Python's Arrow records) holds it as an integer.
+    pub whole: bool,
 }
 
 impl<R> Column<R> {

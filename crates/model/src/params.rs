@@ -104,6 +104,11 @@ pub enum Bound {
 pub const ABSOLUTE_ZERO_C: f64 = -273.15;
 
 impl Bound {
+    /// Whether every allowed value is a whole number (a count).
+    pub fn is_whole(&self) -> bool {
+        matches!(self, Bound::Chambers)
+    }
+
     /// Whether `value` is allowed; Err is the reason, as `validate` reports it.
     pub fn check(&self, value: f64) -> Result<(), String> {
         if !value.is_finite() {

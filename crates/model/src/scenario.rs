@@ -31,14 +31,15 @@ const MAX_EXTENDS_DEPTH: usize = 16;
 #[derive(Debug, thiserror::Error)]
 /// Why a scenario cannot be loaded; each variant names the file and the field.
 pub enum ScenarioError {
-    #[error("cannot read scenario file {path}: {source}")]
+    // The reason is in the message, and so is not also the error's `source`: a report of the
+    // whole chain (`{:#}`) would say it twice.
+    #[error("cannot read scenario file {path}: {reason}")]
     /// The file cannot be read.
     Io {
         /// The path asked for.
         path: PathBuf,
-        #[source]
         /// The operating system's reason.
-        source: std::io::Error,
+        reason: std::io::Error,
     },
     #[error("{origin}:{line}:{column}: malformed JSON: {message}{hint}\n    {line_text}")]
     /// The file is not JSON.
@@ -268,9 +269,9 @@ fn load_merged(
     if depth > MAX_EXTENDS_DEPTH {
         return Err(ScenarioError::ExtendsTooDeep { origin });
     }
-    let text = read(path).map_err(|source| ScenarioError::Io {
+    let text = read(path).map_err(|reason| ScenarioError::Io {
         path: path.to_path_buf(),
-        source,
+        reason,
     })?;
     let file = parse_file(&text, &origin)?;
     let Some(parent) = file.extends.clone() else {

@@ -82,6 +82,8 @@ struct Row {
     /// The range's ends as numbers (`Bound::limits`), null where unbounded or a choice.
     min: Option<f64>,
     max: Option<f64>,
+    /// Whether its values are whole numbers (a count: `n_chambers`).
+    whole: bool,
     meaning: &'static str,
 }
 
@@ -97,6 +99,7 @@ pub fn params_json() -> String {
             range: s.bound.describe(),
             min: s.bound.limits().map(|l| l.0).filter(|v| v.is_finite()),
             max: s.bound.limits().map(|l| l.1).filter(|v| v.is_finite()),
+            whole: s.bound.is_whole(),
             meaning: s.meaning,
         })
         .collect();

@@ -8,6 +8,7 @@
 use fre_explore::instances::Instances;
 use fre_explore::run::Chunk;
 use fre_model::columns::Column;
+use fre_model::params::param_spec;
 use fre_model::record::COLUMNS;
 use fre_model::Predicates;
 use fre_model::SummaryRecord;
@@ -47,6 +48,10 @@ pub struct RecordsColumn {
     pub source: Source,
     /// Its unit ("" for none).
     pub unit: &'static str,
+    /// Whether a number column's values are all whole (a count of steps, a chamber count):
+    /// Python's Arrow records hold it as an integer. The records files keep every number a
+    /// float64, as a shard's parts and the journal read them back.
+    pub whole: bool,
 }
 
 /// One value of a row.
@@ -66,6 +71,7 @@ pub fn records_columns(instances: &(impl Instances + ?Sized)) -> Vec<RecordsColu
         kind,
         source,
         unit,
+        whole: false,
     };
     let predicates = Predicates::default().columns().map(|(name, _)| name);
     let mut out = vec![col("index".into(), Kind::Index, Source::Index, "")];
@@ -74,13 +80,19 @@ pub fn records_columns(instances: &(impl Instances + ?Sized)) -> Vec<RecordsColu
             .varied()
             .into_iter()
             .enumerate()
-            .map(|(k, (name, unit))| col(name.into(), Kind::Number, Source::Param(k), unit)),
+            .map(|(k, (name, unit))| RecordsColumn {
+                whole: param_spec(name).is_some_and(|s| s.bound.is_whole()),
+                ..col(name.into(), Kind::Number, Source::Param(k), unit)
+            }),
     );
     out.extend(
         COLUMNS
             .iter()
             .filter(|c| !predicates.contains(&c.name))
-            .map(|c| col(c.header(), Kind::Number, Source::Record(c), c.unit)),
+            .map(|c| RecordsColumn {
+                whole: c.whole,
+                ..col(c.header(), Kind::Number, Source::Record(c), c.unit)
+            }),
     );
     out.extend(
         predicates
