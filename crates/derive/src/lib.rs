@@ -16,6 +16,7 @@ mod coefficients;
 mod columns;
 mod gpu_struct;
 mod params;
+mod variants;
 
 /// The parameter table of `Params`: `#[param(unit = "m", bound = Bound::Positive, paper = 0.15)]`
 /// on each field (`paper = v`, `fre = v` or `open`; a default that is a rule of other
@@ -66,6 +67,13 @@ pub fn accumulator_table(input: TokenStream) -> TokenStream {
 #[proc_macro_derive(GpuStruct, attributes(wgsl))]
 pub fn gpu_struct(input: TokenStream) -> TokenStream {
     expand(parse_macro_input!(input as DeriveInput), gpu_struct::expand)
+}
+
+/// Every variant of a unit-only enum, in declaration order: `Self::VARIANTS`. An ordered list
+/// of them (`Regime::ALL`) is this, or is held to it by a test.
+#[proc_macro_derive(Variants)]
+pub fn variants(input: TokenStream) -> TokenStream {
+    expand(parse_macro_input!(input as DeriveInput), variants::expand)
 }
 
 fn expand(

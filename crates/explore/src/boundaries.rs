@@ -107,7 +107,7 @@ impl Boundaries {
 
 /// Which boundary: its predicate, its analytic estimate and its name (the refined map's
 /// `map_boundaries.csv` names it so).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, fre_model::Variants)]
 pub enum BoundaryKind {
     Stall,
     Underspeed,
@@ -115,7 +115,8 @@ pub enum BoundaryKind {
 }
 
 impl BoundaryKind {
-    pub const ALL: [BoundaryKind; 3] = [Self::Stall, Self::Underspeed, Self::Collapse];
+    /// Every boundary, in declaration order.
+    pub const ALL: [BoundaryKind; Self::VARIANTS.len()] = Self::VARIANTS;
 
     pub fn name(self) -> &'static str {
         match self {

@@ -27,6 +27,8 @@ pub mod strict_json;
 pub mod trace;
 pub mod validate;
 
+/// `#[derive(Variants)]`: an enum's variants as `Self::VARIANTS` (fre-derive).
+pub use fre_derive::Variants;
 pub use params::{Distribution, Injection, Params, MAX_CHAMBERS};
 pub use real::{Precision, Real};
 pub use record::{RunStatus, SummaryRecord};

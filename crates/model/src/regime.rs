@@ -34,8 +34,11 @@ use serde::{Deserialize, Serialize};
 
 use super::params::Params;
 use super::record::{detrended_swing, SummaryRecord};
+use crate::Variants;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, Variants,
+)]
 #[serde(rename_all = "snake_case")]
 /// What a run settled into (module docs: the predicates and their priority).
 pub enum Regime {
@@ -58,8 +61,9 @@ pub enum Regime {
 }
 
 impl Regime {
-    /// Every regime, in the order maps and reports list them.
-    pub const ALL: [Regime; 8] = [
+    /// Every regime, in the order maps and reports list them (a test holds it to
+    /// `Self::VARIANTS`: every variant, once).
+    pub const ALL: [Regime; Self::VARIANTS.len()] = [
         Regime::Steady,
         Regime::Transient,
         Regime::Oscillatory,
@@ -172,14 +176,25 @@ pub struct Predicates {
 impl Predicates {
     /// (column name, value) of every predicate, in priority order.
     pub fn columns(&self) -> [(&'static str, bool); 7] {
+        // Destructured whole: a predicate added to the struct and not here does not compile
+        // (else it would be left out of every records file without a word).
+        let Predicates {
+            non_finite,
+            collapsed,
+            stalled,
+            transient,
+            oscillating,
+            above_band,
+            below_band,
+        } = *self;
         [
-            ("non_finite", self.non_finite),
-            ("collapsed", self.collapsed),
-            ("stalled", self.stalled),
-            ("transient", self.transient),
-            ("oscillating", self.oscillating),
-            ("above_band", self.above_band),
-            ("below_band", self.below_band),
+            ("non_finite", non_finite),
+            ("collapsed", collapsed),
+            ("stalled", stalled),
+            ("transient", transient),
+            ("oscillating", oscillating),
+            ("above_band", above_band),
+            ("below_band", below_band),
         ]
     }
 
@@ -273,6 +288,16 @@ mod tests {
     use super::*;
     use crate::record::RunTotals;
     use crate::Precision;
+
+    #[test]
+    fn all_lists_every_regime_once() {
+        // ALL is ordered for the reports; VARIANTS is the enum's own list.
+        let mut all = Regime::ALL.to_vec();
+        all.sort();
+        let mut variants = Regime::VARIANTS.to_vec();
+        variants.sort();
+        assert_eq!(all, variants);
+    }
 
     #[test]
     fn a_regime_prints_as_its_name_and_parses_back() {

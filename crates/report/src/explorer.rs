@@ -22,6 +22,8 @@ use fre_explore::run::Chunk;
 use fre_model::columns::Column;
 use fre_model::record::COLUMNS;
 use fre_model::{Predicates, Regime, SummaryRecord};
+
+use crate::sweep_plots::regime_color;
 use serde::Serialize;
 
 /// The most records drawn in the scatter and the table.
@@ -204,6 +206,9 @@ struct Data<'a> {
     rows: Vec<Row>,
     front: Vec<usize>,
     regimes: Vec<&'static str>,
+    /// Each regime's colour ("#rrggbb"), the figures' (`sweep_plots::regime_color`): the page
+    /// keeps no table of its own.
+    regime_colours: Vec<String>,
     grid: Option<GridData<'a>>,
     records_file: Option<&'a str>,
 }
@@ -339,6 +344,13 @@ pub fn explorer_html(page: &ExplorerPage<'_>) -> String {
         rows,
         front: page.front.iter().map(|f| f.index).collect(),
         regimes: Regime::ALL.iter().map(|r| r.name()).collect(),
+        regime_colours: Regime::ALL
+            .iter()
+            .map(|&r| {
+                let c = regime_color(r);
+                format!("#{:02x}{:02x}{:02x}", c.0, c.1, c.2)
+            })
+            .collect(),
         grid: page.grid.as_ref().map(drawn_grid),
         records_file: page.records_file,
     };
@@ -590,5 +602,36 @@ mod tests {
         assert!(html.contains("<title>fre explorer: a &lt;b&gt;</title>"));
         assert!(!html.contains("src=\"http"), "nothing fetched");
         assert_eq!(html.matches("vegaEmbed=").count(), 1);
+    }
+
+    #[test]
+    fn the_page_colours_each_regime_as_the_figures_do() {
+        // Issue 38: regimes.png and explorer.html disagreed on 4 of 8 regimes' colours, each
+        // from its own table. The page now takes the figures' with its data.
+        let sweep = fre_explore::sweep::Sweep::new(
+            fre_model::Scenario::builtin_baseline(&[]).unwrap().params,
+            Vec::new(),
+        );
+        let sample = ExplorerSample::new(&sweep);
+        let html = explorer_html(&ExplorerPage {
+            name: "colours",
+            description: "",
+            sample: &sample,
+            front: &[],
+            grid: None,
+            records_file: None,
+        });
+        let start = html.find("id=\"fre-data\">").expect("the data") + "id=\"fre-data\">".len();
+        let end = start + html[start..].find("</script>").unwrap();
+        let data: serde_json::Value = serde_json::from_str(&html[start..end]).unwrap();
+        for (k, r) in Regime::ALL.iter().enumerate() {
+            assert_eq!(data["regimes"][k], r.name());
+            let c = regime_color(*r);
+            assert_eq!(
+                data["regime_colours"][k],
+                format!("#{:02x}{:02x}{:02x}", c.0, c.1, c.2)
+            );
+        }
+        assert!(SCRIPT.contains("range: data.regime_colours"));
     }
 }

@@ -66,7 +66,7 @@ pub struct Cell {
 }
 
 /// The minimised scores a decision can weigh.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, fre_model::Variants)]
 #[serde(rename_all = "snake_case")]
 pub enum ScoreName {
     /// Mean normalised regret in P_ctrl over the envelope.
@@ -79,11 +79,7 @@ pub enum ScoreName {
 
 impl ScoreName {
     /// Every score, in order.
-    pub const ALL: [ScoreName; 3] = [
-        ScoreName::RegretPCtrl,
-        ScoreName::RegretEpsOmega,
-        ScoreName::CvarEpsOmega,
-    ];
+    pub const ALL: [ScoreName; Self::VARIANTS.len()] = Self::VARIANTS;
 
     /// The name in scenario files.
     pub fn name(self) -> &'static str {

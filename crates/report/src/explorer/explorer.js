@@ -10,8 +10,6 @@ const consoleError = console.error.bind(console);
 console.error = (...args) => { errors.push(args.map(String).join(" ")); consoleError(...args); };
 
 const data = JSON.parse(document.getElementById("fre-data").textContent);
-// The regimes' colours, in the classifier's order (model::Regime::ALL).
-const COLOURS = ["#2ca02c", "#98df8a", "#ff7f0e", "#d62728", "#8c564b", "#1f77b4", "#9467bd", "#7f7f7f"];
 const params = data.params.map((p) => p.name);
 const shown = data.shown.map((c) => c.name);
 const front = new Set(data.front);
@@ -61,7 +59,8 @@ const tooltip = [{ field: "index", type: "quantitative" }]
   .concat(params.map((p) => ({ field: p, type: "quantitative", format: ".5~g" })))
   .concat(shown.map((c) => ({ field: c, type: "quantitative", format: ".5~g" })))
   .concat([{ field: "regime", type: "nominal" }, { field: "on_front", type: "nominal" }]);
-const regimeColour = { field: "regime", type: "nominal", scale: { domain: data.regimes, range: COLOURS } };
+// The regimes' colours are the figures' (regimes.png), given with the data in Regime::ALL's order.
+const regimeColour = { field: "regime", type: "nominal", scale: { domain: data.regimes, range: data.regime_colours } };
 
 const views = [];
 const grid = data.grid;
