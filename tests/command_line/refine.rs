@@ -258,13 +258,25 @@ fn the_cli_writes_the_refined_products_with_axis_values() {
             .map(|l| l.split(',').next().unwrap())
             .collect(),
     );
-    for (kind, n) in r["boundary_cells"].as_object().unwrap() {
+    let counted = r["boundary_cells"].as_object().unwrap();
+    let mut kinds: Vec<&str> = fre::explore::boundaries::BoundaryKind::ALL
+        .iter()
+        .map(|k| k.name())
+        .collect();
+    kinds.sort();
+    assert_eq!(
+        counted.keys().map(String::as_str).collect::<Vec<_>>(),
+        kinds
+    );
+    for (kind, n) in counted {
         assert_eq!(
             n,
             by_boundary.get(kind).unwrap_or(&serde_json::json!(0)),
             "{kind}"
         );
     }
+    let all: u64 = counted.values().map(|n| n.as_u64().unwrap()).sum();
+    assert_eq!(all as usize, cells.lines().count() - 1);
     let share = summary["settled_share"].as_f64().unwrap();
     assert!((0.0..=1.0).contains(&share) && share > 0.0, "{share}");
     // What it prints: the runs and rounds, each regime's points and each boundary's cells.
@@ -289,6 +301,26 @@ fn the_cli_writes_the_refined_products_with_axis_values() {
             "{line}: {printed}"
         );
     }
+    // A map no boundary crosses (hot sources, light loads: steady throughout) prints none.
+    let calm = dir.join("calm.json");
+    std::fs::write(
+        &calm,
+        format!(
+            r#"{{"name": "calm", "extends": {:?}, "base": {{"t_end": 8.0}}, "sweep": {{"axes": [
+                {{"param": "t_source", "values": [600, 700]}},
+                {{"param": "tau0", "values": [0.5, 1.0]}}], "refine": {{"levels": 1}}}}}}"#,
+            repo_path("scenarios/regime_map.json")
+        ),
+    )
+    .unwrap();
+    let quiet = ran(fre_command(&dir)
+        .args(["sweep", calm.to_str().unwrap(), "--out"])
+        .arg(dir.join("calm"))
+        .arg("--quiet"))
+    .ok()
+    .stdout;
+    assert!(!quiet.contains("boundary:"), "{quiet}");
+    assert!(quiet.contains("points"), "{quiet}");
 }
 
 #[test]
@@ -638,9 +670,11 @@ fn on_the_gpu_every_run_is_the_gpu_s_direct_run_of_its_point() {
 /// two design maps (a third axis) with a per-instance horizon.
 #[test]
 fn a_refined_study_s_indices_rounds_boundaries_and_costs_hold_to_their_definitions() {
-    let kd = r#", {"param": "kd", "values": [0.05, 0.6]}"#;
+    // Two axes besides the map's, so that a map's index is a mixed-radix number of both.
+    let kd_kp =
+        r#", {"param": "kd", "values": [0.05, 0.6]}, {"param": "kp", "values": [0.5, 0.8, 1.2]}"#;
     let horizon = r#", "horizon": {"until": "settled", "min_s": 2, "max_s": 16}"#;
-    let sc = map_scenario("bookkeeping", kd, horizon, r#"{"levels": 2}"#);
+    let sc = map_scenario("bookkeeping", kd_kp, horizon, r#"{"levels": 2}"#);
     let (_, study) = refined(&sc, Precision::F64);
     let fine = &study.fine;
     let (x, y) = study.axes;
@@ -655,11 +689,13 @@ fn a_refined_study_s_indices_rounds_boundaries_and_costs_hold_to_their_definitio
             let p = fre::analysis::quadtree::FinePoint { map, i, j };
             let idx = fine.indices(study.fine_index(p));
             assert_eq!((idx[x], idx[y]), (i, j));
-            assert_eq!(idx[2], map, "the kd axis is the map");
+            assert_eq!(idx[2] * 3 + idx[3], map, "the kd and kp axes are the map");
             assert_eq!(study.map_at(&idx), map);
         }
-        assert_eq!(study.map_values(map), vec![("kd", [0.05, 0.6][map])]);
+        let (kd, kp) = ([0.05, 0.6][map / 3], [0.5, 0.8, 1.2][map % 3]);
+        assert_eq!(study.map_values(map), vec![("kd", kd), ("kp", kp)]);
     }
+    assert_eq!(study.grid.maps, 6);
     // The rounds: one per entry of per_round, each run counted in the round that ran it.
     assert_eq!(study.cost.rounds, study.per_round.len());
     for (round, &n) in study.per_round.iter().enumerate() {
@@ -710,7 +746,20 @@ fn a_refined_study_s_indices_rounds_boundaries_and_costs_hold_to_their_definitio
             study.cost.instance_steps
         )
     );
-    assert!(study.cost.runs >= study.runs.len());
-    let steps: u64 = study.runs.iter().map(|r| r.record.steps_run as u64).sum();
-    assert!(study.cost.instance_steps >= steps);
+    // Each point ran from the start at every horizon of the doubling schedule from min_s up
+    // to its own: its runs and their steps, summed, are the cost.
+    let (mut runs, mut steps) = (0usize, 0u64);
+    for r in &study.runs {
+        let (t_end, _) = r.horizon.expect("every run has its horizon");
+        let mut t = 2.0;
+        loop {
+            runs += 1;
+            steps += (t / sc.params.dt).round() as u64;
+            if t >= t_end {
+                break;
+            }
+            t *= 2.0;
+        }
+    }
+    assert_eq!((study.cost.runs, study.cost.instance_steps), (runs, steps));
 }
