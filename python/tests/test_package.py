@@ -54,14 +54,21 @@ def test_base_none_is_the_built_in_baseline_whatever_the_folder_holds(tmp_path, 
 
 
 def fre_script() -> Path:
-    return Path(sysconfig.get_path("scripts")) / "fre"
+    """The console script pip installed for this interpreter: in its scripts folder, or else
+    the `fre` on the PATH that is this package's (a distribution's own scheme may differ)."""
+    import shutil
+
+    for candidate in [Path(sysconfig.get_path("scripts")) / "fre", shutil.which("fre")]:
+        if candidate and Path(candidate).is_file() and b"fre._cli" in Path(candidate).read_bytes():
+            return Path(candidate)
+    entry = [e for e in importlib.metadata.entry_points(group="console_scripts") if e.name == "fre"]
+    raise AssertionError(f"no fre console script found; the package declares {entry}")
 
 
 def test_the_package_installs_the_fre_command(tmp_path):
     """Item 7: ``pip install`` gave no ``fre`` command though the README's next line uses it.
     The console script is the command: the same output, files and exit status as the binary."""
     script = fre_script()
-    assert script.exists(), f"no console script at {script}"
     for exe, name in [(script, "py"), (Path(os.environ.get("FRE_BIN", "")), "bin")]:
         if name == "bin" and not exe.is_file():
             continue
