@@ -215,7 +215,8 @@ def sweep(
     command writes (records, fronts, maps, boundaries, the decision), and the same records
     handed back. Without, only the records are computed, and nothing is written. What the
     command says (its summary, the files it wrote) goes to ``sys.stdout`` unless ``quiet``,
-    and its log lines to the ``fre`` logger (``logging``), after the run.
+    and its log lines (a scenario's warnings) to the ``fre`` logger (``logging``), after the
+    run.
     """
     # (A bad `format` is refused by the extension, before any work, with or without `out`.)
     def call() -> Any:
@@ -229,7 +230,7 @@ def sweep(
             progress=progress,
         )
 
-    return _table(call() if out is None else _told(call, quiet))
+    return _table(_told(call, quiet))
 
 
 def evaluate(

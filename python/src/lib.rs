@@ -364,12 +364,11 @@ fn sweep(
                 args.extend(["--set".into(), s.clone()]);
             }
             run_detached(py, &counts, progress.as_ref(), || {
-                // The scenario as the command reads it, for the table's provenance (the
-                // command's own is in the folder's summary.json).
-                let run =
-                    fre::cli::prepare(std::path::Path::new(&scenario), &set, None, None, false)
-                        .map_err(Failure::Input)?;
-                let started = Started::now(&run.scenario, &(&run.sweep.base, &run.sweep.axes));
+                // The scenario and its grid, for the table's provenance (the command's own is
+                // in the folder's summary.json; the command itself says its warnings).
+                let s = self::scenario(Some(&scenario), &set)?;
+                let grid = Sweep::from_scenario(&s).map_err(|e| Failure::Input(e.into()))?;
+                let started = Started::now(&s, &(&grid.base, &grid.axes));
                 let table = tapped(&args, &counts)?;
                 Ok(table.finish(started.metadata(&chosen)))
             })

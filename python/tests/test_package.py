@@ -254,3 +254,26 @@ def test_the_docs_python_snippets_run_from_a_folder_outside_the_repository(tmp_p
         )
         assert p.returncode == 0, f"snippet {k}:\n{block}\n{p.stderr}"
     assert (tmp_path / "my-study" / "gains" / "records.csv").exists()
+
+
+def test_a_scenario_s_warning_reaches_the_fre_logger_once(tmp_path, capfd, caplog):
+    """What the command says on its standard error (a scenario's warnings) goes to the ``fre``
+    logger, once, with or without ``out``, never to the process's file descriptors."""
+    scenario = tmp_path / "cold.json"
+    scenario.write_text(
+        json.dumps(
+            {
+                "name": "cold",
+                "extends": str(REPO / "scenarios" / "gains.json"),
+                "base": {"t_end": 0.5, "t_min": 600.0},
+                "sweep": {"axes": [{"param": "kp", "values": [0.5, 0.8]}]},
+            }
+        )
+    )
+    for out in [None, tmp_path / "cold"]:
+        caplog.clear()
+        with caplog.at_level(logging.INFO, logger="fre"):
+            fre.sweep(scenario, out=out)
+        warned = [r for r in caplog.records if "t_min = 600" in r.getMessage()]
+        assert len(warned) == 1 and warned[0].levelno == logging.WARNING, [r.getMessage() for r in caplog.records]
+        assert capfd.readouterr() == ("", ""), out
