@@ -24,6 +24,11 @@ use fre_model::record::COLUMNS;
 use fre_model::{Predicates, Regime, SummaryRecord};
 
 use crate::sweep_plots::regime_color;
+
+/// A colour as the page writes it: "#rrggbb".
+fn hex(c: plotters::style::RGBColor) -> String {
+    format!("#{:02x}{:02x}{:02x}", c.0, c.1, c.2)
+}
 use serde::Serialize;
 
 /// The most records drawn in the scatter and the table.
@@ -344,13 +349,7 @@ pub fn explorer_html(page: &ExplorerPage<'_>) -> String {
         rows,
         front: page.front.iter().map(|f| f.index).collect(),
         regimes: Regime::ALL.iter().map(|r| r.name()).collect(),
-        regime_colours: Regime::ALL
-            .iter()
-            .map(|&r| {
-                let c = regime_color(r);
-                format!("#{:02x}{:02x}{:02x}", c.0, c.1, c.2)
-            })
-            .collect(),
+        regime_colours: Regime::ALL.iter().map(|&r| hex(regime_color(r))).collect(),
         grid: page.grid.as_ref().map(drawn_grid),
         records_file: page.records_file,
     };
@@ -583,21 +582,26 @@ mod tests {
         assert_eq!(serde_json::from_str::<String>(&json).unwrap(), hostile);
     }
 
-    #[test]
-    fn the_page_embeds_its_scripts_once_and_no_placeholder_is_left() {
+    /// The page of a study of one design (no axes), named `name`, with nothing drawn.
+    fn one_design_page(name: &str) -> String {
         let sweep = fre_explore::sweep::Sweep::new(
             fre_model::Scenario::builtin_baseline(&[]).unwrap().params,
             Vec::new(),
         );
         let sample = ExplorerSample::new(&sweep);
-        let html = explorer_html(&ExplorerPage {
-            name: "a <b>",
+        explorer_html(&ExplorerPage {
+            name,
             description: "",
             sample: &sample,
             front: &[],
             grid: None,
             records_file: None,
-        });
+        })
+    }
+
+    #[test]
+    fn the_page_embeds_its_scripts_once_and_no_placeholder_is_left() {
+        let html = one_design_page("a <b>");
         assert!(!html.contains("{{"), "every placeholder filled");
         assert!(html.contains("<title>fre explorer: a &lt;b&gt;</title>"));
         assert!(!html.contains("src=\"http"), "nothing fetched");
@@ -608,19 +612,7 @@ mod tests {
     fn the_page_colours_each_regime_as_the_figures_do() {
         // Issue 38: regimes.png and explorer.html disagreed on 4 of 8 regimes' colours, each
         // from its own table. The page now takes the figures' with its data.
-        let sweep = fre_explore::sweep::Sweep::new(
-            fre_model::Scenario::builtin_baseline(&[]).unwrap().params,
-            Vec::new(),
-        );
-        let sample = ExplorerSample::new(&sweep);
-        let html = explorer_html(&ExplorerPage {
-            name: "colours",
-            description: "",
-            sample: &sample,
-            front: &[],
-            grid: None,
-            records_file: None,
-        });
+        let html = one_design_page("colours");
         let start = html.find("id=\"fre-data\">").expect("the data") + "id=\"fre-data\">".len();
         let end = start + html[start..].find("</script>").unwrap();
         let data: serde_json::Value = serde_json::from_str(&html[start..end]).unwrap();
