@@ -6,12 +6,26 @@
 //! **Decided** means nothing later can change the verdict, by a test on the end state that a
 //! longer run cannot undo:
 //! - **non-finite**: the run went NaN or infinite;
-//! - **stalled**: the rotor is at rest (ω = 0 at the end, stalled by the classifier) and even the
-//!   largest driving torque it could ever get at rest is below the load: the chambers that can
-//!   be in their arcs at once (⌈θ_pw/(2π/N)⌉, at most N) at the pulse's peak f* and the
-//!   pressure of the hottest wall the source can ever give (walls and core never exceed
-//!   max(their present temperature, T_source)), plus the EM cap, is below τ0 (friction is zero
-//!   at rest), so ω' = max(0, ω + dt·τ_net/I) stays 0 on every later step;
+//! - **stalled**: the rotor is at rest (ω = 0 at the end, stalled by the classifier) and the
+//!   largest driving torque it can ever get where it rests is below the load. At rest ω' =
+//!   max(0, dt·(τ_th + τ_EM − τ0)/I) (friction and k_load·ω vanish), so the rotor stays at
+//!   rest, its angle fixed, on every later step as long as τ_th + τ_EM^max stays below τ0. Two
+//!   bounds on the future τ_th, either of which decides ([`thermal_bound_at_rest`]):
+//!   - *at its angle*: when the rotor was at rest through the whole final quarter (its ω
+//!     max 0, so θ did not move) and every wall stayed hot there (the quarter's coldest wall
+//!     above t_min, so every chamber in its arc at that θ was active on every step), each
+//!     step's τ_th = Σ_in-arc P(T_i)·f_i·a_vane·r_rotor with P nondecreasing in T, so the
+//!     quarter's smallest τ_th bounds Σ f_i·a_vane·r_rotor by τ_th,min / P(T_wall,min); the
+//!     future τ_th is at most that times P(T_hot), the pressure of the hottest wall the source
+//!     can ever give (walls and core never exceed max(their present temperature, T_source)).
+//!     A rotor parked between arcs (τ_th = 0 there) is decided at once by its cap;
+//!   - *at any angle*: the chambers that can be in their arcs at once (⌈θ_pw/(2π/N)⌉, at most
+//!     N) at the pulse's peak f* and P(T_hot), for a rest the quarter does not pin down.
+//!
+//!   What it cannot prove: a rotor at rest with a dark wall in its arc in the final quarter
+//!   (that chamber's f_i at the resting angle is not in the record) whose any-angle bound
+//!   reaches τ0, and any rotor still turning; those are left to the settled test. Both bounds
+//!   keep a margin of [`STALL_MARGIN`] of τ0, for the rounding of an f32 run;
 //! - **collapsed**: every wall is at or below t_min and the walls could never climb above it
 //!   again: a dark wall draws no injection and tends to (k_cw·T_core + k_cool·t_amb)/(k_cw +
 //!   k_cool) with T_core ≤ max(T_core now, T_source); where that bound is at most t_min, every
@@ -87,19 +101,37 @@ impl StopReason {
     }
 }
 
+/// The share of τ0 the stall test keeps between its bound and the load: far above an f32
+/// run's rounding of τ_th and τ_EM (~1e-7 relative), far below any stall margin that matters.
+pub const STALL_MARGIN: f64 = 1e-4;
+
 /// Whether a run of `p` that ended with record `r` is decided stalled (module docs).
 pub fn decided_stall(r: &SummaryRecord, p: &Params, th: &RegimeThresholds) -> bool {
     if !(r.is_ok() && r.omega_final == 0.0 && predicates(r, p, th).stalled) {
         return false;
     }
+    thermal_bound_at_rest(r, p).max(0.0) + p.tau_em_max < p.tau0 * (1.0 - STALL_MARGIN)
+}
+
+/// The largest thermal torque, N m, that a rotor at rest at the end of record `r` can get on
+/// any later step while it stays at rest: the smaller of the bound at its angle and the bound
+/// at any angle (module docs).
+pub fn thermal_bound_at_rest(r: &SummaryRecord, p: &Params) -> f64 {
     let hottest = r.t_wall_final_max.max(r.t_core_final).max(p.t_source);
+    let p_hot = peak_pressure(p, hottest);
     let spacing = std::f64::consts::TAU / p.n_chambers as f64;
     let overlap = (p.theta_pw() / spacing)
         .ceil()
         .clamp(1.0, p.n_chambers as f64);
-    let thermal =
-        overlap * peak_pressure(p, hottest) * pulse_f64(PULSE_PEAK_PHI) * p.a_vane * p.r_rotor;
-    thermal.max(0.0) + p.tau_em_max < p.tau0
+    let any_angle = overlap * p_hot * pulse_f64(PULSE_PEAK_PHI) * p.a_vane * p.r_rotor;
+    // P nondecreasing in T needs c_water ≥ 0 (validation allows any sign).
+    let pinned = r.omega_max == 0.0 && r.t_wall_min > p.t_min && p.c_water >= 0.0;
+    let p_cold = peak_pressure(p, r.t_wall_min);
+    if pinned && p_cold > 0.0 && r.tau_th_min >= 0.0 {
+        any_angle.min(r.tau_th_min * (p_hot / p_cold))
+    } else {
+        any_angle
+    }
 }
 
 /// Whether a run of `p` that ended with record `r` is decided collapsed (module docs).
@@ -403,5 +435,99 @@ mod tests {
             .map(|e| 2 * (e.t_end_s / base.dt).round() as u64)
             .sum();
         assert!(cost.instance_steps < bound, "{cost:?} vs {bound}");
+    }
+}
+
+#[cfg(test)]
+mod stall_tests {
+    use super::*;
+    use fre_model::{Precision, Scenario};
+
+    /// The baseline with no EM torque, walls that start just above t_min under a hot core, and
+    /// per-event injection (a chamber at rest draws no water, so its wall warms toward the
+    /// core): a rotor given a small push coasts into an arc and rests there, and whether it
+    /// ever moves again depends on how hot its walls can get.
+    fn warming_at_rest(tau0: f64, omega0: f64) -> Params {
+        Scenario::builtin_baseline(&[
+            "tau_em_max=0".into(),
+            "injection=per_event".into(),
+            "t_wall0=215".into(),
+            "t_core0=600".into(),
+            "t_source=600".into(),
+            format!("tau0={tau0}"),
+            format!("omega0={omega0}"),
+            "t_end=2".into(),
+        ])
+        .unwrap()
+        .params
+    }
+
+    fn run_to(p: &Params, t_end: f64, precision: Precision) -> SummaryRecord {
+        Backend::Cpu(precision)
+            .run(&[Params { t_end, ..p.clone() }])
+            .unwrap()
+            .remove(0)
+    }
+
+    #[test]
+    fn a_rotor_at_rest_that_its_hottest_walls_could_move_is_not_decided_and_does_move() {
+        let th = RegimeThresholds::default();
+        let p = warming_at_rest(5.0, 0.4);
+        for precision in [Precision::F64, Precision::F32] {
+            let r = run_to(&p, 2.0, precision);
+            // At rest through the final quarter, walls hot, a chamber in its arc: the bound at
+            // its angle applies, and it is above τ0 (the walls warm from ~260 °C toward 600).
+            assert!(r.omega_max == 0.0 && r.omega_final == 0.0, "{r:?}");
+            assert!(r.t_wall_min > p.t_min && r.tau_th_min > 0.0, "{r:?}");
+            assert!(
+                r.tau_th_min < p.tau0,
+                "held by its load now: {}",
+                r.tau_th_min
+            );
+            let bound = thermal_bound_at_rest(&r, &p);
+            assert!(bound > p.tau0, "{bound}");
+            assert!(!decided_stall(&r, &p, &th), "{precision:?}");
+            // And rightly so: by 30 s the warmer walls have moved it.
+            let later = run_to(&p, 30.0, precision);
+            assert!(later.omega_final > 1.0, "{}", later.omega_final);
+        }
+    }
+
+    #[test]
+    fn a_rotor_at_rest_that_nothing_can_move_stops_stalled_early_and_never_moves() {
+        let th = RegimeThresholds::default();
+        // Parked between arcs (τ_th = 0 where it rests) with no EM torque; and the baseline's
+        // stalls of a 6 × 6 t_source × tau0 grid (tau0 20 N m, above its 11.5 N m cap), which
+        // ran to the maximum before this bound.
+        let parked = warming_at_rest(5.6, 1.0);
+        let mut params = vec![parked];
+        for t_source in [460.0, 540.0, 700.0] {
+            let p = Scenario::builtin_baseline(&[
+                format!("t_source={t_source}"),
+                "t_core0=null".into(),
+                "tau0=20".into(),
+                "t_end=4".into(),
+            ])
+            .unwrap()
+            .params;
+            params.push(p);
+        }
+        for precision in [Precision::F64, Precision::F32] {
+            let backend = Backend::Cpu(precision);
+            let (ext, _) = run_until_settled(&params, 40.0, &th, &backend).unwrap();
+            for (p, e) in params.iter().zip(&ext) {
+                assert_eq!(e.stop, StopReason::Stalled, "{precision:?} {e:?}");
+                assert!(
+                    e.t_end_s < 40.0,
+                    "decided before the maximum: {}",
+                    e.t_end_s
+                );
+                assert_eq!(e.record, run_to(p, e.t_end_s, precision));
+                // The verdict holds: run directly to the maximum, it is still at rest.
+                let max = run_to(p, 40.0, precision);
+                assert_eq!(max.omega_final, 0.0, "{precision:?}");
+                assert_eq!(max.omega_max, 0.0, "{precision:?}");
+            }
+        }
     }
 }
