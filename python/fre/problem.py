@@ -2,8 +2,11 @@
 
 The variables are parameters of fre's table: their units come from it, and their bounds from
 ``bounds=``, else from the scenario's sweep axis over that parameter, else from the table's
-range where it is finite. The objectives are the Pareto front's, E_ctrl (``e_em_J``) and ε_ω
-(``eps_omega_rad_s``), both minimised, or any record columns named in ``objectives``. The
+range where it is finite. The objectives are the Pareto front's, both minimised: the control
+effort and ε_ω (``eps_omega_rad_s``), or any record columns named in ``objectives``. The
+effort is fre's front's: E_ctrl (``e_em_J``) where every run has one horizon, the settled
+window's mean EM power P_ctrl (``p_em_w2_W``) where the scenario's ``sweep.horizon`` runs each
+until settled or ``t_end`` is a variable (energy would rank how long a run took). The
 constraint is feasibility: a run whose regime is not one of the scenario's feasible regimes
 (``sweep.feasible``, default steady) violates it.
 
@@ -26,7 +29,6 @@ from pymoo.core.problem import Problem as _PymooProblem
 
 import fre
 
-PARETO_OBJECTIVES = ("e_em_J", "eps_omega_rad_s")
 
 
 class Problem(_PymooProblem):
@@ -41,7 +43,7 @@ class Problem(_PymooProblem):
         scenario: Optional[Any] = None,
         *,
         bounds: Optional[Mapping[str, Tuple[float, float]]] = None,
-        objectives: Sequence[str] = PARETO_OBJECTIVES,
+        objectives: Optional[Sequence[str]] = None,
         min_share: float = 1.0,
         set: Optional[Mapping[str, Any]] = None,
         backend: str = "cpu",
@@ -95,6 +97,9 @@ class Problem(_PymooProblem):
             xu.append(hi)
         self.variables = variables
         self.units = {v: table[v]["unit"] for v in variables}
+        if objectives is None:
+            effort = fre._fre.effort_column(self.scenario, variables, fre._set_args(set))
+            objectives = (effort, "eps_omega_rad_s")
         self.objectives = [str(o) for o in objectives]
         known = fre._fre.record_columns()
         for o in self.objectives:

@@ -521,6 +521,28 @@ fn sweep_json(scenario: String, set: Vec<String>) -> PyResult<String> {
     .to_string())
 }
 
+/// The record column a study's effort is (`e_em_J` or `p_em_w2_W`) for points varying
+/// `varied` on `scenario` (its `sweep.horizon` applies): `fre.Problem`'s default first
+/// objective, by the rule the fronts of `fre sweep` and `fre eval` use.
+#[pyfunction]
+#[pyo3(signature = (scenario, varied, set=Vec::new()))]
+fn effort_column(
+    scenario: Option<String>,
+    varied: Vec<String>,
+    set: Vec<String>,
+) -> PyResult<String> {
+    let s = self::scenario(scenario.as_deref(), &set)?;
+    let t_end_varied = varied.iter().any(|v| v == "t_end");
+    let (horizon, _) = point_settings(&s, t_end_varied).map_err(PyValueError::new_err)?;
+    let varied: Vec<&str> = varied.iter().map(String::as_str).collect();
+    let effort = fre::explore::instances::effort_of(horizon.as_ref(), &varied);
+    let column = fre::model::record::COLUMNS
+        .iter()
+        .find(|c| c.name == effort.record_column())
+        .expect("the effort is a record column");
+    Ok(column.header())
+}
+
 /// A scenario's resolved parameters (after `extends` and `set`) as JSON, the default scenario's
 /// for `None`.
 #[pyfunction]
@@ -542,6 +564,7 @@ fn _fre(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(record_columns, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_json, m)?)?;
     m.add_function(wrap_pyfunction!(base_json, m)?)?;
+    m.add_function(wrap_pyfunction!(effort_column, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

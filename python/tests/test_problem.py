@@ -3,6 +3,8 @@ NSGA-II runs, and every point it evaluated has the objectives and constraint tha
 ``fre.evaluate`` of the same point gives; over a scenario's condition axes each candidate is run
 at every condition, in one ensemble."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -55,6 +57,28 @@ def test_condition_axes_run_every_candidate_at_every_condition():
     assert np.allclose(out["G"][:, 0], 0.5 - ok.mean(axis=1))
     e = records.column("e_em_J").to_numpy().reshape(2, 12)
     assert np.allclose(out["F"][:, 0], e.mean(axis=1))
+
+
+@pytest.mark.filterwarnings("ignore:fre.Problem. no candidate:UserWarning")
+def test_the_default_effort_is_power_where_the_horizons_differ(tmp_path):
+    # One horizon: E_ctrl. A per-instance horizon until settled, or t_end as a variable: the
+    # settled window's power, as fre's own fronts rank them (energy would rank run lengths).
+    assert fre.Problem(["kp", "kd"], GAINS).objectives == ["e_em_J", "eps_omega_rad_s"]
+    settled = tmp_path / "settled.json"
+    settled.write_text(
+        '{"name": "s", "extends": %s, "sweep": {"axes": [{"param": "kp", "values": [0.4, 0.8]}],'
+        ' "horizon": {"until": "settled", "min_s": 1, "max_s": 4}}}' % json.dumps(str(GAINS))
+    )
+    problem = fre.Problem(["kp"], settled)
+    assert problem.objectives == ["p_em_w2_W", "eps_omega_rad_s"]
+    X = np.array([[0.4], [0.8]])
+    out = {}
+    problem._evaluate(X, out)
+    assert np.array_equal(out["F"][:, 0], problem.last_records.column("p_em_w2_W").to_numpy())
+    by_t_end = fre.Problem(["kp", "t_end"], GAINS, bounds={"t_end": (2.0, 8.0)})
+    assert by_t_end.objectives[0] == "p_em_w2_W"
+    # Named objectives are kept as named.
+    assert fre.Problem(["kp"], settled, objectives=["e_em_J"]).objectives == ["e_em_J"]
 
 
 def test_a_problem_is_checked_when_it_is_built():

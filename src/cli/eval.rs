@@ -155,7 +155,7 @@ pub fn eval(args: &EvalArgs, settings: &Settings, mut tap: Option<Tap<'_>>) -> R
     )?;
     let chunk = settings.sweep_chunk;
     let journal = args.split.journal(&out, identity, chunk, points.len())?;
-    let mut outcome = PointsOutcome::new(run.feasible.clone());
+    let mut outcome = PointsOutcome::new(run.feasible.clone(), points.effort());
     let bar = progress_bar(points.len(), "points", !args.quiet);
     let t0 = std::time::Instant::now();
     run_chunks(
@@ -298,7 +298,7 @@ pub fn merge_points(args: &MergeArgs, manifests: &[Manifest]) -> Result<()> {
         args.format.csv(),
         args.format.parquet(),
     )?;
-    let mut outcome = PointsOutcome::new(run.feasible.clone());
+    let mut outcome = PointsOutcome::new(run.feasible.clone(), points.effort());
     let bar = progress_bar(points.len(), "points", !args.quiet);
     let mut next = 0usize;
     for m in manifests {

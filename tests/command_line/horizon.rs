@@ -386,3 +386,154 @@ fn shards_and_a_resumed_journal_keep_every_record_s_horizon() {
     assert!(r.stderr.contains("journaled"), "{}", r.stderr);
     assert_eq!(std::fs::read(dir.join("cut/records.csv")).unwrap(), want);
 }
+
+/// The indices of the Pareto front of (`x`, ε_ω) over the steady rows of `records.csv`, by brute
+/// force (a row is off the front when another is no worse in both and better in one).
+fn brute_front(records: &str, x: &str) -> Vec<usize> {
+    let mut lines = records.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let points: Vec<(f64, f64, usize)> = lines
+        .map(|l| l.split(',').collect::<Vec<&str>>())
+        .filter(|r| r[col("regime")] == "steady")
+        .map(|r| {
+            (
+                r[col(x)].parse().unwrap(),
+                r[col("eps_omega_rad_s")].parse().unwrap(),
+                r[col("index")].parse().unwrap(),
+            )
+        })
+        .collect();
+    let mut front: Vec<usize> = points
+        .iter()
+        .filter(|&&(x, y, _)| {
+            !points
+                .iter()
+                .any(|&(a, b, _)| a <= x && b <= y && (a < x || b < y))
+        })
+        .map(|p| p.2)
+        .collect();
+    front.sort();
+    front
+}
+
+/// Every object key of `v`, at any depth.
+fn keys(v: &serde_json::Value, out: &mut Vec<String>) {
+    match v {
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                out.push(k.clone());
+                keys(x, out);
+            }
+        }
+        serde_json::Value::Array(xs) => xs.iter().for_each(|x| keys(x, out)),
+        _ => {}
+    }
+}
+
+#[test]
+fn a_study_whose_records_have_different_horizons_ranks_its_front_by_power() {
+    let dir = scratch("horizon", "effort");
+    let base = repo_path("scenarios/baseline.json");
+    let grid = r#"{"param": "kp", "values": [0.4, 0.6, 0.8, 1.0]},
+                  {"param": "kd", "values": [0.05, 0.15, 0.25]}"#;
+    // A t_end axis (4, 8, 16 s): energy would favour the short runs; the same grid at one
+    // horizon; and a per-instance horizon until settled.
+    let studies = [
+        (
+            "axis",
+            r#", {"param": "t_end", "values": [4, 8, 16]}"#,
+            "",
+            "p_ctrl",
+        ),
+        ("fixed", "", "", "e_ctrl"),
+        (
+            "settled",
+            "",
+            r#", "horizon": {"until": "settled", "min_s": 2, "max_s": 16}"#,
+            "p_ctrl",
+        ),
+    ];
+    for (name, extra_axis, horizon, key) in studies {
+        std::fs::write(
+            dir.join(format!("{name}.json")),
+            format!(
+                r#"{{"name": "{name}", "extends": {base:?},
+                "sweep": {{"axes": [{grid}{extra_axis}]{horizon}}}}}"#
+            ),
+        )
+        .unwrap();
+        ran(fre_command(&dir)
+            .args(["sweep", &format!("{name}.json"), "--quiet"])
+            .args(["--backend", "cpu", "--out", name]))
+        .ok();
+        let out = dir.join(name);
+        let records = std::fs::read_to_string(out.join("records.csv")).unwrap();
+        let pareto = std::fs::read_to_string(out.join("pareto.csv")).unwrap();
+        let column = if key == "p_ctrl" {
+            "p_ctrl_W"
+        } else {
+            "e_ctrl_J"
+        };
+        let record_column = if key == "p_ctrl" {
+            "p_em_w2_W"
+        } else {
+            "e_em_J"
+        };
+        let header: Vec<&str> = pareto.lines().next().unwrap().split(',').collect();
+        assert!(header.contains(&column), "{name}: {header:?}");
+        let mut listed: Vec<usize> = pareto
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().parse().unwrap())
+            .collect();
+        listed.sort();
+        assert_eq!(listed, brute_front(&records, record_column), "{name}");
+        if name == "axis" {
+            // The test can fail: by energy the front is another set.
+            assert_ne!(listed, brute_front(&records, "e_em_J"));
+        }
+        let summary: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+        let mut all = Vec::new();
+        keys(&summary, &mut all);
+        let other = if key == "p_ctrl" { "e_ctrl" } else { "p_ctrl" };
+        assert!(
+            !all.iter().any(|k| k.contains(other)),
+            "{name}: {other} in {all:?}"
+        );
+        assert!(summary["knee"][key].is_f64(), "{name}: {}", summary["knee"]);
+        // The explorer page shows the effort's record column first.
+        let page = std::fs::read_to_string(out.join("explorer.html")).unwrap();
+        assert!(
+            page.contains(&format!(r#""shown":[{{"name":"{record_column}""#)),
+            "{name}"
+        );
+    }
+    // `fre eval` of points with a t_end column: its front is by power too.
+    let mut points = String::from("kp,kd,t_end\n");
+    for kp in [0.4, 0.6, 0.8, 1.0] {
+        for t_end in [4, 8, 16] {
+            points.push_str(&format!("{kp},0.05,{t_end}\n"));
+        }
+    }
+    std::fs::write(dir.join("points.csv"), points).unwrap();
+    ran(fre_command(&dir)
+        .args(["eval", "points.csv", "--scenario", &base.to_string_lossy()])
+        .args(["--backend", "cpu", "--quiet", "--out", "eval"]))
+    .ok();
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("eval/summary.json")).unwrap()).unwrap();
+    let records = std::fs::read_to_string(dir.join("eval/records.csv")).unwrap();
+    let mut front: Vec<usize> = summary["front"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            assert!(p["p_ctrl"].is_f64() && p.get("e_ctrl").is_none(), "{p}");
+            p["index"].as_u64().unwrap() as usize
+        })
+        .collect();
+    front.sort();
+    assert_eq!(front, brute_front(&records, "p_em_w2_W"));
+}

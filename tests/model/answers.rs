@@ -5,7 +5,7 @@
 use crate::common;
 
 use common::{baseline, repo_path, scenario};
-use fre::analysis::pareto::{knee, pareto_front, FrontPoint};
+use fre::analysis::pareto::{knee, pareto_front, Effort, FrontPoint};
 use fre::analysis::robust::dominates;
 use fre::backend::Backend as Engine;
 use fre::cpu::{run_ensemble, simulate_traced};
@@ -202,7 +202,7 @@ fn the_robust_front_equals_a_brute_force_recomputation_from_the_records() {
         assert_eq!(s.feasible_conditions, n);
         assert_eq!(s.share, n as f64 / envelope.len() as f64);
         assert_eq!(s.worst_eps_omega, worst);
-        assert!((s.mean_e_ctrl - sum / n as f64).abs() <= 1e-12 * sum.abs());
+        assert!((s.mean_effort - sum / n as f64).abs() <= 1e-12 * sum.abs());
     }
     // The front: exactly the scores no other score dominates.
     let mut front: Vec<usize> = robust
@@ -247,7 +247,7 @@ fn the_robust_front_equals_a_brute_force_recomputation_from_the_records() {
     assert_eq!(cost.conditions, n);
     assert_eq!(cost.same_design, same);
     let near = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + b.abs());
-    assert!(near(cost.mean_extra_e_ctrl, de / n as f64), "{cost:?}");
+    assert!(near(cost.mean_extra_effort, de / n as f64), "{cost:?}");
     assert!(near(cost.mean_extra_eps_omega, deps / n as f64), "{cost:?}");
     assert!(near(cost.max_extra_eps_omega, worst), "{cost:?}");
 }
@@ -286,7 +286,7 @@ fn each_per_condition_knee_is_the_knee_of_that_conditions_own_sweep() {
             (Some(a), Some(b)) => {
                 let va: Vec<f64> = design.iter().map(|&k| sweep.values(a.index)[k]).collect();
                 assert_eq!(va, own.values(b.index), "condition {}", c.condition);
-                assert_eq!((a.e_ctrl, a.eps_omega), (b.e_ctrl, b.eps_omega));
+                assert_eq!((a.effort, a.eps_omega), (b.effort, b.eps_omega));
                 compared += 1;
             }
             (None, None) => {}
@@ -630,7 +630,7 @@ fn the_feasible_knee_of_a_grid_is_the_knee_of_its_feasible_records() {
     let study = run_study(&sweep, &sc.regimes, &F64, &[0, 0], |_| Ok(())).unwrap();
     let params: Vec<Params> = (0..sweep.len()).map(|i| sweep.point(i)).collect();
     let records = run_ensemble(&params, Precision::F64);
-    let feasible: Vec<FrontPoint> = FrontPoint::of_records(&records, 0)
+    let feasible: Vec<FrontPoint> = FrontPoint::of_records(&records, 0, Effort::Energy)
         .into_iter()
         .filter(|q| {
             sweep.is_feasible(predicates(&records[q.index], &params[q.index], &sc.regimes).regime())

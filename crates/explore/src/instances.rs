@@ -7,6 +7,7 @@
 
 use super::backend::{Backend, BackendError};
 use super::horizon::{HorizonCost, HorizonSpec, StopReason};
+use crate::analysis::pareto::Effort;
 use fre_model::{Params, RegimeThresholds, SummaryRecord};
 
 /// One point's record as it ran, and its horizon and stop where it ran by one.
@@ -35,6 +36,13 @@ pub trait Instances: Sync {
     /// The per-instance horizon (`explore::horizon`), when every record is of its own.
     fn horizon(&self) -> Option<&HorizonSpec>;
 
+    /// The effort their fronts rank by: energy where every record runs one horizon, power
+    /// where a per-instance horizon (until settled) or a varied `t_end` makes them differ.
+    fn effort(&self) -> Effort {
+        let varied: Vec<&str> = self.varied().into_iter().map(|(name, _)| name).collect();
+        effort_of(self.horizon(), &varied)
+    }
+
     /// Runs `params` as these instances run: by the horizon when there is one (each record of
     /// its own horizon, with the stop), else each to its `t_end`.
     fn run_points(
@@ -45,6 +53,14 @@ pub trait Instances: Sync {
     ) -> Result<(Vec<PointRun>, HorizonCost), BackendError> {
         run_to_horizon(self.horizon(), params, thresholds, backend)
     }
+}
+
+/// The effort a study's fronts rank by, from its horizon and the parameters it varies:
+/// energy where every record runs one horizon, power where a per-instance horizon (until
+/// settled) or a varied `t_end` makes them differ.
+pub fn effort_of(horizon: Option<&HorizonSpec>, varied: &[&str]) -> Effort {
+    let per_instance = horizon.is_some_and(|h| h.until != "horizon");
+    Effort::for_horizons(!(per_instance || varied.contains(&"t_end")))
 }
 
 /// Runs `params` by `horizon` when there is one, else each to its own `t_end`.

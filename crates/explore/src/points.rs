@@ -15,7 +15,7 @@ use super::limits::memory_limit;
 use super::outcome::BYTES_PER_INSTANCE;
 use super::run::Chunk;
 use super::sweep::DEFAULT_FEASIBLE;
-use crate::analysis::pareto::{FrontPoint, RunningFront};
+use crate::analysis::pareto::{Effort, FrontPoint, RunningFront};
 use fre_model::regime::parse_regimes;
 use fre_model::validate::validate;
 use fre_model::{Params, Predicates, Regime, Scenario};
@@ -327,7 +327,8 @@ pub fn point_settings(
 }
 
 /// What a run of points keeps as its records stream by (module docs: no grid, so no maps): each
-/// one's regime, how many landed in each, and the Pareto front of (E_ctrl, ε_ω) over the feasible ones.
+/// one's regime, how many landed in each, and the Pareto front of (effort, ε_ω) over the feasible
+/// ones ([`Instances::effort`]).
 #[derive(Clone, Debug)]
 pub struct PointsOutcome {
     /// The regimes that count as feasible (the scenario's `sweep.feasible`, else steady).
@@ -336,14 +337,17 @@ pub struct PointsOutcome {
     pub counts: [usize; Regime::ALL.len()],
     /// Each instance's regime, in index order.
     pub regimes: Vec<Regime>,
+    /// What the front's effort is.
+    pub effort: Effort,
     front: RunningFront,
 }
 
 impl PointsOutcome {
-    /// An empty outcome counting `feasible` as designs that work.
-    pub fn new(feasible: Vec<Regime>) -> Self {
+    /// An empty outcome counting `feasible` as designs that work, its front by `effort`.
+    pub fn new(feasible: Vec<Regime>, effort: Effort) -> Self {
         PointsOutcome {
             feasible,
+            effort,
             counts: [0; Regime::ALL.len()],
             regimes: Vec::new(),
             front: RunningFront::default(),
@@ -360,7 +364,7 @@ impl PointsOutcome {
                 .expect("every regime is listed");
             self.counts[k] += 1;
         }
-        let feasible: Vec<FrontPoint> = FrontPoint::of_records(chunk.records, 0)
+        let feasible: Vec<FrontPoint> = FrontPoint::of_records(chunk.records, 0, self.effort)
             .into_iter()
             .filter(|q| self.feasible.contains(&regimes[q.index]))
             .map(|q| FrontPoint {
@@ -392,7 +396,7 @@ impl PointsOutcome {
             .sum()
     }
 
-    /// The front over the feasible instances, by increasing E_ctrl.
+    /// The front over the feasible instances, by increasing effort.
     pub fn front(&self) -> &[FrontPoint] {
         self.front.front()
     }
@@ -525,7 +529,7 @@ mod tests {
         );
         let params = vec![base(); 4];
         let indices = [10, 11, 12, 13];
-        let mut outcome = PointsOutcome::new(vec![Regime::Steady]);
+        let mut outcome = PointsOutcome::new(vec![Regime::Steady], Effort::Energy);
         assert!(outcome.is_empty() && outcome.front().is_empty());
         outcome.add(&Chunk {
             start: 10,

@@ -137,7 +137,7 @@ impl<'a> OutcomeBuilder<'a> {
         );
         let (params, records) = (chunk.params, chunk.records);
         let chunk_regimes: Vec<Regime> = chunk.predicates.iter().map(Predicates::regime).collect();
-        let points = FrontPoint::of_records(records, start);
+        let points = FrontPoint::of_records(records, start, sweep.effort());
         let feasible: Vec<FrontPoint> = points
             .iter()
             .filter(|q| sweep.is_feasible(chunk_regimes[q.index - start]))
@@ -147,7 +147,7 @@ impl<'a> OutcomeBuilder<'a> {
         self.front_unfiltered.add(&points);
         self.objectives.extend(records.iter().map(|r| {
             if r.is_ok() {
-                (r.e_em, r.eps_omega)
+                (sweep.effort().of(r), r.eps_omega)
             } else {
                 (f64::NAN, f64::NAN)
             }

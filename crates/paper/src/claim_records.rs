@@ -9,7 +9,7 @@
 //! [`OffGrid`] says what the measure reads: the report does not guess, the calibration extends
 //! the grid so that its search still sees which way to go.
 
-use fre_explore::analysis::pareto::{knee, pareto_front, FrontPoint};
+use fre_explore::analysis::pareto::{knee, pareto_front, Effort, FrontPoint};
 use fre_model::analytic::collapse_source_temperature;
 use fre_model::record::detrended_swing;
 use fre_model::{predicates, Params, Predicates, Regime, RegimeThresholds, SummaryRecord};
@@ -301,7 +301,7 @@ impl ClaimRecords<'_> {
 
     /// 10.4: the steady gain pairs, their front and its knee.
     pub fn gain_front(&self) -> (Vec<FrontPoint>, Vec<FrontPoint>, Option<FrontPoint>) {
-        let steady: Vec<FrontPoint> = FrontPoint::of_records(self.gains.records, 0)
+        let steady: Vec<FrontPoint> = FrontPoint::of_records(self.gains.records, 0, Effort::Energy)
             .into_iter()
             .filter(|q| self.gains.regime(q.index) == Regime::Steady)
             .collect();

@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use fre_explore::analysis::pareto::{knee, pareto_front, FrontPoint};
+use fre_explore::analysis::pareto::{knee, pareto_front, Effort, FrontPoint};
 use fre_model::{Params, Regime, RegimeThresholds, SummaryRecord};
 use fre_paper::claim_records::ClaimRecords;
 use fre_paper::claims::{claim, ClaimId};
@@ -278,7 +278,11 @@ pub fn claims(evaluation: &Evaluation) -> Vec<Claim> {
     // shown beside it where its knee differs.
     let g = &e.gains;
     let (steady, front, k) = e.gain_front();
-    let k_all = knee(&pareto_front(&FrontPoint::of_records(g.records, 0)));
+    let k_all = knee(&pareto_front(&FrontPoint::of_records(
+        g.records,
+        0,
+        Effort::Energy,
+    )));
     let unfiltered_note = match (k, k_all) {
         (Some(a), Some(b)) if a.index == b.index => String::new(),
         (_, Some(b)) => {

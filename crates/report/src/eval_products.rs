@@ -7,7 +7,7 @@ use serde::Serialize;
 use super::explorer::{explorer_html, ExplorerPage, ExplorerSample, FrontMark};
 use super::output_dir::StagedDir;
 use super::provenance::Provenance;
-use super::sweep_products::json;
+use super::sweep_products::effort_json;
 use super::ReportError;
 use fre_explore::decision::AxisValues;
 use fre_explore::instances::Instances;
@@ -34,7 +34,9 @@ pub struct EvalInfo<'a> {
 struct FrontEntry<'a> {
     index: usize,
     values: AxisValues<&'a str>,
-    e_ctrl: f64,
+    /// The points' effort (`e_ctrl`, renamed `p_ctrl` where their horizons differ).
+    #[serde(rename = "e_ctrl")]
+    effort: f64,
     eps_omega: f64,
 }
 
@@ -52,7 +54,7 @@ struct EvalSummary<'a> {
     regimes: serde_json::Map<String, serde_json::Value>,
     feasible: Vec<&'static str>,
     feasible_points: usize,
-    /// The Pareto front of (E_ctrl, ε_ω) over the feasible points, by increasing E_ctrl.
+    /// The Pareto front of (effort, ε_ω) over the feasible points, by increasing effort.
     front: Vec<FrontEntry<'a>>,
     files: Vec<String>,
     provenance: &'a Provenance<'a>,
@@ -73,7 +75,7 @@ pub fn write_eval_products(
         .map(|q| FrontMark {
             index: q.index,
             values: points.values(q.index),
-            e_ctrl: q.e_ctrl,
+            effort: q.effort,
             eps_omega: q.eps_omega,
             regime: outcome.regimes[q.index],
         })
@@ -113,14 +115,17 @@ pub fn write_eval_products(
             .map(|q| FrontEntry {
                 index: q.index,
                 values: AxisValues(names.iter().copied().zip(points.values(q.index)).collect()),
-                e_ctrl: q.e_ctrl,
+                effort: q.effort,
                 eps_omega: q.eps_omega,
             })
             .collect(),
         files: files.clone(),
         provenance: &info.provenance,
     };
-    staged.write("summary.json", json("summary", &summary)?.as_bytes())?;
+    staged.write(
+        "summary.json",
+        effort_json("summary", &summary, outcome.effort)?.as_bytes(),
+    )?;
     Ok(files)
 }
 

@@ -17,6 +17,7 @@
 //! (a refined map's finest grid) is drawn at a coarser level, every 2ᵏ-th value of its map
 //! axes (the refinement's coarser levels are those very points), and the page says so.
 
+use fre_explore::analysis::pareto::Effort;
 use fre_explore::instances::Instances;
 use fre_explore::run::Chunk;
 use fre_model::columns::Column;
@@ -39,9 +40,10 @@ pub const MAX_DRAWN: usize = 4000;
 pub const MAX_MAP_CELLS: usize = 40_000;
 
 /// The record columns the page shows beside the parameters (by the record's column names):
-/// the front's two objectives first, then what a designer reads next about a run.
+/// the front's two objectives first (the effort's column, [`Effort::record_column`], stands
+/// first), then what a designer reads next about a run.
 pub const SHOWN: &[&str] = &[
-    "e_em",
+    EFFORT_SLOT,
     "eps_omega",
     "omega_mean",
     "late_speed_dev_max",
@@ -57,14 +59,24 @@ static VEGA_EMBED: &str = include_str!("../../../assets/explorer/vega-embed.min.
 static PAGE: &str = include_str!("explorer/page.html");
 static SCRIPT: &str = include_str!("explorer/explorer.js");
 
-/// The record columns of [`SHOWN`].
-fn shown_columns() -> Vec<&'static Column<SummaryRecord>> {
+/// The first of [`SHOWN`]: the study's effort column.
+const EFFORT_SLOT: &str = "effort";
+
+/// The record columns of [`SHOWN`] for a study ranked by `effort`.
+fn shown_columns(effort: Effort) -> Vec<&'static Column<SummaryRecord>> {
     SHOWN
         .iter()
+        .map(|&name| {
+            if name == EFFORT_SLOT {
+                effort.record_column()
+            } else {
+                name
+            }
+        })
         .map(|name| {
             COLUMNS
                 .iter()
-                .find(|c| c.name == *name)
+                .find(|c| c.name == name)
                 .expect("every shown column is a record column")
         })
         .collect()
@@ -88,6 +100,8 @@ struct Row {
 /// is not known in advance (a refined map's) is sampled evenly too.
 #[derive(Clone, Debug)]
 pub struct ExplorerSample {
+    /// What the front's effort is, and so the first shown column.
+    effort: Effort,
     stride: usize,
     seen: usize,
     params: Vec<(String, &'static str)>,
@@ -104,6 +118,7 @@ impl ExplorerSample {
     /// of its finest grid, fewer than its points; 0 when unknown).
     pub fn expecting(instances: &(impl Instances + ?Sized), expected: usize) -> Self {
         ExplorerSample {
+            effort: instances.effort(),
             stride: expected.div_ceil(MAX_DRAWN).max(1),
             seen: 0,
             params: instances
@@ -117,7 +132,7 @@ impl ExplorerSample {
 
     /// Keeps the sampled rows of one chunk.
     pub fn push(&mut self, instances: &(impl Instances + ?Sized), chunk: &Chunk<'_>) {
-        let shown = shown_columns();
+        let shown = shown_columns(self.effort);
         for k in 0..chunk.records.len() {
             let ordinal = self.seen + k;
             if ordinal.is_multiple_of(self.stride) {
@@ -170,7 +185,8 @@ fn row(
 pub struct FrontMark {
     pub index: usize,
     pub values: Vec<f64>,
-    pub e_ctrl: f64,
+    /// The study's effort (E_ctrl or P_ctrl: the page's first shown column).
+    pub effort: f64,
     pub eps_omega: f64,
     pub regime: Regime,
 }
@@ -304,7 +320,7 @@ fn drawn_grid<'a>(g: &GridMap<'a>) -> GridData<'a> {
 /// The page, whole (module docs).
 pub fn explorer_html(page: &ExplorerPage<'_>) -> String {
     let s = page.sample;
-    let shown = shown_columns();
+    let shown = shown_columns(s.effort);
     let mut rows = s.rows.clone();
     let sampled: std::collections::HashSet<usize> = rows.iter().map(|r| r.index).collect();
     // Every front point is drawn, sampled or not; one the sample lacks has its objectives and
@@ -312,7 +328,7 @@ pub fn explorer_html(page: &ExplorerPage<'_>) -> String {
     for f in page.front {
         if !sampled.contains(&f.index) {
             let mut shown_values = vec![f64::NAN; shown.len()];
-            shown_values[0] = f.e_ctrl;
+            shown_values[0] = f.effort;
             shown_values[1] = f.eps_omega;
             rows.push(Row {
                 ordinal: usize::MAX,
@@ -423,9 +439,11 @@ mod tests {
 
     #[test]
     fn the_shown_columns_are_record_columns_and_the_objectives_first() {
-        let cols = shown_columns();
-        assert_eq!(cols[0].header(), "e_em_J");
-        assert_eq!(cols[1].header(), "eps_omega_rad_s");
+        for (effort, first) in [(Effort::Energy, "e_em_J"), (Effort::Power, "p_em_w2_W")] {
+            let cols = shown_columns(effort);
+            assert_eq!(cols[0].header(), first);
+            assert_eq!(cols[1].header(), "eps_omega_rad_s");
+        }
     }
 
     /// `n` records streamed in chunks of 4096 into `sample` (their values and records are

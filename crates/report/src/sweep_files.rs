@@ -62,7 +62,11 @@ pub fn pareto_csv(
     for a in &sweep.axes {
         let _ = write!(out, ",{}", a.param);
     }
-    out.push_str(",e_ctrl_J,eps_omega_rad_s,regime,knee\n");
+    let _ = writeln!(
+        out,
+        ",{},eps_omega_rad_s,regime,knee",
+        sweep.effort().column()
+    );
     for p in front {
         let _ = write!(out, "{}", p.index);
         for v in sweep.values(p.index) {
@@ -72,7 +76,7 @@ pub fn pareto_csv(
         let _ = writeln!(
             out,
             ",{},{},{},{}",
-            p.e_ctrl, p.eps_omega, regimes[p.index], is_knee as u8
+            p.effort, p.eps_omega, regimes[p.index], is_knee as u8
         );
     }
     out
@@ -116,8 +120,10 @@ pub fn knees_by_condition_csv(sweep: &Sweep, r: &Robust) -> String {
     for &k in &design {
         let _ = write!(out, ",knee_{}", sweep.axes[k].param);
     }
-    out.push_str(
-        ",knee_index,knee_e_ctrl_J,knee_eps_omega_rad_s,knee_distance,distinct_knee,knee_ties\n",
+    let _ = writeln!(
+        out,
+        ",knee_index,knee_{},knee_eps_omega_rad_s,knee_distance,distinct_knee,knee_ties",
+        sweep.effort().column()
     );
     for c in &r.per_condition {
         let values = sweep.values(sweep.cell_index(0, c.condition));
@@ -135,7 +141,7 @@ pub fn knees_by_condition_csv(sweep: &Sweep, r: &Robust) -> String {
                 let _ = writeln!(
                     out,
                     ",{},{},{},{},{},{}",
-                    p.index, p.e_ctrl, p.eps_omega, c.distance, c.distinct as u8, c.ties
+                    p.index, p.effort, p.eps_omega, c.distance, c.distinct as u8, c.ties
                 );
             }
             None => {
@@ -155,7 +161,11 @@ pub fn robust_front_csv(sweep: &Sweep, r: &Robust) -> String {
     for &k in &design {
         let _ = write!(out, ",{}", sweep.axes[k].param);
     }
-    out.push_str(",feasible_conditions,share,worst_eps_omega_rad_s,mean_e_ctrl_J,knee\n");
+    let _ = writeln!(
+        out,
+        ",feasible_conditions,share,worst_eps_omega_rad_s,mean_{},knee",
+        sweep.effort().column()
+    );
     for &f in &r.front {
         let s = &r.scores[f];
         let values = sweep.values(sweep.cell_index(s.design, 0));
@@ -169,7 +179,7 @@ pub fn robust_front_csv(sweep: &Sweep, r: &Robust) -> String {
             s.feasible_conditions,
             s.share,
             s.worst_eps_omega,
-            s.mean_e_ctrl,
+            s.mean_effort,
             (r.knee == Some(f)) as u8
         );
     }

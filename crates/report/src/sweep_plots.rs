@@ -10,6 +10,7 @@ use super::style::{axes, chart, legend, padded_range, swatch, Chart2d, Figure};
 use fre_explore::analysis::pareto::FrontPoint;
 use fre_explore::analysis::robust::Robust;
 use fre_explore::boundaries::{Boundaries, Boundary};
+use fre_explore::instances::Instances;
 use fre_explore::outcome::CurvePoint;
 use fre_explore::sweep::Sweep;
 use fre_model::{Predicates, Regime};
@@ -122,9 +123,10 @@ impl Figure for ParetoFigure<'_> {
         let (c0, c1) = span(axis.values.iter().copied());
         let (chart_area, legend_area) = area.split_horizontally(1240);
         let mut chart = chart(&chart_area, Some(&self.title), x0..x1, y0..y1)?;
+        let effort = sweep.effort();
         axes(
             &mut chart,
-            "control effort E_ctrl = E_EM (J)",
+            &format!("control effort {} ({})", effort.definition(), effort.unit()),
             "tracking error ε_ω (rad/s)",
         )?;
         let feasible = |i: usize| sweep.is_feasible(self.regimes[i]);
@@ -156,7 +158,7 @@ impl Figure for ParetoFigure<'_> {
             .draw_series(DashedLineSeries::new(
                 self.front_unfiltered
                     .iter()
-                    .map(|p| (p.e_ctrl, p.eps_omega)),
+                    .map(|p| (p.effort, p.eps_omega)),
                 10,
                 6,
                 RGBColor(110, 110, 110).stroke_width(2),
@@ -166,7 +168,7 @@ impl Figure for ParetoFigure<'_> {
             .legend(swatch(RGBColor(110, 110, 110), 2));
         chart
             .draw_series(LineSeries::new(
-                self.front.iter().map(|p| (p.e_ctrl, p.eps_omega)),
+                self.front.iter().map(|p| (p.effort, p.eps_omega)),
                 BLACK.stroke_width(3),
             ))
             .map_err(e)?
@@ -175,7 +177,7 @@ impl Figure for ParetoFigure<'_> {
         if let Some(k) = self.knee {
             mark_knee(
                 &mut chart,
-                (k.e_ctrl, k.eps_omega),
+                (k.effort, k.eps_omega),
                 format!("knee: {}", sweep.describe(k.index)),
             )?;
         } else {
@@ -831,7 +833,7 @@ impl Figure for EnvelopeFigure<'_> {
     }
 }
 
-/// Each design feasible somewhere at (mean E_ctrl, worst ε_ω), coloured by its share of the
+/// Each design feasible somewhere at (mean effort, worst ε_ω), coloured by its share of the
 /// envelope; the robust front ringed and the robust knee marked.
 pub struct RobustParetoFigure<'a> {
     pub sweep: &'a Sweep,
@@ -846,19 +848,24 @@ impl Figure for RobustParetoFigure<'_> {
 
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let r = self.robust;
-        let (x0, x1) = span(r.scores.iter().map(|s| s.mean_e_ctrl));
+        let (x0, x1) = span(r.scores.iter().map(|s| s.mean_effort));
         let (y0, y1) = span(r.scores.iter().map(|s| s.worst_eps_omega));
         let (chart_area, legend_area) = area.split_horizontally(1240);
         let mut chart = chart(&chart_area, Some(&self.title), x0..x1, y0..y1)?;
+        let effort = self.sweep.effort();
         axes(
             &mut chart,
-            "mean E_ctrl over the conditions where feasible (J)",
+            &format!(
+                "mean {} over the conditions where feasible ({})",
+                effort.symbol(),
+                effort.unit()
+            ),
             "worst ε_ω over the conditions where feasible (rad/s)",
         )?;
         chart
             .draw_series(r.scores.iter().map(|s| {
                 Circle::new(
-                    (s.mean_e_ctrl, s.worst_eps_omega),
+                    (s.mean_effort, s.worst_eps_omega),
                     6,
                     ramp(s.share).mix(0.85).filled(),
                 )
@@ -867,10 +874,13 @@ impl Figure for RobustParetoFigure<'_> {
         chart
             .draw_series(r.front.iter().map(|&k| {
                 let s = &r.scores[k];
-                Circle::new((s.mean_e_ctrl, s.worst_eps_omega), 9, BLACK.stroke_width(2))
+                Circle::new((s.mean_effort, s.worst_eps_omega), 9, BLACK.stroke_width(2))
             }))
             .map_err(e)?
-            .label("robust front (share, worst ε_ω, mean E_ctrl)")
+            .label(format!(
+                "robust front (share, worst ε_ω, mean {})",
+                effort.symbol()
+            ))
             .legend(|(x, y)| Circle::new((x + 12, y), 7, BLACK.stroke_width(2)));
         if let Some(s) = r.knee_score() {
             let design_axes = self.sweep.design_axes();
@@ -880,7 +890,7 @@ impl Figure for RobustParetoFigure<'_> {
                     .describe_axes(self.sweep.cell_index(s.design, 0), &design_axes),
                 100.0 * s.share
             );
-            mark_knee(&mut chart, (s.mean_e_ctrl, s.worst_eps_omega), label)?;
+            mark_knee(&mut chart, (s.mean_effort, s.worst_eps_omega), label)?;
         }
         legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         draw_colorbar(&legend_area, "share of the envelope", 0.0, 1.0)

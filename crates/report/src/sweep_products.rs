@@ -19,10 +19,11 @@ use super::sweep_plots::{
     RegimeMapFigure, RobustParetoFigure,
 };
 use super::ReportError;
-use fre_explore::analysis::pareto::FrontPoint;
+use fre_explore::analysis::pareto::{Effort, FrontPoint};
 use fre_explore::axis::Axis;
 use fre_explore::boundaries::Boundaries;
 use fre_explore::decision::AxisValues;
+use fre_explore::instances::Instances;
 use fre_explore::study::Study;
 use fre_explore::sweep::Sweep;
 use fre_model::Regime;
@@ -58,7 +59,9 @@ pub struct KneeSummary<'a> {
     /// The axes' values, in axis order.
     pub values: AxisValues<&'a str>,
     pub regime: &'static str,
-    pub e_ctrl: f64,
+    /// The study's effort (`e_ctrl`, renamed `p_ctrl` in a power study by [`effort_json`]).
+    #[serde(rename = "e_ctrl")]
+    pub effort: f64,
     pub eps_omega: f64,
 }
 
@@ -74,7 +77,7 @@ fn knee_summary<'a>(sweep: &'a Sweep, study: &Study, k: FrontPoint) -> KneeSumma
                 .collect(),
         ),
         regime: study.outcome.regimes[k.index].name(),
-        e_ctrl: k.e_ctrl,
+        effort: k.effort,
         eps_omega: k.eps_omega,
     }
 }
@@ -104,7 +107,8 @@ struct RobustKnee<'a> {
     share: f64,
     feasible_conditions: usize,
     worst_eps_omega: f64,
-    mean_e_ctrl: f64,
+    #[serde(rename = "mean_e_ctrl")]
+    mean_effort: f64,
 }
 
 #[derive(Serialize)]
@@ -397,7 +401,7 @@ pub fn write_products(
         .map(|q| FrontMark {
             index: q.index,
             values: sweep.values(q.index),
-            e_ctrl: q.e_ctrl,
+            effort: q.effort,
             eps_omega: q.eps_omega,
             regime: out.regimes[q.index],
         })
@@ -463,7 +467,7 @@ pub fn write_products(
                         share: s.share,
                         feasible_conditions: s.feasible_conditions,
                         worst_eps_omega: s.worst_eps_omega,
-                        mean_e_ctrl: s.mean_e_ctrl,
+                        mean_effort: s.mean_effort,
                     }
                 }),
                 knee_verdict: r.knee_verdict.as_ref(),
@@ -484,7 +488,10 @@ pub fn write_products(
         warnings,
         provenance: &info.provenance,
     };
-    staged.write("summary.json", json("summary", &summary)?.as_bytes())?;
+    staged.write(
+        "summary.json",
+        effort_json("summary", &summary, sweep.effort())?.as_bytes(),
+    )?;
     Ok(files)
 }
 
@@ -524,4 +531,20 @@ pub(super) fn write_sweep_explorer(
 
 pub(super) fn json(what: &'static str, value: &impl Serialize) -> Result<String, ReportError> {
     serde_json::to_string_pretty(value).map_err(|source| ReportError::Json { what, source })
+}
+
+/// [`json`] of a study's summary, whose effort keys name `effort` ([`Effort::rename_keys`]:
+/// `e_ctrl` where the records share one horizon, `p_ctrl` where they do not).
+pub(super) fn effort_json(
+    what: &'static str,
+    value: &impl Serialize,
+    effort: Effort,
+) -> Result<String, ReportError> {
+    if effort == Effort::Energy {
+        return json(what, value);
+    }
+    let mut tree =
+        serde_json::to_value(value).map_err(|source| ReportError::Json { what, source })?;
+    effort.rename_keys(&mut tree);
+    json(what, &tree)
 }

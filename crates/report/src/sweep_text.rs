@@ -4,6 +4,7 @@ use std::fmt::Write;
 
 use fre_explore::boundaries::BoundaryPoint;
 use fre_explore::decision::{Decision, DesignEntry};
+use fre_explore::instances::Instances;
 use fre_explore::study::Study;
 use fre_explore::sweep::Sweep;
 use fre_model::Regime;
@@ -55,12 +56,14 @@ pub fn sweep_summary(
     } else {
         ", over every cell, conditions mixed"
     };
+    let effort = sweep.effort();
+    let (symbol, unit) = (effort.symbol(), effort.unit());
     match study.knee {
         Some(k) => _ = writeln!(
             text,
-            "  knee of the feasible front ({feasible}{mixed}): {} (E_ctrl {:.1} J, ε_ω {:.3} rad/s), front of {}",
+            "  knee of the feasible front ({feasible}{mixed}): {} ({symbol} {:.1} {unit}, ε_ω {:.3} rad/s), front of {}",
             sweep.describe(k.index),
-            k.e_ctrl,
+            k.effort,
             k.eps_omega,
             out.front.len()
         ),
@@ -107,13 +110,13 @@ pub fn sweep_summary(
         match r.knee_score() {
             Some(s) => _ = writeln!(
             text,
-                "  robust knee: {} (feasible at {} of {} envelope conditions, {:.0} %; worst ε_ω {:.3} rad/s, mean E_ctrl {:.1} J; best share {:.0} %)",
+                "  robust knee: {} (feasible at {} of {} envelope conditions, {:.0} %; worst ε_ω {:.3} rad/s, mean {symbol} {:.1} {unit}; best share {:.0} %)",
                 sweep.describe_axes(sweep.cell_index(s.design, 0), &design),
                 s.feasible_conditions,
                 r.envelope,
                 100.0 * s.share,
                 s.worst_eps_omega,
-                s.mean_e_ctrl,
+                s.mean_effort,
                 100.0 * r.best_share
             ),
             None => _ = writeln!(text, "  robust knee: none (no design is feasible anywhere)"),
@@ -127,8 +130,8 @@ pub fn sweep_summary(
         if let Some(c) = r.knee_cost {
             _ = writeln!(
             text,
-                "  against each condition's own knee, where it is feasible ({} conditions, the same design at {}): {:+.1} J E_ctrl and {:+.3} rad/s ε_ω on average, at most {:+.3} rad/s",
-                c.conditions, c.same_design, c.mean_extra_e_ctrl, c.mean_extra_eps_omega, c.max_extra_eps_omega
+                "  against each condition's own knee, where it is feasible ({} conditions, the same design at {}): {:+.1} {unit} {symbol} and {:+.3} rad/s ε_ω on average, at most {:+.3} rad/s",
+                c.conditions, c.same_design, c.mean_extra_effort, c.mean_extra_eps_omega, c.max_extra_eps_omega
             );
         }
     }

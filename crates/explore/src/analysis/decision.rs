@@ -406,13 +406,13 @@ pub struct KneeVerdict {
 pub fn knee_verdict(front: &[FrontPoint]) -> Option<KneeVerdict> {
     let first = *front.first()?;
     let last = *front.last()?;
-    let (x0, x1) = (first.e_ctrl, last.e_ctrl);
+    let (x0, x1) = (first.effort, last.effort);
     let (y0, y1) = (last.eps_omega, first.eps_omega);
     let distances: Vec<f64> = if x1 > x0 && y1 > y0 {
         front
             .iter()
             .map(|p| {
-                let (x, y) = ((p.e_ctrl - x0) / (x1 - x0), (p.eps_omega - y0) / (y1 - y0));
+                let (x, y) = ((p.effort - x0) / (x1 - x0), (p.eps_omega - y0) / (y1 - y0));
                 (1.0 - x - y) / std::f64::consts::SQRT_2
             })
             .collect()
@@ -533,7 +533,7 @@ mod tests {
     fn pt(index: usize, e: f64, w: f64) -> FrontPoint {
         FrontPoint {
             index,
-            e_ctrl: e,
+            effort: e,
             eps_omega: w,
         }
     }

@@ -1,6 +1,8 @@
 //! The effort/accuracy Pareto front (Section 8.4) and its knee.
 //!
-//! Both objectives are minimised: x = E_ctrl = E_EM and y = ε_ω. A point is dominated when
+//! Both objectives are minimised: x = the control effort ([`Effort`]: E_ctrl = E_EM where every
+//! record ran the same horizon, the settled window's mean EM power P_ctrl where they did not)
+//! and y = ε_ω. A point is dominated when
 //! another is no worse in both and strictly better in one. The front is exact (no sampling):
 //! sort by (x, y), sweep with the best y so far. Ties: among points with equal x only those at
 //! the group's least y survive, and only if that y beats every smaller x; duplicates (equal x
@@ -11,42 +13,150 @@ use serde::Serialize;
 
 use fre_model::SummaryRecord;
 
+/// What the front's x measures. Energy counts the horizon a record ran (E_EM over [0, T]), so
+/// records of different horizons compare by power: a study whose horizons differ (a
+/// per-instance `sweep.horizon` until settled, an axis or a points column over `t_end`:
+/// `instances::effort_of`) ranks by P_ctrl, the mean EM power over the record's settled
+/// window [5T/8, T] (`p_em_w2`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, fre_model::Variants)]
+#[serde(rename_all = "snake_case")]
+pub enum Effort {
+    /// E_ctrl = E_EM, J: the paper's (Section 8.4), for records of one horizon.
+    Energy,
+    /// P_ctrl = `p_em_w2`, W: for records of different horizons.
+    Power,
+}
+
+impl Effort {
+    /// Energy where every record runs one horizon, power where they may differ.
+    pub fn for_horizons(one_horizon: bool) -> Self {
+        if one_horizon {
+            Effort::Energy
+        } else {
+            Effort::Power
+        }
+    }
+
+    /// The effort of a record.
+    pub fn of(self, r: &SummaryRecord) -> f64 {
+        match self {
+            Effort::Energy => r.e_em,
+            Effort::Power => r.p_em_w2,
+        }
+    }
+
+    /// The record column it is (`e_em` or `p_em_w2`): what a table of records shows first.
+    pub fn record_column(self) -> &'static str {
+        match self {
+            Effort::Energy => "e_em",
+            Effort::Power => "p_em_w2",
+        }
+    }
+
+    /// Its name in files' keys: `e_ctrl` or `p_ctrl` (`mean_e_ctrl`, `knee_e_ctrl_J`, …).
+    pub fn key(self) -> &'static str {
+        match self {
+            Effort::Energy => "e_ctrl",
+            Effort::Power => "p_ctrl",
+        }
+    }
+
+    /// Its unit: J or W.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Effort::Energy => "J",
+            Effort::Power => "W",
+        }
+    }
+
+    /// Its symbol in text and on plots: E_ctrl or P_ctrl.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Effort::Energy => "E_ctrl",
+            Effort::Power => "P_ctrl",
+        }
+    }
+
+    /// What it is, for an axis: "E_ctrl = E_EM" or "P_ctrl = mean EM power over [5T/8, T]".
+    pub fn definition(self) -> &'static str {
+        match self {
+            Effort::Energy => "E_ctrl = E_EM",
+            Effort::Power => "P_ctrl = mean EM power over [5T/8, T]",
+        }
+    }
+
+    /// Its column in CSV files: `e_ctrl_J` or `p_ctrl_W`.
+    pub fn column(self) -> String {
+        format!("{}_{}", self.key(), self.unit())
+    }
+
+    /// An axis label: "E_ctrl (J)" or "P_ctrl (W)".
+    pub fn label(self) -> String {
+        format!("{} ({})", self.symbol(), self.unit())
+    }
+
+    /// `json` with every object key that names the energy (`e_ctrl` in it) renamed to name
+    /// this effort: the one rule by which a power study's summary names its effort.
+    pub fn rename_keys(self, json: &mut serde_json::Value) {
+        if self == Effort::Energy {
+            return;
+        }
+        match json {
+            serde_json::Value::Object(map) => {
+                let entries = std::mem::take(map);
+                for (k, mut v) in entries {
+                    self.rename_keys(&mut v);
+                    map.insert(k.replace(Effort::Energy.key(), self.key()), v);
+                }
+            }
+            serde_json::Value::Array(items) => items.iter_mut().for_each(|v| self.rename_keys(v)),
+            _ => {}
+        }
+    }
+}
+
 /// A candidate: its two objectives and its index in the sweep.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct FrontPoint {
     pub index: usize,
-    /// E_ctrl = E_EM, J.
-    pub e_ctrl: f64,
+    /// The control effort ([`Effort`]): E_ctrl, J, or P_ctrl, W. Written as `e_ctrl`, renamed
+    /// by [`Effort::rename_keys`] in a power study.
+    #[serde(rename = "e_ctrl")]
+    pub effort: f64,
     /// ε_ω, rad/s.
     pub eps_omega: f64,
 }
 
 impl FrontPoint {
     /// The objectives of every record that ran to the end, indexed from `first_index`.
-    pub fn of_records(records: &[SummaryRecord], first_index: usize) -> Vec<FrontPoint> {
+    pub fn of_records(
+        records: &[SummaryRecord],
+        first_index: usize,
+        effort: Effort,
+    ) -> Vec<FrontPoint> {
         records
             .iter()
             .enumerate()
             .filter(|(_, r)| r.is_ok())
             .map(|(k, r)| FrontPoint {
                 index: first_index + k,
-                e_ctrl: r.e_em,
+                effort: effort.of(r),
                 eps_omega: r.eps_omega,
             })
             .collect()
     }
 }
 
-/// The non-dominated subset of `points`, sorted by increasing E_ctrl (then ε_ω, then index).
+/// The non-dominated subset of `points`, sorted by increasing effort (then ε_ω, then index).
 pub fn pareto_front(points: &[FrontPoint]) -> Vec<FrontPoint> {
     let mut sorted: Vec<FrontPoint> = points
         .iter()
         .copied()
-        .filter(|p| p.e_ctrl.is_finite() && p.eps_omega.is_finite())
+        .filter(|p| p.effort.is_finite() && p.eps_omega.is_finite())
         .collect();
     sorted.sort_by(|a, b| {
-        a.e_ctrl
-            .total_cmp(&b.e_ctrl)
+        a.effort
+            .total_cmp(&b.effort)
             .then(a.eps_omega.total_cmp(&b.eps_omega))
             .then(a.index.cmp(&b.index))
     });
@@ -54,10 +164,10 @@ pub fn pareto_front(points: &[FrontPoint]) -> Vec<FrontPoint> {
     let mut best_y = f64::INFINITY;
     let mut i = 0;
     while i < sorted.len() {
-        let x = sorted[i].e_ctrl;
+        let x = sorted[i].effort;
         let group_end = sorted[i..]
             .iter()
-            .position(|p| p.e_ctrl != x)
+            .position(|p| p.effort != x)
             .map_or(sorted.len(), |k| i + k);
         let y = sorted[i].eps_omega;
         if y < best_y {
@@ -95,12 +205,12 @@ impl RunningFront {
 pub fn knee(front: &[FrontPoint]) -> Option<FrontPoint> {
     let first = *front.first()?;
     let last = *front.last()?;
-    let (x0, x1) = (first.e_ctrl, last.e_ctrl);
+    let (x0, x1) = (first.effort, last.effort);
     let (y0, y1) = (last.eps_omega, first.eps_omega);
     if !(x1 > x0 && y1 > y0) {
         return Some(first);
     }
-    let norm = |p: &FrontPoint| ((p.e_ctrl - x0) / (x1 - x0), (p.eps_omega - y0) / (y1 - y0));
+    let norm = |p: &FrontPoint| ((p.effort - x0) / (x1 - x0), (p.eps_omega - y0) / (y1 - y0));
     // The chord runs from (0, 1) to (1, 0): distance ∝ 1 − X − Y for points below it.
     let mut best = first;
     let mut best_d = f64::NEG_INFINITY;
@@ -118,6 +228,43 @@ pub fn knee(front: &[FrontPoint]) -> Option<FrontPoint> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn each_effort_is_a_record_column_of_its_unit_and_names_its_keys() {
+        for effort in Effort::VARIANTS {
+            let column = fre_model::record::COLUMNS
+                .iter()
+                .find(|c| c.name == effort.record_column())
+                .expect("a record column");
+            assert_eq!(column.unit, effort.unit(), "{effort:?}");
+            let r = SummaryRecord {
+                e_em: 1.0,
+                p_em_w2: 2.0,
+                ..SummaryRecord::default()
+            };
+            assert_eq!(effort.of(&r), (column.value)(&r));
+        }
+        let mut json = serde_json::json!({
+            "knee": {"e_ctrl": 1.0, "values": {"kp": 0.6}},
+            "scores": [{"mean_e_ctrl": 2.0, "share": 1.0}],
+            "e_em": 3.0,
+        });
+        let kept = json.clone();
+        Effort::Energy.rename_keys(&mut json);
+        assert_eq!(json, kept);
+        Effort::Power.rename_keys(&mut json);
+        assert_eq!(
+            json,
+            serde_json::json!({
+                "knee": {"p_ctrl": 1.0, "values": {"kp": 0.6}},
+                "scores": [{"mean_p_ctrl": 2.0, "share": 1.0}],
+                "e_em": 3.0,
+            })
+        );
+        // The key order is kept (summaries are read by people).
+        let order: Vec<&String> = json["knee"].as_object().unwrap().keys().collect();
+        assert_eq!(order, ["p_ctrl", "values"]);
+    }
     use proptest::prelude::*;
 
     fn pts(xy: &[(f64, f64)]) -> Vec<FrontPoint> {
@@ -125,7 +272,7 @@ mod tests {
             .enumerate()
             .map(|(index, &(e_ctrl, eps_omega))| FrontPoint {
                 index,
-                e_ctrl,
+                effort: e_ctrl,
                 eps_omega,
             })
             .collect()
@@ -139,16 +286,16 @@ mod tests {
 
     /// The definition, checked pairwise: O(n²), for comparison.
     fn brute_force(points: &[FrontPoint]) -> Vec<usize> {
-        let finite = |p: &FrontPoint| p.e_ctrl.is_finite() && p.eps_omega.is_finite();
+        let finite = |p: &FrontPoint| p.effort.is_finite() && p.eps_omega.is_finite();
         points
             .iter()
             .filter(|p| finite(p))
             .filter(|p| {
                 !points.iter().any(|q| {
                     finite(q)
-                        && q.e_ctrl <= p.e_ctrl
+                        && q.effort <= p.effort
                         && q.eps_omega <= p.eps_omega
-                        && (q.e_ctrl < p.e_ctrl || q.eps_omega < p.eps_omega)
+                        && (q.effort < p.effort || q.eps_omega < p.eps_omega)
                 })
             })
             .map(|p| p.index)
@@ -213,9 +360,9 @@ mod tests {
         assert_eq!(front.len(), n);
         let k = knee(&front).unwrap();
         assert!(
-            (k.e_ctrl - (a * b).sqrt()).abs() < (b - a) / (n - 1) as f64,
+            (k.effort - (a * b).sqrt()).abs() < (b - a) / (n - 1) as f64,
             "knee at {}",
-            k.e_ctrl
+            k.effort
         );
         // Fewer than three distinct points: the least-effort one.
         assert_eq!(knee(&pts(&[(1.0, 2.0), (2.0, 1.0)])).unwrap().index, 0);

@@ -1,19 +1,20 @@
 //! Design under varying operating conditions: a grid split into design points d (the gains a
 //! designer picks) and condition points c (source temperature, load: what the design must
-//! survive). Every cell (d, c) is one run, feasible or not, with its (E_ctrl, ε_ω).
+//! survive). Every cell (d, c) is one run, feasible or not, with its (effort, ε_ω): the effort
+//! is E_ctrl or P_ctrl (`pareto::Effort`).
 //!
 //! - **Knee per condition**: the knee of the Pareto front of the feasible designs at c.
 //! - **Envelope**: the conditions where at least one design is feasible. A condition outside
 //!   it defeats every design, so it says nothing about which design to pick.
 //! - **Robust scores** of a design feasible somewhere: its share of the envelope where it is
-//!   feasible (higher is better), its worst ε_ω and its mean E_ctrl over the conditions where it
+//!   feasible (higher is better), its worst ε_ω and its mean effort over the conditions where it
 //!   is feasible (both lower is better). A design feasible nowhere has no scores.
 //! - **Robust front**: the designs no other design beats in all three scores (no worse in each,
 //!   strictly better in one); exact duplicates all stay.
 //! - **Robust knee**: among the designs whose share is within `share_tolerance` of the best
-//!   share, the knee (`pareto::knee`) of the (mean E_ctrl, worst ε_ω) front.
+//!   share, the knee (`pareto::knee`) of the (mean effort, worst ε_ω) front.
 //! - **What one design costs**: at the conditions where the robust knee is feasible, its
-//!   E_ctrl and ε_ω against those of each condition's own knee (the design a designer would
+//!   effort and ε_ω against those of each condition's own knee (the design a designer would
 //!   pick knowing the condition exactly).
 
 use serde::Serialize;
@@ -27,7 +28,7 @@ pub struct Cells<'a> {
     pub conditions: usize,
     /// The grid index of cell (design, condition).
     pub index: &'a dyn Fn(usize, usize) -> usize,
-    /// Per grid index: feasible, and (E_ctrl, ε_ω).
+    /// Per grid index: feasible, and (effort, ε_ω: E_ctrl or P_ctrl, `pareto::Effort`).
     pub feasible: &'a dyn Fn(usize) -> bool,
     pub objectives: &'a [(f64, f64)],
 }
@@ -58,8 +59,10 @@ pub struct DesignScore {
     pub share: f64,
     /// Worst (largest) ε_ω over the conditions where it is feasible, rad/s.
     pub worst_eps_omega: f64,
-    /// Mean E_ctrl over the same conditions, J.
-    pub mean_e_ctrl: f64,
+    /// Mean effort over the same conditions (E_ctrl, J, or P_ctrl, W: the study's
+    /// [`Effort`](super::pareto::Effort)).
+    #[serde(rename = "mean_e_ctrl")]
+    pub mean_effort: f64,
 }
 
 /// The robust knee against the per-condition knees, over the conditions where it is feasible.
@@ -68,8 +71,9 @@ pub struct KneeCost {
     pub conditions: usize,
     /// At how many of them the robust knee is that condition's knee.
     pub same_design: usize,
-    /// Mean of (robust knee − condition's knee) in E_ctrl, J, and in ε_ω, rad/s.
-    pub mean_extra_e_ctrl: f64,
+    /// Mean of (robust knee − condition's knee) in effort (J or W), and in ε_ω, rad/s.
+    #[serde(rename = "mean_extra_e_ctrl")]
+    pub mean_extra_effort: f64,
     pub mean_extra_eps_omega: f64,
     /// The largest extra ε_ω, rad/s.
     pub max_extra_eps_omega: f64,
@@ -107,13 +111,13 @@ impl Robust {
 pub fn dominates(a: &DesignScore, b: &DesignScore) -> bool {
     let no_worse = a.share >= b.share
         && a.worst_eps_omega <= b.worst_eps_omega
-        && a.mean_e_ctrl <= b.mean_e_ctrl;
+        && a.mean_effort <= b.mean_effort;
     let better =
-        a.share > b.share || a.worst_eps_omega < b.worst_eps_omega || a.mean_e_ctrl < b.mean_e_ctrl;
+        a.share > b.share || a.worst_eps_omega < b.worst_eps_omega || a.mean_effort < b.mean_effort;
     no_worse && better
 }
 
-/// The non-dominated positions of `scores`, by decreasing share (then worst ε_ω, mean E_ctrl).
+/// The non-dominated positions of `scores`, by decreasing share (then worst ε_ω, mean effort).
 ///
 /// After sorting so, every dominator of a score comes before it, and a score dominated by a
 /// dominated one is dominated by that one's dominator too: comparing each score with the front
@@ -125,7 +129,7 @@ pub fn robust_front(scores: &[DesignScore]) -> Vec<usize> {
         b.share
             .total_cmp(&a.share)
             .then(a.worst_eps_omega.total_cmp(&b.worst_eps_omega))
-            .then(a.mean_e_ctrl.total_cmp(&b.mean_e_ctrl))
+            .then(a.mean_effort.total_cmp(&b.mean_effort))
             .then(a.design.cmp(&b.design))
     });
     let mut front: Vec<usize> = Vec::new();
@@ -146,7 +150,7 @@ pub fn analyse(cells: &Cells<'_>, share_tolerance: f64) -> Robust {
             .filter(|&i| (cells.feasible)(i))
             .map(|i| FrontPoint {
                 index: i,
-                e_ctrl: cells.objectives[i].0,
+                effort: cells.objectives[i].0,
                 eps_omega: cells.objectives[i].1,
             })
             .collect();
@@ -183,20 +187,20 @@ pub fn analyse(cells: &Cells<'_>, share_tolerance: f64) -> Robust {
                 feasible_conditions: n,
                 share: n as f64 / envelope as f64,
                 worst_eps_omega: worst,
-                mean_e_ctrl: sum_e / n as f64,
+                mean_effort: sum_e / n as f64,
             });
         }
     }
     let front = robust_front(&scores);
     let best_share = scores.iter().map(|s| s.share).fold(0.0, f64::max);
-    // The knee among the near-best-share designs, on (mean E_ctrl, worst ε_ω).
+    // The knee among the near-best-share designs, on (mean effort, worst ε_ω).
     let near_best: Vec<FrontPoint> = scores
         .iter()
         .enumerate()
         .filter(|(_, s)| s.share >= best_share - share_tolerance)
         .map(|(k, s)| FrontPoint {
             index: k,
-            e_ctrl: s.mean_e_ctrl,
+            effort: s.mean_effort,
             eps_omega: s.worst_eps_omega,
         })
         .collect();
@@ -213,7 +217,7 @@ pub fn analyse(cells: &Cells<'_>, share_tolerance: f64) -> Robust {
             };
             n += 1;
             same += (best.index == i) as usize;
-            de += cells.objectives[i].0 - best.e_ctrl;
+            de += cells.objectives[i].0 - best.effort;
             let e = cells.objectives[i].1 - best.eps_omega;
             deps += e;
             max_eps = f64::max(max_eps, e);
@@ -221,7 +225,7 @@ pub fn analyse(cells: &Cells<'_>, share_tolerance: f64) -> Robust {
         KneeCost {
             conditions: n,
             same_design: same,
-            mean_extra_e_ctrl: de / n.max(1) as f64,
+            mean_extra_effort: de / n.max(1) as f64,
             mean_extra_eps_omega: deps / n.max(1) as f64,
             max_extra_eps_omega: max_eps,
         }
@@ -251,7 +255,7 @@ mod tests {
             feasible_conditions: 1,
             share,
             worst_eps_omega: worst,
-            mean_e_ctrl: mean,
+            mean_effort: mean,
         }
     }
 
