@@ -45,8 +45,8 @@ out = sys.argv[1]
 names = ["fixed-20", "fixed-80", "settled-20-80", "settled-5-80"]
 regimes = {n: [r["regime"] for r in csv.DictReader(open(f"{out}/{n}/records.csv"))] for n in names}
 ref = regimes["fixed-80"]
-print("| run | wall time | peak memory | instance-steps of the grid | share of fixed 80 s | settled | regimes unlike fixed 80 s |")
-print("|---|---|---|---|---|---|---|")
+print("| run | wall time | peak memory | instance-steps of the grid | share of fixed 80 s | of the ideal | settled | regimes unlike fixed 80 s |")
+print("|---|---|---|---|---|---|---|---|")
 for n in names:
     s = json.load(open(f"{out}/{n}/summary.json"))
     wall, kb = open(f"{out}/{n}.time").read().split()
@@ -54,5 +54,8 @@ for n in names:
     steps = h["cost"]["instance_steps"] if h else s["instances"] * round(s["horizon_s"] / s["provenance"]["params"]["dt"])
     fixed80 = s["instances"] * round(80 / s["provenance"]["params"]["dt"])
     differ = sum(a != b for a, b in zip(regimes[n], ref))
-    print(f"| {n} | {float(wall):.1f} s | {int(kb) / 1024:.0f} MiB | {steps:.3e} | {100 * steps / fixed80:.0f} % | {100 * s['settled_share']:.1f} % | {differ} of {len(ref)} |")
+    # The ideal: each instance exactly its own final horizon's steps (from its record).
+    dt = s["provenance"]["params"]["dt"]
+    ideal = sum(round(float(r.get("t_end_s") or s["horizon_s"]) / dt) for r in csv.DictReader(open(f"{out}/{n}/records.csv")))
+    print(f"| {n} | {float(wall):.1f} s | {int(kb) / 1024:.0f} MiB | {steps:.3e} | {100 * steps / fixed80:.0f} % | {steps / ideal:.2f} × | {100 * s['settled_share']:.1f} % | {differ} of {len(ref)} |")
 PY

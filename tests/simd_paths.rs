@@ -15,6 +15,7 @@ mod emulated;
 use std::path::PathBuf;
 use std::time::Duration;
 
+use fre::cpu::ensemble::run_continued_on;
 use fre::cpu::{run_ensemble_on, SimdPath};
 use fre::model::{Params, Precision, Scenario};
 
@@ -89,6 +90,52 @@ fn every_available_path_gives_the_portable_records_bit_for_bit() {
             }
             eprintln!(
                 "{} {precision:?}: {} records identical",
+                path.name(),
+                got.len()
+            );
+        }
+    }
+}
+
+/// A run continued past its horizons (`integrate_continued`, what `until: settled` runs on the
+/// CPU) gives, on every path, each instance's record bit for bit the portable path's direct
+/// run to the horizon it stopped at. A quarter of the designs (every branch still taken), a
+/// schedule of 0.25, 0.5 and 1 s, and a stop rule that stops some lanes of each batch at each
+/// horizon while the others go on.
+#[test]
+fn every_path_continues_a_run_to_the_direct_run_s_records() {
+    let designs: Vec<Params> = designs().into_iter().step_by(4).collect();
+    let horizons = [0.25, 0.5, 1.0];
+    let stops = |i: usize, h: usize| (i + h).is_multiple_of(3);
+    for precision in [Precision::F32, Precision::F64] {
+        let direct: Vec<Vec<_>> = horizons
+            .iter()
+            .map(|&t_end| {
+                let at: Vec<Params> = designs
+                    .iter()
+                    .map(|p| Params { t_end, ..p.clone() })
+                    .collect();
+                run_ensemble_on(&at, precision, SimdPath::Portable)
+            })
+            .collect();
+        for path in SimdPath::available() {
+            let stop = |i: usize, h: usize, _: &fre::model::SummaryRecord| stops(i, h);
+            let got = run_continued_on(&designs, &horizons, precision, path, &stop).unwrap();
+            for (i, (record, h)) in got.iter().enumerate() {
+                let want = (0..horizons.len())
+                    .find(|&h| stops(i, h) || h + 1 == horizons.len() || !direct[h][i].is_ok())
+                    .unwrap();
+                assert_eq!(*h, want, "{} {precision:?}, design {i}", path.name());
+                assert_eq!(
+                    format!("{record:?}"),
+                    format!("{:?}", direct[want][i]),
+                    "{} {precision:?}, design {i} at {} s",
+                    path.name(),
+                    horizons[want]
+                );
+            }
+            eprintln!(
+                "{} {precision:?}: {} continued records identical",
                 path.name(),
                 got.len()
             );
@@ -237,14 +284,21 @@ fn the_avx512_path_under_emulation_gives_the_portable_records_bit_for_bit() {
         run.cpu_flags()
     );
     for precision in [Precision::F32, Precision::F64] {
-        let line = format!(
-            "avx512 {precision:?}: {} records identical",
-            designs().len()
-        );
-        assert!(
-            console.contains(&line),
-            "no '{line}' in the guest's console:\n{console}"
-        );
+        for line in [
+            format!(
+                "avx512 {precision:?}: {} records identical",
+                designs().len()
+            ),
+            format!(
+                "avx512 {precision:?}: {} continued records identical",
+                designs().len().div_ceil(4)
+            ),
+        ] {
+            assert!(
+                console.contains(&line),
+                "no '{line}' in the guest's console:\n{console}"
+            );
+        }
     }
     let picked = "test the_dispatch_picks_the_widest_path_the_processor_reports ... ok";
     assert!(console.contains(picked), "{console}");

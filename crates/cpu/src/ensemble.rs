@@ -55,6 +55,55 @@ fn run_batches(
     Some(in_input_order(params.len(), results?))
 }
 
+/// A decision at a horizon: `(instance, horizon index, record)` → whether it stops there.
+pub type StopAt<'a> = &'a (dyn Fn(usize, usize, &SummaryRecord) -> bool + Sync);
+
+/// A record and the index of the horizon it is of.
+pub type AtHorizon = (SummaryRecord, usize);
+
+/// Runs every parameter set through the schedule `horizons` (s; each set's own `t_end`
+/// ignored), continuing each from where it was until `stop` says it stops or the last horizon
+/// comes (`integrate::integrate_continued`), in `precision` on `path`, stopping between batches
+/// once this thread's interrupt flag is set (`None` then). Returns each one's record and the
+/// index of its horizon, in input order. The sets are batched by their shape and their step
+/// counts at every horizon; each schedule must be continuable (`integrate::continuable`).
+pub fn run_continued_on(
+    params: &[Params],
+    horizons: &[f64],
+    precision: Precision,
+    path: SimdPath,
+    stop: StopAt<'_>,
+) -> Option<Vec<AtHorizon>> {
+    let interrupt = interrupt::current();
+    let schedule = |p: &Params| -> (Shape, Vec<u32>) {
+        let steps = horizons
+            .iter()
+            .map(|&t_end| Params { t_end, ..p.clone() }.n_steps())
+            .collect();
+        (
+            Shape::of(&Params {
+                t_end: horizons[0],
+                ..p.clone()
+            }),
+            steps,
+        )
+    };
+    let batches = batches_by(params, schedule, path.lanes(precision));
+    let results: Option<Vec<(Vec<usize>, Vec<AtHorizon>)>> = batches
+        .into_par_iter()
+        .map(|batch| {
+            if interrupt::is_set(&interrupt) {
+                return None;
+            }
+            let lanes: Vec<Params> = batch.iter().map(|&i| params[i].clone()).collect();
+            let mut decide = |lane: usize, h: usize, r: &SummaryRecord| stop(batch[lane], h, r);
+            let out = path.run_batch_continued(precision, &lanes, horizons, &mut decide);
+            Some((batch, out))
+        })
+        .collect();
+    Some(in_input_order(params.len(), results?))
+}
+
 /// Runs every parameter set to its horizon in the chosen precision, on this process's SIMD
 /// path ([`SimdPath::current`]).
 pub fn run_ensemble(params: &[Params], precision: Precision) -> Vec<SummaryRecord> {

@@ -8,6 +8,7 @@
 //! itself (docs/performance.md has the figures), so it is worth running only to test the
 //! kernel (`--backend gpu`).
 
+use fre_cpu::ensemble::{run_continued_on, StopAt};
 use fre_cpu::{run_ensemble_interruptible, simulate_traced};
 use fre_gpu::{context::list_adapters_typed, GpuBackend, GpuError, GpuOptions};
 use fre_model::trace::Trace;
@@ -122,6 +123,24 @@ impl Backend {
 
     /// The dense trace of `p`, every `every`-th step, integrated on the CPU in this backend's
     /// precision (the kernel keeps records only), with the CPU's record.
+    /// Runs `params` through the schedule `horizons`, each continued from where it was until
+    /// `stop` stops it (`fre_cpu::ensemble::run_continued_on`): each one's record and horizon
+    /// index. `None` where the backend cannot continue a run (the GPU: the caller reruns).
+    pub fn run_continued(
+        &self,
+        params: &[Params],
+        horizons: &[f64],
+        stop: StopAt<'_>,
+    ) -> Option<Result<Vec<(SummaryRecord, usize)>, BackendError>> {
+        match self {
+            Backend::Cpu(p) => Some(
+                run_continued_on(params, horizons, *p, SimdPath::current(), stop)
+                    .ok_or(BackendError::Interrupted),
+            ),
+            Backend::Gpu(_) => None,
+        }
+    }
+
     pub fn trace(&self, p: &Params, every: u32) -> Trace {
         simulate_traced(p, self.precision(), every)
     }

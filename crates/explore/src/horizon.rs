@@ -311,9 +311,48 @@ pub struct HorizonCost {
     pub instance_steps: u64,
 }
 
+/// Why a run of `p` (its `t_end` the horizon it ran to) that ended with record `r` stops there,
+/// or `None` when it goes on to a longer horizon (module docs).
+pub fn stop_reason(
+    r: &SummaryRecord,
+    p: &Params,
+    thresholds: &RegimeThresholds,
+    max_s: f64,
+) -> Option<StopReason> {
+    if !r.is_ok() {
+        Some(StopReason::NonFinite)
+    } else if settled(r, p, thresholds) {
+        Some(StopReason::Settled)
+    } else if decided_stall(r, p, thresholds) {
+        Some(StopReason::Stalled)
+    } else if decided_collapse(r, p, thresholds) {
+        Some(StopReason::Collapsed)
+    } else if p.t_end >= max_s {
+        Some(StopReason::Max)
+    } else {
+        None
+    }
+}
+
+/// The horizons an instance starting at `t_end` may run to: doubled, up to `max_s`.
+pub fn schedule(t_end: f64, max_s: f64) -> Vec<f64> {
+    let mut horizons = vec![t_end];
+    while let Some(&last) = horizons.last().filter(|&&h| h < max_s) {
+        horizons.push((2.0 * last).min(max_s));
+    }
+    horizons
+}
+
 /// Runs each of `params` from its own `t_end`, doubling the horizon of those that have not
 /// settled up to `max_s` (module docs). Returns each instance's record, horizon and stop, in
 /// input order, and what it cost.
+///
+/// On the CPU an instance that goes on continues from its state at the horizon it passed
+/// (`fre_cpu::integrate::integrate_continued`): it never reruns a step, and costs exactly its
+/// final horizon's steps. Where a maximum caps a doubling below 1.6× (the last horizon's
+/// [5T/8, T] window would begin before the previous horizon), the schedule is cut there and
+/// the instances left run again from the start through the rest. The GPU reruns each round
+/// from the start.
 pub fn run_until_settled(
     params: &[Params],
     max_s: f64,
@@ -321,8 +360,63 @@ pub fn run_until_settled(
     backend: &Backend,
 ) -> Result<(Vec<Extended>, HorizonCost), BackendError> {
     let mut out: Vec<Option<Extended>> = vec![None; params.len()];
-    let mut running: Vec<(usize, Params)> = params.iter().cloned().enumerate().collect();
     let mut cost = HorizonCost::default();
+    // Instances of one schedule of step counts run together, segment by continuable segment.
+    let mut groups: std::collections::BTreeMap<Vec<u32>, Vec<usize>> = Default::default();
+    for (i, p) in params.iter().enumerate() {
+        let steps = schedule(p.t_end, max_s)
+            .into_iter()
+            .map(|t_end| Params { t_end, ..p.clone() }.n_steps())
+            .collect();
+        groups.entry(steps).or_default().push(i);
+    }
+    let mut rerun = Vec::new();
+    for (steps, members) in groups {
+        let horizons = schedule(params[members[0]].t_end, max_s);
+        let mut left = members;
+        let mut from = 0;
+        while !left.is_empty() {
+            let mut to = from + 1;
+            while to < steps.len() && fre_cpu::integrate::continuable(&steps[from..=to]) {
+                to += 1;
+            }
+            let segment = &horizons[from..to];
+            let batch: Vec<Params> = left.iter().map(|&i| params[i].clone()).collect();
+            let at = |k: usize, h: usize| Params {
+                t_end: segment[h],
+                ..batch[k].clone()
+            };
+            let stop = |k: usize, h: usize, r: &SummaryRecord| {
+                stop_reason(r, &at(k, h), thresholds, max_s).is_some()
+            };
+            let Some(records) = backend.run_continued(&batch, segment, &stop) else {
+                // This backend cannot continue: the rounds below rerun.
+                rerun.extend(left.iter().map(|&i| (i, params[i].clone())));
+                break;
+            };
+            cost.rounds += 1;
+            cost.runs += batch.len();
+            let mut next = Vec::new();
+            for (k, (r, h)) in records?.into_iter().enumerate() {
+                cost.instance_steps += r.steps_run as u64;
+                let p = at(k, h);
+                match stop_reason(&r, &p, thresholds, max_s) {
+                    Some(stop) => {
+                        out[left[k]] = Some(Extended {
+                            t_end_s: p.t_end,
+                            record: r,
+                            stop,
+                        })
+                    }
+                    None => next.push(left[k]),
+                }
+            }
+            // The ones left reached the segment's end undecided: on from the next horizon.
+            left = next;
+            from = to;
+        }
+    }
+    let mut running = rerun;
     while !running.is_empty() {
         let batch: Vec<Params> = running.iter().map(|(_, p)| p.clone()).collect();
         let records = backend.run(&batch)?;
@@ -331,20 +425,7 @@ pub fn run_until_settled(
         cost.instance_steps += batch.iter().map(|p| p.n_steps() as u64).sum::<u64>();
         let mut next = Vec::new();
         for ((i, p), r) in running.into_iter().zip(records) {
-            let stop = if !r.is_ok() {
-                Some(StopReason::NonFinite)
-            } else if settled(&r, &p, thresholds) {
-                Some(StopReason::Settled)
-            } else if decided_stall(&r, &p, thresholds) {
-                Some(StopReason::Stalled)
-            } else if decided_collapse(&r, &p, thresholds) {
-                Some(StopReason::Collapsed)
-            } else if p.t_end >= max_s {
-                Some(StopReason::Max)
-            } else {
-                None
-            };
-            match stop {
+            match stop_reason(&r, &p, thresholds, max_s) {
                 Some(stop) => {
                     out[i] = Some(Extended {
                         t_end_s: p.t_end,
@@ -429,12 +510,68 @@ mod tests {
             "the cold walls need longer: {:?}",
             ext[1].t_end_s
         );
-        // The cost bound: at most twice the final horizons' steps.
-        let bound: u64 = ext
+        // Continued, never rerun: the cost is exactly the steps the records ran, each its
+        // final horizon's, in one round.
+        let steps: u64 = ext.iter().map(|e| e.record.steps_run as u64).sum();
+        assert_eq!(cost.instance_steps, steps);
+        let final_steps: u64 = ext
             .iter()
-            .map(|e| 2 * (e.t_end_s / base.dt).round() as u64)
+            .map(|e| (e.t_end_s / base.dt).round() as u64)
             .sum();
-        assert!(cost.instance_steps < bound, "{cost:?} vs {bound}");
+        assert_eq!(steps, final_steps);
+        assert_eq!((cost.rounds, cost.runs), (1, params.len()));
+    }
+}
+
+#[cfg(test)]
+mod schedule_tests {
+    use super::*;
+    use fre_model::{Precision, Scenario};
+
+    #[test]
+    fn a_doubling_capped_below_1_6x_reruns_only_the_last_segment() {
+        assert_eq!(schedule(1.0, 5.0), [1.0, 2.0, 4.0, 5.0]);
+        assert_eq!(schedule(2.0, 2.0), [2.0]);
+        assert!(fre_cpu::integrate::continuable(&[1000, 2000, 4000, 7000]));
+        assert!(!fre_cpu::integrate::continuable(&[1000, 2000, 4000, 5000]));
+        let base = Scenario::builtin_baseline(&["t_end=1".into()])
+            .unwrap()
+            .params;
+        let cold = Params {
+            t_wall0: Some(300.0),
+            ..base.clone()
+        };
+        let quick = Params {
+            t_wall0: Some(411.0),
+            t_core0: Some(485.0),
+            omega0: 25.0,
+            ..base.clone()
+        };
+        let params = [quick, cold, base];
+        let th = RegimeThresholds::default();
+        for precision in [Precision::F64, Precision::F32] {
+            let backend = Backend::Cpu(precision);
+            let (ext, cost) = run_until_settled(&params, 5.0, &th, &backend).unwrap();
+            let mut rerun_steps = 0;
+            for (p, e) in params.iter().zip(&ext) {
+                let at = Params {
+                    t_end: e.t_end_s,
+                    ..p.clone()
+                };
+                assert_eq!(backend.run(&[at]).unwrap()[0], e.record, "{} s", e.t_end_s);
+                if e.t_end_s == 5.0 {
+                    // Through 1, 2 and 4 s continued, then from the start to 5 s.
+                    rerun_steps += 4000;
+                }
+            }
+            assert!(
+                rerun_steps > 0,
+                "one instance must reach the capped horizon"
+            );
+            let steps: u64 = ext.iter().map(|e| e.record.steps_run as u64).sum();
+            assert_eq!(cost.instance_steps, steps + rerun_steps);
+            assert_eq!(cost.rounds, 2);
+        }
     }
 }
 

@@ -173,6 +173,18 @@ impl Windows {
             final_quarter_start: window_start(n_steps, 3, 4),
         }
     }
+
+    /// The report window (0, 1 or 2) that step `k` adds its energies to.
+    #[inline(always)]
+    pub fn window_of(&self, k: u32) -> usize {
+        if k < self.window1_start {
+            0
+        } else if k < self.window2_start {
+            1
+        } else {
+            2
+        }
+    }
 }
 
 /// First step k whose start time k·dt lies at or after `num/den` of the horizon (n steps).

@@ -121,6 +121,10 @@ pub struct StepTorques<V> {
     pub integrator_held: V,
     pub tau_fr: V,
     pub tau_load: V,
+    /// The step's thermal and acting EM energies τ·Δθ, J: the terms its report window adds,
+    /// which a run continued past its horizon adds to the windows of its later horizons too.
+    pub e_th: V,
+    pub e_em: V,
 }
 
 /// Per-chamber values that live within one step. Kept outside [`step`] so that they are not
@@ -380,13 +384,7 @@ pub fn step<V: Lanes>(
     }
 
     // Step 9: energies as angular integrals with the same Δθ; pass 3 for the coils.
-    let window = if s.step < c.windows.window1_start {
-        0
-    } else if s.step < c.windows.window2_start {
-        1
-    } else {
-        2
-    };
+    let window = c.windows.window_of(s.step);
     let e_th = tau_th * dtheta_step;
     let e_em = tau_em_acting * dtheta_step;
     acc.e_th.add(e_th);
@@ -443,6 +441,8 @@ pub fn step<V: Lanes>(
         integrator_held,
         tau_fr,
         tau_load,
+        e_th,
+        e_em,
     }
 }
 

@@ -180,3 +180,29 @@ pub unsafe fn integrate_f32(params: &[Params]) -> Vec<SummaryRecord> {
 pub unsafe fn integrate_f64(params: &[Params]) -> Vec<SummaryRecord> {
     run::<Pair<F64x4>>(params)
 }
+
+/// One continued f32 batch ([`SimdPath::run_batch_continued`](super::SimdPath)).
+///
+/// # Safety
+/// The processor must have AVX2 and FMA.
+#[target_feature(enable = "avx2,fma")]
+pub unsafe fn continue_f32(
+    params: &[Params],
+    horizons: &[f64],
+    decide: super::Decide<'_>,
+) -> Vec<(SummaryRecord, usize)> {
+    super::run_continued::<Pair<F32x8>>(params, horizons, decide)
+}
+
+/// One continued f64 batch.
+///
+/// # Safety
+/// The processor must have AVX2 and FMA.
+#[target_feature(enable = "avx2,fma")]
+pub unsafe fn continue_f64(
+    params: &[Params],
+    horizons: &[f64],
+    decide: super::Decide<'_>,
+) -> Vec<(SummaryRecord, usize)> {
+    super::run_continued::<Pair<F64x4>>(params, horizons, decide)
+}

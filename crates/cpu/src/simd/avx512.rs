@@ -175,3 +175,29 @@ pub unsafe fn integrate_f32(params: &[Params]) -> Vec<SummaryRecord> {
 pub unsafe fn integrate_f64(params: &[Params]) -> Vec<SummaryRecord> {
     run::<Pair<F64x8>>(params)
 }
+
+/// One continued f32 batch ([`SimdPath::run_batch_continued`](super::SimdPath)).
+///
+/// # Safety
+/// The processor must have AVX-512F.
+#[target_feature(enable = "avx512f")]
+pub unsafe fn continue_f32(
+    params: &[Params],
+    horizons: &[f64],
+    decide: super::Decide<'_>,
+) -> Vec<(SummaryRecord, usize)> {
+    super::run_continued::<Pair<F32x16>>(params, horizons, decide)
+}
+
+/// One continued f64 batch.
+///
+/// # Safety
+/// The processor must have AVX-512F.
+#[target_feature(enable = "avx512f")]
+pub unsafe fn continue_f64(
+    params: &[Params],
+    horizons: &[f64],
+    decide: super::Decide<'_>,
+) -> Vec<(SummaryRecord, usize)> {
+    super::run_continued::<Pair<F64x8>>(params, horizons, decide)
+}

@@ -115,7 +115,7 @@ mod avx512;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
-use crate::integrate::integrate;
+use crate::integrate::{integrate, integrate_continued};
 use fre_model::lanes::{Lanes, Pair};
 use fre_model::{Params, Precision, SummaryRecord};
 
@@ -269,6 +269,61 @@ impl SimdPath {
             (_, Precision::F64) => run::<Pair<wide::f64x4>>(params),
         }
     }
+}
+
+/// What a continued batch is given and answers ([`SimdPath::run_batch_continued`]): its
+/// horizons, s, and the decision at each; each lane's record and horizon index.
+pub type Decide<'a> = &'a mut dyn FnMut(usize, usize, &SummaryRecord) -> bool;
+
+impl SimdPath {
+    /// Integrates one batch of at most [`lanes`](Self::lanes) instances of one shape through a
+    /// schedule of horizons, each lane until `decide` stops it (`integrate_continued`).
+    ///
+    /// # Panics
+    /// When the path is not available.
+    pub fn run_batch_continued(
+        self,
+        precision: Precision,
+        params: &[Params],
+        horizons: &[f64],
+        decide: Decide<'_>,
+    ) -> Vec<(SummaryRecord, usize)> {
+        assert!(self.is_available(), "{} is not available", self.name());
+        match (self, precision) {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the processor has AVX-512F (checked above).
+            (SimdPath::Avx512, Precision::F32) => unsafe {
+                avx512::continue_f32(params, horizons, decide)
+            },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above.
+            (SimdPath::Avx512, Precision::F64) => unsafe {
+                avx512::continue_f64(params, horizons, decide)
+            },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the processor has AVX2 and FMA (checked above).
+            (SimdPath::Avx2, Precision::F32) => unsafe {
+                avx2::continue_f32(params, horizons, decide)
+            },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above.
+            (SimdPath::Avx2, Precision::F64) => unsafe {
+                avx2::continue_f64(params, horizons, decide)
+            },
+            (_, Precision::F32) => run_continued::<Pair<wide::f32x8>>(params, horizons, decide),
+            (_, Precision::F64) => run_continued::<Pair<wide::f64x4>>(params, horizons, decide),
+        }
+    }
+}
+
+/// One continued batch: the loop every path compiles, inlined as [`run`] is.
+#[inline(always)]
+fn run_continued<V: Lanes>(
+    params: &[Params],
+    horizons: &[f64],
+    decide: Decide<'_>,
+) -> Vec<(SummaryRecord, usize)> {
+    integrate_continued::<V>(params, horizons, decide)
 }
 
 /// One batch, no observer: the loop every path compiles (inlined into each path's
