@@ -97,7 +97,7 @@ fn every_available_path_gives_the_portable_records_bit_for_bit() {
     }
 }
 
-/// A run continued past its horizons (`integrate_continued`, what `until: settled` runs on the
+/// A run continued past its horizons (`continue_all`, what `until: settled` runs on the
 /// CPU) gives, on every path, each instance's record bit for bit the portable path's direct
 /// run to the horizon it stopped at. A quarter of the designs (every branch still taken), a
 /// schedule of 0.25, 0.5 and 1 s, and a stop rule that stops some lanes of each batch at each

@@ -63,10 +63,10 @@ pub type AtHorizon = (SummaryRecord, usize);
 
 /// Runs every parameter set through the schedule `horizons` (s; each set's own `t_end`
 /// ignored), continuing each from where it was until `stop` says it stops or the last horizon
-/// comes (`integrate::integrate_continued`), in `precision` on `path`, stopping between batches
-/// once this thread's interrupt flag is set (`None` then). Returns each one's record and the
-/// index of its horizon, in input order. The sets are batched by their shape and their step
-/// counts at every horizon; each schedule must be continuable (`integrate::continuable`).
+/// comes (`integrate::continue_all`), in `precision` on `path`, stopping between chunks once
+/// this thread's interrupt flag is set (`None` then). Returns each one's record and the index
+/// of its horizon, in input order. The sets are grouped by their shape and their step counts at
+/// every horizon; each schedule must be continuable (`integrate::continuable`).
 pub fn run_continued_on(
     params: &[Params],
     horizons: &[f64],
@@ -75,34 +75,42 @@ pub fn run_continued_on(
     stop: StopAt<'_>,
 ) -> Option<Vec<AtHorizon>> {
     let interrupt = interrupt::current();
-    let schedule = |p: &Params| -> (Shape, Vec<u32>) {
-        let steps = horizons
+    let schedule = |p: &Params| -> Vec<u32> {
+        horizons
             .iter()
             .map(|&t_end| Params { t_end, ..p.clone() }.n_steps())
-            .collect();
-        (
-            Shape::of(&Params {
-                t_end: horizons[0],
-                ..p.clone()
-            }),
-            steps,
-        )
+            .collect()
     };
-    let batches = batches_by(params, schedule, path.lanes(precision));
-    let results: Option<Vec<(Vec<usize>, Vec<AtHorizon>)>> = batches
-        .into_par_iter()
-        .map(|batch| {
-            if interrupt::is_set(&interrupt) {
-                return None;
-            }
-            let lanes: Vec<Params> = batch.iter().map(|&i| params[i].clone()).collect();
-            let mut decide = |lane: usize, h: usize, r: &SummaryRecord| stop(batch[lane], h, r);
-            let out = path.run_batch_continued(precision, &lanes, horizons, &mut decide);
-            Some((batch, out))
-        })
-        .collect();
-    Some(in_input_order(params.len(), results?))
+    // Instances of one shape and one schedule of step counts, in chunks whose state fits in
+    // memory (a vector's state and sums are some 10 KB per horizon).
+    let groups = batches_by(
+        params,
+        |p| {
+            (
+                Shape::of(&Params {
+                    t_end: horizons[0],
+                    ..p.clone()
+                }),
+                schedule(p),
+            )
+        },
+        CONTINUED_CHUNK,
+    );
+    let mut results = Vec::with_capacity(groups.len());
+    for group in groups {
+        if interrupt::is_set(&interrupt) {
+            return None;
+        }
+        let chunk: Vec<Params> = group.iter().map(|&i| params[i].clone()).collect();
+        let stop_in_chunk = |k: usize, h: usize, r: &SummaryRecord| stop(group[k], h, r);
+        let out = path.run_continued(precision, &chunk, horizons, &stop_in_chunk);
+        results.push((group, out));
+    }
+    Some(in_input_order(params.len(), results))
 }
+
+/// Instances continued together at most: their vectors' state stays in tens of MB.
+const CONTINUED_CHUNK: usize = 8192;
 
 /// Runs every parameter set to its horizon in the chosen precision, on this process's SIMD
 /// path ([`SimdPath::current`]).

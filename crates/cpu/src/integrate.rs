@@ -1,10 +1,12 @@
 //! The time loop of one vector of instances: steps the contract's [`step`] to the horizon,
 //! stops each lane whose state goes non-finite (its record is taken at that step, the other
-//! lanes go on), and hands start-of-step samples to an observer; or ([`integrate_continued`])
-//! goes on past each horizon of a schedule with the lanes not yet decided, never rerunning a
-//! step.
+//! lanes go on), and hands start-of-step samples to an observer; or ([`continue_all`]) goes on
+//! past each horizon of a schedule with the instances not yet decided, moved into full vectors
+//! at each horizon, never rerunning a step.
 
-use fre_model::accumulators::{Accumulators, InLanes};
+use rayon::prelude::*;
+
+use fre_model::accumulators::{Accumulators, FromLanes, InLanes};
 use fre_model::coefficients::Windows;
 use fre_model::engine::{step, LaneParams, Scratch, StepTorques};
 use fre_model::lanes::Lanes;
@@ -84,7 +86,7 @@ pub fn integrate<V: Lanes>(
 
 /// Whether a run to `steps[h]` can go on to `steps[h + 1]` without a step rerun, for every `h`
 /// before the last: each later horizon's report windows that began before the earlier one
-/// ended are only its first two energy windows, which [`integrate_continued`] carries from the
+/// ended are only its first two energy windows, which [`continue_all`] carries from the
 /// start. That holds when each horizon's [5T/8, T] window (and so its final quarter) starts at
 /// or after the previous horizon: always on the doubling schedule, not where a maximum caps a
 /// doubling below 1.6×.
@@ -94,84 +96,216 @@ pub fn continuable(steps: &[u32]) -> bool {
         .all(|w| w[0] < w[1] && Windows::of(w[1]).window2_start >= w[0])
 }
 
-/// Integrates up to `V::WIDTH` instances of one shape through the horizons `horizons` (s,
-/// increasing; each lane's own `t_end` is ignored), which must be [`continuable`] on the lanes'
-/// step grid. At each horizon every lane still running gets its record there, exactly the
-/// record of a direct run to that horizon, and `decide(lane, h, &record)` says whether it stops
-/// there (at the last horizon every lane stops); the lanes that go on continue from their state,
-/// the vector stepping until its last lane stops. A lane whose state goes non-finite stops with
-/// the record of the step it failed on, at the horizon it was running to. Returns each lane's
-/// record and the index of its horizon.
+/// Instances continued through a schedule, one vector of them: the lanes' instances, their
+/// parameters at the horizon they run to, and the state and sums between rounds
+/// ([`continue_all`]).
+pub struct Batch<V: Lanes> {
+    /// Each lane's instance, an index into the instances continued (lanes past the last
+    /// repeat it).
+    members: Vec<usize>,
+    /// The lanes' parameters with `t_end` the horizon they run to.
+    at: Vec<Params>,
+    c: LaneParams<V>,
+    s: State<V>,
+    acc: Accumulators<InLanes<V>>,
+    /// The energy windows of each horizon of the schedule, summed from step 0 (only those rows
+    /// are used; entry `h` is the one the next round's `acc` takes).
+    later: Vec<Accumulators<InLanes<V>>>,
+    /// The lanes still running, and the records of those that went non-finite this round.
+    running: Vec<Option<SummaryRecord>>,
+}
+
+/// What a continued run is given: the horizons' step counts and windows, and the decision.
+struct Schedule<'a> {
+    horizons: &'a [f64],
+    steps: Vec<u32>,
+    windows: Vec<Windows>,
+}
+
+impl<V: Lanes> Batch<V> {
+    fn new(members: Vec<usize>, params: &[Params], schedule: &Schedule<'_>) -> Self {
+        let at: Vec<Params> = members
+            .iter()
+            .map(|&i| Params {
+                t_end: schedule.horizons[0],
+                ..params[i].clone()
+            })
+            .collect();
+        let c = LaneParams::<V>::new(&at);
+        let s = State::initial(&at);
+        let acc = Accumulators::initial(&s);
+        Batch {
+            running: vec![None; members.len()],
+            later: vec![acc; schedule.steps.len()],
+            members,
+            at,
+            c,
+            s,
+            acc,
+        }
+    }
+}
+
+/// Steps batch `b` to step `until` of its round `h` (or until every lane has gone non-finite),
+/// adding each step's energies to the windows of the later horizons. Always inlined: each SIMD
+/// path's `#[target_feature]` entry compiles its own copy (`cpu::simd`).
+#[inline(always)]
+pub fn advance<V: Lanes>(b: &mut Batch<V>, until: u32, windows: &[Windows], h: usize) {
+    let mut scratch = Scratch::default();
+    let mut running = b.running.iter().filter(|r| r.is_none()).count();
+    while b.s.step < until && running > 0 {
+        let k = b.s.step;
+        let t = step(&b.c, &mut b.s, &mut b.acc, &mut scratch);
+        for (w, sums) in windows[h + 1..].iter().zip(&mut b.later[h + 1..]) {
+            let w = w.window_of(k);
+            sums.e_th_window[w].add(t.e_th);
+            sums.e_em_window[w].add(t.e_em);
+        }
+        let (c, s, acc, at) = (&b.c, &b.s, &b.acc, &b.at);
+        take_failed(
+            s,
+            c.shape.n_chambers,
+            &mut b.running,
+            &mut running,
+            |lane| lane_record(&at[lane], c, s, acc, lane, Some(k)),
+        );
+    }
+}
+
+/// The SIMD path's copy of [`advance`] for vectors `V`.
+pub type Advance<V> = fn(&mut Batch<V>, u32, &[Windows], usize);
+
+/// Runs every one of `params` through the horizons `horizons` (s, increasing; their own
+/// `t_end` ignored), which must be [`continuable`] on their step grid, shared by all. At each
+/// horizon every instance still running gets its record there, exactly the record of a direct
+/// run to that horizon, and `stop(instance, h, &record)` says whether it stops there (at the
+/// last horizon every one stops); the others continue from their state, moved into full
+/// vectors, so that a vector never carries a finished instance into the next round. An
+/// instance whose state goes non-finite stops with the record of the step it failed on, at the
+/// horizon it was running to. Returns each one's record and the index of its horizon, in input
+/// order; the batches of each round run in parallel, each by `advance`.
 ///
 /// Bit for bit a direct run because every row of the record's sums is either of the whole run
 /// (continued as it is) or of a window that starts no earlier than the previous horizon (reset
 /// to its start value there: [`restart_windows`]), except the first two energy windows of each
 /// later horizon, which are summed from step 0 beside the current horizon's, with the same
-/// terms in the same order.
-#[inline(always)]
-pub fn integrate_continued<V: Lanes>(
+/// terms in the same order; and the lanes of a vector are independent.
+pub fn continue_all<V: Lanes>(
     params: &[Params],
     horizons: &[f64],
-    decide: &mut dyn FnMut(usize, usize, &SummaryRecord) -> bool,
+    stop: &(dyn Fn(usize, usize, &SummaryRecord) -> bool + Sync),
+    advance: Advance<V>,
 ) -> Vec<(SummaryRecord, usize)> {
-    let at = |lane: usize, h: usize| Params {
-        t_end: horizons[h],
-        ..params[lane].clone()
-    };
-    let steps: Vec<u32> = (0..horizons.len()).map(|h| at(0, h).n_steps()).collect();
+    let n_steps = |p: &Params, t_end: f64| Params { t_end, ..p.clone() }.n_steps();
+    let steps: Vec<u32> = horizons.iter().map(|&h| n_steps(&params[0], h)).collect();
     assert!(
-        (0..params.len()).all(|l| (0..horizons.len()).all(|h| at(l, h).n_steps() == steps[h])),
-        "lanes of one vector must share the schedule's step counts"
+        params.iter().all(|p| horizons
+            .iter()
+            .zip(&steps)
+            .all(|(&h, &n)| n_steps(p, h) == n)),
+        "instances continued together share the schedule's step counts"
     );
     assert!(continuable(&steps), "not a continuable schedule: {steps:?}");
-    let first: Vec<Params> = (0..params.len()).map(|l| at(l, 0)).collect();
-    let mut c = LaneParams::<V>::new(&first);
-    let mut s = State::initial(params);
-    let start = Accumulators::initial(&s);
-    let mut acc = start;
-    // The energy windows of every later horizon, summed from step 0 (only those rows are used).
-    let mut later: Vec<(Windows, Accumulators<InLanes<V>>)> =
-        steps.iter().map(|&n| (Windows::of(n), start)).collect();
-    let mut scratch = Scratch::default();
+    let schedule = Schedule {
+        horizons,
+        windows: steps.iter().map(|&n| Windows::of(n)).collect(),
+        steps,
+    };
     let mut out: Vec<Option<(SummaryRecord, usize)>> = vec![None; params.len()];
-    let mut running = params.len();
-    let mut h = 0;
-    let mut k = 0u32;
-    loop {
-        if k == steps[h] {
-            let last = h + 1 == steps.len();
-            for (lane, o) in out.iter_mut().enumerate() {
-                if o.is_none() {
-                    let r = lane_record(&at(lane, h), &c, &s, &acc, lane, None);
-                    if last || decide(lane, h, &r) {
-                        *o = Some((r, h));
-                        running -= 1;
-                    }
+    let all: Vec<usize> = (0..params.len()).collect();
+    let mut batches: Vec<Batch<V>> = all
+        .chunks(V::WIDTH)
+        .map(|m| Batch::new(m.to_vec(), params, &schedule))
+        .collect();
+    for h in 0..horizons.len() {
+        let last = h + 1 == horizons.len();
+        let decided: Vec<Vec<(usize, Option<SummaryRecord>)>> = batches
+            .par_iter_mut()
+            .map(|b| {
+                advance(b, schedule.steps[h], &schedule.windows, h);
+                // Each lane's record here, and whether it stops (None: it goes on).
+                (0..b.members.len())
+                    .map(|lane| {
+                        let r = match b.running[lane].take() {
+                            Some(failed) => failed,
+                            None => lane_record(&b.at[lane], &b.c, &b.s, &b.acc, lane, None),
+                        };
+                        let stops = last || !r.is_ok() || stop(b.members[lane], h, &r);
+                        (lane, stops.then_some(r))
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut moving: Vec<(usize, usize)> = Vec::new();
+        for (bi, (b, lanes)) in batches.iter().zip(decided).enumerate() {
+            for (lane, r) in lanes {
+                match r {
+                    Some(r) => out[b.members[lane]] = Some((r, h)),
+                    None => moving.push((bi, lane)),
                 }
             }
-            if running == 0 {
-                break;
-            }
-            h += 1;
-            restart_windows(&mut acc, &start, &later[h].1);
-            c.windows = later[h].0;
         }
-        let t = step(&c, &mut s, &mut acc, &mut scratch);
-        for (windows, sums) in &mut later[h + 1..] {
-            let w = windows.window_of(k);
-            sums.e_th_window[w].add(t.e_th);
-            sums.e_em_window[w].add(t.e_em);
-        }
-        let failed = take_failed(&s, c.shape.n_chambers, &mut out, &mut running, |lane| {
-            (lane_record(&at(lane, h), &c, &s, &acc, lane, Some(k)), h)
-        });
-        if failed && running == 0 {
+        if moving.is_empty() {
             break;
         }
-        k += 1;
+        // On to horizon h + 1: the sums restarted there, the instances left moved into full
+        // vectors (the last repeating its last instance).
+        for b in &mut batches {
+            let next = b.later[h + 1];
+            // The rows restarted start from constants (±∞, 0), not from the state.
+            let start = Accumulators::initial(&b.s);
+            restart_windows(&mut b.acc, &start, &next);
+        }
+        batches = moving
+            .chunks(V::WIDTH)
+            .map(|group| {
+                let pick = |j: usize| group[j.min(group.len() - 1)];
+                let (parts, lanes): (Vec<&Batch<V>>, Vec<usize>) = (0..V::WIDTH)
+                    .map(|j| (&batches[pick(j).0], pick(j).1))
+                    .unzip();
+                let members: Vec<usize> = group
+                    .iter()
+                    .map(|&(bi, l)| batches[bi].members[l])
+                    .collect();
+                let at: Vec<Params> = members
+                    .iter()
+                    .map(|&i| Params {
+                        t_end: horizons[h + 1],
+                        ..params[i].clone()
+                    })
+                    .collect();
+                let mut c = LaneParams::<V>::new(&at);
+                c.windows = schedule.windows[h + 1];
+                let from = FromLanes { lanes: &lanes };
+                let gather = |get: &dyn Fn(&Batch<V>) -> &Accumulators<InLanes<V>>| {
+                    let rows: Vec<&Accumulators<InLanes<V>>> =
+                        parts.iter().map(|b| get(b)).collect();
+                    Accumulators::gather(&rows, &from)
+                };
+                let acc = gather(&|b| &b.acc);
+                Batch {
+                    s: State::gather(&parts.iter().map(|b| &b.s).collect::<Vec<_>>(), &lanes),
+                    // Only the horizons after the next are read again.
+                    later: (0..horizons.len())
+                        .map(|j| {
+                            if j > h + 1 {
+                                gather(&|b| &b.later[j])
+                            } else {
+                                acc
+                            }
+                        })
+                        .collect(),
+                    acc,
+                    running: vec![None; members.len()],
+                    members,
+                    at,
+                    c,
+                }
+            })
+            .collect();
     }
     out.into_iter()
-        .map(|o| o.expect("every lane stops"))
+        .map(|o| o.expect("every instance stops"))
         .collect()
 }
 

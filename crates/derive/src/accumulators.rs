@@ -47,8 +47,8 @@ pub fn expand(input: &DeriveInput) -> syn::Result<TokenStream> {
                 "the table is generic over its holding: Accumulators<R>",
             )
         })?;
-    let (mut rows, mut converts, mut initials, mut nudges, mut offsets) =
-        (vec![], vec![], vec![], vec![], vec![]);
+    let (mut rows, mut converts, mut gathers, mut initials, mut nudges, mut offsets) =
+        (vec![], vec![], vec![], vec![], vec![], vec![]);
     for field in named_fields(input)? {
         let name = ident(field);
         let key = name.to_string();
@@ -91,6 +91,9 @@ pub fn expand(input: &DeriveInput) -> syn::Result<TokenStream> {
         });
         let method = Ident::new(&to_snake(kind.holding), name.span());
         converts.push(quote!(#name: c.#method(&self.#name)));
+        gathers.push(quote! {
+            #name: c.#method(&parts.iter().map(|p| &p.#name).collect::<::std::vec::Vec<_>>())
+        });
         initials.push(match (kind.takes_init, init) {
             (true, Some(init)) => quote! {
                 #name: <#r as ::fre_model::accumulators::Start>::value(
@@ -130,6 +133,15 @@ pub fn expand(input: &DeriveInput) -> syn::Result<TokenStream> {
                 c: &impl ::fre_model::accumulators::Convert<#r, S>,
             ) -> #table<S> {
                 #table { #(#converts,)* }
+            }
+
+            /// One table of rows each gathered by `c` from the same row of every one of `parts`
+            /// (CPU lanes moved between vectors: `accumulators::Gather`).
+            pub fn gather<S: ::fre_model::accumulators::Holding>(
+                parts: &[&Self],
+                c: &impl ::fre_model::accumulators::Gather<#r, S>,
+            ) -> #table<S> {
+                #table { #(#gathers,)* }
             }
 
             /// A copy with row `name` moved by one unit in every entry (`None`: no such row):

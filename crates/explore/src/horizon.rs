@@ -1,7 +1,7 @@
 //! Runs that go on until they have settled or are decided: each instance runs to its own
 //! horizon, and one that has neither settled by it ([`fre_model::settled`]: the speed's
-//! transient test and the walls' drift) nor been decided runs again from the start with the
-//! horizon doubled, up to a maximum.
+//! transient test and the walls' drift) nor been decided goes on to the horizon doubled, up to
+//! a maximum.
 //!
 //! **Decided** means nothing later can change the verdict, by a test on the end state that a
 //! longer run cannot undo:
@@ -35,10 +35,11 @@
 //! cycles (a dark wall reheats from the core and fires again), which they leave to the settled
 //! test. Every record is therefore exactly the record of a direct run of that instance with
 //! `t_end` set to the horizon it stopped at (its windows are those of its own horizon), on any
-//! backend. The cost is bounded: an instance that stops at horizon H has run H + H/2 + H/4 + …
-//! < 2·H of simulated time, twice its final horizon at most. Each round is one batched ensemble
-//! of the instances still running (the batches regrouped, the GPU's dispatches packing only
-//! them), so finished ones cost nothing more.
+//! backend. On the CPU an instance that goes on continues from its state at the horizon it
+//! passed ([`run_until_settled`]), so it costs exactly its final horizon's steps: at each
+//! horizon the instances that go on are moved out of their vectors into full ones, so a vector
+//! carries no finished instance into the next round. The GPU reruns each round from the start: an instance that stops at horizon H has run
+//! H + H/2 + H/4 + … < 2·H there, each round one dispatch of the instances still running.
 
 use serde::Serialize;
 
@@ -348,7 +349,7 @@ pub fn schedule(t_end: f64, max_s: f64) -> Vec<f64> {
 /// input order, and what it cost.
 ///
 /// On the CPU an instance that goes on continues from its state at the horizon it passed
-/// (`fre_cpu::integrate::integrate_continued`): it never reruns a step, and costs exactly its
+/// (`fre_cpu::integrate::continue_all`): it never reruns a step, and costs exactly its
 /// final horizon's steps. Where a maximum caps a doubling below 1.6× (the last horizon's
 /// [5T/8, T] window would begin before the previous horizon), the schedule is cut there and
 /// the instances left run again from the start through the rest. The GPU reruns each round

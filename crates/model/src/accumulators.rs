@@ -197,6 +197,74 @@ pub trait Convert<F: Holding, T: Holding> {
     fn steps(&self, x: &F::Steps) -> T::Steps;
 }
 
+/// Builds each kind of row of holding `T` from the same row of several tables of holding `F`
+/// (`Accumulators::gather`).
+pub trait Gather<F: Holding, T: Holding> {
+    fn sum(&self, xs: &[&F::Sum]) -> T::Sum;
+    fn windows(&self, xs: &[&F::Windows]) -> T::Windows;
+    fn per_chamber(&self, xs: &[&F::PerChamber]) -> T::PerChamber;
+    fn value(&self, xs: &[&F::Value]) -> T::Value;
+    fn count(&self, xs: &[&F::Count]) -> T::Count;
+    fn steps(&self, xs: &[&F::Steps]) -> T::Steps;
+}
+
+/// The most lanes of any CPU vector (two AVX-512 vectors of f32).
+const MAX_LANES: usize = 32;
+
+/// CPU lanes moved between vectors: lane `j` of the new vector is lane `lanes[j]` of the `j`-th
+/// table gathered (one entry per lane of the new vector), every value exact (a compensated
+/// sum's carry too). The step count every lane shares must agree.
+pub struct FromLanes<'a> {
+    pub lanes: &'a [usize],
+}
+
+impl FromLanes<'_> {
+    fn each<V: Lanes>(&self, xs: &[&V]) -> V {
+        let mut values = [V::Scalar::lit(0.0); MAX_LANES];
+        for ((v, x), &l) in values.iter_mut().zip(xs).zip(self.lanes) {
+            *v = x.lane(l);
+        }
+        V::from_lanes(&values[..xs.len()])
+    }
+
+    fn sums<V: Lanes>(&self, xs: &[&CompensatedSum<V>]) -> CompensatedSum<V> {
+        CompensatedSum {
+            sum: self.each(&xs.iter().map(|x| &x.sum).collect::<Vec<_>>()),
+            carry: self.each(&xs.iter().map(|x| &x.carry).collect::<Vec<_>>()),
+        }
+    }
+}
+
+impl<V: Lanes> Gather<InLanes<V>, InLanes<V>> for FromLanes<'_> {
+    fn sum(&self, xs: &[&CompensatedSum<V>]) -> CompensatedSum<V> {
+        self.sums(xs)
+    }
+    fn windows(&self, xs: &[&[CompensatedSum<V>; WINDOWS]]) -> [CompensatedSum<V>; WINDOWS] {
+        std::array::from_fn(|w| self.sums(&xs.iter().map(|x| &x[w]).collect::<Vec<_>>()))
+    }
+    fn per_chamber(
+        &self,
+        xs: &[&[CompensatedSum<V>; MAX_CHAMBERS]],
+    ) -> [CompensatedSum<V>; MAX_CHAMBERS] {
+        std::array::from_fn(|i| self.sums(&xs.iter().map(|x| &x[i]).collect::<Vec<_>>()))
+    }
+    fn value(&self, xs: &[&V]) -> V {
+        self.each(xs)
+    }
+    fn count(&self, xs: &[&V::Count]) -> V::Count {
+        let counts: Vec<u64> = xs
+            .iter()
+            .zip(self.lanes)
+            .map(|(x, &l)| V::count_lane(**x, l))
+            .collect();
+        V::counts_from(&counts)
+    }
+    fn steps(&self, xs: &[&u32]) -> u32 {
+        assert!(xs.iter().all(|x| x == &xs[0]), "lanes moved at one step");
+        *xs[0]
+    }
+}
+
 /// One instance's values at the end of its run, in f64 (or an integer count): what every
 /// backend hands to `SummaryRecord::from_totals` (through `RunTotals`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

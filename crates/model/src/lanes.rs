@@ -76,6 +76,8 @@ pub trait Lanes:
     /// Adds the counts of `more` to `counter`, lane by lane.
     fn add_counts(counter: &mut Self::Count, more: Self::Count);
     fn count_lane(counter: Self::Count, i: usize) -> u64;
+    /// A counter of `WIDTH` lane counts (moving instances between vectors; not a hot path).
+    fn counts_from(values: &[u64]) -> Self::Count;
 }
 
 macro_rules! impl_lanes {
@@ -176,6 +178,13 @@ macro_rules! impl_lanes {
             }
             fn count_lane(counter: $count, i: usize) -> u64 {
                 counter.to_array()[i] as u64
+            }
+            fn counts_from(values: &[u64]) -> $count {
+                let mut a = <$count>::default().to_array();
+                for (x, &v) in a.iter_mut().zip(values) {
+                    *x = v as _;
+                }
+                <$count>::new(a)
             }
         }
     };
@@ -292,5 +301,9 @@ impl<V: Lanes> Lanes for Pair<V> {
         } else {
             V::count_lane(c.1, i - V::WIDTH)
         }
+    }
+    fn counts_from(values: &[u64]) -> Self::Count {
+        let (a, b) = values.split_at(V::WIDTH);
+        (V::counts_from(a), V::counts_from(b))
     }
 }

@@ -67,6 +67,37 @@ impl<V: Lanes> State<V> {
         }
     }
 
+    /// The state whose lane `j` is lane `lanes[j]` of `parts[j]` (instances moved between
+    /// vectors, exactly), all at the same step. The literal names every variable, so that a
+    /// new one does not compile until it moves too.
+    pub fn gather(parts: &[&Self], lanes: &[usize]) -> Self {
+        let each = |get: &dyn Fn(&Self) -> V| {
+            let values: Vec<V::Scalar> = parts
+                .iter()
+                .zip(lanes)
+                .map(|(p, &l)| get(p).lane(l))
+                .collect();
+            V::from_lanes(&values)
+        };
+        assert!(
+            parts.iter().all(|p| p.step == parts[0].step),
+            "lanes moved at one step"
+        );
+        State {
+            step: parts[0].step,
+            theta: each(&|p| p.theta),
+            revolutions: each(&|p| p.revolutions),
+            omega: each(&|p| p.omega),
+            t_wall: std::array::from_fn(|i| each(&|p| p.t_wall[i])),
+            t_core: each(&|p| p.t_core),
+            tau_base_prev: each(&|p| p.tau_base_prev),
+            deriv_prev: each(&|p| p.deriv_prev),
+            command_held: each(&|p| p.command_held),
+            integral: each(&|p| p.integral),
+            tau_th_prev: std::array::from_fn(|i| each(&|p| p.tau_th_prev[i])),
+        }
+    }
+
     /// Mask of the lanes whose every state variable that feeds the next step is finite.
     ///
     /// x − x is +0 for a finite x and NaN for ±∞ and NaN, and a sum of +0s is +0 while a NaN

@@ -10,6 +10,8 @@ use std::arch::x86_64::*;
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Sub};
 
 use super::{run, Pair};
+use crate::integrate::{advance, Batch};
+use fre_model::coefficients::Windows;
 use fre_model::lanes::Lanes;
 use fre_model::{Params, SummaryRecord};
 
@@ -181,28 +183,20 @@ pub unsafe fn integrate_f64(params: &[Params]) -> Vec<SummaryRecord> {
     run::<Pair<F64x4>>(params)
 }
 
-/// One continued f32 batch ([`SimdPath::run_batch_continued`](super::SimdPath)).
+/// One round of a continued f32 batch (`integrate::advance`).
 ///
 /// # Safety
 /// The processor must have AVX2 and FMA.
 #[target_feature(enable = "avx2,fma")]
-pub unsafe fn continue_f32(
-    params: &[Params],
-    horizons: &[f64],
-    decide: super::Decide<'_>,
-) -> Vec<(SummaryRecord, usize)> {
-    super::run_continued::<Pair<F32x8>>(params, horizons, decide)
+pub unsafe fn advance_f32(b: &mut Batch<Pair<F32x8>>, until: u32, w: &[Windows], h: usize) {
+    advance(b, until, w, h)
 }
 
-/// One continued f64 batch.
+/// One round of a continued f64 batch.
 ///
 /// # Safety
 /// The processor must have AVX2 and FMA.
 #[target_feature(enable = "avx2,fma")]
-pub unsafe fn continue_f64(
-    params: &[Params],
-    horizons: &[f64],
-    decide: super::Decide<'_>,
-) -> Vec<(SummaryRecord, usize)> {
-    super::run_continued::<Pair<F64x4>>(params, horizons, decide)
+pub unsafe fn advance_f64(b: &mut Batch<Pair<F64x4>>, until: u32, w: &[Windows], h: usize) {
+    advance(b, until, w, h)
 }

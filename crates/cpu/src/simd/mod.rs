@@ -104,6 +104,13 @@ macro_rules! shared_lane_methods {
         fn count_lane(counter: Self::Count, i: usize) -> u64 {
             counter.to_array()[i] as u64
         }
+        fn counts_from(values: &[u64]) -> Self::Count {
+            let mut a = <Self::Count>::default().to_array();
+            for (x, &v) in a.iter_mut().zip(values) {
+                *x = v as _;
+            }
+            <Self::Count>::new(a)
+        }
     };
 }
 
@@ -115,7 +122,7 @@ mod avx512;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
-use crate::integrate::{integrate, integrate_continued};
+use crate::integrate::{advance, continue_all, integrate};
 use fre_model::lanes::{Lanes, Pair};
 use fre_model::{Params, Precision, SummaryRecord};
 
@@ -271,59 +278,62 @@ impl SimdPath {
     }
 }
 
-/// What a continued batch is given and answers ([`SimdPath::run_batch_continued`]): its
-/// horizons, s, and the decision at each; each lane's record and horizon index.
-pub type Decide<'a> = &'a mut dyn FnMut(usize, usize, &SummaryRecord) -> bool;
-
 impl SimdPath {
-    /// Integrates one batch of at most [`lanes`](Self::lanes) instances of one shape through a
-    /// schedule of horizons, each lane until `decide` stops it (`integrate_continued`).
+    /// Runs `params` through a schedule of horizons, each until `stop` stops it, the instances
+    /// left moved into full vectors at each horizon (`integrate::continue_all`), each round's
+    /// vectors stepped by this path's copy of `integrate::advance`.
     ///
     /// # Panics
     /// When the path is not available.
-    pub fn run_batch_continued(
+    pub fn run_continued(
         self,
         precision: Precision,
         params: &[Params],
         horizons: &[f64],
-        decide: Decide<'_>,
+        stop: &(dyn Fn(usize, usize, &SummaryRecord) -> bool + Sync),
     ) -> Vec<(SummaryRecord, usize)> {
         assert!(self.is_available(), "{} is not available", self.name());
         match (self, precision) {
             #[cfg(target_arch = "x86_64")]
-            // SAFETY: the processor has AVX-512F (checked above).
-            (SimdPath::Avx512, Precision::F32) => unsafe {
-                avx512::continue_f32(params, horizons, decide)
-            },
+            (SimdPath::Avx512, Precision::F32) => continue_all::<Pair<avx512::F32x16>>(
+                params,
+                horizons,
+                stop,
+                // SAFETY: the processor has AVX-512F (checked above).
+                |b, until, w, h| unsafe { avx512::advance_f32(b, until, w, h) },
+            ),
             #[cfg(target_arch = "x86_64")]
-            // SAFETY: as above.
-            (SimdPath::Avx512, Precision::F64) => unsafe {
-                avx512::continue_f64(params, horizons, decide)
-            },
+            (SimdPath::Avx512, Precision::F64) => continue_all::<Pair<avx512::F64x8>>(
+                params,
+                horizons,
+                stop,
+                // SAFETY: as above.
+                |b, until, w, h| unsafe { avx512::advance_f64(b, until, w, h) },
+            ),
             #[cfg(target_arch = "x86_64")]
-            // SAFETY: the processor has AVX2 and FMA (checked above).
-            (SimdPath::Avx2, Precision::F32) => unsafe {
-                avx2::continue_f32(params, horizons, decide)
-            },
+            (SimdPath::Avx2, Precision::F32) => continue_all::<Pair<avx2::F32x8>>(
+                params,
+                horizons,
+                stop,
+                // SAFETY: the processor has AVX2 and FMA (checked above).
+                |b, until, w, h| unsafe { avx2::advance_f32(b, until, w, h) },
+            ),
             #[cfg(target_arch = "x86_64")]
-            // SAFETY: as above.
-            (SimdPath::Avx2, Precision::F64) => unsafe {
-                avx2::continue_f64(params, horizons, decide)
-            },
-            (_, Precision::F32) => run_continued::<Pair<wide::f32x8>>(params, horizons, decide),
-            (_, Precision::F64) => run_continued::<Pair<wide::f64x4>>(params, horizons, decide),
+            (SimdPath::Avx2, Precision::F64) => continue_all::<Pair<avx2::F64x4>>(
+                params,
+                horizons,
+                stop,
+                // SAFETY: as above.
+                |b, until, w, h| unsafe { avx2::advance_f64(b, until, w, h) },
+            ),
+            (_, Precision::F32) => {
+                continue_all::<Pair<wide::f32x8>>(params, horizons, stop, advance)
+            }
+            (_, Precision::F64) => {
+                continue_all::<Pair<wide::f64x4>>(params, horizons, stop, advance)
+            }
         }
     }
-}
-
-/// One continued batch: the loop every path compiles, inlined as [`run`] is.
-#[inline(always)]
-fn run_continued<V: Lanes>(
-    params: &[Params],
-    horizons: &[f64],
-    decide: Decide<'_>,
-) -> Vec<(SummaryRecord, usize)> {
-    integrate_continued::<V>(params, horizons, decide)
 }
 
 /// One batch, no observer: the loop every path compiles (inlined into each path's
