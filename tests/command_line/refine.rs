@@ -746,20 +746,18 @@ fn a_refined_study_s_indices_rounds_boundaries_and_costs_hold_to_their_definitio
             study.cost.instance_steps
         )
     );
-    // Each point ran from the start at every horizon of the doubling schedule from min_s up
-    // to its own: its runs and their steps, summed, are the cost.
+    // Each point continued from where it stopped through the doubling schedule from min_s
+    // (2, 4, 8, 16 s: continuable), never rerun: one run each, and exactly its own horizon's
+    // steps.
     let (mut runs, mut steps) = (0usize, 0u64);
     for r in &study.runs {
         let (t_end, _) = r.horizon.expect("every run has its horizon");
-        let mut t = 2.0;
-        loop {
-            runs += 1;
-            steps += (t / sc.params.dt).round() as u64;
-            if t >= t_end {
-                break;
-            }
-            t *= 2.0;
-        }
+        runs += 1;
+        steps += (t_end / sc.params.dt).round() as u64;
+        assert_eq!(
+            r.record.steps_run as u64,
+            (t_end / sc.params.dt).round() as u64
+        );
     }
     assert_eq!((study.cost.runs, study.cost.instance_steps), (runs, steps));
 }
