@@ -120,7 +120,8 @@ fn every_path_continues_a_run_to_the_direct_run_s_records() {
             .collect();
         for path in SimdPath::available() {
             let stop = |i: usize, h: usize, _: &fre::model::SummaryRecord| stops(i, h);
-            let got = run_continued_on(&designs, &horizons, precision, path, &stop).unwrap();
+            let got = run_continued_on(&designs, &horizons, precision, path, &stop)
+                .expect("not interrupted");
             for (i, (record, h)) in got.iter().enumerate() {
                 let want = (0..horizons.len())
                     .find(|&h| stops(i, h) || h + 1 == horizons.len() || !direct[h][i].is_ok())

@@ -63,7 +63,7 @@ pub type AtHorizon = (SummaryRecord, usize);
 
 /// Runs every parameter set through the schedule `horizons` (s; each set's own `t_end`
 /// ignored), continuing each from where it was until `stop` says it stops or the last horizon
-/// comes (`integrate::continue_all`), in `precision` on `path`, stopping between chunks once
+/// comes (`integrate::continue_all`), in `precision` on `path`, stopping between vectors once
 /// this thread's interrupt flag is set (`None` then). Returns each one's record and the index
 /// of its horizon, in input order. The sets are grouped by their shape and their step counts at
 /// every horizon; each schedule must be continuable (`integrate::continuable`).
@@ -103,7 +103,7 @@ pub fn run_continued_on(
         }
         let chunk: Vec<Params> = group.iter().map(|&i| params[i].clone()).collect();
         let stop_in_chunk = |k: usize, h: usize, r: &SummaryRecord| stop(group[k], h, r);
-        let out = path.run_continued(precision, &chunk, horizons, &stop_in_chunk);
+        let out = path.run_continued(precision, &chunk, horizons, &stop_in_chunk, &interrupt)?;
         results.push((group, out));
     }
     Some(in_input_order(params.len(), results))
@@ -121,4 +121,43 @@ pub fn run_ensemble(params: &[Params], precision: Precision) -> Vec<SummaryRecor
 /// One instance, no trace.
 pub fn simulate(p: &Params, precision: Precision) -> SummaryRecord {
     run_ensemble(std::slice::from_ref(p), precision).remove(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+
+    /// A continued run honours the interrupt as the plain ensemble does: set before, nothing
+    /// runs and `None` comes back; set by the stop rule at the first horizon (the moment a
+    /// Ctrl-C lands mid-run), the next round's vectors do not start.
+    #[test]
+    fn a_continued_run_stops_when_interrupted() {
+        let p = fre_model::Scenario::builtin_baseline(&[]).unwrap().params;
+        let params = vec![p; 40];
+        let flag: interrupt::Flag = Arc::new(AtomicBool::new(true));
+        let run = |stop: StopAt<'_>| {
+            interrupt::scoped(flag.clone(), || {
+                let horizons = [0.1, 0.2, 0.4];
+                run_continued_on(&params, &horizons, Precision::F64, SimdPath::Portable, stop)
+            })
+        };
+        let never = |_: usize, _: usize, _: &SummaryRecord| false;
+        assert!(run(&never).is_none());
+        flag.store(false, Ordering::Relaxed);
+        let rounds = AtomicBool::new(false);
+        let interrupt_at_first = |_: usize, h: usize, _: &SummaryRecord| {
+            if h == 0 {
+                flag.store(true, Ordering::Relaxed);
+                rounds.store(true, Ordering::Relaxed);
+            }
+            false
+        };
+        let during = run(&interrupt_at_first);
+        assert!(rounds.load(Ordering::Relaxed) && during.is_none());
+        // Not interrupted, the same call answers.
+        flag.store(false, Ordering::Relaxed);
+        assert_eq!(run(&never).map(|d| d.len()), Some(40));
+    }
 }

@@ -9,6 +9,7 @@ use rayon::prelude::*;
 use fre_model::accumulators::{Accumulators, FromLanes, InLanes};
 use fre_model::coefficients::Windows;
 use fre_model::engine::{step, LaneParams, Scratch, StepTorques};
+use fre_model::interrupt;
 use fre_model::lanes::Lanes;
 use fre_model::record::RunTotals;
 use fre_model::state::State;
@@ -172,6 +173,10 @@ pub fn advance<V: Lanes>(b: &mut Batch<V>, until: u32, windows: &[Windows], h: u
     }
 }
 
+/// A batch's lanes at a horizon: each lane and its record where it stops there (`None`: it
+/// goes on).
+type Verdicts = Vec<(usize, Option<SummaryRecord>)>;
+
 /// The SIMD path's copy of [`advance`] for vectors `V`.
 pub type Advance<V> = fn(&mut Batch<V>, u32, &[Windows], usize);
 
@@ -183,7 +188,8 @@ pub type Advance<V> = fn(&mut Batch<V>, u32, &[Windows], usize);
 /// vectors, so that a vector never carries a finished instance into the next round. An
 /// instance whose state goes non-finite stops with the record of the step it failed on, at the
 /// horizon it was running to. Returns each one's record and the index of its horizon, in input
-/// order; the batches of each round run in parallel, each by `advance`.
+/// order; the batches of each round run in parallel, each by `advance`. Once `interrupt` is set
+/// no batch starts its round (as the ensemble starts no batch): `None` then.
 ///
 /// Bit for bit a direct run because every row of the record's sums is either of the whole run
 /// (continued as it is) or of a window that starts no earlier than the previous horizon (reset
@@ -195,7 +201,8 @@ pub fn continue_all<V: Lanes>(
     horizons: &[f64],
     stop: &(dyn Fn(usize, usize, &SummaryRecord) -> bool + Sync),
     advance: Advance<V>,
-) -> Vec<(SummaryRecord, usize)> {
+    interrupt: &Option<interrupt::Flag>,
+) -> Option<Vec<(SummaryRecord, usize)>> {
     let n_steps = |p: &Params, t_end: f64| Params { t_end, ..p.clone() }.n_steps();
     let steps: Vec<u32> = horizons.iter().map(|&h| n_steps(&params[0], h)).collect();
     assert!(
@@ -219,9 +226,12 @@ pub fn continue_all<V: Lanes>(
         .collect();
     for h in 0..horizons.len() {
         let last = h + 1 == horizons.len();
-        let decided: Vec<Vec<(usize, Option<SummaryRecord>)>> = batches
+        let decided: Option<Vec<Verdicts>> = batches
             .par_iter_mut()
             .map(|b| {
+                if interrupt::is_set(interrupt) {
+                    return None;
+                }
                 advance(b, schedule.steps[h], &schedule.windows, h);
                 // Each lane's record here, and whether it stops (None: it goes on).
                 (0..b.members.len())
@@ -233,9 +243,11 @@ pub fn continue_all<V: Lanes>(
                         let stops = last || !r.is_ok() || stop(b.members[lane], h, &r);
                         (lane, stops.then_some(r))
                     })
-                    .collect()
+                    .collect::<Vec<_>>()
+                    .into()
             })
             .collect();
+        let decided = decided?;
         let mut moving: Vec<(usize, usize)> = Vec::new();
         for (bi, (b, lanes)) in batches.iter().zip(decided).enumerate() {
             for (lane, r) in lanes {
@@ -304,9 +316,11 @@ pub fn continue_all<V: Lanes>(
             })
             .collect();
     }
-    out.into_iter()
-        .map(|o| o.expect("every instance stops"))
-        .collect()
+    Some(
+        out.into_iter()
+            .map(|o| o.expect("every instance stops"))
+            .collect(),
+    )
 }
 
 /// The sums of a run at the horizon it passes, made the sums of its next horizon there: the

@@ -291,7 +291,8 @@ impl SimdPath {
         params: &[Params],
         horizons: &[f64],
         stop: &(dyn Fn(usize, usize, &SummaryRecord) -> bool + Sync),
-    ) -> Vec<(SummaryRecord, usize)> {
+        interrupt: &Option<fre_model::interrupt::Flag>,
+    ) -> Option<Vec<(SummaryRecord, usize)>> {
         assert!(self.is_available(), "{} is not available", self.name());
         match (self, precision) {
             #[cfg(target_arch = "x86_64")]
@@ -301,6 +302,7 @@ impl SimdPath {
                 stop,
                 // SAFETY: the processor has AVX-512F (checked above).
                 |b, until, w, h| unsafe { avx512::advance_f32(b, until, w, h) },
+                interrupt,
             ),
             #[cfg(target_arch = "x86_64")]
             (SimdPath::Avx512, Precision::F64) => continue_all::<Pair<avx512::F64x8>>(
@@ -309,6 +311,7 @@ impl SimdPath {
                 stop,
                 // SAFETY: as above.
                 |b, until, w, h| unsafe { avx512::advance_f64(b, until, w, h) },
+                interrupt,
             ),
             #[cfg(target_arch = "x86_64")]
             (SimdPath::Avx2, Precision::F32) => continue_all::<Pair<avx2::F32x8>>(
@@ -317,6 +320,7 @@ impl SimdPath {
                 stop,
                 // SAFETY: the processor has AVX2 and FMA (checked above).
                 |b, until, w, h| unsafe { avx2::advance_f32(b, until, w, h) },
+                interrupt,
             ),
             #[cfg(target_arch = "x86_64")]
             (SimdPath::Avx2, Precision::F64) => continue_all::<Pair<avx2::F64x4>>(
@@ -325,12 +329,13 @@ impl SimdPath {
                 stop,
                 // SAFETY: as above.
                 |b, until, w, h| unsafe { avx2::advance_f64(b, until, w, h) },
+                interrupt,
             ),
             (_, Precision::F32) => {
-                continue_all::<Pair<wide::f32x8>>(params, horizons, stop, advance)
+                continue_all::<Pair<wide::f32x8>>(params, horizons, stop, advance, interrupt)
             }
             (_, Precision::F64) => {
-                continue_all::<Pair<wide::f64x4>>(params, horizons, stop, advance)
+                continue_all::<Pair<wide::f64x4>>(params, horizons, stop, advance, interrupt)
             }
         }
     }
