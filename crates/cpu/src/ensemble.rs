@@ -4,6 +4,7 @@
 
 use rayon::prelude::*;
 
+use super::integrate::schedule_steps;
 use super::simd::SimdPath;
 use fre_model::batches::{batches_by, in_input_order};
 use fre_model::engine::Shape;
@@ -75,12 +76,6 @@ pub fn run_continued_on(
     stop: StopAt<'_>,
 ) -> Option<Vec<AtHorizon>> {
     let interrupt = interrupt::current();
-    let schedule = |p: &Params| -> Vec<u32> {
-        horizons
-            .iter()
-            .map(|&t_end| Params { t_end, ..p.clone() }.n_steps())
-            .collect()
-    };
     // Instances of one shape and one schedule of step counts, in chunks whose state fits in
     // memory (a vector's state and sums are some 10 KB per horizon).
     let groups = batches_by(
@@ -91,7 +86,7 @@ pub fn run_continued_on(
                     t_end: horizons[0],
                     ..p.clone()
                 }),
-                schedule(p),
+                schedule_steps(p, horizons),
             )
         },
         CONTINUED_CHUNK,

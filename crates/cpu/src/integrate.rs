@@ -85,6 +85,15 @@ pub fn integrate<V: Lanes>(
         .collect()
 }
 
+/// The step counts of `p` at each of `horizons` (s): what instances continued together must
+/// share.
+pub fn schedule_steps(p: &Params, horizons: &[f64]) -> Vec<u32> {
+    horizons
+        .iter()
+        .map(|&t_end| Params { t_end, ..p.clone() }.n_steps())
+        .collect()
+}
+
 /// Whether a run to `steps[h]` can go on to `steps[h + 1]` without a step rerun, for every `h`
 /// before the last: each later horizon's report windows that began before the earlier one
 /// ended are only its first two energy windows, which [`continue_all`] carries from the
@@ -203,13 +212,9 @@ pub fn continue_all<V: Lanes>(
     advance: Advance<V>,
     interrupt: &Option<interrupt::Flag>,
 ) -> Option<Vec<(SummaryRecord, usize)>> {
-    let n_steps = |p: &Params, t_end: f64| Params { t_end, ..p.clone() }.n_steps();
-    let steps: Vec<u32> = horizons.iter().map(|&h| n_steps(&params[0], h)).collect();
+    let steps = schedule_steps(&params[0], horizons);
     assert!(
-        params.iter().all(|p| horizons
-            .iter()
-            .zip(&steps)
-            .all(|(&h, &n)| n_steps(p, h) == n)),
+        params.iter().all(|p| schedule_steps(p, horizons) == steps),
         "instances continued together share the schedule's step counts"
     );
     assert!(continuable(&steps), "not a continuable schedule: {steps:?}");

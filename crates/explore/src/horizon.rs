@@ -365,10 +365,7 @@ pub fn run_until_settled(
     // Instances of one schedule of step counts run together, segment by continuable segment.
     let mut groups: std::collections::BTreeMap<Vec<u32>, Vec<usize>> = Default::default();
     for (i, p) in params.iter().enumerate() {
-        let steps = schedule(p.t_end, max_s)
-            .into_iter()
-            .map(|t_end| Params { t_end, ..p.clone() }.n_steps())
-            .collect();
+        let steps = fre_cpu::integrate::schedule_steps(p, &schedule(p.t_end, max_s));
         groups.entry(steps).or_default().push(i);
     }
     let mut rerun = Vec::new();

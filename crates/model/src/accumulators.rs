@@ -19,7 +19,7 @@
 
 use fre_derive::AccumulatorTable;
 
-use super::lanes::Lanes;
+use super::lanes::{gather_lanes, Lanes};
 use super::params::MAX_CHAMBERS;
 use super::real::Real;
 use super::state::State;
@@ -208,9 +208,6 @@ pub trait Gather<F: Holding, T: Holding> {
     fn steps(&self, xs: &[&F::Steps]) -> T::Steps;
 }
 
-/// The most lanes of any CPU vector (two AVX-512 vectors of f32).
-const MAX_LANES: usize = 32;
-
 /// CPU lanes moved between vectors: lane `j` of the new vector is lane `lanes[j]` of the `j`-th
 /// table gathered (one entry per lane of the new vector), every value exact (a compensated
 /// sum's carry too). The step count every lane shares must agree.
@@ -220,11 +217,7 @@ pub struct FromLanes<'a> {
 
 impl FromLanes<'_> {
     fn each<V: Lanes>(&self, xs: &[&V]) -> V {
-        let mut values = [V::Scalar::lit(0.0); MAX_LANES];
-        for ((v, x), &l) in values.iter_mut().zip(xs).zip(self.lanes) {
-            *v = x.lane(l);
-        }
-        V::from_lanes(&values[..xs.len()])
+        gather_lanes(xs, self.lanes)
     }
 
     fn sums<V: Lanes>(&self, xs: &[&CompensatedSum<V>]) -> CompensatedSum<V> {

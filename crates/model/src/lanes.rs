@@ -80,6 +80,16 @@ pub trait Lanes:
     fn counts_from(values: &[u64]) -> Self::Count;
 }
 
+/// The vector whose lane `j` is lane `lanes[j]` of `xs[j]`: instances moved between vectors
+/// (at most 32 lanes, two AVX-512 vectors of f32; not a hot path).
+pub fn gather_lanes<V: Lanes>(xs: &[&V], lanes: &[usize]) -> V {
+    let mut values = [V::Scalar::lit(0.0); 32];
+    for ((v, x), &l) in values.iter_mut().zip(xs).zip(lanes) {
+        *v = x.lane(l);
+    }
+    V::from_lanes(&values[..xs.len()])
+}
+
 macro_rules! impl_lanes {
     ($vec:ty, $scalar:ty, $count:ty, $bits:ty, $width:expr) => {
         impl Lanes for $vec {

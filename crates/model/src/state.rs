@@ -3,7 +3,7 @@
 //! accumulators, which start from the initial state, and the step, which adds to them, do not
 //! import each other.
 
-use super::lanes::Lanes;
+use super::lanes::{gather_lanes, Lanes};
 use super::params::{Params, MAX_CHAMBERS};
 use super::real::Real;
 
@@ -72,12 +72,8 @@ impl<V: Lanes> State<V> {
     /// new one does not compile until it moves too.
     pub fn gather(parts: &[&Self], lanes: &[usize]) -> Self {
         let each = |get: &dyn Fn(&Self) -> V| {
-            let values: Vec<V::Scalar> = parts
-                .iter()
-                .zip(lanes)
-                .map(|(p, &l)| get(p).lane(l))
-                .collect();
-            V::from_lanes(&values)
+            let xs: Vec<V> = parts.iter().map(|p| get(p)).collect();
+            gather_lanes(&xs.iter().collect::<Vec<_>>(), lanes)
         };
         assert!(
             parts.iter().all(|p| p.step == parts[0].step),
