@@ -16,7 +16,7 @@ if [[ "${1:-}" != "--no-calibrate" ]]; then
 fi
 "$fre" params --update-readme docs/guide.md
 "$fre" run --backend cpu
-for s in gains source_sweep load_sweep regime_map design_space structures governors; do
+for s in gains source_sweep load_sweep regime_map design_space governors; do
   "$fre" sweep "scenarios/$s.json" --backend cpu --quiet
 done
 "$fre" reproduce --backend cpu --update-readme docs/reproduction.md

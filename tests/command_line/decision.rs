@@ -55,7 +55,8 @@ fn json(path: &Path) -> serde_json::Value {
 
 /// The decision's scores as this test computes them from the cells (the formulas of
 /// `analysis::decision`'s docs, written again here): share, regret in P_ctrl and ε_ω, CVaR_0.9
-/// of ε_ω, score (equal weights on the two regrets), per design in index order.
+/// of ε_ω, score (equal weights on the two regrets), per design in index order (the order
+/// designs first appear in the cells: the grid's in grid order, then the structures' own).
 fn recompute(
     cells: &[BTreeMap<String, String>],
     design_axes: &[&str],
@@ -75,10 +76,20 @@ fn recompute(
         })
     };
     let count = |axes: &[&str]| axes.iter().map(|a| levels(a).len()).product::<usize>();
-    let (nd, nc) = (count(design_axes), count(condition_axes));
+    let mut designs: Vec<Vec<u64>> = Vec::new();
+    let design_of = |r: &BTreeMap<String, String>| -> Vec<u64> {
+        design_axes.iter().map(|a| num(r, a).to_bits()).collect()
+    };
+    for r in cells {
+        if !designs.contains(&design_of(r)) {
+            designs.push(design_of(r));
+        }
+    }
+    let (nd, nc) = (designs.len(), count(condition_axes));
     let mut grid = vec![vec![(false, f64::NAN, f64::NAN); nc]; nd];
     for r in cells {
-        grid[index(r, design_axes)][index(r, condition_axes)] = (
+        let d = designs.iter().position(|x| *x == design_of(r)).unwrap();
+        grid[d][index(r, condition_axes)] = (
             r["meets"] == "1",
             num(r, "p_ctrl_W"),
             num(r, "eps_omega_rad_s"),
@@ -613,4 +624,123 @@ fn tied_designs_are_both_named_and_a_flat_front_has_no_distinct_knee() {
         "{v}"
     );
     assert!(v["distance"].as_f64().unwrap() < 0.1);
+}
+
+/// A structure with gains of its own (PI's `ki` on a Kp × Kd sweep): its designs run at every
+/// condition, their cells direct runs, scored against one envelope and reference with the grid's
+/// (every score recomputed from decision_cells.csv); the answer stays the grid's, and the best
+/// structure is the one whose recommendation scores best.
+#[test]
+fn a_structure_with_gains_of_its_own_is_run_at_every_condition_and_scored_with_the_grid() {
+    let dir = scratch("decision", "structures");
+    let mut s = json(&repo_path("tests/scenarios/decision_small.json"));
+    s["extends"] = repo_path("scenarios/baseline.json")
+        .display()
+        .to_string()
+        .into();
+    s["sweep"]["decision"]["structures"] = serde_json::json!({
+        "P-D": { "ki": [0.0] },
+        "PI": { "kd": [0.0], "ki": [0.25, 1.0] }
+    });
+    let scenario = dir.join("structures.json");
+    std::fs::write(&scenario, s.to_string()).unwrap();
+    sweep(&dir, &scenario, &[]).ok();
+    let out = dir.join("out");
+    let cells = csv(&out.join("decision_cells.csv"));
+    // The grid's 8 designs × 12 conditions, then PI's 4 kp × 2 ki at each condition.
+    assert_eq!(cells.len(), 96 + 8 * 12);
+    let want = recompute(&cells, &["kp", "kd", "ki"], &["t_source", "tau0"]);
+    let decision = csv(&out.join("decision.csv"));
+    assert_eq!(decision.len(), 16);
+    for (row, w) in decision.iter().zip(&want) {
+        let got = [
+            num(row, "share"),
+            num(row, "regret_p_ctrl"),
+            num(row, "regret_eps_omega"),
+            num(row, "cvar_eps_omega_rad_s"),
+            num(row, "score"),
+        ];
+        for (g, w) in got.iter().zip(w) {
+            assert!(
+                (g - w).abs() <= 1e-12,
+                "design {}: {got:?} vs {w:?}",
+                row["design"]
+            );
+        }
+    }
+    for row in &decision[8..] {
+        assert!(["0.25", "1"].contains(&row["ki"].as_str()), "{row:?}");
+        assert_eq!(num(row, "kd"), 0.0);
+        // The answer is the grid's: a design beyond it is never recommended in decision.csv.
+        assert_eq!(row["answer"], "", "{row:?}");
+    }
+    // The structures' cells are direct runs: one of each ki, at its own horizon, through eval.
+    let beyond: Vec<&BTreeMap<String, String>> = cells[96..].iter().step_by(13).collect();
+    let mut points = String::from("kp,kd,ki,t_source,tau0\n");
+    for c in &beyond {
+        assert_eq!(num(c, "t_end_s"), 16.0);
+        points.push_str(&format!(
+            "{},{},{},{},{}\n",
+            c["kp"], c["kd"], c["ki"], c["t_source"], c["tau0"]
+        ));
+    }
+    std::fs::write(dir.join("points.csv"), points).unwrap();
+    ran(fre_command(&dir)
+        .args(["eval", "points.csv", "--scenario"])
+        .arg(&scenario)
+        .args(["--backend", "cpu", "--quiet", "--out", "eval"]))
+    .ok();
+    let records = csv(&dir.join("eval/records.csv"));
+    assert_eq!(records.len(), beyond.len());
+    for (c, r) in beyond.iter().zip(&records) {
+        assert_eq!(num(c, "p_ctrl_W"), num(r, "p_em_w2_W"), "{c:?}");
+        assert_eq!(
+            num(c, "eps_omega_rad_s"),
+            num(r, "eps_omega_rad_s"),
+            "{c:?}"
+        );
+    }
+    // Each structure's members and answer; the best structure is the one whose recommendation
+    // has the best score among those within the share tolerance of the best share.
+    let s = json(&out.join("summary.json"));
+    let d = &s["decision"];
+    assert_eq!(
+        (d["designs"].as_u64(), d["grid_designs"].as_u64()),
+        (Some(16), Some(8))
+    );
+    let st = d["structures"].as_array().unwrap();
+    assert_eq!(st[0]["designs"], 8);
+    assert_eq!(st[1]["designs"], 8);
+    let best_of = |range: std::ops::Range<usize>| {
+        let share = range.clone().map(|k| want[k][0]).fold(0.0, f64::max);
+        range
+            .filter(|&k| want[k][0] > 0.0 && want[k][0] >= share - 0.1)
+            .min_by(|&a, &b| want[a][4].total_cmp(&want[b][4]))
+    };
+    let (pd, pi) = (best_of(0..8), best_of(8..16));
+    assert_eq!(
+        st[0]["recommended"][0]["design"].as_u64(),
+        pd.map(|k| k as u64)
+    );
+    assert_eq!(
+        st[1]["recommended"][0]["design"].as_u64(),
+        pi.map(|k| k as u64)
+    );
+    assert_eq!(d["recommended"][0]["design"].as_u64(), pd.map(|k| k as u64));
+    let (pd, pi) = (pd.unwrap(), pi.unwrap());
+    let share = want[pd][0].max(want[pi][0]);
+    let contenders: Vec<usize> = [pd, pi]
+        .into_iter()
+        .filter(|&k| want[k][0] >= share - 0.1)
+        .collect();
+    let best = contenders
+        .iter()
+        .copied()
+        .min_by(|&a, &b| want[a][4].total_cmp(&want[b][4]))
+        .unwrap();
+    assert_eq!(
+        d["best_structures"][0],
+        if best == pd { "P-D" } else { "PI" }
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

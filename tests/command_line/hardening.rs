@@ -470,6 +470,33 @@ fn the_smaller_items_say_what_a_user_would_expect() {
     let d = with_decision(&dir, "noaxis", r#"{"structures": {"a": {}}}"#);
     ran(fre_command(&dir).args(["sweep", &d, "--quiet"]))
         .refused(&["decision.structures.a", "at least one design axis"]);
+    // A structure is a set of designs: a condition axis, an unknown parameter or a value the
+    // parameter table refuses is named.
+    for (name, spec, words) in [
+        (
+            "condition",
+            r#"{"tau0": [1.0]}"#,
+            &["decision.structures.a", "tau0", "condition axis"][..],
+        ),
+        (
+            "unknown",
+            r#"{"nope": [1.0]}"#,
+            &["decision.structures.a", "nope", "not a numeric parameter"],
+        ),
+        (
+            "bound",
+            r#"{"ki": [-1.0]}"#,
+            &["decision.structures.a", "ki", "-1"],
+        ),
+        (
+            "twice",
+            r#"{"ki": [0.5, 0.5]}"#,
+            &["decision.structures.a", "ki", "more than once"],
+        ),
+    ] {
+        let d = with_decision(&dir, name, &format!(r#"{{"structures": {{"a": {spec}}}}}"#));
+        ran(fre_command(&dir).args(["sweep", &d, "--quiet"])).refused(words);
+    }
     let d = with_decision(&dir, "by", r#"{"by": "kp"}"#);
     ran(fre_command(&dir).args(["sweep", &d, "--quiet"]))
         .refused(&["decision.by", "no `structures`"]);

@@ -248,46 +248,31 @@ fn the_design_space_s_committed_decision_matches_a_fresh_run() {
     matches_committed("design_space");
 }
 
-/// The structure question's committed answer, the README's headline, is a fresh run's. Its
-/// fresh run costs as much as the design space's (5 minutes on 2 cores), which would take
-/// `.ci/run` to its 30-minute budget, so it runs where `FRE_SLOW_CHECKS` is set
-/// (`FRE_SLOW_CHECKS=1 cargo test --release --test model -- structure_question`, measured
-/// green on this commit; docs/testing.md).
+/// The structure question is asked on the design space's own grid, conditions and actuator:
+/// its first structure, the paper's P-D, is the grid's every gain pair (no design of its own),
+/// and the others bring their own gains (integral action or a filtered derivative: parameters
+/// the grid does not vary), run at the grid's conditions; the governor samples at 1 kHz.
 #[test]
-fn the_structure_question_s_committed_decision_matches_a_fresh_run() {
-    if std::env::var_os("FRE_SLOW_CHECKS").is_none() {
-        eprintln!(
-            "skipped: the structure question's fresh run takes minutes; FRE_SLOW_CHECKS=1 runs it"
-        );
-        return;
-    }
-    matches_committed("structures");
-}
-
-/// The structure question is asked on the design space's own range and actuator: the two
-/// scenarios' conditions (axes and values), base parameters other than the gains, and
-/// requirements are the same, so that the README's shares of "the stated range" compare.
-#[test]
-fn the_structure_question_is_asked_on_the_design_space_s_own_conditions_and_actuator() {
+fn the_structure_question_is_asked_on_the_design_space_s_own_grid_and_conditions() {
+    use fre_explore::decision_designs::Designs;
     let ds = Sweep::from_scenario(&scenario("scenarios/design_space.json")).unwrap();
-    let st = Sweep::from_scenario(&scenario("scenarios/structures.json")).unwrap();
-    let conditions = |s: &Sweep| -> Vec<(String, Vec<f64>)> {
-        s.conditions
-            .iter()
-            .map(|&k| (s.axes[k].param.clone(), s.axes[k].values.clone()))
-            .collect()
-    };
-    assert_eq!(conditions(&ds), conditions(&st));
-    assert_eq!(conditions(&ds).len(), 2);
-    // The base is the same machine: every parameter that is not a gain of a structure.
-    let gains = ["kp", "kd", "ki", "kd_filter_tau"];
-    for (name, v) in ds.base.numeric_fields() {
-        if !gains.contains(&name) {
-            let w = st.base.numeric_fields().into_iter().find(|x| x.0 == name);
-            assert_eq!(w, Some((name, v)), "{name}");
+    let spec = ds.decision.as_ref().unwrap();
+    let set = Designs::of(&ds, &spec.structures);
+    assert_eq!(set.grid, 17 * 15);
+    assert_eq!(set.members[0], (0..set.grid).collect::<Vec<_>>());
+    assert!(spec.structures.len() >= 4);
+    for (st, members) in spec.structures.iter().zip(&set.members).skip(1) {
+        assert!(
+            !members.is_empty() && members.iter().all(|&d| d >= set.grid),
+            "{}",
+            st.name
+        );
+        for &d in members {
+            let v = set.named(&ds, d);
+            let (ki, tau) = (v.get("ki").unwrap(), v.get("kd_filter_tau").unwrap());
+            assert!(ki > 0.0 || tau > 0.0, "{}: {}", st.name, v.describe());
         }
     }
-    let requirements = |s: &Sweep| s.decision.as_ref().unwrap().requirements_text();
-    assert_eq!(requirements(&ds), requirements(&st));
+    assert_eq!(ds.conditions.len(), 2);
     assert_eq!(ds.base.t_s, Some(0.001));
 }

@@ -1,5 +1,6 @@
 //! One axis of a sweep's grid: a parameter and its values, in order, and how values computed
-//! along an axis are tidied so that they print as the user wrote them.
+//! along an axis are tidied so that they print as the user wrote them; values on named axes,
+//! and the check that a list names each value once.
 
 use serde::Serialize;
 
@@ -41,4 +42,58 @@ pub fn tidy(x: f64) -> f64 {
     } else {
         x
     }
+}
+
+/// Values on named axes, in axis order (a JSON object in that order, not alphabetical).
+#[derive(Clone, Debug, PartialEq)]
+pub struct AxisValues<S = String>(pub Vec<(S, f64)>);
+
+impl<S: AsRef<str>> AxisValues<S> {
+    /// The value of axis `name`.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.0.iter().find(|(n, _)| n.as_ref() == name).map(|x| x.1)
+    }
+
+    /// "kp = 0.8, kd = 0.2".
+    pub fn describe(&self) -> String {
+        self.0
+            .iter()
+            .map(|(k, v)| format!("{} = {}", k.as_ref(), fre_model::number::shown(*v)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+impl<S: AsRef<str> + Clone> AxisValues<S> {
+    /// The values without axis `name`.
+    pub fn without(&self, name: &str) -> AxisValues<S> {
+        AxisValues(
+            self.0
+                .iter()
+                .filter(|(n, _)| n.as_ref() != name)
+                .cloned()
+                .collect(),
+        )
+    }
+}
+
+impl<S: AsRef<str>> Serialize for AxisValues<S> {
+    fn serialize<Z: serde::Serializer>(&self, z: Z) -> Result<Z::Ok, Z::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = z.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k.as_ref(), v)?;
+        }
+        m.end()
+    }
+}
+
+/// The first value of `values` that occurs in it more than once (−0 and 0 are one value), if
+/// any.
+pub fn repeated_value(values: &[f64]) -> Option<f64> {
+    let mut seen: Vec<f64> = values.to_vec();
+    seen.sort_by(f64::total_cmp);
+    // total_cmp orders −0 before 0: equal neighbours by `==` catch the pair.
+    let repeated = seen.windows(2).find(|w| w[0] == w[1]).map(|w| w[1])?;
+    values.iter().copied().find(|&v| v == repeated)
 }

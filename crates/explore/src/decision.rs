@@ -26,6 +26,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use super::decision_designs::Designs;
 use super::decision_spec::{DecisionSpec, MAX_SET_CHECKED};
 use super::horizon::{run_until_settled, HorizonCost, StopReason};
 use super::margins::{find_margins, Margins};
@@ -47,49 +48,7 @@ pub struct DecisionCell {
     pub stop: StopReason,
 }
 
-/// Values on named axes, in axis order (a JSON object in that order, not alphabetical).
-#[derive(Clone, Debug, PartialEq)]
-pub struct AxisValues<S = String>(pub Vec<(S, f64)>);
-
-impl<S: AsRef<str>> AxisValues<S> {
-    /// The value of axis `name`.
-    pub fn get(&self, name: &str) -> Option<f64> {
-        self.0.iter().find(|(n, _)| n.as_ref() == name).map(|x| x.1)
-    }
-
-    /// "kp = 0.8, kd = 0.2".
-    pub fn describe(&self) -> String {
-        self.0
-            .iter()
-            .map(|(k, v)| format!("{} = {}", k.as_ref(), fre_model::number::shown(*v)))
-            .collect::<Vec<_>>()
-            .join(", ")
-    }
-}
-
-impl<S: AsRef<str> + Clone> AxisValues<S> {
-    /// The values without axis `name`.
-    fn without(&self, name: &str) -> AxisValues<S> {
-        AxisValues(
-            self.0
-                .iter()
-                .filter(|(n, _)| n.as_ref() != name)
-                .cloned()
-                .collect(),
-        )
-    }
-}
-
-impl<S: AsRef<str>> Serialize for AxisValues<S> {
-    fn serialize<Z: serde::Serializer>(&self, z: Z) -> Result<Z::Ok, Z::Error> {
-        use serde::ser::SerializeMap;
-        let mut m = z.serialize_map(Some(self.0.len()))?;
-        for (k, v) in &self.0 {
-            m.serialize_entry(k.as_ref(), v)?;
-        }
-        m.end()
-    }
-}
+pub use super::axis::AxisValues;
 
 /// One design of the answer, as the products name it.
 #[derive(Clone, Debug, Serialize)]
@@ -130,11 +89,13 @@ pub struct StructureAnswer {
     pub covered_share: f64,
     pub recommended: Vec<DesignEntry>,
     pub near_equivalent: Vec<DesignEntry>,
-    /// The recommendation's mean f_EM and P_ctrl (W) over the envelope conditions it meets,
-    /// and the largest share of steps its command sat at the cap there.
-    pub f_em: f64,
-    pub mean_p_ctrl: f64,
-    pub em_saturated_max: f64,
+    /// What its recommendation asks of its actuator.
+    pub actuator: Option<Actuator>,
+    /// With the numerics check: whether its recommended set is the same at dt/2 (the governor's
+    /// rate held, scored against the reference recomputed there).
+    pub same_at_half: Option<bool>,
+    /// Its designs of the set on an end of one of its own value lists (or its axis), in words.
+    pub edges: Vec<String>,
     /// With `by`: the best design of the structure at each value of that axis.
     pub by_value: Vec<ByValue>,
     /// The design indices of its designs (for the structures' picture).
@@ -229,6 +190,9 @@ pub struct HorizonSummary {
     pub max_s: f64,
     /// Cells of the grid that had not settled by the sweep's horizon (run longer).
     pub unsettled_at_sweep_horizon: usize,
+    /// Cells of the structures' own designs (each run from the sweep's horizon until it
+    /// settled); the counts below include them.
+    pub structure_cells: usize,
     /// Cells still unsettled at the maximum.
     pub unsettled_at_max: usize,
     /// The longest horizon any cell ran to, s.
@@ -262,11 +226,38 @@ pub struct StageCost {
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct DecisionCost {
     pub horizon: StageCost,
+    /// The structures' own designs (beyond the grid), each run at every condition until it
+    /// settles.
+    pub structures: StageCost,
     /// The numerics check: every design at every envelope condition at dt/2.
     pub numerics: StageCost,
     pub refine: StageCost,
     pub margins: StageCost,
     pub confidence: StageCost,
+}
+
+impl DecisionCost {
+    /// Each stage's name in words and its cost, in pipeline order (the terminal's and the
+    /// README's cost lines; the summary's keys are the fields' names).
+    /// Destructured whole, so that a stage added to the struct does not compile until named here.
+    pub fn stages(&self) -> [(&'static str, &'static str, &StageCost); 6] {
+        let DecisionCost {
+            horizon,
+            structures,
+            numerics,
+            refine,
+            margins,
+            confidence,
+        } = self;
+        [
+            ("horizon", "the horizon", horizon),
+            ("structures", "the structures' own designs", structures),
+            ("numerics", "the dt/2 check", numerics),
+            ("refine", "the refinement", refine),
+            ("margins", "the margins", margins),
+            ("confidence", "the confidence checks", confidence),
+        ]
+    }
 }
 
 /// The decision of a sweep.
@@ -275,7 +266,10 @@ pub struct Decision {
     pub requirements: String,
     pub objective: Objective,
     pub conditions: usize,
+    /// Designs answered: the grid's, then those the structures bring beyond it
+    /// (`decision_designs`).
     pub designs: usize,
+    pub grid_designs: usize,
     /// Conditions where some design meets the requirements.
     pub envelope: usize,
     /// Why there is no answer, when there is none.
@@ -298,6 +292,10 @@ pub struct Decision {
     /// reference (`decision.structures`).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub structures: Vec<StructureAnswer>,
+    /// The best structure(s): the names whose recommendations answer the decision's question
+    /// best, scored as designs are (more than one only inside their numerical uncertainty).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub best_structures: Vec<String>,
     /// The design axis the structures are also answered along, value by value.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub by: Option<String>,
@@ -307,9 +305,13 @@ pub struct Decision {
     /// Every design's scores (decision.csv), by design index.
     #[serde(skip)]
     pub scores: Vec<DesignScores>,
-    /// Every cell as the decision read it (decision_cells.csv), by grid index.
+    /// Every cell as the decision read it (decision_cells.csv): the grid's by grid index, then
+    /// those of the designs beyond it (`Designs::cell`).
     #[serde(skip)]
     pub cells: Vec<DecisionCell>,
+    /// The designs answered and where their cells are.
+    #[serde(skip)]
+    pub design_set: Designs,
 }
 
 /// A cell's objectives and whether it meets the requirements, from its record.
@@ -349,18 +351,6 @@ pub struct DecisionInput<'a> {
     pub settled: &'a [bool],
 }
 
-/// The design values of design `d` (one per design axis, in axis order).
-fn design_values(sweep: &Sweep, d: usize) -> AxisValues {
-    let values = sweep.values(sweep.cell_index(d, 0));
-    AxisValues(
-        sweep
-            .design_axes()
-            .iter()
-            .map(|&k| (sweep.axes[k].param.clone(), values[k]))
-            .collect(),
-    )
-}
-
 /// Answers the decision (module docs).
 pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
     let DecisionInput {
@@ -371,8 +361,10 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         ..
     } = *input;
     let design_axes = sweep.design_axes();
-    let designs = sweep.count_over(&design_axes);
+    let set = Designs::of(sweep, &spec.structures);
+    let designs = set.len();
     let conditions = sweep.count_over(&sweep.conditions);
+    let design_values = |d: usize| set.named(sweep, d);
     let mut cost = DecisionCost::default();
 
     // 1. Horizon: the unsettled cells, run longer.
@@ -387,13 +379,15 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         })
         .collect();
     let unsettled: Vec<usize> = (0..sweep.len()).filter(|&i| !input.settled[i]).collect();
+    // Cells `indices` (of the grid or beyond it), run until settled from `t_end(i)` up to
+    // `max_s`.
     let extend =
-        |indices: &[usize], from: &dyn Fn(usize) -> f64, max_s: f64, cost: &mut StageCost| {
+        |indices: &[usize], t_end: &dyn Fn(usize) -> f64, max_s: f64, cost: &mut StageCost| {
             let params: Vec<Params> = indices
                 .iter()
                 .map(|&i| {
-                    let mut p = sweep.point(i);
-                    p.t_end = (2.0 * from(i)).min(max_s);
+                    let mut p = set.point(sweep, i);
+                    p.t_end = t_end(i).min(max_s);
                     p
                 })
                 .collect();
@@ -425,7 +419,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
     if spec.horizon_max_s > base_t {
         for (i, c) in extend(
             &unsettled,
-            &|_| base_t,
+            &|_| 2.0 * base_t,
             spec.horizon_max_s,
             &mut cost.horizon,
         )? {
@@ -438,10 +432,22 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
     }
     cost.horizon.seconds = since(t0);
 
+    // 1b. The structures' own designs: each at every condition from the sweep's horizon until
+    // it settles, as the grid's cells were (one continued run each).
+    if !set.beyond.is_empty() {
+        let t0 = Instant::now();
+        let beyond: Vec<usize> = (sweep.len()..set.cells()).collect();
+        let max_s = spec.horizon_max_s.max(base_t);
+        let run = extend(&beyond, &|_| base_t, max_s, &mut cost.structures)?;
+        cells.extend(run.into_iter().map(|(_, c)| c));
+        cost.structures.seconds = since(t0);
+    }
+
     // 2. Scores and the answer.
     let grid_cell = |cells: &[DecisionCell]| {
         let cells = cells.to_vec();
-        move |d: usize, c: usize| cells[sweep.cell_index(d, c)].cell
+        let set = &set;
+        move |d: usize, c: usize| cells[set.cell(sweep, d, c)].cell
     };
     let at = grid_cell(&cells);
     let reference = Reference::of(designs, conditions, &at);
@@ -455,12 +461,12 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
                 })
                 .collect()
         };
-    // The cells of a design off the grid (or on it) at every envelope condition, run until
+    // The cells of a design (values over `set.params`) at every envelope condition, run until
     // settled: what refinement and confidence evaluate, as one ensemble per call. A design of
-    // the grid (`on_grid`: its index per design) starts each cell at the horizon its grid cell
-    // settled at, one off the grid at the sweep's.
+    // the set (`known`: its index per design) starts each cell at the horizon its cell settled
+    // at, one off the grid at the sweep's.
     let evaluate = |designs_values: &[Vec<f64>],
-                    on_grid: Option<&[usize]>,
+                    known: Option<&[usize]>,
                     tweak: &dyn Fn(&mut Params),
                     backend: &Backend,
                     cost: &mut StageCost|
@@ -468,13 +474,9 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         let mut params = Vec::new();
         for (n, values) in designs_values.iter().enumerate() {
             for &c in &reference.envelope {
-                let mut p = sweep.point(sweep.cell_index(0, c));
-                for (&k, &v) in design_axes.iter().zip(values) {
-                    p.set_numeric(&sweep.axes[k].param, v)
-                        .expect("design axes are numeric parameters");
-                }
-                if let Some(grid) = on_grid {
-                    p.t_end = cells[sweep.cell_index(grid[n], c)].t_end_s;
+                let mut p = set.point_of(sweep, values, c);
+                if let Some(known) = known {
+                    p.t_end = cells[set.cell(sweep, known[n], c)].t_end_s;
                 }
                 tweak(&mut p);
                 params.push(p);
@@ -509,10 +511,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
     let dt_check = if spec.numerics {
         let t0 = Instant::now();
         let all: Vec<usize> = (0..designs).collect();
-        let values: Vec<Vec<f64>> = all
-            .iter()
-            .map(|&d| design_values(sweep, d).0.iter().map(|x| x.1).collect())
-            .collect();
+        let values: Vec<Vec<f64>> = all.iter().map(|&d| set.values(sweep, d)).collect();
         let half = evaluate(
             &values,
             Some(&all),
@@ -531,24 +530,29 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
             };
             s.uncertainty = Some(u);
             h.uncertainty = Some(u);
+            s.score_at_other_step = Some(h.score);
+            h.score_at_other_step = Some(s.score);
         }
         cost.numerics.seconds = since(t0);
         Some((scores_half, ref_half.envelope.len()))
     } else {
         None
     };
-    let found = answer(&scores, &spec.objective);
+    // The answer is over the grid's designs; the structures' own designs join the envelope,
+    // the reference and the structures' answers.
+    let found = answer(&scores[..set.grid], &spec.objective);
+    let scores_half: Option<Vec<DesignScores>> = dt_check.as_ref().map(|x| x.0.clone());
 
     let dt_check = dt_check.map(|(scores_half, envelope_at_half)| {
         let named = |a: &Option<Answer>| -> Vec<AxisValues> {
             a.as_ref().map_or_else(Vec::new, |a| {
                 a.recommended
                     .iter()
-                    .map(|&k| design_values(sweep, scores[k].design))
+                    .map(|&k| design_values(scores[k].design))
                     .collect()
             })
         };
-        let found_half = answer(&scores_half, &spec.objective);
+        let found_half = answer(&scores_half[..set.grid], &spec.objective);
         let mut u: Vec<f64> = scores
             .iter()
             .filter(|s| s.meets > 0)
@@ -582,6 +586,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         sweep_horizon_s: base_t,
         max_s: spec.horizon_max_s,
         unsettled_at_sweep_horizon: unsettled.len(),
+        structure_cells: cells.len() - sweep.len(),
         unsettled_at_max: cells.iter().filter(|c| c.stop == StopReason::Max).count(),
         longest_s: cells.iter().map(|c| c.t_end_s).fold(0.0, f64::max),
         cells_by_horizon: BTreeMap::new(),
@@ -601,12 +606,17 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
             .collect();
         let mut doubled = cells.clone();
         let max2 = 2.0 * spec.horizon_max_s;
-        for (i, c) in extend(&at_max, &|i| cells[i].t_end_s, max2, &mut cost.horizon)? {
+        for (i, c) in extend(
+            &at_max,
+            &|i| 2.0 * cells[i].t_end_s,
+            max2,
+            &mut cost.horizon,
+        )? {
             doubled[i] = c;
         }
         let at2 = grid_cell(&doubled);
         let ref2 = Reference::of(designs, conditions, &at2);
-        let answer2 = answer(&all_scores(&at2, &ref2), &spec.objective);
+        let answer2 = answer(&all_scores(&at2, &ref2)[..set.grid], &spec.objective);
         horizon.same_at_double_max =
             Some(answer2.as_ref().map(answer_set) == found.as_ref().map(answer_set));
         cost.horizon.seconds += since(t0);
@@ -617,7 +627,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
 
     let entry = |k: usize| DesignEntry {
         design: scores[k].design,
-        values: design_values(sweep, scores[k].design),
+        values: design_values(scores[k].design),
         scores: scores[k],
     };
     let mut decision = Decision {
@@ -625,6 +635,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         objective: spec.objective.clone(),
         conditions,
         designs,
+        grid_designs: set.grid,
         envelope: reference.envelope.len(),
         no_answer: None,
         answer: found.clone(),
@@ -635,6 +646,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         refinement: None,
         actuator: None,
         structures: Vec::new(),
+        best_structures: Vec::new(),
         by: spec.by.clone(),
         margins: None,
         confidence: Confidence {
@@ -645,6 +657,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         cost,
         scores: scores.clone(),
         cells: cells.clone(),
+        design_set: set.clone(),
     };
     let Some(ans) = found else {
         decision.no_answer = Some(format!(
@@ -662,39 +675,20 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         .iter()
         .map(|&k| sweep.axes[k].values.len())
         .collect();
-    // One line per axis end the set reaches: which of its designs lie there.
-    let rec = decision.recommended[0].design;
-    for &k in &design_axes {
-        let a = &sweep.axes[k];
-        if a.values.len() < 2 {
-            continue;
-        }
-        for (end, j) in [("first", 0), ("last", a.values.len() - 1)] {
-            let there: Vec<&DesignEntry> = decision
-                .near_equivalent
-                .iter()
-                .filter(|e| sweep.indices(sweep.cell_index(e.design, 0))[k] == j)
-                .collect();
-            if there.is_empty() {
-                continue;
-            }
-            let others = there.iter().filter(|e| e.design != rec).count();
-            let who = match (there.iter().any(|e| e.design == rec), others) {
-                (true, 0) => "the recommendation".to_string(),
-                (true, n) => format!("the recommendation and {n} near-equivalent(s)"),
-                (false, n) => format!("{n} near-equivalent(s)"),
-            };
-            decision.edges.push(format!(
-                "{who} at {} = {}, the {end} value of its axis",
-                a.param, a.values[j]
-            ));
-        }
-    }
+    let axes: Vec<(String, Vec<f64>)> = design_axes
+        .iter()
+        .map(|&k| (sweep.axes[k].param.clone(), sweep.axes[k].values.clone()))
+        .collect();
+    decision.edges = ends(
+        &decision.near_equivalent,
+        decision.recommended[0].design,
+        &axes,
+    );
     let members: Vec<usize> = decision.near_equivalent.iter().map(|e| e.design).collect();
     for p in plateaus(&members, &sizes, 2) {
         let k = design_axes[p.axis];
         let a = &sweep.axes[k];
-        let others = design_values(sweep, p.first_design).without(&a.param);
+        let others = design_values(p.first_design).without(&a.param);
         let at = if others.0.is_empty() {
             String::new()
         } else {
@@ -712,7 +706,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         reference
             .envelope
             .iter()
-            .map(|&c| cells[sweep.cell_index(d, c)].cell)
+            .map(|&c| cells[set.cell(sweep, d, c)].cell)
             .filter(|c| c.meets)
             .collect()
     };
@@ -725,36 +719,41 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
             met.iter().map(|c| c.em_saturated).fold(f64::NAN, f64::max),
         )
     };
-    decision.actuator = {
-        let d = decision.recommended[0].design;
+    let actuator_of = |d: usize| {
         let mut sat: Vec<f64> = met(d).iter().map(|c| c.em_saturated).collect();
         sat.sort_by(f64::total_cmp);
         let (f_em, mean_p_ctrl, em_saturated_max) = means(d);
-        Some(Actuator {
+        Actuator {
             em_saturated_median: median(&sat),
             em_saturated_max,
             f_em,
             mean_p_ctrl,
-        })
+        }
     };
-    let best_of = |members: &[usize]| {
+    decision.actuator = Some(actuator_of(decision.recommended[0].design));
+    // The answer among `members` under `scores`: the recommended and near-equivalent designs.
+    let answer_among = |members: &[usize], scores: &[DesignScores]| {
         let s: Vec<DesignScores> = members.iter().map(|&d| scores[d]).collect();
         answer(&s, &spec.objective).map(|a| {
-            let pick = |ks: &[usize]| ks.iter().map(|&k| entry(members[k])).collect::<Vec<_>>();
+            let pick = |ks: &[usize]| ks.iter().map(|&k| members[k]).collect::<Vec<_>>();
             (pick(&a.recommended), pick(&a.near_equivalent))
         })
     };
-    for structure in &spec.structures {
-        let members: Vec<usize> = (0..designs)
-            .filter(|&d| structure.contains(&design_values(sweep, d).0))
-            .collect();
+    let best_of = |members: &[usize]| {
+        answer_among(members, &scores).map(|(r, n)| {
+            let entries = |ds: Vec<usize>| ds.into_iter().map(entry).collect::<Vec<_>>();
+            (entries(r), entries(n))
+        })
+    };
+    for (structure, members) in spec.structures.iter().zip(&set.members) {
+        let members = members.clone();
         let covered = reference
             .envelope
             .iter()
             .filter(|&&c| {
                 members
                     .iter()
-                    .any(|&d| cells[sweep.cell_index(d, c)].cell.meets)
+                    .any(|&d| cells[set.cell(sweep, d, c)].cell.meets)
             })
             .count();
         let mut by_value = Vec::new();
@@ -764,7 +763,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
                 let at: Vec<usize> = members
                     .iter()
                     .copied()
-                    .filter(|&d| design_values(sweep, d).get(axis) == Some(v))
+                    .filter(|&d| design_values(d).get(axis) == Some(v))
                     .collect();
                 let best = best_of(&at).and_then(|(r, _)| r.into_iter().next());
                 let (f_em, mean_p_ctrl, em_saturated_max) = best
@@ -780,9 +779,15 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
             }
         }
         let (recommended, near_equivalent) = best_of(&members).unwrap_or_default();
-        let (f_em, mean_p_ctrl, em_saturated_max) = recommended
-            .first()
-            .map_or((f64::NAN, f64::NAN, f64::NAN), |e| means(e.design));
+        let actuator = recommended.first().map(|e| actuator_of(e.design));
+        let same_at_half = scores_half.as_ref().map(|h| {
+            let at = |s: &[DesignScores]| answer_among(&members, s).map(|a| a.0);
+            at(h) == at(&scores)
+        });
+        let edges = match recommended.first() {
+            Some(r) => ends(&near_equivalent, r.design, &set.lists(sweep, structure)),
+            None => Vec::new(),
+        };
         decision.structures.push(StructureAnswer {
             name: structure.name.clone(),
             designs: members.len(),
@@ -793,12 +798,27 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
             }),
             recommended,
             near_equivalent,
-            f_em,
-            mean_p_ctrl,
-            em_saturated_max,
+            actuator,
+            same_at_half,
+            edges,
             by_value,
             members,
         });
+    }
+    // The best structure: the structures' recommendations answered as designs are.
+    let firsts: Vec<(usize, DesignScores)> = decision
+        .structures
+        .iter()
+        .enumerate()
+        .filter_map(|(n, st)| st.recommended.first().map(|e| (n, e.scores)))
+        .collect();
+    let first_scores: Vec<DesignScores> = firsts.iter().map(|x| x.1).collect();
+    if let Some(a) = answer(&first_scores, &spec.objective) {
+        decision.best_structures = a
+            .recommended
+            .iter()
+            .map(|&k| decision.structures[firsts[k].0].name.clone())
+            .collect();
     }
 
     let score_cells =
@@ -817,7 +837,9 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
                 best_share: ans.best_share,
             },
             &mut |candidates: &[Vec<f64>], cost: &mut StageCost| {
-                let cells = evaluate(candidates, None, &|_| {}, backend, cost)?;
+                let completed: Vec<Vec<f64>> =
+                    candidates.iter().map(|c| set.completed(c)).collect();
+                let cells = evaluate(&completed, None, &|_| {}, backend, cost)?;
                 // Off the grid: no design index.
                 Ok(cells.iter().map(|c| score_cells(OFF_GRID, c)).collect())
             },
@@ -835,21 +857,17 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
     let checked_designs: Vec<usize> = checked.iter().map(|e| e.design).collect();
     let checked_values: Vec<Vec<f64>> = checked
         .iter()
-        .map(|e| {
-            design_axes
-                .iter()
-                .map(|&k| e.values.get(&sweep.axes[k].param).expect("a design axis"))
-                .collect()
-        })
+        .map(|e| set.values(sweep, e.design))
         .collect();
 
     // 5. Margins.
     if spec.margins {
         let t0 = Instant::now();
         let mut designs: Vec<usize> = checked.iter().map(|e| e.design).collect();
+        // Margins are bisected along the grid's axes: for the grid's designs.
         for st in &decision.structures {
             if let Some(e) = st.recommended.first() {
-                if !designs.contains(&e.design) {
+                if e.design < set.grid && !designs.contains(&e.design) {
                     designs.push(e.design);
                 }
             }
@@ -931,6 +949,38 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
     }
     decision.cost.confidence.seconds = since(t0);
     Ok(decision)
+}
+
+/// One line per end of a value list the set `near` (the recommendation `rec` among it) reaches:
+/// which of its designs lie there. `lists` are (parameter, its values in order): the grid's
+/// axes, or a structure's lists.
+fn ends(near: &[DesignEntry], rec: usize, lists: &[(String, Vec<f64>)]) -> Vec<String> {
+    let mut out = Vec::new();
+    for (param, values) in lists {
+        if values.len() < 2 {
+            continue;
+        }
+        for (end, j) in [("first", 0), ("last", values.len() - 1)] {
+            let there: Vec<&DesignEntry> = near
+                .iter()
+                .filter(|e| e.values.get(param) == Some(values[j]))
+                .collect();
+            if there.is_empty() {
+                continue;
+            }
+            let others = there.iter().filter(|e| e.design != rec).count();
+            let who = match (there.iter().any(|e| e.design == rec), others) {
+                (true, 0) => "the recommendation".to_string(),
+                (true, n) => format!("the recommendation and {n} near-equivalent(s)"),
+                (false, n) => format!("{n} near-equivalent(s)"),
+            };
+            out.push(format!(
+                "{who} at {param} = {}, the {end} value of its axis",
+                values[j]
+            ));
+        }
+    }
+    out
 }
 
 /// The middle value of `sorted` (the upper of the two middle ones for an even count; NaN for
@@ -1151,7 +1201,13 @@ fn refine(
     Ok(Refinement {
         rounds: done,
         candidates,
-        from: start.values.clone(),
+        // Over the design axes, as `to` (the values beyond them are the base's, unrefined).
+        from: AxisValues(
+            names
+                .iter()
+                .map(|n| (n.to_string(), start.values.get(n).expect("a design axis")))
+                .collect(),
+        ),
         to,
         from_scores: start.scores,
         to_scores: best,

@@ -35,7 +35,7 @@ use serde_json::Value;
 use crate::analysis::decision::{Objective, ScoreName};
 use fre_model::columns::Column;
 use fre_model::record::column;
-use fre_model::{classify, Params, Regime, RegimeThresholds, SummaryRecord};
+use fre_model::{classify, validate, Params, Regime, RegimeThresholds, SummaryRecord};
 
 /// The score the decision once weighed, the regret in control energy: refused with the reason
 /// (energy counts each cell's horizon) and its replacement, `regret_p_ctrl`.
@@ -191,72 +191,65 @@ pub struct DecisionSpec {
     pub by: Option<String>,
 }
 
-/// A named subset of the designs: those whose value on each named design axis is one of the
-/// listed values (`"PI-D": {"ki": [0.25, 1], "kd_filter_tau": [0]}`).
+/// A governor structure: a named set of designs, each parameter it names taking one of its
+/// listed values (`"PI": {"kd": [0], "ki": [0.1, 0.25, 1]}`). A design axis it does not name
+/// takes every value of its axis; a parameter that is no design axis takes the base's value
+/// unless the structure names it. A structure whose every value lies on the sweep's grid is a
+/// subset of the grid's designs; one that names other values (a gain beyond the sweep's axes,
+/// as `ki` for PI on a Kp × Kd sweep) brings its own designs, which the decision runs at every
+/// condition (`decision_designs`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Structure {
     pub name: String,
-    /// (design axis, allowed values).
+    /// (parameter, its values), in the order the scenario names them.
     pub values: Vec<(String, Vec<f64>)>,
 }
 
-impl Structure {
-    /// Whether the design whose design-axis values are `values` (axis, value) belongs to it.
-    pub fn contains(&self, values: &[(String, f64)]) -> bool {
-        self.values.iter().all(|(axis, allowed)| {
-            values
-                .iter()
-                .find(|(a, _)| a == axis)
-                .is_some_and(|(_, v)| allowed.contains(v))
-        })
-    }
-}
-
-/// Parses `structures`: each a name and an object of design axes to value lists, every axis a
-/// design axis and every value one of its values.
+/// Parses `structures`: each a name and an object of parameters to value lists. A design axis
+/// may take values off its grid; a condition axis is refused (a structure is a set of designs,
+/// run at the sweep's conditions); any other parameter must be numeric and take each value on
+/// `base` (`check`).
 fn parse_structures(
     map: &serde_json::Map<String, Value>,
-    design_axes: &[(&str, &[f64])],
+    conditions: &[&str],
+    check: &dyn Fn(&str, f64) -> Result<(), String>,
 ) -> Result<Vec<Structure>, String> {
     let mut out = Vec::new();
     for (name, spec) in map {
         let at = |m: String| format!("decision.structures.{name}: {m}");
         let obj = spec
             .as_object()
-            .ok_or_else(|| at("give an object of design axes to lists of values".into()))?;
+            .ok_or_else(|| at("give an object of parameters to lists of values".into()))?;
         let mut values = Vec::new();
         if obj.is_empty() {
-            return Err(at("name at least one design axis and its values".into()));
+            return Err(at(
+                "name at least one design axis or governor parameter and its values".into(),
+            ));
         }
-        for (axis, list) in obj {
-            let Some((_, axis_values)) = design_axes.iter().find(|(a, _)| a == axis) else {
+        for (param, list) in obj {
+            if conditions.contains(&param.as_str()) {
                 return Err(at(format!(
-                    "`{axis}` is not a design axis (one of {})",
-                    design_axes
-                        .iter()
-                        .map(|a| a.0)
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    "`{param}` is a condition axis: a structure is a set of designs, each run \
+                     at every condition; name design axes or governor parameters"
                 )));
-            };
+            }
             let list: Vec<f64> = serde_json::from_value(list.clone())
-                .map_err(|_| at(format!("{axis}: give a list of numbers")))?;
+                .map_err(|_| at(format!("{param}: give a list of numbers")))?;
             if list.is_empty() {
                 return Err(at(format!(
-                    "{axis}: an empty list would leave the structure no design: give at least one value"
+                    "{param}: an empty list would leave the structure no design: give at least one value"
                 )));
             }
-            if let Some(v) = list.iter().find(|v| !axis_values.contains(v)) {
+            if let Some(v) = crate::axis::repeated_value(&list) {
                 return Err(at(format!(
-                    "{axis}: {v} is not a value of the {axis} axis ({})",
-                    axis_values
-                        .iter()
-                        .map(|x| x.to_string())
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    "{param}: {} is listed more than once (−0 and 0 are one value)",
+                    fre_model::number::shown(v)
                 )));
             }
-            values.push((axis.clone(), list));
+            for &v in &list {
+                check(param, v).map_err(|m| at(format!("{param}: {m}")))?;
+            }
+            values.push((param.clone(), list));
         }
         out.push(Structure {
             name: name.clone(),
@@ -272,9 +265,11 @@ impl DecisionSpec {
     pub fn parse(
         value: Option<&Value>,
         feasible: &[Regime],
-        t_end: f64,
+        base: &Params,
         design_axes: &[(&str, &[f64])],
+        conditions: &[&str],
     ) -> Result<Self, String> {
+        let t_end = base.t_end;
         let file: DecisionFile = match value {
             None => serde_json::from_value(Value::Object(Default::default()))
                 .map_err(|e| e.to_string())?,
@@ -431,7 +426,11 @@ impl DecisionSpec {
             refine_rounds,
             structures: match &file.structures {
                 None => Vec::new(),
-                Some(map) => parse_structures(map, design_axes)?,
+                Some(map) => parse_structures(map, conditions, &|name, v| {
+                    let mut p = base.clone();
+                    p.set_numeric(name, v)?;
+                    validate(&p).map(|_| ()).map_err(|e| e.to_string())
+                })?,
             },
             by: match file.by {
                 None => None,

@@ -9,7 +9,8 @@
 //!   to its own horizon, within this machine's memory, one slice per array task.
 //! - [`boundaries`], [`refine`]: stall and collapse boundaries, maps refined where the regime
 //!   changes.
-//! - [`decision_spec`], [`decision`], [`margins`]: the design question a scenario states, and
+//! - [`decision_spec`], [`decision`], [`decision_designs`], [`margins`]: the design question
+//!   a scenario states, the designs it answers over (the grid's and its structures' own), and
 //!   its answer.
 //! - [`study`], [`identity`]: one sweep with its analyses, and what identifies it.
 //! - [`analysis`]: Pareto fronts and knees, bisection, robust fronts, the decision's scores.
@@ -21,6 +22,7 @@ pub mod backend;
 pub mod bench;
 pub mod boundaries;
 pub mod decision;
+pub mod decision_designs;
 pub mod decision_spec;
 pub mod fingerprint;
 pub mod horizon;

@@ -34,7 +34,7 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
-use super::axis::{tidy, Axis};
+use super::axis::{repeated_value, tidy, Axis};
 use super::decision_spec::DecisionSpec;
 use super::horizon::{HorizonCost, HorizonSpec};
 use super::instances::{run_to_horizon, Instances};
@@ -472,12 +472,15 @@ impl Sweep {
                 .filter(|(k, _)| !conditions.contains(k))
                 .map(|(_, a)| (a.param.as_str(), a.values.as_slice()))
                 .collect();
+            let condition_axes: Vec<&str> =
+                conditions.iter().map(|&k| axes[k].param.as_str()).collect();
             Some(
                 DecisionSpec::parse(
                     spec.decision.as_ref(),
                     &feasible,
-                    scenario.params.t_end,
+                    &scenario.params,
                     &design_axes,
+                    &condition_axes,
                 )
                 .map_err(spec_err)?,
             )
@@ -754,14 +757,4 @@ impl Instances for Sweep {
     fn horizon(&self) -> Option<&HorizonSpec> {
         self.horizon.as_ref()
     }
-}
-
-/// The first value of `values` that occurs in it more than once (−0 and 0 are one value), if
-/// any.
-fn repeated_value(values: &[f64]) -> Option<f64> {
-    let mut seen: Vec<f64> = values.to_vec();
-    seen.sort_by(f64::total_cmp);
-    // total_cmp orders −0 before 0: equal neighbours by `==` catch the pair.
-    let repeated = seen.windows(2).find(|w| w[0] == w[1]).map(|w| w[1])?;
-    values.iter().copied().find(|&v| v == repeated)
 }

@@ -7,15 +7,17 @@ use std::fmt::Write as _;
 use fre_explore::decision::Decision;
 use fre_explore::sweep::Sweep;
 
-/// `decision.csv`: one row per design: its axis values, the envelope conditions where it meets
+/// `decision.csv`: one row per design (the grid's, then those its structures bring beyond it):
+/// its values (the design axes, then the parameters only structures set), the envelope
+/// conditions where it meets
 /// the requirements, its share, regrets, CVaR and score, the score's numerical uncertainty
 /// (|score at dt − score at dt/2|, the governor's rate held; empty without the check), and `answer` (`recommended`,
 /// `near_equivalent` or empty).
 pub fn decision_csv(sweep: &Sweep, d: &Decision) -> String {
-    let design = sweep.design_axes();
+    let set = &d.design_set;
     let mut out = String::from("design");
-    for &k in &design {
-        let _ = write!(out, ",{}", sweep.axes[k].param);
+    for p in &set.params {
+        let _ = write!(out, ",{p}");
     }
     out.push_str(
         ",meets,share,regret_p_ctrl,regret_eps_omega,cvar_eps_omega_rad_s,score,uncertainty,answer\n",
@@ -30,10 +32,9 @@ pub fn decision_csv(sweep: &Sweep, d: &Decision) -> String {
         }
     };
     for s in &d.scores {
-        let values = sweep.values(sweep.cell_index(s.design, 0));
         let _ = write!(out, "{}", s.design);
-        for &k in &design {
-            let _ = write!(out, ",{}", values[k]);
+        for v in set.values(sweep, s.design) {
+            let _ = write!(out, ",{v}");
         }
         let _ = writeln!(
             out,
@@ -88,20 +89,26 @@ pub fn margins_csv(sweep: &Sweep, d: &Decision) -> String {
     out
 }
 
-/// `decision_cells.csv`: every cell as the decision read it: its grid index and axis values,
+/// `decision_cells.csv`: every cell as the decision read it: its index (the grid's cells by grid
+/// index, then those of the structures' own designs) and its values (the sweep's axes, then the
+/// parameters only structures set),
 /// the horizon its record is of and why it stopped there (`settled`, `max`, `non_finite`),
 /// whether it meets the requirements, and its E_ctrl (over its own horizon), P_ctrl (the mean EM
 /// power over its settled window, the effort the decision scores) and ε_ω. With the axes, enough to
 /// recompute every score of `decision.csv`.
 pub fn decision_cells_csv(sweep: &Sweep, d: &Decision) -> String {
+    let set = &d.design_set;
     let mut out = String::from("index");
     for a in &sweep.axes {
         let _ = write!(out, ",{}", a.param);
     }
+    for p in set.params_beyond_axes() {
+        let _ = write!(out, ",{p}");
+    }
     out.push_str(",t_end_s,stop_reason,meets,e_ctrl_J,p_ctrl_W,eps_omega_rad_s\n");
     for (i, c) in d.cells.iter().enumerate() {
         let _ = write!(out, "{i}");
-        for v in sweep.values(i) {
+        for v in set.cell_values(sweep, i) {
             let _ = write!(out, ",{v}");
         }
         let _ = writeln!(

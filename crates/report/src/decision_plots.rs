@@ -293,10 +293,10 @@ impl Figure for StructuresFigure<'_> {
         };
         let (xs, ys) = (&sweep.axes[xa], &sweep.axes[ya]);
         let (xe, ye) = (edges(&xs.param, &xs.values)?, edges(&ys.param, &ys.values)?);
-        let design_axes = sweep.design_axes();
-        let designs = sweep.count_over(&design_axes);
+        // Every design of the decision, the grid's and the structures' own.
+        let designs = d.design_set.len();
         let conditions = sweep.count_over(&sweep.conditions);
-        let meets = |dsg: usize, c: usize| d.cells[sweep.cell_index(dsg, c)].cell.meets;
+        let meets = |dsg: usize, c: usize| d.cells[d.design_set.cell(sweep, dsg, c)].cell.meets;
         // The condition index of (i, j): mixed radix over the condition axes as listed, the
         // second fastest (`Sweep::cell_index`).
         let condition_at = |i: usize, j: usize| i * ys.values.len() + j;

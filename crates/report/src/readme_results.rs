@@ -24,8 +24,7 @@ pub const DECISION: Section = Section {
     end: "<!-- fre decision: end -->",
 };
 
-/// The structure question, answered first (`scenarios/structures.json`, beside the design
-/// space's P-D answer).
+/// The structure question, answered first (the design space's `decision.structures`).
 pub const STRUCTURES: Section = Section {
     begin: "<!-- fre structures: begin -->",
     end: "<!-- fre structures: end -->",
@@ -65,10 +64,8 @@ pub const BENCH_TABLES: [(&str, Section); 2] = [
 /// The scenario whose structures the governor section compares.
 pub const GOVERNOR_SCENARIO: &str = "governors";
 
-/// The scenario whose structures the README's headline compares first.
-pub const STRUCTURES_SCENARIO: &str = "structures";
-
-/// The scenario whose decision the README headlines.
+/// The scenario whose decision the README headlines: its structures first, then its gain
+/// pair.
 pub const HEADLINE_SCENARIO: &str = "design_space";
 
 /// Every sweep's `summary.json` under `results`, by increasing instance count (then name).
@@ -240,7 +237,7 @@ pub fn decision_headline(s: &Value) -> String {
     let h = &d["confidence"]["horizon"];
     let _ = writeln!(
         out,
-        "**The question** (`{name}.json`'s `decision`): a gain pair meets the requirements at a condition when its run is {}; pick the pair that meets them at the largest share of the operating envelope, then the least {} over the whole envelope (a failed condition counts as the worst), near-equivalent within {} in share and {} in score (`crates/explore/src/analysis/decision.rs` has the formulas). Of the grid's {} cells, {} had not settled by {} s (their walls still warming, `model::settled`); each ran again with its horizon doubled until it settled, the longest to {} s ({} still unsettled at the {} s maximum). The envelope is {} of the {} conditions.\n",
+        "**The question** (`{name}.json`'s `decision`): a gain pair meets the requirements at a condition when its run is {}; pick the pair that meets them at the largest share of the operating envelope, then the least {} over the whole envelope (a failed condition counts as the worst), near-equivalent within {} in share and {} in score (`crates/explore/src/analysis/decision.rs` has the formulas). Of the grid's {} cells, {} had not settled by {} s (their walls still warming, `model::settled`); each ran again with its horizon doubled until it settled{}, the longest to {} s ({} still unsettled at the {} s maximum). The envelope is {} of the {} conditions.\n",
         d["requirements"].as_str().unwrap_or("?"),
         objective_text(&d["objective"]),
         f(&d["objective"]["share_tolerance"]),
@@ -248,6 +245,13 @@ pub fn decision_headline(s: &Value) -> String {
         thousands(s["instances"].as_u64().unwrap_or(0)),
         thousands(h["unsettled_at_sweep_horizon"].as_u64().unwrap_or(0)),
         f(&h["sweep_horizon_s"]),
+        match h["structure_cells"].as_u64().unwrap_or(0) {
+            0 => String::new(),
+            n => format!(
+                " (and the structures' own designs, {} cells more, ran the same way)",
+                thousands(n)
+            ),
+        },
         f(&h["longest_s"]),
         h["unsettled_at_max"].as_u64().unwrap_or(0),
         f(&h["max_s"]),
@@ -413,17 +417,18 @@ pub fn decision_headline(s: &Value) -> String {
             f(&v["seconds"])
         )
     };
+    let stages: Vec<String> = fre_explore::decision::DecisionCost::default()
+        .stages()
+        .iter()
+        .map(|(key, words, _)| format!("{words} {}", stage(&k[key])))
+        .collect();
     let _ = writeln!(
         out,
-        "**What it cost** ({}): the sweep {} runs, {:.1} s; the horizon {}; the dt/2 check {}; the refinement {}; the margins {}; the confidence checks {}.",
+        "**What it cost** ({}): the sweep {} runs, {:.1} s; {}.",
         s["backend"].as_str().unwrap_or("?"),
         thousands(s["instances"].as_u64().unwrap_or(0)),
         f(&s["seconds"]),
-        stage(&k["horizon"]),
-        stage(&k["numerics"]),
-        stage(&k["refine"]),
-        stage(&k["margins"]),
-        stage(&k["confidence"])
+        stages.join("; ")
     );
     out
 }
@@ -557,9 +562,9 @@ pub fn governor_section(s: &Value) -> String {
             100.0 * f(&e["share"]),
             percent_of_range(&e["meets"], d),
             f(&e["score"]),
-            f(&st["f_em"]),
-            f(&st["mean_p_ctrl"]),
-            100.0 * f(&st["em_saturated_max"]),
+            f(&st["actuator"]["f_em"]),
+            f(&st["actuator"]["mean_p_ctrl"]),
+            100.0 * f(&st["actuator"]["em_saturated_max"]),
             smallest_margin(d, &e["design"])
         );
     }
@@ -643,71 +648,112 @@ fn shares(m: u64, envelope: u64, range: u64) -> String {
     )
 }
 
-/// The structure answer that leads the README: the best structure and its gains, its share of
-/// the envelope and of the stated range and its demand on the actuator, then the paper's P-D
-/// governor at its best gains from the design space (`ds`), then every structure's row.
-pub fn structure_headline(st: &Value, ds: Option<&Value>) -> String {
-    let d = &st["decision"];
+/// The structure answer that leads the README, from the headline scenario's decision
+/// (`decision.structures`): the best structure and its gains, its share of the envelope and of
+/// the stated range, its demand on the actuator and whether its set holds at dt/2; then the
+/// paper's P-D governor at its best gains (the decision's own answer, over the grid); then every
+/// structure's row.
+pub fn structure_headline(s: &Value) -> String {
+    let d = &s["decision"];
+    let name = s["scenario"].as_str().unwrap_or("?");
     let mut out = String::new();
     let count = |v: &Value| v.as_u64().unwrap_or(0);
     let (envelope, range) = (count(&d["envelope"]), count(&d["conditions"]));
-    let Some(rec) = d["recommended"].get(0) else {
-        let _ = writeln!(
-            out,
-            "No structure meets the requirements anywhere: {}.",
-            d["no_answer"].as_str().unwrap_or("no answer")
-        );
-        return out;
-    };
     let structures = d["structures"].as_array().cloned().unwrap_or_default();
-    let best = structures
-        .iter()
-        .find(|x| x["recommended"].get(0).map(|e| &e["design"]) == Some(&rec["design"]))
-        .and_then(|x| x["name"].as_str())
-        .unwrap_or("(a design of no named structure)");
-    let _ = writeln!(
-        out,
-        "**The best structure: {best}, at {}.** On `{}.json` (the design space's {range} conditions and its actuator; requirements: {}), it meets the requirements at {}.{} {}.\n\n![Where each structure holds the requirements over the operating range: its recommended design, another of its designs, none of them](results/{}/structures.png)\n",
-        design(&rec["values"]),
-        st["scenario"].as_str().unwrap_or("?"),
-        d["requirements"].as_str().unwrap_or("?"),
-        shares(count(&rec["meets"]), envelope, range),
-        actuator_text(&d["actuator"]).map_or(String::new(), |t| format!(" {}.", capitalised(&t))),
-        match d["confidence"]["dt_check"]["same_set"].as_bool() {
-            Some(true) => "Its recommended set is the same at dt/2 with the governor's rate held",
-            Some(false) => "Its recommended set CHANGES at dt/2 with the governor's rate held",
-            None => "No dt check was run",
-        },
-        st["scenario"].as_str().unwrap_or("?")
-    );
-    if let Some(ds) = ds {
-        let dd = &ds["decision"];
-        if let Some(p) = dd["recommended"].get(0) {
-            let ratio = count(&rec["meets"]) as f64 / count(&p["meets"]).max(1) as f64;
-            let _ = writeln!(
-                out,
-                "**The paper's governor** (P-D, raw derivative), at its best gains on `{}.json`'s finer grid, {}: it meets the same requirements at {}. The best structure holds {ratio:.1}× as many conditions.\n",
-                ds["scenario"].as_str().unwrap_or("?"),
-                design(&p["values"]),
-                shares(count(&p["meets"]), count(&dd["envelope"]), count(&dd["conditions"]))
-            );
-        }
-    }
-    let edges: Vec<&str> = d["edges"]
+    let best_names: Vec<&str> = d["best_structures"]
         .as_array()
         .into_iter()
         .flatten()
         .filter_map(Value::as_str)
         .collect();
+    let best = best_names
+        .first()
+        .and_then(|b| structures.iter().find(|x| x["name"] == *b));
+    let Some((best, rec)) = best.and_then(|b| b["recommended"].get(0).map(|r| (b, r))) else {
+        let _ = writeln!(
+            out,
+            "No structure of `{name}.json`'s decision meets the requirements anywhere: {}.",
+            d["no_answer"]
+                .as_str()
+                .unwrap_or("none names a design that does")
+        );
+        return out;
+    };
+    let unordered = if best_names.len() > 1 {
+        format!(
+            " (with {}: closer than their numerical uncertainty, so not ordered)",
+            best_names[1..].join(", ")
+        )
+    } else {
+        String::new()
+    };
+    let _ = writeln!(
+        out,
+        "**The best structure: {}{unordered}, at {}{}.** On `{name}.json`'s {range} conditions and its actuator (requirements: {}), it meets the requirements at {}.{} {}.\n\n![Where each structure holds the requirements over the operating range: its recommended design, another of its designs, none of them](results/{name}/structures.png)\n",
+        best["name"].as_str().unwrap_or("?"),
+        design(&rec["values"]),
+        unordered_designs(&best["recommended"]),
+        d["requirements"].as_str().unwrap_or("?"),
+        shares(count(&rec["meets"]), envelope, range),
+        actuator_text(&best["actuator"]).map_or(String::new(), |t| format!(" {}.", capitalised(&t))),
+        match best["same_at_half"].as_bool() {
+            Some(true) => "Its recommended set is the same at dt/2 with the governor's rate held",
+            Some(false) => "Its recommended set CHANGES at dt/2 with the governor's rate held",
+            None => "No dt check was run",
+        },
+    );
+    if let Some(p) = d["recommended"].get(0) {
+        let ratio = count(&rec["meets"]) as f64 / count(&p["meets"]).max(1) as f64;
+        let _ = writeln!(
+            out,
+            "**The paper's governor** (P-D, raw derivative), at its best gains on the grid's {} Kp × Kd pairs, {}{}: it meets the same requirements at {}. The best structure holds {ratio:.1}× as many conditions. The decision below asks the paper's question, the gain pair, against the same envelope.\n",
+            count(&d["grid_designs"]),
+            design(&p["values"]),
+            unordered_designs(&d["recommended"]),
+            shares(count(&p["meets"]), envelope, range)
+        );
+    }
+    let edges: Vec<String> = structures
+        .iter()
+        .filter_map(|st| {
+            let e: Vec<&str> = st["edges"]
+                .as_array()?
+                .iter()
+                .filter_map(Value::as_str)
+                .collect();
+            (!e.is_empty())
+                .then(|| format!("{}: {}", st["name"].as_str().unwrap_or("?"), e.join(", ")))
+        })
+        .collect();
     if !edges.is_empty() {
         let _ = writeln!(
             out,
-            "On the ends of the structures' gain axes (where a finer or wider grid could move the answer; an end that defines a structure, as kd = 0 for PI, is listed too): {}.\n",
+            "On the ends of each structure's gain lists (where a finer or wider grid could move the answer; an end that defines a structure, as kd = 0 for PI, is listed too): {}.\n",
             edges.join("; ")
         );
     }
-    out.push_str(&governor_section(st));
+    out.push_str(&governor_section(s));
     out
+}
+
+/// " (and kp = 0.9, kd = 0.325, not ordered against it: closer than their numerical
+/// uncertainty)" for a recommended set of more than one design; "" for one.
+fn unordered_designs(recommended: &Value) -> String {
+    let others: Vec<String> = recommended
+        .as_array()
+        .into_iter()
+        .flatten()
+        .skip(1)
+        .map(|e| design(&e["values"]))
+        .collect();
+    if others.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " (and {}, not ordered against it: closer than their numerical uncertainty)",
+            others.join("; ")
+        )
+    }
 }
 
 /// `text` with its first letter upper-case.
@@ -735,9 +781,9 @@ pub fn render(docs: &[String], results: &Path) -> Result<Vec<String>> {
     let governor = named(GOVERNOR_SCENARIO)
         .map(governor_section)
         .unwrap_or_else(|| format!("results/{GOVERNOR_SCENARIO}/summary.json is missing.\n"));
-    let structures = named(STRUCTURES_SCENARIO)
-        .map(|s| structure_headline(s, named(HEADLINE_SCENARIO)))
-        .unwrap_or_else(|| format!("results/{STRUCTURES_SCENARIO}/summary.json is missing.\n"));
+    let structures = named(HEADLINE_SCENARIO)
+        .map(structure_headline)
+        .unwrap_or_else(|| format!("results/{HEADLINE_SCENARIO}/summary.json is missing.\n"));
     let mut sections = vec![
         (SWEEPS, table),
         (STRUCTURES, structures),

@@ -289,10 +289,19 @@ pub fn decision_text(d: &Decision) -> String {
                 d.envelope,
                 100.0 * st.covered_share,
                 show(e),
-                st.f_em,
-                st.mean_p_ctrl,
+                st.actuator.as_ref().map_or(f64::NAN, |a| a.f_em),
+                st.actuator.as_ref().map_or(f64::NAN, |a| a.mean_p_ctrl),
                 st.near_equivalent.len().saturating_sub(st.recommended.len())
             ),
+        }
+        if st.same_at_half == Some(false) {
+            _ = writeln!(
+                text,
+                "    its recommended set CHANGES at dt/2 (the governor's rate held)"
+            );
+        }
+        for x in &st.edges {
+            _ = writeln!(text, "    {x}");
         }
         for b in &st.by_value {
             if let Some(e) = &b.best {
@@ -306,6 +315,18 @@ pub fn decision_text(d: &Decision) -> String {
                 );
             }
         }
+    }
+    if !d.best_structures.is_empty() {
+        _ = writeln!(
+            text,
+            "  the best structure: {}{}",
+            d.best_structures.join(", "),
+            if d.best_structures.len() > 1 {
+                " (closer than their numerical uncertainty: not ordered)"
+            } else {
+                ""
+            }
+        );
     }
     if let Some(r) = &d.refinement {
         _ = writeln!(
@@ -395,20 +416,12 @@ pub fn decision_text(d: &Decision) -> String {
         );
     }
     let k = &d.cost;
-    _ = writeln!(
-        text,
-        "  decision cost: horizon {} runs ({:.1} s), numerics {} ({:.1} s), refinement {} ({:.1} s), margins {} ({:.1} s), confidence {} ({:.1} s)",
-        k.horizon.runs,
-        k.horizon.seconds,
-        k.numerics.runs,
-        k.numerics.seconds,
-        k.refine.runs,
-        k.refine.seconds,
-        k.margins.runs,
-        k.margins.seconds,
-        k.confidence.runs,
-        k.confidence.seconds
-    );
+    let stages: Vec<String> = k
+        .stages()
+        .iter()
+        .map(|(_, words, c)| format!("{words} {} runs ({:.1} s)", c.runs, c.seconds))
+        .collect();
+    _ = writeln!(text, "  decision cost: {}", stages.join(", "));
     text
 }
 

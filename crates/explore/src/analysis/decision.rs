@@ -25,7 +25,8 @@
 //! **answer**: among the designs whose share is within `tolerance.share` of the best share,
 //! those with the least score are the recommendation (all of them when they tie exactly, and,
 //! where the scores carry a numerical uncertainty, every design whose gap to the least score is
-//! below their combined uncertainty: such designs are never ordered); every such design whose
+//! below their combined uncertainty at dt or at dt/2: such designs are never ordered); every
+//! such design whose
 //! score is within `tolerance.score` of it is a **near-equivalent**. The set is the answer,
 //! never a silent tie-break.
 //!
@@ -222,6 +223,11 @@ pub struct DesignScores {
     /// Its numerical uncertainty, |score at dt − score at dt/2| with the governor's rate held
     /// (`None` until the decision's numerics check has run).
     pub uncertainty: Option<f64>,
+    /// Its score at the check's other step (at dt/2 for the scores at dt, at dt for those at
+    /// dt/2): the answer orders two designs only where both steps show the order
+    /// ([`answer`]).
+    #[serde(skip)]
+    pub score_at_other_step: Option<f64>,
 }
 
 impl DesignScores {
@@ -285,6 +291,7 @@ pub fn score(
         cvar_eps_omega: cvar,
         score: 0.0,
         uncertainty: None,
+        score_at_other_step: None,
     };
     s.score = objective
         .weights
@@ -319,11 +326,18 @@ pub struct Answer {
 }
 
 /// Whether design `k` cannot be ordered against the best (`best`): its score ties the least
-/// exactly, or its gap to it is below their combined numerical uncertainty.
+/// exactly, or its gap to it is below their combined numerical uncertainty at either step of
+/// the numerics check. At both steps, so that the set answered at dt and the one answered at
+/// dt/2 (each from the same two scores per design) cannot differ by a design whose gap only
+/// one step puts past the uncertainty.
 fn indistinguishable(k: &DesignScores, best: &DesignScores) -> bool {
     let gap = k.score - best.score;
     let combined = k.uncertainty.unwrap_or(0.0) + best.uncertainty.unwrap_or(0.0);
-    gap == 0.0 || gap < combined
+    let gap_at_other = match (k.score_at_other_step, best.score_at_other_step) {
+        (Some(a), Some(b)) => a - b,
+        _ => f64::INFINITY,
+    };
+    gap == 0.0 || gap < combined || gap_at_other < combined
 }
 
 /// The answer over `scores` (one per design). A design whose score is not a number never
@@ -676,6 +690,7 @@ mod tests {
             cvar_eps_omega: 0.0,
             score,
             uncertainty: None,
+            score_at_other_step: None,
         };
         let scores = [
             s(0, 1.0, 0.2),
@@ -792,6 +807,7 @@ mod tests {
             cvar_eps_omega: 0.0,
             score,
             uncertainty: Some(u),
+            score_at_other_step: None,
         };
         let close = [s(0, 0.100, 0.002), s(1, 0.103, 0.002), s(2, 0.2, 0.01)];
         let a = answer(&close, &objective()).unwrap();
@@ -807,6 +823,60 @@ mod tests {
         let nan = [s(0, f64::NAN, 0.0), s(1, 0.3, 0.0)];
         assert_eq!(answer(&nan, &objective()).unwrap().recommended, vec![1]);
         assert!(answer(&[s(0, f64::NAN, 0.0)], &objective()).is_none());
+    }
+
+    /// A gap past the combined uncertainty at dt that the other step puts inside it (or
+    /// reverses) leaves the two unordered at both steps: the sets answered at dt and at dt/2
+    /// are the same. Where both steps show the gap, only the better is recommended.
+    #[test]
+    fn two_designs_are_ordered_only_where_both_steps_order_them() {
+        // Scores at dt and at dt/2; the uncertainty is their difference.
+        let s = |design, at_dt: f64, at_half: f64| {
+            let u = (at_dt - at_half).abs();
+            let dt = DesignScores {
+                design,
+                meets: 1,
+                share: 1.0,
+                regret_p_ctrl: at_dt,
+                regret_eps_omega: at_dt,
+                cvar_eps_omega: 0.0,
+                score: at_dt,
+                uncertainty: Some(u),
+                score_at_other_step: Some(at_half),
+            };
+            let half = DesignScores {
+                score: at_half,
+                score_at_other_step: Some(at_dt),
+                ..dt
+            };
+            (dt, half)
+        };
+        let sets = |pairs: &[(DesignScores, DesignScores)]| {
+            let dt: Vec<DesignScores> = pairs.iter().map(|p| p.0).collect();
+            let half: Vec<DesignScores> = pairs.iter().map(|p| p.1).collect();
+            let o = objective();
+            (
+                answer(&dt, &o).unwrap().recommended,
+                answer(&half, &o).unwrap().recommended,
+            )
+        };
+        // Design 0: 0.100 → 0.101 (u 0.001); design 1: 0.1045 → 0.1025 (u 0.002). Gap at dt
+        // 0.0045 > 0.003; at dt/2 0.0015 < 0.003: unordered at both.
+        let (at_dt, at_half) = sets(&[s(0, 0.100, 0.101), s(1, 0.1045, 0.1025)]);
+        assert_eq!((at_dt.clone(), at_half), (vec![0, 1], vec![0, 1]));
+        // Gaps 0.0045 and 0.0035 both past 0.003: the better alone, at both steps.
+        let (at_dt, at_half) = sets(&[s(0, 0.100, 0.101), s(1, 0.1045, 0.1045 + 0.0)]);
+        assert_eq!(
+            (at_dt, at_half),
+            (vec![0], vec![0]),
+            "u1 = 0: combined 0.001"
+        );
+        let (at_dt, at_half) = sets(&[s(0, 0.100, 0.101), s(1, 0.1065, 0.1085)]);
+        assert_eq!(
+            (at_dt, at_half),
+            (vec![0], vec![0]),
+            "gaps 0.0065, 0.0075 > 0.003"
+        );
     }
 
     #[test]
