@@ -24,7 +24,7 @@ use crate::report::output_dir::{resolve_out, Owner, StagedDir};
 use crate::report::progress::progress_bar;
 use crate::report::provenance::Provenance;
 use crate::report::records_writer::RecordsWriter;
-use crate::report::shard_files::{read_part, Manifest};
+use crate::report::shard_files::{read_part, Manifest, Origin};
 
 /// A point list as its command line describes it: the scenario it starts from and the checked
 /// points, with the regimes that count as feasible.
@@ -224,33 +224,18 @@ fn finish(
 /// A shard's manifest as `args` ran the points of `identity` on `backend`, its part's own
 /// fields left empty.
 fn manifest_template(args: &EvalArgs, identity: StudyIdentity, backend: &Backend) -> Manifest {
-    let given = |p: &Path| p.display().to_string();
-    let absolute = |p: &Path| std::fs::canonicalize(p).map_or(given(p), |a| given(&a));
-    Manifest {
-        fre_version: env!("CARGO_PKG_VERSION").into(),
-        study_hash: identity.hash(),
-        study: identity,
-        shard: crate::explore::shard::Shard { index: 0, count: 1 },
-        start: 0,
-        end: 0,
-        total: 0,
-        rows: 0,
-        checksum: String::new(),
-        part: String::new(),
-        parquet: None,
-        seconds: 0.0,
-        scenario: args.scenario.as_deref().map_or(String::new(), given),
-        scenario_abs: args.scenario.as_deref().map_or(String::new(), absolute),
-        set: args.set.clone(),
-        feasible: None,
-        slice: None,
-        refine: false,
-        round: None,
-        points: Some((given(&args.points), absolute(&args.points))),
-        backend: backend.describe(),
-        started_utc: String::new(),
-        finished_utc: String::new(),
-    }
+    Manifest::template(
+        identity,
+        &Origin {
+            scenario: args.scenario.as_deref(),
+            set: &args.set,
+            feasible: None,
+            slice: None,
+            refine: false,
+            points: Some(&args.points),
+        },
+        backend.describe(),
+    )
 }
 
 /// `fre merge DIR` of `fre eval`'s shards (`manifests`, checked): rebuilds the points from the

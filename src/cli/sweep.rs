@@ -13,15 +13,13 @@ use super::args::SweepArgs;
 use super::settings::Settings;
 use super::shard_run::{run_shard, ShardRun};
 use super::split::shard_note;
-use super::sweep_output::{finish, open_output, prepare, Prepared};
+use super::sweep_output::{finish, manifest_template, open_output, prepare};
 use super::Tap;
 use crate::backend::Backend;
-use crate::explore::shard::Shard;
 use crate::explore::study::run_study_resuming;
 use crate::report::output_dir::resolve_out;
 use crate::report::progress::progress_bar;
 use crate::report::provenance::Provenance;
-use crate::report::shard_files::Manifest;
 
 pub fn sweep(args: &SweepArgs, settings: &Settings, mut tap: Option<Tap<'_>>) -> Result<()> {
     let shard = args.split.shard()?;
@@ -130,37 +128,4 @@ pub fn sweep(args: &SweepArgs, settings: &Settings, mut tap: Option<Tap<'_>>) ->
     bar.finish_and_clear();
     finish(&run, &backend_name, staged, provenance, records, &study)?;
     journal.remove()
-}
-
-/// A shard's manifest as `args` ran `run` on `backend`: the study and how to rebuild it, the
-/// fields of the shard's own part (its range, rows, checksum, times) left empty.
-pub fn manifest_template(args: &SweepArgs, run: &Prepared, backend: &Backend) -> Manifest {
-    let study = run.identity(backend.kind(), backend.precision());
-    let scenario = args.scenario.display().to_string();
-    Manifest {
-        fre_version: env!("CARGO_PKG_VERSION").into(),
-        study_hash: study.hash(),
-        study,
-        shard: Shard { index: 0, count: 1 },
-        start: 0,
-        end: 0,
-        total: 0,
-        rows: 0,
-        checksum: String::new(),
-        part: String::new(),
-        parquet: None,
-        seconds: 0.0,
-        scenario_abs: std::fs::canonicalize(&args.scenario)
-            .map_or(scenario.clone(), |p| p.display().to_string()),
-        scenario,
-        set: args.set.clone(),
-        feasible: args.feasible.clone(),
-        slice: args.slice.clone(),
-        refine: args.refine,
-        round: None,
-        points: None,
-        backend: backend.describe(),
-        started_utc: String::new(),
-        finished_utc: String::new(),
-    }
 }

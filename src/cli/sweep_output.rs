@@ -8,8 +8,9 @@ use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 
-use super::args::RecordsFormat;
+use super::args::{RecordsFormat, SweepArgs};
 use super::load_scenario;
+use crate::backend::Backend;
 use crate::explore::decision_spec::DEFAULT_REFINE_ROUNDS;
 use crate::explore::identity::StudyIdentity;
 use crate::explore::study::Study;
@@ -19,7 +20,7 @@ use crate::model::{Precision, Scenario};
 use crate::report::output_dir::{Owner, StagedDir};
 use crate::report::provenance::Provenance;
 use crate::report::records_writer::RecordsWriter;
-use crate::report::shard_files::Manifest;
+use crate::report::shard_files::{Manifest, Origin};
 use crate::report::sweep_products::{write_products, StudyInfo};
 use crate::report::sweep_text::sweep_summary;
 
@@ -227,4 +228,20 @@ pub fn finish(
     );
     println!("wrote {}/{{{}}}", dir.display(), files.join(", "));
     Ok(())
+}
+
+/// A shard's manifest as `args` ran `run` on `backend`, its part's own fields left empty.
+pub fn manifest_template(args: &SweepArgs, run: &Prepared, backend: &Backend) -> Manifest {
+    Manifest::template(
+        run.identity(backend.kind(), backend.precision()),
+        &Origin {
+            scenario: Some(&args.scenario),
+            set: &args.set,
+            feasible: args.feasible.as_deref(),
+            slice: args.slice.as_deref(),
+            refine: args.refine,
+            points: None,
+        },
+        backend.describe(),
+    )
 }

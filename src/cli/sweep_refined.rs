@@ -9,8 +9,7 @@ use std::path::Path;
 use anyhow::{bail, Result};
 
 use super::args::{MergeArgs, RecordsFormat, SweepArgs};
-use super::sweep::manifest_template;
-use super::sweep_output::{prepare_manifest, Prepared};
+use super::sweep_output::{manifest_template, prepare_manifest, Prepared};
 use crate::backend::Backend;
 use crate::explore::refine::{on_backend, run_refined, RefinedStudy};
 use crate::explore::shard::Shard;

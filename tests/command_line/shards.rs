@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::Output;
 
 use common::{products, repo_path};
+use fre::explore::shard::SHARD_ENV;
 
 const GRID: &str = "tests/scenarios/shard_grid.json";
 
@@ -125,42 +126,26 @@ fn shards_merge_to_the_unsharded_sweep_bit_for_bit() {
 #[test]
 fn each_batch_systems_variables_give_the_shard() {
     let whole = unsharded("csv");
-    type Vars = fn(&str, &str) -> Vec<(&'static str, String)>;
-    let engines: [(&str, Vars); 4] = [
-        ("slurm", |i, n| {
+    // Every batch system of the table, from the table: a row added is run here.
+    let vars = |index_var: &'static str, count_var: &'static str, i: &str, n: &str| {
+        let mut v: Vec<(&'static str, String)> = vec![(index_var, i.into()), (count_var, n.into())];
+        if index_var.starts_with("SLURM_") {
+            // A Slurm array's shape: `--array=0-(N-1)`, no step (`Shard::from_env`).
             let last = (n.parse::<u64>().unwrap() - 1).to_string();
-            vec![
-                ("SLURM_ARRAY_TASK_ID", i.into()),
-                ("SLURM_ARRAY_TASK_COUNT", n.into()),
+            v.extend([
                 ("SLURM_ARRAY_TASK_MIN", "0".into()),
                 ("SLURM_ARRAY_TASK_MAX", last),
                 ("SLURM_ARRAY_TASK_STEP", "1".into()),
-            ]
-        }),
-        ("kubernetes", |i, n| {
-            vec![
-                ("JOB_COMPLETION_INDEX", i.into()),
-                ("FRE_SHARD_COUNT", n.into()),
-            ]
-        }),
-        ("aws", |i, n| {
-            vec![
-                ("AWS_BATCH_JOB_ARRAY_INDEX", i.into()),
-                ("AWS_BATCH_JOB_ARRAY_SIZE", n.into()),
-            ]
-        }),
-        ("gcp", |i, n| {
-            vec![
-                ("BATCH_TASK_INDEX", i.into()),
-                ("BATCH_TASK_COUNT", n.into()),
-            ]
-        }),
-    ];
-    for (name, vars) in engines {
+            ]);
+        }
+        v
+    };
+    assert!(SHARD_ENV.len() >= 4, "the table was read");
+    for &(name, index_var, count_var) in SHARD_ENV {
         for n in [1, 3, 7] {
-            let dir = scratch(&format!("{name}-{n}"));
+            let dir = scratch(&format!("{}-{n}", index_var.to_lowercase()));
             for i in 0..n {
-                let v = vars(&i.to_string(), &n.to_string());
+                let v = vars(index_var, count_var, &i.to_string(), &n.to_string());
                 let env: Vec<(&str, &str)> = v.iter().map(|(k, x)| (*k, x.as_str())).collect();
                 let text = ok(&sweep_into(&dir, &[], &env));
                 assert!(

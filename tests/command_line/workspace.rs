@@ -237,30 +237,112 @@ fn module_imports(src: &std::path::Path) -> BTreeMap<String, BTreeSet<String>> {
     graph
 }
 
-#[test]
-fn no_crate_s_modules_import_each_other_in_a_circle() {
-    let crates = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("crates");
-    // The extension module above the binary is two files, one importing the other.
-    for (krate, _) in LAYERS.iter().filter(|(k, _)| !ABOVE_THE_BINARY.contains(k)) {
-        let src = crates.join(krate.trim_start_matches("fre-")).join("src");
-        let graph = module_imports(&src);
+/// The files of a folder module (`dir`, with its `mod.rs`) that each imports among its
+/// siblings, read off `super::m` (the folder's `mod.rs` is the parent, not a sibling).
+fn folder_imports(dir: &std::path::Path) -> BTreeMap<String, BTreeSet<String>> {
+    let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        let Some(name) = p.file_stem().map(|n| n.to_string_lossy().into_owned()) else {
+            continue;
+        };
+        if p.extension().is_none_or(|x| x != "rs") || name == "mod" {
+            continue;
+        }
+        let text = std::fs::read_to_string(&p).unwrap();
+        let code: String = text
+            .split("#[cfg(test)]")
+            .next()
+            .unwrap()
+            .lines()
+            .map(|l| l.split("//").next().unwrap())
+            .collect::<Vec<_>>()
+            .join("\n");
+        let deps: BTreeSet<String> = code
+            .match_indices("super::")
+            .filter(|(i, _)| !code[..*i].ends_with(|c: char| c.is_alphanumeric() || c == '_'))
+            .map(|(i, _)| {
+                code[i + "super::".len()..]
+                    .chars()
+                    .take_while(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || *c == '_')
+                    .collect::<String>()
+            })
+            .filter(|d| *d != name)
+            .collect();
+        graph.insert(name, deps);
+    }
+    let modules: BTreeSet<String> = graph.keys().cloned().collect();
+    for deps in graph.values_mut() {
+        deps.retain(|d| modules.contains(d));
+    }
+    graph
+}
+
+/// Panics naming the first module of `graph` that reaches itself.
+fn assert_no_circle(what: &str, graph: &BTreeMap<String, BTreeSet<String>>) {
+    for start in graph.keys() {
+        // Every module `start` reaches: it must not reach itself.
+        let reached = reachable(graph, start);
         assert!(
-            graph.len() > 3,
-            "{krate}: its modules were read ({graph:?})"
+            !reached.contains(start),
+            "{what}: `{start}` imports itself through {:?}",
+            graph[start]
+                .iter()
+                .filter(|d| reachable(graph, d).contains(start))
+                .collect::<Vec<_>>()
         );
-        for start in graph.keys() {
-            // Every module `start` reaches: it must not reach itself.
-            let reached = reachable(&graph, start);
-            assert!(
-                !reached.contains(start),
-                "{krate}: `{start}` imports itself through {:?}",
-                graph[start]
-                    .iter()
-                    .filter(|d| reachable(&graph, d).contains(start))
-                    .collect::<Vec<_>>()
-            );
+    }
+}
+
+/// Every folder module (a folder with a `mod.rs`) under `src`.
+fn folder_modules(src: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(src).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            if p.join("mod.rs").exists() {
+                out.push(p.clone());
+            }
+            out.extend(folder_modules(&p));
         }
     }
+    out
+}
+
+#[test]
+fn no_package_s_modules_import_each_other_in_a_circle() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    // Every package: the crates (the extension module above the binary is two files, one
+    // importing the other) and the root, whose command-line files (`src/cli/`) are its modules.
+    let mut sources: Vec<(String, std::path::PathBuf)> = LAYERS
+        .iter()
+        .filter(|(k, _)| !ABOVE_THE_BINARY.contains(k))
+        .map(|(k, _)| {
+            let dir = root
+                .join("crates")
+                .join(k.trim_start_matches("fre-"))
+                .join("src");
+            (k.to_string(), dir)
+        })
+        .collect();
+    sources.push(("fre".into(), root.join("src")));
+    let mut folders = 0;
+    for (krate, src) in &sources {
+        let graph = module_imports(src);
+        assert!(!graph.is_empty(), "{krate}: its modules were read");
+        assert_no_circle(krate, &graph);
+        for dir in folder_modules(src) {
+            let graph = folder_imports(&dir);
+            assert_no_circle(&format!("{krate} {}", dir.display()), &graph);
+            folders += 1;
+        }
+    }
+    let cli = folder_imports(&root.join("src/cli"));
+    assert!(
+        cli.len() > 10 && cli["sweep"].contains("sweep_output"),
+        "{cli:?}"
+    );
+    assert!(folders >= 2, "the folder modules were read");
     // The check can fail: a made-up circle is found.
     let circle: BTreeMap<String, BTreeSet<String>> = [("a", "b"), ("b", "a")]
         .into_iter()
@@ -286,4 +368,63 @@ fn the_study_and_the_report_reach_the_backends_through_the_explorer() {
     }
     // The check can fail: the explorer itself does depend on both.
     assert!(graph["fre-explore"].contains("fre-cpu") && graph["fre-explore"].contains("fre-gpu"));
+}
+
+/// docs/architecture.md names every source file of each package in that package's section
+/// (`### \`crates/cpu/src/\`` …), by its path below the section's folder: a file added without
+/// its job written down fails here.
+#[test]
+fn the_architecture_names_every_source_file_in_its_package_s_section() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let doc = std::fs::read_to_string(root.join("docs/architecture.md")).unwrap();
+    let sections: Vec<(&str, &str)> = doc
+        .split("\n### ")
+        .skip(1)
+        .map(|s| s.split_once('\n').unwrap_or((s, "")))
+        .map(|(heading, body)| (heading, body.split("\n## ").next().unwrap()))
+        .collect();
+    fn files(dir: &std::path::Path, base: &std::path::Path, out: &mut Vec<String>) {
+        for e in std::fs::read_dir(dir).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                files(&p, base, out);
+            } else if p
+                .extension()
+                .is_some_and(|x| ["rs", "wgsl", "js", "html"].contains(&x.to_str().unwrap()))
+            {
+                out.push(p.strip_prefix(base).unwrap().display().to_string());
+            }
+        }
+    }
+    // (the section's folder in its heading, the folder whose files it names, their prefix)
+    let mut packages: Vec<(String, std::path::PathBuf, &str)> = LAYERS
+        .iter()
+        .filter(|(k, _)| !ABOVE_THE_BINARY.contains(k))
+        .map(|(k, _)| {
+            let dir = format!("crates/{}/src/", k.trim_start_matches("fre-"));
+            (dir.clone(), root.join(&dir), "")
+        })
+        .collect();
+    packages.push(("src/".into(), root.join("src"), ""));
+    packages.push(("python/".into(), root.join("python/src"), "src/"));
+    packages.push(("crates/gpu/src/".into(), root.join("shaders"), "shaders/"));
+    let mut named = 0;
+    for (folder, dir, prefix) in &packages {
+        let heading = format!("`{folder}`");
+        let Some((_, body)) = sections.iter().find(|(h, _)| h.contains(&heading)) else {
+            panic!("docs/architecture.md has no section for {folder}");
+        };
+        let mut all = Vec::new();
+        files(dir, dir, &mut all);
+        for f in all {
+            let name = format!("`{prefix}{f}`");
+            assert!(
+                body.contains(&name)
+                    || (prefix.is_empty() && doc.contains(&format!("`{folder}{f}`"))),
+                "docs/architecture.md's section {folder} does not name {name}"
+            );
+            named += 1;
+        }
+    }
+    assert!(named > 100, "the sources were read ({named} files)");
 }

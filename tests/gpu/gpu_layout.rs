@@ -1,5 +1,5 @@
 //! The shader and its Rust structs agree: naga parses and validates the shader as compiled (the
-//! host's generated prelude and `crates/gpu/src/engine.wgsl`) for every chamber count the tests use,
+//! host's generated prelude and `shaders/engine.wgsl`) for every chamber count the tests use,
 //! every struct that crosses to the GPU has the same size and field offsets on both sides
 //! (WGSL's layout rules equal `repr(C)` for the generated members), the structure-of-arrays
 //! accessors move every word the kernel uses exactly once, and the shared constants and structs

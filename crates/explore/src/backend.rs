@@ -10,7 +10,7 @@
 
 use fre_cpu::ensemble::{run_continued_on, StopAt};
 use fre_cpu::{run_ensemble_interruptible, simulate_traced};
-use fre_gpu::{context::list_adapters_typed, GpuBackend, GpuError, GpuOptions};
+use fre_gpu::{list_adapters, GpuBackend, GpuError, GpuOptions};
 use fre_model::trace::Trace;
 use fre_model::{Params, Precision, SummaryRecord};
 
@@ -69,9 +69,7 @@ impl Backend {
                 Ok(Backend::Gpu(Box::new(GpuBackend::new(gpu)?)))
             }
             BackendChoice::Auto => {
-                let hardware = list_adapters_typed()
-                    .iter()
-                    .any(|(_, t)| *t != wgpu::DeviceType::Cpu);
+                let hardware = list_adapters().iter().any(|(_, hardware)| *hardware);
                 if precision != Some(Precision::F64) && (hardware || gpu.adapter.is_some()) {
                     if let Ok(gpu) = GpuBackend::new(gpu) {
                         return Ok(Backend::Gpu(Box::new(gpu)));

@@ -12,7 +12,7 @@ use fre_gpu::GpuBackend;
 use fre_model::{Params, Precision};
 
 /// Floating-point operations of one instance-step of the kernel, counted from the step
-/// (`crates/model/src/engine.rs`, the same in `crates/gpu/src/engine.wgsl`) for N chambers: per chamber about
+/// (`crates/model/src/engine.rs`, the same in `shaders/engine.wgsl`) for N chambers: per chamber about
 /// 36 (arc test 4, heat flows and wall update 12, slope weight 3, sums 6, coil share and cap 3,
 /// coil energy with its Kahan sum 5, statistics 3), the flash pulse about 25 for each chamber in
 /// its arc (a fraction N·θ_pw/2π of them on average; exp counted as 10), and about 80 for the

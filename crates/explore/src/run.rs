@@ -2,8 +2,8 @@
 //! streaming CSV writer, and whatever progress display the caller keeps) and keeping only what
 //! the analysis needs: per instance its regime, its predicates and its (E_ctrl, ε_ω) pair; the
 //! running Pareto fronts (over the feasible runs, and over every run for comparison); and for
-//! one-axis sweeps the curve metrics. Memory is bounded by the chunk plus ~25 bytes per
-//! instance.
+//! one-axis sweeps the curve metrics. Memory is bounded by the chunk plus
+//! `outcome::BYTES_PER_INSTANCE` per instance.
 
 use std::time::Instant;
 

@@ -160,14 +160,15 @@ impl GpuContext {
     }
 }
 
-/// Every adapter this machine offers, described, with its type.
-pub fn list_adapters_typed() -> Vec<(String, wgpu::DeviceType)> {
+/// Every adapter this machine offers, described, and whether it is hardware (not a software
+/// rasteriser such as Mesa's lavapipe, which `--backend auto` passes over for the CPU path).
+pub fn list_adapters() -> Vec<(String, bool)> {
     let instance = new_instance();
     pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()))
         .iter()
         .map(|a| {
             let info = a.get_info();
-            (describe(&info), info.device_type)
+            (describe(&info), info.device_type != wgpu::DeviceType::Cpu)
         })
         .collect()
 }

@@ -1,4 +1,4 @@
-//! Host side of `crates/gpu/src/engine.wgsl`: one pipeline per chamber count (built on first use and
+//! Host side of `shaders/engine.wgsl`: one pipeline per chamber count (built on first use and
 //! cached), the structure-of-arrays buffers of one batch of instances, and the dispatch loop
 //! over ranges of steps.
 //!
@@ -17,8 +17,9 @@ use super::layout::{from_soa, to_soa, GpuAccum, GpuDispatch, GpuParams, GpuState
 use fre_model::batches::{batches_by, in_input_order};
 use fre_model::{Params, Precision, SummaryRecord};
 
-/// The kernel's source, beside this file (`engine.wgsl`).
-pub const ENGINE_WGSL: &str = include_str!("engine.wgsl");
+/// The kernel's source (`shaders/engine.wgsl`, at the top of the repository, where a reader of
+/// the project looks for its shaders).
+pub const ENGINE_WGSL: &str = include_str!("../../../shaders/engine.wgsl");
 
 /// The shader as compiled for `n_chambers` chambers and `workgroup_size` invocations per
 /// workgroup: the host's constants and accessors (`wgsl_prelude`), then `engine.wgsl`.

@@ -1,4 +1,4 @@
-//! The GPU backend: the WGSL ensemble kernel (`crates/gpu/src/engine.wgsl`) through wgpu, f32, one
+//! The GPU backend: the WGSL ensemble kernel (`shaders/engine.wgsl`) through wgpu, f32, one
 //! invocation per instance.
 
 // The GPU structs' derive names this crate by its path (`::fre_gpu::layout::…`).
@@ -9,7 +9,7 @@ pub mod engine;
 pub mod error;
 pub mod layout;
 
-pub use context::{list_adapters_typed, GpuContext};
+pub use context::{list_adapters, GpuContext};
 pub use engine::{Batching, EngineKernel, WorkgroupRequest, WORKGROUP_SIZE};
 pub use error::GpuError;
 

@@ -3,7 +3,7 @@
 //! CPU holds the rows in lanes ([`InLanes`]), the GPU in f32 (`gpu::layout::OnGpu`, whose
 //! `GpuAccum` and the WGSL `struct Accum` with its fold come from the same rows), and every
 //! backend hands the record the rows widened to f64 ([`Accumulated`]). The Rust step
-//! (`model::engine::step`) and the WGSL step (`crates/gpu/src/engine.wgsl`) are the only other
+//! (`model::engine::step`) and the WGSL step (`shaders/engine.wgsl`) are the only other
 //! places that name a row: the two implementations of the contract. A new sum is a field here, a
 //! line in each step, and its use in the record.
 //!

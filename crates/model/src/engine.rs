@@ -1,7 +1,7 @@
 //! One forward-Euler step of a vector of engine instances (one per SIMD lane), in the order of
 //! MODEL.md ("One step, in this order"), generic over the precision through [`Lanes`].
 //!
-//! The WGSL kernel (`crates/gpu/src/engine.wgsl`) transcribes [`step`] for one instance per
+//! The WGSL kernel (`shaders/engine.wgsl`) transcribes [`step`] for one instance per
 //! invocation: keep the two in the same order of operations, so that CPU-f32 and the GPU round
 //! alike. The contract's branches are lane masks here (`select`), plain `if`s there. One
 //! difference of form, not of value: where arcs cannot overlap, this step evaluates the flash

@@ -79,6 +79,52 @@ pub struct Manifest {
     pub finished_utc: String,
 }
 
+/// How a study was asked for, as its shards' manifests record it to rebuild it: the scenario
+/// file (none: the default), the `--set` overrides, a sweep's `--feasible`, `--slice` and
+/// `--refine`, and for `fre eval` its points file.
+pub struct Origin<'a> {
+    pub scenario: Option<&'a Path>,
+    pub set: &'a [String],
+    pub feasible: Option<&'a str>,
+    pub slice: Option<&'a str>,
+    pub refine: bool,
+    pub points: Option<&'a Path>,
+}
+
+impl Manifest {
+    /// A shard's manifest of `study`, asked for as `origin`, run on `backend` (described): the
+    /// fields of the shard's own part (its range, rows, checksum, times) left empty.
+    pub fn template(study: StudyIdentity, origin: &Origin<'_>, backend: String) -> Manifest {
+        let given = |p: &Path| p.display().to_string();
+        let absolute = |p: &Path| std::fs::canonicalize(p).map_or(given(p), |a| given(&a));
+        Manifest {
+            fre_version: env!("CARGO_PKG_VERSION").into(),
+            study_hash: study.hash(),
+            study,
+            shard: Shard { index: 0, count: 1 },
+            start: 0,
+            end: 0,
+            total: 0,
+            rows: 0,
+            checksum: String::new(),
+            part: String::new(),
+            parquet: None,
+            seconds: 0.0,
+            scenario: origin.scenario.map_or(String::new(), given),
+            scenario_abs: origin.scenario.map_or(String::new(), absolute),
+            set: origin.set.to_vec(),
+            feasible: origin.feasible.map(str::to_string),
+            slice: origin.slice.map(str::to_string),
+            refine: origin.refine,
+            round: None,
+            points: origin.points.map(|p| (given(p), absolute(p))),
+            backend,
+            started_utc: String::new(),
+            finished_utc: String::new(),
+        }
+    }
+}
+
 /// The name every file of `shard`'s part starts with.
 fn stem(shard: Shard) -> String {
     format!("part-{:05}-of-{:05}", shard.index, shard.count)
