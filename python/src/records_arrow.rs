@@ -19,7 +19,7 @@ use pyo3::types::PyCapsule;
 
 use fre::explore::instances::Instances;
 use fre::explore::run::Chunk;
-use fre::report::records_layout::{records_columns, Cell, Kind, RecordsColumn, Source};
+use fre::report::records_layout::{records_columns, ColumnKind, FieldValue, RecordsColumn, Source};
 
 /// A records table being filled, chunk by chunk.
 pub struct RecordsTable {
@@ -56,11 +56,11 @@ impl RecordsTable {
             .iter()
             .map(|c| {
                 let t = match c.kind {
-                    Kind::Index => DataType::UInt64,
-                    Kind::Number if c.whole => DataType::Int64,
-                    Kind::Number => DataType::Float64,
-                    Kind::Flag => DataType::Boolean,
-                    Kind::Text => DataType::Utf8,
+                    ColumnKind::Index => DataType::UInt64,
+                    ColumnKind::Number if c.whole => DataType::Int64,
+                    ColumnKind::Number => DataType::Float64,
+                    ColumnKind::Flag => DataType::Boolean,
+                    ColumnKind::Text => DataType::Utf8,
                 };
                 let mut metadata = HashMap::from([("unit".to_string(), c.unit.to_string())]);
                 // A record column's name in the record (`e_th_w0` of `e_th_window`), for
@@ -95,34 +95,36 @@ impl RecordsTable {
             .map(|c| {
                 let cells = rows.clone().map(|k| c.cell(chunk, k, &values[k]));
                 let array: ArrayRef = match c.kind {
-                    Kind::Index => {
+                    ColumnKind::Index => {
                         Arc::new(UInt64Array::from_iter_values(cells.map(|x| match x {
-                            Cell::Index(i) => i,
+                            FieldValue::Index(i) => i,
                             _ => unreachable!("an index column"),
                         })))
                     }
                     // A whole number (a step count, a chamber count) is exact in both.
-                    Kind::Number if c.whole => {
+                    ColumnKind::Number if c.whole => {
                         Arc::new(Int64Array::from_iter_values(cells.map(|x| match x {
-                            Cell::Number(v) => v as i64,
+                            FieldValue::Number(v) => v as i64,
                             _ => unreachable!("a number column"),
                         })))
                     }
-                    Kind::Number => {
+                    ColumnKind::Number => {
                         Arc::new(Float64Array::from_iter_values(cells.map(|x| match x {
-                            Cell::Number(v) => v,
+                            FieldValue::Number(v) => v,
                             _ => unreachable!("a number column"),
                         })))
                     }
-                    Kind::Flag => Arc::new(BooleanArray::from(
+                    ColumnKind::Flag => Arc::new(BooleanArray::from(
                         cells
-                            .map(|x| matches!(x, Cell::Flag(true)))
+                            .map(|x| matches!(x, FieldValue::Flag(true)))
                             .collect::<Vec<bool>>(),
                     )),
-                    Kind::Text => Arc::new(StringArray::from_iter_values(cells.map(|x| match x {
-                        Cell::Text(t) => t,
-                        _ => unreachable!("a text column"),
-                    }))),
+                    ColumnKind::Text => {
+                        Arc::new(StringArray::from_iter_values(cells.map(|x| match x {
+                            FieldValue::Text(t) => t,
+                            _ => unreachable!("a text column"),
+                        })))
+                    }
                 };
                 array
             })

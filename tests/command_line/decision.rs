@@ -54,7 +54,7 @@ fn json(path: &Path) -> serde_json::Value {
 }
 
 /// The decision's scores as this test computes them from the cells (the formulas of
-/// `analysis::decision`'s docs, written again here): share, regret in P_ctrl and ε_ω, CVaR_0.9
+/// `analysis::scores`'s docs, written again here): share, regret in P_ctrl and ε_ω, CVaR_0.9
 /// of ε_ω, score (equal weights on the two regrets), per design in index order (the order
 /// designs first appear in the cells: the grid's in grid order, then the structures' own).
 fn recompute(
@@ -136,6 +136,27 @@ fn recompute(
         .collect()
 }
 
+/// Each row of `decision.csv` carries the scores recomputed here (`want`, in design order),
+/// within 1e-12.
+fn assert_scores_are(decision: &[BTreeMap<String, String>], want: &[[f64; 5]]) {
+    for (row, w) in decision.iter().zip(want) {
+        let got = [
+            num(row, "share"),
+            num(row, "regret_p_ctrl"),
+            num(row, "regret_eps_omega"),
+            num(row, "cvar_eps_omega_rad_s"),
+            num(row, "score"),
+        ];
+        for (g, w) in got.iter().zip(w) {
+            assert!(
+                (g - w).abs() <= 1e-12,
+                "design {}: {got:?} vs {w:?}",
+                row["design"]
+            );
+        }
+    }
+}
+
 #[test]
 fn every_score_recomputed_from_the_cells_matches_decision_csv_and_names_the_answer() {
     let dir = scratch("decision", "scores");
@@ -156,22 +177,7 @@ fn every_score_recomputed_from_the_cells_matches_decision_csv_and_names_the_answ
     let want = recompute(&cells, &["kp", "kd"], &["t_source", "tau0"]);
     let decision = csv(&out.join("decision.csv"));
     assert_eq!(decision.len(), want.len());
-    for (row, w) in decision.iter().zip(&want) {
-        let got = [
-            num(row, "share"),
-            num(row, "regret_p_ctrl"),
-            num(row, "regret_eps_omega"),
-            num(row, "cvar_eps_omega_rad_s"),
-            num(row, "score"),
-        ];
-        for (g, w) in got.iter().zip(w) {
-            assert!(
-                (g - w).abs() <= 1e-12,
-                "design {}: {got:?} vs {w:?}",
-                row["design"]
-            );
-        }
-    }
+    assert_scores_are(&decision, &want);
     // The answer, from the scores: the least score among the designs within 0.1 of the best
     // share; the near-equivalents within 0.05 of it.
     let best_share = want.iter().map(|w| w[0]).fold(0.0, f64::max);
@@ -652,22 +658,7 @@ fn a_structure_with_gains_of_its_own_is_run_at_every_condition_and_scored_with_t
     let want = recompute(&cells, &["kp", "kd", "ki"], &["t_source", "tau0"]);
     let decision = csv(&out.join("decision.csv"));
     assert_eq!(decision.len(), 16);
-    for (row, w) in decision.iter().zip(&want) {
-        let got = [
-            num(row, "share"),
-            num(row, "regret_p_ctrl"),
-            num(row, "regret_eps_omega"),
-            num(row, "cvar_eps_omega_rad_s"),
-            num(row, "score"),
-        ];
-        for (g, w) in got.iter().zip(w) {
-            assert!(
-                (g - w).abs() <= 1e-12,
-                "design {}: {got:?} vs {w:?}",
-                row["design"]
-            );
-        }
-    }
+    assert_scores_are(&decision, &want);
     for row in &decision[8..] {
         assert!(["0.25", "1"].contains(&row["ki"].as_str()), "{row:?}");
         assert_eq!(num(row, "kd"), 0.0);

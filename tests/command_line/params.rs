@@ -5,7 +5,7 @@
 use crate::common;
 
 use common::{repo_path, scenario};
-use fre::model::params::{Bound, Provenance, PARAMS};
+use fre::model::params::{Bound, DefaultSource, PARAMS};
 use fre::model::scenario::params_from_json;
 use fre::model::{validate, Params};
 use fre::report::params_table::params_markdown;
@@ -39,10 +39,10 @@ fn a_missing_field_takes_the_row_s_default_or_is_an_error_naming_it() {
         let parsed = params_from_json(&base, "test");
         let mut want: Params = sc.params.clone();
         if (spec.reset)(&mut want) {
-            assert_ne!(spec.provenance, Provenance::Open, "{}", spec.name);
+            assert_ne!(spec.provenance, DefaultSource::Open, "{}", spec.name);
             assert_eq!(parsed.unwrap(), want, "{}: default", spec.name);
         } else {
-            assert_eq!(spec.provenance, Provenance::Open, "{}", spec.name);
+            assert_eq!(spec.provenance, DefaultSource::Open, "{}", spec.name);
             let e = parsed.unwrap_err().to_string();
             assert!(
                 e.contains(&format!("missing field `{}`", spec.name)),

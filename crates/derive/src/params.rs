@@ -89,7 +89,7 @@ pub fn expand(input: &DeriveInput) -> syn::Result<TokenStream> {
                 name: #key,
                 unit: #unit,
                 bound: #bound,
-                provenance: ::fre_model::params::Provenance::#provenance,
+                provenance: ::fre_model::params::DefaultSource::#provenance,
                 default: || { use ::fre_model::params::ParamValue; #shown },
                 reset: |p: &mut #params| #default_value.map(|v| p.#name = v).is_some(),
                 meaning: #meaning,

@@ -1,6 +1,6 @@
 //! The design decision of a sweep: the `decision` section that states the design question, and
 //! the pipeline that answers it with a recommended design, its near-equivalents, its margins and
-//! how sure the answer is (`analysis::decision` has the scores and their formulas).
+//! how sure the answer is (`analysis::scores` has the scores and their formulas).
 //!
 //! The question is the scenario's `decision` section (`decision_spec`).
 //!
@@ -10,7 +10,7 @@
 //!    sweep's), by `explore::horizon`; the decision reads those records. Cells still unsettled at
 //!    the maximum are run once more at twice it: whether the answer changes says whether the
 //!    maximum is long enough.
-//! 2. **Scores** of every design over the envelope, and the answer (`analysis::decision`).
+//! 2. **Scores** of every design over the envelope, and the answer (`analysis::scores`).
 //! 3. **Edges and plateaus**: a design of the set on the first or last value of a design axis
 //!    is named; consecutive designs of the set along an axis are reported as a range.
 //! 4. **Refinement** (`refine`, or `fre sweep --refine`): a pattern search from the
@@ -31,8 +31,8 @@ use super::decision_spec::{DecisionSpec, MAX_SET_CHECKED};
 use super::horizon::{run_until_settled, HorizonCost, StopReason};
 use super::margins::{find_margins, Margins};
 use super::sweep::Sweep;
-use crate::analysis::decision::{
-    answer, plateaus, score, Answer, Cell, DesignScores, Objective, Reference, OFF_GRID,
+use crate::analysis::scores::{
+    answer, plateaus, score, Answer, CellOutcome, DesignScores, Objective, Reference, OFF_GRID,
 };
 use crate::backend::Backend;
 use crate::backend::BackendError;
@@ -43,7 +43,7 @@ use fre_model::{validate, Params, Precision, RegimeThresholds, SummaryRecord};
 /// horizon its record is of and why it stopped there.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DecisionCell {
-    pub cell: Cell,
+    pub cell: CellOutcome,
     pub t_end_s: f64,
     pub stop: StopReason,
 }
@@ -60,9 +60,10 @@ pub struct DesignEntry {
     pub scores: DesignScores,
 }
 
-/// Where a refinement went and what it gained.
+/// Where the decision's pattern search (its `refine` stage: off the grid from the
+/// recommendation, not the map's quadtree refinement) went and what it gained.
 #[derive(Clone, Debug, Serialize)]
-pub struct Refinement {
+pub struct PatternSearch {
     pub rounds: usize,
     pub candidates: usize,
     pub from: AxisValues,
@@ -174,7 +175,7 @@ pub struct DtCheck {
 pub struct Confidence {
     /// Cells the decision ran longer, where they end, and whether doubling the maximum changes
     /// the answer.
-    pub horizon: HorizonSummary,
+    pub horizon: HorizonCheck,
     /// The numerics check (`confidence.numerics`), over the whole grid.
     pub dt_check: Option<DtCheck>,
     /// The checked set under f32 (CPU), and under the governor's rate halved and doubled
@@ -185,7 +186,7 @@ pub struct Confidence {
 }
 
 #[derive(Clone, Debug, Default, Serialize)]
-pub struct HorizonSummary {
+pub struct HorizonCheck {
     pub sweep_horizon_s: f64,
     pub max_s: f64,
     /// Cells of the grid that had not settled by the sweep's horizon (run longer).
@@ -285,7 +286,7 @@ pub struct Decision {
     pub edges: Vec<String>,
     /// Runs of consecutive designs of the set along an axis, in words.
     pub plateaus: Vec<String>,
-    pub refinement: Option<Refinement>,
+    pub refinement: Option<PatternSearch>,
     /// What the (first) recommended design asks of its actuator.
     pub actuator: Option<Actuator>,
     /// Each structure of the decision answered on its own, against the same envelope and
@@ -315,9 +316,14 @@ pub struct Decision {
 }
 
 /// A cell's objectives and whether it meets the requirements, from its record.
-pub fn cell_of(spec: &DecisionSpec, r: &SummaryRecord, p: &Params, th: &RegimeThresholds) -> Cell {
+pub fn cell_of(
+    spec: &DecisionSpec,
+    r: &SummaryRecord,
+    p: &Params,
+    th: &RegimeThresholds,
+) -> CellOutcome {
     let ok = r.is_ok();
-    Cell {
+    CellOutcome {
         meets: spec.meets(r, p, th),
         e_ctrl: if ok { r.e_em } else { f64::NAN },
         p_ctrl: if ok { r.p_em_w2 } else { f64::NAN },
@@ -347,7 +353,7 @@ pub struct DecisionInput<'a> {
     pub thresholds: &'a RegimeThresholds,
     pub backend: &'a Backend,
     /// Per grid index: the cell at the sweep's horizon, and whether its run settled.
-    pub cells: &'a [Cell],
+    pub cells: &'a [CellOutcome],
     pub settled: &'a [bool],
 }
 
@@ -452,7 +458,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
     let at = grid_cell(&cells);
     let reference = Reference::of(designs, conditions, &at);
     let all_scores =
-        |at: &dyn Fn(usize, usize) -> Cell, reference: &Reference| -> Vec<DesignScores> {
+        |at: &dyn Fn(usize, usize) -> CellOutcome, reference: &Reference| -> Vec<DesignScores> {
             (0..designs)
                 .map(|d| {
                     score(d, reference, &spec.objective, &|k| {
@@ -470,7 +476,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
                     tweak: &dyn Fn(&mut Params),
                     backend: &Backend,
                     cost: &mut StageCost|
-     -> Result<Vec<Vec<Cell>>, BackendError> {
+     -> Result<Vec<Vec<CellOutcome>>, BackendError> {
         let mut params = Vec::new();
         for (n, values) in designs_values.iter().enumerate() {
             for &c in &reference.envelope {
@@ -507,7 +513,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
     // 2b. Numerics: every design at every envelope condition at dt/2 with the governor's
     // sample period held, scored against the reference recomputed there; each score's
     // numerical uncertainty is the change, and designs closer than their combined uncertainty
-    // are never ordered (`analysis::decision::answer`).
+    // are never ordered (`analysis::scores::answer`).
     let dt_check = if spec.numerics {
         let t0 = Instant::now();
         let all: Vec<usize> = (0..designs).collect();
@@ -582,7 +588,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         }
     });
 
-    let mut horizon = HorizonSummary {
+    let mut horizon = HorizonCheck {
         sweep_horizon_s: base_t,
         max_s: spec.horizon_max_s,
         unsettled_at_sweep_horizon: unsettled.len(),
@@ -702,7 +708,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
 
     // Each structure on its own, against the same envelope and reference.
     // The cells of design `d` at the envelope conditions where it meets the requirements.
-    let met = |d: usize| -> Vec<Cell> {
+    let met = |d: usize| -> Vec<CellOutcome> {
         reference
             .envelope
             .iter()
@@ -822,7 +828,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
     }
 
     let score_cells =
-        |d: usize, cells: &[Cell]| score(d, &reference, &spec.objective, &|k| cells[k]);
+        |d: usize, cells: &[CellOutcome]| score(d, &reference, &spec.objective, &|k| cells[k]);
 
     // 4. Refinement.
     if let Some(rounds) = spec.refine_rounds {
@@ -884,7 +890,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
 
     // 6. Confidence: the checked set under variants of the runs.
     let t0 = Instant::now();
-    let judge = |variant: String, cells: &[Vec<Cell>]| {
+    let judge = |variant: String, cells: &[Vec<CellOutcome>]| {
         let s: Vec<DesignScores> = cells
             .iter()
             .zip(&checked)
@@ -1109,7 +1115,7 @@ fn refine(
     goal: &RefineGoal<'_>,
     eval: &mut Evaluate<'_>,
     cost: &mut StageCost,
-) -> Result<Refinement, BackendError> {
+) -> Result<PatternSearch, BackendError> {
     let (rounds, objective, grid_best_share) = (goal.rounds, goal.objective, goal.best_share);
     let names: Vec<&str> = design_axes
         .iter()
@@ -1198,7 +1204,7 @@ fn refine(
         }
     }
     let to = AxisValues(names.iter().map(|n| n.to_string()).zip(at).collect());
-    Ok(Refinement {
+    Ok(PatternSearch {
         rounds: done,
         candidates,
         // Over the design axes, as `to` (the values beyond them are the base's, unrefined).

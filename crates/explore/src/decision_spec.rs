@@ -32,7 +32,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use crate::analysis::decision::{Objective, ScoreName};
+use crate::analysis::scores::{Objective, ScoreName};
 use fre_model::columns::Column;
 use fre_model::record::column;
 use fre_model::{classify, validate, Params, Regime, RegimeThresholds, SummaryRecord};
@@ -142,7 +142,7 @@ struct DecisionFile {
 
 /// A bound on one record column.
 #[derive(Clone, Debug, Serialize)]
-pub struct Bound {
+pub struct ColumnBound {
     pub column: &'static str,
     /// `max` or `min`.
     pub kind: &'static str,
@@ -151,7 +151,7 @@ pub struct Bound {
     pub get: fn(&SummaryRecord) -> f64,
 }
 
-impl Bound {
+impl ColumnBound {
     fn holds(&self, r: &SummaryRecord) -> bool {
         let x = (self.get)(r);
         match self.kind {
@@ -174,7 +174,7 @@ pub struct DecisionSpec {
     /// The regimes a run must be in to meet the requirements.
     pub regimes: Vec<Regime>,
     /// Bounds on record fields.
-    pub bounds: Vec<Bound>,
+    pub bounds: Vec<ColumnBound>,
     pub objective: Objective,
     /// The longest horizon an unsettled cell is run to, s.
     pub horizon_max_s: f64,
@@ -305,7 +305,7 @@ impl DecisionSpec {
                         "decision.requirements.{kind}.{name}: {value} is not finite"
                     ));
                 }
-                bounds.push(Bound {
+                bounds.push(ColumnBound {
                     column: c.name,
                     kind,
                     value,

@@ -4,8 +4,8 @@
 //! of a grid (`limits`) is made from before anything runs.
 
 use super::horizon::{Horizon, HorizonCost};
-use crate::analysis::decision::Cell;
 use crate::analysis::pareto::FrontPoint;
+use crate::analysis::scores::CellOutcome;
 use fre_model::{Predicates, Regime};
 
 /// Bytes the sweep keeps per instance until the analysis has run: its regime, predicates and
@@ -44,7 +44,7 @@ pub struct SweepOutcome {
     /// Whether each instance settled by its horizon (`model::settled`).
     pub settled: Vec<bool>,
     /// With a decision: each instance's cell as the decision reads it (`explore::decision`).
-    pub decision_cells: Vec<Cell>,
+    pub decision_cells: Vec<CellOutcome>,
     /// With a sweep horizon: what the runs cost and why they stopped.
     pub horizon: Option<HorizonOutcome>,
     pub seconds: f64,

@@ -12,8 +12,8 @@ use super::horizon::{Horizon, HorizonCost};
 use super::instances::Instances;
 use super::outcome::{CurvePoint, HorizonOutcome, SweepOutcome};
 use super::sweep::Sweep;
-use crate::analysis::decision::Cell;
 use crate::analysis::pareto::{FrontPoint, RunningFront};
+use crate::analysis::scores::CellOutcome;
 use crate::backend::Backend;
 use crate::backend::BackendError;
 use fre_model::{predicates, settled, Params, Predicates, Regime, RegimeThresholds, SummaryRecord};
@@ -75,7 +75,7 @@ pub struct OutcomeBuilder<'a> {
     front_unfiltered: RunningFront,
     curve: Vec<CurvePoint>,
     settled: Vec<bool>,
-    decision_cells: Vec<Cell>,
+    decision_cells: Vec<CellOutcome>,
     horizon: Option<HorizonOutcome>,
 }
 

@@ -67,7 +67,7 @@ choice_enum! {
 /// Where a parameter's default comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
-pub enum Provenance {
+pub enum DefaultSource {
     /// Section 10.1 or eqs. (14–15) of the paper.
     Paper,
     /// The paper leaves it open: a scenario must give it (see `scenarios/baseline.json`).
@@ -245,7 +245,7 @@ pub struct ParamSpec {
     /// The values `validate` accepts.
     pub bound: Bound,
     /// Where the default comes from.
-    pub provenance: Provenance,
+    pub provenance: DefaultSource,
     /// The default as `fre params` prints it: the value, or the rule that gives it
     /// ("0.8·t_source"); "required" for an open parameter.
     pub default: fn() -> String,

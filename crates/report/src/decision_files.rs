@@ -4,6 +4,7 @@
 
 use std::fmt::Write as _;
 
+use fre_explore::analysis::scores::ScoreName;
 use fre_explore::decision::Decision;
 use fre_explore::sweep::Sweep;
 
@@ -19,9 +20,11 @@ pub fn decision_csv(sweep: &Sweep, d: &Decision) -> String {
     for p in &set.params {
         let _ = write!(out, ",{p}");
     }
-    out.push_str(
-        ",meets,share,regret_p_ctrl,regret_eps_omega,cvar_eps_omega_rad_s,score,uncertainty,answer\n",
-    );
+    out.push_str(",meets,share");
+    for n in ScoreName::ALL {
+        let _ = write!(out, ",{}", n.header());
+    }
+    out.push_str(",score,uncertainty,answer\n");
     let role = |design: usize| {
         if d.recommended.iter().any(|e| e.design == design) {
             "recommended"
@@ -36,14 +39,13 @@ pub fn decision_csv(sweep: &Sweep, d: &Decision) -> String {
         for v in set.values(sweep, s.design) {
             let _ = write!(out, ",{v}");
         }
+        let _ = write!(out, ",{},{}", s.meets, s.share);
+        for n in ScoreName::ALL {
+            let _ = write!(out, ",{}", n.of(s));
+        }
         let _ = writeln!(
             out,
-            ",{},{},{},{},{},{},{},{}",
-            s.meets,
-            s.share,
-            s.regret_p_ctrl,
-            s.regret_eps_omega,
-            s.cvar_eps_omega,
+            ",{},{},{}",
             s.score,
             s.uncertainty.map_or(String::new(), |u| u.to_string()),
             role(s.design)

@@ -3,14 +3,14 @@
 
 use serde::Serialize;
 
-use fre_model::params::{ParamSpec, Provenance, PARAMS};
+use fre_model::params::{DefaultSource, ParamSpec, PARAMS};
 
 /// "paper: 0.8", "required (open)", "fre: 0: the paper's raw difference".
 fn default_text(s: &ParamSpec) -> String {
     match s.provenance {
-        Provenance::Open => "required (open)".into(),
-        Provenance::Paper => format!("paper: {}", (s.default)()),
-        Provenance::Fre => format!("fre: {}", (s.default)()),
+        DefaultSource::Open => "required (open)".into(),
+        DefaultSource::Paper => format!("paper: {}", (s.default)()),
+        DefaultSource::Fre => format!("fre: {}", (s.default)()),
     }
 }
 
@@ -76,7 +76,7 @@ pub fn params_markdown() -> String {
 struct Row {
     name: &'static str,
     unit: &'static str,
-    provenance: Provenance,
+    provenance: DefaultSource,
     default: String,
     range: String,
     /// The range's ends as numbers (`Bound::limits`), null where unbounded or a choice.

@@ -8,6 +8,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::{Context, Result};
+use fre_explore::analysis::scores::ScoreName;
 use serde_json::Value;
 
 use super::readme::Section;
@@ -212,7 +213,7 @@ fn objective_text(objective: &Value) -> String {
         .flatten()
         .map(|w| {
             let name = w[0].as_str().unwrap_or("?");
-            let meaning = fre_explore::analysis::decision::ScoreName::from_name(name)
+            let meaning = fre_explore::analysis::scores::ScoreName::from_name(name)
                 .map_or(name, |s| s.meaning());
             format!("{meaning} (weight {:.3})", f(&w[1]))
         })
@@ -237,7 +238,7 @@ pub fn decision_headline(s: &Value) -> String {
     let h = &d["confidence"]["horizon"];
     let _ = writeln!(
         out,
-        "**The question** (`{name}.json`'s `decision`): a gain pair meets the requirements at a condition when its run is {}; pick the pair that meets them at the largest share of the operating envelope, then the least {} over the whole envelope (a failed condition counts as the worst), near-equivalent within {} in share and {} in score (`crates/explore/src/analysis/decision.rs` has the formulas). Of the grid's {} cells, {} had not settled by {} s (their walls still warming, `model::settled`); each ran again with its horizon doubled until it settled{}, the longest to {} s ({} still unsettled at the {} s maximum). The envelope is {} of the {} conditions.\n",
+        "**The question** (`{name}.json`'s `decision`): a gain pair meets the requirements at a condition when its run is {}; pick the pair that meets them at the largest share of the operating envelope, then the least {} over the whole envelope (a failed condition counts as the worst), near-equivalent within {} in share and {} in score (`crates/explore/src/analysis/scores.rs` has the formulas). Of the grid's {} cells, {} had not settled by {} s (their walls still warming, `model::settled`); each ran again with its horizon doubled until it settled{}, the longest to {} s ({} still unsettled at the {} s maximum). The envelope is {} of the {} conditions.\n",
         d["requirements"].as_str().unwrap_or("?"),
         objective_text(&d["objective"]),
         f(&d["objective"]["share_tolerance"]),
@@ -262,17 +263,27 @@ pub fn decision_headline(s: &Value) -> String {
         let _ = writeln!(out, "**No answer**: {why}.\n");
         return out;
     }
+    // Each score by its name in the summary (the serde field is the scenario name), from the
+    // one table of scores (`ScoreName`); a CVaR in rad/s at two decimals, a regret at three.
+    let scores_of = |e: &Value| -> String {
+        ScoreName::ALL
+            .iter()
+            .map(|n| match n {
+                ScoreName::CvarEpsOmega => format!("{:.2}", f(&e[n.name()])),
+                _ => format!("{:.3}", f(&e[n.name()])),
+            })
+            .collect::<Vec<_>>()
+            .join(" | ")
+    };
     let row = |e: &Value| {
         format!(
-            "| {} | {} of {} ({:.1} %; {:.1} % of the range) | {:.3} | {:.3} | {:.2} | {:.4} | {} |",
+            "| {} | {} of {} ({:.1} %; {:.1} % of the range) | {} | {:.4} | {} |",
             design(&e["values"]),
             e["meets"].as_u64().unwrap_or(0),
             d["envelope"].as_u64().unwrap_or(0),
             100.0 * f(&e["share"]),
             percent_of_range(&e["meets"], d),
-            f(&e["regret_p_ctrl"]),
-            f(&e["regret_eps_omega"]),
-            f(&e["cvar_eps_omega"]),
+            scores_of(e),
             f(&e["score"]),
             e["uncertainty"]
                 .as_f64()
@@ -299,7 +310,13 @@ pub fn decision_headline(s: &Value) -> String {
             .as_array()
             .map_or(0, |a| a.len().saturating_sub(rec.len()))
     );
-    out.push_str("| design | meets at | regret P_ctrl | regret ε_ω | CVaR₀.₉ ε_ω (rad/s) | score | ± (dt/2) |\n|---|---|---|---|---|---|---|\n");
+    let labels: Vec<&str> = ScoreName::ALL.iter().map(|n| n.label()).collect();
+    let _ = writeln!(
+        out,
+        "| design | meets at | {} | score | ± (dt/2) |\n|---|---|{}---|---|",
+        labels.join(" | "),
+        "---|".repeat(labels.len())
+    );
     for e in d["near_equivalent"].as_array().into_iter().flatten() {
         let _ = writeln!(out, "{}", row(e));
     }

@@ -15,7 +15,7 @@ use fre_model::SummaryRecord;
 
 /// What a column holds, as a typed file stores it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Kind {
+pub enum ColumnKind {
     /// A grid index (u64).
     Index,
     Number,
@@ -44,7 +44,7 @@ pub enum Source {
 #[derive(Clone, Debug)]
 pub struct RecordsColumn {
     pub name: String,
-    pub kind: Kind,
+    pub kind: ColumnKind,
     pub source: Source,
     /// Its unit ("" for none).
     pub unit: &'static str,
@@ -56,7 +56,7 @@ pub struct RecordsColumn {
 
 /// One value of a row.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Cell<'a> {
+pub enum FieldValue<'a> {
     Index(u64),
     Number(f64),
     Flag(bool),
@@ -74,7 +74,7 @@ pub fn records_columns(instances: &(impl Instances + ?Sized)) -> Vec<RecordsColu
         whole: false,
     };
     let predicates = Predicates::default().columns().map(|(name, _)| name);
-    let mut out = vec![col("index".into(), Kind::Index, Source::Index, "")];
+    let mut out = vec![col("index".into(), ColumnKind::Index, Source::Index, "")];
     out.extend(
         instances
             .varied()
@@ -82,7 +82,7 @@ pub fn records_columns(instances: &(impl Instances + ?Sized)) -> Vec<RecordsColu
             .enumerate()
             .map(|(k, (name, unit))| RecordsColumn {
                 whole: param_spec(name).is_some_and(|s| s.bound.is_whole()),
-                ..col(name.into(), Kind::Number, Source::Param(k), unit)
+                ..col(name.into(), ColumnKind::Number, Source::Param(k), unit)
             }),
     );
     out.extend(
@@ -91,21 +91,26 @@ pub fn records_columns(instances: &(impl Instances + ?Sized)) -> Vec<RecordsColu
             .filter(|c| !predicates.contains(&c.name))
             .map(|c| RecordsColumn {
                 whole: c.whole,
-                ..col(c.header(), Kind::Number, Source::Record(c), c.unit)
+                ..col(c.header(), ColumnKind::Number, Source::Record(c), c.unit)
             }),
     );
     out.extend(
         predicates
             .iter()
             .enumerate()
-            .map(|(k, name)| col(name.to_string(), Kind::Flag, Source::Predicate(k), "")),
+            .map(|(k, name)| col(name.to_string(), ColumnKind::Flag, Source::Predicate(k), "")),
     );
-    out.push(col("regime".into(), Kind::Text, Source::Regime, ""));
+    out.push(col("regime".into(), ColumnKind::Text, Source::Regime, ""));
     if instances.horizon().is_some() {
-        out.push(col("t_end_s".into(), Kind::Number, Source::Horizon, "s"));
+        out.push(col(
+            "t_end_s".into(),
+            ColumnKind::Number,
+            Source::Horizon,
+            "s",
+        ));
         out.push(col(
             "stop_reason".into(),
-            Kind::Text,
+            ColumnKind::Text,
             Source::StopReason,
             "",
         ));
@@ -115,20 +120,20 @@ pub fn records_columns(instances: &(impl Instances + ?Sized)) -> Vec<RecordsColu
 
 impl RecordsColumn {
     /// Its value in row `k` of `chunk`, whose varied parameters' values are `values`.
-    pub fn cell<'a>(&self, chunk: &Chunk<'a>, k: usize, values: &[f64]) -> Cell<'a> {
+    pub fn cell<'a>(&self, chunk: &Chunk<'a>, k: usize, values: &[f64]) -> FieldValue<'a> {
         let horizon = || {
             chunk
                 .horizons
                 .expect("a sweep with a horizon gives every chunk its horizons")[k]
         };
         match self.source {
-            Source::Index => Cell::Index(chunk.index(k) as u64),
-            Source::Param(a) => Cell::Number(values[a]),
-            Source::Record(c) => Cell::Number((c.value)(&chunk.records[k])),
-            Source::Predicate(p) => Cell::Flag(chunk.predicates[k].columns()[p].1),
-            Source::Regime => Cell::Text(chunk.predicates[k].regime().name()),
-            Source::Horizon => Cell::Number(horizon().0),
-            Source::StopReason => Cell::Text(horizon().1.name()),
+            Source::Index => FieldValue::Index(chunk.index(k) as u64),
+            Source::Param(a) => FieldValue::Number(values[a]),
+            Source::Record(c) => FieldValue::Number((c.value)(&chunk.records[k])),
+            Source::Predicate(p) => FieldValue::Flag(chunk.predicates[k].columns()[p].1),
+            Source::Regime => FieldValue::Text(chunk.predicates[k].regime().name()),
+            Source::Horizon => FieldValue::Number(horizon().0),
+            Source::StopReason => FieldValue::Text(horizon().1.name()),
         }
     }
 }

@@ -20,7 +20,7 @@ use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::types::Type;
 
 use super::provenance::Provenance;
-use super::records_layout::{records_columns, Cell, Kind, Source};
+use super::records_layout::{records_columns, ColumnKind, FieldValue, Source};
 use fre_explore::instances::Instances;
 use fre_explore::run::Chunk;
 
@@ -44,7 +44,7 @@ fn schema(instances: &(impl Instances + ?Sized)) -> Result<Type> {
     let fields = records_columns(instances)
         .iter()
         .map(|c| match c.kind {
-            Kind::Index => column(
+            ColumnKind::Index => column(
                 &c.name,
                 PhysicalType::INT64,
                 Some(LogicalType::Integer(IntType {
@@ -52,9 +52,11 @@ fn schema(instances: &(impl Instances + ?Sized)) -> Result<Type> {
                     is_signed: false,
                 })),
             ),
-            Kind::Number => column(&c.name, PhysicalType::DOUBLE, None),
-            Kind::Flag => column(&c.name, PhysicalType::BOOLEAN, None),
-            Kind::Text => column(&c.name, PhysicalType::BYTE_ARRAY, Some(LogicalType::String)),
+            ColumnKind::Number => column(&c.name, PhysicalType::DOUBLE, None),
+            ColumnKind::Flag => column(&c.name, PhysicalType::BOOLEAN, None),
+            ColumnKind::Text => {
+                column(&c.name, PhysicalType::BYTE_ARRAY, Some(LogicalType::String))
+            }
         })
         .collect::<Result<Vec<_>>>()?;
     Ok(Type::group_type_builder("records")
@@ -129,40 +131,41 @@ impl ParquetRecords {
                 .next_column()
                 .map_err(&failed)?
                 .expect("the schema has a column for each of the layout's");
-            let cells: Vec<Cell> = rows.clone().map(|k| c.cell(chunk, k, &values[k])).collect();
+            let cells: Vec<FieldValue> =
+                rows.clone().map(|k| c.cell(chunk, k, &values[k])).collect();
             match (col.untyped(), c.kind) {
-                (ColumnWriter::Int64ColumnWriter(w), Kind::Index) => {
+                (ColumnWriter::Int64ColumnWriter(w), ColumnKind::Index) => {
                     let v: Vec<i64> = cells
                         .iter()
                         .map(|x| match x {
-                            Cell::Index(i) => *i as i64,
+                            FieldValue::Index(i) => *i as i64,
                             _ => unreachable!("an index column"),
                         })
                         .collect();
                     w.write_batch(&v, None, None).map_err(&failed)?;
                 }
-                (ColumnWriter::DoubleColumnWriter(w), Kind::Number) => {
+                (ColumnWriter::DoubleColumnWriter(w), ColumnKind::Number) => {
                     let v: Vec<f64> = cells
                         .iter()
                         .map(|x| match x {
-                            Cell::Number(v) => *v,
+                            FieldValue::Number(v) => *v,
                             _ => unreachable!("a number column"),
                         })
                         .collect();
                     w.write_batch(&v, None, None).map_err(&failed)?;
                 }
-                (ColumnWriter::BoolColumnWriter(w), Kind::Flag) => {
+                (ColumnWriter::BoolColumnWriter(w), ColumnKind::Flag) => {
                     let v: Vec<bool> = cells
                         .iter()
-                        .map(|x| matches!(x, Cell::Flag(true)))
+                        .map(|x| matches!(x, FieldValue::Flag(true)))
                         .collect();
                     w.write_batch(&v, None, None).map_err(&failed)?;
                 }
-                (ColumnWriter::ByteArrayColumnWriter(w), Kind::Text) => {
+                (ColumnWriter::ByteArrayColumnWriter(w), ColumnKind::Text) => {
                     let v: Vec<ByteArray> = cells
                         .iter()
                         .map(|x| match x {
-                            Cell::Text(t) => ByteArray::from(*t),
+                            FieldValue::Text(t) => ByteArray::from(*t),
                             _ => unreachable!("a text column"),
                         })
                         .collect();

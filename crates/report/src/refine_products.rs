@@ -15,7 +15,7 @@ use super::records_writer::RecordsWriter;
 use super::refine_files::{map_boundaries_csv, map_csv};
 use super::refine_plots::RefinedMapFigure;
 use super::sweep_products::write_sweep_explorer;
-use super::sweep_products::{json, save_figure, HorizonSummary};
+use super::sweep_products::{json, save_figure, HorizonJson};
 use super::ReportError;
 use fre_explore::axis::Axis;
 use fre_explore::boundaries::BoundaryKind;
@@ -102,7 +102,7 @@ struct RefinedSummary<'a> {
     /// Share of the runs that settled by their horizon.
     settled_share: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
-    horizon: Option<HorizonSummary<'a>>,
+    horizon: Option<HorizonJson<'a>>,
     /// The values of the axes other than the map's where the figure cuts them.
     slice: BTreeMap<&'a str, f64>,
     files: Vec<String>,
@@ -219,7 +219,7 @@ pub fn write_refined_products(
             .horizon
             .as_ref()
             .zip(study.horizon.as_ref())
-            .map(|(spec, outcome)| HorizonSummary { spec, outcome }),
+            .map(|(spec, outcome)| HorizonJson { spec, outcome }),
         slice: study.map_values(map).into_iter().collect(),
         files: files.clone(),
         warnings,

@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 use std::io::Write;
 
-use super::records_layout::{records_columns, Cell};
+use super::records_layout::{records_columns, FieldValue};
 use fre_explore::analysis::pareto::FrontPoint;
 use fre_explore::analysis::robust::Robust;
 use fre_explore::boundaries::Boundaries;
@@ -38,10 +38,10 @@ pub fn write_record_rows(
                 line.push(',');
             }
             let _ = match c.cell(chunk, k, &values) {
-                Cell::Index(i) => write!(line, "{i}"),
-                Cell::Number(v) => write!(line, "{v}"),
-                Cell::Flag(b) => write!(line, "{}", b as u8),
-                Cell::Text(t) => write!(line, "{t}"),
+                FieldValue::Index(i) => write!(line, "{i}"),
+                FieldValue::Number(v) => write!(line, "{v}"),
+                FieldValue::Flag(b) => write!(line, "{}", b as u8),
+                FieldValue::Text(t) => write!(line, "{t}"),
             };
         }
         line.push('\n');

@@ -45,7 +45,7 @@ pub struct StudyInfo<'a> {
 
 /// A sweep's per-instance horizon as `summary.json` gives it (a refined map's too).
 #[derive(Serialize)]
-pub(super) struct HorizonSummary<'a> {
+pub(super) struct HorizonJson<'a> {
     #[serde(flatten)]
     pub spec: &'a fre_explore::horizon::HorizonSpec,
     #[serde(flatten)]
@@ -95,7 +95,7 @@ struct RobustSummary<'a> {
     robust_front_size: usize,
     knee: Option<RobustKnee<'a>>,
     /// Whether the robust knee stands out on the near-best designs' front.
-    knee_verdict: Option<&'a fre_explore::analysis::decision::KneeVerdict>,
+    knee_verdict: Option<&'a fre_explore::analysis::scores::KneeVerdict>,
     /// The robust knee against each condition's own knee, where it is feasible.
     knee_cost: Option<fre_explore::analysis::robust::KneeCost>,
 }
@@ -129,7 +129,7 @@ struct SweepSummary<'a> {
     /// With a per-instance horizon: its spec, what it cost beside the fixed horizon at its
     /// maximum, and the records by stop reason and by horizon.
     #[serde(skip_serializing_if = "Option::is_none")]
-    horizon: Option<HorizonSummary<'a>>,
+    horizon: Option<HorizonJson<'a>>,
     feasible_regimes: Vec<&'static str>,
     feasible_runs: usize,
     pareto_front_size: usize,
@@ -141,7 +141,7 @@ struct SweepSummary<'a> {
     robust: Option<RobustSummary<'a>>,
     /// Whether the feasible front's knee stands out, or the set to choose from.
     #[serde(skip_serializing_if = "Option::is_none")]
-    knee_verdict: Option<&'a fre_explore::analysis::decision::KneeVerdict>,
+    knee_verdict: Option<&'a fre_explore::analysis::scores::KneeVerdict>,
     /// The design decision: the recommendation, its near-equivalents, margins and confidence.
     #[serde(skip_serializing_if = "Option::is_none")]
     decision: Option<&'a fre_explore::decision::Decision>,
@@ -432,7 +432,7 @@ pub fn write_products(
             .horizon
             .as_ref()
             .zip(out.horizon.as_ref())
-            .map(|(spec, outcome)| HorizonSummary { spec, outcome }),
+            .map(|(spec, outcome)| HorizonJson { spec, outcome }),
         feasible_regimes: sweep.feasible_names(),
         feasible_runs: study.feasible_runs,
         pareto_front_size: out.front.len(),

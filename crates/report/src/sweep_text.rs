@@ -2,6 +2,7 @@
 
 use std::fmt::Write;
 
+use fre_explore::analysis::scores::ScoreName;
 use fre_explore::boundaries::BoundaryPoint;
 use fre_explore::decision::{Decision, DesignEntry};
 use fre_explore::instances::Instances;
@@ -223,16 +224,17 @@ pub fn decision_text(d: &Decision) -> String {
         return text;
     }
     let show = |e: &DesignEntry| {
+        let scores: Vec<String> = ScoreName::ALL
+            .iter()
+            .map(|n| format!("{} {:.3}", n.label(), n.of(&e.scores)))
+            .collect();
         format!(
-            "{}: meets at {} of {} envelope conditions ({:.1} %), regret P_ctrl {:.3}, ε_ω {:.3}, \
-             CVaR ε_ω {:.3} rad/s, score {:.4}{}",
+            "{}: meets at {} of {} envelope conditions ({:.1} %), {}, score {:.4}{}",
             e.values.describe(),
             e.scores.meets,
             d.envelope,
             100.0 * e.scores.share,
-            e.scores.regret_p_ctrl,
-            e.scores.regret_eps_omega,
-            e.scores.cvar_eps_omega,
+            scores.join(", "),
             e.scores.score,
             e.scores
                 .uncertainty

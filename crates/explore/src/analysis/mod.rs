@@ -2,7 +2,7 @@
 //! bisection, design across operating conditions (robust fronts), and the decision's scores.
 
 pub mod boundary;
-pub mod decision;
 pub mod pareto;
 pub mod quadtree;
 pub mod robust;
+pub mod scores;

@@ -46,7 +46,7 @@ pub const CVAR_ALPHA: f64 = 0.9;
 
 /// One cell as the decision reads it.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Cell {
+pub struct CellOutcome {
     /// Whether the design meets the requirements at this condition.
     pub meets: bool,
     /// E_ctrl = E_EM, J, over the cell's own horizon (NaN for a run that did not finish):
@@ -99,6 +99,33 @@ impl ScoreName {
             }
             ScoreName::RegretEpsOmega => "regret in speed error ε_ω",
             ScoreName::CvarEpsOmega => "CVaR₀.₉ of the speed error ε_ω",
+        }
+    }
+
+    /// Its column in `decision.csv` (the name, with the unit where it has one).
+    pub fn header(self) -> &'static str {
+        match self {
+            ScoreName::RegretPCtrl => "regret_p_ctrl",
+            ScoreName::RegretEpsOmega => "regret_eps_omega",
+            ScoreName::CvarEpsOmega => "cvar_eps_omega_rad_s",
+        }
+    }
+
+    /// How the terminal's text and the README's tables label it, with its unit.
+    pub fn label(self) -> &'static str {
+        match self {
+            ScoreName::RegretPCtrl => "regret P_ctrl",
+            ScoreName::RegretEpsOmega => "regret ε_ω",
+            ScoreName::CvarEpsOmega => "CVaR₀.₉ ε_ω (rad/s)",
+        }
+    }
+
+    /// Its value among a design's scores, in its own unit (the CVaR in rad/s).
+    pub fn of(self, s: &DesignScores) -> f64 {
+        match self {
+            ScoreName::RegretPCtrl => s.regret_p_ctrl,
+            ScoreName::RegretEpsOmega => s.regret_eps_omega,
+            ScoreName::CvarEpsOmega => s.cvar_eps_omega,
         }
     }
 
@@ -164,7 +191,11 @@ pub struct Reference {
 
 impl Reference {
     /// The reference of a grid: `cell(d, c)` for every design and condition.
-    pub fn of(designs: usize, conditions: usize, cell: &dyn Fn(usize, usize) -> Cell) -> Self {
+    pub fn of(
+        designs: usize,
+        conditions: usize,
+        cell: &dyn Fn(usize, usize) -> CellOutcome,
+    ) -> Self {
         let (mut envelope, mut ranges) = (Vec::new(), Vec::new());
         let mut eps_penalty = 0.0_f64;
         for c in 0..conditions {
@@ -231,11 +262,11 @@ pub struct DesignScores {
 }
 
 impl DesignScores {
+    /// Score `s` as the weighted score reads it: the CVaR over ε_pen, the regrets as they are.
     fn named(&self, s: ScoreName, eps_penalty: f64) -> f64 {
         match s {
-            ScoreName::RegretPCtrl => self.regret_p_ctrl,
-            ScoreName::RegretEpsOmega => self.regret_eps_omega,
             ScoreName::CvarEpsOmega => self.cvar_eps_omega / eps_penalty.max(f64::MIN_POSITIVE),
+            _ => s.of(self),
         }
     }
 }
@@ -255,7 +286,7 @@ pub fn score(
     design: usize,
     reference: &Reference,
     objective: &Objective,
-    cell: &dyn Fn(usize) -> Cell,
+    cell: &dyn Fn(usize) -> CellOutcome,
 ) -> DesignScores {
     let n = reference.envelope.len();
     let (mut meets, mut re, mut rw) = (0usize, 0.0, 0.0);
@@ -301,7 +332,7 @@ pub fn score(
     s
 }
 
-impl Cell {
+impl CellOutcome {
     /// Whether the cell meets the requirements with finite objectives: only such cells are
     /// scored and set the reference.
     pub fn scored(&self) -> bool {
@@ -612,7 +643,7 @@ mod tests {
     #[test]
     fn the_scores_of_a_hand_built_grid_are_the_hand_computed_ones() {
         // 3 designs × 2 conditions; d2 fails at c0, d0 at c1.
-        let c = |meets, p_ctrl, eps_omega| Cell {
+        let c = |meets, p_ctrl, eps_omega| CellOutcome {
             meets,
             e_ctrl: f64::NAN,
             p_ctrl,
@@ -735,7 +766,7 @@ mod tests {
     /// power.
     #[test]
     fn the_decision_weighs_power_not_the_energy_of_each_cell_s_horizon() {
-        let c = |e_ctrl: f64, p_ctrl: f64| Cell {
+        let c = |e_ctrl: f64, p_ctrl: f64| CellOutcome {
             meets: true,
             e_ctrl,
             p_ctrl,
