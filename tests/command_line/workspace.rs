@@ -177,6 +177,44 @@ fn each_crate_depends_only_on_the_crates_below_it() {
     assert!(reachable(graph, "fre").is_superset(&below_the_binary));
 }
 
+/// `graph` with each module's imports kept to the graph's own modules.
+fn within_itself(
+    mut graph: BTreeMap<String, BTreeSet<String>>,
+) -> BTreeMap<String, BTreeSet<String>> {
+    let modules: BTreeSet<String> = graph.keys().cloned().collect();
+    for deps in graph.values_mut() {
+        deps.retain(|d| modules.contains(d));
+    }
+    graph
+}
+
+/// A source file's code as the import readers see it: the `#[cfg(test)]` tail and comments
+/// left out.
+fn code_of(path: &std::path::Path) -> String {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.split("#[cfg(test)]")
+        .next()
+        .unwrap()
+        .lines()
+        .map(|l| l.split("//").next().unwrap())
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// The module names `code` follows `prefix` (`crate::`, `super::`) with, where the prefix starts a
+/// path (not the tail of another name).
+fn modules_after(code: &str, prefix: &str) -> Vec<String> {
+    code.match_indices(prefix)
+        .filter(|(i, _)| !code[..*i].ends_with(|c: char| c.is_alphanumeric() || c == '_'))
+        .map(|(i, _)| {
+            code[i + prefix.len()..]
+                .chars()
+                .take_while(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || *c == '_')
+                .collect()
+        })
+        .collect()
+}
+
 /// The modules of each crate's top level (a file, or a folder with its `mod.rs`) that each
 /// imports, read off its source: `crate::m` anywhere, and `super::m` in a top-level file (in a
 /// folder's files `super` is the folder). Comments and the `#[cfg(test)]` tail are left out.
@@ -191,17 +229,6 @@ fn module_imports(src: &std::path::Path) -> BTreeMap<String, BTreeSet<String>> {
             }
         }
     }
-    let after = |text: &str, prefix: &str| -> Vec<String> {
-        text.match_indices(prefix)
-            .filter(|(i, _)| !text[..*i].ends_with(|c: char| c.is_alphanumeric() || c == '_'))
-            .map(|(i, _)| {
-                text[i + prefix.len()..]
-                    .chars()
-                    .take_while(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || *c == '_')
-                    .collect()
-            })
-            .collect()
-    };
     let mut all = Vec::new();
     files(src, &mut all);
     let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
@@ -215,26 +242,16 @@ fn module_imports(src: &std::path::Path) -> BTreeMap<String, BTreeSet<String>> {
         if parts == ["lib"] {
             continue;
         }
-        let text = std::fs::read_to_string(&path).unwrap();
-        let code = text.split("#[cfg(test)]").next().unwrap();
-        let code: String = code
-            .lines()
-            .map(|l| l.split("//").next().unwrap())
-            .collect::<Vec<_>>()
-            .join("\n");
+        let code = code_of(&path);
         let top_level = parts.len() == 1 || (parts.len() == 2 && parts[1] == "mod");
-        let mut deps: BTreeSet<String> = after(&code, "crate::").into_iter().collect();
+        let mut deps: BTreeSet<String> = modules_after(&code, "crate::").into_iter().collect();
         if top_level {
-            deps.extend(after(&code, "super::"));
+            deps.extend(modules_after(&code, "super::"));
         }
         deps.remove(&parts[0]);
         graph.entry(parts[0].clone()).or_default().extend(deps);
     }
-    let modules: BTreeSet<String> = graph.keys().cloned().collect();
-    for deps in graph.values_mut() {
-        deps.retain(|d| modules.contains(d));
-    }
-    graph
+    within_itself(graph)
 }
 
 /// The files of a folder module (`dir`, with its `mod.rs`) that each imports among its
@@ -249,33 +266,13 @@ fn folder_imports(dir: &std::path::Path) -> BTreeMap<String, BTreeSet<String>> {
         if p.extension().is_none_or(|x| x != "rs") || name == "mod" {
             continue;
         }
-        let text = std::fs::read_to_string(&p).unwrap();
-        let code: String = text
-            .split("#[cfg(test)]")
-            .next()
-            .unwrap()
-            .lines()
-            .map(|l| l.split("//").next().unwrap())
-            .collect::<Vec<_>>()
-            .join("\n");
-        let deps: BTreeSet<String> = code
-            .match_indices("super::")
-            .filter(|(i, _)| !code[..*i].ends_with(|c: char| c.is_alphanumeric() || c == '_'))
-            .map(|(i, _)| {
-                code[i + "super::".len()..]
-                    .chars()
-                    .take_while(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || *c == '_')
-                    .collect::<String>()
-            })
+        let deps: BTreeSet<String> = modules_after(&code_of(&p), "super::")
+            .into_iter()
             .filter(|d| *d != name)
             .collect();
         graph.insert(name, deps);
     }
-    let modules: BTreeSet<String> = graph.keys().cloned().collect();
-    for deps in graph.values_mut() {
-        deps.retain(|d| modules.contains(d));
-    }
-    graph
+    within_itself(graph)
 }
 
 /// Panics naming the first module of `graph` that reaches itself.

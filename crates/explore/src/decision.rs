@@ -450,12 +450,12 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
     }
 
     // 2. Scores and the answer.
-    let grid_cell = |cells: &[DecisionCell]| {
+    let cells_of_designs = |cells: &[DecisionCell]| {
         let cells = cells.to_vec();
         let set = &set;
         move |d: usize, c: usize| cells[set.cell(sweep, d, c)].cell
     };
-    let at = grid_cell(&cells);
+    let at = cells_of_designs(&cells);
     let reference = Reference::of(designs, conditions, &at);
     let all_scores =
         |at: &dyn Fn(usize, usize) -> CellOutcome, reference: &Reference| -> Vec<DesignScores> {
@@ -620,7 +620,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         )? {
             doubled[i] = c;
         }
-        let at2 = grid_cell(&doubled);
+        let at2 = cells_of_designs(&doubled);
         let ref2 = Reference::of(designs, conditions, &at2);
         let answer2 = answer(&all_scores(&at2, &ref2)[..set.grid], &spec.objective);
         horizon.same_at_double_max =
