@@ -337,6 +337,29 @@ fn unsettled_runs_are_counted_so_run_longer_and_doubling_the_maximum_keeps_the_a
             r["record"]["eps_omega"].as_f64().unwrap(),
             num(longest, "eps_omega_rad_s")
         );
+        // And every extended cell is judged at its own horizon: its `meets` is the steady
+        // regime of the direct run at its `t_end_s` (the classifier's windows are fractions of
+        // the horizon), through one `fre eval` of all of them.
+        let extended: Vec<&BTreeMap<String, String>> =
+            cells.iter().filter(|c| num(c, "t_end_s") > 8.0).collect();
+        let mut points = String::from("kp,kd,t_source,tau0,t_end\n");
+        for c in &extended {
+            points.push_str(&format!(
+                "{},{},{},{},{}\n",
+                c["kp"], c["kd"], c["t_source"], c["tau0"], c["t_end_s"]
+            ));
+        }
+        std::fs::write(d.join("extended.csv"), points).unwrap();
+        ran(fre_command(&d)
+            .args(["eval", "extended.csv", "--scenario"])
+            .arg(horizon_scenario(&dir, max_s))
+            .args(["--backend", "cpu", "--quiet", "--out", "eval"]))
+        .ok();
+        let direct = csv(&d.join("eval/records.csv"));
+        assert_eq!(direct.len(), extended.len());
+        for (c, r) in extended.iter().zip(&direct) {
+            assert_eq!(c["meets"] == "1", r["regime"] == "steady", "{c:?} vs {r:?}");
+        }
         answers.push((
             s["decision"]["recommended"].clone(),
             s["decision"]["near_equivalent"]
