@@ -13,9 +13,9 @@
 // The CPU sums with Kahan compensation; this kernel with block partials (see SplitSum): the
 // two round differently, both within a few ulps of the exact sums.
 
-// The structs (Params, State, SplitSum, Accum, Dispatch), `fold_all`, the load_* and store_*
-// functions, MAX_CHAMBERS, N_CHAMBERS, WINDOWS, WORKGROUP_SIZE and the FLAG_* and STATUS_*
-// constants are not declared here: the host
+// The structs (Params, State, SplitSum, Accum, Dispatch, Later), `fold_all`, the load_* and
+// store_* functions, MAX_CHAMBERS, MAX_LATER, LATER_WINDOWS, N_CHAMBERS, WINDOWS,
+// WORKGROUP_SIZE and the FLAG_* and STATUS_* constants are not declared here: the host
 // generates them from its own definitions (gpu::layout::wgsl_prelude) and prepends them, so
 // each is written once. A SplitSum is a running sum kept as the total of completed blocks of
 // FOLD_STEPS steps plus the partial sum of the current block. (A compensated sum does not
@@ -26,6 +26,9 @@
 @group(0) @binding(1) var<storage, read_write> state_words: array<u32>;
 @group(0) @binding(2) var<storage, read_write> accum_words: array<u32>;
 @group(0) @binding(3) var<uniform> dispatch: Dispatch;
+// A continued run's sums for the horizons after the running one (crates/gpu/src/continued.rs);
+// untouched where dispatch.later_count is 0.
+@group(0) @binding(4) var<storage, read_write> later_words: array<u32>;
 
 // Steps per block of the split sums: small enough that a block's partial sum of same-sign
 // increments stays within a few ulps, large enough that the totals take few additions.
@@ -53,7 +56,9 @@ var<private> tau_th_i: array<f32, N_CHAMBERS>;
 var<private> drop_i: array<f32, N_CHAMBERS>;
 var<private> tau_em_coil: array<f32, N_CHAMBERS>;
 
-fn engine_step(p: Params, s: ptr<function, State>, a: ptr<function, Accum>) {
+// One step; returns the step's thermal and EM energies (e_th, e_em) for the later horizons'
+// windows.
+fn engine_step(p: Params, s: ptr<function, State>, a: ptr<function, Accum>) -> vec2<f32> {
     let n = N_CHAMBERS;
     let first = (*s).step == 0u;
     let in_final_quarter = (*s).step >= p.final_quarter_start;
@@ -251,6 +256,26 @@ fn engine_step(p: Params, s: ptr<function, State>, a: ptr<function, Accum>) {
     (*s).step += 1u;
     (*a).omega_peak = max((*a).omega_peak, omega_next);
     (*a).t_core_min = min((*a).t_core_min, (*s).t_core);
+    return vec2<f32>(e_th, e_em);
+}
+
+// Step k's energies added to the first two windows of each later horizon of a continued run:
+// the same terms a direct run to that horizon adds to its windows, in the same order.
+fn later_add(l: ptr<function, Later>, k: u32, e: vec2<f32>) {
+    for (var j = 0u; j < dispatch.later_count; j++) {
+        let w = select(0u, 1u, k >= (*l).window1_start[j]);
+        (*l).e_th_window[j][w] = sum_add((*l).e_th_window[j][w], e.x);
+        (*l).e_em_window[j][w] = sum_add((*l).e_em_window[j][w], e.y);
+    }
+}
+
+fn later_fold(l: ptr<function, Later>) {
+    for (var j = 0u; j < dispatch.later_count; j++) {
+        for (var w = 0u; w < LATER_WINDOWS; w++) {
+            (*l).e_th_window[j][w] = fold((*l).e_th_window[j][w]);
+            (*l).e_em_window[j][w] = fold((*l).e_em_window[j][w]);
+        }
+    }
 }
 
 fn state_finite(s: State, n: u32) -> bool {
@@ -274,12 +299,20 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let p = load_params(index);
     var a = load_accum(index);
+    var later: Later;
+    if (dispatch.later_count > 0u) {
+        later = load_later(index);
+    }
     let end = min(dispatch.first_step + dispatch.step_count, p.n_steps);
     while (s.step < end) {
         let k = s.step;
-        engine_step(p, &s, &a);
+        let e = engine_step(p, &s, &a);
+        later_add(&later, k, e);
+        // A continued run's p.n_steps is its last horizon's: the horizons before it end
+        // unfolded, as a direct run passes them, and the host folds its copy for their records.
         if (s.step % FOLD_STEPS == 0u || s.step == p.n_steps) {
             fold_all(&a, N_CHAMBERS);
+            later_fold(&later);
         }
         if (!state_finite(s, N_CHAMBERS)) {
             s.status = STATUS_NON_FINITE;
@@ -292,4 +325,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     store_state(index, s);
     store_accum(index, a);
+    if (dispatch.later_count > 0u) {
+        store_later(index, later);
+    }
 }

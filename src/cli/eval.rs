@@ -164,6 +164,7 @@ pub fn eval(args: &EvalArgs, settings: &Settings, mut tap: Option<Tap<'_>>) -> R
         chunk,
         &run.scenario.regimes,
         &backend,
+        None,
         |start, len| journal.get(start, len),
         |c| {
             bar.set_position((c.start + c.records.len()) as u64);
@@ -309,6 +310,7 @@ pub fn merge_points(args: &MergeArgs, manifests: &[Manifest]) -> Result<()> {
                 predicates: &preds,
                 horizons: chunk.horizons.as_deref(),
                 cost: Default::default(),
+                continued: None,
             };
             outcome.add(&c);
             records.write(points, &c)?;

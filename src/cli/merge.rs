@@ -71,6 +71,7 @@ pub fn merge(args: &MergeArgs, settings: &Settings) -> Result<()> {
                     predicates: &predicates,
                     horizons,
                     cost: Default::default(),
+                    continued: None,
                 },
             )?;
             bar.set_position(outcome.next_index() as u64);

@@ -360,6 +360,52 @@ fn unsettled_runs_are_counted_so_run_longer_and_doubling_the_maximum_keeps_the_a
         for (c, r) in extended.iter().zip(&direct) {
             assert_eq!(c["meets"] == "1", r["regime"] == "steady", "{c:?} vs {r:?}");
         }
+        // The grid's run continued its unsettled cells from 8 s (no step run twice): the
+        // horizon stage's instance-steps are exactly each extended cell's steps past 8 s.
+        let dt = s["provenance"]["params"]["dt"].as_f64().unwrap();
+        let past: f64 = extended
+            .iter()
+            .map(|c| ((num(c, "t_end_s") - 8.0) / dt).round())
+            .sum();
+        let stage = &s["decision"]["cost"]["horizon"];
+        assert_eq!(stage["instance_steps"].as_f64().unwrap(), past, "{stage}");
+        if max_s == 64.0 {
+            // Two shards merged give the decision no state to continue from: it runs those
+            // cells again from the start, to the same cells and the same answer, at the cost of
+            // the 8 s each again.
+            for i in 0..2 {
+                ran(fre_command(&d)
+                    .args(["sweep"])
+                    .arg(horizon_scenario(&dir, max_s))
+                    .args(["--backend", "cpu", "--quiet", "--out", "shards"])
+                    .args(["--shard", &format!("{i}/2")]))
+                .ok();
+            }
+            ran(fre_command(&d).args([
+                "merge",
+                "shards",
+                "--backend",
+                "cpu",
+                "--quiet",
+                "--out",
+                "merged",
+            ]))
+            .ok();
+            for file in ["decision.csv", "decision_cells.csv"] {
+                assert_eq!(
+                    std::fs::read_to_string(d.join("merged").join(file)).unwrap(),
+                    std::fs::read_to_string(d.join("out").join(file)).unwrap(),
+                    "{file}"
+                );
+            }
+            let merged = json(&d.join("merged/summary.json"));
+            let rerun = &merged["decision"]["cost"]["horizon"];
+            assert_eq!(
+                rerun["instance_steps"].as_f64().unwrap(),
+                past + unsettled as f64 * (8.0 / dt).round(),
+                "{rerun}"
+            );
+        }
         answers.push((
             s["decision"]["recommended"].clone(),
             s["decision"]["near_equivalent"]

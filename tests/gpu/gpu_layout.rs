@@ -9,7 +9,7 @@ use std::mem::size_of;
 
 use fre::gpu::engine::{engine_source, ENGINE_WGSL};
 use fre::gpu::layout::{
-    from_soa, to_soa, wgsl_prelude, words_of, GpuAccum, GpuDispatch, GpuParams, GpuState,
+    from_soa, to_soa, wgsl_prelude, words_of, GpuAccum, GpuDispatch, GpuLater, GpuParams, GpuState,
     GpuStruct, SplitSum, SHARED_CONSTANTS,
 };
 use fre::gpu::WORKGROUP_SIZE;
@@ -138,12 +138,14 @@ fn the_structure_of_arrays_accessors_move_each_used_word_once() {
         assert_soa(n, GpuParams::new(&p));
         assert_soa(n, state);
         assert_soa(n, GpuAccum::initial(&state));
+        assert_soa(n, GpuLater::initial(&[2000, 4000, 8000]));
     }
     // The generated loads read exactly those words.
     let prelude = wgsl_prelude(6, WORKGROUP_SIZE);
     for (name, buffer, words) in [
         ("state", "state_words", words_of::<GpuState>(6)),
         ("accum", "accum_words", words_of::<GpuAccum>(6)),
+        ("later", "later_words", words_of::<GpuLater>(6)),
     ] {
         let load = &prelude[prelude.find(&format!("fn load_{name}")).unwrap()..];
         let load = &load[..load.find("\n}\n").unwrap()];
@@ -173,6 +175,7 @@ fn shader_validates_and_its_structs_match_the_rust_structs() {
     assert_struct::<SplitSum>(&m);
     assert_struct::<GpuAccum>(&m);
     assert_struct::<GpuDispatch>(&m);
+    assert_struct::<GpuLater>(&m);
 }
 
 #[test]

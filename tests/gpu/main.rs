@@ -9,4 +9,5 @@
 mod common;
 
 mod gpu_backend;
+mod gpu_continued;
 mod gpu_layout;

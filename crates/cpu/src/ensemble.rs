@@ -4,9 +4,9 @@
 
 use rayon::prelude::*;
 
-use super::integrate::schedule_steps;
 use super::simd::SimdPath;
 use fre_model::batches::{batches_by, in_input_order};
+use fre_model::continuation::schedule_steps;
 use fre_model::engine::Shape;
 use fre_model::interrupt;
 use fre_model::{Params, Precision, SummaryRecord};
@@ -67,7 +67,7 @@ pub type AtHorizon = (SummaryRecord, usize);
 /// comes (`integrate::continue_all`), in `precision` on `path`, stopping between vectors once
 /// this thread's interrupt flag is set (`None` then). Returns each one's record and the index
 /// of its horizon, in input order. The sets are grouped by their shape and their step counts at
-/// every horizon; each schedule must be continuable (`integrate::continuable`).
+/// every horizon; each schedule must be continuable (`fre_model::continuation::continuable`).
 pub fn run_continued_on(
     params: &[Params],
     horizons: &[f64],

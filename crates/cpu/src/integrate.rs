@@ -8,6 +8,7 @@ use rayon::prelude::*;
 
 use fre_model::accumulators::{Accumulators, FromLanes, InLanes};
 use fre_model::coefficients::Windows;
+use fre_model::continuation::{continuable, restart_windows, schedule_steps};
 use fre_model::engine::{step, LaneParams, Scratch, StepTorques};
 use fre_model::interrupt;
 use fre_model::lanes::Lanes;
@@ -83,27 +84,6 @@ pub fn integrate<V: Lanes>(
         .enumerate()
         .map(|(lane, r)| r.unwrap_or_else(|| lane_record(&params[lane], &c, &s, &acc, lane, None)))
         .collect()
-}
-
-/// The step counts of `p` at each of `horizons` (s): what instances continued together must
-/// share.
-pub fn schedule_steps(p: &Params, horizons: &[f64]) -> Vec<u32> {
-    horizons
-        .iter()
-        .map(|&t_end| Params { t_end, ..p.clone() }.n_steps())
-        .collect()
-}
-
-/// Whether a run to `steps[h]` can go on to `steps[h + 1]` without a step rerun, for every `h`
-/// before the last: each later horizon's report windows that began before the earlier one
-/// ended are only its first two energy windows, which [`continue_all`] carries from the
-/// start. That holds when each horizon's [5T/8, T] window (and so its final quarter) starts at
-/// or after the previous horizon: always on the doubling schedule, not where a maximum caps a
-/// doubling below 1.6×.
-pub fn continuable(steps: &[u32]) -> bool {
-    steps
-        .windows(2)
-        .all(|w| w[0] < w[1] && Windows::of(w[1]).window2_start >= w[0])
 }
 
 /// Instances continued through a schedule, one vector of them: the lanes' instances, their
@@ -326,75 +306,6 @@ pub fn continue_all<V: Lanes>(
             .map(|o| o.expect("every instance stops"))
             .collect(),
     )
-}
-
-/// The sums of a run at the horizon it passes, made the sums of its next horizon there: the
-/// whole-run rows kept, the first two energy windows taken from `next` (summed with the next
-/// horizon's windows from step 0), and every row of a window that starts later reset to
-/// `start`. The struct is taken apart whole, so a new row does not compile until it is
-/// classified here.
-fn restart_windows<V: Lanes>(
-    acc: &mut Accumulators<InLanes<V>>,
-    start: &Accumulators<InLanes<V>>,
-    next: &Accumulators<InLanes<V>>,
-) {
-    let Accumulators {
-        // Whole run.
-        e_th: _,
-        e_em: _,
-        e_fr: _,
-        e_load: _,
-        e_coil: _,
-        heat_input: _,
-        heat_cool: _,
-        heat_inj: _,
-        omega_peak: _,
-        t_core_min: _,
-        omega_clamp_steps: _,
-        integrator_held: _,
-        // The energy windows: the next horizon's, summed from the start.
-        e_th_window,
-        e_em_window,
-        // [5T/8, T] and the final quarter [3T/4, T]: not begun at the previous horizon.
-        late_speed_dev_max,
-        fq_steps,
-        fq_speed_err_sq,
-        fq_omega_sum,
-        fq_omega_moment,
-        fq_omega_min,
-        fq_omega_max,
-        fq_wall_sum,
-        fq_wall_min,
-        fq_in_arc,
-        fq_dark,
-        fq_em_saturated,
-        fq_tau_th_sum,
-        fq_tau_th_min,
-        fq_tau_th_max,
-        fq_e_load,
-        fq_e_input,
-        fq_omega_start,
-    } = acc;
-    *e_th_window = next.e_th_window;
-    *e_em_window = next.e_em_window;
-    *late_speed_dev_max = start.late_speed_dev_max;
-    *fq_steps = start.fq_steps;
-    *fq_speed_err_sq = start.fq_speed_err_sq;
-    *fq_omega_sum = start.fq_omega_sum;
-    *fq_omega_moment = start.fq_omega_moment;
-    *fq_omega_min = start.fq_omega_min;
-    *fq_omega_max = start.fq_omega_max;
-    *fq_wall_sum = start.fq_wall_sum;
-    *fq_wall_min = start.fq_wall_min;
-    *fq_in_arc = start.fq_in_arc;
-    *fq_dark = start.fq_dark;
-    *fq_em_saturated = start.fq_em_saturated;
-    *fq_tau_th_sum = start.fq_tau_th_sum;
-    *fq_tau_th_min = start.fq_tau_th_min;
-    *fq_tau_th_max = start.fq_tau_th_max;
-    *fq_e_load = start.fq_e_load;
-    *fq_e_input = start.fq_e_input;
-    *fq_omega_start = start.fq_omega_start;
 }
 
 /// Takes the record (`record(lane)`) of each lane still running whose state went non-finite

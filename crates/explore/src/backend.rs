@@ -10,7 +10,7 @@
 
 use fre_cpu::ensemble::{run_continued_on, StopAt};
 use fre_cpu::{run_ensemble_interruptible, simulate_traced};
-use fre_gpu::{list_adapters, GpuBackend, GpuError, GpuOptions};
+use fre_gpu::{list_adapters, Batching, GpuBackend, GpuError, GpuOptions};
 use fre_model::trace::Trace;
 use fre_model::{Params, Precision, SummaryRecord};
 
@@ -119,26 +119,38 @@ impl Backend {
         }
     }
 
-    /// The dense trace of `p`, every `every`-th step, integrated on the CPU in this backend's
-    /// precision (the kernel keeps records only), with the CPU's record.
-    /// Runs `params` through the schedule `horizons`, each continued from where it was until
-    /// `stop` stops it (`fre_cpu::ensemble::run_continued_on`): each one's record and horizon
-    /// index. `None` where the backend cannot continue a run (the GPU: the caller reruns).
+    /// Runs `params` through the schedule `horizons` (at most [`Backend::continued_horizons`]),
+    /// each continued from where it was until `stop` stops it
+    /// (`fre_cpu::ensemble::run_continued_on`, `fre_gpu::continued`): each one's record and
+    /// horizon index, in input order.
     pub fn run_continued(
         &self,
         params: &[Params],
         horizons: &[f64],
         stop: StopAt<'_>,
-    ) -> Option<Result<Vec<(SummaryRecord, usize)>, BackendError>> {
+    ) -> Result<Vec<(SummaryRecord, usize)>, BackendError> {
         match self {
-            Backend::Cpu(p) => Some(
-                run_continued_on(params, horizons, *p, SimdPath::current(), stop)
-                    .ok_or(BackendError::Interrupted),
-            ),
-            Backend::Gpu(_) => None,
+            Backend::Cpu(p) => run_continued_on(params, horizons, *p, SimdPath::current(), stop)
+                .ok_or(BackendError::Interrupted),
+            Backend::Gpu(g) => match g.run_continued(params, horizons, stop, Batching::default()) {
+                Err(GpuError::Interrupted) => Err(BackendError::Interrupted),
+                r => Ok(r?),
+            },
         }
     }
 
+    /// The most horizons one [`Backend::run_continued`] may take: the GPU carries the later
+    /// horizons' sums in a fixed number of slots (`fre_gpu::layout::MAX_LATER`); the CPU has
+    /// no limit.
+    pub fn continued_horizons(&self) -> usize {
+        match self {
+            Backend::Cpu(_) => usize::MAX,
+            Backend::Gpu(_) => fre_gpu::continued::MAX_HORIZONS,
+        }
+    }
+
+    /// The dense trace of `p`, every `every`-th step, integrated on the CPU in this backend's
+    /// precision (the kernel keeps records only), with the CPU's record.
     pub fn trace(&self, p: &Params, every: u32) -> Trace {
         simulate_traced(p, self.precision(), every)
     }

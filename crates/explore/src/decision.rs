@@ -6,8 +6,10 @@
 //!
 //! The pipeline, each stage's cost counted (`DecisionCost`):
 //! 1. **Horizon**: every cell that has not settled by the sweep's horizon (`model::settled`) is
-//!    run again from the start with its horizon doubled, up to `horizon.max_s` (default 4× the
-//!    sweep's), by `explore::horizon`; the decision reads those records. Cells still unsettled at
+//!    run on with its horizon doubled, up to `horizon.max_s` (default 4× the sweep's), by
+//!    `explore::horizon`; the decision reads those records. The grid's own run continues them
+//!    from its state at the sweep's horizon (`run::PastFirst`), so no step is run twice; a cell
+//!    whose chunk came from a journal or a shard runs again from the start. Cells still unsettled at
 //!    the maximum are run once more at twice it: whether the answer changes says whether the
 //!    maximum is long enough.
 //! 2. **Scores** of every design over the envelope, and the answer (`analysis::scores`).
@@ -39,14 +41,7 @@ use crate::backend::BackendError;
 use fre_model::params::param_spec;
 use fre_model::{validate, Params, Precision, RegimeThresholds, SummaryRecord};
 
-/// What one cell of the decision knows: whether it meets the requirements, its objectives, the
-/// horizon its record is of and why it stopped there.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DecisionCell {
-    pub cell: CellOutcome,
-    pub t_end_s: f64,
-    pub stop: StopReason,
-}
+pub use super::outcome::{ContinuedCost, DecisionCell};
 
 pub use super::axis::AxisValues;
 
@@ -355,6 +350,11 @@ pub struct DecisionInput<'a> {
     /// Per grid index: the cell at the sweep's horizon, and whether its run settled.
     pub cells: &'a [CellOutcome],
     pub settled: &'a [bool],
+    /// Per grid index: the cell as the grid's own run continued it past the sweep's horizon
+    /// (`run::PastFirst`), where it did; empty or `None` elsewhere.
+    pub continued: &'a [Option<DecisionCell>],
+    /// What continuing them cost.
+    pub continued_cost: ContinuedCost,
 }
 
 /// Answers the decision (module docs).
@@ -423,8 +423,19 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         };
     let base_t = sweep.base.t_end;
     if spec.horizon_max_s > base_t {
+        // The cells the grid's own run continued are taken as they are; the others (a
+        // resumed sweep's journaled chunks, a merge of shards) run again from the start.
+        let mut rerun = Vec::new();
+        for &i in &unsettled {
+            match input.continued.get(i).copied().flatten() {
+                Some(c) => cells[i] = c,
+                None => rerun.push(i),
+            }
+        }
+        cost.horizon.runs += input.continued_cost.runs;
+        cost.horizon.instance_steps += input.continued_cost.instance_steps;
         for (i, c) in extend(
-            &unsettled,
+            &rerun,
             &|_| 2.0 * base_t,
             spec.horizon_max_s,
             &mut cost.horizon,
@@ -436,7 +447,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
             cells[i].stop = StopReason::Max;
         }
     }
-    cost.horizon.seconds = since(t0);
+    cost.horizon.seconds = since(t0) + input.continued_cost.seconds;
 
     // 1b. The structures' own designs: each at every condition from the sweep's horizon until
     // it settles, as the grid's cells were (one continued run each).

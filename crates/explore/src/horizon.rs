@@ -35,17 +35,18 @@
 //! cycles (a dark wall reheats from the core and fires again), which they leave to the settled
 //! test. Every record is therefore exactly the record of a direct run of that instance with
 //! `t_end` set to the horizon it stopped at (its windows are those of its own horizon), on any
-//! backend. On the CPU an instance that goes on continues from its state at the horizon it
-//! passed ([`run_until_settled`]), so it costs exactly its final horizon's steps: at each
-//! horizon the instances that go on are moved out of their vectors into full ones, so a vector
-//! carries no finished instance into the next round. The GPU reruns each round from the start: an instance that stops at horizon H has run
-//! H + H/2 + H/4 + … < 2·H there, each round one dispatch of the instances still running.
+//! backend. An instance that goes on continues from its state at the horizon it passed
+//! ([`run_until_settled`]), so it costs exactly its final horizon's steps: on the CPU the
+//! instances that go on are moved out of their vectors into full ones at each horizon, so a
+//! vector carries no finished instance into the next round; on the GPU they are compacted into
+//! the next round's buffers (`fre_gpu::continued`).
 
 use serde::Serialize;
 
 use crate::backend::Backend;
 use crate::backend::BackendError;
 use fre_model::analytic::peak_pressure;
+use fre_model::continuation::{continuable, schedule_steps};
 use fre_model::pulse::{pulse_f64, PULSE_PEAK_PHI};
 use fre_model::{
     predicates, settled, validate, ParamError, Params, RegimeThresholds, SummaryRecord,
@@ -348,34 +349,116 @@ pub fn schedule(t_end: f64, max_s: f64) -> Vec<f64> {
 /// settled up to `max_s` (module docs). Returns each instance's record, horizon and stop, in
 /// input order, and what it cost.
 ///
-/// On the CPU an instance that goes on continues from its state at the horizon it passed
-/// (`fre_cpu::integrate::continue_all`): it never reruns a step, and costs exactly its
-/// final horizon's steps. Where a maximum caps a doubling below 1.6× (the last horizon's
-/// [5T/8, T] window would begin before the previous horizon), the schedule is cut there and
-/// the instances left run again from the start through the rest. The GPU reruns each round
-/// from the start.
+/// An instance that goes on continues from its state at the horizon it passed
+/// ([`Backend::run_continued`]): it never reruns a step, and costs exactly its final horizon's
+/// steps. Where a maximum caps a doubling below 1.6× (the last horizon's [5T/8, T] window
+/// would begin before the previous horizon), or a schedule is longer than the backend
+/// continues at once, the schedule is cut there and the instances left run again from the
+/// start through the rest.
 pub fn run_until_settled(
     params: &[Params],
     max_s: f64,
     thresholds: &RegimeThresholds,
     backend: &Backend,
 ) -> Result<(Vec<Extended>, HorizonCost), BackendError> {
+    run_schedules(params, max_s, thresholds, backend, None)
+}
+
+/// What [`run_past_first`] ran: each instance's record at its own `t_end`, and, for those that
+/// went on, where they stopped.
+pub struct RunPastFirst {
+    pub first: Vec<SummaryRecord>,
+    /// `None` for an instance that stopped at its first horizon.
+    pub extended: Vec<Option<Extended>>,
+    /// The instance-steps run beyond each instance's first horizon.
+    pub beyond_instance_steps: u64,
+    /// Every instance-step, the first horizons' included.
+    pub cost: HorizonCost,
+}
+
+/// Runs each of `params` to its own `t_end` and, where `goes_on` says so of its record there,
+/// on until settled (or decided) up to `max_s`, continued from its state there: one run that
+/// gives both the records of a fixed horizon and the longer runs a later question needs of the
+/// ones that had not settled (the decision's horizon stage). An instance that goes non-finite
+/// stops where it does. Each record is bit for bit a direct run to its own horizon.
+pub fn run_past_first(
+    params: &[Params],
+    max_s: f64,
+    thresholds: &RegimeThresholds,
+    backend: &Backend,
+    goes_on: &(dyn Fn(&SummaryRecord, &Params) -> bool + Sync),
+) -> Result<RunPastFirst, BackendError> {
+    let first = std::sync::Mutex::new(vec![None; params.len()]);
+    let (ext, cost) = run_schedules(params, max_s, thresholds, backend, Some((goes_on, &first)))?;
+    let first = first.into_inner().unwrap_or_else(|e| e.into_inner());
+    let mut out = RunPastFirst {
+        first: Vec::with_capacity(params.len()),
+        extended: Vec::with_capacity(params.len()),
+        beyond_instance_steps: 0,
+        cost,
+    };
+    for ((p, e), f) in params.iter().zip(ext).zip(first) {
+        if e.t_end_s == p.t_end {
+            out.first.push(e.record);
+            out.extended.push(None);
+        } else {
+            let f: SummaryRecord = f.expect("a record at the first horizon");
+            out.beyond_instance_steps += (e.record.steps_run - f.steps_run) as u64;
+            out.first.push(f);
+            out.extended.push(Some(e));
+        }
+    }
+    Ok(out)
+}
+
+/// The first horizon's rule and its records, for [`run_past_first`].
+type FirstHorizon<'a> = (
+    &'a (dyn Fn(&SummaryRecord, &Params) -> bool + Sync),
+    &'a std::sync::Mutex<Vec<Option<SummaryRecord>>>,
+);
+
+/// [`run_until_settled`], or with `first` [`run_past_first`]: at each instance's first
+/// horizon `first`'s rule says whether it goes on (in place of [`stop_reason`]), and its
+/// record there is kept.
+fn run_schedules(
+    params: &[Params],
+    max_s: f64,
+    thresholds: &RegimeThresholds,
+    backend: &Backend,
+    first: Option<FirstHorizon<'_>>,
+) -> Result<(Vec<Extended>, HorizonCost), BackendError> {
     let mut out: Vec<Option<Extended>> = vec![None; params.len()];
     let mut cost = HorizonCost::default();
+    // Where an instance stops at its first horizon: `first`'s rule there, else the settled
+    // test's reasons.
+    let stop_at = |r: &SummaryRecord, p: &Params, at_first: bool| match first {
+        Some((goes_on, _)) if at_first => {
+            if !r.is_ok() {
+                Some(StopReason::NonFinite)
+            } else if !goes_on(r, p) {
+                Some(StopReason::Settled)
+            } else if p.t_end >= max_s {
+                Some(StopReason::Max)
+            } else {
+                None
+            }
+        }
+        _ => stop_reason(r, p, thresholds, max_s),
+    };
     // Instances of one schedule of step counts run together, segment by continuable segment.
     let mut groups: std::collections::BTreeMap<Vec<u32>, Vec<usize>> = Default::default();
     for (i, p) in params.iter().enumerate() {
-        let steps = fre_cpu::integrate::schedule_steps(p, &schedule(p.t_end, max_s));
+        let steps = schedule_steps(p, &schedule(p.t_end, max_s));
         groups.entry(steps).or_default().push(i);
     }
-    let mut rerun = Vec::new();
+    let most = backend.continued_horizons();
     for (steps, members) in groups {
         let horizons = schedule(params[members[0]].t_end, max_s);
         let mut left = members;
         let mut from = 0;
         while !left.is_empty() {
             let mut to = from + 1;
-            while to < steps.len() && fre_cpu::integrate::continuable(&steps[from..=to]) {
+            while to < steps.len() && to - from < most && continuable(&steps[from..=to]) {
                 to += 1;
             }
             let segment = &horizons[from..to];
@@ -384,21 +467,21 @@ pub fn run_until_settled(
                 t_end: segment[h],
                 ..batch[k].clone()
             };
+            let at_first = |h: usize| from == 0 && h == 0;
             let stop = |k: usize, h: usize, r: &SummaryRecord| {
-                stop_reason(r, &at(k, h), thresholds, max_s).is_some()
+                if let Some((_, kept)) = first.filter(|_| at_first(h)) {
+                    kept.lock().unwrap_or_else(|e| e.into_inner())[left[k]] = Some(r.clone());
+                }
+                stop_at(r, &at(k, h), at_first(h)).is_some()
             };
-            let Some(records) = backend.run_continued(&batch, segment, &stop) else {
-                // This backend cannot continue: the rounds below rerun.
-                rerun.extend(left.iter().map(|&i| (i, params[i].clone())));
-                break;
-            };
+            let records = backend.run_continued(&batch, segment, &stop)?;
             cost.rounds += 1;
             cost.runs += batch.len();
             let mut next = Vec::new();
-            for (k, (r, h)) in records?.into_iter().enumerate() {
+            for (k, (r, h)) in records.into_iter().enumerate() {
                 cost.instance_steps += r.steps_run as u64;
                 let p = at(k, h);
-                match stop_reason(&r, &p, thresholds, max_s) {
+                match stop_at(&r, &p, at_first(h)) {
                     Some(stop) => {
                         out[left[k]] = Some(Extended {
                             t_end_s: p.t_end,
@@ -413,32 +496,6 @@ pub fn run_until_settled(
             left = next;
             from = to;
         }
-    }
-    let mut running = rerun;
-    while !running.is_empty() {
-        let batch: Vec<Params> = running.iter().map(|(_, p)| p.clone()).collect();
-        let records = backend.run(&batch)?;
-        cost.rounds += 1;
-        cost.runs += batch.len();
-        cost.instance_steps += batch.iter().map(|p| p.n_steps() as u64).sum::<u64>();
-        let mut next = Vec::new();
-        for ((i, p), r) in running.into_iter().zip(records) {
-            match stop_reason(&r, &p, thresholds, max_s) {
-                Some(stop) => {
-                    out[i] = Some(Extended {
-                        t_end_s: p.t_end,
-                        record: r,
-                        stop,
-                    })
-                }
-                None => {
-                    let mut longer = p;
-                    longer.t_end = (2.0 * longer.t_end).min(max_s);
-                    next.push((i, longer));
-                }
-            }
-        }
-        running = next;
     }
     Ok((
         out.into_iter()
@@ -530,8 +587,8 @@ mod schedule_tests {
     fn a_doubling_capped_below_1_6x_reruns_only_the_last_segment() {
         assert_eq!(schedule(1.0, 5.0), [1.0, 2.0, 4.0, 5.0]);
         assert_eq!(schedule(2.0, 2.0), [2.0]);
-        assert!(fre_cpu::integrate::continuable(&[1000, 2000, 4000, 7000]));
-        assert!(!fre_cpu::integrate::continuable(&[1000, 2000, 4000, 5000]));
+        assert!(continuable(&[1000, 2000, 4000, 7000]));
+        assert!(!continuable(&[1000, 2000, 4000, 5000]));
         let base = Scenario::builtin_baseline(&["t_end=1".into()])
             .unwrap()
             .params;

@@ -3,7 +3,7 @@
 //! what a per-instance horizon cost; and the bytes it keeps per instance, which the size check
 //! of a grid (`limits`) is made from before anything runs.
 
-use super::horizon::{Horizon, HorizonCost};
+use super::horizon::{Horizon, HorizonCost, StopReason};
 use crate::analysis::pareto::FrontPoint;
 use crate::analysis::scores::CellOutcome;
 use fre_model::{Predicates, Regime};
@@ -47,6 +47,34 @@ pub struct SweepOutcome {
     pub decision_cells: Vec<CellOutcome>,
     /// With a sweep horizon: what the runs cost and why they stopped.
     pub horizon: Option<HorizonOutcome>,
+    /// With a decision that runs unsettled cells longer: each grid cell the grid's own run
+    /// continued past the sweep's horizon (`horizon::run_past_first`), as the decision reads
+    /// it; `None` where the run did not (a settled cell, or a chunk taken from a journal or a
+    /// shard). Empty without such a decision.
+    pub continued: Vec<Option<DecisionCell>>,
+    /// What continuing them cost beyond the sweep's horizon.
+    pub continued_cost: ContinuedCost,
+    pub seconds: f64,
+}
+
+/// What one cell of the decision knows: whether it meets the requirements, its objectives, the
+/// horizon its record is of and why it stopped there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DecisionCell {
+    pub cell: CellOutcome,
+    pub t_end_s: f64,
+    pub stop: StopReason,
+}
+
+/// The work of a grid's run past the sweep's horizon (`horizon::run_past_first`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContinuedCost {
+    /// Cells that went on past the sweep's horizon.
+    pub runs: usize,
+    /// Their instance-steps beyond it.
+    pub instance_steps: u64,
+    /// The share of the runs' wall time those instance-steps are of all they ran (the rounds
+    /// past the first horizon run inside the same call).
     pub seconds: f64,
 }
 

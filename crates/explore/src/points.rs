@@ -539,6 +539,7 @@ mod tests {
             predicates: &predicates,
             horizons: None,
             cost: HorizonCost::default(),
+            continued: None,
         });
         assert_eq!(outcome.len(), 4);
         assert!(!outcome.is_empty());

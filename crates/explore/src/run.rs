@@ -8,9 +8,9 @@
 use std::time::Instant;
 
 use super::decision::cell_of;
-use super::horizon::{Horizon, HorizonCost};
+use super::horizon::{run_past_first, Extended, Horizon, HorizonCost};
 use super::instances::Instances;
-use super::outcome::{CurvePoint, HorizonOutcome, SweepOutcome};
+use super::outcome::{ContinuedCost, CurvePoint, DecisionCell, HorizonOutcome, SweepOutcome};
 use super::sweep::Sweep;
 use crate::analysis::pareto::{FrontPoint, RunningFront};
 use crate::analysis::scores::CellOutcome;
@@ -36,6 +36,10 @@ pub struct Chunk<'a> {
     pub horizons: Option<&'a [Horizon]>,
     /// What running the chunk cost (nothing for a chunk taken from a journal or a part).
     pub cost: HorizonCost,
+    /// The rows the run continued past the sweep's horizon for its decision, each row's
+    /// longer run (`None`: it stopped there), and what that cost; `None` where the run did
+    /// not continue any (no such decision, a journal's or a shard's chunk).
+    pub continued: Option<(&'a [Option<Extended>], ContinuedCost)>,
 }
 
 impl Chunk<'_> {
@@ -76,6 +80,8 @@ pub struct OutcomeBuilder<'a> {
     curve: Vec<CurvePoint>,
     settled: Vec<bool>,
     decision_cells: Vec<CellOutcome>,
+    continued: Vec<Option<DecisionCell>>,
+    continued_cost: ContinuedCost,
     horizon: Option<HorizonOutcome>,
 }
 
@@ -93,6 +99,8 @@ impl<'a> OutcomeBuilder<'a> {
             curve: Vec::new(),
             settled: Vec::new(),
             decision_cells: Vec::new(),
+            continued: Vec::new(),
+            continued_cost: ContinuedCost::default(),
             horizon: sweep.horizon.as_ref().map(|_| HorizonOutcome::default()),
         }
     }
@@ -124,6 +132,7 @@ impl<'a> OutcomeBuilder<'a> {
             predicates: &predicates,
             horizons,
             cost: HorizonCost::default(),
+            continued: None,
         });
         predicates
     }
@@ -193,6 +202,25 @@ impl<'a> OutcomeBuilder<'a> {
                     .zip(params)
                     .map(|(r, p)| cell_of(spec, r, p, self.thresholds)),
             );
+            // The cells the run continued, as the decision reads them at their own horizons.
+            let continued = chunk.continued.map(|(ext, cost)| {
+                self.continued_cost.runs += cost.runs;
+                self.continued_cost.instance_steps += cost.instance_steps;
+                self.continued_cost.seconds += cost.seconds;
+                ext
+            });
+            self.continued.extend((0..records.len()).map(|k| {
+                let e = continued?[k].as_ref()?;
+                let p = Params {
+                    t_end: e.t_end_s,
+                    ..params[k].clone()
+                };
+                Some(DecisionCell {
+                    cell: cell_of(spec, &e.record, &p, self.thresholds),
+                    t_end_s: e.t_end_s,
+                    stop: e.stop,
+                })
+            }));
         }
         self.regimes.extend(chunk_regimes);
         self.preds.extend_from_slice(chunk.predicates);
@@ -210,6 +238,8 @@ impl<'a> OutcomeBuilder<'a> {
             curve: self.curve,
             settled: self.settled,
             decision_cells: self.decision_cells,
+            continued: self.continued,
+            continued_cost: self.continued_cost,
             horizon: self.horizon,
             seconds,
         }
@@ -232,6 +262,7 @@ pub fn run_range(
         SWEEP_CHUNK,
         thresholds,
         backend,
+        None,
         |_, _| Ok(None),
         sink,
     )
@@ -241,15 +272,41 @@ pub fn run_range(
 pub trait Journaled: FnMut(usize, usize) -> anyhow::Result<Option<ChunkRecords>> {}
 impl<F: FnMut(usize, usize) -> anyhow::Result<Option<ChunkRecords>>> Journaled for F {}
 
+/// A grid run that goes on past its horizon for its decision: each instance whose record at
+/// `first_s` has not settled runs on until settled up to `max_s`, continued from its state
+/// (`horizon::run_past_first`), so that the decision's horizon stage reruns none of the steps
+/// the grid ran.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PastFirst {
+    pub first_s: f64,
+    pub max_s: f64,
+}
+
+impl PastFirst {
+    /// What `sweep`'s decision asks of its grid's run: its unsettled cells run on up to its
+    /// `horizon.max_s`, where that is beyond the sweep's horizon.
+    pub fn of(sweep: &Sweep) -> Option<PastFirst> {
+        let spec = sweep.decision.as_ref()?;
+        (sweep.horizon.is_none() && spec.horizon_max_s > sweep.base.t_end).then_some(PastFirst {
+            first_s: sweep.base.t_end,
+            max_s: spec.horizon_max_s,
+        })
+    }
+}
+
 /// The chunk loop: chunks of `chunk` instances from `range.start`, each taken from `journaled`
-/// when it has them, else run on `backend`, then handed to `sink`. `fre eval` runs a point
-/// list through it with its journal; a sweep's grid goes through [`run_sweep_resuming`].
+/// when it has them, else run on `backend` (continued past its horizon where `past_first`
+/// says so and the chunk has one horizon, `first_s`), then handed to `sink`. `fre eval` runs
+/// a point list through it with its journal; a sweep's grid goes through
+/// [`run_sweep_resuming`].
+#[allow(clippy::too_many_arguments)]
 pub fn run_chunks(
     instances: &(impl Instances + ?Sized),
     range: std::ops::Range<usize>,
     chunk: usize,
     thresholds: &RegimeThresholds,
     backend: &Backend,
+    past_first: Option<PastFirst>,
     mut journaled: impl Journaled,
     mut sink: impl FnMut(Chunk<'_>) -> anyhow::Result<()>,
 ) -> Result<(), RunError> {
@@ -258,8 +315,38 @@ pub fn run_chunks(
         let end = (start + chunk.max(1)).min(range.end);
         let mut params: Vec<Params> = (start..end).map(|i| instances.point(i)).collect();
         let mut cost = HorizonCost::default();
+        let mut continued = None;
+        let past_first = past_first.filter(|f| {
+            instances.horizon().is_none() && params.iter().all(|p| p.t_end == f.first_s)
+        });
         let ChunkRecords { records, horizons } = match journaled(start, end - start)? {
             Some(c) => c,
+            None if past_first.is_some() => {
+                let t0 = Instant::now();
+                let f = past_first.expect("checked");
+                let goes_on = |r: &SummaryRecord, p: &Params| !settled(r, p, thresholds);
+                let run = run_past_first(&params, f.max_s, thresholds, backend, &goes_on)?;
+                let share =
+                    run.beyond_instance_steps as f64 / run.cost.instance_steps.max(1) as f64;
+                cost = HorizonCost {
+                    rounds: 1,
+                    runs: params.len(),
+                    instance_steps: run.cost.instance_steps - run.beyond_instance_steps,
+                };
+                let went_on = run.extended.iter().filter(|e| e.is_some()).count();
+                continued = Some((
+                    run.extended,
+                    ContinuedCost {
+                        runs: went_on,
+                        instance_steps: run.beyond_instance_steps,
+                        seconds: t0.elapsed().as_secs_f64() * share,
+                    },
+                ));
+                ChunkRecords {
+                    records: run.first,
+                    horizons: None,
+                }
+            }
             None => {
                 let (ran, c) = instances.run_points(&params, thresholds, backend)?;
                 cost = c;
@@ -291,6 +378,7 @@ pub fn run_chunks(
             predicates: &predicates,
             horizons: horizons.as_deref(),
             cost,
+            continued: continued.as_ref().map(|(ext, c)| (ext.as_slice(), *c)),
         })?;
         start = end;
     }
@@ -332,6 +420,7 @@ pub fn run_sweep_resuming(
         chunk,
         thresholds,
         backend,
+        PastFirst::of(sweep),
         journaled,
         |c| {
             outcome.push(&c);

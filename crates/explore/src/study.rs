@@ -128,6 +128,8 @@ pub fn analyse_outcome(
             backend,
             cells: &outcome.decision_cells,
             settled: &outcome.settled,
+            continued: &outcome.continued,
+            continued_cost: outcome.continued_cost,
         })?),
         None => None,
     };

@@ -13,7 +13,9 @@ use std::sync::Mutex;
 
 use super::context::GpuContext;
 use super::error::GpuError;
-use super::layout::{from_soa, to_soa, GpuAccum, GpuDispatch, GpuParams, GpuState};
+use super::layout::{
+    from_soa, to_soa, GpuAccum, GpuDispatch, GpuLater, GpuParams, GpuState, MAX_LATER,
+};
 use fre_model::batches::{batches_by, in_input_order};
 use fre_model::{Params, Precision, SummaryRecord};
 
@@ -71,13 +73,15 @@ pub const INSTANCE_STEPS_PER_DISPATCH: u64 = 1 << 27;
 /// Upper bound on the loop iterations one invocation may run in one dispatch. Mesa's llvmpipe
 /// (the lavapipe Vulkan driver CI runs on) silently leaves a shader's loops after 65 535
 /// iterations in total, to guard against infinite loops; one step runs at most 5·N + 3 (the
-/// chamber passes and the finiteness check), so the steps per dispatch are capped to stay
-/// under it, with a margin.
+/// chamber passes and the finiteness check), plus one per later horizon in a continued run
+/// (and their fold every 256 steps, within the margin), so the steps per dispatch are capped
+/// to stay under it, with a margin.
 pub const MAX_LOOP_ITERATIONS_PER_DISPATCH: u32 = 60_000;
 
-/// Steps one dispatch may take for instances of `n_chambers` chambers.
-pub fn max_steps_per_dispatch(n_chambers: u32) -> u32 {
-    MAX_LOOP_ITERATIONS_PER_DISPATCH / (5 * n_chambers + 3)
+/// Steps one dispatch may take for instances of `n_chambers` chambers summing `later` later
+/// horizons' windows.
+pub fn max_steps_per_dispatch(n_chambers: u32, later: usize) -> u32 {
+    MAX_LOOP_ITERATIONS_PER_DISPATCH / (5 * n_chambers + 3 + later.min(MAX_LATER) as u32)
 }
 
 /// Upper bound on the instances resident at once, so that host memory for the read-back stays
@@ -127,6 +131,7 @@ impl EngineKernel {
                 storage_entry(0, true),
                 storage_entry(1, false),
                 storage_entry(2, false),
+                storage_entry(4, false),
                 wgpu::BindGroupLayoutEntry {
                     binding: 3,
                     visibility: wgpu::ShaderStages::COMPUTE,
@@ -155,7 +160,7 @@ impl EngineKernel {
     }
 
     /// The pipeline of the kernel for `n_chambers` chambers, compiled on first use.
-    fn pipeline(
+    pub(crate) fn pipeline(
         &self,
         ctx: &GpuContext,
         n_chambers: u32,
@@ -225,56 +230,106 @@ impl EngineKernel {
         batching: Batching,
         batch_index: usize,
     ) -> Result<Vec<SummaryRecord>, GpuError> {
-        let device = &ctx.device;
+        let states: Vec<GpuState> = params.iter().map(GpuState::initial).collect();
+        let resident = Resident {
+            params: params.iter().map(GpuParams::new).collect(),
+            accums: states.iter().map(GpuAccum::initial).collect(),
+            states,
+            later: Vec::new(),
+            later_count: 0,
+        };
+        let n_steps = params.iter().map(|p| p.n_steps()).max().unwrap_or(0);
         let context = format!(
             "in instance batch {batch_index} ({} instances)",
             params.len()
         );
-        let gpu_params: Vec<GpuParams> = params.iter().map(GpuParams::new).collect();
-        let states: Vec<GpuState> = params.iter().map(GpuState::initial).collect();
-        let accums: Vec<GpuAccum> = states.iter().map(GpuAccum::initial).collect();
-        let n_steps = params.iter().map(|p| p.n_steps()).max().unwrap_or(0);
-        let most_chambers = params.iter().map(|p| p.n_chambers).max().unwrap_or(1);
-        let by_time = (INSTANCE_STEPS_PER_DISPATCH / params.len().max(1) as u64)
-            .clamp(1, n_steps.max(1) as u64) as u32;
+        let done = self.advance(ctx, pipeline, resident, 0..n_steps, batching, &context)?;
+        Ok(params
+            .iter()
+            .zip(done.states.iter().zip(&done.accums))
+            .map(|(p, (s, a))| {
+                SummaryRecord::from_totals(p, Precision::F32, &a.totals(s, p.n_chambers as usize))
+            })
+            .collect())
+    }
+
+    /// Steps every instance of `resident` (one chamber count, `pipeline`'s) through the steps
+    /// `steps` (each instance stops earlier at its own `n_steps` or where it goes non-finite),
+    /// in dispatches of at most the steps the batching and the loop limit allow, summing the
+    /// later horizons' windows where `resident.later` is not empty; returns what the GPU
+    /// holds after them. `context` names the batch in errors.
+    pub(crate) fn advance(
+        &self,
+        ctx: &GpuContext,
+        pipeline: &wgpu::ComputePipeline,
+        resident: Resident,
+        steps: std::ops::Range<u32>,
+        batching: Batching,
+        context: &str,
+    ) -> Result<Resident, GpuError> {
+        let device = &ctx.device;
+        let count = resident.states.len();
+        let later_count = resident.later_count;
+        let most_chambers = resident
+            .params
+            .iter()
+            .map(|p| p.n_chambers)
+            .max()
+            .unwrap_or(1);
+        let span = steps.end.saturating_sub(steps.start);
+        let by_time =
+            (INSTANCE_STEPS_PER_DISPATCH / count.max(1) as u64).clamp(1, span.max(1) as u64) as u32;
         let steps_per_dispatch = batching
             .steps
             .unwrap_or(by_time)
-            .clamp(1, max_steps_per_dispatch(most_chambers));
+            .clamp(1, max_steps_per_dispatch(most_chambers, later_count));
 
-        // Upload: parameters, initial states and sums, and one uniform slot per dispatch.
+        // Upload: parameters, states and sums, and one uniform slot per dispatch.
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let params_buf = storage_buffer(
             ctx,
             "engine params",
-            bytemuck::cast_slice(&to_soa(&gpu_params)),
+            bytemuck::cast_slice(&to_soa(&resident.params)),
             false,
         );
         let state_buf = storage_buffer(
             ctx,
             "engine states",
-            bytemuck::cast_slice(&to_soa(&states)),
+            bytemuck::cast_slice(&to_soa(&resident.states)),
             true,
         );
         let accum_buf = storage_buffer(
             ctx,
             "engine accums",
-            bytemuck::cast_slice(&to_soa(&accums)),
+            bytemuck::cast_slice(&to_soa(&resident.accums)),
+            true,
+        );
+        // Outside a continued run the kernel never touches the later sums: one word stands in.
+        let later_words = if later_count > 0 {
+            to_soa(&resident.later)
+        } else {
+            vec![0]
+        };
+        let later_buf = storage_buffer(
+            ctx,
+            "engine later sums",
+            bytemuck::cast_slice(&later_words),
             true,
         );
         let align = ctx
             .limits
             .min_uniform_buffer_offset_alignment
             .max(size_of::<GpuDispatch>() as u32) as u64;
-        let dispatches = n_steps.div_ceil(steps_per_dispatch).max(1);
+        let dispatches = span.div_ceil(steps_per_dispatch).max(1);
         let mut uniform = vec![0u8; (dispatches as u64 * align) as usize];
         for d in 0..dispatches {
+            let first_step = steps.start + d * steps_per_dispatch;
             let c = GpuDispatch {
-                first_step: d * steps_per_dispatch,
-                step_count: steps_per_dispatch,
-                instance_count: params.len() as u32,
-                _pad: 0,
+                first_step,
+                step_count: steps_per_dispatch.min(steps.end.saturating_sub(first_step)),
+                instance_count: count as u32,
+                later_count: later_count as u32,
             };
             let at = (d as u64 * align) as usize;
             uniform[at..at + size_of::<GpuDispatch>()].copy_from_slice(bytemuck::bytes_of(&c));
@@ -288,6 +343,7 @@ impl EngineKernel {
         ctx.queue.write_buffer(&dispatch_buf, 0, &uniform);
         let state_read = readback_buffer(ctx, "engine states read-back", state_buf.size());
         let accum_read = readback_buffer(ctx, "engine accums read-back", accum_buf.size());
+        let later_read = readback_buffer(ctx, "engine later read-back", later_buf.size());
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("engine bind group"),
             layout: &self.layout,
@@ -312,12 +368,16 @@ impl EngineKernel {
                         size: NonZeroU64::new(size_of::<GpuDispatch>() as u64),
                     }),
                 },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: later_buf.as_entire_binding(),
+                },
             ],
         });
 
         // One compute pass per submission keeps every submission short (see
         // INSTANCE_STEPS_PER_DISPATCH); the dispatches of a batch follow one another.
-        let workgroups = (params.len() as u32).div_ceil(self.workgroup_size);
+        let workgroups = (count as u32).div_ceil(self.workgroup_size);
         // An interrupted caller (fre_model::interrupt) stops between dispatches; the error
         // scopes are popped first, as every batch leaves them.
         let interrupt = fre_model::interrupt::current();
@@ -342,25 +402,28 @@ impl EngineKernel {
             if d + 1 == dispatches {
                 encoder.copy_buffer_to_buffer(&state_buf, 0, &state_read, 0, state_buf.size());
                 encoder.copy_buffer_to_buffer(&accum_buf, 0, &accum_read, 0, accum_buf.size());
+                if later_count > 0 {
+                    encoder.copy_buffer_to_buffer(&later_buf, 0, &later_read, 0, later_buf.size());
+                }
             }
             ctx.queue.submit(Some(encoder.finish()));
             device
                 .poll(wgpu::PollType::wait_indefinitely())
                 .map_err(|e| GpuError::DeviceLost {
-                    context: context.clone(),
+                    context: context.to_string(),
                     message: e.to_string(),
                 })?;
-            ctx.check_lost(&context)?;
+            ctx.check_lost(context)?;
         }
         if let Some(e) = pollster::block_on(validation.pop()) {
             return Err(GpuError::Validation {
-                context: context.clone(),
+                context: context.to_string(),
                 message: e.to_string(),
             });
         }
         if let Some(e) = pollster::block_on(oom.pop()) {
             return Err(GpuError::OutOfMemory {
-                context: context.clone(),
+                context: context.to_string(),
                 message: e.to_string(),
             });
         }
@@ -368,28 +431,41 @@ impl EngineKernel {
             return Err(GpuError::Interrupted);
         }
 
-        let states: Vec<GpuState> =
-            from_soa(&read_back::<u32>(ctx, &state_read, &context)?, params.len());
-        let accums: Vec<GpuAccum> =
-            from_soa(&read_back::<u32>(ctx, &accum_read, &context)?, params.len());
-        Ok(params
-            .iter()
-            .zip(states.iter().zip(&accums))
-            .map(|(p, (s, a))| {
-                SummaryRecord::from_totals(p, Precision::F32, &a.totals(s, p.n_chambers as usize))
-            })
-            .collect())
+        Ok(Resident {
+            params: resident.params,
+            states: from_soa(&read_back::<u32>(ctx, &state_read, context)?, count),
+            accums: from_soa(&read_back::<u32>(ctx, &accum_read, context)?, count),
+            later: if later_count > 0 {
+                from_soa(&read_back::<u32>(ctx, &later_read, context)?, count)
+            } else {
+                Vec::new()
+            },
+            later_count,
+        })
     }
 }
 
+/// What a batch holds on the GPU between dispatches, on the host: each instance's parameters,
+/// state and sums, and (in a continued run) its later horizons' sums.
+pub(crate) struct Resident {
+    pub params: Vec<GpuParams>,
+    pub states: Vec<GpuState>,
+    pub accums: Vec<GpuAccum>,
+    /// Empty outside a continued run.
+    pub later: Vec<GpuLater>,
+    /// The slots of `later` in use (0 outside a continued run), the same for every instance.
+    pub later_count: usize,
+}
+
 /// The most instances one batch may hold on this adapter.
-fn instances_per_batch(
+pub(crate) fn instances_per_batch(
     ctx: &GpuContext,
     batching: Batching,
     workgroup_size: u32,
 ) -> Result<usize, GpuError> {
     let largest = size_of::<GpuAccum>()
         .max(size_of::<GpuState>())
+        .max(size_of::<GpuLater>())
         .max(size_of::<GpuParams>()) as u64;
     let limit = ctx
         .limits

@@ -27,6 +27,7 @@ use fre_model::accumulators::{
 use fre_model::coefficients::{
     Coefficients, Switches, Windows, COEFFICIENT_COUNT, COEFFICIENT_NAMES,
 };
+use fre_model::continuation::restart_windows;
 use fre_model::params::{Params, MAX_CHAMBERS};
 use fre_model::record::RunTotals;
 
@@ -125,9 +126,11 @@ const _: () = assert!(
 );
 
 /// The constants the shader shares with the host: [`wgsl_prelude`] declares them for WGSL.
-pub const SHARED_CONSTANTS: [(&str, u32); 9] = [
+pub const SHARED_CONSTANTS: [(&str, u32); 11] = [
     ("MAX_CHAMBERS", MAX_CHAMBERS as u32),
     ("WINDOWS", WINDOWS as u32),
+    ("MAX_LATER", MAX_LATER as u32),
+    ("LATER_WINDOWS", LATER_WINDOWS as u32),
     ("FLAG_PER_EVENT", FLAG_PER_EVENT),
     ("FLAG_SLOPE", FLAG_SLOPE),
     ("FLAG_COIL_CAP", FLAG_COIL_CAP),
@@ -339,6 +342,30 @@ impl Convert<OnGpu, Wide> for Widen {
     }
 }
 
+/// Every sum folded, every other row as it is ([`GpuAccum::folded`]).
+struct Fold;
+
+impl Convert<OnGpu, OnGpu> for Fold {
+    fn sum(&self, x: &SplitSum) -> SplitSum {
+        x.folded()
+    }
+    fn windows(&self, x: &[SplitSum; WINDOWS]) -> [SplitSum; WINDOWS] {
+        x.map(SplitSum::folded)
+    }
+    fn per_chamber(&self, x: &[SplitSum; MAX_CHAMBERS]) -> [SplitSum; MAX_CHAMBERS] {
+        x.map(SplitSum::folded)
+    }
+    fn value(&self, x: &f32) -> f32 {
+        *x
+    }
+    fn count(&self, x: &u32) -> u32 {
+        *x
+    }
+    fn steps(&self, x: &u32) -> u32 {
+        *x
+    }
+}
+
 /// The WGSL type of a row of `kind` on the GPU (the type [`OnGpu`] holds it in).
 fn wgsl_type_of(kind: Kind) -> String {
     match kind {
@@ -435,7 +462,87 @@ pub struct GpuDispatch {
     pub first_step: u32,
     pub step_count: u32,
     pub instance_count: u32,
-    pub _pad: u32,
+    /// The later horizons whose first two energy windows this dispatch sums beside the
+    /// running one's ([`GpuLater`]); 0 outside a continued run.
+    pub later_count: u32,
+}
+
+/// The most horizons after the running one whose sums a continued run carries (a schedule
+/// from 5 s to 80 s has four; a longer one is continued in segments of this many).
+pub const MAX_LATER: usize = 7;
+
+/// The windows of a later horizon summed from step 0 beside the running one's: [0, T/4) and
+/// [T/4, 5T/8). Only these of a later horizon's windows begin before the running horizon
+/// ends on a continuable schedule (`fre_model::continuation`).
+pub const LATER_WINDOWS: usize = 2;
+
+/// One instance's sums for the later horizons of a continued run, slot j the j-th horizon
+/// after the running one: each slot's first step of [T/4, 5T/8) and its first two energy
+/// windows, summed and folded exactly as a direct run to that horizon sums and folds them.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, GpuStruct)]
+#[wgsl(name = "Later")]
+pub struct GpuLater {
+    pub window1_start: [u32; MAX_LATER],
+    pub e_th_window: [[SplitSum; LATER_WINDOWS]; MAX_LATER],
+    pub e_em_window: [[SplitSum; LATER_WINDOWS]; MAX_LATER],
+}
+
+// A later slot's arrays must not be taken for per-chamber ones (`leaves`, `per_chamber_sized`).
+const _: () = assert!(MAX_LATER != MAX_CHAMBERS && LATER_WINDOWS != MAX_CHAMBERS);
+
+impl GpuLater {
+    /// Slots for the horizons of `steps` (step counts, the first the next horizon), sums zero.
+    pub fn initial(steps: &[u32]) -> Self {
+        assert!(steps.len() <= MAX_LATER, "{} later horizons", steps.len());
+        let mut later = GpuLater::zeroed();
+        for (slot, &n) in later.window1_start.iter_mut().zip(steps) {
+            *slot = Windows::of(n).window1_start;
+        }
+        later
+    }
+
+    /// The slots after the first, moved down one: what the run carries on past the next
+    /// horizon.
+    pub fn shifted(&self) -> Self {
+        let mut next = GpuLater::zeroed();
+        next.window1_start[..MAX_LATER - 1].copy_from_slice(&self.window1_start[1..]);
+        next.e_th_window[..MAX_LATER - 1].copy_from_slice(&self.e_th_window[1..]);
+        next.e_em_window[..MAX_LATER - 1].copy_from_slice(&self.e_em_window[1..]);
+        next
+    }
+}
+
+impl SplitSum {
+    /// The sum with its block partial moved into the total, as the shader's `fold`.
+    pub fn folded(self) -> SplitSum {
+        SplitSum {
+            total: self.total + self.partial,
+            partial: 0.0,
+        }
+    }
+}
+
+impl GpuAccum {
+    /// Every sum row folded, as the shader's `fold_all` does at the end of a run: the sums a
+    /// run continued past this step has not folded, as a direct run ending here would hold
+    /// them.
+    pub fn folded(&self) -> GpuAccum {
+        GpuAccum(self.0.convert(&Fold))
+    }
+
+    /// The sums of a continued run at the horizon it passes made those of its next horizon
+    /// (`fre_model::continuation::restart_windows`), the next horizon's first two energy
+    /// windows taken from slot 0 of `later`.
+    pub fn restarted(&self, state: &GpuState, later: &GpuLater) -> GpuAccum {
+        let start = GpuAccum::initial(state).0;
+        let mut next = start;
+        next.e_th_window[..LATER_WINDOWS].copy_from_slice(&later.e_th_window[0]);
+        next.e_em_window[..LATER_WINDOWS].copy_from_slice(&later.e_em_window[0]);
+        let mut acc = self.0;
+        restart_windows(&mut acc, &start, &next);
+        GpuAccum(acc)
+    }
 }
 
 /// WGSL's `fold_all`: moves the block partial of every sum row of the accumulator table into
@@ -479,10 +586,12 @@ pub fn wgsl_prelude(n_chambers: u32, workgroup_size: u32) -> String {
         SplitSum::wgsl_declaration(),
         GpuAccum::wgsl_declaration(),
         GpuDispatch::wgsl_declaration(),
+        GpuLater::wgsl_declaration(),
         wgsl_fold_all(),
         wgsl_soa_accessors::<GpuParams>("params", "params_words", n_chambers, false),
         wgsl_soa_accessors::<GpuState>("state", "state_words", n_chambers, true),
         wgsl_soa_accessors::<GpuAccum>("accum", "accum_words", n_chambers, true),
+        wgsl_soa_accessors::<GpuLater>("later", "later_words", n_chambers, true),
     ] {
         out.push('\n');
         out.push_str(&declaration);

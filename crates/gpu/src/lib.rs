@@ -5,6 +5,7 @@
 extern crate self as fre_gpu;
 
 pub mod context;
+pub mod continued;
 pub mod engine;
 pub mod error;
 pub mod layout;
@@ -64,6 +65,19 @@ impl GpuBackend {
     /// Runs every parameter set to its horizon; records in input order.
     pub fn run(&self, params: &[Params]) -> Result<Vec<SummaryRecord>, GpuError> {
         self.kernel.run(&self.ctx, params, Batching::default())
+    }
+
+    /// Runs `params` through the schedule `horizons`, each continued from where it was until
+    /// `stop` stops it ([`continued`]): each one's record and horizon index, in input order.
+    pub fn run_continued(
+        &self,
+        params: &[Params],
+        horizons: &[f64],
+        stop: continued::StopAt<'_>,
+        batching: Batching,
+    ) -> Result<Vec<(SummaryRecord, usize)>, GpuError> {
+        self.kernel
+            .run_continued(&self.ctx, params, horizons, stop, batching)
     }
 
     /// As [`run`](Self::run), with explicit batch and dispatch sizes (tests force tiny ones).

@@ -9,6 +9,7 @@ pub mod analytic;
 pub mod batches;
 pub mod coefficients;
 pub mod columns;
+pub mod continuation;
 pub mod engine;
 pub mod exp;
 pub mod exp_constants;

@@ -466,6 +466,7 @@ mod tests {
                     predicates: &predicates[..len],
                     horizons: None,
                     cost: Default::default(),
+                    continued: None,
                 },
             );
             start += len;

@@ -56,6 +56,7 @@ pub fn write_refined_records(
             predicates: &predicates,
             horizons: horizons.as_deref(),
             cost: study.cost,
+            continued: None,
         },
     )
 }
