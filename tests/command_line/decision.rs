@@ -398,6 +398,8 @@ fn unsettled_runs_are_counted_so_run_longer_and_doubling_the_maximum_keeps_the_a
                     "{file}"
                 );
             }
+            common::assert_products_listed(&d.join("out"));
+            common::assert_products_listed(&d.join("merged"));
             let merged = json(&d.join("merged/summary.json"));
             let rerun = &merged["decision"]["cost"]["horizon"];
             assert_eq!(

@@ -88,6 +88,7 @@ fn a_grid_s_points_evaluate_to_the_sweep_s_records() {
             &std::fs::read(dir.join("results/points.csv.eval/summary.json")).unwrap(),
         )
         .unwrap();
+        common::assert_products_listed(&dir.join("results/points.csv.eval"));
         let steady = sweep
             .1
             .iter()

@@ -193,6 +193,7 @@ fn the_cli_writes_the_refined_products_with_axis_values() {
     .stdout;
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    common::assert_products_listed(&out);
     let r = &summary["refine"];
     assert_eq!(r["levels"], 2);
     assert_eq!(r["full_grid_runs"], 21 * 21);

@@ -2,6 +2,8 @@
 //! crates below it (docs/architecture.md draws the layers), and no crate below the binary
 //! depends on clap, at any depth: the command line is the binary's alone.
 
+use crate::common;
+
 use std::collections::{BTreeMap, BTreeSet};
 use std::process::Command;
 use std::sync::OnceLock;
@@ -424,4 +426,26 @@ fn the_architecture_names_every_source_file_in_its_package_s_section() {
         }
     }
     assert!(named > 100, "the sources were read ({named} files)");
+}
+
+/// Every committed sweep's folder under results/ holds its products and only them, each listed
+/// in its summary.json's `files` (the registry test on what the README shows; the one-axis
+/// sweeps' curves among them). design_space's `explorer.png` is the page's screenshot, which
+/// scripts/regenerate-results.sh takes beside the products.
+#[test]
+fn every_committed_sweep_lists_the_products_its_folder_holds() {
+    let mut checked = 0;
+    for entry in std::fs::read_dir(common::repo_path("results")).unwrap() {
+        let dir = entry.unwrap().path();
+        let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) else {
+            continue;
+        };
+        let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+        if summary.get("files").is_none() {
+            continue;
+        }
+        common::assert_products_listed_beside(&dir, &["explorer.png"]);
+        checked += 1;
+    }
+    assert!(checked >= 5, "{checked} sweeps under results/");
 }

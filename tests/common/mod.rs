@@ -430,3 +430,43 @@ pub fn names(dir: &Path) -> Vec<String> {
     v.sort();
     v
 }
+
+/// The results folder `dir` holds exactly the files its `summary.json` lists in `files` (and
+/// the folder's own list of what fre wrote, `report::output_dir::MANIFEST`), and each is a
+/// product of the registry (`report::products::Product`): the registry test, called on the
+/// folder of every command that writes products.
+#[allow(dead_code)]
+pub fn assert_products_listed(dir: &Path) {
+    assert_products_listed_beside(dir, &[]);
+}
+
+/// [`assert_products_listed`], with `others` beside the products (files another tool put in
+/// the folder).
+#[allow(dead_code)]
+pub fn assert_products_listed_beside(dir: &Path, others: &[&str]) {
+    use fre::report::products::Product;
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    let listed: std::collections::BTreeSet<String> = summary["files"]
+        .as_array()
+        .unwrap_or_else(|| panic!("{}: summary.json has no files", dir.display()))
+        .iter()
+        .map(|f| f.as_str().unwrap().to_string())
+        .collect();
+    let present: std::collections::BTreeSet<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap())
+        .filter(|e| e.file_type().unwrap().is_file())
+        .map(|e| e.file_name().into_string().unwrap())
+        .filter(|n| n != fre::report::output_dir::MANIFEST && !others.contains(&n.as_str()))
+        .collect();
+    assert_eq!(listed, present, "{}: summary.json's files", dir.display());
+    for f in &present {
+        let p = Product::of_file(f)
+            .unwrap_or_else(|| panic!("{}: {f} is no product of the registry", dir.display()));
+        // A figure is both its files, always.
+        for g in p.files() {
+            assert!(present.contains(&g), "{}: {f} without {g}", dir.display());
+        }
+    }
+}

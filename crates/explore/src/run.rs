@@ -227,8 +227,10 @@ impl<'a> OutcomeBuilder<'a> {
         self.next += records.len();
     }
 
-    /// The outcome; `seconds` is the wall time it took.
+    /// The outcome; `seconds` is the wall time it took, of which the grid's (the cells it
+    /// continued past the sweep's horizon are the decision's horizon stage, and counted there).
     pub fn finish(self, seconds: f64) -> SweepOutcome {
+        let seconds = (seconds - self.continued_cost.seconds).max(0.0);
         SweepOutcome {
             regimes: self.regimes,
             predicates: self.preds,

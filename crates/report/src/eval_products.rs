@@ -6,6 +6,7 @@ use serde::Serialize;
 
 use super::explorer::{explorer_html, ExplorerPage, ExplorerSample, FrontMark};
 use super::output_dir::StagedDir;
+use super::products::{Product, Products};
 use super::provenance::Provenance;
 use super::sweep_products::effort_json;
 use super::ReportError;
@@ -25,7 +26,7 @@ pub struct EvalInfo<'a> {
     pub seconds: f64,
     pub provenance: Provenance<'a>,
     /// The records' files already written.
-    pub records: &'a [&'a str],
+    pub records: &'a [Product],
     /// The records the explorer page draws.
     pub explorer: &'a ExplorerSample,
 }
@@ -67,8 +68,7 @@ pub fn write_eval_products(
     outcome: &PointsOutcome,
     info: &EvalInfo<'_>,
 ) -> Result<Vec<String>, ReportError> {
-    let mut files: Vec<String> = info.records.iter().map(|f| f.to_string()).collect();
-    files.push("summary.json".into());
+    let mut products = Products::new(staged, info.records);
     let front: Vec<FrontMark> = outcome
         .front()
         .iter()
@@ -89,8 +89,7 @@ pub fn write_eval_products(
         grid: None,
         records_file: info.records.first().copied(),
     };
-    staged.write("explorer.html", explorer_html(&page).as_bytes())?;
-    files.push("explorer.html".into());
+    products.write(Product::Explorer, explorer_html(&page).as_bytes())?;
     let names: Vec<&str> = points.columns.iter().map(|c| c.param.as_str()).collect();
     let summary = EvalSummary {
         name: info.name,
@@ -119,14 +118,10 @@ pub fn write_eval_products(
                 eps_omega: q.eps_omega,
             })
             .collect(),
-        files: files.clone(),
+        files: products.files(),
         provenance: &info.provenance,
     };
-    staged.write(
-        "summary.json",
-        effort_json("summary", &summary, outcome.effort)?.as_bytes(),
-    )?;
-    Ok(files)
+    products.finish(effort_json("summary", &summary, outcome.effort)?.as_bytes())
 }
 
 /// The short report `fre eval` prints: how many points, where they landed, the front's size.

@@ -17,6 +17,7 @@
 //! (a refined map's finest grid) is drawn at a coarser level, every 2ᵏ-th value of its map
 //! axes (the refinement's coarser levels are those very points), and the page says so.
 
+use super::products::Product;
 use fre_explore::analysis::pareto::Effort;
 use fre_explore::instances::Instances;
 use fre_explore::run::Chunk;
@@ -212,7 +213,7 @@ pub struct ExplorerPage<'a> {
     pub grid: Option<GridMap<'a>>,
     /// The records file beside the page, for the full records (`records.csv`, else
     /// `records.parquet`).
-    pub records_file: Option<&'a str>,
+    pub records_file: Option<Product>,
 }
 
 #[derive(Serialize)]
@@ -231,7 +232,7 @@ struct Data<'a> {
     /// keeps no table of its own.
     regime_colours: Vec<String>,
     grid: Option<GridData<'a>>,
-    records_file: Option<&'a str>,
+    records_file: Option<String>,
 }
 
 #[derive(Serialize)]
@@ -367,7 +368,7 @@ pub fn explorer_html(page: &ExplorerPage<'_>) -> String {
         regimes: Regime::ALL.iter().map(|r| r.name()).collect(),
         regime_colours: Regime::ALL.iter().map(|&r| hex(regime_color(r))).collect(),
         grid: page.grid.as_ref().map(drawn_grid),
-        records_file: page.records_file,
+        records_file: page.records_file.map(Product::file),
     };
     let json = script_json(&serde_json::to_string(&data).expect("plain data serialises"));
     fill(

@@ -17,6 +17,7 @@ pub mod journal;
 pub mod output_dir;
 pub mod params_table;
 pub mod points_files;
+pub mod products;
 pub mod progress;
 pub mod provenance;
 pub mod readme;

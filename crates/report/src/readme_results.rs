@@ -43,6 +43,22 @@ pub const GOVERNOR: Section = Section {
     end: "<!-- fre governor: end -->",
 };
 
+/// The products of a results folder (`products::Product`'s table), in docs/guide.md.
+pub const PRODUCTS: Section = Section {
+    begin: "<!-- fre products: begin -->",
+    end: "<!-- fre products: end -->",
+};
+
+/// The registry of products as a Markdown table: each product's files and what it holds.
+fn products_table() -> String {
+    let mut out = String::from("| file | what it holds |\n|---|---|\n");
+    for p in super::products::Product::ALL {
+        let files: Vec<String> = p.files().iter().map(|f| format!("`{f}`")).collect();
+        let _ = writeln!(out, "| {} | {} |", files.join(", "), p.meaning());
+    }
+    out
+}
+
 /// The benchmark tables the README shows, each its script's `results/<folder>/table.md`
 /// (`scripts/<folder>.sh` writes it).
 pub const BENCH_TABLES: [(&str, Section); 2] = [
@@ -807,6 +823,7 @@ pub fn render(docs: &[String], results: &Path) -> Result<Vec<String>> {
         (DECISION, headline),
         (MAPS, maps),
         (GOVERNOR, governor),
+        (PRODUCTS, products_table()),
     ];
     for (folder, section) in BENCH_TABLES {
         let path = results.join(folder).join("table.md");

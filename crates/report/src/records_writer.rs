@@ -10,6 +10,7 @@ use anyhow::{Context, Result};
 
 use super::explorer::ExplorerSample;
 use super::output_dir::StagedDir;
+use super::products::Product;
 use super::provenance::Provenance;
 use super::records_parquet::ParquetRecords;
 use super::sweep_files::{records_header, write_record_rows};
@@ -25,7 +26,7 @@ pub struct RecordsWriter {
 
 /// What a finished [`RecordsWriter`] leaves: the files' names, and the explorer's sample.
 pub struct RecordsWritten {
-    pub files: Vec<&'static str>,
+    pub files: Vec<Product>,
     pub sample: ExplorerSample,
 }
 
@@ -39,7 +40,7 @@ impl RecordsWriter {
         parquet: bool,
     ) -> Result<Self> {
         let csv = if csv {
-            let path = staged.file("records.csv");
+            let path = staged.file(&Product::RecordsCsv.file());
             let mut w = BufWriter::new(
                 File::create(&path).with_context(|| format!("cannot create {}", path.display()))?,
             );
@@ -51,7 +52,7 @@ impl RecordsWriter {
         };
         let parquet = if parquet {
             Some(ParquetRecords::create(
-                &staged.file("records.parquet"),
+                &staged.file(&Product::RecordsParquet.file()),
                 instances,
                 provenance,
             )?)
@@ -94,11 +95,11 @@ impl RecordsWriter {
         if let Some((path, mut w)) = self.csv {
             w.flush()
                 .with_context(|| format!("cannot write {}", path.display()))?;
-            names.push("records.csv");
+            names.push(Product::RecordsCsv);
         }
         if let Some(p) = self.parquet {
             p.finish()?;
-            names.push("records.parquet");
+            names.push(Product::RecordsParquet);
         }
         Ok(RecordsWritten {
             files: names,

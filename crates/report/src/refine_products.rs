@@ -10,12 +10,13 @@ use serde::Serialize;
 
 use super::explorer::ExplorerSample;
 use super::output_dir::StagedDir;
+use super::products::{Product, Products};
 use super::provenance::Provenance;
 use super::records_writer::RecordsWriter;
 use super::refine_files::{map_boundaries_csv, map_csv};
 use super::refine_plots::RefinedMapFigure;
 use super::sweep_products::write_sweep_explorer;
-use super::sweep_products::{json, save_figure, HorizonJson};
+use super::sweep_products::{json, HorizonJson};
 use super::ReportError;
 use fre_explore::axis::Axis;
 use fre_explore::boundaries::BoundaryKind;
@@ -142,39 +143,32 @@ pub fn write_refined_products(
     sweep: &Sweep,
     study: &RefinedStudy,
     info: &RefineInfo<'_>,
-    records: &[&str],
+    records: &[Product],
     explorer: &ExplorerSample,
     provenance: &Provenance<'_>,
 ) -> Result<Vec<String>, ReportError> {
-    let mut files: Vec<String> = records.iter().map(|f| f.to_string()).collect();
-    files.push("summary.json".into());
+    let mut products = Products::new(staged, records);
     // The page's map is the finest grid's, every point's regime as the refinement found it; a
     // refined map has no front of its own (its summary has none), so none is marked.
     write_sweep_explorer(
-        staged,
-        &mut files,
+        &mut products,
         &study.fine,
         &study.regimes,
         &[],
         info.slice,
         (info.name, info.description, explorer, records),
     )?;
-    staged.write("map.csv", map_csv(study).as_bytes())?;
-    staged.write("map_boundaries.csv", map_boundaries_csv(study).as_bytes())?;
-    files.extend(["map.csv".into(), "map_boundaries.csv".into()]);
+    products.write(Product::MapCsv, map_csv(study).as_bytes())?;
+    products.write(Product::MapBoundaries, map_boundaries_csv(study).as_bytes())?;
     let map = study.map_at(info.slice);
     let cut: Vec<String> = study
         .map_values(map)
         .iter()
         .map(|(n, v)| format!("{n} = {v}"))
         .collect();
-    let mut warnings = Vec::new();
     let spec = sweep.refine.as_ref().expect("a refined sweep");
-    save_figure(
-        staged,
-        &mut files,
-        &mut warnings,
-        "regimes",
+    products.figure(
+        Product::RegimesFigure,
         &RefinedMapFigure {
             study,
             map,
@@ -222,12 +216,11 @@ pub fn write_refined_products(
             .zip(study.horizon.as_ref())
             .map(|(spec, outcome)| HorizonJson { spec, outcome }),
         slice: study.map_values(map).into_iter().collect(),
-        files: files.clone(),
-        warnings,
+        files: products.files(),
+        warnings: products.warnings.clone(),
         provenance,
     };
-    staged.write("summary.json", json("summary", &summary)?.as_bytes())?;
-    Ok(files)
+    products.finish(json("summary", &summary)?.as_bytes())
 }
 
 /// The short report `fre sweep` prints for a refined map.

@@ -11,8 +11,8 @@ use super::decision_files::{decision_cells_csv, decision_csv, margins_csv};
 use super::decision_plots::{DecisionMapFigure, MarginsFigure, StructuresFigure};
 use super::explorer::{explorer_html, ExplorerPage, ExplorerSample, FrontMark, GridMap};
 use super::output_dir::StagedDir;
+use super::products::{Product, Products};
 use super::provenance::Provenance;
-use super::style::save;
 use super::sweep_files::{boundaries_csv, knees_by_condition_csv, pareto_csv, robust_front_csv};
 use super::sweep_plots::{
     BoundariesFigure, CurvesFigure, EnvelopeFigure, KneeMapFigure, MapView, ParetoFigure,
@@ -38,7 +38,7 @@ pub struct StudyInfo<'a> {
     pub slice: &'a [usize],
     pub provenance: Provenance<'a>,
     /// The records' files already written (`records.csv`, `records.parquet`).
-    pub records: &'a [&'a str],
+    pub records: &'a [Product],
     /// The records the explorer page draws.
     pub explorer: &'a ExplorerSample,
 }
@@ -155,44 +155,6 @@ struct SweepSummary<'a> {
     provenance: &'a Provenance<'a>,
 }
 
-/// A figure [`write_products`] saves, behind one `&dyn` (the figures are different types).
-pub(super) trait DrawFigure {
-    fn save_to(&self, png: &std::path::Path) -> Result<(), ReportError>;
-}
-
-impl<F: super::style::Figure> DrawFigure for F {
-    fn save_to(&self, png: &std::path::Path) -> Result<(), ReportError> {
-        save(self, png)
-    }
-}
-
-/// Draws `fig` as `stem.png` and `stem.svg` in `staged`, adding their names to `files`; a
-/// figure whose axes cannot be drawn (an axis over 0.8..1e308) is left out with a warning,
-/// added to `warnings` (and so to summary.json), and the rest is written.
-pub(super) fn save_figure(
-    staged: &StagedDir,
-    files: &mut Vec<String>,
-    warnings: &mut Vec<String>,
-    stem: &str,
-    fig: &dyn DrawFigure,
-) -> Result<(), ReportError> {
-    let png = staged.file(&format!("{stem}.png"));
-    match fig.save_to(&png) {
-        Ok(()) => {
-            files.push(format!("{stem}.png"));
-            files.push(format!("{stem}.svg"));
-            Ok(())
-        }
-        Err(ReportError::Undrawable { message, .. }) => {
-            let w = format!("{stem}.png and {stem}.svg not drawn: {message}");
-            eprintln!("fre: warning: {w}");
-            warnings.push(w);
-            Ok(())
-        }
-        Err(e) => Err(e),
-    }
-}
-
 /// Writes every product of `study` into `staged` and returns the names written.
 pub fn write_products(
     staged: &StagedDir,
@@ -200,22 +162,15 @@ pub fn write_products(
     study: &Study,
     info: &StudyInfo<'_>,
 ) -> Result<Vec<String>, ReportError> {
-    let mut files: Vec<String> = info.records.iter().map(|f| f.to_string()).collect();
-    files.push("summary.json".into());
-    let mut warnings: Vec<String> = Vec::new();
-    let mut figure = |files: &mut Vec<String>, stem: &str, fig: &dyn DrawFigure| {
-        save_figure(staged, files, &mut warnings, stem, fig)
-    };
+    let mut products = Products::new(staged, info.records);
     let out = &study.outcome;
     let name = info.name;
-    staged.write(
-        "pareto.csv",
+    products.write(
+        Product::ParetoCsv,
         pareto_csv(sweep, &out.front, study.knee, &out.regimes).as_bytes(),
     )?;
-    files.push("pareto.csv".into());
-    figure(
-        &mut files,
-        "pareto",
+    products.figure(
+        Product::ParetoFigure,
         &ParetoFigure {
             sweep,
             objectives: &out.objectives,
@@ -250,9 +205,8 @@ pub fn write_products(
         } else {
             format!("{name}: regimes at {cut}, t = {} s", sweep.base.t_end)
         };
-        figure(
-            &mut files,
-            "regimes",
+        products.figure(
+            Product::RegimesFigure,
             &RegimeMapFigure {
                 sweep,
                 regimes: &out.regimes,
@@ -270,16 +224,14 @@ pub fn write_products(
     }
     let b = &study.boundaries;
     if !b.is_empty() {
-        staged.write("boundaries.csv", boundaries_csv(b).as_bytes())?;
-        staged.write("boundaries.json", json("boundaries", b)?.as_bytes())?;
-        files.extend(["boundaries.csv".into(), "boundaries.json".into()]);
+        products.write(Product::BoundariesCsv, boundaries_csv(b).as_bytes())?;
+        products.write(Product::BoundariesJson, json("boundaries", b)?.as_bytes())?;
         if b.each()
             .iter()
             .any(|(_, x)| x.points.iter().any(|p| p.across.is_some()))
         {
-            figure(
-                &mut files,
-                "boundaries",
+            products.figure(
+                Product::BoundariesFigure,
                 &BoundariesFigure {
                     boundaries: b,
                     title: format!("{name}: simulated and analytic boundaries"),
@@ -288,9 +240,8 @@ pub fn write_products(
         }
     }
     if sweep.axes.len() == 1 {
-        figure(
-            &mut files,
-            "curves",
+        products.figure(
+            Product::CurvesFigure,
             &CurvesFigure {
                 axis_label: sweep.axes[0].label(),
                 curve: &out.curve,
@@ -303,24 +254,21 @@ pub fn write_products(
         )?;
     }
     if let Some(r) = &study.robust {
-        staged.write(
-            "knees_by_condition.csv",
+        products.write(
+            Product::KneesByCondition,
             knees_by_condition_csv(sweep, r).as_bytes(),
         )?;
-        staged.write("robust_front.csv", robust_front_csv(sweep, r).as_bytes())?;
-        files.extend(["knees_by_condition.csv".into(), "robust_front.csv".into()]);
-        figure(
-            &mut files,
-            "knee_map",
+        products.write(Product::RobustFront, robust_front_csv(sweep, r).as_bytes())?;
+        products.figure(
+            Product::KneeMapFigure,
             &KneeMapFigure {
                 sweep,
                 robust: r,
                 title: format!("{name}: the knee of the feasible designs at each condition"),
             },
         )?;
-        figure(
-            &mut files,
-            "envelope",
+        products.figure(
+            Product::EnvelopeFigure,
             &EnvelopeFigure {
                 sweep,
                 robust: r,
@@ -330,9 +278,8 @@ pub fn write_products(
                 ),
             },
         )?;
-        figure(
-            &mut files,
-            "robust_pareto",
+        products.figure(
+            Product::RobustParetoFigure,
             &RobustParetoFigure {
                 sweep,
                 robust: r,
@@ -344,16 +291,14 @@ pub fn write_products(
         )?;
     }
     if let Some(d) = &study.decision {
-        staged.write("decision.csv", decision_csv(sweep, d).as_bytes())?;
-        staged.write(
-            "decision_cells.csv",
+        products.write(Product::DecisionCsv, decision_csv(sweep, d).as_bytes())?;
+        products.write(
+            Product::DecisionCells,
             decision_cells_csv(sweep, d).as_bytes(),
         )?;
-        files.extend(["decision.csv".into(), "decision_cells.csv".into()]);
         if d.no_answer.is_none() {
-            figure(
-                &mut files,
-                "decision",
+            products.figure(
+                Product::DecisionFigure,
                 &DecisionMapFigure {
                     sweep,
                     decision: d,
@@ -364,9 +309,8 @@ pub fn write_products(
             )?;
         }
         if d.no_answer.is_none() && !d.structures.is_empty() && sweep.conditions.len() == 2 {
-            figure(
-                &mut files,
-                "structures",
+            products.figure(
+                Product::StructuresFigure,
                 &StructuresFigure {
                     sweep,
                     decision: d,
@@ -377,12 +321,10 @@ pub fn write_products(
             )?;
         }
         if let Some(m) = &d.margins {
-            staged.write("margins.csv", margins_csv(sweep, d).as_bytes())?;
-            files.push("margins.csv".into());
+            products.write(Product::MarginsCsv, margins_csv(sweep, d).as_bytes())?;
             if m.margins.iter().any(|x| x.across.is_some()) {
-                figure(
-                    &mut files,
-                    "margins",
+                products.figure(
+                    Product::MarginsFigure,
                     &MarginsFigure {
                         sweep,
                         decision: d,
@@ -407,8 +349,7 @@ pub fn write_products(
         })
         .collect();
     write_sweep_explorer(
-        staged,
-        &mut files,
+        &mut products,
         sweep,
         &out.regimes,
         &front,
@@ -484,27 +425,22 @@ pub fn write_products(
             .map(|(a, &j)| (a.param.as_str(), a.values[j]))
             .collect(),
         boundaries: b,
-        files: files.clone(),
-        warnings,
+        files: products.files(),
+        warnings: products.warnings.clone(),
         provenance: &info.provenance,
     };
-    staged.write(
-        "summary.json",
-        effort_json("summary", &summary, sweep.effort())?.as_bytes(),
-    )?;
-    Ok(files)
+    products.finish(effort_json("summary", &summary, sweep.effort())?.as_bytes())
 }
 
 /// Writes `explorer.html` of a sweep's records (`explorer`): the front of its feasible runs
 /// marked, its regime map over `map` (with `regimes` every grid point's) at `slice`.
 pub(super) fn write_sweep_explorer(
-    staged: &StagedDir,
-    files: &mut Vec<String>,
+    products: &mut Products<'_>,
     sweep: &Sweep,
     regimes: &[Regime],
     front: &[FrontMark],
     slice: &[usize],
-    info: (&str, &str, &ExplorerSample, &[&str]),
+    info: (&str, &str, &ExplorerSample, &[Product]),
 ) -> Result<(), ReportError> {
     let (name, description, sample, records) = info;
     let page = ExplorerPage {
@@ -524,9 +460,7 @@ pub(super) fn write_sweep_explorer(
         }),
         records_file: records.first().copied(),
     };
-    staged.write("explorer.html", explorer_html(&page).as_bytes())?;
-    files.push("explorer.html".into());
-    Ok(())
+    products.write(Product::Explorer, explorer_html(&page).as_bytes())
 }
 
 pub(super) fn json(what: &'static str, value: &impl Serialize) -> Result<String, ReportError> {
