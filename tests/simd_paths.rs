@@ -31,29 +31,30 @@ fn design(overrides: &[&str]) -> Params {
 /// Designs of several shapes, each with enough gain variants to fill a batch of every path
 /// (32 f32 lanes on AVX-512) and leave a partial one, taking the step's branches: one, six and
 /// 32 chambers; arcs that overlap (the pulse per chamber) and that do not (one pulse per
-/// lane); slope and proportional distribution; a per-coil cap; per-event injection; dark
-/// chambers; a stalled, clamped rotor; integral action held at the cap and at zero, beside
-/// instances without it in the same batches; a governor sampled every 4 steps; and one instance that goes non-finite among
-/// healthy ones.
+/// lane); dark chambers; a stalled, clamped rotor; every option of the step
+/// (`common::options`), integral action beside instances without it in the same batches; and
+/// one instance that goes non-finite among healthy ones.
 fn designs() -> Vec<Params> {
-    let variants: [&[&str]; 12] = [
+    // The shapes and states the vectors' masks must handle (a rotor started fast, which the
+    // governor brakes, among them), then every option of the step (`common::options`).
+    let shapes: [&[&str]; 6] = [
         &[],
         &["n_chambers=1"],
         &["n_chambers=32", "theta_pw_deg=20"],
-        &["theta_pw_deg=100"],
-        &["distribution=proportional", "tau_coil_max=0.4"],
-        &["injection=per_event"],
+        &["theta_pw_deg=100", "omega0=40"],
         &["t_min=480"],
         &["tau0=40"],
-        &["kd_filter_tau=0.01", "omega0=40"],
-        &["ki=0.5", "tau0=5"],
-        &["ki=2", "t_source=700", "tau0=0.3", "omega0=40"],
-        &["t_s=0.004", "ki=0.5", "tau0=5", "kd_filter_tau=0.02"],
     ];
+    let mut variants: Vec<Params> = shapes.iter().map(|v| design(v)).collect();
+    variants.extend(
+        common::options::options(&design(&[]))
+            .into_iter()
+            .map(|(_, p)| p),
+    );
     let mut out = Vec::new();
-    for v in variants {
-        let base = design(v);
-        for i in 0..37 {
+    for base in variants {
+        // A full batch of the widest path (32 f32 lanes) and a partial one.
+        for i in 0..35 {
             out.push(Params {
                 kp: 0.2 + 0.045 * i as f64,
                 kd: 0.35 * (i % 5) as f64 / 4.0,

@@ -5,6 +5,8 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+pub mod options;
+
 use fre::cpu::run_ensemble;
 use fre::gpu::GpuBackend;
 use fre::model::columns::{Column, Sensitivity};
@@ -435,14 +437,12 @@ pub fn names(dir: &Path) -> Vec<String> {
 /// the folder's own list of what fre wrote, `report::output_dir::MANIFEST`), and each is a
 /// product of the registry (`report::products::Product`): the registry test, called on the
 /// folder of every command that writes products.
-#[allow(dead_code)]
 pub fn assert_products_listed(dir: &Path) {
     assert_products_listed_beside(dir, &[]);
 }
 
 /// [`assert_products_listed`], with `others` beside the products (files another tool put in
 /// the folder).
-#[allow(dead_code)]
 pub fn assert_products_listed_beside(dir: &Path, others: &[&str]) {
     use fre::report::products::Product;
     let summary: serde_json::Value =

@@ -301,63 +301,14 @@ fn gpu_agrees_across_the_kernels_options() {
     if gpu().is_none() {
         return;
     }
-    // Every branch of the kernel: both injection readings, both distributions, the per-coil
-    // cap, a kd filter, integral action, and the chamber counts at both ends of 1..=32.
+    // Every branch of the kernel: every option of the step (`common::options`), and the
+    // chamber counts at both ends of 1..=32.
     let b = baseline();
-    let variants = vec![
-        // Per event, with 1/20 of the water in 1/20 of the volume: the same flash pressure, and
-        // about the paper reading's heat draw at 25 rad/s (walls stay hot, away from t_min).
-        Params {
-            injection: fre::model::Injection::PerEvent,
-            m_inj: b.m_inj / 20.0,
-            v_ch: b.v_ch / 20.0,
-            ..b.clone()
-        },
-        Params {
-            distribution: fre::model::Distribution::Proportional,
-            ..b.clone()
-        },
-        Params {
-            tau_coil_max: Some(2.0),
-            ..b.clone()
-        },
-        Params {
-            tau_coil_max: Some(2.0),
-            distribution: fre::model::Distribution::Proportional,
-            ..b.clone()
-        },
-        Params {
-            kd_filter_tau: 0.02,
-            ..b.clone()
-        },
-        // Integral action held at the cap (a heavy load: the command there 78 % of the steps)
-        // and at zero (an overspeeding rotor), and with the filtered derivative. (At 5 N m the
-        // holds flip with the rounding: f32 and f64 differ by 1e-3 on the CPU too.)
-        Params {
-            ki: 0.5,
-            tau0: 4.0,
-            ..b.clone()
-        },
-        Params {
-            ki: 2.0,
-            t_source: 700.0,
-            tau0: 0.3,
-            ..b.clone()
-        },
-        Params {
-            ki: 1.0,
-            kd_filter_tau: 0.2,
-            ..b.clone()
-        },
-        // The governor sampled every 4 steps (MODEL.md, `t_s`), with integral action held at
-        // the cap and the filtered derivative.
-        Params {
-            t_s: Some(0.004),
-            ki: 0.5,
-            tau0: 4.0,
-            kd_filter_tau: 0.02,
-            ..b.clone()
-        },
+    let mut variants: Vec<Params> = common::options::options(&b)
+        .into_iter()
+        .map(|(_, p)| p)
+        .collect();
+    variants.extend([
         // 32 chambers with 9° arcs: a finer step, so that each arc still spans ~20 steps.
         Params {
             n_chambers: 32,
@@ -370,7 +321,7 @@ fn gpu_agrees_across_the_kernels_options() {
             theta_pw_deg: 300.0,
             ..b.clone()
         },
-    ];
+    ]);
     let (mut w32, mut w64) = (Worst::default(), Worst::default());
     compare(&variants, &mut w32, &mut w64);
     for (name, d) in &w32.0 {

@@ -18,39 +18,13 @@ use fre::model::record::{column, COLUMNS};
 use fre::model::trace::TraceSample as Sample;
 use fre::model::{Distribution, Injection, Params, Precision, SummaryRecord};
 
-/// The configurations: the baseline and one per option of the kernel.
+/// The configurations: the baseline, every option of the step (`common::options`), and the
+/// shapes and loads whose branches the record must also follow.
 fn configurations() -> Vec<(&'static str, Params)> {
     let b = baseline();
-    vec![
-        ("baseline", b.clone()),
-        (
-            "per_event injection",
-            Params {
-                injection: Injection::PerEvent,
-                ..b.clone()
-            },
-        ),
-        (
-            "proportional",
-            Params {
-                distribution: Distribution::Proportional,
-                ..b.clone()
-            },
-        ),
-        (
-            "per-coil cap",
-            Params {
-                tau_coil_max: Some(b.tau_em_max / 3.0),
-                ..b.clone()
-            },
-        ),
-        (
-            "kd filter",
-            Params {
-                kd_filter_tau: 0.05,
-                ..b.clone()
-            },
-        ),
+    let mut out = vec![("baseline", b.clone())];
+    out.extend(common::options::options(&b));
+    out.extend([
         (
             "N = 1",
             Params {
@@ -82,37 +56,8 @@ fn configurations() -> Vec<(&'static str, Params)> {
                 ..b.clone()
             },
         ),
-        // Integral action (MODEL.md step 12), held at the cap under a heavy load and at zero
-        // where the rotor overspeeds.
-        (
-            "integral at the cap",
-            Params {
-                ki: 0.5,
-                tau0: 4.0,
-                ..b.clone()
-            },
-        ),
-        (
-            "integral at zero",
-            Params {
-                ki: 2.0,
-                t_source: 700.0,
-                tau0: 0.3,
-                ..b.clone()
-            },
-        ),
-        // The governor sampled every 3 steps (MODEL.md, `t_s`): the command held between
-        // samples, the hold counted on sample steps only.
-        (
-            "sampled governor",
-            Params {
-                t_s: Some(0.003),
-                ki: 0.5,
-                tau0: 4.0,
-                ..b.clone()
-            },
-        ),
-    ]
+    ]);
+    out
 }
 
 /// One run's record and the columns checked against its trace so far. Each check names the

@@ -1,5 +1,6 @@
-//! Each regime of the classifier from a scenario file that really lands in it
-//! (`tests/scenarios/regime_*.json`; `steady` is the shipped baseline).
+//! Each regime of the classifier (every one of `Regime::ALL`) from a scenario file that really
+//! lands in it (`tests/scenarios/regime_*.json`; `steady` is the shipped baseline), on every
+//! backend.
 
 use crate::common;
 
@@ -22,38 +23,23 @@ fn assert_regime(b: Backend, file: &str, expected: Regime) {
     assert_eq!(got, expected, "{file}: {r:?}");
 }
 
-for_each_backend!(steady, |b| assert_regime(
-    b,
-    "scenarios/baseline.json",
-    Regime::Steady
-));
-for_each_backend!(oscillatory, |b| assert_regime(
-    b,
-    "tests/scenarios/regime_oscillatory.json",
-    Regime::Oscillatory
-));
-for_each_backend!(stall, |b| assert_regime(
-    b,
-    "tests/scenarios/regime_stall.json",
-    Regime::Stall
-));
-for_each_backend!(thermal_collapse, |b| assert_regime(
-    b,
-    "tests/scenarios/regime_thermal_collapse.json",
-    Regime::ThermalCollapse
-));
-for_each_backend!(overspeed, |b| assert_regime(
-    b,
-    "tests/scenarios/regime_overspeed.json",
-    Regime::Overspeed
-));
-for_each_backend!(underspeed, |b| assert_regime(
-    b,
-    "tests/scenarios/regime_underspeed.json",
-    Regime::Underspeed
-));
-for_each_backend!(invalid, |b| assert_regime(
-    b,
-    "tests/scenarios/regime_invalid.json",
-    Regime::Invalid
-));
+/// The scenario that lands in `regime`: a match, so that a new regime does not compile until it
+/// has one here.
+fn scenario_of(regime: Regime) -> &'static str {
+    match regime {
+        Regime::Steady => "scenarios/baseline.json",
+        Regime::Oscillatory => "tests/scenarios/regime_oscillatory.json",
+        Regime::Stall => "tests/scenarios/regime_stall.json",
+        Regime::ThermalCollapse => "tests/scenarios/regime_thermal_collapse.json",
+        Regime::Overspeed => "tests/scenarios/regime_overspeed.json",
+        Regime::Underspeed => "tests/scenarios/regime_underspeed.json",
+        Regime::Transient => "tests/scenarios/regime_transient.json",
+        Regime::Invalid => "tests/scenarios/regime_invalid.json",
+    }
+}
+
+for_each_backend!(every_regime_from_its_own_scenario, |b| {
+    for regime in Regime::ALL {
+        assert_regime(b, scenario_of(regime), regime);
+    }
+});
