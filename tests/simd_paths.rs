@@ -109,33 +109,20 @@ fn every_path_continues_a_run_to_the_direct_run_s_records() {
     let horizons = [0.25, 0.5, 1.0];
     let stops = |i: usize, h: usize| (i + h).is_multiple_of(3);
     for precision in [Precision::F32, Precision::F64] {
-        let direct: Vec<Vec<_>> = horizons
-            .iter()
-            .map(|&t_end| {
-                let at: Vec<Params> = designs
-                    .iter()
-                    .map(|p| Params { t_end, ..p.clone() })
-                    .collect();
-                run_ensemble_on(&at, precision, SimdPath::Portable)
-            })
-            .collect();
+        let direct = common::continued::direct_runs(&designs, &horizons, |at| {
+            run_ensemble_on(at, precision, SimdPath::Portable)
+        });
         for path in SimdPath::available() {
             let stop = |i: usize, h: usize, _: &fre::model::SummaryRecord| stops(i, h);
             let got = run_continued_on(&designs, &horizons, precision, path, &stop)
                 .expect("not interrupted");
-            for (i, (record, h)) in got.iter().enumerate() {
-                let want = (0..horizons.len())
-                    .find(|&h| stops(i, h) || h + 1 == horizons.len() || !direct[h][i].is_ok())
-                    .unwrap();
-                assert_eq!(*h, want, "{} {precision:?}, design {i}", path.name());
-                assert_eq!(
-                    format!("{record:?}"),
-                    format!("{:?}", direct[want][i]),
-                    "{} {precision:?}, design {i} at {} s",
-                    path.name(),
-                    horizons[want]
-                );
-            }
+            common::continued::assert_continued_as_direct(
+                &got,
+                &direct,
+                &horizons,
+                stops,
+                &format!("{} {precision:?}", path.name()),
+            );
             eprintln!(
                 "{} {precision:?}: {} continued records identical",
                 path.name(),

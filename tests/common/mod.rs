@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+pub mod continued;
 pub mod options;
 
 use fre::cpu::run_ensemble;

@@ -62,16 +62,7 @@ fn a_continued_run_gives_each_record_bit_for_bit_the_direct_run_at_its_horizon()
     // instances between batches and every horizon ends inside a dispatch.
     let horizons = [0.125, 0.25, 0.5, 0.8];
     let stops = |i: usize, h: usize| (i + h).is_multiple_of(4);
-    let direct: Vec<Vec<SummaryRecord>> = horizons
-        .iter()
-        .map(|&t_end| {
-            let at: Vec<Params> = designs
-                .iter()
-                .map(|p| Params { t_end, ..p.clone() })
-                .collect();
-            gpu.run(&at).unwrap()
-        })
-        .collect();
+    let direct = common::continued::direct_runs(&designs, &horizons, |at| gpu.run(at).unwrap());
     for batching in [
         Batching::default(),
         Batching {
@@ -83,18 +74,13 @@ fn a_continued_run_gives_each_record_bit_for_bit_the_direct_run_at_its_horizon()
         let got = gpu
             .run_continued(&designs, &horizons, &stop, batching)
             .unwrap();
-        for (i, (record, h)) in got.iter().enumerate() {
-            let want = (0..horizons.len())
-                .find(|&h| stops(i, h) || h + 1 == horizons.len() || !direct[h][i].is_ok())
-                .unwrap();
-            assert_eq!(*h, want, "{batching:?}, design {i}");
-            assert_eq!(
-                text(record),
-                text(&direct[want][i]),
-                "{batching:?}, design {i} at {} s",
-                horizons[want]
-            );
-        }
+        common::continued::assert_continued_as_direct(
+            &got,
+            &direct,
+            &horizons,
+            stops,
+            &format!("{batching:?}"),
+        );
         // Every horizon is someone's stop, so each restart and each slot shift was compared.
         for h in 0..horizons.len() {
             assert!(got.iter().any(|(_, k)| *k == h), "horizon {h}");

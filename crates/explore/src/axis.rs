@@ -1,8 +1,48 @@
 //! One axis of a sweep's grid: a parameter and its values, in order, and how values computed
 //! along an axis are tidied so that they print as the user wrote them; values on named axes,
-//! and the check that a list names each value once.
+//! and the check that a list names each value once; and the two operating conditions the
+//! analyses know by their role ([`Role`]).
 
 use serde::Serialize;
+
+/// The operating conditions the analyses read by role, each named here once: the load the
+/// rotor carries and the temperature its source holds. The stall and underspeed boundaries are
+/// searched along the load, the collapse boundary along the source; a regime map puts the
+/// source across and the load up; the margins move each.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, fre_model::Variants)]
+pub enum Role {
+    /// The load torque at rest, τ0.
+    Load,
+    /// The source temperature, T_source.
+    Source,
+}
+
+impl Role {
+    /// Every role, in order.
+    pub const ALL: [Role; Role::VARIANTS.len()] = Role::VARIANTS;
+
+    /// The parameter that plays the role.
+    pub fn param(self) -> &'static str {
+        match self {
+            Role::Load => "tau0",
+            Role::Source => "t_source",
+        }
+    }
+
+    /// The default bisection tolerance of a boundary along it, in its unit: 0.01 N m of load,
+    /// 0.5 °C of source (a scenario's `boundary_tolerance` overrides it).
+    pub fn tolerance(self) -> f64 {
+        match self {
+            Role::Load => 0.01,
+            Role::Source => 0.5,
+        }
+    }
+
+    /// The role `param` plays, if any.
+    pub fn of(param: &str) -> Option<Role> {
+        Role::ALL.into_iter().find(|r| r.param() == param)
+    }
+}
 
 /// One axis: a parameter and its values, in order.
 #[derive(Clone, Debug, Serialize)]
@@ -96,4 +136,28 @@ pub fn repeated_value(values: &[f64]) -> Option<f64> {
     // total_cmp orders −0 before 0: equal neighbours by `==` catch the pair.
     let repeated = seen.windows(2).find(|w| w[0] == w[1]).map(|w| w[1])?;
     values.iter().copied().find(|&v| v == repeated)
+}
+
+#[cfg(test)]
+mod role_tests {
+    use super::*;
+
+    #[test]
+    fn each_role_is_a_parameter_of_the_table_named_once() {
+        for role in Role::ALL {
+            let unit = fre_model::Params::unit_of(role.param());
+            assert!(
+                !unit.is_empty(),
+                "{role:?}: {} is no parameter",
+                role.param()
+            );
+            assert_eq!(Role::of(role.param()), Some(role));
+            assert!(role.tolerance() > 0.0);
+        }
+        assert_eq!(
+            [Role::Load, Role::Source].map(|r| fre_model::Params::unit_of(r.param())),
+            ["N m", "°C"]
+        );
+        assert_eq!(Role::of("kp"), None);
+    }
 }

@@ -18,6 +18,7 @@
 
 use serde::Serialize;
 
+use super::axis::Role;
 use super::sweep::Sweep;
 use crate::analysis::boundary::{bisect_batched, transitions, Bracket};
 use crate::backend::Backend;
@@ -159,11 +160,12 @@ pub fn find_boundaries(
     backend: &Backend,
     slice: &[usize],
 ) -> Result<Boundaries, BackendError> {
-    let tau0 = sweep.axis_of("tau0");
-    let t_source = sweep.axis_of("t_source");
+    let (load, source) = (Role::Load.param(), Role::Source.param());
+    let tau0 = sweep.axis_of(load);
+    let t_source = sweep.axis_of(source);
     let mut out = Boundaries {
-        tolerance_tau0: tau0.map_or(0.0, |_| sweep.tolerance("tau0")),
-        tolerance_t_source: t_source.map_or(0.0, |_| sweep.tolerance("t_source")),
+        tolerance_tau0: tau0.map_or(0.0, |_| sweep.tolerance(load)),
+        tolerance_t_source: t_source.map_or(0.0, |_| sweep.tolerance(source)),
         ..Default::default()
     };
     let mut searches = Vec::new();

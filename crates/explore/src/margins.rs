@@ -27,6 +27,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
+use super::axis::Role;
 use super::decision_spec::DecisionSpec;
 use super::horizon::{run_until_settled, HorizonCost};
 use super::sweep::Sweep;
@@ -84,9 +85,9 @@ impl Requirement {
     /// The parameter it is searched along.
     pub fn along(self) -> &'static str {
         if self == Requirement::Collapse {
-            "t_source"
+            Role::Source.param()
         } else {
-            "tau0"
+            Role::Load.param()
         }
     }
 
@@ -173,7 +174,7 @@ pub fn find_margins(
     let mut columns = Vec::new();
     for (along, reqs) in [
         (
-            "tau0",
+            Role::Load.param(),
             &[
                 Requirement::RequirementsUp,
                 Requirement::RequirementsDown,
@@ -182,15 +183,12 @@ pub fn find_margins(
                 Requirement::Stall,
             ][..],
         ),
-        ("t_source", &[Requirement::Collapse][..]),
+        (Role::Source.param(), &[Requirement::Collapse][..]),
     ] {
         let Some(axis) = sweep.axis_of(along).filter(|k| conditions.contains(k)) else {
             continue;
         };
-        out.tolerance.insert(
-            if along == "tau0" { "tau0" } else { "t_source" },
-            sweep.tolerance(along),
-        );
+        out.tolerance.insert(along, sweep.tolerance(along));
         let others: Vec<usize> = conditions.iter().copied().filter(|&k| k != axis).collect();
         let combos = sweep.count_over(&others);
         for &d in designs {
@@ -246,13 +244,11 @@ pub fn find_margins(
             }
         }
     }
-    if sweep
-        .axis_of("tau0")
-        .is_none_or(|k| !conditions.contains(&k))
-        && sweep
-            .axis_of("t_source")
+    if Role::ALL.iter().all(|r| {
+        sweep
+            .axis_of(r.param())
             .is_none_or(|k| !conditions.contains(&k))
-    {
+    }) {
         out.note = Some(
             "margins need tau0 or t_source among the condition axes; this sweep has neither".into(),
         );

@@ -34,7 +34,7 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
-use super::axis::{repeated_value, tidy, Axis};
+use super::axis::{repeated_value, tidy, Axis, Role};
 use super::decision_spec::DecisionSpec;
 use super::horizon::{HorizonCost, HorizonSpec};
 use super::instances::{run_to_horizon, Instances};
@@ -273,7 +273,7 @@ fn axis_values(a: &AxisSpec) -> Result<Vec<f64>, String> {
 /// The map's axes over `axes` (see [`Sweep::map_axes`]).
 fn map_axes_of(axes: &[Axis]) -> Option<(usize, usize)> {
     let of = |name: &str| axes.iter().position(|a| a.param == name);
-    match (of("t_source"), of("tau0")) {
+    match (of(Role::Source.param()), of(Role::Load.param())) {
         (Some(x), Some(y)) => Some((x, y)),
         _ if axes.len() >= 2 => Some((0, 1)),
         _ => None,
@@ -723,11 +723,10 @@ impl Sweep {
                 });
             hi - lo
         });
-        let given = match (self.boundary_tolerance.get(param), param) {
+        let given = match (self.boundary_tolerance.get(param), Role::of(param)) {
             (Some(t), _) => *t,
-            (None, "tau0") => 0.01,
-            (None, "t_source") => 0.5,
-            (None, _) => span * 1e-3,
+            (None, Some(role)) => role.tolerance(),
+            (None, None) => span * 1e-3,
         };
         given.max(span * TOLERANCE_FLOOR).max(f64::MIN_POSITIVE)
     }

@@ -10,7 +10,7 @@
 //! bisection), so that a candidate costs ~100 runs.
 
 use crate::claim_records::{ClaimRecords, ControllerRuns, OffGrid, Run, Scan};
-use fre_explore::axis::Axis;
+use fre_explore::axis::{Axis, Role};
 use fre_explore::sweep::Sweep;
 use fre_model::{Distribution, Params, RegimeThresholds, SummaryRecord};
 
@@ -117,7 +117,10 @@ impl Plan {
 
     /// The load sweep of `base` (its grid, for the stall boundary's bisection).
     pub fn load_sweep(&self, base: &Params) -> Sweep {
-        Sweep::new(base.clone(), vec![axis("tau0", self.loads.clone())])
+        Sweep::new(
+            base.clone(),
+            vec![axis(Role::Load.param(), self.loads.clone())],
+        )
     }
 
     /// Every run of the plan on design `base`, in the order [`Plan::split`] expects.

@@ -8,7 +8,7 @@ use serde::Serialize;
 use crate::claim_records::{ClaimRecords, OffGrid, Run, Scan};
 use crate::claims::{claim, ClaimId};
 use crate::experiments::{axis, steps, Extras, Plan, PlanRuns, KD_RISE};
-use fre_explore::axis::Axis;
+use fre_explore::axis::{Axis, Role};
 use fre_explore::backend::Backend;
 use fre_explore::backend::BackendError;
 use fre_explore::boundaries::{find_boundaries, BoundaryPoint};
@@ -67,7 +67,7 @@ pub fn underspeed_cause(
     };
     let (from, to, step) = UNDERSPEED_SCAN;
     let onset = |p: Params| -> Result<Option<f64>, BackendError> {
-        let load = sweep_of(&p, vec![axis("tau0", steps(from, to, step))]);
+        let load = sweep_of(&p, vec![axis(Role::Load.param(), steps(from, to, step))]);
         let runs = run_grid(&load, backend)?;
         let scan = runs.scan(load.axes[0].values.clone(), th);
         let b = find_boundaries(&load, &scan.predicates, th, backend, &[0])?;

@@ -9,6 +9,7 @@ use super::fonts::FAMILY;
 use super::style::TITLE_SIZE as TITLE;
 use super::style::{axes, chart, legend, Figure};
 use super::sweep_plots::{cell_chart, draw_colorbar, e, edges, frac, ramp, span, GREY};
+use fre_explore::axis::Role;
 use fre_explore::decision::Decision;
 use fre_explore::margins::Requirement;
 use fre_explore::sweep::Sweep;
@@ -144,8 +145,8 @@ impl Figure for MarginsFigure<'_> {
         let panels = area.split_evenly((1, 2));
         let rec = d.recommended.first().map_or(usize::MAX, |e| e.design);
         for (panel, along, across_name) in [
-            (&panels[0], "tau0", "t_source"),
-            (&panels[1], "t_source", "tau0"),
+            (&panels[0], Role::Load.param(), Role::Source.param()),
+            (&panels[1], Role::Source.param(), Role::Load.param()),
         ] {
             let rows: Vec<_> = m
                 .margins

@@ -9,6 +9,8 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use fre_explore::analysis::scores::ScoreName;
+use fre_explore::axis::Role;
+use fre_model::Params;
 use serde_json::Value;
 
 use super::readme::Section;
@@ -376,7 +378,7 @@ pub fn decision_headline(s: &Value) -> String {
         .flatten()
         .filter(|m| m["design"] == rec_design)
         .map(|m| {
-            let unit = if m["along"] == "tau0" { "N m" } else { "°C" };
+            let unit = Params::unit_of(m["along"].as_str().unwrap_or(""));
             let requirement = m["requirement"].as_str().unwrap_or("?").replace('_', " ");
             format!(
                 "{requirement} {}{:+.2} {unit} (at {})",
@@ -511,8 +513,8 @@ pub fn maps_paragraph(gains: &Value, map: &Value) -> String {
         );
     }
     out.push_str(". ");
-    let t = f(&map["slice"]["t_source"]);
-    let load = f(&map["slice"]["tau0"]);
+    let t = f(&map["slice"][Role::Source.param()]);
+    let load = f(&map["slice"][Role::Load.param()]);
     if let Some((sim, analytic)) = crossing(map, "stall", t) {
         let _ = write!(
             out,
@@ -545,7 +547,7 @@ fn smallest_margin(d: &Value, design: &Value) -> String {
         .filter(|m| &m["design"] == design)
         .min_by(|a, b| f(&a["margin"]).total_cmp(&f(&b["margin"])))
         .map_or("–".into(), |m| {
-            let unit = if m["along"] == "tau0" { "N m" } else { "°C" };
+            let unit = Params::unit_of(m["along"].as_str().unwrap_or(""));
             format!(
                 "{} {}{:+.2} {unit} at {}",
                 m["requirement"].as_str().unwrap_or("?").replace('_', " "),

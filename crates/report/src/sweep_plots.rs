@@ -9,6 +9,7 @@ use super::fonts::FAMILY;
 use super::style::{axes, chart, legend, padded_range, swatch, Chart2d, Figure};
 use fre_explore::analysis::pareto::FrontPoint;
 use fre_explore::analysis::robust::Robust;
+use fre_explore::axis::Role;
 use fre_explore::boundaries::{Boundaries, Boundary};
 use fre_explore::instances::Instances;
 use fre_explore::outcome::CurvePoint;
@@ -433,9 +434,9 @@ pub(super) fn legend_lines<DB: DrawingBackend>(
 
 /// Places a (t_source, tau0) point on a chart whose axes are those two, in either order.
 fn placer<'p>(x_param: &'p str, y_param: &'p str) -> impl Fn(f64, f64) -> Option<(f64, f64)> + 'p {
-    move |t_source, tau0| match (x_param, y_param) {
-        ("t_source", "tau0") => Some((t_source, tau0)),
-        ("tau0", "t_source") => Some((tau0, t_source)),
+    move |t_source, tau0| match (Role::of(x_param), Role::of(y_param)) {
+        (Some(Role::Source), Some(Role::Load)) => Some((t_source, tau0)),
+        (Some(Role::Load), Some(Role::Source)) => Some((tau0, t_source)),
         _ => None,
     }
 }
@@ -566,8 +567,10 @@ impl Figure for BoundariesFigure<'_> {
         let (x0, x1) = span(ts);
         let (y0, y1) = span(tau);
         let mut chart = chart(area, Some(&self.title), x0..x1, y0..y1)?;
-        axes(&mut chart, "t_source (°C)", "tau0 (N m)")?;
-        draw_boundary_lines(&mut chart, b, "t_source", "tau0", true, DARK_BLUE)?;
+        let (x, y) = (Role::Source.param(), Role::Load.param());
+        let label = |p: &str| format!("{p} ({})", fre_model::Params::unit_of(p));
+        axes(&mut chart, &label(x), &label(y))?;
+        draw_boundary_lines(&mut chart, b, x, y, true, DARK_BLUE)?;
         legend(&mut chart, SeriesLabelPosition::UpperLeft)
     }
 }
@@ -698,8 +701,10 @@ impl Figure for CurvesFigure<'_> {
 /// The two condition axes a condition map shows (x, y), or one (x only).
 fn condition_plane(sweep: &Sweep) -> (usize, Option<usize>) {
     let c = &sweep.conditions;
-    let ts = sweep.axis_of("t_source").filter(|k| c.contains(k));
-    let tau = sweep.axis_of("tau0").filter(|k| c.contains(k));
+    let ts = sweep
+        .axis_of(Role::Source.param())
+        .filter(|k| c.contains(k));
+    let tau = sweep.axis_of(Role::Load.param()).filter(|k| c.contains(k));
     match (ts, tau) {
         (Some(x), Some(y)) => (x, Some(y)),
         _ => (c[0], c.get(1).copied()),

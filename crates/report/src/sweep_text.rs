@@ -3,6 +3,7 @@
 use std::fmt::Write;
 
 use fre_explore::analysis::scores::ScoreName;
+use fre_explore::axis::Role;
 use fre_explore::boundaries::BoundaryPoint;
 use fre_explore::decision::{Decision, DesignEntry};
 use fre_explore::instances::Instances;
@@ -154,8 +155,8 @@ pub fn sweep_summary(
             .collect()
     };
     let b = &study.boundaries;
-    let ts = sweep.axis_of("t_source");
-    let tau = sweep.axis_of("tau0");
+    let ts = sweep.axis_of(Role::Source.param());
+    let tau = sweep.axis_of(Role::Load.param());
     for (label, boundary, across, unit, analytic) in [
         ("stall boundary tau0*", &b.stall, ts, "N m", "analytic (40)"),
         (
@@ -352,7 +353,7 @@ pub fn decision_text(d: &Decision) -> String {
             .iter()
             .filter(|x| x.design == rec)
             .map(|x| {
-                let unit = if x.along == "tau0" { "N m" } else { "°C" };
+                let unit = fre_model::Params::unit_of(x.along);
                 format!(
                     "{} {}{:+.2} {unit} at {}",
                     x.requirement.name(),
