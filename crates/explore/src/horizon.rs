@@ -370,7 +370,8 @@ pub struct RunPastFirst {
     pub first: Vec<SummaryRecord>,
     /// `None` for an instance that stopped at its first horizon.
     pub extended: Vec<Option<Extended>>,
-    /// The instance-steps run beyond each instance's first horizon.
+    /// The instance-steps run beyond the first horizons: all of `cost`'s but the first
+    /// records' own (a segment rerun from the start where a schedule is cut counts here too).
     pub beyond_instance_steps: u64,
     /// Every instance-step, the first horizons' included.
     pub cost: HorizonCost,
@@ -402,12 +403,12 @@ pub fn run_past_first(
             out.first.push(e.record);
             out.extended.push(None);
         } else {
-            let f: SummaryRecord = f.expect("a record at the first horizon");
-            out.beyond_instance_steps += (e.record.steps_run - f.steps_run) as u64;
-            out.first.push(f);
+            out.first.push(f.expect("a record at the first horizon"));
             out.extended.push(Some(e));
         }
     }
+    let first_steps: u64 = out.first.iter().map(|r| r.steps_run as u64).sum();
+    out.beyond_instance_steps = out.cost.instance_steps - first_steps;
     Ok(out)
 }
 
@@ -575,6 +576,63 @@ mod tests {
             .sum();
         assert_eq!(steps, final_steps);
         assert_eq!((cost.rounds, cost.runs), (1, params.len()));
+    }
+}
+
+#[cfg(test)]
+mod past_first_tests {
+    use super::*;
+    use fre_model::{Precision, Scenario};
+
+    /// One run gives the fixed horizon's records and the longer runs of those that go on: each
+    /// first record the direct run at `t_end`, each longer one what running it until settled
+    /// from twice `t_end` gives (the decision's rerun), and the steps beyond the first horizons
+    /// exactly those the longer runs add.
+    #[test]
+    fn the_records_at_the_first_horizon_and_the_longer_runs_come_from_one_continued_run() {
+        let base = Scenario::builtin_baseline(&["t_end=2".into()])
+            .unwrap()
+            .params;
+        let params = [
+            Params {
+                t_wall0: Some(300.0),
+                ..base.clone()
+            },
+            Params {
+                tau0: 20.0,
+                t_core0: None,
+                ..base.clone()
+            },
+            base.clone(),
+        ];
+        let th = RegimeThresholds::default();
+        let backend = Backend::Cpu(Precision::F64);
+        // Goes on where the first record is not settled, as the decision asks.
+        let goes_on = |r: &SummaryRecord, p: &Params| !settled(r, p, &th);
+        let run = run_past_first(&params, 16.0, &th, &backend, &goes_on).unwrap();
+        let direct = backend.run(&params).unwrap();
+        assert_eq!(run.first, direct);
+        let went_on: Vec<Params> = params
+            .iter()
+            .zip(&run.extended)
+            .filter(|(_, e)| e.is_some())
+            .map(|(p, _)| Params {
+                t_end: 2.0 * p.t_end,
+                ..p.clone()
+            })
+            .collect();
+        assert!(!went_on.is_empty(), "some design has not settled at 2 s");
+        let (rerun, _) = run_until_settled(&went_on, 16.0, &th, &backend).unwrap();
+        let extended: Vec<&Extended> = run.extended.iter().flatten().collect();
+        assert_eq!(extended.len(), rerun.len());
+        for (e, r) in extended.iter().zip(&rerun) {
+            assert_eq!(**e, *r);
+        }
+        let past: u64 = extended
+            .iter()
+            .map(|e| (e.record.steps_run - 2000) as u64)
+            .sum();
+        assert_eq!(run.beyond_instance_steps, past);
     }
 }
 
