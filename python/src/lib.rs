@@ -286,6 +286,8 @@ fn run_table(
         PY_CHUNK,
         &scenario.regimes,
         backend,
+        // Records only: no decision reads longer runs of them here.
+        None,
         |_, _| Ok(None),
         |c: Chunk<'_>| {
             stop_if_interrupted()?;
