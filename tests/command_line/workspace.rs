@@ -431,9 +431,23 @@ fn the_architecture_names_every_source_file_in_its_package_s_section() {
 /// Every committed sweep's folder under results/ holds its products and only them, each listed
 /// in its summary.json's `files` (the registry test on what the README shows; the one-axis
 /// sweeps' curves among them). design_space's `explorer.png` is the page's screenshot, which
-/// scripts/regenerate-results.sh takes beside the products.
+/// scripts/regenerate-results.sh takes beside the products; the files `.gitignore` leaves out
+/// of the repository (too large) may be missing from a clone.
 #[test]
 fn every_committed_sweep_lists_the_products_its_folder_holds() {
+    // (folder, file) of each `/results/FOLDER/FILE` line.
+    let ignored: Vec<(String, String)> = std::fs::read_to_string(common::repo_path(".gitignore"))
+        .unwrap()
+        .lines()
+        .filter_map(|l| l.strip_prefix("/results/"))
+        .filter_map(|l| l.split_once('/'))
+        .filter(|(folder, file)| !folder.contains('*') && !file.contains(['*', '/']))
+        .map(|(folder, file)| (folder.to_string(), file.to_string()))
+        .collect();
+    assert!(
+        ignored.contains(&("design_space".into(), "records.csv".into())),
+        "{ignored:?}"
+    );
     let mut checked = 0;
     for entry in std::fs::read_dir(common::repo_path("results")).unwrap() {
         let dir = entry.unwrap().path();
@@ -444,7 +458,13 @@ fn every_committed_sweep_lists_the_products_its_folder_holds() {
         if summary.get("files").is_none() {
             continue;
         }
-        common::assert_products_listed_beside(&dir, &["explorer.png"]);
+        let folder = dir.file_name().unwrap().to_string_lossy().into_owned();
+        let absent: Vec<String> = ignored
+            .iter()
+            .filter(|(f, _)| *f == folder)
+            .map(|(_, file)| file.clone())
+            .collect();
+        common::assert_products_listed_beside(&dir, &["explorer.png"], &absent);
         checked += 1;
     }
     assert!(checked >= 5, "{checked} sweeps under results/");

@@ -439,12 +439,13 @@ pub fn names(dir: &Path) -> Vec<String> {
 /// product of the registry (`report::products::Product`): the registry test, called on the
 /// folder of every command that writes products.
 pub fn assert_products_listed(dir: &Path) {
-    assert_products_listed_beside(dir, &[]);
+    assert_products_listed_beside(dir, &[], &[]);
 }
 
 /// [`assert_products_listed`], with `others` beside the products (files another tool put in
-/// the folder).
-pub fn assert_products_listed_beside(dir: &Path, others: &[&str]) {
+/// the folder), and the listed files of `absent` allowed to be missing (those a repository
+/// leaves out).
+pub fn assert_products_listed_beside(dir: &Path, others: &[&str], absent: &[String]) {
     use fre::report::products::Product;
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
@@ -461,13 +462,21 @@ pub fn assert_products_listed_beside(dir: &Path, others: &[&str]) {
         .map(|e| e.file_name().into_string().unwrap())
         .filter(|n| n != fre::report::output_dir::MANIFEST && !others.contains(&n.as_str()))
         .collect();
+    let listed: std::collections::BTreeSet<String> = listed
+        .into_iter()
+        .filter(|f| present.contains(f) || !absent.contains(f))
+        .collect();
     assert_eq!(listed, present, "{}: summary.json's files", dir.display());
     for f in &present {
         let p = Product::of_file(f)
             .unwrap_or_else(|| panic!("{}: {f} is no product of the registry", dir.display()));
-        // A figure is both its files, always.
+        // A figure is both its files, always (unless the repository leaves one out).
         for g in p.files() {
-            assert!(present.contains(&g), "{}: {f} without {g}", dir.display());
+            assert!(
+                present.contains(&g) || absent.contains(&g),
+                "{}: {f} without {g}",
+                dir.display()
+            );
         }
     }
 }
