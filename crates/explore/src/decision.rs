@@ -30,7 +30,7 @@ use serde::Serialize;
 
 use super::decision_designs::Designs;
 use super::decision_spec::{DecisionSpec, MAX_SET_CHECKED};
-use super::horizon::{run_until_settled, HorizonCost, StopReason};
+use super::horizon::{run_until_settled, Extended, HorizonCost, StopReason};
 use super::margins::{find_margins, Margins};
 use super::sweep::Sweep;
 use crate::analysis::scores::{
@@ -310,6 +310,25 @@ pub struct Decision {
     pub design_set: Designs,
 }
 
+/// The cell of `p` (its `t_end` ignored) as a run until settled left it: judged at the horizon
+/// it stopped at, with that horizon and the reason.
+pub fn decision_cell(
+    spec: &DecisionSpec,
+    e: &Extended,
+    p: &Params,
+    th: &RegimeThresholds,
+) -> DecisionCell {
+    let at = Params {
+        t_end: e.t_end_s,
+        ..p.clone()
+    };
+    DecisionCell {
+        cell: cell_of(spec, &e.record, &at, th),
+        t_end_s: e.t_end_s,
+        stop: e.stop,
+    }
+}
+
 /// A cell's objectives and whether it meets the requirements, from its record.
 pub fn cell_of(
     spec: &DecisionSpec,
@@ -404,20 +423,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
                     .iter()
                     .zip(params)
                     .zip(ext)
-                    .map(|((&i, p), e)| {
-                        let p = Params {
-                            t_end: e.t_end_s,
-                            ..p
-                        };
-                        (
-                            i,
-                            DecisionCell {
-                                cell: cell_of(spec, &e.record, &p, thresholds),
-                                t_end_s: e.t_end_s,
-                                stop: e.stop,
-                            },
-                        )
-                    })
+                    .map(|((&i, p), e)| (i, decision_cell(spec, &e, &p, thresholds)))
                     .collect::<Vec<_>>(),
             )
         };

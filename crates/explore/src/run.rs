@@ -7,7 +7,7 @@
 
 use std::time::Instant;
 
-use super::decision::cell_of;
+use super::decision::{cell_of, decision_cell};
 use super::horizon::{run_past_first, Extended, Horizon, HorizonCost};
 use super::instances::Instances;
 use super::outcome::{ContinuedCost, CurvePoint, DecisionCell, HorizonOutcome, SweepOutcome};
@@ -211,15 +211,7 @@ impl<'a> OutcomeBuilder<'a> {
             });
             self.continued.extend((0..records.len()).map(|k| {
                 let e = continued?[k].as_ref()?;
-                let p = Params {
-                    t_end: e.t_end_s,
-                    ..params[k].clone()
-                };
-                Some(DecisionCell {
-                    cell: cell_of(spec, &e.record, &p, self.thresholds),
-                    t_end_s: e.t_end_s,
-                    stop: e.stop,
-                })
+                Some(decision_cell(spec, e, &params[k], self.thresholds))
             }));
         }
         self.regimes.extend(chunk_regimes);
@@ -321,11 +313,11 @@ pub fn run_chunks(
         let past_first = past_first.filter(|f| {
             instances.horizon().is_none() && params.iter().all(|p| p.t_end == f.first_s)
         });
-        let ChunkRecords { records, horizons } = match journaled(start, end - start)? {
-            Some(c) => c,
-            None if past_first.is_some() => {
+        let ChunkRecords { records, horizons } = match (journaled(start, end - start)?, past_first)
+        {
+            (Some(c), _) => c,
+            (None, Some(f)) => {
                 let t0 = Instant::now();
-                let f = past_first.expect("checked");
                 let goes_on = |r: &SummaryRecord, p: &Params| !settled(r, p, thresholds);
                 let run = run_past_first(&params, f.max_s, thresholds, backend, &goes_on)?;
                 let share =
@@ -349,7 +341,7 @@ pub fn run_chunks(
                     horizons: None,
                 }
             }
-            None => {
+            (None, None) => {
                 let (ran, c) = instances.run_points(&params, thresholds, backend)?;
                 cost = c;
                 let horizons = instances
