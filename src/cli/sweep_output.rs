@@ -11,7 +11,7 @@ use anyhow::{bail, Context, Result};
 use super::args::{RecordsFormat, SweepArgs};
 use super::load_scenario;
 use crate::backend::Backend;
-use crate::explore::decision_spec::DEFAULT_REFINE_ROUNDS;
+use crate::explore::decision::spec::DEFAULT_REFINE_ROUNDS;
 use crate::explore::identity::StudyIdentity;
 use crate::explore::study::Study;
 use crate::explore::sweep::Sweep;

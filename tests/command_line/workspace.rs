@@ -217,9 +217,52 @@ fn modules_after(code: &str, prefix: &str) -> Vec<String> {
         .collect()
 }
 
-/// The modules of each crate's top level (a file, or a folder with its `mod.rs`) that each
-/// imports, read off its source: `crate::m` anywhere, and `super::m` in a top-level file (in a
-/// folder's files `super` is the folder). Comments and the `#[cfg(test)]` tail are left out.
+/// The module a path names from `dir` (a folder of `src`, `src` itself for `crate::`): the
+/// deepest file or folder module of `src` its leading segments reach, as `a` for `a.rs` or
+/// `a/mod.rs`, and `a/b` for `a/b.rs`. None where its first segment is no module of `dir`.
+fn module_of(src: &std::path::Path, dir: &[String], segments: &[String]) -> Option<String> {
+    let mut at: Vec<String> = dir.to_vec();
+    for (n, seg) in segments.iter().enumerate() {
+        let base = at.iter().fold(src.to_path_buf(), |p, s| p.join(s));
+        if base.join(seg).join("mod.rs").exists() {
+            at.push(seg.clone());
+        } else if base.join(format!("{seg}.rs")).exists() {
+            at.push(seg.clone());
+            return Some(at.join("/"));
+        } else {
+            return (n > 0).then(|| at.join("/"));
+        }
+    }
+    (!at.is_empty()).then(|| at.join("/"))
+}
+
+/// The paths `code` follows `prefix` (`crate::`, `super::`) with, as their module segments,
+/// where the prefix starts a path (not the tail of another name).
+fn paths_after(code: &str, prefix: &str) -> Vec<Vec<String>> {
+    code.match_indices(prefix)
+        .filter(|(i, _)| !code[..*i].ends_with(|c: char| c.is_alphanumeric() || c == '_'))
+        .map(|(i, _)| {
+            let tail: String = code[i + prefix.len()..]
+                .chars()
+                .take_while(|c| {
+                    c.is_ascii_lowercase() || c.is_ascii_digit() || *c == '_' || *c == ':'
+                })
+                .collect();
+            tail.split("::")
+                .filter(|s| !s.is_empty())
+                .map(String::from)
+                .collect()
+        })
+        .collect()
+}
+
+/// The modules of a crate that each imports, file by file: a top-level file `a` (`a.rs`), a
+/// folder module `a` (its `mod.rs`, which reaches every file it declares) and each file of a
+/// folder (`a/b`), read off its source: `crate::` paths anywhere, `super::` paths from the
+/// file's parent. A path is resolved to the file it reaches (`crate::decision::spec::X` is
+/// `decision/spec`, `crate::decision::X` the folder's `mod.rs`), so a folder is never one
+/// lump: a file outside it may use one of its files while another of its files uses that
+/// file. Comments and the `#[cfg(test)]` tail are left out.
 fn module_imports(src: &std::path::Path) -> BTreeMap<String, BTreeSet<String>> {
     fn files(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
         for e in std::fs::read_dir(dir).unwrap().flatten() {
@@ -236,22 +279,50 @@ fn module_imports(src: &std::path::Path) -> BTreeMap<String, BTreeSet<String>> {
     let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     for path in all {
         let rel = path.strip_prefix(src).unwrap();
-        let parts: Vec<String> = rel
+        let mut parts: Vec<String> = rel
             .with_extension("")
             .iter()
             .map(|p| p.to_string_lossy().into_owned())
             .collect();
-        if parts == ["lib"] {
+        if parts == ["lib"] || parts == ["main"] {
             continue;
         }
-        let code = code_of(&path);
-        let top_level = parts.len() == 1 || (parts.len() == 2 && parts[1] == "mod");
-        let mut deps: BTreeSet<String> = modules_after(&code, "crate::").into_iter().collect();
-        if top_level {
-            deps.extend(modules_after(&code, "super::"));
+        let is_mod = parts.last().is_some_and(|p| p == "mod");
+        if is_mod {
+            parts.pop();
         }
-        deps.remove(&parts[0]);
-        graph.entry(parts[0].clone()).or_default().extend(deps);
+        let node = parts.join("/");
+        // `super` is the folder a file sits in; for a folder's `mod.rs`, the folder's parent.
+        let parent = &parts[..parts.len() - 1];
+        let code = code_of(&path);
+        let mut deps: BTreeSet<String> = paths_after(&code, "crate::")
+            .iter()
+            .filter_map(|p| module_of(src, &[], p))
+            .collect();
+        // A file's use of its own folder's `mod.rs` (a helper the folder shares, as `simd`'s
+        // `run`) stays inside the folder: `folder_imports` holds the folder's own files.
+        let own_folder = (!is_mod && !parent.is_empty()).then(|| parent.join("/"));
+        deps.extend(
+            paths_after(&code, "super::")
+                .iter()
+                .filter_map(|p| module_of(src, parent, p))
+                .filter(|m| Some(m) != own_folder.as_ref()),
+        );
+        if is_mod {
+            // A folder's `mod.rs` declares and re-exports its files.
+            for e in std::fs::read_dir(path.parent().unwrap()).unwrap().flatten() {
+                let p = e.path();
+                if let Some(stem) = p.file_stem().map(|s| s.to_string_lossy().into_owned()) {
+                    if stem != "mod"
+                        && (p.extension().is_some_and(|x| x == "rs") || p.join("mod.rs").exists())
+                    {
+                        deps.insert(format!("{node}/{stem}"));
+                    }
+                }
+            }
+        }
+        deps.remove(&node);
+        graph.entry(node).or_default().extend(deps);
     }
     within_itself(graph)
 }

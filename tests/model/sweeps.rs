@@ -254,7 +254,7 @@ fn the_design_space_s_committed_decision_matches_a_fresh_run() {
 /// the grid does not vary), run at the grid's conditions; the governor samples at 1 kHz.
 #[test]
 fn the_structure_question_is_asked_on_the_design_space_s_own_grid_and_conditions() {
-    use fre_explore::decision_designs::Designs;
+    use fre_explore::decision::designs::Designs;
     let ds = Sweep::from_scenario(&scenario("scenarios/design_space.json")).unwrap();
     let spec = ds.decision.as_ref().unwrap();
     let set = Designs::of(&ds, &spec.structures);

@@ -9,11 +9,10 @@
 //!   to its own horizon, within this machine's memory, one slice per array task.
 //! - [`boundaries`], [`refine`]: stall and collapse boundaries, maps refined where the regime
 //!   changes.
-//! - [`decision_spec`], [`decision`], [`decision_designs`], [`margins`]: the design question
-//!   a scenario states, the designs it answers over (the grid's and its structures' own), and
-//!   its answer.
+//! - [`decision`] (a folder): the design question a scenario states, the designs it answers
+//!   over (the grid's and its structures' own), their scores, and the pipeline that answers it.
 //! - [`study`], [`identity`]: one sweep with its analyses, and what identifies it.
-//! - [`analysis`]: Pareto fronts and knees, bisection, robust fronts, the decision's scores.
+//! - [`analysis`]: Pareto fronts and knees, bisection, robust fronts.
 //! - [`bench`](mod@bench): throughput measurements behind `fre bench`.
 
 pub mod analysis;
@@ -22,14 +21,11 @@ pub mod backend;
 pub mod bench;
 pub mod boundaries;
 pub mod decision;
-pub mod decision_designs;
-pub mod decision_spec;
 pub mod fingerprint;
 pub mod horizon;
 pub mod identity;
 pub mod instances;
 pub mod limits;
-pub mod margins;
 pub mod outcome;
 pub mod points;
 pub mod refine;

@@ -3,9 +3,10 @@
 //! what a per-instance horizon cost; and the bytes it keeps per instance, which the size check
 //! of a grid (`limits`) is made from before anything runs.
 
-use super::horizon::{Horizon, HorizonCost, StopReason};
+use super::horizon::{Horizon, HorizonCost};
 use crate::analysis::pareto::FrontPoint;
-use crate::analysis::scores::CellOutcome;
+use crate::decision::cells::DecisionCell;
+use crate::decision::scores::CellOutcome;
 use fre_model::{Predicates, Regime};
 
 /// Bytes the sweep keeps per instance until the analysis has run: its regime, predicates and
@@ -55,15 +56,6 @@ pub struct SweepOutcome {
     /// What continuing them cost beyond the sweep's horizon.
     pub continued_cost: ContinuedCost,
     pub seconds: f64,
-}
-
-/// What one cell of the decision knows: whether it meets the requirements, its objectives, the
-/// horizon its record is of and why it stopped there.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DecisionCell {
-    pub cell: CellOutcome,
-    pub t_end_s: f64,
-    pub stop: StopReason,
 }
 
 /// The work of a grid's run past the sweep's horizon (`horizon::run_past_first`).

@@ -7,15 +7,15 @@
 
 use std::time::Instant;
 
-use super::decision::{cell_of, decision_cell};
 use super::horizon::{run_past_first, Extended, Horizon, HorizonCost};
 use super::instances::Instances;
-use super::outcome::{ContinuedCost, CurvePoint, DecisionCell, HorizonOutcome, SweepOutcome};
+use super::outcome::{ContinuedCost, CurvePoint, HorizonOutcome, SweepOutcome};
 use super::sweep::Sweep;
 use crate::analysis::pareto::{FrontPoint, RunningFront};
-use crate::analysis::scores::CellOutcome;
 use crate::backend::Backend;
 use crate::backend::BackendError;
+use crate::decision::cells::{cell_of, decision_cell, DecisionCell};
+use crate::decision::scores::CellOutcome;
 use fre_model::{predicates, settled, Params, Predicates, Regime, RegimeThresholds, SummaryRecord};
 
 /// Instances per chunk: large enough to keep every core (or a GPU) busy, small enough that a

@@ -35,7 +35,7 @@ use std::collections::BTreeMap;
 use serde::Deserialize;
 
 use super::axis::{repeated_value, tidy, Axis, Role};
-use super::decision_spec::DecisionSpec;
+use super::decision::spec::DecisionSpec;
 use super::horizon::{HorizonCost, HorizonSpec};
 use super::instances::{run_to_horizon, Instances};
 use super::limits::{memory_limit, MAX_AXIS_VALUES};

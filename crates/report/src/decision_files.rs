@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use fre_explore::analysis::scores::ScoreName;
+use fre_explore::decision::scores::ScoreName;
 use fre_explore::decision::Decision;
 use fre_explore::sweep::Sweep;
 

@@ -10,8 +10,8 @@ use super::style::TITLE_SIZE as TITLE;
 use super::style::{axes, chart, legend, Figure};
 use super::sweep_plots::{cell_chart, draw_colorbar, e, edges, frac, ramp, span, GREY};
 use fre_explore::axis::Role;
+use fre_explore::decision::margins::Requirement;
 use fre_explore::decision::Decision;
-use fre_explore::margins::Requirement;
 use fre_explore::sweep::Sweep;
 
 /// The first two design axes, each design's score as a colour (grey: it meets the requirements

@@ -8,8 +8,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use fre_explore::analysis::scores::ScoreName;
 use fre_explore::axis::Role;
+use fre_explore::decision::scores::ScoreName;
 use fre_model::Params;
 use serde_json::Value;
 
@@ -231,7 +231,7 @@ fn objective_text(objective: &Value) -> String {
         .flatten()
         .map(|w| {
             let name = w[0].as_str().unwrap_or("?");
-            let meaning = fre_explore::analysis::scores::ScoreName::from_name(name)
+            let meaning = fre_explore::decision::scores::ScoreName::from_name(name)
                 .map_or(name, |s| s.meaning());
             format!("{meaning} (weight {:.3})", f(&w[1]))
         })
@@ -256,7 +256,7 @@ pub fn decision_headline(s: &Value) -> String {
     let h = &d["confidence"]["horizon"];
     let _ = writeln!(
         out,
-        "**The question** (`{name}.json`'s `decision`): a gain pair meets the requirements at a condition when its run is {}; pick the pair that meets them at the largest share of the operating envelope, then the least {} over the whole envelope (a failed condition counts as the worst), near-equivalent within {} in share and {} in score (`crates/explore/src/analysis/scores.rs` has the formulas). Of the grid's {} cells, {} had not settled by {} s (their walls still warming, `model::settled`); each ran again with its horizon doubled until it settled{}, the longest to {} s ({} still unsettled at the {} s maximum). The envelope is {} of the {} conditions.\n",
+        "**The question** (`{name}.json`'s `decision`): a gain pair meets the requirements at a condition when its run is {}; pick the pair that meets them at the largest share of the operating envelope, then the least {} over the whole envelope (a failed condition counts as the worst), near-equivalent within {} in share and {} in score (`crates/explore/src/decision/scores.rs` has the formulas). Of the grid's {} cells, {} had not settled by {} s (their walls still warming, `model::settled`); each ran again with its horizon doubled until it settled{}, the longest to {} s ({} still unsettled at the {} s maximum). The envelope is {} of the {} conditions.\n",
         d["requirements"].as_str().unwrap_or("?"),
         objective_text(&d["objective"]),
         f(&d["objective"]["share_tolerance"]),

@@ -95,7 +95,7 @@ struct RobustSummary<'a> {
     robust_front_size: usize,
     knee: Option<RobustKnee<'a>>,
     /// Whether the robust knee stands out on the near-best designs' front.
-    knee_verdict: Option<&'a fre_explore::analysis::scores::KneeVerdict>,
+    knee_verdict: Option<&'a fre_explore::analysis::pareto::KneeVerdict>,
     /// The robust knee against each condition's own knee, where it is feasible.
     knee_cost: Option<fre_explore::analysis::robust::KneeCost>,
 }
@@ -141,7 +141,7 @@ struct SweepSummary<'a> {
     robust: Option<RobustSummary<'a>>,
     /// Whether the feasible front's knee stands out, or the set to choose from.
     #[serde(skip_serializing_if = "Option::is_none")]
-    knee_verdict: Option<&'a fre_explore::analysis::scores::KneeVerdict>,
+    knee_verdict: Option<&'a fre_explore::analysis::pareto::KneeVerdict>,
     /// The design decision: the recommendation, its near-equivalents, margins and confidence.
     #[serde(skip_serializing_if = "Option::is_none")]
     decision: Option<&'a fre_explore::decision::Decision>,

@@ -2,9 +2,9 @@
 
 use std::fmt::Write;
 
-use fre_explore::analysis::scores::ScoreName;
 use fre_explore::axis::Role;
 use fre_explore::boundaries::BoundaryPoint;
+use fre_explore::decision::scores::ScoreName;
 use fre_explore::decision::{Decision, DesignEntry};
 use fre_explore::instances::Instances;
 use fre_explore::study::Study;

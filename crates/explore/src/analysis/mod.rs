@@ -1,8 +1,8 @@
 //! Backend-independent analysis of summary records: Pareto fronts and knees, boundary
-//! bisection, design across operating conditions (robust fronts), and the decision's scores.
+//! bisection, and design across operating conditions (robust fronts). The decision's scores are
+//! `decision::scores`.
 
 pub mod boundary;
 pub mod pareto;
 pub mod quadtree;
 pub mod robust;
-pub mod scores;

@@ -19,8 +19,8 @@
 
 use serde::Serialize;
 
+use super::pareto::knee_verdict;
 use super::pareto::{knee, pareto_front, FrontPoint};
-use super::scores::knee_verdict;
 
 /// The cells of a design × condition grid, as the analysis reads them.
 pub struct Cells<'a> {
@@ -97,7 +97,7 @@ pub struct Robust {
     pub knee: Option<usize>,
     /// Whether the robust knee stands out on its front, or the front is the set to choose
     /// from (`decision::knee_verdict`).
-    pub knee_verdict: Option<super::scores::KneeVerdict>,
+    pub knee_verdict: Option<super::pareto::KneeVerdict>,
     pub knee_cost: Option<KneeCost>,
 }
 

@@ -36,8 +36,6 @@
 
 use serde::Serialize;
 
-use super::pareto::FrontPoint;
-
 /// The regret of a cell whose design does not meet the requirements: as bad as the worst
 /// design that does.
 pub const FAIL_REGRET: f64 = 1.0;
@@ -422,82 +420,6 @@ pub fn answer(scores: &[DesignScores], objective: &Objective) -> Option<Answer> 
     })
 }
 
-/// The fewest points a front must have for its knee to mean anything.
-pub const KNEE_MIN_POINTS: usize = 4;
-/// How far from the chord (in the front's normalised units, where a sharp L gives 0.707) the
-/// knee must stand to be distinct.
-pub const KNEE_MARGIN: f64 = 0.1;
-
-/// Two points whose distances from the chord differ by less than this tie (the rounding of the
-/// normalisation, not a difference a designer could see).
-pub const KNEE_TIE: f64 = 1e-9;
-
-/// A knee with its standing: whether it is distinct, how far it stands out, and every point
-/// that ties with it.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct KneeVerdict {
-    /// The front's points farthest from its chord (more than one when they tie).
-    pub farthest: Vec<FrontPoint>,
-    /// Their normalised distance from the chord (0 for a front of one or two points).
-    pub distance: f64,
-    /// At least [`KNEE_MIN_POINTS`] points, one farthest point, standing at least
-    /// [`KNEE_MARGIN`] from the chord.
-    pub distinct: bool,
-    /// Why not, when it is not: "no distinct knee: …".
-    pub reason: Option<String>,
-}
-
-/// The verdict on the knee of `front` (sorted by E_ctrl, as `pareto_front` gives it).
-pub fn knee_verdict(front: &[FrontPoint]) -> Option<KneeVerdict> {
-    let first = *front.first()?;
-    let last = *front.last()?;
-    let (x0, x1) = (first.effort, last.effort);
-    let (y0, y1) = (last.eps_omega, first.eps_omega);
-    let distances: Vec<f64> = if x1 > x0 && y1 > y0 {
-        front
-            .iter()
-            .map(|p| {
-                let (x, y) = ((p.effort - x0) / (x1 - x0), (p.eps_omega - y0) / (y1 - y0));
-                (1.0 - x - y) / std::f64::consts::SQRT_2
-            })
-            .collect()
-    } else {
-        vec![0.0; front.len()]
-    };
-    let best = distances.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let farthest: Vec<FrontPoint> = front
-        .iter()
-        .zip(&distances)
-        .filter(|(_, &d)| d >= best - KNEE_TIE)
-        .map(|(p, _)| *p)
-        .collect();
-    let reason = if front.len() < KNEE_MIN_POINTS {
-        Some(format!(
-            "no distinct knee: the front has {} point{} (a knee needs {KNEE_MIN_POINTS})",
-            front.len(),
-            if front.len() == 1 { "" } else { "s" }
-        ))
-    } else if best < KNEE_MARGIN {
-        Some(format!(
-            "no distinct knee: no point stands {KNEE_MARGIN} from the front's chord (the \
-             farthest {best:.3}, in the front's normalised units)"
-        ))
-    } else if farthest.len() > 1 {
-        Some(format!(
-            "no distinct knee: {} points tie as the farthest from the chord",
-            farthest.len()
-        ))
-    } else {
-        None
-    };
-    Some(KneeVerdict {
-        farthest,
-        distance: best.max(0.0),
-        distinct: reason.is_none(),
-        reason,
-    })
-}
-
 /// A run of consecutive values of one design axis, all in a set, at fixed values of the other
 /// design axes: a plateau of equivalent designs.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -573,71 +495,6 @@ mod tests {
             0.0,
             0.0,
         )
-    }
-
-    fn pt(index: usize, e: f64, w: f64) -> FrontPoint {
-        FrontPoint {
-            index,
-            effort: e,
-            eps_omega: w,
-        }
-    }
-
-    #[test]
-    fn a_sharp_front_has_a_distinct_knee_a_flat_or_short_one_does_not() {
-        let l = [
-            pt(0, 0.0, 1.0),
-            pt(1, 0.1, 0.1),
-            pt(2, 0.5, 0.05),
-            pt(3, 1.0, 0.0),
-        ];
-        let v = knee_verdict(&l).unwrap();
-        assert!(v.distinct, "{v:?}");
-        assert_eq!(v.farthest, vec![l[1]]);
-        // Nearly straight: every point within 0.05 of the chord.
-        let flat = [
-            pt(0, 0.0, 1.0),
-            pt(1, 0.3, 0.68),
-            pt(2, 0.6, 0.38),
-            pt(3, 1.0, 0.0),
-        ];
-        let v = knee_verdict(&flat).unwrap();
-        assert!(!v.distinct && v.reason.unwrap().contains("no distinct knee"));
-        let short = [pt(0, 0.0, 1.0), pt(1, 0.1, 0.1), pt(2, 1.0, 0.0)];
-        assert!(!knee_verdict(&short).unwrap().distinct);
-        // Two points tie as the farthest: both named, not distinct.
-        let tie = [
-            pt(0, 0.0, 1.0),
-            pt(1, 0.1, 0.3),
-            pt(2, 0.3, 0.1),
-            pt(3, 1.0, 0.0),
-        ];
-        let v = knee_verdict(&tie).unwrap();
-        assert_eq!(v.farthest.len(), 2);
-        assert!(!v.distinct);
-        assert!(knee_verdict(&[]).is_none());
-        // No spread on one objective (repeated designs, or equal ε_ω): no chord to stand off,
-        // distance 0, never NaN.
-        for degenerate in [
-            [pt(0, 1.0, 0.5); 4],
-            [
-                pt(0, 0.0, 0.5),
-                pt(1, 0.2, 0.5),
-                pt(2, 0.6, 0.5),
-                pt(3, 1.0, 0.5),
-            ],
-            [
-                pt(0, 1.0, 0.9),
-                pt(1, 1.0, 0.5),
-                pt(2, 1.0, 0.2),
-                pt(3, 1.0, 0.0),
-            ],
-        ] {
-            let v = knee_verdict(&degenerate).unwrap();
-            assert_eq!(v.distance, 0.0, "{degenerate:?}");
-            assert_eq!(v.farthest.len(), 4, "every point ties at 0: {degenerate:?}");
-            assert!(!v.distinct);
-        }
     }
 
     #[test]

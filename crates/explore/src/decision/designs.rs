@@ -1,6 +1,6 @@
 //! The designs a decision answers over: the sweep's grid of design axes, then the designs its
 //! structures bring beyond the grid (a governor structure with its own gains, as PI's `ki` on
-//! a sweep of Kp × Kd: `decision_spec::Structure`).
+//! a sweep of Kp × Kd: `decision::spec::Structure`).
 //!
 //! Design `d < grid` is the grid's design `d` (`Sweep::cell_index`); the others follow, each
 //! once, in the order the structures first name them. A design every parameter of which lies
@@ -10,9 +10,9 @@
 
 use std::collections::HashMap;
 
-use super::axis::AxisValues;
-use super::decision_spec::Structure;
-use super::sweep::Sweep;
+use super::spec::Structure;
+use crate::axis::AxisValues;
+use crate::sweep::Sweep;
 use fre_model::Params;
 
 /// The designs of a decision and where each one's cells are (module docs).

@@ -27,13 +27,13 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use super::axis::Role;
-use super::decision_spec::DecisionSpec;
-use super::horizon::{run_until_settled, HorizonCost};
-use super::sweep::Sweep;
+use super::spec::DecisionSpec;
 use crate::analysis::boundary::{bisect_batched, Bracket};
+use crate::axis::Role;
 use crate::backend::Backend;
 use crate::backend::BackendError;
+use crate::horizon::{run_until_settled, HorizonCost};
+use crate::sweep::Sweep;
 use fre_model::{predicates, Params, Predicates, RegimeThresholds};
 
 /// What fails, and on which side of the envelope.

@@ -32,7 +32,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use crate::analysis::scores::{Objective, ScoreName};
+use super::scores::{Objective, ScoreName};
 use fre_model::columns::Column;
 use fre_model::record::column;
 use fre_model::{classify, validate, Params, Regime, RegimeThresholds, SummaryRecord};
@@ -197,7 +197,7 @@ pub struct DecisionSpec {
 /// unless the structure names it. A structure whose every value lies on the sweep's grid is a
 /// subset of the grid's designs; one that names other values (a gain beyond the sweep's axes,
 /// as `ki` for PI on a Kp × Kd sweep) brings its own designs, which the decision runs at every
-/// condition (`decision_designs`).
+/// condition (`decision::designs`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Structure {
     pub name: String,
