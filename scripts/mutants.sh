@@ -91,7 +91,7 @@ else
   rm -f "$out"/*.earlier.txt
 fi
 files=("$@")
-[ ${#files[@]} -gt 0 ] || files=(crates/model/src/regime.rs crates/model/src/record.rs crates/model/src/columns.rs 'crates/explore/src/analysis/*.rs' crates/explore/src/boundaries.rs)
+[ ${#files[@]} -gt 0 ] || files=(crates/model/src/regime.rs crates/model/src/record.rs crates/model/src/columns.rs 'crates/explore/src/analysis/*.rs' crates/explore/src/decision/scores.rs crates/explore/src/boundaries.rs)
 # The files are in the workspace's crates and the tests that reach them in the fre package:
 # mutate any crate's files, run every crate's tests named below.
 args=(--workspace --test-workspace=true)

@@ -51,6 +51,7 @@ pub use fre_gpu as gpu;
 pub use fre_model as model;
 pub use fre_paper as paper;
 pub use fre_report as report;
+pub use fre_store as store;
 
 pub use fre_explore::backend::Backend;
 pub use fre_explore::study::{run_study, Study};

@@ -435,7 +435,7 @@ fn users_files(w: &Path) -> Vec<(PathBuf, Vec<u8>)> {
 fn random_output_folder_states_never_lose_a_user_s_file() {
     let mut rng = Rng(0x2545_f491_4f6c_dd1d);
     let root = std::env::temp_dir().join(format!("fre-fuzz-folders-{}", std::process::id()));
-    let tag = fre::report::debris::owner_tag();
+    let tag = fre::store::debris::owner_tag();
     let dead_tag = format!("{}-4194305", tag.split_once('-').unwrap().0);
     let scenario = concat!(
         env!("CARGO_MANIFEST_DIR"),

@@ -1,6 +1,6 @@
 //! `fre._fre`: the extension module under the `fre` Python package (python/fre/). It runs what
 //! the `fre` command runs and hands the records back as Arrow streams
-//! (`records_arrow`), in the records table's columns (`report::records_layout`), through
+//! (`records_arrow`), in the records table's columns (`store::records_layout`), through
 //! the Arrow C stream interface: pyarrow takes the buffers without a copy.
 //!
 //! Every call runs with the GIL released, on a worker thread, while the calling thread checks
@@ -31,9 +31,9 @@ use fre::explore::sweep::Sweep;
 use fre::model::interrupt;
 use fre::model::trace::bounded_every;
 use fre::model::{Precision, Scenario};
-use fre::report::provenance::Provenance;
-use fre::report::records_layout::{records_columns, Source};
 use fre::report::run_files::trace_csv;
+use fre::store::provenance::Provenance;
+use fre::store::records_layout::{records_columns, Source};
 use records_arrow::{check_fits, check_fits_rows, RecordStream, RecordsTable};
 
 /// Instances per chunk on the way to Python: a table's record batches are of this size.
@@ -226,7 +226,7 @@ fn scenario(path: Option<&str>, set: &[String]) -> Result<Scenario, Failure> {
 }
 
 /// Where a table's records come from, begun when its work starts: `summary.json`'s provenance
-/// (`report::provenance`: the fre version and commit, the scenario and its overrides, the
+/// (`store::provenance`: the fre version and commit, the scenario and its overrides, the
 /// resolved parameters, the grid's hash, the CPU's SIMD path, when it started and finished),
 /// with the backend and precision that ran and the seconds it took, as the table's schema
 /// metadata (every value text; the non-text ones JSON).
@@ -477,7 +477,7 @@ fn cli(py: Python<'_>, args: Vec<String>) -> u8 {
     py.detach(|| fre::cli::command_line(all))
 }
 
-/// The number columns of a records table (`report::records_layout`) beside the varied
+/// The number columns of a records table (`store::records_layout`) beside the varied
 /// parameters' and the index: what `fre.Problem` may take as objectives.
 #[pyfunction]
 fn record_columns() -> Vec<String> {

@@ -1,4 +1,4 @@
-//! The records of a run as Arrow record batches, one a chunk, in `report::records_layout`'s
+//! The records of a run as Arrow record batches, one a chunk, in `store::records_layout`'s
 //! columns (the records files' columns, typed as `records.parquet` types them: the index
 //! u64, numbers f64, predicates booleans, the regime and stop reason strings; each field's unit
 //! in its metadata, and a record column's name in the record), handed to Python through the Arrow C stream interface
@@ -19,7 +19,7 @@ use pyo3::types::PyCapsule;
 
 use fre::explore::instances::Instances;
 use fre::explore::run::Chunk;
-use fre::report::records_layout::{records_columns, ColumnKind, FieldValue, RecordsColumn, Source};
+use fre::store::records_layout::{records_columns, ColumnKind, FieldValue, RecordsColumn, Source};
 
 /// A records table being filled, chunk by chunk.
 pub struct RecordsTable {

@@ -16,8 +16,8 @@ use crate::gpu::GpuBackend;
 use crate::model::scenario::BUILTIN_BASELINE;
 use crate::model::Scenario;
 use crate::report::bench_plot::draw_bench;
-use crate::report::output_dir::{check_writable, Owner, StagedDir};
-use crate::report::provenance::Provenance;
+use crate::store::output_dir::{check_writable, Owner, StagedDir};
+use crate::store::provenance::Provenance;
 
 #[derive(Serialize)]
 struct BenchFile<'a> {

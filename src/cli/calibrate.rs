@@ -11,10 +11,10 @@ use crate::paper::calibrate::config::{Calibration, ModelSpace};
 use crate::paper::calibrate::loss::LOSS_CLAIMS;
 use crate::paper::calibrate::{calibrate as run_calibration, Fit};
 use crate::report::calibration_files::{write_fit, write_scenario};
-use crate::report::output_dir::check_writable;
 use crate::report::progress::progress_bar;
-use crate::report::provenance::Provenance;
 use crate::report::reproduction::significant4;
+use crate::store::output_dir::check_writable;
+use crate::store::provenance::Provenance;
 
 pub fn calibrate(args: &CalibrateArgs, settings: &Settings) -> Result<()> {
     let mut cal = Calibration::load(&args.file)?;
@@ -55,7 +55,7 @@ pub fn calibrate(args: &CalibrateArgs, settings: &Settings) -> Result<()> {
     for space in &spaces {
         check_writable(
             &args.out.join(space.model),
-            &crate::report::output_dir::Owner::calibrate(space.model),
+            &crate::store::output_dir::Owner::calibrate(space.model),
         )?;
     }
     let mut fits = Vec::new();

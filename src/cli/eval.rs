@@ -1,7 +1,7 @@
 //! `fre eval POINTS`: runs every point of a CSV or Parquet file of parameter columns
-//! (`report::points_files`) on the scenario's base, as a sweep runs its grid: chunk by chunk,
+//! (`store::points_files`) on the scenario's base, as a sweep runs its grid: chunk by chunk,
 //! journaled (`--resume`), or one shard per array task (`--shard`, then `fre merge`). Writes
-//! the records files a sweep writes (`report::records_layout`'s columns, the point list's
+//! the records files a sweep writes (`store::records_layout`'s columns, the point list's
 //! columns where a grid has its axes) and `summary.json` (`report::eval_products`).
 
 use std::path::{Path, PathBuf};
@@ -20,11 +20,11 @@ use crate::explore::points::{point_settings, PointSet, PointsOutcome};
 use crate::explore::run::{run_chunks, Chunk, SWEEP_CHUNK};
 use crate::model::{predicates, Params, Precision, Predicates, Regime, Scenario};
 use crate::report::eval_products::{eval_text, write_eval_products, EvalInfo};
-use crate::report::output_dir::{resolve_out, Owner, StagedDir};
 use crate::report::progress::progress_bar;
-use crate::report::provenance::Provenance;
 use crate::report::records_writer::RecordsWriter;
-use crate::report::shard_files::{read_part, Manifest, Origin};
+use crate::store::output_dir::{resolve_out, Owner, StagedDir};
+use crate::store::provenance::Provenance;
+use crate::store::shard_files::{read_part, Manifest, Origin};
 
 /// A point list as its command line describes it: the scenario it starts from and the checked
 /// points, with the regimes that count as feasible.
@@ -74,7 +74,7 @@ pub fn prepare_points(
     for w in &scenario.warnings {
         eprintln!("fre: warning: {w}");
     }
-    let table = crate::report::points_files::read_table(points_file)?;
+    let table = crate::store::points_files::read_table(points_file)?;
     let (horizon, feasible) = point_settings(&scenario, table.names.iter().any(|n| n == "t_end"))
         .map_err(anyhow::Error::msg)?;
     // The table read above, checked: the file is read once.
@@ -144,7 +144,7 @@ pub fn eval(args: &EvalArgs, settings: &Settings, mut tap: Option<Tap<'_>>) -> R
             },
         );
     }
-    crate::report::shard_files::refuse_shard_folder(&out)?;
+    crate::store::shard_files::refuse_shard_folder(&out)?;
     let staged = StagedDir::new(&out, Owner::eval(&args.points))?;
     let mut records = RecordsWriter::create(
         &staged,

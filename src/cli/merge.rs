@@ -1,5 +1,5 @@
 //! `fre merge DIR`: checks that DIR holds exactly shards 0..N−1 of one sweep with intact parts
-//! (`report::shard_files::check_shards`), rebuilds the sweep from their manifest, reads the
+//! (`store::shard_files::check_shards`), rebuilds the sweep from their manifest, reads the
 //! records back in grid order into the same analysis a whole sweep runs, and writes every
 //! product of `fre sweep` (records, front and knee, maps, boundaries with their bisection runs,
 //! summary) to `--out`, default `DIR/merged`. Shards of `fre eval` merge into its records and
@@ -15,7 +15,7 @@ use crate::explore::run::{OutcomeBuilder, SWEEP_CHUNK};
 use crate::explore::study::analyse_outcome;
 use crate::model::Params;
 use crate::report::progress::progress_bar;
-use crate::report::shard_files::{check_shards, read_part};
+use crate::store::shard_files::{check_shards, read_part};
 
 pub fn merge(args: &MergeArgs, settings: &Settings) -> Result<()> {
     if super::sweep_refined::merge_refined(args)? {

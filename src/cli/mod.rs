@@ -76,9 +76,9 @@ where
     // destructors: remove the unfinished staging folders first, so that nothing half-written
     // is left, and say that the output folder is as it was.
     let _ = ctrlc::set_handler(|| {
-        crate::report::output_dir::remove_unfinished();
+        crate::store::output_dir::remove_unfinished();
         eprintln!("fre: interrupted; nothing was written (an earlier output folder is unchanged)");
-        if let Some(note) = crate::report::output_dir::interrupt_note() {
+        if let Some(note) = crate::store::output_dir::interrupt_note() {
             eprintln!("fre: {note}");
         }
         std::process::exit(130);

@@ -14,11 +14,11 @@ use crate::backend::Backend;
 use crate::model::Scenario;
 use crate::paper::calibrate::fitted::AMENDED_SCENARIO;
 use crate::paper::reproduce::{evaluate_claims, jitter_10_1, underspeed_cause};
-use crate::report::output_dir::{Owner, StagedDir};
-use crate::report::provenance::Provenance;
 use crate::report::readme::REPRODUCTION;
 use crate::report::reproduction::{claims_table, report_markdown, underspeed_text, ModelReport};
 use crate::report::trace_plot::draw_traces;
+use crate::store::output_dir::{Owner, StagedDir};
+use crate::store::provenance::Provenance;
 
 fn read_json(path: &Path) -> Option<serde_json::Value> {
     serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()

@@ -11,11 +11,11 @@ use crate::backend::Backend;
 use crate::explore::horizon::HorizonSpec;
 use crate::model::classify;
 use crate::model::trace::{bounded_every, MAX_TRACE_ROWS};
-use crate::report::output_dir::{Owner, StagedDir};
-use crate::report::provenance::Provenance;
 use crate::report::run_files::{summary_json, trace_csv, RunMetrics, RunSummary};
 use crate::report::table::run_table;
 use crate::report::trace_plot::draw_traces;
+use crate::store::output_dir::{Owner, StagedDir};
+use crate::store::provenance::Provenance;
 
 pub fn run(args: &RunArgs, settings: &Settings) -> Result<()> {
     let mut scenario = load_scenario(args.scenario.as_deref(), &args.set)?;

@@ -11,9 +11,9 @@ use crate::explore::run::run_range;
 use crate::explore::shard::Shard;
 use crate::model::RegimeThresholds;
 use crate::report::progress::progress_bar;
-use crate::report::provenance::{utc, Provenance};
-use crate::report::records_parquet::ParquetRecords;
-use crate::report::shard_files::{parquet_part_name, Manifest, PartWriter};
+use crate::store::provenance::{utc, Provenance};
+use crate::store::records_parquet::ParquetRecords;
+use crate::store::shard_files::{parquet_part_name, Manifest, PartWriter};
 
 /// What a shard writes, and where.
 pub struct ShardRun<'a> {

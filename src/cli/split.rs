@@ -9,8 +9,8 @@ use anyhow::{bail, Result};
 use super::args::SplitArgs;
 use crate::explore::identity::StudyIdentity;
 use crate::explore::shard::Shard;
-use crate::report::journal::{Journal, JournalHeader};
-use crate::report::output_dir::set_interrupt_note;
+use crate::store::journal::{Journal, JournalHeader};
+use crate::store::output_dir::set_interrupt_note;
 
 impl SplitArgs {
     /// The shard to run, `None` for the whole run; Err for flags that contradict each other.

@@ -3,7 +3,7 @@
 //! has `report::sweep_products` write the rest under `results/<name>/`, and prints
 //! `report::sweep_text`'s short report. With `--shard I/N` (or a batch system's array
 //! variables) it runs one shard's index range and writes its part and manifest instead
-//! (`report::shard_files`); `fre merge` ends such a sweep.
+//! (`store::shard_files`); `fre merge` ends such a sweep.
 
 use std::path::PathBuf;
 
@@ -17,9 +17,9 @@ use super::sweep_output::{finish, manifest_template, open_output, prepare};
 use super::Tap;
 use crate::backend::Backend;
 use crate::explore::study::run_study_resuming;
-use crate::report::output_dir::resolve_out;
 use crate::report::progress::progress_bar;
-use crate::report::provenance::Provenance;
+use crate::store::output_dir::resolve_out;
+use crate::store::provenance::Provenance;
 
 pub fn sweep(args: &SweepArgs, settings: &Settings, mut tap: Option<Tap<'_>>) -> Result<()> {
     let shard = args.split.shard()?;
@@ -99,7 +99,7 @@ pub fn sweep(args: &SweepArgs, settings: &Settings, mut tap: Option<Tap<'_>>) ->
     // so that an interrupted sweep resumes where it stopped.
     // The output folder is checked (and staged) first: a folder fre may not write is refused
     // before the journal is touched.
-    crate::report::shard_files::refuse_shard_folder(&out)?;
+    crate::store::shard_files::refuse_shard_folder(&out)?;
     let (staged, provenance, mut records) = open_output(&run, &out, args.format)?;
     let chunk = settings.sweep_chunk;
     let journal = args.split.journal(

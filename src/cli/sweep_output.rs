@@ -17,12 +17,12 @@ use crate::explore::study::Study;
 use crate::explore::sweep::Sweep;
 use crate::model::regime::parse_regimes;
 use crate::model::{Precision, Scenario};
-use crate::report::output_dir::{Owner, StagedDir};
-use crate::report::provenance::Provenance;
 use crate::report::records_writer::RecordsWriter;
-use crate::report::shard_files::{Manifest, Origin};
 use crate::report::sweep_products::{write_products, StudyInfo};
 use crate::report::sweep_text::sweep_summary;
+use crate::store::output_dir::{Owner, StagedDir};
+use crate::store::provenance::Provenance;
+use crate::store::shard_files::{Manifest, Origin};
 
 /// Parses `kp=0.8,kd=0.2` into axis indices (nearest grid value), starting from `defaults`.
 fn parse_slice(

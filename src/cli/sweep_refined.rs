@@ -2,7 +2,7 @@
 //! (`explore::refine`) round by round and has `report::refine_products` write its records, its
 //! finest map, its boundary cells and its summary under `results/<name>/`. As a shard of a job
 //! array it shares every round's points with the other shards in their shared folder
-//! (`report::refine_shard_files`), and `fre merge` ([`merge_refined`]) writes the products.
+//! (`store::refine_shard_files`), and `fre merge` ([`merge_refined`]) writes the products.
 
 use std::path::Path;
 
@@ -13,14 +13,14 @@ use super::sweep_output::{manifest_template, prepare_manifest, Prepared};
 use crate::backend::Backend;
 use crate::explore::refine::{on_backend, run_refined, RefinedStudy};
 use crate::explore::shard::Shard;
-use crate::report::output_dir::{set_interrupt_note, Owner, StagedDir};
-use crate::report::provenance::Provenance;
 use crate::report::records_writer::RecordsWriter;
 use crate::report::refine_products::{
     refined_text, write_refined_products, write_refined_records, RefineInfo,
 };
-use crate::report::refine_shard_files::{parts_count, RoundParts};
-use crate::report::shard_files::{round_stem, Manifest, MANIFEST_SUFFIX, ROUND_PART_PREFIX};
+use crate::store::output_dir::{set_interrupt_note, Owner, StagedDir};
+use crate::store::provenance::Provenance;
+use crate::store::refine_shard_files::{parts_count, RoundParts};
+use crate::store::shard_files::{round_stem, Manifest, MANIFEST_SUFFIX, ROUND_PART_PREFIX};
 
 /// Runs the refined sweep `run` on `backend` into `out`: whole, or as shard `shard`.
 pub fn sweep_refined(

@@ -684,7 +684,7 @@ fn tied_designs_are_both_named_and_a_flat_front_has_no_distinct_knee() {
     assert_eq!(rec[0]["score"], rec[1]["score"]);
     assert!(
         r.stdout
-            .contains("(2 designs recommended together: their scores tie"),
+            .contains("** (recommended together: their scores tie"),
         "{}",
         r.stdout
     );
@@ -805,4 +805,62 @@ fn a_structure_with_gains_of_its_own_is_run_at_every_condition_and_scored_with_t
         if best == pd { "P-D" } else { "PI" }
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Issue 38: the decision has one rendering, typed (`report::decision_text`), which the
+/// terminal prints and the README shows from `summary.json` read back into the `Decision`. Fed
+/// a decision of three design axes and one score of its own choosing, its words are that
+/// question's, not the default's "gain pair" and two regrets; the terminal prints the same
+/// paragraphs; and a renamed field of the summary is an error naming it, never a `?`.
+#[test]
+fn the_decision_s_one_rendering_follows_its_own_objective_and_design_axes() {
+    use fre::explore::decision::scores::ScoreName;
+    use fre::report::readme_results::decision_headline;
+    let dir = scratch("decision", "words");
+    let axes = r#"[{"param": "kp", "values": [0.4, 0.8]},
+        {"param": "kd", "values": [0.0, 0.2]},
+        {"param": "ki", "values": [0.0, 0.5]},
+        {"param": "tau0", "values": [1.0, 2.0, 3.0]}]"#;
+    let objective = r#"{"minimise": {"cvar_eps_omega": 1}, "confidence": {"numerics": false}}"#;
+    let scenario = small_decision(&dir, "words", axes, objective, "");
+    let ran = sweep(&dir, &scenario, &[]).ok();
+    let s = json(&dir.join("out/summary.json"));
+    let readme = decision_headline(&s).unwrap();
+    let question = format!(
+        "`words.json`'s `decision`): a design (kp, kd, ki) meets the requirements at a condition \
+         when its run is steady; pick the design that meets them at the largest share of the \
+         operating envelope, then the least {} (weight 1.000) over the whole envelope",
+        ScoreName::CvarEpsOmega.meaning()
+    );
+    assert!(readme.contains(&question), "{readme}");
+    for default_words in ["gain pair", "regret in", "weighted mean"] {
+        assert!(!readme.contains(default_words), "{default_words}: {readme}");
+    }
+    // The recommendation by its three axes' values, as decision.csv has it.
+    let decision = csv(&dir.join("out/decision.csv"));
+    let rec = decision
+        .iter()
+        .find(|d| d["answer"] == "recommended")
+        .expect("a recommendation");
+    let named = format!(
+        "**The answer: kp = {}, kd = {}, ki = {}",
+        rec["kp"], rec["kd"], rec["ki"]
+    );
+    assert!(readme.contains(&named), "{named}: {readme}");
+    // The terminal prints the same paragraphs (indented under the sweep's lines).
+    for paragraph in readme.split("\n\n").filter(|p| !p.starts_with('|')) {
+        let first = paragraph.lines().next().unwrap_or_default();
+        assert!(
+            ran.stdout.contains(&format!("  {first}")),
+            "the terminal lacks {first:?}: {}",
+            ran.stdout
+        );
+    }
+    // A field renamed in the summary is an error that names it.
+    let mut renamed = s.clone();
+    let d = renamed["decision"].as_object_mut().unwrap();
+    let envelope = d.remove("envelope").unwrap();
+    d.insert("envelope_size".into(), envelope);
+    let err = format!("{:#}", decision_headline(&renamed).unwrap_err());
+    assert!(err.contains("`envelope`") && err.contains("words"), "{err}");
 }

@@ -237,7 +237,7 @@ fn refined_map(dir: &Path, name: &str) -> String {
 fn a_refined_shard_takes_over_any_claim_that_cannot_be_live_and_says_what_it_waits_on() {
     let dir = scratch("claims");
     let map = refined_map(&dir, "rmap");
-    let here = fre::report::debris::owner_tag();
+    let here = fre::store::debris::owner_tag();
     let host = here.split('-').next().unwrap().to_string();
     // The reported hang: round 0's other part claimed a day in the future (clock skew, or a
     // touch -d); then the same with the tag of a live process of this host that is not fre

@@ -1,6 +1,6 @@
 //! `fre sweep --format both` writes `records.parquet` with the rows of `records.csv`, read back
 //! by an independent reader: pyarrow (from PyPI; `.ci/run` installs it). The two have the same
-//! columns, in one order, each name once (`report::records_layout`). Every value equals the
+//! columns, in one order, each name once (`store::records_layout`). Every value equals the
 //! CSV's (the CSV prints f64 in the shortest form that round-trips), the columns are typed
 //! (u64 index, f64 values, boolean predicates, a dictionary-encoded string regime), each chunk
 //! is a row group, and the metadata carries the provenance and the units. Without python3 and

@@ -574,7 +574,7 @@ fn a_refined_map_s_missing_parts_are_named_and_a_dead_shard_s_claims_are_taken_o
     }
     let mut gone = std::process::Command::new("true").spawn().unwrap();
     gone.wait().unwrap();
-    let here = fre::report::debris::owner_tag();
+    let here = fre::store::debris::owner_tag();
     let host = here.split('-').next().unwrap();
     std::fs::write(
         parts.join(format!(".{}.claim", stem(1, 1))),

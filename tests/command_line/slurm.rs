@@ -118,7 +118,7 @@ fn a_slurm_job_array_runs_the_shards_and_merge_rebuilds_the_sweep() {
 }
 
 /// A refined map's array: the tasks share each round's points in their folder
-/// (`report::refine_shard_files`), however many of them Slurm runs at once.
+/// (`store::refine_shard_files`), however many of them Slurm runs at once.
 #[test]
 fn a_slurm_job_array_refines_a_map_and_merge_rebuilds_it() {
     array_equals_whole(

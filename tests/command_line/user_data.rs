@@ -56,7 +56,7 @@ fn write(path: &Path, text: &str) {
 /// A staging folder name of a process of this machine that no longer runs (process ids above
 /// the kernel's largest, 2^22, never run).
 fn dead_staging(name: &str) -> String {
-    let tag = fre::report::debris::owner_tag();
+    let tag = fre::store::debris::owner_tag();
     let host = tag.split_once('-').unwrap().0;
     format!(".{name}.partial-{host}-4194305")
 }
@@ -586,7 +586,7 @@ fn a_killed_merge_s_and_shard_s_debris_is_fre_s_and_removed_by_the_next_run() {
         .collect();
     assert!(left.is_empty(), "debris left: {left:?}");
     // A live process's staging folder, and one of another machine, are left alone.
-    let live = fre::report::debris::staging_name("merged");
+    let live = fre::store::debris::staging_name("merged");
     let other = ".merged.partial-0bad0bad-1";
     for d in [&live, other] {
         std::fs::create_dir(dir.join("sh").join(d)).unwrap();

@@ -32,6 +32,18 @@ const LAYERS: &[(&str, &[&str])] = &[
             "fre-explore",
         ],
     ),
+    // The store: what fre keeps on disk, on the explorer's types; beside the paper, never on
+    // it, and with no plotting library (`the_store_draws_nothing_and_knows_no_claim`).
+    (
+        "fre-store",
+        &[
+            "fre-derive",
+            "fre-model",
+            "fre-cpu",
+            "fre-gpu",
+            "fre-explore",
+        ],
+    ),
     (
         "fre-report",
         &[
@@ -41,6 +53,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "fre-gpu",
             "fre-explore",
             "fre-paper",
+            "fre-store",
         ],
     ),
     // The Python package's extension module, above the binary's package, whose command line
@@ -54,6 +67,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "fre-gpu",
             "fre-explore",
             "fre-paper",
+            "fre-store",
             "fre-report",
             "fre",
         ],
@@ -146,6 +160,18 @@ fn no_crate_below_the_binary_depends_on_clap() {
     }
     // The check can fail: the binary's own package does reach clap.
     assert!(reachable(graph, "fre").contains("clap"));
+}
+
+/// The store keeps files: it draws nothing (no plotting library, at any depth) and knows no
+/// claim of the paper; the report, which draws, does reach plotters (the check can fail).
+#[test]
+fn the_store_draws_nothing_and_knows_no_claim() {
+    let graph = dependency_graph();
+    let store = reachable(graph, "fre-store");
+    for banned in ["plotters", "fre-paper", "fre-report"] {
+        assert!(!store.contains(banned), "fre-store depends on {banned}");
+    }
+    assert!(reachable(graph, "fre-report").contains("plotters"));
 }
 
 #[test]

@@ -435,7 +435,7 @@ pub fn names(dir: &Path) -> Vec<String> {
 }
 
 /// The results folder `dir` holds exactly the files its `summary.json` lists in `files` (and
-/// the folder's own list of what fre wrote, `report::output_dir::MANIFEST`), and each is a
+/// the folder's own list of what fre wrote, `store::output_dir::MANIFEST`), and each is a
 /// product of the registry (`report::products::Product`): the registry test, called on the
 /// folder of every command that writes products.
 pub fn assert_products_listed(dir: &Path) {
@@ -460,7 +460,7 @@ pub fn assert_products_listed_beside(dir: &Path, others: &[&str], absent: &[Stri
         .map(|e| e.unwrap())
         .filter(|e| e.file_type().unwrap().is_file())
         .map(|e| e.file_name().into_string().unwrap())
-        .filter(|n| n != fre::report::output_dir::MANIFEST && !others.contains(&n.as_str()))
+        .filter(|n| n != fre::store::output_dir::MANIFEST && !others.contains(&n.as_str()))
         .collect();
     let listed: std::collections::BTreeSet<String> = listed
         .into_iter()

@@ -128,6 +128,47 @@ impl<S: AsRef<str>> Serialize for AxisValues<S> {
     }
 }
 
+/// Read back from the object it is written as (`summary.json`'s designs), in its order.
+impl<'de> serde::Deserialize<'de> for AxisValues {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = AxisValues;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an object of axis values")
+            }
+            fn visit_map<M: serde::de::MapAccess<'de>>(
+                self,
+                mut m: M,
+            ) -> Result<AxisValues, M::Error> {
+                let mut out = Vec::new();
+                while let Some(entry) = m.next_entry::<String, f64>()? {
+                    out.push(entry);
+                }
+                Ok(AxisValues(out))
+            }
+        }
+        d.deserialize_map(Visit)
+    }
+}
+
+/// A role is written as its parameter's name.
+impl Serialize for Role {
+    fn serialize<Z: serde::Serializer>(&self, z: Z) -> Result<Z::Ok, Z::Error> {
+        z.serialize_str(self.param())
+    }
+}
+
+/// ... and read back from it: an error for any other name.
+impl<'de> serde::Deserialize<'de> for Role {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = <String as serde::Deserialize>::deserialize(d)?;
+        Role::of(&name).ok_or_else(|| {
+            serde::de::Error::custom(format!("`{name}` is neither condition role's parameter"))
+        })
+    }
+}
+
 /// The first value of `values` that occurs in it more than once (−0 and 0 are one value), if
 /// any.
 pub fn repeated_value(values: &[f64]) -> Option<f64> {

@@ -181,7 +181,7 @@ pub fn on_backend<'a>(
 /// Refines the maps of `sweep` (which must have a `refine` section);
 /// `run_round(round, indices, params)` runs the points of each round, named by their indices
 /// in the finest grid ([`on_backend`] on one machine; a shard's runner shares each round out
-/// among the shards of a job array, `report::refine_shard_files`, and a merge's reads the
+/// among the shards of a job array, `store::refine_shard_files`, and a merge's reads the
 /// shards' records back). Every runner gives the same records, so the refinement, which
 /// depends only on them, is the same whichever ran it.
 pub fn run_refined(

@@ -14,8 +14,6 @@ use anyhow::{bail, Context, Result};
 use serde_json::{Map, Value};
 
 use super::calibration_plot::draw_score_front;
-use super::output_dir::{Owner, StagedDir};
-use super::provenance::Provenance;
 use fre_paper::calibrate::config::{Calibration, Range, Scale};
 use fre_paper::calibrate::evidence::{
     conflicting_pair, most_met_together, pair_scores, score_front, tally, ClaimTally, ScoreFront,
@@ -23,6 +21,8 @@ use fre_paper::calibrate::evidence::{
 use fre_paper::calibrate::fitted::{fitted_scenario, scenario_path};
 use fre_paper::calibrate::loss::{ClaimMeasures, LOSS_CLAIMS};
 use fre_paper::calibrate::Fit;
+use fre_store::output_dir::{Owner, StagedDir};
+use fre_store::provenance::Provenance;
 
 #[derive(Serialize)]
 pub struct ClaimScore {

@@ -78,7 +78,7 @@ pub fn margins_csv(sweep: &Sweep, d: &Decision) -> String {
             out,
             ",{},{},\"{}\",{},{},{},{},{},{}",
             x.requirement.key(),
-            x.along,
+            x.along.param(),
             x.at,
             x.edge,
             opt(x.onset),

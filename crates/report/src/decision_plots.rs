@@ -151,7 +151,7 @@ impl Figure for MarginsFigure<'_> {
             let rows: Vec<_> = m
                 .margins
                 .iter()
-                .filter(|x| x.along == along && x.across.is_some())
+                .filter(|x| x.along.param() == along && x.across.is_some())
                 .collect();
             if rows.is_empty() {
                 continue;

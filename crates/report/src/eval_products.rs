@@ -5,15 +5,15 @@
 use serde::Serialize;
 
 use super::explorer::{explorer_html, ExplorerPage, ExplorerSample, FrontMark};
-use super::output_dir::StagedDir;
 use super::products::{Product, Products};
-use super::provenance::Provenance;
 use super::sweep_products::effort_json;
 use super::ReportError;
 use fre_explore::decision::AxisValues;
 use fre_explore::instances::Instances;
 use fre_explore::points::{PointColumn, PointSet, PointsOutcome};
 use fre_model::Regime;
+use fre_store::output_dir::StagedDir;
+use fre_store::provenance::Provenance;
 
 /// What `summary.json` says of a run of points, beside its outcome.
 pub struct EvalInfo<'a> {

@@ -5,9 +5,9 @@
 //! A sweep, a refined map and `fre eval` write through it; the test beside each command checks
 //! that every file in its folder is a product and in `files`.
 
-use super::output_dir::StagedDir;
 use super::style::{save, Figure};
 use super::ReportError;
+use fre_store::output_dir::StagedDir;
 
 /// One product of a results folder (its file: [`Product::form`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, fre_model::Variants)]

@@ -9,13 +9,13 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 
 use super::explorer::ExplorerSample;
-use super::output_dir::StagedDir;
 use super::products::Product;
-use super::provenance::Provenance;
-use super::records_parquet::ParquetRecords;
 use super::sweep_files::{records_header, write_record_rows};
 use fre_explore::instances::Instances;
 use fre_explore::run::Chunk;
+use fre_store::output_dir::StagedDir;
+use fre_store::provenance::Provenance;
+use fre_store::records_parquet::ParquetRecords;
 
 /// The open records files of one sweep, and the sample of them its explorer page draws.
 pub struct RecordsWriter {

@@ -9,9 +9,7 @@ use std::fmt::Write as _;
 use serde::Serialize;
 
 use super::explorer::ExplorerSample;
-use super::output_dir::StagedDir;
 use super::products::{Product, Products};
-use super::provenance::Provenance;
 use super::records_writer::RecordsWriter;
 use super::refine_files::{map_boundaries_csv, map_csv};
 use super::refine_plots::RefinedMapFigure;
@@ -25,6 +23,8 @@ use fre_explore::refine_spec::RefineSpec;
 use fre_explore::run::Chunk;
 use fre_explore::sweep::Sweep;
 use fre_model::Regime;
+use fre_store::output_dir::StagedDir;
+use fre_store::provenance::Provenance;
 
 /// What a refinement is called and ran on, for titles and `summary.json`.
 pub struct RefineInfo<'a> {

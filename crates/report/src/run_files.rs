@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 
-use super::provenance::Provenance;
+use fre_store::provenance::Provenance;
 
 use super::ReportError;
 use fre_model::trace::Trace;

@@ -4,7 +4,6 @@
 use std::fmt::Write as _;
 use std::io::Write;
 
-use super::records_layout::{records_columns, FieldValue};
 use fre_explore::analysis::pareto::FrontPoint;
 use fre_explore::analysis::robust::Robust;
 use fre_explore::boundaries::Boundaries;
@@ -12,6 +11,7 @@ use fre_explore::instances::Instances;
 use fre_explore::run::Chunk;
 use fre_explore::sweep::Sweep;
 use fre_model::Regime;
+use fre_store::records_layout::{records_columns, FieldValue};
 
 /// The header line of `records.csv`: the names of `records_layout`'s columns.
 pub fn records_header(instances: &(impl Instances + ?Sized)) -> String {

@@ -10,9 +10,7 @@ use serde::Serialize;
 use super::decision_files::{decision_cells_csv, decision_csv, margins_csv};
 use super::decision_plots::{DecisionMapFigure, MarginsFigure, StructuresFigure};
 use super::explorer::{explorer_html, ExplorerPage, ExplorerSample, FrontMark, GridMap};
-use super::output_dir::StagedDir;
 use super::products::{Product, Products};
-use super::provenance::Provenance;
 use super::sweep_files::{boundaries_csv, knees_by_condition_csv, pareto_csv, robust_front_csv};
 use super::sweep_plots::{
     BoundariesFigure, CurvesFigure, EnvelopeFigure, KneeMapFigure, MapView, ParetoFigure,
@@ -27,6 +25,8 @@ use fre_explore::instances::Instances;
 use fre_explore::study::Study;
 use fre_explore::sweep::Sweep;
 use fre_model::Regime;
+use fre_store::output_dir::StagedDir;
+use fre_store::provenance::Provenance;
 
 /// What a study is called and ran on, for titles and `summary.json`.
 pub struct StudyInfo<'a> {

@@ -25,7 +25,7 @@
 
 use std::collections::BTreeMap;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::spec::DecisionSpec;
 use crate::analysis::boundary::{bisect_batched, Bracket};
@@ -37,7 +37,7 @@ use crate::sweep::Sweep;
 use fre_model::{predicates, Params, Predicates, RegimeThresholds};
 
 /// What fails, and on which side of the envelope.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Requirement {
     /// The decision's requirements, failing as the load rises.
@@ -84,10 +84,15 @@ impl Requirement {
 
     /// The parameter it is searched along.
     pub fn along(self) -> &'static str {
+        self.role().param()
+    }
+
+    /// The condition it is searched along: the source for collapse, the load for the others.
+    pub fn role(self) -> Role {
         if self == Requirement::Collapse {
-            Role::Source.param()
+            Role::Source
         } else {
-            Role::Load.param()
+            Role::Load
         }
     }
 
@@ -103,17 +108,18 @@ impl Requirement {
 }
 
 /// One margin of one design.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Margin {
     pub design: usize,
     pub requirement: Requirement,
     /// The searched parameter (tau0 or t_source).
-    pub along: &'static str,
+    pub along: Role,
     /// The other condition axes' values where it is taken ("t_source = 500").
     pub at: String,
     /// That value, when one other condition axis is swept (for plots).
     pub across: Option<f64>,
     /// The envelope's edge it is measured from (L_hi, L_lo or T_lo).
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub edge: f64,
     /// Where the requirement starts failing (bisected), when it does on the grid's axis.
     pub onset: Option<f64>,
@@ -121,6 +127,7 @@ pub struct Margin {
     pub bracket: Option<(f64, f64)>,
     /// onset − edge (rising) or edge − onset (falling); without an onset, the distance to the
     /// grid's end, a lower bound.
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub margin: f64,
     /// Whether `margin` is only a lower bound (no onset on the grid).
     pub at_least: bool,
@@ -131,7 +138,7 @@ pub struct Margin {
 }
 
 /// Every margin of the checked designs, and the smallest of each.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Margins {
     /// Every margin (margins.csv; left out of summary.json, which gives the smallest).
     #[serde(skip)]
@@ -139,9 +146,24 @@ pub struct Margins {
     /// Per design and requirement: the smallest margin and where.
     pub smallest: Vec<Margin>,
     /// Bisection tolerance per searched parameter.
+    #[serde(deserialize_with = "tolerances")]
     pub tolerance: BTreeMap<&'static str, f64>,
     /// Why some margins are not computed, if they are not.
     pub note: Option<String>,
+}
+
+/// `Margins::tolerance` read back, each key a condition role's parameter.
+fn tolerances<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<BTreeMap<&'static str, f64>, D::Error> {
+    BTreeMap::<String, f64>::deserialize(d)?
+        .into_iter()
+        .map(|(name, v)| {
+            Role::of(&name).map(|r| (r.param(), v)).ok_or_else(|| {
+                serde::de::Error::custom(format!("`{name}` is neither condition role's parameter"))
+            })
+        })
+        .collect()
 }
 
 /// One column to search: a design, the grid indices along the searched axis at fixed other
@@ -306,7 +328,7 @@ pub fn find_margins(
         let margin = Margin {
             design: col.design,
             requirement: col.requirement,
-            along: col.requirement.along(),
+            along: col.requirement.role(),
             at: col.at.clone(),
             across: col.across,
             edge,

@@ -34,7 +34,7 @@
 //! cells run to different horizons (each until it settles), so an energy regret would rank how
 //! long a cell took to settle.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The regret of a cell whose design does not meet the requirements: as bad as the worst
 /// design that does.
@@ -65,7 +65,9 @@ pub struct CellOutcome {
 }
 
 /// The minimised scores a decision can weigh.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, fre_model::Variants)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize, fre_model::Variants,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum ScoreName {
     /// Mean normalised regret in P_ctrl over the envelope.
@@ -134,14 +136,16 @@ impl ScoreName {
 }
 
 /// What a decision weighs and how close counts as equivalent.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Objective {
     /// (score, weight) pairs, the weights normalised to sum to 1 (`Objective::new`): the
     /// score is Σ weight·score.
     pub weights: Vec<(ScoreName, f64)>,
     /// Designs whose share is within this of the best share compete on the score.
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub share_tolerance: f64,
     /// Designs whose score is within this of the recommendation's are near-equivalent.
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub score_tolerance: f64,
 }
 
@@ -234,20 +238,36 @@ fn grid_index<S: serde::Serializer>(d: &usize, s: S) -> Result<S::Ok, S::Error> 
     }
 }
 
+/// A number read back from JSON, where a non-finite one is written as null: null is NaN (the
+/// decision's means over no condition, a score of a design that meets nowhere).
+pub fn number_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(<Option<f64> as serde::Deserialize>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// A design index read back: [`OFF_GRID`] for null.
+fn grid_index_of<'de, D: serde::Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
+    Ok(Option::<usize>::deserialize(d)?.unwrap_or(OFF_GRID))
+}
+
 /// The scores of one design over the envelope.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DesignScores {
     /// Its index on the grid, or [`OFF_GRID`].
-    #[serde(serialize_with = "grid_index")]
+    #[serde(serialize_with = "grid_index", deserialize_with = "grid_index_of")]
     pub design: usize,
     /// Envelope conditions where it meets the requirements.
     pub meets: usize,
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub share: f64,
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub regret_p_ctrl: f64,
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub regret_eps_omega: f64,
     /// CVaR_0.9 of ε_ω over the envelope, rad/s (failing cells penalised).
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub cvar_eps_omega: f64,
     /// The weighted score (lower is better).
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub score: f64,
     /// Its numerical uncertainty, |score at dt − score at dt/2| with the governor's rate held
     /// (`None` until the decision's numerics check has run).

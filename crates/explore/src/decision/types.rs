@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::cells::DecisionCell;
 use super::designs::Designs;
@@ -12,8 +12,11 @@ use super::scores::{Answer, DesignScores, Objective};
 use crate::axis::AxisValues;
 
 /// One design of the answer, as the products name it.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(from = "EntryFile")]
 pub struct DesignEntry {
+    /// Its index (`scores.design`'s, which the products write: once).
+    #[serde(skip_serializing)]
     pub design: usize,
     /// The design axes' values.
     pub values: AxisValues,
@@ -21,9 +24,27 @@ pub struct DesignEntry {
     pub scores: DesignScores,
 }
 
-/// Where the decision's pattern search (its `refine` stage: off the grid from the
-/// recommendation, not the map's quadtree refinement) went and what it gained.
-#[derive(Clone, Debug, Serialize)]
+/// A [`DesignEntry`] as `summary.json` holds it: its index is its scores'.
+#[derive(Deserialize)]
+struct EntryFile {
+    values: AxisValues,
+    #[serde(flatten)]
+    scores: DesignScores,
+}
+
+impl From<EntryFile> for DesignEntry {
+    fn from(e: EntryFile) -> Self {
+        DesignEntry {
+            design: e.scores.design,
+            values: e.values,
+            scores: e.scores,
+        }
+    }
+}
+
+/// Where the decision's pattern search (`search`: off the grid from the recommendation, not
+/// the map's quadtree refinement) went and what it gained.
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct PatternSearch {
     pub rounds: usize,
     pub candidates: usize,
@@ -40,7 +61,7 @@ pub struct PatternSearch {
 /// One structure's answer: its designs' coverage of the envelope, its recommendation and
 /// near-equivalents, what its recommendation costs, and with `by` its best design value by
 /// value of that axis.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct StructureAnswer {
     pub name: String,
     /// Designs in the structure.
@@ -48,6 +69,7 @@ pub struct StructureAnswer {
     /// Envelope conditions where some design of the structure meets the requirements, and
     /// their share of the envelope.
     pub covered: usize,
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub covered_share: f64,
     pub recommended: Vec<DesignEntry>,
     pub near_equivalent: Vec<DesignEntry>,
@@ -68,31 +90,39 @@ pub struct StructureAnswer {
 }
 
 /// A structure's best design at one value of the `by` axis.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ByValue {
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub value: f64,
     pub best: Option<DesignEntry>,
     /// Its mean f_EM and P_ctrl (W) over the envelope conditions it meets, and the largest share
     /// of steps its command sat at the cap there.
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub f_em: f64,
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub mean_p_ctrl: f64,
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub em_saturated_max: f64,
 }
 
 /// What the recommendation asks of its actuator, over the envelope conditions where it meets
 /// the requirements.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Actuator {
     /// The share of the final quarter's steps with the command at its cap: median and largest.
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub em_saturated_median: f64,
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub em_saturated_max: f64,
     /// Mean f_EM and mean P_ctrl, W.
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub f_em: f64,
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub mean_p_ctrl: f64,
 }
 
 /// Whether each design of the set stays in it under one variant of the runs.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Check {
     /// dt/2, f32, or a model draw.
     pub variant: String,
@@ -109,17 +139,22 @@ pub struct Check {
 /// The decision's numerics check: every design at every envelope condition rerun at dt/2 with
 /// the governor's sample period held (the plant's step refined, the controller unchanged), the
 /// reference (per-condition best and worst, the envelope) recomputed there.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct DtCheck {
     /// The sweep's dt and the governor's sample period it holds, s.
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub dt_s: f64,
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub t_s_s: f64,
     /// Conditions of the envelope at dt/2 (of the envelope at dt).
     pub envelope_at_half: usize,
     /// The scores' numerical uncertainty |score at dt − score at dt/2| over the designs that
     /// meet somewhere: median and largest; and the recommendation's.
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub median_uncertainty: f64,
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub max_uncertainty: f64,
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub recommended_uncertainty: f64,
     /// The recommended set at dt and at dt/2 (the same uncertainty rule at both), and whether
     /// they are the same set.
@@ -132,7 +167,7 @@ pub struct DtCheck {
 }
 
 /// How sure the answer is.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Confidence {
     /// Cells the decision ran longer, where they end, and whether doubling the maximum changes
     /// the answer.
@@ -146,9 +181,11 @@ pub struct Confidence {
     pub model: Option<ModelConfidence>,
 }
 
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct HorizonCheck {
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub sweep_horizon_s: f64,
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub max_s: f64,
     /// Cells of the grid that had not settled by the sweep's horizon (run longer).
     pub unsettled_at_sweep_horizon: usize,
@@ -158,6 +195,7 @@ pub struct HorizonCheck {
     /// Cells still unsettled at the maximum.
     pub unsettled_at_max: usize,
     /// The longest horizon any cell ran to, s.
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub longest_s: f64,
     /// Cells by the horizon they ended at, s → count.
     pub cells_by_horizon: BTreeMap<String, usize>,
@@ -165,27 +203,30 @@ pub struct HorizonCheck {
     pub same_at_double_max: Option<bool>,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ModelConfidence {
     pub draws: usize,
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub jitter: f64,
     /// The open parameters jittered.
     pub parameters: Vec<String>,
     /// Per design of the checked set: the share of draws under which it stays in the set.
     pub stays_share: Vec<f64>,
     /// The share of draws under which the recommendation stays the best.
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub recommendation_share: f64,
 }
 
 /// What each stage cost: runs, instance-steps and wall time.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct StageCost {
     pub runs: usize,
     pub instance_steps: u64,
+    #[serde(deserialize_with = "crate::decision::scores::number_or_nan")]
     pub seconds: f64,
 }
 
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct DecisionCost {
     pub horizon: StageCost,
     /// The structures' own designs (beyond the grid), each run at every condition until it
@@ -215,7 +256,7 @@ impl DecisionCost {
             ("horizon", "the horizon", horizon),
             ("structures", "the structures' own designs", structures),
             ("numerics", "the dt/2 check", numerics),
-            ("refine", "the refinement", refine),
+            ("refine", "the pattern search", refine),
             ("margins", "the margins", margins),
             ("confidence", "the confidence checks", confidence),
         ]
@@ -223,7 +264,7 @@ impl DecisionCost {
 }
 
 /// The decision of a sweep.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Decision {
     pub requirements: String,
     pub objective: Objective,
@@ -252,11 +293,11 @@ pub struct Decision {
     pub actuator: Option<Actuator>,
     /// Each structure of the decision answered on its own, against the same envelope and
     /// reference (`decision.structures`).
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub structures: Vec<StructureAnswer>,
     /// The best structure(s): the names whose recommendations answer the decision's question
     /// best, scored as designs are (more than one only inside their numerical uncertainty).
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub best_structures: Vec<String>,
     /// The design axis the structures are also answered along, value by value.
     #[serde(skip_serializing_if = "Option::is_none")]

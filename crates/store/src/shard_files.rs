@@ -20,9 +20,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 
-use super::debris;
-use super::output_dir::remember_unfinished;
-use super::record_lines;
+use crate::debris;
+use crate::output_dir::remember_unfinished;
+use crate::record_lines;
 use fre_explore::fingerprint::{fnv1a_update, FNV_OFFSET};
 use fre_explore::horizon::Horizon;
 use fre_explore::identity::StudyIdentity;
@@ -66,7 +66,7 @@ pub struct Manifest {
     /// `--refine`: the merge refines the decision as the sweep would have.
     #[serde(default)]
     pub refine: bool,
-    /// For a refined map's shard (`report::refine_shard_files`): the round its points are of;
+    /// For a refined map's shard (`store::refine_shard_files`): the round its points are of;
     /// `start..end` then index that round's points, `total` their number.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub round: Option<RoundPart>,
@@ -203,7 +203,7 @@ fn is_shard_file(dir: &Path, name: &str) -> bool {
     ((part || is_claim(name)) && meta.is_file())
         || (meta.is_dir()
             && (debris::parse_staging(name).is_some()
-                || dir.join(name).join(super::output_dir::MANIFEST).is_file()))
+                || dir.join(name).join(crate::output_dir::MANIFEST).is_file()))
 }
 
 /// Whether `name` is of a shard's part (a grid's or a point list's `part-…`, a refined map's

@@ -34,9 +34,9 @@ use std::time::{Duration, SystemTime};
 
 use anyhow::{bail, Context, Result};
 
-use super::debris;
-use super::provenance::utc;
-use super::shard_files::{
+use crate::debris;
+use crate::provenance::utc;
+use crate::shard_files::{
     claim_name, read_part, round_stem, Manifest, PartWriter, RoundPart, MANIFEST_SUFFIX,
     ROUND_PART_PREFIX,
 };
@@ -149,7 +149,7 @@ impl<'a> RoundParts<'a> {
         backend: &'a Backend,
         quiet: bool,
     ) -> Result<Self> {
-        super::shard_files::check_shard_folder(dir)?;
+        crate::shard_files::check_shard_folder(dir)?;
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         if let Some(n) = parts_count(dir)? {
             if n != shard.count {
@@ -361,7 +361,7 @@ impl<'a> RoundParts<'a> {
                     && p.points_hash == hash
                     && m.shard == shard
                     && (m.start, m.end, m.total) == (range.start, range.end, points as u64)
-                    && m.part == stem.clone() + super::shard_files::PART => {}
+                    && m.part == stem.clone() + crate::shard_files::PART => {}
             _ => {
                 return broken(format!(
                     "it is not the part of round {round}'s {points} points (hash {hash}) it is \

@@ -15,7 +15,7 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use super::{debris, ReportError};
+use crate::{debris, StoreError};
 
 /// The file in each output folder that lists what fre wrote there, one name a line.
 pub const MANIFEST: &str = ".fre-files";
@@ -83,8 +83,8 @@ pub struct StagedDir {
     committed: bool,
 }
 
-fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
-    move |source| ReportError::Io {
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> StoreError + '_ {
+    move |source| StoreError::Io {
         path: path.to_path_buf(),
         source,
     }
@@ -154,14 +154,14 @@ fn is_plain_name(name: &str) -> bool {
 }
 
 /// The names in `dir`'s manifest; `None` when it has none.
-fn manifest_of(dir: &Path) -> Result<Option<BTreeSet<String>>, ReportError> {
+fn manifest_of(dir: &Path) -> Result<Option<BTreeSet<String>>, StoreError> {
     let path = dir.join(MANIFEST);
     match std::fs::symlink_metadata(&path) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(source) => return Err(ReportError::Io { path, source }),
+        Err(source) => return Err(StoreError::Io { path, source }),
         // A manifest that is a symlink or a folder is not one fre wrote.
         Ok(m) if !m.is_file() => {
-            return Err(ReportError::Foreign {
+            return Err(StoreError::Foreign {
                 path: dir.to_path_buf(),
                 example: MANIFEST.into(),
             })
@@ -187,7 +187,7 @@ fn study_of(dir: &Path) -> Option<String> {
 }
 
 /// The names of the entries of `dir`.
-fn entries(dir: &Path) -> Result<BTreeSet<String>, ReportError> {
+fn entries(dir: &Path) -> Result<BTreeSet<String>, StoreError> {
     let mut out = BTreeSet::new();
     for e in std::fs::read_dir(dir).map_err(io_err(dir))? {
         let e = e.map_err(io_err(dir))?;
@@ -201,25 +201,25 @@ fn entries(dir: &Path) -> Result<BTreeSet<String>, ReportError> {
 fn is_fre_debris(dir: &Path, name: &str) -> bool {
     let path = dir.join(name);
     let is_dir = std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_dir());
-    is_dir && (debris::parse_staging(name).is_some() || super::journal::is_journal_folder(&path))
+    is_dir && (debris::parse_staging(name).is_some() || crate::journal::is_journal_folder(&path))
 }
 
 /// The folder fre is to write for `--out target`: `target` itself, or, where `target` is a
 /// symlink or ends in `.` or `..`, the folder it resolves to, judged by the same rules as any
 /// other (a symlink is followed, never replaced or emptied). A symlink that leads nowhere, or
 /// to a file, is refused.
-pub fn resolve_out(target: &Path) -> Result<PathBuf, ReportError> {
+pub fn resolve_out(target: &Path) -> Result<PathBuf, StoreError> {
     let dotted = target.file_name().is_none();
     let link = std::fs::symlink_metadata(target).is_ok_and(|m| m.file_type().is_symlink());
     if !dotted && !link {
         return Ok(target.to_path_buf());
     }
-    let real = std::fs::canonicalize(target).map_err(|source| ReportError::Io {
+    let real = std::fs::canonicalize(target).map_err(|source| StoreError::Io {
         path: target.to_path_buf(),
         source,
     })?;
     if !real.is_dir() {
-        return Err(ReportError::NotAFolder {
+        return Err(StoreError::NotAFolder {
             path: target.to_path_buf(),
         });
     }
@@ -229,11 +229,11 @@ pub fn resolve_out(target: &Path) -> Result<PathBuf, ReportError> {
 /// Whether fre may write the products of `study` into `target`: it does not exist, is empty,
 /// or carries a manifest of plain names of its own files, of the same study (module docs).
 /// fre's own temporary folders inside it (a staging folder, a journal) count as nothing.
-pub fn check_writable(target: &Path, study: &Owner) -> Result<(), ReportError> {
+pub fn check_writable(target: &Path, study: &Owner) -> Result<(), StoreError> {
     let meta = match std::fs::symlink_metadata(target) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
         Err(source) => {
-            return Err(ReportError::Io {
+            return Err(StoreError::Io {
                 path: target.to_path_buf(),
                 source,
             })
@@ -241,13 +241,13 @@ pub fn check_writable(target: &Path, study: &Owner) -> Result<(), ReportError> {
         Ok(m) => m,
     };
     if !meta.is_dir() {
-        return Err(ReportError::NotAFolder {
+        return Err(StoreError::NotAFolder {
             path: target.to_path_buf(),
         });
     }
     if let Some(names) = manifest_of(target)? {
         if let Some(theirs) = study_of(target).filter(|t| t != study.text()) {
-            return Err(ReportError::OtherStudy {
+            return Err(StoreError::OtherStudy {
                 path: target.to_path_buf(),
                 theirs,
                 ours: study.to_string(),
@@ -255,7 +255,7 @@ pub fn check_writable(target: &Path, study: &Owner) -> Result<(), ReportError> {
         }
         return match manifest_problem(target, &names) {
             None => Ok(()),
-            Some(reason) => Err(ReportError::ForeignManifest {
+            Some(reason) => Err(StoreError::ForeignManifest {
                 path: target.to_path_buf(),
                 reason,
             }),
@@ -266,7 +266,7 @@ pub fn check_writable(target: &Path, study: &Owner) -> Result<(), ReportError> {
         .find(|n| !is_fre_debris(target, n))
     {
         None => Ok(()),
-        Some(example) => Err(ReportError::Foreign {
+        Some(example) => Err(StoreError::Foreign {
             path: target.to_path_buf(),
             example,
         }),
@@ -285,7 +285,7 @@ fn holds_cwd(dir: &Path) -> bool {
 impl StagedDir {
     /// Stages a folder for `study`'s products in `target` (resolved as [`resolve_out`] does),
     /// after checking that fre may write there: every check happens here, before any work.
-    pub fn new(target: &Path, study: Owner) -> Result<Self, ReportError> {
+    pub fn new(target: &Path, study: Owner) -> Result<Self, StoreError> {
         let target = &resolve_out(target)?;
         check_writable(target, &study)?;
         let parent = target
@@ -319,7 +319,7 @@ impl StagedDir {
     }
 
     /// Writes `bytes` to the staged file `name`.
-    pub fn write(&self, name: &str, bytes: &[u8]) -> Result<(), ReportError> {
+    pub fn write(&self, name: &str, bytes: &[u8]) -> Result<(), StoreError> {
         let path = self.file(name);
         std::fs::write(&path, bytes).map_err(io_err(&path))
     }
@@ -327,7 +327,7 @@ impl StagedDir {
     /// Moves the staged files into the target folder, replacing the files an earlier fre run
     /// wrote there and nothing else. When the target holds only fre's files the folder is
     /// swapped whole (one rename); otherwise file by file, the manifest last.
-    pub fn commit(mut self) -> Result<PathBuf, ReportError> {
+    pub fn commit(mut self) -> Result<PathBuf, StoreError> {
         let mut written = entries(&self.staging)?;
         written.remove(MANIFEST);
         let mut manifest = format!(
@@ -355,7 +355,7 @@ impl StagedDir {
                 .iter()
                 .find(|n| present.contains(*n) && !old.contains(*n))
             {
-                return Err(ReportError::Foreign {
+                return Err(StoreError::Foreign {
                     path: self.target.clone(),
                     example: taken.clone(),
                 });
@@ -368,7 +368,7 @@ impl StagedDir {
                         std::fs::remove_file(&path).map_err(io_err(&path))?;
                     }
                 }
-                Ok::<(), ReportError>(())
+                Ok::<(), StoreError>(())
             };
             if !kept && !holds_cwd(&self.target) {
                 remove_listed(&mut old.iter().chain([&MANIFEST.to_string()]))?;

@@ -19,8 +19,8 @@ use parquet::file::properties::WriterProperties;
 use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::types::Type;
 
-use super::provenance::Provenance;
-use super::records_layout::{records_columns, ColumnKind, FieldValue, Source};
+use crate::provenance::Provenance;
+use crate::records_layout::{records_columns, ColumnKind, FieldValue, Source};
 use fre_explore::instances::Instances;
 use fre_explore::run::Chunk;
 
@@ -190,7 +190,7 @@ impl ParquetRecords {
         let path = self.path;
         self.writer.append_key_value_metadata(KeyValue::new(
             "fre.finished_utc".into(),
-            super::provenance::utc(std::time::SystemTime::now()),
+            crate::provenance::utc(std::time::SystemTime::now()),
         ));
         self.writer
             .close()

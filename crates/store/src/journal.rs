@@ -20,8 +20,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 
-use super::debris;
-use super::record_lines;
+use crate::debris;
+use crate::record_lines;
 use fre_explore::fingerprint::{fnv1a_update, FNV_OFFSET};
 use fre_explore::horizon::Horizon;
 use fre_explore::identity::StudyIdentity;
@@ -43,7 +43,7 @@ pub struct JournalHeader {
 struct HeaderFile {
     #[serde(flatten)]
     header: JournalHeader,
-    /// `HOST-PID` of the writing process (`report::debris`).
+    /// `HOST-PID` of the writing process (`store::debris`).
     owner: String,
 }
 
