@@ -202,11 +202,12 @@ pub struct SweepArgs {
     pub quiet: bool,
     #[command(flatten)]
     pub split: SplitArgs,
-    /// Refine the decision's answer off the grid: a pattern search from the recommendation
-    /// over the design axes, past the grid's ends within the parameter table's bounds (the
-    /// scenario's `decision.refine`, else 10 rounds).
-    #[arg(long)]
-    pub refine: bool,
+    /// Search past the grid from the decision's answer: a pattern search from the
+    /// recommendation over the design axes, past the grid's ends within the parameter table's
+    /// bounds (the scenario's `decision.search`, else 10 rounds). `--refine` is its older name
+    /// (a map's refinement is the scenario's `sweep.refine`).
+    #[arg(long, visible_alias = "refine")]
+    pub search: bool,
 }
 
 /// How a long run is split and resumed: one shard of it per array task, or the whole of it

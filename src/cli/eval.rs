@@ -232,7 +232,7 @@ fn manifest_template(args: &EvalArgs, identity: StudyIdentity, backend: &Backend
             set: &args.set,
             feasible: None,
             slice: None,
-            refine: false,
+            search: false,
             points: Some(&args.points),
         },
         backend.describe(),

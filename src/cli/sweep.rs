@@ -28,7 +28,7 @@ pub fn sweep(args: &SweepArgs, settings: &Settings, mut tap: Option<Tap<'_>>) ->
         &args.set,
         args.feasible.as_deref(),
         args.slice.as_deref(),
-        args.refine,
+        args.search,
     )?;
     let (scenario, sweep) = (&run.scenario, &run.sweep);
     let e = &args.engine;

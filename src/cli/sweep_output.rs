@@ -11,7 +11,7 @@ use anyhow::{bail, Context, Result};
 use super::args::{RecordsFormat, SweepArgs};
 use super::load_scenario;
 use crate::backend::Backend;
-use crate::explore::decision::spec::DEFAULT_REFINE_ROUNDS;
+use crate::explore::decision::spec::DEFAULT_SEARCH_ROUNDS;
 use crate::explore::identity::StudyIdentity;
 use crate::explore::study::Study;
 use crate::explore::sweep::Sweep;
@@ -90,7 +90,7 @@ pub fn prepare(
     set: &[String],
     feasible: Option<&str>,
     slice: Option<&str>,
-    refine: bool,
+    search: bool,
 ) -> Result<Prepared> {
     let scenario = load_scenario(Some(scenario), set)?;
     for w in &scenario.warnings {
@@ -111,22 +111,22 @@ pub fn prepare(
         let names: Vec<&str> = text.split(',').filter(|s| !s.trim().is_empty()).collect();
         sweep.feasible = parse_regimes(&names).map_err(|m| anyhow::anyhow!("--feasible: {m}"))?;
     }
-    if refine {
+    if search {
         if sweep.refine.is_some() {
             bail!(
-                "--refine: refines a decision's answer past the grid; {} refines its map instead \
-                 (sweep.refine), which has no decision: drop --refine",
+                "--search (--refine): searches past the grid from a decision's answer; {} refines \
+                 its map instead (sweep.refine), which has no decision: drop --search",
                 scenario.origin
             );
         }
         let Some(decision) = &mut sweep.decision else {
             bail!(
-                "--refine: {} has no decision to refine (name condition axes, or give the sweep a \
-                 `decision` section)",
+                "--search (--refine): {} has no decision to search from (name condition axes, or \
+                 give the sweep a `decision` section)",
                 scenario.origin
             );
         };
-        decision.refine_rounds.get_or_insert(DEFAULT_REFINE_ROUNDS);
+        decision.search_rounds.get_or_insert(DEFAULT_SEARCH_ROUNDS);
     }
     let slice = parse_slice(&sweep, slice, &sweep.slice)?;
     Ok(Prepared {
@@ -152,7 +152,7 @@ pub fn prepare_manifest(m: &Manifest, dir: &Path) -> Result<Prepared> {
         &m.set,
         m.feasible.as_deref(),
         m.slice.as_deref(),
-        m.refine,
+        m.search,
     )?;
     // The scenario as it reads now, computed as the shards were.
     let now = run.identity(&m.study.backend, m.study.precision);
@@ -239,7 +239,7 @@ pub fn manifest_template(args: &SweepArgs, run: &Prepared, backend: &Backend) ->
             set: &args.set,
             feasible: args.feasible.as_deref(),
             slice: args.slice.as_deref(),
-            refine: args.refine,
+            search: args.search,
             points: None,
         },
         backend.describe(),

@@ -520,7 +520,7 @@ fn a_best_design_past_the_grid_s_edge_is_flagged_and_refined_to_an_interior_opti
         flagged["refinement"].is_null(),
         "no refinement unless asked"
     );
-    let r = sweep(&dir, &scenario, &["--refine"]).ok();
+    let r = sweep(&dir, &scenario, &["--search"]).ok();
     let s = json(&dir.join("out/summary.json"));
     let refined = &s["decision"]["refinement"];
     assert_eq!(refined["from"]["kp"], 0.5);

@@ -133,3 +133,34 @@ fn the_readme_s_parameter_reference_is_the_table() {
         "docs/guide.md's parameter reference is stale: run `fre params --update-readme docs/guide.md`"
     );
 }
+
+/// The parameters the paper leaves open are the table's `left_open` rows, one source: every
+/// `open` row (no default) is one, and so is each the baseline scenario calibrates though fre
+/// gives it a default (`t_core0`); the baseline's notes, which say so in words, name exactly
+/// those, so the prose cannot drift from the table the decision's model check reads.
+#[test]
+fn the_parameters_the_paper_leaves_open_are_the_table_s_left_open_rows() {
+    let left_open: Vec<&str> = PARAMS
+        .iter()
+        .filter(|s| s.left_open)
+        .map(|s| s.name)
+        .collect();
+    for s in PARAMS {
+        if s.provenance == DefaultSource::Open {
+            assert!(s.left_open, "{}: open, so left open", s.name);
+        }
+    }
+    assert!(left_open.contains(&"t_core0"), "{left_open:?}");
+    let baseline: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(repo_path("scenarios/baseline.json")).unwrap(),
+    )
+    .unwrap();
+    let noted: Vec<&str> = baseline["notes"]
+        .as_object()
+        .unwrap()
+        .iter()
+        .filter(|(_, note)| note.as_str().is_some_and(|n| n.starts_with("open")))
+        .map(|(name, _)| name.as_str())
+        .collect();
+    assert_eq!(noted, left_open, "baseline.json's notes against the table");
+}

@@ -388,6 +388,7 @@ fn bad_refine_sections_are_refused_naming_the_field() {
     for (flags, needles) in [
         (&["--resume"][..], &["--resume", "sweep.refine"][..]),
         (&["--refine"][..], &["--refine", "sweep.refine"]),
+        (&["--search"][..], &["--search", "sweep.refine"]),
         (
             &["--shard", "0/2", "--format", "parquet"],
             &["--format parquet", "fre merge"],

@@ -35,6 +35,8 @@ pub fn expand(input: &DeriveInput) -> syn::Result<TokenStream> {
             .ok_or_else(|| syn::Error::new_spanned(name, "a parameter needs #[param(...)]"))?;
         let (mut unit, mut bound, mut default, mut rule, mut effective) =
             (None, None, None, None, None);
+        // `open` (no default) implies it; `left_open` marks one with a default of fre's.
+        let mut left_open = false;
         attr.parse_nested_meta(|meta| {
             let p = &meta.path;
             if p.is_ident("unit") {
@@ -47,14 +49,17 @@ pub fn expand(input: &DeriveInput) -> syn::Result<TokenStream> {
                 default = Some(Default::Fre(meta.value()?.parse()?));
             } else if p.is_ident("open") {
                 default = Some(Default::Open);
+                left_open = true;
+            } else if p.is_ident("left_open") {
+                left_open = true;
             } else if p.is_ident("rule") {
                 rule = Some(meta.value()?.parse::<LitStr>()?);
             } else if p.is_ident("effective") {
                 effective = Some(meta.value()?.parse::<Expr>()?);
             } else {
-                return Err(
-                    meta.error("expected unit, bound, paper = …, fre = …, open, rule or effective")
-                );
+                return Err(meta.error(
+                    "expected unit, bound, paper = …, fre = …, open, left_open, rule or effective",
+                ));
             }
             Ok(())
         })?;
@@ -90,6 +95,7 @@ pub fn expand(input: &DeriveInput) -> syn::Result<TokenStream> {
                 unit: #unit,
                 bound: #bound,
                 provenance: ::fre_model::params::DefaultSource::#provenance,
+                left_open: #left_open,
                 default: || { use ::fre_model::params::ParamValue; #shown },
                 reset: |p: &mut #params| #default_value.map(|v| p.#name = v).is_some(),
                 meaning: #meaning,

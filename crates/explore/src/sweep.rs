@@ -185,9 +185,6 @@ pub struct Sweep {
     /// The design decision (`explore::decision`): from the `decision` section, or its defaults
     /// when the sweep names conditions; `None` for a sweep with neither.
     pub decision: Option<DecisionSpec>,
-    /// The parameters the scenario's notes call open (its calibrated values), for the
-    /// decision's model draws.
-    pub open_parameters: Vec<String>,
     /// The per-instance horizon (`explore::horizon`), when the sweep has one: each record is
     /// then of its own horizon, with `t_end_s` and `stop_reason` columns.
     pub horizon: Option<HorizonSpec>,
@@ -516,12 +513,6 @@ impl Sweep {
             decision,
             horizon,
             refine,
-            open_parameters: scenario
-                .notes
-                .iter()
-                .filter(|(_, note)| note.starts_with("open"))
-                .map(|(name, _)| name.clone())
-                .collect(),
         };
         sweep.check_points(&origin)?;
         Ok(sweep)
@@ -538,7 +529,6 @@ impl Sweep {
             conditions: Vec::new(),
             robust_share_tolerance: DEFAULT_ROBUST_SHARE_TOLERANCE,
             decision: None,
-            open_parameters: Vec::new(),
             horizon: None,
             refine: None,
         }

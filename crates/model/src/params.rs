@@ -246,6 +246,10 @@ pub struct ParamSpec {
     pub bound: Bound,
     /// Where the default comes from.
     pub provenance: DefaultSource,
+    /// The paper leaves its value open: a scenario gives it, calibrated (`fre calibrate`), and
+    /// the decision's model check jitters it. Every `open` parameter, and those with a default
+    /// of fre's the paper does not state (`t_core0`).
+    pub left_open: bool,
     /// The default as `fre params` prints it: the value, or the rule that gives it
     /// ("0.8·t_source"); "required" for an open parameter.
     pub default: fn() -> String,
@@ -279,7 +283,8 @@ pub fn param_spec(name: &str) -> Option<&'static ParamSpec> {
 ///
 /// Each field is a row of the parameter table: its `#[param]` attribute gives the unit, the
 /// bound `validate` checks, and the default with its provenance (`paper = …`, `fre = …`, or
-/// `open`: a scenario must give it; a default that is a rule of other parameters adds `rule`,
+/// `open`: a scenario must give it; `left_open` marks a value the paper leaves open that has a
+/// default of fre's all the same, as `t_core0`; a default that is a rule of other parameters adds `rule`,
 /// the text `fre params` prints, and `effective`, the value in effect); the first line of its
 /// doc is the meaning `fre params` prints. `#[derive(ParamTable)]` makes [`PARAMS`] and the
 /// deserialisation with the table's defaults of them.
@@ -408,7 +413,7 @@ pub struct Params {
     ///
     /// The paper states only the walls' start; one uniform initial temperature is its most
     /// direct reading.
-    #[param(unit = "°C", bound = Bound::Temperature, fre = None, rule = "t_wall0", effective = |p: &Params| Some(p.t_core_initial()))]
+    #[param(unit = "°C", bound = Bound::Temperature, fre = None, rule = "t_wall0", effective = |p: &Params| Some(p.t_core_initial()), left_open)]
     pub t_core0: Option<f64>,
     // ---- numerics ----
     /// Time step (small enough for forward Euler: see validate).

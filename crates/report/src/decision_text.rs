@@ -77,7 +77,7 @@ impl DecisionWords<'_> {
         if !notes.is_empty() {
             let _ = writeln!(out, "Edges and plateaus: {}.\n", notes.join("; "));
         }
-        if let Some(r) = &d.refinement {
+        if let Some(r) = &d.search {
             let _ = writeln!(
                 out,
                 "Searched off the grid ({} rounds, {} candidates, each at every envelope condition): from {} to {}, share {:.1} → {:.1} %, score {:.4} → {:.4}; {}.\n",

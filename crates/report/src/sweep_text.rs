@@ -207,7 +207,7 @@ pub fn sweep_summary(
     if points > 3 {
         _ = writeln!(
             text,
-            "  ({points} boundary crossings in boundaries.csv; {} refinement runs in {} batches)",
+            "  ({points} boundary crossings in boundaries.csv; {} bisection runs in {} batches)",
             b.refinement_runs, b.refinement_batches
         );
     }

@@ -63,9 +63,10 @@ pub struct Manifest {
     pub set: Vec<String>,
     pub feasible: Option<String>,
     pub slice: Option<String>,
-    /// `--refine`: the merge refines the decision as the sweep would have.
-    #[serde(default)]
-    pub refine: bool,
+    /// `--search`: the merge runs the decision's pattern search as the sweep would have (keyed
+    /// `refine`, its older name, so that parts written before read the same).
+    #[serde(default, rename = "refine")]
+    pub search: bool,
     /// For a refined map's shard (`store::refine_shard_files`): the round its points are of;
     /// `start..end` then index that round's points, `total` their number.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -81,13 +82,13 @@ pub struct Manifest {
 
 /// How a study was asked for, as its shards' manifests record it to rebuild it: the scenario
 /// file (none: the default), the `--set` overrides, a sweep's `--feasible`, `--slice` and
-/// `--refine`, and for `fre eval` its points file.
+/// `--search`, and for `fre eval` its points file.
 pub struct Origin<'a> {
     pub scenario: Option<&'a Path>,
     pub set: &'a [String],
     pub feasible: Option<&'a str>,
     pub slice: Option<&'a str>,
-    pub refine: bool,
+    pub search: bool,
     pub points: Option<&'a Path>,
 }
 
@@ -115,7 +116,7 @@ impl Manifest {
             set: origin.set.to_vec(),
             feasible: origin.feasible.map(str::to_string),
             slice: origin.slice.map(str::to_string),
-            refine: origin.refine,
+            search: origin.search,
             round: None,
             points: origin.points.map(|p| (given(p), absolute(p))),
             backend,

@@ -229,7 +229,7 @@ impl Designs {
     }
 
     /// `values` over the design axes, completed with the base's values beyond them (an
-    /// off-grid candidate of the refinement).
+    /// off-grid candidate of the pattern search).
     pub fn completed(&self, values: &[f64]) -> Vec<f64> {
         values
             .iter()

@@ -34,7 +34,7 @@
 //!    ensemble.
 //! 6. **Margins** ([`margins`]) of the recommendation and its near-equivalents.
 //! 7. **Confidence**: the set rerun at t_s/2 and 2·t_s, on the CPU in f32 against f64
-//!    (`numerics`), and under draws of the scenario's open (calibrated) parameters jittered by
+//!    (`numerics`), and under draws of the parameters the paper leaves open (the table's `left_open`) jittered by
 //!    ±`jitter` (`model`): which designs stay in the set under each ([`variants`]).
 
 pub mod cells;

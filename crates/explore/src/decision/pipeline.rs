@@ -76,7 +76,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
         near_equivalent: Vec::new(),
         edges: Vec::new(),
         plateaus: Vec::new(),
-        refinement: None,
+        search: None,
         actuator: None,
         structures: Vec::new(),
         best_structures: Vec::new(),
@@ -118,7 +118,7 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
     structures(&cx, &scored, &mut decision);
 
     // 5. The pattern search past the grid.
-    if let Some(rounds) = cx.spec.refine_rounds {
+    if let Some(rounds) = cx.spec.search_rounds {
         let t0 = Instant::now();
         let goal = SearchGoal {
             rounds,
@@ -132,8 +132,8 @@ pub fn decide(input: &DecisionInput<'_>) -> Result<Decision, BackendError> {
             &goal,
             &mut decision.cost,
         )?;
-        decision.refinement = Some(search);
-        decision.cost.refine.seconds = since(t0);
+        decision.search = Some(search);
+        decision.cost.search.seconds = since(t0);
     }
 
     // 6. Margins and 7. confidence, of the set they check.
@@ -718,7 +718,7 @@ fn search(
                 .map(|c| scored.score_cells(cx, OFF_GRID, c))
                 .collect())
         },
-        &mut cost.refine,
+        &mut cost.search,
     )
 }
 

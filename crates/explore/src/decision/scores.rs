@@ -180,7 +180,7 @@ impl Objective {
 
 /// Per condition of the envelope: the best and worst P_ctrl and ε_ω among the designs that
 /// meet the requirements there; and the ε_ω penalty. Scores of designs off the grid (a
-/// refinement's candidates) are taken against the same reference.
+/// pattern search's candidates) are taken against the same reference.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Reference {
     /// The conditions of the envelope, in order.
@@ -226,7 +226,7 @@ impl Reference {
     }
 }
 
-/// The design index of a design off the grid (a refinement's candidate), written as null.
+/// The design index of a design off the grid (a candidate of the pattern search), written as null.
 pub const OFF_GRID: usize = usize::MAX;
 
 /// A design index as the products write it: null for [`OFF_GRID`].

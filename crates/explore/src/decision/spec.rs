@@ -8,7 +8,7 @@
 //!   "horizon": { "max_s": 80 },
 //!   "margins": true,
 //!   "confidence": { "numerics": true, "model": { "draws": 16, "jitter": 0.02 } },
-//!   "refine": { "rounds": 10 }
+//!   "search": { "rounds": 10 }
 //! }
 //! ```
 //!
@@ -23,8 +23,9 @@
 //! near-equivalent. `horizon.max_s` (default 4× the sweep's horizon) is the longest an
 //! unsettled cell runs to; `margins` (default on); `confidence.numerics` (default on: every design at
 //! every envelope condition at dt/2 with the governor's sample period held, which gives each
-//! score its numerical uncertainty; the checked set in f32 and at t_s/2 and 2·t_s), `confidence.model` (off unless given: draws of the scenario's open parameters, each
-//! jittered by ±`jitter`); `refine` (off unless given, or `fre sweep --refine`). An unknown key,
+//! score its numerical uncertainty; the checked set in f32 and at t_s/2 and 2·t_s), `confidence.model` (off unless given: draws of the parameters the paper leaves open (the table's `left_open`: the scenario's calibrated values), each
+//! jittered by ±`jitter`); `search` (the pattern search past the grid, off unless given, or `fre sweep --search`;
+//! `refine` is its older name, still read: the map's refinement is the sweep's `refine`). An unknown key,
 //! field, regime or score is an error naming it.
 
 use std::collections::BTreeMap;
@@ -105,16 +106,16 @@ fn yes() -> bool {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields, expecting = "an object of named fields")]
-struct RefineFile {
+struct SearchFile {
     #[serde(default = "default_rounds")]
     rounds: usize,
 }
 
-/// The refinement's rounds when the scenario does not say (`fre sweep --refine`).
-pub const DEFAULT_REFINE_ROUNDS: usize = 10;
+/// The pattern search's rounds when the scenario does not say (`fre sweep --search`).
+pub const DEFAULT_SEARCH_ROUNDS: usize = 10;
 
 fn default_rounds() -> usize {
-    DEFAULT_REFINE_ROUNDS
+    DEFAULT_SEARCH_ROUNDS
 }
 
 #[derive(Deserialize)]
@@ -133,7 +134,11 @@ struct DecisionFile {
     #[serde(default)]
     confidence: Option<ConfidenceFile>,
     #[serde(default)]
-    refine: Option<RefineFile>,
+    search: Option<SearchFile>,
+    /// `search`'s older name (before the decision's search and the map's refinement were told
+    /// apart), still read.
+    #[serde(default)]
+    refine: Option<SearchFile>,
     #[serde(default)]
     structures: Option<serde_json::Map<String, Value>>,
     #[serde(default)]
@@ -181,8 +186,11 @@ pub struct DecisionSpec {
     pub margins: bool,
     pub numerics: bool,
     pub model: Option<ModelDraws>,
-    /// Rounds of the refinement, when asked.
-    pub refine_rounds: Option<usize>,
+    /// Rounds of the pattern search past the grid, when asked. (Keyed `refine_rounds` in a
+    /// study's identity, as before the rename, so that a journal or a folder of a study stays
+    /// that study's.)
+    #[serde(rename = "refine_rounds")]
+    pub search_rounds: Option<usize>,
     /// Named subsets of the designs answered each on its own (governor structures), in the
     /// order the scenario gives them.
     pub structures: Vec<Structure>,
@@ -403,12 +411,21 @@ impl DecisionSpec {
                 })
             }
         };
-        let refine_rounds = match file.refine {
-            None => None,
-            Some(r) => {
+        let refine_given = file.refine.is_some();
+        let search_rounds = match (file.search, file.refine) {
+            (Some(_), Some(_)) => {
+                return Err(
+                    "decision.search and decision.refine: give one (`refine` is \
+                            `search`'s older name)"
+                        .into(),
+                )
+            }
+            (None, None) => None,
+            (Some(r), None) | (None, Some(r)) => {
+                let key = if refine_given { "refine" } else { "search" };
                 if !(1..=100).contains(&r.rounds) {
                     return Err(format!(
-                        "decision.refine.rounds: {} must lie in 1..=100",
+                        "decision.{key}.rounds: {} must lie in 1..=100",
                         r.rounds
                     ));
                 }
@@ -423,7 +440,7 @@ impl DecisionSpec {
             margins: file.margins,
             numerics: confidence.numerics,
             model,
-            refine_rounds,
+            search_rounds,
             structures: match &file.structures {
                 None => Vec::new(),
                 Some(map) => parse_structures(map, conditions, &|name, v| {

@@ -234,7 +234,9 @@ pub struct DecisionCost {
     pub structures: StageCost,
     /// The numerics check: every design at every envelope condition at dt/2.
     pub numerics: StageCost,
-    pub refine: StageCost,
+    /// The pattern search (keyed `refine` in `summary.json`, as before).
+    #[serde(rename = "refine")]
+    pub search: StageCost,
     pub margins: StageCost,
     pub confidence: StageCost,
 }
@@ -248,7 +250,7 @@ impl DecisionCost {
             horizon,
             structures,
             numerics,
-            refine,
+            search,
             margins,
             confidence,
         } = self;
@@ -256,7 +258,7 @@ impl DecisionCost {
             ("horizon", "the horizon", horizon),
             ("structures", "the structures' own designs", structures),
             ("numerics", "the dt/2 check", numerics),
-            ("refine", "the pattern search", refine),
+            ("refine", "the pattern search", search),
             ("margins", "the margins", margins),
             ("confidence", "the confidence checks", confidence),
         ]
@@ -288,7 +290,10 @@ pub struct Decision {
     pub edges: Vec<String>,
     /// Runs of consecutive designs of the set along an axis, in words.
     pub plateaus: Vec<String>,
-    pub refinement: Option<PatternSearch>,
+    /// The pattern search past the grid (keyed `refinement` in `summary.json`, as before the
+    /// decision's search and the map's refinement were told apart).
+    #[serde(rename = "refinement")]
+    pub search: Option<PatternSearch>,
     /// What the (first) recommended design asks of its actuator.
     pub actuator: Option<Actuator>,
     /// Each structure of the decision answered on its own, against the same envelope and

@@ -58,13 +58,13 @@ pub fn judge_set(variant: String, scores: &[DesignScores], o: &Objective) -> Che
     }
 }
 
-/// The parameters the scenario's notes call open (its calibrated values), numeric and not swept.
+/// The parameters the paper leaves open (the parameter table's `left_open`: a scenario's
+/// calibrated values), numeric and not swept.
 pub fn open_parameters(sweep: &Sweep) -> Vec<String> {
-    sweep
-        .open_parameters
+    fre_model::params::PARAMS
         .iter()
-        .filter(|n| sweep.axis_of(n).is_none())
-        .cloned()
+        .filter(|s| s.left_open && sweep.axis_of(s.name).is_none())
+        .map(|s| s.name.to_string())
         .collect()
 }
 
