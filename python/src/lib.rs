@@ -31,7 +31,7 @@ use fre::explore::sweep::Sweep;
 use fre::model::interrupt;
 use fre::model::trace::bounded_every;
 use fre::model::{Precision, Scenario};
-use fre::report::run_files::trace_csv;
+use fre::report::products::run_files::trace_csv;
 use fre::store::provenance::Provenance;
 use fre::store::records_layout::{records_columns, Source};
 use records_arrow::{check_fits, check_fits_rows, RecordStream, RecordsTable};
@@ -497,7 +497,7 @@ fn record_columns() -> Vec<String> {
 /// The parameter table (`fre params --json`).
 #[pyfunction]
 fn params_json() -> String {
-    fre::report::params_table::params_json()
+    fre::report::products::params_table::params_json()
 }
 
 /// A scenario's sweep as JSON: its axes (param, unit, values) and its condition axes, for

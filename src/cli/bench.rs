@@ -15,7 +15,7 @@ use crate::explore::limits::memory_limit;
 use crate::gpu::GpuBackend;
 use crate::model::scenario::BUILTIN_BASELINE;
 use crate::model::Scenario;
-use crate::report::bench_plot::draw_bench;
+use crate::report::figures::bench_plot::draw_bench;
 use crate::store::output_dir::{check_writable, Owner, StagedDir};
 use crate::store::provenance::Provenance;
 

@@ -10,9 +10,9 @@ use crate::backend::Backend;
 use crate::paper::calibrate::config::{Calibration, ModelSpace};
 use crate::paper::calibrate::loss::LOSS_CLAIMS;
 use crate::paper::calibrate::{calibrate as run_calibration, Fit};
-use crate::report::calibration_files::{write_fit, write_scenario};
-use crate::report::progress::progress_bar;
-use crate::report::reproduction::significant4;
+use crate::report::products::calibration_files::{write_fit, write_scenario};
+use crate::report::products::reproduction::significant4;
+use crate::report::text::progress::progress_bar;
 use crate::store::output_dir::check_writable;
 use crate::store::provenance::Provenance;
 

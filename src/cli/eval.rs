@@ -2,7 +2,7 @@
 //! (`store::points_files`) on the scenario's base, as a sweep runs its grid: chunk by chunk,
 //! journaled (`--resume`), or one shard per array task (`--shard`, then `fre merge`). Writes
 //! the records files a sweep writes (`store::records_layout`'s columns, the point list's
-//! columns where a grid has its axes) and `summary.json` (`report::eval_products`).
+//! columns where a grid has its axes) and `summary.json` (`report::products::eval_products`).
 
 use std::path::{Path, PathBuf};
 
@@ -19,9 +19,9 @@ use crate::explore::instances::Instances;
 use crate::explore::points::{point_settings, PointSet, PointsOutcome};
 use crate::explore::run::{run_chunks, Chunk, SWEEP_CHUNK};
 use crate::model::{predicates, Params, Precision, Predicates, Regime, Scenario};
-use crate::report::eval_products::{eval_text, write_eval_products, EvalInfo};
-use crate::report::progress::progress_bar;
-use crate::report::records_writer::RecordsWriter;
+use crate::report::products::eval_products::{eval_text, write_eval_products, EvalInfo};
+use crate::report::products::records_writer::RecordsWriter;
+use crate::report::text::progress::progress_bar;
 use crate::store::output_dir::{resolve_out, Owner, StagedDir};
 use crate::store::provenance::Provenance;
 use crate::store::shard_files::{read_part, Manifest, Origin};

@@ -14,7 +14,7 @@ use crate::backend::Backend;
 use crate::explore::run::{OutcomeBuilder, SWEEP_CHUNK};
 use crate::explore::study::analyse_outcome;
 use crate::model::Params;
-use crate::report::progress::progress_bar;
+use crate::report::text::progress::progress_bar;
 use crate::store::shard_files::{check_shards, read_part};
 
 pub fn merge(args: &MergeArgs, settings: &Settings) -> Result<()> {

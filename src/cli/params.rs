@@ -3,8 +3,8 @@
 use anyhow::{bail, Context, Result};
 
 use super::args::ParamsArgs;
-use crate::report::params_table::{params_json, params_markdown, params_text};
-use crate::report::readme::PARAMETERS;
+use crate::report::products::params_table::{params_json, params_markdown, params_text};
+use crate::report::text::readme::PARAMETERS;
 
 pub fn params(args: &ParamsArgs) -> Result<()> {
     if let Some(readme) = &args.update_readme {

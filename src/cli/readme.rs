@@ -1,5 +1,5 @@
 //! `fre readme`: rewrites the sections of the README and its guides (`docs/*.md`) that quote
-//! the committed results (`report::readme_results`), or with `--check` says whether they are up
+//! the committed results (`report::text::readme_results`), or with `--check` says whether they are up
 //! to date.
 
 use std::path::{Path, PathBuf};
@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 
 use super::args::ReadmeArgs;
-use crate::report::readme::documents;
-use crate::report::readme_results::render;
+use crate::report::text::readme::documents;
+use crate::report::text::readme_results::render;
 
 pub fn readme(args: &ReadmeArgs) -> Result<()> {
     // Unnamed, the documents of the repository fre runs in.

@@ -14,9 +14,11 @@ use crate::backend::Backend;
 use crate::model::Scenario;
 use crate::paper::calibrate::fitted::AMENDED_SCENARIO;
 use crate::paper::reproduce::{evaluate_claims, jitter_10_1, underspeed_cause};
-use crate::report::readme::REPRODUCTION;
-use crate::report::reproduction::{claims_table, report_markdown, underspeed_text, ModelReport};
-use crate::report::trace_plot::draw_traces;
+use crate::report::figures::trace_plot::draw_traces;
+use crate::report::products::reproduction::{
+    claims_table, report_markdown, underspeed_text, ModelReport,
+};
+use crate::report::text::readme::REPRODUCTION;
 use crate::store::output_dir::{Owner, StagedDir};
 use crate::store::provenance::Provenance;
 
@@ -52,8 +54,11 @@ pub fn reproduce(args: &ReproduceArgs, settings: &Settings) -> Result<()> {
     let staged = StagedDir::new(&args.out, Owner::reproduce())?;
     let mut models = Vec::new();
     for (model, title, sc) in scenarios {
-        let claims =
-            crate::report::claim_text::claims(&evaluate_claims(&sc.params, &sc.regimes, &backend)?);
+        let claims = crate::report::text::claim_text::claims(&evaluate_claims(
+            &sc.params,
+            &sc.regimes,
+            &backend,
+        )?);
         println!("{title} ({}):", sc.origin);
         for c in &claims {
             println!(

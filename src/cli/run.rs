@@ -11,9 +11,9 @@ use crate::backend::Backend;
 use crate::explore::horizon::HorizonSpec;
 use crate::model::classify;
 use crate::model::trace::{bounded_every, MAX_TRACE_ROWS};
-use crate::report::run_files::{summary_json, trace_csv, RunMetrics, RunSummary};
-use crate::report::table::run_table;
-use crate::report::trace_plot::draw_traces;
+use crate::report::figures::trace_plot::draw_traces;
+use crate::report::products::run_files::{summary_json, trace_csv, RunMetrics, RunSummary};
+use crate::report::products::table::run_table;
 use crate::store::output_dir::{Owner, StagedDir};
 use crate::store::provenance::Provenance;
 

@@ -10,7 +10,7 @@ use crate::explore::instances::Instances;
 use crate::explore::run::run_range;
 use crate::explore::shard::Shard;
 use crate::model::RegimeThresholds;
-use crate::report::progress::progress_bar;
+use crate::report::text::progress::progress_bar;
 use crate::store::provenance::{utc, Provenance};
 use crate::store::records_parquet::ParquetRecords;
 use crate::store::shard_files::{parquet_part_name, Manifest, PartWriter};

@@ -1,7 +1,7 @@
 //! `fre sweep SCENARIO`: parses the arguments, runs the study of the scenario's `sweep` section
-//! (`explore::study`) with the records streamed to `report::records_writer` and a progress bar,
-//! has `report::sweep_products` write the rest under `results/<name>/`, and prints
-//! `report::sweep_text`'s short report. With `--shard I/N` (or a batch system's array
+//! (`explore::study`) with the records streamed to `report::products::records_writer` and a progress bar,
+//! has `report::products::sweep_products` write the rest under `results/<name>/`, and prints
+//! `report::text::sweep_text`'s short report. With `--shard I/N` (or a batch system's array
 //! variables) it runs one shard's index range and writes its part and manifest instead
 //! (`store::shard_files`); `fre merge` ends such a sweep.
 
@@ -17,7 +17,7 @@ use super::sweep_output::{finish, manifest_template, open_output, prepare};
 use super::Tap;
 use crate::backend::Backend;
 use crate::explore::study::run_study_resuming;
-use crate::report::progress::progress_bar;
+use crate::report::text::progress::progress_bar;
 use crate::store::output_dir::resolve_out;
 use crate::store::provenance::Provenance;
 

@@ -1,5 +1,5 @@
 //! `fre sweep SCENARIO` for a scenario whose sweep has a `refine` section: runs the refinement
-//! (`explore::refine`) round by round and has `report::refine_products` write its records, its
+//! (`explore::refine`) round by round and has `report::products::refine_products` write its records, its
 //! finest map, its boundary cells and its summary under `results/<name>/`. As a shard of a job
 //! array it shares every round's points with the other shards in their shared folder
 //! (`store::refine_shard_files`), and `fre merge` ([`merge_refined`]) writes the products.
@@ -13,8 +13,8 @@ use super::sweep_output::{manifest_template, prepare_manifest, Prepared};
 use crate::backend::Backend;
 use crate::explore::refine::{on_backend, run_refined, RefinedStudy};
 use crate::explore::shard::Shard;
-use crate::report::records_writer::RecordsWriter;
-use crate::report::refine_products::{
+use crate::report::products::records_writer::RecordsWriter;
+use crate::report::products::refine_products::{
     refined_text, write_refined_products, write_refined_records, RefineInfo,
 };
 use crate::store::output_dir::{set_interrupt_note, Owner, StagedDir};

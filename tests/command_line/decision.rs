@@ -807,7 +807,7 @@ fn a_structure_with_gains_of_its_own_is_run_at_every_condition_and_scored_with_t
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Issue 38: the decision has one rendering, typed (`report::decision_text`), which the
+/// Issue 38: the decision has one rendering, typed (`report::text::decision_text`), which the
 /// terminal prints and the README shows from `summary.json` read back into the `Decision`. Fed
 /// a decision of three design axes and one score of its own choosing, its words are that
 /// question's, not the default's "gain pair" and two regrets; the terminal prints the same
@@ -815,7 +815,7 @@ fn a_structure_with_gains_of_its_own_is_run_at_every_condition_and_scored_with_t
 #[test]
 fn the_decision_s_one_rendering_follows_its_own_objective_and_design_axes() {
     use fre::explore::decision::scores::ScoreName;
-    use fre::report::readme_results::decision_headline;
+    use fre::report::text::readme_results::decision_headline;
     let dir = scratch("decision", "words");
     let axes = r#"[{"param": "kp", "values": [0.4, 0.8]},
         {"param": "kd", "values": [0.0, 0.2]},

@@ -8,8 +8,8 @@ use common::{repo_path, scenario};
 use fre::model::params::{Bound, DefaultSource, PARAMS};
 use fre::model::scenario::params_from_json;
 use fre::model::{validate, Params};
-use fre::report::params_table::params_markdown;
-use fre::report::readme::PARAMETERS;
+use fre::report::products::params_table::params_markdown;
+use fre::report::text::readme::PARAMETERS;
 
 #[test]
 fn the_struct_serialises_exactly_the_table_s_fields_in_order() {

@@ -8,9 +8,9 @@ use common::{repo_path, scenario};
 use fre::backend::Backend;
 use fre::model::Precision;
 use fre::paper::reproduce::evaluate_claims;
-use fre::report::claim_text::{claims as in_words, Claim};
-use fre::report::readme::REPRODUCTION;
-use fre::report::reproduction::verdicts_of_report;
+use fre::report::products::reproduction::verdicts_of_report;
+use fre::report::text::claim_text::{claims as in_words, Claim};
+use fre::report::text::readme::REPRODUCTION;
 
 /// The document that holds the reproduction tables (`fre reproduce --update-readme`).
 const GUIDE: &str = "docs/reproduction.md";
@@ -142,7 +142,7 @@ fn the_underspeed_split_in_the_report_and_readme_matches_a_fresh_run() {
         u.pid_filtered.unwrap(),
     );
     assert!(pd < pid && pid < pid_f && pid_f <= pi, "{u:?}");
-    let text = fre::report::reproduction::underspeed_text(&u);
+    let text = fre::report::products::reproduction::underspeed_text(&u);
     let report = std::fs::read_to_string(repo_path("results/reproduction/REPORT.md")).unwrap();
     assert!(report.contains(&text), "REPORT.md lacks: {text}");
     let readme = std::fs::read_to_string(repo_path(GUIDE)).unwrap();

@@ -314,7 +314,7 @@ impl Ran {
 
 /// The README and the guides under `docs/` (path, text), in the order `fre readme` reads them.
 pub fn documents() -> Vec<(PathBuf, String)> {
-    fre::report::readme::documents(&repo_path(""))
+    fre::report::text::readme::documents(&repo_path(""))
         .into_iter()
         .map(|p| {
             let text = std::fs::read_to_string(&p).unwrap();
@@ -436,7 +436,7 @@ pub fn names(dir: &Path) -> Vec<String> {
 
 /// The results folder `dir` holds exactly the files its `summary.json` lists in `files` (and
 /// the folder's own list of what fre wrote, `store::output_dir::MANIFEST`), and each is a
-/// product of the registry (`report::products::Product`): the registry test, called on the
+/// product of the registry (`report::products::registry::Product`): the registry test, called on the
 /// folder of every command that writes products.
 pub fn assert_products_listed(dir: &Path) {
     assert_products_listed_beside(dir, &[], &[]);
@@ -446,7 +446,7 @@ pub fn assert_products_listed(dir: &Path) {
 /// the folder), and the listed files of `absent` allowed to be missing (those a repository
 /// leaves out).
 pub fn assert_products_listed_beside(dir: &Path, others: &[&str], absent: &[String]) {
-    use fre::report::products::Product;
+    use fre::report::products::registry::Product;
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
     let listed: std::collections::BTreeSet<String> = summary["files"]

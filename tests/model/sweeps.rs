@@ -220,7 +220,7 @@ fn matches_committed(name: &str) {
 fn the_readme_quotes_the_committed_sweeps_and_they_match_fresh_runs() {
     let (paths, texts): (Vec<_>, Vec<_>) = common::documents().into_iter().unzip();
     let rendered =
-        fre::report::readme_results::render(&texts, &common::repo_path("results")).unwrap();
+        fre::report::text::readme_results::render(&texts, &common::repo_path("results")).unwrap();
     for ((path, now), want) in paths.iter().zip(&texts).zip(&rendered) {
         assert!(
             now == want,

@@ -1,6 +1,6 @@
 //! What `fre reproduce` measures: the reproduction plan (`experiments`) run as one ensemble,
 //! with the stall boundary bisected and the traces of 10.1 and 6.4 ([`evaluate_claims`]), which
-//! the claims table judges and `report::claim_text` puts in words; and the studies beside the
+//! the claims table judges and `report::text::claim_text` puts in words; and the studies beside the
 //! claims, the underspeed onset's causes and the 10.1 group's robustness to the calibration.
 
 use serde::Serialize;
@@ -197,7 +197,7 @@ fn run_grid(sweep: &Sweep, backend: &Backend) -> Result<GridRuns, BackendError> 
 /// Everything `fre reproduce` measured for the claims of one design: the reproduction plan's
 /// runs, the stall boundary bisected on its load scan, the dense trace of 10.1 and the rise
 /// times of 6.4 from traces. The claims table judges it ([`Evaluation::reproduced`]); the
-/// report puts it in words (`report::claim_text`).
+/// report puts it in words (`report::text::claim_text`).
 pub struct Evaluation {
     /// The design.
     pub base: Params,

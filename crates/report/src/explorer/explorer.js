@@ -1,4 +1,4 @@
-// The explorer page's own script (crates/report/src/explorer.rs writes the page): reads the
+// The explorer page's own script (crates/report/src/explorer/mod.rs writes the page): reads the
 // embedded data, draws the linked Vega-Lite views and the records table, and, opened with
 // `?test`, measures itself for the headless-browser test (tests/command_line/explorer.rs).
 "use strict";

@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use fre_store::provenance::Provenance;
 
-use super::ReportError;
+use crate::ReportError;
 use fre_model::trace::Trace;
 use fre_model::{Regime, RegimeThresholds, SummaryRecord};
 

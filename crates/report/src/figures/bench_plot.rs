@@ -5,9 +5,9 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::fonts::{ensure_registered, FAMILY};
-use super::style::swatch;
-use super::ReportError;
+use crate::figures::fonts::{ensure_registered, FAMILY};
+use crate::figures::style::swatch;
+use crate::ReportError;
 use fre_explore::bench::BenchPoint;
 
 pub fn draw_bench(path: &Path, points: &[BenchPoint], title: &str) -> Result<(), ReportError> {

@@ -7,8 +7,8 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::style::{axes, chart, legend, save, swatch, Figure};
-use super::ReportError;
+use crate::figures::style::{axes, chart, legend, save, swatch, Figure};
+use crate::ReportError;
 use fre_paper::calibrate::evidence::ScoreFront;
 use fre_paper::calibrate::loss::SCORE_CAP;
 

@@ -8,14 +8,14 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 
-use super::explorer::ExplorerSample;
-use super::products::{Product, Products};
-use super::records_writer::RecordsWriter;
-use super::refine_files::{map_boundaries_csv, map_csv};
-use super::refine_plots::RefinedMapFigure;
-use super::sweep_products::write_sweep_explorer;
-use super::sweep_products::{json, HorizonJson};
-use super::ReportError;
+use crate::explorer::ExplorerSample;
+use crate::figures::refine_plots::RefinedMapFigure;
+use crate::products::records_writer::RecordsWriter;
+use crate::products::refine_files::{map_boundaries_csv, map_csv};
+use crate::products::registry::{Product, Products};
+use crate::products::sweep_products::write_sweep_explorer;
+use crate::products::sweep_products::{json, HorizonJson};
+use crate::ReportError;
 use fre_explore::axis::Axis;
 use fre_explore::boundaries::BoundaryKind;
 use fre_explore::refine::RefinedStudy;

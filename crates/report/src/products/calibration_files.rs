@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use serde_json::{Map, Value};
 
-use super::calibration_plot::draw_score_front;
+use crate::figures::calibration_plot::draw_score_front;
 use fre_paper::calibrate::config::{Calibration, Range, Scale};
 use fre_paper::calibrate::evidence::{
     conflicting_pair, most_met_together, pair_scores, score_front, tally, ClaimTally, ScoreFront,

@@ -6,9 +6,9 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::fonts::{ensure_registered, FAMILY};
-use super::style::{axes, chart, legend, padded_range, plot_err, swatch, TITLE_SIZE};
-use super::ReportError;
+use crate::figures::fonts::{ensure_registered, FAMILY};
+use crate::figures::style::{axes, chart, legend, padded_range, plot_err, swatch, TITLE_SIZE};
+use crate::ReportError;
 use fre_model::trace::{Trace, TraceSample};
 
 const WIDTH: u32 = 1600;

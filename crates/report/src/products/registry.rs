@@ -5,8 +5,8 @@
 //! A sweep, a refined map and `fre eval` write through it; the test beside each command checks
 //! that every file in its folder is a product and in `files`.
 
-use super::style::{save, Figure};
-use super::ReportError;
+use crate::figures::style::{save, Figure};
+use crate::ReportError;
 use fre_store::output_dir::StagedDir;
 
 /// One product of a results folder (its file: [`Product::form`]).

@@ -13,10 +13,10 @@ use fre_explore::decision::Decision;
 use serde::Deserialize;
 use serde_json::Value;
 
-use super::decision_text::{
+use crate::text::decision_text::{
     structures_markdown, structures_table, thousands, DecisionWords, SweepFacts,
 };
-use super::readme::Section;
+use crate::text::readme::Section;
 
 /// The table of shipped sweeps.
 pub const SWEEPS: Section = Section {
@@ -57,7 +57,7 @@ pub const PRODUCTS: Section = Section {
 /// The registry of products as a Markdown table: each product's files and what it holds.
 fn products_table() -> String {
     let mut out = String::from("| file | what it holds |\n|---|---|\n");
-    for p in super::products::Product::ALL {
+    for p in crate::products::registry::Product::ALL {
         let files: Vec<String> = p.files().iter().map(|f| format!("`{f}`")).collect();
         let _ = writeln!(out, "| {} | {} |", files.join(", "), p.meaning());
     }

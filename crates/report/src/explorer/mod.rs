@@ -17,7 +17,7 @@
 //! (a refined map's finest grid) is drawn at a coarser level, every 2ᵏ-th value of its map
 //! axes (the refinement's coarser levels are those very points), and the page says so.
 
-use super::products::Product;
+use crate::products::registry::Product;
 use fre_explore::analysis::pareto::Effort;
 use fre_explore::instances::Instances;
 use fre_explore::run::Chunk;
@@ -25,7 +25,7 @@ use fre_model::columns::Column;
 use fre_model::record::COLUMNS;
 use fre_model::{Predicates, Regime, SummaryRecord};
 
-use crate::sweep_plots::regime_color;
+use crate::figures::sweep_plots::regime_color;
 
 /// A colour as the page writes it: "#rrggbb".
 fn hex(c: plotters::style::RGBColor) -> String {
@@ -54,11 +54,11 @@ pub const SHOWN: &[&str] = &[
     "t_core_final",
 ];
 
-static VEGA: &str = include_str!("../../../assets/explorer/vega.min.js");
-static VEGA_LITE: &str = include_str!("../../../assets/explorer/vega-lite.min.js");
-static VEGA_EMBED: &str = include_str!("../../../assets/explorer/vega-embed.min.js");
-static PAGE: &str = include_str!("explorer/page.html");
-static SCRIPT: &str = include_str!("explorer/explorer.js");
+static VEGA: &str = include_str!("../../../../assets/explorer/vega.min.js");
+static VEGA_LITE: &str = include_str!("../../../../assets/explorer/vega-lite.min.js");
+static VEGA_EMBED: &str = include_str!("../../../../assets/explorer/vega-embed.min.js");
+static PAGE: &str = include_str!("page.html");
+static SCRIPT: &str = include_str!("explorer.js");
 
 /// The first of [`SHOWN`]: the study's effort column.
 const EFFORT_SLOT: &str = "effort";

@@ -8,8 +8,8 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::fonts::{ensure_registered, FAMILY};
-use super::ReportError;
+use crate::figures::fonts::{ensure_registered, FAMILY};
+use crate::ReportError;
 
 /// Font sizes, px, at the plots' 1400–1600 px widths: legible without a magnifier.
 pub const TITLE_SIZE: u32 = 30;

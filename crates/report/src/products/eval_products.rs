@@ -4,10 +4,10 @@
 
 use serde::Serialize;
 
-use super::explorer::{explorer_html, ExplorerPage, ExplorerSample, FrontMark};
-use super::products::{Product, Products};
-use super::sweep_products::effort_json;
-use super::ReportError;
+use crate::explorer::{explorer_html, ExplorerPage, ExplorerSample, FrontMark};
+use crate::products::registry::{Product, Products};
+use crate::products::sweep_products::effort_json;
+use crate::ReportError;
 use fre_explore::decision::AxisValues;
 use fre_explore::instances::Instances;
 use fre_explore::points::{PointColumn, PointSet, PointsOutcome};

@@ -5,8 +5,8 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::fonts::FAMILY;
-use super::style::{axes, chart, legend, padded_range, swatch, Chart2d, Figure};
+use crate::figures::fonts::FAMILY;
+use crate::figures::style::{axes, chart, legend, padded_range, swatch, Chart2d, Figure};
 use fre_explore::analysis::pareto::FrontPoint;
 use fre_explore::analysis::robust::Robust;
 use fre_explore::axis::Role;
@@ -16,7 +16,7 @@ use fre_explore::outcome::CurvePoint;
 use fre_explore::sweep::Sweep;
 use fre_model::{Predicates, Regime};
 
-use super::style::{LABEL_SIZE as LABEL, TICK_SIZE as TICK, TITLE_SIZE as TITLE};
+use crate::figures::style::{LABEL_SIZE as LABEL, TICK_SIZE as TICK, TITLE_SIZE as TITLE};
 
 /// One colour per regime, the same in every map and legend.
 pub fn regime_color(r: Regime) -> RGBColor {
@@ -69,7 +69,7 @@ pub(super) fn draw_colorbar<DB: DrawingBackend>(
     lo: f64,
     hi: f64,
 ) -> Result<(), String> {
-    super::style::check_range(label, &(lo..hi))?;
+    crate::figures::style::check_range(label, &(lo..hi))?;
     let mut chart = ChartBuilder::on(area)
         .margin_top(80)
         .margin_bottom(80)
@@ -225,7 +225,7 @@ fn mark_knee<DB: DrawingBackend>(
 pub(super) fn edges(axis: &str, values: &[f64]) -> Result<Vec<f64>, String> {
     // Cells sit between their neighbours' midpoints: values out of order (or repeated) would
     // give cells of negative width, so such a map is not drawn, saying why.
-    super::style::check_increasing(axis, values)?;
+    crate::figures::style::check_increasing(axis, values)?;
     if values.len() == 1 {
         let w = values[0].abs().max(1.0) * 0.05;
         return Ok(vec![values[0] - w, values[0] + w]);

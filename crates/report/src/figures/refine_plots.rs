@@ -5,9 +5,9 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::fonts::FAMILY;
-use super::style::{Figure, LABEL_SIZE as LABEL};
-use super::sweep_plots::{cell_chart, e, edges, legend_lines, regime_color};
+use crate::figures::fonts::FAMILY;
+use crate::figures::style::{Figure, LABEL_SIZE as LABEL};
+use crate::figures::sweep_plots::{cell_chart, e, edges, legend_lines, regime_color};
 use fre_explore::boundaries::BoundaryKind;
 use fre_explore::refine::RefinedStudy;
 use fre_model::Regime;

@@ -9,6 +9,7 @@
 
 use std::fmt::Write as _;
 
+use fre_explore::decision::margins::Margin;
 use fre_explore::decision::scores::ScoreName;
 use fre_explore::decision::{Actuator, Check, Decision, DesignEntry, DtCheck};
 use fre_model::number::shown;
@@ -366,17 +367,20 @@ pub fn smallest_margins(d: &Decision, design: usize) -> Vec<String> {
         .iter()
         .flat_map(|m| &m.smallest)
         .filter(|m| m.design == design)
-        .map(|m| {
-            format!(
-                "{} {}{:+.2} {} (at {})",
-                m.requirement.name(),
-                if m.at_least { "≥ " } else { "" },
-                m.margin,
-                Params::unit_of(m.along.param()),
-                m.at
-            )
-        })
+        .map(margin_text)
         .collect()
+}
+
+/// One margin in words: "stall ≥ +1.60 N m (at t_source = 660)".
+fn margin_text(m: &Margin) -> String {
+    format!(
+        "{} {}{:+.2} {} (at {})",
+        m.requirement.name(),
+        if m.at_least { "≥ " } else { "" },
+        m.margin,
+        Params::unit_of(m.along.param()),
+        m.at
+    )
 }
 
 /// The numerics check in one clause: what it held, how large the uncertainty is, and whether
@@ -583,16 +587,7 @@ pub fn structures_table(d: &Decision, scenario: &str) -> String {
             .flat_map(|m| &m.smallest)
             .filter(|m| m.design == e.design)
             .min_by(|a, b| a.margin.total_cmp(&b.margin))
-            .map_or("–".into(), |m| {
-                format!(
-                    "{} {}{:+.2} {} at {}",
-                    m.requirement.name(),
-                    if m.at_least { "≥ " } else { "" },
-                    m.margin,
-                    Params::unit_of(m.along.param()),
-                    m.at
-                )
-            });
+            .map_or("–".into(), margin_text);
         let _ = writeln!(
             out,
             "| {} | {} | {} ({:.0} %) | {} | {} ({:.1} %; {:.1} % of the range) | {:.3} | {:.3} | {:.0} W | {:.0} % | {smallest} |",

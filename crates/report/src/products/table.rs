@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use super::run_files::RunMetrics;
+use crate::products::run_files::RunMetrics;
 
 /// Formats the headline metrics as an aligned two-column table.
 pub fn run_table(name: &str, precision: &str, m: &RunMetrics) -> String {

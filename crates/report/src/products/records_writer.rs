@@ -8,9 +8,9 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
-use super::explorer::ExplorerSample;
-use super::products::Product;
-use super::sweep_files::{records_header, write_record_rows};
+use crate::explorer::ExplorerSample;
+use crate::products::registry::Product;
+use crate::products::sweep_files::{records_header, write_record_rows};
 use fre_explore::instances::Instances;
 use fre_explore::run::Chunk;
 use fre_store::output_dir::StagedDir;

@@ -5,10 +5,10 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::fonts::FAMILY;
-use super::style::TITLE_SIZE as TITLE;
-use super::style::{axes, chart, legend, Figure};
-use super::sweep_plots::{cell_chart, draw_colorbar, e, edges, frac, ramp, span, GREY};
+use crate::figures::fonts::FAMILY;
+use crate::figures::style::TITLE_SIZE as TITLE;
+use crate::figures::style::{axes, chart, legend, Figure};
+use crate::figures::sweep_plots::{cell_chart, draw_colorbar, e, edges, frac, ramp, span, GREY};
 use fre_explore::axis::Role;
 use fre_explore::decision::margins::Requirement;
 use fre_explore::decision::Decision;

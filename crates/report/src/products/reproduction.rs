@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 
 use serde_json::Value;
 
-use crate::claim_text::Claim;
+use crate::text::claim_text::Claim;
 use fre_paper::reproduce::{Robustness, UnderspeedCause};
 
 /// Four significant digits, as the scenario files carry the calibrated values.

@@ -9,7 +9,7 @@ use fre_explore::study::Study;
 use fre_explore::sweep::Sweep;
 use fre_model::Regime;
 
-use super::decision_text::{DecisionWords, SweepFacts};
+use crate::text::decision_text::{DecisionWords, SweepFacts};
 
 /// The short report `fre sweep` prints: the run, the regime counts, the feasible knee (and the
 /// unfiltered one where it differs), the robust design over the conditions, and the boundaries

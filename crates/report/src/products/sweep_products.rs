@@ -7,16 +7,18 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use super::decision_files::{decision_cells_csv, decision_csv, margins_csv};
-use super::decision_plots::{DecisionMapFigure, MarginsFigure, StructuresFigure};
-use super::explorer::{explorer_html, ExplorerPage, ExplorerSample, FrontMark, GridMap};
-use super::products::{Product, Products};
-use super::sweep_files::{boundaries_csv, knees_by_condition_csv, pareto_csv, robust_front_csv};
-use super::sweep_plots::{
+use crate::explorer::{explorer_html, ExplorerPage, ExplorerSample, FrontMark, GridMap};
+use crate::figures::decision_plots::{DecisionMapFigure, MarginsFigure, StructuresFigure};
+use crate::figures::sweep_plots::{
     BoundariesFigure, CurvesFigure, EnvelopeFigure, KneeMapFigure, MapView, ParetoFigure,
     RegimeMapFigure, RobustParetoFigure,
 };
-use super::ReportError;
+use crate::products::decision_files::{decision_cells_csv, decision_csv, margins_csv};
+use crate::products::registry::{Product, Products};
+use crate::products::sweep_files::{
+    boundaries_csv, knees_by_condition_csv, pareto_csv, robust_front_csv,
+};
+use crate::ReportError;
 use fre_explore::analysis::pareto::{Effort, FrontPoint};
 use fre_explore::axis::Axis;
 use fre_explore::boundaries::Boundaries;
