@@ -7,6 +7,7 @@ use clap::{Args, Parser, Subcommand};
 
 use crate::backend::BackendChoice;
 use crate::model::Precision;
+use crate::store::shard_files::Origin;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -208,6 +209,34 @@ pub struct SweepArgs {
     /// (a map's refinement is the scenario's `sweep.refine`).
     #[arg(long, visible_alias = "refine")]
     pub search: bool,
+}
+
+impl SweepArgs {
+    /// How this sweep was asked for, as its shards' manifests record it to rebuild it.
+    pub fn origin(&self) -> Origin<'_> {
+        Origin {
+            scenario: Some(&self.scenario),
+            set: &self.set,
+            feasible: self.feasible.as_deref(),
+            slice: self.slice.as_deref(),
+            search: self.search,
+            points: None,
+        }
+    }
+}
+
+impl EvalArgs {
+    /// How this evaluation was asked for, as its shards' manifests record it to rebuild it.
+    pub fn origin(&self) -> Origin<'_> {
+        Origin {
+            scenario: self.scenario.as_deref(),
+            set: &self.set,
+            feasible: None,
+            slice: None,
+            search: false,
+            points: Some(&self.points),
+        }
+    }
 }
 
 /// How a long run is split and resumed: one shard of it per array task, or the whole of it

@@ -24,7 +24,7 @@ use crate::report::products::records_writer::RecordsWriter;
 use crate::report::text::progress::progress_bar;
 use crate::store::output_dir::{resolve_out, Owner, StagedDir};
 use crate::store::provenance::Provenance;
-use crate::store::shard_files::{read_part, Manifest, Origin};
+use crate::store::shard_files::{read_part, Manifest};
 
 /// A point list as its command line describes it: the scenario it starts from and the checked
 /// points, with the regimes that count as feasible.
@@ -129,7 +129,7 @@ pub fn eval(args: &EvalArgs, settings: &Settings, mut tap: Option<Tap<'_>>) -> R
         shard
             .check_count(points.len() as u64)
             .map_err(|m| anyhow::anyhow!("--shard {}/{}: {m}", shard.index, shard.count))?;
-        let template = manifest_template(args, identity, &backend);
+        let template = Manifest::template(identity, &args.origin(), backend.describe());
         return run_shard(
             points,
             &run.scenario.regimes,
@@ -220,23 +220,6 @@ fn finish(
     print!("{}", eval_text(&info, &run.points, outcome));
     println!("wrote {}/{{{}}}", dir.display(), files.join(", "));
     Ok(())
-}
-
-/// A shard's manifest as `args` ran the points of `identity` on `backend`, its part's own
-/// fields left empty.
-fn manifest_template(args: &EvalArgs, identity: StudyIdentity, backend: &Backend) -> Manifest {
-    Manifest::template(
-        identity,
-        &Origin {
-            scenario: args.scenario.as_deref(),
-            set: &args.set,
-            feasible: None,
-            slice: None,
-            search: false,
-            points: Some(&args.points),
-        },
-        backend.describe(),
-    )
 }
 
 /// `fre merge DIR` of `fre eval`'s shards (`manifests`, checked): rebuilds the points from the

@@ -22,7 +22,7 @@ use crate::report::products::sweep_products::{write_products, StudyInfo};
 use crate::report::text::sweep_text::sweep_summary;
 use crate::store::output_dir::{Owner, StagedDir};
 use crate::store::provenance::Provenance;
-use crate::store::shard_files::{Manifest, Origin};
+use crate::store::shard_files::Manifest;
 
 /// Parses `kp=0.8,kd=0.2` into axis indices (nearest grid value), starting from `defaults`.
 fn parse_slice(
@@ -234,14 +234,7 @@ pub fn finish(
 pub fn manifest_template(args: &SweepArgs, run: &Prepared, backend: &Backend) -> Manifest {
     Manifest::template(
         run.identity(backend.kind(), backend.precision()),
-        &Origin {
-            scenario: Some(&args.scenario),
-            set: &args.set,
-            feasible: args.feasible.as_deref(),
-            slice: args.slice.as_deref(),
-            search: args.search,
-            points: None,
-        },
+        &args.origin(),
         backend.describe(),
     )
 }

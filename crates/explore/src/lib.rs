@@ -1,7 +1,8 @@
 //! fre-explore: the generic design-space explorer, nothing paper-specific.
 //!
 //! - [`backend`]: `--backend cpu|gpu|auto`, one interface over the two backends.
-//! - [`sweep`]: the `sweep` section of a scenario: axes over any parameters, their grid.
+//! - [`sweep`], [`sweep_spec`]: a sweep's axes over any parameters and their grid, and the
+//!   scenario's `sweep` section (JSON) read into it.
 //! - [`points`]: any list of points (a DoE sample, an optimiser's batch), run as a grid is;
 //!   [`instances`]: what the two have in common, which the runs, journals, shards and records
 //!   files are written against.
@@ -35,6 +36,7 @@ pub mod scenario_files;
 pub mod shard;
 pub mod study;
 pub mod sweep;
+pub mod sweep_spec;
 
 pub use backend::{Backend, BackendError};
 pub use scenario_files::load_scenario;

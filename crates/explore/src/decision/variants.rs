@@ -59,13 +59,17 @@ pub fn judge_set(variant: String, scores: &[DesignScores], o: &Objective) -> Che
 }
 
 /// The parameters the paper leaves open (the parameter table's `left_open`: a scenario's
-/// calibrated values), numeric and not swept.
+/// calibrated values) that the sweep's base sets and no axis sweeps, by name in alphabetical
+/// order (each draw's Sobol dimensions are assigned in this order).
 pub fn open_parameters(sweep: &Sweep) -> Vec<String> {
-    fre_model::params::PARAMS
+    let mut names: Vec<String> = fre_model::params::PARAMS
         .iter()
         .filter(|s| s.left_open && sweep.axis_of(s.name).is_none())
+        .filter(|s| (s.get)(&sweep.base).is_some())
         .map(|s| s.name.to_string())
-        .collect()
+        .collect();
+    names.sort();
+    names
 }
 
 /// `p` with every parameter of `names` multiplied by (1 + u), u in [−rel, rel] from draw `i` of
