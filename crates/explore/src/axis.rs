@@ -9,7 +9,7 @@ use serde::Serialize;
 /// rotor carries and the temperature its source holds. The stall and underspeed boundaries are
 /// searched along the load, the collapse boundary along the source; a regime map puts the
 /// source across and the load up; the margins move each.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, fre_model::Variants)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, fre_model::Variants)]
 pub enum Role {
     /// The load torque at rest, τ0.
     Load,

@@ -156,14 +156,10 @@ pub struct Margins {
 fn tolerances<'de, D: serde::Deserializer<'de>>(
     d: D,
 ) -> Result<BTreeMap<&'static str, f64>, D::Error> {
-    BTreeMap::<String, f64>::deserialize(d)?
+    Ok(BTreeMap::<Role, f64>::deserialize(d)?
         .into_iter()
-        .map(|(name, v)| {
-            Role::of(&name).map(|r| (r.param(), v)).ok_or_else(|| {
-                serde::de::Error::custom(format!("`{name}` is neither condition role's parameter"))
-            })
-        })
-        .collect()
+        .map(|(r, v)| (r.param(), v))
+        .collect())
 }
 
 /// One column to search: a design, the grid indices along the searched axis at fixed other

@@ -7,7 +7,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::Instant;
 
-use super::cells::{cell_of, decision_cell, DecisionCell};
+use super::cells::{decision_cell, DecisionCell};
 use super::designs::Designs;
 use super::margins::find_margins;
 use super::scores::{
@@ -310,13 +310,7 @@ impl Scored {
             .map(|(es, ps)| {
                 es.iter()
                     .zip(ps)
-                    .map(|(e, p)| {
-                        let p = Params {
-                            t_end: e.t_end_s,
-                            ..p.clone()
-                        };
-                        cell_of(cx.spec, &e.record, &p, cx.thresholds)
-                    })
+                    .map(|(e, p)| decision_cell(cx.spec, e, p, cx.thresholds).cell)
                     .collect()
             })
             .collect())

@@ -213,19 +213,24 @@ pub fn decision_of(s: &Value) -> Result<Option<Decision>> {
 /// smallest margins, the confidence, and what each stage cost beside the sweep.
 pub fn decision_headline(s: &Value) -> Result<String> {
     let name = s["scenario"].as_str().unwrap_or("?");
-    let Some(decision) = decision_of(s)? else {
-        return Ok(format!("`{name}` has no decision.\n"));
-    };
-    let words = DecisionWords {
-        decision: &decision,
+    Ok(match decision_of(s)? {
+        Some(d) => headline_of(&d, s),
+        None => format!("`{name}` has no decision.\n"),
+    })
+}
+
+/// The headline of `decision`, read back from the summary `s`.
+fn headline_of(decision: &Decision, s: &Value) -> String {
+    DecisionWords {
+        decision,
         sweep: SweepFacts {
-            scenario: name,
+            scenario: s["scenario"].as_str().unwrap_or("?"),
             instances: s["instances"].as_u64().unwrap_or(0),
             backend: s["backend"].as_str().unwrap_or("?"),
             seconds: f(&s["seconds"]),
         },
-    };
-    Ok(words.markdown())
+    }
+    .markdown()
 }
 
 /// The first crossing of boundary `name` of a summary at `across` (the nearest column).
@@ -303,30 +308,34 @@ pub fn maps_paragraph(gains: &Value, map: &Value) -> String {
 pub fn render(docs: &[String], results: &Path) -> Result<Vec<String>> {
     let summaries = sweep_summaries(results)?;
     let table = sweeps_table(&summaries);
-    let headline = match summaries
-        .iter()
-        .find(|s| s["scenario"] == HEADLINE_SCENARIO)
-    {
-        Some(s) => decision_headline(s)?,
-        None => format!("results/{HEADLINE_SCENARIO}/summary.json is missing.\n"),
-    };
     let named = |name: &str| summaries.iter().find(|s| s["scenario"] == name);
     let maps = match (named("gains"), named("regime_map")) {
         (Some(g), Some(m)) => maps_paragraph(g, m),
         _ => "results/gains or results/regime_map is missing.\n".into(),
     };
-    // A scenario's decision, read back, with the section `write` makes of it.
-    let section = |scenario: &str, write: fn(&Decision, &str) -> String| -> Result<String> {
+    // A scenario's summary with its decision, read back once, or the line saying why there is
+    // none.
+    let read = |scenario: &str| -> Result<std::result::Result<(&Value, Decision), String>> {
         Ok(match named(scenario) {
-            None => format!("results/{scenario}/summary.json is missing.\n"),
-            Some(s) => match decision_of(s)? {
-                Some(d) => write(&d, scenario),
-                None => format!("`{scenario}` has no decision.\n"),
-            },
+            None => Err(format!("results/{scenario}/summary.json is missing.\n")),
+            Some(s) => decision_of(s)?
+                .map(|d| (s, d))
+                .ok_or_else(|| format!("`{scenario}` has no decision.\n")),
         })
     };
-    let governor = section(GOVERNOR_SCENARIO, structures_table)?;
-    let structures = section(HEADLINE_SCENARIO, structures_markdown)?;
+    let design_space = read(HEADLINE_SCENARIO)?;
+    let headline = match &design_space {
+        Ok((s, d)) => headline_of(d, s),
+        Err(why) => why.clone(),
+    };
+    let structures = match &design_space {
+        Ok((_, d)) => structures_markdown(d, HEADLINE_SCENARIO),
+        Err(why) => why.clone(),
+    };
+    let governor = match read(GOVERNOR_SCENARIO)? {
+        Ok((_, d)) => structures_table(&d, GOVERNOR_SCENARIO),
+        Err(why) => why,
+    };
     let mut sections = vec![
         (SWEEPS, table),
         (STRUCTURES, structures),
