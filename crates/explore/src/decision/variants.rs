@@ -87,3 +87,56 @@ pub fn jitter(p: &mut Params, names: &[String], rel: f64, i: usize) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::axis::Axis;
+    use fre_model::params::{DefaultSource, PARAMS};
+
+    /// The model check jitters the rows the paper leaves open, by name in alphabetical order
+    /// (the order each draw's Sobol dimensions follow): never one an axis sweeps, nor one the
+    /// base leaves unset (`t_core0` in a sweep over t_source, which follows the walls).
+    #[test]
+    fn the_open_parameters_are_the_left_open_rows_set_and_not_swept_by_name() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/baseline.json");
+        let base = crate::load_scenario(std::path::Path::new(path), &[])
+            .unwrap()
+            .params;
+        let mut want: Vec<String> = PARAMS
+            .iter()
+            .filter(|s| s.left_open)
+            .map(|s| s.name.to_string())
+            .collect();
+        want.sort();
+        assert!(want.len() >= 15, "{want:?}");
+        // Every open row, and t_core0, which the baseline sets (calibrated).
+        assert!(PARAMS
+            .iter()
+            .filter(|s| s.provenance == DefaultSource::Open)
+            .all(|s| want.iter().any(|w| w == s.name)));
+        assert!(base.t_core0.is_some());
+        let sweep = |base: &Params, axis: &str| {
+            Sweep::new(
+                base.clone(),
+                vec![Axis {
+                    param: axis.into(),
+                    unit: Params::unit_of(axis),
+                    values: vec![1.0, 2.0],
+                }],
+            )
+        };
+        assert_eq!(open_parameters(&sweep(&base, "kp")), want);
+        // A swept one is not jittered.
+        let swept = open_parameters(&sweep(&base, "a_vane"));
+        assert_eq!(swept.len(), want.len() - 1);
+        assert!(!swept.iter().any(|n| n == "a_vane"), "{swept:?}");
+        // Nor one the base leaves unset.
+        let unset = Params {
+            t_core0: None,
+            ..base.clone()
+        };
+        let without: Vec<String> = want.iter().filter(|n| *n != "t_core0").cloned().collect();
+        assert_eq!(open_parameters(&sweep(&unset, "kp")), without);
+    }
+}
